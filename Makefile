@@ -1,0 +1,28 @@
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test bench lint clean
+
+$(PY):
+	python3 -m venv $(VENV)
+
+$(STAMP): $(PY) pyproject.toml
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test,bench,dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/uwrctl demo --out results
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(VENV)/bin/uwrctl bench --json results/bench.json
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check uwrctl_pin tests benchmarks
+
+clean:
+	rm -rf $(VENV) results build dist *.egg-info

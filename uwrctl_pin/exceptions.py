@@ -1,0 +1,86 @@
+"""Exceptions raised by uwrctl_pin.
+
+Every error the library raises on purpose derives from :class:`UwrctlError`, so a robot
+stack can catch one class. Subclasses that mean "bad input" also derive from
+:class:`ValueError` so generic handlers keep working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "UwrctlError",
+    "URDFError",
+    "JointSelectionError",
+    "InputError",
+    "ShapeError",
+    "NonFiniteError",
+    "ParameterError",
+    "BoundViolationError",
+    "ScenarioError",
+    "SimulationError",
+    "OptionalDependencyError",
+]
+
+
+class UwrctlError(Exception):
+    """Base class of every exception raised by uwrctl_pin."""
+
+
+class URDFError(UwrctlError, ValueError):
+    """A URDF cannot be turned into a leg: missing file, malformed XML, invalid model."""
+
+
+class JointSelectionError(URDFError):
+    """The requested joints do not form a valid leg (unknown name, floating joint, mimic)."""
+
+
+class InputError(UwrctlError, ValueError):
+    """A numeric input (state, reference, torque) is invalid."""
+
+
+class ShapeError(InputError):
+    """An array has the wrong shape; the message names the expected and the given shape."""
+
+
+class NonFiniteError(InputError):
+    """An input array holds NaN or inf."""
+
+
+class ParameterError(UwrctlError, ValueError):
+    """A controller, fault, performance-function or simulation parameter is invalid."""
+
+
+class BoundViolationError(UwrctlError):
+    """A tracking error reached its prescribed performance bound, |e_i| >= a_i(t).
+
+    Attributes:
+        joint: Name of the joint whose error left the envelope.
+        time: Time of the violation [s].
+        error: |e_i| at that time [rad or m].
+        bound: a_i(t) at that time [rad or m].
+    """
+
+    def __init__(self, joint: str, time: float, error: float, bound: float, hint: str = ""):
+        self.joint = joint
+        self.time = float(time)
+        self.error = float(error)
+        self.bound = float(bound)
+        message = (
+            f"tracking error of joint '{joint}' left its performance bound at t = {time:.6g} s: "
+            f"|e| = {error:.6g} >= a(t) = {bound:.6g}"
+        )
+        if hint:
+            message += f" ({hint})"
+        super().__init__(message)
+
+
+class ScenarioError(UwrctlError, ValueError):
+    """A scenario file or mapping is invalid; the message names the offending key."""
+
+
+class SimulationError(UwrctlError):
+    """The closed loop cannot continue (e.g. the plant state became non-finite)."""
+
+
+class OptionalDependencyError(UwrctlError, ImportError):
+    """An optional dependency needed by a feature is missing."""

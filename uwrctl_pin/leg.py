@@ -1,0 +1,476 @@
+"""A robot leg: a fixed-base Pinocchio model reduced to the leg's p joints.
+
+The paper's model (1) ``M(q) qdd + C(q, qd) qd + g(q) = tau + omega`` is evaluated with
+Pinocchio: ``crba`` for M, ``computeCoriolisMatrix`` for C, ``computeGeneralizedGravity``
+for g, ``nonLinearEffects`` for ``C qd + g`` and ``aba`` for the forward dynamics.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import JointSelectionError, NonFiniteError, ShapeError, URDFError
+from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
+from .urdf_tools import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
+
+__all__ = [
+    "Leg",
+    "load_leg",
+    "paper_leg",
+    "example_robot_leg",
+    "serial_leg",
+    "PAPER_GRAVITY",
+]
+
+#: Gravitational acceleration of the paper's Sect. 4 [m/s^2] (Pinocchio's default is 9.81).
+PAPER_GRAVITY = 9.8
+
+
+@dataclass(frozen=True)
+class LinkMass:
+    """Mass [kg] of a link moved by the leg."""
+
+    name: str
+    mass: float
+
+
+class Leg:
+    """A fixed-base leg with p one-coordinate joints, on a reduced Pinocchio model.
+
+    q, v and tau are length-p arrays in ``joint_names`` order (the kinematic order of the
+    tree): angles [rad] for revolute and continuous joints, positions [m] for prismatic
+    ones. A continuous joint is one angle here; its (cos, sin) pair in Pinocchio stays inside.
+
+    Threads: a Leg owns one ``pinocchio.Data`` and every method writes into it, so a Leg
+    must not be used from two threads at once. Give each thread its own with
+    :meth:`copy`, which shares the (read-only) model and makes a fresh Data.
+
+    Attributes:
+        name: Leg name (the URDF robot's name unless given).
+        model: The reduced, fixed-base ``pinocchio.Model``.
+        data: This leg's ``pinocchio.Data``.
+        visual_model: Reduced ``pinocchio.GeometryModel`` of the visuals, or None.
+        joint_names: The leg's joints, in coordinate order.
+        joint_types: URDF type of each joint.
+        lower, upper: Position limits [rad or m]; -inf/inf where absent or continuous.
+        velocity_limit: [rad/s or m/s], inf where absent.
+        effort_limit: [N m or N], inf where absent.
+        link_masses: Mass of each link the leg moves, outward of its first joint.
+        source: File the leg came from ("<string>" for XML text).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        visual_model: pin.GeometryModel | None,
+        joint_types: tuple[str, ...],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        velocity_limit: np.ndarray,
+        effort_limit: np.ndarray,
+        link_masses: tuple[LinkMass, ...],
+        name: str,
+        source: str = "<string>",
+        package_dirs: tuple[str, ...] = (),
+    ):
+        self.model = model
+        self.data = model.createData()
+        self.visual_model = visual_model
+        self.name = name
+        self.source = source
+        self.package_dirs = package_dirs
+        self.joint_names: tuple[str, ...] = tuple(model.names[1:])
+        self.joint_types = joint_types
+        self.p = model.nv
+        self.lower = lower
+        self.upper = upper
+        self.velocity_limit = velocity_limit
+        self.effort_limit = effort_limit
+        self.link_masses = link_masses
+        self._idx_q = np.array([model.joints[j].idx_q for j in range(1, model.njoints)])
+        self._nq = np.array([model.joints[j].nq for j in range(1, model.njoints)])
+        self._identity_config = bool(np.all(self._nq == 1))
+        self._cos_sin = np.flatnonzero(self._nq == 2)
+        self._config = pin.neutral(model)
+
+    # ------------------------------------------------------------------ construction
+    def copy(self) -> Leg:
+        """A Leg sharing this one's model with a fresh ``pinocchio.Data`` (one per thread)."""
+        other = object.__new__(Leg)
+        other.__dict__.update(self.__dict__)
+        other.data = self.model.createData()
+        other._config = self._config.copy()
+        return other
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravity vector of the model [m/s^2], world frame."""
+        return np.array(self.model.gravity.linear)
+
+    @property
+    def total_mass(self) -> float:
+        """Mass moved by the leg [kg]."""
+        return float(sum(link.mass for link in self.link_masses))
+
+    def __repr__(self) -> str:
+        return f"Leg({self.name!r}, p={self.p}, joints={list(self.joint_names)})"
+
+    # ------------------------------------------------------------------ coordinates
+    def configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration (size ``model.nq``) of leg coordinates q (size p)."""
+        q = self._vector(q, "q")
+        return self._configuration(q).copy()
+
+    def coordinates(self, configuration: np.ndarray) -> np.ndarray:
+        """Leg coordinates q (size p) of a Pinocchio configuration (size ``model.nq``)."""
+        configuration = np.asarray(configuration, dtype=float)
+        if configuration.shape != (self.model.nq,):
+            raise ShapeError(
+                f"configuration must have shape ({self.model.nq},), got {configuration.shape}"
+            )
+        if self._identity_config:
+            return configuration.copy()
+        q = np.empty(self.p)
+        for k in range(self.p):
+            i = self._idx_q[k]
+            if self._nq[k] == 2:
+                q[k] = np.arctan2(configuration[i + 1], configuration[i])
+            else:
+                q[k] = configuration[i]
+        return q
+
+    def _configuration(self, q: np.ndarray) -> np.ndarray:
+        if self._identity_config:
+            return q
+        config = self._config
+        for k in range(self.p):
+            i = self._idx_q[k]
+            if self._nq[k] == 2:
+                config[i] = np.cos(q[k])
+                config[i + 1] = np.sin(q[k])
+            else:
+                config[i] = q[k]
+        return config
+
+    def neutral(self) -> np.ndarray:
+        """Leg coordinates of Pinocchio's neutral configuration (zeros for these joints)."""
+        return self.coordinates(pin.neutral(self.model))
+
+    # ------------------------------------------------------------------ checks
+    def _vector(self, x, name: str) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.p,):
+            raise ShapeError(f"{name} must have shape ({self.p},) for leg '{self.name}', "
+                             f"got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            bad = [self.joint_names[i] for i in np.flatnonzero(~np.isfinite(x))]
+            raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
+        return x
+
+    # ------------------------------------------------------------------ dynamics (1)
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia M(q) of (1), symmetric positive definite [kg m^2 / kg]."""
+        q = self._vector(q, "q")
+        M = pin.crba(self.model, self.data, self._configuration(q))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """Coriolis and centrifugal matrix C(q, qd) of (1), with dM/dt - 2C skew [N m s]."""
+        q, v = self._vector(q, "q"), self._vector(v, "v")
+        return pin.computeCoriolisMatrix(self.model, self.data, self._configuration(q), v).copy()
+
+    def gravity_torque(self, q) -> np.ndarray:
+        """Gravity term g(q) of (1) [N m or N]."""
+        q = self._vector(q, "q")
+        return pin.computeGeneralizedGravity(self.model, self.data, self._configuration(q)).copy()
+
+    def bias_torque(self, q, v) -> np.ndarray:
+        """``C(q, qd) qd + g(q)`` of (1), from one ``nonLinearEffects`` call [N m or N]."""
+        q, v = self._vector(q, "q"), self._vector(v, "v")
+        return pin.nonLinearEffects(self.model, self.data, self._configuration(q), v).copy()
+
+    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+        """Joint accelerations qdd solving (1) for the applied tau (ABA) [rad/s^2 or m/s^2]."""
+        q, v, tau = self._vector(q, "q"), self._vector(v, "v"), self._vector(tau, "tau")
+        return pin.aba(self.model, self.data, self._configuration(q), v, tau).copy()
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """Torque ``M a + C v + g`` for the acceleration a (RNEA) [N m or N]."""
+        q, v, a = self._vector(q, "q"), self._vector(v, "v"), self._vector(a, "a")
+        return pin.rnea(self.model, self.data, self._configuration(q), v, a).copy()
+
+    # Unchecked fast paths for the controllers and the simulator, which validate once per
+    # tick. They return views into ``data``: copy before the next call if kept.
+    def _mass_and_bias(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        config = self._configuration(q)
+        M = pin.crba(self.model, self.data, config)
+        b = pin.nonLinearEffects(self.model, self.data, config, v)
+        return M, b
+
+    def _aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return pin.aba(self.model, self.data, self._configuration(q), v, tau)
+
+    def frame_positions(self, q) -> dict[str, np.ndarray]:
+        """World position [m] of every body frame at q (for foot traces and plots)."""
+        q = self._vector(q, "q")
+        pin.framesForwardKinematics(self.model, self.data, self._configuration(q))
+        return {
+            frame.name: self.data.oMf[i].translation.copy()
+            for i, frame in enumerate(self.model.frames)
+            if frame.type == pin.FrameType.BODY
+        }
+
+    def summary(self) -> str:
+        """Human-readable table: joints, types, limits, link masses, total mass."""
+        lines = [f"leg '{self.name}' from {self.source}: p = {self.p} joints, "
+                 f"gravity {np.round(self.gravity, 4).tolist()} m/s^2"]
+        lines.append(f"  {'joint':<24}{'type':<12}{'lower':>10}{'upper':>10}"
+                     f"{'velocity':>10}{'effort':>10}")
+        for k, joint in enumerate(self.joint_names):
+            lines.append(
+                f"  {joint:<24}{self.joint_types[k]:<12}{self.lower[k]:>10.4g}"
+                f"{self.upper[k]:>10.4g}{self.velocity_limit[k]:>10.4g}"
+                f"{self.effort_limit[k]:>10.4g}"
+            )
+        lines.append(f"  {'link':<24}{'mass [kg]':>10}")
+        for link in self.link_masses:
+            lines.append(f"  {link.name:<24}{link.mass:>10.4g}")
+        lines.append(f"  total mass moved by the leg: {self.total_mass:.4g} kg")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- loading
+def _select_joints(desc: URDFDescription, joints) -> list[str]:
+    movable = desc.movable_joints
+    if not movable:
+        raise URDFError(f"URDF {desc.origin} has no movable joint (all joints are fixed)")
+    by_name = desc.joint_map
+    if joints is None:
+        selection = [j.name for j in movable]
+    else:
+        if isinstance(joints, str):
+            joints = [name.strip() for name in joints.split(",") if name.strip()]
+        selection = list(joints)
+        if not selection:
+            raise JointSelectionError(f"empty joint selection for URDF {desc.origin}")
+        valid = ", ".join(j.name for j in movable)
+        for name in selection:
+            if name not in by_name:
+                raise JointSelectionError(
+                    f"unknown joint '{name}' in URDF {desc.origin}; movable joints: {valid}"
+                )
+            if by_name[name].type not in ("revolute", "continuous", "prismatic", "floating",
+                                          "planar"):
+                raise JointSelectionError(
+                    f"joint '{name}' in URDF {desc.origin} is {by_name[name].type}, not movable; "
+                    f"movable joints: {valid}"
+                )
+        duplicates = {n for n in selection if selection.count(n) > 1}
+        if duplicates:
+            raise JointSelectionError(f"joint(s) selected twice: {', '.join(sorted(duplicates))}")
+    for name in selection:
+        info = by_name[name]
+        if info.type not in ONE_DOF_TYPES:
+            raise JointSelectionError(
+                f"joint '{name}' in URDF {desc.origin} is a {info.type} joint; a leg takes "
+                f"revolute, continuous or prismatic joints (select others with joints=...)"
+            )
+        if info.mimic is not None:
+            raise JointSelectionError(
+                f"joint '{name}' in URDF {desc.origin} mimics '{info.mimic}'; mimic joints are "
+                f"not supported in a leg (leave it out of joints=... to lock it)"
+            )
+    return selection
+
+
+def _gravity_vector(gravity) -> np.ndarray | None:
+    if gravity is None:
+        return None
+    g = np.asarray(gravity, dtype=float)
+    if g.shape == ():
+        g = np.array([0.0, 0.0, -float(g)])
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise ShapeError(f"gravity must be a magnitude or a finite 3-vector, got {gravity!r}")
+    return g
+
+
+def _moved_links(desc: URDFDescription, selection: list[str]) -> tuple[LinkMass, ...]:
+    children: dict[str, list[str]] = {}
+    for joint in desc.joints:
+        children.setdefault(joint.parent, []).append(joint.child)
+    by_name = desc.joint_map
+    seen: list[str] = []
+    stack = [by_name[name].child for name in selection]
+    while stack:
+        link = stack.pop(0)
+        if link in seen:
+            continue
+        seen.append(link)
+        stack.extend(children.get(link, []))
+    masses = desc.link_map
+    return tuple(LinkMass(name, masses[name].mass) for name in seen if name in masses)
+
+
+def load_leg(
+    source: str | os.PathLike,
+    joints: list[str] | tuple[str, ...] | str | None = None,
+    package_dirs: list[str | os.PathLike] | str | os.PathLike | None = None,
+    gravity: float | np.ndarray | None = None,
+    locked: dict[str, float] | None = None,
+    name: str | None = None,
+    geometry: bool = True,
+) -> Leg:
+    """Load a leg from a URDF, locking every joint that is not selected.
+
+    The base is fixed (no free flyer); a floating joint in the file is locked like any
+    unselected joint.
+
+    Args:
+        source: URDF path, or the URDF's XML text.
+        joints: Joint names (list or comma-separated string) forming the leg; None takes
+            every movable joint. The leg's coordinate order is the kinematic order.
+        package_dirs: Folders for ``package://`` URIs (one path or a list).
+        gravity: Gravity magnitude along -z [m/s^2] or a 3-vector; None keeps 9.81 along -z.
+        locked: Positions [rad or m] of locked one-DoF joints; others stay at Pinocchio's
+            neutral configuration.
+        name: Leg name; default the URDF's robot name.
+        geometry: Load the visual geometry (needed by the viewer); meshes must then exist.
+
+    Returns:
+        The leg.
+
+    Raises:
+        URDFError: The file is missing or malformed, has no movable joint, a bad inertial
+            or a missing mesh, or the leg it gives has a singular inertia matrix.
+        JointSelectionError: An unknown, floating, planar or mimic joint is selected.
+    """
+    if isinstance(package_dirs, str | os.PathLike):
+        package_dirs = [package_dirs]
+    dirs = [str(d) for d in (package_dirs or [])]
+    desc = read_urdf(source, dirs, check_meshes=geometry)
+    selection = _select_joints(desc, joints)
+    g = _gravity_vector(gravity)
+    try:
+        full = pin.buildModelFromXML(desc.xml)
+        visual = None
+        if geometry:
+            visual = pin.buildGeomFromUrdfString(
+                full, desc.xml, pin.GeometryType.VISUAL, package_dirs=dirs
+            )
+    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with C++ text
+        first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise URDFError(f"Pinocchio cannot build URDF {desc.origin}: {first_line}") from None
+
+    reference = pin.neutral(full)
+    for joint_name, value in (locked or {}).items():
+        if not full.existJointName(joint_name):
+            raise JointSelectionError(f"locked joint '{joint_name}' not in URDF {desc.origin}")
+        joint = full.joints[full.getJointId(joint_name)]
+        if joint.nq != 1:
+            raise JointSelectionError(f"locked joint '{joint_name}' is not a one-DoF joint")
+        reference[joint.idx_q] = float(value)
+    to_lock = [full.getJointId(n) for n in full.names[1:] if n not in selection]
+    if visual is not None:
+        model, visual = pin.buildReducedModel(full, visual, to_lock, reference)
+    else:
+        model = pin.buildReducedModel(full, to_lock, reference)
+    if g is not None:
+        model.gravity.linear = g
+
+    order = list(model.names[1:])
+    by_name = desc.joint_map
+    leg = Leg(
+        model=model,
+        visual_model=visual,
+        joint_types=tuple(by_name[n].type for n in order),
+        lower=np.array([by_name[n].lower for n in order]),
+        upper=np.array([by_name[n].upper for n in order]),
+        velocity_limit=np.array([by_name[n].velocity for n in order]),
+        effort_limit=np.array([by_name[n].effort for n in order]),
+        link_masses=_moved_links(desc, order),
+        name=name or desc.name,
+        source=desc.origin,
+        package_dirs=tuple(dirs),
+    )
+    _check_inertia_matrix(leg)
+    return leg
+
+
+def _check_inertia_matrix(leg: Leg) -> None:
+    """Reject legs whose M(q) is singular: a joint that moves no mass or inertia."""
+    rng = np.random.default_rng(0)
+    lo = np.where(np.isfinite(leg.lower), leg.lower, -np.pi)
+    hi = np.where(np.isfinite(leg.upper), leg.upper, np.pi)
+    for q in (np.clip(np.zeros(leg.p), lo, hi), rng.uniform(lo, hi)):
+        M = leg.mass_matrix(q)
+        diag = np.diag(M)
+        for k in np.flatnonzero(diag <= 1e-12):
+            raise URDFError(
+                f"URDF {leg.source}: joint '{leg.joint_names[k]}' moves no mass or inertia "
+                f"(M[{k},{k}] = {diag[k]:.3g}); check the <inertial> of the links it carries"
+            )
+        eig = np.linalg.eigvalsh(M)
+        if eig[0] <= 1e-12 * max(1.0, eig[-1]):
+            raise URDFError(
+                f"URDF {leg.source}: the leg's inertia matrix is singular (eigenvalues "
+                f"{np.array2string(eig, precision=3)}); some joint moves no inertia"
+            )
+
+
+def paper_leg() -> Leg:
+    """The two-link leg of the paper's Sect. 4 (``urdf/uwr_leg_2link.urdf``, g = 9.8).
+
+    Link 1 is the physically valid equivalent described in ``docs/design.md``: it has the
+    paper's first and second moments about joint 1, so M, C and g equal the printed ones.
+    """
+    return load_leg(bundled_urdf("uwr_leg_2link"), gravity=PAPER_GRAVITY, name="uwr_leg_2link")
+
+
+def example_robot_leg(
+    robot: str,
+    joints: list[str] | tuple[str, ...] | str | None = None,
+    locked: dict[str, float] | None = None,
+    gravity: float | np.ndarray | None = None,
+    geometry: bool = True,
+) -> Leg:
+    """A leg of an example-robot-data robot, e.g. ``example_robot_leg("solo12")``.
+
+    Args:
+        robot: Short name (solo12, hyq, anymal, ur5, panda, double_pendulum, ...) or a
+            URDF path below example-robot-data's ``robots/`` folder.
+        joints: The leg's joints; None takes the robot's default leg (solo12's FL leg,
+            hyq's and anymal's LF leg, panda's 7 arm joints) or all movable joints.
+        locked: Positions of locked joints (see :func:`load_leg`).
+        gravity: As in :func:`load_leg`.
+        geometry: Load the visual meshes.
+    """
+    path, entry = example_robot_urdf(robot)
+    return load_leg(
+        path,
+        joints=joints if joints is not None else entry.default_joints,
+        package_dirs=[example_robot_data_share()],
+        gravity=gravity,
+        locked=locked,
+        name=robot if joints is None else None,
+        geometry=geometry,
+    )
+
+
+def serial_leg(n: int, **kwargs) -> Leg:
+    """An n-link generated serial chain (see :func:`uwrctl_pin.urdf_tools.serial_chain_urdf`).
+
+    Keyword arguments go to ``serial_chain_urdf``; ``gravity`` goes to :func:`load_leg`.
+    """
+    gravity = kwargs.pop("gravity", None)
+    return load_leg(serial_chain_urdf(n, **kwargs), gravity=gravity)
+
+
+def bundled_leg(name: str, gravity: float | None = None) -> Leg:
+    """A leg from a URDF shipped in the package (``uwr_leg_2link``, ``uwr_leg_3link``)."""
+    path: Path = bundled_urdf(name)
+    return load_leg(path, gravity=gravity, name=name)

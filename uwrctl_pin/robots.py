@@ -1,0 +1,115 @@
+"""Where the bundled URDFs and example-robot-data's robots live on disk.
+
+example-robot-data 6 on PyPI ships only data, under its distribution's
+``cmeel.prefix/share/example-robot-data/robots``; its URDFs use
+``package://example-robot-data/...`` URIs, so the package folder is that ``share/``.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import importlib.resources
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+from .exceptions import OptionalDependencyError, URDFError
+
+__all__ = [
+    "ExampleRobot",
+    "EXAMPLE_ROBOTS",
+    "bundled_urdf",
+    "bundled_urdfs",
+    "example_robot_data_share",
+    "example_robot_urdf",
+]
+
+
+@dataclass(frozen=True)
+class ExampleRobot:
+    """An example-robot-data robot: its URDF below ``robots/`` and a default leg."""
+
+    urdf: str
+    default_joints: tuple[str, ...] | None
+
+
+#: Robots known by short name. ``default_joints`` is the leg picked when none is given.
+EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
+    "solo12": ExampleRobot("solo_description/robots/solo12.urdf", ("FL_HAA", "FL_HFE", "FL_KFE")),
+    "solo": ExampleRobot("solo_description/robots/solo.urdf", ("FL_HFE", "FL_KFE")),
+    "hyq": ExampleRobot(
+        "hyq_description/robots/hyq_no_sensors.urdf",
+        ("lf_haa_joint", "lf_hfe_joint", "lf_kfe_joint"),
+    ),
+    "anymal": ExampleRobot(
+        "anymal_b_simple_description/robots/anymal.urdf", ("LF_HAA", "LF_HFE", "LF_KFE")
+    ),
+    "anymal_c": ExampleRobot(
+        "anymal_c_simple_description/urdf/anymal.urdf", ("LF_HAA", "LF_HFE", "LF_KFE")
+    ),
+    "ur5": ExampleRobot("ur_description/urdf/ur5_robot.urdf", None),
+    "ur3": ExampleRobot("ur_description/urdf/ur3_robot.urdf", None),
+    "ur10": ExampleRobot("ur_description/urdf/ur10_robot.urdf", None),
+    "panda": ExampleRobot(
+        "panda_description/urdf/panda.urdf", tuple(f"panda_joint{i}" for i in range(1, 8))
+    ),
+    "double_pendulum": ExampleRobot("double_pendulum_description/urdf/double_pendulum.urdf", None),
+    "double_pendulum_continuous": ExampleRobot(
+        "double_pendulum_description/urdf/double_pendulum_continuous.urdf", None
+    ),
+}
+
+
+@cache
+def example_robot_data_share() -> Path:
+    """The ``share/`` folder holding ``example-robot-data/robots``.
+
+    Raises:
+        OptionalDependencyError: example-robot-data is not installed.
+    """
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise OptionalDependencyError(
+            "example-robot-data is not installed: pip install example-robot-data"
+        ) from None
+    share = Path(dist.locate_file("cmeel.prefix/share"))
+    if not (share / "example-robot-data" / "robots").is_dir():
+        raise OptionalDependencyError(
+            f"example-robot-data is installed but has no robots folder under {share}"
+        )
+    return share
+
+
+def example_robot_urdf(robot: str) -> tuple[Path, ExampleRobot]:
+    """Path of an example-robot-data URDF from a short name or a path below ``robots/``.
+
+    Raises:
+        URDFError: The name is unknown; the message lists the known names.
+    """
+    robots = example_robot_data_share() / "example-robot-data" / "robots"
+    if robot in EXAMPLE_ROBOTS:
+        entry = EXAMPLE_ROBOTS[robot]
+        return robots / entry.urdf, entry
+    candidate = robots / robot
+    if robot.endswith(".urdf") and candidate.is_file():
+        return candidate, ExampleRobot(robot, None)
+    raise URDFError(
+        f"unknown example-robot-data robot '{robot}'; known: {', '.join(sorted(EXAMPLE_ROBOTS))} "
+        f"(or a path below {robots})"
+    )
+
+
+def bundled_urdf(name: str) -> Path:
+    """Path of a URDF shipped with the package, e.g. ``uwr_leg_2link``."""
+    filename = name if name.endswith(".urdf") else f"{name}.urdf"
+    path = Path(str(importlib.resources.files("uwrctl_pin.urdf").joinpath(filename)))
+    if not path.is_file():
+        raise URDFError(f"no bundled URDF '{name}'; bundled: {', '.join(bundled_urdfs())}")
+    return path
+
+
+def bundled_urdfs() -> list[str]:
+    """Names of the URDFs shipped with the package."""
+    folder = importlib.resources.files("uwrctl_pin.urdf")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".urdf"))
