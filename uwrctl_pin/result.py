@@ -1,0 +1,101 @@
+"""The record of one closed-loop run: sampled signals, events and metrics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Event", "SimulationResult"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened during a run.
+
+    Attributes:
+        time: When [s].
+        kind: ``"fault_onset"``, ``"fault_recovery"``, ``"bound_violation"``,
+            ``"saturation"`` or ``"tracking_lost"``.
+        joint: Joint name, or None when it concerns the whole leg.
+        detail: Human-readable detail.
+    """
+
+    time: float
+    kind: str
+    joint: str | None = None
+    detail: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping."""
+        return {"time": self.time, "kind": self.kind, "joint": self.joint, "detail": self.detail}
+
+
+@dataclass
+class SimulationResult:
+    """Signals sampled once per control tick, k = 0 .. N-1, at t[k] = t0 + k dt.
+
+    Row k holds the state measured at t[k] and the torque the controller commanded from it
+    (held over [t[k], t[k] + dt)). Arrays of joints have shape (N, p), in ``joint_names``
+    order; angles in rad, torques in N m.
+
+    Attributes:
+        t: Sample times [s], shape (N,).
+        q, v: Joint positions [rad] and velocities [rad/s].
+        q_d, v_d: Reference positions and velocities.
+        e: Tracking error q - q_d (9).
+        bound: Performance bound a_i(t) at each sample.
+        tau: Commanded torque.
+        tau_applied: Torque reaching the joints after faults (2) and saturation.
+        joint_names: The leg's joints.
+        dt: Control period [s].
+        events: What happened, in time order.
+        metrics: Indexes of Sect. 4.3 and the others of :mod:`uwrctl_pin.metrics`.
+        info: Free-form description: controller, scenario, leg, window definition.
+        leg: The plant's :class:`~uwrctl_pin.leg.Leg` (not saved to disk).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_d: np.ndarray
+    v_d: np.ndarray
+    e: np.ndarray
+    bound: np.ndarray
+    tau: np.ndarray
+    tau_applied: np.ndarray
+    joint_names: tuple[str, ...]
+    dt: float
+    events: list[Event] = field(default_factory=list)
+    metrics: dict[str, Any] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+    leg: Any = None
+
+    @property
+    def p(self) -> int:
+        """Number of joints."""
+        return self.q.shape[1]
+
+    def events_of(self, kind: str) -> list[Event]:
+        """Events of one kind."""
+        return [event for event in self.events if event.kind == kind]
+
+    @property
+    def fault_onsets(self) -> list[float]:
+        """Times [s] at which a fault started."""
+        return sorted({event.time for event in self.events_of("fault_onset")})
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The sampled signals by name (what ``trajectory.npz`` stores)."""
+        return {
+            "t": self.t,
+            "q": self.q,
+            "v": self.v,
+            "q_d": self.q_d,
+            "v_d": self.v_d,
+            "e": self.e,
+            "bound": self.bound,
+            "tau": self.tau,
+            "tau_applied": self.tau_applied,
+        }
