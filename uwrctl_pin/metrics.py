@@ -1,0 +1,536 @@
+"""Performance indexes of one closed-loop run: those of the paper's Sect. 4.3 and a few more.
+
+The paper (Sect. 4.3, Table 2) defines four indexes:
+
+1. reference error ``E(t) = ||e(t)||_1`` (:func:`reference_error`);
+2. root mean square error ``E1 = sqrt(mean_k E(t_k)^2)`` over all N samples
+   (:func:`rms_error`);
+3. rough error ``E2``, "the maximum value of E when the leg realizes the tracking control"
+   (:func:`rough_error`);
+4. arrival time ``T0``, "the time when E converges to E2" (:func:`arrival_time`).
+
+The paper does not say over which interval "realizes the tracking control" is taken. Here
+it is an explicit :class:`SteadyStateWindow` ``[start, end)``; its written definition
+(:meth:`SteadyStateWindow.describe`) goes with every set of metrics, and the same window must
+be used for every controller that is compared.
+
+Further indexes: the smallest margin to the prescribed performance bound
+(:func:`min_bound_margin`), the integral of absolute error (:func:`iae`), the torque energy
+(:func:`torque_energy`), a chattering index (:func:`chattering_index`) and the largest torque
+(:func:`max_abs_torque`).
+
+All functions take plain numpy arrays: sample times ``t`` of shape (N,), per-joint signals
+(``e``, ``bound``, ``tau``) of shape (N, p) and per-sample scalars (``E``) of shape (N,).
+Angles are in rad, torques in N m, times in s (m and N for prismatic joints).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .exceptions import InputError, NonFiniteError, ParameterError, ShapeError
+
+if TYPE_CHECKING:
+    from .result import SimulationResult
+
+__all__ = [
+    "SteadyStateWindow",
+    "arrival_time",
+    "chattering_index",
+    "compute_metrics",
+    "iae",
+    "max_abs_torque",
+    "metrics_of",
+    "min_bound_margin",
+    "reference_error",
+    "rms_error",
+    "rough_error",
+    "torque_energy",
+]
+
+
+@dataclass(frozen=True)
+class SteadyStateWindow:
+    """The time interval ``[start, end)`` over which the steady-state indexes are taken.
+
+    ``E2`` is the maximum of ``E`` over the samples with ``start <= t < end``; ``T0`` is the
+    earliest sample time after which ``E`` stays ``<= E2`` until the window's end.
+
+    Attributes:
+        start: Start of the window [s], included; ``>= 0``.
+        end: End of the window [s], excluded; ``> start``. None means the end of the run
+            (every sample with ``t >= start`` is inside).
+
+    Raises:
+        ParameterError: ``start`` is negative or not finite, or ``end`` is not finite or not
+            greater than ``start``.
+
+    """
+
+    start: float
+    end: float | None = None
+
+    def __post_init__(self) -> None:
+        start = _as_float(self.start, "window start")
+        if not math.isfinite(start) or start < 0.0:
+            raise ParameterError(
+                f"window start must be a finite time >= 0 s, got {self.start!r}"
+            )
+        object.__setattr__(self, "start", start)
+        if self.end is not None:
+            end = _as_float(self.end, "window end")
+            if not math.isfinite(end) or end <= start:
+                raise ParameterError(
+                    f"window end must be a finite time > start = {start:g} s "
+                    f"(or None for the end of the run), got {self.end!r}"
+                )
+            object.__setattr__(self, "end", end)
+
+    def contains(self, t: np.ndarray) -> np.ndarray:
+        """Boolean mask of the sample times inside ``[start, end)``.
+
+        Args:
+            t: Sample times [s], any shape.
+
+        Returns:
+            Mask of the same shape as ``t``.
+
+        """
+        t = np.asarray(t, dtype=float)
+        mask = t >= self.start
+        if self.end is not None:
+            mask &= t < self.end
+        return mask
+
+    def before_end(self, t: np.ndarray) -> np.ndarray:
+        """Boolean mask of the sample times before the window's end (all of them if None).
+
+        Args:
+            t: Sample times [s], any shape.
+
+        Returns:
+            Mask of the same shape as ``t``.
+
+        """
+        t = np.asarray(t, dtype=float)
+        if self.end is None:
+            return np.ones(t.shape, dtype=bool)
+        return t < self.end
+
+    def describe(self) -> str:
+        """Return the written definition of E2 and T0 under this window, for results.
+
+        Returns:
+            E.g. ``"E2 = max E over t in [5, 10) s; T0 = earliest sample time after which E
+            stays <= E2 until the window's end (10 s) (E = ||e||_1 per sample; E1 = RMS of E
+            over all samples)"``.
+
+        """
+        if self.end is None:
+            interval = f"t >= {self.start:g} s (to the end of the run)"
+            until = "until the end of the run"
+        else:
+            interval = f"t in [{self.start:g}, {self.end:g}) s"
+            until = f"until the window's end ({self.end:g} s)"
+        return (
+            f"E2 = max E over {interval}; "
+            f"T0 = earliest sample time after which E stays <= E2 {until} "
+            "(E = ||e||_1 per sample; E1 = RMS of E over all samples)"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping ``{"start": s, "end": s or None}``."""
+        return {"start": float(self.start), "end": None if self.end is None else float(self.end)}
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _as_float(value: Any, name: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name} must be a number, got {value!r}") from exc
+
+
+def _dt(dt: Any) -> float:
+    value = _as_float(dt, "dt")
+    if not math.isfinite(value) or value <= 0.0:
+        raise ParameterError(f"dt must be a finite period > 0 s, got {dt!r}")
+    return value
+
+
+def _array(x: Any, name: str) -> np.ndarray:
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a numeric array: {exc}") from exc
+
+
+def _finite(x: np.ndarray, name: str) -> None:
+    if not np.all(np.isfinite(x)):
+        bad = np.argwhere(~np.isfinite(x))[0]
+        where = tuple(int(i) for i in bad)
+        raise NonFiniteError(f"{name} holds NaN or inf (first at index {where})")
+
+
+def _series(x: Any, name: str, n: int | None = None) -> np.ndarray:
+    """Check ``x`` is a finite 1-D array of shape (N,), N >= 1 (N == n if given)."""
+    x = _array(x, name)
+    if x.ndim != 1 or x.shape[0] == 0 or (n is not None and x.shape[0] != n):
+        expected = "(N,) with N >= 1" if n is None else f"({n},)"
+        raise ShapeError(f"{name} must have shape {expected}, got {x.shape}")
+    _finite(x, name)
+    return x
+
+
+def _joint_signal(x: Any, name: str, shape: tuple[int, int] | None = None) -> np.ndarray:
+    """Check ``x`` is 2-D of shape (N, p), N, p >= 1 (== shape if given); not finiteness."""
+    x = _array(x, name)
+    if x.ndim != 2 or x.shape[0] == 0 or x.shape[1] == 0 or (
+        shape is not None and x.shape != shape
+    ):
+        expected = "(N, p) with N, p >= 1" if shape is None else str(shape)
+        raise ShapeError(f"{name} must have shape {expected}, got {x.shape}")
+    return x
+
+
+def _times(t: Any) -> np.ndarray:
+    t = _series(t, "t")
+    if t.shape[0] > 1 and not np.all(np.diff(t) > 0.0):
+        raise InputError("t must be strictly increasing")
+    return t
+
+
+def _window(window: Any) -> SteadyStateWindow:
+    if not isinstance(window, SteadyStateWindow):
+        raise ParameterError(
+            f"window must be a SteadyStateWindow, got {type(window).__name__}"
+        )
+    return window
+
+
+def _window_mask(t: np.ndarray, window: SteadyStateWindow) -> np.ndarray:
+    mask = window.contains(t)
+    if not np.any(mask):
+        end = "end of run" if window.end is None else f"{window.end:g} s"
+        raise ParameterError(
+            f"steady-state window [{window.start:g} s, {end}) holds no samples: "
+            f"the run covers t in [{t[0]:g}, {t[-1]:g}] s"
+        )
+    return mask
+
+
+# --------------------------------------------------------------------------- indexes
+
+
+def reference_error(e: np.ndarray) -> np.ndarray:
+    """Compute the reference error ``E(t_k) = ||e(t_k)||_1`` (paper's index 1).
+
+    Args:
+        e: Tracking errors [rad], shape (N, p); finite.
+
+    Returns:
+        E [rad], shape (N,).
+
+    Raises:
+        ShapeError: ``e`` is not (N, p).
+        NonFiniteError: ``e`` holds NaN or inf.
+
+    """
+    e = _joint_signal(e, "e")
+    _finite(e, "e")
+    return np.sum(np.abs(e), axis=1)
+
+
+def rms_error(E: np.ndarray) -> float:
+    """Root mean square error ``E1 = sqrt(1/N sum_k E(t_k)^2)`` over all samples (index 2).
+
+    Args:
+        E: Reference error [rad], shape (N,); finite.
+
+    Returns:
+        E1 [rad].
+
+    Raises:
+        ShapeError: ``E`` is not (N,) with N >= 1.
+        NonFiniteError: ``E`` holds NaN or inf.
+
+    """
+    E = _series(E, "E")
+    return float(np.sqrt(np.mean(E**2)))
+
+
+def rough_error(t: np.ndarray, E: np.ndarray, window: SteadyStateWindow) -> float:
+    """Rough error ``E2 = max E(t_k)`` over the samples ``t_k`` in the window (index 3).
+
+    Args:
+        t: Sample times [s], shape (N,), strictly increasing.
+        E: Reference error [rad], shape (N,).
+        window: The steady-state window ``[start, end)``.
+
+    Returns:
+        E2 [rad].
+
+    Raises:
+        ShapeError: ``t`` or ``E`` has the wrong shape.
+        NonFiniteError: ``t`` or ``E`` holds NaN or inf.
+        ParameterError: the window holds no samples.
+
+    """
+    window = _window(window)
+    t = _times(t)
+    E = _series(E, "E", t.shape[0])
+    return float(np.max(E[_window_mask(t, window)]))
+
+
+def arrival_time(t: np.ndarray, E: np.ndarray, E2: float, window: SteadyStateWindow) -> float:
+    """Arrival time ``T0``: when E converges to E2 (paper's index 4).
+
+    ``T0`` is the earliest sample time ``t_k`` such that ``E(t_j) <= E2`` for every sample
+    ``t_j`` in ``[t_k, window end)``; it is ``t[0]`` if E never exceeds E2 before the
+    window's end. With ``E2`` from :func:`rough_error` on the same window, ``T0 <= start``
+    (or the first sample at or after it), and a late excursion above E2 before the window
+    starts moves T0 to the sample after that excursion.
+
+    Args:
+        t: Sample times [s], shape (N,), strictly increasing.
+        E: Reference error [rad], shape (N,).
+        E2: Threshold [rad], finite.
+        window: The steady-state window; only its end matters here.
+
+    Returns:
+        T0 [s], a sample time.
+
+    Raises:
+        ShapeError: ``t`` or ``E`` has the wrong shape.
+        NonFiniteError: ``t`` or ``E`` holds NaN or inf.
+        ParameterError: ``E2`` is not finite, the window holds no samples, or E exceeds E2
+            at the last sample before the window's end (E never converges to E2).
+
+    """
+    window = _window(window)
+    t = _times(t)
+    E = _series(E, "E", t.shape[0])
+    threshold = _as_float(E2, "E2")
+    if not math.isfinite(threshold):
+        raise ParameterError(f"E2 must be finite, got {E2!r}")
+    _window_mask(t, window)
+    considered = window.before_end(t)  # a prefix of the samples, since t increases
+    above = np.flatnonzero((E > threshold) & considered)
+    if above.size == 0:
+        return float(t[0])
+    k = int(above[-1]) + 1
+    if k >= t.shape[0] or not considered[k]:
+        raise ParameterError(
+            f"E = {E[k - 1]:.6g} exceeds E2 = {threshold:.6g} at t = {t[k - 1]:g} s, the last "
+            "sample before the window's end: E never converges to E2"
+        )
+    return float(t[k])
+
+
+def min_bound_margin(e: np.ndarray, bound: np.ndarray) -> float:
+    """Smallest relative margin to the performance bound, ``min_{k,i} 1 - |e_i|/a_i``.
+
+    1 means zero error, 0 means the error touches its bound, negative means a violation
+    (``|e_i| > a_i``). A bound of ``+inf`` (no constraint) gives a margin of 1.
+
+    Args:
+        e: Tracking errors [rad], shape (N, p); finite.
+        bound: Performance bounds ``a_i(t_k)`` [rad], shape (N, p); > 0, may be ``+inf``.
+
+    Returns:
+        The margin (dimensionless).
+
+    Raises:
+        ShapeError: ``e`` or ``bound`` has the wrong shape.
+        NonFiniteError: ``e`` holds NaN or inf, or ``bound`` holds NaN.
+        InputError: a bound is <= 0.
+
+    """
+    e, bound = _error_and_bound(e, bound)
+    return float(np.min(1.0 - np.abs(e) / bound))
+
+
+def _error_and_bound(e: Any, bound: Any) -> tuple[np.ndarray, np.ndarray]:
+    e = _joint_signal(e, "e")
+    _finite(e, "e")
+    bound = _joint_signal(bound, "bound", e.shape)
+    if np.any(np.isnan(bound)):
+        raise NonFiniteError("bound holds NaN")
+    if np.any(bound <= 0.0):
+        k, i = np.argwhere(bound <= 0.0)[0]
+        raise InputError(
+            f"bound must be > 0, got {bound[k, i]:g} at sample {int(k)}, joint {int(i)}"
+        )
+    return e, bound
+
+
+def iae(t: np.ndarray, E: np.ndarray, dt: float) -> float:
+    """Integral of the reference error, ``IAE = dt * sum_k E(t_k)`` (rectangle rule).
+
+    Each sample is held over ``[t_k, t_k + dt)``, as the controller's torque is.
+
+    Args:
+        t: Sample times [s], shape (N,) (checked against ``E``).
+        E: Reference error [rad], shape (N,).
+        dt: Sample period [s], > 0.
+
+    Returns:
+        IAE [rad s].
+
+    Raises:
+        ShapeError: ``t`` or ``E`` has the wrong shape.
+        NonFiniteError: ``t`` or ``E`` holds NaN or inf.
+        ParameterError: ``dt`` is not a finite positive number.
+
+    """
+    t = _times(t)
+    E = _series(E, "E", t.shape[0])
+    return float(_dt(dt) * np.sum(E))
+
+
+def _torque(tau: Any) -> np.ndarray:
+    tau = _joint_signal(tau, "tau")
+    _finite(tau, "tau")
+    return tau
+
+
+def torque_energy(tau: np.ndarray, dt: float) -> float:
+    """Torque energy ``dt * sum_k ||tau(t_k)||_2^2`` (integral of ||tau||^2 dt).
+
+    Args:
+        tau: Torques [N m], shape (N, p); finite.
+        dt: Sample period [s], > 0.
+
+    Returns:
+        The integral [N^2 m^2 s].
+
+    Raises:
+        ShapeError: ``tau`` is not (N, p).
+        NonFiniteError: ``tau`` holds NaN or inf.
+        ParameterError: ``dt`` is not a finite positive number.
+
+    """
+    tau = _torque(tau)
+    return float(_dt(dt) * np.sum(tau**2))
+
+
+def chattering_index(tau: np.ndarray, dt: float) -> float:
+    """Total variation of the torque per second, ``sum_k ||tau_{k+1} - tau_k||_1 / (N dt)``.
+
+    ``N dt`` is the duration the N samples cover. A constant torque gives 0; a square wave
+    of amplitude A on one joint switching every sample gives about ``2 A / dt``.
+
+    Args:
+        tau: Torques [N m], shape (N, p); finite.
+        dt: Sample period [s], > 0.
+
+    Returns:
+        The index [N m / s].
+
+    Raises:
+        ShapeError: ``tau`` is not (N, p).
+        NonFiniteError: ``tau`` holds NaN or inf.
+        ParameterError: ``dt`` is not a finite positive number.
+
+    """
+    tau = _torque(tau)
+    step = _dt(dt)
+    variation = np.sum(np.abs(np.diff(tau, axis=0)))
+    return float(variation / (tau.shape[0] * step))
+
+
+def max_abs_torque(tau: np.ndarray) -> float:
+    """Largest torque magnitude ``max_{k,i} |tau_i(t_k)|``.
+
+    Args:
+        tau: Torques [N m], shape (N, p); finite.
+
+    Returns:
+        The maximum [N m].
+
+    Raises:
+        ShapeError: ``tau`` is not (N, p).
+        NonFiniteError: ``tau`` holds NaN or inf.
+
+    """
+    return float(np.max(np.abs(_torque(tau))))
+
+
+# --------------------------------------------------------------------------- all at once
+
+
+def compute_metrics(
+    t: np.ndarray,
+    e: np.ndarray,
+    bound: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    window: SteadyStateWindow,
+) -> dict[str, Any]:
+    """Every index of one run, as plain Python floats and bools (JSON-serialisable).
+
+    Args:
+        t: Sample times [s], shape (N,), strictly increasing.
+        e: Tracking errors [rad], shape (N, p).
+        bound: Performance bounds [rad], shape (N, p); > 0, ``+inf`` for no constraint.
+        tau: Torques [N m], shape (N, p).
+        dt: Sample period [s], > 0.
+        window: Steady-state window for E2 and T0.
+
+    Returns:
+        ``{"E1", "E2", "T0", "min_margin", "bound_violated", "IAE", "torque_energy",
+        "chattering", "max_abs_tau", "window"}``; ``bound_violated`` is True when some
+        ``|e_i| >= a_i``; ``window`` is :meth:`SteadyStateWindow.to_dict` plus
+        ``"definition"``: :meth:`SteadyStateWindow.describe`.
+
+    Raises:
+        ShapeError: an array has the wrong shape (the message names expected and given).
+        NonFiniteError: a signal holds NaN or inf.
+        InputError: ``t`` is not strictly increasing, or a bound is <= 0.
+        ParameterError: invalid ``dt`` or window, or the window holds no samples.
+
+    """
+    window = _window(window)
+    t = _times(t)
+    e, bound = _error_and_bound(e, bound)
+    if e.shape[0] != t.shape[0]:
+        raise ShapeError(f"e must have shape ({t.shape[0]}, p) like t, got {e.shape}")
+    tau = _joint_signal(tau, "tau", e.shape)
+    step = _dt(dt)
+    E = reference_error(e)
+    E2 = rough_error(t, E, window)
+    return {
+        "E1": rms_error(E),
+        "E2": E2,
+        "T0": arrival_time(t, E, E2, window),
+        "min_margin": min_bound_margin(e, bound),
+        "bound_violated": bool(np.any(np.abs(e) >= bound)),
+        "IAE": iae(t, E, step),
+        "torque_energy": torque_energy(tau, step),
+        "chattering": chattering_index(tau, step),
+        "max_abs_tau": max_abs_torque(tau),
+        "window": {**window.to_dict(), "definition": window.describe()},
+    }
+
+
+def metrics_of(result: SimulationResult, window: SteadyStateWindow) -> dict[str, Any]:
+    """:func:`compute_metrics` of a :class:`~uwrctl_pin.result.SimulationResult`.
+
+    Uses ``result.t``, ``result.e``, ``result.bound``, the commanded torque ``result.tau``
+    and ``result.dt``. Does not modify ``result`` (store the return in ``result.metrics``).
+
+    Args:
+        result: A finished run.
+        window: Steady-state window for E2 and T0.
+
+    Returns:
+        The mapping of :func:`compute_metrics`.
+
+    """
+    return compute_metrics(result.t, result.e, result.bound, result.tau, result.dt, window)
