@@ -1,0 +1,46 @@
+"""The controllers: the paper's two PPTSMC laws and the two baselines of Sect. 4.3."""
+
+from __future__ import annotations
+
+from .aftsmc import AFTSMC, AFTSMCGains
+from .asmc import ASMC, ASMCGains
+from .base import SWITCHING_MODES, Controller, Gains
+from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
+from .nonsingular import NonsingularGains, NonsingularPPTSMC
+from .ppt import PPTController, PPTGains
+
+__all__ = [
+    "AFTSMC",
+    "AFTSMCGains",
+    "ASMC",
+    "ASMCGains",
+    "CONTROLLERS",
+    "Controller",
+    "Gains",
+    "IntegralGains",
+    "IntegralPPTSMC",
+    "NonsingularGains",
+    "NonsingularPPTSMC",
+    "PPTController",
+    "PPTGains",
+    "SWITCHING_MODES",
+    "ZETA_RATES",
+    "make_controller",
+]
+
+#: Controllers by short name.
+CONTROLLERS: dict[str, type[Controller]] = {
+    "nonsingular": NonsingularPPTSMC,
+    "integral": IntegralPPTSMC,
+    "asmc": ASMC,
+    "aftsmc": AFTSMC,
+}
+
+
+def make_controller(name: str, leg, **kwargs) -> Controller:
+    """Build a controller by short name (nonsingular, integral, asmc, aftsmc)."""
+    from ..exceptions import ParameterError
+
+    if name not in CONTROLLERS:
+        raise ParameterError(f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}")
+    return CONTROLLERS[name](leg, **kwargs)

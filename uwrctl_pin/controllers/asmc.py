@@ -1,0 +1,55 @@
+"""The adaptive sliding-mode baseline of Sect. 4.3, (47)(48)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+from .. import _kernels as k
+from .base import Controller, Gains
+
+__all__ = ["ASMCGains", "ASMC"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ASMCGains(Gains):
+    """Gains of (47)(48); defaults are the paper's Sect. 4.3.
+
+    The paper's list names ``lambda_T = 1`` for ASMC; it is lambda_L of (47) (NOTES.md).
+    """
+
+    k3: float = 10.0
+    k4: float = 15.0
+    gamma3: float = 1.0
+    gamma4: float = 0.1
+    lambda_L: float = 1.0
+
+    positive: ClassVar[tuple[str, ...]] = ("k3", "k4", "gamma3", "gamma4", "lambda_L")
+
+
+class ASMC(Controller):
+    """Adaptive sliding-mode control (47)(48), asymptotically stable.
+
+    ``s_L = k3 e + k4 de``;
+    ``tau = C qd + g + M (qdd_d - (k3/k4) de - D sign(s_L) - lambda_L s_L)`` (47);
+    ``dD/dt = gamma3 s_L^T sign(s_L) - gamma4 D`` (48). It does not use a(t): the envelope
+    is only monitored.
+    """
+
+    name: ClassVar[str] = "asmc"
+    Gains: ClassVar[type[ASMCGains]] = ASMCGains
+
+    def _reset_states(self) -> None:
+        self._d_hat = 0.0
+
+    def _state_items(self) -> dict[str, Any]:
+        return {"D_hat": self._d_hat}
+
+    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
+        g = self.gains
+        status, self._d_hat = k.asmc_tick(
+            q, v, q_d, v_d, a_d, M, bias, dt, g.k3, g.k4, g.gamma3, g.gamma4, g.lambda_L,
+            self._mode, self.boundary_width, self._d_hat, self._e, self._de, self._s,
+            self._acc_n, self._acc_d, self._tau_n, self._tau_d, self._tau,
+        )  # fmt: skip
+        return status

@@ -1,0 +1,319 @@
+"""The controller family's contract: one ``update`` per control tick.
+
+Every controller takes a :class:`~uwrctl_pin.leg.Leg` and reads M(q) and C(q, qd) qd + g(q)
+from Pinocchio (``crba`` and ``nonLinearEffects``) each tick. ``update`` computes the torque
+from the current state, then advances the controller's internal states (adaptive
+estimates, integrals) once by dt with explicit Euler: a robot stack calls it once per
+period, a simulator once per zero-order-hold interval.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .. import _kernels as k
+from ..exceptions import (
+    BoundViolationError,
+    NonFiniteError,
+    ParameterError,
+    ShapeError,
+    SimulationError,
+)
+from ..performance import ExponentialPerformance, PerformanceFunction
+
+__all__ = ["Controller", "Gains", "SWITCHING_MODES"]
+
+#: Switching functions replacing the paper's sgn: name -> kernel code.
+SWITCHING_MODES = {"sign": k.SWITCH_SIGN, "tanh": k.SWITCH_TANH, "sat": k.SWITCH_SAT}
+
+
+@dataclasses.dataclass(frozen=True)
+class Gains:
+    """Base of the frozen, validated gain sets. Subclasses list their constraints."""
+
+    #: Field names that must be > 0.
+    positive: ClassVar[tuple[str, ...]] = ()
+    #: Field name -> (low, high): must lie in the open interval.
+    intervals: ClassVar[dict[str, tuple[float, float]]] = {}
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(
+                    f"{type(self).__name__}.{f.name} must be a number, got {value!r}"
+                )
+            if not math.isfinite(value):
+                raise ParameterError(f"{type(self).__name__}.{f.name} must be finite, got {value}")
+            object.__setattr__(self, f.name, float(value))
+        for name in self.positive:
+            value = getattr(self, name)
+            if not value > 0:
+                raise ParameterError(f"{type(self).__name__}.{name} must be > 0, got {value}")
+        for name, (low, high) in self.intervals.items():
+            value = getattr(self, name)
+            if not low < value < high:
+                raise ParameterError(
+                    f"{type(self).__name__}.{name} must satisfy {low} < {name} < {high}, "
+                    f"got {value}"
+                )
+        self.check()
+
+    def check(self) -> None:
+        """Constraints between gains (override)."""
+
+    @classmethod
+    def with_overrides(cls, base: Gains | None, overrides: dict[str, Any]) -> Gains:
+        """A copy of ``base`` (default gains when None) with the named gains replaced."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise ParameterError(
+                f"unknown gain(s) {', '.join(unknown)} for {cls.__name__}; "
+                f"valid: {', '.join(sorted(names))}"
+            )
+        base = base if base is not None else cls()
+        if not isinstance(base, cls):
+            raise ParameterError(f"gains must be a {cls.__name__}, got {type(base).__name__}")
+        return dataclasses.replace(base, **overrides)
+
+    def to_dict(self) -> dict[str, float]:
+        """The gains by name."""
+        return dataclasses.asdict(self)
+
+
+def _as_vector(x, name: str, p: int) -> np.ndarray:
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (p,):
+        return x
+    array = np.ascontiguousarray(x, dtype=float)
+    if array.shape != (p,):
+        raise ShapeError(f"{name} must have shape ({p},), got {array.shape}")
+    return array
+
+
+class Controller(ABC):
+    """A joint-space tracking controller for a leg with p joints.
+
+    Args:
+        leg: The leg whose model the controller uses (its own copy of the Data is made).
+        gains: A gain set of the controller's ``Gains`` class; default the paper's Sect. 4.
+        performance: The envelope a(t); default (46) with b1 = 3, b2 = 1, b3 = 0.01.
+        switching: "sign" (the paper's sgn, default), "tanh" or "sat" boundary layer.
+        boundary_width: Width of the tanh/sat layer [units of the switched surface].
+        **overrides: Individual gains by name, e.g. ``kappa=20``.
+
+    Attributes:
+        name: Short name ("nonsingular", "integral", "asmc", "aftsmc").
+        gains: The validated gains.
+    """
+
+    name: ClassVar[str] = "controller"
+    Gains: ClassVar[type[Gains]] = Gains
+    #: Whether the control law needs |e_i| < a_i(t) (the PPT surface is undefined outside).
+    enforces_bound: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        leg,
+        gains: Gains | None = None,
+        performance: PerformanceFunction | None = None,
+        switching: str = "sign",
+        boundary_width: float = 0.05,
+        **overrides,
+    ):
+        self.leg = leg.copy()
+        self.p = leg.p
+        self.joint_names = leg.joint_names
+        self.gains = self.Gains.with_overrides(gains, overrides)
+        if performance is None:
+            performance = ExponentialPerformance()
+        if not hasattr(performance, "evaluate_into"):
+            raise ParameterError(
+                f"performance must be a PerformanceFunction, got {type(performance).__name__}"
+            )
+        self.performance = performance
+        if switching not in SWITCHING_MODES:
+            raise ParameterError(
+                f"switching must be one of {', '.join(SWITCHING_MODES)}, got {switching!r}"
+            )
+        if switching != "sign" and not (
+            isinstance(boundary_width, int | float) and boundary_width > 0
+        ):
+            raise ParameterError(f"boundary_width must be > 0, got {boundary_width!r}")
+        self.switching = switching
+        self.boundary_width = float(boundary_width)
+        self._mode = SWITCHING_MODES[switching]
+        p = self.p
+        self._a = np.empty(p)
+        self._da = np.empty(p)
+        self._e = np.zeros(p)
+        self._de = np.zeros(p)
+        self._s = np.zeros(p)
+        self._acc_n = np.zeros(p)
+        self._acc_d = np.zeros(p)
+        self._tau_n = np.zeros(p)
+        self._tau_d = np.zeros(p)
+        self._tau = np.zeros(p)
+        self._t_last: float | None = None
+        self.ticks = 0
+        self._reset_states()
+
+    # ------------------------------------------------------------------ contract
+    def reset(self, t0: float, q0, v0, q_d0, v_d0) -> None:
+        """Start a run at t0 from the measured state and the reference.
+
+        Resets the adaptive estimates (and integrals) to zero and checks Assumption 5,
+        |e_i(t0)| < a_i(t0), for the controllers that need it.
+
+        Raises:
+            BoundViolationError: The initial error is outside the envelope.
+            NonFiniteError, ShapeError: Bad state.
+        """
+        t0 = self._check_time(t0)
+        q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
+        q_d0, v_d0 = self._checked(q_d0, "q_d0"), self._checked(v_d0, "v_d0")
+        self._reset_states()
+        self.ticks = 0
+        self._t_last = None
+        self.performance.evaluate_into(t0, self._a, self._da)
+        self._check_bound_values(t0)
+        error = q0 - q_d0
+        if self.enforces_bound:
+            outside = np.flatnonzero(np.abs(error) >= self._a)
+            if outside.size:
+                i = outside[0]
+                raise BoundViolationError(
+                    self.joint_names[i], t0, abs(error[i]), self._a[i],
+                    hint="Assumption 5 needs |e_i(0)| < a_i(0): widen the performance "
+                    "function (b1) or start closer to the reference",
+                )
+        self._e[:] = error
+        self._de[:] = v0 - v_d0
+
+    def update(self, t: float, q, v, q_d, v_d, a_d, dt: float) -> np.ndarray:
+        """One control tick: the torque for the state at t, then the states advance by dt.
+
+        Args:
+            t: Time [s].
+            q, v: Measured joint positions [rad] and velocities [rad/s], shape (p,).
+            q_d, v_d, a_d: Reference position, velocity, acceleration, shape (p,).
+            dt: Control period [s] over which the estimates advance.
+
+        Returns:
+            The commanded torque tau [N m], shape (p,) (a new array).
+
+        Raises:
+            BoundViolationError: |e_i| >= a_i(t) for a controller that needs the envelope.
+            NonFiniteError, ShapeError: Bad input.
+            SimulationError: The torque came out non-finite.
+        """
+        p = self.p
+        q = _as_vector(q, "q", p)
+        v = _as_vector(v, "v", p)
+        q_d = _as_vector(q_d, "q_d", p)
+        v_d = _as_vector(v_d, "v_d", p)
+        a_d = _as_vector(a_d, "a_d", p)
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ParameterError(f"dt must be a positive finite time step, got {dt!r}")
+        if not (
+            k.all_finite(q) and k.all_finite(v) and k.all_finite(q_d) and k.all_finite(v_d)
+            and k.all_finite(a_d) and math.isfinite(t)
+        ):
+            self._raise_non_finite(t, q=q, v=v, q_d=q_d, v_d=v_d, a_d=a_d)
+        self.performance.evaluate_into(t, self._a, self._da)
+        M, bias = self.leg._mass_and_bias(q, v)
+        status = self._tick(t, q, v, q_d, v_d, a_d, M, bias, dt)
+        if status != k.OK:
+            self._raise_status(status, t)
+        self.ticks += 1
+        self._t_last = t
+        return self._tau.copy()
+
+    # ------------------------------------------------------------------ introspection
+    @property
+    def state(self) -> dict[str, Any]:
+        """Copies of the internal states (adaptive estimates, integrals)."""
+        return {name: np.copy(value) if isinstance(value, np.ndarray) else value
+                for name, value in self._state_items().items()}
+
+    @property
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """Last tick's surface s, margins |e|/a(t), tau_n, tau_d and torque (copies)."""
+        return {
+            "s": self._s.copy(),
+            "e": self._e.copy(),
+            "bound": self._a.copy(),
+            "margin": np.abs(self._e) / self._a,
+            "tau_n": self._tau_n.copy(),
+            "tau_d": self._tau_d.copy(),
+            "tau": self._tau.copy(),
+        }
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description: name, gains, switching, performance."""
+        return {
+            "controller": self.name,
+            "gains": self.gains.to_dict(),
+            "switching": self.switching,
+            "boundary_width": self.boundary_width,
+            "performance": repr(self.performance),
+        }
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(leg={self.leg.name!r}, p={self.p})"
+
+    # ------------------------------------------------------------------ subclass hooks
+    @abstractmethod
+    def _reset_states(self) -> None:
+        """Set the internal states to their initial values."""
+
+    @abstractmethod
+    def _state_items(self) -> dict[str, Any]:
+        """The internal states by name (not copied)."""
+
+    @abstractmethod
+    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
+        """Compute ``self._tau`` and advance the states; return a kernel status code."""
+
+    # ------------------------------------------------------------------ errors
+    def _check_time(self, t) -> float:
+        if not isinstance(t, int | float | np.floating) or not math.isfinite(t):
+            raise NonFiniteError(f"time must be finite, got {t!r}")
+        return float(t)
+
+    def _checked(self, x, name: str) -> np.ndarray:
+        x = _as_vector(x, name, self.p)
+        if not np.all(np.isfinite(x)):
+            bad = [self.joint_names[i] for i in np.flatnonzero(~np.isfinite(x))]
+            raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
+        return x
+
+    def _raise_non_finite(self, t, **arrays) -> None:
+        if not math.isfinite(t):
+            raise NonFiniteError(f"time must be finite, got {t!r}")
+        for name, x in arrays.items():
+            self._checked(x, name)
+
+    def _check_bound_values(self, t: float) -> None:
+        if not (np.all(np.isfinite(self._a)) and np.all(self._a > 0)
+                and np.all(np.isfinite(self._da))):
+            raise ParameterError(
+                f"performance function {self.performance!r} gave a(t) = {self._a}, "
+                f"da/dt = {self._da} at t = {t}: a(t) must be positive and finite"
+            )
+
+    def _raise_status(self, status: int, t: float) -> None:
+        if status > 0:
+            i = status - 1
+            raise BoundViolationError(self.joint_names[i], t, abs(self._e[i]), self._a[i])
+        if status == k.BAD_BOUND:
+            self._check_bound_values(t)
+        raise SimulationError(
+            f"{self.name} controller produced a non-finite torque at t = {t:.6g} s "
+            f"(tau = {self._tau}, s = {self._s}); the state is too far outside the model's range"
+        )

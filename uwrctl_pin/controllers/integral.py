@@ -1,0 +1,116 @@
+"""The integral PPTSMC of Sect. 3.3, (33)-(39)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .. import _kernels as k
+from ..exceptions import ParameterError
+from .ppt import PPTController, PPTGains
+
+__all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
+
+#: Ways to keep d(zeta)/dt finite at s_I = 0 (see IntegralPPTSMC).
+ZETA_RATES = {"secant": 0, "smoothed": 1}
+
+
+@dataclasses.dataclass(frozen=True)
+class IntegralGains(PPTGains):
+    """Gains of (35)-(39); defaults are the paper's Sect. 4.2.
+
+    Attributes:
+        kappa1, lambda1: Gains of the virtual control zeta on s_I.
+        kappa2, lambda2: Gains of sig^mu(s - zeta) and sig^nu(s - zeta) in (36).
+    """
+
+    kappa1: float = 8.0
+    kappa2: float = 40.0
+    lambda1: float = 10.0
+    lambda2: float = 10.0
+
+    positive: ClassVar[tuple[str, ...]] = PPTGains.positive + (
+        "kappa1", "kappa2", "lambda1", "lambda2"
+    )
+
+
+class IntegralPPTSMC(PPTController):
+    """Integral prescribed-performance terminal sliding-mode control, (33)-(39).
+
+    ``s_I = integral of s dt`` (33) with s from (10); the paper's undefined s_f is s_I (the
+    cross term of V2 in (40) cancels only then, NOTES.md);
+    ``zeta = -kappa1 sig^mu(s_I) - lambda1 sig^nu(s_I)``;
+    ``tau_n = C qd + g + M (qdd_d + (dzeta/dt - s_I - Psi - kappa2 sig^mu(s - zeta)
+    - lambda2 sig^nu(s - zeta)) / k2)`` (36); ``tau_d = -M (W^T phi + Lambda sgn(s - zeta))``
+    (37); adaptive laws (38)(39) on s - zeta.
+
+    d(zeta)/dt = -(kappa1 mu |s_I|^(mu-1) + lambda1 nu |s_I|^(nu-1)) s is unbounded at
+    s_I = 0, where every run starts. ``zeta_rate="secant"`` (default) uses the rate of zeta
+    over the coming tick, (zeta(s_I + s dt) - zeta(s_I)) / dt: exactly the change the
+    sampled controller will apply, finite, and equal to the analytic rate as dt -> 0 away
+    from 0. ``zeta_rate="smoothed"`` uses the analytic rate with |s_I| floored at
+    ``zeta_epsilon``. docs/reproduction.md shows the effect on the initial torque.
+
+    Args:
+        leg: The leg.
+        zeta_rate: "secant" or "smoothed".
+        zeta_epsilon: Floor of |s_I| for "smoothed" (> 0).
+        **kwargs: See :class:`~uwrctl_pin.controllers.ppt.PPTController`.
+    """
+
+    name: ClassVar[str] = "integral"
+    Gains: ClassVar[type[IntegralGains]] = IntegralGains
+
+    def __init__(self, leg, *, zeta_rate: str = "secant", zeta_epsilon: float = 1e-3, **kwargs):
+        if zeta_rate not in ZETA_RATES:
+            raise ParameterError(
+                f"zeta_rate must be one of {', '.join(ZETA_RATES)}, got {zeta_rate!r}"
+            )
+        if not (isinstance(zeta_epsilon, int | float) and zeta_epsilon > 0):
+            raise ParameterError(f"zeta_epsilon must be > 0, got {zeta_epsilon!r}")
+        self.zeta_rate = zeta_rate
+        self.zeta_epsilon = float(zeta_epsilon)
+        self._zeta = np.zeros(leg.p)
+        self._r = np.zeros(leg.p)
+        super().__init__(leg, **kwargs)
+
+    def _reset_states(self) -> None:
+        super()._reset_states()
+        self._s_int = np.zeros(self.p)
+
+    def _state_items(self) -> dict[str, Any]:
+        items = super()._state_items()
+        items["s_I"] = self._s_int
+        return items
+
+    @property
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """As the base's, plus zeta and s - zeta."""
+        out = super().diagnostics
+        out["zeta"] = self._zeta.copy()
+        out["s_minus_zeta"] = self._r.copy()
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        """As the base's, plus the d(zeta)/dt treatment."""
+        out = super().describe()
+        out["zeta_rate"] = self.zeta_rate
+        out["zeta_epsilon"] = self.zeta_epsilon
+        return out
+
+    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
+        g = self.gains
+        status, self._lambda_hat = k.integral_tick(
+            q, v, q_d, v_d, a_d, self._a, self._da, M, bias, dt,
+            g.k1, g.k2, g.alpha, g.mu, g.nu, g.kappa1, g.kappa2, g.lambda1, g.lambda2,
+            g.gamma1, g.gamma2, g.delta1, g.delta2,
+            ZETA_RATES[self.zeta_rate], self.zeta_epsilon,
+            self._mode, self.boundary_width,
+            self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper,
+            self._W, self._lambda_hat, self._s_int, self._x, self._phi, self._e, self._de,
+            self._s, self._psi, self._zeta, self._r, self._acc_n, self._acc_d,
+            self._tau_n, self._tau_d, self._tau,
+        )  # fmt: skip
+        return status

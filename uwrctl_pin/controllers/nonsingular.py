@@ -1,0 +1,58 @@
+"""The nonsingular PPTSMC of Sect. 3.2, (17)-(21)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import ClassVar
+
+from .. import _kernels as k
+from .ppt import PPTController, PPTGains
+
+__all__ = ["NonsingularGains", "NonsingularPPTSMC"]
+
+
+@dataclasses.dataclass(frozen=True)
+class NonsingularGains(PPTGains):
+    """Gains of (17)-(21); defaults are the paper's Sect. 4.1.
+
+    Attributes:
+        kappa: Gain of sig^mu(s) in (18) [rad/s^2 per unit s^mu].
+        lam: Gain of sig^nu(s) in (18) (the paper's lambda).
+    """
+
+    kappa: float = 30.0
+    lam: float = 5.0
+
+    positive: ClassVar[tuple[str, ...]] = PPTGains.positive + ("kappa", "lam")
+
+
+class NonsingularPPTSMC(PPTController):
+    """Nonsingular prescribed-performance terminal sliding-mode control, (17)-(21).
+
+    ``tau = tau_n + tau_d`` with
+    ``tau_n = C qd + g + M (qdd_d - (Psi + kappa sig^mu(s) + lambda sig^nu(s)) / k2)`` (18),
+    ``tau_d = -M (W^T phi + Lambda sgn(s))`` (19), and the adaptive laws
+    ``dW/dt = gamma1 (phi s^T - delta1 W)`` (20), ``dLambda/dt = gamma2 (||s||_1 -
+    delta2 Lambda)`` (21). s is the PPT surface (10); Psi the exact derivative of its first
+    term (not (14) as printed, see NOTES.md). W^T phi and Lambda are in acceleration units
+    [rad/s^2], as d in (3) is.
+
+    Example:
+        >>> ctrl = NonsingularPPTSMC(paper_leg(), kappa=20.0, switching="tanh")
+    """
+
+    name: ClassVar[str] = "nonsingular"
+    Gains: ClassVar[type[NonsingularGains]] = NonsingularGains
+
+    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
+        g = self.gains
+        status, self._lambda_hat = k.nonsingular_tick(
+            q, v, q_d, v_d, a_d, self._a, self._da, M, bias, dt,
+            g.k1, g.k2, g.alpha, g.mu, g.nu, g.kappa, g.lam,
+            g.gamma1, g.gamma2, g.delta1, g.delta2,
+            self._mode, self.boundary_width,
+            self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper,
+            self._W, self._lambda_hat, self._x, self._phi, self._e, self._de, self._s,
+            self._psi, self._acc_n, self._acc_d, self._tau_n, self._tau_d, self._tau,
+        )  # fmt: skip
+        return status

@@ -1,0 +1,95 @@
+"""What both PPTSMC controllers share: the surface (10), the IT2FNN and its adaptive laws."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..exceptions import ParameterError
+from ..fuzzy import IT2FNN
+from .base import Controller, Gains
+
+__all__ = ["PPTGains", "PPTController"]
+
+
+@dataclasses.dataclass(frozen=True)
+class PPTGains(Gains):
+    """Gains of the PPT surface (10) and the adaptive laws (20)(21) / (38)(39).
+
+    Attributes:
+        alpha: Slope of sigma (11) [1/rad].
+        k1: Weight of the barrier term of (10) [rad/s].
+        k2: Weight of de in (10) [-].
+        mu: Fast-reaching exponent, 0 < mu < 1.
+        nu: Fixed-time exponent, nu > 1.
+        gamma1, delta1: Rate and leakage of the IT2FNN weights W (20)/(38).
+        gamma2, delta2: Rate and leakage of the bound estimate Lambda (21)/(39).
+    """
+
+    alpha: float = 100.0
+    k1: float = 1.0
+    k2: float = 1.0
+    mu: float = 0.6
+    nu: float = 1.4
+    gamma1: float = 0.5
+    gamma2: float = 0.5
+    delta1: float = 0.5
+    delta2: float = 0.5
+
+    positive: ClassVar[tuple[str, ...]] = ("alpha", "k1", "k2", "gamma1", "gamma2", "delta1",
+                                           "delta2")
+    intervals: ClassVar[dict[str, tuple[float, float]]] = {"mu": (0.0, 1.0)}
+
+    def check(self) -> None:
+        """nu > 1."""
+        if not self.nu > 1.0:
+            raise ParameterError(f"{type(self).__name__}.nu must be > 1, got {self.nu}")
+
+
+class PPTController(Controller):
+    """Base of the prescribed-performance terminal sliding-mode controllers.
+
+    Args:
+        leg: The leg.
+        fuzzy: The IT2FNN; default the paper's four rules (45) for p joints.
+        **kwargs: See :class:`~uwrctl_pin.controllers.base.Controller`.
+    """
+
+    enforces_bound: ClassVar[bool] = True
+
+    def __init__(self, leg, *, fuzzy: IT2FNN | None = None, **kwargs):
+        self.fuzzy = fuzzy if fuzzy is not None else IT2FNN.paper(leg.p)
+        if not isinstance(self.fuzzy, IT2FNN):
+            raise ParameterError(f"fuzzy must be an IT2FNN, got {type(self.fuzzy).__name__}")
+        if self.fuzzy.n_inputs != 2 * leg.p:
+            raise ParameterError(
+                f"IT2FNN has {self.fuzzy.n_inputs} inputs; a leg with p = {leg.p} needs "
+                f"2p = {2 * leg.p} (x = [q, qd])"
+            )
+        self._x = np.zeros(2 * leg.p)
+        self._phi = np.zeros(self.fuzzy.n_rules)
+        self._psi = np.zeros(leg.p)
+        super().__init__(leg, **kwargs)
+
+    def _reset_states(self) -> None:
+        self._W = np.zeros((self.fuzzy.n_rules, self.p))
+        self._lambda_hat = 0.0
+
+    def _state_items(self) -> dict[str, Any]:
+        return {"W_hat": self._W, "Lambda_hat": self._lambda_hat}
+
+    @property
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """As the base's, plus Psi and the IT2FNN activations phi."""
+        out = super().diagnostics
+        out["psi"] = self._psi.copy()
+        out["phi"] = self._phi.copy()
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        """As the base's, plus the IT2FNN's size."""
+        out = super().describe()
+        out["it2fnn"] = {"rules": self.fuzzy.n_rules, "inputs": self.fuzzy.n_inputs}
+        return out

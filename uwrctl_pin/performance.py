@@ -1,0 +1,111 @@
+"""Performance functions a(t): the prescribed envelope |e_i(t)| < a_i(t) of the errors.
+
+Definition 1 of the paper: a smooth, positive, decreasing function with a positive limit.
+A controller evaluates ``a(t)`` and ``da/dt`` once per tick for all p joints.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from . import _kernels as k
+from .exceptions import ParameterError
+
+__all__ = ["PerformanceFunction", "ExponentialPerformance", "ConstantPerformance"]
+
+
+def _per_joint(name: str, value, p: int) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0:
+        return np.full(p, float(array))
+    if array.shape != (p,):
+        raise ParameterError(
+            f"performance parameter {name} must be a scalar or have shape ({p},), "
+            f"got shape {array.shape}"
+        )
+    return array.copy()
+
+
+class PerformanceFunction(ABC):
+    """A per-joint envelope a(t) [rad or m] with its time derivative.
+
+    Subclass it and implement :meth:`evaluate` for a user-defined envelope; a(t) must stay
+    positive (the controllers check it every tick) and should decrease (Definition 1).
+    """
+
+    @abstractmethod
+    def evaluate(self, t: float, p: int) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(a(t), da/dt(t))``, each of shape (p,) [rad, rad/s]."""
+
+    def evaluate_into(self, t: float, a: np.ndarray, da: np.ndarray) -> None:
+        """Write a(t) and da/dt into preallocated arrays (override for speed)."""
+        value, rate = self.evaluate(t, a.shape[0])
+        a[:] = value
+        da[:] = rate
+
+    def __call__(self, t: float, p: int) -> np.ndarray:
+        """a(t), shape (p,)."""
+        return self.evaluate(t, p)[0]
+
+
+class ExponentialPerformance(PerformanceFunction):
+    """(46): ``a_i(t) = b1 exp(-b2 t) + b3``, so a(0) = b1 + b3 and a(inf) = b3.
+
+    Args:
+        b1: Initial width above the floor [rad], >= 0 (scalar or one per joint).
+        b2: Decay rate [1/s], > 0.
+        b3: Final width [rad], > 0.
+    """
+
+    def __init__(self, b1=3.0, b2=1.0, b3=0.01):
+        for name, value in (("b1", b1), ("b2", b2), ("b3", b3)):
+            array = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(array)):
+                raise ParameterError(f"performance parameter {name} must be finite, got {value!r}")
+        if np.any(np.asarray(b1) < 0):
+            raise ParameterError(f"performance parameter b1 must be >= 0, got {b1!r}")
+        if np.any(np.asarray(b2) <= 0):
+            raise ParameterError(f"performance parameter b2 must be > 0, got {b2!r}")
+        if np.any(np.asarray(b3) <= 0):
+            raise ParameterError(f"performance parameter b3 must be > 0, got {b3!r}")
+        self.b1, self.b2, self.b3 = b1, b2, b3
+        self._p = -1
+
+    def _bind(self, p: int) -> None:
+        if p != self._p:
+            self._b1 = _per_joint("b1", self.b1, p)
+            self._b2 = _per_joint("b2", self.b2, p)
+            self._b3 = _per_joint("b3", self.b3, p)
+            self._p = p
+
+    def evaluate(self, t: float, p: int) -> tuple[np.ndarray, np.ndarray]:
+        """a(t) and da/dt, shape (p,)."""
+        a, da = np.empty(p), np.empty(p)
+        self.evaluate_into(t, a, da)
+        return a, da
+
+    def evaluate_into(self, t: float, a: np.ndarray, da: np.ndarray) -> None:
+        """Write a(t) and da/dt into a and da."""
+        self._bind(a.shape[0])
+        k.exponential_bound(float(t), self._b1, self._b2, self._b3, a, da)
+
+    def __repr__(self) -> str:
+        return f"ExponentialPerformance(b1={self.b1!r}, b2={self.b2!r}, b3={self.b3!r})"
+
+
+class ConstantPerformance(PerformanceFunction):
+    """A constant envelope a_i(t) = width [rad] (> 0), da/dt = 0."""
+
+    def __init__(self, width=0.1):
+        if np.any(~np.isfinite(np.asarray(width, dtype=float))) or np.any(np.asarray(width) <= 0):
+            raise ParameterError(f"constant performance width must be > 0, got {width!r}")
+        self.width = width
+
+    def evaluate(self, t: float, p: int) -> tuple[np.ndarray, np.ndarray]:
+        """a(t) = width and da/dt = 0, shape (p,)."""
+        return _per_joint("width", self.width, p), np.zeros(p)
+
+    def __repr__(self) -> str:
+        return f"ConstantPerformance(width={self.width!r})"
