@@ -1,0 +1,154 @@
+"""Actuator faults (2): ``tau + Delta tau = rho(t) tau + tau_b(t)``, per joint."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exceptions import ParameterError
+
+__all__ = ["ActuatorFault", "FaultModel", "ONSET_TOLERANCE"]
+
+#: A fault is active at tick time t when t >= onset - ONSET_TOLERANCE [s]: tick times
+#: t0 + n dt carry round-off, and a fault at 10 s must start on the tick of 10 s.
+ONSET_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class ActuatorFault:
+    """One fault on some joints: loss of effectiveness and/or a bias torque.
+
+    Before ``onset`` the actuator is healthy (rho = 1, tau_b = 0). From ``onset`` the fault
+    ramps linearly over ``ramp`` seconds (0: a step) to its full effect; at ``recovery``
+    (if given) it ramps back the same way.
+
+    Attributes:
+        joints: Joint indices or names it affects; None means every joint.
+        onset: Start time [s].
+        effectiveness: rho_i once fully developed, in [0, 1] (0 is a dead actuator).
+        bias: tau_b,i once fully developed [N m or N]; a scalar or one value per selected
+            joint.
+        recovery: End time [s], or None for a permanent fault.
+        ramp: Duration of the onset and recovery ramps [s], >= 0.
+    """
+
+    onset: float
+    effectiveness: float = 1.0
+    bias: float | tuple[float, ...] = 0.0
+    joints: tuple[int | str, ...] | None = None
+    recovery: float | None = None
+    ramp: float = 0.0
+
+    def __post_init__(self):
+        if not (isinstance(self.onset, int | float) and math.isfinite(self.onset)
+                and self.onset >= 0):
+            raise ParameterError(f"fault onset must be a finite time >= 0 s, got {self.onset!r}")
+        if not (isinstance(self.effectiveness, int | float) and 0.0 <= self.effectiveness <= 1.0):
+            raise ParameterError(
+                f"fault effectiveness rho must lie in [0, 1], got {self.effectiveness!r}"
+            )
+        bias = np.asarray(self.bias, dtype=float)
+        if not np.all(np.isfinite(bias)):
+            raise ParameterError(f"fault bias must be finite, got {self.bias!r}")
+        if self.recovery is not None and not (
+            isinstance(self.recovery, int | float) and self.recovery > self.onset
+        ):
+            raise ParameterError(
+                f"fault recovery must come after its onset {self.onset} s, got {self.recovery!r}"
+            )
+        if not (isinstance(self.ramp, int | float) and self.ramp >= 0 and math.isfinite(self.ramp)):
+            raise ParameterError(f"fault ramp must be >= 0 s, got {self.ramp!r}")
+        if self.joints is not None and not isinstance(self.joints, tuple):
+            object.__setattr__(self, "joints", tuple(self.joints))
+
+    def level(self, t: float) -> float:
+        """How developed the fault is at t: 0 healthy .. 1 full."""
+        level = _ramp(t - self.onset, self.ramp)
+        if self.recovery is not None:
+            level *= 1.0 - _ramp(t - self.recovery, self.ramp)
+        return level
+
+
+def _ramp(elapsed: float, duration: float) -> float:
+    """0 before the event, rising linearly to 1 over duration (a step when 0)."""
+    if elapsed < -ONSET_TOLERANCE:
+        return 0.0
+    if duration == 0.0:
+        return 1.0
+    return min(1.0, max(0.0, elapsed / duration))
+
+
+class FaultModel:
+    """The faults of a run, resolved to joint indices of a leg with p joints.
+
+    Overlapping faults on one joint multiply their effectiveness and add their biases.
+
+    Args:
+        faults: The faults.
+        joint_names: The leg's joints, to resolve names and check indices.
+    """
+
+    def __init__(self, faults: list[ActuatorFault] | tuple[ActuatorFault, ...], joint_names):
+        self.faults = tuple(faults)
+        self.joint_names = tuple(joint_names)
+        p = len(self.joint_names)
+        self._masks = []
+        self._bias = []
+        for fault in self.faults:
+            indices = self._indices(fault, p)
+            bias = np.asarray(fault.bias, dtype=float)
+            if bias.ndim == 0:
+                bias = np.full(len(indices), float(bias))
+            if bias.shape != (len(indices),):
+                raise ParameterError(
+                    f"fault at {fault.onset} s: bias needs one value per faulty joint "
+                    f"({len(indices)}), got {list(np.atleast_1d(bias))}"
+                )
+            full = np.zeros(p)
+            full[indices] = bias
+            mask = np.zeros(p, dtype=bool)
+            mask[indices] = True
+            self._masks.append(mask)
+            self._bias.append(full)
+        self._rho = np.ones(p)
+        self._tau_b = np.zeros(p)
+
+    def _indices(self, fault: ActuatorFault, p: int) -> list[int]:
+        if fault.joints is None:
+            return list(range(p))
+        indices = []
+        for joint in fault.joints:
+            if isinstance(joint, str):
+                if joint not in self.joint_names:
+                    raise ParameterError(
+                        f"fault names unknown joint '{joint}'; joints: {', '.join(self.joint_names)}"
+                    )
+                indices.append(self.joint_names.index(joint))
+            elif isinstance(joint, int | np.integer) and 0 <= joint < p:
+                indices.append(int(joint))
+            else:
+                raise ParameterError(f"fault joint index {joint!r} outside 0..{p - 1}")
+        return indices
+
+    @property
+    def onsets(self) -> list[float]:
+        """Onset times [s], sorted."""
+        return sorted({fault.onset for fault in self.faults})
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """rho(t) (diagonal of (2)) and tau_b(t), shape (p,). The arrays are reused."""
+        rho, tau_b = self._rho, self._tau_b
+        rho.fill(1.0)
+        tau_b.fill(0.0)
+        for fault, mask, bias in zip(self.faults, self._masks, self._bias, strict=True):
+            level = fault.level(t)
+            if level > 0.0:
+                rho[mask] *= 1.0 - level * (1.0 - fault.effectiveness)
+                tau_b += level * bias
+        return rho, tau_b
+
+    def is_active(self, t: float) -> bool:
+        """True when some fault affects the actuators at t."""
+        return any(fault.level(t) > 0.0 for fault in self.faults)

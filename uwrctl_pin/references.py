@@ -1,0 +1,111 @@
+"""Reference trajectories q_d(t) with their velocity and acceleration."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+
+import numpy as np
+
+from .exceptions import NonFiniteError, ParameterError, ShapeError
+
+__all__ = ["Reference", "SinusoidReference", "CallableReference", "ConstantReference"]
+
+
+class Reference(ABC):
+    """q_d(t), v_d(t), a_d(t) for p joints."""
+
+    p: int
+
+    @abstractmethod
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d), each of shape (p,) [rad, rad/s, rad/s^2]."""
+
+    def __call__(self, t: float):
+        """Same as :meth:`evaluate`."""
+        return self.evaluate(t)
+
+
+def _per_joint(name: str, value, p: int | None) -> np.ndarray:
+    array = np.atleast_1d(np.asarray(value, dtype=float))
+    if p is not None and array.shape == (1,):
+        array = np.full(p, array[0])
+    if array.ndim != 1 or (p is not None and array.shape != (p,)):
+        raise ShapeError(f"reference {name} must be a scalar or have shape ({p},), "
+                         f"got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"reference {name} must be finite, got {value!r}")
+    return array
+
+
+class SinusoidReference(Reference):
+    """Per-joint sinusoids ``q_d,i = A_i sin(w_i t + phi_i) + c_i`` (Sect. 4), analytic rates.
+
+    Args:
+        amplitude: A [rad].
+        frequency: w [rad/s].
+        phase: phi [rad].
+        offset: c [rad].
+        p: Number of joints (inferred from the longest argument when None).
+    """
+
+    def __init__(self, amplitude, frequency, phase=0.0, offset=0.0, p: int | None = None):
+        if p is None:
+            p = max(np.atleast_1d(np.asarray(x)).shape[0]
+                    for x in (amplitude, frequency, phase, offset))
+        self.p = p
+        self.amplitude = _per_joint("amplitude", amplitude, p)
+        self.frequency = _per_joint("frequency", frequency, p)
+        self.phase = _per_joint("phase", phase, p)
+        self.offset = _per_joint("offset", offset, p)
+
+    def evaluate(self, t: float):
+        """Analytic (q_d, v_d, a_d)."""
+        angle = self.frequency * t + self.phase
+        sin, cos = np.sin(angle), np.cos(angle)
+        w, amp = self.frequency, self.amplitude
+        return amp * sin + self.offset, amp * w * cos, -amp * w * w * sin
+
+    def __repr__(self) -> str:
+        return (f"SinusoidReference(amplitude={self.amplitude.tolist()}, "
+                f"frequency={self.frequency.tolist()}, phase={self.phase.tolist()}, "
+                f"offset={self.offset.tolist()})")
+
+
+class ConstantReference(Reference):
+    """A set point q_d = c, v_d = a_d = 0."""
+
+    def __init__(self, position):
+        self.position = _per_joint("position", position, None)
+        self.p = self.position.shape[0]
+
+    def evaluate(self, t: float):
+        """(c, 0, 0)."""
+        zeros = np.zeros(self.p)
+        return self.position.copy(), zeros, zeros.copy()
+
+
+class CallableReference(Reference):
+    """A user function ``t -> (q_d, v_d, a_d)``; its outputs are checked every call."""
+
+    def __init__(self, function: Callable[[float], tuple], p: int):
+        if not callable(function):
+            raise ParameterError(f"reference must be callable, got {function!r}")
+        self.function = function
+        self.p = int(p)
+
+    def evaluate(self, t: float):
+        """The user's (q_d, v_d, a_d), validated."""
+        try:
+            q_d, v_d, a_d = self.function(t)
+        except (TypeError, ValueError) as exc:
+            raise ShapeError(f"reference function must return (q_d, v_d, a_d): {exc}") from None
+        out = []
+        for name, x in (("q_d", q_d), ("v_d", v_d), ("a_d", a_d)):
+            x = np.asarray(x, dtype=float)
+            if x.shape != (self.p,):
+                raise ShapeError(f"reference {name} must have shape ({self.p},), got {x.shape}")
+            if not np.all(np.isfinite(x)):
+                raise NonFiniteError(f"reference {name} holds NaN or inf at t = {t}: {x}")
+            out.append(x)
+        return tuple(out)

@@ -1,0 +1,397 @@
+"""Scenarios: a whole run (leg, initial state, reference, faults, disturbance, controller,
+duration, dt, metrics window) as a TOML file. The schema is in ``docs/scenarios.md``.
+
+Numbers may be written as arithmetic on ``pi`` in strings, e.g. ``q = ["4*pi/5", "-2*pi/3"]``.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import importlib.resources
+import math
+import operator
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .controllers import CONTROLLERS, Controller
+from .disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
+from .exceptions import ParameterError, ScenarioError
+from .faults import ActuatorFault
+from .leg import Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
+from .metrics import SteadyStateWindow
+from .performance import ExponentialPerformance, PerformanceFunction
+from .references import Reference, SinusoidReference
+from .result import SimulationResult
+from .simulator import SimulationSettings, simulate
+
+__all__ = [
+    "Scenario",
+    "load_scenario",
+    "parse_scenario",
+    "run_scenario",
+    "scenario_names",
+    "generic_scenario",
+]
+
+_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.Pow: operator.pow}
+_UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+
+
+def _number(value: Any, key: str) -> float:
+    """A float from a TOML number or an arithmetic string on pi."""
+    if isinstance(value, bool):
+        raise ScenarioError(f"scenario key '{key}' must be a number, got {value!r}")
+    if isinstance(value, int | float):
+        return float(value)
+    if isinstance(value, str):
+        try:
+            return float(_evaluate(ast.parse(value, mode="eval").body))
+        except (SyntaxError, ValueError, ZeroDivisionError, TypeError) as exc:
+            raise ScenarioError(
+                f"scenario key '{key}': cannot read {value!r} as a number ({exc})"
+            ) from None
+    raise ScenarioError(f"scenario key '{key}' must be a number, got {type(value).__name__}")
+
+
+def _evaluate(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        return node.value
+    if isinstance(node, ast.Name) and node.id == "pi":
+        return math.pi
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        return _BINARY[type(node.op)](_evaluate(node.left), _evaluate(node.right))
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+        return _UNARY[type(node.op)](_evaluate(node.operand))
+    raise ValueError("only numbers, pi and + - * / ** are allowed")
+
+
+def _vector(value: Any, key: str) -> list[float]:
+    if isinstance(value, list):
+        return [_number(x, f"{key}[{i}]") for i, x in enumerate(value)]
+    return [_number(value, key)]
+
+
+def _table(data: dict, key: str, allowed: set[str], required: set[str] = frozenset()) -> dict:
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario key '{key}' must be a table, got {type(data).__name__}")
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ScenarioError(
+            f"unknown scenario key '{key + '.' if key else ''}{unknown[0]}'; "
+            f"allowed in [{key or 'top level'}]: {', '.join(sorted(allowed))}"
+        )
+    missing = sorted(required - set(data))
+    if missing:
+        raise ScenarioError(f"scenario is missing required key '{key}.{missing[0]}'")
+    return data
+
+
+def _string(value: Any, key: str) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError(f"scenario key '{key}' must be a string, got {value!r}")
+    return value
+
+
+@dataclass
+class Scenario:
+    """A parsed scenario; every field can be replaced (``dataclasses.replace``).
+
+    Attributes:
+        name: Scenario name.
+        leg: Leg description: {"source": "paper" | bundled name | URDF path, "robot": ...,
+            "joints": [...], "package_dirs": [...], "gravity": g}.
+        q0, v0: Initial state [rad, rad/s].
+        reference: The reference trajectory.
+        performance: a(t) for the PPTSMC (and for monitoring the baselines).
+        faults: Actuator faults.
+        disturbance: omega.
+        controller: Default controller name.
+        gains: Gain overrides by controller name.
+        switching: Switching function name and boundary width.
+        settings: Duration, dt, sub-steps, saturation.
+        window: Steady-state window of the metrics.
+        description: Free text.
+    """
+
+    name: str
+    leg: dict[str, Any]
+    q0: np.ndarray
+    v0: np.ndarray
+    reference: Reference
+    performance: PerformanceFunction
+    faults: tuple[ActuatorFault, ...]
+    disturbance: Disturbance
+    controller: str = "nonsingular"
+    gains: dict[str, dict[str, float]] = field(default_factory=dict)
+    switching: str = "sign"
+    boundary_width: float = 0.05
+    settings: SimulationSettings = field(default_factory=SimulationSettings)
+    window: SteadyStateWindow = field(default_factory=lambda: SteadyStateWindow(start=2.0))
+    description: str = ""
+    source: str = ""
+    built_leg: Leg | None = field(default=None, repr=False)
+
+    def build_leg(self) -> Leg:
+        """Load the scenario's leg (cached)."""
+        if self.built_leg is None:
+            self.built_leg = _leg_from(self.leg, self.source)
+        return self.built_leg
+
+    def make_controller(self, name: str | None = None, **overrides) -> Controller:
+        """The scenario's controller (or another by name) with its gains."""
+        name = name or self.controller
+        if name not in CONTROLLERS:
+            raise ParameterError(
+                f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}"
+            )
+        gains = dict(self.gains.get(name, {}))
+        gains.update(overrides)
+        return CONTROLLERS[name](
+            self.build_leg(), performance=self.performance, switching=self.switching,
+            boundary_width=self.boundary_width, **gains,
+        )
+
+
+def _leg_from(spec: dict[str, Any], origin: str) -> Leg:
+    joints = spec.get("joints")
+    gravity = spec.get("gravity")
+    if "robot" in spec:
+        return example_robot_leg(spec["robot"], joints=joints, gravity=gravity)
+    source = spec.get("source", "paper")
+    if source == "paper":
+        return paper_leg()
+    if source in ("uwr_leg_2link", "uwr_leg_3link"):
+        return bundled_leg(source, gravity=gravity)
+    path = Path(source)
+    if not path.is_absolute() and origin and origin != "<builtin>":
+        path = Path(origin).parent / path
+    return load_leg(path, joints=joints, package_dirs=spec.get("package_dirs"), gravity=gravity)
+
+
+_TOP = {"name", "description", "leg", "initial", "reference", "performance", "faults",
+        "disturbance", "controller", "simulation", "metrics"}
+
+
+def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
+    """Build a Scenario from a TOML mapping; every unknown key or wrong type is named."""
+    _table(data, "", _TOP, {"initial", "reference"})
+    name = _string(data.get("name", Path(source).stem), "name")
+    leg = _table(data.get("leg", {"source": "paper"}), "leg",
+                 {"source", "robot", "joints", "package_dirs", "gravity"})
+    if "joints" in leg and not (isinstance(leg["joints"], list)
+                                and all(isinstance(j, str) for j in leg["joints"])):
+        raise ScenarioError("scenario key 'leg.joints' must be a list of joint names")
+    if "gravity" in leg:
+        leg = {**leg, "gravity": _number(leg["gravity"], "leg.gravity")}
+    for key in ("source", "robot"):
+        if key in leg:
+            _string(leg[key], f"leg.{key}")
+
+    initial = _table(data["initial"], "initial", {"q", "v"}, {"q"})
+    q0 = np.array(_vector(initial["q"], "initial.q"))
+    v0 = np.array(_vector(initial.get("v", [0.0] * len(q0)), "initial.v"))
+    if v0.shape != q0.shape:
+        raise ScenarioError(f"scenario key 'initial.v' needs {len(q0)} values, got {len(v0)}")
+
+    ref = _table(data["reference"], "reference",
+                 {"type", "amplitude", "frequency", "phase", "offset"}, {"amplitude", "frequency"})
+    if ref.get("type", "sinusoid") != "sinusoid":
+        raise ScenarioError(f"scenario key 'reference.type' must be 'sinusoid', got {ref['type']!r}")
+    try:
+        reference = SinusoidReference(
+            _vector(ref["amplitude"], "reference.amplitude"),
+            _vector(ref["frequency"], "reference.frequency"),
+            _vector(ref.get("phase", 0.0), "reference.phase"),
+            _vector(ref.get("offset", 0.0), "reference.offset"),
+            p=len(q0),
+        )
+    except (ParameterError, ValueError) as exc:
+        raise ScenarioError(f"scenario [reference]: {exc}") from None
+
+    perf = _table(data.get("performance", {}), "performance", {"type", "b1", "b2", "b3"})
+    if perf.get("type", "exponential") != "exponential":
+        raise ScenarioError("scenario key 'performance.type' must be 'exponential'")
+    try:
+        performance = ExponentialPerformance(
+            *(np.array(_vector(perf.get(k, d), f"performance.{k}")).squeeze()
+              for k, d in (("b1", 3.0), ("b2", 1.0), ("b3", 0.01)))
+        )
+    except ParameterError as exc:
+        raise ScenarioError(f"scenario [performance]: {exc}") from None
+
+    faults_data = data.get("faults", [])
+    if not isinstance(faults_data, list):
+        raise ScenarioError("scenario key 'faults' must be an array of tables [[faults]]")
+    faults = []
+    for i, item in enumerate(faults_data):
+        key = f"faults[{i}]"
+        item = _table(item, key, {"joints", "onset", "effectiveness", "bias", "recovery", "ramp"},
+                      {"onset"})
+        joints = item.get("joints", "all")
+        if joints != "all" and not (isinstance(joints, list)
+                                    and all(isinstance(j, str | int) for j in joints)):
+            raise ScenarioError(f"scenario key '{key}.joints' must be \"all\" or a list")
+        bias = _vector(item.get("bias", 0.0), f"{key}.bias")
+        try:
+            faults.append(ActuatorFault(
+                onset=_number(item["onset"], f"{key}.onset"),
+                effectiveness=_number(item.get("effectiveness", 1.0), f"{key}.effectiveness"),
+                bias=bias[0] if len(bias) == 1 else tuple(bias),
+                joints=None if joints == "all" else tuple(joints),
+                recovery=None if "recovery" not in item
+                else _number(item["recovery"], f"{key}.recovery"),
+                ramp=_number(item.get("ramp", 0.0), f"{key}.ramp"),
+            ))
+        except ParameterError as exc:
+            raise ScenarioError(f"scenario [[faults]] #{i}: {exc}") from None
+
+    dist = _table(data.get("disturbance", {"type": "none"}), "disturbance", {"type", "fraction"})
+    kind = dist.get("type", "proportional")
+    if kind == "none":
+        disturbance: Disturbance = NoDisturbance()
+    elif kind == "proportional":
+        try:
+            disturbance = ProportionalDisturbance(
+                _number(dist.get("fraction", 0.05), "disturbance.fraction"))
+        except ParameterError as exc:
+            raise ScenarioError(f"scenario [disturbance]: {exc}") from None
+    else:
+        raise ScenarioError(
+            f"scenario key 'disturbance.type' must be 'none' or 'proportional', got {kind!r}")
+
+    ctrl = _table(data.get("controller", {}), "controller",
+                  {"name", "switching", "boundary_width", "gains"})
+    controller = _string(ctrl.get("name", "nonsingular"), "controller.name")
+    if controller not in CONTROLLERS:
+        raise ScenarioError(
+            f"scenario key 'controller.name': unknown controller {controller!r}; "
+            f"choose from {', '.join(CONTROLLERS)}")
+    gains_data = _table(ctrl.get("gains", {}), "controller.gains", set(CONTROLLERS))
+    gains: dict[str, dict[str, float]] = {}
+    for cname, table in gains_data.items():
+        fields = {f.name for f in dataclasses.fields(CONTROLLERS[cname].Gains)}
+        table = _table(table, f"controller.gains.{cname}", fields)
+        gains[cname] = {k: _number(v, f"controller.gains.{cname}.{k}") for k, v in table.items()}
+        try:
+            CONTROLLERS[cname].Gains.with_overrides(None, gains[cname])
+        except ParameterError as exc:
+            raise ScenarioError(f"scenario [controller.gains.{cname}]: {exc}") from None
+
+    sim = _table(data.get("simulation", {}), "simulation",
+                 {"duration", "dt", "substeps", "saturate"})
+    substeps = sim.get("substeps", 1)
+    if not isinstance(substeps, int) or isinstance(substeps, bool):
+        raise ScenarioError(f"scenario key 'simulation.substeps' must be an integer, "
+                            f"got {substeps!r}")
+    saturate = sim.get("saturate", False)
+    if not isinstance(saturate, bool):
+        raise ScenarioError(f"scenario key 'simulation.saturate' must be true or false, "
+                            f"got {saturate!r}")
+    try:
+        settings = SimulationSettings(
+            duration=_number(sim.get("duration", 20.0), "simulation.duration"),
+            dt=_number(sim.get("dt", 1e-3), "simulation.dt"),
+            substeps=substeps, saturate=saturate,
+        )
+    except ParameterError as exc:
+        raise ScenarioError(f"scenario [simulation]: {exc}") from None
+
+    met = _table(data.get("metrics", {}), "metrics", {"window_start", "window_end"})
+    try:
+        window = SteadyStateWindow(
+            start=_number(met.get("window_start", 2.0), "metrics.window_start"),
+            end=None if "window_end" not in met
+            else _number(met["window_end"], "metrics.window_end"),
+        )
+    except ParameterError as exc:
+        raise ScenarioError(f"scenario [metrics]: {exc}") from None
+    switching = _string(ctrl.get("switching", "sign"), "controller.switching")
+    return Scenario(
+        name=name, leg=dict(leg), q0=q0, v0=v0, reference=reference, performance=performance,
+        faults=tuple(faults), disturbance=disturbance, controller=controller, gains=gains,
+        switching=switching,
+        boundary_width=_number(ctrl.get("boundary_width", 0.05), "controller.boundary_width"),
+        settings=settings, window=window,
+        description=_string(data.get("description", ""), "description"), source=source,
+    )
+
+
+def scenario_names() -> list[str]:
+    """Names of the scenarios shipped with the package."""
+    folder = importlib.resources.files("uwrctl_pin.scenarios")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
+    """Load a shipped scenario by name (``paper-4.1``, ``paper-4.2``, ``paper-4.3``) or a
+    TOML file by path.
+
+    Raises:
+        ScenarioError: Unknown name, missing file, invalid TOML, unknown key, wrong type.
+    """
+    text_name = str(name_or_path)
+    if text_name in scenario_names():
+        resource = importlib.resources.files("uwrctl_pin.scenarios") / f"{text_name}.toml"
+        text, source = resource.read_text(encoding="utf-8"), "<builtin>"
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ScenarioError(
+                f"no scenario '{text_name}': not a file, and not one of "
+                f"{', '.join(scenario_names())}")
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"invalid TOML in scenario {text_name}: {exc}") from None
+    scenario = parse_scenario(data, source if source != "<builtin>" else f"{text_name}.toml")
+    scenario.source = source
+    return scenario
+
+
+def run_scenario(
+    scenario: Scenario | str | os.PathLike,
+    controller: str | None = None,
+    duration: float | None = None,
+    dt: float | None = None,
+    progress=None,
+    **gain_overrides,
+) -> SimulationResult:
+    """Run a scenario (optionally with another controller, duration or dt)."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    settings = scenario.settings
+    if duration is not None or dt is not None:
+        settings = dataclasses.replace(
+            settings,
+            duration=settings.duration if duration is None else duration,
+            dt=settings.dt if dt is None else dt,
+        )
+    ctrl = scenario.make_controller(controller, **gain_overrides)
+    leg = scenario.build_leg()
+    if len(scenario.q0) != leg.p:
+        raise ScenarioError(
+            f"scenario '{scenario.name}': initial.q has {len(scenario.q0)} values, "
+            f"leg '{leg.name}' has p = {leg.p} joints ({', '.join(leg.joint_names)})")
+    window = scenario.window
+    if window.start >= settings.duration:
+        window = SteadyStateWindow(start=0.5 * settings.duration)
+    return simulate(
+        ctrl, scenario.reference, scenario.q0, scenario.v0, settings=settings,
+        faults=scenario.faults, disturbance=scenario.disturbance, window=window,
+        progress=progress, info={"scenario": scenario.name, "window": window.describe()},
+    )
+
+
+def generic_scenario(leg: Leg, **kwargs) -> Scenario:
+    """A default scenario for any leg (see :mod:`uwrctl_pin.generic`)."""
+    from .generic import generic_scenario as build
+
+    return build(leg, **kwargs)

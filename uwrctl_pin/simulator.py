@@ -1,0 +1,246 @@
+"""The closed loop: a sampled controller, faulty actuators, a disturbance and an RK4 plant.
+
+Each control tick k at ``t_k = t0 + k dt``:
+
+1. the reference gives (q_d, v_d, a_d) at t_k and the controller's ``update`` runs exactly
+   once on the measured (q, v), returning tau_c (never at integrator sub-steps);
+2. the optional saturation clips tau_c to the leg's effort limits, the faults (2) give the
+   actual torque ``tau = rho(t_k) tau_c + tau_b(t_k)`` and the disturbance omega is added;
+3. that input is held (zero-order hold) while RK4 integrates (1),
+   ``qdd = ABA(q, qd, tau + omega)``, over [t_k, t_k + dt] in ``substeps`` steps.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controllers.base import Controller
+from .disturbances import Disturbance, NoDisturbance
+from .exceptions import BoundViolationError, ParameterError, SimulationError
+from .faults import ActuatorFault, FaultModel
+from .metrics import SteadyStateWindow, metrics_of
+from .references import Reference
+from .result import Event, SimulationResult
+
+__all__ = ["SimulationSettings", "simulate", "rk4_step"]
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How a run is integrated.
+
+    Attributes:
+        duration: Simulated time [s] (> 0).
+        dt: Control period [s] (> 0); the controller runs once per dt.
+        substeps: RK4 steps of the plant per control period (>= 1).
+        saturate: Clip the commanded torque at the leg's effort limits.
+        stop_on_violation: For controllers that need the envelope (PPTSMC), end the run at
+            a bound violation (the surface (10) is undefined outside); others only log it.
+    """
+
+    duration: float = 20.0
+    dt: float = 1e-3
+    substeps: int = 1
+    saturate: bool = False
+    stop_on_violation: bool = True
+
+    def __post_init__(self):
+        if not (isinstance(self.duration, int | float) and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise ParameterError(f"duration must be > 0 s, got {self.duration!r}")
+        if not (isinstance(self.dt, int | float) and math.isfinite(self.dt) and self.dt > 0):
+            raise ParameterError(f"dt must be > 0 s, got {self.dt!r}")
+        if self.dt > self.duration:
+            raise ParameterError(f"dt = {self.dt} s is longer than the duration {self.duration} s")
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise ParameterError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+
+    @property
+    def steps(self) -> int:
+        """Number of control ticks."""
+        return int(round(self.duration / self.dt))
+
+
+def rk4_step(plant, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
+    """One classical RK4 step of ``qd = v, vd = ABA(q, v, u)`` with u held; returns (q, v)."""
+    aba = plant._aba
+    a1 = aba(q, v, u).copy()
+    q2 = q + 0.5 * h * v
+    v2 = v + 0.5 * h * a1
+    a2 = aba(q2, v2, u).copy()
+    q3 = q + 0.5 * h * v2
+    v3 = v + 0.5 * h * a2
+    a3 = aba(q3, v3, u).copy()
+    q4 = q + h * v3
+    v4 = v + h * a3
+    a4 = aba(q4, v4, u)
+    sixth = h / 6.0
+    return (q + sixth * (v + 2.0 * (v2 + v3) + v4),
+            v + sixth * (a1 + 2.0 * (a2 + a3) + a4))
+
+
+def simulate(
+    controller: Controller,
+    reference: Reference,
+    q0,
+    v0=None,
+    *,
+    settings: SimulationSettings | None = None,
+    faults: list[ActuatorFault] | tuple[ActuatorFault, ...] = (),
+    disturbance: Disturbance | None = None,
+    plant=None,
+    t0: float = 0.0,
+    window: SteadyStateWindow | None = None,
+    progress: Callable[[float], None] | None = None,
+    info: dict | None = None,
+) -> SimulationResult:
+    """Run the closed loop and return the sampled result with its metrics.
+
+    Args:
+        controller: Any controller; it is reset at t0 from (q0, v0) and the reference.
+        reference: q_d(t) and its derivatives.
+        q0, v0: Initial joint positions [rad] and velocities [rad/s] (v0 default 0).
+        settings: Duration, dt, sub-steps, saturation.
+        faults: Actuator faults (2).
+        disturbance: omega; default none.
+        plant: The leg integrated as the plant; default a copy of the controller's leg
+            (give another Leg to study model mismatch).
+        t0: Start time [s].
+        window: Steady-state window of the metrics; default [2 s, end).
+        progress: Called with the completed fraction, about 100 times per run.
+        info: Extra description stored in ``result.info``.
+
+    Returns:
+        The result. When a PPTSMC loses the envelope (a fault beyond what it can absorb),
+        the run ends there, a ``bound_violation`` and a ``tracking_lost`` event say so, and
+        ``result.metrics["completed"]`` is False.
+
+    Raises:
+        SimulationError: The plant state became non-finite.
+    """
+    settings = settings or SimulationSettings()
+    plant = plant if plant is not None else controller.leg.copy()
+    if plant.p != controller.p:
+        raise ParameterError(f"plant has p = {plant.p} joints, controller p = {controller.p}")
+    p = plant.p
+    q = plant._vector(q0, "q0").copy()
+    v = plant._vector(np.zeros(p) if v0 is None else v0, "v0").copy()
+    if reference.p != p:
+        raise ParameterError(f"reference has p = {reference.p} joints, leg has {p}")
+    fault_model = FaultModel(faults, plant.joint_names)
+    disturbance = disturbance or NoDisturbance()
+    dt, steps, substeps = settings.dt, settings.steps, settings.substeps
+    h = dt / substeps
+    effort = plant.effort_limit
+
+    t_log = t0 + dt * np.arange(steps)
+    logs = {name: np.empty((steps, p)) for name in
+            ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")}
+    events: list[Event] = []
+    for fault in fault_model.faults:
+        if fault.onset < t0 + settings.duration:
+            events.append(Event(fault.onset, "fault_onset", None,
+                                f"rho = {fault.effectiveness}, bias = {fault.bias}"))
+        if fault.recovery is not None and fault.recovery < t0 + settings.duration:
+            events.append(Event(fault.recovery, "fault_recovery"))
+
+    q_d, v_d, a_d = reference.evaluate(t0)
+    controller.reset(t0, q, v, q_d, v_d)
+    performance = controller.performance
+    bound = np.empty(p)
+    bound_rate = np.empty(p)
+    saturated_ticks = 0
+    violated = np.zeros(p, dtype=bool)
+    completed = steps
+    report_every = max(1, steps // 100)
+    started = time.perf_counter()
+    for n in range(steps):
+        t = t_log[n]
+        if n:
+            q_d, v_d, a_d = reference.evaluate(t)
+        try:
+            tau_c = controller.update(t, q, v, q_d, v_d, a_d, dt)
+        except BoundViolationError as exc:
+            events.append(Event(exc.time, "bound_violation", exc.joint, str(exc)))
+            events.append(Event(exc.time, "tracking_lost", exc.joint,
+                                f"{controller.name} cannot keep joint '{exc.joint}' inside its "
+                                f"envelope; run ended at t = {exc.time:.4g} s"))
+            completed = n
+            break
+        tau_cmd = tau_c
+        if settings.saturate:
+            clipped = np.clip(tau_c, -effort, effort)
+            if np.any(clipped != tau_c):
+                saturated_ticks += 1
+            tau_cmd = clipped
+        rho, tau_b = fault_model.evaluate(t)
+        tau_actual = rho * tau_cmd + tau_b
+        u = tau_actual + disturbance(t, q, v, tau_actual)
+
+        performance.evaluate_into(t, bound, bound_rate)
+        error = q - q_d
+        outside = np.abs(error) >= bound
+        if outside.any() and not violated[outside].all():
+            for i in np.flatnonzero(outside & ~violated):
+                events.append(Event(t, "bound_violation", plant.joint_names[i],
+                                    f"|e| = {abs(error[i]):.4g} >= a = {bound[i]:.4g}"))
+        violated |= outside
+        logs["q"][n], logs["v"][n] = q, v
+        logs["q_d"][n], logs["v_d"][n], logs["e"][n] = q_d, v_d, error
+        logs["bound"][n], logs["tau"][n], logs["tau_applied"][n] = bound, tau_c, tau_actual
+
+        for _ in range(substeps):
+            q, v = rk4_step(plant, q, v, u, h)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise SimulationError(
+                f"plant state became non-finite at t = {t + dt:.6g} s under torque {u}"
+            )
+        if progress is not None and n % report_every == 0:
+            progress(n / steps)
+    if progress is not None:
+        progress(1.0)
+    wall = time.perf_counter() - started
+
+    if settings.saturate and saturated_ticks:
+        events.append(Event(t0, "saturation", None,
+                            f"torque clipped at the effort limits on {saturated_ticks} ticks"))
+    events.sort(key=lambda event: event.time)
+    keep = slice(0, completed)
+    result = SimulationResult(
+        t=t_log[keep], **{name: log[keep] for name, log in logs.items()},
+        joint_names=plant.joint_names, dt=dt, events=events, leg=plant,
+        info={
+            "controller": controller.describe(),
+            "leg": plant.name,
+            "duration": settings.duration,
+            "dt": dt,
+            "substeps": substeps,
+            "saturate": settings.saturate,
+            "faults": [repr(f) for f in fault_model.faults],
+            "disturbance": repr(disturbance),
+            "reference": repr(reference),
+            **(info or {}),
+        },
+    )
+    window = window or SteadyStateWindow(start=min(2.0, 0.5 * settings.duration))
+    try:
+        metrics = metrics_of(result, window)
+    except ParameterError:
+        # The run ended before the steady-state window: report what exists.
+        metrics = metrics_of(result, SteadyStateWindow(start=float(result.t[0])))
+        metrics["window_note"] = "run ended before the steady-state window; window = whole run"
+    metrics.update(
+        completed=completed == steps,
+        steps=completed,
+        saturated_ticks=saturated_ticks,
+        wall_time=wall,
+        time_per_step=wall / max(1, completed),
+    )
+    result.metrics = metrics
+    return result
+
