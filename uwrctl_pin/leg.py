@@ -13,8 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from lxml import etree
 
-from .exceptions import JointSelectionError, NonFiniteError, ShapeError, URDFError
+from .exceptions import InputError, JointSelectionError, NonFiniteError, ShapeError, URDFError
 from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
 from .urdf_tools import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
 
@@ -128,7 +129,13 @@ class Leg:
 
     def coordinates(self, configuration: np.ndarray) -> np.ndarray:
         """Leg coordinates q (size p) of a Pinocchio configuration (size ``model.nq``)."""
-        configuration = np.asarray(configuration, dtype=float)
+        try:
+            configuration = np.asarray(configuration, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"configuration must be a numeric array of shape ({self.model.nq},), "
+                f"got {type(configuration).__name__} {configuration!r}"
+            ) from None
         if configuration.shape != (self.model.nq,):
             raise ShapeError(
                 f"configuration must have shape ({self.model.nq},), got {configuration.shape}"
@@ -163,7 +170,13 @@ class Leg:
 
     # ------------------------------------------------------------------ checks
     def _vector(self, x, name: str) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
+        try:
+            x = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"{name} must be a numeric array of shape ({self.p},) for leg '{self.name}', "
+                f"got {type(x).__name__} {x!r}"
+            ) from None
         if x.shape != (self.p,):
             raise ShapeError(f"{name} must have shape ({self.p},) for leg '{self.name}', "
                              f"got {x.shape}")
@@ -291,7 +304,12 @@ def _select_joints(desc: URDFDescription, joints) -> list[str]:
 def _gravity_vector(gravity) -> np.ndarray | None:
     if gravity is None:
         return None
-    g = np.asarray(gravity, dtype=float)
+    try:
+        g = np.asarray(gravity, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(
+            f"gravity must be a magnitude or a finite 3-vector, got {gravity!r}"
+        ) from None
     if g.shape == ():
         g = np.array([0.0, 0.0, -float(g)])
     if g.shape != (3,) or not np.all(np.isfinite(g)):
@@ -355,30 +373,46 @@ def load_leg(
     desc = read_urdf(source, dirs, check_meshes=geometry)
     selection = _select_joints(desc, joints)
     g = _gravity_vector(gravity)
+    # Pinocchio resolves relative mesh paths only against package_dirs, while read_urdf
+    # (like ROS) resolves them against the URDF's folder: put that folder first.
+    mesh_dirs = dirs if desc.origin == "<string>" else [str(Path(desc.origin).resolve().parent),
+                                                        *dirs]
+    xml = _pinocchio_xml(desc)
     try:
-        full = pin.buildModelFromXML(desc.xml)
+        full = pin.buildModelFromXML(xml)
         visual = None
         if geometry:
             visual = pin.buildGeomFromUrdfString(
-                full, desc.xml, pin.GeometryType.VISUAL, package_dirs=dirs
+                full, xml, pin.GeometryType.VISUAL, package_dirs=mesh_dirs
             )
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with C++ text
-        first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise URDFError(f"Pinocchio cannot build URDF {desc.origin}: {first_line}") from None
+        raise URDFError(
+            f"Pinocchio cannot build URDF {desc.origin}: {_pinocchio_reason(exc)}"
+        ) from None
 
     reference = pin.neutral(full)
     for joint_name, value in (locked or {}).items():
         if not full.existJointName(joint_name):
             raise JointSelectionError(f"locked joint '{joint_name}' not in URDF {desc.origin}")
         joint = full.joints[full.getJointId(joint_name)]
-        if joint.nq != 1:
+        if joint.nv != 1:
             raise JointSelectionError(f"locked joint '{joint_name}' is not a one-DoF joint")
-        reference[joint.idx_q] = float(value)
+        if joint.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
+            reference[joint.idx_q] = np.cos(float(value))
+            reference[joint.idx_q + 1] = np.sin(float(value))
+        else:
+            reference[joint.idx_q] = float(value)
     to_lock = [full.getJointId(n) for n in full.names[1:] if n not in selection]
-    if visual is not None:
-        model, visual = pin.buildReducedModel(full, visual, to_lock, reference)
-    else:
-        model = pin.buildReducedModel(full, to_lock, reference)
+    try:
+        if visual is not None:
+            model, visual = pin.buildReducedModel(full, visual, to_lock, reference)
+        else:
+            model = pin.buildReducedModel(full, to_lock, reference)
+    except Exception as exc:  # Pinocchio's C++ text, e.g. an ambiguous frame name
+        raise URDFError(
+            f"Pinocchio cannot lock the unselected joints of URDF {desc.origin}: "
+            f"{_pinocchio_reason(exc)}"
+        ) from None
     if g is not None:
         model.gravity.linear = g
 
@@ -399,6 +433,48 @@ def load_leg(
     )
     _check_inertia_matrix(leg)
     return leg
+
+
+def _pinocchio_reason(exc: Exception) -> str:
+    """The useful part of a Pinocchio/coal exception text, on one line.
+
+    coal's mesh loader writes ``From file: <C++ source>`` / ``in function: <signature>`` /
+    ``at line: N`` / ``message: <reason>`` plus detail lines; keep the reason and details.
+    """
+    lines = [line.strip() for line in str(exc).strip().splitlines() if line.strip()]
+    noise = ("From file:", "in function:", "at line:")
+    kept = [line for line in lines if not line.startswith(noise)]
+    kept = [line[len("message:"):].strip() if line.startswith("message:") else line
+            for line in kept]
+    return " ".join(kept) if kept else type(exc).__name__
+
+
+def _pinocchio_xml(desc: URDFDescription) -> str:
+    """The URDF text for Pinocchio, with links renamed where a joint has the same name.
+
+    Pinocchio gives a link and a joint of the same name two frames of that name, and
+    ``buildReducedModel`` then fails on the ambiguous name (anymal_c's ``LF_HAA`` is both).
+    Such a link becomes ``<name>_link`` in the Pinocchio model (its frame name); the leg's
+    ``link_masses`` keep the names of the file.
+    """
+    joint_names = {joint.name for joint in desc.joints}
+    clashes = [link.name for link in desc.links if link.name in joint_names]
+    if not clashes:
+        return desc.xml
+    taken = joint_names | {link.name for link in desc.links}
+    rename: dict[str, str] = {}
+    for name in clashes:
+        new, k = f"{name}_link", 2
+        while new in taken:
+            new, k = f"{name}_link{k}", k + 1
+        taken.add(new)
+        rename[name] = new
+    root = etree.fromstring(desc.xml.encode("utf-8"))
+    for element in root.findall("link"):
+        element.set("name", rename.get(element.get("name"), element.get("name")))
+    for element in root.findall("joint/parent") + root.findall("joint/child"):
+        element.set("link", rename.get(element.get("link"), element.get("link")))
+    return etree.tostring(root, encoding="unicode")
 
 
 def _check_inertia_matrix(leg: Leg) -> None:
