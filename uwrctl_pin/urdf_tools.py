@@ -117,6 +117,8 @@ def _read_source(source: str | os.PathLike) -> tuple[str, str]:
     """Return (xml text, origin) for a URDF path or an XML string."""
     if isinstance(source, str) and _is_xml_text(source):
         return source, "<string>"
+    if isinstance(source, str) and not source.strip():
+        raise URDFError("empty URDF source: give a file path or the URDF's XML text")
     path = Path(source)
     if not path.is_file():
         raise URDFError(f"URDF file not found: {path}")
@@ -181,6 +183,7 @@ def read_urdf(
         raise URDFError(f"URDF {origin} has root element <{root.tag}>, expected <robot>")
     if root.get("name") is None:
         raise URDFError(f"URDF {origin}: <robot> has no name attribute")
+    _check_structure(root, origin)
     try:
         urdf = yourdfpy.URDF.load(
             io.BytesIO(xml.encode("utf-8")), build_scene_graph=False, load_meshes=False
@@ -229,6 +232,122 @@ def read_urdf(
                     )
         links.append(LinkInfo(link.name, mass, inertia, meshes))
     return URDFDescription(xml, origin, urdf.robot.name, tuple(joints), tuple(links))
+
+
+#: Joint types of the URDF specification.
+URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+def _floats(text: str | None, count: int) -> list[float] | None:
+    """``count`` floats from a whitespace-separated attribute, or None if it is not that."""
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in text.split()]
+    except ValueError:
+        return None
+    return values if len(values) == count else None
+
+
+def _check_structure(root, origin: str) -> None:
+    """Reject what urdfdom (Pinocchio's parser) would refuse with an anonymous C++ error.
+
+    urdfdom prints its reason on the process's stderr and Pinocchio then raises "The XML
+    stream does not contain a valid URDF model"; these checks name the element instead.
+    """
+    links: list[str] = []
+    for element in root.findall("link"):
+        name = element.get("name")
+        if not name:
+            raise URDFError(f"URDF {origin}: a <link> has no name attribute")
+        if name in links:
+            raise URDFError(f"URDF {origin}: link '{name}' is declared twice")
+        links.append(name)
+        mass = element.find("inertial/mass")
+        if mass is not None and _floats(mass.get("value"), 1) is None:
+            raise URDFError(
+                f"URDF {origin}: link '{name}' has an invalid mass value {mass.get('value')!r}"
+            )
+        inertia = element.find("inertial/inertia")
+        if inertia is not None:
+            for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                if inertia.get(key) is not None and _floats(inertia.get(key), 1) is None:
+                    raise URDFError(
+                        f"URDF {origin}: link '{name}' has an invalid inertia {key}="
+                        f"{inertia.get(key)!r}"
+                    )
+    if not links:
+        raise URDFError(f"URDF {origin} declares no <link>")
+    joints: list[str] = []
+    parent_joint: dict[str, str] = {}
+    for element in root.findall("joint"):
+        name = element.get("name")
+        if not name:
+            raise URDFError(f"URDF {origin}: a <joint> has no name attribute")
+        if name in joints:
+            raise URDFError(f"URDF {origin}: joint '{name}' is declared twice")
+        joints.append(name)
+        kind = element.get("type")
+        if kind not in URDF_JOINT_TYPES:
+            raise URDFError(
+                f"URDF {origin}: joint '{name}' has type {kind!r}; URDF joint types are "
+                f"{', '.join(URDF_JOINT_TYPES)}"
+            )
+        ends = {}
+        for tag in ("parent", "child"):
+            end = element.find(tag)
+            link = None if end is None else end.get("link")
+            if not link:
+                raise URDFError(f"URDF {origin}: joint '{name}' has no <{tag} link=\"...\"/>")
+            if link not in links:
+                raise URDFError(
+                    f"URDF {origin}: {tag} link '{link}' of joint '{name}' is not declared"
+                )
+            ends[tag] = link
+        if ends["parent"] == ends["child"]:
+            raise URDFError(f"URDF {origin}: joint '{name}' connects link '{ends['child']}' "
+                            f"to itself")
+        if ends["child"] in parent_joint:
+            raise URDFError(
+                f"URDF {origin}: link '{ends['child']}' is the child of two joints, "
+                f"'{parent_joint[ends['child']]}' and '{name}'"
+            )
+        parent_joint[ends["child"]] = name
+        limit = element.find("limit")
+        if limit is None and kind in ("revolute", "prismatic"):
+            raise URDFError(f"URDF {origin}: {kind} joint '{name}' has no <limit> (URDF "
+                            f"requires effort and velocity limits for it)")
+        if limit is not None:
+            for key in ("effort", "velocity"):
+                if _floats(limit.get(key), 1) is None:
+                    raise URDFError(
+                        f"URDF {origin}: <limit> of joint '{name}' needs a numeric {key} "
+                        f"attribute, got {limit.get(key)!r}"
+                    )
+            for key in ("lower", "upper"):
+                if limit.get(key) is not None and _floats(limit.get(key), 1) is None:
+                    raise URDFError(
+                        f"URDF {origin}: <limit> of joint '{name}' has an invalid {key} "
+                        f"{limit.get(key)!r}"
+                    )
+        axis = element.find("axis")
+        if axis is not None and axis.get("xyz") is not None:
+            xyz = _floats(axis.get("xyz"), 3)
+            if xyz is None:
+                raise URDFError(
+                    f"URDF {origin}: joint '{name}' has a malformed axis xyz={axis.get('xyz')!r}"
+                )
+            if kind in ("revolute", "continuous", "prismatic") and not any(xyz):
+                raise URDFError(f"URDF {origin}: joint '{name}' has a zero axis")
+    roots = [link for link in links if link not in parent_joint]
+    if not roots:
+        raise URDFError(f"URDF {origin}: no root link; the joints form a cycle")
+    if len(roots) > 1:
+        raise URDFError(
+            f"URDF {origin} is not one tree: {len(roots)} root links "
+            f"({', '.join(roots[:5])}{', ...' if len(roots) > 5 else ''}); "
+            f"every link but the root must be the child of a joint"
+        )
 
 
 def _check_inertial(origin: str, link: str, mass: float, inertia: np.ndarray | None) -> None:
