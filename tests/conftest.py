@@ -1,0 +1,48 @@
+"""Shared fixtures: the paper's leg, a seeded random generator, random leg states."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import uwrctl_pin
+
+
+@pytest.fixture(scope="session")
+def paper_leg_session() -> uwrctl_pin.Leg:
+    """Load the paper's two-link leg once per session (read-only use only)."""
+    return uwrctl_pin.paper_leg()
+
+
+@pytest.fixture
+def paper_leg(paper_leg_session: uwrctl_pin.Leg) -> uwrctl_pin.Leg:
+    """Give one test a private copy of the paper's leg (its own pinocchio.Data)."""
+    return paper_leg_session.copy()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """Return a seeded generator, so that every failure can be reproduced."""
+    return np.random.default_rng(20240521)
+
+
+def _random_state(
+    leg: uwrctl_pin.Leg, rng: np.random.Generator, speed: float = 5.0
+) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.where(np.isfinite(leg.lower), leg.lower, -np.pi)
+    hi = np.where(np.isfinite(leg.upper), leg.upper, np.pi)
+    lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
+    hi = np.maximum(hi, lo)  # a file may declare lower == upper (example-robot-data does)
+    q = rng.uniform(lo, hi)
+    v = rng.uniform(-speed, speed, leg.p)
+    return q, v
+
+
+@pytest.fixture
+def random_state():
+    """``random_state(leg, rng, speed=5.0) -> (q, v)``.
+
+    q is uniform inside the joint limits, clipped to [-pi, pi] (and [-pi, pi] where a joint
+    is unbounded); v is uniform in [-speed, speed].
+    """
+    return _random_state
