@@ -120,8 +120,8 @@ def simulate(
         the run ends there, a ``bound_violation`` and a ``tracking_lost`` event say so, and
         ``result.metrics["completed"]`` is False.
 
-    Raises:
-        SimulationError: The plant state became non-finite.
+    A run that diverges (a non-finite torque or plant state) also ends with a
+    ``tracking_lost`` event instead of an exception.
     """
     settings = settings or SimulationSettings()
     plant = plant if plant is not None else controller.leg.copy()
@@ -172,6 +172,10 @@ def simulate(
                                 f"envelope; run ended at t = {exc.time:.4g} s"))
             completed = n
             break
+        except SimulationError as exc:
+            events.append(Event(t, "tracking_lost", None, str(exc)))
+            completed = n
+            break
         tau_cmd = tau_c
         if settings.saturate:
             clipped = np.clip(tau_c, -effort, effort)
@@ -197,9 +201,11 @@ def simulate(
         for _ in range(substeps):
             q, v = rk4_step(plant, q, v, u, h)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            raise SimulationError(
-                f"plant state became non-finite at t = {t + dt:.6g} s under torque {u}"
-            )
+            events.append(Event(t + dt, "tracking_lost", None,
+                                f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
+                                f"under |torque| up to {np.max(np.abs(u)):.3g}"))
+            completed = n + 1
+            break
         if progress is not None and n % report_every == 0:
             progress(n / steps)
     if progress is not None:
