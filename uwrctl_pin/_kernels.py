@@ -8,7 +8,14 @@ the Python layer turns into named exceptions:
 * ``OK``: all finite, every |e_i| < a_i;
 * ``k + 1`` (k >= 0): joint k has |e_k| >= a_k (bound violation);
 * ``BAD_BOUND``: some a_i(t) <= 0 or non-finite;
-* ``BAD_OUTPUT``: the torque came out non-finite.
+* ``BAD_OUTPUT``: the torque came out non-finite;
+* ``BAD_INPUT``: a state or reference entry is NaN or inf.
+
+The controller kernels take few, packed arguments because numba's dispatch costs about
+0.1 us per argument, more than the arithmetic of a tick: ``bound`` is (2, p) = [a, da],
+``params`` a float vector whose layout is the controller's ``PARAMS`` tuple (dt first),
+``fuzzy`` the (3, N, 2p) stack [centres, 1/(2 sigma_lower), 1/(2 sigma_upper)], ``state``
+the scalar estimates and ``work`` the (WORK_ROWS, p) per-joint buffers below.
 
 Set ``NUMBA_DISABLE_JIT=1`` to run them as plain Python (for debugging).
 """
@@ -23,6 +30,7 @@ from numba import njit
 OK = 0
 BAD_BOUND = -1
 BAD_OUTPUT = -2
+BAD_INPUT = -3
 
 SWITCH_SIGN = 0
 SWITCH_TANH = 1
@@ -228,37 +236,89 @@ def all_finite(x):
 
 
 # --------------------------------------------------------------------- controllers
+# Rows of the per-joint work array.
+# A, DA: the bound a(t) and its rate; B1..B3: the parameters of (46) when the kernel
+# evaluates the exponential bound itself (params[1] = t, params[2] = 1).
+E, DE, S, PSI, ZETA, R, ACC_N, ACC_D, TAU_N, TAU_D, TAU, S_INT, A, DA, B1, B2, B3 = range(17)
+WORK_ROWS = 17
+
+#: params layouts (dt first; mode and width of the switching function last).
+NONSINGULAR_PARAMS = ("dt", "t", "own_bound", "k1", "k2", "alpha", "mu", "nu", "kappa", "lam", "gamma1",
+                      "gamma2", "delta1", "delta2", "mode", "width")
+INTEGRAL_PARAMS = ("dt", "t", "own_bound", "k1", "k2", "alpha", "mu", "nu", "kappa1", "kappa2", "lambda1",
+                   "lambda2", "gamma1", "gamma2", "delta1", "delta2", "zeta_mode",
+                   "zeta_epsilon", "mode", "width")
+ASMC_PARAMS = ("dt", "t", "own_bound", "k3", "k4", "gamma3", "gamma4", "lambda_L", "mode", "width")
+AFTSMC_PARAMS = ("dt", "t", "own_bound", "k5", "k6", "gamma5", "gamma6", "lambda_T", "mu_T", "nu_T", "kappa_T",
+                 "mode", "width")
+
+
 @_jit
-def nonsingular_tick(
-    q, v, q_d, v_d, a_d, a, da, M, bias, dt,
-    k1, k2, alpha, mu, nu, kappa, lam, gamma1, gamma2, delta1, delta2,
-    mode, width, centres, inv2s_lower, inv2s_upper,
-    W, lam_hat, x, phi, e, de, s, psi, acc_n, acc_d, tau_n, tau_d, tau,
-):  # fmt: skip
-    """Nonsingular PPTSMC (17)-(21); advances W and Lambda by dt. Returns (status, Lambda)."""
-    p = q.shape[0]
-    for i in range(p):
-        e[i] = q[i] - q_d[i]
-        de[i] = v[i] - v_d[i]
-    status = ppt_surface(e, de, a, da, k1, k2, alpha, s, psi)
-    if status != OK:
-        return status, lam_hat
+def _bound(params, work):
+    """Fill rows A, DA with (46) from rows B1..B3 when params[2] says so."""
+    if params[2] != 0.0:
+        exponential_bound(params[1], work[B1], work[B2], work[B3], work[A], work[DA])
+
+
+@_jit
+def inputs_finite(q, v, q_d, v_d, a_d):
+    """True when the state and the reference are finite."""
+    return (all_finite(q) and all_finite(v) and all_finite(q_d) and all_finite(v_d)
+            and all_finite(a_d))
+
+
+@_jit
+def _errors(q, v, q_d, v_d, work):
+    for i in range(q.shape[0]):
+        work[E, i] = q[i] - q_d[i]
+        work[DE, i] = v[i] - v_d[i]
+
+
+@_jit
+def _torque(M, bias, work):
+    apply_mass(M, work[ACC_N], bias, work[TAU_N])
+    mass_times(M, work[ACC_D], work[TAU_D])
+    for i in range(work.shape[1]):
+        work[TAU, i] = work[TAU_N, i] + work[TAU_D, i]
+    return all_finite(work[TAU])
+
+
+@_jit
+def _activations(q, v, fuzzy, phi):
+    x = np.empty(2 * q.shape[0])
     fuzzy_input(q, v, x)
-    it2fnn_phi(x, centres, inv2s_lower, inv2s_upper, phi)
-    weight_output(W, phi, acc_d)
+    it2fnn_phi(x, fuzzy[0], fuzzy[1], fuzzy[2], phi)
+
+
+@_jit
+def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, work):
+    """Nonsingular PPTSMC (17)-(21); advances W and Lambda = state[0] by dt."""
+    if not inputs_finite(q, v, q_d, v_d, a_d):
+        return BAD_INPUT
+    dt, k1, k2, alpha = params[0], params[3], params[4], params[5]
+    mu, nu, kappa, lam = params[6], params[7], params[8], params[9]
+    mode, width = int(params[14]), params[15]
+    p = q.shape[0]
+    _errors(q, v, q_d, v_d, work)
+    _bound(params, work)
+    status = ppt_surface(work[E], work[DE], work[A], work[DA], k1, k2, alpha, work[S],
+                         work[PSI])
+    if status != OK:
+        return status
+    _activations(q, v, fuzzy, phi)
+    weight_output(W, phi, work[ACC_D])
+    lam_hat = state[0]
     for i in range(p):
+        s = work[S, i]
         # (18): qdd_d - (Psi + kappa sig^mu(s) + lambda sig^nu(s)) / k2
-        acc_n[i] = a_d[i] - (psi[i] + kappa * sig(s[i], mu) + lam * sig(s[i], nu)) / k2
+        work[ACC_N, i] = a_d[i] - (work[PSI, i] + kappa * sig(s, mu) + lam * sig(s, nu)) / k2
         # (19): -(W^T phi + Lambda sgn(s))
-        acc_d[i] = -(acc_d[i] + lam_hat * switch(s[i], mode, width))
-    apply_mass(M, acc_n, bias, tau_n)
-    mass_times(M, acc_d, tau_d)
-    for i in range(p):
-        tau[i] = tau_n[i] + tau_d[i]
-    if not all_finite(tau):
-        return BAD_OUTPUT, lam_hat
-    lam_hat = adapt(W, lam_hat, phi, s, dt, gamma1, gamma2, delta1, delta2)
-    return OK, lam_hat
+        work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(s, mode, width))
+    if not _torque(M, bias, work):
+        return BAD_OUTPUT
+    state[0] = adapt(W, lam_hat, phi, work[S], dt, params[10], params[11], params[12],
+                     params[13])
+    return OK
 
 
 @_jit
@@ -268,112 +328,187 @@ def zeta_of(s_i, kappa1, lambda1, mu, nu):
 
 
 @_jit
-def integral_tick(
-    q, v, q_d, v_d, a_d, a, da, M, bias, dt,
-    k1, k2, alpha, mu, nu, kappa1, kappa2, lambda1, lambda2,
-    gamma1, gamma2, delta1, delta2, zeta_mode, zeta_epsilon,
-    mode, width, centres, inv2s_lower, inv2s_upper,
-    W, lam_hat, s_int, x, phi, e, de, s, psi, zeta, r, acc_n, acc_d, tau_n, tau_d, tau,
-):  # fmt: skip
+def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, work):
     """Integral PPTSMC (35)-(39) with s_f = s_I; advances W, Lambda and s_I by dt.
 
     d(zeta)/dt contains |s_I|^(mu-1) s, unbounded at s_I = 0. zeta_mode 0 ("secant") uses
     the rate of zeta over this tick, (zeta(s_I + s dt) - zeta(s_I)) / dt, which is what the
     sampled controller actually realises and is finite; zeta_mode 1 ("smoothed") uses
     the analytic derivative with |s_I| replaced by max(|s_I|, zeta_epsilon).
-
-    Returns (status, Lambda).
     """
+    if not inputs_finite(q, v, q_d, v_d, a_d):
+        return BAD_INPUT
+    dt, k1, k2, alpha = params[0], params[3], params[4], params[5]
+    mu, nu, kappa1, kappa2 = params[6], params[7], params[8], params[9]
+    lambda1, lambda2 = params[10], params[11]
+    zeta_mode, zeta_epsilon = int(params[16]), params[17]
+    mode, width = int(params[18]), params[19]
     p = q.shape[0]
-    for i in range(p):
-        e[i] = q[i] - q_d[i]
-        de[i] = v[i] - v_d[i]
-    status = ppt_surface(e, de, a, da, k1, k2, alpha, s, psi)
+    _errors(q, v, q_d, v_d, work)
+    _bound(params, work)
+    status = ppt_surface(work[E], work[DE], work[A], work[DA], k1, k2, alpha, work[S],
+                         work[PSI])
     if status != OK:
-        return status, lam_hat
-    fuzzy_input(q, v, x)
-    it2fnn_phi(x, centres, inv2s_lower, inv2s_upper, phi)
-    weight_output(W, phi, acc_d)
+        return status
+    _activations(q, v, fuzzy, phi)
+    weight_output(W, phi, work[ACC_D])
+    lam_hat = state[0]
     for i in range(p):
-        si = s_int[i]
-        zeta[i] = zeta_of(si, kappa1, lambda1, mu, nu)
+        si = work[S_INT, i]
+        s = work[S, i]
+        zeta = zeta_of(si, kappa1, lambda1, mu, nu)
         if zeta_mode == 0:
-            dzeta = (zeta_of(si + s[i] * dt, kappa1, lambda1, mu, nu) - zeta[i]) / dt
+            dzeta = (zeta_of(si + s * dt, kappa1, lambda1, mu, nu) - zeta) / dt
         else:
             mag = abs(si)
             if mag < zeta_epsilon:
                 mag = zeta_epsilon
-            dzeta = -(kappa1 * mu * mag ** (mu - 1.0) + lambda1 * nu * mag ** (nu - 1.0)) * s[i]
-        r[i] = s[i] - zeta[i]
+            dzeta = -(kappa1 * mu * mag ** (mu - 1.0) + lambda1 * nu * mag ** (nu - 1.0)) * s
+        r = s - zeta
+        work[ZETA, i] = zeta
+        work[R, i] = r
         # (36): qdd_d + (dzeta - s_f - Psi - kappa2 sig^mu(r) - lambda2 sig^nu(r)) / k2
-        acc_n[i] = a_d[i] + (
-            dzeta - si - psi[i] - kappa2 * sig(r[i], mu) - lambda2 * sig(r[i], nu)
+        work[ACC_N, i] = a_d[i] + (
+            dzeta - si - work[PSI, i] - kappa2 * sig(r, mu) - lambda2 * sig(r, nu)
         ) / k2
         # (37): -(W^T phi + Lambda sgn(s - zeta))
-        acc_d[i] = -(acc_d[i] + lam_hat * switch(r[i], mode, width))
-    apply_mass(M, acc_n, bias, tau_n)
-    mass_times(M, acc_d, tau_d)
+        work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(r, mode, width))
+    if not _torque(M, bias, work):
+        return BAD_OUTPUT
+    state[0] = adapt(W, lam_hat, phi, work[R], dt, params[12], params[13], params[14],
+                     params[15])
     for i in range(p):
-        tau[i] = tau_n[i] + tau_d[i]
-    if not all_finite(tau):
-        return BAD_OUTPUT, lam_hat
-    lam_hat = adapt(W, lam_hat, phi, r, dt, gamma1, gamma2, delta1, delta2)
-    for i in range(p):
-        s_int[i] += s[i] * dt
-    return OK, lam_hat
+        work[S_INT, i] += work[S, i] * dt
+    return OK
 
 
 @_jit
-def asmc_tick(
-    q, v, q_d, v_d, a_d, M, bias, dt, k3, k4, gamma3, gamma4, lambda_l,
-    mode, width, d_hat, e, de, s, acc_n, acc_d, tau_n, tau_d, tau,
-):  # fmt: skip
-    """ASMC (47)(48): s_L = k3 e + k4 de. Returns (status, D_hat advanced by dt)."""
-    p = q.shape[0]
+def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, state, work):
+    """ASMC (47)(48): s_L = k3 e + k4 de; advances D = state[0] by dt."""
+    if not inputs_finite(q, v, q_d, v_d, a_d):
+        return BAD_INPUT
+    dt, k3, k4, gamma3, gamma4, lambda_l = (params[0], params[3], params[4], params[5],
+                                            params[6], params[7])
+    mode, width = int(params[8]), params[9]
+    d_hat = state[0]
+    _errors(q, v, q_d, v_d, work)
     norm1 = 0.0
-    for i in range(p):
-        e[i] = q[i] - q_d[i]
-        de[i] = v[i] - v_d[i]
-        s[i] = k3 * e[i] + k4 * de[i]
-        norm1 += abs(s[i])
-        acc_n[i] = a_d[i] - k3 / k4 * de[i] - lambda_l * s[i]
-        acc_d[i] = -d_hat * switch(s[i], mode, width)
-    apply_mass(M, acc_n, bias, tau_n)
-    mass_times(M, acc_d, tau_d)
-    for i in range(p):
-        tau[i] = tau_n[i] + tau_d[i]
-    if not all_finite(tau):
-        return BAD_OUTPUT, d_hat
+    for i in range(q.shape[0]):
+        s = k3 * work[E, i] + k4 * work[DE, i]
+        work[S, i] = s
+        norm1 += abs(s)
+        work[ACC_N, i] = a_d[i] - k3 / k4 * work[DE, i] - lambda_l * s
+        work[ACC_D, i] = -d_hat * switch(s, mode, width)
+    if not _torque(M, bias, work):
+        return BAD_OUTPUT
     # (48): dD/dt = gamma3 s^T sign(s) - gamma4 D = gamma3 ||s||_1 - gamma4 D
-    return OK, d_hat + dt * (gamma3 * norm1 - gamma4 * d_hat)
+    state[0] = d_hat + dt * (gamma3 * norm1 - gamma4 * d_hat)
+    return OK
 
 
 @_jit
-def aftsmc_tick(
-    q, v, q_d, v_d, a_d, M, bias, dt, k5, k6, gamma5, gamma6, lambda_t, mu_t, nu_t, kappa_t,
-    mode, width, d_hat, e, de, s, acc_n, acc_d, tau_n, tau_d, tau,
-):  # fmt: skip
+def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, state, work):
     """AFTSMC (49)(50) with the consistent surface and equivalent control (NOTES.md).
 
     s_T = e + k6 sig^nuT(e) + k5 sig^muT(de); the equivalent control that makes
     ds_T/dt vanish is -(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1)).
-    Returns (status, D_hat advanced by dt).
+    Advances D = state[0] by dt.
     """
-    p = q.shape[0]
+    if not inputs_finite(q, v, q_d, v_d, a_d):
+        return BAD_INPUT
+    dt, k5, k6, gamma5, gamma6 = params[0], params[3], params[4], params[5], params[6]
+    lambda_t, mu_t, nu_t, kappa_t = params[7], params[8], params[9], params[10]
+    mode, width = int(params[11]), params[12]
+    d_hat = state[0]
+    _errors(q, v, q_d, v_d, work)
     norm1 = 0.0
-    for i in range(p):
-        e[i] = q[i] - q_d[i]
-        de[i] = v[i] - v_d[i]
-        s[i] = e[i] + k6 * sig(e[i], nu_t) + k5 * sig(de[i], mu_t)
-        norm1 += abs(s[i])
-        equivalent = -sig(de[i], 2.0 - mu_t) * (1.0 + k6 * nu_t * abs(e[i]) ** (nu_t - 1.0))
-        acc_n[i] = a_d[i] + equivalent / (k5 * mu_t)
-        acc_d[i] = -(d_hat * switch(s[i], mode, width) + lambda_t * sig(s[i], kappa_t))
-    apply_mass(M, acc_n, bias, tau_n)
-    mass_times(M, acc_d, tau_d)
-    for i in range(p):
-        tau[i] = tau_n[i] + tau_d[i]
-    if not all_finite(tau):
-        return BAD_OUTPUT, d_hat
+    for i in range(q.shape[0]):
+        e, de = work[E, i], work[DE, i]
+        s = e + k6 * sig(e, nu_t) + k5 * sig(de, mu_t)
+        work[S, i] = s
+        norm1 += abs(s)
+        equivalent = -sig(de, 2.0 - mu_t) * (1.0 + k6 * nu_t * abs(e) ** (nu_t - 1.0))
+        work[ACC_N, i] = a_d[i] + equivalent / (k5 * mu_t)
+        work[ACC_D, i] = -(d_hat * switch(s, mode, width) + lambda_t * sig(s, kappa_t))
+    if not _torque(M, bias, work):
+        return BAD_OUTPUT
     # (50): dD/dt = gamma5 ||s_T||_1 - gamma6 D
-    return OK, d_hat + dt * (gamma5 * norm1 - gamma6 * d_hat)
+    state[0] = d_hat + dt * (gamma5 * norm1 - gamma6 * d_hat)
+    return OK
+
+
+# --------------------------------------------------------------------- closed loop
+@_jit
+def sinusoid(t, amplitude, frequency, phase, offset, q_d, v_d, a_d):
+    """q_d = A sin(w t + phi) + c with analytic v_d and a_d."""
+    for i in range(q_d.shape[0]):
+        angle = frequency[i] * t + phase[i]
+        sn, cs = math.sin(angle), math.cos(angle)
+        aw = amplitude[i] * frequency[i]
+        q_d[i] = amplitude[i] * sn + offset[i]
+        v_d[i] = aw * cs
+        a_d[i] = -aw * frequency[i] * sn
+
+
+@_jit
+def actuate(tau_c, effort, saturate, rho, tau_b, gain, tau_actual, u):
+    """(2) with optional saturation: tau_actual = rho sat(tau_c) + tau_b, u = (1 + gain) tau_actual.
+
+    Returns True when the saturation clipped some joint.
+    """
+    clipped = False
+    for i in range(tau_c.shape[0]):
+        command = tau_c[i]
+        if saturate:
+            if command > effort[i]:
+                command = effort[i]
+                clipped = True
+            elif command < -effort[i]:
+                command = -effort[i]
+                clipped = True
+        tau_actual[i] = rho[i] * command + tau_b[i]
+        u[i] = (1.0 + gain) * tau_actual[i]
+    return clipped
+
+
+@_jit
+def log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated):
+    """Store tick n in logs (8, N, p); return how many joints newly left the envelope."""
+    fresh = 0
+    for i in range(q.shape[0]):
+        logs[0, n, i] = q[i]
+        logs[1, n, i] = v[i]
+        logs[2, n, i] = q_d[i]
+        logs[3, n, i] = v_d[i]
+        logs[4, n, i] = error[i]
+        logs[5, n, i] = bound[i]
+        logs[6, n, i] = tau_c[i]
+        logs[7, n, i] = tau_actual[i]
+        if abs(error[i]) >= bound[i] and not violated[i]:
+            violated[i] = True
+            fresh += 1
+    return fresh
+
+
+@_jit
+def rk4_stage(q, v, dq, dv, h, q_out, v_out):
+    """q_out = q + h dq, v_out = v + h dv."""
+    for i in range(q.shape[0]):
+        q_out[i] = q[i] + h * dq[i]
+        v_out[i] = v[i] + h * dv[i]
+
+
+@_jit
+def rk4_combine(q, v, stages, h):
+    """q += h/6 (v1 + 2 v2 + 2 v3 + v4), v += h/6 (a1 + 2 a2 + 2 a3 + a4), in place.
+
+    stages is (8, p): rows v1..v4 then a1..a4. Returns False on a non-finite result.
+    """
+    sixth = h / 6.0
+    ok = True
+    for i in range(q.shape[0]):
+        q[i] += sixth * (stages[0, i] + 2.0 * (stages[1, i] + stages[2, i]) + stages[3, i])
+        v[i] += sixth * (stages[4, i] + 2.0 * (stages[5, i] + stages[6, i]) + stages[7, i])
+        if not (math.isfinite(q[i]) and math.isfinite(v[i])):
+            ok = False
+    return ok

@@ -149,6 +149,17 @@ class FaultModel:
                 tau_b += level * bias
         return rho, tau_b
 
+    def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """rho and tau_b at each of the given times, shape (len(times), p) each."""
+        p = len(self.joint_names)
+        rho = np.ones((len(times), p))
+        tau_b = np.zeros((len(times), p))
+        for fault, mask, bias in zip(self.faults, self._masks, self._bias, strict=True):
+            level = np.array([fault.level(float(t)) for t in times])
+            rho[:, mask] *= 1.0 - level[:, None] * (1.0 - fault.effectiveness)
+            tau_b += level[:, None] * bias
+        return rho, tau_b
+
     def is_active(self, t: float) -> bool:
         """True when some fault affects the actuators at t."""
         return any(fault.level(t) > 0.0 for fault in self.faults)

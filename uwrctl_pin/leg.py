@@ -220,7 +220,7 @@ class Leg:
     # Unchecked fast paths for the controllers and the simulator, which validate once per
     # tick. They return views into ``data``: copy before the next call if kept.
     def _mass_and_bias(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        config = self._configuration(q)
+        config = q if self._identity_config else self._configuration(q)
         M = pin.crba(self.model, self.data, config)
         b = pin.nonLinearEffects(self.model, self.data, config, v)
         return M, b

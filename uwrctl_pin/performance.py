@@ -80,6 +80,11 @@ class ExponentialPerformance(PerformanceFunction):
             self._b3 = _per_joint("b3", self.b3, p)
             self._p = p
 
+    def per_joint(self, p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(b1, b2, b3) as arrays of shape (p,)."""
+        self._bind(p)
+        return self._b1.copy(), self._b2.copy(), self._b3.copy()
+
     def evaluate(self, t: float, p: int) -> tuple[np.ndarray, np.ndarray]:
         """a(t) and da/dt, shape (p,)."""
         a, da = np.empty(p), np.empty(p)

@@ -7,6 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from . import _kernels
 from .exceptions import NonFiniteError, ParameterError, ShapeError
 
 __all__ = ["Reference", "SinusoidReference", "CallableReference", "ConstantReference"]
@@ -58,6 +59,11 @@ class SinusoidReference(Reference):
         self.frequency = _per_joint("frequency", frequency, p)
         self.phase = _per_joint("phase", phase, p)
         self.offset = _per_joint("offset", offset, p)
+
+    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray):
+        """Write (q_d, v_d, a_d) at t into preallocated arrays."""
+        _kernels.sinusoid(float(t), self.amplitude, self.frequency, self.phase, self.offset,
+                          q_d, v_d, a_d)
 
     def evaluate(self, t: float):
         """Analytic (q_d, v_d, a_d)."""

@@ -19,12 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernels as k
 from .controllers.base import Controller
-from .disturbances import Disturbance, NoDisturbance
+from .disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
 from .exceptions import BoundViolationError, ParameterError, SimulationError
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
-from .references import Reference
+from .references import Reference, SinusoidReference
 from .result import Event, SimulationResult
 
 __all__ = ["SimulationSettings", "simulate", "rk4_step"]
@@ -66,22 +67,37 @@ class SimulationSettings:
         return int(round(self.duration / self.dt))
 
 
+class RK4:
+    """Classical RK4 for ``qd = v, vd = ABA(q, v, u)`` with u held, on preallocated buffers.
+
+    Args:
+        plant: The leg integrated.
+    """
+
+    def __init__(self, plant):
+        self.plant = plant
+        self._stages = np.zeros((8, plant.p))
+        self._q_stage = np.zeros(plant.p)
+
+    def step(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float) -> bool:
+        """Advance (q, v) in place by h; return False if the result is non-finite."""
+        aba, st, qs = self.plant._aba, self._stages, self._q_stage
+        st[0] = v
+        st[4] = aba(q, v, u)
+        k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
+        st[5] = aba(qs, st[1], u)
+        k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
+        st[6] = aba(qs, st[2], u)
+        k.rk4_stage(q, v, st[2], st[6], h, qs, st[3])
+        st[7] = aba(qs, st[3], u)
+        return k.rk4_combine(q, v, st, h)
+
+
 def rk4_step(plant, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
     """One classical RK4 step of ``qd = v, vd = ABA(q, v, u)`` with u held; returns (q, v)."""
-    aba = plant._aba
-    a1 = aba(q, v, u).copy()
-    q2 = q + 0.5 * h * v
-    v2 = v + 0.5 * h * a1
-    a2 = aba(q2, v2, u).copy()
-    q3 = q + 0.5 * h * v2
-    v3 = v + 0.5 * h * a2
-    a3 = aba(q3, v3, u).copy()
-    q4 = q + h * v3
-    v4 = v + h * a3
-    a4 = aba(q4, v4, u)
-    sixth = h / 6.0
-    return (q + sixth * (v + 2.0 * (v2 + v3) + v4),
-            v + sixth * (a1 + 2.0 * (a2 + a3) + a4))
+    q, v = np.array(q, dtype=float), np.array(v, dtype=float)
+    RK4(plant).step(q, v, np.asarray(u, dtype=float), h)
+    return q, v
 
 
 def simulate(
@@ -139,8 +155,7 @@ def simulate(
     effort = plant.effort_limit
 
     t_log = t0 + dt * np.arange(steps)
-    logs = {name: np.empty((steps, p)) for name in
-            ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")}
+    logs = np.empty((8, steps, p))
     events: list[Event] = []
     for fault in fault_model.faults:
         if fault.onset < t0 + settings.duration:
@@ -148,12 +163,18 @@ def simulate(
                                 f"rho = {fault.effectiveness}, bias = {fault.bias}"))
         if fault.recovery is not None and fault.recovery < t0 + settings.duration:
             events.append(Event(fault.recovery, "fault_recovery"))
+    # Faults are schedules in time only: tabulate rho(t_k) and tau_b(t_k) once.
+    rho_table, bias_table = fault_model.tabulate(t_log)
+    proportional = isinstance(disturbance, ProportionalDisturbance | NoDisturbance)
+    gain = disturbance.gain if isinstance(disturbance, ProportionalDisturbance) else 0.0
 
-    q_d, v_d, a_d = reference.evaluate(t0)
+    q_d, v_d, a_d = (np.array(x, dtype=float) for x in reference.evaluate(t0))
     controller.reset(t0, q, v, q_d, v_d)
-    performance = controller.performance
-    bound = np.empty(p)
-    bound_rate = np.empty(p)
+    fast_reference = isinstance(reference, SinusoidReference)
+    # The controller evaluates a(t) and e each tick; the log reads its buffers.
+    error, bound = controller._e, controller._a
+    tau_actual, u = np.zeros(p), np.zeros(p)
+    integrator = RK4(plant)
     saturated_ticks = 0
     violated = np.zeros(p, dtype=bool)
     completed = steps
@@ -162,7 +183,10 @@ def simulate(
     for n in range(steps):
         t = t_log[n]
         if n:
-            q_d, v_d, a_d = reference.evaluate(t)
+            if fast_reference:
+                reference.evaluate_into(t, q_d, v_d, a_d)
+            else:
+                q_d, v_d, a_d = reference.evaluate(t)
         try:
             tau_c = controller.update(t, q, v, q_d, v_d, a_d, dt)
         except BoundViolationError as exc:
@@ -176,31 +200,23 @@ def simulate(
             events.append(Event(t, "tracking_lost", None, str(exc)))
             completed = n
             break
-        tau_cmd = tau_c
-        if settings.saturate:
-            clipped = np.clip(tau_c, -effort, effort)
-            if np.any(clipped != tau_c):
-                saturated_ticks += 1
-            tau_cmd = clipped
-        rho, tau_b = fault_model.evaluate(t)
-        tau_actual = rho * tau_cmd + tau_b
-        u = tau_actual + disturbance(t, q, v, tau_actual)
-
-        performance.evaluate_into(t, bound, bound_rate)
-        error = q - q_d
-        outside = np.abs(error) >= bound
-        if outside.any() and not violated[outside].all():
-            for i in np.flatnonzero(outside & ~violated):
+        if k.actuate(tau_c, effort, settings.saturate, rho_table[n], bias_table[n], gain,
+                     tau_actual, u):
+            saturated_ticks += 1
+        if not proportional:
+            u[:] = tau_actual + disturbance(t, q, v, tau_actual)
+        if not controller.enforces_bound or n == 0:
+            # The baselines do not evaluate the error against a(t) themselves.
+            controller.performance.evaluate_into(t, bound, controller._da)
+            np.subtract(q, q_d, out=error)
+        if k.log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated):
+            for i in np.flatnonzero(np.abs(error) >= bound):
                 events.append(Event(t, "bound_violation", plant.joint_names[i],
                                     f"|e| = {abs(error[i]):.4g} >= a = {bound[i]:.4g}"))
-        violated |= outside
-        logs["q"][n], logs["v"][n] = q, v
-        logs["q_d"][n], logs["v_d"][n], logs["e"][n] = q_d, v_d, error
-        logs["bound"][n], logs["tau"][n], logs["tau_applied"][n] = bound, tau_c, tau_actual
-
+        finite = True
         for _ in range(substeps):
-            q, v = rk4_step(plant, q, v, u, h)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            finite = integrator.step(q, v, u, h) and finite
+        if not finite:
             events.append(Event(t + dt, "tracking_lost", None,
                                 f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
                                 f"under |torque| up to {np.max(np.abs(u)):.3g}"))
@@ -218,7 +234,9 @@ def simulate(
     events.sort(key=lambda event: event.time)
     keep = slice(0, completed)
     result = SimulationResult(
-        t=t_log[keep], **{name: log[keep] for name, log in logs.items()},
+        t=t_log[keep],
+        **{name: logs[row, keep].copy() for row, name in enumerate(
+            ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied"))},
         joint_names=plant.joint_names, dt=dt, events=events, leg=plant,
         info={
             "controller": controller.describe(),

@@ -55,18 +55,13 @@ class AFTSMC(Controller):
     name: ClassVar[str] = "aftsmc"
     Gains: ClassVar[type[AFTSMCGains]] = AFTSMCGains
 
+    PARAMS: ClassVar[tuple[str, ...]] = k.AFTSMC_PARAMS
+
     def _reset_states(self) -> None:
-        self._d_hat = 0.0
+        self._scalars[0] = 0.0
 
     def _state_items(self) -> dict[str, Any]:
-        return {"D_hat": self._d_hat}
+        return {"D_hat": float(self._scalars[0])}
 
-    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
-        g = self.gains
-        status, self._d_hat = k.aftsmc_tick(
-            q, v, q_d, v_d, a_d, M, bias, dt, g.k5, g.k6, g.gamma5, g.gamma6, g.lambda_T,
-            g.mu_T, g.nu_T, g.kappa_T, self._mode, self.boundary_width, self._d_hat,
-            self._e, self._de, self._s, self._acc_n, self._acc_d, self._tau_n, self._tau_d,
-            self._tau,
-        )  # fmt: skip
-        return status
+    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
+        return k.aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, self._params, self._scalars, self._work)

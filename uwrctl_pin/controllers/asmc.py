@@ -39,17 +39,13 @@ class ASMC(Controller):
     name: ClassVar[str] = "asmc"
     Gains: ClassVar[type[ASMCGains]] = ASMCGains
 
+    PARAMS: ClassVar[tuple[str, ...]] = k.ASMC_PARAMS
+
     def _reset_states(self) -> None:
-        self._d_hat = 0.0
+        self._scalars[0] = 0.0
 
     def _state_items(self) -> dict[str, Any]:
-        return {"D_hat": self._d_hat}
+        return {"D_hat": float(self._scalars[0])}
 
-    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
-        g = self.gains
-        status, self._d_hat = k.asmc_tick(
-            q, v, q_d, v_d, a_d, M, bias, dt, g.k3, g.k4, g.gamma3, g.gamma4, g.lambda_L,
-            self._mode, self.boundary_width, self._d_hat, self._e, self._de, self._s,
-            self._acc_n, self._acc_d, self._tau_n, self._tau_d, self._tau,
-        )  # fmt: skip
-        return status
+    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
+        return k.asmc_tick(q, v, q_d, v_d, a_d, M, bias, self._params, self._scalars, self._work)

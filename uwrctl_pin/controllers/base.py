@@ -87,6 +87,10 @@ class Gains:
         return dataclasses.asdict(self)
 
 
+_ARRAY = np.ndarray
+_F64 = np.dtype(np.float64)
+
+
 def _as_vector(x, name: str, p: int) -> np.ndarray:
     if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (p,):
         return x
@@ -149,16 +153,20 @@ class Controller(ABC):
         self.boundary_width = float(boundary_width)
         self._mode = SWITCHING_MODES[switching]
         p = self.p
-        self._a = np.empty(p)
-        self._da = np.empty(p)
-        self._e = np.zeros(p)
-        self._de = np.zeros(p)
-        self._s = np.zeros(p)
-        self._acc_n = np.zeros(p)
-        self._acc_d = np.zeros(p)
-        self._tau_n = np.zeros(p)
-        self._tau_d = np.zeros(p)
-        self._tau = np.zeros(p)
+        # Per-joint buffers of the kernels; the named arrays are views of their rows.
+        self._work = np.zeros((k.WORK_ROWS, p))
+        self._a, self._da = self._work[k.A], self._work[k.DA]
+        self._e, self._de, self._s = self._work[k.E], self._work[k.DE], self._work[k.S]
+        self._tau_n, self._tau_d = self._work[k.TAU_N], self._work[k.TAU_D]
+        self._tau = self._work[k.TAU]
+        self._scalars = np.zeros(1)
+        self._params = self._pack_params()
+        # The exponential bound (46) is evaluated inside the kernel: one call less per tick.
+        self._own_bound = self.enforces_bound and isinstance(performance, ExponentialPerformance)
+        if self._own_bound:
+            self._work[k.B1], self._work[k.B2], self._work[k.B3] = performance.per_joint(p)
+            self._params[2] = 1.0
+        self._shape = (p,)
         self._t_last: float | None = None
         self.ticks = 0
         self._reset_states()
@@ -212,23 +220,31 @@ class Controller(ABC):
             NonFiniteError, ShapeError: Bad input.
             SimulationError: The torque came out non-finite.
         """
-        p = self.p
-        q = _as_vector(q, "q", p)
-        v = _as_vector(v, "v", p)
-        q_d = _as_vector(q_d, "q_d", p)
-        v_d = _as_vector(v_d, "v_d", p)
-        a_d = _as_vector(a_d, "a_d", p)
-        if not (dt > 0 and math.isfinite(dt)):
+        shape = self._shape
+        if not (type(q) is _ARRAY and type(v) is _ARRAY and type(q_d) is _ARRAY
+                and type(v_d) is _ARRAY and type(a_d) is _ARRAY
+                and q.shape == shape and v.shape == shape and q_d.shape == shape
+                and v_d.shape == shape and a_d.shape == shape
+                and q.dtype is _F64 and v.dtype is _F64 and q_d.dtype is _F64
+                and v_d.dtype is _F64 and a_d.dtype is _F64):
+            p = self.p
+            q, v = _as_vector(q, "q", p), _as_vector(v, "v", p)
+            q_d, v_d, a_d = _as_vector(q_d, "q_d", p), _as_vector(v_d, "v_d", p), _as_vector(
+                a_d, "a_d", p)
+        if not (dt > 0 and math.isfinite(dt) and math.isfinite(t)):
+            self._check_time(t)
             raise ParameterError(f"dt must be a positive finite time step, got {dt!r}")
-        if not (
-            k.all_finite(q) and k.all_finite(v) and k.all_finite(q_d) and k.all_finite(v_d)
-            and k.all_finite(a_d) and math.isfinite(t)
-        ):
-            self._raise_non_finite(t, q=q, v=v, q_d=q_d, v_d=v_d, a_d=a_d)
-        self.performance.evaluate_into(t, self._a, self._da)
+        params = self._params
+        params[0] = dt
+        if self._own_bound:
+            params[1] = t
+        elif self.enforces_bound:
+            self.performance.evaluate_into(t, self._a, self._da)
         M, bias = self.leg._mass_and_bias(q, v)
-        status = self._tick(t, q, v, q_d, v_d, a_d, M, bias, dt)
+        status = self._tick(q, v, q_d, v_d, a_d, M, bias)
         if status != k.OK:
+            if status == k.BAD_INPUT:
+                self._raise_non_finite(t, q=q, v=v, q_d=q_d, v_d=v_d, a_d=a_d)
             self._raise_status(status, t)
         self.ticks += 1
         self._t_last = t
@@ -244,6 +260,8 @@ class Controller(ABC):
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Last tick's surface s, margins |e|/a(t), tau_n, tau_d and torque (copies)."""
+        if not self.enforces_bound and self._t_last is not None:
+            self.performance.evaluate_into(self._t_last, self._a, self._da)
         return {
             "s": self._s.copy(),
             "e": self._e.copy(),
@@ -276,8 +294,21 @@ class Controller(ABC):
     def _state_items(self) -> dict[str, Any]:
         """The internal states by name (not copied)."""
 
+    #: Layout of the kernel's params vector (see :mod:`uwrctl_pin._kernels`).
+    PARAMS: ClassVar[tuple[str, ...]] = ()
+
+    def _param_values(self) -> dict[str, float]:
+        values = self.gains.to_dict()
+        values.update(dt=0.0, t=0.0, own_bound=0.0, mode=float(self._mode),
+                      width=self.boundary_width)
+        return values
+
+    def _pack_params(self) -> np.ndarray:
+        values = self._param_values()
+        return np.array([values[name] for name in self.PARAMS], dtype=float)
+
     @abstractmethod
-    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
+    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
         """Compute ``self._tau`` and advance the states; return a kernel status code."""
 
     # ------------------------------------------------------------------ errors

@@ -72,17 +72,12 @@ class IntegralPPTSMC(PPTController):
             raise ParameterError(f"zeta_epsilon must be > 0, got {zeta_epsilon!r}")
         self.zeta_rate = zeta_rate
         self.zeta_epsilon = float(zeta_epsilon)
-        self._zeta = np.zeros(leg.p)
-        self._r = np.zeros(leg.p)
         super().__init__(leg, **kwargs)
-
-    def _reset_states(self) -> None:
-        super()._reset_states()
-        self._s_int = np.zeros(self.p)
+        self._zeta, self._r = self._work[k.ZETA], self._work[k.R]
 
     def _state_items(self) -> dict[str, Any]:
         items = super()._state_items()
-        items["s_I"] = self._s_int
+        items["s_I"] = self._work[k.S_INT]
         return items
 
     @property
@@ -100,17 +95,14 @@ class IntegralPPTSMC(PPTController):
         out["zeta_epsilon"] = self.zeta_epsilon
         return out
 
-    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
-        g = self.gains
-        status, self._lambda_hat = k.integral_tick(
-            q, v, q_d, v_d, a_d, self._a, self._da, M, bias, dt,
-            g.k1, g.k2, g.alpha, g.mu, g.nu, g.kappa1, g.kappa2, g.lambda1, g.lambda2,
-            g.gamma1, g.gamma2, g.delta1, g.delta2,
-            ZETA_RATES[self.zeta_rate], self.zeta_epsilon,
-            self._mode, self.boundary_width,
-            self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper,
-            self._W, self._lambda_hat, self._s_int, self._x, self._phi, self._e, self._de,
-            self._s, self._psi, self._zeta, self._r, self._acc_n, self._acc_d,
-            self._tau_n, self._tau_d, self._tau,
-        )  # fmt: skip
-        return status
+    PARAMS: ClassVar[tuple[str, ...]] = k.INTEGRAL_PARAMS
+
+    def _param_values(self) -> dict[str, float]:
+        values = super()._param_values()
+        values.update(zeta_mode=float(ZETA_RATES[self.zeta_rate]), zeta_epsilon=self.zeta_epsilon)
+        return values
+
+    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
+        return k.integral_tick(q, v, q_d, v_d, a_d, M, bias, self._params,
+                               self._fuzzy_stack, self._W, self._scalars, self._phi,
+                               self._work)

@@ -44,15 +44,9 @@ class NonsingularPPTSMC(PPTController):
     name: ClassVar[str] = "nonsingular"
     Gains: ClassVar[type[NonsingularGains]] = NonsingularGains
 
-    def _tick(self, t, q, v, q_d, v_d, a_d, M, bias, dt) -> int:
-        g = self.gains
-        status, self._lambda_hat = k.nonsingular_tick(
-            q, v, q_d, v_d, a_d, self._a, self._da, M, bias, dt,
-            g.k1, g.k2, g.alpha, g.mu, g.nu, g.kappa, g.lam,
-            g.gamma1, g.gamma2, g.delta1, g.delta2,
-            self._mode, self.boundary_width,
-            self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper,
-            self._W, self._lambda_hat, self._x, self._phi, self._e, self._de, self._s,
-            self._psi, self._acc_n, self._acc_d, self._tau_n, self._tau_d, self._tau,
-        )  # fmt: skip
-        return status
+    PARAMS: ClassVar[tuple[str, ...]] = k.NONSINGULAR_PARAMS
+
+    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
+        return k.nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, self._params,
+                                  self._fuzzy_stack, self._W, self._scalars, self._phi,
+                                  self._work)

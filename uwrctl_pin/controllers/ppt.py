@@ -7,6 +7,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .. import _kernels as k
 from ..exceptions import ParameterError
 from ..fuzzy import IT2FNN
 from .base import Controller, Gains
@@ -68,17 +69,20 @@ class PPTController(Controller):
                 f"IT2FNN has {self.fuzzy.n_inputs} inputs; a leg with p = {leg.p} needs "
                 f"2p = {2 * leg.p} (x = [q, qd])"
             )
-        self._x = np.zeros(2 * leg.p)
+        self._fuzzy_stack = np.stack(
+            [self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper]
+        )
         self._phi = np.zeros(self.fuzzy.n_rules)
-        self._psi = np.zeros(leg.p)
         super().__init__(leg, **kwargs)
+        self._psi = self._work[k.PSI]
 
     def _reset_states(self) -> None:
         self._W = np.zeros((self.fuzzy.n_rules, self.p))
-        self._lambda_hat = 0.0
+        self._scalars[0] = 0.0
+        self._work[k.S_INT] = 0.0
 
     def _state_items(self) -> dict[str, Any]:
-        return {"W_hat": self._W, "Lambda_hat": self._lambda_hat}
+        return {"W_hat": self._W, "Lambda_hat": float(self._scalars[0])}
 
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
