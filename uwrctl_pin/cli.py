@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import uwrctl_pin
+from uwrctl_pin import commands
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -157,6 +158,32 @@ COMMANDS: dict[str, Command] = {
         help="print a leg's joints, types, limits, link masses and total mass",
         add_arguments=_add_info_arguments,
         run=_run_info,
+    ),
+    "run": Command(
+        help="run a scenario (or a generic one on --urdf/--robot); write metrics, "
+        "trajectory and figures",
+        add_arguments=commands.add_run_arguments,
+        run=commands.run_command,
+    ),
+    "compare": Command(
+        help="run the four controllers on a scenario and print Table 2 beside the paper's",
+        add_arguments=commands.add_compare_arguments,
+        run=commands.compare_command,
+    ),
+    "view": Command(
+        help="replay a run in meshcat (browser) or write a self-contained HTML replay",
+        add_arguments=commands.add_view_arguments,
+        run=commands.view_command,
+    ),
+    "bench": Command(
+        help="benchmark the Pinocchio terms, controller updates and closed-loop steps",
+        add_arguments=commands.add_bench_arguments,
+        run=commands.bench_command,
+    ),
+    "demo": Command(
+        help="the paper's runs: Sect. 4.1 with both PPTSMC, Table 2, an HTML replay",
+        add_arguments=commands.add_demo_arguments,
+        run=commands.demo_command,
     ),
 }
 

@@ -386,8 +386,24 @@ def run_scenario(
     return simulate(
         ctrl, scenario.reference, scenario.q0, scenario.v0, settings=settings,
         faults=scenario.faults, disturbance=scenario.disturbance, window=window,
-        progress=progress, info={"scenario": scenario.name, "window": window.describe()},
+        progress=progress,
+        info={"scenario": scenario.name, "window": window.describe(),
+              "leg_spec": _leg_spec(scenario, leg)},
     )
+
+
+def _leg_spec(scenario: Scenario, leg: Leg) -> dict[str, Any]:
+    """Enough to rebuild the leg later (``uwrctl view RESULT_DIR``)."""
+    spec = dict(scenario.leg)
+    if spec.get("source", "paper") != "paper" or "robot" in spec:
+        spec.setdefault("source", leg.source)
+        spec["joints"] = list(leg.joint_names)
+        spec.setdefault("package_dirs", list(leg.package_dirs))
+        if leg.source != "<string>":
+            spec["source"] = leg.source
+            spec.pop("robot", None)
+        spec["gravity"] = leg.gravity.tolist()
+    return spec
 
 
 def generic_scenario(leg: Leg, **kwargs) -> Scenario:

@@ -1,0 +1,153 @@
+"""Benchmarks measured in one process, as medians over repetitions (``uwrctl bench``).
+
+For each leg (p = 2 paper leg, solo12's FL leg, generated chains p = 3, 6, 12, 24):
+
+* ``terms_us``: the Pinocchio terms a tick needs, crba + nonLinearEffects +
+  computeGeneralizedGravity, called bare;
+* ``update_us[controller]``: one ``update`` of each controller;
+* ``step_us[controller]``: one closed-loop step of :func:`uwrctl_pin.simulate` (controller
+  tick, faults, disturbance, logging, RK4 plant), from a run's wall time / steps;
+* ``floor_us``: a bare loop of the same Pinocchio calls with no controller: the terms, four
+  ``aba`` calls and the RK4 arithmetic in plain numpy;
+* ratios ``step_over_floor`` (c/d) and ``update_over_terms`` (b/a).
+
+Keys are documented in ``docs/performance.md``.
+"""
+
+from __future__ import annotations
+
+import platform
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .controllers import CONTROLLERS, make_controller
+from .generic import generic_scenario
+from .leg import Leg, example_robot_leg, paper_leg, serial_leg
+from .scenario import run_scenario
+
+__all__ = ["bench_legs", "run_benchmarks", "format_table"]
+
+
+def bench_legs() -> dict[str, Leg]:
+    """The benchmarked legs by label."""
+    return {
+        "paper (p=2)": paper_leg(),
+        "solo12 FL (p=3)": example_robot_leg("solo12", geometry=False),
+        "chain p=3": serial_leg(3),
+        "chain p=6": serial_leg(6),
+        "chain p=12": serial_leg(12),
+        "chain p=24": serial_leg(24),
+    }
+
+
+def _median_us(function, number: int, repeat: int) -> float:
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            function()
+        samples.append((time.perf_counter() - start) / number)
+    return statistics.median(samples) * 1e6
+
+
+def _floor_loop(leg: Leg, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float):
+    model, data = leg.model, leg.data
+    config = leg.configuration(q)
+
+    def step():
+        pin.crba(model, data, config)
+        pin.nonLinearEffects(model, data, config, v)
+        pin.computeGeneralizedGravity(model, data, config)
+        a1 = pin.aba(model, data, config, v, tau).copy()
+        q2 = q + 0.5 * h * v
+        v2 = v + 0.5 * h * a1
+        a2 = pin.aba(model, data, config, v2, tau).copy()
+        q3 = q + 0.5 * h * v2
+        v3 = v + 0.5 * h * a2
+        a3 = pin.aba(model, data, config, v3, tau).copy()
+        q4 = q + h * v3
+        v4 = v + h * a3
+        a4 = pin.aba(model, data, config, v4, tau)
+        return (q + h / 6 * (v + 2 * (v2 + v3) + v4), v + h / 6 * (a1 + 2 * (a2 + a3) + a4),
+                q2, q3, q4)
+
+    return step
+
+
+def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
+    """Measure one leg."""
+    number = 500 if quick else 3000
+    scenario = generic_scenario(leg, duration=0.5 if quick else 2.0)
+    rng = np.random.default_rng(0)
+    q = scenario.q0.copy()
+    v = 0.1 * rng.standard_normal(leg.p)
+    tau = leg.gravity_torque(q)
+    config = leg.configuration(q)
+    model, data = leg.model, leg.data
+
+    def terms():
+        pin.crba(model, data, config)
+        pin.nonLinearEffects(model, data, config, v)
+        pin.computeGeneralizedGravity(model, data, config)
+
+    out: dict[str, Any] = {"p": leg.p, "leg": leg.name}
+    out["terms_us"] = _median_us(terms, number, repeat)
+    out["floor_us"] = _median_us(_floor_loop(leg, q, v, tau, 1e-3), number, repeat)
+    q_d, v_d, a_d = scenario.reference.evaluate(0.0)
+    out["update_us"], out["step_us"] = {}, {}
+    for name in CONTROLLERS:
+        controller = make_controller(name, leg, performance=scenario.performance)
+        controller.reset(0.0, q, np.zeros(leg.p), q_d, v_d)
+        controller.update(0.0, q, v, q_d, v_d, a_d, 1e-3)  # compile outside the timing
+        out["update_us"][name] = _median_us(
+            lambda c=controller: c.update(0.001, q, v, q_d, v_d, a_d, 1e-3), number, repeat)
+        steps = []
+        for _ in range(max(3, repeat // 2)):
+            result = run_scenario(scenario, controller=name)
+            steps.append(result.metrics["time_per_step"] * 1e6)
+        out["step_us"][name] = statistics.median(steps)
+    out["update_over_terms"] = {n: u / out["terms_us"] for n, u in out["update_us"].items()}
+    out["step_over_floor"] = {n: s / out["floor_us"] for n, s in out["step_us"].items()}
+    return out
+
+
+def run_benchmarks(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
+    """Measure every benchmarked leg, plus the paper-4.1 20 s run's wall time."""
+    legs = {label: bench_leg(leg, repeat, quick) for label, leg in bench_legs().items()}
+    start = time.perf_counter()
+    result = run_scenario("paper-4.1")
+    paper_run = time.perf_counter() - start
+    p2 = legs["paper (p=2)"]["step_us"]["nonsingular"]
+    p24 = legs["chain p=24"]["step_us"]["nonsingular"]
+    return {
+        "machine": {"python": platform.python_version(), "processor": platform.machine(),
+                    "pinocchio": pin.__version__},
+        "repeat": repeat,
+        "legs": legs,
+        "paper_4_1_run_s": paper_run,
+        "paper_4_1_loop_s": result.metrics["wall_time"],
+        "step_p24_over_p2": p24 / p2,
+    }
+
+
+def format_table(report: dict[str, Any]) -> str:
+    """The report as a Markdown table (the one in docs/performance.md)."""
+    lines = ["| leg | p | terms [us] | floor [us] | update NS/INT/ASMC/AFT [us] "
+             "| step NS/INT/ASMC/AFT [us] | update/terms (NS) | step/floor (NS) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for label, row in report["legs"].items():
+        upd = "/".join(f"{row['update_us'][n]:.2f}" for n in CONTROLLERS)
+        stp = "/".join(f"{row['step_us'][n]:.1f}" for n in CONTROLLERS)
+        lines.append(
+            f"| {label} | {row['p']} | {row['terms_us']:.2f} | {row['floor_us']:.1f} | {upd} "
+            f"| {stp} | {row['update_over_terms']['nonsingular']:.2f} "
+            f"| {row['step_over_floor']['nonsingular']:.2f} |")
+    lines.append("")
+    lines.append(f"paper-4.1, 20 s at 1 kHz: {report['paper_4_1_loop_s']:.3f} s in the loop, "
+                 f"{report['paper_4_1_run_s']:.3f} s with set-up and metrics; "
+                 f"step(p=24)/step(p=2) = {report['step_p24_over_p2']:.2f}")
+    return "\n".join(lines)

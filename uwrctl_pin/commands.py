@@ -1,0 +1,273 @@
+"""The ``uwrctl`` subcommands that run simulations: run, compare, view, bench, demo.
+
+They only call the public API (scenarios, simulator, outputs, viewer, bench).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import outputs
+from .controllers import CONTROLLERS
+from .exceptions import ScenarioError
+from .leg import example_robot_leg, load_leg, paper_leg
+from .scenario import Scenario, load_scenario, run_scenario
+from .simulator import SimulationSettings
+
+__all__ = ["add_run_arguments", "run_command", "add_compare_arguments", "compare_command",
+           "add_view_arguments", "view_command", "add_bench_arguments", "bench_command",
+           "add_demo_arguments", "demo_command"]
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr; silent when stderr is not a TTY or when quiet."""
+
+    def __init__(self, label: str, quiet: bool = False):
+        self.label = label
+        self.enabled = not quiet and sys.stderr.isatty()
+        self._last = -1
+
+    def __call__(self, fraction: float) -> None:
+        """Show the completed fraction."""
+        if not self.enabled:
+            return
+        percent = int(100 * fraction)
+        if percent == self._last:
+            return
+        self._last = percent
+        filled = percent // 4
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{' ' * (25 - filled)}] {percent:3d}%")
+        if fraction >= 1.0:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+# ---------------------------------------------------------------------- scenario selection
+def _add_scenario_source(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                        help="paper-4.1, paper-4.2, paper-4.3 or a scenario TOML file "
+                        "(default with --urdf/--robot: the generic scenario)")
+    parser.add_argument("--urdf", metavar="PATH", help="run on this URDF's leg")
+    parser.add_argument("--robot", metavar="NAME",
+                        help="run on an example-robot-data robot's leg (e.g. solo12)")
+    parser.add_argument("--joints", metavar="A,B,C", help="joints of the leg (--urdf/--robot)")
+    parser.add_argument("--package-dir", metavar="DIR", action="append", default=[],
+                        help="folder for package:// URIs of --urdf (repeatable)")
+    parser.add_argument("--controller", choices=sorted(CONTROLLERS),
+                        help="controller (default: the scenario's)")
+    parser.add_argument("--duration", type=float, metavar="S", help="simulated time [s]")
+    parser.add_argument("--dt", type=float, metavar="S", help="control period [s]")
+
+
+def _scenario_from(args: argparse.Namespace) -> Scenario:
+    if args.urdf and args.robot:
+        raise ScenarioError("give --urdf or --robot, not both")
+    leg = None
+    if args.urdf:
+        leg = load_leg(args.urdf, joints=args.joints, package_dirs=args.package_dir)
+    elif args.robot:
+        leg = example_robot_leg(args.robot, joints=args.joints)
+    if leg is None:
+        if args.scenario is None:
+            raise ScenarioError("give a SCENARIO (paper-4.1, paper-4.2, paper-4.3 or a TOML "
+                                "file), or --urdf PATH / --robot NAME")
+        return load_scenario(args.scenario)
+    from .generic import generic_scenario
+
+    if args.scenario is None:
+        return generic_scenario(leg)
+    # A user scenario file on a user leg: the file's settings, this leg.
+    scenario = load_scenario(args.scenario)
+    return dataclasses.replace(scenario, built_leg=leg, leg={"source": leg.source})
+
+
+def _settings(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    if args.duration is None and args.dt is None:
+        return scenario
+    settings = SimulationSettings(
+        duration=scenario.settings.duration if args.duration is None else args.duration,
+        dt=scenario.settings.dt if args.dt is None else args.dt,
+        substeps=scenario.settings.substeps, saturate=scenario.settings.saturate,
+    )
+    return dataclasses.replace(scenario, settings=settings)
+
+
+# ---------------------------------------------------------------------- run
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl run``."""
+    _add_scenario_source(parser)
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="output folder (default results/<scenario>-<controller>)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--view", action="store_true",
+                        help="replay the run live in meshcat (browser) when done")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run one scenario; write metrics.json, trajectory.npz and figures."""
+    scenario = _settings(_scenario_from(args), args)
+    controller = args.controller or scenario.controller
+    out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
+    progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
+    result = run_scenario(scenario, controller=controller, progress=progress)
+    paths = outputs.write_run(result, out, figures=not args.no_figures)
+    m = result.metrics
+    status = "completed" if m["completed"] else "TRACKING LOST"
+    print(f"{scenario.name} / {controller} on {result.info['leg']} (p = {result.p}): {status}; "
+          f"E1 = {m['E1']:.4g}, E2 = {m['E2']:.4g}, T0 = {m['T0']:.4g} s, "
+          f"min margin = {m['min_margin']:.3g}, max |tau| = {m['max_abs_tau']:.4g} N m, "
+          f"{m['time_per_step'] * 1e6:.1f} us/step")
+    print(f"  wrote {', '.join(str(p) for p in paths.values())}")
+    if args.view:
+        from .viewer import LegViewer
+
+        viewer = LegViewer(result.leg)
+        print(f"  meshcat: {viewer.url} (Ctrl-C to stop)")
+        viewer.animate(result)
+    return 0
+
+
+# ---------------------------------------------------------------------- compare
+def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl compare``."""
+    parser.add_argument("scenario", metavar="SCENARIO", help="e.g. paper-4.3")
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="output folder (default results/<scenario>)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+
+def compare_command(args: argparse.Namespace) -> int:
+    """Run all four controllers; print Table 2 beside the paper's; write table2.json/.md."""
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out or Path("results") / scenario.name)
+    results = {}
+    for name in ("asmc", "aftsmc", "nonsingular", "integral"):
+        result = run_scenario(scenario, controller=name,
+                              progress=ProgressBar(f"{scenario.name} {name}", args.quiet))
+        outputs.write_run(result, out / name, figures=not args.no_figures)
+        results[name] = result
+    definition = results["nonsingular"].metrics["window"]["definition"]
+    table = outputs.table2_markdown(results, definition)
+    outputs.write_json(
+        {name: {key: r.metrics[key] for key in ("E1", "E2", "T0")} for name, r in results.items()}
+        | {"window": results["nonsingular"].metrics["window"], "paper": outputs.PAPER_TABLE2},
+        out / "table2.json",
+    )
+    with outputs.atomic_path(out / "table2.md") as tmp:
+        tmp.write_text(f"# Table 2 — {scenario.name}\n\n{table}", encoding="utf-8")
+    print(table, end="")
+    print(f"wrote {out / 'table2.json'}, {out / 'table2.md'} and one folder per controller")
+    return 0
+
+
+# ---------------------------------------------------------------------- view
+def add_view_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl view``."""
+    parser.add_argument("source", metavar="RESULT_DIR|SCENARIO",
+                        help="a folder written by 'uwrctl run', or a scenario to run first")
+    parser.add_argument("--html", metavar="FILE", help="write a self-contained HTML replay")
+    parser.add_argument("--fps", type=float, default=30.0, help="replay frame rate")
+    parser.add_argument("--controller", choices=sorted(CONTROLLERS))
+
+
+def _result_from_dir(run_dir: Path):
+    from .result import Event, SimulationResult
+
+    metrics, arrays = outputs.load_run(run_dir)
+    info = metrics.get("info", {})
+    spec = info.get("leg_spec") or {"source": "paper"}
+    if spec.get("robot"):
+        leg = example_robot_leg(spec["robot"], joints=spec.get("joints"))
+    elif spec.get("source", "paper") == "paper":
+        leg = paper_leg()
+    else:
+        leg = load_leg(spec["source"], joints=spec.get("joints"),
+                       package_dirs=spec.get("package_dirs"), gravity=spec.get("gravity"))
+    events = [Event(**e) for e in metrics.get("events", [])]
+    return SimulationResult(
+        **{name: arrays[name] for name in ("t", "q", "v", "q_d", "e", "bound", "tau",
+                                            "tau_applied")},
+        v_d=arrays.get("v_d", np.zeros_like(arrays["q"])), joint_names=leg.joint_names,
+        dt=float(metrics.get("dt", 1e-3)), events=events, metrics=metrics, leg=leg,
+    )
+
+
+def view_command(args: argparse.Namespace) -> int:
+    """Show a run live in meshcat, or write its HTML replay."""
+    from .viewer import LegViewer, export_replay
+
+    source = Path(args.source)
+    if source.is_dir():
+        result = _result_from_dir(source)
+    else:
+        result = run_scenario(load_scenario(args.source), controller=args.controller)
+    if args.html:
+        path = export_replay(result, args.html, fps=args.fps, leg=result.leg)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        return 0
+    viewer = LegViewer(result.leg)
+    print(f"meshcat: {viewer.url} (Ctrl-C to stop)")
+    viewer.animate(result, fps=args.fps)
+    return 0
+
+
+# ---------------------------------------------------------------------- bench
+def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl bench``."""
+    parser.add_argument("--json", metavar="FILE", help="write the measurements as JSON")
+    parser.add_argument("--repeat", type=int, default=7, help="repetitions (median)")
+    parser.add_argument("--quick", action="store_true", help="fewer iterations")
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    """Benchmark the Pinocchio terms, the controllers and the closed-loop step."""
+    from .bench import format_table, run_benchmarks
+
+    report = run_benchmarks(repeat=args.repeat, quick=args.quick)
+    print(format_table(report))
+    if args.json:
+        outputs.write_json(report, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
+# ---------------------------------------------------------------------- demo
+def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl demo``."""
+    parser.add_argument("--out", metavar="DIR", default="results")
+    parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--no-html", action="store_true", help="skip the HTML replay")
+
+
+def demo_command(args: argparse.Namespace) -> int:
+    """The paper's runs: Sect. 4.1 with both PPTSMC, Table 2, and an HTML replay."""
+    out = Path(args.out)
+    print(paper_leg().summary())
+    scenario = load_scenario("paper-4.1")
+    replay_source = None
+    for controller in ("nonsingular", "integral"):
+        result = run_scenario(scenario, controller=controller,
+                              progress=ProgressBar(f"paper-4.1 {controller}", args.quiet))
+        outputs.write_run(result, out / f"paper-4.1-{controller}")
+        m = result.metrics
+        print(f"paper-4.1 {controller}: bound kept = {not m['bound_violated']}, "
+              f"E1 = {m['E1']:.4g}, max ||e|| after 3 s = "
+              f"{np.max(np.abs(result.e[result.t >= 3.0]).sum(axis=1)):.3g} rad, "
+              f"figures in {out / f'paper-4.1-{controller}'}")
+        replay_source = replay_source or result
+    compare_command(argparse.Namespace(scenario="paper-4.3", out=str(out / "paper-4.3"),
+                                       quiet=args.quiet, no_figures=False))
+    if not args.no_html:
+        from .viewer import export_replay
+
+        path = export_replay(replay_source, out / "paper-4.1.html")
+        print(f"HTML replay: {path} ({path.stat().st_size / 1e6:.2f} MB); open it in a browser")
+    print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md")
+    return 0
