@@ -48,7 +48,7 @@ def sigma(x, alpha):
 
 @_jit
 def sigma_prime(x, alpha):
-    """d sigma / dx."""
+    """D sigma / dx."""
     th = math.tanh(0.5 * alpha * x)
     return 0.5 * alpha * (1.0 - th * th)
 
@@ -176,7 +176,7 @@ def fuzzy_input(q, v, x):
 
 @_jit
 def weight_output(W, phi, out):
-    """out = W^T phi (W is N x p)."""
+    """Out = W^T phi (W is N x p)."""
     n_rules, p = W.shape
     for j in range(p):
         acc = 0.0
@@ -204,7 +204,7 @@ def adapt(W, Lam, phi, r, dt, gamma1, gamma2, delta1, delta2):
 
 @_jit
 def apply_mass(M, acc, bias, out):
-    """out = bias + M acc (M may hold only its upper triangle: it is read as symmetric)."""
+    """Out = bias + M acc (M may hold only its upper triangle: it is read as symmetric)."""
     p = acc.shape[0]
     for i in range(p):
         total = bias[i]
@@ -216,7 +216,7 @@ def apply_mass(M, acc, bias, out):
 
 @_jit
 def mass_times(M, acc, out):
-    """out = M acc (M read as symmetric from its upper triangle)."""
+    """Out = M acc (M read as symmetric from its upper triangle)."""
     p = acc.shape[0]
     for i in range(p):
         total = 0.0
@@ -243,14 +243,16 @@ E, DE, S, PSI, ZETA, R, ACC_N, ACC_D, TAU_N, TAU_D, TAU, S_INT, A, DA, B1, B2, B
 WORK_ROWS = 17
 
 #: params layouts (dt first; mode and width of the switching function last).
-NONSINGULAR_PARAMS = ("dt", "t", "own_bound", "k1", "k2", "alpha", "mu", "nu", "kappa", "lam", "gamma1",
-                      "gamma2", "delta1", "delta2", "mode", "width")
-INTEGRAL_PARAMS = ("dt", "t", "own_bound", "k1", "k2", "alpha", "mu", "nu", "kappa1", "kappa2", "lambda1",
-                   "lambda2", "gamma1", "gamma2", "delta1", "delta2", "zeta_mode",
-                   "zeta_epsilon", "mode", "width")
-ASMC_PARAMS = ("dt", "t", "own_bound", "k3", "k4", "gamma3", "gamma4", "lambda_L", "mode", "width")
-AFTSMC_PARAMS = ("dt", "t", "own_bound", "k5", "k6", "gamma5", "gamma6", "lambda_T", "mu_T", "nu_T", "kappa_T",
-                 "mode", "width")
+_HEAD = ("dt", "t", "own_bound")
+_SWITCH = ("mode", "width")
+NONSINGULAR_PARAMS = _HEAD + ("k1", "k2", "alpha", "mu", "nu", "kappa", "lam", "gamma1",
+                              "gamma2", "delta1", "delta2") + _SWITCH
+INTEGRAL_PARAMS = _HEAD + ("k1", "k2", "alpha", "mu", "nu", "kappa1", "kappa2", "lambda1",
+                           "lambda2", "gamma1", "gamma2", "delta1", "delta2", "zeta_mode",
+                           "zeta_epsilon") + _SWITCH
+ASMC_PARAMS = _HEAD + ("k3", "k4", "gamma3", "gamma4", "lambda_L") + _SWITCH
+AFTSMC_PARAMS = _HEAD + ("k5", "k6", "gamma5", "gamma6", "lambda_T", "mu_T", "nu_T",
+                         "kappa_T") + _SWITCH
 
 
 @_jit
@@ -323,7 +325,7 @@ def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi,
 
 @_jit
 def zeta_of(s_i, kappa1, lambda1, mu, nu):
-    """zeta = -kappa1 sig^mu(s_I) - lambda1 sig^nu(s_I) (virtual control of (36))."""
+    """Zeta = -kappa1 sig^mu(s_I) - lambda1 sig^nu(s_I) (virtual control of (36))."""
     return -kappa1 * sig(s_i, mu) - lambda1 * sig(s_i, nu)
 
 
@@ -500,7 +502,7 @@ def rk4_stage(q, v, dq, dv, h, q_out, v_out):
 
 @_jit
 def rk4_combine(q, v, stages, h):
-    """q += h/6 (v1 + 2 v2 + 2 v3 + v4), v += h/6 (a1 + 2 a2 + 2 a3 + a4), in place.
+    """Q += h/6 (v1 + 2 v2 + 2 v3 + v4), v += h/6 (a1 + 2 a2 + 2 a3 + a4), in place.
 
     stages is (8, p): rows v1..v4 then a1..a4. Returns False on a non-finite result.
     """

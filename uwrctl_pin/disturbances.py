@@ -49,7 +49,7 @@ class ProportionalDisturbance(Disturbance):
         self.gain = self.fraction / (1.0 - self.fraction)
 
     def __call__(self, t, q, v, tau):
-        """c / (1 - c) * tau."""
+        """C / (1 - c) * tau."""
         return self.gain * tau
 
     def __repr__(self) -> str:

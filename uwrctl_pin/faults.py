@@ -123,7 +123,8 @@ class FaultModel:
             if isinstance(joint, str):
                 if joint not in self.joint_names:
                     raise ParameterError(
-                        f"fault names unknown joint '{joint}'; joints: {', '.join(self.joint_names)}"
+                        f"fault names unknown joint '{joint}'; "
+                        f"joints: {', '.join(self.joint_names)}"
                     )
                 indices.append(self.joint_names.index(joint))
             elif isinstance(joint, int | np.integer) and 0 <= joint < p:
@@ -150,7 +151,7 @@ class FaultModel:
         return rho, tau_b
 
     def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """rho and tau_b at each of the given times, shape (len(times), p) each."""
+        """Rho and tau_b at each of the given times, shape (len(times), p) each."""
         p = len(self.joint_names)
         rho = np.ones((len(times), p))
         tau_b = np.zeros((len(times), p))

@@ -83,11 +83,12 @@ class IT2FNN:
 
     def phi(self, x) -> np.ndarray:
         """Activations (5) for the input x = [q, qd], shape (N,), summing to 1."""
-        x = np.ascontiguousarray(x, dtype=float)
+        x = np.asarray(x, dtype=float)
         if x.shape != (self.n_inputs,):
             raise ShapeError(f"IT2FNN input must have shape ({self.n_inputs},), got {x.shape}")
         if not np.all(np.isfinite(x)):
             raise NonFiniteError(f"IT2FNN input holds NaN or inf: {x}")
+        x = np.ascontiguousarray(x)
         out = np.empty(self.n_rules)
         k.it2fnn_phi(x, self.centres, self._inv2s_lower, self._inv2s_upper, out)
         return out

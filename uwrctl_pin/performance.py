@@ -61,7 +61,11 @@ class ExponentialPerformance(PerformanceFunction):
 
     def __init__(self, b1=3.0, b2=1.0, b3=0.01):
         for name, value in (("b1", b1), ("b2", b2), ("b3", b3)):
-            array = np.asarray(value, dtype=float)
+            try:
+                array = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    f"performance parameter {name} must be a number, got {value!r}") from None
             if not np.all(np.isfinite(array)):
                 raise ParameterError(f"performance parameter {name} must be finite, got {value!r}")
         if np.any(np.asarray(b1) < 0):

@@ -1,5 +1,7 @@
-"""Scenarios: a whole run (leg, initial state, reference, faults, disturbance, controller,
-duration, dt, metrics window) as a TOML file. The schema is in ``docs/scenarios.md``.
+"""Scenarios: a whole run described in a TOML file.
+
+A scenario holds the leg, initial state, reference, faults, disturbance, controller,
+duration, dt and metrics window. The schema is in ``docs/scenarios.md``.
 
 Numbers may be written as arithmetic on ``pi`` in strings, e.g. ``q = ["4*pi/5", "-2*pi/3"]``.
 """
@@ -203,7 +205,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     ref = _table(data["reference"], "reference",
                  {"type", "amplitude", "frequency", "phase", "offset"}, {"amplitude", "frequency"})
     if ref.get("type", "sinusoid") != "sinusoid":
-        raise ScenarioError(f"scenario key 'reference.type' must be 'sinusoid', got {ref['type']!r}")
+        raise ScenarioError(
+            f"scenario key 'reference.type' must be 'sinusoid', got {ref['type']!r}")
     try:
         reference = SinusoidReference(
             _vector(ref["amplitude"], "reference.amplitude"),
@@ -330,8 +333,9 @@ def scenario_names() -> list[str]:
 
 
 def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
-    """Load a shipped scenario by name (``paper-4.1``, ``paper-4.2``, ``paper-4.3``) or a
-    TOML file by path.
+    """Load a shipped scenario by name, or a TOML file by path.
+
+    Shipped: ``paper-4.1``, ``paper-4.2``, ``paper-4.3``.
 
     Raises:
         ScenarioError: Unknown name, missing file, invalid TOML, unknown key, wrong type.

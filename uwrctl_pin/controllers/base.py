@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
@@ -19,6 +20,7 @@ import numpy as np
 from .. import _kernels as k
 from ..exceptions import (
     BoundViolationError,
+    InputError,
     NonFiniteError,
     ParameterError,
     ShapeError,
@@ -44,7 +46,7 @@ class Gains:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
+            if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
                 raise ParameterError(
                     f"{type(self).__name__}.{f.name} must be a number, got {value!r}"
                 )
@@ -94,10 +96,13 @@ _F64 = np.dtype(np.float64)
 def _as_vector(x, name: str, p: int) -> np.ndarray:
     if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (p,):
         return x
-    array = np.ascontiguousarray(x, dtype=float)
+    try:
+        array = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be an array of numbers, got {x!r}") from None
     if array.shape != (p,):
         raise ShapeError(f"{name} must have shape ({p},), got {array.shape}")
-    return array
+    return np.ascontiguousarray(array)
 
 
 class Controller(ABC):
@@ -145,9 +150,8 @@ class Controller(ABC):
             raise ParameterError(
                 f"switching must be one of {', '.join(SWITCHING_MODES)}, got {switching!r}"
             )
-        if switching != "sign" and not (
-            isinstance(boundary_width, int | float) and boundary_width > 0
-        ):
+        if not (isinstance(boundary_width, numbers.Real) and math.isfinite(boundary_width)
+                and boundary_width > 0):
             raise ParameterError(f"boundary_width must be > 0, got {boundary_width!r}")
         self.switching = switching
         self.boundary_width = float(boundary_width)
@@ -155,10 +159,7 @@ class Controller(ABC):
         p = self.p
         # Per-joint buffers of the kernels; the named arrays are views of their rows.
         self._work = np.zeros((k.WORK_ROWS, p))
-        self._a, self._da = self._work[k.A], self._work[k.DA]
-        self._e, self._de, self._s = self._work[k.E], self._work[k.DE], self._work[k.S]
-        self._tau_n, self._tau_d = self._work[k.TAU_N], self._work[k.TAU_D]
-        self._tau = self._work[k.TAU]
+        self._bind_views()
         self._scalars = np.zeros(1)
         self._params = self._pack_params()
         # The exponential bound (46) is evaluated inside the kernel: one call less per tick.
@@ -170,6 +171,24 @@ class Controller(ABC):
         self._t_last: float | None = None
         self.ticks = 0
         self._reset_states()
+
+    #: Attribute name -> row of the work array it views.
+    _VIEWS: ClassVar[dict[str, int]] = {
+        "_a": k.A, "_da": k.DA, "_e": k.E, "_de": k.DE, "_s": k.S, "_psi": k.PSI,
+        "_zeta": k.ZETA, "_r": k.R, "_tau_n": k.TAU_N, "_tau_d": k.TAU_D, "_tau": k.TAU,
+    }
+
+    def _bind_views(self) -> None:
+        for name, row in self._VIEWS.items():
+            setattr(self, name, self._work[row])
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Views would be copied as independent arrays: rebuild them from the work array.
+        return {key: value for key, value in self.__dict__.items() if key not in self._VIEWS}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0: float, q0, v0, q_d0, v_d0) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -68,12 +69,12 @@ class IntegralPPTSMC(PPTController):
             raise ParameterError(
                 f"zeta_rate must be one of {', '.join(ZETA_RATES)}, got {zeta_rate!r}"
             )
-        if not (isinstance(zeta_epsilon, int | float) and zeta_epsilon > 0):
+        if not (isinstance(zeta_epsilon, int | float) and math.isfinite(zeta_epsilon)
+                and zeta_epsilon > 0):
             raise ParameterError(f"zeta_epsilon must be > 0, got {zeta_epsilon!r}")
         self.zeta_rate = zeta_rate
         self.zeta_epsilon = float(zeta_epsilon)
         super().__init__(leg, **kwargs)
-        self._zeta, self._r = self._work[k.ZETA], self._work[k.R]
 
     def _state_items(self) -> dict[str, Any]:
         items = super()._state_items()

@@ -44,7 +44,7 @@ class PPTGains(Gains):
     intervals: ClassVar[dict[str, tuple[float, float]]] = {"mu": (0.0, 1.0)}
 
     def check(self) -> None:
-        """nu > 1."""
+        """Nu > 1."""
         if not self.nu > 1.0:
             raise ParameterError(f"{type(self).__name__}.nu must be > 1, got {self.nu}")
 
@@ -74,7 +74,6 @@ class PPTController(Controller):
         )
         self._phi = np.zeros(self.fuzzy.n_rules)
         super().__init__(leg, **kwargs)
-        self._psi = self._work[k.PSI]
 
     def _reset_states(self) -> None:
         self._W = np.zeros((self.fuzzy.n_rules, self.p))
