@@ -93,7 +93,13 @@ def _text(s: Any) -> str:
 
 
 def _title(result: SimulationResult, what: str) -> str:
-    parts = [str(result.info[key]) for key in ("controller", "scenario") if result.info.get(key)]
+    parts = []
+    for key in ("controller", "scenario", "leg"):
+        value = result.info.get(key)
+        if isinstance(value, dict):  # a controller's describe()
+            value = value.get("controller")
+        if value:
+            parts.append(str(value))
     return what + (" - " + ", ".join(parts) if parts else "")
 
 
