@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from typing import Any, ClassVar
 
 import numpy as np
@@ -69,7 +70,7 @@ class IntegralPPTSMC(PPTController):
             raise ParameterError(
                 f"zeta_rate must be one of {', '.join(ZETA_RATES)}, got {zeta_rate!r}"
             )
-        if not (isinstance(zeta_epsilon, int | float) and math.isfinite(zeta_epsilon)
+        if not (isinstance(zeta_epsilon, numbers.Real) and math.isfinite(zeta_epsilon)
                 and zeta_epsilon > 0):
             raise ParameterError(f"zeta_epsilon must be > 0, got {zeta_epsilon!r}")
         self.zeta_rate = zeta_rate
