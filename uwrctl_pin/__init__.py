@@ -5,6 +5,20 @@ Walking Robot with Error Constraints and Actuator Faults Using Prescribed Perfor
 Terminal Sliding-mode Surfaces" on any leg Pinocchio can load from a URDF.
 """
 
+from .controllers import (
+    AFTSMC,
+    ASMC,
+    CONTROLLERS,
+    AFTSMCGains,
+    ASMCGains,
+    Controller,
+    IntegralGains,
+    IntegralPPTSMC,
+    NonsingularGains,
+    NonsingularPPTSMC,
+    make_controller,
+)
+from .disturbances import CallableDisturbance, NoDisturbance, ProportionalDisturbance
 from .exceptions import (
     BoundViolationError,
     InputError,
@@ -18,13 +32,61 @@ from .exceptions import (
     URDFError,
     UwrctlError,
 )
+from .faults import ActuatorFault
+from .fuzzy import IT2FNN, default_centres
+from .generic import generic_scenario
 from .leg import PAPER_GRAVITY, Leg, bundled_leg, example_robot_leg, load_leg, paper_leg, serial_leg
+from .metrics import SteadyStateWindow, compute_metrics
+from .performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
+from .references import CallableReference, ConstantReference, SinusoidReference
+from .result import Event, SimulationResult
 from .robots import EXAMPLE_ROBOTS, bundled_urdf, example_robot_data_share
+from .scenario import Scenario, load_scenario, run_scenario, scenario_names
+from .simulator import SimulationSettings, simulate
+from .surfaces import integral_surface_step, ppt_surface, sig, sigma
 from .urdf_tools import read_urdf, serial_chain_urdf
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "AFTSMC",
+    "AFTSMCGains",
+    "ASMC",
+    "ASMCGains",
+    "ActuatorFault",
+    "CONTROLLERS",
+    "CallableDisturbance",
+    "CallableReference",
+    "ConstantPerformance",
+    "ConstantReference",
+    "Controller",
+    "Event",
+    "ExponentialPerformance",
+    "IT2FNN",
+    "IntegralGains",
+    "IntegralPPTSMC",
+    "NoDisturbance",
+    "NonsingularGains",
+    "NonsingularPPTSMC",
+    "PerformanceFunction",
+    "ProportionalDisturbance",
+    "Scenario",
+    "SimulationResult",
+    "SimulationSettings",
+    "SinusoidReference",
+    "SteadyStateWindow",
+    "compute_metrics",
+    "default_centres",
+    "generic_scenario",
+    "integral_surface_step",
+    "load_scenario",
+    "make_controller",
+    "ppt_surface",
+    "run_scenario",
+    "scenario_names",
+    "sig",
+    "sigma",
+    "simulate",
     "BoundViolationError",
     "EXAMPLE_ROBOTS",
     "InputError",
