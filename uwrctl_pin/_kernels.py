@@ -9,13 +9,13 @@ the Python layer turns into named exceptions:
 * ``k + 1`` (k >= 0): joint k has |e_k| >= a_k (bound violation);
 * ``BAD_BOUND``: some a_i(t) <= 0 or non-finite;
 * ``BAD_OUTPUT``: the torque came out non-finite;
-* ``BAD_INPUT``: a state or reference entry is NaN or inf.
+* ``BAD_INPUT``: a state or reference entry is NaN or inf;
+* ``BAD_TIME``: t (params[1]) is not finite or dt (params[0]) is not a positive number.
 
 The controller kernels take few, packed arguments because numba's dispatch costs about
-0.1 us per argument, more than the arithmetic of a tick: ``bound`` is (2, p) = [a, da],
-``params`` a float vector whose layout is the controller's ``PARAMS`` tuple (dt first),
-``fuzzy`` the (3, N, 2p) stack [centres, 1/(2 sigma_lower), 1/(2 sigma_upper)], ``state``
-the scalar estimates and ``work`` the (WORK_ROWS, p) per-joint buffers below.
+0.1 us per argument, more than the arithmetic of a tick: ``params`` a float vector whose layout is the controller's ``PARAMS`` tuple (dt first,
+the scalar estimate last), ``fuzzy`` the (3, N, 2p) stack [centres, 1/(2 sigma_lower),
+1/(2 sigma_upper)] and ``work`` the (WORK_ROWS, max(p, N)) buffers below.
 
 Set ``NUMBA_DISABLE_JIT=1`` to run them as plain Python (for debugging).
 """
@@ -31,6 +31,7 @@ OK = 0
 BAD_BOUND = -1
 BAD_OUTPUT = -2
 BAD_INPUT = -3
+BAD_TIME = -4
 
 SWITCH_SIGN = 0
 SWITCH_TANH = 1
@@ -239,12 +240,15 @@ def all_finite(x):
 # Rows of the per-joint work array.
 # A, DA: the bound a(t) and its rate; B1..B3: the parameters of (46) when the kernel
 # evaluates the exponential bound itself (params[1] = t, params[2] = 1).
-E, DE, S, PSI, ZETA, R, ACC_N, ACC_D, TAU_N, TAU_D, TAU, S_INT, A, DA, B1, B2, B3 = range(17)
-WORK_ROWS = 17
+# PHI: the IT2FNN activations (the work array is max(p, N) wide; per-joint rows use :p).
+E, DE, S, PSI, ZETA, R, ACC_N, ACC_D, TAU_N, TAU_D, TAU, S_INT, A, DA, B1, B2, B3, PHI = range(18)
+WORK_ROWS = 18
 
 #: params layouts (dt first; mode and width of the switching function last).
 _HEAD = ("dt", "t", "own_bound")
-_SWITCH = ("mode", "width")
+# The last two slots count the ticks and hold the scalar estimate (Lambda_hat or D_hat),
+# both advanced in place.
+_SWITCH = ("mode", "width", "ticks", "estimate")
 NONSINGULAR_PARAMS = _HEAD + ("k1", "k2", "alpha", "mu", "nu", "kappa", "lam", "gamma1",
                               "gamma2", "delta1", "delta2") + _SWITCH
 INTEGRAL_PARAMS = _HEAD + ("k1", "k2", "alpha", "mu", "nu", "kappa1", "kappa2", "lambda1",
@@ -278,6 +282,7 @@ def _errors(q, v, q_d, v_d, work):
 
 @_jit
 def _torque(M, bias, work):
+    """tau_n = bias + M acc_n, tau_d = M acc_d, tau = tau_n + tau_d (work is p wide)."""
     apply_mass(M, work[ACC_N], bias, work[TAU_N])
     mass_times(M, work[ACC_D], work[TAU_D])
     for i in range(work.shape[1]):
@@ -293,10 +298,13 @@ def _activations(q, v, fuzzy, phi):
 
 
 @_jit
-def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, work):
-    """Nonsingular PPTSMC (17)-(21); advances W and Lambda = state[0] by dt."""
+def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
+    """Nonsingular PPTSMC (17)-(21); advances W and Lambda = params[-1] by dt."""
+    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
+        return BAD_TIME
     if not inputs_finite(q, v, q_d, v_d, a_d):
         return BAD_INPUT
+    work = buffers[:, : q.shape[0]]
     dt, k1, k2, alpha = params[0], params[3], params[4], params[5]
     mu, nu, kappa, lam = params[6], params[7], params[8], params[9]
     mode, width = int(params[14]), params[15]
@@ -307,9 +315,10 @@ def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi,
                          work[PSI])
     if status != OK:
         return status
+    phi = buffers[PHI, : W.shape[0]]
     _activations(q, v, fuzzy, phi)
     weight_output(W, phi, work[ACC_D])
-    lam_hat = state[0]
+    lam_hat = params[-1]
     for i in range(p):
         s = work[S, i]
         # (18): qdd_d - (Psi + kappa sig^mu(s) + lambda sig^nu(s)) / k2
@@ -318,8 +327,9 @@ def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi,
         work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(s, mode, width))
     if not _torque(M, bias, work):
         return BAD_OUTPUT
-    state[0] = adapt(W, lam_hat, phi, work[S], dt, params[10], params[11], params[12],
+    params[-1] = adapt(W, lam_hat, phi, work[S], dt, params[10], params[11], params[12],
                      params[13])
+    params[-2] += 1.0
     return OK
 
 
@@ -330,7 +340,7 @@ def zeta_of(s_i, kappa1, lambda1, mu, nu):
 
 
 @_jit
-def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, work):
+def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     """Integral PPTSMC (35)-(39) with s_f = s_I; advances W, Lambda and s_I by dt.
 
     d(zeta)/dt contains |s_I|^(mu-1) s, unbounded at s_I = 0. zeta_mode 0 ("secant") uses
@@ -338,8 +348,11 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, wo
     sampled controller actually realises and is finite; zeta_mode 1 ("smoothed") uses
     the analytic derivative with |s_I| replaced by max(|s_I|, zeta_epsilon).
     """
+    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
+        return BAD_TIME
     if not inputs_finite(q, v, q_d, v_d, a_d):
         return BAD_INPUT
+    work = buffers[:, : q.shape[0]]
     dt, k1, k2, alpha = params[0], params[3], params[4], params[5]
     mu, nu, kappa1, kappa2 = params[6], params[7], params[8], params[9]
     lambda1, lambda2 = params[10], params[11]
@@ -352,9 +365,10 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, wo
                          work[PSI])
     if status != OK:
         return status
+    phi = buffers[PHI, : W.shape[0]]
     _activations(q, v, fuzzy, phi)
     weight_output(W, phi, work[ACC_D])
-    lam_hat = state[0]
+    lam_hat = params[-1]
     for i in range(p):
         si = work[S_INT, i]
         s = work[S, i]
@@ -377,22 +391,26 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, state, phi, wo
         work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(r, mode, width))
     if not _torque(M, bias, work):
         return BAD_OUTPUT
-    state[0] = adapt(W, lam_hat, phi, work[R], dt, params[12], params[13], params[14],
+    params[-1] = adapt(W, lam_hat, phi, work[R], dt, params[12], params[13], params[14],
                      params[15])
     for i in range(p):
         work[S_INT, i] += work[S, i] * dt
+    params[-2] += 1.0
     return OK
 
 
 @_jit
-def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, state, work):
-    """ASMC (47)(48): s_L = k3 e + k4 de; advances D = state[0] by dt."""
+def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
+    """ASMC (47)(48): s_L = k3 e + k4 de; advances D = params[-1] by dt."""
+    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
+        return BAD_TIME
     if not inputs_finite(q, v, q_d, v_d, a_d):
         return BAD_INPUT
+    work = buffers[:, : q.shape[0]]
     dt, k3, k4, gamma3, gamma4, lambda_l = (params[0], params[3], params[4], params[5],
                                             params[6], params[7])
     mode, width = int(params[8]), params[9]
-    d_hat = state[0]
+    d_hat = params[-1]
     _errors(q, v, q_d, v_d, work)
     norm1 = 0.0
     for i in range(q.shape[0]):
@@ -404,24 +422,28 @@ def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, state, work):
     if not _torque(M, bias, work):
         return BAD_OUTPUT
     # (48): dD/dt = gamma3 s^T sign(s) - gamma4 D = gamma3 ||s||_1 - gamma4 D
-    state[0] = d_hat + dt * (gamma3 * norm1 - gamma4 * d_hat)
+    params[-1] = d_hat + dt * (gamma3 * norm1 - gamma4 * d_hat)
+    params[-2] += 1.0
     return OK
 
 
 @_jit
-def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, state, work):
+def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
     """AFTSMC (49)(50) with the consistent surface and equivalent control (NOTES.md).
 
     s_T = e + k6 sig^nuT(e) + k5 sig^muT(de); the equivalent control that makes
     ds_T/dt vanish is -(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1)).
-    Advances D = state[0] by dt.
+    Advances D = params[-1] by dt.
     """
+    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
+        return BAD_TIME
     if not inputs_finite(q, v, q_d, v_d, a_d):
         return BAD_INPUT
+    work = buffers[:, : q.shape[0]]
     dt, k5, k6, gamma5, gamma6 = params[0], params[3], params[4], params[5], params[6]
     lambda_t, mu_t, nu_t, kappa_t = params[7], params[8], params[9], params[10]
     mode, width = int(params[11]), params[12]
-    d_hat = state[0]
+    d_hat = params[-1]
     _errors(q, v, q_d, v_d, work)
     norm1 = 0.0
     for i in range(q.shape[0]):
@@ -435,7 +457,8 @@ def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, state, work):
     if not _torque(M, bias, work):
         return BAD_OUTPUT
     # (50): dD/dt = gamma5 ||s_T||_1 - gamma6 D
-    state[0] = d_hat + dt * (gamma5 * norm1 - gamma6 * d_hat)
+    params[-1] = d_hat + dt * (gamma5 * norm1 - gamma6 * d_hat)
+    params[-2] += 1.0
     return OK
 
 

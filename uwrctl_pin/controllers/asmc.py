@@ -41,11 +41,13 @@ class ASMC(Controller):
 
     PARAMS: ClassVar[tuple[str, ...]] = k.ASMC_PARAMS
 
+    _kernel = staticmethod(k.asmc_tick)
+
     def _reset_states(self) -> None:
-        self._scalars[0] = 0.0
+        self._params[-1] = 0.0
+
+    def _kernel_arguments(self) -> tuple:
+        return (self._params, self._work)
 
     def _state_items(self) -> dict[str, Any]:
-        return {"D_hat": float(self._scalars[0])}
-
-    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
-        return k.asmc_tick(q, v, q_d, v_d, a_d, M, bias, self._params, self._scalars, self._work)
+        return {"D_hat": float(self._params[-1])}

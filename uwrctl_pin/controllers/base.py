@@ -16,6 +16,7 @@ from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
 import numpy as np
+import pinocchio as pin
 
 from .. import _kernels as k
 from ..exceptions import (
@@ -89,6 +90,8 @@ class Gains:
         return dataclasses.asdict(self)
 
 
+_crba = pin.crba
+_nle = pin.nonLinearEffects
 _ARRAY = np.ndarray
 _F64 = np.dtype(np.float64)
 
@@ -158,19 +161,19 @@ class Controller(ABC):
         self._mode = SWITCHING_MODES[switching]
         p = self.p
         # Per-joint buffers of the kernels; the named arrays are views of their rows.
-        self._work = np.zeros((k.WORK_ROWS, p))
+        self._work = np.zeros((k.WORK_ROWS, self._work_width()))
         self._bind_views()
-        self._scalars = np.zeros(1)
         self._params = self._pack_params()
         # The exponential bound (46) is evaluated inside the kernel: one call less per tick.
         self._own_bound = self.enforces_bound and isinstance(performance, ExponentialPerformance)
         if self._own_bound:
-            self._work[k.B1], self._work[k.B2], self._work[k.B3] = performance.per_joint(p)
+            self._work[k.B1:k.B3 + 1, :p] = performance.per_joint(p)
             self._params[2] = 1.0
         self._shape = (p,)
-        self._t_last: float | None = None
-        self.ticks = 0
+        self._model, self._data = self.leg.model, self.leg.data
+        self._identity_config = self.leg._identity_config
         self._reset_states()
+        self._kernel_args = self._kernel_arguments()
 
     #: Attribute name -> row of the work array it views.
     _VIEWS: ClassVar[dict[str, int]] = {
@@ -178,17 +181,23 @@ class Controller(ABC):
         "_zeta": k.ZETA, "_r": k.R, "_tau_n": k.TAU_N, "_tau_d": k.TAU_D, "_tau": k.TAU,
     }
 
+    def _work_width(self) -> int:
+        return self.p
+
     def _bind_views(self) -> None:
         for name, row in self._VIEWS.items():
-            setattr(self, name, self._work[row])
+            setattr(self, name, self._work[row, : self.p])
 
     def __getstate__(self) -> dict[str, Any]:
         # Views would be copied as independent arrays: rebuild them from the work array.
-        return {key: value for key, value in self.__dict__.items() if key not in self._VIEWS}
+        skip = set(self._VIEWS) | {"_kernel_args", "_model", "_data"}
+        return {key: value for key, value in self.__dict__.items() if key not in skip}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        self._model, self._data = self.leg.model, self.leg.data
         self._bind_views()
+        self._kernel_args = self._kernel_arguments()
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0: float, q0, v0, q_d0, v_d0) -> None:
@@ -205,8 +214,7 @@ class Controller(ABC):
         q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
         q_d0, v_d0 = self._checked(q_d0, "q_d0"), self._checked(v_d0, "v_d0")
         self._reset_states()
-        self.ticks = 0
-        self._t_last = None
+        self._params[-2] = 0.0
         self.performance.evaluate_into(t0, self._a, self._da)
         self._check_bound_values(t0)
         error = q0 - q_d0
@@ -250,26 +258,36 @@ class Controller(ABC):
             q, v = _as_vector(q, "q", p), _as_vector(v, "v", p)
             q_d, v_d, a_d = _as_vector(q_d, "q_d", p), _as_vector(v_d, "v_d", p), _as_vector(
                 a_d, "a_d", p)
-        if not (dt > 0 and math.isfinite(dt) and math.isfinite(t)):
-            self._check_time(t)
-            raise ParameterError(f"dt must be a positive finite time step, got {dt!r}")
         params = self._params
-        params[0] = dt
-        if self._own_bound:
+        try:
+            params[0] = dt
             params[1] = t
-        elif self.enforces_bound:
+        except (TypeError, ValueError):
+            self._check_time(t)
+            raise ParameterError(f"dt must be a positive finite time step, got {dt!r}") from None
+        if self.enforces_bound and not self._own_bound:
             self.performance.evaluate_into(t, self._a, self._da)
-        M, bias = self.leg._mass_and_bias(q, v)
-        status = self._tick(q, v, q_d, v_d, a_d, M, bias)
+        if self._identity_config:
+            M = _crba(self._model, self._data, q)
+            bias = _nle(self._model, self._data, q, v)
+        else:
+            M, bias = self.leg._mass_and_bias(q, v)
+        status = self._kernel(q, v, q_d, v_d, a_d, M, bias, *self._kernel_args)
         if status != k.OK:
+            if status == k.BAD_TIME:
+                self._check_time(t)
+                raise ParameterError(f"dt must be a positive finite time step, got {dt!r}")
             if status == k.BAD_INPUT:
                 self._raise_non_finite(t, q=q, v=v, q_d=q_d, v_d=v_d, a_d=a_d)
             self._raise_status(status, t)
-        self.ticks += 1
-        self._t_last = t
         return self._tau.copy()
 
     # ------------------------------------------------------------------ introspection
+    @property
+    def ticks(self) -> int:
+        """Number of successful ``update`` calls since construction or ``reset``."""
+        return int(self._params[-2])
+
     @property
     def state(self) -> dict[str, Any]:
         """Copies of the internal states (adaptive estimates, integrals)."""
@@ -279,8 +297,8 @@ class Controller(ABC):
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Last tick's surface s, margins |e|/a(t), tau_n, tau_d and torque (copies)."""
-        if not self.enforces_bound and self._t_last is not None:
-            self.performance.evaluate_into(self._t_last, self._a, self._da)
+        if not self.enforces_bound and self.ticks:
+            self.performance.evaluate_into(float(self._params[1]), self._a, self._da)
         return {
             "s": self._s.copy(),
             "e": self._e.copy(),
@@ -319,16 +337,23 @@ class Controller(ABC):
     def _param_values(self) -> dict[str, float]:
         values = self.gains.to_dict()
         values.update(dt=0.0, t=0.0, own_bound=0.0, mode=float(self._mode),
-                      width=self.boundary_width)
+                      width=self.boundary_width, ticks=0.0, estimate=0.0)
         return values
 
     def _pack_params(self) -> np.ndarray:
         values = self._param_values()
         return np.array([values[name] for name in self.PARAMS], dtype=float)
 
+    #: The kernel of the control law (see :mod:`uwrctl_pin._kernels`).
+    _kernel: ClassVar[Any]
+
     @abstractmethod
+    def _kernel_arguments(self) -> tuple:
+        """The kernel's arguments after (q, v, q_d, v_d, a_d, M, bias)."""
+
     def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
         """Compute ``self._tau`` and advance the states; return a kernel status code."""
+        return self._kernel(q, v, q_d, v_d, a_d, M, bias, *self._kernel_args)
 
     # ------------------------------------------------------------------ errors
     def _check_time(self, t) -> float:

@@ -79,7 +79,7 @@ class IntegralPPTSMC(PPTController):
 
     def _state_items(self) -> dict[str, Any]:
         items = super()._state_items()
-        items["s_I"] = self._work[k.S_INT]
+        items["s_I"] = self._work[k.S_INT, : self.p]
         return items
 
     @property
@@ -104,7 +104,4 @@ class IntegralPPTSMC(PPTController):
         values.update(zeta_mode=float(ZETA_RATES[self.zeta_rate]), zeta_epsilon=self.zeta_epsilon)
         return values
 
-    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
-        return k.integral_tick(q, v, q_d, v_d, a_d, M, bias, self._params,
-                               self._fuzzy_stack, self._W, self._scalars, self._phi,
-                               self._work)
+    _kernel = staticmethod(k.integral_tick)

@@ -46,7 +46,4 @@ class NonsingularPPTSMC(PPTController):
 
     PARAMS: ClassVar[tuple[str, ...]] = k.NONSINGULAR_PARAMS
 
-    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
-        return k.nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, self._params,
-                                  self._fuzzy_stack, self._W, self._scalars, self._phi,
-                                  self._work)
+    _kernel = staticmethod(k.nonsingular_tick)

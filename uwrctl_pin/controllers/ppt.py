@@ -72,16 +72,27 @@ class PPTController(Controller):
         self._fuzzy_stack = np.stack(
             [self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper]
         )
-        self._phi = np.zeros(self.fuzzy.n_rules)
+        self._W = np.zeros((self.fuzzy.n_rules, leg.p))
         super().__init__(leg, **kwargs)
+        self._phi = self._work[k.PHI, : self.fuzzy.n_rules]
+
+    def _work_width(self) -> int:
+        return max(self.p, self.fuzzy.n_rules)
+
+    def _bind_views(self) -> None:
+        super()._bind_views()
+        self._phi = self._work[k.PHI, : self.fuzzy.n_rules]
 
     def _reset_states(self) -> None:
-        self._W = np.zeros((self.fuzzy.n_rules, self.p))
-        self._scalars[0] = 0.0
+        self._W.fill(0.0)
+        self._params[-1] = 0.0
         self._work[k.S_INT] = 0.0
 
+    def _kernel_arguments(self) -> tuple:
+        return (self._params, self._fuzzy_stack, self._W, self._work)
+
     def _state_items(self) -> dict[str, Any]:
-        return {"W_hat": self._W, "Lambda_hat": float(self._scalars[0])}
+        return {"W_hat": self._W, "Lambda_hat": float(self._params[-1])}
 
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
