@@ -126,11 +126,20 @@ def ppt_surface(e, de, a, da, k1, k2, alpha, s, psi):
             s[i] = k2 * de[i]
             psi[i] = 0.0
             continue
-        inv_log = 1.0 / (math.log(ae) - math.log(ai))
-        sg = sigma(ei, alpha)
-        s[i] = -k1 * sg * inv_log + k2 * de[i]
-        sigma_dlog = sigma_over_x(ei, alpha) * de[i] - sg * da[i] / ai
-        psi[i] = -k1 * inv_log * (sigma_prime(ei, alpha) * de[i] - sigma_dlog * inv_log)
+        ratio = ae / ai
+        # A ratio that underflows to 0 is e -> 0, where 1/ln -> 0.
+        inv_log = 1.0 / math.log(ratio) if ratio > 0.0 else 0.0
+        # sigma, sigma' and sigma/e from one tanh.
+        z = 0.5 * alpha * ei
+        th = math.tanh(z)
+        d_sigma = 0.5 * alpha * (1.0 - th * th)
+        if abs(z) < 1e-4:
+            sigma_over_e = 0.5 * alpha * (1.0 - z * z / 3.0)
+        else:
+            sigma_over_e = th / ei
+        s[i] = -k1 * th * inv_log + k2 * de[i]
+        sigma_dlog = sigma_over_e * de[i] - th * da[i] / ai
+        psi[i] = -k1 * inv_log * (d_sigma * de[i] - sigma_dlog * inv_log)
     return OK
 
 
@@ -537,3 +546,36 @@ def rk4_combine(q, v, stages, h):
         if not (math.isfinite(q[i]) and math.isfinite(v[i])):
             ok = False
     return ok
+
+
+@_jit
+def spd_solve(M, bias, u, factor, out):
+    """out = M^-1 (u - bias) by Cholesky (M read as symmetric from its upper triangle).
+
+    This is the forward dynamics (1) from terms the controller already computed at the same
+    state. Returns False when M is not numerically positive definite.
+    """
+    p = u.shape[0]
+    for j in range(p):
+        total = M[j, j]
+        for m in range(j):
+            total -= factor[j, m] * factor[j, m]
+        if not total > 0.0:
+            return False
+        factor[j, j] = math.sqrt(total)
+        for i in range(j + 1, p):
+            total = M[j, i]
+            for m in range(j):
+                total -= factor[i, m] * factor[j, m]
+            factor[i, j] = total / factor[j, j]
+    for i in range(p):
+        total = u[i] - bias[i]
+        for m in range(i):
+            total -= factor[i, m] * out[m]
+        out[i] = total / factor[i, i]
+    for i in range(p - 1, -1, -1):
+        total = out[i]
+        for m in range(i + 1, p):
+            total -= factor[m, i] * out[m]
+        out[i] = total / factor[i, i]
+    return True

@@ -57,21 +57,25 @@ def _median_us(function, number: int, repeat: int) -> float:
 def _floor_loop(leg: Leg, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float):
     model, data = leg.model, leg.data
     config = leg.configuration(q)
+    crba_convention, aba_convention = leg._crba_convention, leg._aba_convention
+
+    def aba(config, v, tau):
+        return pin.aba(model, data, config, v, tau, aba_convention)
 
     def step():
-        pin.crba(model, data, config)
+        pin.crba(model, data, config, crba_convention)
         pin.nonLinearEffects(model, data, config, v)
         pin.computeGeneralizedGravity(model, data, config)
-        a1 = pin.aba(model, data, config, v, tau).copy()
+        a1 = aba(config, v, tau).copy()
         q2 = q + 0.5 * h * v
         v2 = v + 0.5 * h * a1
-        a2 = pin.aba(model, data, config, v2, tau).copy()
+        a2 = aba(config, v2, tau).copy()
         q3 = q + 0.5 * h * v2
         v3 = v + 0.5 * h * a2
-        a3 = pin.aba(model, data, config, v3, tau).copy()
+        a3 = aba(config, v3, tau).copy()
         q4 = q + h * v3
         v4 = v + h * a3
-        a4 = pin.aba(model, data, config, v4, tau)
+        a4 = aba(config, v4, tau)
         return (q + h / 6 * (v + 2 * (v2 + v3) + v4), v + h / 6 * (a1 + 2 * (a2 + a3) + a4),
                 q2, q3, q4)
 
@@ -90,7 +94,7 @@ def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
     model, data = leg.model, leg.data
 
     def terms():
-        pin.crba(model, data, config)
+        pin.crba(model, data, config, leg._crba_convention)
         pin.nonLinearEffects(model, data, config, v)
         pin.computeGeneralizedGravity(model, data, config)
 

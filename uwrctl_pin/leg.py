@@ -98,6 +98,11 @@ class Leg:
         self._identity_config = bool(np.all(self._nq == 1))
         self._cos_sin = np.flatnonzero(self._nq == 2)
         self._config = pin.neutral(model)
+        # Measured (docs/performance.md): ABA in the WORLD convention is as fast as LOCAL at
+        # p = 2 and 13 % faster at p = 24; CRBA in WORLD is 30 % faster from p ~ 6 on and
+        # slightly slower below.
+        self._aba_convention = pin.Convention.WORLD
+        self._crba_convention = pin.Convention.WORLD if self.p >= 6 else pin.Convention.LOCAL
 
     # ------------------------------------------------------------------ construction
     def copy(self) -> Leg:
@@ -210,7 +215,8 @@ class Leg:
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """Joint accelerations qdd solving (1) for the applied tau (ABA) [rad/s^2 or m/s^2]."""
         q, v, tau = self._vector(q, "q"), self._vector(v, "v"), self._vector(tau, "tau")
-        return pin.aba(self.model, self.data, self._configuration(q), v, tau).copy()
+        return pin.aba(self.model, self.data, self._configuration(q), v, tau,
+                       self._aba_convention).copy()
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """Torque ``M a + C v + g`` for the acceleration a (RNEA) [N m or N]."""
@@ -221,12 +227,13 @@ class Leg:
     # tick. They return views into ``data``: copy before the next call if kept.
     def _mass_and_bias(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         config = q if self._identity_config else self._configuration(q)
-        M = pin.crba(self.model, self.data, config)
+        M = pin.crba(self.model, self.data, config, self._crba_convention)
         b = pin.nonLinearEffects(self.model, self.data, config, v)
         return M, b
 
     def _aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        return pin.aba(self.model, self.data, self._configuration(q), v, tau)
+        return pin.aba(self.model, self.data, self._configuration(q), v, tau,
+                       self._aba_convention)
 
     def frame_positions(self, q) -> dict[str, np.ndarray]:
         """World position [m] of every body frame at q (for foot traces and plots)."""

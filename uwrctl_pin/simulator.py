@@ -79,11 +79,18 @@ class RK4:
         self._stages = np.zeros((8, plant.p))
         self._q_stage = np.zeros(plant.p)
 
-    def step(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float) -> bool:
-        """Advance (q, v) in place by h; return False if the result is non-finite."""
+    def step(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float,
+             first: np.ndarray | None = None) -> bool:
+        """Advance (q, v) in place by h; return False if the result is non-finite.
+
+        ``first``, when given, is the acceleration at (q, v) under u (the first stage).
+        """
         aba, st, qs = self.plant._aba, self._stages, self._q_stage
         st[0] = v
-        st[4] = aba(q, v, u)
+        if first is None:
+            st[4] = aba(q, v, u)
+        else:
+            st[4] = first
         k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
         st[5] = aba(qs, st[1], u)
         k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
@@ -175,6 +182,12 @@ def simulate(
     error, bound = controller._e, controller._a
     tau_actual, u = np.zeros(p), np.zeros(p)
     integrator = RK4(plant)
+    # When the plant is the controller's own model, the first RK4 stage at (q, v) needs
+    # M^-1 (u - C v - g) with the M and C v + g the controller just computed: a Cholesky
+    # solve instead of a fourth ABA pass (the plant integrates the same equations).
+    shared_terms = plant.model is controller.leg.model
+    terms = controller.leg.data
+    factor, first = np.zeros((p, p)), np.zeros(p)
     saturated_ticks = 0
     violated = np.zeros(p, dtype=bool)
     completed = steps
@@ -214,8 +227,12 @@ def simulate(
                 events.append(Event(t, "bound_violation", plant.joint_names[i],
                                     f"|e| = {abs(error[i]):.4g} >= a = {bound[i]:.4g}"))
         finite = True
+        first_stage = None
+        if shared_terms and k.spd_solve(terms.M, terms.nle, u, factor, first):
+            first_stage = first
         for _ in range(substeps):
-            finite = integrator.step(q, v, u, h) and finite
+            finite = integrator.step(q, v, u, h, first_stage) and finite
+            first_stage = None
         if not finite:
             events.append(Event(t + dt, "tracking_lost", None,
                                 f"plant state diverged (non-finite) at t = {t + dt:.6g} s "

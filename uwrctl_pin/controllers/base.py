@@ -172,6 +172,7 @@ class Controller(ABC):
         self._shape = (p,)
         self._model, self._data = self.leg.model, self.leg.data
         self._identity_config = self.leg._identity_config
+        self._crba_convention = self.leg._crba_convention
         self._reset_states()
         self._kernel_args = self._kernel_arguments()
 
@@ -268,7 +269,7 @@ class Controller(ABC):
         if self.enforces_bound and not self._own_bound:
             self.performance.evaluate_into(t, self._a, self._da)
         if self._identity_config:
-            M = _crba(self._model, self._data, q)
+            M = _crba(self._model, self._data, q, self._crba_convention)
             bias = _nle(self._model, self._data, q, v)
         else:
             M, bias = self.leg._mass_and_bias(q, v)
