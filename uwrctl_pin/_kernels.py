@@ -13,7 +13,8 @@ the Python layer turns into named exceptions:
 * ``BAD_TIME``: t (params[1]) is not finite or dt (params[0]) is not a positive number.
 
 The controller kernels take few, packed arguments because numba's dispatch costs about
-0.1 us per argument, more than the arithmetic of a tick: ``params`` a float vector whose layout is the controller's ``PARAMS`` tuple (dt first,
+0.1 us per argument, more than the arithmetic of a tick: ``params`` a float vector whose
+layout is the controller's ``PARAMS`` tuple (dt first,
 the scalar estimate last), ``fuzzy`` the (3, N, 2p) stack [centres, 1/(2 sigma_lower),
 1/(2 sigma_upper)] and ``work`` the (WORK_ROWS, max(p, N)) buffers below.
 
@@ -550,7 +551,7 @@ def rk4_combine(q, v, stages, h):
 
 @_jit
 def spd_solve(M, bias, u, factor, out):
-    """out = M^-1 (u - bias) by Cholesky (M read as symmetric from its upper triangle).
+    """Out = M^-1 (u - bias) by Cholesky (M read as symmetric from its upper triangle).
 
     This is the forward dynamics (1) from terms the controller already computed at the same
     state. Returns False when M is not numerically positive definite.

@@ -109,6 +109,7 @@ def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
         controller.update(0.0, q, v, q_d, v_d, a_d, 1e-3)  # compile outside the timing
         out["update_us"][name] = _median_us(
             lambda c=controller: c.update(0.001, q, v, q_d, v_d, a_d, 1e-3), number, repeat)
+        run_scenario(scenario, controller=name, duration=0.05)  # load/compile the kernels
         steps = []
         for _ in range(max(3, repeat // 2)):
             result = run_scenario(scenario, controller=name)
