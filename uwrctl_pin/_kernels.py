@@ -39,6 +39,9 @@ SWITCH_TANH = 1
 SWITCH_SAT = 2
 
 _jit = njit(cache=True, fastmath=False, nogil=True)
+# Helpers of the tick kernels, inlined in numba's IR (a call between compiled functions
+# costs more than some of them do).
+_inline = njit(cache=True, nogil=True, inline="always")
 
 
 # --------------------------------------------------------------------- scalar helpers
@@ -269,7 +272,7 @@ AFTSMC_PARAMS = _HEAD + ("k5", "k6", "gamma5", "gamma6", "lambda_T", "mu_T", "nu
                          "kappa_T") + _SWITCH
 
 
-@_jit
+@_inline
 def _bound(params, work):
     """Fill rows A, DA with (46) from rows B1..B3 when params[2] says so."""
     if params[2] != 0.0:
@@ -283,14 +286,14 @@ def inputs_finite(q, v, q_d, v_d, a_d):
             and all_finite(a_d))
 
 
-@_jit
+@_inline
 def _errors(q, v, q_d, v_d, work):
     for i in range(q.shape[0]):
         work[E, i] = q[i] - q_d[i]
         work[DE, i] = v[i] - v_d[i]
 
 
-@_jit
+@_inline
 def _torque(M, bias, work):
     """tau_n = bias + M acc_n, tau_d = M acc_d, tau = tau_n + tau_d (work is p wide)."""
     apply_mass(M, work[ACC_N], bias, work[TAU_N])
@@ -300,34 +303,56 @@ def _torque(M, bias, work):
     return all_finite(work[TAU])
 
 
-@_jit
+@_inline
 def _activations(q, v, fuzzy, phi):
     x = np.empty(2 * q.shape[0])
     fuzzy_input(q, v, x)
     it2fnn_phi(x, fuzzy[0], fuzzy[1], fuzzy[2], phi)
 
 
-@_jit
-def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
-    """Nonsingular PPTSMC (17)-(21); advances W and Lambda = params[-1] by dt."""
+@_inline
+def _checked(q, v, q_d, v_d, a_d, params):
+    """OK, or BAD_TIME / BAD_INPUT for a bad t, dt or a non-finite state or reference."""
     if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
         return BAD_TIME
     if not inputs_finite(q, v, q_d, v_d, a_d):
         return BAD_INPUT
+    return OK
+
+
+@_inline
+def _ppt_common(q, v, q_d, v_d, a_d, params, fuzzy, W, buffers):
+    """The start of both PPTSMC ticks; returns a status code.
+
+    Checks, e, a(t), the surface (10) and Psi, phi and W^T phi (into the ACC_D row).
+    """
+    status = _checked(q, v, q_d, v_d, a_d, params)
+    if status != OK:
+        return status
     work = buffers[:, : q.shape[0]]
-    dt, k1, k2, alpha = params[0], params[3], params[4], params[5]
-    mu, nu, kappa, lam = params[6], params[7], params[8], params[9]
-    mode, width = int(params[14]), params[15]
-    p = q.shape[0]
     _errors(q, v, q_d, v_d, work)
     _bound(params, work)
-    status = ppt_surface(work[E], work[DE], work[A], work[DA], k1, k2, alpha, work[S],
-                         work[PSI])
+    status = ppt_surface(work[E], work[DE], work[A], work[DA], params[3], params[4],
+                         params[5], work[S], work[PSI])
     if status != OK:
         return status
     phi = buffers[PHI, : W.shape[0]]
     _activations(q, v, fuzzy, phi)
     weight_output(W, phi, work[ACC_D])
+    return OK
+
+
+@_jit
+def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
+    """Nonsingular PPTSMC (17)-(21); advances W and Lambda = params[-1] by dt."""
+    status = _ppt_common(q, v, q_d, v_d, a_d, params, fuzzy, W, buffers)
+    if status != OK:
+        return status
+    work, phi = buffers[:, : q.shape[0]], buffers[PHI, : W.shape[0]]
+    dt, k2 = params[0], params[4]
+    mu, nu, kappa, lam = params[6], params[7], params[8], params[9]
+    mode, width = int(params[14]), params[15]
+    p = q.shape[0]
     lam_hat = params[-1]
     for i in range(p):
         s = work[S, i]
@@ -358,26 +383,16 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     sampled controller actually realises and is finite; zeta_mode 1 ("smoothed") uses
     the analytic derivative with |s_I| replaced by max(|s_I|, zeta_epsilon).
     """
-    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
-        return BAD_TIME
-    if not inputs_finite(q, v, q_d, v_d, a_d):
-        return BAD_INPUT
-    work = buffers[:, : q.shape[0]]
-    dt, k1, k2, alpha = params[0], params[3], params[4], params[5]
+    status = _ppt_common(q, v, q_d, v_d, a_d, params, fuzzy, W, buffers)
+    if status != OK:
+        return status
+    work, phi = buffers[:, : q.shape[0]], buffers[PHI, : W.shape[0]]
+    dt, k2 = params[0], params[4]
     mu, nu, kappa1, kappa2 = params[6], params[7], params[8], params[9]
     lambda1, lambda2 = params[10], params[11]
     zeta_mode, zeta_epsilon = int(params[16]), params[17]
     mode, width = int(params[18]), params[19]
     p = q.shape[0]
-    _errors(q, v, q_d, v_d, work)
-    _bound(params, work)
-    status = ppt_surface(work[E], work[DE], work[A], work[DA], k1, k2, alpha, work[S],
-                         work[PSI])
-    if status != OK:
-        return status
-    phi = buffers[PHI, : W.shape[0]]
-    _activations(q, v, fuzzy, phi)
-    weight_output(W, phi, work[ACC_D])
     lam_hat = params[-1]
     for i in range(p):
         si = work[S_INT, i]
@@ -412,10 +427,9 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
 @_jit
 def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
     """ASMC (47)(48): s_L = k3 e + k4 de; advances D = params[-1] by dt."""
-    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
-        return BAD_TIME
-    if not inputs_finite(q, v, q_d, v_d, a_d):
-        return BAD_INPUT
+    status = _checked(q, v, q_d, v_d, a_d, params)
+    if status != OK:
+        return status
     work = buffers[:, : q.shape[0]]
     dt, k3, k4, gamma3, gamma4, lambda_l = (params[0], params[3], params[4], params[5],
                                             params[6], params[7])
@@ -445,10 +459,9 @@ def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
     ds_T/dt vanish is -(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1)).
     Advances D = params[-1] by dt.
     """
-    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
-        return BAD_TIME
-    if not inputs_finite(q, v, q_d, v_d, a_d):
-        return BAD_INPUT
+    status = _checked(q, v, q_d, v_d, a_d, params)
+    if status != OK:
+        return status
     work = buffers[:, : q.shape[0]]
     dt, k5, k6, gamma5, gamma6 = params[0], params[3], params[4], params[5], params[6]
     lambda_t, mu_t, nu_t, kappa_t = params[7], params[8], params[9], params[10]

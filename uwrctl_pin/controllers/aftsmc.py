@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from .. import _kernels as k
 from ..exceptions import ParameterError
-from .base import Controller, Gains
+from .base import Gains
+from .baseline import BaselineController
 
 __all__ = ["AFTSMCGains", "AFTSMC"]
 
@@ -41,7 +42,7 @@ class AFTSMCGains(Gains):
             )
 
 
-class AFTSMC(Controller):
+class AFTSMC(BaselineController):
     """Adaptive fast terminal sliding-mode control (49)(50), finite-time stable.
 
     Departs from the print where it is inconsistent (NOTES.md): the surface is
@@ -58,12 +59,3 @@ class AFTSMC(Controller):
     PARAMS: ClassVar[tuple[str, ...]] = k.AFTSMC_PARAMS
 
     _kernel = staticmethod(k.aftsmc_tick)
-
-    def _reset_states(self) -> None:
-        self._params[-1] = 0.0
-
-    def _kernel_arguments(self) -> tuple:
-        return (self._params, self._work)
-
-    def _state_items(self) -> dict[str, Any]:
-        return {"D_hat": float(self._params[-1])}

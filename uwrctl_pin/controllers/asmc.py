@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from .. import _kernels as k
-from .base import Controller, Gains
+from .base import Gains
+from .baseline import BaselineController
 
 __all__ = ["ASMCGains", "ASMC"]
 
@@ -27,7 +28,7 @@ class ASMCGains(Gains):
     positive: ClassVar[tuple[str, ...]] = ("k3", "k4", "gamma3", "gamma4", "lambda_L")
 
 
-class ASMC(Controller):
+class ASMC(BaselineController):
     """Adaptive sliding-mode control (47)(48), asymptotically stable.
 
     ``s_L = k3 e + k4 de``;
@@ -42,12 +43,3 @@ class ASMC(Controller):
     PARAMS: ClassVar[tuple[str, ...]] = k.ASMC_PARAMS
 
     _kernel = staticmethod(k.asmc_tick)
-
-    def _reset_states(self) -> None:
-        self._params[-1] = 0.0
-
-    def _kernel_arguments(self) -> tuple:
-        return (self._params, self._work)
-
-    def _state_items(self) -> dict[str, Any]:
-        return {"D_hat": float(self._params[-1])}
