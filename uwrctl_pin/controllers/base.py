@@ -90,6 +90,21 @@ class Gains:
         return dataclasses.asdict(self)
 
 
+def choice(name: str, value, options) -> str:
+    """``value`` if it is one of ``options``, else a ParameterError naming both."""
+    if value not in options:
+        raise ParameterError(f"{name} must be one of {', '.join(options)}, got {value!r}")
+    return value
+
+
+def positive(name: str, value) -> float:
+    """``value`` as a float if it is a finite number > 0, else a ParameterError."""
+    if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
 _crba = pin.crba
 _nle = pin.nonLinearEffects
 _ARRAY = np.ndarray
@@ -149,15 +164,8 @@ class Controller(ABC):
                 f"performance must be a PerformanceFunction, got {type(performance).__name__}"
             )
         self.performance = performance
-        if switching not in SWITCHING_MODES:
-            raise ParameterError(
-                f"switching must be one of {', '.join(SWITCHING_MODES)}, got {switching!r}"
-            )
-        if not (isinstance(boundary_width, numbers.Real) and math.isfinite(boundary_width)
-                and boundary_width > 0):
-            raise ParameterError(f"boundary_width must be > 0, got {boundary_width!r}")
-        self.switching = switching
-        self.boundary_width = float(boundary_width)
+        self.switching = choice("switching", switching, SWITCHING_MODES)
+        self.boundary_width = positive("boundary_width", boundary_width)
         self._mode = SWITCHING_MODES[switching]
         p = self.p
         # Per-joint buffers of the kernels; the named arrays are views of their rows.

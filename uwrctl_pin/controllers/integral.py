@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .. import _kernels as k
-from ..exceptions import ParameterError
+from .base import choice, positive
 from .ppt import PPTController, PPTGains
 
 __all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
@@ -66,15 +64,8 @@ class IntegralPPTSMC(PPTController):
     Gains: ClassVar[type[IntegralGains]] = IntegralGains
 
     def __init__(self, leg, *, zeta_rate: str = "secant", zeta_epsilon: float = 1e-3, **kwargs):
-        if zeta_rate not in ZETA_RATES:
-            raise ParameterError(
-                f"zeta_rate must be one of {', '.join(ZETA_RATES)}, got {zeta_rate!r}"
-            )
-        if not (isinstance(zeta_epsilon, numbers.Real) and math.isfinite(zeta_epsilon)
-                and zeta_epsilon > 0):
-            raise ParameterError(f"zeta_epsilon must be > 0, got {zeta_epsilon!r}")
-        self.zeta_rate = zeta_rate
-        self.zeta_epsilon = float(zeta_epsilon)
+        self.zeta_rate = choice("zeta_rate", zeta_rate, ZETA_RATES)
+        self.zeta_epsilon = positive("zeta_epsilon", zeta_epsilon)
         super().__init__(leg, **kwargs)
 
     def _state_items(self) -> dict[str, Any]:
