@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -125,12 +126,24 @@ def run_command(args: argparse.Namespace) -> int:
           f"{m['time_per_step'] * 1e6:.1f} us/step")
     print(f"  wrote {', '.join(str(p) for p in paths.values())}")
     if args.view:
-        from .viewer import LegViewer
-
-        viewer = LegViewer(result.leg)
-        print(f"  meshcat: {viewer.url} (Ctrl-C to stop)")
-        viewer.animate(result)
+        _serve(result)
     return 0
+
+
+def _serve(result, fps: float = 30.0) -> None:
+    """Replay a run in a live meshcat view, over and over, until Ctrl-C."""
+    from .viewer import LegViewer
+
+    viewer = LegViewer(result.leg)
+    print(f"meshcat: {viewer.url} (the run replays in sim time; Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            viewer.animate(result, fps=fps)
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+    finally:
+        viewer.close()
 
 
 # ---------------------------------------------------------------------- compare
@@ -201,7 +214,7 @@ def _result_from_dir(run_dir: Path):
 
 def view_command(args: argparse.Namespace) -> int:
     """Show a run live in meshcat, or write its HTML replay."""
-    from .viewer import LegViewer, export_replay
+    from .viewer import export_replay
 
     source = Path(args.source)
     if source.is_dir():
@@ -212,9 +225,7 @@ def view_command(args: argparse.Namespace) -> int:
         path = export_replay(result, args.html, fps=args.fps, leg=result.leg)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         return 0
-    viewer = LegViewer(result.leg)
-    print(f"meshcat: {viewer.url} (Ctrl-C to stop)")
-    viewer.animate(result, fps=args.fps)
+    _serve(result, fps=args.fps)
     return 0
 
 

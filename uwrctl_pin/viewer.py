@@ -102,8 +102,22 @@ _INSTALL_HINT = "the 3-D viewer needs meshcat: pip install meshcat"
 # 127.0.0.1 only (meshcat's tornado ``app.listen(port)`` binds every interface), and an
 # empty /favicon.ico instead of a 404.
 _SERVER_SCRIPT = r"""
+import os
+import threading
+import time
+
 import tornado.web
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+
+def exit_with_parent(parent):
+    # The server must not outlive the Python process that started it (even on SIGKILL).
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(0)
+
+
+threading.Thread(target=exit_with_parent, args=(os.getppid(),), daemon=True).start()
 
 
 class NoFavicon(tornado.web.RequestHandler):
