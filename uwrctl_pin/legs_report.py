@@ -205,7 +205,7 @@ PPTSMC end a run when an error leaves its envelope a(t) (the surface is undefine
 that shows as *tracking lost at t*. The baselines do not use the envelope; for them
 "bound violated" only means the error left a(t) at some point.
 
-Columns: E1 = the integrated absolute error metric of the run; min margin = 1 - max |e|/a
+Columns: E1 = RMS over the run of E = ||e||_1 (Sect. 4.3) [rad]; min margin = 1 - max |e|/a
 over the run (negative: the error left the envelope); max |tau| [N m or N]; us/step =
 wall time per control tick (controller + faults + RK4 plant).
 """
