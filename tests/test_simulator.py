@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import uwrctl_pin as u
-from uwrctl_pin._kernels import E, TAU
+from uwrctl_pin._kernels import TAU, E
 from uwrctl_pin.controllers.baseline import BaselineController
 from uwrctl_pin.simulator import RK4
 
