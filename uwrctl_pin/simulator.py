@@ -12,12 +12,14 @@ Each control tick k at ``t_k = t0 + k dt``:
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from . import _kernels as k
 from .controllers.base import Controller
@@ -78,6 +80,12 @@ class RK4:
         self.plant = plant
         self._stages = np.zeros((8, plant.p))
         self._q_stage = np.zeros(plant.p)
+        self._convention = plant._aba_convention
+        if plant._identity_config:
+            # Straight to Pinocchio: q is the configuration (no continuous joints).
+            self._aba = functools.partial(pin.aba, plant.model, plant.data)
+        else:
+            self._aba = lambda q, v, u, convention: plant._aba(q, v, u)
 
     def step(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float,
              first: np.ndarray | None = None) -> bool:
@@ -85,18 +93,18 @@ class RK4:
 
         ``first``, when given, is the acceleration at (q, v) under u (the first stage).
         """
-        aba, st, qs = self.plant._aba, self._stages, self._q_stage
+        aba, st, qs, convention = self._aba, self._stages, self._q_stage, self._convention
         st[0] = v
         if first is None:
-            st[4] = aba(q, v, u)
+            st[4] = aba(q, v, u, convention)
         else:
             st[4] = first
         k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
-        st[5] = aba(qs, st[1], u)
+        st[5] = aba(qs, st[1], u, convention)
         k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
-        st[6] = aba(qs, st[2], u)
+        st[6] = aba(qs, st[2], u, convention)
         k.rk4_stage(q, v, st[2], st[6], h, qs, st[3])
-        st[7] = aba(qs, st[3], u)
+        st[7] = aba(qs, st[3], u, convention)
         return k.rk4_combine(q, v, st, h)
 
 
