@@ -217,30 +217,6 @@ def adapt(W, Lam, phi, r, dt, gamma1, gamma2, delta1, delta2):
 
 
 @_jit
-def apply_mass(M, acc, bias, out):
-    """Out = bias + M acc (M may hold only its upper triangle: it is read as symmetric)."""
-    p = acc.shape[0]
-    for i in range(p):
-        total = bias[i]
-        for j in range(p):
-            mij = M[i, j] if j >= i else M[j, i]
-            total += mij * acc[j]
-        out[i] = total
-
-
-@_jit
-def mass_times(M, acc, out):
-    """Out = M acc (M read as symmetric from its upper triangle)."""
-    p = acc.shape[0]
-    for i in range(p):
-        total = 0.0
-        for j in range(p):
-            mij = M[i, j] if j >= i else M[j, i]
-            total += mij * acc[j]
-        out[i] = total
-
-
-@_jit
 def all_finite(x):
     """True when every entry of x is finite."""
     for i in range(x.shape[0]):
@@ -295,11 +271,21 @@ def _errors(q, v, q_d, v_d, work):
 
 @_inline
 def _torque(M, bias, work):
-    """tau_n = bias + M acc_n, tau_d = M acc_d, tau = tau_n + tau_d (work is p wide)."""
-    apply_mass(M, work[ACC_N], bias, work[TAU_N])
-    mass_times(M, work[ACC_D], work[TAU_D])
-    for i in range(work.shape[1]):
-        work[TAU, i] = work[TAU_N, i] + work[TAU_D, i]
+    """tau_n = bias + M acc_n, tau_d = M acc_d, tau = tau_n + tau_d (work is p wide).
+
+    One pass over M (read as symmetric from its upper triangle) for both products.
+    """
+    p = work.shape[1]
+    for i in range(p):
+        total_n = bias[i]
+        total_d = 0.0
+        for j in range(p):
+            mij = M[i, j] if j >= i else M[j, i]
+            total_n += mij * work[ACC_N, j]
+            total_d += mij * work[ACC_D, j]
+        work[TAU_N, i] = total_n
+        work[TAU_D, i] = total_d
+        work[TAU, i] = total_n + total_d
     return all_finite(work[TAU])
 
 
