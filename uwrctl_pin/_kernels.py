@@ -547,35 +547,3 @@ def rk4_combine(q, v, stages, h):
             ok = False
     return ok
 
-
-@_jit
-def spd_solve(M, bias, u, factor, out):
-    """Out = M^-1 (u - bias) by Cholesky (M read as symmetric from its upper triangle).
-
-    This is the forward dynamics (1) from terms the controller already computed at the same
-    state. Returns False when M is not numerically positive definite.
-    """
-    p = u.shape[0]
-    for j in range(p):
-        total = M[j, j]
-        for m in range(j):
-            total -= factor[j, m] * factor[j, m]
-        if not total > 0.0:
-            return False
-        factor[j, j] = math.sqrt(total)
-        for i in range(j + 1, p):
-            total = M[j, i]
-            for m in range(j):
-                total -= factor[i, m] * factor[j, m]
-            factor[i, j] = total / factor[j, j]
-    for i in range(p):
-        total = u[i] - bias[i]
-        for m in range(i):
-            total -= factor[i, m] * out[m]
-        out[i] = total / factor[i, i]
-    for i in range(p - 1, -1, -1):
-        total = out[i]
-        for m in range(i + 1, p):
-            total -= factor[m, i] * out[m]
-        out[i] = total / factor[i, i]
-    return True

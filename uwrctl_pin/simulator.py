@@ -190,12 +190,12 @@ def simulate(
     error, bound = controller._e, controller._a
     tau_actual, u = np.zeros(p), np.zeros(p)
     integrator = RK4(plant)
-    # When the plant is the controller's own model, the first RK4 stage at (q, v) needs
-    # M^-1 (u - C v - g) with the M and C v + g the controller just computed: a Cholesky
-    # solve instead of a fourth ABA pass (the plant integrates the same equations).
+    # When the plant is the controller's own model, the first RK4 stage at (q, v) is
+    # M^-1 (u - C v - g) with the M and C v + g the controller just computed: Pinocchio's
+    # sparse Cholesky of that M instead of a fourth ABA pass.
     shared_terms = plant.model is controller.leg.model
-    terms = controller.leg.data
-    factor, first = np.zeros((p, p)), np.zeros(p)
+    terms_model, terms = controller.leg.model, controller.leg.data
+    rhs = np.zeros(p)
     saturated_ticks = 0
     violated = np.zeros(p, dtype=bool)
     completed = steps
@@ -236,8 +236,10 @@ def simulate(
                                     f"|e| = {abs(error[i]):.4g} >= a = {bound[i]:.4g}"))
         finite = True
         first_stage = None
-        if shared_terms and k.spd_solve(terms.M, terms.nle, u, factor, first):
-            first_stage = first
+        if shared_terms:
+            pin.cholesky.decompose(terms_model, terms)
+            np.subtract(u, terms.nle, out=rhs)
+            first_stage = pin.cholesky.solve(terms_model, terms, rhs)
         for _ in range(substeps):
             finite = integrator.step(q, v, u, h, first_stage) and finite
             first_stage = None
