@@ -31,6 +31,7 @@ leg's base).
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import math
 import os
@@ -859,5 +860,8 @@ def export_replay(result: SimulationResult, path: str | os.PathLike,
     if leg is None:
         raise ParameterError("export_replay needs the run's leg: result.leg is None (results "
                              "loaded from disk do not keep it); pass leg=...")
-    with LegViewer(leg, ghost=True) as viewer:
+    # The private server's URL is of no use to the caller: keep meshcat from printing it.
+    with contextlib.redirect_stdout(io.StringIO()):
+        viewer = LegViewer(leg, ghost=True)
+    with viewer:
         return viewer.export_html(result, path, fps=fps)
