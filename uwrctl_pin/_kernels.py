@@ -156,13 +156,21 @@ def it2fnn_phi(x, centres, inv2s_lower, inv2s_upper, phi):
     log f = -sum_k (x_k - c_k)^2 / (2 sigma_k); phi is then a softmax of
     log(f_lo + f_up) = logaddexp(log f_lo, log f_up), which never under- or overflows.
     """
-    n_rules, m = centres.shape
+    _phi_of_inputs(x, x[:0], centres, inv2s_lower, inv2s_upper, phi)
+
+
+@_inline
+def _phi_of_inputs(first, second, centres, inv2s_lower, inv2s_upper, phi):
+    """it2fnn_phi for the input x = [first, second], without building x."""
+    n_rules = centres.shape[0]
+    m1 = first.shape[0]
     largest = -np.inf
     for i in range(n_rules):
         lo = 0.0
         up = 0.0
-        for k in range(m):
-            d = x[k] - centres[i, k]
+        for k in range(centres.shape[1]):
+            xk = first[k] if k < m1 else second[k - m1]
+            d = xk - centres[i, k]
             d2 = d * d
             lo += d2 * inv2s_lower[i, k]
             up += d2 * inv2s_upper[i, k]
@@ -177,15 +185,6 @@ def it2fnn_phi(x, centres, inv2s_lower, inv2s_upper, phi):
         total += phi[i]
     for i in range(n_rules):
         phi[i] /= total
-
-
-@_jit
-def fuzzy_input(q, v, x):
-    """IT2FNN input x = [q, qd] (m = 2p)."""
-    p = q.shape[0]
-    for i in range(p):
-        x[i] = q[i]
-        x[p + i] = v[i]
 
 
 @_jit
@@ -291,9 +290,8 @@ def _torque(M, bias, work):
 
 @_inline
 def _activations(q, v, fuzzy, phi):
-    x = np.empty(2 * q.shape[0])
-    fuzzy_input(q, v, x)
-    it2fnn_phi(x, fuzzy[0], fuzzy[1], fuzzy[2], phi)
+    """phi for the IT2FNN input x = [q, qd] (8)."""
+    _phi_of_inputs(q, v, fuzzy[0], fuzzy[1], fuzzy[2], phi)
 
 
 @_inline
