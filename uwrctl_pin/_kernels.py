@@ -290,7 +290,7 @@ def _torque(M, bias, work):
 
 @_inline
 def _activations(q, v, fuzzy, phi):
-    """phi for the IT2FNN input x = [q, qd] (8)."""
+    """Phi for the IT2FNN input x = [q, qd] (8)."""
     _phi_of_inputs(q, v, fuzzy[0], fuzzy[1], fuzzy[2], phi)
 
 
