@@ -165,6 +165,11 @@ COMMANDS: dict[str, Command] = {
         add_arguments=commands.add_run_arguments,
         run=commands.run_command,
     ),
+    "scenario": Command(
+        help="write a scenario as TOML (e.g. the generic one for --urdf/--robot) to edit",
+        add_arguments=commands.add_scenario_arguments,
+        run=commands.scenario_command,
+    ),
     "compare": Command(
         help="run the four controllers on a scenario and print Table 2 beside the paper's",
         add_arguments=commands.add_compare_arguments,

@@ -20,9 +20,11 @@ from .leg import example_robot_leg, load_leg, paper_leg
 from .scenario import Scenario, load_scenario, run_scenario
 from .simulator import SimulationSettings
 
-__all__ = ["add_run_arguments", "run_command", "add_compare_arguments", "compare_command",
-           "add_view_arguments", "view_command", "add_bench_arguments", "bench_command",
-           "add_demo_arguments", "demo_command"]
+__all__ = [
+    "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
+    "add_scenario_arguments", "add_view_arguments", "bench_command", "compare_command",
+    "demo_command", "run_command", "scenario_command", "view_command",
+]
 
 
 class ProgressBar:
@@ -63,6 +65,21 @@ def _add_scenario_source(parser: argparse.ArgumentParser) -> None:
                         help="controller (default: the scenario's)")
     parser.add_argument("--duration", type=float, metavar="S", help="simulated time [s]")
     parser.add_argument("--dt", type=float, metavar="S", help="control period [s]")
+    parser.add_argument("--switching", choices=["sign", "tanh", "sat"],
+                        help="switching function (default: the scenario's)")
+    parser.add_argument("--boundary-width", type=float, metavar="W",
+                        help="width of the tanh/sat boundary layer")
+    generic = parser.add_argument_group(
+        "generic scenario (with --urdf/--robot and no SCENARIO; docs/legs.md)")
+    generic.add_argument("--fault-time", type=float, metavar="S",
+                         help="fault onset [s] (default: half the duration)")
+    generic.add_argument("--effectiveness", type=float, metavar="RHO",
+                         help="actuator effectiveness after the fault (default 0.6)")
+    generic.add_argument("--bias-fraction", type=float, metavar="F",
+                         help="fault bias as a fraction of each joint's gravity torque "
+                         "(default 0.2)")
+    generic.add_argument("--disturbance", type=float, metavar="F",
+                         help="the paper's proportional disturbance fraction (default 0.05)")
 
 
 def _scenario_from(args: argparse.Namespace) -> Scenario:
@@ -77,17 +94,39 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
         if args.scenario is None:
             raise ScenarioError("give a SCENARIO (paper-4.1, paper-4.2, paper-4.3 or a TOML "
                                 "file), or --urdf PATH / --robot NAME")
+        _no_generic_flags(args)
         return load_scenario(args.scenario)
     from .generic import generic_scenario
 
+    overrides = {key: value for key, value in (
+        ("fault_time", args.fault_time), ("effectiveness", args.effectiveness),
+        ("bias_fraction", args.bias_fraction), ("disturbance_fraction", args.disturbance),
+        ("duration", args.duration), ("dt", args.dt)) if value is not None}
     if args.scenario is None:
-        return generic_scenario(leg)
+        return generic_scenario(leg, **overrides)
+    _no_generic_flags(args)
     # A user scenario file on a user leg: the file's settings, this leg.
     scenario = load_scenario(args.scenario)
     return dataclasses.replace(scenario, built_leg=leg, leg={"source": leg.source})
 
 
+def _no_generic_flags(args: argparse.Namespace) -> None:
+    given = [flag for flag, value in (
+        ("--fault-time", args.fault_time), ("--effectiveness", args.effectiveness),
+        ("--bias-fraction", args.bias_fraction), ("--disturbance", args.disturbance))
+        if value is not None]
+    if given:
+        raise ScenarioError(f"{', '.join(given)} shape the generic scenario (--urdf/--robot "
+                            f"without SCENARIO); edit the scenario file instead (uwrctl "
+                            f"scenario ... writes one)")
+
+
 def _settings(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    if args.switching is not None or args.boundary_width is not None:
+        scenario = dataclasses.replace(
+            scenario, switching=args.switching or scenario.switching,
+            boundary_width=scenario.boundary_width if args.boundary_width is None
+            else args.boundary_width)
     if args.duration is None and args.dt is None:
         return scenario
     settings = SimulationSettings(
@@ -144,6 +183,28 @@ def _serve(result, fps: float = 30.0) -> None:
         print("stopped", file=sys.stderr)
     finally:
         viewer.close()
+
+
+# ---------------------------------------------------------------------- scenario
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl scenario``."""
+    _add_scenario_source(parser)
+    parser.add_argument("--out", metavar="FILE", help="write the TOML here (default stdout)")
+
+
+def scenario_command(args: argparse.Namespace) -> int:
+    """Write a scenario (e.g. the generic one for a URDF) as TOML, to edit and run."""
+    scenario = _settings(_scenario_from(args), args)
+    if args.controller:
+        scenario = dataclasses.replace(scenario, controller=args.controller)
+    text = scenario.to_toml()
+    if args.out:
+        with outputs.atomic_path(args.out) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+        print(f"wrote {args.out}; run it with: uwrctl run {args.out}")
+    else:
+        print(text, end="")
+    return 0
 
 
 # ---------------------------------------------------------------------- compare

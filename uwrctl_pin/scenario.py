@@ -11,6 +11,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import importlib.resources
+import json
 import math
 import operator
 import os
@@ -161,6 +162,86 @@ class Scenario:
         )
 
 
+    def to_toml(self) -> str:
+        """The scenario as a TOML file that :func:`load_scenario` reads back.
+
+        Raises:
+            ScenarioError: A part has no TOML form (a callable reference or disturbance, a
+                user-defined performance function, a leg given as XML text).
+        """
+        return _to_toml(self)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    return repr(float(value))
+
+
+def _toml_table(name: str, items: dict[str, Any]) -> list[str]:
+    lines = [f"[{name}]"] if name else []
+    lines += [f"{key} = {_toml_value(value)}" for key, value in items.items()
+              if value is not None]
+    return lines + [""]
+
+
+def _to_toml(scenario: Scenario) -> str:
+    leg = scenario.build_leg()
+    spec = _leg_spec(scenario, leg)
+    if spec.get("source") == "<string>":
+        raise ScenarioError(
+            f"scenario '{scenario.name}': its leg was given as URDF text; write the URDF to a "
+            f"file and load it from there to save the scenario as TOML")
+    reference, performance = scenario.reference, scenario.performance
+    if not isinstance(reference, SinusoidReference):
+        raise ScenarioError(f"scenario '{scenario.name}': only sinusoid references have a "
+                            f"TOML form, not {type(reference).__name__}")
+    if not isinstance(performance, ExponentialPerformance):
+        raise ScenarioError(f"scenario '{scenario.name}': only the exponential performance "
+                            f"function (46) has a TOML form, not {type(performance).__name__}")
+    if isinstance(scenario.disturbance, ProportionalDisturbance):
+        disturbance = {"type": "proportional", "fraction": scenario.disturbance.fraction}
+    elif isinstance(scenario.disturbance, NoDisturbance):
+        disturbance = {"type": "none"}
+    else:
+        raise ScenarioError(f"scenario '{scenario.name}': a "
+                            f"{type(scenario.disturbance).__name__} has no TOML form")
+    b1, b2, b3 = performance.per_joint(leg.p)
+    lines = _toml_table("", {"name": scenario.name, "description": scenario.description})
+    lines += _toml_table("leg", spec)
+    lines += _toml_table("initial", {"q": scenario.q0, "v": scenario.v0})
+    lines += _toml_table("reference", {
+        "type": "sinusoid", "amplitude": reference.amplitude, "frequency": reference.frequency,
+        "phase": reference.phase, "offset": reference.offset})
+    lines += _toml_table("performance", {"type": "exponential", "b1": b1, "b2": b2, "b3": b3})
+    for fault in scenario.faults:
+        lines += ["[[faults]]"] + _toml_table("", {
+            "joints": "all" if fault.joints is None else list(fault.joints),
+            "onset": fault.onset, "effectiveness": fault.effectiveness,
+            "bias": fault.bias, "recovery": fault.recovery, "ramp": fault.ramp})
+    lines += _toml_table("disturbance", disturbance)
+    lines += _toml_table("controller", {"name": scenario.controller,
+                                        "switching": scenario.switching,
+                                        "boundary_width": scenario.boundary_width})
+    for name, gains in scenario.gains.items():
+        lines += _toml_table(f"controller.gains.{name}", gains)
+    settings = scenario.settings
+    lines += _toml_table("simulation", {"duration": settings.duration, "dt": settings.dt,
+                                        "substeps": settings.substeps,
+                                        "saturate": settings.saturate})
+    lines += _toml_table("metrics", {"window_start": scenario.window.start,
+                                     "window_end": scenario.window.end})
+    return "\n".join(lines)
+
+
 def _leg_from(spec: dict[str, Any], origin: str) -> Leg:
     joints = spec.get("joints")
     gravity = spec.get("gravity")
@@ -191,7 +272,14 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
                                 and all(isinstance(j, str) for j in leg["joints"])):
         raise ScenarioError("scenario key 'leg.joints' must be a list of joint names")
     if "gravity" in leg:
-        leg = {**leg, "gravity": _number(leg["gravity"], "leg.gravity")}
+        gravity = leg["gravity"]
+        if isinstance(gravity, list):
+            if len(gravity) != 3:
+                raise ScenarioError("scenario key 'leg.gravity' must be a number or 3 numbers")
+            gravity = _vector(gravity, "leg.gravity")
+        else:
+            gravity = _number(gravity, "leg.gravity")
+        leg = {**leg, "gravity": gravity}
     for key in ("source", "robot"):
         if key in leg:
             _string(leg[key], f"leg.{key}")

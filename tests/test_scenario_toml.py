@@ -1,0 +1,69 @@
+"""Scenarios written back as TOML, and the CLI's scenario and generic-scenario flags."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import uwrctl_pin as u
+
+
+def _run(scenario, duration=0.5):
+    return u.run_scenario(scenario, duration=duration)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: u.load_scenario("paper-4.3"),
+    lambda: u.generic_scenario(u.example_robot_leg("solo12", geometry=False),
+                               effectiveness=0.4, fault_time=0.2),
+    lambda: u.generic_scenario(u.bundled_leg("uwr_leg_3link")),
+])
+def test_round_trip_runs_identically(make, tmp_path):
+    scenario = make()
+    path = tmp_path / "s.toml"
+    path.write_text(scenario.to_toml())
+    again = u.load_scenario(path)
+    first, second = _run(scenario), _run(again)
+    np.testing.assert_array_equal(first.tau, second.tau)
+    assert first.metrics["E1"] == second.metrics["E1"]
+
+
+def test_scenarios_without_a_toml_form_say_why():
+    leg = u.serial_leg(2)  # built from URDF text
+    with pytest.raises(u.ScenarioError, match="URDF text"):
+        u.generic_scenario(leg).to_toml()
+    import dataclasses
+    scenario = dataclasses.replace(
+        u.load_scenario("paper-4.1"),
+        reference=u.CallableReference(lambda t: (np.zeros(2),) * 3, p=2))
+    with pytest.raises(u.ScenarioError, match="sinusoid"):
+        scenario.to_toml()
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "uwrctl_pin.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_cli_scenario_writes_an_editable_generic_scenario(tmp_path):
+    out = tmp_path / "leg.toml"
+    urdf = str(u.bundled_urdf("uwr_leg_3link"))
+    done = _cli("scenario", "--urdf", urdf, "--effectiveness", "0.3", "--fault-time", "1.5",
+                "--disturbance", "0.1", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    scenario = u.load_scenario(out)
+    assert scenario.faults[0].effectiveness == 0.3 and scenario.faults[0].onset == 1.5
+    assert scenario.disturbance.fraction == 0.1
+    assert scenario.build_leg().joint_names == ("coxa_yaw", "femur_pitch", "tibia_pitch")
+    run = _cli("run", str(out), "--duration", "2", "--quiet", "--no-figures",
+               "--out", str(tmp_path / "run"), "--switching", "tanh")
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "run" / "metrics.json").is_file()
+
+
+def test_cli_generic_flags_need_the_generic_scenario():
+    done = _cli("run", "paper-4.1", "--effectiveness", "0.3")
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--effectiveness" in lines[0] and "Traceback" not in done.stderr
