@@ -1,0 +1,64 @@
+"""Calling a controller from your own robot stack: one update per control period.
+
+Run: python examples/robot_stack_loop.py [path/to/leg.urdf joint1,joint2,...]
+
+The "robot" here is a second Leg integrated with RK4; on hardware, replace
+`read_state` and `send_torque` with your drivers.
+"""
+
+import sys
+
+import numpy as np
+
+import uwrctl_pin as u
+
+
+def main(argv: list[str]) -> float:
+    """Run 2 s of the loop; return the largest |e|/a(t) seen."""
+    if len(argv) >= 2:
+        leg = u.load_leg(argv[0], joints=argv[1])
+    else:
+        leg = u.example_robot_leg("solo12")  # solo12's front-left leg, p = 3
+    period = 1e-3  # s, your control period
+    controller = u.IntegralPPTSMC(
+        leg,
+        performance=u.ExponentialPerformance(b1=0.5, b2=2.0, b3=0.01),  # envelope a(t) [rad]
+        switching="tanh", boundary_width=0.05,  # a boundary layer against chattering
+        kappa2=30.0,  # any gain by name; validated
+    )
+    reference = u.SinusoidReference(amplitude=0.2, frequency=2.0, phase=0.0,
+                                    offset=u.generic.posture_of(leg), p=leg.p)
+
+    robot = leg.copy()  # stands in for the hardware
+    q = reference.evaluate(0.0)[0] + 0.05
+    v = np.zeros(leg.p)
+
+    def read_state():
+        return q.copy(), v.copy()
+
+    def send_torque(tau):
+        nonlocal q, v
+        q, v = u.simulator.rk4_step(robot, q, v, tau, period)
+
+    q0, v0 = read_state()
+    q_d, v_d, _ = reference.evaluate(0.0)
+    controller.reset(0.0, q0, v0, q_d, v_d)  # checks |e(0)| < a(0) (Assumption 5)
+    worst = 0.0
+    for tick in range(2000):
+        t = tick * period
+        q_meas, v_meas = read_state()
+        q_d, v_d, a_d = reference.evaluate(t)
+        try:
+            tau = controller.update(t, q_meas, v_meas, q_d, v_d, a_d, period)
+        except u.BoundViolationError as exc:  # the envelope was lost: stop safely
+            print(f"stopping: {exc}")
+            break
+        send_torque(tau)
+        worst = max(worst, float(np.max(controller.diagnostics["margin"])))
+    print(f"{leg.name}: 2 s at 1 kHz, largest |e|/a(t) = {worst:.3f}, "
+          f"Lambda_hat = {controller.state['Lambda_hat']:.3g}")
+    return worst
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
