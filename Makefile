@@ -22,7 +22,7 @@ bench: $(STAMP)
 	$(VENV)/bin/uwrctl bench --json results/bench.json
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check uwrctl_pin tests benchmarks
+	$(VENV)/bin/ruff check uwrctl_pin tests benchmarks examples
 
 clean:
 	rm -rf $(VENV) results build dist *.egg-info
