@@ -545,3 +545,15 @@ def rk4_combine(q, v, stages, h):
             ok = False
     return ok
 
+
+
+@_jit
+def leg_configuration(q, idx_q, nq, config):
+    """Pinocchio's configuration of leg coordinates: (cos, sin) for a continuous joint."""
+    for k in range(q.shape[0]):
+        i = idx_q[k]
+        if nq[k] == 2:
+            config[i] = math.cos(q[k])
+            config[i + 1] = math.sin(q[k])
+        else:
+            config[i] = q[k]

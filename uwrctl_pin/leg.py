@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from . import _kernels
 from .exceptions import InputError, JointSelectionError, NonFiniteError, ShapeError, URDFError
 from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
 from .urdf_tools import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
@@ -159,15 +160,8 @@ class Leg:
     def _configuration(self, q: np.ndarray) -> np.ndarray:
         if self._identity_config:
             return q
-        config = self._config
-        for k in range(self.p):
-            i = self._idx_q[k]
-            if self._nq[k] == 2:
-                config[i] = np.cos(q[k])
-                config[i + 1] = np.sin(q[k])
-            else:
-                config[i] = q[k]
-        return config
+        _kernels.leg_configuration(q, self._idx_q, self._nq, self._config)
+        return self._config
 
     def neutral(self) -> np.ndarray:
         """Leg coordinates of Pinocchio's neutral configuration (zeros for these joints)."""
