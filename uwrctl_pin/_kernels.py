@@ -45,26 +45,34 @@ _inline = njit(cache=True, nogil=True, inline="always")
 
 
 # --------------------------------------------------------------------- scalar helpers
+@_inline
+def sigma_terms(x, alpha):
+    """(sigma(x), sigma'(x), sigma(x)/x) of (11) from one tanh; sigma/x -> alpha/2 at 0."""
+    z = 0.5 * alpha * x
+    th = math.tanh(z)
+    if abs(z) < 1e-4:
+        ratio = 0.5 * alpha * (1.0 - z * z / 3.0)
+    else:
+        ratio = th / x
+    return th, 0.5 * alpha * (1.0 - th * th), ratio
+
+
 @_jit
 def sigma(x, alpha):
     """(11): (e^{alpha x} - 1)/(e^{alpha x} + 1) = tanh(alpha x / 2)."""
-    return math.tanh(0.5 * alpha * x)
+    return sigma_terms(x, alpha)[0]
 
 
 @_jit
 def sigma_prime(x, alpha):
     """D sigma / dx."""
-    th = math.tanh(0.5 * alpha * x)
-    return 0.5 * alpha * (1.0 - th * th)
+    return sigma_terms(x, alpha)[1]
 
 
 @_jit
 def sigma_over_x(x, alpha):
     """sigma(x) / x, finite at x = 0 (limit alpha / 2)."""
-    z = 0.5 * alpha * x
-    if abs(z) < 1e-4:
-        return 0.5 * alpha * (1.0 - z * z / 3.0)
-    return math.tanh(z) / x
+    return sigma_terms(x, alpha)[2]
 
 
 @_jit
@@ -133,14 +141,7 @@ def ppt_surface(e, de, a, da, k1, k2, alpha, s, psi):
         ratio = ae / ai
         # A ratio that underflows to 0 is e -> 0, where 1/ln -> 0.
         inv_log = 1.0 / math.log(ratio) if ratio > 0.0 else 0.0
-        # sigma, sigma' and sigma/e from one tanh.
-        z = 0.5 * alpha * ei
-        th = math.tanh(z)
-        d_sigma = 0.5 * alpha * (1.0 - th * th)
-        if abs(z) < 1e-4:
-            sigma_over_e = 0.5 * alpha * (1.0 - z * z / 3.0)
-        else:
-            sigma_over_e = th / ei
+        th, d_sigma, sigma_over_e = sigma_terms(ei, alpha)
         s[i] = -k1 * th * inv_log + k2 * de[i]
         sigma_dlog = sigma_over_e * de[i] - th * da[i] / ai
         psi[i] = -k1 * inv_log * (d_sigma * de[i] - sigma_dlog * inv_log)

@@ -16,8 +16,8 @@ import numpy as np
 from . import outputs
 from .controllers import CONTROLLERS
 from .exceptions import ScenarioError
-from .leg import example_robot_leg, load_leg, paper_leg
-from .scenario import Scenario, load_scenario, run_scenario
+from .leg import example_robot_leg, load_leg
+from .scenario import Scenario, leg_from_spec, load_scenario, run_scenario
 from .simulator import SimulationSettings
 
 __all__ = [
@@ -221,12 +221,10 @@ def compare_command(args: argparse.Namespace) -> int:
     """Run all four controllers; print Table 2 beside the paper's; write table2.json/.md."""
     scenario = load_scenario(args.scenario)
     out = Path(args.out or Path("results") / scenario.name)
-    results = {}
-    for name in ("asmc", "aftsmc", "nonsingular", "integral"):
-        result = run_scenario(scenario, controller=name,
-                              progress=ProgressBar(f"{scenario.name} {name}", args.quiet))
+    results = outputs.compare_controllers(
+        scenario, progress=lambda name: ProgressBar(f"{scenario.name} {name}", args.quiet))
+    for name, result in results.items():
         outputs.write_run(result, out / name, figures=not args.no_figures)
-        results[name] = result
     definition = results["nonsingular"].metrics["window"]["definition"]
     table = outputs.table2_markdown(results, definition)
     outputs.write_json(
@@ -256,14 +254,7 @@ def _result_from_dir(run_dir: Path):
 
     metrics, arrays = outputs.load_run(run_dir)
     info = metrics.get("info", {})
-    spec = info.get("leg_spec") or {"source": "paper"}
-    if spec.get("robot"):
-        leg = example_robot_leg(spec["robot"], joints=spec.get("joints"))
-    elif spec.get("source", "paper") == "paper":
-        leg = paper_leg()
-    else:
-        leg = load_leg(spec["source"], joints=spec.get("joints"),
-                       package_dirs=spec.get("package_dirs"), gravity=spec.get("gravity"))
+    leg = leg_from_spec(info.get("leg_spec") or {"source": "paper"})
     events = [Event(**e) for e in metrics.get("events", [])]
     return SimulationResult(
         **{name: arrays[name] for name in ("t", "q", "v", "q_d", "e", "bound", "tau",
@@ -321,8 +312,8 @@ def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
 def demo_command(args: argparse.Namespace) -> int:
     """The paper's runs: Sect. 4.1 with both PPTSMC, Table 2, and an HTML replay."""
     out = Path(args.out)
-    print(paper_leg().summary())
     scenario = load_scenario("paper-4.1")
+    print(scenario.build_leg().summary())
     replay_source = None
     for controller in ("nonsingular", "integral"):
         result = run_scenario(scenario, controller=controller,

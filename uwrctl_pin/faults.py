@@ -112,8 +112,6 @@ class FaultModel:
             mask[indices] = True
             self._masks.append(mask)
             self._bias.append(full)
-        self._rho = np.ones(p)
-        self._tau_b = np.zeros(p)
 
     def _indices(self, fault: ActuatorFault, p: int) -> list[int]:
         if fault.joints is None:
@@ -139,16 +137,9 @@ class FaultModel:
         return sorted({fault.onset for fault in self.faults})
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """rho(t) (diagonal of (2)) and tau_b(t), shape (p,). The arrays are reused."""
-        rho, tau_b = self._rho, self._tau_b
-        rho.fill(1.0)
-        tau_b.fill(0.0)
-        for fault, mask, bias in zip(self.faults, self._masks, self._bias, strict=True):
-            level = fault.level(t)
-            if level > 0.0:
-                rho[mask] *= 1.0 - level * (1.0 - fault.effectiveness)
-                tau_b += level * bias
-        return rho, tau_b
+        """rho(t) (diagonal of (2)) and tau_b(t), shape (p,)."""
+        rho, tau_b = self.tabulate(np.array([t]))
+        return rho[0], tau_b[0]
 
     def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rho and tau_b at each of the given times, shape (len(times), p) each."""
@@ -161,6 +152,3 @@ class FaultModel:
             tau_b += level[:, None] * bias
         return rho, tau_b
 
-    def is_active(self, t: float) -> bool:
-        """True when some fault affects the actuators at t."""
-        return any(fault.level(t) > 0.0 for fault in self.faults)

@@ -16,7 +16,8 @@ import pinocchio as pin
 from lxml import etree
 
 from . import _kernels
-from .exceptions import InputError, JointSelectionError, NonFiniteError, ShapeError, URDFError
+from ._arrays import as_vector, require_finite
+from .exceptions import JointSelectionError, ShapeError, URDFError
 from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
 from .urdf_tools import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
 
@@ -135,17 +136,7 @@ class Leg:
 
     def coordinates(self, configuration: np.ndarray) -> np.ndarray:
         """Leg coordinates q (size p) of a Pinocchio configuration (size ``model.nq``)."""
-        try:
-            configuration = np.asarray(configuration, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(
-                f"configuration must be a numeric array of shape ({self.model.nq},), "
-                f"got {type(configuration).__name__} {configuration!r}"
-            ) from None
-        if configuration.shape != (self.model.nq,):
-            raise ShapeError(
-                f"configuration must have shape ({self.model.nq},), got {configuration.shape}"
-            )
+        configuration = as_vector(configuration, "configuration", self.model.nq)
         if self._identity_config:
             return configuration.copy()
         q = np.empty(self.p)
@@ -169,20 +160,8 @@ class Leg:
 
     # ------------------------------------------------------------------ checks
     def _vector(self, x, name: str) -> np.ndarray:
-        try:
-            x = np.asarray(x, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(
-                f"{name} must be a numeric array of shape ({self.p},) for leg '{self.name}', "
-                f"got {type(x).__name__} {x!r}"
-            ) from None
-        if x.shape != (self.p,):
-            raise ShapeError(f"{name} must have shape ({self.p},) for leg '{self.name}', "
-                             f"got {x.shape}")
-        if not np.all(np.isfinite(x)):
-            bad = [self.joint_names[i] for i in np.flatnonzero(~np.isfinite(x))]
-            raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
-        return x
+        x = as_vector(x, name, self.p, f" for leg '{self.name}'")
+        return require_finite(x, name, self.joint_names)
 
     # ------------------------------------------------------------------ dynamics (1)
     def mass_matrix(self, q) -> np.ndarray:

@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from .controllers import CONTROLLERS
 from .result import SimulationResult
 
 __all__ = [
@@ -130,12 +129,21 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.n
     return metrics, arrays
 
 
-def compare_controllers(scenario, controllers=tuple(CONTROLLERS), progress=None
+def compare_controllers(scenario, controllers=tuple(_LABELS), progress=None
                         ) -> dict[str, SimulationResult]:
-    """Run one scenario with each controller (Table 2 of Sect. 4.3)."""
-    from .scenario import run_scenario
+    """Run one scenario with each controller (Table 2 of Sect. 4.3), in Table 2's order.
 
-    return {name: run_scenario(scenario, controller=name, progress=progress)
+    Args:
+        scenario: A Scenario, a shipped scenario name or a TOML path.
+        controllers: Controller names.
+        progress: ``progress(name)`` returns the progress callback of that controller's run.
+    """
+    from .scenario import load_scenario, run_scenario
+
+    if isinstance(scenario, str | os.PathLike):
+        scenario = load_scenario(scenario)
+    return {name: run_scenario(scenario, controller=name,
+                               progress=None if progress is None else progress(name))
             for name in controllers}
 
 

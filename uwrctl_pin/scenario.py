@@ -31,6 +31,7 @@ from .metrics import SteadyStateWindow
 from .performance import ExponentialPerformance, PerformanceFunction
 from .references import Reference, SinusoidReference
 from .result import SimulationResult
+from .robots import bundled_urdfs
 from .simulator import SimulationSettings, simulate
 
 __all__ = [
@@ -39,7 +40,7 @@ __all__ = [
     "parse_scenario",
     "run_scenario",
     "scenario_names",
-    "generic_scenario",
+    "leg_from_spec",
 ]
 
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
@@ -144,7 +145,7 @@ class Scenario:
     def build_leg(self) -> Leg:
         """Load the scenario's leg (cached)."""
         if self.built_leg is None:
-            self.built_leg = _leg_from(self.leg, self.source)
+            self.built_leg = leg_from_spec(self.leg, self.source)
         return self.built_leg
 
     def make_controller(self, name: str | None = None, **overrides) -> Controller:
@@ -242,7 +243,11 @@ def _to_toml(scenario: Scenario) -> str:
     return "\n".join(lines)
 
 
-def _leg_from(spec: dict[str, Any], origin: str) -> Leg:
+def leg_from_spec(spec: dict[str, Any], origin: str = "") -> Leg:
+    """The leg a scenario's ``[leg]`` table describes (paths relative to ``origin``'s folder).
+
+    Also reads the ``leg_spec`` stored in a run's ``metrics.json``.
+    """
     joints = spec.get("joints")
     gravity = spec.get("gravity")
     if "robot" in spec:
@@ -250,7 +255,7 @@ def _leg_from(spec: dict[str, Any], origin: str) -> Leg:
     source = spec.get("source", "paper")
     if source == "paper":
         return paper_leg()
-    if source in ("uwr_leg_2link", "uwr_leg_3link"):
+    if source in bundled_urdfs():
         return bundled_leg(source, gravity=gravity)
     path = Path(source)
     if not path.is_absolute() and origin and origin != "<builtin>":
@@ -497,9 +502,3 @@ def _leg_spec(scenario: Scenario, leg: Leg) -> dict[str, Any]:
         spec["gravity"] = leg.gravity.tolist()
     return spec
 
-
-def generic_scenario(leg: Leg, **kwargs) -> Scenario:
-    """A default scenario for any leg (see :mod:`uwrctl_pin.generic`)."""
-    from .generic import generic_scenario as build
-
-    return build(leg, **kwargs)

@@ -188,6 +188,7 @@ def simulate(
     fast_reference = isinstance(reference, SinusoidReference)
     # The controller evaluates a(t) and e each tick; the log reads its buffers.
     error, bound = controller._e, controller._a
+    monitor_bound = not controller.enforces_bound
     tau_actual, u = np.zeros(p), np.zeros(p)
     integrator = RK4(plant)
     # When the plant is the controller's own model, the first RK4 stage at (q, v) is
@@ -226,10 +227,9 @@ def simulate(
             saturated_ticks += 1
         if not proportional:
             u[:] = tau_actual + disturbance(t, q, v, tau_actual)
-        if not controller.enforces_bound or n == 0:
-            # The baselines do not evaluate the error against a(t) themselves.
+        if monitor_bound:
+            # The baselines compute e but never a(t): the envelope is only monitored.
             controller.performance.evaluate_into(t, bound, controller._da)
-            np.subtract(q, q_d, out=error)
         if k.log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated):
             for i in np.flatnonzero(np.abs(error) >= bound):
                 events.append(Event(t, "bound_violation", plant.joint_names[i],

@@ -19,12 +19,11 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _kernels as k
+from .._arrays import as_vector, require_finite
 from ..exceptions import (
     BoundViolationError,
-    InputError,
     NonFiniteError,
     ParameterError,
-    ShapeError,
     SimulationError,
 )
 from ..performance import ExponentialPerformance, PerformanceFunction
@@ -114,13 +113,7 @@ _F64 = np.dtype(np.float64)
 def _as_vector(x, name: str, p: int) -> np.ndarray:
     if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (p,):
         return x
-    try:
-        array = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be an array of numbers, got {x!r}") from None
-    if array.shape != (p,):
-        raise ShapeError(f"{name} must have shape ({p},), got {array.shape}")
-    return np.ascontiguousarray(array)
+    return as_vector(x, name, p)
 
 
 class Controller(ABC):
@@ -360,10 +353,6 @@ class Controller(ABC):
     def _kernel_arguments(self) -> tuple:
         """The kernel's arguments after (q, v, q_d, v_d, a_d, M, bias)."""
 
-    def _tick(self, q, v, q_d, v_d, a_d, M, bias) -> int:
-        """Compute ``self._tau`` and advance the states; return a kernel status code."""
-        return self._kernel(q, v, q_d, v_d, a_d, M, bias, *self._kernel_args)
-
     # ------------------------------------------------------------------ errors
     def _check_time(self, t) -> float:
         if not isinstance(t, int | float | np.floating) or not math.isfinite(t):
@@ -371,11 +360,7 @@ class Controller(ABC):
         return float(t)
 
     def _checked(self, x, name: str) -> np.ndarray:
-        x = _as_vector(x, name, self.p)
-        if not np.all(np.isfinite(x)):
-            bad = [self.joint_names[i] for i in np.flatnonzero(~np.isfinite(x))]
-            raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
-        return x
+        return require_finite(_as_vector(x, name, self.p), name, self.joint_names)
 
     def _raise_non_finite(self, t, **arrays) -> None:
         if not math.isfinite(t):

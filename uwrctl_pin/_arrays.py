@@ -1,0 +1,34 @@
+"""Checking the arrays users hand in: one place for the shape, type and finiteness errors."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .exceptions import InputError, NonFiniteError, ShapeError
+
+
+def as_vector(x, name: str, size: int, context: str = "") -> np.ndarray:
+    """``x`` as a contiguous float vector of ``size`` entries.
+
+    Raises:
+        InputError: x is not numeric.
+        ShapeError: x has another shape; the message names the expected and the given one.
+    """
+    try:
+        array = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{name} must be a numeric array of shape ({size},){context}, "
+            f"got {type(x).__name__} {x!r}"
+        ) from None
+    if array.shape != (size,):
+        raise ShapeError(f"{name} must have shape ({size},){context}, got {array.shape}")
+    return np.ascontiguousarray(array)
+
+
+def require_finite(x: np.ndarray, name: str, joint_names) -> np.ndarray:
+    """``x`` unchanged, or a NonFiniteError naming the joints where it is NaN or inf."""
+    if not np.all(np.isfinite(x)):
+        bad = [joint_names[i] for i in np.flatnonzero(~np.isfinite(x))]
+        raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
+    return x
