@@ -27,7 +27,7 @@ def main(argv: list[str]) -> float:
         kappa2=30.0,  # any gain by name; validated
     )
     reference = u.SinusoidReference(amplitude=0.2, frequency=2.0, phase=0.0,
-                                    offset=u.generic.posture_of(leg), p=leg.p)
+                                    offset=u.study.generic.posture_of(leg), p=leg.p)
 
     robot = leg.copy()  # stands in for the hardware
     q = reference.evaluate(0.0)[0] + 0.05
@@ -38,7 +38,7 @@ def main(argv: list[str]) -> float:
 
     def send_torque(tau):
         nonlocal q, v
-        q, v = u.simulator.rk4_step(robot, q, v, tau, period)
+        q, v = u.sim.simulator.rk4_step(robot, q, v, tau, period)
 
     q0, v0 = read_state()
     q_d, v_d, _ = reference.evaluate(0.0)

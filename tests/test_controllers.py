@@ -25,7 +25,7 @@ from uwrctl_pin import (
     ShapeError,
     UwrctlError,
 )
-from uwrctl_pin.controllers import (
+from uwrctl_pin.control import (
     AFTSMC,
     ASMC,
     CONTROLLERS,
@@ -37,7 +37,7 @@ from uwrctl_pin.controllers import (
     NonsingularPPTSMC,
     make_controller,
 )
-from uwrctl_pin.fuzzy import IT2FNN
+from uwrctl_pin.control.fuzzy import IT2FNN
 
 ALL = [NonsingularPPTSMC, IntegralPPTSMC, ASMC, AFTSMC]
 PPT = [NonsingularPPTSMC, IntegralPPTSMC]

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import uwrctl_pin
-from uwrctl_pin.controllers import AFTSMC, ASMC, IntegralPPTSMC, NonsingularPPTSMC
-from uwrctl_pin.performance import ExponentialPerformance
+from uwrctl_pin.control import AFTSMC, ASMC, IntegralPPTSMC, NonsingularPPTSMC
+from uwrctl_pin.control.performance import ExponentialPerformance
 
 DT = 1e-3
 DISTURBANCE = 0.05

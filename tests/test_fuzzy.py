@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from uwrctl_pin import NonFiniteError, ParameterError, ShapeError, UwrctlError
-from uwrctl_pin.fuzzy import IT2FNN, default_centres
+from uwrctl_pin.control.fuzzy import IT2FNN, default_centres
 
 # (45): c_1^1 = c_2^1 = c_3^1 = c_4^1 = c_1^2 = c_2^2 = c_3^3 = c_4^3 = 4, the others -4.
 # Rows are rules i = 1..4, columns inputs k = 1..4 (x = [q1, q2, qd1, qd2]).

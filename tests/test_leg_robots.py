@@ -121,7 +121,7 @@ def _inertials(urdf_text: str) -> dict[str, tuple]:
 
 def test_double_pendulum_urdfs_differ_only_in_joint_type():
     """The two double-pendulum URDFs have identical inertials."""
-    from uwrctl_pin.robots import example_robot_urdf
+    from uwrctl_pin.legs.robots import example_robot_urdf
 
     try:
         rev_path, _ = example_robot_urdf("double_pendulum")

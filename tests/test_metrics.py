@@ -1,4 +1,4 @@
-"""Tests of uwrctl_pin.metrics on synthetic signals whose indexes are known in closed form."""
+"""Tests of uwrctl_pin.sim.metrics on synthetic signals whose indexes are known in closed form."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from uwrctl_pin.exceptions import InputError, NonFiniteError, ParameterError, ShapeError
-from uwrctl_pin.metrics import (
+from uwrctl_pin.sim.metrics import (
     SteadyStateWindow,
     arrival_time,
     chattering_index,
@@ -24,7 +24,7 @@ from uwrctl_pin.metrics import (
     rough_error,
     torque_energy,
 )
-from uwrctl_pin.result import Event, SimulationResult
+from uwrctl_pin.sim.result import Event, SimulationResult
 
 DT = 0.01
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from uwrctl_pin import BoundViolationError, ParameterError, UwrctlError
-from uwrctl_pin.controllers import IntegralPPTSMC, NonsingularPPTSMC
-from uwrctl_pin.performance import (
+from uwrctl_pin.control import IntegralPPTSMC, NonsingularPPTSMC
+from uwrctl_pin.control.performance import (
     ConstantPerformance,
     ExponentialPerformance,
     PerformanceFunction,
 )
-from uwrctl_pin.surfaces import ppt_surface
+from uwrctl_pin.control.surfaces import ppt_surface
 
 TIMES = np.array([0.0, 0.1, 0.5, 1.0, 2.0, 3.0, 7.5, 20.0, 100.0])
 

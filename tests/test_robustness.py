@@ -30,12 +30,12 @@ from uwrctl_pin import (
     UwrctlError,
     bundled_leg,
     load_leg,
-    outputs,
     paper_leg,
 )
-from uwrctl_pin.controllers import CONTROLLERS
-from uwrctl_pin.faults import ActuatorFault
-from uwrctl_pin.scenario import load_scenario, run_scenario
+from uwrctl_pin.control import CONTROLLERS
+from uwrctl_pin.sim.faults import ActuatorFault
+from uwrctl_pin.study import outputs
+from uwrctl_pin.study.scenario import load_scenario, run_scenario
 
 NAMES = ("nonsingular", "integral", "asmc", "aftsmc")
 PPTSMC = ("nonsingular", "integral")
@@ -188,7 +188,7 @@ def test_long_all_massless_chain_names_first_joint(tmp_path):
 def _paper_text() -> str:
     import importlib.resources
 
-    return (importlib.resources.files("uwrctl_pin.scenarios") / "paper-4.1.toml").read_text(
+    return (importlib.resources.files("uwrctl_pin.study.scenarios") / "paper-4.1.toml").read_text(
         encoding="utf-8")
 
 

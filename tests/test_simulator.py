@@ -6,8 +6,8 @@ import pytest
 
 import uwrctl_pin as u
 from uwrctl_pin._kernels import TAU, E
-from uwrctl_pin.controllers.baseline import BaselineController
-from uwrctl_pin.simulator import RK4
+from uwrctl_pin.control.baseline import BaselineController
+from uwrctl_pin.sim.simulator import RK4
 
 
 def _constant_torque_kernel(q, v, q_d, v_d, a_d, M, bias, params, buffers):
@@ -105,7 +105,7 @@ def test_fault_starts_on_the_tick(onset, first_tick):
 
 def test_fault_ramp_and_recovery():
     fault = u.ActuatorFault(onset=1.0, effectiveness=0.0, bias=2.0, recovery=3.0, ramp=0.5)
-    model = u.faults.FaultModel([fault], ["a"])
+    model = u.sim.faults.FaultModel([fault], ["a"])
     times = np.array([0.9, 1.0, 1.25, 1.5, 2.9, 3.0, 3.25, 3.5, 4.0])
     rho, bias = model.tabulate(times)
     np.testing.assert_allclose(rho[:, 0], [1, 1, 0.5, 0, 0, 0, 0.5, 1, 1])
@@ -122,7 +122,7 @@ def test_faults_on_named_joints_only():
 
 def test_fault_naming_an_unknown_joint():
     with pytest.raises(u.ParameterError, match="knee"):
-        u.faults.FaultModel([u.ActuatorFault(onset=0.0, joints=("knee",))], ["J1", "J2"])
+        u.sim.faults.FaultModel([u.ActuatorFault(onset=0.0, joints=("knee",))], ["J1", "J2"])
 
 
 def test_proportional_disturbance_solves_its_implicit_definition():

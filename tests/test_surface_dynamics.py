@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import uwrctl_pin as u
-from uwrctl_pin.simulator import rk4_step
+from uwrctl_pin.sim.simulator import rk4_step
 
 H = 1e-6
 

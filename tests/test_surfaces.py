@@ -19,8 +19,8 @@ import pytest
 
 from uwrctl_pin import BoundViolationError, ParameterError, ShapeError, UwrctlError
 from uwrctl_pin import _kernels as kern
-from uwrctl_pin.performance import ExponentialPerformance
-from uwrctl_pin.surfaces import integral_surface_step, ppt_surface, sig, sigma
+from uwrctl_pin.control.performance import ExponentialPerformance
+from uwrctl_pin.control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 
 RTOL = 1e-6
 PERF = ExponentialPerformance()  # (46) with b1 = 3, b2 = 1, b3 = 0.01

@@ -26,7 +26,7 @@ from uwrctl_pin.exceptions import (  # noqa: E402
     ShapeError,
     UwrctlError,
 )
-from uwrctl_pin.result import Event, SimulationResult  # noqa: E402
+from uwrctl_pin.sim.result import Event, SimulationResult  # noqa: E402
 from uwrctl_pin.viewer import (  # noqa: E402
     DEFAULT_FPS,
     FAULT_NODE,

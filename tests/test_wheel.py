@@ -124,9 +124,10 @@ def test_wheel_contents(installed):
     names = set(zipfile.ZipFile(installed["wheel"]).namelist())
     expected = {f"uwrctl_pin/{p.relative_to(REPO / 'uwrctl_pin').as_posix()}"
                 for p in (REPO / "uwrctl_pin").rglob("*")
-                if p.is_file() and p.suffix in (".py", ".toml") and "__pycache__" not in p.parts}
-    expected |= {f"uwrctl_pin/urdf/{p.name}" for p in (REPO / "urdf").glob("*.urdf")}
-    assert "uwrctl_pin/urdf/uwr_leg_2link.urdf" in expected
+                if p.is_file() and p.suffix in (".py", ".toml", ".urdf", ".typed")
+                and "__pycache__" not in p.parts}
+    assert "uwrctl_pin/legs/urdf_files/uwr_leg_2link.urdf" in expected
+    assert "uwrctl_pin/py.typed" in expected
     missing = sorted(expected - names)
     assert not missing, f"not packaged (add to pyproject's packages/package-data): {missing}"
     assert not any(n.startswith(("tests/", "benchmarks/", "docs/")) for n in names)

@@ -5,7 +5,7 @@ Walking Robot with Error Constraints and Actuator Faults Using Prescribed Perfor
 Terminal Sliding-mode Surfaces" on any leg Pinocchio can load from a URDF.
 """
 
-from .controllers import (
+from .control import (
     AFTSMC,
     ASMC,
     CONTROLLERS,
@@ -18,7 +18,9 @@ from .controllers import (
     NonsingularPPTSMC,
     make_controller,
 )
-from .disturbances import CallableDisturbance, NoDisturbance, ProportionalDisturbance
+from .control.fuzzy import IT2FNN, default_centres
+from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
+from .control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 from .exceptions import (
     BoundViolationError,
     InputError,
@@ -32,19 +34,25 @@ from .exceptions import (
     URDFError,
     UwrctlError,
 )
-from .faults import ActuatorFault
-from .fuzzy import IT2FNN, default_centres
-from .generic import generic_scenario
-from .leg import PAPER_GRAVITY, Leg, bundled_leg, example_robot_leg, load_leg, paper_leg, serial_leg
-from .metrics import SteadyStateWindow, compute_metrics
-from .performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
-from .references import CallableReference, ConstantReference, SinusoidReference
-from .result import Event, SimulationResult
-from .robots import EXAMPLE_ROBOTS, bundled_urdf, example_robot_data_share
-from .scenario import Scenario, load_scenario, run_scenario, scenario_names
-from .simulator import SimulationSettings, simulate
-from .surfaces import integral_surface_step, ppt_surface, sig, sigma
-from .urdf_tools import read_urdf, serial_chain_urdf
+from .legs.leg import (
+    PAPER_GRAVITY,
+    Leg,
+    bundled_leg,
+    example_robot_leg,
+    load_leg,
+    paper_leg,
+    serial_leg,
+)
+from .legs.robots import EXAMPLE_ROBOTS, bundled_urdf, example_robot_data_share
+from .legs.urdf import read_urdf, serial_chain_urdf
+from .sim.disturbances import CallableDisturbance, NoDisturbance, ProportionalDisturbance
+from .sim.faults import ActuatorFault
+from .sim.metrics import SteadyStateWindow, compute_metrics
+from .sim.references import CallableReference, ConstantReference, SinusoidReference
+from .sim.result import Event, SimulationResult
+from .sim.simulator import SimulationSettings, simulate
+from .study.generic import generic_scenario
+from .study.scenario import Scenario, load_scenario, run_scenario, scenario_names
 
 __version__ = "0.1.0"
 

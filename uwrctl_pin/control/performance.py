@@ -10,8 +10,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from . import _kernels as k
-from .exceptions import ParameterError
+from .. import _kernels as k
+from ..exceptions import ParameterError
 
 __all__ = ["PerformanceFunction", "ExponentialPerformance", "ConstantPerformance"]
 

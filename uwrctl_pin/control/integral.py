@@ -57,7 +57,7 @@ class IntegralPPTSMC(PPTController):
         leg: The leg.
         zeta_rate: "secant" or "smoothed".
         zeta_epsilon: Floor of |s_I| for "smoothed" (> 0).
-        **kwargs: See :class:`~uwrctl_pin.controllers.ppt.PPTController`.
+        **kwargs: See :class:`~uwrctl_pin.control.ppt.PPTController`.
     """
 
     name: ClassVar[str] = "integral"

@@ -1,6 +1,6 @@
 """The controller family's contract: one ``update`` per control tick.
 
-Every controller takes a :class:`~uwrctl_pin.leg.Leg` and reads M(q) and C(q, qd) qd + g(q)
+Every controller takes a :class:`~uwrctl_pin.legs.leg.Leg` and reads M(q) and C(q, qd) qd + g(q)
 from Pinocchio (``crba`` and ``nonLinearEffects``) each tick. ``update`` computes the torque
 from the current state, then advances the controller's internal states (adaptive
 estimates, integrals) once by dt with explicit Euler: a robot stack calls it once per
@@ -26,7 +26,7 @@ from ..exceptions import (
     ParameterError,
     SimulationError,
 )
-from ..performance import ExponentialPerformance, PerformanceFunction
+from .performance import ExponentialPerformance, PerformanceFunction
 
 __all__ = ["Controller", "Gains", "SWITCHING_MODES"]
 

@@ -16,7 +16,7 @@ import numpy as np
 import yourdfpy
 from lxml import etree
 
-from .exceptions import URDFError
+from ..exceptions import URDFError
 
 __all__ = [
     "JointInfo",
@@ -400,7 +400,7 @@ def serial_chain_urdf(
     Returns:
         The URDF as XML text.
     """
-    from .exceptions import ParameterError
+    from ..exceptions import ParameterError
 
     if not isinstance(n, int | np.integer) or n < 1:
         raise ParameterError(f"serial chain needs n >= 1 links, got n = {n!r}")

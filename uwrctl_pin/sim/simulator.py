@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import _kernels as k
-from .controllers.base import Controller
+from .. import _kernels as k
+from ..control.base import Controller
+from ..exceptions import BoundViolationError, ParameterError, SimulationError
 from .disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
-from .exceptions import BoundViolationError, ParameterError, SimulationError
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
 from .references import Reference, SinusoidReference

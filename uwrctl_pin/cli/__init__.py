@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import uwrctl_pin
-from uwrctl_pin import commands
+from uwrctl_pin.cli import commands
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -72,7 +72,7 @@ def _add_leg_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         metavar="paper|URDF_PATH|ROBOT",
         help="'paper' (the paper's two-link leg), a URDF file, a bundled leg "
-        f"({', '.join(uwrctl_pin.robots.bundled_urdfs())}) or an example-robot-data robot "
+        f"({', '.join(uwrctl_pin.legs.robots.bundled_urdfs())}) or an example-robot-data robot "
         f"({', '.join(sorted(uwrctl_pin.EXAMPLE_ROBOTS))})",
     )
     parser.add_argument(
@@ -122,14 +122,14 @@ def _load_leg(args: argparse.Namespace) -> uwrctl_pin.Leg:
         raise UsageError("'paper' is the fixed two-link leg: --joints and --package-dir "
                          "do not apply")
     if not _looks_like_path(target) and not Path(target).exists():
-        if target in uwrctl_pin.robots.bundled_urdfs():
+        if target in uwrctl_pin.legs.robots.bundled_urdfs():
             return uwrctl_pin.load_leg(
                 uwrctl_pin.bundled_urdf(target), joints=args.joints,
                 package_dirs=args.package_dir, name=target, geometry=geometry,
             )
         raise UsageError(
             f"unknown leg {target!r}: give 'paper', a URDF file, a bundled leg "
-            f"({', '.join(uwrctl_pin.robots.bundled_urdfs())}) or an example-robot-data robot "
+            f"({', '.join(uwrctl_pin.legs.robots.bundled_urdfs())}) or an example-robot-data robot "
             f"({', '.join(sorted(uwrctl_pin.EXAMPLE_ROBOTS))})"
         )
     path = Path(target)

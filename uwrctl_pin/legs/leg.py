@@ -15,11 +15,11 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from . import _kernels
-from ._arrays import as_vector, require_finite
-from .exceptions import JointSelectionError, ShapeError, URDFError
+from .. import _kernels
+from .._arrays import as_vector, require_finite
+from ..exceptions import JointSelectionError, ShapeError, URDFError
 from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
-from .urdf_tools import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
+from .urdf import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
 
 __all__ = [
     "Leg",
@@ -518,7 +518,7 @@ def example_robot_leg(
 
 
 def serial_leg(n: int, **kwargs) -> Leg:
-    """An n-link generated serial chain (see :func:`uwrctl_pin.urdf_tools.serial_chain_urdf`).
+    """An n-link generated serial chain (see :func:`uwrctl_pin.legs.urdf.serial_chain_urdf`).
 
     Keyword arguments go to ``serial_chain_urdf``; ``gravity`` goes to :func:`load_leg`.
     """

@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import (
+from ..exceptions import (
     NonFiniteError,
     OptionalDependencyError,
     ParameterError,
@@ -60,8 +60,8 @@ if TYPE_CHECKING:  # pragma: no cover
     import meshcat
     import meshcat.animation
 
-    from .leg import Leg
-    from .result import SimulationResult
+    from ..legs.leg import Leg
+    from ..sim.result import SimulationResult
 
 __all__ = [
     "DEFAULT_FPS",

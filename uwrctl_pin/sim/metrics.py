@@ -32,10 +32,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .exceptions import InputError, NonFiniteError, ParameterError, ShapeError
+from ..exceptions import InputError, NonFiniteError, ParameterError, ShapeError
 
 if TYPE_CHECKING:
-    from .result import SimulationResult
+    from ..sim.result import SimulationResult
 
 __all__ = [
     "SteadyStateWindow",
@@ -520,7 +520,7 @@ def compute_metrics(
 
 
 def metrics_of(result: SimulationResult, window: SteadyStateWindow) -> dict[str, Any]:
-    """:func:`compute_metrics` of a :class:`~uwrctl_pin.result.SimulationResult`.
+    """:func:`compute_metrics` of a :class:`~uwrctl_pin.sim.result.SimulationResult`.
 
     Uses ``result.t``, ``result.e``, ``result.bound``, the commanded torque ``result.tau``
     and ``result.dt``. Does not modify ``result`` (store the return in ``result.metrics``).

@@ -26,12 +26,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .exceptions import InputError, ParameterError, ShapeError
+from ..exceptions import InputError, ParameterError, ShapeError
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from .result import SimulationResult
+    from ..sim.result import SimulationResult
 
 __all__ = [
     "DEFAULT_ZOOM_START",

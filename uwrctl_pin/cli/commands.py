@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import outputs
-from .controllers import CONTROLLERS
-from .exceptions import ScenarioError
-from .leg import example_robot_leg, load_leg
-from .scenario import Scenario, leg_from_spec, load_scenario, run_scenario
-from .simulator import SimulationSettings
+from ..control import CONTROLLERS
+from ..exceptions import ScenarioError
+from ..legs.leg import example_robot_leg, load_leg
+from ..sim.simulator import SimulationSettings
+from ..study import outputs
+from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
@@ -96,7 +96,7 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
                                 "file), or --urdf PATH / --robot NAME")
         _no_generic_flags(args)
         return load_scenario(args.scenario)
-    from .generic import generic_scenario
+    from ..study.generic import generic_scenario
 
     overrides = {key: value for key, value in (
         ("fault_time", args.fault_time), ("effectiveness", args.effectiveness),
@@ -171,7 +171,7 @@ def run_command(args: argparse.Namespace) -> int:
 
 def _serve(result, fps: float = 30.0) -> None:
     """Replay a run in a live meshcat view, over and over, until Ctrl-C."""
-    from .viewer import LegViewer
+    from ..viewer import LegViewer
 
     viewer = LegViewer(result.leg)
     print(f"meshcat: {viewer.url} (the run replays in sim time; Ctrl-C to stop)", flush=True)
@@ -250,7 +250,7 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _result_from_dir(run_dir: Path):
-    from .result import Event, SimulationResult
+    from ..sim.result import Event, SimulationResult
 
     metrics, arrays = outputs.load_run(run_dir)
     info = metrics.get("info", {})
@@ -266,7 +266,7 @@ def _result_from_dir(run_dir: Path):
 
 def view_command(args: argparse.Namespace) -> int:
     """Show a run live in meshcat, or write its HTML replay."""
-    from .viewer import export_replay
+    from ..viewer import export_replay
 
     source = Path(args.source)
     if source.is_dir():
@@ -291,7 +291,7 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
 
 def bench_command(args: argparse.Namespace) -> int:
     """Benchmark the Pinocchio terms, the controllers and the closed-loop step."""
-    from .bench import format_table, run_benchmarks
+    from ..study.bench import format_table, run_benchmarks
 
     report = run_benchmarks(repeat=args.repeat, quick=args.quick)
     print(format_table(report))
@@ -328,7 +328,7 @@ def demo_command(args: argparse.Namespace) -> int:
     compare_command(argparse.Namespace(scenario="paper-4.3", out=str(out / "paper-4.3"),
                                        quiet=args.quiet, no_figures=False))
     if not args.no_html:
-        from .viewer import export_replay
+        from ..viewer import export_replay
 
         path = export_replay(replay_source, out / "paper-4.1.html")
         print(f"HTML replay: {path} ({path.stat().st_size / 1e6:.2f} MB); open it in a browser")

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .result import SimulationResult
+from ..sim.result import SimulationResult
 
 __all__ = [
     "PAPER_TABLE2",
@@ -113,7 +113,7 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
 
 def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Read back ``metrics.json`` and ``trajectory.npz`` written by :func:`write_run`."""
-    from .exceptions import InputError
+    from ..exceptions import InputError
 
     run_dir = Path(run_dir)
     metrics_path, npz_path = run_dir / "metrics.json", run_dir / "trajectory.npz"

@@ -19,15 +19,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .disturbances import ProportionalDisturbance
-from .exceptions import ParameterError
-from .faults import ActuatorFault
-from .leg import Leg
-from .metrics import SteadyStateWindow
-from .performance import ExponentialPerformance
-from .references import SinusoidReference
+from ..control.performance import ExponentialPerformance
+from ..exceptions import ParameterError
+from ..legs.leg import Leg
+from ..sim.disturbances import ProportionalDisturbance
+from ..sim.faults import ActuatorFault
+from ..sim.metrics import SteadyStateWindow
+from ..sim.references import SinusoidReference
+from ..sim.simulator import SimulationSettings
 from .scenario import Scenario
-from .simulator import SimulationSettings
 
 __all__ = ["generic_scenario", "posture_of"]
 

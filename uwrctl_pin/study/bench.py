@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .controllers import CONTROLLERS, make_controller
+from ..control import CONTROLLERS, make_controller
+from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
 from .generic import generic_scenario
-from .leg import Leg, example_robot_leg, paper_leg, serial_leg
 from .scenario import run_scenario
 
 __all__ = ["bench_legs", "run_benchmarks", "format_table"]

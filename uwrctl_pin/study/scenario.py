@@ -22,17 +22,17 @@ from typing import Any
 
 import numpy as np
 
-from .controllers import CONTROLLERS, Controller
-from .disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
-from .exceptions import ParameterError, ScenarioError
-from .faults import ActuatorFault
-from .leg import Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
-from .metrics import SteadyStateWindow
-from .performance import ExponentialPerformance, PerformanceFunction
-from .references import Reference, SinusoidReference
-from .result import SimulationResult
-from .robots import bundled_urdfs
-from .simulator import SimulationSettings, simulate
+from ..control import CONTROLLERS, Controller
+from ..control.performance import ExponentialPerformance, PerformanceFunction
+from ..exceptions import ParameterError, ScenarioError
+from ..legs.leg import Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
+from ..legs.robots import bundled_urdfs
+from ..sim.disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
+from ..sim.faults import ActuatorFault
+from ..sim.metrics import SteadyStateWindow
+from ..sim.references import Reference, SinusoidReference
+from ..sim.result import SimulationResult
+from ..sim.simulator import SimulationSettings, simulate
 
 __all__ = [
     "Scenario",
@@ -421,7 +421,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
 
 def scenario_names() -> list[str]:
     """Names of the scenarios shipped with the package."""
-    folder = importlib.resources.files("uwrctl_pin.scenarios")
+    folder = importlib.resources.files("uwrctl_pin.study.scenarios")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
@@ -435,7 +435,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     """
     text_name = str(name_or_path)
     if text_name in scenario_names():
-        resource = importlib.resources.files("uwrctl_pin.scenarios") / f"{text_name}.toml"
+        resource = importlib.resources.files("uwrctl_pin.study.scenarios") / f"{text_name}.toml"
         text, source = resource.read_text(encoding="utf-8"), "<builtin>"
     else:
         path = Path(name_or_path)

@@ -51,9 +51,9 @@ class SimulationResult:
         joint_names: The leg's joints.
         dt: Control period [s].
         events: What happened, in time order.
-        metrics: Indexes of Sect. 4.3 and the others of :mod:`uwrctl_pin.metrics`.
+        metrics: Indexes of Sect. 4.3 and the others of :mod:`uwrctl_pin.sim.metrics`.
         info: Free-form description: controller, scenario, leg, window definition.
-        leg: The plant's :class:`~uwrctl_pin.leg.Leg` (not saved to disk).
+        leg: The plant's :class:`~uwrctl_pin.legs.leg.Leg` (not saved to disk).
     """
 
     t: np.ndarray

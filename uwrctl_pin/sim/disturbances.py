@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .exceptions import NonFiniteError, ParameterError, ShapeError
+from ..exceptions import NonFiniteError, ParameterError, ShapeError
 
 __all__ = ["Disturbance", "NoDisturbance", "ProportionalDisturbance", "CallableDisturbance"]
 

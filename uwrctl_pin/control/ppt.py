@@ -9,8 +9,8 @@ import numpy as np
 
 from .. import _kernels as k
 from ..exceptions import ParameterError
-from ..fuzzy import IT2FNN
 from .base import Controller, Gains
+from .fuzzy import IT2FNN
 
 __all__ = ["PPTGains", "PPTController"]
 
@@ -55,7 +55,7 @@ class PPTController(Controller):
     Args:
         leg: The leg.
         fuzzy: The IT2FNN; default the paper's four rules (45) for p joints.
-        **kwargs: See :class:`~uwrctl_pin.controllers.base.Controller`.
+        **kwargs: See :class:`~uwrctl_pin.control.base.Controller`.
     """
 
     enforces_bound: ClassVar[bool] = True

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels as k
-from .exceptions import NonFiniteError, ParameterError, ShapeError
+from .. import _kernels as k
+from ..exceptions import NonFiniteError, ParameterError, ShapeError
 
 __all__ = ["IT2FNN", "default_centres"]
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels as k
-from .exceptions import BoundViolationError, ParameterError, ShapeError
+from .. import _kernels as k
+from ..exceptions import BoundViolationError, ParameterError, ShapeError
 
 __all__ = ["sigma", "sig", "ppt_surface", "integral_surface_step"]
 

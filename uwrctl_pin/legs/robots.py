@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from .exceptions import OptionalDependencyError, URDFError
+from ..exceptions import OptionalDependencyError, URDFError
 
 __all__ = [
     "ExampleRobot",
@@ -103,7 +103,7 @@ def example_robot_urdf(robot: str) -> tuple[Path, ExampleRobot]:
 def bundled_urdf(name: str) -> Path:
     """Path of a URDF shipped with the package, e.g. ``uwr_leg_2link``."""
     filename = name if name.endswith(".urdf") else f"{name}.urdf"
-    path = Path(str(importlib.resources.files("uwrctl_pin.urdf").joinpath(filename)))
+    path = Path(str(importlib.resources.files("uwrctl_pin.legs.urdf_files").joinpath(filename)))
     if not path.is_file():
         raise URDFError(f"no bundled URDF '{name}'; bundled: {', '.join(bundled_urdfs())}")
     return path
@@ -111,5 +111,5 @@ def bundled_urdf(name: str) -> Path:
 
 def bundled_urdfs() -> list[str]:
     """Names of the URDFs shipped with the package."""
-    folder = importlib.resources.files("uwrctl_pin.urdf")
+    folder = importlib.resources.files("uwrctl_pin.legs.urdf_files")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".urdf"))
