@@ -3,7 +3,7 @@
 Every reference here is computed with numpy from ``leg.mass_matrix``, ``leg.bias_torque``,
 the surface (10) with its exact Psi, the memberships (45) and the previous controller state:
 (17)-(21) for the nonsingular PPTSMC, (35)-(39) with s_f = s_I for the integral PPTSMC,
-(47)(48) for ASMC and (49)(50) with the NOTES.md surface and equivalent control for AFTSMC.
+(47)(48) for ASMC and (49)(50) with the docs/paper-errata.md surface and equivalent control for AFTSMC.
 Gains are set away from the paper's values, and from each other, so that a swapped gain
 cannot go unnoticed.
 """
@@ -70,7 +70,7 @@ def bound(t):
 
 
 def surface(e, de, a, da, k1, k2, alpha):
-    """(10) and the exact Psi (NOTES.md), for e != 0."""
+    """(10) and the exact Psi (docs/paper-errata.md), for e != 0."""
     L = np.log(np.abs(e) / a)
     sg = np.tanh(0.5 * alpha * e)
     dsg = 0.5 * alpha * (1.0 - sg**2)
@@ -309,7 +309,7 @@ def test_asmc_torque_47(paper_leg, ticks):
 @pytest.mark.parametrize("ticks", [0, 3])
 def test_aftsmc_torque_49(paper_leg, ticks):
     """(49) with s_T = e + k6 sig^nuT(e) + k5 sig^muT(de) and the equivalent control
-    -(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1)) (NOTES.md)."""
+    -(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1)) (docs/paper-errata.md)."""
     g = AFT_GAINS
     ctrl = started(AFTSMC, paper_leg, ticks=ticks)
     D0 = ctrl.state["D_hat"]
@@ -349,7 +349,7 @@ def test_nonsingular_nominal_part_gives_the_reaching_law(paper_leg):
 
 
 def test_aftsmc_equivalent_control_makes_the_surface_stationary(paper_leg):
-    """Under M (qdd_d + equivalent) + C qd + g, ds_T/dt = 0 (the NOTES.md correction)."""
+    """Under M (qdd_d + equivalent) + C qd + g, ds_T/dt = 0 (the correction in docs/paper-errata.md)."""
     g = AFT_GAINS
     ctrl = started(AFTSMC, paper_leg)
     for k in range(4):

@@ -4,7 +4,7 @@ The loop is written out here, independent of the library's simulator: ``controll
 once per tick at dt = 1e-3, the torque held over the tick (zero-order hold), and one
 classical RK4 step of ``leg.forward_dynamics`` with the applied torque. The actuators
 deliver ``tau_actual = rho tau + tau_b`` (2); the Sect. 4 disturbance
-``omega = 5% (M qdd + C qd + g)`` solves to ``omega = 0.05/0.95 tau_actual`` (NOTES.md),
+``omega = 5% (M qdd + C qd + g)`` solves to ``omega = 0.05/0.95 tau_actual`` (docs/paper-errata.md),
 so the plant receives ``tau_actual + omega = tau_actual / 0.95``.
 """
 

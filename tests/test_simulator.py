@@ -7,7 +7,7 @@ import pytest
 import uwrctl_pin as u
 from uwrctl_pin._kernels import TAU, E
 from uwrctl_pin.control.baseline import BaselineController
-from uwrctl_pin.sim.simulator import RK4
+from uwrctl_pin.sim.plant import PinocchioPlant
 
 
 def _constant_torque_kernel(q, v, q_d, v_d, a_d, M, bias, params, buffers):
@@ -62,11 +62,11 @@ def _pendulum_error(dt, duration=1.0):
     q0, v0 = np.array([1.0, -0.5]), np.array([0.0, 0.3])
 
     def run(h):
-        q, v = q0.copy(), v0.copy()
-        rk4 = RK4(leg)
-        for _ in range(int(round(duration / h))):
-            rk4.step(q, v, np.zeros(2), h)
-        return np.concatenate([q, v])
+        plant = PinocchioPlant(leg)
+        plant.reset(0.0, q0, v0)
+        for n in range(int(round(duration / h))):
+            plant.step(n * h, np.zeros(2), h)
+        return np.concatenate([plant.q, plant.v])
 
     return np.max(np.abs(run(dt) - run(dt / 64)))
 

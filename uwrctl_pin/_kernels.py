@@ -119,7 +119,7 @@ def exponential_bound(t, b1, b2, b3, a, da):
 def ppt_surface(e, de, a, da, k1, k2, alpha, s, psi):
     """(10) s_i = -k1 sigma(e_i)/ln|e_i/a_i| + k2 de_i, and psi_i = d/dt of its first term.
 
-    psi is the exact derivative (NOTES.md), not (14) as printed: with L = ln|e/a| and
+    psi is the exact derivative (docs/paper-errata.md), not (14) as printed: with L = ln|e/a| and
     dL/dt = de/e - da/a, psi = -k1/L (sigma'(e) de - sigma(e) (dL/dt)/L), evaluated with
     sigma(e)/e so that it stays finite at e = 0, where the first term and psi are 0.
 
@@ -438,7 +438,7 @@ def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
 
 @_jit
 def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
-    """AFTSMC (49)(50) with the consistent surface and equivalent control (NOTES.md).
+    """AFTSMC (49)(50) with the consistent surface and equivalent control (docs/paper-errata.md).
 
     s_T = e + k6 sig^nuT(e) + k5 sig^muT(de); the equivalent control that makes
     ds_T/dt vanish is -(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1)).

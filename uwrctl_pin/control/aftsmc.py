@@ -45,7 +45,7 @@ class AFTSMCGains(Gains):
 class AFTSMC(BaselineController):
     """Adaptive fast terminal sliding-mode control (49)(50), finite-time stable.
 
-    Departs from the print where it is inconsistent (NOTES.md): the surface is
+    Departs from the print where it is inconsistent (docs/paper-errata.md): the surface is
     ``s_T = e + k6 sig^nuT(e) + k5 sig^muT(de)`` (the print pairs k2 with sig^nuT(e) in the
     surface but k6 with it in (49)), and the equivalent control is the one that makes
     ds_T/dt vanish, ``-(1/(k5 muT)) sig^(2-muT)(de) (1 + k6 nuT |e|^(nuT-1))``. Then

@@ -16,7 +16,7 @@ __all__ = ["ASMCGains", "ASMC"]
 class ASMCGains(Gains):
     """Gains of (47)(48); defaults are the paper's Sect. 4.3.
 
-    The paper's list names ``lambda_T = 1`` for ASMC; it is lambda_L of (47) (NOTES.md).
+    The paper's list names ``lambda_T = 1`` for ASMC; it is lambda_L of (47) (docs/paper-errata.md).
     """
 
     k3: float = 10.0

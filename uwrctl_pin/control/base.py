@@ -172,8 +172,8 @@ class Controller(ABC):
             self._params[2] = 1.0
         self._shape = (p,)
         self._model, self._data = self.leg.model, self.leg.data
-        self._identity_config = self.leg._identity_config
-        self._crba_convention = self.leg._crba_convention
+        self._identity_config = self.leg.identity_configuration
+        self._crba_convention = self.leg.crba_convention
         self._reset_states()
         self._kernel_args = self._kernel_arguments()
 
@@ -273,7 +273,7 @@ class Controller(ABC):
             M = _crba(self._model, self._data, q, self._crba_convention)
             bias = _nle(self._model, self._data, q, v)
         else:
-            M, bias = self.leg._mass_and_bias(q, v)
+            M, bias = self.leg.mass_and_bias(q, v)
         status = self._kernel(q, v, q_d, v_d, a_d, M, bias, *self._kernel_args)
         if status != k.OK:
             if status == k.BAD_TIME:

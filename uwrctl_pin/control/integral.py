@@ -40,7 +40,7 @@ class IntegralPPTSMC(PPTController):
     """Integral prescribed-performance terminal sliding-mode control, (33)-(39).
 
     ``s_I = integral of s dt`` (33) with s from (10); the paper's undefined s_f is s_I (the
-    cross term of V2 in (40) cancels only then, NOTES.md);
+    cross term of V2 in (40) cancels only then, docs/paper-errata.md);
     ``zeta = -kappa1 sig^mu(s_I) - lambda1 sig^nu(s_I)``;
     ``tau_n = C qd + g + M (qdd_d + (dzeta/dt - s_I - Psi - kappa2 sig^mu(s - zeta)
     - lambda2 sig^nu(s - zeta)) / k2)`` (36); ``tau_d = -M (W^T phi + Lambda sgn(s - zeta))``

@@ -34,7 +34,7 @@ class NonsingularPPTSMC(PPTController):
     ``tau_d = -M (W^T phi + Lambda sgn(s))`` (19), and the adaptive laws
     ``dW/dt = gamma1 (phi s^T - delta1 W)`` (20), ``dLambda/dt = gamma2 (||s||_1 -
     delta2 Lambda)`` (21). s is the PPT surface (10); Psi the exact derivative of its first
-    term (not (14) as printed, see NOTES.md). W^T phi and Lambda are in acceleration units
+    term (not (14) as printed, see docs/paper-errata.md). W^T phi and Lambda are in acceleration units
     [rad/s^2], as d in (3) is.
 
     Example:

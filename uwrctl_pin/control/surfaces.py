@@ -17,7 +17,7 @@ def sigma(x, alpha: float) -> np.ndarray:
     """(11) ``sigma(x) = (e^{alpha x} - 1)/(e^{alpha x} + 1) = tanh(alpha x / 2)``.
 
     The paper writes sigma(e_i) in (10) and sigma(alpha e_i) in (32)-(33); there is one alpha,
-    inside sigma (NOTES.md).
+    inside sigma (docs/paper-errata.md).
     """
     return np.tanh(0.5 * alpha * np.asarray(x, dtype=float))
 
@@ -50,7 +50,7 @@ def ppt_surface(
     """The prescribed-performance terminal sliding surface (10) and Psi.
 
     ``s_i = -k1 sigma(e_i) / ln|e_i / a_i(t)| + k2 de_i``. ``Psi_i`` is the exact time
-    derivative of the first term (NOTES.md; (14) as printed is not):
+    derivative of the first term (docs/paper-errata.md; (14) as printed is not):
     ``Psi = -k1/L (sigma'(e) de - sigma(e) (de/e - da/a) / L)`` with ``L = ln|e/a|``;
     both are finite at e = 0, where the first term and Psi vanish.
 

@@ -17,7 +17,7 @@ from lxml import etree
 
 from .. import _kernels
 from .._arrays import as_vector, require_finite
-from ..exceptions import JointSelectionError, ShapeError, URDFError
+from ..exceptions import JointSelectionError, ParameterError, ShapeError, URDFError
 from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
 from .urdf import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
 
@@ -103,8 +103,8 @@ class Leg:
         # Measured (docs/performance.md): ABA in the WORLD convention is as fast as LOCAL at
         # p = 2 and 13 % faster at p = 24; CRBA in WORLD is 30 % faster from p ~ 6 on and
         # slightly slower below.
-        self._aba_convention = pin.Convention.WORLD
-        self._crba_convention = pin.Convention.WORLD if self.p >= 6 else pin.Convention.LOCAL
+        self.aba_convention = pin.Convention.WORLD
+        self.crba_convention = pin.Convention.WORLD if self.p >= 6 else pin.Convention.LOCAL
 
     # ------------------------------------------------------------------ construction
     def copy(self) -> Leg:
@@ -113,6 +113,28 @@ class Leg:
         other.__dict__.update(self.__dict__)
         other.data = self.model.createData()
         other._config = self._config.copy()
+        return other
+
+    def with_model(self, model: pin.Model, name: str | None = None) -> Leg:
+        """This leg on another Pinocchio model of the same joints (e.g. perturbed inertias).
+
+        Raises:
+            ParameterError: The model's joints differ from this leg's.
+        """
+        if tuple(model.names[1:]) != self.joint_names or model.nv != self.p:
+            raise ParameterError(
+                f"model joints {list(model.names[1:])} differ from leg '{self.name}' joints "
+                f"{list(self.joint_names)}")
+        other = self.copy()
+        other.model = model
+        other.data = model.createData()
+        other.name = name or self.name
+        masses = {}
+        for frame in model.frames:
+            if frame.type == pin.FrameType.BODY and frame.parentJoint > 0:
+                masses[frame.name] = model.inertias[frame.parentJoint].mass
+        other.link_masses = tuple(LinkMass(link.name, masses.get(link.name, link.mass))
+                                  for link in self.link_masses)
         return other
 
     @property
@@ -148,6 +170,18 @@ class Leg:
                 q[k] = configuration[i]
         return q
 
+    @property
+    def identity_configuration(self) -> bool:
+        """Whether q is Pinocchio's configuration itself (no continuous joint's (cos, sin))."""
+        return self._identity_config
+
+    def configuration_view(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration of q, unchecked: q itself or a buffer reused next call.
+
+        The fast path for code that validates q once per tick (controllers, plants).
+        """
+        return self._configuration(q)
+
     def _configuration(self, q: np.ndarray) -> np.ndarray:
         if self._identity_config:
             return q
@@ -159,6 +193,10 @@ class Leg:
         return self.coordinates(pin.neutral(self.model))
 
     # ------------------------------------------------------------------ checks
+    def check_vector(self, x, name: str) -> np.ndarray:
+        """X as a finite float array of shape (p,), else a named ShapeError/NonFiniteError."""
+        return self._vector(x, name)
+
     def _vector(self, x, name: str) -> np.ndarray:
         x = as_vector(x, name, self.p, f" for leg '{self.name}'")
         return require_finite(x, name, self.joint_names)
@@ -189,24 +227,26 @@ class Leg:
         """Joint accelerations qdd solving (1) for the applied tau (ABA) [rad/s^2 or m/s^2]."""
         q, v, tau = self._vector(q, "q"), self._vector(v, "v"), self._vector(tau, "tau")
         return pin.aba(self.model, self.data, self._configuration(q), v, tau,
-                       self._aba_convention).copy()
+                       self.aba_convention).copy()
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """Torque ``M a + C v + g`` for the acceleration a (RNEA) [N m or N]."""
         q, v, a = self._vector(q, "q"), self._vector(v, "v"), self._vector(a, "a")
         return pin.rnea(self.model, self.data, self._configuration(q), v, a).copy()
 
-    # Unchecked fast paths for the controllers and the simulator, which validate once per
+    # Unchecked fast paths for the controllers and the plants, which validate once per
     # tick. They return views into ``data``: copy before the next call if kept.
-    def _mass_and_bias(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def mass_and_bias(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Unchecked (M upper triangle, C v + g) as views into ``data`` (fast path)."""
         config = q if self._identity_config else self._configuration(q)
-        M = pin.crba(self.model, self.data, config, self._crba_convention)
+        M = pin.crba(self.model, self.data, config, self.crba_convention)
         b = pin.nonLinearEffects(self.model, self.data, config, v)
         return M, b
 
-    def _aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    def aba_unchecked(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Unchecked ABA qdd as a view into ``data`` (fast path)."""
         return pin.aba(self.model, self.data, self._configuration(q), v, tau,
-                       self._aba_convention)
+                       self.aba_convention)
 
     def frame_positions(self, q) -> dict[str, np.ndarray]:
         """World position [m] of every body frame at q (for foot traces and plots)."""

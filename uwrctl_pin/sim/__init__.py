@@ -1,0 +1,1 @@
+"""Simulation: references, faults, disturbances, the plant(s) and the closed loop, results."""

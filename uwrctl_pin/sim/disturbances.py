@@ -19,6 +19,14 @@ class Disturbance(ABC):
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """The disturbance for the actual torque tau = rho tau_c + tau_b."""
 
+    def kernel_form(self) -> dict[str, float] | None:
+        """``{"gain": c}`` when omega is exactly ``c tau`` (compiled into the tick), else None.
+
+        Built-in classes return it only while ``__call__`` is their own: a subclass that
+        overrides ``__call__`` gets None, and the simulator calls it every tick.
+        """
+        return None
+
 
 class NoDisturbance(Disturbance):
     """omega = 0."""
@@ -26,6 +34,10 @@ class NoDisturbance(Disturbance):
     def __call__(self, t, q, v, tau):
         """Zero."""
         return np.zeros_like(tau)
+
+    def kernel_form(self) -> dict[str, float] | None:
+        """Gain 0 unless ``__call__`` is overridden."""
+        return {"gain": 0.0} if type(self).__call__ is NoDisturbance.__call__ else None
 
     def __repr__(self) -> str:
         return "NoDisturbance()"
@@ -36,7 +48,7 @@ class ProportionalDisturbance(Disturbance):
 
     omega depends on qdd, which depends on omega. Since ``M qdd + C qd + g = tau + omega``
     by (1), ``omega = c (tau + omega)`` solves to ``omega = c / (1 - c) tau`` with tau the
-    actual torque ``rho tau_c + tau_b`` (2) (NOTES.md).
+    actual torque ``rho tau_c + tau_b`` (2) (docs/paper-errata.md).
 
     Args:
         fraction: c, in [0, 1).
@@ -51,6 +63,12 @@ class ProportionalDisturbance(Disturbance):
     def __call__(self, t, q, v, tau):
         """C / (1 - c) * tau."""
         return self.gain * tau
+
+    def kernel_form(self) -> dict[str, float] | None:
+        """C / (1 - c) unless ``__call__`` is overridden."""
+        if type(self).__call__ is not ProportionalDisturbance.__call__:
+            return None
+        return {"gain": self.gain}
 
     def __repr__(self) -> str:
         return f"ProportionalDisturbance(fraction={self.fraction})"

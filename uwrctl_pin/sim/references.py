@@ -26,6 +26,21 @@ class Reference(ABC):
         """Same as :meth:`evaluate`."""
         return self.evaluate(t)
 
+    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray,
+                      a_d: np.ndarray) -> None:
+        """Write :meth:`evaluate` at t into preallocated arrays (the simulator's call)."""
+        q, v, a = self.evaluate(t)
+        q_d[:], v_d[:], a_d[:] = q, v, a
+
+    def kernel_form(self) -> dict[str, np.ndarray] | None:
+        """Parameters of a built-in compiled form, or None (the default: use evaluate).
+
+        A built-in class returns its parameters only while its behaviour is exactly the
+        built-in one: a subclass that overrides :meth:`evaluate` gets None, so its own
+        method is what runs.
+        """
+        return None
+
 
 def _per_joint(name: str, value, p: int | None) -> np.ndarray:
     array = np.atleast_1d(np.asarray(value, dtype=float))
@@ -60,8 +75,18 @@ class SinusoidReference(Reference):
         self.phase = _per_joint("phase", phase, p)
         self.offset = _per_joint("offset", offset, p)
 
+    def kernel_form(self) -> dict[str, np.ndarray] | None:
+        """The sinusoid's parameters, unless a subclass overrides ``evaluate``."""
+        if type(self).evaluate is not SinusoidReference.evaluate:
+            return None
+        return {"amplitude": self.amplitude, "frequency": self.frequency,
+                "phase": self.phase, "offset": self.offset}
+
     def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray):
-        """Write (q_d, v_d, a_d) at t into preallocated arrays."""
+        """Write (q_d, v_d, a_d) at t into preallocated arrays (compiled when built-in)."""
+        if type(self).evaluate is not SinusoidReference.evaluate:
+            super().evaluate_into(t, q_d, v_d, a_d)
+            return
         _kernels.sinusoid(float(t), self.amplitude, self.frequency, self.phase, self.offset,
                           q_d, v_d, a_d)
 

@@ -54,6 +54,9 @@ class SimulationResult:
         metrics: Indexes of Sect. 4.3 and the others of :mod:`uwrctl_pin.sim.metrics`.
         info: Free-form description: controller, scenario, leg, window definition.
         leg: The plant's :class:`~uwrctl_pin.legs.leg.Leg` (not saved to disk).
+        extras: Signals the plant logged per tick (contact forces, water forces, passive
+            joints), by name, each of shape (N, ...); saved in ``trajectory.npz`` as
+            ``extra/<name>``.
     """
 
     t: np.ndarray
@@ -71,6 +74,7 @@ class SimulationResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
     leg: Any = None
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def p(self) -> int:
@@ -98,4 +102,5 @@ class SimulationResult:
             "bound": self.bound,
             "tau": self.tau,
             "tau_applied": self.tau_applied,
+            **{f"extra/{name}": value for name, value in self.extras.items()},
         }

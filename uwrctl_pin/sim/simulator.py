@@ -1,4 +1,4 @@
-"""The closed loop: a sampled controller, faulty actuators, a disturbance and an RK4 plant.
+"""The closed loop: a sampled controller, faulty actuators, a disturbance and a plant.
 
 Each control tick k at ``t_k = t0 + k dt``:
 
@@ -6,28 +6,29 @@ Each control tick k at ``t_k = t0 + k dt``:
    once on the measured (q, v), returning tau_c (never at integrator sub-steps);
 2. the optional saturation clips tau_c to the leg's effort limits, the faults (2) give the
    actual torque ``tau = rho(t_k) tau_c + tau_b(t_k)`` and the disturbance omega is added;
-3. that input is held (zero-order hold) while RK4 integrates (1),
-   ``qdd = ABA(q, qd, tau + omega)``, over [t_k, t_k + dt] in ``substeps`` steps.
+3. that input is held (zero-order hold) while the plant (:mod:`uwrctl_pin.sim.plant`)
+   advances over [t_k, t_k + dt]: by default RK4 on (1), ``qdd = ABA(q, qd, tau + omega)``,
+   in ``substeps`` steps, on a copy of the controller's leg.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from .. import _kernels as k
 from ..control.base import Controller
 from ..exceptions import BoundViolationError, ParameterError, SimulationError
-from .disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
+from ..legs.leg import Leg
+from .disturbances import Disturbance, NoDisturbance
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
-from .references import Reference, SinusoidReference
+from .plant import PinocchioPlant, as_plant
+from .references import Reference
 from .result import Event, SimulationResult
 
 __all__ = ["SimulationSettings", "simulate", "rk4_step"]
@@ -69,50 +70,16 @@ class SimulationSettings:
         return int(round(self.duration / self.dt))
 
 
-class RK4:
-    """Classical RK4 for ``qd = v, vd = ABA(q, v, u)`` with u held, on preallocated buffers.
+def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
+    """One classical RK4 step of ``qd = v, vd = ABA(q, v, u)`` with u held; returns (q, v).
 
-    Args:
-        plant: The leg integrated.
+    For a robot stack's own loop (``examples/robot_stack_loop.py``); the simulator steps a
+    :class:`~uwrctl_pin.sim.plant.Plant`.
     """
-
-    def __init__(self, plant):
-        self.plant = plant
-        self._stages = np.zeros((8, plant.p))
-        self._q_stage = np.zeros(plant.p)
-        self._convention = plant._aba_convention
-        if plant._identity_config:
-            # Straight to Pinocchio: q is the configuration (no continuous joints).
-            self._aba = functools.partial(pin.aba, plant.model, plant.data)
-        else:
-            self._aba = lambda q, v, u, convention: plant._aba(q, v, u)
-
-    def step(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float,
-             first: np.ndarray | None = None) -> bool:
-        """Advance (q, v) in place by h; return False if the result is non-finite.
-
-        ``first``, when given, is the acceleration at (q, v) under u (the first stage).
-        """
-        aba, st, qs, convention = self._aba, self._stages, self._q_stage, self._convention
-        st[0] = v
-        if first is None:
-            st[4] = aba(q, v, u, convention)
-        else:
-            st[4] = first
-        k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
-        st[5] = aba(qs, st[1], u, convention)
-        k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
-        st[6] = aba(qs, st[2], u, convention)
-        k.rk4_stage(q, v, st[2], st[6], h, qs, st[3])
-        st[7] = aba(qs, st[3], u, convention)
-        return k.rk4_combine(q, v, st, h)
-
-
-def rk4_step(plant, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
-    """One classical RK4 step of ``qd = v, vd = ABA(q, v, u)`` with u held; returns (q, v)."""
-    q, v = np.array(q, dtype=float), np.array(v, dtype=float)
-    RK4(plant).step(q, v, np.asarray(u, dtype=float), h)
-    return q, v
+    plant = PinocchioPlant(leg)
+    plant.reset(0.0, q, v)
+    plant.step(0.0, np.asarray(u, dtype=float), h)
+    return plant.q.copy(), plant.v.copy()
 
 
 def simulate(
@@ -139,8 +106,10 @@ def simulate(
         settings: Duration, dt, sub-steps, saturation.
         faults: Actuator faults (2).
         disturbance: omega; default none.
-        plant: The leg integrated as the plant; default a copy of the controller's leg
-            (give another Leg to study model mismatch).
+        plant: What is integrated: a :class:`~uwrctl_pin.sim.plant.Plant` (Pinocchio RK4
+            with water or contact effects, MuJoCo, ...), or a Leg (RK4 on it with
+            ``settings.substeps``; give another Leg to study model mismatch); default RK4
+            on a copy of the controller's leg.
         t0: Start time [s].
         window: Steady-state window of the metrics; default [2 s, end).
         progress: Called with the completed fraction, about 100 times per run.
@@ -155,18 +124,20 @@ def simulate(
     ``tracking_lost`` event instead of an exception.
     """
     settings = settings or SimulationSettings()
-    plant = plant if plant is not None else controller.leg.copy()
+    if not isinstance(controller, Controller):
+        raise ParameterError(f"controller must be a Controller, got {type(controller).__name__}")
+    plant = as_plant(plant, controller.leg, settings.substeps)
     if plant.p != controller.p:
         raise ParameterError(f"plant has p = {plant.p} joints, controller p = {controller.p}")
     p = plant.p
-    q = plant._vector(q0, "q0").copy()
-    v = plant._vector(np.zeros(p) if v0 is None else v0, "v0").copy()
+    leg = controller.leg
+    q0 = leg.check_vector(q0, "q0").copy()
+    v0 = leg.check_vector(np.zeros(p) if v0 is None else v0, "v0").copy()
     if reference.p != p:
         raise ParameterError(f"reference has p = {reference.p} joints, leg has {p}")
     fault_model = FaultModel(faults, plant.joint_names)
     disturbance = disturbance or NoDisturbance()
-    dt, steps, substeps = settings.dt, settings.steps, settings.substeps
-    h = dt / substeps
+    dt, steps = settings.dt, settings.steps
     effort = plant.effort_limit
 
     t_log = t0 + dt * np.arange(steps)
@@ -180,23 +151,21 @@ def simulate(
             events.append(Event(fault.recovery, "fault_recovery"))
     # Faults are schedules in time only: tabulate rho(t_k) and tau_b(t_k) once.
     rho_table, bias_table = fault_model.tabulate(t_log)
-    proportional = isinstance(disturbance, ProportionalDisturbance | NoDisturbance)
-    gain = disturbance.gain if isinstance(disturbance, ProportionalDisturbance) else 0.0
+    # omega = c tau is compiled into the actuation; any other disturbance (a user's
+    # subclass included) is called every tick.
+    form = disturbance.kernel_form()
+    compiled_disturbance = form is not None
+    gain = float(form["gain"]) if form is not None else 0.0
 
-    q_d, v_d, a_d = (np.array(x, dtype=float) for x in reference.evaluate(t0))
-    controller.reset(t0, q, v, q_d, v_d)
-    fast_reference = isinstance(reference, SinusoidReference)
-    # The controller evaluates a(t) and e each tick; the log reads its buffers.
-    error, bound = controller._e, controller._a
-    monitor_bound = not controller.enforces_bound
+    q_d, v_d, a_d = np.zeros(p), np.zeros(p), np.zeros(p)
+    reference.evaluate_into(t0, q_d, v_d, a_d)
+    plant.reset(t0, q0, v0)
+    controller.reset(t0, q0, v0, q_d, v_d)
+    performance = controller.performance
+    error, bound, bound_rate = np.zeros(p), np.zeros(p), np.zeros(p)
     tau_actual, u = np.zeros(p), np.zeros(p)
-    integrator = RK4(plant)
-    # When the plant is the controller's own model, the first RK4 stage at (q, v) is
-    # M^-1 (u - C v - g) with the M and C v + g the controller just computed: Pinocchio's
-    # sparse Cholesky of that M instead of a fourth ABA pass.
-    shared_terms = plant.model is controller.leg.model
-    terms_model, terms = controller.leg.model, controller.leg.data
-    rhs = np.zeros(p)
+    extras: dict[str, np.ndarray] = {}
+    logs_signals = bool(plant.signals())
     saturated_ticks = 0
     violated = np.zeros(p, dtype=bool)
     completed = steps
@@ -205,10 +174,8 @@ def simulate(
     for n in range(steps):
         t = t_log[n]
         if n:
-            if fast_reference:
-                reference.evaluate_into(t, q_d, v_d, a_d)
-            else:
-                q_d, v_d, a_d = reference.evaluate(t)
+            reference.evaluate_into(t, q_d, v_d, a_d)
+        q, v = plant.q, plant.v
         try:
             tau_c = controller.update(t, q, v, q_d, v_d, a_d, dt)
         except BoundViolationError as exc:
@@ -225,24 +192,20 @@ def simulate(
         if k.actuate(tau_c, effort, settings.saturate, rho_table[n], bias_table[n], gain,
                      tau_actual, u):
             saturated_ticks += 1
-        if not proportional:
+        if not compiled_disturbance:
             u[:] = tau_actual + disturbance(t, q, v, tau_actual)
-        if monitor_bound:
-            # The baselines compute e but never a(t): the envelope is only monitored.
-            controller.performance.evaluate_into(t, bound, controller._da)
+        np.subtract(q, q_d, out=error)
+        performance.evaluate_into(t, bound, bound_rate)
         if k.log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated):
             for i in np.flatnonzero(np.abs(error) >= bound):
                 events.append(Event(t, "bound_violation", plant.joint_names[i],
                                     f"|e| = {abs(error[i]):.4g} >= a = {bound[i]:.4g}"))
-        finite = True
-        first_stage = None
-        if shared_terms:
-            pin.cholesky.decompose(terms_model, terms)
-            np.subtract(u, terms.nle, out=rhs)
-            first_stage = pin.cholesky.solve(terms_model, terms, rhs)
-        for _ in range(substeps):
-            finite = integrator.step(q, v, u, h, first_stage) and finite
-            first_stage = None
+        finite = plant.step(t, u, dt)
+        if logs_signals:
+            for name, value in plant.signals().items():
+                if name not in extras:
+                    extras[name] = np.full((steps, *np.shape(value)), np.nan)
+                extras[name][n] = value
         if not finite:
             events.append(Event(t + dt, "tracking_lost", None,
                                 f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
@@ -264,13 +227,16 @@ def simulate(
         t=t_log[keep],
         **{name: logs[row, keep].copy() for row, name in enumerate(
             ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied"))},
-        joint_names=plant.joint_names, dt=dt, events=events, leg=plant,
+        joint_names=plant.joint_names, dt=dt, events=events,
+        leg=getattr(plant, "leg", leg),
+        extras={name: value[keep].copy() for name, value in extras.items()},
         info={
             "controller": controller.describe(),
-            "leg": plant.name,
+            "leg": getattr(plant, "leg", leg).name,
+            "plant": plant.describe(),
             "duration": settings.duration,
             "dt": dt,
-            "substeps": substeps,
+            "substeps": getattr(plant, "substeps", settings.substeps),
             "saturate": settings.saturate,
             "faults": [repr(f) for f in fault_model.faults],
             "disturbance": repr(disturbance),

@@ -1,0 +1,1 @@
+"""Studies: scenarios, the generic scenario for any leg, outputs, figures, reports, benchmarks."""

@@ -57,7 +57,7 @@ def _median_us(function, number: int, repeat: int) -> float:
 def _floor_loop(leg: Leg, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float):
     model, data = leg.model, leg.data
     config = leg.configuration(q)
-    crba_convention, aba_convention = leg._crba_convention, leg._aba_convention
+    crba_convention, aba_convention = leg.crba_convention, leg.aba_convention
 
     def aba(config, v, tau):
         return pin.aba(model, data, config, v, tau, aba_convention)
@@ -94,7 +94,7 @@ def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
     model, data = leg.model, leg.data
 
     def terms():
-        pin.crba(model, data, config, leg._crba_convention)
+        pin.crba(model, data, config, leg.crba_convention)
         pin.nonLinearEffects(model, data, config, v)
         pin.computeGeneralizedGravity(model, data, config)
 

@@ -13,10 +13,8 @@ are written atomically: to a temporary file in the target directory, then ``os.r
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import uuid
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -27,6 +25,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ..exceptions import InputError, ParameterError, ShapeError
+from ..files import atomic_path
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -173,16 +172,8 @@ def _save(fig: Figure, path: str | os.PathLike[str]) -> Path:
     """Write ``fig`` to ``path`` (format from its suffix) through a temporary file."""
     fmt = _check_suffix(path)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}.tmp")
-    try:
-        with open(tmp, "xb") as fh:
-            fig.savefig(fh, format=fmt, dpi=_DPI)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        fig.savefig(fh, format=fmt, dpi=_DPI)
     return path
 
 

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..files import atomic_path
 from ..sim.result import SimulationResult
 
 __all__ = [
@@ -34,24 +32,6 @@ PAPER_TABLE2: dict[str, dict[str, float]] = {
 
 _LABELS = {"asmc": "ASMC", "aftsmc": "AFTSMC", "nonsingular": "Nonsingular PPTSMC",
            "integral": "Integral PPTSMC"}
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; rename it onto ``path`` on success.
-
-    An interrupted write leaves the old file (or none), never a half-written one.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _jsonable(value: Any) -> Any:

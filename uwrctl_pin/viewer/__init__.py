@@ -55,6 +55,7 @@ from ..exceptions import (
     ShapeError,
     UwrctlError,
 )
+from ..files import atomic_write_text
 
 if TYPE_CHECKING:  # pragma: no cover
     import meshcat
@@ -285,16 +286,7 @@ def _check_fps(fps: float) -> float:
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    atomic_write_text(path, text)
 
 
 # --------------------------------------------------------------------------- viewer

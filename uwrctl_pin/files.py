@@ -1,0 +1,53 @@
+"""Atomic file writes: a file is either its old self (or absent) or complete, never half.
+
+One writer for the whole package (results, figures, replays, scenarios): the content goes
+to a temporary file beside the target, then ``os.replace`` renames it over the target. The
+file gets the permissions any newly created file would (``0666 & ~umask``, 0644 under the
+usual umask 022), not the 0600 of a temporary file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["atomic_path", "atomic_write_text", "creation_mode"]
+
+
+def creation_mode() -> int:
+    """Permission bits a new file gets under the current umask (``0o666 & ~umask``)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success rename it onto ``path``.
+
+    The temporary file is hidden (``.<name>.<random><suffix>``), lives in the target's
+    folder (a rename never crosses file systems) and is removed on any exception,
+    KeyboardInterrupt included.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp",
+                               dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, creation_mode())
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; return the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)

@@ -1,0 +1,104 @@
+"""Model mismatch: a leg whose link inertias differ from the nominal ones.
+
+The controller keeps the nominal leg; the plant integrates a perturbed copy. Each moving
+body's spatial inertia (mass m, centre of mass c, rotational inertia I_c about c) is
+changed by relative errors, and the result must still be a physical rigid body: m > 0 and
+the principal moments positive and satisfying the triangle inequalities
+(I_1 + I_2 >= I_3 and permutations), which is the pseudo-inertia being positive
+semidefinite for a body with a mass distribution.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import ParameterError
+from .leg import Leg
+
+__all__ = ["InertiaPerturbation", "perturbed_leg", "is_physical_inertia"]
+
+
+class InertiaPerturbation(dict):
+    """Per-body relative errors: ``{body: {"mass": dm, "com": dc [m] (3,), "inertia": dI}}``.
+
+    ``mass`` and ``inertia`` are relative (0.2 = +20 %); ``inertia`` is one factor for the
+    whole rotational inertia or three for its principal moments; ``com`` is an absolute
+    shift of the centre of mass in the body frame [m].
+    """
+
+
+def is_physical_inertia(mass: float, inertia: np.ndarray, tolerance: float = 1e-12) -> bool:
+    """Whether (m, I_c) is a rigid body: m > 0, I_c symmetric with principal moments > 0
+    obeying the triangle inequalities.
+    """
+    if not (np.isfinite(mass) and mass > 0 and np.all(np.isfinite(inertia))):
+        return False
+    inertia = np.asarray(inertia, dtype=float)
+    if not np.allclose(inertia, inertia.T, atol=1e-12):
+        return False
+    moments = np.linalg.eigvalsh(inertia)
+    if np.any(moments <= 0):
+        return False
+    a, b, c = moments
+    scale = tolerance * max(1.0, float(np.max(moments)))
+    return bool(a + b >= c - scale and a + c >= b - scale and b + c >= a - scale)
+
+
+def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
+                  name: str | None = None) -> Leg:
+    """A copy of ``leg`` with each named body's inertia changed by relative errors.
+
+    Args:
+        leg: The nominal leg (unchanged).
+        errors: Body (link) name -> ``{"mass": dm, "com": (dx, dy, dz), "inertia": dI}``;
+            missing entries mean no change. ``"*"`` applies to every moving body.
+        name: Name of the perturbed leg (default ``"<leg>-perturbed"``).
+
+    Returns:
+        A new Leg with its own copy of the Pinocchio model.
+
+    Raises:
+        ParameterError: An unknown body (the leg's bodies are listed), an unknown key, or
+            a perturbation that makes a body unphysical (named).
+    """
+    model = leg.model.copy()
+    bodies = {model.frames[i].name: model.frames[i].parentJoint
+              for i in range(len(model.frames))
+              if model.frames[i].type == pin.FrameType.BODY and model.frames[i].parentJoint > 0}
+    unknown = sorted(set(errors) - set(bodies) - {"*"})
+    if unknown:
+        raise ParameterError(f"leg '{leg.name}' has no link(s) {', '.join(unknown)}; "
+                             f"its moving links: {', '.join(bodies)}")
+    touched: dict[int, Mapping[str, object]] = {}
+    for body, joint in bodies.items():
+        spec = errors.get(body, errors.get("*"))
+        if spec is not None:
+            touched[joint] = {**errors.get("*", {}), **spec} if body in errors else spec
+    for joint, spec in touched.items():
+        bad = sorted(set(spec) - {"mass", "com", "inertia"})
+        if bad:
+            raise ParameterError(f"unknown perturbation key(s) {', '.join(bad)}; "
+                                 f"valid: mass, com, inertia")
+        body = next(b for b, j in bodies.items() if j == joint)
+        nominal = model.inertias[joint]
+        mass = nominal.mass * (1.0 + float(spec.get("mass", 0.0)))  # type: ignore[arg-type]
+        com = nominal.lever + np.asarray(spec.get("com", np.zeros(3)), dtype=float)
+        factor = np.asarray(spec.get("inertia", 0.0), dtype=float)
+        inertia = np.array(nominal.inertia)
+        if factor.ndim == 0:
+            inertia = inertia * (1.0 + float(factor))
+        elif factor.shape == (3,):
+            moments, axes = np.linalg.eigh(inertia)
+            inertia = axes @ np.diag(moments * (1.0 + factor)) @ axes.T
+        else:
+            raise ParameterError(f"inertia error of link '{body}' must be one number or three, "
+                                 f"got shape {factor.shape}")
+        if not is_physical_inertia(mass, inertia):
+            raise ParameterError(
+                f"perturbed link '{body}' is not a physical rigid body (mass {mass:.4g} kg, "
+                f"principal moments {np.linalg.eigvalsh(inertia).round(6).tolist()} kg m^2)")
+        model.inertias[joint] = pin.Inertia(mass, com, inertia)
+    return leg.with_model(model, name=name or f"{leg.name}-perturbed")

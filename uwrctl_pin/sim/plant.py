@@ -1,0 +1,270 @@
+"""The plant: what the simulator steps, behind one small contract.
+
+A :class:`Plant` holds the true state of the robot the controller acts on. Each control
+tick the simulator hands it the torque actually reaching the actuated joints (after
+faults, saturation and disturbance), held over [t, t + dt] (zero-order hold), and reads
+back the measured joint positions and velocities, plus any logged extras (contact forces,
+water forces, passive-joint states). The controller never sees the plant: its own model
+stays the nominal leg.
+
+:class:`PinocchioPlant` integrates (1) with classical RK4 on Pinocchio, optionally with
+:class:`~uwrctl_pin.sim.effects.PlantEffect` s (water, seabed contact, joint damping) and
+passive joints (a test-rig slider) that the controller does not know about. Another engine
+implements the same contract (``MujocoPlant``).
+"""
+
+from __future__ import annotations
+
+import functools
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _kernels as k
+from ..exceptions import JointSelectionError, ParameterError
+from ..legs.leg import Leg
+from .effects import PlantEffect
+
+__all__ = ["Plant", "PinocchioPlant", "as_plant"]
+
+
+class Plant(ABC):
+    """A simulated robot stepped by the simulator under a held joint torque.
+
+    Attributes:
+        name: What the plant is ("pinocchio-rk4", "mujoco", ...), recorded in results.
+        joint_names: The actuated joints, in the controller's order (length p).
+        p: Number of actuated joints.
+        effort_limit: Effort limit of each actuated joint [N m or N].
+    """
+
+    name: str = "plant"
+    joint_names: tuple[str, ...]
+    p: int
+    effort_limit: np.ndarray
+
+    @abstractmethod
+    def reset(self, t0: float, q0: np.ndarray, v0: np.ndarray) -> None:
+        """Set the actuated joints to (q0, v0) at t0 (passive joints to their own start)."""
+
+    @abstractmethod
+    def step(self, t: float, tau: np.ndarray, dt: float) -> bool:
+        """Advance by dt under ``tau`` [N m] held on the actuated joints.
+
+        Returns:
+            False if the state came out non-finite (the run is then over).
+        """
+
+    @property
+    @abstractmethod
+    def q(self) -> np.ndarray:
+        """Actuated joint positions now [rad or m], shape (p,) (a view: copy to keep)."""
+
+    @property
+    @abstractmethod
+    def v(self) -> np.ndarray:
+        """Actuated joint velocities now [rad/s or m/s], shape (p,) (a view: copy to keep)."""
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """Extras to log after each tick, by name, with shapes fixed for the run."""
+        return {}
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description, stored in the result."""
+        return {"plant": self.name}
+
+
+class PinocchioPlant(Plant):
+    """Classical RK4 on Pinocchio for ``M(q) qdd + C qd + g = tau + f_effects``.
+
+    Without effects, each stage is one ``aba``. With effects, the stage computes the
+    kinematics once (``forwardKinematics``, ``updateFramePlacements``,
+    ``computeJointJacobians``), sums the effects' generalized forces and, when an effect
+    adds inertia, solves ``(M + M_added) qdd = tau + f - (C qd + g)`` with Pinocchio's
+    Cholesky of the CRBA, so added mass acts as inertia inside every stage.
+
+    Args:
+        leg: The plant's model. Its joints are the actuated ones unless ``actuated`` names
+            a subset; the rest are passive (zero torque, e.g. a rig's vertical slider).
+        effects: Forces of the world on the plant (water, contact, damping).
+        substeps: RK4 steps per control period (>= 1).
+        actuated: Names of the joints the controller drives, in its order; default all.
+        q_passive, v_passive: Initial state of the passive joints (default zeros).
+    """
+
+    name = "pinocchio-rk4"
+
+    def __init__(
+        self,
+        leg: Leg,
+        effects: Sequence[PlantEffect] = (),
+        substeps: int = 1,
+        actuated: Sequence[str] | None = None,
+        q_passive=None,
+        v_passive=None,
+    ):
+        if not isinstance(leg, Leg):
+            raise ParameterError(f"a PinocchioPlant needs a Leg, got {type(leg).__name__}")
+        if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) \
+                or substeps < 1:
+            raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
+        self.leg = leg.copy()
+        self.model, self.data = self.leg.model, self.leg.data
+        self.substeps = int(substeps)
+        if actuated is None:
+            index = np.arange(leg.p)
+        else:
+            names = list(actuated)
+            unknown = [n for n in names if n not in leg.joint_names]
+            if unknown:
+                raise JointSelectionError(
+                    f"plant '{leg.name}' has no joint(s) {', '.join(map(repr, unknown))}; "
+                    f"its joints: {', '.join(leg.joint_names)}")
+            index = np.array([leg.joint_names.index(n) for n in names], dtype=int)
+        self.actuated_index = index
+        self.joint_names = tuple(leg.joint_names[i] for i in index)
+        self.p = len(index)
+        self.effort_limit = leg.effort_limit[index]
+        self.passive_index = np.setdiff1d(np.arange(leg.p), index)
+        n = leg.p
+        self._q0_passive = np.zeros(self.passive_index.size) if q_passive is None \
+            else np.asarray(q_passive, dtype=float).reshape(self.passive_index.size)
+        self._v0_passive = np.zeros(self.passive_index.size) if v_passive is None \
+            else np.asarray(v_passive, dtype=float).reshape(self.passive_index.size)
+        self.effects = tuple(effects)
+        for effect in self.effects:
+            if not isinstance(effect, PlantEffect):
+                raise ParameterError(f"effects must be PlantEffect instances, got "
+                                     f"{type(effect).__name__}")
+            effect.attach(self.leg)
+        self._full_q, self._full_v = np.zeros(n), np.zeros(n)
+        self._u = np.zeros(n)
+        self._stages = np.zeros((8, n))
+        self._q_stage = np.zeros(n)
+        self._rhs = np.zeros(n)
+        self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
+        if not self.effects and self.leg.identity_configuration:
+            # Straight to Pinocchio: q is the configuration (no continuous joints).
+            aba = functools.partial(pin.aba, self.model, self.data)
+            convention = self.leg.aba_convention
+            self._acceleration = lambda t, q, v, u: aba(q, v, u, convention)
+        elif not self.effects:
+            self._acceleration = lambda t, q, v, u: self.leg.aba_unchecked(q, v, u)
+        else:
+            self._acceleration = self._acceleration_with_effects
+
+    # ------------------------------------------------------------------ contract
+    def reset(self, t0, q0, v0) -> None:
+        q0 = np.asarray(q0, dtype=float).reshape(self.p)
+        v0 = np.asarray(v0, dtype=float).reshape(self.p)
+        self._full_q[self.actuated_index] = q0
+        self._full_v[self.actuated_index] = v0
+        self._full_q[self.passive_index] = self._q0_passive
+        self._full_v[self.passive_index] = self._v0_passive
+        for effect in self.effects:
+            effect.reset(t0)
+
+    def step(self, t, tau, dt) -> bool:
+        u = self._u
+        if self._all_actuated:
+            u[:] = tau
+        else:
+            u[self.actuated_index] = tau
+        h = dt / self.substeps
+        finite = True
+        for i in range(self.substeps):
+            finite = self._rk4(t + i * h, self._full_q, self._full_v, u, h) and finite
+        for effect in self.effects:
+            effect.advance(t, dt)
+        return finite
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._full_q if self._all_actuated else self._full_q[self.actuated_index]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._full_v if self._all_actuated else self._full_v[self.actuated_index]
+
+    @property
+    def full_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of every joint's (q, v), passive ones included, in the plant leg's order."""
+        return self._full_q.copy(), self._full_v.copy()
+
+    def signals(self) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        if self.passive_index.size:
+            out["passive_q"] = self._full_q[self.passive_index].copy()
+            out["passive_v"] = self._full_v[self.passive_index].copy()
+        for effect in self.effects:
+            for key, value in effect.signals().items():
+                out[f"{effect.name}_{key}"] = np.asarray(value, dtype=float)
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "plant": self.name,
+            "leg": self.leg.name,
+            "substeps": self.substeps,
+            "passive_joints": [self.leg.joint_names[i] for i in self.passive_index],
+            "effects": [effect.describe() for effect in self.effects],
+        }
+
+    # ------------------------------------------------------------------ dynamics
+    def acceleration(self, t: float, q, v, tau) -> np.ndarray:
+        """Joint accelerations of every plant joint at (q, v) under ``tau`` (full size, copy)."""
+        q = self.leg.check_vector(q, "q")
+        v = self.leg.check_vector(v, "v")
+        tau = self.leg.check_vector(tau, "tau")
+        return np.array(self._acceleration(t, q, v, tau))
+
+    def _acceleration_with_effects(self, t, q, v, u):
+        model, data = self.model, self.data
+        config = self.leg.configuration_view(q)
+        pin.forwardKinematics(model, data, config, v)
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, config)
+        rhs = self._rhs
+        rhs[:] = u
+        added = None
+        for effect in self.effects:
+            rhs += effect.generalized_force(t, config, v, model, data)
+            extra = effect.added_inertia(config, model, data)
+            if extra is not None:
+                added = extra if added is None else added + extra
+        if added is None:
+            return pin.aba(model, data, config, v, rhs, self.leg.aba_convention)
+        M = pin.crba(model, data, config, pin.Convention.WORLD)
+        M = np.triu(M) + np.triu(M, 1).T + added
+        rhs -= pin.nonLinearEffects(model, data, config, v)
+        return np.linalg.solve(M, rhs)
+
+    def _rk4(self, t, q, v, u, h) -> bool:
+        acc, st, qs = self._acceleration, self._stages, self._q_stage
+        st[0] = v
+        st[4] = acc(t, q, v, u)
+        k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
+        st[5] = acc(t + 0.5 * h, qs, st[1], u)
+        k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
+        st[6] = acc(t + 0.5 * h, qs, st[2], u)
+        k.rk4_stage(q, v, st[2], st[6], h, qs, st[3])
+        st[7] = acc(t + h, qs, st[3], u)
+        return k.rk4_combine(q, v, st, h)
+
+    def __repr__(self) -> str:
+        return (f"PinocchioPlant({self.leg.name!r}, p={self.p}, substeps={self.substeps}, "
+                f"effects={[e.name for e in self.effects]})")
+
+
+def as_plant(plant: Plant | Leg | None, default: Leg, substeps: int = 1) -> Plant:
+    """A Plant from a Plant, a Leg (RK4 on its model) or None (RK4 on ``default``)."""
+    if plant is None:
+        return PinocchioPlant(default, substeps=substeps)
+    if isinstance(plant, Plant):
+        return plant
+    if isinstance(plant, Leg):
+        return PinocchioPlant(plant, substeps=substeps)
+    raise ParameterError(f"plant must be a Plant or a Leg, got {type(plant).__name__}")
