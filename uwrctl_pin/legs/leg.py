@@ -58,6 +58,8 @@ class Leg:
         model: The reduced, fixed-base ``pinocchio.Model``.
         data: This leg's ``pinocchio.Data``.
         visual_model: Reduced ``pinocchio.GeometryModel`` of the visuals, or None.
+        collision_model: Reduced ``pinocchio.GeometryModel`` of the collision geometry
+            (shapes and meshes through coal; read by the water model), or None.
         joint_names: The leg's joints, in coordinate order.
         joint_types: URDF type of each joint.
         lower, upper: Position limits [rad or m]; -inf/inf where absent or continuous.
@@ -80,10 +82,12 @@ class Leg:
         name: str,
         source: str = "<string>",
         package_dirs: tuple[str, ...] = (),
+        collision_model: pin.GeometryModel | None = None,
     ):
         self.model = model
         self.data = model.createData()
         self.visual_model = visual_model
+        self.collision_model = collision_model
         self.name = name
         self.source = source
         self.package_dirs = package_dirs
@@ -401,9 +405,13 @@ def load_leg(
     try:
         full = pin.buildModelFromXML(xml)
         visual = None
+        collision = None
         if geometry:
             visual = pin.buildGeomFromUrdfString(
                 full, xml, pin.GeometryType.VISUAL, package_dirs=mesh_dirs
+            )
+            collision = pin.buildGeomFromUrdfString(
+                full, xml, pin.GeometryType.COLLISION, package_dirs=mesh_dirs
             )
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with C++ text
         raise URDFError(
@@ -424,8 +432,9 @@ def load_leg(
             reference[joint.idx_q] = float(value)
     to_lock = [full.getJointId(n) for n in full.names[1:] if n not in selection]
     try:
-        if visual is not None:
-            model, visual = pin.buildReducedModel(full, visual, to_lock, reference)
+        if visual is not None and collision is not None:
+            model, (visual, collision) = pin.buildReducedModel(
+                full, [visual, collision], to_lock, reference)
         else:
             model = pin.buildReducedModel(full, to_lock, reference)
     except Exception as exc:  # Pinocchio's C++ text, e.g. an ambiguous frame name
@@ -441,6 +450,7 @@ def load_leg(
     leg = Leg(
         model=model,
         visual_model=visual,
+        collision_model=collision,
         joint_types=tuple(by_name[n].type for n in order),
         lower=np.array([by_name[n].lower for n in order]),
         upper=np.array([by_name[n].upper for n in order]),

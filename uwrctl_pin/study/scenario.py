@@ -33,6 +33,14 @@ from ..sim.metrics import SteadyStateWindow
 from ..sim.references import Reference, SinusoidReference
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings, simulate
+from .world import (
+    WorldSpec,
+    build_plant,
+    parse_world,
+    section_names,
+    world_reference,
+    world_to_toml,
+)
 
 __all__ = [
     "Scenario",
@@ -122,6 +130,8 @@ class Scenario:
         settings: Duration, dt, sub-steps, saturation.
         window: Steady-state window of the metrics.
         description: Free text.
+        world: The world sections (water, contact, rig, gait, plant engine) by name
+            (:mod:`uwrctl_pin.study.world`); empty for a dry, free-space run.
     """
 
     name: str
@@ -140,6 +150,7 @@ class Scenario:
     window: SteadyStateWindow = field(default_factory=lambda: SteadyStateWindow(start=2.0))
     description: str = ""
     source: str = ""
+    world: dict[str, WorldSpec] = field(default_factory=dict)
     built_leg: Leg | None = field(default=None, repr=False)
 
     def build_leg(self) -> Leg:
@@ -240,6 +251,8 @@ def _to_toml(scenario: Scenario) -> str:
                                         "saturate": settings.saturate})
     lines += _toml_table("metrics", {"window_start": scenario.window.start,
                                      "window_end": scenario.window.end})
+    for section, table in world_to_toml(scenario.world).items():
+        lines += _toml_table(section, table)
     return "\n".join(lines)
 
 
@@ -269,7 +282,8 @@ _TOP = {"name", "description", "leg", "initial", "reference", "performance", "fa
 
 def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     """Build a Scenario from a TOML mapping; every unknown key or wrong type is named."""
-    _table(data, "", _TOP, {"initial", "reference"})
+    _table(data, "", _TOP | set(section_names()), {"initial", "reference"})
+    world = parse_world(data, source)
     name = _string(data.get("name", Path(source).stem), "name")
     leg = _table(data.get("leg", {"source": "paper"}), "leg",
                  {"source", "robot", "joints", "package_dirs", "gravity"})
@@ -416,6 +430,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
         boundary_width=_number(ctrl.get("boundary_width", 0.05), "controller.boundary_width"),
         settings=settings, window=window,
         description=_string(data.get("description", ""), "description"), source=source,
+        world=world,
     )
 
 
@@ -480,12 +495,15 @@ def run_scenario(
     window = scenario.window
     if window.start >= settings.duration:
         window = SteadyStateWindow(start=0.5 * settings.duration)
+    plant = build_plant(scenario.world, leg, settings)
+    reference = world_reference(scenario.world, leg, scenario.reference)
     return simulate(
-        ctrl, scenario.reference, scenario.q0, scenario.v0, settings=settings,
+        ctrl, reference, scenario.q0, scenario.v0, settings=settings,
         faults=scenario.faults, disturbance=scenario.disturbance, window=window,
-        progress=progress,
+        progress=progress, plant=plant,
         info={"scenario": scenario.name, "window": window.describe(),
-              "leg_spec": _leg_spec(scenario, leg)},
+              "leg_spec": _leg_spec(scenario, leg),
+              "world": {name: spec.describe() for name, spec in scenario.world.items()}},
     )
 
 

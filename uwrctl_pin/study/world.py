@@ -1,0 +1,138 @@
+"""A scenario's world: the TOML sections that shape the plant and the reference.
+
+The controller always gets the nominal leg; the world is what it does not know. Each world
+section of a scenario file (``[water]``, ``[contact]``, ``[rig]``, ``[gait]``, ``[plant]``,
+...) has one parser, registered in :data:`SECTIONS`, that validates its table (naming
+the bad key) and returns a :class:`WorldSpec`. When a scenario runs, :func:`build_plant`
+asks every spec for its part:
+
+1. ``plant_leg(leg)``: a spec may replace the plant's model (a rig adds a passive slider);
+2. ``effects(plant_leg)``: forces of the world (water, seabed contact);
+3. ``make_plant(plant_leg, effects, settings, actuated)``: one spec may build the plant
+   itself (another engine, e.g. MuJoCo); otherwise Pinocchio RK4 integrates it;
+4. ``reference(leg, reference)``: a spec may replace the joint reference (a gait).
+
+A later whole robot reuses the same sections on its own plant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from ..exceptions import ScenarioError
+from ..legs.leg import Leg
+from ..sim.effects import PlantEffect
+from ..sim.plant import PinocchioPlant, Plant
+from ..sim.references import Reference
+
+__all__ = ["WorldSpec", "SECTIONS", "register_section", "section_names", "parse_world", "build_plant",
+           "world_reference", "world_to_toml"]
+
+
+class WorldSpec:
+    """One validated world section. Override the hooks the section needs."""
+
+    #: TOML section name.
+    section: str = ""
+
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
+        """(plant leg, actuated joint names, PinocchioPlant keyword args) or None (no change)."""
+        return None
+
+    def effects(self, leg: Leg) -> list[PlantEffect]:
+        """Effects this section adds to the plant whose model is ``leg``."""
+        return []
+
+    def make_plant(self, leg: Leg, effects: list[PlantEffect], settings: Any,
+                   actuated: list[str] | None, plant_options: dict[str, Any]) -> Plant | None:
+        """Build the plant itself (another engine), or None to leave it to Pinocchio RK4."""
+        return None
+
+    def reference(self, leg: Leg, reference: Reference) -> Reference | None:
+        """A joint reference replacing the scenario's, or None."""
+        return None
+
+    def to_table(self) -> dict[str, Any]:
+        """The section as a TOML table (round trip)."""
+        return {}
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description, stored in the result's info."""
+        return {"section": self.section, **self.to_table()}
+
+
+#: Section name -> parser ``(table, source) -> WorldSpec``.
+SECTIONS: dict[str, Callable[[dict[str, Any], str], WorldSpec]] = {}
+
+
+def register_section(name: str, parser: Callable[[dict[str, Any], str], WorldSpec]) -> None:
+    """Register the parser of a world section (called by the rooms that define one)."""
+    SECTIONS[name] = parser
+
+
+#: Modules (under ``uwrctl_pin.study``) whose import registers a world section.
+_SECTION_MODULES: tuple[str, ...] = ()
+
+
+def _load_sections() -> None:
+    # Imported on first use, not at module import: the section modules import this one.
+    import importlib
+
+    for module in _SECTION_MODULES:
+        importlib.import_module(f"{__package__}.{module}")
+
+
+def section_names() -> list[str]:
+    """Names of the registered world sections."""
+    _load_sections()
+    return list(SECTIONS)
+
+
+def parse_world(data: dict[str, Any], source: str) -> dict[str, WorldSpec]:
+    """The world sections present in a scenario mapping, parsed and validated."""
+    _load_sections()
+    world: dict[str, WorldSpec] = {}
+    for name, parser in SECTIONS.items():
+        if name in data:
+            table = data[name]
+            if not isinstance(table, dict):
+                raise ScenarioError(f"{source}: [{name}] must be a table, got {table!r}")
+            world[name] = parser(table, source)
+    return world
+
+
+def build_plant(world: dict[str, WorldSpec], leg: Leg, settings: Any) -> Plant | None:
+    """The plant of a scenario's world, or None when the world is empty (RK4 on the leg)."""
+    if not world:
+        return None
+    plant_leg, actuated, options = leg, None, {}
+    for spec in world.values():
+        replaced = spec.plant_leg(plant_leg)
+        if replaced is not None:
+            plant_leg, actuated, extra = replaced
+            options.update(extra)
+    effects: list[PlantEffect] = []
+    for spec in world.values():
+        effects.extend(spec.effects(plant_leg))
+    for spec in world.values():
+        plant = spec.make_plant(plant_leg, effects, settings, actuated, options)
+        if plant is not None:
+            return plant
+    return PinocchioPlant(plant_leg, effects=effects, substeps=settings.substeps,
+                          actuated=actuated, **options)
+
+
+def world_reference(world: dict[str, WorldSpec], leg: Leg,
+                    reference: Reference) -> Reference:
+    """The joint reference after the world's sections (a gait) had their say."""
+    for spec in world.values():
+        replaced = spec.reference(leg, reference)
+        if replaced is not None:
+            reference = replaced
+    return reference
+
+
+def world_to_toml(world: dict[str, WorldSpec]) -> dict[str, dict[str, Any]]:
+    """Section name -> TOML table, for ``Scenario.to_toml``."""
+    return {name: spec.to_table() for name, spec in world.items()}
