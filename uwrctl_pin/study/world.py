@@ -26,8 +26,8 @@ from ..sim.effects import PlantEffect
 from ..sim.plant import PinocchioPlant, Plant
 from ..sim.references import Reference
 
-__all__ = ["WorldSpec", "SECTIONS", "register_section", "section_names", "parse_world", "build_plant",
-           "world_reference", "world_to_toml"]
+__all__ = ["WorldSpec", "SECTIONS", "register_section", "section_names", "parse_world",
+           "build_plant", "world_reference", "world_to_toml"]
 
 
 class WorldSpec:
