@@ -119,6 +119,48 @@ class Leg:
         other._config = self._config.copy()
         return other
 
+    @classmethod
+    def from_model(
+        cls,
+        model: pin.Model,
+        visual_model: pin.GeometryModel | None = None,
+        collision_model: pin.GeometryModel | None = None,
+        joints: list[str] | tuple[str, ...] | str | None = None,
+        locked: dict[str, float] | None = None,
+        name: str | None = None,
+        gravity: float | np.ndarray | None = None,
+    ) -> Leg:
+        """A leg from a fixed-base Pinocchio model, as :func:`load_leg` makes from a URDF.
+
+        The model may come from Pinocchio's own loaders (``pin.buildModelFromUrdf``,
+        ``buildModelFromMJCF``), from robot_descriptions or be built in code. Unselected
+        joints are locked with ``pinocchio.buildReducedModel`` (the geometry models are
+        reduced with it); the given model is not modified.
+
+        Args:
+            model: A fixed-base ``pinocchio.Model`` (no free-flyer or planar root joint).
+            visual_model: Its visual ``pinocchio.GeometryModel`` (for the viewer), or None.
+            collision_model: Its collision ``pinocchio.GeometryModel``, kept on the leg.
+            joints: Joint names (list or comma-separated string) forming the leg; None takes
+                every joint with a degree of freedom.
+            locked: Positions [rad or m] of locked one-DoF joints; others stay at
+                Pinocchio's neutral configuration.
+            name: Leg name; default ``model.name`` (or "leg" if that is empty).
+            gravity: Gravity magnitude along -z [m/s^2] or a 3-vector; None keeps the
+                model's.
+
+        Returns:
+            The leg, with limits from the model (inf where the model has none).
+
+        Raises:
+            JointSelectionError: The root joint is a free flyer or planar joint, or a
+                selected joint is unknown, selected twice or not a one-DoF revolute or
+                prismatic joint, or a locked joint is unknown or not one-DoF.
+            URDFError: The reduced leg has a singular inertia matrix.
+        """
+        return _leg_from_model(model, visual_model, collision_model, joints, locked, name,
+                               gravity)
+
     def with_model(self, model: pin.Model, name: str | None = None) -> Leg:
         """This leg on another Pinocchio model of the same joints (e.g. perturbed inertias).
 
@@ -580,3 +622,122 @@ def bundled_leg(name: str, gravity: float | None = None) -> Leg:
     """A leg from a URDF shipped in the package (``uwr_leg_2link``, ``uwr_leg_3link``)."""
     path: Path = bundled_urdf(name)
     return load_leg(path, gravity=gravity, name=name)
+
+
+# ---------------------------------------------------------------------- Leg.from_model
+#: Pinocchio joint models of one coordinate and the URDF type each one stands for.
+_PINOCCHIO_ONE_DOF: dict[str, str] = {
+    **{f"JointModelR{axis}": "revolute" for axis in "XYZ"},
+    "JointModelRevoluteUnaligned": "revolute",
+    **{f"JointModelRUB{axis}": "continuous" for axis in "XYZ"},
+    "JointModelRevoluteUnboundedUnaligned": "continuous",
+    **{f"JointModelP{axis}": "prismatic" for axis in "XYZ"},
+    "JointModelPrismaticUnaligned": "prismatic",
+}
+
+#: Root joints that make a floating base.
+_FLOATING_ROOTS = ("JointModelFreeFlyer", "JointModelPlanar")
+
+
+def _model_limit(values: np.ndarray, sign: float) -> np.ndarray:
+    """Limits of a Pinocchio model with its "none" (+-DBL_MAX) written as +-inf."""
+    values = np.array(values, dtype=float)
+    values[np.abs(values) >= 1e300] = sign * np.inf
+    return values
+
+
+def _leg_from_model(model, visual_model, collision_model, joints, locked, name,
+                    gravity) -> Leg:
+    """Body of :meth:`Leg.from_model`."""
+    label = f"model '{model.name}'" if model.name else "the Pinocchio model"
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        if model.parents[j] == 0 and kind in _FLOATING_ROOTS:
+            raise JointSelectionError(
+                f"root joint '{model.names[j]}' of {label} is a {kind[len('JointModel'):]} "
+                f"joint; a leg needs a fixed base (build the model without a root joint)"
+            )
+    movable = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv > 0]
+    if not movable:
+        raise JointSelectionError(f"{label} has no joint with a degree of freedom")
+    if joints is None:
+        selection = list(movable)
+    else:
+        if isinstance(joints, str):
+            joints = [n.strip() for n in joints.split(",") if n.strip()]
+        selection = list(joints)
+        if not selection:
+            raise JointSelectionError(f"empty joint selection for {label}")
+        duplicates = {n for n in selection if selection.count(n) > 1}
+        if duplicates:
+            raise JointSelectionError(f"joint(s) selected twice: {', '.join(sorted(duplicates))}")
+    valid = ", ".join(movable)
+    for joint_name in selection:
+        if joint_name not in movable:
+            raise JointSelectionError(
+                f"unknown joint '{joint_name}' in {label}; joints: {valid}")
+        kind = model.joints[model.getJointId(joint_name)].shortname()
+        if kind not in _PINOCCHIO_ONE_DOF:
+            raise JointSelectionError(
+                f"joint '{joint_name}' in {label} is a {kind}; a leg takes one-DoF revolute, "
+                f"continuous or prismatic joints (leave it out of joints=... to lock it)"
+            )
+    reference = pin.neutral(model)
+    for joint_name, value in (locked or {}).items():
+        if not model.existJointName(joint_name):
+            raise JointSelectionError(f"locked joint '{joint_name}' not in {label}; "
+                                      f"joints: {valid}")
+        joint = model.joints[model.getJointId(joint_name)]
+        if joint.nv != 1:
+            raise JointSelectionError(f"locked joint '{joint_name}' is not a one-DoF joint")
+        if joint.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
+            reference[joint.idx_q] = np.cos(float(value))
+            reference[joint.idx_q + 1] = np.sin(float(value))
+        else:
+            reference[joint.idx_q] = float(value)
+    to_lock = [model.getJointId(n) for n in model.names[1:] if n not in selection]
+    geometries = [g for g in (visual_model, collision_model) if g is not None]
+    if geometries:
+        reduced, reduced_geometries = pin.buildReducedModel(model, geometries, to_lock,
+                                                            reference)
+        reduced_geometries = list(reduced_geometries)
+        visual = reduced_geometries.pop(0) if visual_model is not None else None
+        collision = reduced_geometries.pop(0) if collision_model is not None else None
+    else:
+        reduced = pin.buildReducedModel(model, to_lock, reference)
+        visual = collision = None
+    g = _gravity_vector(gravity)
+    if g is not None:
+        reduced.gravity.linear = g
+
+    types, lower, upper = [], [], []
+    lo_model = _model_limit(reduced.lowerPositionLimit, -1.0)
+    hi_model = _model_limit(reduced.upperPositionLimit, 1.0)
+    for j in range(1, reduced.njoints):
+        joint = reduced.joints[j]
+        kind = _PINOCCHIO_ONE_DOF[joint.shortname()]
+        types.append(kind)
+        bounded = kind != "continuous"
+        lower.append(lo_model[joint.idx_q] if bounded else -np.inf)
+        upper.append(hi_model[joint.idx_q] if bounded else np.inf)
+    link_masses = []
+    for j in range(1, reduced.njoints):
+        bodies = [f.name for f in reduced.frames
+                  if f.type == pin.FrameType.BODY and f.parentJoint == j]
+        link_masses.append(LinkMass(bodies[0] if bodies else f"{reduced.names[j]} body",
+                                    float(reduced.inertias[j].mass)))
+    leg = Leg(
+        model=reduced,
+        visual_model=visual,
+        collision_model=collision,
+        joint_types=tuple(types),
+        lower=np.array(lower),
+        upper=np.array(upper),
+        velocity_limit=_model_limit(reduced.velocityLimit, 1.0),
+        effort_limit=_model_limit(reduced.effortLimit, 1.0),
+        link_masses=tuple(link_masses),
+        name=name or model.name or "leg",
+        source=f"<pinocchio model {model.name}>" if model.name else "<pinocchio model>",
+    )
+    _check_inertia_matrix(leg)
+    return leg
