@@ -54,7 +54,7 @@ def main(argv: list[str]) -> float:
             print(f"stopping: {exc}")
             break
         send_torque(tau)
-        worst = max(worst, float(np.max(controller.diagnostics["margin"])))
+        worst = max(worst, float(np.max(controller.diagnostics["error_ratio"])))
     print(f"{leg.name}: 2 s at 1 kHz, largest |e|/a(t) = {worst:.3f}, "
           f"Lambda_hat = {controller.state['Lambda_hat']:.3g}")
     return worst

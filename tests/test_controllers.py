@@ -590,7 +590,7 @@ def test_baselines_do_not_need_the_envelope(paper_leg, cls):
     ctrl.reset(0.0, q_d + 5.0, v_d, q_d, v_d)
     tau = ctrl.update(0.0, q_d + 5.0, v_d, q_d, v_d, a_d, 1e-3)
     assert np.all(np.isfinite(tau))
-    assert ctrl.diagnostics["margin"].max() > 1.0
+    assert ctrl.diagnostics["error_ratio"].max() > 1.0
 
 
 @pytest.mark.parametrize("cls", PPT)
@@ -990,18 +990,18 @@ def test_copied_controller_continues_like_the_original(paper_leg, clone):
 
 @pytest.mark.parametrize("cls", ALL)
 def test_diagnostics(paper_leg, cls):
-    """s, margin = |e|/a, tau_n, tau_d with tau = tau_n + tau_d; copies."""
+    """s, error_ratio = |e|/a, tau_n, tau_d with tau = tau_n + tau_d; copies."""
     ctrl = started(cls, paper_leg, ticks=2)
     t, q, v, q_d, v_d, a_d = tick_inputs(2)
     tau = ctrl.update(t, q, v, q_d, v_d, a_d, DT)
     d = ctrl.diagnostics
-    for key in ("s", "margin", "tau_n", "tau_d", "tau", "e", "bound"):
+    for key in ("s", "error_ratio", "tau_n", "tau_d", "tau", "e", "bound"):
         assert d[key].shape == (2,), key
     np.testing.assert_array_equal(d["tau"], tau)
     np.testing.assert_allclose(d["tau_n"] + d["tau_d"], tau, rtol=1e-15, atol=1e-15)
     np.testing.assert_array_equal(d["e"], q - q_d)
     np.testing.assert_array_equal(d["bound"], bound(t)[0])
-    np.testing.assert_allclose(d["margin"], np.abs(q - q_d) / bound(t)[0], rtol=1e-15)
+    np.testing.assert_allclose(d["error_ratio"], np.abs(q - q_d) / bound(t)[0], rtol=1e-15)
     d["s"][:] = 99.0
     d["tau"][:] = 99.0
     assert not np.any(ctrl.diagnostics["s"] == 99.0)

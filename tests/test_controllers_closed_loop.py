@@ -67,7 +67,7 @@ def closed_loop(leg, ctrl, reference, q0, v0, duration, dt=DT, fault_time=None, 
         q_d, v_d, a_d = reference(t)
         tau = ctrl.update(t, q, v, q_d, v_d, a_d, dt)
         taus[k] = tau
-        seen[k] = ctrl.diagnostics["margin"].max()
+        seen[k] = ctrl.diagnostics["error_ratio"].max()
         applied = plant_torque(tau, t, fault_time, rho, tau_b, disturbance)
         k1q, k1v = v, f(q, v, applied)
         k2q, k2v = v + 0.5 * dt * k1v, f(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v, applied)

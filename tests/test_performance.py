@@ -199,7 +199,7 @@ def test_user_performance_function_in_a_controller(paper_leg, cls):
         a, da = perf.evaluate(t, 2)
         diag = ctrl.diagnostics
         np.testing.assert_array_equal(diag["bound"], a)
-        np.testing.assert_allclose(diag["margin"], np.abs(q - q_d) / a, rtol=1e-15)
+        np.testing.assert_allclose(diag["error_ratio"], np.abs(q - q_d) / a, rtol=1e-15)
         g = ctrl.gains
         s, psi = ppt_surface(q - q_d, v - v_d, a, da, g.k1, g.k2, g.alpha)
         np.testing.assert_allclose(diag["s"], s, rtol=1e-13)
@@ -256,7 +256,7 @@ def test_user_performance_closed_loop(paper_leg):
         margin = np.max(np.abs(q - _reference(t + dt)[0]) / perf(t + dt, 2))
         worst = max(worst, margin)
     assert worst < 1.0
-    assert ctrl.diagnostics["margin"].max() < 0.2
+    assert ctrl.diagnostics["error_ratio"].max() < 0.2
 
 
 def test_performance_must_be_a_performance_function(paper_leg):

@@ -298,14 +298,14 @@ class Controller(ABC):
 
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
-        """Last tick's surface s, margins |e|/a(t), tau_n, tau_d and torque (copies)."""
+        """Last tick's surface s, error ratios |e|/a(t), tau_n, tau_d and torque (copies)."""
         if not self.enforces_bound and self.ticks:
             self.performance.evaluate_into(float(self._params[1]), self._a, self._da)
         return {
             "s": self._s.copy(),
             "e": self._e.copy(),
             "bound": self._a.copy(),
-            "margin": np.abs(self._e) / self._a,
+            "error_ratio": np.abs(self._e) / self._a,
             "tau_n": self._tau_n.copy(),
             "tau_d": self._tau_d.copy(),
             "tau": self._tau.copy(),
