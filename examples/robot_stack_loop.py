@@ -2,8 +2,8 @@
 
 Run: python examples/robot_stack_loop.py [path/to/leg.urdf joint1,joint2,...]
 
-The "robot" here is a second Leg integrated with RK4; on hardware, replace
-`read_state` and `send_torque` with your drivers.
+The "robot" here is a PinocchioPlant (RK4 on a copy of the leg); on hardware, replace
+`read_state` and `send_torque` with your drivers. Only top-level names of uwrctl_pin are used.
 """
 
 import sys
@@ -27,18 +27,16 @@ def main(argv: list[str]) -> float:
         kappa2=30.0,  # any gain by name; validated
     )
     reference = u.SinusoidReference(amplitude=0.2, frequency=2.0, phase=0.0,
-                                    offset=u.study.generic.posture_of(leg), p=leg.p)
+                                    offset=u.posture_of(leg), p=leg.p)
 
-    robot = leg.copy()  # stands in for the hardware
-    q = reference.evaluate(0.0)[0] + 0.05
-    v = np.zeros(leg.p)
+    robot = u.PinocchioPlant(leg.copy())  # stands in for the hardware
+    robot.reset(0.0, reference.evaluate(0.0)[0] + 0.05, np.zeros(leg.p))
 
     def read_state():
-        return q.copy(), v.copy()
+        return robot.q.copy(), robot.v.copy()
 
-    def send_torque(tau):
-        nonlocal q, v
-        q, v = u.sim.simulator.rk4_step(robot, q, v, tau, period)
+    def send_torque(t, tau):
+        robot.step(t, tau, period)
 
     q0, v0 = read_state()
     q_d, v_d, _ = reference.evaluate(0.0)
@@ -53,7 +51,7 @@ def main(argv: list[str]) -> float:
         except u.BoundViolationError as exc:  # the envelope was lost: stop safely
             print(f"stopping: {exc}")
             break
-        send_torque(tau)
+        send_torque(t, tau)
         worst = max(worst, float(np.max(controller.diagnostics["error_ratio"])))
     print(f"{leg.name}: 2 s at 1 kHz, largest |e|/a(t) = {worst:.3f}, "
           f"Lambda_hat = {controller.state['Lambda_hat']:.3g}")

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import uwrctl_pin as u
+from uwrctl_pin.control.surfaces import ppt_surface
 from uwrctl_pin.sim.simulator import rk4_step
 
 H = 1e-6
@@ -30,7 +31,7 @@ def surface(name, ctrl, e, de, t):
     g = ctrl.gains
     if name in ("nonsingular", "integral"):
         a, da = ctrl.performance.evaluate(t, ctrl.p)
-        s, _ = u.ppt_surface(e, de, a, da, g.k1, g.k2, g.alpha)
+        s, _ = ppt_surface(e, de, a, da, g.k1, g.k2, g.alpha)
         return s
     if name == "asmc":
         return g.k3 * e + g.k4 * de

@@ -2,8 +2,16 @@
 
 Implements the paper "Adaptive Interval Type-2 Fuzzy Fixed-time Control for Underwater
 Walking Robot with Error Constraints and Actuator Faults Using Prescribed Performance
-Terminal Sliding-mode Surfaces" on any leg Pinocchio can load from a URDF.
+Terminal Sliding-mode Surfaces" on any leg Pinocchio can load from a URDF or a model.
+
+This namespace holds what a user of the library needs: legs and their loaders, the
+controllers with their gains, performance functions, the IT2FNN, references, faults,
+disturbances, plants, the simulator, scenarios, metrics and the errors. Everything else
+lives in the rooms (``uwrctl_pin.legs``, ``.control``, ``.sim``, ``.study``, ``.viewer``,
+``.cli``), each with its own ``__all__``; see ``docs/design.md``.
 """
+
+from importlib.metadata import PackageNotFoundError, version
 
 from .control import (
     AFTSMC,
@@ -12,15 +20,15 @@ from .control import (
     AFTSMCGains,
     ASMCGains,
     Controller,
+    Gains,
     IntegralGains,
     IntegralPPTSMC,
     NonsingularGains,
     NonsingularPPTSMC,
     make_controller,
 )
-from .control.fuzzy import IT2FNN, default_centres
+from .control.fuzzy import IT2FNN
 from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
-from .control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 from .exceptions import (
     BoundViolationError,
     InputError,
@@ -34,88 +42,125 @@ from .exceptions import (
     URDFError,
     UwrctlError,
 )
-from .legs.leg import (
+from .legs import (
+    EXAMPLE_ROBOTS,
     PAPER_GRAVITY,
+    InertiaPerturbation,
     Leg,
     bundled_leg,
+    bundled_urdf,
     example_robot_leg,
     load_leg,
     paper_leg,
+    perturbed_leg,
+    read_urdf,
+    serial_chain_urdf,
     serial_leg,
 )
-from .legs.robots import EXAMPLE_ROBOTS, bundled_urdf, example_robot_data_share
-from .legs.urdf import read_urdf, serial_chain_urdf
-from .sim.disturbances import CallableDisturbance, NoDisturbance, ProportionalDisturbance
-from .sim.faults import ActuatorFault
-from .sim.metrics import SteadyStateWindow, compute_metrics
-from .sim.references import CallableReference, ConstantReference, SinusoidReference
-from .sim.result import Event, SimulationResult
-from .sim.simulator import SimulationSettings, simulate
-from .study.generic import generic_scenario
-from .study.scenario import Scenario, load_scenario, run_scenario, scenario_names
+from .sim import (
+    ActuatorFault,
+    CallableDisturbance,
+    CallableReference,
+    ConstantReference,
+    Disturbance,
+    Event,
+    JointDamping,
+    NoDisturbance,
+    PinocchioPlant,
+    Plant,
+    PlantEffect,
+    ProportionalDisturbance,
+    Reference,
+    SimulationResult,
+    SimulationSettings,
+    SinusoidReference,
+    SteadyStateWindow,
+    compute_metrics,
+    simulate,
+)
+from .study import (
+    Scenario,
+    generic_scenario,
+    load_scenario,
+    posture_of,
+    run_scenario,
+    scenario_names,
+)
 
-__version__ = "0.1.0"
+try:  # the one version source is pyproject.toml, read from the installed metadata
+    __version__ = version("uwrctl_pin")
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
 __all__ = [
+    # legs
+    "EXAMPLE_ROBOTS",
+    "InertiaPerturbation",
+    "Leg",
+    "PAPER_GRAVITY",
+    "bundled_leg",
+    "bundled_urdf",
+    "example_robot_leg",
+    "load_leg",
+    "paper_leg",
+    "perturbed_leg",
+    "read_urdf",
+    "serial_chain_urdf",
+    "serial_leg",
+    # control
     "AFTSMC",
     "AFTSMCGains",
     "ASMC",
     "ASMCGains",
-    "ActuatorFault",
     "CONTROLLERS",
-    "CallableDisturbance",
-    "CallableReference",
     "ConstantPerformance",
-    "ConstantReference",
     "Controller",
-    "Event",
     "ExponentialPerformance",
+    "Gains",
     "IT2FNN",
     "IntegralGains",
     "IntegralPPTSMC",
-    "NoDisturbance",
     "NonsingularGains",
     "NonsingularPPTSMC",
     "PerformanceFunction",
+    "make_controller",
+    # sim
+    "ActuatorFault",
+    "CallableDisturbance",
+    "CallableReference",
+    "ConstantReference",
+    "Disturbance",
+    "Event",
+    "JointDamping",
+    "NoDisturbance",
+    "PinocchioPlant",
+    "Plant",
+    "PlantEffect",
     "ProportionalDisturbance",
-    "Scenario",
+    "Reference",
     "SimulationResult",
     "SimulationSettings",
     "SinusoidReference",
     "SteadyStateWindow",
     "compute_metrics",
-    "default_centres",
+    "simulate",
+    # study
+    "Scenario",
     "generic_scenario",
-    "integral_surface_step",
     "load_scenario",
-    "make_controller",
-    "ppt_surface",
+    "posture_of",
     "run_scenario",
     "scenario_names",
-    "sig",
-    "sigma",
-    "simulate",
+    # errors
     "BoundViolationError",
-    "EXAMPLE_ROBOTS",
     "InputError",
     "JointSelectionError",
-    "Leg",
     "NonFiniteError",
     "OptionalDependencyError",
-    "PAPER_GRAVITY",
     "ParameterError",
     "ScenarioError",
     "ShapeError",
     "SimulationError",
     "URDFError",
     "UwrctlError",
-    "bundled_leg",
-    "bundled_urdf",
-    "example_robot_data_share",
-    "example_robot_leg",
-    "load_leg",
-    "paper_leg",
-    "read_urdf",
-    "serial_chain_urdf",
-    "serial_leg",
 ]

@@ -27,6 +27,8 @@ __all__ = [
     "paper_leg",
     "example_robot_leg",
     "serial_leg",
+    "bundled_leg",
+    "LinkMass",
     "PAPER_GRAVITY",
 ]
 

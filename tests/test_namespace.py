@@ -1,0 +1,57 @@
+"""The curated namespace: the top level holds the user's names, each room lists its own."""
+
+import ast
+import importlib
+from pathlib import Path
+
+import pytest
+
+import uwrctl_pin as u
+
+ROOMS = ("legs", "control", "sim", "study", "viewer", "cli")
+EXAMPLES = Path(__file__).parent.parent / "examples"
+
+
+@pytest.mark.parametrize("module", ["uwrctl_pin", *(f"uwrctl_pin.{r}" for r in ROOMS)])
+def test_every_listed_name_exists(module):
+    mod = importlib.import_module(module)
+    assert isinstance(mod.__all__, list) and mod.__all__
+    missing = [name for name in mod.__all__ if not hasattr(mod, name)]
+    assert not missing
+    assert len(set(mod.__all__)) == len(mod.__all__)
+
+
+def test_top_level_holds_the_users_names_not_internals():
+    needed = {"Leg", "load_leg", "example_robot_leg", "NonsingularPPTSMC", "IntegralPPTSMC",
+              "ASMC", "AFTSMC", "NonsingularGains", "IntegralGains", "ASMCGains",
+              "AFTSMCGains", "ExponentialPerformance", "IT2FNN", "simulate",
+              "SimulationSettings", "Plant", "PinocchioPlant", "Scenario", "run_scenario",
+              "compute_metrics", "UwrctlError", "SinusoidReference", "ActuatorFault",
+              "ProportionalDisturbance"}
+    assert needed <= set(u.__all__)
+    for internal in ("sig", "sigma", "example_robot_data_share", "default_centres",
+                     "integral_surface_step", "rk4_step"):
+        assert internal not in u.__all__
+        assert not hasattr(u, internal)
+    assert callable(u.Leg.from_model)
+
+
+def test_version_comes_from_the_package_metadata():
+    from importlib.metadata import version
+
+    assert u.__version__ == version("uwrctl_pin")
+
+
+@pytest.mark.parametrize("example", sorted(EXAMPLES.glob("*.py")), ids=lambda p: p.name)
+def test_examples_use_only_top_level_public_names(example):
+    """``u.X`` with X in ``u.__all__``; no ``u.room.module.name`` reach-through."""
+    tree = ast.parse(example.read_text(encoding="utf-8"))
+    used = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                and node.value.id == "u":
+            used.append(node.attr)
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("uwrctl_pin."):
+            used.append(node.module)
+    assert used
+    assert [name for name in used if name not in u.__all__] == []
