@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .exceptions import InputError, NonFiniteError, ShapeError
 
 
-def as_vector(x, name: str, size: int, context: str = "") -> np.ndarray:
+def as_vector(x: ArrayLike, name: str, size: int, context: str = "") -> np.ndarray:
     """``x`` as a contiguous float vector of ``size`` entries.
 
     Raises:
@@ -26,9 +29,9 @@ def as_vector(x, name: str, size: int, context: str = "") -> np.ndarray:
     return np.ascontiguousarray(array)
 
 
-def require_finite(x: np.ndarray, name: str, joint_names) -> np.ndarray:
+def require_finite(x: np.ndarray, name: str, joint_names: Sequence[str]) -> np.ndarray:
     """``x`` unchanged, or a NonFiniteError naming the joints where it is NaN or inf."""
     if not np.all(np.isfinite(x)):
-        bad = [joint_names[i] for i in np.flatnonzero(~np.isfinite(x))]
+        bad = [joint_names[int(i)] for i in np.flatnonzero(~np.isfinite(x))]
         raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
     return x

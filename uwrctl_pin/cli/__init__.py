@@ -24,6 +24,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 import uwrctl_pin
 from uwrctl_pin.cli import commands
@@ -44,7 +45,7 @@ class UsageError(Exception):
 class _ArgumentParser(argparse.ArgumentParser):
     """An ArgumentParser whose errors raise :class:`UsageError` so main prints one line."""
 
-    def error(self, message: str):  # noqa: D102 - argparse API
+    def error(self, message: str) -> NoReturn:  # noqa: D102 - argparse API
         raise UsageError(message)
 
 

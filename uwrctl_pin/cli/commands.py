@@ -10,12 +10,14 @@ import dataclasses
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..control import CONTROLLERS
 from ..exceptions import ScenarioError
 from ..legs.leg import example_robot_leg, load_leg
+from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings
 from ..study import outputs
 from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
@@ -169,7 +171,7 @@ def run_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _serve(result, fps: float = 30.0) -> None:
+def _serve(result: SimulationResult, fps: float = 30.0) -> None:
     """Replay a run in a live meshcat view, over and over, until Ctrl-C."""
     from ..viewer import LegViewer
 
@@ -249,16 +251,17 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", choices=sorted(CONTROLLERS))
 
 
-def _result_from_dir(run_dir: Path):
-    from ..sim.result import Event, SimulationResult
+def _result_from_dir(run_dir: Path) -> SimulationResult:
+    from ..sim.result import Event
 
     metrics, arrays = outputs.load_run(run_dir)
     info = metrics.get("info", {})
     leg = leg_from_spec(info.get("leg_spec") or {"source": "paper"})
     events = [Event(**e) for e in metrics.get("events", [])]
+    signals: dict[str, Any] = {name: arrays[name] for name in (
+        "t", "q", "v", "q_d", "e", "bound", "tau", "tau_applied")}
     return SimulationResult(
-        **{name: arrays[name] for name in ("t", "q", "v", "q_d", "e", "bound", "tau",
-                                            "tau_applied")},
+        **signals,
         v_d=arrays.get("v_d", np.zeros_like(arrays["q"])), joint_names=leg.joint_names,
         dt=float(metrics.get("dt", 1e-3)), events=events, metrics=metrics, leg=leg,
     )
@@ -314,7 +317,7 @@ def demo_command(args: argparse.Namespace) -> int:
     out = Path(args.out)
     scenario = load_scenario("paper-4.1")
     print(scenario.build_leg().summary())
-    replay_source = None
+    replay_source: SimulationResult | None = None
     for controller in ("nonsingular", "integral"):
         result = run_scenario(scenario, controller=controller,
                               progress=ProgressBar(f"paper-4.1 {controller}", args.quiet))
@@ -327,7 +330,7 @@ def demo_command(args: argparse.Namespace) -> int:
         replay_source = replay_source or result
     compare_command(argparse.Namespace(scenario="paper-4.3", out=str(out / "paper-4.3"),
                                        quiet=args.quiet, no_figures=False))
-    if not args.no_html:
+    if not args.no_html and replay_source is not None:
         from ..viewer import export_replay
 
         path = export_replay(replay_source, out / "paper-4.1.html")

@@ -8,12 +8,15 @@ for g, ``nonLinearEffects`` for ``C qd + g`` and ``aba`` for the forward dynamic
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from lxml import etree
+from numpy.typing import ArrayLike
 
 from .. import _kernels
 from .._arrays import as_vector, require_finite
@@ -241,43 +244,43 @@ class Leg:
         return self.coordinates(pin.neutral(self.model))
 
     # ------------------------------------------------------------------ checks
-    def check_vector(self, x, name: str) -> np.ndarray:
+    def check_vector(self, x: ArrayLike, name: str) -> np.ndarray:
         """X as a finite float array of shape (p,), else a named ShapeError/NonFiniteError."""
         return self._vector(x, name)
 
-    def _vector(self, x, name: str) -> np.ndarray:
+    def _vector(self, x: ArrayLike, name: str) -> np.ndarray:
         x = as_vector(x, name, self.p, f" for leg '{self.name}'")
         return require_finite(x, name, self.joint_names)
 
     # ------------------------------------------------------------------ dynamics (1)
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """Joint-space inertia M(q) of (1), symmetric positive definite [kg m^2 / kg]."""
         q = self._vector(q, "q")
         M = pin.crba(self.model, self.data, self._configuration(q))
         return np.triu(M) + np.triu(M, 1).T
 
-    def coriolis_matrix(self, q, v) -> np.ndarray:
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Coriolis and centrifugal matrix C(q, qd) of (1), with dM/dt - 2C skew [N m s]."""
         q, v = self._vector(q, "q"), self._vector(v, "v")
         return pin.computeCoriolisMatrix(self.model, self.data, self._configuration(q), v).copy()
 
-    def gravity_torque(self, q) -> np.ndarray:
+    def gravity_torque(self, q: ArrayLike) -> np.ndarray:
         """Gravity term g(q) of (1) [N m or N]."""
         q = self._vector(q, "q")
         return pin.computeGeneralizedGravity(self.model, self.data, self._configuration(q)).copy()
 
-    def bias_torque(self, q, v) -> np.ndarray:
+    def bias_torque(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """``C(q, qd) qd + g(q)`` of (1), from one ``nonLinearEffects`` call [N m or N]."""
         q, v = self._vector(q, "q"), self._vector(v, "v")
         return pin.nonLinearEffects(self.model, self.data, self._configuration(q), v).copy()
 
-    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """Joint accelerations qdd solving (1) for the applied tau (ABA) [rad/s^2 or m/s^2]."""
         q, v, tau = self._vector(q, "q"), self._vector(v, "v"), self._vector(tau, "tau")
         return pin.aba(self.model, self.data, self._configuration(q), v, tau,
                        self.aba_convention).copy()
 
-    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """Torque ``M a + C v + g`` for the acceleration a (RNEA) [N m or N]."""
         q, v, a = self._vector(q, "q"), self._vector(v, "v"), self._vector(a, "a")
         return pin.rnea(self.model, self.data, self._configuration(q), v, a).copy()
@@ -296,7 +299,7 @@ class Leg:
         return pin.aba(self.model, self.data, self._configuration(q), v, tau,
                        self.aba_convention)
 
-    def frame_positions(self, q) -> dict[str, np.ndarray]:
+    def frame_positions(self, q: ArrayLike) -> dict[str, np.ndarray]:
         """World position [m] of every body frame at q (for foot traces and plots)."""
         q = self._vector(q, "q")
         pin.framesForwardKinematics(self.model, self.data, self._configuration(q))
@@ -326,7 +329,7 @@ class Leg:
 
 
 # ---------------------------------------------------------------------- loading
-def _select_joints(desc: URDFDescription, joints) -> list[str]:
+def _select_joints(desc: URDFDescription, joints: Sequence[str] | str | None) -> list[str]:
     movable = desc.movable_joints
     if not movable:
         raise URDFError(f"URDF {desc.origin} has no movable joint (all joints are fixed)")
@@ -369,7 +372,7 @@ def _select_joints(desc: URDFDescription, joints) -> list[str]:
     return selection
 
 
-def _gravity_vector(gravity) -> np.ndarray | None:
+def _gravity_vector(gravity: ArrayLike | None) -> np.ndarray | None:
     if gravity is None:
         return None
     try:
@@ -611,7 +614,7 @@ def example_robot_leg(
     )
 
 
-def serial_leg(n: int, **kwargs) -> Leg:
+def serial_leg(n: int, **kwargs: Any) -> Leg:
     """An n-link generated serial chain (see :func:`uwrctl_pin.legs.urdf.serial_chain_urdf`).
 
     Keyword arguments go to ``serial_chain_urdf``; ``gravity`` goes to :func:`load_leg`.
@@ -648,8 +651,15 @@ def _model_limit(values: np.ndarray, sign: float) -> np.ndarray:
     return values
 
 
-def _leg_from_model(model, visual_model, collision_model, joints, locked, name,
-                    gravity) -> Leg:
+def _leg_from_model(
+    model: pin.Model,
+    visual_model: pin.GeometryModel | None,
+    collision_model: pin.GeometryModel | None,
+    joints: Sequence[str] | str | None,
+    locked: dict[str, float] | None,
+    name: str | None,
+    gravity: ArrayLike | None,
+) -> Leg:
     """Body of :meth:`Leg.from_model`."""
     label = f"model '{model.name}'" if model.name else "the Pinocchio model"
     for j in range(1, model.njoints):

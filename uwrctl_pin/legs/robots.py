@@ -73,7 +73,7 @@ def example_robot_data_share() -> Path:
         raise OptionalDependencyError(
             "example-robot-data is not installed: pip install example-robot-data"
         ) from None
-    share = Path(dist.locate_file("cmeel.prefix/share"))
+    share = Path(str(dist.locate_file("cmeel.prefix/share")))
     if not (share / "example-robot-data" / "robots").is_dir():
         raise OptionalDependencyError(
             f"example-robot-data is installed but has no robots folder under {share}"

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yourdfpy
@@ -105,7 +107,7 @@ class URDFDescription:
         return tuple(j for j in self.joints if j.type in MOVABLE_TYPES)
 
 
-def _finite_or(value, default: float) -> float:
+def _finite_or(value: str | float | None, default: float) -> float:
     return default if value is None else float(value)
 
 
@@ -156,7 +158,7 @@ def resolve_mesh(filename: str, urdf_dir: Path | None, package_dirs: list[Path])
 
 def read_urdf(
     source: str | os.PathLike,
-    package_dirs: list[str | os.PathLike] | None = None,
+    package_dirs: Sequence[str | os.PathLike] | None = None,
     check_meshes: bool = True,
 ) -> URDFDescription:
     """Parse and check a URDF given as a path or as XML text.
@@ -249,7 +251,7 @@ def _floats(text: str | None, count: int) -> list[float] | None:
     return values if len(values) == count else None
 
 
-def _check_structure(root, origin: str) -> None:
+def _check_structure(root: Any, origin: str) -> None:
     """Reject what urdfdom (Pinocchio's parser) would refuse with an anonymous C++ error.
 
     urdfdom prints its reason on the process's stderr and Pinocchio then raises "The XML

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,7 +91,8 @@ class FaultModel:
         joint_names: The leg's joints, to resolve names and check indices.
     """
 
-    def __init__(self, faults: list[ActuatorFault] | tuple[ActuatorFault, ...], joint_names):
+    def __init__(self, faults: list[ActuatorFault] | tuple[ActuatorFault, ...],
+                 joint_names: Sequence[str]):
         self.faults = tuple(faults)
         self.joint_names = tuple(joint_names)
         p = len(self.joint_names)

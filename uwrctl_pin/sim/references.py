@@ -6,6 +6,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _kernels
 from ..exceptions import NonFiniteError, ParameterError, ShapeError
@@ -22,7 +23,7 @@ class Reference(ABC):
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_d, v_d, a_d), each of shape (p,) [rad, rad/s, rad/s^2]."""
 
-    def __call__(self, t: float):
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Same as :meth:`evaluate`."""
         return self.evaluate(t)
 
@@ -42,7 +43,7 @@ class Reference(ABC):
         return None
 
 
-def _per_joint(name: str, value, p: int | None) -> np.ndarray:
+def _per_joint(name: str, value: ArrayLike, p: int | None) -> np.ndarray:
     array = np.atleast_1d(np.asarray(value, dtype=float))
     if p is not None and array.shape == (1,):
         array = np.full(p, array[0])
@@ -65,7 +66,8 @@ class SinusoidReference(Reference):
         p: Number of joints (inferred from the longest argument when None).
     """
 
-    def __init__(self, amplitude, frequency, phase=0.0, offset=0.0, p: int | None = None):
+    def __init__(self, amplitude: ArrayLike, frequency: ArrayLike, phase: ArrayLike = 0.0,
+                 offset: ArrayLike = 0.0, p: int | None = None):
         if p is None:
             p = max(np.atleast_1d(np.asarray(x)).shape[0]
                     for x in (amplitude, frequency, phase, offset))
@@ -82,7 +84,8 @@ class SinusoidReference(Reference):
         return {"amplitude": self.amplitude, "frequency": self.frequency,
                 "phase": self.phase, "offset": self.offset}
 
-    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray):
+    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray,
+                      a_d: np.ndarray) -> None:
         """Write (q_d, v_d, a_d) at t into preallocated arrays (compiled when built-in)."""
         if type(self).evaluate is not SinusoidReference.evaluate:
             super().evaluate_into(t, q_d, v_d, a_d)
@@ -90,7 +93,7 @@ class SinusoidReference(Reference):
         _kernels.sinusoid(float(t), self.amplitude, self.frequency, self.phase, self.offset,
                           q_d, v_d, a_d)
 
-    def evaluate(self, t: float):
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Analytic (q_d, v_d, a_d)."""
         angle = self.frequency * t + self.phase
         sin, cos = np.sin(angle), np.cos(angle)
@@ -110,7 +113,7 @@ class ConstantReference(Reference):
         self.position = _per_joint("position", position, None)
         self.p = self.position.shape[0]
 
-    def evaluate(self, t: float):
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(c, 0, 0)."""
         zeros = np.zeros(self.p)
         return self.position.copy(), zeros, zeros.copy()
@@ -125,7 +128,7 @@ class CallableReference(Reference):
         self.function = function
         self.p = int(p)
 
-    def evaluate(self, t: float):
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The user's (q_d, v_d, a_d), validated."""
         try:
             q_d, v_d, a_d = self.function(t)
@@ -139,4 +142,4 @@ class CallableReference(Reference):
             if not np.all(np.isfinite(x)):
                 raise NonFiniteError(f"reference {name} holds NaN or inf at t = {t}: {x}")
             out.append(x)
-        return tuple(out)
+        return out[0], out[1], out[2]

@@ -17,6 +17,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -223,10 +224,11 @@ def simulate(
                             f"torque clipped at the effort limits on {saturated_ticks} ticks"))
     events.sort(key=lambda event: event.time)
     keep = slice(0, completed)
+    signals: dict[str, Any] = {name: logs[row, keep].copy() for row, name in enumerate(
+        ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied"))}
     result = SimulationResult(
         t=t_log[keep],
-        **{name: logs[row, keep].copy() for row, name in enumerate(
-            ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied"))},
+        **signals,
         joint_names=plant.joint_names, dt=dt, events=events,
         leg=getattr(plant, "leg", leg),
         extras={name: value[keep].copy() for name, value in extras.items()},

@@ -16,9 +16,11 @@ Keys are documented in ``docs/performance.md``.
 
 from __future__ import annotations
 
+import functools
 import platform
 import statistics
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -44,7 +46,7 @@ def bench_legs() -> dict[str, Leg]:
     }
 
 
-def _median_us(function, number: int, repeat: int) -> float:
+def _median_us(function: Callable[[], object], number: int, repeat: int) -> float:
     samples = []
     for _ in range(repeat):
         start = time.perf_counter()
@@ -54,7 +56,8 @@ def _median_us(function, number: int, repeat: int) -> float:
     return statistics.median(samples) * 1e6
 
 
-def _floor_loop(leg: Leg, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float):
+def _floor_loop(leg: Leg, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                h: float) -> Callable[[], object]:
     model, data = leg.model, leg.data
     config = leg.configuration(q)
     crba_convention, aba_convention = leg.crba_convention, leg.aba_convention
@@ -108,7 +111,8 @@ def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
         controller.reset(0.0, q, np.zeros(leg.p), q_d, v_d)
         controller.update(0.0, q, v, q_d, v_d, a_d, 1e-3)  # compile outside the timing
         out["update_us"][name] = _median_us(
-            lambda c=controller: c.update(0.001, q, v, q_d, v_d, a_d, 1e-3), number, repeat)
+            functools.partial(controller.update, 0.001, q, v, q_d, v_d, a_d, 1e-3), number,
+            repeat)
         run_scenario(scenario, controller=name, duration=0.05)  # load/compile the kernels
         steps = []
         for _ in range(max(3, repeat // 2)):

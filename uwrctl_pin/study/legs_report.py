@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import sys
 import time
 from collections.abc import Callable
@@ -166,7 +167,7 @@ def build_report(log: Callable[[str], None] = lambda s: None) -> dict:
     for label in ("solo12 FL", "uwr_leg_3link (bundled)"):
         if label in loaded:
             targets.append((f"{label} (generic, fault at 3 s)",
-                            lambda c, leg=loaded[label]: _generic_fault_scenario(leg, c)))
+                            functools.partial(_generic_fault_scenario, loaded[label])))
     for target, make in targets:
         faults[target] = {}
         for case in FAULTS:

@@ -81,8 +81,8 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
     paths = {"metrics": write_json(summary, out / "metrics.json")}
     with atomic_path(out / "trajectory.npz") as tmp:
         with open(tmp, "wb") as handle:
-            np.savez_compressed(handle, joint_names=np.array(result.joint_names),
-                                **result.arrays())
+            arrays: dict[str, Any] = result.arrays()
+            np.savez_compressed(handle, joint_names=np.array(result.joint_names), **arrays)
     paths["trajectory"] = out / "trajectory.npz"
     if figures:
         from .figures import plot_run

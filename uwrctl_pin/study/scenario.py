@@ -16,6 +16,7 @@ import math
 import operator
 import os
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,9 +52,9 @@ __all__ = [
     "leg_from_spec",
 ]
 
-_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+_BINARY: dict[type[ast.operator], Callable[[Any, Any], Any]] = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
-_UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+_UNARY: dict[type[ast.unaryop], Callable[[Any], Any]] = {ast.USub: operator.neg, ast.UAdd: operator.pos}
 
 
 def _number(value: Any, key: str) -> float:
@@ -90,7 +91,8 @@ def _vector(value: Any, key: str) -> list[float]:
     return [_number(value, key)]
 
 
-def _table(data: dict, key: str, allowed: set[str], required: set[str] = frozenset()) -> dict:
+def _table(data: dict, key: str, allowed: set[str],
+           required: set[str] | frozenset[str] = frozenset()) -> dict:
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario key '{key}' must be a table, got {type(data).__name__}")
     unknown = sorted(set(data) - allowed)
