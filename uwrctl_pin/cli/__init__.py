@@ -4,8 +4,14 @@ Usage::
 
     uwrctl info paper
     uwrctl info path/to/leg.urdf --joints hip,knee --package-dir path/to/share
-    uwrctl info --robot solo12 --joints FL_HFE,FL_KFE
-    uwrctl info uwr_leg_3link
+    uwrctl info --robot solo12 --joints FL_HFE,FL_KFE --lock FL_HAA=0.1
+    uwrctl run --urdf path/to/leg.urdf --joints hip,knee
+    uwrctl scenario --leg uwr_leg_3link --out generic.toml
+
+Every command that works on a leg picks it with the same options, resolved in one place
+(:mod:`uwrctl_pin.cli.legs`): ``LEG`` (``info``) or ``--leg LEG``, ``--urdf PATH``,
+``--robot NAME``, ``--joints``, ``--lock``, ``--package-dir``, ``--gravity``,
+``--no-geometry``.
 
 Every subcommand is a :class:`Command`: a function adding its arguments to its subparser
 and a handler ``run(args) -> int``, registered by name in :data:`COMMANDS`. A new
@@ -23,11 +29,11 @@ import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import NoReturn
 
 import uwrctl_pin
-from uwrctl_pin.cli import commands
+from uwrctl_pin.cli import commands, info
+from uwrctl_pin.cli.usage import UsageError
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -36,10 +42,6 @@ PROG = "uwrctl"
 EXIT_ERROR = 2
 #: Exit status after Ctrl-C (128 + SIGINT).
 EXIT_INTERRUPTED = 130
-
-
-class UsageError(Exception):
-    """A command-line usage error (raised instead of argparse's print-and-exit)."""
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -65,100 +67,12 @@ class Command:
     run: Callable[[argparse.Namespace], int]
 
 
-# ---------------------------------------------------------------------- choosing a leg
-def _add_leg_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the options that pick a leg (shared by the commands working on one leg)."""
-    parser.add_argument(
-        "leg",
-        nargs="?",
-        metavar="paper|URDF_PATH|ROBOT",
-        help="'paper' (the paper's two-link leg), a URDF file, a bundled leg "
-        f"({', '.join(uwrctl_pin.legs.robots.bundled_urdfs())}) or an example-robot-data robot "
-        f"({', '.join(sorted(uwrctl_pin.EXAMPLE_ROBOTS))})",
-    )
-    parser.add_argument(
-        "--robot", metavar="NAME", help="example-robot-data robot, e.g. solo12 (instead of LEG)"
-    )
-    parser.add_argument(
-        "--joints",
-        metavar="A,B,C",
-        help="comma-separated joints forming the leg; the others are locked "
-        "(default: the robot's default leg, or every movable joint)",
-    )
-    parser.add_argument(
-        "--package-dir",
-        metavar="DIR",
-        action="append",
-        default=[],
-        help="folder for package:// mesh URIs of a URDF file (repeatable)",
-    )
-    parser.add_argument(
-        "--no-geometry",
-        action="store_true",
-        help="do not load the visual meshes (they need not exist then)",
-    )
-
-
-def _looks_like_path(text: str) -> bool:
-    return text.endswith((".urdf", ".xml")) or os.sep in text or "/" in text
-
-
-def _load_leg(args: argparse.Namespace) -> uwrctl_pin.Leg:
-    """Load the leg named by ``args.leg`` or ``args.robot`` with ``args.joints``."""
-    geometry = not args.no_geometry
-    if args.robot is not None and args.leg is not None:
-        raise UsageError(f"give either LEG ({args.leg!r}) or --robot ({args.robot!r}), not both")
-    if args.robot is None and args.leg is None:
-        raise UsageError("a leg is required: 'paper', a URDF path or a robot name")
-    if args.robot is not None or args.leg in uwrctl_pin.EXAMPLE_ROBOTS:
-        if args.package_dir:
-            raise UsageError("--package-dir applies to URDF files; example robots find theirs")
-        return uwrctl_pin.example_robot_leg(
-            args.robot or args.leg, joints=args.joints, geometry=geometry
-        )
-    target: str = args.leg
-    if target == "paper" and args.joints is None and not args.package_dir:
-        return uwrctl_pin.paper_leg()
-    if target == "paper":
-        raise UsageError("'paper' is the fixed two-link leg: --joints and --package-dir "
-                         "do not apply")
-    if not _looks_like_path(target) and not Path(target).exists():
-        if target in uwrctl_pin.legs.robots.bundled_urdfs():
-            return uwrctl_pin.load_leg(
-                uwrctl_pin.bundled_urdf(target), joints=args.joints,
-                package_dirs=args.package_dir, name=target, geometry=geometry,
-            )
-        raise UsageError(
-            f"unknown leg {target!r}: give 'paper', a URDF file, a bundled leg "
-            f"({', '.join(uwrctl_pin.legs.robots.bundled_urdfs())}) or an example-robot-data robot "
-            f"({', '.join(sorted(uwrctl_pin.EXAMPLE_ROBOTS))})"
-        )
-    path = Path(target)
-    if not path.is_file():
-        raise FileNotFoundError(f"URDF file not found: {path}")
-    return uwrctl_pin.load_leg(
-        path, joints=args.joints, package_dirs=args.package_dir, geometry=geometry
-    )
-
-
-# ---------------------------------------------------------------------- info
-def _add_info_arguments(parser: argparse.ArgumentParser) -> None:
-    _add_leg_arguments(parser)
-
-
-def _run_info(args: argparse.Namespace) -> int:
-    """Print the leg's joints, types, limits, link masses and total mass."""
-    leg = _load_leg(args)
-    print(leg.summary())
-    return 0
-
-
 #: The subcommands, by name, in ``--help`` order.
 COMMANDS: dict[str, Command] = {
     "info": Command(
         help="print a leg's joints, types, limits, link masses and total mass",
-        add_arguments=_add_info_arguments,
-        run=_run_info,
+        add_arguments=info.add_info_arguments,
+        run=info.info_command,
     ),
     "run": Command(
         help="run a scenario (or a generic one on --urdf/--robot); write metrics, "

@@ -16,11 +16,13 @@ import numpy as np
 
 from ..control import CONTROLLERS
 from ..exceptions import ScenarioError
-from ..legs.leg import example_robot_leg, load_leg
+from ..legs.leg import Leg
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings
 from ..study import outputs
 from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
+from .legs import add_leg_options, leg_given, resolve_leg
+from .usage import UsageError
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
@@ -56,13 +58,8 @@ class ProgressBar:
 def _add_scenario_source(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", metavar="SCENARIO",
                         help="paper-4.1, paper-4.2, paper-4.3 or a scenario TOML file "
-                        "(default with --urdf/--robot: the generic scenario)")
-    parser.add_argument("--urdf", metavar="PATH", help="run on this URDF's leg")
-    parser.add_argument("--robot", metavar="NAME",
-                        help="run on an example-robot-data robot's leg (e.g. solo12)")
-    parser.add_argument("--joints", metavar="A,B,C", help="joints of the leg (--urdf/--robot)")
-    parser.add_argument("--package-dir", metavar="DIR", action="append", default=[],
-                        help="folder for package:// URIs of --urdf (repeatable)")
+                        "(default with a leg, --leg/--urdf/--robot: the generic scenario)")
+    add_leg_options(parser)
     parser.add_argument("--controller", choices=sorted(CONTROLLERS),
                         help="controller (default: the scenario's)")
     parser.add_argument("--duration", type=float, metavar="S", help="simulated time [s]")
@@ -72,7 +69,7 @@ def _add_scenario_source(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--boundary-width", type=float, metavar="W",
                         help="width of the tanh/sat boundary layer")
     generic = parser.add_argument_group(
-        "generic scenario (with --urdf/--robot and no SCENARIO; docs/legs.md)")
+        "generic scenario (with a leg and no SCENARIO; docs/legs.md)")
     generic.add_argument("--fault-time", type=float, metavar="S",
                          help="fault onset [s] (default: half the duration)")
     generic.add_argument("--effectiveness", type=float, metavar="RHO",
@@ -85,17 +82,11 @@ def _add_scenario_source(parser: argparse.ArgumentParser) -> None:
 
 
 def _scenario_from(args: argparse.Namespace) -> Scenario:
-    if args.urdf and args.robot:
-        raise ScenarioError("give --urdf or --robot, not both")
-    leg = None
-    if args.urdf:
-        leg = load_leg(args.urdf, joints=args.joints, package_dirs=args.package_dir)
-    elif args.robot:
-        leg = example_robot_leg(args.robot, joints=args.joints)
+    leg = resolve_leg(args) if leg_given(args) else None
     if leg is None:
         if args.scenario is None:
             raise ScenarioError("give a SCENARIO (paper-4.1, paper-4.2, paper-4.3 or a TOML "
-                                "file), or --urdf PATH / --robot NAME")
+                                "file), or a leg: --leg LEG, --urdf PATH or --robot NAME")
         _no_generic_flags(args)
         return load_scenario(args.scenario)
     from ..study.generic import generic_scenario
@@ -112,14 +103,21 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
     return dataclasses.replace(scenario, built_leg=leg, leg={"source": leg.source})
 
 
+def _with_generic_defaults(args: argparse.Namespace, **values: Any) -> argparse.Namespace:
+    """``args`` with the generic-scenario options a command does not offer left unset."""
+    merged = {key: None for key in ("fault_time", "effectiveness", "bias_fraction",
+                                    "disturbance", "duration", "dt")}
+    return argparse.Namespace(**(merged | vars(args) | values))
+
+
 def _no_generic_flags(args: argparse.Namespace) -> None:
     given = [flag for flag, value in (
         ("--fault-time", args.fault_time), ("--effectiveness", args.effectiveness),
         ("--bias-fraction", args.bias_fraction), ("--disturbance", args.disturbance))
         if value is not None]
     if given:
-        raise ScenarioError(f"{', '.join(given)} shape the generic scenario (--urdf/--robot "
-                            f"without SCENARIO); edit the scenario file instead (uwrctl "
+        raise ScenarioError(f"{', '.join(given)} shape the generic scenario (a leg without "
+                            f"SCENARIO); edit the scenario file instead (uwrctl "
                             f"scenario ... writes one)")
 
 
@@ -196,6 +194,10 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 def scenario_command(args: argparse.Namespace) -> int:
     """Write a scenario (e.g. the generic one for a URDF) as TOML, to edit and run."""
+    if args.lock:
+        raise UsageError("--lock does not apply to 'uwrctl scenario': a scenario's [leg] "
+                         "table has no locked positions (the written file would lock at "
+                         "neutral); use it with run, view or info")
     scenario = _settings(_scenario_from(args), args)
     if args.controller:
         scenario = dataclasses.replace(scenario, controller=args.controller)
@@ -244,19 +246,23 @@ def compare_command(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------- view
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``uwrctl view``."""
-    parser.add_argument("source", metavar="RESULT_DIR|SCENARIO",
-                        help="a folder written by 'uwrctl run', or a scenario to run first")
+    parser.add_argument("source", nargs="?", metavar="RESULT_DIR|SCENARIO",
+                        help="a folder written by 'uwrctl run', or a scenario to run first "
+                        "(default with a leg: the generic scenario on it)")
     parser.add_argument("--html", metavar="FILE", help="write a self-contained HTML replay")
     parser.add_argument("--fps", type=float, default=30.0, help="replay frame rate")
     parser.add_argument("--controller", choices=sorted(CONTROLLERS))
+    add_leg_options(parser)
 
 
-def _result_from_dir(run_dir: Path) -> SimulationResult:
+def _result_from_dir(run_dir: Path, leg: Leg | None = None) -> SimulationResult:
+    """A run read back from its folder, on ``leg`` (default: rebuilt from its leg_spec)."""
     from ..sim.result import Event
 
     metrics, arrays = outputs.load_run(run_dir)
     info = metrics.get("info", {})
-    leg = leg_from_spec(info.get("leg_spec") or {"source": "paper"})
+    if leg is None:
+        leg = leg_from_spec(info.get("leg_spec") or {"source": "paper"})
     events = [Event(**e) for e in metrics.get("events", [])]
     signals: dict[str, Any] = {name: arrays[name] for name in (
         "t", "q", "v", "q_d", "e", "bound", "tau", "tau_applied")}
@@ -271,11 +277,12 @@ def view_command(args: argparse.Namespace) -> int:
     """Show a run live in meshcat, or write its HTML replay."""
     from ..viewer import export_replay
 
-    source = Path(args.source)
-    if source.is_dir():
-        result = _result_from_dir(source)
+    if args.source is not None and Path(args.source).is_dir():
+        leg = resolve_leg(args) if leg_given(args) else None
+        result = _result_from_dir(Path(args.source), leg)
     else:
-        result = run_scenario(load_scenario(args.source), controller=args.controller)
+        scenario = _scenario_from(_with_generic_defaults(args, scenario=args.source))
+        result = run_scenario(scenario, controller=args.controller)
     if args.html:
         path = export_replay(result, args.html, fps=args.fps, leg=result.leg)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")

@@ -202,7 +202,7 @@ class Leg:
         return f"Leg({self.name!r}, p={self.p}, joints={list(self.joint_names)})"
 
     # ------------------------------------------------------------------ coordinates
-    def configuration(self, q: np.ndarray) -> np.ndarray:
+    def configuration(self, q: ArrayLike) -> np.ndarray:
         """Pinocchio configuration (size ``model.nq``) of leg coordinates q (size p)."""
         q = self._vector(q, "q")
         return self._configuration(q).copy()
