@@ -126,3 +126,9 @@ def test_run_with_two_legs_is_one_line_error(capsys):
     result = subprocess.CompletedProcess([], status, out, err)
     assert result.returncode == 2 and result.stdout == ""
     assert err.count("\n") == 1 and "not both" in err
+
+
+def test_view_needs_a_source_or_a_leg(capsys):
+    status, out, err = _main(capsys, "view")
+    assert status == 2 and out == ""
+    assert err.startswith("uwrctl: error: give a SCENARIO") and "--leg LEG" in err
