@@ -71,7 +71,8 @@ class Leg:
         velocity_limit: [rad/s or m/s], inf where absent.
         effort_limit: [N m or N], inf where absent.
         link_masses: Mass of each link the leg moves, outward of its first joint.
-        source: File the leg came from ("<string>" for XML text).
+        source: File the leg came from ("<string>" for XML text, "<pinocchio model NAME>"
+            for :meth:`from_model`).
     """
 
     def __init__(
