@@ -6,7 +6,6 @@ import json
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -134,10 +133,23 @@ def test_bad_input_exits_2_with_one_line(case, tmp_path):
 def test_ctrl_c_exits_130_without_half_files(tmp_path):
     """SIGINT inside the simulation loop: exit 130, one line, no half-written metrics.json."""
     out = tmp_path / "run"
-    proc = subprocess.Popen([*CLI, "run", "paper-4.1", "--duration", "20", "--out", str(out),
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    time.sleep(2.0)  # imports (~1 s) done; inside the 20 s loop
+    # The CLI in a wrapper that prints one line from the run's first progress call, i.e.
+    # from inside simulate's loop: the interrupt is sent then, whatever the machine's load.
+    announce = (
+        "import sys\n"
+        "from uwrctl_pin import cli\n"
+        "from uwrctl_pin.cli import commands\n"
+        "def announce(self, fraction):\n"
+        "    if fraction > 0 and not getattr(self, 'announced', False):\n"
+        "        self.announced = True\n"
+        "        print('in the loop', flush=True)\n"
+        "commands.ProgressBar.__call__ = announce\n"
+        "sys.exit(cli.main(sys.argv[1:]))\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", announce, "run", "paper-4.1", "--duration",
+                             "20", "--out", str(out), "--quiet"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline() == "in the loop\n", "the run ended before the interrupt"
     assert proc.poll() is None, "the run ended before the interrupt"
     proc.send_signal(signal.SIGINT)
     try:
