@@ -1,0 +1,618 @@
+"""A second, independent plant: MuJoCo stepping the leg's own URDF.
+
+:class:`MujocoPlant` implements the :class:`~uwrctl_pin.sim.plant.Plant` contract with
+MuJoCo. The model is MuJoCo's own reading of the leg's URDF (``mujoco.MjSpec``), not a copy
+of Pinocchio's model, so a cross-check between the two plants tests the URDF import, the
+rigid-body algorithms and the integrators of two engines written independently
+(``docs/plants.md``). Set in code through the spec:
+
+* compiler: inertias from the URDF's ``<inertial>`` only (``inertiafromgeom = false``), every
+  visual and collision element stripped before parsing (the dynamics need only inertias, and
+  MuJoCo cannot read every mesh format a URDF names);
+* the joints the Leg locked are removed, their child bodies welded at the Leg's locked
+  values (read from the reduced Pinocchio model, where each locked joint is a fixed frame);
+* gravity of the Leg, joints mapped by name to the Leg's order, torque through
+  ``qfrc_applied`` (passive joints get none);
+* joint damping, Coulomb friction (MuJoCo's ``frictionloss``) and armature copied from the
+  Leg's Pinocchio model (``model.damping``, ``model.friction``, ``model.armature``, which
+  Pinocchio's URDF parser fills), so both plants see the same joints. Pinocchio's ABA honours
+  ``model.armature`` but not ``model.damping``: the Pinocchio side adds damping with
+  :func:`joint_damping_effect` (:class:`~uwrctl_pin.sim.effects.JointDamping`);
+* joint limits off by default (the Pinocchio plant has none), MuJoCo's automatic reset on
+  a bad state off (a divergence is reported, not hidden);
+* optional seabed plane and a foot sphere, with MuJoCo's own soft contact
+  (:class:`FootContact`); the contact force is logged in :meth:`MujocoPlant.signals`;
+* the integrator (``rk4`` for cross-checks, MuJoCo's default ``euler`` or ``implicitfast``
+  for contact runs) and the number of MuJoCo steps per control period.
+
+Effects (:class:`~uwrctl_pin.sim.effects.PlantEffect`: water, damping) are evaluated with
+Pinocchio's kinematics at MuJoCo's state inside MuJoCo's passive-force callback, so they act
+at every RK4 stage exactly as on the Pinocchio plant. An effect that adds inertia (water's
+added mass) is refused: MuJoCo offers no joint-space inertia term, and a lagged force from a
+finite-differenced acceleration is the known source of oscillation the water model avoids.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from lxml import etree
+
+from ..exceptions import (
+    JointSelectionError,
+    OptionalDependencyError,
+    ParameterError,
+    SimulationError,
+    URDFError,
+)
+from ..legs.leg import Leg
+from .effects import JointDamping, PlantEffect
+from .plant import Plant
+
+__all__ = [
+    "MujocoPlant",
+    "FootContact",
+    "INTEGRATORS",
+    "require_mujoco",
+    "joint_damping_effect",
+    "mujoco_spec",
+]
+
+#: Integrator names accepted by :class:`MujocoPlant` -> ``mujoco.mjtIntegrator`` member.
+INTEGRATORS: dict[str, str] = {
+    "rk4": "mjINT_RK4",
+    "euler": "mjINT_EULER",
+    "implicit": "mjINT_IMPLICIT",
+    "implicitfast": "mjINT_IMPLICITFAST",
+}
+
+
+def require_mujoco():
+    """The ``mujoco`` module, or an OptionalDependencyError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise OptionalDependencyError(
+            f"MuJoCo is needed for the MuJoCo plant but cannot be imported ({exc}); "
+            f"install it with: pip install mujoco"
+        ) from None
+    return mujoco
+
+
+def joint_damping_effect(leg: Leg) -> JointDamping | None:
+    """The URDF joint damping and friction of ``leg`` as an effect for the Pinocchio plant.
+
+    Pinocchio's URDF parser stores ``<dynamics damping friction>`` in ``model.damping`` and
+    ``model.friction`` but its ABA ignores them; MuJoCo applies them natively. None when
+    the leg declares neither.
+    """
+    damping = np.array(leg.model.damping, dtype=float)
+    friction = np.array(leg.model.friction, dtype=float)
+    if not np.any(damping) and not np.any(friction):
+        return None
+    return JointDamping(damping, friction if np.any(friction) else None)
+
+
+@dataclass(frozen=True)
+class FootContact:
+    """A contact sphere on the leg for MuJoCo's seabed contact.
+
+    Attributes:
+        frame: A frame of the plant leg's Pinocchio model (a link, a joint or an operational
+            frame such as a foot); the sphere is fixed in it.
+        offset: Centre of the sphere in that frame [m].
+        radius: Sphere radius [m].
+        friction: Coulomb friction coefficient with the seabed.
+    """
+
+    frame: str
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.02
+    friction: float = 0.5
+
+    def __post_init__(self):
+        if not isinstance(self.frame, str) or not self.frame:
+            raise ParameterError(f"FootContact.frame must be a frame name, got {self.frame!r}")
+        offset = tuple(float(x) for x in np.asarray(self.offset, dtype=float).reshape(-1))
+        if len(offset) != 3 or not all(math.isfinite(x) for x in offset):
+            raise ParameterError(f"FootContact.offset must be 3 finite numbers [m], got "
+                                 f"{self.offset!r}")
+        object.__setattr__(self, "offset", offset)
+        for name in ("radius", "friction"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not math.isfinite(value) or value <= 0:
+                raise ParameterError(f"FootContact.{name} must be a number > 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
+
+
+def _urdf_without_geometry(leg: Leg) -> str:
+    """The leg's URDF text with every visual, collision and <mujoco> element removed."""
+    source = leg.source
+    if source == "<string>" or not Path(source).is_file():
+        raise URDFError(
+            f"leg '{leg.name}' has no URDF file (source {source!r}); the MuJoCo plant parses "
+            f"the URDF itself: load the leg from a file")
+    try:
+        root = etree.fromstring(Path(source).read_bytes())
+    except (OSError, etree.XMLSyntaxError) as exc:
+        raise URDFError(f"cannot read URDF {source} for MuJoCo: {exc}") from None
+    for tag in ("link/visual", "link/collision", "mujoco", "gazebo", "transmission"):
+        for element in root.findall(tag):
+            element.getparent().remove(element)
+    return etree.tostring(root, encoding="unicode")
+
+
+def _pose_of(body) -> pin.SE3:
+    quat = np.asarray(body.quat, dtype=float)  # MuJoCo (w, x, y, z)
+    rotation = pin.Quaternion(quat[0], quat[1], quat[2], quat[3]).normalized().matrix()
+    return pin.SE3(rotation, np.asarray(body.pos, dtype=float))
+
+
+def _world_pose(body) -> pin.SE3:
+    """World placement of a spec body with every joint at zero (URDF import: joint at origin)."""
+    pose = pin.SE3.Identity()
+    chain = []
+    while body is not None and body.name != "world":
+        chain.append(body)
+        body = body.parent
+    for link in reversed(chain):
+        pose = pose * _pose_of(link)
+    return pose
+
+
+def mujoco_spec(leg: Leg, gravity: np.ndarray | None = None):
+    """A ``mujoco.MjSpec`` of ``leg``: its URDF, inertias only, locked joints welded.
+
+    Args:
+        leg: The leg; its ``source`` must be a URDF file.
+        gravity: World gravity [m/s^2]; default the leg's.
+
+    Returns:
+        The spec, not compiled (add geoms or options, then ``spec.compile()``).
+
+    Raises:
+        URDFError: No URDF file, or MuJoCo cannot parse it.
+        JointSelectionError: A joint the Leg locked has no fixed frame in its model.
+    """
+    mujoco = require_mujoco()
+    xml = _urdf_without_geometry(leg)
+    try:
+        spec = mujoco.MjSpec.from_string(xml)
+    except Exception as exc:  # MuJoCo raises ValueError with the parser's text
+        raise URDFError(f"MuJoCo cannot parse URDF {leg.source}: {exc}") from None
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.discardvisual = True
+    spec.option.gravity = np.asarray(leg.gravity if gravity is None else gravity, dtype=float)
+    # Weld the joints the Leg locked, top down, at the placement the reduced Pinocchio
+    # model gives their child links (a locked joint is a fixed frame there, placed at the
+    # child link with the joint's motion at its locked value).
+    model = leg.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    kept = set(leg.joint_names)
+    joints = [j for j in spec.joints if j.name not in kept]
+    depth = {}
+    for joint in joints:
+        body, n = joint.parent, 0
+        while body is not None and body.name != "world":
+            body, n = body.parent, n + 1
+        depth[joint.name] = n
+    joints = sorted(joints, key=lambda j: depth[j.name])
+    removed = {j.name for j in joints}
+    for joint in joints:
+        name = joint.name
+        frame = model.getFrameId(name, pin.FrameType.FIXED_JOINT) \
+            if model.existFrame(name, pin.FrameType.FIXED_JOINT) else None
+        if frame is None:
+            raise JointSelectionError(
+                f"joint '{name}' of URDF {leg.source} is neither a joint of leg '{leg.name}' "
+                f"nor a locked frame of its model; leg joints: {', '.join(leg.joint_names)}")
+        if np.any(np.asarray(joint.pos) != 0.0):
+            raise URDFError(f"MuJoCo placed joint '{name}' of URDF {leg.source} off its "
+                            f"body origin; cannot weld it")
+        body = joint.parent
+        relative = _world_pose(body.parent).inverse() * data.oMf[frame]
+        body.pos = relative.translation
+        q = pin.Quaternion(relative.rotation)
+        body.quat = np.array([q.w, q.x, q.y, q.z])
+        spec.delete(joint)
+    # A mimic joint becomes an equality constraint in MuJoCo; a locked one has none.
+    for equality in list(spec.equalities):
+        if equality.name1 in removed or equality.name2 in removed:
+            spec.delete(equality)
+    # Bodies that no joint moves carry no dynamics; MuJoCo still checks their inertias
+    # (hyq's base has an invalid one, which Pinocchio never reads): zero them.
+    moving = set()
+    for joint in spec.joints:
+        stack = [joint.parent]
+        while stack:
+            body = stack.pop()
+            moving.add(body.name)
+            stack.extend(body.bodies)
+    for body in spec.bodies:
+        if body.name != "world" and body.name not in moving:
+            body.mass = 0.0
+            body.fullinertia = np.full(6, np.nan)
+            body.inertia = np.zeros(3)
+    names = {j.name for j in spec.joints}
+    missing = [n for n in leg.joint_names if n not in names]
+    if missing:
+        raise JointSelectionError(
+            f"MuJoCo's reading of URDF {leg.source} has no joint(s) {', '.join(missing)} of "
+            f"leg '{leg.name}'")
+    return spec
+
+
+class MujocoPlant(Plant):
+    """MuJoCo integrating the leg's URDF under the held torque (``docs/plants.md``).
+
+    Args:
+        leg: The plant's model (its URDF file is what MuJoCo loads). Its joints are the
+            actuated ones unless ``actuated`` names a subset; the rest are passive.
+        effects: Forces of the world (water, damping), evaluated with Pinocchio at MuJoCo's
+            state at every integrator stage. Effects with added inertia are refused.
+        integrator: ``rk4`` (default, the cross-check's), ``euler`` (MuJoCo's default,
+            implicit in joint damping), ``implicit`` or ``implicitfast``.
+        substeps: MuJoCo steps per control period (>= 1).
+        actuated: Names of the joints the controller drives, in its order; default all.
+        q_passive, v_passive: Initial state of the passive joints (default zeros).
+        seabed: Height [m] of a seabed plane normal to gravity (through the point
+            ``-height * g/|g|``... i.e. at ``z = seabed`` for gravity along -z); None for none.
+        foot: The contact sphere touching the seabed (required with ``seabed``).
+        joint_limits: Enforce the URDF position limits with MuJoCo's limit constraints
+            (off by default, as on the Pinocchio plant).
+        joint_dynamics: Copy the Leg's damping, friction and armature into MuJoCo (default);
+            False gives MuJoCo bare joints (armature still copied: Pinocchio's ABA honours it).
+
+    Raises:
+        OptionalDependencyError: MuJoCo is not installed.
+        URDFError: The leg has no URDF file or MuJoCo cannot compile it.
+        ParameterError: An unknown integrator, a bad substeps, a seabed without a foot, an
+            effect that adds inertia.
+    """
+
+    name = "mujoco"
+
+    def __init__(
+        self,
+        leg: Leg,
+        effects: Sequence[PlantEffect] = (),
+        integrator: str = "rk4",
+        substeps: int = 1,
+        actuated: Sequence[str] | None = None,
+        q_passive=None,
+        v_passive=None,
+        seabed: float | None = None,
+        foot: FootContact | None = None,
+        joint_limits: bool = False,
+        joint_dynamics: bool = True,
+    ):
+        mujoco = require_mujoco()
+        self._mj = mujoco
+        if not isinstance(leg, Leg):
+            raise ParameterError(f"a MujocoPlant needs a Leg, got {type(leg).__name__}")
+        if integrator not in INTEGRATORS:
+            raise ParameterError(f"unknown MuJoCo integrator {integrator!r}; choose from "
+                                 f"{', '.join(INTEGRATORS)}")
+        if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) \
+                or substeps < 1:
+            raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
+        if seabed is not None and foot is None:
+            raise ParameterError("a seabed needs a foot: give foot=FootContact(frame, ...)")
+        if seabed is not None and not (isinstance(seabed, int | float)
+                                       and not isinstance(seabed, bool)
+                                       and math.isfinite(seabed)):
+            raise ParameterError(f"seabed must be a height [m], got {seabed!r}")
+        self.leg = leg.copy()
+        self.integrator = integrator
+        self.substeps = int(substeps)
+        self.seabed = None if seabed is None else float(seabed)
+        self.foot = foot
+        self.joint_limits = bool(joint_limits)
+        self.joint_dynamics = bool(joint_dynamics)
+        self.name = f"mujoco-{integrator}"
+
+        # ----- which joints the controller drives (as in PinocchioPlant)
+        if actuated is None:
+            index = np.arange(leg.p)
+        else:
+            names = list(actuated)
+            unknown = [n for n in names if n not in leg.joint_names]
+            if unknown:
+                raise JointSelectionError(
+                    f"plant '{leg.name}' has no joint(s) {', '.join(map(repr, unknown))}; "
+                    f"its joints: {', '.join(leg.joint_names)}")
+            index = np.array([leg.joint_names.index(n) for n in names], dtype=int)
+        self.actuated_index = index
+        self.joint_names = tuple(leg.joint_names[i] for i in index)
+        self.p = len(index)
+        self.effort_limit = leg.effort_limit[index]
+        self.passive_index = np.setdiff1d(np.arange(leg.p), index)
+        self._q0_passive = np.zeros(self.passive_index.size) if q_passive is None \
+            else np.asarray(q_passive, dtype=float).reshape(self.passive_index.size)
+        self._v0_passive = np.zeros(self.passive_index.size) if v_passive is None \
+            else np.asarray(v_passive, dtype=float).reshape(self.passive_index.size)
+
+        self.effects = tuple(effects)
+        for effect in self.effects:
+            if not isinstance(effect, PlantEffect):
+                raise ParameterError(f"effects must be PlantEffect instances, got "
+                                     f"{type(effect).__name__}")
+            effect.attach(self.leg)
+
+        # ----- the MuJoCo model
+        spec = mujoco_spec(self.leg)
+        spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATORS[integrator])
+        self._foot_geom_name = None
+        if self.seabed is not None:
+            self._add_seabed(spec)
+        try:
+            self.model = spec.compile()
+        except Exception as exc:
+            raise URDFError(f"MuJoCo cannot compile URDF {self.leg.source}: {exc}") from None
+        m = self.model
+        disable = mujoco.mjtDisableBit
+        m.opt.disableflags |= disable.mjDSBL_AUTORESET
+        if not self.joint_limits:
+            m.opt.disableflags |= disable.mjDSBL_LIMIT
+        if self.seabed is None:
+            m.opt.disableflags |= disable.mjDSBL_CONTACT
+        self.data = mujoco.MjData(m)
+        joint_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in leg.joint_names]
+        self._qadr = np.array([m.jnt_qposadr[j] for j in joint_ids], dtype=int)
+        self._dadr = np.array([m.jnt_dofadr[j] for j in joint_ids], dtype=int)
+        if m.nv != leg.p:
+            raise URDFError(f"MuJoCo's model of URDF {leg.source} has {m.nv} degrees of "
+                            f"freedom, leg '{leg.name}' has {leg.p}")
+        pin_model = self.leg.model
+        m.dof_armature[self._dadr] = np.asarray(pin_model.armature, dtype=float)
+        if self.joint_dynamics:
+            m.dof_damping[self._dadr] = np.asarray(pin_model.damping, dtype=float)
+            m.dof_frictionloss[self._dadr] = np.asarray(pin_model.friction, dtype=float)
+        else:
+            m.dof_damping[:] = 0.0
+            m.dof_frictionloss[:] = 0.0
+        self._foot_geom = -1 if self._foot_geom_name is None else \
+            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, self._foot_geom_name)
+
+        n = leg.p
+        self._q, self._v = np.zeros(n), np.zeros(n)
+        self._u = np.zeros(n)
+        self._force = np.zeros(n)
+        self._contact = np.zeros(3)
+        self._wrench = np.zeros(6)
+        self._penetration = 0.0
+        self._callback_error: BaseException | None = None
+        self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
+        self._identity_order = np.array_equal(self._qadr, np.arange(n)) and \
+            np.array_equal(self._dadr, np.arange(n))
+
+    # ------------------------------------------------------------------ construction helpers
+    def _add_seabed(self, spec) -> None:
+        mujoco = self._mj
+        foot = self.foot
+        model, data = self.leg.model, self.leg.data
+        if not model.existFrame(foot.frame):
+            frames = sorted({f.name for f in model.frames})
+            raise ParameterError(f"leg '{self.leg.name}' has no frame '{foot.frame}' for the "
+                                 f"foot; its frames: {', '.join(frames)}")
+        frame = model.frames[model.getFrameId(foot.frame)]
+        if frame.parentJoint == 0:
+            raise ParameterError(f"foot frame '{foot.frame}' does not move with leg "
+                                 f"'{self.leg.name}' (it is fixed to the base)")
+        joint_name = model.names[frame.parentJoint]
+        body = spec.joint(joint_name).parent
+        # Pinocchio's joint frame is the URDF child link's frame, i.e. this MuJoCo body's.
+        centre = frame.placement.act(np.asarray(foot.offset))
+        self._foot_geom_name = "uwrctl_foot"
+        body.add_geom(name=self._foot_geom_name, type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                      size=[foot.radius, 0, 0], pos=centre, contype=1, conaffinity=1,
+                      condim=3, friction=[foot.friction, 0.005, 0.0001])
+        g = np.asarray(self.leg.gravity, dtype=float)
+        up = np.array([0.0, 0.0, 1.0]) if np.linalg.norm(g) == 0 else -g / np.linalg.norm(g)
+        rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), up)
+        spec.worldbody.add_geom(name="uwrctl_seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                size=[0, 0, 1], pos=self.seabed * up,
+                                quat=[rotation.w, rotation.x, rotation.y, rotation.z],
+                                contype=1, conaffinity=1, condim=3,
+                                friction=[foot.friction, 0.005, 0.0001])
+
+    # ------------------------------------------------------------------ contract
+    def reset(self, t0, q0, v0) -> None:
+        mujoco = self._mj
+        q0 = np.asarray(q0, dtype=float).reshape(self.p)
+        v0 = np.asarray(v0, dtype=float).reshape(self.p)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        full_q, full_v = np.zeros(self.leg.p), np.zeros(self.leg.p)
+        full_q[self.actuated_index], full_v[self.actuated_index] = q0, v0
+        full_q[self.passive_index], full_v[self.passive_index] = self._q0_passive, \
+            self._v0_passive
+        d.qpos[self._qadr] = full_q
+        d.qvel[self._dadr] = full_v
+        d.time = float(t0)
+        for effect in self.effects:
+            effect.reset(t0)
+        if self.effects:
+            self._check_no_added_inertia(full_q)
+        mujoco.mj_forward(m, d)
+        self._read_state()
+        self._contact[:] = 0.0
+        self._penetration = 0.0
+
+    def step(self, t, tau, dt) -> bool:
+        mujoco = self._mj
+        m, d = self.model, self.data
+        u = self._u
+        if self._all_actuated:
+            u[:] = tau
+        else:
+            u[:] = 0.0
+            u[self.actuated_index] = tau
+        if self._identity_order:
+            d.qfrc_applied[:] = u
+        else:
+            d.qfrc_applied[self._dadr] = u
+        h = dt / self.substeps
+        m.opt.timestep = h
+        bad = self._bad_state_count()
+        with self._callback():
+            for i in range(self.substeps):
+                d.time = t + i * h
+                mujoco.mj_step(m, d)
+        if self._callback_error is not None:
+            error, self._callback_error = self._callback_error, None
+            raise error
+        for effect in self.effects:
+            effect.advance(t, dt)
+        self._read_state()
+        if self._foot_geom >= 0:
+            self._read_contact()
+        finite = bool(np.all(np.isfinite(self._q)) and np.all(np.isfinite(self._v)))
+        return finite and self._bad_state_count() == bad
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q if self._all_actuated else self._q[self.actuated_index]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._v if self._all_actuated else self._v[self.actuated_index]
+
+    @property
+    def full_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of every joint's (q, v), passive ones included, in the plant leg's order."""
+        return self._q.copy(), self._v.copy()
+
+    def signals(self) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        if self.passive_index.size:
+            out["passive_q"] = self._q[self.passive_index].copy()
+            out["passive_v"] = self._v[self.passive_index].copy()
+        if self._foot_geom >= 0:
+            out["mujoco_contact_force"] = self._contact.copy()
+            out["mujoco_penetration"] = np.array(self._penetration)
+        for effect in self.effects:
+            for key, value in effect.signals().items():
+                out[f"{effect.name}_{key}"] = np.asarray(value, dtype=float)
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "plant": self.name,
+            "engine": "mujoco",
+            "mujoco_version": self._mj.__version__,
+            "integrator": self.integrator,
+            "leg": self.leg.name,
+            "urdf": self.leg.source,
+            "substeps": self.substeps,
+            "joint_limits": self.joint_limits,
+            "joint_dynamics": self.joint_dynamics,
+            "seabed": self.seabed,
+            "foot": None if self.foot is None else {
+                "frame": self.foot.frame, "offset": list(self.foot.offset),
+                "radius": self.foot.radius, "friction": self.foot.friction},
+            "passive_joints": [self.leg.joint_names[i] for i in self.passive_index],
+            "effects": [effect.describe() for effect in self.effects],
+        }
+
+    # ------------------------------------------------------------------ internals
+    def _read_state(self) -> None:
+        d = self.data
+        if self._identity_order:
+            self._q[:] = d.qpos
+            self._v[:] = d.qvel
+        else:
+            self._q[:] = d.qpos[self._qadr]
+            self._v[:] = d.qvel[self._dadr]
+
+    def _bad_state_count(self) -> int:
+        warnings = self._mj.mjtWarning
+        w = self.data.warning
+        return int(sum(w[k].number for k in (warnings.mjWARN_BADQACC, warnings.mjWARN_BADQPOS,
+                                             warnings.mjWARN_BADQVEL)))
+
+    def _read_contact(self) -> None:
+        """World-frame force of the seabed on the foot over the last step, and penetration."""
+        mujoco = self._mj
+        m, d = self.model, self.data
+        total = np.zeros(3)
+        depth = 0.0
+        for i in range(d.ncon):
+            contact = d.contact[i]
+            if self._foot_geom not in (contact.geom1, contact.geom2):
+                continue
+            mujoco.mj_contactForce(m, d, i, self._wrench)
+            frame = np.asarray(contact.frame).reshape(3, 3)
+            # MuJoCo's contact force acts on geom2, along a normal from geom1 to geom2.
+            force = frame.T @ self._wrench[:3]
+            total += force if contact.geom2 == self._foot_geom else -force
+            depth = max(depth, -float(contact.dist))
+        self._contact[:] = total
+        self._penetration = depth
+
+    def _check_no_added_inertia(self, full_q: np.ndarray) -> None:
+        model, data = self.leg.model, self.leg.data
+        config = self.leg.configuration(full_q)
+        pin.forwardKinematics(model, data, config, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, config)
+        for effect in self.effects:
+            if effect.added_inertia(config, model, data) is not None:
+                raise ParameterError(
+                    f"effect '{effect.name}' adds inertia (added mass); the MuJoCo plant "
+                    f"cannot put a joint-space inertia into MuJoCo's mass matrix and will not "
+                    f"apply it as a lagged force. Turn the added mass off in that effect or "
+                    f"use the Pinocchio plant (--plant pinocchio)")
+
+    @contextlib.contextmanager
+    def _callback(self):
+        """MuJoCo's global passive-force callback set to this plant's effects while stepping."""
+        if not self.effects:
+            yield
+            return
+        mujoco = self._mj
+        previous = mujoco.get_mjcb_passive()
+        mujoco.set_mjcb_passive(self._passive)
+        try:
+            yield
+        finally:
+            mujoco.set_mjcb_passive(previous)
+
+    def _passive(self, m, d) -> None:
+        """Add the effects' generalized forces at MuJoCo's current (stage) state."""
+        if self._callback_error is not None:
+            return
+        try:
+            leg = self.leg
+            q = np.asarray(d.qpos)[self._qadr]
+            v = np.asarray(d.qvel)[self._dadr]
+            model, data = leg.model, leg.data
+            config = leg.configuration_view(q)
+            pin.forwardKinematics(model, data, config, v)
+            pin.updateFramePlacements(model, data)
+            pin.computeJointJacobians(model, data, config)
+            force = self._force
+            force[:] = 0.0
+            t = float(d.time)
+            for effect in self.effects:
+                force += effect.generalized_force(t, config, v, model, data)
+                if effect.added_inertia(config, model, data) is not None:
+                    raise ParameterError(f"effect '{effect.name}' started adding inertia "
+                                         f"during the run; the MuJoCo plant cannot apply it")
+            d.qfrc_passive[self._dadr] += force
+        except BaseException as exc:  # re-raised after mj_step, not inside MuJoCo's C code
+            self._callback_error = exc if isinstance(exc, Exception) else SimulationError(
+                str(exc))
+
+    def __repr__(self) -> str:
+        return (f"MujocoPlant({self.leg.name!r}, p={self.p}, integrator={self.integrator!r}, "
+                f"substeps={self.substeps}, effects={[e.name for e in self.effects]})")
