@@ -19,6 +19,8 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "OptionalDependencyError",
+    "InterfaceError",
+    "LifecycleError",
 ]
 
 
@@ -84,3 +86,11 @@ class SimulationError(UwrctlError):
 
 class OptionalDependencyError(UwrctlError, ImportError):
     """An optional dependency needed by a feature is missing."""
+
+
+class InterfaceError(UwrctlError, ValueError):
+    """A state or command interface name is unknown or missing; the message lists the valid ones."""
+
+
+class LifecycleError(UwrctlError, RuntimeError):
+    """A controller adapter was called out of lifecycle order (e.g. update before activate)."""

@@ -399,7 +399,7 @@ class MujocoPlant(Plant):
     def _add_seabed(self, spec) -> None:
         mujoco = self._mj
         foot = self.foot
-        model, data = self.leg.model, self.leg.data
+        model = self.leg.model
         if not model.existFrame(foot.frame):
             frames = sorted({f.name for f in model.frames})
             raise ParameterError(f"leg '{self.leg.name}' has no frame '{foot.frame}' for the "
@@ -427,6 +427,7 @@ class MujocoPlant(Plant):
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0, q0, v0) -> None:
+        """Set the actuated joints to (q0, v0) at t0, the passive ones to their start."""
         mujoco = self._mj
         q0 = np.asarray(q0, dtype=float).reshape(self.p)
         v0 = np.asarray(v0, dtype=float).reshape(self.p)
@@ -449,6 +450,7 @@ class MujocoPlant(Plant):
         self._penetration = 0.0
 
     def step(self, t, tau, dt) -> bool:
+        """Advance by dt in ``substeps`` MuJoCo steps under ``tau`` held in ``qfrc_applied``."""
         mujoco = self._mj
         m, d = self.model, self.data
         u = self._u
@@ -481,10 +483,12 @@ class MujocoPlant(Plant):
 
     @property
     def q(self) -> np.ndarray:
+        """Actuated joint positions [rad or m] (a view: copy to keep)."""
         return self._q if self._all_actuated else self._q[self.actuated_index]
 
     @property
     def v(self) -> np.ndarray:
+        """Actuated joint velocities [rad/s or m/s] (a view: copy to keep)."""
         return self._v if self._all_actuated else self._v[self.actuated_index]
 
     @property
@@ -493,6 +497,7 @@ class MujocoPlant(Plant):
         return self._q.copy(), self._v.copy()
 
     def signals(self) -> dict[str, np.ndarray]:
+        """Passive states, the seabed's force on the foot [N, world] and penetration [m]."""
         out: dict[str, np.ndarray] = {}
         if self.passive_index.size:
             out["passive_q"] = self._q[self.passive_index].copy()
@@ -506,6 +511,7 @@ class MujocoPlant(Plant):
         return out
 
     def describe(self) -> dict[str, Any]:
+        """JSON-ready description: engine, version, integrator, options, effects."""
         return {
             "plant": self.name,
             "engine": "mujoco",

@@ -1,0 +1,6 @@
+"""Hosting the controllers in someone else's loop (ROS 2 ros2_control, a MuJoCo loop, ...)."""
+
+from .lifecycle import LifecycleController
+from .ros2_control import JointEffortController
+
+__all__ = ["LifecycleController", "JointEffortController"]
