@@ -391,6 +391,9 @@ class MujocoPlant(Plant):
         self._wrench = np.zeros(6)
         self._penetration = 0.0
         self._callback_error: BaseException | None = None
+        warnings = mujoco.mjtWarning
+        self._bad_warnings = np.array([int(warnings.mjWARN_BADQACC), int(warnings.mjWARN_BADQPOS),
+                                       int(warnings.mjWARN_BADQVEL)])
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
         self._identity_order = np.array_equal(self._qadr, np.arange(n)) and \
             np.array_equal(self._dadr, np.arange(n))
@@ -478,8 +481,7 @@ class MujocoPlant(Plant):
         self._read_state()
         if self._foot_geom >= 0:
             self._read_contact()
-        finite = bool(np.all(np.isfinite(self._q)) and np.all(np.isfinite(self._v)))
-        return finite and self._bad_state_count() == bad
+        return math.isfinite(self._q.sum() + self._v.sum()) and self._bad_state_count() == bad
 
     @property
     def q(self) -> np.ndarray:
@@ -541,10 +543,7 @@ class MujocoPlant(Plant):
             self._v[:] = d.qvel[self._dadr]
 
     def _bad_state_count(self) -> int:
-        warnings = self._mj.mjtWarning
-        w = self.data.warning
-        return int(sum(w[k].number for k in (warnings.mjWARN_BADQACC, warnings.mjWARN_BADQPOS,
-                                             warnings.mjWARN_BADQVEL)))
+        return int(self.data.warning.number[self._bad_warnings].sum())
 
     def _read_contact(self) -> None:
         """World-frame force of the seabed on the foot over the last step, and penetration."""

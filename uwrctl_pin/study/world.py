@@ -72,7 +72,7 @@ def register_section(name: str, parser: Callable[[dict[str, Any], str], WorldSpe
 
 
 #: Modules (under ``uwrctl_pin.study``) whose import registers a world section.
-_SECTION_MODULES: tuple[str, ...] = ()
+_SECTION_MODULES: tuple[str, ...] = ("plant_section",)
 
 
 def _load_sections() -> None:
@@ -134,5 +134,15 @@ def world_reference(world: dict[str, WorldSpec], leg: Leg,
 
 
 def world_to_toml(world: dict[str, WorldSpec]) -> dict[str, dict[str, Any]]:
-    """Section name -> TOML table, for ``Scenario.to_toml``."""
-    return {name: spec.to_table() for name, spec in world.items()}
+    """Section name -> TOML table, for ``Scenario.to_toml`` (a nested table: "name.key")."""
+    out: dict[str, dict[str, Any]] = {}
+    for name, spec in world.items():
+        _flatten(name, spec.to_table(), out)
+    return out
+
+
+def _flatten(name: str, table: dict[str, Any], out: dict[str, dict[str, Any]]) -> None:
+    out[name] = {key: value for key, value in table.items() if not isinstance(value, dict)}
+    for key, value in table.items():
+        if isinstance(value, dict):
+            _flatten(f"{name}.{key}", value, out)
