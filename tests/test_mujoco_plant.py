@@ -224,7 +224,9 @@ def test_bad_options_are_named_errors():
         FootContact("link2", radius=-1.0)
     text = u.bundled_urdf("uwr_leg_2link").read_text()
     with pytest.raises(URDFError, match="no URDF file"):
-        MujocoPlant(u.load_leg(text))
+        MujocoPlant(u.load_leg(text), model_source="urdf")
+    with pytest.raises(ParameterError, match="unknown model_source 'sdf'"):
+        MujocoPlant(leg, model_source="sdf")
     with pytest.raises(u.JointSelectionError, match="no joint"):
         MujocoPlant(leg, actuated=["J3"])
 
@@ -242,3 +244,43 @@ def test_the_import_guard_names_the_package(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_mujoco)
     with pytest.raises(OptionalDependencyError, match="pip install mujoco"):
         require_mujoco()
+
+
+def _rig_leg(leg, load=3.0):
+    """A plant leg with a passive vertical slider above the leg, built in Pinocchio."""
+    from uwrctl_pin.legs.leg import Leg, LinkMass
+
+    rig = pin.Model()
+    joint = rig.addJoint(0, pin.JointModelPZ(), pin.SE3.Identity(), "rig_slider")
+    rig.appendBodyToJoint(joint, pin.Inertia(load, np.zeros(3), np.zeros((3, 3))),
+                          pin.SE3.Identity())
+    frame = rig.addBodyFrame("rig_body", joint, pin.SE3.Identity(), 0)
+    model = pin.appendModel(rig, leg.model, frame, pin.SE3.Identity())
+    model.gravity = leg.model.gravity
+    return Leg(model=model, visual_model=None, joint_types=("prismatic", *leg.joint_types),
+               lower=np.r_[-1.0, leg.lower], upper=np.r_[1.0, leg.upper],
+               velocity_limit=np.r_[np.inf, leg.velocity_limit],
+               effort_limit=np.r_[0.0, leg.effort_limit],
+               link_masses=(LinkMass("rig_body", load), *leg.link_masses), name="rig",
+               source=leg.source)
+
+
+def test_a_leg_without_its_urdf_joints_is_built_from_the_pinocchio_model():
+    # A rig's passive slider exists only in Pinocchio: MuJoCo gets the model joint by joint.
+    leg = u.bundled_leg("uwr_leg_3link")
+    rig = _rig_leg(leg)
+    pin_plant = PinocchioPlant(rig, actuated=leg.joint_names, q_passive=[0.05])
+    mj_plant = MujocoPlant(rig, actuated=leg.joint_names, q_passive=[0.05])
+    assert mj_plant.describe()["model_source"] == "pinocchio"
+    q0, torques = _torques(leg, 1e-3, 1.0)
+    for plant in (pin_plant, mj_plant):
+        plant.reset(0.0, q0, np.zeros(3))
+        for k, tau in enumerate(torques):
+            plant.step(k * 1e-3, tau, 1e-3)
+    assert np.max(np.abs(mj_plant.full_state[0] - pin_plant.full_state[0])) < 1e-9
+    assert abs(mj_plant.full_state[0][0] - 0.05) > 0.1  # the slider fell: it is passive
+    # A leg given as URDF text has no file: the model path again, same dynamics as the file.
+    text_leg = u.load_leg(u.bundled_urdf("uwr_leg_3link").read_text())
+    q_text = _replay(MujocoPlant(text_leg), q0, torques, 1e-3, 1e-3)
+    q_file = _replay(MujocoPlant(leg, model_source="urdf"), q0, torques, 1e-3, 1e-3)
+    assert np.max(np.abs(q_text - q_file)) < 1e-9

@@ -63,7 +63,13 @@ __all__ = [
     "require_mujoco",
     "joint_damping_effect",
     "mujoco_spec",
+    "mujoco_spec_from_model",
+    "MODEL_SOURCES",
 ]
+
+#: Where :class:`MujocoPlant` takes its model from: the URDF (MuJoCo's own reading, the
+#: default when the URDF has every joint of the leg), or the leg's Pinocchio model.
+MODEL_SOURCES = ("auto", "urdf", "pinocchio")
 
 #: Integrator names accepted by :class:`MujocoPlant` -> ``mujoco.mjtIntegrator`` member.
 INTEGRATORS: dict[str, str] = {
@@ -148,6 +154,18 @@ def _urdf_without_geometry(leg: Leg) -> str:
         for element in root.findall(tag):
             element.getparent().remove(element)
     return etree.tostring(root, encoding="unicode")
+
+
+def _urdf_has_joints(leg: Leg) -> bool:
+    """Whether the leg's source is a URDF file declaring every joint of the leg."""
+    if leg.source == "<string>" or not Path(leg.source).is_file():
+        return False
+    try:
+        root = etree.fromstring(Path(leg.source).read_bytes())
+    except (OSError, etree.XMLSyntaxError):
+        return False
+    declared = {joint.get("name") for joint in root.findall("joint")}
+    return all(name in declared for name in leg.joint_names)
 
 
 def _pose_of(body) -> pin.SE3:
@@ -251,6 +269,61 @@ def mujoco_spec(leg: Leg, gravity: np.ndarray | None = None):
     return spec
 
 
+def mujoco_spec_from_model(leg: Leg, gravity: np.ndarray | None = None):
+    """A ``mujoco.MjSpec`` built from the leg's reduced Pinocchio model, joint by joint.
+
+    For legs that have no URDF of their own joints: a rig's plant leg (a passive slider
+    appended in Pinocchio), a leg built in code. Each Pinocchio joint becomes a body at its
+    joint placement carrying the joint's (merged) inertia and a hinge or slide along the
+    joint's motion axis. MuJoCo then brings its own rigid-body algorithms and integrators,
+    but not its own URDF reading: prefer :func:`mujoco_spec` where the URDF has the joints.
+    """
+    mujoco = require_mujoco()
+    model = leg.model
+    spec = mujoco.MjSpec()
+    spec.modelname = leg.name
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.gravity = np.asarray(leg.gravity if gravity is None else gravity, dtype=float)
+    neutral = pin.neutral(model)
+    bodies = {0: spec.worldbody}
+    rotates = {0: False}
+    for j in range(1, model.njoints):
+        rotates[j] = False
+        joint = model.joints[j]
+        motion = joint.createData()
+        joint.calc(motion, neutral)
+        axis = np.asarray(motion.S, dtype=float).reshape(6)
+        placement = model.jointPlacements[j]
+        q = pin.Quaternion(placement.rotation)
+        body = bodies[model.parents[j]].add_body(
+            name=f"{model.names[j]}_body", pos=placement.translation,
+            quat=[q.w, q.x, q.y, q.z])
+        inertia = model.inertias[j]
+        body.explicitinertial = True
+        body.mass = float(inertia.mass)
+        body.ipos = np.asarray(inertia.lever, dtype=float)
+        matrix = np.asarray(inertia.inertia, dtype=float)
+        if rotates[model.parents[j]] or axis[3:].any():
+            rotates[j] = True
+        elif np.linalg.eigvalsh(matrix)[0] <= 0.0:
+            # A body only ever translated (a rig's slider carrying a point mass): its
+            # rotational inertia never enters the dynamics, but MuJoCo wants it positive.
+            matrix = matrix + 1e-9 * max(float(inertia.mass), 1.0) * np.eye(3)
+        body.fullinertia = [matrix[0, 0], matrix[1, 1], matrix[2, 2], matrix[0, 1],
+                            matrix[0, 2], matrix[1, 2]]
+        if np.linalg.norm(axis[3:]) > 0.5:
+            body.add_joint(name=model.names[j], type=mujoco.mjtJoint.mjJNT_HINGE,
+                           axis=axis[3:])
+        elif np.linalg.norm(axis[:3]) > 0.5:
+            body.add_joint(name=model.names[j], type=mujoco.mjtJoint.mjJNT_SLIDE,
+                           axis=axis[:3])
+        else:
+            raise URDFError(f"joint '{model.names[j]}' of leg '{leg.name}' is not a one-axis "
+                            f"revolute or prismatic joint; MuJoCo cannot take it")
+        bodies[j] = body
+    return spec
+
+
 class MujocoPlant(Plant):
     """MuJoCo integrating the leg's URDF under the held torque (``docs/plants.md``).
 
@@ -271,6 +344,9 @@ class MujocoPlant(Plant):
             (off by default, as on the Pinocchio plant).
         joint_dynamics: Copy the Leg's damping, friction and armature into MuJoCo (default);
             False gives MuJoCo bare joints (armature still copied: Pinocchio's ABA honours it).
+        model_source: ``urdf`` (MuJoCo parses the leg's URDF file), ``pinocchio`` (built
+            from the leg's Pinocchio model: rigs, legs made in code) or ``auto`` (urdf when
+            the file declares every joint of the leg).
 
     Raises:
         OptionalDependencyError: MuJoCo is not installed.
@@ -294,6 +370,7 @@ class MujocoPlant(Plant):
         foot: FootContact | None = None,
         joint_limits: bool = False,
         joint_dynamics: bool = True,
+        model_source: str = "auto",
     ):
         mujoco = require_mujoco()
         self._mj = mujoco
@@ -349,7 +426,14 @@ class MujocoPlant(Plant):
             effect.attach(self.leg)
 
         # ----- the MuJoCo model
-        spec = mujoco_spec(self.leg)
+        if model_source not in MODEL_SOURCES:
+            raise ParameterError(f"unknown model_source {model_source!r}; choose from "
+                                 f"{', '.join(MODEL_SOURCES)}")
+        if model_source == "auto":
+            model_source = "urdf" if _urdf_has_joints(self.leg) else "pinocchio"
+        self.model_source = model_source
+        spec = mujoco_spec(self.leg) if model_source == "urdf" else \
+            mujoco_spec_from_model(self.leg)
         spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATORS[integrator])
         self._foot_geom_name = None
         if self.seabed is not None:
@@ -357,7 +441,9 @@ class MujocoPlant(Plant):
         try:
             self.model = spec.compile()
         except Exception as exc:
-            raise URDFError(f"MuJoCo cannot compile URDF {self.leg.source}: {exc}") from None
+            what = f"URDF {self.leg.source}" if model_source == "urdf" else \
+                f"the Pinocchio model of leg '{self.leg.name}'"
+            raise URDFError(f"MuJoCo cannot compile {what}: {exc}") from None
         m = self.model
         disable = mujoco.mjtDisableBit
         m.opt.disableflags |= disable.mjDSBL_AUTORESET
@@ -519,6 +605,7 @@ class MujocoPlant(Plant):
             "engine": "mujoco",
             "mujoco_version": self._mj.__version__,
             "integrator": self.integrator,
+            "model_source": self.model_source,
             "leg": self.leg.name,
             "urdf": self.leg.source,
             "substeps": self.substeps,
