@@ -284,3 +284,21 @@ def test_a_leg_without_its_urdf_joints_is_built_from_the_pinocchio_model():
     q_text = _replay(MujocoPlant(text_leg), q0, torques, 1e-3, 1e-3)
     q_file = _replay(MujocoPlant(leg, model_source="urdf"), q0, torques, 1e-3, 1e-3)
     assert np.max(np.abs(q_text - q_file)) < 1e-9
+
+
+def test_a_treadmill_seabed_drags_the_held_foot_at_the_friction_limit():
+    leg = u.bundled_leg("uwr_leg_3link")
+    foot = FootContact("tibia", offset=(0.3, 0.0, 0.0), radius=0.02, friction=0.5)
+    plant = MujocoPlant(leg, integrator="implicitfast", seabed=-0.15, foot=foot,
+                        seabed_velocity=(0.0, 0.1, 0.0))
+    target = np.array([0.1, 0.05, -0.75])
+    plant.reset(0.0, np.array([0.1, 0.05, -0.3]), np.zeros(3))
+    kp, kd = np.array([400.0, 40.0, 20.0]), np.array([4.0, 4.0, 2.0])
+    for k in range(2000):
+        q, v = plant.q.copy(), plant.v.copy()
+        plant.step(k * 1e-3, leg.gravity_torque(q) + kp * (target - q) - kd * v, 1e-3)
+    force = plant.signals()["mujoco_contact_force"]
+    assert force[2] > 1.0
+    assert force[1] > 0.0  # dragged along the belt's motion
+    # Slipping under a belt the leg holds: Coulomb's limit |f_t| = mu f_n (pyramidal cone).
+    assert np.hypot(force[0], force[1]) == pytest.approx(0.5 * force[2], rel=0.05)

@@ -337,9 +337,11 @@ class MujocoPlant(Plant):
         substeps: MuJoCo steps per control period (>= 1).
         actuated: Names of the joints the controller drives, in its order; default all.
         q_passive, v_passive: Initial state of the passive joints (default zeros).
-        seabed: Height [m] of a seabed plane normal to gravity (through the point
-            ``-height * g/|g|``... i.e. at ``z = seabed`` for gravity along -z); None for none.
+        seabed: Height [m] of a seabed plane normal to gravity, measured along -g/|g|
+            (``z = seabed`` for gravity along -z); None for no seabed (contact off).
         foot: The contact sphere touching the seabed (required with ``seabed``).
+        seabed_velocity: Tangential velocity of the seabed's surface [m/s, world] (a
+            treadmill under a rig, MuJoCo's ``surfacevel``); default still.
         joint_limits: Enforce the URDF position limits with MuJoCo's limit constraints
             (off by default, as on the Pinocchio plant).
         joint_dynamics: Copy the Leg's damping, friction and armature into MuJoCo (default);
@@ -368,6 +370,7 @@ class MujocoPlant(Plant):
         v_passive=None,
         seabed: float | None = None,
         foot: FootContact | None = None,
+        seabed_velocity=(0.0, 0.0, 0.0),
         joint_limits: bool = False,
         joint_dynamics: bool = True,
         model_source: str = "auto",
@@ -393,6 +396,11 @@ class MujocoPlant(Plant):
         self.substeps = int(substeps)
         self.seabed = None if seabed is None else float(seabed)
         self.foot = foot
+        velocity = np.asarray(seabed_velocity, dtype=float)
+        if velocity.shape != (3,) or not np.all(np.isfinite(velocity)):
+            raise ParameterError(f"seabed_velocity must be a finite 3-vector [m/s], got "
+                                 f"{seabed_velocity!r}")
+        self.seabed_velocity = velocity
         self.joint_limits = bool(joint_limits)
         self.joint_dynamics = bool(joint_dynamics)
         self.name = f"mujoco-{integrator}"
@@ -508,11 +516,14 @@ class MujocoPlant(Plant):
         g = np.asarray(self.leg.gravity, dtype=float)
         up = np.array([0.0, 0.0, 1.0]) if np.linalg.norm(g) == 0 else -g / np.linalg.norm(g)
         rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), up)
+        tangential = self.seabed_velocity - (self.seabed_velocity @ up) * up
         spec.worldbody.add_geom(name="uwrctl_seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 size=[0, 0, 1], pos=self.seabed * up,
                                 quat=[rotation.w, rotation.x, rotation.y, rotation.z],
                                 contype=1, conaffinity=1, condim=3,
-                                friction=[foot.friction, 0.005, 0.0001])
+                                friction=[foot.friction, 0.005, 0.0001],
+                                # a treadmill: the surface slides under the foot
+                                surfacevel=np.r_[rotation.matrix().T @ tangential, 0, 0, 0])
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0, q0, v0) -> None:
@@ -612,6 +623,7 @@ class MujocoPlant(Plant):
             "joint_limits": self.joint_limits,
             "joint_dynamics": self.joint_dynamics,
             "seabed": self.seabed,
+            "seabed_velocity": self.seabed_velocity.tolist(),
             "foot": None if self.foot is None else {
                 "frame": self.foot.frame, "offset": list(self.foot.offset),
                 "radius": self.foot.radius, "friction": self.foot.friction},

@@ -8,6 +8,7 @@ timestep = 0.001          # engine step [s]; divides simulation.dt (default dt /
 joint_dynamics = true     # the URDF's joint damping and friction on both engines
 joint_limits = false      # mujoco: enforce the URDF position limits
 seabed = -0.35            # mujoco: seabed plane height [m] (MuJoCo's own contact)
+seabed_velocity = [0.0, 0.0, 0.0]  # mujoco: a treadmill's surface velocity [m/s]
 
 [plant.foot]              # mujoco, with seabed: the contact sphere
 frame = "tibia"           # a frame of the leg
@@ -43,7 +44,7 @@ ENGINES: dict[str, tuple[str, ...]] = {
 }
 
 _KEYS = {"engine", "integrator", "timestep", "joint_dynamics", "joint_limits", "seabed",
-         "foot", "replace_effects"}
+         "foot", "replace_effects", "seabed_velocity"}
 _FOOT_KEYS = {"frame", "offset", "radius", "friction"}
 
 
@@ -67,7 +68,8 @@ class PlantSpec(WorldSpec):
                  timestep: float | None = None, joint_dynamics: bool = True,
                  joint_limits: bool = False, seabed: float | None = None,
                  foot: FootContact | None = None,
-                 replace_effects: tuple[str, ...] = ("contact",)):
+                 replace_effects: tuple[str, ...] = ("contact",),
+                 seabed_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         if engine not in ENGINES:
             raise ParameterError(f"unknown plant engine {engine!r}; choose from "
                                  f"{', '.join(ENGINES)}")
@@ -90,6 +92,10 @@ class PlantSpec(WorldSpec):
         self.seabed = None if seabed is None else float(seabed)
         self.foot = foot
         self.replace_effects = tuple(replace_effects)
+        self.seabed_velocity = tuple(float(x) for x in seabed_velocity)
+        if len(self.seabed_velocity) != 3 or not all(map(math.isfinite, self.seabed_velocity)):
+            raise ParameterError(f"seabed_velocity must be 3 finite numbers [m/s], got "
+                                 f"{seabed_velocity!r}")
 
     def substeps(self, settings: Any) -> int:
         """Engine steps per control period."""
@@ -117,6 +123,7 @@ class PlantSpec(WorldSpec):
             effects = [e for e in effects if e.name not in self.replace_effects]
         return MujocoPlant(leg, effects=effects, integrator=self.integrator, substeps=substeps,
                            actuated=actuated, seabed=self.seabed, foot=self.foot,
+                           seabed_velocity=self.seabed_velocity,
                            joint_limits=self.joint_limits, joint_dynamics=self.joint_dynamics,
                            **plant_options)
 
@@ -131,6 +138,8 @@ class PlantSpec(WorldSpec):
         if self.seabed is not None:
             table["seabed"] = self.seabed
             table["replace_effects"] = list(self.replace_effects)
+            if any(self.seabed_velocity):
+                table["seabed_velocity"] = list(self.seabed_velocity)
         if self.foot is not None:
             table["foot"] = self.foot_table()
         return table
@@ -158,6 +167,13 @@ def _number(value: Any, key: str, source: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ScenarioError(f"{source}: [plant] {key} must be a number, got {value!r}")
     return float(value)
+
+
+def _velocity(value: Any, source: str) -> tuple[float, float, float]:
+    if not (isinstance(value, list) and len(value) == 3):
+        raise ScenarioError(f"{source}: [plant] seabed_velocity must be 3 numbers [m/s], got "
+                            f"{value!r}")
+    return tuple(_number(x, "seabed_velocity", source) for x in value)
 
 
 def parse_plant_section(table: dict[str, Any], source: str) -> PlantSpec:
@@ -199,7 +215,8 @@ def parse_plant_section(table: dict[str, Any], source: str) -> PlantSpec:
             joint_dynamics=_bool(table, "joint_dynamics", True, source),
             joint_limits=_bool(table, "joint_limits", False, source),
             seabed=None if "seabed" not in table else _number(table["seabed"], "seabed", source),
-            foot=foot, replace_effects=tuple(replace))
+            foot=foot, replace_effects=tuple(replace),
+            seabed_velocity=_velocity(table.get("seabed_velocity", [0.0, 0.0, 0.0]), source))
     except ParameterError as exc:
         raise ScenarioError(f"{source}: [plant]: {exc}") from None
 
