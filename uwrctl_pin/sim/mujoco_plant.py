@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -78,6 +79,10 @@ INTEGRATORS: dict[str, str] = {
     "implicit": "mjINT_IMPLICIT",
     "implicitfast": "mjINT_IMPLICITFAST",
 }
+
+
+#: Held while a plant's effects occupy MuJoCo's process-wide passive-force callback.
+_CALLBACK_LOCK = threading.RLock()
 
 
 def require_mujoco():
@@ -679,17 +684,22 @@ class MujocoPlant(Plant):
 
     @contextlib.contextmanager
     def _callback(self):
-        """MuJoCo's global passive-force callback set to this plant's effects while stepping."""
+        """MuJoCo's global passive-force callback set to this plant's effects while stepping.
+
+        The callback is one per process: plants with effects step one at a time (a lock), so
+        threads running several of them never see each other's forces.
+        """
         if not self.effects:
             yield
             return
         mujoco = self._mj
-        previous = mujoco.get_mjcb_passive()
-        mujoco.set_mjcb_passive(self._passive)
-        try:
-            yield
-        finally:
-            mujoco.set_mjcb_passive(previous)
+        with _CALLBACK_LOCK:
+            previous = mujoco.get_mjcb_passive()
+            mujoco.set_mjcb_passive(self._passive)
+            try:
+                yield
+            finally:
+                mujoco.set_mjcb_passive(previous)
 
     def _passive(self, m, d) -> None:
         """Add the effects' generalized forces at MuJoCo's current (stage) state."""
