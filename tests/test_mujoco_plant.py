@@ -302,3 +302,19 @@ def test_a_treadmill_seabed_drags_the_held_foot_at_the_friction_limit():
     assert force[1] > 0.0  # dragged along the belt's motion
     # Slipping under a belt the leg holds: Coulomb's limit |f_t| = mu f_n (pyramidal cone).
     assert np.hypot(force[0], force[1]) == pytest.approx(0.5 * force[2], rel=0.05)
+
+
+@pytest.mark.parametrize("source", ["urdf", "pinocchio"])
+def test_joint_limits_when_asked_stop_at_the_urdf_range(source):
+    leg = u.bundled_leg("uwr_leg_3link")
+    plant = MujocoPlant(leg, model_source=source, joint_limits=True, integrator="euler")
+    plant.reset(0.0, np.zeros(3), np.zeros(3))
+    for k in range(1500):
+        plant.step(k * 1e-3, np.array([0.0, 0.0, -20.0]), 1e-3)
+    # MuJoCo's limits are soft: the tibia rests a little past -2.4 rad, not far beyond.
+    assert -2.6 < plant.q[2] < -2.3
+    free = MujocoPlant(leg, model_source=source, integrator="euler")
+    free.reset(0.0, np.zeros(3), np.zeros(3))
+    for k in range(1500):
+        free.step(k * 1e-3, np.array([0.0, 0.0, -20.0]), 1e-3)
+    assert free.q[2] < -3.0  # without limits it swings through

@@ -287,6 +287,7 @@ def mujoco_spec_from_model(leg: Leg, gravity: np.ndarray | None = None):
     model = leg.model
     spec = mujoco.MjSpec()
     spec.modelname = leg.name
+    spec.compiler.degree = False  # joint ranges in radians, as the Leg's
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.option.gravity = np.asarray(leg.gravity if gravity is None else gravity, dtype=float)
     neutral = pin.neutral(model)
@@ -317,14 +318,19 @@ def mujoco_spec_from_model(leg: Leg, gravity: np.ndarray | None = None):
         body.fullinertia = [matrix[0, 0], matrix[1, 1], matrix[2, 2], matrix[0, 1],
                             matrix[0, 2], matrix[1, 2]]
         if np.linalg.norm(axis[3:]) > 0.5:
-            body.add_joint(name=model.names[j], type=mujoco.mjtJoint.mjJNT_HINGE,
-                           axis=axis[3:])
+            added = body.add_joint(name=model.names[j], type=mujoco.mjtJoint.mjJNT_HINGE,
+                                   axis=axis[3:])
         elif np.linalg.norm(axis[:3]) > 0.5:
-            body.add_joint(name=model.names[j], type=mujoco.mjtJoint.mjJNT_SLIDE,
-                           axis=axis[:3])
+            added = body.add_joint(name=model.names[j], type=mujoco.mjtJoint.mjJNT_SLIDE,
+                                   axis=axis[:3])
         else:
             raise URDFError(f"joint '{model.names[j]}' of leg '{leg.name}' is not a one-axis "
                             f"revolute or prismatic joint; MuJoCo cannot take it")
+        k = leg.joint_names.index(model.names[j])
+        if np.isfinite(leg.lower[k]) and np.isfinite(leg.upper[k]):
+            # Enforced only with MujocoPlant(joint_limits=True), as from a URDF.
+            added.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            added.range = [float(leg.lower[k]), float(leg.upper[k])]
         bodies[j] = body
     return spec
 
