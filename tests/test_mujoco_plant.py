@@ -53,6 +53,9 @@ LEGS = {
     "crab": lambda: u.bundled_leg("uwr_leg_3link"),
     "ur5": lambda: u.example_robot_leg("ur5", geometry=False),
     "panda": lambda: u.example_robot_leg("panda", geometry=False),
+    # continuous joints ((cos, sin) in Pinocchio, a hinge angle in MuJoCo) and URDF damping
+    "double_pendulum_continuous": lambda: u.example_robot_leg("double_pendulum_continuous",
+                                                              geometry=False),
 }
 
 

@@ -24,7 +24,9 @@ from .control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 from .exceptions import (
     BoundViolationError,
     InputError,
+    InterfaceError,
     JointSelectionError,
+    LifecycleError,
     NonFiniteError,
     OptionalDependencyError,
     ParameterError,
@@ -48,6 +50,7 @@ from .legs.urdf import read_urdf, serial_chain_urdf
 from .sim.disturbances import CallableDisturbance, NoDisturbance, ProportionalDisturbance
 from .sim.faults import ActuatorFault
 from .sim.metrics import SteadyStateWindow, compute_metrics
+from .sim.mujoco_plant import FootContact, MujocoPlant
 from .sim.references import CallableReference, ConstantReference, SinusoidReference
 from .sim.result import Event, SimulationResult
 from .sim.simulator import SimulationSettings, simulate
@@ -98,7 +101,11 @@ __all__ = [
     "BoundViolationError",
     "EXAMPLE_ROBOTS",
     "InputError",
+    "InterfaceError",
     "JointSelectionError",
+    "LifecycleError",
+    "FootContact",
+    "MujocoPlant",
     "Leg",
     "NonFiniteError",
     "OptionalDependencyError",
