@@ -107,10 +107,12 @@ class JointEffortController(LifecycleController):
 
     def on_activate(self, t0: float, q: np.ndarray, v: np.ndarray) -> None:
         """Reset the controller at t0 from the state and the reference (Assumption 5)."""
+        assert self.controller is not None and self.reference is not None  # configured
         self.reference.evaluate_into(t0, self._q_d, self._v_d, self._a_d)
         self.controller.reset(t0, q, v, self._q_d, self._v_d)
 
     def on_update(self, time: float, period: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """One controller tick at ``time`` over ``period``: the torque [N m or N]."""
+        assert self.controller is not None and self.reference is not None  # configured
         self.reference.evaluate_into(time, self._q_d, self._v_d, self._a_d)
         return self.controller.update(time, q, v, self._q_d, self._v_d, self._a_d, period)

@@ -88,7 +88,7 @@ _CALLBACK_LOCK = threading.RLock()
 def require_mujoco():
     """The ``mujoco`` module, or an OptionalDependencyError saying how to install it."""
     try:
-        import mujoco
+        import mujoco  # type: ignore[import-untyped]
     except ImportError as exc:
         raise OptionalDependencyError(
             f"MuJoCo is needed for the MuJoCo plant but cannot be imported ({exc}); "
@@ -454,9 +454,9 @@ class MujocoPlant(Plant):
         spec = mujoco_spec(self.leg) if model_source == "urdf" else \
             mujoco_spec_from_model(self.leg)
         spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATORS[integrator])
-        self._foot_geom_name = None
-        if self.seabed is not None:
-            self._add_seabed(spec)
+        self._foot_geom_name: str | None = None
+        if self.seabed is not None and foot is not None:
+            self._add_seabed(spec, foot)
         try:
             self.model = spec.compile()
         except Exception as exc:
@@ -504,9 +504,8 @@ class MujocoPlant(Plant):
             np.array_equal(self._dadr, np.arange(n))
 
     # ------------------------------------------------------------------ construction helpers
-    def _add_seabed(self, spec) -> None:
+    def _add_seabed(self, spec, foot: FootContact) -> None:
         mujoco = self._mj
-        foot = self.foot
         model = self.leg.model
         if not model.existFrame(foot.frame):
             frames = sorted({f.name for f in model.frames})

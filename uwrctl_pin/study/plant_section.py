@@ -173,7 +173,8 @@ def _velocity(value: Any, source: str) -> tuple[float, float, float]:
     if not (isinstance(value, list) and len(value) == 3):
         raise ScenarioError(f"{source}: [plant] seabed_velocity must be 3 numbers [m/s], got "
                             f"{value!r}")
-    return tuple(_number(x, "seabed_velocity", source) for x in value)
+    x, y, z = (_number(x, "seabed_velocity", source) for x in value)
+    return x, y, z
 
 
 def parse_plant_section(table: dict[str, Any], source: str) -> PlantSpec:
