@@ -5,7 +5,8 @@ Run: python benchmarks/plants_crosscheck.py [--quick]
 1. Open loop: one recorded torque sequence replayed on both plants (RK4 on both, same dt,
    no contact), max |q_mujoco - q_pinocchio| over 2 s, per leg and dt; and each engine's
    error against a fine-step solution (RK4: order 4; MuJoCo's Euler: order 1).
-2. Closed loop: paper-4.1 and paper-4.3 (20 s) with both PPTSMC on each plant: bound kept,
+2. The cost of one plant step on each engine.
+3. Closed loop: paper-4.1 and paper-4.3 (20 s) with both PPTSMC on each plant: bound kept,
    E1, E2, T0, and the relative difference of Table 2's rows.
 """
 
@@ -99,7 +100,7 @@ def open_loop(duration: float = 2.0) -> None:
 
 
 def closed_loop(duration: float) -> None:
-    """Part 2."""
+    """Part 3."""
     print(f"\n## Closed loop, {duration:g} s, both PPTSMC\n")
     print("| scenario | controller | plant | bound kept | E1 | E2 | T0 [s] | wall [s] |")
     print("|---|---|---|---|---|---|---|---|")
@@ -130,6 +131,26 @@ def closed_loop(duration: float) -> None:
                 f"{(m[k] - ref[k]) / ref[k]:+.2e}" for k in ("E1", "E2", "T0")) + " |")
 
 
+def step_cost(repeats: int = 3, ticks: int = 2000) -> None:
+    """Part 2: wall time of one plant step (1 ms, no effects), best of ``repeats``."""
+    print("\n## Cost of one 1 ms plant step [us] (best of 3 x 2000 steps)\n")
+    print("| leg | p | pinocchio-rk4 | mujoco-rk4 | mujoco-euler |")
+    print("|---|---|---|---|---|")
+    for name, leg in legs().items():
+        q0, torques = torque_sequence(leg, 1e-3, ticks * 1e-3)
+        row = []
+        for plant in (PinocchioPlant(leg), MujocoPlant(leg), MujocoPlant(leg, integrator="euler")):
+            best = np.inf
+            for _ in range(repeats):
+                plant.reset(0.0, q0, np.zeros(leg.p))
+                started = time.perf_counter()
+                for k, tau in enumerate(torques):
+                    plant.step(k * 1e-3, tau, 1e-3)
+                best = min(best, (time.perf_counter() - started) / ticks)
+            row.append(best * 1e6)
+        print(f"| {name} | {leg.p} | " + " | ".join(f"{x:.1f}" for x in row) + " |")
+
+
 def main() -> None:
     """Print the tables of docs/plants.md."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -137,6 +158,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"MuJoCo {u.sim.mujoco_plant.require_mujoco().__version__}\n")
     open_loop()
+    step_cost()
     closed_loop(12.0 if args.quick else 20.0)
 
 

@@ -502,6 +502,12 @@ class MujocoPlant(Plant):
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
         self._identity_order = np.array_equal(self._qadr, np.arange(n)) and \
             np.array_equal(self._dadr, np.arange(n))
+        # Live views into mjData (MuJoCo's arrays share its memory).
+        d = self.data
+        self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
+        self._warnings = d.warning.number
+        self._timestep = float(m.opt.timestep)
+        self._mj_step = mujoco.mj_step
 
     # ------------------------------------------------------------------ construction helpers
     def _add_seabed(self, spec, foot: FootContact) -> None:
@@ -561,34 +567,43 @@ class MujocoPlant(Plant):
 
     def step(self, t, tau, dt) -> bool:
         """Advance by dt in ``substeps`` MuJoCo steps under ``tau`` held in ``qfrc_applied``."""
-        mujoco = self._mj
         m, d = self.model, self.data
-        u = self._u
-        if self._all_actuated:
-            u[:] = tau
+        if self._all_actuated and self._identity_order:
+            self._qfrc[:] = tau
         else:
+            u = self._u
             u[:] = 0.0
             u[self.actuated_index] = tau
-        if self._identity_order:
-            d.qfrc_applied[:] = u
-        else:
-            d.qfrc_applied[self._dadr] = u
+            self._qfrc[self._dadr] = u
         h = dt / self.substeps
-        m.opt.timestep = h
-        bad = self._bad_state_count()
-        with self._callback():
-            for i in range(self.substeps):
-                d.time = t + i * h
-                mujoco.mj_step(m, d)
-        if self._callback_error is not None:
-            error, self._callback_error = self._callback_error, None
-            raise error
-        for effect in self.effects:
-            effect.advance(t, dt)
+        if h != self._timestep:
+            m.opt.timestep = self._timestep = h
+        bad = int(self._warnings[self._bad_warnings].sum())
+        if self.effects:
+            with self._callback():
+                self._advance(m, d, t, h)
+            if self._callback_error is not None:
+                error, self._callback_error = self._callback_error, None
+                raise error
+            for effect in self.effects:
+                effect.advance(t, dt)
+        else:
+            self._advance(m, d, t, h)
         self._read_state()
         if self._foot_geom >= 0:
             self._read_contact()
-        return math.isfinite(self._q.sum() + self._v.sum()) and self._bad_state_count() == bad
+        return math.isfinite(self._q.sum() + self._v.sum()) and \
+            int(self._warnings[self._bad_warnings].sum()) == bad
+
+    def _advance(self, m, d, t: float, h: float) -> None:
+        mj_step = self._mj_step
+        if self.substeps == 1:
+            d.time = t
+            mj_step(m, d)
+            return
+        for i in range(self.substeps):
+            d.time = t + i * h
+            mj_step(m, d)
 
     @property
     def q(self) -> np.ndarray:
@@ -643,16 +658,12 @@ class MujocoPlant(Plant):
 
     # ------------------------------------------------------------------ internals
     def _read_state(self) -> None:
-        d = self.data
         if self._identity_order:
-            self._q[:] = d.qpos
-            self._v[:] = d.qvel
+            self._q[:] = self._qpos
+            self._v[:] = self._qvel
         else:
-            self._q[:] = d.qpos[self._qadr]
-            self._v[:] = d.qvel[self._dadr]
-
-    def _bad_state_count(self) -> int:
-        return int(self.data.warning.number[self._bad_warnings].sum())
+            self._q[:] = self._qpos[self._qadr]
+            self._v[:] = self._qvel[self._dadr]
 
     def _read_contact(self) -> None:
         """World-frame force of the seabed on the foot over the last step, and penetration."""
