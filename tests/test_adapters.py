@@ -147,3 +147,22 @@ def test_the_mujoco_loop_example_keeps_the_envelope(capsys):
 def test_the_ros2_node_example_is_importable_without_ros():
     module = _load("ros2_node")
     assert callable(module.main)
+
+
+def test_a_ready_controller_can_be_hosted_and_its_torque_is_the_command():
+    scenario = u.load_scenario("paper-4.1")
+    leg = scenario.build_leg()
+    hosted = scenario.make_controller("integral")
+    twin = scenario.make_controller("integral")
+    adapter = JointEffortController()
+    adapter.configure(leg, {"controller": hosted, "reference": scenario.reference})
+    state = _state(adapter, scenario.q0, scenario.v0)
+    adapter.activate(0.0, state)
+    q_d, v_d, a_d = scenario.reference.evaluate(0.0)
+    twin.reset(0.0, scenario.q0, scenario.v0, q_d, v_d)
+    tau = twin.update(0.0, scenario.q0, scenario.v0, q_d, v_d, a_d, 1e-3)
+    commands = adapter.update(0.0, 1e-3, state)
+    assert [commands["J1/effort"], commands["J2/effort"]] == tau.tolist()
+    with pytest.raises(ParameterError, match="gains.*ready Controller"):
+        JointEffortController().configure(leg, {"controller": hosted, "gains": {"k1": 2.0},
+                                                "reference": scenario.reference})
