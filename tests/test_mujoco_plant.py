@@ -321,3 +321,19 @@ def test_joint_limits_when_asked_stop_at_the_urdf_range(source):
     for k in range(1500):
         free.step(k * 1e-3, np.array([0.0, 0.0, -20.0]), 1e-3)
     assert free.q[2] < -3.0  # without limits it swings through
+
+
+def test_a_pickled_plant_continues_bit_for_bit():
+    import pickle
+
+    leg = u.bundled_leg("uwr_leg_3link")
+    q0, torques = _torques(leg, 1e-3, 0.4)
+    plant = MujocoPlant(leg, effects=[JointDamping(np.full(3, 0.2))])
+    plant.reset(0.0, q0, np.zeros(3))
+    for k, tau in enumerate(torques[:200]):
+        plant.step(k * 1e-3, tau, 1e-3)
+    copy = pickle.loads(pickle.dumps(plant))
+    for k, tau in enumerate(torques[200:], start=200):
+        plant.step(k * 1e-3, tau, 1e-3)
+        copy.step(k * 1e-3, tau, 1e-3)
+    assert np.array_equal(plant.q, copy.q) and np.array_equal(plant.v, copy.v)

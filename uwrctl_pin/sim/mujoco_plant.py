@@ -502,12 +502,26 @@ class MujocoPlant(Plant):
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
         self._identity_order = np.array_equal(self._qadr, np.arange(n)) and \
             np.array_equal(self._dadr, np.arange(n))
-        # Live views into mjData (MuJoCo's arrays share its memory).
+        self._timestep = float(m.opt.timestep)
+        self._bind()
+
+    _UNPICKLED = ("_mj", "_mj_step", "_qpos", "_qvel", "_qfrc", "_warnings")
+
+    def _bind(self) -> None:
+        """The MuJoCo module and live views into mjData (its arrays share MuJoCo's memory)."""
+        self._mj = require_mujoco()
+        self._mj_step = self._mj.mj_step
         d = self.data
         self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
         self._warnings = d.warning.number
-        self._timestep = float(m.opt.timestep)
-        self._mj_step = mujoco.mj_step
+
+    def __getstate__(self) -> dict[str, Any]:
+        # MjModel and MjData pickle; the module and the views are rebuilt on load.
+        return {k: v for k, v in self.__dict__.items() if k not in self._UNPICKLED}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     # ------------------------------------------------------------------ construction helpers
     def _add_seabed(self, spec, foot: FootContact) -> None:
@@ -621,7 +635,11 @@ class MujocoPlant(Plant):
         return self._q.copy(), self._v.copy()
 
     def signals(self) -> dict[str, np.ndarray]:
-        """Passive states, the seabed's force on the foot [N, world] and penetration [m]."""
+        """Passive states, the seabed's force on the foot [N, world] and penetration [m].
+
+        The contact values are those MuJoCo solved in the tick's last step: at its start
+        for Euler and the implicit integrators, at the last stage for RK4.
+        """
         out: dict[str, np.ndarray] = {}
         if self.passive_index.size:
             out["passive_q"] = self._q[self.passive_index].copy()
