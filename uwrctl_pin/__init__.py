@@ -32,7 +32,9 @@ from .control.performance import ConstantPerformance, ExponentialPerformance, Pe
 from .exceptions import (
     BoundViolationError,
     InputError,
+    InterfaceError,
     JointSelectionError,
+    LifecycleError,
     NonFiniteError,
     OptionalDependencyError,
     ParameterError,
@@ -86,6 +88,7 @@ from .study import (
     run_scenario,
     scenario_names,
 )
+from .sim.mujoco_plant import FootContact, MujocoPlant
 
 try:  # the one version source is pyproject.toml, read from the installed metadata
     __version__ = version("uwrctl_pin")
@@ -154,7 +157,11 @@ __all__ = [
     # errors
     "BoundViolationError",
     "InputError",
+    "InterfaceError",
     "JointSelectionError",
+    "LifecycleError",
+    "FootContact",
+    "MujocoPlant",
     "NonFiniteError",
     "OptionalDependencyError",
     "ParameterError",
