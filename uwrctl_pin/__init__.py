@@ -80,6 +80,7 @@ from .sim import (
     compute_metrics,
     simulate,
 )
+from .sim.mujoco_plant import FootContact, MujocoPlant
 from .study import (
     Scenario,
     generic_scenario,
@@ -88,7 +89,6 @@ from .study import (
     run_scenario,
     scenario_names,
 )
-from .sim.mujoco_plant import FootContact, MujocoPlant
 
 try:  # the one version source is pyproject.toml, read from the installed metadata
     __version__ = version("uwrctl_pin")

@@ -22,8 +22,8 @@ from ..sim.simulator import SimulationSettings
 from ..study import outputs
 from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
 from .legs import add_leg_options, leg_given, resolve_leg
-from .usage import UsageError
 from .plant import add_plant_options, apply_plant_options
+from .usage import UsageError
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
