@@ -38,7 +38,7 @@ def main(argv: list[str]) -> None:
     args, ros_args = parser.parse_known_args(argv)
 
     leg = u.load_leg(args.urdf, joints=args.joints) if args.urdf else u.paper_leg()
-    posture = u.study.generic.posture_of(leg)
+    posture = u.posture_of(leg)
     reference = u.SinusoidReference(amplitude=0.1, frequency=1.0, phase=0.0,
                                     offset=posture, p=leg.p)
 

@@ -42,16 +42,26 @@ def test_version_comes_from_the_package_metadata():
     assert u.__version__ == version("uwrctl_pin")
 
 
+#: Rooms above the library core that a robot stack imports by name.
+TOP_ROOMS = {"adapters"}
+
+
 @pytest.mark.parametrize("example", sorted(EXAMPLES.glob("*.py")), ids=lambda p: p.name)
 def test_examples_use_only_top_level_public_names(example):
-    """``u.X`` with X in ``u.__all__``; no ``u.room.module.name`` reach-through."""
+    """``u.X`` with X in ``u.__all__``, or a public room's ``__all__`` (``uwrctl_pin.adapters``);
+    no ``u.room.module.name`` reach-through."""
     tree = ast.parse(example.read_text(encoding="utf-8"))
-    used = []
+    used, outside = [], []
     for node in ast.walk(tree):
         if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
                 and node.value.id == "u":
             used.append(node.attr)
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("uwrctl_pin."):
-            used.append(node.module)
+            room = node.module.split(".")
+            if len(room) == 2 and room[1] in TOP_ROOMS:
+                exported = importlib.import_module(node.module).__all__
+                outside += [alias.name for alias in node.names if alias.name not in exported]
+            else:
+                outside.append(node.module)
     assert used
-    assert [name for name in used if name not in u.__all__] == []
+    assert [name for name in used if name not in u.__all__] + outside == []
