@@ -19,6 +19,9 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "OptionalDependencyError",
+    "GaitError",
+    "FootFrameError",
+    "WorkspaceError",
 ]
 
 
@@ -84,3 +87,18 @@ class SimulationError(UwrctlError):
 
 class OptionalDependencyError(UwrctlError, ImportError):
     """An optional dependency needed by a feature is missing."""
+
+
+class GaitError(ParameterError):
+    """A gait parameter is invalid (duty factor outside (0, 1), a negative period or height)."""
+
+
+class FootFrameError(ParameterError):
+    """A foot frame is not on the leg; the message lists the leg's frames."""
+
+
+class WorkspaceError(ParameterError):
+    """A foot path leaves the leg's workspace, crosses a singularity or a joint limit.
+
+    The message names the time [s] and the point [m] where it first happens.
+    """
