@@ -35,11 +35,63 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from ..exceptions import FootFrameError, ParameterError
 from .effects import PlantEffect
 
-__all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load"]
+__all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
+           "accumulate_point"]
+
+
+@njit(cache=True, nogil=True)
+def point_force(p, velocity, height, normal, ground_velocity, stiffness, damping, exponent,
+                mu, eps, force):  # pragma: no cover - numba
+    """Contact force (3,) [N] of one point into ``force``; returns (depth, f_n, slip speed).
+
+    The arithmetic of the module docstring: Hunt-Crossley normal force, regularised Coulomb
+    friction, on the plane ``normal . x = height`` moving at ``ground_velocity``.
+    """
+    depth = height - (normal[0] * p[0] + normal[1] * p[1] + normal[2] * p[2])
+    r0 = velocity[0] - ground_velocity[0]
+    r1 = velocity[1] - ground_velocity[1]
+    r2 = velocity[2] - ground_velocity[2]
+    rate = -(normal[0] * r0 + normal[1] * r1 + normal[2] * r2)
+    force[0] = force[1] = force[2] = 0.0
+    if depth <= 0.0:
+        return depth, 0.0, 0.0
+    fn = stiffness * depth ** exponent * (1.0 + damping * rate)
+    if fn <= 0.0:
+        return depth, 0.0, 0.0
+    s0, s1, s2 = r0 + rate * normal[0], r1 + rate * normal[1], r2 + rate * normal[2]
+    speed = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    scale = -mu * fn / math.sqrt(speed * speed + eps * eps)
+    force[0] = fn * normal[0] + scale * s0
+    force[1] = fn * normal[1] + scale * s1
+    force[2] = fn * normal[2] + scale * s2
+    return depth, fn, speed
+
+
+@njit(cache=True, nogil=True)
+def accumulate_point(J, p, v, height, normal, ground_velocity, stiffness, damping, exponent,
+                     mu, eps, force, out):  # pragma: no cover - numba
+    """Add ``J_p^T f`` of one contact point to ``out``; J (6, nv) in LOCAL_WORLD_ALIGNED.
+
+    Returns (depth, f_n, slip speed); the force goes into ``force``.
+    """
+    nv = v.shape[0]
+    velocity = np.zeros(3)
+    for r in range(3):
+        acc = 0.0
+        for c in range(nv):
+            acc += J[r, c] * v[c]
+        velocity[r] = acc
+    depth, fn, speed = point_force(p, velocity, height, normal, ground_velocity, stiffness,
+                                   damping, exponent, mu, eps, force)
+    if fn > 0.0:
+        for c in range(nv):
+            out[c] += J[0, c] * force[0] + J[1, c] * force[1] + J[2, c] * force[2]
+    return depth, fn, speed
 
 
 @dataclass(frozen=True)
@@ -101,17 +153,19 @@ class ContactModel:
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ParameterError(f"contact {name} must be >= 0, got {value!r}")
 
-    def force(self, depth: float, depth_rate: float, slip_velocity: np.ndarray,
-              normal: np.ndarray) -> tuple[np.ndarray, float]:
-        """(contact force (3,) [N], normal force [N]) at one point."""
-        if depth <= 0.0:
-            return np.zeros(3), 0.0
-        fn = self.stiffness * depth ** self.exponent * (1.0 + self.damping * depth_rate)
-        if fn <= 0.0:
-            return np.zeros(3), 0.0
-        speed2 = float(slip_velocity @ slip_velocity)
-        ft = -self.mu * fn / math.sqrt(speed2 + self.slip_velocity ** 2) * slip_velocity
-        return fn * normal + ft, fn
+    def force(self, point, velocity, seabed: Seabed) -> tuple[np.ndarray, float, float, float]:
+        """(force (3,) [N], penetration [m], normal force [N], slip speed [m/s]) of a point.
+
+        Args:
+            point, velocity: The point's position [m] and velocity [m/s], world frame.
+            seabed: The plane.
+        """
+        force = np.zeros(3)
+        depth, fn, speed = point_force(
+            np.asarray(point, dtype=float), np.asarray(velocity, dtype=float),
+            float(seabed.height), np.array(seabed.normal), np.array(seabed.velocity),
+            self.stiffness, self.damping, self.exponent, self.mu, self.slip_velocity, force)
+        return force, depth, fn, speed
 
 
 def contact_sized_for_load(load: float, penetration: float = 1e-3, exponent: float = 1.5,
@@ -153,6 +207,7 @@ class SeabedContact(PlantEffect):
         self.model = model
         self.normal = np.array(seabed.normal)
         self.ground_velocity = np.array(seabed.velocity)
+        self._height = float(seabed.height)
         k = len(self.points)
         self._force, self._fn = np.zeros((k, 3)), np.zeros(k)
         self._depth, self._slip_speed = np.zeros(k), np.zeros(k)
@@ -182,23 +237,15 @@ class SeabedContact(PlantEffect):
         """Sum of ``J_p^T f`` over the contact points at the stage's kinematics."""
         out = self._generalized
         out[:] = 0.0
-        n, w = self.normal, self.ground_velocity
+        m = self.model
         for i, fid in enumerate(self._ids):
-            p = data.oMf[fid].translation
-            velocity = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
-            relative = velocity - w
-            depth = self.seabed.height - float(n @ p)
-            rate = -float(n @ relative)
-            slip = relative + rate * n
-            force, fn = self.model.force(depth, rate, slip, n)
+            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            p = pin.updateFramePlacement(model, data, fid).translation
             self._position[i] = p
-            self._depth[i] = depth
-            self._fn[i] = fn
-            self._force[i] = force
-            self._slip_speed[i] = float(np.linalg.norm(slip)) if fn > 0 else 0.0
-            if fn > 0.0:
-                J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-                out += J[:3].T @ force
+            depth, fn, speed = accumulate_point(
+                J, p, v, self._height, self.normal, self.ground_velocity, m.stiffness,
+                m.damping, m.exponent, m.mu, m.slip_velocity, self._force[i], out)
+            self._depth[i], self._fn[i], self._slip_speed[i] = depth, fn, speed
         return out
 
     def advance(self, t: float, dt: float) -> None:
