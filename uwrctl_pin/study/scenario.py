@@ -38,6 +38,7 @@ from .world import (
     build_plant,
     parse_world,
     section_names,
+    world_metrics,
     world_reference,
     world_to_toml,
 )
@@ -497,7 +498,7 @@ def run_scenario(
         window = SteadyStateWindow(start=0.5 * settings.duration)
     plant = build_plant(scenario.world, leg, settings)
     reference = world_reference(scenario.world, leg, scenario.reference)
-    return simulate(
+    result = simulate(
         ctrl, reference, scenario.q0, scenario.v0, settings=settings,
         faults=scenario.faults, disturbance=scenario.disturbance, window=window,
         progress=progress, plant=plant,
@@ -505,6 +506,8 @@ def run_scenario(
               "leg_spec": _leg_spec(scenario, leg),
               "world": {name: spec.describe() for name, spec in scenario.world.items()}},
     )
+    result.metrics.update(world_metrics(scenario.world, result))
+    return result
 
 
 def _leg_spec(scenario: Scenario, leg: Leg) -> dict[str, Any]:

@@ -27,7 +27,7 @@ from ..sim.plant import PinocchioPlant, Plant
 from ..sim.references import Reference
 
 __all__ = ["WorldSpec", "SECTIONS", "register_section", "section_names", "parse_world",
-           "build_plant", "world_reference", "world_to_toml"]
+           "build_plant", "world_reference", "world_to_toml", "world_metrics"]
 
 
 class WorldSpec:
@@ -57,6 +57,13 @@ class WorldSpec:
         """The section as a TOML table (round trip)."""
         return {}
 
+    def bind(self, world: dict[str, WorldSpec]) -> None:  # noqa: B027 - optional hook
+        """See the scenario's other sections once all are parsed (a contact reads the gait)."""
+
+    def metrics(self, result: Any) -> dict[str, Any]:
+        """Metrics this section adds to a finished run's ``result.metrics``."""
+        return {}
+
     def describe(self) -> dict[str, Any]:
         """JSON-ready description, stored in the result's info."""
         return {"section": self.section, **self.to_table()}
@@ -72,7 +79,7 @@ def register_section(name: str, parser: Callable[[dict[str, Any], str], WorldSpe
 
 
 #: Modules (under ``uwrctl_pin.study``) whose import registers a world section.
-_SECTION_MODULES: tuple[str, ...] = ()
+_SECTION_MODULES: tuple[str, ...] = ("walking_section",)
 
 
 def _load_sections() -> None:
@@ -99,6 +106,8 @@ def parse_world(data: dict[str, Any], source: str) -> dict[str, WorldSpec]:
             if not isinstance(table, dict):
                 raise ScenarioError(f"{source}: [{name}] must be a table, got {table!r}")
             world[name] = parser(table, source)
+    for spec in world.values():
+        spec.bind(world)
     return world
 
 
@@ -131,6 +140,14 @@ def world_reference(world: dict[str, WorldSpec], leg: Leg,
         if replaced is not None:
             reference = replaced
     return reference
+
+
+def world_metrics(world: dict[str, WorldSpec], result: Any) -> dict[str, Any]:
+    """The metrics the world's sections add to a finished run (walking: foot tracking)."""
+    out: dict[str, Any] = {}
+    for spec in world.values():
+        out.update(spec.metrics(result))
+    return out
 
 
 def world_to_toml(world: dict[str, WorldSpec]) -> dict[str, dict[str, Any]]:
