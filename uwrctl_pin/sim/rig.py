@@ -57,7 +57,11 @@ def stance_rig_leg(leg: Leg, load_mass: float, travel: tuple[float, float] = (-1
     rig.appendBodyToJoint(joint, pin.Inertia(float(load_mass), np.zeros(3), np.zeros((3, 3))),
                           pin.SE3.Identity())
     frame = rig.addBodyFrame("rig_body", joint, pin.SE3.Identity(), 0)
-    model = pin.appendModel(rig, leg.model, frame, pin.SE3.Identity())
+    # The leg's base (a robot's trunk and locked legs, welded to the universe of the
+    # fixed-base model) is the body: the slider carries load_mass instead of it.
+    base_free = leg.model.copy()
+    base_free.inertias[0] = pin.Inertia.Zero()
+    model = pin.appendModel(rig, base_free, frame, pin.SE3.Identity())
     model.gravity = leg.model.gravity
     return Leg(
         model=model,
