@@ -96,7 +96,8 @@ def _pressed_rig(crab_foot, stop=-1.0, seconds=3.0):
     ground = ik.foot(Q_STANCE)[2]
     weight = (LOAD + leg.total_mass) * 9.81
     contact = SeabedContact(foot, Seabed(height=ground), contact_sized_for_load(weight))
-    plant = PinocchioPlant(stance_rig_leg(legf, LOAD), effects=[contact, RigSlider(LOAD, stop=stop)],
+    plant = PinocchioPlant(stance_rig_leg(legf, LOAD),
+                           effects=[contact, RigSlider(LOAD, stop=stop)],
                            substeps=2, actuated=leg.joint_names, q_passive=[0.02])
     plant.reset(0.0, Q_STANCE, np.zeros(3))
     dt, omega = 1e-3, 60.0
