@@ -88,6 +88,9 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
         from .figures import plot_run
 
         paths.update(plot_run(result, out))
+        from .walking_figures import plot_walking
+
+        paths.update(plot_walking(result, out))
     return paths
 
 

@@ -135,13 +135,20 @@ class GaitSpec(WorldSpec):
         return self.gait_reference(leg)
 
     def metrics(self, result) -> dict[str, Any]:
-        """Foot tracking in stance and swing, and the contact indexes when logged."""
+        """Foot tracking in stance and swing, and the contact indexes when logged.
+
+        Also stores the foot path in ``result.extras``: ``foot_position`` and
+        ``foot_desired`` (N, 3) [m] in the hip frame, ``foot_stance`` (N,) (1 in stance).
+        """
         ref = self.reference_built
         if ref is None or result.q.shape[0] == 0:
             return {}
         stance = np.asarray(ref.in_stance(result.t), dtype=bool)
-        out: dict[str, Any] = foot_tracking_metrics(
-            ref.foot_points(result.q), ref.desired_foot(result.t), stance)
+        foot, desired = ref.foot_points(result.q), ref.desired_foot(result.t)
+        # Logged with the run (trajectory.npz, figures, replay): the foot in the hip frame.
+        result.extras.update(foot_position=foot, foot_desired=desired,
+                             foot_stance=stance.astype(float))
+        out: dict[str, Any] = foot_tracking_metrics(foot, desired, stance)
         extras = result.extras
         if "contact_force" in extras:
             out.update(contact_metrics(
