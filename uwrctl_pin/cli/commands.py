@@ -330,10 +330,13 @@ def demo_command(args: argparse.Namespace) -> int:
         replay_source = replay_source or result
     compare_command(argparse.Namespace(scenario="paper-4.3", out=str(out / "paper-4.3"),
                                        quiet=args.quiet, no_figures=False))
+    walk = run_scenario("crab-walk", progress=ProgressBar("crab-walk integral", args.quiet))
+    outputs.write_run(walk, out / "crab-walk-integral")
     if not args.no_html:
         from ..viewer import export_replay
 
         path = export_replay(replay_source, out / "paper-4.1.html")
         print(f"HTML replay: {path} ({path.stat().st_size / 1e6:.2f} MB); open it in a browser")
-    print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md")
+    print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md; "
+          f"{out}/crab-walk-integral/foot_path.png, contact_force.png")
     return 0
