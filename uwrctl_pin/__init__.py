@@ -23,6 +23,8 @@ from .control.performance import ConstantPerformance, ExponentialPerformance, Pe
 from .control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 from .exceptions import (
     BoundViolationError,
+    FootFrameError,
+    GaitError,
     InputError,
     JointSelectionError,
     NonFiniteError,
@@ -33,7 +35,9 @@ from .exceptions import (
     SimulationError,
     URDFError,
     UwrctlError,
+    WorkspaceError,
 )
+from .gait import GaitParameters, GaitReference, StepGait
 from .legs.leg import (
     PAPER_GRAVITY,
     Leg,
@@ -57,6 +61,12 @@ from .study.scenario import Scenario, load_scenario, run_scenario, scenario_name
 __version__ = "0.1.0"
 
 __all__ = [
+    "FootFrameError",
+    "GaitError",
+    "GaitParameters",
+    "GaitReference",
+    "StepGait",
+    "WorkspaceError",
     "AFTSMC",
     "AFTSMCGains",
     "ASMC",
