@@ -184,3 +184,22 @@ def test_evaluate_into_matches_evaluate(crab_reference):
         crab_reference.evaluate_into(t, q, v, a)
         q2, v2, a2 = crab_reference.evaluate(t + 3 * crab_reference.period)
         assert np.allclose(q, q2) and np.allclose(v, v2) and np.allclose(a, a2)
+
+
+def test_redundant_planar_leg_uses_pink_and_closes():
+    """A planar 3-link leg moves its foot in 2D with 3 joints: pink's QP with a posture."""
+    leg = u.load_leg(u.serial_chain_urdf(3, axes="yyy"))
+    legf, foot = leg_with_foot(leg)
+    basis = foot_task_basis(legf, foot)
+    assert basis.shape == (3, 2)
+    q0 = np.array([0.5, -1.0, 0.6])
+    center = FootIK(legf, foot, basis).foot(q0)
+    ref = GaitReference(leg, StepGait(GaitParameters(step=0.1, height=0.05), center=center),
+                        q_guess=q0, nodes=200)
+    assert ref.ik.method == "pink"
+    assert np.max(np.abs(ref.q_nodes[-1] - ref.q_nodes[0])) < 1e-9
+    h = 1e-6
+    for t in np.linspace(0.01, 0.99, 97):
+        q, v, _ = ref.evaluate(t)
+        assert np.linalg.norm(ref.foot_point(q) - ref.path.evaluate(t)[0]) < 1e-6
+        assert np.allclose(_fd(lambda s: ref.evaluate(s)[0], t, h), v, atol=1e-5)

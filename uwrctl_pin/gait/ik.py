@@ -52,6 +52,8 @@ class FootIK:
         self.method = method
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
+        #: Posture the redundant (pink) IK stays closest to; set by the reference.
+        self.posture: np.ndarray | None = None
 
     # ------------------------------------------------------------------ kinematics
     def foot(self, q) -> np.ndarray:
@@ -131,16 +133,20 @@ class FootIK:
         config = pink.Configuration(self.model, self.model.createData(),
                                     self.leg.configuration(q))
         position = FrameTask(self.frame, position_cost=1.0, orientation_cost=0.0)
-        posture = PostureTask(cost=1e-3)
+        # A fixed posture target makes the redundancy resolution a function of the target
+        # point alone (the same q for the same point: the reference closes over a period).
+        posture = PostureTask(cost=1e-2)
+        posture.set_target(self.leg.configuration(self.posture if self.posture is not None
+                                                  else q))
         goal = pin.SE3(np.eye(3), target + self.origin)
+        previous = None
         for _ in range(self.max_iterations):
             current = config.get_transform_frame_to_world(self.frame)
             goal.rotation = current.rotation
             position.set_target(goal)
-            posture.set_target(config.q)
-            if np.linalg.norm(self.basis.T @ (current.translation - goal.translation)) \
-                    < 1e-6:
-                break
             velocity = pink.solve_ik(config, [position, posture], 1.0, solver="daqp")
             config.integrate_inplace(velocity, 1.0)
+            if previous is not None and np.max(np.abs(config.q - previous)) < 1e-12:
+                break
+            previous = config.q.copy()
         return self.leg.coordinates(config.q)

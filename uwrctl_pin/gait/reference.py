@@ -98,8 +98,9 @@ class GaitReference(Reference):
                 f"{self.basis.shape[1]} dimensions: a foot path needs as many joints")
         self.ik = FootIK(self.leg, self.foot, self.basis, self.origin, method=method)
         self.min_conditioning = float(min_conditioning)
-        self._build(int(nodes), mid_range_posture(leg) if q_guess is None
-                    else np.asarray(q_guess, dtype=float))
+        start = mid_range_posture(leg) if q_guess is None else np.asarray(q_guess, float)
+        self.ik.posture = start
+        self._build(int(nodes), start)
 
     # ------------------------------------------------------------------ grid
     def _grid(self, nodes: int) -> np.ndarray:
