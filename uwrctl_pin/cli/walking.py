@@ -76,9 +76,14 @@ def apply_gait_options(args: argparse.Namespace, scenario: Scenario) -> Scenario
     leg = scenario.build_leg()
     world = dict(scenario.world)
     world["gait"] = parse_gait(table, "--gait")
-    if not args.no_contact:
+    # A scenario's own [contact] and [rig] stay; --gait adds the defaults where missing.
+    if args.no_contact:
+        world.pop("contact", None)
+    elif "contact" not in world:
         world["contact"] = parse_contact({}, "--gait")
-    if not args.no_rig:
+    if args.no_rig:
+        world.pop("rig", None)
+    elif "rig" not in world or args.load_mass is not None:
         load = 2.0 * leg.total_mass if args.load_mass is None else args.load_mass
         world["rig"] = parse_rig({"load_mass": load}, "--load-mass")
     for spec in world.values():
