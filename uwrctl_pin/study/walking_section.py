@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import ParameterError, ScenarioError
+from ..exceptions import ParameterError, ScenarioError, WorkspaceError
 from ..gait import (
     FootIK,
     GaitParameters,
@@ -106,7 +106,15 @@ class GaitSpec(WorldSpec):
             up = -leg.gravity / max(np.linalg.norm(leg.gravity), 1e-12)
             direction = self.direction or (1.0, 0.0, 0.0)
             path = StepGait(self.parameters, center=center, direction=direction, up=up)
-            self._cache[key] = GaitReference(leg, path, foot=self.foot, nodes=self.nodes)
+            try:
+                self._cache[key] = GaitReference(leg, path, foot=self.foot, nodes=self.nodes)
+            except WorkspaceError as exc:
+                if self.center is not None:
+                    raise
+                raise WorkspaceError(
+                    f"{exc} (the gait's default centre is the foot at the middle of the joint "
+                    f"ranges, {np.round(center, 4).tolist()} m; give center = [x, y, z] in "
+                    f"the hip frame)") from None
         return self._cache[key]
 
     @property
