@@ -31,6 +31,8 @@ from .control.fuzzy import IT2FNN
 from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
 from .exceptions import (
     BoundViolationError,
+    FootFrameError,
+    GaitError,
     InputError,
     InterfaceError,
     JointSelectionError,
@@ -43,7 +45,9 @@ from .exceptions import (
     SimulationError,
     URDFError,
     UwrctlError,
+    WorkspaceError,
 )
+from .gait import GaitParameters, GaitReference, StepGait
 from .legs import (
     EXAMPLE_ROBOTS,
     PAPER_GRAVITY,
@@ -96,6 +100,12 @@ except PackageNotFoundError:  # a source tree that was never installed
     __version__ = "0+unknown"
 
 __all__ = [
+    "FootFrameError",
+    "GaitError",
+    "GaitParameters",
+    "GaitReference",
+    "StepGait",
+    "WorkspaceError",
     # legs
     "EXAMPLE_ROBOTS",
     "InertiaPerturbation",

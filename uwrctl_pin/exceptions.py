@@ -21,6 +21,9 @@ __all__ = [
     "OptionalDependencyError",
     "InterfaceError",
     "LifecycleError",
+    "GaitError",
+    "FootFrameError",
+    "WorkspaceError",
 ]
 
 
@@ -94,3 +97,18 @@ class InterfaceError(UwrctlError, ValueError):
 
 class LifecycleError(UwrctlError, RuntimeError):
     """A controller adapter was called out of lifecycle order (e.g. update before activate)."""
+
+
+class GaitError(ParameterError):
+    """A gait parameter is invalid (duty factor outside (0, 1), a negative period or height)."""
+
+
+class FootFrameError(ParameterError):
+    """A foot frame is not on the leg; the message lists the leg's frames."""
+
+
+class WorkspaceError(ParameterError):
+    """A foot path leaves the leg's workspace, crosses a singularity or a joint limit.
+
+    The message names the time [s] and the point [m] where it first happens.
+    """

@@ -24,6 +24,7 @@ from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenari
 from .legs import add_leg_options, leg_given, resolve_leg
 from .plant import add_plant_options, apply_plant_options
 from .usage import UsageError
+from .walking import add_gait_options, apply_gait_options
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
@@ -149,12 +150,14 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
                         help="replay the run live in meshcat (browser) when done")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     add_plant_options(parser)
+    add_gait_options(parser)
 
 
 def run_command(args: argparse.Namespace) -> int:
     """Run one scenario; write metrics.json, trajectory.npz and figures."""
     scenario = _settings(_scenario_from(args), args)
     scenario = apply_plant_options(args, scenario)
+    scenario = apply_gait_options(args, scenario)
     controller = args.controller or scenario.controller
     out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
@@ -341,10 +344,13 @@ def demo_command(args: argparse.Namespace) -> int:
         replay_source = replay_source or result
     compare_command(argparse.Namespace(scenario="paper-4.3", out=str(out / "paper-4.3"),
                                        quiet=args.quiet, no_figures=False))
+    walk = run_scenario("crab-walk", progress=ProgressBar("crab-walk integral", args.quiet))
+    outputs.write_run(walk, out / "crab-walk-integral")
     if not args.no_html and replay_source is not None:
         from ..viewer import export_replay
 
         path = export_replay(replay_source, out / "paper-4.1.html")
         print(f"HTML replay: {path} ({path.stat().st_size / 1e6:.2f} MB); open it in a browser")
-    print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md")
+    print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md; "
+          f"{out}/crab-walk-integral/foot_path.png, contact_force.png")
     return 0
