@@ -277,6 +277,8 @@ def _result_from_dir(run_dir: Path, leg: Leg | None = None) -> SimulationResult:
         **signals,
         v_d=arrays.get("v_d", np.zeros_like(arrays["q"])), joint_names=leg.joint_names,
         dt=float(metrics.get("dt", 1e-3)), events=events, metrics=metrics, leg=leg,
+        extras={name.removeprefix("extra/"): value for name, value in arrays.items()
+                if name.startswith("extra/")},
     )
 
 

@@ -224,17 +224,22 @@ def simulate(
                             f"torque clipped at the effort limits on {saturated_ticks} ticks"))
     events.sort(key=lambda event: event.time)
     keep = slice(0, completed)
+    # The result's leg is the plant's when its joints are the logged ones (a perturbed
+    # plant), else the controller's (a rig's plant has a passive slider the arrays lack).
+    plant_leg = getattr(plant, "leg", None)
+    shown_leg = plant_leg if isinstance(plant_leg, Leg) \
+        and plant_leg.joint_names == plant.joint_names else leg
     signals: dict[str, Any] = {name: logs[row, keep].copy() for row, name in enumerate(
         ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied"))}
     result = SimulationResult(
         t=t_log[keep],
         **signals,
         joint_names=plant.joint_names, dt=dt, events=events,
-        leg=getattr(plant, "leg", leg),
+        leg=shown_leg,
         extras={name: value[keep].copy() for name, value in extras.items()},
         info={
             "controller": controller.describe(),
-            "leg": getattr(plant, "leg", leg).name,
+            "leg": shown_leg.name,
             "plant": plant.describe(),
             "duration": settings.duration,
             "dt": dt,

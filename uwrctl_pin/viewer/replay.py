@@ -217,6 +217,13 @@ class LegViewer(LegScene):
                 frame.current_frame = k
                 frame.set_property("scale", "vector3", [s, s, s])
         self._n_markers = len(self._fault_schedule(result, t))
+        if any(name.endswith("foot_position") for name in result.extras):
+            # A walking run: the seabed, the foot path and the contact force.
+            from ..gait import hip_origin, leg_with_foot
+            from .walking import add_walking_scene
+
+            add_walking_scene(self.viewer, result, origin=hip_origin(leg_with_foot(self.leg)[0]),
+                              animation=anim, fps=fps)
         _drop_still_clips(anim)
         self.viewer.set_animation(anim, play=play, repetitions=1)
         self._last_replay = {
