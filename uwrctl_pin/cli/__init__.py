@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import uwrctl_pin
-from uwrctl_pin.cli import commands
+from uwrctl_pin.cli import commands, tune
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -190,6 +190,7 @@ COMMANDS: dict[str, Command] = {
         add_arguments=commands.add_demo_arguments,
         run=commands.demo_command,
     ),
+    "tune": Command(help=tune.HELP, add_arguments=tune.add_tune_arguments, run=tune.tune_command),
 }
 
 

@@ -19,11 +19,13 @@ from ..legs.leg import example_robot_leg, load_leg
 from ..sim.simulator import SimulationSettings
 from ..study import outputs
 from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
+from .tune import add_gains_options, apply_gains_options
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
     "add_scenario_arguments", "add_view_arguments", "bench_command", "compare_command",
     "demo_command", "run_command", "scenario_command", "view_command",
+    "add_scenario_source", "scenario_from_args", "apply_run_settings",
 ]
 
 
@@ -147,11 +149,13 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--view", action="store_true",
                         help="replay the run live in meshcat (browser) when done")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_gains_options(parser)
 
 
 def run_command(args: argparse.Namespace) -> int:
     """Run one scenario; write metrics.json, trajectory.npz and figures."""
     scenario = _settings(_scenario_from(args), args)
+    scenario = apply_gains_options(args, scenario)
     controller = args.controller or scenario.controller
     out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
@@ -334,3 +338,12 @@ def demo_command(args: argparse.Namespace) -> int:
         print(f"HTML replay: {path} ({path.stat().st_size / 1e6:.2f} MB); open it in a browser")
     print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md")
     return 0
+
+
+# ---------------------------------------------------------------------- seams for other commands
+#: Adds SCENARIO | --urdf | --robot and the run settings to a parser (as ``uwrctl run``).
+add_scenario_source = _add_scenario_source
+#: The scenario those options describe, with --duration/--dt/--switching applied.
+scenario_from_args = _scenario_from
+#: --duration, --dt, --switching and --boundary-width applied to a scenario.
+apply_run_settings = _settings

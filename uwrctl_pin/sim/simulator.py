@@ -82,6 +82,12 @@ def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
     return plant.q.copy(), plant.v.copy()
 
 
+def _read_only(view: np.ndarray) -> np.ndarray:
+    view = view.view()
+    view.flags.writeable = False
+    return view
+
+
 def simulate(
     controller: Controller,
     reference: Reference,
@@ -96,6 +102,7 @@ def simulate(
     window: SteadyStateWindow | None = None,
     progress: Callable[[float], None] | None = None,
     info: dict | None = None,
+    monitor: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
 ) -> SimulationResult:
     """Run the closed loop and return the sampled result with its metrics.
 
@@ -114,6 +121,11 @@ def simulate(
         window: Steady-state window of the metrics; default [2 s, end).
         progress: Called with the completed fraction, about 100 times per run.
         info: Extra description stored in ``result.info``.
+        monitor: Called at the cadence of ``progress`` as ``monitor(ticks, e, tau)`` with the
+            number of ticks logged so far and read-only views of the logged tracking error
+            [rad] and commanded torque [N m], each of shape (ticks, p), to watch a run while
+            it goes (a tuner stops hopeless trials by raising from it; the exception
+            propagates out of ``simulate``).
 
     Returns:
         The result. When a PPTSMC loses the envelope (a fault beyond what it can absorb),
@@ -170,6 +182,9 @@ def simulate(
     violated = np.zeros(p, dtype=bool)
     completed = steps
     report_every = max(1, steps // 100)
+    # One flag per tick whether or not anyone watches: the loop costs the same without them.
+    watched = progress is not None or monitor is not None
+    error_log, torque_log = logs[4], logs[6]
     started = time.perf_counter()
     for n in range(steps):
         t = t_log[n]
@@ -212,8 +227,11 @@ def simulate(
                                 f"under |torque| up to {np.max(np.abs(u)):.3g}"))
             completed = n + 1
             break
-        if progress is not None and n % report_every == 0:
-            progress(n / steps)
+        if watched and n % report_every == 0:
+            if progress is not None:
+                progress(n / steps)
+            if monitor is not None:
+                monitor(n + 1, _read_only(error_log[: n + 1]), _read_only(torque_log[: n + 1]))
     if progress is not None:
         progress(1.0)
     wall = time.perf_counter() - started

@@ -474,9 +474,13 @@ def run_scenario(
     duration: float | None = None,
     dt: float | None = None,
     progress=None,
+    monitor=None,
     **gain_overrides,
 ) -> SimulationResult:
-    """Run a scenario (optionally with another controller, duration or dt)."""
+    """Run a scenario (optionally with another controller, duration or dt).
+
+    ``progress`` and ``monitor`` are passed to :func:`~uwrctl_pin.sim.simulator.simulate`.
+    """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     settings = scenario.settings
@@ -500,7 +504,7 @@ def run_scenario(
     return simulate(
         ctrl, reference, scenario.q0, scenario.v0, settings=settings,
         faults=scenario.faults, disturbance=scenario.disturbance, window=window,
-        progress=progress, plant=plant,
+        progress=progress, plant=plant, monitor=monitor,
         info={"scenario": scenario.name, "window": window.describe(),
               "leg_spec": _leg_spec(scenario, leg),
               "world": {name: spec.describe() for name, spec in scenario.world.items()}},
