@@ -19,7 +19,8 @@
   several machines share a study.
 * **Sampling.** The default gains are queued as trial 0 (when inside the ranges). Single
   objective: TPE with the constraints (bound kept, torque inside the effort limits) and a
-  median pruner on the running cost (the first 20 % of a run is never pruned); a trial that
+  percentile pruner on the running cost (a trial worse than 3/4 of the earlier
+  ones at the same tick stops; the first quarter of a run is never pruned); a trial that
   loses tracking is pruned at once. ``pareto``: NSGA-II on (E1, chattering) with the same
   constraints (Optuna cannot prune multi-objective trials on intermediate values, so only
   tracking loss stops them early). Samplers are seeded from (seed, worker, trials already in
@@ -206,8 +207,9 @@ def _sampler(pareto: bool, seed: int, total: int) -> optuna.samplers.BaseSampler
 def _pruner(pareto: bool, steps: int, total: int) -> optuna.pruners.BasePruner:
     if pareto:
         return optuna.pruners.NopPruner()
-    return optuna.pruners.MedianPruner(n_startup_trials=max(3, min(5, total // 4)),
-                                       n_warmup_steps=max(1, steps // 5))
+    # Stop only the clearly hopeless: worse than three quarters of the earlier trials.
+    return optuna.pruners.PercentilePruner(75.0, n_startup_trials=max(3, min(5, total // 4)),
+                                           n_warmup_steps=max(1, steps // 4))
 
 
 def _metrics_attr(evaluation: Evaluation) -> dict[str, Any]:
@@ -256,7 +258,7 @@ def _objective(job: _Job, scenario: Scenario):
             if trial.should_prune():
                 where = f" on plant {index}" if job.plants else ""
                 reason = (f"running cost {cost:.4g} at t = {ticks * dt:.3g} s{where} is worse "
-                          f"than the median of earlier trials")
+                          f"than 3/4 of the earlier trials")
                 constrain(trial, 0.0, 0.0)
                 trial.set_user_attr("reason", reason)
                 raise optuna.TrialPruned(reason)
@@ -337,10 +339,16 @@ def _check_same_study(study: optuna.Study, attrs: dict[str, Any], storage: str) 
         return
     for key, value in attrs.items():
         if _jsonish(stored.get(key)) != _jsonish(value):
+            if key == "reference":
+                what = (f"scenario run (the default gains scored E1 = "
+                        f"{stored[key].get('E1', math.nan):.6g} over "
+                        f"{stored[key].get('duration', math.nan):g} s then, "
+                        f"E1 = {value['E1']:.6g} over {value['duration']:g} s now)")
+            else:
+                what = f"{key} ({stored.get(key)!r}, now {value!r})"
             raise ParameterError(
-                f"study '{study.study_name}' in {storage} was made with another {key} "
-                f"({stored.get(key)!r}, now {value!r}); resume it with the same options or "
-                f"name a new study with --study")
+                f"study '{study.study_name}' in {storage} was made with another {what}; "
+                f"resume it with the same options or name a new study with --study")
 
 
 def _jsonish(value: Any) -> Any:

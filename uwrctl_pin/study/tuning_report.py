@@ -143,6 +143,7 @@ def _figures(result: TuningResult, out: Path, pareto: bool) -> dict[str, Path]:
         paths["history"] = _save(ax, out / "history.png")
         if pareto:
             ax = vis.plot_pareto_front(study, target_names=["E1 [rad]", "chattering [N m/s]"])
+            ax.set_yscale("log")  # chattering spans decades between trials
             paths["pareto_png"] = _save(ax, out / "pareto.png")
     return paths
 
