@@ -53,6 +53,7 @@ from .sim.result import Event, SimulationResult
 from .sim.simulator import SimulationSettings, simulate
 from .study.generic import generic_scenario
 from .study.scenario import Scenario, load_scenario, run_scenario, scenario_names
+from .study.tuned_gains import TunedGains, load_gains, load_tuned
 
 __version__ = "0.1.0"
 
@@ -118,4 +119,7 @@ __all__ = [
     "read_urdf",
     "serial_chain_urdf",
     "serial_leg",
+    "TunedGains",
+    "load_gains",
+    "load_tuned",
 ]
