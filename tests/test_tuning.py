@@ -315,3 +315,29 @@ def test_resume_with_other_options_is_refused(tmp_path, capsys):
     tune(scenario, "nonsingular", 1, out=out, figures=False)
     assert main(["tune", *SHORT, "--trials", "2", "--out", str(out), "--pareto"]) == 2
     assert "was made with another pareto" in capsys.readouterr().err
+
+
+def test_pareto_study_saves_the_front(tmp_path):
+    out = tmp_path / "front"
+    result = tune(_short_scenario(0.3), "nonsingular", 5, out=out, pareto=True)
+    for name in ("pareto.csv", "pareto.png", "history.png", "gains.toml"):
+        assert (out / name).is_file(), name
+    front = result.front
+    assert front and result.best_trial in front
+    values = [t.values for t in front]
+    for a in values:   # no member of the front dominates another
+        assert not any(b[0] <= a[0] and b[1] <= a[1] and b != a for b in values)
+    assert sorted(p.name for p in (out / "pareto").iterdir()) == sorted(
+        f"trial-{t.number}.toml" for t in front)
+
+
+def test_robust_trials_run_on_the_same_plants(tmp_path):
+    result = tune(_short_scenario(0.3), "nonsingular", 2, out=tmp_path / "r", robust=2,
+                  figures=False)
+    trials = [t for t in result.study.trials if t.state == TrialState.COMPLETE]
+    assert trials
+    for trial in trials:
+        plants = trial.user_attrs["plants"]
+        assert len(plants) == 2
+        assert trial.value == pytest.approx(np.mean([p["cost"] for p in plants]), rel=1e-12)
+    assert len(result.tuned.scores) == 2 and len(result.defaults.scores) == 2

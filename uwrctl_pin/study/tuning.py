@@ -9,9 +9,10 @@
   (``postgresql://...``, ``mysql://...``) or ``journal:FILE`` (Optuna's journal file). A
   study is found again by its name: the same command resumes it, keeps its trials and adds
   trials until ``trials`` of them have finished (complete or pruned). A trial whose process
-  died (on this host; it carries its host and pid) is marked failed on resume and its
-  parameters are queued again, so no trial is lost. A study made with another controller,
-  search space, objective, robust set or scenario is refused (name another with ``study``).
+  died (on this host; it carries its host and pid) is marked failed on resume, and its
+  parameters are queued again, as are those of a trial stopped by Ctrl-C: no trial is lost.
+  A study made with another controller, search space, objective, robust set or scenario
+  is refused (name another with ``study``).
 * **Workers.** ``workers`` processes (spawned) run against the same storage. The trials
   still to run are split between them beforehand, so the total is exactly ``trials`` with no
   duplicates; each also stops once ``trials`` trials are finished or running in the study
@@ -263,8 +264,13 @@ def _objective(job: _Job, scenario: Scenario):
                 trial.set_user_attr("reason", reason)
                 raise optuna.TrialPruned(reason)
 
-        evaluation = evaluate(scenario, tuned, job.reference, job.space.weights,
-                              plants=job.plants, watch=watch)
+        try:
+            evaluation = evaluate(scenario, tuned, job.reference, job.space.weights,
+                                  plants=job.plants, watch=watch)
+        except KeyboardInterrupt:
+            # Optuna marks the trial failed; a resumed study runs its parameters again.
+            trial.set_user_attr("reason", "interrupted")
+            raise
         trial.set_user_attr("cost", evaluation.cost)
         trial.set_user_attr("metrics", _metrics_attr(evaluation))
         constrain(trial, *evaluation.constraints)
@@ -360,29 +366,33 @@ def _jsonish(value: Any) -> Any:
 
 
 def _fail_stale_trials(study: optuna.Study, storage: optuna.storages.BaseStorage) -> list[int]:
-    """Mark trials whose process is gone as failed and queue their parameters again."""
+    """Fail the trials whose process is gone; queue their parameters (and interrupted ones')."""
     host = socket.gethostname()
     study_id = storage.get_study_id_from_name(study.study_name)
-    stale = []
-    for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+    trials = study.get_trials(deepcopy=False)
+    retried = {t.user_attrs.get("retry_of") for t in trials}
+    again = [t for t in trials if t.state == TrialState.FAIL
+             and t.user_attrs.get("reason") == "interrupted" and t.number not in retried]
+    for trial in trials:
+        if trial.state != TrialState.RUNNING:
+            continue
         owner = trial.user_attrs.get("owner")
         # A trial is owned within microseconds of its creation: without an owner, its
         # process died right after asking for it.
-        if owner is None or (owner.get("host") == host and not _alive(owner.get("pid"))):
-            stale.append(trial)
-    numbers = []
-    for trial in stale:
+        if owner is not None and (owner.get("host") != host or _alive(owner.get("pid"))):
+            continue
         trial_id = storage.get_trial_id_from_study_id_trial_number(study_id, trial.number)
         try:
             storage.set_trial_user_attr(trial_id, "reason", "its process ended before it "
                                         "finished; its parameters were queued again")
             storage.set_trial_state_values(trial_id, TrialState.FAIL)
         except (RuntimeError, optuna.exceptions.UpdateFinishedTrialError):
-            continue
+            continue  # it finished meanwhile
+        again.append(trial)
+    for trial in again:
         if trial.params:
             study.enqueue_trial(trial.params, user_attrs={"retry_of": trial.number})
-        numbers.append(trial.number)
-    return numbers
+    return [trial.number for trial in again]
 
 
 def _seed(seed: int, worker: int, existing: int) -> int:
