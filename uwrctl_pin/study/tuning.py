@@ -117,9 +117,9 @@ def open_storage(url: str) -> optuna.storages.BaseStorage:
         raise ParameterError(f"cannot open storage {url}: {message}") from None
 
 
-def tuning_directions(pareto: bool) -> list[str]:
+def tuning_directions(pareto: bool) -> list[optuna.study.StudyDirection]:
     """Optuna directions: the cost, or (E1, chattering) for a Pareto study."""
-    return ["minimize", "minimize"] if pareto else ["minimize"]
+    return [optuna.study.StudyDirection.MINIMIZE] * (2 if pareto else 1)
 
 
 def finished_trials(study: optuna.Study) -> list[FrozenTrial]:

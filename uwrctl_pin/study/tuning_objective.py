@@ -142,7 +142,7 @@ class RunningCost:
     """
 
     def __init__(self, reference: Reference, weights: dict[str, float], effort: np.ndarray,
-                 dt: float):
+                 dt: float) -> None:
         self.reference, self.weights, self.dt = reference, weights, float(dt)
         self.effort = np.asarray(effort, dtype=float)
         self.ticks = 0
@@ -185,7 +185,7 @@ class Evaluation:
     metrics: dict[str, Any] = field(init=False)
     constraints: tuple[float, float] = field(init=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         scores = self.scores
         self.cost = float(np.mean([s.cost for s in scores]))
         metrics: dict[str, Any] = {}

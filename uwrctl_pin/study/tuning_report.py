@@ -74,7 +74,7 @@ def summary_markdown(result: TuningResult, scenario: Scenario, space: TuningSpac
              f"- best: trial {result.best_trial.number}"
              + (f", over {robust} perturbed plants (link mass and inertia within 20 %)"
                 if robust else ""), ""]
-    if robust:
+    if robust and result.defaults_nominal is not None and result.tuned_nominal is not None:
         lines += ["## On the perturbed plants (mean; worst for max abs(tau) and margin)", ""]
         lines += _table({"defaults": result.defaults, "tuned": result.tuned}) + [""]
         lines += ["## On the nominal plant", ""]
