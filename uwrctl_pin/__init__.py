@@ -93,6 +93,7 @@ from .study import (
     run_scenario,
     scenario_names,
 )
+from .study.tuned_gains import TunedGains, load_gains, load_tuned
 
 try:  # the one version source is pyproject.toml, read from the installed metadata
     __version__ = version("uwrctl_pin")
@@ -180,4 +181,7 @@ __all__ = [
     "SimulationError",
     "URDFError",
     "UwrctlError",
+    "TunedGains",
+    "load_gains",
+    "load_tuned",
 ]

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import NoReturn
 
 import uwrctl_pin
-from uwrctl_pin.cli import commands, info
+from uwrctl_pin.cli import commands, info, tune
 from uwrctl_pin.cli.usage import UsageError
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
@@ -105,6 +105,7 @@ COMMANDS: dict[str, Command] = {
         add_arguments=commands.add_demo_arguments,
         run=commands.demo_command,
     ),
+    "tune": Command(help=tune.HELP, add_arguments=tune.add_tune_arguments, run=tune.tune_command),
 }
 
 

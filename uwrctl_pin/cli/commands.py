@@ -23,6 +23,7 @@ from ..study import outputs
 from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
 from .legs import add_leg_options, leg_given, resolve_leg
 from .plant import add_plant_options, apply_plant_options
+from .tune import add_gains_options, apply_gains_options
 from .usage import UsageError
 from .walking import add_gait_options, apply_gait_options
 
@@ -30,6 +31,7 @@ __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
     "add_scenario_arguments", "add_view_arguments", "bench_command", "compare_command",
     "demo_command", "run_command", "scenario_command", "view_command",
+    "add_scenario_source", "scenario_from_args", "apply_run_settings",
 ]
 
 
@@ -151,6 +153,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     add_plant_options(parser)
     add_gait_options(parser)
+    add_gains_options(parser)
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -158,6 +161,7 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = _settings(_scenario_from(args), args)
     scenario = apply_plant_options(args, scenario)
     scenario = apply_gait_options(args, scenario)
+    scenario = apply_gains_options(args, scenario)
     controller = args.controller or scenario.controller
     out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
@@ -356,3 +360,12 @@ def demo_command(args: argparse.Namespace) -> int:
     print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md; "
           f"{out}/crab-walk-integral/foot_path.png, contact_force.png")
     return 0
+
+
+# ---------------------------------------------------------------------- seams for other commands
+#: Adds SCENARIO | --urdf | --robot and the run settings to a parser (as ``uwrctl run``).
+add_scenario_source = _add_scenario_source
+#: The scenario those options describe, with --duration/--dt/--switching applied.
+scenario_from_args = _scenario_from
+#: --duration, --dt, --switching and --boundary-width applied to a scenario.
+apply_run_settings = _settings
