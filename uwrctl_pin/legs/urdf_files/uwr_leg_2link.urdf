@@ -44,6 +44,11 @@
       <geometry><box size="1.0 0.08 0.08"/></geometry>
       <material name="hull"/>
     </visual>
+    <collision>
+      <!-- a 30 mm tube along the link (water model: volume, added mass, drag) -->
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.015" length="1.0"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
       <geometry><cylinder radius="0.07" length="0.12"/></geometry>
@@ -70,6 +75,11 @@
       <geometry><box size="1.0 0.06 0.06"/></geometry>
       <material name="shell"/>
     </visual>
+    <collision>
+      <!-- a 30 mm tube along the link (water model: volume, added mass, drag) -->
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.015" length="1.0"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
       <geometry><cylinder radius="0.06" length="0.1"/></geometry>

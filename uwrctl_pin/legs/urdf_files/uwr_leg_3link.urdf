@@ -36,6 +36,11 @@
       <geometry><box size="0.08 0.05 0.05"/></geometry>
       <material name="hull"/>
     </visual>
+    <collision>
+      <!-- a 50 mm housing (water model: volume, added mass, drag) -->
+      <origin xyz="0.04 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.025" length="0.08"/></geometry>
+    </collision>
   </link>
 
   <joint name="femur_pitch" type="revolute">
@@ -57,6 +62,11 @@
       <geometry><box size="0.25 0.04 0.04"/></geometry>
       <material name="shell"/>
     </visual>
+    <collision>
+      <!-- a 40 mm tube (water model: volume, added mass, drag) -->
+      <origin xyz="0.125 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.02" length="0.25"/></geometry>
+    </collision>
   </link>
 
   <joint name="tibia_pitch" type="revolute">
@@ -78,6 +88,11 @@
       <geometry><cylinder radius="0.015" length="0.3"/></geometry>
       <material name="hull"/>
     </visual>
+    <collision>
+      <!-- a 30 mm tube (water model: volume, added mass, drag) -->
+      <origin xyz="0.15 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.015" length="0.3"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.3 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>

@@ -1,0 +1,255 @@
+"""WaterEffect: buoyancy, added mass, drag and current acting on a Pinocchio plant.
+
+Per body i (joint frame, Pinocchio's (linear, angular) order), with the velocity
+``nu_r = nu - (R^T u_c, 0)`` relative to the current ``u_c``:
+
+* buoyancy ``rho V_i g`` upward at the centre of buoyancy;
+* added mass as inertia, ``M_added = sum_i J_i^T M_A,i J_i`` (:meth:`added_inertia`, which
+  the plant adds to the CRBA inside every RK4 stage, so no acceleration is differentiated or
+  lagged), and its velocity terms ``-J_i^T (M_A,i (Jdot_i v + (omega x u_c, 0)) +
+  nu_r x* M_A,i nu_r)`` (Fossen's ``C_A(nu_r) nu_r`` for a constant current);
+* quadratic drag ``-1/2 rho C_d A |u_r| u_r`` on the relative velocity of each drag element
+  (Gauss points along each link: the velocity varies along a rotating link), split into
+  cross-flow and axial parts, plus optional linear damping;
+
+all as generalized forces ``J_i^T f_i`` through the Jacobians of the plant's ``data``
+(see :mod:`.kernel`). It works on any Pinocchio model whose joints are 1-DoF (revolute,
+continuous, prismatic, aligned or not) or free-flyers, so a multi-legged robot on a floating
+base reuses it as it is.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ...exceptions import ParameterError
+from ..effects import PlantEffect
+from .bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
+from .kernel import (
+    ELEMENT_WIDTH,
+    JOINT_FREEFLYER,
+    JOINT_PRISMATIC,
+    JOINT_REVOLUTE,
+    JOINT_REVOLUTE_UNBOUNDED,
+    LINK_WIDTH,
+    placements,
+    water_stage,
+)
+from .medium import Water
+
+__all__ = ["WaterEffect", "joint_tables", "buoyancy_torque", "buoyant_nominal_leg"]
+
+_KINDS = {
+    "JointModelRX": JOINT_REVOLUTE, "JointModelRY": JOINT_REVOLUTE,
+    "JointModelRZ": JOINT_REVOLUTE, "JointModelRevoluteUnaligned": JOINT_REVOLUTE,
+    "JointModelRUBX": JOINT_REVOLUTE_UNBOUNDED, "JointModelRUBY": JOINT_REVOLUTE_UNBOUNDED,
+    "JointModelRUBZ": JOINT_REVOLUTE_UNBOUNDED,
+    "JointModelRevoluteUnboundedUnaligned": JOINT_REVOLUTE_UNBOUNDED,
+    "JointModelPX": JOINT_PRISMATIC, "JointModelPY": JOINT_PRISMATIC,
+    "JointModelPZ": JOINT_PRISMATIC, "JointModelPrismaticUnaligned": JOINT_PRISMATIC,
+    "JointModelFreeFlyer": JOINT_FREEFLYER,
+}
+
+
+def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
+    """(jinfo (nj, 5) ints: parent, kind, idx_q, idx_v, nv; jconst (nj, 15): placement R, t,
+    axis) of a model, checked against Pinocchio's forward kinematics.
+
+    Raises:
+        ParameterError: A joint type the water kinematics do not cover (planar, spherical,
+            composite, mimic): the message names the joint.
+    """
+    nj = model.njoints
+    jinfo = np.zeros((nj, 5), dtype=np.int64)
+    jconst = np.zeros((nj, 15))
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q0)
+    for j in range(1, nj):
+        joint = model.joints[j]
+        kind = _KINDS.get(joint.shortname())
+        if kind is None:
+            raise ParameterError(
+                f"the water model does not cover joint '{model.names[j]}' of type "
+                f"{joint.shortname()}; it takes revolute, continuous, prismatic and "
+                f"free-flyer joints")
+        jinfo[j] = (model.parents[j], kind, joint.idx_q, joint.idx_v, joint.nv)
+        placement = model.jointPlacements[j]
+        jconst[j, 0:9] = placement.rotation.reshape(9)
+        jconst[j, 9:12] = placement.translation
+        if kind != JOINT_FREEFLYER:
+            local = data.oMi[j].inverse().action @ data.J[:, joint.idx_v]
+            axis = local[3:] if kind != JOINT_PRISMATIC else local[:3]
+            jconst[j, 12:15] = axis / np.linalg.norm(axis)
+    # Check the compiled composition against Pinocchio at a generic configuration.
+    rng = np.random.default_rng(1)
+    q = pin.integrate(model, q0, rng.uniform(-1.0, 1.0, model.nv))
+    pin.forwardKinematics(model, data, q)
+    oR, ot = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
+    placements(q, jinfo, jconst, oR, ot)
+    for j in range(1, nj):
+        if not (np.allclose(oR[j], data.oMi[j].rotation, atol=1e-9)
+                and np.allclose(ot[j], data.oMi[j].translation, atol=1e-9)):
+            raise ParameterError(f"water kinematics disagree with Pinocchio at joint "
+                                 f"'{model.names[j]}' ({model.joints[j].shortname()})")
+    return jinfo, jconst
+
+
+class WaterEffect(PlantEffect):
+    """Water acting on the plant's bodies (see the module docstring for the equations).
+
+    Args:
+        water: The medium (density, current).
+        overrides: Link name -> :class:`~.bodies.LinkOverride` (or a dict of its fields).
+        records: Ready-made per-link properties (skip the geometry); default derived from
+            the plant leg's ``collision_model`` when attached.
+
+    Signals (logged per tick, generalized forces [N m] of the plant's coordinates at the
+    tick's last stage): ``buoyancy``, ``drag``, ``added`` (added-mass velocity terms),
+    ``current`` (world velocity [m/s]).
+    """
+
+    name = "water"
+
+    def __init__(self, water: Water, overrides: dict[str, LinkOverride | dict] | None = None,
+                 records: list[LinkHydrodynamics] | None = None):
+        if not isinstance(water, Water):
+            raise ParameterError(f"water must be a Water, got {type(water).__name__}")
+        self.water = water
+        self.overrides = dict(overrides or {})
+        self.records = records
+        self._attached = False
+
+    def attach(self, leg) -> None:
+        model = leg.model
+        if self.records is None:
+            self.records = hydrodynamics_from_geometry(model, leg.collision_model,
+                                                       self.overrides)
+        records = [r for r in self.records
+                   if r.volume > 0 or np.any(r.added_mass) or r.elements.shape[0]]
+        self._jinfo, self._jconst = joint_tables(model)
+        nj, nv = model.njoints, model.nv
+        rho = self.water.density
+        self._link_joint = np.array([r.joint for r in records], dtype=np.int64)
+        self._link_data = np.zeros((len(records), LINK_WIDTH))
+        elements, owners = [], []
+        for i, rec in enumerate(records):
+            self._link_data[i, 0] = rec.volume
+            self._link_data[i, 1:4] = rec.centre
+            self._link_data[i, 4:40] = (rho * rec.added_mass).reshape(36)
+            elements.append(rec.elements)
+            owners.append(np.full(rec.elements.shape[0], i, dtype=np.int64))
+        self._elem_data = np.ascontiguousarray(np.concatenate(elements)) if elements \
+            else np.zeros((0, ELEMENT_WIDTH))
+        self._elem_link = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
+        self._env = np.zeros(7)
+        self._env[0] = rho
+        self._env[1:4] = model.gravity.linear
+        self._oR, self._ot = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
+        self._V, self._A = np.zeros((nj, 6)), np.zeros((nj, 6))
+        self._Jl = np.zeros((6, nv))
+        self._parts = np.zeros((3, nv))
+        self._force = np.zeros(nv)
+        self._M = np.zeros((nv, nv))
+        self._has_inertia = bool(np.any(self._link_data[:, 4:40]))
+        self._q_stage = None
+        self._attached = True
+
+    def reset(self, t0: float) -> None:
+        self.water.current.reset(t0)
+
+    def _stage(self, q, v, data) -> None:
+        self._env[4:7] = self.water.current.velocity()
+        water_stage(q, v, data.J, self._jinfo, self._jconst, self._link_joint,
+                    self._link_data, self._elem_link, self._elem_data, self._env, self._oR,
+                    self._ot, self._V, self._A, self._Jl, self._parts, self._M,
+                    self._has_inertia)
+        self._q_stage = q.copy()
+
+    def generalized_force(self, t, q, v, model, data) -> np.ndarray:
+        self._stage(q, v, data)
+        np.sum(self._parts, axis=0, out=self._force)
+        return self._force
+
+    def added_inertia(self, q, model, data) -> np.ndarray | None:
+        if not self._has_inertia:
+            return None
+        if self._q_stage is None or not np.array_equal(q, self._q_stage):
+            # Called without generalized_force at this configuration: velocity-free pass.
+            self._stage(q, np.zeros(model.nv), data)
+        return self._M
+
+    def advance(self, t: float, dt: float) -> None:
+        self.water.current.advance(t, dt)
+
+    def signals(self) -> dict[str, np.ndarray]:
+        return {"buoyancy": self._parts[0].copy(), "drag": self._parts[1].copy(),
+                "added": self._parts[2].copy(),
+                "current": np.array(self.water.current.velocity(), dtype=float)}
+
+    def describe(self) -> dict[str, Any]:
+        return {"effect": self.name, **self.water.to_table(),
+                "links": {r.link: {"volume": r.volume, "sources": dict(r.sources),
+                                   "shapes": list(r.shapes)} for r in (self.records or [])}}
+
+
+def buoyancy_torque(leg, q, density: float,
+                    records: list[LinkHydrodynamics] | None = None) -> np.ndarray:
+    """The generalized static buoyancy force [N m] on the leg at q (no velocity)."""
+    effect = WaterEffect(Water(density), records=records)
+    effect.attach(leg)
+    data = leg.model.createData()
+    config = leg.configuration(q)
+    pin.computeJointJacobians(leg.model, data, config)
+    return effect.generalized_force(0.0, config, np.zeros(leg.model.nv), leg.model,
+                                    data).copy()
+
+
+def buoyant_nominal_leg(leg, density: float,
+                        records: list[LinkHydrodynamics] | None = None,
+                        overrides: dict[str, LinkOverride | dict] | None = None):
+    """The leg as a controller's nominal model that knows the static buoyancy.
+
+    Each link keeps its second moment about its joint and loses the displaced mass at the
+    centre of buoyancy: mass ``m - rho V`` with first moment ``m c - rho V c_b``. Then the
+    model's g(q) is gravity plus buoyancy exactly; its M differs from the dry one in the
+    translation of distal links (by rho V), and drag, added mass and current stay unknown.
+
+    Raises:
+        ParameterError: A link is neutrally or positively buoyant (m - rho V <= 0), which a
+            rigid body cannot represent, or the result is not a physical inertia.
+    """
+    model = leg.model
+    if records is None:
+        records = hydrodynamics_from_geometry(model, leg.collision_model, overrides)
+    nominal = model.copy()
+    by_joint: dict[int, list[LinkHydrodynamics]] = {}
+    for rec in records:
+        by_joint.setdefault(rec.joint, []).append(rec)
+    for joint, recs in by_joint.items():
+        inertia = nominal.inertias[joint]
+        m, h = inertia.mass, inertia.mass * inertia.lever
+        K = inertia.inertia + m * (inertia.lever @ inertia.lever * np.eye(3)
+                                   - np.outer(inertia.lever, inertia.lever))
+        displaced = sum(density * r.volume for r in recs)
+        if displaced <= 0:
+            continue
+        h_new = h - sum(density * r.volume * r.centre for r in recs)
+        m_new = m - displaced
+        names = ", ".join(r.link for r in recs)
+        if m_new <= 1e-9:
+            raise ParameterError(f"link(s) {names}: displaced mass {displaced:.4g} kg >= "
+                                 f"mass {m:.4g} kg; a buoyancy-aware rigid nominal needs a "
+                                 f"negatively buoyant link")
+        c_new = h_new / m_new
+        I_new = K - m_new * (c_new @ c_new * np.eye(3) - np.outer(c_new, c_new))
+        I_new = 0.5 * (I_new + I_new.T)
+        if np.linalg.eigvalsh(I_new)[0] < -1e-12:
+            raise ParameterError(f"link(s) {names}: the buoyancy-aware nominal inertia is not "
+                                 f"positive semi-definite; give the leg's buoyancy as an "
+                                 f"override the rigid model can carry")
+        nominal.inertias[joint] = pin.Inertia(m_new, c_new, I_new)
+    return leg.with_model(nominal, name=f"{leg.name}+buoyancy")
