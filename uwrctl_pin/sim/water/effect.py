@@ -81,7 +81,7 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
         jconst[j, 0:9] = placement.rotation.reshape(9)
         jconst[j, 9:12] = placement.translation
         if kind != JOINT_FREEFLYER:
-            local = data.oMi[j].inverse().action @ data.J[:, joint.idx_v]
+            local = data.oMi[j].inverse().action @ data.J.reshape(6, model.nv)[:, joint.idx_v]
             axis = local[3:] if kind != JOINT_PRISMATIC else local[:3]
             jconst[j, 12:15] = axis / np.linalg.norm(axis)
     # Check the compiled composition against Pinocchio at a generic configuration.
@@ -163,7 +163,10 @@ class WaterEffect(PlantEffect):
 
     def _stage(self, q, v, data) -> None:
         self._env[4:7] = self.water.current.velocity()
-        water_stage(q, v, data.J, self._jinfo, self._jconst, self._link_joint,
+        J = data.J
+        if J.ndim == 1:  # eigenpy gives a 6 x 1 matrix as a vector
+            J = J.reshape(6, 1)
+        water_stage(q, v, J, self._jinfo, self._jconst, self._link_joint,
                     self._link_data, self._elem_link, self._elem_data, self._env, self._oR,
                     self._ot, self._V, self._A, self._Jl, self._parts, self._M,
                     self._has_inertia)
