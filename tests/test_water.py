@@ -184,7 +184,7 @@ def test_energy_never_increases_with_drag_and_is_kept_without(drag):
     effect = WaterEffect(Water(RHO), overrides=overrides)
     plant = PinocchioPlant(leg, effects=[effect])
     _, qs, vs = _simulate(plant, [0.5, -0.3], [2.0, -3.0], [0.0, 0.0], 2.0)
-    energy = np.array([_mechanical_energy(leg, effect, q, v) for q, v in zip(qs, vs)])
+    energy = np.array([_mechanical_energy(leg, effect, q, v) for q, v in zip(qs, vs, strict=True)])
     if drag:
         assert np.all(np.diff(energy) <= 1e-9)
         assert energy[-1] < energy[0] - 1.0

@@ -558,3 +558,37 @@ def leg_configuration(q, idx_q, nq, config):
             config[i + 1] = math.sin(q[k])
         else:
             config[i] = q[k]
+
+
+@_jit
+def solve_with_added_inertia(M_upper, added, rhs, out):
+    """Solve ``(M + added) x = rhs`` by Cholesky; M given by its upper triangle (CRBA's).
+
+    The plant's stage with effects that add inertia (water's added mass). Returns False
+    when the matrix is not positive definite (``out`` then holds NaN).
+    """
+    n = rhs.shape[0]
+    L = np.empty((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            s = M_upper[j, i] + added[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not s > 0.0:
+                    out[:] = np.nan
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * out[k]
+        out[i] = s / L[i, i]
+    return True

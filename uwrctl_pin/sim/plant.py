@@ -145,6 +145,7 @@ class PinocchioPlant(Plant):
         self._stages = np.zeros((8, n))
         self._q_stage = np.zeros(n)
         self._rhs = np.zeros(n)
+        self._qdd = np.zeros(n)
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
         if not self.effects and self.leg.identity_configuration:
             # Straight to Pinocchio: q is the configuration (no continuous joints).
@@ -237,10 +238,10 @@ class PinocchioPlant(Plant):
                 added = extra if added is None else added + extra
         if added is None:
             return pin.aba(model, data, config, v, rhs, self.leg.aba_convention)
-        M = pin.crba(model, data, config, pin.Convention.WORLD)
-        M = np.triu(M) + np.triu(M, 1).T + added
+        M = pin.crba(model, data, config, pin.Convention.WORLD)  # upper triangle
         rhs -= pin.nonLinearEffects(model, data, config, v)
-        return np.linalg.solve(M, rhs)
+        k.solve_with_added_inertia(M, added, rhs, self._qdd)
+        return self._qdd
 
     def _rk4(self, t, q, v, u, h) -> bool:
         acc, st, qs = self._acceleration, self._stages, self._q_stage

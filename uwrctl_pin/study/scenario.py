@@ -38,6 +38,7 @@ from .world import (
     build_plant,
     parse_world,
     section_names,
+    world_controller_leg,
     world_reference,
     world_to_toml,
 )
@@ -169,8 +170,8 @@ class Scenario:
         gains = dict(self.gains.get(name, {}))
         gains.update(overrides)
         return CONTROLLERS[name](
-            self.build_leg(), performance=self.performance, switching=self.switching,
-            boundary_width=self.boundary_width, **gains,
+            world_controller_leg(self.world, self.build_leg()), performance=self.performance,
+            switching=self.switching, boundary_width=self.boundary_width, **gains,
         )
 
 
@@ -193,6 +194,8 @@ def _toml_value(value: Any) -> str:
         value = value.tolist()
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):  # an inline table (world sections' sub-tables)
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
     if isinstance(value, int | np.integer):
         return str(int(value))
     return repr(float(value))

@@ -27,7 +27,7 @@ from ..sim.plant import PinocchioPlant, Plant
 from ..sim.references import Reference
 
 __all__ = ["WorldSpec", "SECTIONS", "register_section", "section_names", "parse_world",
-           "build_plant", "world_reference", "world_to_toml"]
+           "build_plant", "world_reference", "world_to_toml", "world_controller_leg"]
 
 
 class WorldSpec:
@@ -53,6 +53,10 @@ class WorldSpec:
         """A joint reference replacing the scenario's, or None."""
         return None
 
+    def controller_leg(self, leg: Leg) -> Leg | None:
+        """The controller's nominal leg replacing the dry one (e.g. knowing buoyancy), or None."""
+        return None
+
     def to_table(self) -> dict[str, Any]:
         """The section as a TOML table (round trip)."""
         return {}
@@ -72,7 +76,7 @@ def register_section(name: str, parser: Callable[[dict[str, Any], str], WorldSpe
 
 
 #: Modules (under ``uwrctl_pin.study``) whose import registers a world section.
-_SECTION_MODULES: tuple[str, ...] = ()
+_SECTION_MODULES: tuple[str, ...] = ("water_section",)
 
 
 def _load_sections() -> None:
@@ -131,6 +135,15 @@ def world_reference(world: dict[str, WorldSpec], leg: Leg,
         if replaced is not None:
             reference = replaced
     return reference
+
+
+def world_controller_leg(world: dict[str, WorldSpec], leg: Leg) -> Leg:
+    """The controller's nominal leg after the world's sections had their say (default: leg)."""
+    for spec in world.values():
+        replaced = spec.controller_leg(leg)
+        if replaced is not None:
+            leg = replaced
+    return leg
 
 
 def world_to_toml(world: dict[str, WorldSpec]) -> dict[str, dict[str, Any]]:

@@ -55,8 +55,10 @@ _KINDS = {
 
 
 def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
-    """(jinfo (nj, 5) ints: parent, kind, idx_q, idx_v, nv; jconst (nj, 15): placement R, t,
-    axis) of a model, checked against Pinocchio's forward kinematics.
+    """The joint tables of the water kernel, checked against Pinocchio's kinematics.
+
+    Returns ``jinfo`` (nj, 5) ints (parent, kind, idx_q, idx_v, nv) and ``jconst`` (nj, 15)
+    (joint placement rotation (9), translation (3), axis (3)).
 
     Raises:
         ParameterError: A joint type the water kinematics do not cover (planar, spherical,
@@ -124,6 +126,7 @@ class WaterEffect(PlantEffect):
         self._attached = False
 
     def attach(self, leg) -> None:
+        """Derive (or take) the per-link properties and pack them for the kernel."""
         model = leg.model
         if self.records is None:
             self.records = hydrodynamics_from_geometry(model, leg.collision_model,
@@ -155,45 +158,52 @@ class WaterEffect(PlantEffect):
         self._force = np.zeros(nv)
         self._M = np.zeros((nv, nv))
         self._has_inertia = bool(np.any(self._link_data[:, 4:40]))
-        self._q_stage = None
+        self._scratch = np.zeros((3, nv))
+        self._inertia_fresh = False
         self._attached = True
 
     def reset(self, t0: float) -> None:
+        """Restart the current's process."""
         self.water.current.reset(t0)
 
-    def _stage(self, q, v, data) -> None:
+    def _stage(self, q, v, data, parts, force) -> None:
         self._env[4:7] = self.water.current.velocity()
         J = data.J
         if J.ndim == 1:  # eigenpy gives a 6 x 1 matrix as a vector
             J = J.reshape(6, 1)
         water_stage(q, v, J, self._jinfo, self._jconst, self._link_joint,
                     self._link_data, self._elem_link, self._elem_data, self._env, self._oR,
-                    self._ot, self._V, self._A, self._Jl, self._parts, self._M,
+                    self._ot, self._V, self._A, self._Jl, parts, force, self._M,
                     self._has_inertia)
-        self._q_stage = q.copy()
 
     def generalized_force(self, t, q, v, model, data) -> np.ndarray:
-        self._stage(q, v, data)
-        np.sum(self._parts, axis=0, out=self._force)
+        """Buoyancy, drag and added-mass velocity terms [N m] at the stage in ``data``."""
+        self._stage(q, v, data, self._parts, self._force)
+        self._inertia_fresh = True
         return self._force
 
     def added_inertia(self, q, model, data) -> np.ndarray | None:
+        """``sum_i J_i^T M_A,i J_i`` (nv, nv) at the stage in ``data`` (None without added mass)."""
         if not self._has_inertia:
             return None
-        if self._q_stage is None or not np.array_equal(q, self._q_stage):
-            # Called without generalized_force at this configuration: velocity-free pass.
-            self._stage(q, np.zeros(model.nv), data)
+        if not self._inertia_fresh:
+            # Not right after generalized_force at this stage: M_A does not depend on v.
+            self._stage(q, np.zeros(model.nv), data, self._scratch, self._scratch[0])
+        self._inertia_fresh = False
         return self._M
 
     def advance(self, t: float, dt: float) -> None:
+        """Advance the current's process by one tick."""
         self.water.current.advance(t, dt)
 
     def signals(self) -> dict[str, np.ndarray]:
+        """Last stage's buoyancy, drag and added-mass terms [N m] and the current [m/s]."""
         return {"buoyancy": self._parts[0].copy(), "drag": self._parts[1].copy(),
                 "added": self._parts[2].copy(),
                 "current": np.array(self.water.current.velocity(), dtype=float)}
 
     def describe(self) -> dict[str, Any]:
+        """Density, current and per-link volumes with their sources."""
         return {"effect": self.name, **self.water.to_table(),
                 "links": {r.link: {"volume": r.volume, "sources": dict(r.sources),
                                    "shapes": list(r.shapes)} for r in (self.records or [])}}

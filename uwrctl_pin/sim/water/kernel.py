@@ -126,9 +126,12 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 @_jit
 def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_data, env,
-                oR, ot, V, A, Jl, parts, M_added, want_inertia):
-    """One stage: ``parts`` (3, nv) = buoyancy, drag, added-mass velocity terms [N m];
-    ``M_added`` (nv, nv) the added joint-space inertia (if ``want_inertia``).
+                oR, ot, V, A, Jl, parts, force, M_added, want_inertia):
+    """One stage of the water forces and the added inertia.
+
+    Outputs: ``parts`` (3, nv) = buoyancy, drag, added-mass velocity terms [N m], ``force``
+    (nv,) their sum and ``M_added`` (nv, nv) the added joint-space inertia (if
+    ``want_inertia``).
 
     ``env`` = [rho, g_x, g_y, g_z, u_x, u_y, u_z]. ``V`` and ``A`` (nj, 6) receive the
     world-frame spatial velocity and bias acceleration of every joint frame.
@@ -289,4 +292,6 @@ def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_d
                     if h6 != 0.0:
                         for c2_ in range(nv):
                             M_added[c2_, c] += Jl[r, c2_] * h6
+    for c in range(nv):
+        force[c] = parts[0, c] + parts[1, c] + parts[2, c]
     return 0

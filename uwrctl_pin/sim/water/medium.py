@@ -72,12 +72,14 @@ class ConstantCurrent(Current):
         self._velocity = _vector3("current", velocity)
 
     def reset(self, t0: float) -> None:
-        pass
+        """Nothing to restart."""
 
     def velocity(self) -> np.ndarray:
+        """The constant velocity [m/s]."""
         return self._velocity
 
     def to_table(self) -> dict[str, Any]:
+        """``{"current": [x, y, z]}``."""
         return {"current": self._velocity.tolist()}
 
     def __repr__(self) -> str:
@@ -115,19 +117,23 @@ class GaussMarkovCurrent(Current):
         self._rng = np.random.default_rng(self.seed)
 
     def reset(self, t0: float) -> None:
+        """Back to the mean, noise reseeded."""
         self._velocity[:] = self.mean
         self._rng = np.random.default_rng(self.seed)
 
     def velocity(self) -> np.ndarray:
+        """The velocity now [m/s]."""
         return self._velocity
 
     def advance(self, t: float, dt: float) -> None:
+        """One Gauss-Markov step of length dt."""
         x = self._velocity
         x *= 1.0 - dt * self.mu
         x += dt * self.mu * self.mean + self.noise * self._rng.standard_normal(3)
         np.clip(x, self.minimum, self.maximum, out=x)
 
     def to_table(self) -> dict[str, Any]:
+        """The process as a TOML table."""
         return {"current": {"mean": self.mean.tolist(), "min": self.minimum.tolist(),
                             "max": self.maximum.tolist(), "mu": self.mu, "noise": self.noise,
                             "seed": self.seed}}
