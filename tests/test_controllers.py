@@ -929,7 +929,7 @@ def test_custom_fuzzy_rule_base(paper_leg):
 def test_make_controller(paper_leg):
     """make_controller by short name; an unknown name is a ParameterError listing them."""
     for name, cls in CONTROLLERS.items():
-        ctrl = make_controller(name, paper_leg, **GAINS[cls])
+        ctrl = make_controller(name, paper_leg, **GAINS.get(cls, {}))
         assert type(ctrl) is cls and ctrl.name == name
     with pytest.raises(ParameterError) as info:
         make_controller("pid", paper_leg)

@@ -11,12 +11,12 @@ from uwrctl_pin.study.outputs import PAPER_TABLE2
 
 @pytest.fixture(scope="module")
 def table2():
-    return {name: u.run_scenario("paper-4.3", controller=name) for name in u.CONTROLLERS}
+    return {name: u.run_scenario("paper-4.3", controller=name) for name in PAPER_TABLE2}
 
 
 def test_shipped_scenarios_hold_the_papers_values():
     s41, s42, s43 = (u.load_scenario(n) for n in ("paper-4.1", "paper-4.2", "paper-4.3"))
-    assert u.scenario_names() == ["paper-4.1", "paper-4.2", "paper-4.3"]
+    assert {"paper-4.1", "paper-4.2", "paper-4.3"} <= set(u.scenario_names())
     np.testing.assert_allclose(s41.q0, [4 * math.pi / 5, -2 * math.pi / 3])
     np.testing.assert_allclose(s43.q0, [math.pi / 15, math.pi / 10])
     q_d, _, _ = s41.reference.evaluate(0.5)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
 from .base import SWITCHING_MODES, Controller, Gains
+from .computed_torque import ComputedTorqueGains, ComputedTorquePD
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
 from .ppt import PPTController, PPTGains
@@ -15,6 +16,8 @@ __all__ = [
     "ASMC",
     "ASMCGains",
     "CONTROLLERS",
+    "ComputedTorqueGains",
+    "ComputedTorquePD",
     "Controller",
     "Gains",
     "IntegralGains",
@@ -34,6 +37,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
     "integral": IntegralPPTSMC,
     "asmc": ASMC,
     "aftsmc": AFTSMC,
+    "ctpd": ComputedTorquePD,
 }
 
 

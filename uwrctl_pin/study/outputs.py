@@ -31,7 +31,7 @@ PAPER_TABLE2: dict[str, dict[str, float]] = {
 }
 
 _LABELS = {"asmc": "ASMC", "aftsmc": "AFTSMC", "nonsingular": "Nonsingular PPTSMC",
-           "integral": "Integral PPTSMC"}
+           "integral": "Integral PPTSMC", "ctpd": "Computed-torque PD"}
 
 
 def _jsonable(value: Any) -> Any:
@@ -134,13 +134,15 @@ def table2_markdown(results: dict[str, SimulationResult], window_definition: str
         "| T0 [s] (ours) |",
         "|---|---|---|---|---|---|---|",
     ]
-    for name in ("asmc", "aftsmc", "nonsingular", "integral"):
+    for name in _LABELS:
         if name not in results:
             continue
-        ours, paper = results[name].metrics, PAPER_TABLE2[name]
+        ours = results[name].metrics
+        paper = {key: f"{value:.4g}" for key, value in PAPER_TABLE2.get(name, {}).items()}
         lines.append(
-            f"| {_LABELS[name]} | {paper['E1']:.4g} | {ours['E1']:.4g} | {paper['E2']:.4g} "
-            f"| {ours['E2']:.4g} | {paper['T0']:.4g} | {ours['T0']:.4g} |"
+            f"| {_LABELS[name]} | {paper.get('E1', '-')} | {ours['E1']:.4g} "
+            f"| {paper.get('E2', '-')} | {ours['E2']:.4g} | {paper.get('T0', '-')} "
+            f"| {ours['T0']:.4g} |"
         )
     if window_definition:
         lines += ["", f"Window: {window_definition}"]
