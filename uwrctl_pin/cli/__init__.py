@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import uwrctl_pin
-from uwrctl_pin.cli import commands
+from uwrctl_pin.cli import commands, water
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -143,12 +143,14 @@ def _load_leg(args: argparse.Namespace) -> uwrctl_pin.Leg:
 # ---------------------------------------------------------------------- info
 def _add_info_arguments(parser: argparse.ArgumentParser) -> None:
     _add_leg_arguments(parser)
+    water.add_water_info_options(parser)
 
 
 def _run_info(args: argparse.Namespace) -> int:
     """Print the leg's joints, types, limits, link masses and total mass."""
     leg = _load_leg(args)
     print(leg.summary())
+    water.print_water_info(args, leg)
     return 0
 
 

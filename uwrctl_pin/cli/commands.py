@@ -19,6 +19,7 @@ from ..legs.leg import example_robot_leg, load_leg
 from ..sim.simulator import SimulationSettings
 from ..study import outputs
 from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
+from .water import add_water_options, apply_water_options
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
@@ -147,11 +148,12 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--view", action="store_true",
                         help="replay the run live in meshcat (browser) when done")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_water_options(parser)
 
 
 def run_command(args: argparse.Namespace) -> int:
     """Run one scenario; write metrics.json, trajectory.npz and figures."""
-    scenario = _settings(_scenario_from(args), args)
+    scenario = apply_water_options(args, _settings(_scenario_from(args), args))
     controller = args.controller or scenario.controller
     out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
