@@ -28,6 +28,7 @@ from ..control import CONTROLLERS, make_controller
 from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
 from .generic import generic_scenario
 from .scenario import run_scenario
+from .water_bench import bench_water_plants, format_water_table
 
 __all__ = ["bench_legs", "run_benchmarks", "format_table"]
 
@@ -136,6 +137,7 @@ def run_benchmarks(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
         "paper_4_1_run_s": paper_run,
         "paper_4_1_loop_s": result.metrics["wall_time"],
         "step_p24_over_p2": p24 / p2,
+        "water": bench_water_plants(repeat, quick),
     }
 
 
@@ -155,4 +157,7 @@ def format_table(report: dict[str, Any]) -> str:
     lines.append(f"paper-4.1, 20 s at 1 kHz: {report['paper_4_1_loop_s']:.3f} s in the loop, "
                  f"{report['paper_4_1_run_s']:.3f} s with set-up and metrics; "
                  f"step(p=24)/step(p=2) = {report['step_p24_over_p2']:.2f}")
+    if "water" in report:
+        lines += ["", "Plant step dry and in seawater with a 0.3 m/s current "
+                  "(docs/underwater.md):", "", format_water_table(report["water"])]
     return "\n".join(lines)

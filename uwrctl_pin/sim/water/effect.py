@@ -136,29 +136,37 @@ class WaterEffect(PlantEffect):
         self._jinfo, self._jconst = joint_tables(model)
         nj, nv = model.njoints, model.nv
         rho = self.water.density
-        self._link_joint = np.array([r.joint for r in records], dtype=np.int64)
         self._link_data = np.zeros((len(records), LINK_WIDTH))
-        elements, owners = [], []
+        self._ltab = np.zeros((len(records), 4 + nv), dtype=np.int64)
+        elements, start = [], 0
         for i, rec in enumerate(records):
             self._link_data[i, 0] = rec.volume
             self._link_data[i, 1:4] = rec.centre
             self._link_data[i, 4:40] = (rho * rec.added_mass).reshape(36)
             elements.append(rec.elements)
-            owners.append(np.full(rec.elements.shape[0], i, dtype=np.int64))
+            columns, joint = [], rec.joint
+            while joint > 0:
+                first = model.joints[joint].idx_v
+                columns.extend(range(first, first + model.joints[joint].nv))
+                joint = model.parents[joint]
+            n_elem = rec.elements.shape[0]
+            self._ltab[i, :4] = (rec.joint, start, start + n_elem, len(columns))
+            self._ltab[i, 4:4 + len(columns)] = sorted(columns)
+            start += n_elem
         self._elem_data = np.ascontiguousarray(np.concatenate(elements)) if elements \
             else np.zeros((0, ELEMENT_WIDTH))
-        self._elem_link = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
-        self._env = np.zeros(7)
+        self._env = np.zeros(8 + 42)
         self._env[0] = rho
         self._env[1:4] = model.gravity.linear
         self._oR, self._ot = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
         self._V, self._A = np.zeros((nj, 6)), np.zeros((nj, 6))
         self._Jl = np.zeros((6, nv))
-        self._parts = np.zeros((3, nv))
-        self._force = np.zeros(nv)
+        self._parts = np.zeros((5, max(nv, 6)))
+        self._force = self._parts[3, :nv]
         self._M = np.zeros((nv, nv))
         self._has_inertia = bool(np.any(self._link_data[:, 4:40]))
-        self._scratch = np.zeros((3, nv))
+        self._env[7] = float(self._has_inertia)
+        self._scratch = np.zeros((5, max(nv, 6)))
         self._inertia_fresh = False
         self._attached = True
 
@@ -166,19 +174,18 @@ class WaterEffect(PlantEffect):
         """Restart the current's process."""
         self.water.current.reset(t0)
 
-    def _stage(self, q, v, data, parts, force) -> None:
+    def _stage(self, q, v, data, parts) -> None:
         self._env[4:7] = self.water.current.velocity()
         J = data.J
         if J.ndim == 1:  # eigenpy gives a 6 x 1 matrix as a vector
             J = J.reshape(6, 1)
-        water_stage(q, v, J, self._jinfo, self._jconst, self._link_joint,
-                    self._link_data, self._elem_link, self._elem_data, self._env, self._oR,
-                    self._ot, self._V, self._A, self._Jl, parts, force, self._M,
-                    self._has_inertia)
+        water_stage(q, v, J, self._jinfo, self._jconst, self._ltab, self._link_data,
+                    self._elem_data, self._env, self._oR, self._ot, self._V, self._A, self._Jl,
+                    parts, self._M)
 
     def generalized_force(self, t, q, v, model, data) -> np.ndarray:
         """Buoyancy, drag and added-mass velocity terms [N m] at the stage in ``data``."""
-        self._stage(q, v, data, self._parts, self._force)
+        self._stage(q, v, data, self._parts)
         self._inertia_fresh = True
         return self._force
 
@@ -188,7 +195,7 @@ class WaterEffect(PlantEffect):
             return None
         if not self._inertia_fresh:
             # Not right after generalized_force at this stage: M_A does not depend on v.
-            self._stage(q, np.zeros(model.nv), data, self._scratch, self._scratch[0])
+            self._stage(q, np.zeros(model.nv), data, self._scratch)
         self._inertia_fresh = False
         return self._M
 
@@ -198,8 +205,9 @@ class WaterEffect(PlantEffect):
 
     def signals(self) -> dict[str, np.ndarray]:
         """Last stage's buoyancy, drag and added-mass terms [N m] and the current [m/s]."""
-        return {"buoyancy": self._parts[0].copy(), "drag": self._parts[1].copy(),
-                "added": self._parts[2].copy(),
+        nv = self._M.shape[0]
+        return {"buoyancy": self._parts[0, :nv].copy(), "drag": self._parts[1, :nv].copy(),
+                "added": self._parts[2, :nv].copy(),
                 "current": np.array(self.water.current.velocity(), dtype=float)}
 
     def describe(self) -> dict[str, Any]:

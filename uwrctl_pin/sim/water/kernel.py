@@ -74,49 +74,38 @@ def _quaternion(x, y, z, w, R):
 def placements(q, jinfo, jconst, oR, ot):
     """World rotation oR (nj, 3, 3) and translation ot (nj, 3) of every joint frame."""
     Rm = np.empty((3, 3))
-    tm = np.zeros(3)
-    oR[0] = np.eye(3)
-    ot[0] = 0.0
+    P = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            oR[0, a, b] = 1.0 if a == b else 0.0
+        ot[0, a] = 0.0
     for j in range(1, jinfo.shape[0]):
         par, kind, iq = jinfo[j, 0], jinfo[j, 1], jinfo[j, 2]
         c = jconst[j]
         ax, ay, az = c[12], c[13], c[14]
-        tm[:] = 0.0
+        t0 = t1 = t2 = 0.0
         if kind == JOINT_REVOLUTE:
             _rodrigues(ax, ay, az, math.cos(q[iq]), math.sin(q[iq]), Rm)
         elif kind == JOINT_REVOLUTE_UNBOUNDED:
             _rodrigues(ax, ay, az, q[iq], q[iq + 1], Rm)
         elif kind == JOINT_PRISMATIC:
-            Rm[:] = np.eye(3)
-            tm[0], tm[1], tm[2] = ax * q[iq], ay * q[iq], az * q[iq]
+            for a in range(3):
+                for b in range(3):
+                    Rm[a, b] = 1.0 if a == b else 0.0
+            t0, t1, t2 = ax * q[iq], ay * q[iq], az * q[iq]
         else:
             _quaternion(q[iq + 3], q[iq + 4], q[iq + 5], q[iq + 6], Rm)
-            tm[0], tm[1], tm[2] = q[iq], q[iq + 1], q[iq + 2]
+            t0, t1, t2 = q[iq], q[iq + 1], q[iq + 2]
         # oMj = oMparent * jointPlacement * jointMotion
         for a in range(3):
             for b in range(3):
-                pr = 0.0
-                for k in range(3):
-                    pr += oR[par, a, k] * c[3 * k + b]
-                Rm_tmp = pr
-                oR[j, a, b] = Rm_tmp  # parent * placement rotation (temporary)
+                P[a, b] = (oR[par, a, 0] * c[b] + oR[par, a, 1] * c[3 + b]
+                           + oR[par, a, 2] * c[6 + b])
+            ot[j, a] = (ot[par, a] + oR[par, a, 0] * c[9] + oR[par, a, 1] * c[10]
+                        + oR[par, a, 2] * c[11] + P[a, 0] * t0 + P[a, 1] * t1 + P[a, 2] * t2)
         for a in range(3):
-            acc = ot[par, a]
-            for k in range(3):
-                acc += oR[par, a, k] * c[9 + k]
-            ot[j, a] = acc
-        # now multiply by the joint motion
-        P = oR[j].copy()
-        for a in range(3):
-            acc = ot[j, a]
-            for k in range(3):
-                acc += P[a, k] * tm[k]
-            ot[j, a] = acc
             for b in range(3):
-                pr = 0.0
-                for k in range(3):
-                    pr += P[a, k] * Rm[k, b]
-                oR[j, a, b] = pr
+                oR[j, a, b] = P[a, 0] * Rm[0, b] + P[a, 1] * Rm[1, b] + P[a, 2] * Rm[2, b]
 
 
 @_jit
@@ -125,15 +114,17 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @_jit
-def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_data, env,
-                oR, ot, V, A, Jl, parts, force, M_added, want_inertia):
+def water_stage(q, v, J, jinfo, jconst, ltab, link_data, elem_data, env, oR, ot, V, A, Jl,
+                parts, M_added):
     """One stage of the water forces and the added inertia.
 
-    Outputs: ``parts`` (3, nv) = buoyancy, drag, added-mass velocity terms [N m], ``force``
-    (nv,) their sum and ``M_added`` (nv, nv) the added joint-space inertia (if
-    ``want_inertia``).
+    Outputs: ``parts`` (5, nv): rows buoyancy, drag, added-mass velocity terms [N m], their
+    sum, and a scratch row; ``M_added`` (nv, nv) the added joint-space inertia (when
+    env[7] != 0).
 
-    ``env`` = [rho, g_x, g_y, g_z, u_x, u_y, u_z]. ``V`` and ``A`` (nj, 6) receive the
+    ``env`` = [rho, g_x, g_y, g_z, u_x, u_y, u_z, want_inertia]; ``ltab`` (nl, 4 + nv) per
+    link: joint, first element, end of its elements, number of velocity columns moving
+    it, then those columns. ``V`` and ``A`` (nj, 6) receive the
     world-frame spatial velocity and bias acceleration of every joint frame.
     """
     nj = jinfo.shape[0]
@@ -143,7 +134,8 @@ def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_d
     A[0] = 0.0
     for j in range(1, nj):
         par, iv, nvj = jinfo[j, 0], jinfo[j, 3], jinfo[j, 4]
-        sv = np.zeros(6)
+        sv = parts[4]
+        sv[:6] = 0.0
         for k in range(nvj):
             for r in range(6):
                 sv[r] += J[r, iv + k] * v[iv + k]
@@ -160,25 +152,25 @@ def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_d
         A[j, 3] = A[par, 3] + c3[0]
         A[j, 4] = A[par, 4] + c3[1]
         A[j, 5] = A[par, 5] + c3[2]
-    parts[:] = 0.0
+    want_inertia = env[7] != 0.0
+    parts[:4] = 0.0
     if want_inertia:
         M_added[:] = 0.0
     rho = env[0]
     gw = env[1:4]
     uw = env[4:7]
-    nl = link_joint.shape[0]
-    ne = elem_link.shape[0]
-    nu = np.empty(6)
-    al = np.empty(6)
-    ucl = np.empty(3)
-    gl = np.empty(3)
-    f_b = np.zeros(6)
-    f_d = np.zeros(6)
-    f_a = np.zeros(6)
-    h = np.empty(6)
-    e0 = 0
+    nl = ltab.shape[0]
+    scratch = env[8:]
+    nu = scratch[0:6]
+    al = scratch[6:12]
+    ucl = scratch[12:15]
+    gl = scratch[15:18]
+    f_b = scratch[18:24]
+    f_d = scratch[24:30]
+    f_a = scratch[30:36]
+    h = scratch[36:42]
     for li in range(nl):
-        j = link_joint[li]
+        j = ltab[li, 0]
         R = oR[j]
         t = ot[j]
         # Local (joint-frame) Jacobian columns of every supporting joint: X J_world.
@@ -241,7 +233,7 @@ def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_d
         f_a[5] -= c2[2] + c3[2]
         # Drag at the link's elements (they are stored contiguously, link by link).
         f_d[:] = 0.0
-        while e0 < ne and elem_link[e0] == li:
+        for e0 in range(ltab[li, 1], ltab[li, 2]):
             ed = elem_data[e0]
             px, py, pz = ed[0], ed[1], ed[2]
             wx, wy, wz = _cross(nu[3], nu[4], nu[5], px, py, pz)
@@ -265,7 +257,6 @@ def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_d
             f_d[3] += mx
             f_d[4] += my
             f_d[5] += mz
-            e0 += 1
         # Generalized forces J^T f and the added inertia J^T M_A J.
         k = j
         while k > 0:
@@ -283,15 +274,17 @@ def water_stage(q, v, J, jinfo, jconst, link_joint, link_data, elem_link, elem_d
                 parts[2, c] += sa
             k = jinfo[k, 0]
         if want_inertia:
-            for r in range(6):
-                for c in range(nv):
+            ns = ltab[li, 3]
+            for ci in range(ns):
+                c = ltab[li, 4 + ci]
+                for r in range(6):
                     s = 0.0
                     for m in range(6):
                         s += d[4 + 6 * r + m] * Jl[m, c]
-                    h6 = s
-                    if h6 != 0.0:
-                        for c2_ in range(nv):
-                            M_added[c2_, c] += Jl[r, c2_] * h6
+                    if s != 0.0:
+                        for ci2 in range(ns):
+                            c2_ = ltab[li, 4 + ci2]
+                            M_added[c2_, c] += Jl[r, c2_] * s
     for c in range(nv):
-        force[c] = parts[0, c] + parts[1, c] + parts[2, c]
+        parts[3, c] = parts[0, c] + parts[1, c] + parts[2, c]
     return 0
