@@ -31,8 +31,8 @@ from .scenario import load_scenario, run_scenario
 from .world import build_plant, world_reference
 
 __all__ = ["CONTROLLER_ORDER", "run_row", "run_with_controller", "controllers_table",
-           "variants_table", "hydrodynamic_acceleration", "representation_table", "paper_rules_type1",
-           "study_rule_base", "main"]
+           "variants_table", "hydrodynamic_acceleration", "representation_table",
+           "paper_rules_type1", "study_rule_base", "main"]
 
 CONTROLLER_ORDER = ("nonsingular", "integral", "asmc", "aftsmc", "ctpd")
 
