@@ -75,3 +75,38 @@ def test_info_lists_water_sources(capsys):
     out = capsys.readouterr().out
     assert "link1" in out and "cylinder r=0.015 L=1" in out and "volume geometry" in out
     assert "7.1" in out  # rho V g = 1025 * pi 0.015^2 * 1 * 9.8 = 7.10 N
+
+
+def test_water_run_writes_the_water_figure_and_the_viewer_draws_water(tmp_path):
+    from uwrctl_pin.study.outputs import write_run
+    from uwrctl_pin.study.water_figures import has_water, water_label
+    from uwrctl_pin.viewer.water import add_water_scene
+
+    result = run_scenario("paper-4.3-water", duration=0.05)
+    assert has_water(result) and "1025" in water_label(result)
+    paths = write_run(result, tmp_path / "run")
+    assert paths["water"].stat().st_size > 1000
+
+    class Node:  # records what meshcat would be sent
+        def __init__(self, log, path):
+            self.log, self.path = log, path
+
+        def __getitem__(self, key):
+            return Node(self.log, f"{self.path}/{key}")
+
+        def set_object(self, geometry, material=None):
+            self.log.append((self.path, type(geometry).__name__,
+                             getattr(material, "opacity", None)))
+
+        def set_transform(self, matrix):
+            self.log.append((self.path, "T", float(matrix[2, 3])))
+
+        def delete(self):
+            self.log.append((self.path, "delete", None))
+
+    log: list = []
+    add_water_scene(Node(log, ""), seabed_z=-1.0, surface_z=2.0, current=(0.3, 0.0, 0.0))
+    assert ("/water/seabed", "Box", 1.0) in log and ("/water/seabed", "T", -1.01) in log
+    assert ("/water/surface", "T", 2.0) in log and ("/water/current", "Cylinder", 1.0) in log
+    surface = [entry for entry in log if entry[0] == "/water/surface" and entry[1] == "Box"]
+    assert surface and 0 < surface[0][2] < 1

@@ -88,6 +88,8 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
         from .figures import plot_run
 
         paths.update(plot_run(result, out))
+        from .water_figures import plot_water  # water.png when the plant was under water
+        paths.update(plot_water(result, out))
     return paths
 
 
