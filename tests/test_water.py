@@ -270,3 +270,18 @@ def test_bad_water_input_is_named(make, match):
     with pytest.raises(UwrctlError, match=match) as info:
         make()
     assert isinstance(info.value, ParameterError | ShapeError)
+
+
+def test_buoyancy_aware_nominal_has_gravity_minus_buoyancy():
+    from uwrctl_pin.sim.water import buoyancy_torque, buoyant_nominal_leg
+
+    leg = paper_leg()
+    nominal = buoyant_nominal_leg(leg, RHO)
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(-3, 3, (10, 2)):
+        np.testing.assert_allclose(nominal.gravity_torque(q),
+                                   leg.gravity_torque(q) - buoyancy_torque(leg, q, RHO),
+                                   rtol=1e-12, atol=1e-12)
+    # a link displacing more than its mass cannot be a rigid nominal: named
+    with pytest.raises(ParameterError, match="link1"):
+        buoyant_nominal_leg(leg, RHO, overrides={"link1": LinkOverride(volume=3e-3)})

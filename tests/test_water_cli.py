@@ -110,3 +110,12 @@ def test_water_run_writes_the_water_figure_and_the_viewer_draws_water(tmp_path):
     assert ("/water/surface", "T", 2.0) in log and ("/water/current", "Cylinder", 1.0) in log
     surface = [entry for entry in log if entry[0] == "/water/surface" and entry[1] == "Box"]
     assert surface and 0 < surface[0][2] < 1
+
+
+def test_nominal_buoyancy_gives_the_controller_the_buoyancy_aware_leg():
+    scenario = parse_scenario(tomllib.loads(_scenario_text(
+        "[water]\npreset = 'seawater'\nnominal = 'buoyancy'\n")), "nominal.toml")
+    ctrl = scenario.make_controller("ctpd")
+    assert ctrl.leg.name.endswith("+buoyancy")
+    dry = parse_scenario(tomllib.loads(_scenario_text("[water]\n")), "dry.toml")
+    assert dry.make_controller("ctpd").leg.name == "uwr_leg_2link"

@@ -329,6 +329,8 @@ def demo_command(args: argparse.Namespace) -> int:
         replay_source = replay_source or result
     compare_command(argparse.Namespace(scenario="paper-4.3", out=str(out / "paper-4.3"),
                                        quiet=args.quiet, no_figures=False))
+    outputs.write_run(run_scenario("paper-4.3-water", progress=ProgressBar(  # docs/underwater.md
+        "paper-4.3-water nonsingular", args.quiet)), out / "paper-4.3-water-nonsingular")
     if not args.no_html:
         from ..viewer import export_replay
 
