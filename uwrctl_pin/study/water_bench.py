@@ -2,8 +2,10 @@
 
 For the paper leg (its collision cylinders) and generated chains p = 3 and 12 (their
 visual cylinders taken as the hull), seawater with a 0.3 m/s current: median over
-repetitions of ``PinocchioPlant.step`` (RK4, 1 ms) dry and in water, measured
-alternately so a loaded machine slows both alike.
+repetitions of ``PinocchioPlant.step`` (RK4, 1 ms) dry, in water, and with a null effect
+(zero joint damping: the cost of the plant's effect path itself, which runs the kinematics,
+CRBA and bias terms instead of one ABA per stage), measured alternately so a loaded machine
+slows all alike.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..legs.leg import Leg, paper_leg, serial_leg
+from ..sim.effects import JointDamping
 from ..sim.plant import PinocchioPlant
 from ..sim.water import WaterEffect, hydrodynamics_from_geometry, water_preset
 
@@ -43,8 +46,9 @@ def bench_water_plants(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
         q0 = 0.3 * rng.standard_normal(leg.p)
         v0 = 0.5 * rng.standard_normal(leg.p)
         tau = leg.gravity_torque(q0)
-        plants = {"dry": PinocchioPlant(leg), "water": _water_plant(leg)}
-        samples: dict[str, list[float]] = {"dry": [], "water": []}
+        plants = {"dry": PinocchioPlant(leg), "water": _water_plant(leg),
+                  "null": PinocchioPlant(leg, effects=[JointDamping(np.zeros(leg.p))])}
+        samples: dict[str, list[float]] = {name: [] for name in plants}
         for plant in plants.values():
             plant.reset(0.0, q0, v0)
             plant.step(0.0, tau, 1e-3)  # compile / warm up
@@ -56,16 +60,19 @@ def bench_water_plants(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
                     plant.step(0.0, tau, 1e-3)
                 samples[name].append((time.perf_counter() - start) / number * 1e6)
         dry, wet = statistics.median(samples["dry"]), statistics.median(samples["water"])
+        null = statistics.median(samples["null"])
         out[label] = {"p": leg.p, "dry_step_us": dry, "water_step_us": wet,
-                      "ratio": wet / dry}
+                      "ratio": wet / dry, "null_effect_step_us": null,
+                      "null_ratio": null / dry}
     return out
 
 
 def format_water_table(report: dict[str, Any]) -> str:
     """The water benchmark as a Markdown table."""
-    lines = ["| leg | p | dry plant step [us] | water plant step [us] | water/dry |",
-             "|---|---|---|---|---|"]
+    lines = ["| leg | p | dry plant step [us] | water plant step [us] | water/dry "
+             "| null-effect step [us] | null/dry |", "|---|---|---|---|---|---|---|"]
     for label, row in report.items():
         lines.append(f"| {label} | {row['p']} | {row['dry_step_us']:.1f} "
-                     f"| {row['water_step_us']:.1f} | {row['ratio']:.2f} |")
+                     f"| {row['water_step_us']:.1f} | {row['ratio']:.2f} "
+                     f"| {row['null_effect_step_us']:.1f} | {row['null_ratio']:.2f} |")
     return "\n".join(lines)
