@@ -10,6 +10,7 @@ docs/underwater.md (Sect. 4.3's scenario, 10 s by default to fit a shared machin
    gamma1 = 1e-12: W stays 0), type-1 (lower = upper membership) and with the
    working-range rule base of :mod:`uwrctl_pin.control.rule_bases`, with the paper's
    learning law and with a faster one;
+   and (``learning``) the nonsingular PPTSMC with learning laws up to 1000 times faster;
 3. whether a rule base can represent the hydrodynamic acceleration at all: the
    least-squares fit of W^T phi(q, qd) to ``d = M^-1 (f_water - M_A qdd)`` along the
    water run (relative RMS residual; 1 means no better than zero).
@@ -31,7 +32,7 @@ from .scenario import load_scenario, run_scenario
 from .world import build_plant, world_reference
 
 __all__ = ["CONTROLLER_ORDER", "run_row", "run_with_controller", "controllers_table",
-           "variants_table", "hydrodynamic_acceleration", "representation_table",
+           "variants_table", "learning_table", "hydrodynamic_acceleration", "representation_table",
            "paper_rules_type1", "study_rule_base", "main"]
 
 CONTROLLER_ORDER = ("nonsingular", "integral", "asmc", "aftsmc", "ctpd")
@@ -141,6 +142,32 @@ def _approximator_output(result: SimulationResult, W, options: dict[str, Any]) -
     return float(np.max(np.abs(phi @ np.asarray(W))))
 
 
+def learning_table(duration: float) -> tuple[str, dict[str, Any]]:
+    """Table 2b: the nonsingular PPTSMC in water with faster learning laws."""
+    cases = {
+        "paper rules (45), on": {},
+        "approximator off": {"gamma1": 1e-12},
+        "paper rules, fast law": {"gamma1": 50.0, "delta1": 0.01},
+        "paper rules, gamma1 500, delta1 0.001": {"gamma1": 500.0, "delta1": 0.001},
+        "working-range rules, gamma1 2000, delta1 0.001": {
+            "fuzzy": study_rule_base(2), "gamma1": 2000.0, "delta1": 0.001},
+    }
+    rows: dict[str, Any] = {}
+    lines = ["| IT2FNN (nonsingular, water) | E1 | max abs(e), t >= 3 s | chattering "
+             "| max abs(tau) | margin | final Lambda_hat [rad/s^2] | max abs(W^T phi) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for label, options in cases.items():
+        result, ctrl = run_with_controller("paper-4.3-water", "nonsingular", duration,
+                                           **options)
+        row = run_row(result)
+        row["Lambda_hat"] = ctrl.state["Lambda_hat"]
+        row["max_approx"] = _approximator_output(result, ctrl.state["W_hat"], options)
+        rows[label] = row
+        lines.append(f"| {label} | {_fmt(row)} | {row['Lambda_hat']:.3g} "
+                     f"| {row['max_approx']:.3g} |")
+    return "\n".join(lines), rows
+
+
 def hydrodynamic_acceleration(result: SimulationResult) -> np.ndarray:
     """``d = M^-1 (f_water - M_A qdd)`` per sample [rad/s^2] of a water run, shape (N, p)."""
     from ..sim.water import WaterEffect, water_preset
@@ -190,10 +217,12 @@ def main(argv: list[str] | None = None) -> int:
     """Print the three tables (Markdown)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0)
-    parser.add_argument("--only", choices=["controllers", "variants", "representation"])
+    parser.add_argument("--only", choices=["controllers", "variants", "learning",
+                                           "representation"])
     args = parser.parse_args(argv)
     for name, fn in (("representation", representation_table),
-                     ("controllers", controllers_table), ("variants", variants_table)):
+                     ("controllers", controllers_table), ("variants", variants_table),
+                     ("learning", learning_table)):
         if args.only in (None, name):
             text, _ = fn(args.duration)
             print(f"## {name} ({args.duration:g} s runs)\n\n{text}\n", flush=True)
