@@ -1,8 +1,10 @@
 """The medium: water density and the current (constant or first-order Gauss-Markov).
 
 The Gauss-Markov current follows UUV Simulator's ``GaussMarkovProcess``
-(``uuv_world_ros_plugins``): ``x <- (1 - dt mu) x + dt mu mean + noise N(0, 1)`` per step,
-clipped to [min, max], here for the speed and for each world component, seeded.
+(``uuv_world_plugins``: ``x <- (1 - dt mu) x + noise U(-1/2, 1/2)`` per update, clipped to
+[min, max], one process per quantity) with two deliberate differences: it returns to its
+mean (``+ dt mu mean``; UUV's decays towards 0 and is clipped back into [min, max]) and its
+noise is Gaussian, ``noise N(0, 1)``, seeded; here one process per world component.
 """
 
 from __future__ import annotations
