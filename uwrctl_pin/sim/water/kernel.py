@@ -281,10 +281,14 @@ def water_stage(q, v, J, jinfo, jconst, ltab, link_data, elem_data, env, oR, ot,
                     s = 0.0
                     for m in range(6):
                         s += d[4 + 6 * r + m] * Jl[m, c]
-                    if s != 0.0:
-                        for ci2 in range(ns):
+                    if s != 0.0:  # lower triangle only; mirrored below
+                        for ci2 in range(ci, ns):
                             c2_ = ltab[li, 4 + ci2]
                             M_added[c2_, c] += Jl[r, c2_] * s
+    if want_inertia:
+        for c in range(nv):
+            for c2_ in range(c + 1, nv):
+                M_added[c, c2_] = M_added[c2_, c]
     for c in range(nv):
         parts[3, c] = parts[0, c] + parts[1, c] + parts[2, c]
     return 0
