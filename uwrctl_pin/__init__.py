@@ -18,8 +18,10 @@ from .control import (
     NonsingularPPTSMC,
     make_controller,
 )
+from .control.computed_torque import ComputedTorquePD
 from .control.fuzzy import IT2FNN, default_centres
 from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
+from .control.rule_bases import working_range_rules
 from .control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 from .exceptions import (
     BoundViolationError,
@@ -51,6 +53,7 @@ from .sim.metrics import SteadyStateWindow, compute_metrics
 from .sim.references import CallableReference, ConstantReference, SinusoidReference
 from .sim.result import Event, SimulationResult
 from .sim.simulator import SimulationSettings, simulate
+from .sim.water import Water, WaterEffect, water_preset
 from .study.generic import generic_scenario
 from .study.scenario import Scenario, load_scenario, run_scenario, scenario_names
 
@@ -118,4 +121,9 @@ __all__ = [
     "read_urdf",
     "serial_chain_urdf",
     "serial_leg",
+    "ComputedTorquePD",
+    "Water",
+    "WaterEffect",
+    "water_preset",
+    "working_range_rules",
 ]
