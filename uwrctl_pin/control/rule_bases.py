@@ -3,10 +3,12 @@
 The paper's rules put every centre at +-4 rad (and rad/s) with sigma_lower = 1 and
 sigma_upper = 2. Over a leg's working range (|q|, |qd| below ~1) their log firing strengths
 differ by linear functions of the block sums ``q_1 + ... + q_p`` and
-``qd_1 + ... + qd_p`` only (``-(x - c)^2 + (x + c)^2 = 4 c x``), so W^T phi can only
-represent functions of those two sums: not buoyancy (``cos q_1``, ``cos(q_1 + q_2)``, ...)
-nor a drag that depends on each joint's speed. :func:`working_range_rules` spreads the
-centres over each joint's range and speed instead (docs/underwater.md measures both).
+``qd_1 + ... + qd_p`` only (``-(x - c)^2 + (x + c)^2 = 4 c x``; exactly for each membership
+type, and to about 1e-8 for the interval pair, whose lower memberships weigh e^-16 less),
+so W^T phi can only represent functions of those two sums: not buoyancy (``cos q_1``,
+``cos(q_1 + q_2)``, ...) nor a drag that depends on each joint's speed.
+:func:`working_range_rules` spreads the centres over each joint's range and speed instead
+(docs/underwater.md measures both).
 """
 
 from __future__ import annotations
