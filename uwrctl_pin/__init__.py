@@ -27,8 +27,10 @@ from .control import (
     NonsingularPPTSMC,
     make_controller,
 )
+from .control.computed_torque import ComputedTorquePD
 from .control.fuzzy import IT2FNN
 from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
+from .control.rule_bases import working_range_rules
 from .exceptions import (
     BoundViolationError,
     FootFrameError,
@@ -85,6 +87,7 @@ from .sim import (
     simulate,
 )
 from .sim.mujoco_plant import FootContact, MujocoPlant
+from .sim.water import Water, WaterEffect, water_preset
 from .study import (
     Scenario,
     generic_scenario,
@@ -184,4 +187,9 @@ __all__ = [
     "TunedGains",
     "load_gains",
     "load_tuned",
+    "ComputedTorquePD",
+    "Water",
+    "WaterEffect",
+    "water_preset",
+    "working_range_rules",
 ]

@@ -26,6 +26,7 @@ from .plant import add_plant_options, apply_plant_options
 from .tune import add_gains_options, apply_gains_options
 from .usage import UsageError
 from .walking import add_gait_options, apply_gait_options
+from .water import add_water_options, apply_water_options
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
@@ -154,6 +155,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     add_plant_options(parser)
     add_gait_options(parser)
     add_gains_options(parser)
+    add_water_options(parser)
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -162,6 +164,7 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = apply_plant_options(args, scenario)
     scenario = apply_gait_options(args, scenario)
     scenario = apply_gains_options(args, scenario)
+    scenario = apply_water_options(args, scenario)
     controller = args.controller or scenario.controller
     out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
@@ -352,6 +355,8 @@ def demo_command(args: argparse.Namespace) -> int:
                                        quiet=args.quiet, no_figures=False))
     walk = run_scenario("crab-walk", progress=ProgressBar("crab-walk integral", args.quiet))
     outputs.write_run(walk, out / "crab-walk-integral")
+    outputs.write_run(run_scenario("paper-4.3-water", progress=ProgressBar(  # docs/underwater.md
+        "paper-4.3-water nonsingular", args.quiet)), out / "paper-4.3-water-nonsingular")
     if not args.no_html and replay_source is not None:
         from ..viewer import export_replay
 

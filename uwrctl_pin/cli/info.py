@@ -1,9 +1,10 @@
-"""``uwrctl info LEG``: a leg's joints, types, limits, link masses and total mass."""
+"""``uwrctl info LEG [--water PRESET]``: a leg's joints, limits, masses (and hydrodynamics)."""
 
 from __future__ import annotations
 
 import argparse
 
+from . import water
 from .legs import add_leg_options, resolve_leg
 
 __all__ = ["add_info_arguments", "info_command"]
@@ -12,9 +13,12 @@ __all__ = ["add_info_arguments", "info_command"]
 def add_info_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``uwrctl info``: the leg grammar of :mod:`uwrctl_pin.cli.legs`."""
     add_leg_options(parser, positional=True)
+    water.add_water_info_options(parser)
 
 
 def info_command(args: argparse.Namespace) -> int:
     """Print the leg's joints, types, limits, link masses and total mass."""
-    print(resolve_leg(args).summary())
+    leg = resolve_leg(args)
+    print(leg.summary())
+    water.print_water_info(args, leg)
     return 0

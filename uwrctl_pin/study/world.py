@@ -27,7 +27,8 @@ from ..sim.plant import PinocchioPlant, Plant
 from ..sim.references import Reference
 
 __all__ = ["WorldSpec", "SECTIONS", "register_section", "section_names", "parse_world",
-           "build_plant", "world_reference", "world_to_toml", "world_metrics"]
+           "build_plant", "world_reference", "world_to_toml", "world_metrics",
+           "world_controller_leg"]
 
 
 class WorldSpec:
@@ -51,6 +52,10 @@ class WorldSpec:
 
     def reference(self, leg: Leg, reference: Reference) -> Reference | None:
         """A joint reference replacing the scenario's, or None."""
+        return None
+
+    def controller_leg(self, leg: Leg) -> Leg | None:
+        """The controller's nominal leg replacing the dry one (e.g. knowing buoyancy), or None."""
         return None
 
     def to_table(self) -> dict[str, Any]:
@@ -79,7 +84,7 @@ def register_section(name: str, parser: Callable[[dict[str, Any], str], WorldSpe
 
 
 #: Modules (under ``uwrctl_pin.study``) whose import registers a world section.
-_SECTION_MODULES: tuple[str, ...] = ("walking_section", "plant_section")
+_SECTION_MODULES: tuple[str, ...] = ("water_section", "walking_section", "plant_section")
 
 
 def _load_sections() -> None:
@@ -148,6 +153,15 @@ def world_metrics(world: dict[str, WorldSpec], result: Any) -> dict[str, Any]:
     for spec in world.values():
         out.update(spec.metrics(result))
     return out
+
+
+def world_controller_leg(world: dict[str, WorldSpec], leg: Leg) -> Leg:
+    """The controller's nominal leg after the world's sections had their say (default: leg)."""
+    for spec in world.values():
+        replaced = spec.controller_leg(leg)
+        if replaced is not None:
+            leg = replaced
+    return leg
 
 
 def world_to_toml(world: dict[str, WorldSpec]) -> dict[str, dict[str, Any]]:
