@@ -1,7 +1,8 @@
 """Closed loop: both PPTSMC walk the crab leg and solo12's FL leg on the loaded rig.
 
-Ten gait cycles (period 0.5 s) with the foot on a treadmill seabed, in air (seawater joins
-with the water model). The scenario goes through the TOML sections, so the wiring of
+Ten gait cycles (period 0.5 s) with the foot on a treadmill seabed, in air and in
+seawater (the links feel buoyancy, added mass and drag; the rig's load is its submerged
+weight). The scenario goes through the TOML sections, so the wiring of
 [gait], [contact] and [rig] is what runs.
 """
 
@@ -47,16 +48,25 @@ def _scenario(world: dict, controller: str):
     return scenario
 
 
+def _in_seawater(world: dict) -> dict:
+    return {**world, "water": {"preset": "seawater"},
+            "rig": {**world["rig"], "buoyancy": 0.5}}
+
+
+@pytest.mark.parametrize("medium", ["air", "seawater"])
 @pytest.mark.parametrize("world", [CRAB, SOLO], ids=["crab", "solo12-FL"])
 @pytest.mark.parametrize("controller", ["nonsingular", "integral"])
-def test_pptsmc_keeps_the_bound_walking_loaded(world, controller):
+def test_pptsmc_keeps_the_bound_walking_loaded(world, controller, medium):
+    if medium == "seawater":
+        world = _in_seawater(world)
     scenario = _scenario(world, controller)
     result = run_scenario(scenario)
     m = result.metrics
     assert m["completed"] and not m["bound_violated"], result.events[:2]
     assert m["gait_cycles"] >= 10
     leg = scenario.build_leg()
-    weight = (leg.total_mass + world["rig"]["load_mass"]) * 9.81
+    buoyancy = world["rig"].get("buoyancy", 0.0)
+    weight = (leg.total_mass + (1.0 - buoyancy) * world["rig"]["load_mass"]) * 9.81
     # the foot is loaded: it carries the body at touchdown and a share of it in stance
     assert m["peak_normal_force"] > weight
     assert m["mean_stance_normal_force"] > 0.03 * weight
