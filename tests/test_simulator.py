@@ -5,16 +5,20 @@ import numpy as np
 import pytest
 
 import uwrctl_pin as u
-from uwrctl_pin._kernels import TAU, E
+from uwrctl_pin._kernels import param_layout
 from uwrctl_pin.control.baseline import BaselineController
+from uwrctl_pin.control.law_kernels import Row
 from uwrctl_pin.sim.plant import PinocchioPlant
+
+ConstantSlots = param_layout("ConstantSlots", ("dt", "t", "own_bound", "level", "mode", "width",
+                                                "ticks", "estimate"))
 
 
 def _constant_torque_kernel(q, v, q_d, v_d, a_d, M, bias, params, buffers):
     p = q.shape[0]
-    buffers[TAU, :p] = params[3]
-    buffers[E, :p] = q - q_d
-    params[-2] += 1.0
+    buffers[Row.TAU, :p] = params[ConstantSlots.level]
+    buffers[Row.E, :p] = q - q_d
+    params[ConstantSlots.ticks] += 1.0
     return 0
 
 
@@ -22,7 +26,7 @@ class ConstantTorque(BaselineController):
     """A test controller: tau = level on every joint (level = 0: the uncontrolled leg)."""
 
     name = "constant"
-    PARAMS = ("dt", "t", "own_bound", "level", "mode", "width", "ticks", "estimate")
+    PARAMS = ConstantSlots
     _kernel = staticmethod(_constant_torque_kernel)
 
     def __init__(self, leg, level=0.0, **kwargs):

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from uwrctl_pin import BoundViolationError, ParameterError, ShapeError, UwrctlError
-from uwrctl_pin import _kernels as kern
+from uwrctl_pin.control import surface_kernels as kern
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.control.surfaces import integral_surface_step, ppt_surface, sig, sigma
 

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+from enum import IntEnum
 from typing import ClassVar
 
-from .. import _kernels as k
 from ..exceptions import ParameterError
+from . import law_kernels as k
 from .base import Gains
 from .baseline import BaselineController
 
@@ -56,6 +57,6 @@ class AFTSMC(BaselineController):
     name: ClassVar[str] = "aftsmc"
     Gains: ClassVar[type[AFTSMCGains]] = AFTSMCGains
 
-    PARAMS: ClassVar[tuple[str, ...]] = k.AFTSMC_PARAMS
+    PARAMS: ClassVar[type[IntEnum]] = k.AFTSMCSlots
 
     _kernel = staticmethod(k.aftsmc_tick)

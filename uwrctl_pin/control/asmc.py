@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+from enum import IntEnum
 from typing import ClassVar
 
-from .. import _kernels as k
+from . import law_kernels as k
 from .base import Gains
 from .baseline import BaselineController
 
@@ -40,6 +41,6 @@ class ASMC(BaselineController):
     name: ClassVar[str] = "asmc"
     Gains: ClassVar[type[ASMCGains]] = ASMCGains
 
-    PARAMS: ClassVar[tuple[str, ...]] = k.ASMC_PARAMS
+    PARAMS: ClassVar[type[IntEnum]] = k.ASMCSlots
 
     _kernel = staticmethod(k.asmc_tick)

@@ -13,25 +13,32 @@ import dataclasses
 import math
 import numbers
 from abc import ABC, abstractmethod
+from enum import IntEnum
 from typing import Any, ClassVar
 
 import numpy as np
 import pinocchio as pin
 
-from .. import _kernels as k
 from .._arrays import as_vector, require_finite
+from .._kernels import BAD_BOUND, BAD_INPUT, BAD_TIME, OK
 from ..exceptions import (
     BoundViolationError,
     NonFiniteError,
     ParameterError,
     SimulationError,
 )
+from . import law_kernels as k
 from .performance import ExponentialPerformance, PerformanceFunction
 
-__all__ = ["Controller", "Gains", "SWITCHING_MODES"]
+__all__ = ["Controller", "Gains", "SWITCHING_MODES", "ANTI_WINDUP"]
 
 #: Switching functions replacing the paper's sgn: name -> kernel code.
 SWITCHING_MODES = {"sign": k.SWITCH_SIGN, "tanh": k.SWITCH_TANH, "sat": k.SWITCH_SAT}
+
+#: What the adaptive estimates do while the torque exceeds the leg's effort limits:
+#: "none" (they keep adapting, the paper's laws) or "freeze" (they hold their value on any
+#: tick whose torque exceeds the limit of some joint: conditional integration).
+ANTI_WINDUP = {"none": 0.0, "freeze": 1.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,6 +111,7 @@ def positive(name: str, value) -> float:
     return float(value)
 
 
+_DT, _T = k.Head.dt, k.Head.t
 _crba = pin.crba
 _nle = pin.nonLinearEffects
 _ARRAY = np.ndarray
@@ -125,6 +133,8 @@ class Controller(ABC):
         performance: The envelope a(t); default (46) with b1 = 3, b2 = 1, b3 = 0.01.
         switching: "sign" (the paper's sgn, default), "tanh" or "sat" boundary layer.
         boundary_width: Width of the tanh/sat layer [units of the switched surface].
+        anti_windup: "none" (default) or "freeze": hold the adaptive estimates on ticks
+            whose torque exceeds the leg's effort limit (see :data:`ANTI_WINDUP`).
         **overrides: Individual gains by name, e.g. ``kappa=20``.
 
     Attributes:
@@ -144,6 +154,7 @@ class Controller(ABC):
         performance: PerformanceFunction | None = None,
         switching: str = "sign",
         boundary_width: float = 0.05,
+        anti_windup: str = "none",
         **overrides,
     ):
         self.leg = leg.copy()
@@ -160,17 +171,24 @@ class Controller(ABC):
         self.switching = choice("switching", switching, SWITCHING_MODES)
         self.boundary_width = positive("boundary_width", boundary_width)
         self._mode = SWITCHING_MODES[switching]
+        self.anti_windup = choice("anti_windup", anti_windup, ANTI_WINDUP)
         p = self.p
         # Per-joint buffers of the kernels; the named arrays are views of their rows.
-        self._work = np.zeros((k.WORK_ROWS, self._work_width()))
+        self._work = np.zeros((len(k.Row), self._work_width()))
         self._bind_views()
         self._params = self._pack_params()
-        # The exponential bound (46) is evaluated inside the kernel: one call less per tick.
-        self._own_bound = self.enforces_bound and isinstance(performance, ExponentialPerformance)
+        self._work[k.Row.LIMIT, :p] = leg.effort_limit
+        # A built-in envelope in compiled form (the exponential bound (46)) is evaluated
+        # inside the kernel: one call less per tick. Any other, or a subclass that
+        # overrides its methods, is called through evaluate_into every tick.
+        form = performance.kernel_form(p) if self.enforces_bound else None
+        self._own_bound = form is not None
         if self._own_bound:
-            self._work[k.B1:k.B3 + 1, :p] = performance.per_joint(p)
-            self._params[2] = 1.0
+            for row, name in ((k.Row.B1, "b1"), (k.Row.B2, "b2"), (k.Row.B3, "b3")):
+                self._work[row, :p] = form[name]
+            self._params[k.Head.own_bound] = 1.0
         self._shape = (p,)
+        self._ready = False
         self._model, self._data = self.leg.model, self.leg.data
         self._identity_config = self.leg.identity_configuration
         self._crba_convention = self.leg.crba_convention
@@ -216,7 +234,7 @@ class Controller(ABC):
         q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
         q_d0, v_d0 = self._checked(q_d0, "q_d0"), self._checked(v_d0, "v_d0")
         self._reset_states()
-        self._params[-2] = 0.0
+        self._params[self.PARAMS.ticks] = 0.0
         self.performance.evaluate_into(t0, self._a, self._da)
         self._check_bound_values(t0)
         error = q0 - q_d0
@@ -229,10 +247,40 @@ class Controller(ABC):
                     hint="Assumption 5 needs |e_i(0)| < a_i(0): widen the performance "
                     "function (b1) or start closer to the reference",
                 )
+        if not self._ready:
+            self.warmup(t0, q0, v0, q_d0, v_d0)
         self._e[:] = error
         self._de[:] = v0 - v_d0
 
-    def update(self, t: float, q, v, q_d, v_d, a_d, dt: float) -> np.ndarray:
+    def warmup(self, t0: float = 0.0, q0=None, v0=None, q_d0=None, v_d0=None) -> None:
+        """Load (or compile) everything a tick runs, so that the first ``update`` is on time.
+
+        Runs one throw-away ``update`` at (t0, q0, v0) with the reference (q_d0, v_d0) and
+        zero a_d (default: the leg's neutral state tracking itself), then restores every
+        internal state: estimates, integrals, tick count and last diagnostics are as
+        before. ``reset`` calls it once per controller; call it yourself to move the cost
+        elsewhere. A first ``update`` then costs about as much as any other.
+        """
+        p = self.p
+        q0 = np.zeros(p) if q0 is None else np.array(q0, dtype=float)
+        v0 = np.zeros(p) if v0 is None else np.array(v0, dtype=float)
+        q_d0 = q0.copy() if q_d0 is None else np.array(q_d0, dtype=float)
+        v_d0 = v0.copy() if v_d0 is None else np.array(v_d0, dtype=float)
+        saved = [(x, x.copy()) for x in self._kernel_args if isinstance(x, np.ndarray)]
+        buffer = np.empty(p)
+        try:
+            for out in (None, buffer):
+                type(self).update(self, float(t0), q0, v0, q_d0, v_d0, np.zeros(p), 1e-3,
+                                  out=out)
+        except (SimulationError, BoundViolationError, NonFiniteError, ParameterError):
+            pass  # reset reports a bad state itself; warming up only loads code
+        finally:
+            for target, value in saved:
+                target[...] = value
+        self._ready = True
+
+    def update(self, t: float, q, v, q_d, v_d, a_d, dt: float,
+               out: np.ndarray | None = None) -> np.ndarray:
         """One control tick: the torque for the state at t, then the states advance by dt.
 
         Args:
@@ -240,9 +288,11 @@ class Controller(ABC):
             q, v: Measured joint positions [rad] and velocities [rad/s], shape (p,).
             q_d, v_d, a_d: Reference position, velocity, acceleration, shape (p,).
             dt: Control period [s] over which the estimates advance.
+            out: A float64 array of shape (p,) to write the torque into (a robot stack's
+                own buffer; then ``update`` allocates nothing once warm), or None.
 
         Returns:
-            The commanded torque tau [N m], shape (p,) (a new array).
+            The commanded torque tau [N m], shape (p,): ``out`` when given, else a new array.
 
         Raises:
             BoundViolationError: |e_i| >= a_i(t) for a controller that needs the envelope.
@@ -262,8 +312,8 @@ class Controller(ABC):
                 a_d, "a_d", p)
         params = self._params
         try:
-            params[0] = dt
-            params[1] = t
+            params[_DT] = dt
+            params[_T] = t
         except (TypeError, ValueError):
             self._check_time(t)
             raise ParameterError(f"dt must be a positive finite time step, got {dt!r}") from None
@@ -275,20 +325,30 @@ class Controller(ABC):
         else:
             M, bias = self.leg.mass_and_bias(q, v)
         status = self._kernel(q, v, q_d, v_d, a_d, M, bias, *self._kernel_args)
-        if status != k.OK:
-            if status == k.BAD_TIME:
+        if status != OK:
+            if status == BAD_TIME:
                 self._check_time(t)
                 raise ParameterError(f"dt must be a positive finite time step, got {dt!r}")
-            if status == k.BAD_INPUT:
+            if status == BAD_INPUT:
                 self._raise_non_finite(t, q=q, v=v, q_d=q_d, v_d=v_d, a_d=a_d)
             self._raise_status(status, t)
-        return self._tau.copy()
+        if out is None:
+            return self._tau.copy()
+        if not (type(out) is _ARRAY and out.shape == shape and out.dtype is _F64):
+            raise ParameterError(f"out must be a float64 array of shape {shape}, got "
+                                 f"{type(out).__name__} {getattr(out, 'shape', '')}")
+        out[:] = self._tau
+        return out
 
     # ------------------------------------------------------------------ introspection
     @property
     def ticks(self) -> int:
         """Number of successful ``update`` calls since construction or ``reset``."""
-        return int(self._params[-2])
+        return int(self._params[self.PARAMS.ticks])
+
+    def packed_params(self) -> dict[str, float]:
+        """The kernel's packed parameter vector by slot name (a copy), in layout order."""
+        return {slot.name: float(self._params[slot]) for slot in self.PARAMS}
 
     @property
     def state(self) -> dict[str, Any]:
@@ -300,7 +360,7 @@ class Controller(ABC):
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Last tick's surface s, margins |e|/a(t), tau_n, tau_d and torque (copies)."""
         if not self.enforces_bound and self.ticks:
-            self.performance.evaluate_into(float(self._params[1]), self._a, self._da)
+            self.performance.evaluate_into(float(self._params[_T]), self._a, self._da)
         return {
             "s": self._s.copy(),
             "e": self._e.copy(),
@@ -318,6 +378,7 @@ class Controller(ABC):
             "gains": self.gains.to_dict(),
             "switching": self.switching,
             "boundary_width": self.boundary_width,
+            "anti_windup": self.anti_windup,
             "performance": repr(self.performance),
         }
 
@@ -333,20 +394,23 @@ class Controller(ABC):
     def _state_items(self) -> dict[str, Any]:
         """The internal states by name (not copied)."""
 
-    #: Layout of the kernel's params vector (see :mod:`uwrctl_pin._kernels`).
-    PARAMS: ClassVar[tuple[str, ...]] = ()
+    #: Layout of the kernel's params vector, by name (:func:`uwrctl_pin._kernels.param_layout`;
+    #: see :mod:`uwrctl_pin.control.law_kernels`). It starts with ``Head`` (dt, t,
+    #: own_bound) and has the slots ``ticks`` and ``estimate``.
+    PARAMS: ClassVar[type[IntEnum]]
 
     def _param_values(self) -> dict[str, float]:
         values = self.gains.to_dict()
         values.update(dt=0.0, t=0.0, own_bound=0.0, mode=float(self._mode),
-                      width=self.boundary_width, ticks=0.0, estimate=0.0)
+                      width=self.boundary_width, freeze=ANTI_WINDUP[self.anti_windup],
+                      ticks=0.0, estimate=0.0)
         return values
 
     def _pack_params(self) -> np.ndarray:
         values = self._param_values()
-        return np.array([values[name] for name in self.PARAMS], dtype=float)
+        return np.array([values[slot.name] for slot in self.PARAMS], dtype=float)
 
-    #: The kernel of the control law (see :mod:`uwrctl_pin._kernels`).
+    #: The kernel of the control law (see :mod:`uwrctl_pin.control.law_kernels`).
     _kernel: ClassVar[Any]
 
     @abstractmethod
@@ -380,7 +444,7 @@ class Controller(ABC):
         if status > 0:
             i = status - 1
             raise BoundViolationError(self.joint_names[i], t, abs(self._e[i]), self._a[i])
-        if status == k.BAD_BOUND:
+        if status == BAD_BOUND:
             self._check_bound_values(t)
         raise SimulationError(
             f"{self.name} controller produced a non-finite torque at t = {t:.6g} s "

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _kernels as k
 from ..exceptions import NonFiniteError, ParameterError, ShapeError
+from . import fuzzy_kernels
 
 __all__ = ["IT2FNN", "default_centres"]
 
@@ -96,8 +96,15 @@ class IT2FNN:
             raise NonFiniteError(f"IT2FNN input holds NaN or inf: {x}")
         x = np.ascontiguousarray(x)
         out = np.empty(self.n_rules)
-        k.it2fnn_phi(x, self.centres, self._inv2s_lower, self._inv2s_upper, out)
+        fuzzy_kernels.it2fnn_phi(x, self.centres, self._inv2s_lower, self._inv2s_upper, out)
         return out
+
+    def kernel_stack(self) -> np.ndarray:
+        """The (3, N, m) stack the control ticks read (a new array).
+
+        Rows: centres, 1/(2 sigma_lower), 1/(2 sigma_upper).
+        """
+        return np.stack([self.centres, self._inv2s_lower, self._inv2s_upper])
 
     def output(self, W, x) -> np.ndarray:
         """The approximation W^T phi(x) of (4), shape (p,)."""

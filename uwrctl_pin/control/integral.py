@@ -3,18 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+from enum import IntEnum
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .. import _kernels as k
+from . import law_kernels as k
 from .base import choice, positive
 from .ppt import PPTController, PPTGains
 
 __all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
 
 #: Ways to keep d(zeta)/dt finite at s_I = 0 (see IntegralPPTSMC).
-ZETA_RATES = {"secant": 0, "smoothed": 1}
+ZETA_RATES = {"secant": k.ZETA_SECANT, "smoothed": k.ZETA_SMOOTHED}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,7 +89,7 @@ class IntegralPPTSMC(PPTController):
         out["zeta_epsilon"] = self.zeta_epsilon
         return out
 
-    PARAMS: ClassVar[tuple[str, ...]] = k.INTEGRAL_PARAMS
+    PARAMS: ClassVar[type[IntEnum]] = k.IntegralSlots
 
     def _param_values(self) -> dict[str, float]:
         values = super()._param_values()

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+from enum import IntEnum
 from typing import ClassVar
 
-from .. import _kernels as k
+from . import law_kernels as k
 from .ppt import PPTController, PPTGains
 
 __all__ = ["NonsingularGains", "NonsingularPPTSMC"]
@@ -34,8 +35,8 @@ class NonsingularPPTSMC(PPTController):
     ``tau_d = -M (W^T phi + Lambda sgn(s))`` (19), and the adaptive laws
     ``dW/dt = gamma1 (phi s^T - delta1 W)`` (20), ``dLambda/dt = gamma2 (||s||_1 -
     delta2 Lambda)`` (21). s is the PPT surface (10); Psi the exact derivative of its first
-    term (not (14) as printed, see docs/paper-errata.md). W^T phi and Lambda are in acceleration units
-    [rad/s^2], as d in (3) is.
+    term (not (14) as printed, see docs/paper-errata.md). W^T phi and Lambda are in
+    acceleration units [rad/s^2], as d in (3) is.
 
     Example:
         >>> ctrl = NonsingularPPTSMC(paper_leg(), kappa=20.0, switching="tanh")
@@ -44,6 +45,6 @@ class NonsingularPPTSMC(PPTController):
     name: ClassVar[str] = "nonsingular"
     Gains: ClassVar[type[NonsingularGains]] = NonsingularGains
 
-    PARAMS: ClassVar[tuple[str, ...]] = k.NONSINGULAR_PARAMS
+    PARAMS: ClassVar[type[IntEnum]] = k.NonsingularSlots
 
     _kernel = staticmethod(k.nonsingular_tick)

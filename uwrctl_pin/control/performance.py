@@ -10,8 +10,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .. import _kernels as k
 from ..exceptions import ParameterError
+from .performance_kernels import exponential_bound
 
 __all__ = ["PerformanceFunction", "ExponentialPerformance", "ConstantPerformance"]
 
@@ -48,6 +48,18 @@ class PerformanceFunction(ABC):
     def __call__(self, t: float, p: int) -> np.ndarray:
         """a(t), shape (p,)."""
         return self.evaluate(t, p)[0]
+
+    def kernel_form(self, p: int) -> dict[str, np.ndarray] | None:
+        """Parameters of a built-in compiled form for p joints, or None (the default).
+
+        A controller whose tick kernel can evaluate the envelope itself (the exponential
+        bound (46), one call less per tick) asks for this at construction. A class returns
+        its parameters only while its behaviour is exactly the built-in one; None means
+        the controller calls :meth:`evaluate_into` every tick, so a user's class or a
+        subclass that overrides :meth:`evaluate` / :meth:`evaluate_into` always runs its
+        own methods.
+        """
+        return None
 
 
 class ExponentialPerformance(PerformanceFunction):
@@ -89,6 +101,19 @@ class ExponentialPerformance(PerformanceFunction):
         self._bind(p)
         return self._b1.copy(), self._b2.copy(), self._b3.copy()
 
+    def kernel_form(self, p: int) -> dict[str, np.ndarray] | None:
+        """``{"b1", "b2", "b3"}`` per joint, shape (p,) each; None for a subclass.
+
+        None when a subclass overrides :meth:`evaluate` or :meth:`evaluate_into`: then its
+        methods run.
+        """
+        cls = type(self)
+        if (cls.evaluate is not ExponentialPerformance.evaluate
+                or cls.evaluate_into is not ExponentialPerformance.evaluate_into):
+            return None
+        b1, b2, b3 = self.per_joint(p)
+        return {"b1": b1, "b2": b2, "b3": b3}
+
     def evaluate(self, t: float, p: int) -> tuple[np.ndarray, np.ndarray]:
         """a(t) and da/dt, shape (p,)."""
         a, da = np.empty(p), np.empty(p)
@@ -98,7 +123,7 @@ class ExponentialPerformance(PerformanceFunction):
     def evaluate_into(self, t: float, a: np.ndarray, da: np.ndarray) -> None:
         """Write a(t) and da/dt into a and da."""
         self._bind(a.shape[0])
-        k.exponential_bound(float(t), self._b1, self._b2, self._b3, a, da)
+        exponential_bound(float(t), self._b1, self._b2, self._b3, a, da)
 
     def __repr__(self) -> str:
         return f"ExponentialPerformance(b1={self.b1!r}, b2={self.b2!r}, b3={self.b3!r})"

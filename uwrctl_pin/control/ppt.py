@@ -7,8 +7,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .. import _kernels as k
 from ..exceptions import ParameterError
+from . import law_kernels as k
 from .base import Controller, Gains
 from .fuzzy import IT2FNN
 
@@ -69,9 +69,7 @@ class PPTController(Controller):
                 f"IT2FNN has {self.fuzzy.n_inputs} inputs; a leg with p = {leg.p} needs "
                 f"2p = {2 * leg.p} (x = [q, qd])"
             )
-        self._fuzzy_stack = np.stack(
-            [self.fuzzy.centres, self.fuzzy._inv2s_lower, self.fuzzy._inv2s_upper]
-        )
+        self._fuzzy_stack = self.fuzzy.kernel_stack()
         self._W = np.zeros((self.fuzzy.n_rules, leg.p))
         super().__init__(leg, **kwargs)
         self._phi = self._work[k.PHI, : self.fuzzy.n_rules]
@@ -85,14 +83,14 @@ class PPTController(Controller):
 
     def _reset_states(self) -> None:
         self._W.fill(0.0)
-        self._params[-1] = 0.0
+        self._params[self.PARAMS.estimate] = 0.0
         self._work[k.S_INT] = 0.0
 
     def _kernel_arguments(self) -> tuple:
         return (self._params, self._fuzzy_stack, self._W, self._work)
 
     def _state_items(self) -> dict[str, Any]:
-        return {"W_hat": self._W, "Lambda_hat": float(self._params[-1])}
+        return {"W_hat": self._W, "Lambda_hat": float(self._params[self.PARAMS.estimate])}
 
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:

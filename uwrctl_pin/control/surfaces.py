@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import _kernels as k
 from ..exceptions import BoundViolationError, ParameterError, ShapeError
+from . import surface_kernels
 
 __all__ = ["sigma", "sig", "ppt_surface", "integral_surface_step"]
 
@@ -73,7 +74,7 @@ def ppt_surface(
     p = e.shape[0]
     de, a, da = _vec("de", de, p), _vec("a", a, p), _vec("da", da, p)
     s, psi = np.empty(p), np.empty(p)
-    status = k.ppt_surface(e, de, a, da, float(k1), float(k2), float(alpha), s, psi)
+    status = surface_kernels.ppt_surface(e, de, a, da, float(k1), float(k2), float(alpha), s, psi)
     if status == k.BAD_BOUND:
         raise ParameterError(f"performance bound must be positive and finite, got a = {a}")
     if status > 0:

@@ -15,9 +15,9 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from .. import _kernels
 from .._arrays import as_vector, require_finite
 from ..exceptions import JointSelectionError, ParameterError, ShapeError, URDFError
+from . import kernels as _kernels
 from .robots import bundled_urdf, example_robot_data_share, example_robot_urdf
 from .urdf import ONE_DOF_TYPES, URDFDescription, read_urdf, serial_chain_urdf
 

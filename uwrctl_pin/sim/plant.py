@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .. import _kernels as k
 from ..exceptions import JointSelectionError, ParameterError
 from ..legs.leg import Leg
+from . import kernels as k
 from .effects import PlantEffect
 
 __all__ = ["Plant", "PinocchioPlant", "as_plant"]

@@ -7,8 +7,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .. import _kernels
 from ..exceptions import NonFiniteError, ParameterError, ShapeError
+from . import kernels as _kernels
 
 __all__ = ["Reference", "SinusoidReference", "CallableReference", "ConstantReference"]
 

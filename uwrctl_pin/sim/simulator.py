@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _kernels as k
 from ..control.base import Controller
 from ..exceptions import BoundViolationError, ParameterError, SimulationError
 from ..legs.leg import Leg
+from . import kernels as k
 from .disturbances import Disturbance, NoDisturbance
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
