@@ -168,3 +168,41 @@ def test_steady_state_update_does_not_allocate(paper_leg):
     assert ctrl.ticks == 100_100
     assert after - before < 512      # a byte per tick kept would be 100 kB
     assert peak - before < 4096      # only the transient wrappers of a single tick
+
+
+def test_default_initial_torque_has_a_limit_as_dt_shrinks(paper_leg):
+    """At s_I = 0 the default d(zeta)/dt does not depend on dt; the secant one grows."""
+    q, v = np.array([0.2, 0.3]), np.zeros(2)
+    zeros = np.zeros(2)
+
+    def first_torque(dt, **options):
+        ctrl = u.IntegralPPTSMC(paper_leg, **options)
+        ctrl.reset(0.0, q, v, zeros, zeros)
+        return ctrl.update(0.0, q, v, zeros, zeros, zeros, dt)
+
+    limit = first_torque(1e-3)
+    for dt in (1e-5, 1e-7, 1e-9):
+        np.testing.assert_allclose(first_torque(dt), limit, rtol=1e-12)
+    coarse = np.abs(first_torque(1e-3, zeta_rate="secant")).max()
+    fine = np.abs(first_torque(1e-9, zeta_rate="secant")).max()
+    assert fine > 10 * coarse  # ~ dt^(mu - 1): 1e6^0.4 = 250x over six decades
+
+
+@pytest.mark.parametrize("cls", ALL)
+def test_freeze_holds_the_estimates_while_saturated(cls):
+    """With an effort limit far below the torque, "freeze" keeps every estimate at 0."""
+    leg = u.paper_leg()
+    leg.effort_limit[:] = 1e-3
+    q, v = np.array([0.3, -0.2]), np.array([0.4, 0.1])
+    zeros = np.zeros(2)
+    held, free = cls(leg, anti_windup="freeze"), cls(leg)
+    for ctrl in (held, free):
+        ctrl.reset(0.0, q, v, zeros, zeros)
+        for n in range(20):
+            ctrl.update(n * 1e-3, q, v, zeros, zeros, zeros, 1e-3)
+    for name, value in held.state.items():
+        if name != "s_I":
+            assert np.all(np.asarray(value) == 0.0), name
+    assert any(np.any(np.asarray(value) != 0.0) for value in free.state.values())
+    with pytest.raises(ParameterError, match="anti_windup"):
+        cls(leg, anti_windup="clamp")

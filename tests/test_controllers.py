@@ -3,7 +3,8 @@
 Every reference here is computed with numpy from ``leg.mass_matrix``, ``leg.bias_torque``,
 the surface (10) with its exact Psi, the memberships (45) and the previous controller state:
 (17)-(21) for the nonsingular PPTSMC, (35)-(39) with s_f = s_I for the integral PPTSMC,
-(47)(48) for ASMC and (49)(50) with the docs/paper-errata.md surface and equivalent control for AFTSMC.
+(47)(48) for ASMC and (49)(50) with the docs/paper-errata.md surface and equivalent control
+for AFTSMC.
 Gains are set away from the paper's values, and from each other, so that a swapped gain
 cannot go unnoticed.
 """
@@ -254,7 +255,7 @@ def _integral_reference(leg, ctrl_state, inputs, dzeta_of, g):
 @pytest.mark.parametrize("ticks", [0, 3])
 def test_integral_torque_36_37_secant(paper_leg, ticks):
     """(36)(37) with s_f = s_I and d(zeta)/dt = (zeta(s_I + s dt) - zeta(s_I)) / dt."""
-    ctrl = started(IntegralPPTSMC, paper_leg, ticks=ticks)
+    ctrl = started(IntegralPPTSMC, paper_leg, ticks=ticks, zeta_rate="secant")
     assert ctrl.zeta_rate == "secant"
     state = ctrl.state
     inputs = tick_inputs(ticks)
@@ -349,7 +350,7 @@ def test_nonsingular_nominal_part_gives_the_reaching_law(paper_leg):
 
 
 def test_aftsmc_equivalent_control_makes_the_surface_stationary(paper_leg):
-    """Under M (qdd_d + equivalent) + C qd + g, ds_T/dt = 0 (the correction in docs/paper-errata.md)."""
+    """Under M (qdd_d + equivalent) + C qd + g, ds_T/dt = 0 (docs/paper-errata.md's correction)."""
     g = AFT_GAINS
     ctrl = started(AFTSMC, paper_leg)
     for k in range(4):
@@ -410,7 +411,7 @@ def test_integral_nominal_part_gives_the_virtual_reaching_law(paper_leg):
 def test_secant_zeta_rate_is_finite_at_zero(paper_leg, dt):
     """At s_I = 0 (every run's start) the secant rate is finite, = zeta(s dt)/dt."""
     g = INT_GAINS
-    ctrl = started(IntegralPPTSMC, paper_leg)
+    ctrl = started(IntegralPPTSMC, paper_leg, zeta_rate="secant")
     state = ctrl.state
     np.testing.assert_array_equal(state["s_I"], 0.0)
     inputs = tick_inputs(0)
@@ -429,7 +430,8 @@ def test_secant_zeta_rate_approaches_the_analytic_rate(paper_leg):
     warm = 12
     errors = []
     for dt in (1e-2, 1e-3, 1e-4, 1e-5):
-        ctrl = started(IntegralPPTSMC, paper_leg, ticks=warm)  # warm-up at DT: same s_I
+        ctrl = started(IntegralPPTSMC, paper_leg, ticks=warm,  # warm-up at DT: same s_I
+                       zeta_rate="secant")
         state = ctrl.state
         assert np.all(np.abs(state["s_I"]) > 0.01)
         inputs = tick_inputs(warm)

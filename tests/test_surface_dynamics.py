@@ -4,7 +4,9 @@ With the adaptive terms still at zero (the first tick after reset), no disturban
 fault, each law makes its sliding variable obey a closed-form ODE:
 
 * nonsingular (18): ds/dt = -kappa sig^mu(s) - lambda sig^nu(s);
-* integral (36): ds/dt = dzeta/dt - s_I - kappa2 sig^mu(s - zeta) - lambda2 sig^nu(s - zeta);
+* integral (36): ds/dt = dzeta/dt - s_I - kappa2 sig^mu(s - zeta) - lambda2 sig^nu(s - zeta),
+  with the default d(zeta)/dt (|s_I| floored at zeta_epsilon; s_I = 0 at the first tick)
+  and with the secant rate;
 * ASMC (47): ds_L/dt = -k4 lambda_L s_L;
 * AFTSMC (49): ds_T/dt = -k5 muT |de|^(muT-1) lambda_T sig^kappaT(s_T).
 
@@ -47,7 +49,12 @@ def expected_rate(name, ctrl, s, de, dt):
         def zeta(x):
             return -g.kappa1 * sig(x, g.mu) - g.lambda1 * sig(x, g.nu)
 
-        dzeta = (zeta(s_int + s * dt) - zeta(s_int)) / dt
+        if ctrl.zeta_rate == "secant":
+            dzeta = (zeta(s_int + s * dt) - zeta(s_int)) / dt
+        else:
+            floor = np.maximum(np.abs(s_int), ctrl.zeta_epsilon)
+            dzeta = -(g.kappa1 * g.mu * floor ** (g.mu - 1)
+                      + g.lambda1 * g.nu * floor ** (g.nu - 1)) * s
         r = s - zeta(s_int)
         return dzeta - s_int - g.kappa2 * sig(r, g.mu) - g.lambda2 * sig(r, g.nu)
     if name == "asmc":
@@ -60,8 +67,11 @@ LEGS = {"paper": u.paper_leg, "solo12": lambda: u.example_robot_leg("solo12", ge
 
 
 @pytest.mark.parametrize("leg_name", list(LEGS))
-@pytest.mark.parametrize("name", ["nonsingular", "integral", "asmc", "aftsmc"])
+@pytest.mark.parametrize("name", ["nonsingular", "integral", "integral-secant", "asmc",
+                                  "aftsmc"])
 def test_law_imposes_its_surface_dynamics(leg_name, name):
+    options = {"zeta_rate": "secant"} if name == "integral-secant" else {}
+    name = name.split("-")[0]
     leg = LEGS[leg_name]()
     rng = np.random.default_rng(7)
     p = leg.p
@@ -70,7 +80,7 @@ def test_law_imposes_its_surface_dynamics(leg_name, name):
     dt = 1e-3
     for trial in range(5):
         t = rng.uniform(0.0, 2.0)
-        ctrl = u.make_controller(name, leg)
+        ctrl = u.make_controller(name, leg, **options)
         q_d, v_d, a_d = reference.evaluate(t)
         a_t, _ = ctrl.performance.evaluate(t, p)
         # Errors well inside the bound and away from 0 (where sig^(mu-1) is singular).

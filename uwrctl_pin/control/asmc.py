@@ -35,11 +35,15 @@ class ASMC(BaselineController):
     ``s_L = k3 e + k4 de``;
     ``tau = C qd + g + M (qdd_d - (k3/k4) de - D sign(s_L) - lambda_L s_L)`` (47);
     ``dD/dt = gamma3 s_L^T sign(s_L) - gamma4 D`` (48). It does not use a(t): the envelope
-    is only monitored.
+    is only monitored. The default switching function is tanh (``switching="sign"`` is
+    the paper's form).
     """
 
     name: ClassVar[str] = "asmc"
     Gains: ClassVar[type[ASMCGains]] = ASMCGains
+    #: sgn(s_L) makes the torque chatter (19 000 N m/s on paper-4.3); tanh of width 0.05
+    #: brings it to 14 N m/s with E1 0.6 % lower (docs/reproduction.md).
+    default_switching: ClassVar[str] = "tanh"
 
     PARAMS: ClassVar[type[IntEnum]] = k.ASMCSlots
 

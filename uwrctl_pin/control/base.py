@@ -131,7 +131,10 @@ class Controller(ABC):
         leg: The leg whose model the controller uses (its own copy of the Data is made).
         gains: A gain set of the controller's ``Gains`` class; default the paper's Sect. 4.
         performance: The envelope a(t); default (46) with b1 = 3, b2 = 1, b3 = 0.01.
-        switching: "sign" (the paper's sgn, default), "tanh" or "sat" boundary layer.
+        switching: "sign" (the paper's sgn), "tanh" or "sat" boundary layer; default the
+            class's ``default_switching``, chosen by measurement on paper-4.3
+            (docs/reproduction.md): "tanh" for ASMC, whose sgn term makes its torque chatter,
+            "sign" for the others, where a boundary layer changes nothing measurable.
         boundary_width: Width of the tanh/sat layer [units of the switched surface].
         anti_windup: "none" (default) or "freeze": hold the adaptive estimates on ticks
             whose torque exceeds the leg's effort limit (see :data:`ANTI_WINDUP`).
@@ -146,13 +149,15 @@ class Controller(ABC):
     Gains: ClassVar[type[Gains]] = Gains
     #: Whether the control law needs |e_i| < a_i(t) (the PPT surface is undefined outside).
     enforces_bound: ClassVar[bool] = False
+    #: The switching function when none is given (see ``switching``).
+    default_switching: ClassVar[str] = "sign"
 
     def __init__(
         self,
         leg,
         gains: Gains | None = None,
         performance: PerformanceFunction | None = None,
-        switching: str = "sign",
+        switching: str | None = None,
         boundary_width: float = 0.05,
         anti_windup: str = "none",
         **overrides,
@@ -168,6 +173,8 @@ class Controller(ABC):
                 f"performance must be a PerformanceFunction, got {type(performance).__name__}"
             )
         self.performance = performance
+        if switching is None:
+            switching = self.default_switching
         self.switching = choice("switching", switching, SWITCHING_MODES)
         self.boundary_width = positive("boundary_width", boundary_width)
         self._mode = SWITCHING_MODES[switching]

@@ -47,24 +47,32 @@ class IntegralPPTSMC(PPTController):
     - lambda2 sig^nu(s - zeta)) / k2)`` (36); ``tau_d = -M (W^T phi + Lambda sgn(s - zeta))``
     (37); adaptive laws (38)(39) on s - zeta.
 
-    d(zeta)/dt = -(kappa1 mu |s_I|^(mu-1) + lambda1 nu |s_I|^(nu-1)) s is unbounded at
-    s_I = 0, where every run starts. ``zeta_rate="secant"`` (default) uses the rate of zeta
-    over the coming tick, (zeta(s_I + s dt) - zeta(s_I)) / dt: exactly the change the
-    sampled controller will apply, finite, and equal to the analytic rate as dt -> 0 away
-    from 0. ``zeta_rate="smoothed"`` uses the analytic rate with |s_I| floored at
-    ``zeta_epsilon``. docs/reproduction.md shows the effect on the initial torque.
+    The paper's d(zeta)/dt = -(kappa1 mu |s_I|^(mu-1) + lambda1 nu |s_I|^(nu-1)) s is
+    unbounded at s_I = 0, where every run starts, and steep near it, where s_I sits in steady
+    state (|s_I| ~ 1e-6, crossing 0 hundreds of times a second). Two realisable forms:
+
+    * ``zeta_rate="smoothed"`` (default): that rate with |s_I| floored at ``zeta_epsilon``
+      (default 1e-4 rad s): a gain on s of at most kappa1 mu eps^(mu-1) + ..., so the torque
+      has a limit as dt -> 0 (481 N m at t = 0 on paper-4.3 for every dt) and does not
+      chatter (paper-4.3 chattering index 1 666 N m/s, E1 unchanged);
+    * ``zeta_rate="secant"`` (the former default): the rate of zeta over the coming tick,
+      (zeta(s_I + s dt) - zeta(s_I)) / dt, the change the sampled controller applies. Its
+      gain near s_I = 0 grows like dt^(mu-1): the initial torque grows without limit as
+      dt -> 0 and the steady-state torque chatters (15 800 N m/s on paper-4.3 at 1 ms).
+
+    docs/reproduction.md holds the measurements behind the default.
 
     Args:
         leg: The leg.
-        zeta_rate: "secant" or "smoothed".
-        zeta_epsilon: Floor of |s_I| for "smoothed" (> 0).
+        zeta_rate: "smoothed" or "secant".
+        zeta_epsilon: Floor of |s_I| for "smoothed" [rad s] (> 0).
         **kwargs: See :class:`~uwrctl_pin.control.ppt.PPTController`.
     """
 
     name: ClassVar[str] = "integral"
     Gains: ClassVar[type[IntegralGains]] = IntegralGains
 
-    def __init__(self, leg, *, zeta_rate: str = "secant", zeta_epsilon: float = 1e-3, **kwargs):
+    def __init__(self, leg, *, zeta_rate: str = "smoothed", zeta_epsilon: float = 1e-4, **kwargs):
         self.zeta_rate = choice("zeta_rate", zeta_rate, ZETA_RATES)
         self.zeta_epsilon = positive("zeta_epsilon", zeta_epsilon)
         super().__init__(leg, **kwargs)
