@@ -22,7 +22,10 @@ from uwrctl_pin.sim.metrics import (
     reference_error,
     rms_error,
     rough_error,
+    settled_arrival_time,
+    settling_start,
     torque_energy,
+    torque_rate,
 )
 from uwrctl_pin.sim.result import Event, SimulationResult
 
@@ -42,7 +45,9 @@ def test_window_describe_bounded():
     window = SteadyStateWindow(5.0, 10.0)
     text = window.describe()
     assert text.startswith("E2 = max E over t in [5, 10) s; ")
-    assert "T0 = earliest sample time after which E stays <= E2 until the window's end" in text
+    assert ("T0 = earliest sample time after which E stays <= max E from t_s on until the "
+            "window's end (10 s), t_s = where E stops decreasing at or after 5 s") in text
+    assert "T0_window: the same with E2 as the band" in text
     assert "||e||_1" in text
 
 
@@ -412,8 +417,9 @@ def test_compute_metrics_values_and_types():
     window = SteadyStateWindow(5.0, 10.0)
     m = compute_metrics(t, e, bound, tau, DT, window)
     assert set(m) == {
-        "E1", "E2", "T0", "min_margin", "bound_violated", "IAE", "torque_energy",
-        "chattering", "max_abs_tau", "window",
+        "E1", "E2", "T0", "T0_window", "min_margin", "bound_violated", "IAE",
+        "torque_energy", "chattering", "max_torque_rate", "rms_torque_rate", "max_abs_tau",
+        "window",
     }
     for key in set(m) - {"bound_violated", "window"}:
         assert type(m[key]) is float, key
@@ -422,7 +428,14 @@ def test_compute_metrics_values_and_types():
 
     E = reference_error(e)
     assert m["E2"] == pytest.approx(2 * (0.5 * math.exp(-5) + 0.005), rel=1e-12)
-    assert m["T0"] == 5.0
+    # E falls through the whole window [5, 10): it settles at its last sample, 9.99 s; the
+    # former reading, against E2 = E(5 s), is the window's start.
+    assert m["T0"] == 9.99
+    assert m["T0_window"] == 5.0
+    # tau = sin(pi t) + i: largest difference quotient sin(pi dt)/dt (at the start), RMS
+    # about pi/sqrt(2) over the 20 s.
+    assert m["max_torque_rate"] == pytest.approx(math.sin(math.pi * DT) / DT, rel=1e-9)
+    assert m["rms_torque_rate"] == pytest.approx(math.pi / math.sqrt(2), rel=1e-3)
     assert m["E1"] == rms_error(E)
     assert m["IAE"] == iae(t, E, DT)
     assert m["torque_energy"] == torque_energy(tau, DT)
@@ -450,3 +463,50 @@ def test_metrics_of_simulation_result():
     # The commanded torque, not the applied one, is what the torque indexes measure.
     assert m["max_abs_tau"] == pytest.approx(3.0, abs=1e-9)
     assert result.metrics == {}
+
+
+# --------------------------------------------------------------------------- settled T0
+
+
+def falling_then_settled(n: int = 1001) -> tuple[np.ndarray, np.ndarray]:
+    """E = exp(-t) until 3 s, then exp(-3) (1 + 0.1 sin(2 pi (t - 3))): settled from 3 s."""
+    t = times(n)
+    E = np.where(t < 3.0, np.exp(-t), math.exp(-3.0) * (1 + 0.1 * np.sin(2 * np.pi * (t - 3.0))))
+    return t, E
+
+
+def test_T0_exceeds_the_window_start_when_E_settles_later():
+    t, E = falling_then_settled()
+    window = SteadyStateWindow(2.0)
+    assert settling_start(t, E, window) == 3.0
+    # Band 1.1 exp(-3); exp(-t) enters it at 3 - ln 1.1 = 2.9047 s: first sample 2.91 s.
+    assert settled_arrival_time(t, E, window) == 2.91
+    # The former reading is the window's start: E2 = E(2 s) is reached there by construction.
+    assert arrival_time(t, E, rough_error(t, E, window), window) == 2.0
+
+
+def test_T0_equals_the_former_reading_when_E_has_settled_at_the_start():
+    t, E = falling_then_settled()
+    window = SteadyStateWindow(4.0)  # E rises at 4 s (sin(2 pi) -> up)
+    assert settling_start(t, E, window) == 4.0
+    E2 = rough_error(t, E, window)
+    assert settled_arrival_time(t, E, window) == arrival_time(t, E, E2, window)
+
+
+def test_E_falling_to_the_window_end_settles_at_its_last_sample():
+    t = times(1001)
+    window = SteadyStateWindow(2.0, 6.0)
+    E = np.exp(-t)
+    assert settling_start(t, E, window) == 5.99
+    assert settled_arrival_time(t, E, window) == 5.99
+
+
+def test_torque_rate_of_a_square_wave():
+    """Amplitude A switching sign every sample: rate 2 A / dt everywhere."""
+    tau = 3.0 * (-1.0) ** np.arange(50)[:, None] * np.ones((1, 2))
+    rate = torque_rate(tau, DT)
+    assert rate["max"] == pytest.approx(6.0 / DT)
+    assert rate["rms"] == pytest.approx(6.0 / DT)
+    assert torque_rate(tau[:1], DT) == {"max": 0.0, "rms": 0.0}
+    with pytest.raises(ParameterError):
+        torque_rate(tau, 0.0)

@@ -163,6 +163,8 @@ def run_command(args: argparse.Namespace) -> int:
           f"E1 = {m['E1']:.4g}, E2 = {m['E2']:.4g}, T0 = {m['T0']:.4g} s, "
           f"min margin = {m['min_margin']:.3g}, max |tau| = {m['max_abs_tau']:.4g} N m, "
           f"{m['time_per_step'] * 1e6:.1f} us/step")
+    if m.get("window_note"):
+        print(f"  note: {m['window_note']}")
     print(f"  wrote {', '.join(str(p) for p in paths.values())}")
     if args.view:
         _serve(result)

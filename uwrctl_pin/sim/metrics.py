@@ -7,17 +7,27 @@ The paper (Sect. 4.3, Table 2) defines four indexes:
    (:func:`rms_error`);
 3. rough error ``E2``, "the maximum value of E when the leg realizes the tracking control"
    (:func:`rough_error`);
-4. arrival time ``T0``, "the time when E converges to E2" (:func:`arrival_time`).
+4. arrival time ``T0``, "the time when E converges to E2" (:func:`settled_arrival_time`).
 
 The paper does not say over which interval "realizes the tracking control" is taken. Here
 it is an explicit :class:`SteadyStateWindow` ``[start, end)``; its written definition
 (:meth:`SteadyStateWindow.describe`) goes with every set of metrics, and the same window must
 be used for every controller that is compared.
 
+T0 is not read against E2 itself: E2 is the maximum of E over the window, so E <= E2 holds
+from the window's start on and "the last time E exceeds E2" can never be later than the
+start (an integral PPTSMC whose error is still falling at 2 s would get T0 = 2.000 exactly,
+the window's start, not a property of the run). T0 is the time E's fall meets its settled
+band instead: if E is still decreasing at the window's start, the band is the maximum of E
+from the end of that decrease on, and T0 the earliest sample after which E stays in it;
+T0 can then exceed the start. Where E is not decreasing at the start the two readings are
+equal. The former reading is kept as ``T0_window`` (:func:`arrival_time`).
+
 Further indexes: the smallest margin to the prescribed performance bound
 (:func:`min_bound_margin`), the integral of absolute error (:func:`iae`), the torque energy
-(:func:`torque_energy`), a chattering index (:func:`chattering_index`) and the largest torque
-(:func:`max_abs_torque`).
+(:func:`torque_energy`), a chattering index (:func:`chattering_index`), the torque rate
+(:func:`torque_rate`: the largest and the RMS |d tau/dt| an actuator has to follow) and the
+largest torque (:func:`max_abs_torque`).
 
 All functions take plain numpy arrays: sample times ``t`` of shape (N,), per-joint signals
 (``e``, ``bound``, ``tau``) of shape (N, p) and per-sample scalars (``E``) of shape (N,).
@@ -49,7 +59,10 @@ __all__ = [
     "reference_error",
     "rms_error",
     "rough_error",
+    "settled_arrival_time",
+    "settling_start",
     "torque_energy",
+    "torque_rate",
 ]
 
 
@@ -58,7 +71,8 @@ class SteadyStateWindow:
     """The time interval ``[start, end)`` over which the steady-state indexes are taken.
 
     ``E2`` is the maximum of ``E`` over the samples with ``start <= t < end``; ``T0`` is the
-    earliest sample time after which ``E`` stays ``<= E2`` until the window's end.
+    earliest sample time after which ``E`` stays in its settled band until the window's end
+    (:func:`settled_arrival_time`).
 
     Attributes:
         start: Start of the window [s], included; ``>= 0``.
@@ -126,8 +140,9 @@ class SteadyStateWindow:
 
         Returns:
             E.g. ``"E2 = max E over t in [5, 10) s; T0 = earliest sample time after which E
-            stays <= E2 until the window's end (10 s) (E = ||e||_1 per sample; E1 = RMS of E
-            over all samples)"``.
+            stays <= max E from t_s on until the window's end (10 s), t_s = where E stops
+            decreasing after 5 s (T0_window: the same with E2 as the band) (E = ||e||_1 per
+            sample; E1 = RMS of E over all samples)"``.
 
         """
         if self.end is None:
@@ -138,7 +153,9 @@ class SteadyStateWindow:
             until = f"until the window's end ({self.end:g} s)"
         return (
             f"E2 = max E over {interval}; "
-            f"T0 = earliest sample time after which E stays <= E2 {until} "
+            f"T0 = earliest sample time after which E stays <= max E from t_s on {until}, "
+            f"t_s = where E stops decreasing at or after {self.start:g} s "
+            "(T0_window: the same with E2 as the band) "
             "(E = ||e||_1 per sample; E1 = RMS of E over all samples)"
         )
 
@@ -333,6 +350,65 @@ def arrival_time(t: np.ndarray, E: np.ndarray, E2: float, window: SteadyStateWin
     return float(t[k])
 
 
+def settling_start(t: np.ndarray, E: np.ndarray, window: SteadyStateWindow) -> float:
+    """Where E stops decreasing: the first window sample t_k with E(t_{k+1}) >= E(t_k).
+
+    The window's start if E is not decreasing there; the last sample before the window's
+    end if E decreases all the way.
+
+    Args:
+        t: Sample times [s], shape (N,), strictly increasing.
+        E: Reference error [rad], shape (N,).
+        window: The steady-state window.
+
+    Returns:
+        t_s [s], a sample time inside the window.
+
+    Raises:
+        ShapeError, NonFiniteError: bad ``t`` or ``E``.
+        ParameterError: the window holds no samples.
+
+    """
+    window = _window(window)
+    t = _times(t)
+    E = _series(E, "E", t.shape[0])
+    inside = np.flatnonzero(_window_mask(t, window))
+    first, last = int(inside[0]), int(inside[-1])
+    rising = np.flatnonzero(np.diff(E[first:last + 1]) >= 0.0)
+    k = first + int(rising[0]) if rising.size else last
+    return float(t[k])
+
+
+def settled_arrival_time(t: np.ndarray, E: np.ndarray, window: SteadyStateWindow) -> float:
+    """Arrival time ``T0``: when E's fall meets its settled band (paper's index 4).
+
+    With ``t_s`` from :func:`settling_start` and the band ``E_s = max E(t_j)`` over the
+    window samples ``t_j >= t_s``, T0 is the earliest sample time after which ``E <= E_s``
+    until the window's end (``t[0]`` if E never exceeds E_s). T0 can exceed the window's
+    start when E is still falling there; otherwise E_s = E2 and T0 equals
+    :func:`arrival_time` (``T0_window``).
+
+    Args:
+        t: Sample times [s], shape (N,), strictly increasing.
+        E: Reference error [rad], shape (N,).
+        window: The steady-state window.
+
+    Returns:
+        T0 [s], a sample time no later than t_s.
+
+    Raises:
+        ShapeError, NonFiniteError: bad ``t`` or ``E``.
+        ParameterError: the window holds no samples.
+
+    """
+    window = _window(window)
+    t = _times(t)
+    E = _series(E, "E", t.shape[0])
+    start = settling_start(t, E, window)
+    band = float(np.max(E[window.contains(t) & (t >= start)]))
+    return arrival_time(t, E, band, window)
+
+
 def min_bound_margin(e: np.ndarray, bound: np.ndarray) -> float:
     """Smallest relative margin to the performance bound, ``min_{k,i} 1 - |e_i|/a_i``.
 
@@ -445,6 +521,34 @@ def chattering_index(tau: np.ndarray, dt: float) -> float:
     return float(variation / (tau.shape[0] * step))
 
 
+def torque_rate(tau: np.ndarray, dt: float) -> dict[str, float]:
+    """How fast the torque moves: ``|tau_{k+1,i} - tau_{k,i}| / dt`` over samples and joints.
+
+    The rate an actuator must follow; a torque that switches sign every sample at amplitude
+    A has a rate ``2 A / dt``.
+
+    Args:
+        tau: Torques [N m], shape (N, p); finite.
+        dt: Sample period [s], > 0.
+
+    Returns:
+        ``{"max": largest rate, "rms": RMS over samples and joints}`` [N m / s]; zeros for
+        a single sample.
+
+    Raises:
+        ShapeError: ``tau`` is not (N, p).
+        NonFiniteError: ``tau`` holds NaN or inf.
+        ParameterError: ``dt`` is not a finite positive number.
+
+    """
+    tau = _torque(tau)
+    step = _dt(dt)
+    if tau.shape[0] < 2:
+        return {"max": 0.0, "rms": 0.0}
+    rate = np.abs(np.diff(tau, axis=0)) / step
+    return {"max": float(np.max(rate)), "rms": float(np.sqrt(np.mean(rate**2)))}
+
+
 def max_abs_torque(tau: np.ndarray) -> float:
     """Largest torque magnitude ``max_{k,i} |tau_i(t_k)|``.
 
@@ -484,9 +588,11 @@ def compute_metrics(
         window: Steady-state window for E2 and T0.
 
     Returns:
-        ``{"E1", "E2", "T0", "min_margin", "bound_violated", "IAE", "torque_energy",
-        "chattering", "max_abs_tau", "window"}``; ``bound_violated`` is True when some
-        ``|e_i| >= a_i``; ``window`` is :meth:`SteadyStateWindow.to_dict` plus
+        ``{"E1", "E2", "T0", "T0_window", "min_margin", "bound_violated", "IAE",
+        "torque_energy", "chattering", "max_torque_rate", "rms_torque_rate", "max_abs_tau",
+        "window"}``; ``T0`` from :func:`settled_arrival_time`, ``T0_window`` from
+        :func:`arrival_time` with E2 (the former reading); ``bound_violated`` is True when
+        some ``|e_i| >= a_i``; ``window`` is :meth:`SteadyStateWindow.to_dict` plus
         ``"definition"``: :meth:`SteadyStateWindow.describe`.
 
     Raises:
@@ -505,15 +611,19 @@ def compute_metrics(
     step = _dt(dt)
     E = reference_error(e)
     E2 = rough_error(t, E, window)
+    rate = torque_rate(tau, step)
     return {
         "E1": rms_error(E),
         "E2": E2,
-        "T0": arrival_time(t, E, E2, window),
+        "T0": settled_arrival_time(t, E, window),
+        "T0_window": arrival_time(t, E, E2, window),
         "min_margin": min_bound_margin(e, bound),
         "bound_violated": bool(np.any(np.abs(e) >= bound)),
         "IAE": iae(t, E, step),
         "torque_energy": torque_energy(tau, step),
         "chattering": chattering_index(tau, step),
+        "max_torque_rate": rate["max"],
+        "rms_torque_rate": rate["rms"],
         "max_abs_tau": max_abs_torque(tau),
         "window": {**window.to_dict(), "definition": window.describe()},
     }

@@ -244,9 +244,13 @@ def simulate(
             **(info or {}),
         },
     )
+    moved = window is None and settings.duration < 4.0
     window = window or SteadyStateWindow(start=min(2.0, 0.5 * settings.duration))
     try:
         metrics = metrics_of(result, window)
+        if moved:
+            metrics["window_note"] = (f"window moved from 2 s to {window.start:g} s (half the "
+                                      f"{settings.duration:g} s run)")
     except ParameterError:
         # The run ended before the steady-state window: report what exists.
         metrics = metrics_of(result, SteadyStateWindow(start=float(result.t[0])))

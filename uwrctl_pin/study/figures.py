@@ -37,7 +37,9 @@ __all__ = [
     "errors_figure",
     "plot_errors",
     "plot_run",
+    "plot_torque_rate",
     "plot_torques",
+    "torque_rate_figure",
     "torques_figure",
 ]
 
@@ -349,6 +351,62 @@ def torques_figure(result: SimulationResult) -> Figure:
         handles.append(Line2D([], [], color=_FAULT_COLOR, linestyle=":", label="fault onset"))
     axes[0].legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.85)
     fig.suptitle(_text(_title(result, "Joint torques")))
+    return fig
+
+
+def plot_torque_rate(result: SimulationResult, path: str | os.PathLike[str]) -> Path:
+    """Write the figure of :func:`torque_rate_figure` to ``path``.
+
+    Raises:
+        ShapeError, InputError, ParameterError: as :func:`plot_torques`.
+
+    """
+    _check_suffix(path)
+    return _save(torque_rate_figure(result), path)
+
+
+def torque_rate_figure(result: SimulationResult) -> Figure:
+    """Draw each joint's commanded torque rate (tau_{k+1} - tau_k) / dt [N m/s].
+
+    What an actuator has to follow: a chattering law shows a dense band here (symmetric
+    log scale, linear within +-1 per second). The title
+    gives the run's largest rate and chattering index (:mod:`uwrctl_pin.sim.metrics`).
+
+    Args:
+        result: The run to draw (at least two samples for a rate).
+
+    Returns:
+        A :class:`~matplotlib.figure.Figure` on an Agg canvas, one axes per joint.
+
+    Raises:
+        ShapeError: the result's arrays do not match its ``t`` and ``joint_names``.
+        InputError: ``result.t`` is not finite and strictly increasing.
+
+    """
+    t, p = _checked(result)
+    tau = np.asarray(result.tau, dtype=float)
+    rate = np.diff(tau, axis=0) / result.dt if t.shape[0] > 1 else np.zeros((1, p))
+    t_rate = t[1:] if t.shape[0] > 1 else t
+    _, unit = _units(result, p)
+    onsets = _onsets(result, t)
+    fig = _figure(p, 0.85 * _row_height(p))
+    axes = fig.subplots(p, 1, squeeze=False, sharex="col")[:, 0]
+    for i, (ax, name) in enumerate(zip(axes, result.joint_names, strict=True)):
+        ax.plot(t_rate, rate[:, i], color="C2", linewidth=0.6)
+        # symlog: the start-up transient and the steady band are both readable.
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.grid(True, linewidth=0.3, alpha=0.6)
+        _mark_faults(ax, onsets, label=True)
+        ax.set_title(_text(name), fontsize=10, loc="left")
+        ax.set_ylabel(rf"$\dot\tau_{{{i + 1}}}$ [{unit[i]}/s]")
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_xlim(t[0], t[-1])
+    metrics = result.metrics or {}
+    what = "Torque rate"
+    if "max_torque_rate" in metrics and "chattering" in metrics:
+        what += (f" (max {metrics['max_torque_rate']:.4g}, chattering "
+                 f"{metrics['chattering']:.4g} per s)")
+    fig.suptitle(_text(_title(result, what)))
     return fig
 
 

@@ -58,7 +58,8 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
     """Write ``metrics.json``, ``trajectory.npz`` and (optionally) the figures of a run.
 
     ``metrics.json`` holds E1, E2, T0, bound_violated, min_margin, max_abs_tau, chattering,
-    the other metrics, dt, duration, the steady-state window and its definition, the
+    the torque rate (max and RMS), a ``window_note`` when the window was moved, the other
+    metrics, dt, duration, the steady-state window and its definition, the
     controller (name and gains), scenario, leg and events.
     """
     out = Path(out_dir)
@@ -85,9 +86,10 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
                                 **result.arrays())
     paths["trajectory"] = out / "trajectory.npz"
     if figures:
-        from .figures import plot_run
+        from .figures import plot_run, plot_torque_rate
 
         paths.update(plot_run(result, out))
+        paths["torque_rate"] = plot_torque_rate(result, out / "torque_rate.png")
     return paths
 
 
@@ -142,6 +144,10 @@ def table2_markdown(results: dict[str, SimulationResult], window_definition: str
             f"| {_LABELS[name]} | {paper['E1']:.4g} | {ours['E1']:.4g} | {paper['E2']:.4g} "
             f"| {ours['E2']:.4g} | {paper['T0']:.4g} | {ours['T0']:.4g} |"
         )
+    notes = [f"{_LABELS.get(name, name)}: {r.metrics['window_note']}"
+             for name, r in results.items() if r.metrics.get("window_note")]
     if window_definition:
         lines += ["", f"Window: {window_definition}"]
+    if notes:
+        lines += ["", "Note: " + "; ".join(notes)]
     return "\n".join(lines) + "\n"

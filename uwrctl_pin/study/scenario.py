@@ -493,11 +493,12 @@ def run_scenario(
             f"scenario '{scenario.name}': initial.q has {len(scenario.q0)} values, "
             f"leg '{leg.name}' has p = {leg.p} joints ({', '.join(leg.joint_names)})")
     window = scenario.window
-    if window.start >= settings.duration:
+    moved = window.start >= settings.duration
+    if moved:
         window = SteadyStateWindow(start=0.5 * settings.duration)
     plant = build_plant(scenario.world, leg, settings)
     reference = world_reference(scenario.world, leg, scenario.reference)
-    return simulate(
+    result = simulate(
         ctrl, reference, scenario.q0, scenario.v0, settings=settings,
         faults=scenario.faults, disturbance=scenario.disturbance, window=window,
         progress=progress, plant=plant,
@@ -505,6 +506,11 @@ def run_scenario(
               "leg_spec": _leg_spec(scenario, leg),
               "world": {name: spec.describe() for name, spec in scenario.world.items()}},
     )
+    if moved and "window_note" not in result.metrics:
+        result.metrics["window_note"] = (
+            f"window moved from {scenario.window.start:g} s to {window.start:g} s (half the "
+            f"{settings.duration:g} s run)")
+    return result
 
 
 def _leg_spec(scenario: Scenario, leg: Leg) -> dict[str, Any]:
