@@ -289,13 +289,15 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE", help="write the measurements as JSON")
     parser.add_argument("--repeat", type=int, default=7, help="repetitions (median)")
     parser.add_argument("--quick", action="store_true", help="fewer iterations")
+    parser.add_argument("--only", choices=("all", "legs", "latency", "paper"), default="all",
+                        help="measure one part: per-leg table, tick latency, paper-4.1 run")
 
 
 def bench_command(args: argparse.Namespace) -> int:
     """Benchmark the Pinocchio terms, the controllers and the closed-loop step."""
     from ..study.bench import format_table, run_benchmarks
 
-    report = run_benchmarks(repeat=args.repeat, quick=args.quick)
+    report = run_benchmarks(repeat=args.repeat, quick=args.quick, only=args.only)
     print(format_table(report))
     if args.json:
         outputs.write_json(report, args.json)

@@ -9,7 +9,10 @@ For each leg (p = 2 paper leg, solo12's FL leg, generated chains p = 3, 6, 12, 2
   tick, faults, disturbance, logging, RK4 plant), from a run's wall time / steps;
 * ``floor_us``: a bare loop of the same Pinocchio calls with no controller: the terms, four
   ``aba`` calls and the RK4 arithmetic in plain numpy;
-* ratios ``step_over_floor`` (c/d) and ``update_over_terms`` (b/a).
+* ratios ``step_over_floor`` (c/d) and ``update_over_terms`` (b/a);
+* ``latency`` (p = 2, 3, 12): each controller's ``reset`` (which warms it up), its first
+  ``update`` after that, and the median, p99 and max of single ``update`` calls timed one
+  by one into a caller's buffer (``out=``), as a real-time loop calls it.
 
 Keys are documented in ``docs/performance.md``.
 """
@@ -29,7 +32,7 @@ from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
 from .generic import generic_scenario
 from .scenario import run_scenario
 
-__all__ = ["bench_legs", "run_benchmarks", "format_table"]
+__all__ = ["bench_legs", "latency_legs", "tick_latency", "run_benchmarks", "format_table"]
 
 
 def bench_legs() -> dict[str, Leg]:
@@ -42,6 +45,56 @@ def bench_legs() -> dict[str, Leg]:
         "chain p=12": serial_leg(12),
         "chain p=24": serial_leg(24),
     }
+
+
+def latency_legs() -> dict[str, Leg]:
+    """The legs of the tick-latency benchmark by label (p = 2, 3, 12)."""
+    return {"paper (p=2)": paper_leg(), "solo12 FL (p=3)": example_robot_leg("solo12",
+                                                                             geometry=False),
+            "chain p=12": serial_leg(12)}
+
+
+def tick_latency(leg: Leg, name: str, ticks: int = 20000, fresh: int = 7
+                 ) -> dict[str, float]:
+    """Time a controller's reset, its first update and ``ticks`` single updates [us].
+
+    ``fresh`` new controllers are each reset and updated once (reset and first update:
+    medians over them, and the largest first update); the last one then runs ``ticks``
+    updates, each timed alone with ``perf_counter_ns``. The state follows the scenario's
+    reference with a small offset, so the estimates move as in a run.
+    """
+    scenario = generic_scenario(leg, duration=1.0)
+    reference = scenario.reference
+    offset = 0.01 * np.ones(leg.p)
+    clock = time.perf_counter_ns
+    out = np.empty(leg.p)
+    dt = 1e-3
+    resets, firsts = [], []
+    for _ in range(fresh):
+        q_d, v_d, a_d = reference.evaluate(0.0)
+        q = q_d + offset
+        controller = make_controller(name, leg, performance=scenario.performance)
+        start = clock()
+        controller.reset(0.0, q, v_d, q_d, v_d)
+        resets.append(clock() - start)
+        start = clock()
+        controller.update(0.0, q, v_d, q_d, v_d, a_d, dt, out=out)
+        firsts.append(clock() - start)
+    samples = np.empty(ticks)
+    for n in range(ticks):
+        t = (n + 1) * dt
+        reference.evaluate_into(t, q_d, v_d, a_d)
+        np.add(q_d, offset, out=q)
+        start = clock()
+        controller.update(t, q, v_d, q_d, v_d, a_d, dt, out=out)
+        samples[n] = clock() - start
+    steady = samples / 1e3
+    median = float(np.median(steady))
+    first = statistics.median(firsts) / 1e3
+    return {"reset_us": statistics.median(resets) / 1e3, "first_us": first,
+            "first_max_us": max(firsts) / 1e3, "median_us": median,
+            "p99_us": float(np.percentile(steady, 99)), "max_us": float(np.max(steady)),
+            "first_over_median": first / median}
 
 
 def _median_us(function, number: int, repeat: int) -> float:
@@ -120,27 +173,66 @@ def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
     return out
 
 
-def run_benchmarks(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
-    """Measure every benchmarked leg, plus the paper-4.1 20 s run's wall time."""
-    legs = {label: bench_leg(leg, repeat, quick) for label, leg in bench_legs().items()}
-    start = time.perf_counter()
-    result = run_scenario("paper-4.1")
-    paper_run = time.perf_counter() - start
-    p2 = legs["paper (p=2)"]["step_us"]["nonsingular"]
-    p24 = legs["chain p=24"]["step_us"]["nonsingular"]
-    return {
+def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> dict[str, Any]:
+    """Measure every benchmarked leg, the tick latency and the paper-4.1 20 s run.
+
+    Args:
+        repeat: Repetitions per median.
+        quick: Fewer iterations.
+        only: "all", or one part: "legs", "latency", "paper".
+    """
+    report: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "processor": platform.machine(),
                     "pinocchio": pin.__version__},
         "repeat": repeat,
-        "legs": legs,
-        "paper_4_1_run_s": paper_run,
-        "paper_4_1_loop_s": result.metrics["wall_time"],
-        "step_p24_over_p2": p24 / p2,
     }
+    if only in ("all", "legs"):
+        legs = {label: bench_leg(leg, repeat, quick) for label, leg in bench_legs().items()}
+        report["legs"] = legs
+        p2 = legs["paper (p=2)"]["step_us"]["nonsingular"]
+        p24 = legs["chain p=24"]["step_us"]["nonsingular"]
+        report["step_p24_over_p2"] = p24 / p2
+    if only in ("all", "latency"):
+        ticks = 2000 if quick else 20000
+        report["latency"] = {label: {name: tick_latency(leg, name, ticks) for name in CONTROLLERS}
+                             for label, leg in latency_legs().items()}
+    if only in ("all", "paper"):
+        run_scenario("paper-4.1", duration=0.05)  # load the kernels outside the timing
+        runs, loops = [], []
+        for _ in range(1 if quick else max(3, repeat // 2)):
+            start = time.perf_counter()
+            result = run_scenario("paper-4.1")
+            runs.append(time.perf_counter() - start)
+            loops.append(result.metrics["wall_time"])
+        report["paper_4_1_run_s"] = statistics.median(runs)
+        report["paper_4_1_loop_s"] = statistics.median(loops)
+    return report
 
 
 def format_table(report: dict[str, Any]) -> str:
     """The report as a Markdown table (the one in docs/performance.md)."""
+    lines = []
+    if "legs" in report:
+        lines += _legs_table(report)
+    if "latency" in report:
+        lines += ["", "| leg | controller | reset [us] | first update [us] (max) "
+                  "| median [us] | p99 [us] | max [us] | first/median |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for label, by_name in report["latency"].items():
+            for name, row in by_name.items():
+                lines.append(
+                    f"| {label} | {name} | {row['reset_us']:.0f} | {row['first_us']:.2f} "
+                    f"({row['first_max_us']:.1f}) | {row['median_us']:.2f} "
+                    f"| {row['p99_us']:.2f} | {row['max_us']:.1f} "
+                    f"| {row['first_over_median']:.2f} |")
+    if "paper_4_1_run_s" in report:
+        lines += ["", f"paper-4.1, 20 s at 1 kHz (median of runs): "
+                  f"{report['paper_4_1_loop_s']:.3f} s in the loop, "
+                  f"{report['paper_4_1_run_s']:.3f} s with set-up and metrics"]
+    return "\n".join(lines).lstrip("\n")
+
+
+def _legs_table(report: dict[str, Any]) -> list[str]:
     lines = ["| leg | p | terms [us] | floor [us] | update NS/INT/ASMC/AFT [us] "
              "| step NS/INT/ASMC/AFT [us] | update/terms (NS) | step/floor (NS) |",
              "|---|---|---|---|---|---|---|---|"]
@@ -151,8 +243,5 @@ def format_table(report: dict[str, Any]) -> str:
             f"| {label} | {row['p']} | {row['terms_us']:.2f} | {row['floor_us']:.1f} | {upd} "
             f"| {stp} | {row['update_over_terms']['nonsingular']:.2f} "
             f"| {row['step_over_floor']['nonsingular']:.2f} |")
-    lines.append("")
-    lines.append(f"paper-4.1, 20 s at 1 kHz: {report['paper_4_1_loop_s']:.3f} s in the loop, "
-                 f"{report['paper_4_1_run_s']:.3f} s with set-up and metrics; "
-                 f"step(p=24)/step(p=2) = {report['step_p24_over_p2']:.2f}")
-    return "\n".join(lines)
+    lines.append(f"\nstep(p=24)/step(p=2) = {report['step_p24_over_p2']:.2f}")
+    return lines
