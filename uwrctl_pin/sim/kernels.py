@@ -9,7 +9,8 @@ import math
 
 from .._kernels import jit
 
-__all__ = ["sinusoid", "actuate", "log_tick", "rk4_stage", "rk4_combine", "LOG_ROWS"]
+__all__ = ["sinusoid", "actuate", "log_tick", "actuate_and_log", "exponential_table",
+           "rk4_stage", "rk4_combine", "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
@@ -67,12 +68,77 @@ def log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated)
     return fresh
 
 
+#: Flags returned by :func:`actuate_and_log`.
+CLIPPED = 1
+LEFT_ENVELOPE = 2
+
+
 @jit
-def rk4_stage(q, v, dq, dv, h, q_out, v_out):
-    """q_out = q + h dq, v_out = v + h dv."""
+def actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho, tau_b, gain,
+                    tau_actual, u, bound, bound_logged, logs, violated):
+    """:func:`actuate` with tick n's row of the fault tables, then :func:`log_tick` of tick n.
+
+    e = q - q_d is computed here. ``bound`` is a(t_n) unless ``bound_logged`` (the log's
+    bound row was filled for the whole run beforehand). Returns CLIPPED | LEFT_ENVELOPE
+    flags: some joint was clipped; some joint newly left the envelope.
+    """
+    flags = 0
     for i in range(q.shape[0]):
-        q_out[i] = q[i] + h * dq[i]
-        v_out[i] = v[i] + h * dv[i]
+        command = tau_c[i]
+        if saturate:
+            if command > effort[i]:
+                command = effort[i]
+                flags |= CLIPPED
+            elif command < -effort[i]:
+                command = -effort[i]
+                flags |= CLIPPED
+        tau_actual[i] = rho[n, i] * command + tau_b[n, i]
+        u[i] = (1.0 + gain) * tau_actual[i]
+        error = q[i] - q_d[i]
+        logs[0, n, i] = q[i]
+        logs[1, n, i] = v[i]
+        logs[2, n, i] = q_d[i]
+        logs[3, n, i] = v_d[i]
+        logs[4, n, i] = error
+        if not bound_logged:
+            logs[5, n, i] = bound[i]
+        logs[6, n, i] = tau_c[i]
+        logs[7, n, i] = tau_actual[i]
+        if abs(error) >= logs[5, n, i] and not violated[i]:
+            violated[i] = True
+            flags |= LEFT_ENVELOPE
+    return flags
+
+
+@jit
+def exponential_table(t, b1, b2, b3, out):
+    """out[k, i] = b1_i exp(-b2_i t_k) + b3_i: the bound (46) at every tick of a run."""
+    for k in range(t.shape[0]):
+        for i in range(out.shape[1]):
+            out[k, i] = b1[i] * math.exp(-b2[i] * t[k]) + b3[i]
+
+
+@jit
+def rk4_stage(i, acc, x, xs, stages, h):
+    """Stage i (0..3) of classical RK4 on x = [q, v] (2n), given that stage's acceleration.
+
+    Stores the stage's slopes (v_i, acc) in rows i and 4 + i of ``stages`` (8, n), where
+    v_i is v (stage 0) or the stage state's velocity xs[n:]; then writes the next stage's
+    state into xs (x + h/2 k_1, x + h/2 k_2, x + h k_3) or, at stage 3, advances x in place
+    by :func:`rk4_combine`. Returns False when the advanced x is non-finite (stage 3 only).
+    """
+    n = stages.shape[1]
+    state = xs if i > 0 else x
+    for j in range(n):
+        stages[i, j] = state[n + j]
+        stages[4 + i, j] = acc[j]
+    if i < 3:
+        c = 0.5 * h if i < 2 else h
+        for j in range(n):
+            xs[j] = x[j] + c * stages[i, j]
+            xs[n + j] = x[n + j] + c * stages[4 + i, j]
+        return True
+    return rk4_combine(x[:n], x[n:], stages, h)
 
 
 @jit

@@ -140,14 +140,20 @@ class PinocchioPlant(Plant):
                 raise ParameterError(f"effects must be PlantEffect instances, got "
                                      f"{type(effect).__name__}")
             effect.attach(self.leg)
-        self._full_q, self._full_v = np.zeros(n), np.zeros(n)
+        # The state x = [q, v] and the RK4 stage state xs = [q_s, v_s], each one array so
+        # that one compiled call per stage advances both; q, v, q_s, v_s are views of them.
+        self._x, self._xs = np.zeros(2 * n), np.zeros(2 * n)
+        self._full_q, self._full_v = self._x[:n], self._x[n:]
+        self._q_stage, self._v_stage = self._xs[:n], self._xs[n:]
         self._u = np.zeros(n)
         self._stages = np.zeros((8, n))
-        self._q_stage = np.zeros(n)
         self._rhs = np.zeros(n)
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
-        if not self.effects and self.leg.identity_configuration:
-            # Straight to Pinocchio: q is the configuration (no continuous joints).
+        self._n = n
+        # Straight to Pinocchio's ABA when q is the configuration (no continuous joints)
+        # and nothing else acts: the stages then make no Python call but aba's.
+        self._plain = not self.effects and self.leg.identity_configuration
+        if self._plain:
             aba = functools.partial(pin.aba, self.model, self.data)
             convention = self.leg.aba_convention
             self._acceleration = lambda t, q, v, u: aba(q, v, u, convention)
@@ -175,8 +181,9 @@ class PinocchioPlant(Plant):
             u[self.actuated_index] = tau
         h = dt / self.substeps
         finite = True
+        rk4 = self._rk4_aba if self._plain else self._rk4
         for i in range(self.substeps):
-            finite = self._rk4(t + i * h, self._full_q, self._full_v, u, h) and finite
+            finite = rk4(t + i * h, u, h) and finite
         for effect in self.effects:
             effect.advance(t, dt)
         return finite
@@ -242,17 +249,26 @@ class PinocchioPlant(Plant):
         rhs -= pin.nonLinearEffects(model, data, config, v)
         return np.linalg.solve(M, rhs)
 
-    def _rk4(self, t, q, v, u, h) -> bool:
-        acc, st, qs = self._acceleration, self._stages, self._q_stage
-        st[0] = v
-        st[4] = acc(t, q, v, u)
-        k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
-        st[5] = acc(t + 0.5 * h, qs, st[1], u)
-        k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
-        st[6] = acc(t + 0.5 * h, qs, st[2], u)
-        k.rk4_stage(q, v, st[2], st[6], h, qs, st[3])
-        st[7] = acc(t + h, qs, st[3], u)
-        return k.rk4_combine(q, v, st, h)
+    def _rk4(self, t, u, h) -> bool:
+        """One classical RK4 step of x = [q, v] under u; False on a non-finite state."""
+        acc, stage = self._acceleration, k.rk4_stage
+        x, xs, st = self._x, self._xs, self._stages
+        qs, vs = self._q_stage, self._v_stage
+        stage(0, acc(t, self._full_q, self._full_v, u), x, xs, st, h)
+        stage(1, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
+        stage(2, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
+        return stage(3, acc(t + h, qs, vs, u), x, xs, st, h)
+
+    def _rk4_aba(self, t, u, h) -> bool:
+        """:meth:`_rk4` with Pinocchio's ABA called in place (no effects, q = configuration)."""
+        aba, model, data, convention = pin.aba, self.model, self.data, self.leg.aba_convention
+        stage = k.rk4_stage
+        x, xs, st = self._x, self._xs, self._stages
+        qs, vs = self._q_stage, self._v_stage
+        stage(0, aba(model, data, self._full_q, self._full_v, u, convention), x, xs, st, h)
+        stage(1, aba(model, data, qs, vs, u, convention), x, xs, st, h)
+        stage(2, aba(model, data, qs, vs, u, convention), x, xs, st, h)
+        return stage(3, aba(model, data, qs, vs, u, convention), x, xs, st, h)
 
     def __repr__(self) -> str:
         return (f"PinocchioPlant({self.leg.name!r}, p={self.p}, substeps={self.substeps}, "

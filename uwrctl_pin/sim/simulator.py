@@ -162,11 +162,19 @@ def simulate(
     plant.reset(t0, q0, v0)
     controller.reset(t0, q0, v0, q_d, v_d)
     performance = controller.performance
-    error, bound, bound_rate = np.zeros(p), np.zeros(p), np.zeros(p)
+    # The envelope is a function of time only: a built-in one in compiled form is logged
+    # for the whole run at once; any other is evaluated every tick.
+    bound_form = performance.kernel_form(p)
+    bound_logged = bound_form is not None
+    if bound_logged:
+        k.exponential_table(t_log, bound_form["b1"], bound_form["b2"], bound_form["b3"],
+                            logs[5])
+    bound, bound_rate = np.zeros(p), np.zeros(p)
     tau_actual, u = np.zeros(p), np.zeros(p)
     extras: dict[str, np.ndarray] = {}
     logs_signals = bool(plant.signals())
     saturated_ticks = 0
+    saturate = bool(settings.saturate)
     violated = np.zeros(p, dtype=bool)
     completed = steps
     report_every = max(1, steps // 100)
@@ -189,17 +197,21 @@ def simulate(
             events.append(Event(t, "tracking_lost", None, str(exc)))
             completed = n
             break
-        if k.actuate(tau_c, effort, settings.saturate, rho_table[n], bias_table[n], gain,
-                     tau_actual, u):
-            saturated_ticks += 1
+        if not bound_logged:
+            performance.evaluate_into(t, bound, bound_rate)
+        flags = k.actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho_table,
+                                  bias_table, gain, tau_actual, u, bound, bound_logged, logs,
+                                  violated)
+        if flags:
+            if flags & k.CLIPPED:
+                saturated_ticks += 1
+            if flags & k.LEFT_ENVELOPE:
+                error_n, bound_n = logs[4, n], logs[5, n]
+                for i in np.flatnonzero(np.abs(error_n) >= bound_n):
+                    events.append(Event(t, "bound_violation", plant.joint_names[i],
+                                        f"|e| = {abs(error_n[i]):.4g} >= a = {bound_n[i]:.4g}"))
         if not compiled_disturbance:
             u[:] = tau_actual + disturbance(t, q, v, tau_actual)
-        np.subtract(q, q_d, out=error)
-        performance.evaluate_into(t, bound, bound_rate)
-        if k.log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated):
-            for i in np.flatnonzero(np.abs(error) >= bound):
-                events.append(Event(t, "bound_violation", plant.joint_names[i],
-                                    f"|e| = {abs(error[i]):.4g} >= a = {bound[i]:.4g}"))
         finite = plant.step(t, u, dt)
         if logs_signals:
             for name, value in plant.signals().items():
