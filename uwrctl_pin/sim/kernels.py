@@ -9,8 +9,8 @@ import math
 
 from .._kernels import jit
 
-__all__ = ["sinusoid", "actuate", "log_tick", "actuate_and_log", "exponential_table",
-           "rk4_stage", "rk4_combine", "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
+__all__ = ["sinusoid", "actuate_and_log", "exponential_table", "rk4_stage", "rk4_combine",
+           "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
@@ -28,46 +28,6 @@ def sinusoid(t, amplitude, frequency, phase, offset, q_d, v_d, a_d):
         a_d[i] = -aw * frequency[i] * sn
 
 
-@jit
-def actuate(tau_c, effort, saturate, rho, tau_b, gain, tau_actual, u):
-    """(2) with optional saturation: tau_actual = rho sat(tau_c) + tau_b, u = (1 + gain) tau_actual.
-
-    Returns True when the saturation clipped some joint.
-    """
-    clipped = False
-    for i in range(tau_c.shape[0]):
-        command = tau_c[i]
-        if saturate:
-            if command > effort[i]:
-                command = effort[i]
-                clipped = True
-            elif command < -effort[i]:
-                command = -effort[i]
-                clipped = True
-        tau_actual[i] = rho[i] * command + tau_b[i]
-        u[i] = (1.0 + gain) * tau_actual[i]
-    return clipped
-
-
-@jit
-def log_tick(n, q, v, q_d, v_d, error, bound, tau_c, tau_actual, logs, violated):
-    """Store tick n in logs (LOG_ROWS, N, p); return how many joints newly left the envelope."""
-    fresh = 0
-    for i in range(q.shape[0]):
-        logs[0, n, i] = q[i]
-        logs[1, n, i] = v[i]
-        logs[2, n, i] = q_d[i]
-        logs[3, n, i] = v_d[i]
-        logs[4, n, i] = error[i]
-        logs[5, n, i] = bound[i]
-        logs[6, n, i] = tau_c[i]
-        logs[7, n, i] = tau_actual[i]
-        if abs(error[i]) >= bound[i] and not violated[i]:
-            violated[i] = True
-            fresh += 1
-    return fresh
-
-
 #: Flags returned by :func:`actuate_and_log`.
 CLIPPED = 1
 LEFT_ENVELOPE = 2
@@ -76,9 +36,12 @@ LEFT_ENVELOPE = 2
 @jit
 def actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho, tau_b, gain,
                     tau_actual, u, bound, bound_logged, logs, violated):
-    """:func:`actuate` with tick n's row of the fault tables, then :func:`log_tick` of tick n.
+    """(2) with optional saturation, then the log of tick n, in one call.
 
-    e = q - q_d is computed here. ``bound`` is a(t_n) unless ``bound_logged`` (the log's
+    tau_actual = rho_n sat(tau_c) + tau_b,n with rho, tau_b the fault tables (N, p) and
+    sat the clip at +-effort when ``saturate``; u = (1 + gain) tau_actual. Then row n of
+    ``logs`` (LOG_ROWS, N, p) gets q, v, q_d, v_d, e = q - q_d, a, tau_c, tau_actual.
+    ``bound`` is a(t_n) unless ``bound_logged`` (the log's
     bound row was filled for the whole run beforehand). Returns CLIPPED | LEFT_ENVELOPE
     flags: some joint was clipped; some joint newly left the envelope.
     """
