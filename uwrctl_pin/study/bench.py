@@ -198,14 +198,17 @@ def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> d
                              for label, leg in latency_legs().items()}
     if only in ("all", "paper"):
         run_scenario("paper-4.1", duration=0.05)  # load the kernels outside the timing
-        runs, loops = [], []
+        runs, loops, cpu = [], [], []
         for _ in range(1 if quick else max(3, repeat // 2)):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             result = run_scenario("paper-4.1")
+            cpu.append(time.process_time() - start_cpu)
             runs.append(time.perf_counter() - start)
             loops.append(result.metrics["wall_time"])
         report["paper_4_1_run_s"] = statistics.median(runs)
         report["paper_4_1_loop_s"] = statistics.median(loops)
+        # CPU time of this process: what the run costs on a machine shared with others.
+        report["paper_4_1_cpu_s"] = statistics.median(cpu)
     return report
 
 
@@ -228,7 +231,8 @@ def format_table(report: dict[str, Any]) -> str:
     if "paper_4_1_run_s" in report:
         lines += ["", f"paper-4.1, 20 s at 1 kHz (median of runs): "
                   f"{report['paper_4_1_loop_s']:.3f} s in the loop, "
-                  f"{report['paper_4_1_run_s']:.3f} s with set-up and metrics"]
+                  f"{report['paper_4_1_run_s']:.3f} s with set-up and metrics, "
+                  f"{report['paper_4_1_cpu_s']:.3f} s of CPU time"]
     return "\n".join(lines).lstrip("\n")
 
 
