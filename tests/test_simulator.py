@@ -230,3 +230,18 @@ def test_settings_validation():
                          ({"substeps": 0}, "substeps"), ({"dt": 2.0, "duration": 1.0}, "dt")]:
         with pytest.raises(u.ParameterError, match=name):
             u.SimulationSettings(**kwargs)
+
+
+def test_a_pickled_plant_steps_like_the_original():
+    """The plant's q, v are views of its packed state; a copy must keep them so."""
+    import pickle
+
+    plant = PinocchioPlant(u.paper_leg())
+    plant.reset(0.0, [0.1, 0.2], [0.0, 0.3])
+    copy = pickle.loads(pickle.dumps(plant))
+    for _ in range(5):
+        for each in (plant, copy):
+            each.step(0.0, np.array([1.0, -2.0]), 1e-3)
+    np.testing.assert_array_equal(copy.q, plant.q)
+    np.testing.assert_array_equal(copy.v, plant.v)
+    assert not np.array_equal(plant.q, [0.1, 0.2])

@@ -143,8 +143,6 @@ class PinocchioPlant(Plant):
         # The state x = [q, v] and the RK4 stage state xs = [q_s, v_s], each one array so
         # that one compiled call per stage advances both; q, v, q_s, v_s are views of them.
         self._x, self._xs = np.zeros(2 * n), np.zeros(2 * n)
-        self._full_q, self._full_v = self._x[:n], self._x[n:]
-        self._q_stage, self._v_stage = self._xs[:n], self._xs[n:]
         self._u = np.zeros(n)
         self._stages = np.zeros((8, n))
         self._rhs = np.zeros(n)
@@ -153,6 +151,24 @@ class PinocchioPlant(Plant):
         # Straight to Pinocchio's ABA when q is the configuration (no continuous joints)
         # and nothing else acts: the stages then make no Python call but aba's.
         self._plain = not self.effects and self.leg.identity_configuration
+        self._bind()
+
+    #: Attributes rebuilt by _bind (views of the packed state, the acceleration function).
+    _BOUND = ("_full_q", "_full_v", "_q_stage", "_v_stage", "_acceleration")
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Views would be pickled as independent arrays: rebuild them from x and xs.
+        return {key: value for key, value in self.__dict__.items() if key not in self._BOUND}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.model, self.data = self.leg.model, self.leg.data
+        self._bind()
+
+    def _bind(self) -> None:
+        n = self._n
+        self._full_q, self._full_v = self._x[:n], self._x[n:]
+        self._q_stage, self._v_stage = self._xs[:n], self._xs[n:]
         if self._plain:
             aba = functools.partial(pin.aba, self.model, self.data)
             convention = self.leg.aba_convention
