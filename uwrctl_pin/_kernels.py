@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from enum import IntEnum
+from typing import Any
 
 from numba import njit
 
@@ -62,11 +63,13 @@ def all_finite(x):
     return True
 
 
-def param_layout(name: str, fields: Sequence[str]) -> type[IntEnum]:
+def param_layout(name: str, fields: Sequence[str]) -> Any:
     """The slots of a packed float vector, by name: ``Layout.k1`` is k1's index.
 
     Written once per kernel family; the Python side packs by the same names
     (``[values[slot.name] for slot in Layout]``) and ``len(Layout)`` is the vector's size.
+    The return is an ``IntEnum`` class, typed ``Any`` because its members are made at run
+    time (a type checker cannot see ``Layout.k1``).
 
     Raises:
         ValueError: a field name repeats.

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
-from .base import SWITCHING_MODES, Controller, Gains
+from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
 from .ppt import PPTController, PPTGains
 
 __all__ = [
     "AFTSMC",
+    "ANTI_WINDUP",
     "AFTSMCGains",
     "ASMC",
     "ASMCGains",

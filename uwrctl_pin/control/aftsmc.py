@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from enum import IntEnum
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from ..exceptions import ParameterError
 from . import law_kernels as k
@@ -57,6 +56,6 @@ class AFTSMC(BaselineController):
     name: ClassVar[str] = "aftsmc"
     Gains: ClassVar[type[AFTSMCGains]] = AFTSMCGains
 
-    PARAMS: ClassVar[type[IntEnum]] = k.AFTSMCSlots
+    PARAMS: ClassVar[Any] = k.AFTSMCSlots
 
     _kernel = staticmethod(k.aftsmc_tick)

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from enum import IntEnum
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from . import law_kernels as k
 from .base import Gains
@@ -45,6 +44,6 @@ class ASMC(BaselineController):
     #: brings it to 14 N m/s with E1 0.6 % lower (docs/reproduction.md).
     default_switching: ClassVar[str] = "tanh"
 
-    PARAMS: ClassVar[type[IntEnum]] = k.ASMCSlots
+    PARAMS: ClassVar[Any] = k.ASMCSlots
 
     _kernel = staticmethod(k.asmc_tick)

@@ -13,7 +13,6 @@ import dataclasses
 import math
 import numbers
 from abc import ABC, abstractmethod
-from enum import IntEnum
 from typing import Any, ClassVar
 
 import numpy as np
@@ -106,12 +105,14 @@ def choice(name: str, value, options) -> str:
 def positive(name: str, value) -> float:
     """``value`` as a float if it is a finite number > 0, else a ParameterError."""
     if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
-            and math.isfinite(value) and value > 0):
+            and math.isfinite(value) and float(value) > 0):
         raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
 
 _DT, _T = k.Head.dt, k.Head.t
+#: The gain-set base under another name: inside Controller, ``Gains`` is the class's own set.
+_GainSet = Gains
 _crba = pin.crba
 _nle = pin.nonLinearEffects
 _ARRAY = np.ndarray
@@ -152,10 +153,23 @@ class Controller(ABC):
     #: The switching function when none is given (see ``switching``).
     default_switching: ClassVar[str] = "sign"
 
+    # Views of the work array's rows (see _VIEWS), bound by _bind_views.
+    _a: np.ndarray
+    _da: np.ndarray
+    _e: np.ndarray
+    _de: np.ndarray
+    _s: np.ndarray
+    _psi: np.ndarray
+    _zeta: np.ndarray
+    _r: np.ndarray
+    _tau_n: np.ndarray
+    _tau_d: np.ndarray
+    _tau: np.ndarray
+
     def __init__(
         self,
         leg,
-        gains: Gains | None = None,
+        gains: _GainSet | None = None,
         performance: PerformanceFunction | None = None,
         switching: str | None = None,
         boundary_width: float = 0.05,
@@ -190,7 +204,7 @@ class Controller(ABC):
         # overrides its methods, is called through evaluate_into every tick.
         form = performance.kernel_form(p) if self.enforces_bound else None
         self._own_bound = form is not None
-        if self._own_bound:
+        if form is not None:
             for row, name in ((k.Row.B1, "b1"), (k.Row.B2, "b2"), (k.Row.B3, "b3")):
                 self._work[row, :p] = form[name]
             self._params[k.Head.own_bound] = 1.0
@@ -241,7 +255,7 @@ class Controller(ABC):
         q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
         q_d0, v_d0 = self._checked(q_d0, "q_d0"), self._checked(v_d0, "v_d0")
         self._reset_states()
-        self._params[self.PARAMS.ticks] = 0.0
+        self._params[self.PARAMS["ticks"]] = 0.0
         self.performance.evaluate_into(t0, self._a, self._da)
         self._check_bound_values(t0)
         error = q0 - q_d0
@@ -351,7 +365,7 @@ class Controller(ABC):
     @property
     def ticks(self) -> int:
         """Number of successful ``update`` calls since construction or ``reset``."""
-        return int(self._params[self.PARAMS.ticks])
+        return int(self._params[self.PARAMS["ticks"]])
 
     def packed_params(self) -> dict[str, float]:
         """The kernel's packed parameter vector by slot name (a copy), in layout order."""
@@ -404,7 +418,7 @@ class Controller(ABC):
     #: Layout of the kernel's params vector, by name (:func:`uwrctl_pin._kernels.param_layout`;
     #: see :mod:`uwrctl_pin.control.law_kernels`). It starts with ``Head`` (dt, t,
     #: own_bound) and has the slots ``ticks`` and ``estimate``.
-    PARAMS: ClassVar[type[IntEnum]]
+    PARAMS: ClassVar[Any]
 
     def _param_values(self) -> dict[str, float]:
         values = self.gains.to_dict()

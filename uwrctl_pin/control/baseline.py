@@ -18,10 +18,10 @@ class BaselineController(Controller):
     """
 
     def _reset_states(self) -> None:
-        self._params[self.PARAMS.estimate] = 0.0
+        self._params[self.PARAMS["estimate"]] = 0.0
 
     def _kernel_arguments(self) -> tuple:
         return (self._params, self._work)
 
     def _state_items(self) -> dict[str, Any]:
-        return {"D_hat": float(self._params[self.PARAMS.estimate])}
+        return {"D_hat": float(self._params[self.PARAMS["estimate"]])}

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from enum import IntEnum
 from typing import Any, ClassVar
 
 import numpy as np
@@ -97,7 +96,7 @@ class IntegralPPTSMC(PPTController):
         out["zeta_epsilon"] = self.zeta_epsilon
         return out
 
-    PARAMS: ClassVar[type[IntEnum]] = k.IntegralSlots
+    PARAMS: ClassVar[Any] = k.IntegralSlots
 
     def _param_values(self) -> dict[str, float]:
         values = super()._param_values()

@@ -16,7 +16,6 @@ Lambda, or D) do not advance on a tick whose torque exceeds the effort limit of 
 from __future__ import annotations
 
 import math
-from enum import IntEnum
 
 from .._kernels import BAD_INPUT, BAD_OUTPUT, BAD_TIME, OK, all_finite, inline, jit, param_layout
 from .fuzzy_kernels import adapt, phi_of_inputs, weight_output
@@ -41,9 +40,9 @@ ZETA_SMOOTHED = 1
 #: parameters of (46) when the kernel evaluates the exponential bound itself
 #: (``params[own_bound] = 1``); LIMIT: the effort limits (for ``freeze``); PHI: the IT2FNN
 #: activations (the work array is max(p, N) wide; per-joint rows use :p).
-Row = IntEnum("Row", [(name, i) for i, name in enumerate((
+Row = param_layout("Row", (
     "E", "DE", "S", "PSI", "ZETA", "R", "ACC_N", "ACC_D", "TAU_N", "TAU_D", "TAU", "S_INT",
-    "A", "DA", "B1", "B2", "B3", "LIMIT", "PHI"))])
+    "A", "DA", "B1", "B2", "B3", "LIMIT", "PHI"))
 
 _HEAD = ("dt", "t", "own_bound")
 _PPT = _HEAD + ("k1", "k2", "alpha", "mu", "nu")

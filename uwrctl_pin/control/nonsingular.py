@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from enum import IntEnum
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from . import law_kernels as k
 from .ppt import PPTController, PPTGains
@@ -45,6 +44,6 @@ class NonsingularPPTSMC(PPTController):
     name: ClassVar[str] = "nonsingular"
     Gains: ClassVar[type[NonsingularGains]] = NonsingularGains
 
-    PARAMS: ClassVar[type[IntEnum]] = k.NonsingularSlots
+    PARAMS: ClassVar[Any] = k.NonsingularSlots
 
     _kernel = staticmethod(k.nonsingular_tick)

@@ -83,14 +83,14 @@ class PPTController(Controller):
 
     def _reset_states(self) -> None:
         self._W.fill(0.0)
-        self._params[self.PARAMS.estimate] = 0.0
+        self._params[self.PARAMS["estimate"]] = 0.0
         self._work[k.S_INT] = 0.0
 
     def _kernel_arguments(self) -> tuple:
         return (self._params, self._fuzzy_stack, self._W, self._work)
 
     def _state_items(self) -> dict[str, Any]:
-        return {"W_hat": self._W, "Lambda_hat": float(self._params[self.PARAMS.estimate])}
+        return {"W_hat": self._W, "Lambda_hat": float(self._params[self.PARAMS["estimate"]])}
 
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:

@@ -166,7 +166,7 @@ def simulate(
     # for the whole run at once; any other is evaluated every tick.
     bound_form = performance.kernel_form(p)
     bound_logged = bound_form is not None
-    if bound_logged:
+    if bound_form is not None:
         k.exponential_table(t_log, bound_form["b1"], bound_form["b2"], bound_form["b3"],
                             logs[5])
     bound, bound_rate = np.zeros(p), np.zeros(p)
