@@ -245,3 +245,37 @@ def test_a_pickled_plant_steps_like_the_original():
     np.testing.assert_array_equal(copy.q, plant.q)
     np.testing.assert_array_equal(copy.v, plant.v)
     assert not np.array_equal(plant.q, [0.1, 0.2])
+
+
+@pytest.mark.parametrize("case", ["plain", "damped", "passive", "continuous"])
+def test_plant_step_is_classical_rk4_on_its_acceleration(case):
+    """One step equals RK4 written out on Plant.acceleration (every path of the plant)."""
+    from uwrctl_pin.sim.effects import JointDamping
+
+    leg = u.serial_leg(3, joint_type="continuous") if case == "continuous" else u.serial_leg(3)
+    options = {"damped": {"effects": [JointDamping([0.5, 0.2, 0.1])]},
+               "passive": {"actuated": ["joint2", "joint3"] if "joint2" in leg.joint_names
+                           else list(leg.joint_names[1:])}}.get(case, {})
+    plant = PinocchioPlant(leg, **options)
+    rng = np.random.default_rng(3)
+    q0, v0 = rng.uniform(-1, 1, plant.p), rng.uniform(-1, 1, plant.p)
+    tau = rng.uniform(-2, 2, plant.p)
+    plant.reset(0.0, q0, v0)
+    q, v = plant.full_state
+    u_full = np.zeros(leg.p)
+    u_full[plant.actuated_index] = tau
+    h = 1e-2
+
+    def f(q, v):
+        return v, plant.acceleration(0.0, q, v, u_full)
+
+    k1 = f(q, v)
+    k2 = f(q + h / 2 * k1[0], v + h / 2 * k1[1])
+    k3 = f(q + h / 2 * k2[0], v + h / 2 * k2[1])
+    k4 = f(q + h * k3[0], v + h * k3[1])
+    want_q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+    want_v = v + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    assert plant.step(0.0, tau, h)
+    got_q, got_v = plant.full_state
+    np.testing.assert_allclose(got_q, want_q, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(got_v, want_v, rtol=1e-13, atol=1e-13)

@@ -236,6 +236,7 @@ class Controller(ABC):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        self._ready = False  # a new process loads the kernels again: warm up at reset
         self._model, self._data = self.leg.model, self.leg.data
         self._bind_views()
         self._kernel_args = self._kernel_arguments()
