@@ -255,6 +255,9 @@ class Controller(ABC):
         t0 = self._check_time(t0)
         q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
         q_d0, v_d0 = self._checked(q_d0, "q_d0"), self._checked(v_d0, "v_d0")
+        if not self._ready:
+            # Before the states are set: whatever the throw-away tick touches is reset below.
+            self.warmup(t0, q0, v0, q_d0, v_d0)
         self._reset_states()
         self._params[self.PARAMS["ticks"]] = 0.0
         self.performance.evaluate_into(t0, self._a, self._da)
@@ -269,8 +272,6 @@ class Controller(ABC):
                     hint="Assumption 5 needs |e_i(0)| < a_i(0): widen the performance "
                     "function (b1) or start closer to the reference",
                 )
-        if not self._ready:
-            self.warmup(t0, q0, v0, q_d0, v_d0)
         self._e[:] = error
         self._de[:] = v0 - v_d0
 
@@ -280,8 +281,9 @@ class Controller(ABC):
         Runs one throw-away ``update`` at (t0, q0, v0) with the reference (q_d0, v_d0) and
         zero a_d (default: the leg's neutral state tracking itself), then restores every
         internal state: estimates, integrals, tick count and last diagnostics are as
-        before. ``reset`` calls it once per controller; call it yourself to move the cost
-        elsewhere. A first ``update`` then costs about as much as any other.
+        before. ``reset`` calls it once per controller (before it sets the states); call it
+        yourself to move the cost elsewhere. A first ``update`` then costs about as much as
+        any other.
         """
         p = self.p
         q0 = np.zeros(p) if q0 is None else np.array(q0, dtype=float)
