@@ -2,7 +2,8 @@
 
 Psi must be the exact time derivative of the first term of (10),
 ``f(t) = -k1 sigma(e(t)) / ln|e(t) / a(t)|`` with ``sigma(x) = tanh(alpha x / 2)``
-(docs/paper-errata.md): it is checked against a Richardson-extrapolated central finite difference of f
+(docs/paper-errata.md): it is checked against a Richardson-extrapolated central finite
+difference of f
 along random smooth error trajectories e(t) = a(t) r(t) that stay inside
 a(t) = ExponentialPerformance (46), at generic points, near e = 0 and near the bound. The
 step is a fixed fraction of the local time scale of f (the shortest of 1/omega, the time
@@ -155,7 +156,7 @@ def test_psi_near_the_bound(rng, alpha):
 
 
 def test_printed_psi_14_fails_the_same_check(rng):
-    """(14) as printed is not d f / dt (docs/paper-errata.md): the check above can tell them apart."""
+    """(14) as printed is not d f / dt (docs/paper-errata.md): the check above tells them apart."""
     n, k1, alpha = 200, 1.3, 5.0
     traj = Trajectories(rng, n, t0=rng.uniform(0.0, 5.0, n), r0=np.zeros(n),
                         radius=rng.uniform(0.2, 0.9, n))

@@ -180,6 +180,7 @@ class PinocchioPlant(Plant):
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0, q0, v0) -> None:
+        """See :meth:`Plant.reset`."""
         q0 = np.asarray(q0, dtype=float).reshape(self.p)
         v0 = np.asarray(v0, dtype=float).reshape(self.p)
         self._full_q[self.actuated_index] = q0
@@ -190,6 +191,7 @@ class PinocchioPlant(Plant):
             effect.reset(t0)
 
     def step(self, t, tau, dt) -> bool:
+        """See :meth:`Plant.step`."""
         u = self._u
         if self._all_actuated:
             u[:] = tau
@@ -206,10 +208,12 @@ class PinocchioPlant(Plant):
 
     @property
     def q(self) -> np.ndarray:
+        """See :meth:`Plant.q`."""
         return self._full_q if self._all_actuated else self._full_q[self.actuated_index]
 
     @property
     def v(self) -> np.ndarray:
+        """See :meth:`Plant.v`."""
         return self._full_v if self._all_actuated else self._full_v[self.actuated_index]
 
     @property
@@ -218,6 +222,7 @@ class PinocchioPlant(Plant):
         return self._full_q.copy(), self._full_v.copy()
 
     def signals(self) -> dict[str, np.ndarray]:
+        """See :meth:`Plant.signals`."""
         out: dict[str, np.ndarray] = {}
         if self.passive_index.size:
             out["passive_q"] = self._full_q[self.passive_index].copy()
@@ -228,6 +233,7 @@ class PinocchioPlant(Plant):
         return out
 
     def describe(self) -> dict[str, Any]:
+        """See :meth:`Plant.describe`."""
         return {
             "plant": self.name,
             "leg": self.leg.name,
