@@ -5,16 +5,20 @@ import numpy as np
 import pytest
 
 import uwrctl_pin as u
-from uwrctl_pin._kernels import TAU, E
+from uwrctl_pin._kernels import param_layout
 from uwrctl_pin.control.baseline import BaselineController
+from uwrctl_pin.control.law_kernels import Row
 from uwrctl_pin.sim.plant import PinocchioPlant
+
+ConstantSlots = param_layout("ConstantSlots", ("dt", "t", "own_bound", "level", "mode", "width",
+                                                "ticks", "estimate"))
 
 
 def _constant_torque_kernel(q, v, q_d, v_d, a_d, M, bias, params, buffers):
     p = q.shape[0]
-    buffers[TAU, :p] = params[3]
-    buffers[E, :p] = q - q_d
-    params[-2] += 1.0
+    buffers[Row.TAU, :p] = params[ConstantSlots.level]
+    buffers[Row.E, :p] = q - q_d
+    params[ConstantSlots.ticks] += 1.0
     return 0
 
 
@@ -22,7 +26,7 @@ class ConstantTorque(BaselineController):
     """A test controller: tau = level on every joint (level = 0: the uncontrolled leg)."""
 
     name = "constant"
-    PARAMS = ("dt", "t", "own_bound", "level", "mode", "width", "ticks", "estimate")
+    PARAMS = ConstantSlots
     _kernel = staticmethod(_constant_torque_kernel)
 
     def __init__(self, leg, level=0.0, **kwargs):
@@ -226,3 +230,52 @@ def test_settings_validation():
                          ({"substeps": 0}, "substeps"), ({"dt": 2.0, "duration": 1.0}, "dt")]:
         with pytest.raises(u.ParameterError, match=name):
             u.SimulationSettings(**kwargs)
+
+
+def test_a_pickled_plant_steps_like_the_original():
+    """The plant's q, v are views of its packed state; a copy must keep them so."""
+    import pickle
+
+    plant = PinocchioPlant(u.paper_leg())
+    plant.reset(0.0, [0.1, 0.2], [0.0, 0.3])
+    copy = pickle.loads(pickle.dumps(plant))
+    for _ in range(5):
+        for each in (plant, copy):
+            each.step(0.0, np.array([1.0, -2.0]), 1e-3)
+    np.testing.assert_array_equal(copy.q, plant.q)
+    np.testing.assert_array_equal(copy.v, plant.v)
+    assert not np.array_equal(plant.q, [0.1, 0.2])
+
+
+@pytest.mark.parametrize("case", ["plain", "damped", "passive", "continuous"])
+def test_plant_step_is_classical_rk4_on_its_acceleration(case):
+    """One step equals RK4 written out on Plant.acceleration (every path of the plant)."""
+    from uwrctl_pin.sim.effects import JointDamping
+
+    leg = u.serial_leg(3, joint_type="continuous") if case == "continuous" else u.serial_leg(3)
+    options = {"damped": {"effects": [JointDamping([0.5, 0.2, 0.1])]},
+               "passive": {"actuated": ["joint2", "joint3"] if "joint2" in leg.joint_names
+                           else list(leg.joint_names[1:])}}.get(case, {})
+    plant = PinocchioPlant(leg, **options)
+    rng = np.random.default_rng(3)
+    q0, v0 = rng.uniform(-1, 1, plant.p), rng.uniform(-1, 1, plant.p)
+    tau = rng.uniform(-2, 2, plant.p)
+    plant.reset(0.0, q0, v0)
+    q, v = plant.full_state
+    u_full = np.zeros(leg.p)
+    u_full[plant.actuated_index] = tau
+    h = 1e-2
+
+    def f(q, v):
+        return v, plant.acceleration(0.0, q, v, u_full)
+
+    k1 = f(q, v)
+    k2 = f(q + h / 2 * k1[0], v + h / 2 * k1[1])
+    k3 = f(q + h / 2 * k2[0], v + h / 2 * k2[1])
+    k4 = f(q + h * k3[0], v + h * k3[1])
+    want_q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+    want_v = v + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    assert plant.step(0.0, tau, h)
+    got_q, got_v = plant.full_state
+    np.testing.assert_allclose(got_q, want_q, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(got_v, want_v, rtol=1e-13, atol=1e-13)

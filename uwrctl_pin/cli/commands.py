@@ -176,6 +176,8 @@ def run_command(args: argparse.Namespace) -> int:
           f"E1 = {m['E1']:.4g}, E2 = {m['E2']:.4g}, T0 = {m['T0']:.4g} s, "
           f"min margin = {m['min_margin']:.3g}, max |tau| = {m['max_abs_tau']:.4g} N m, "
           f"{m['time_per_step'] * 1e6:.1f} us/step")
+    if m.get("window_note"):
+        print(f"  note: {m['window_note']}")
     print(f"  wrote {', '.join(str(p) for p in paths.values())}")
     if args.view:
         _serve(result)
@@ -313,13 +315,15 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE", help="write the measurements as JSON")
     parser.add_argument("--repeat", type=int, default=7, help="repetitions (median)")
     parser.add_argument("--quick", action="store_true", help="fewer iterations")
+    parser.add_argument("--only", choices=("all", "legs", "latency", "paper", "water"), default="all",
+                        help="measure one part: per-leg table, tick latency, paper-4.1 run, water plant step")
 
 
 def bench_command(args: argparse.Namespace) -> int:
     """Benchmark the Pinocchio terms, the controllers and the closed-loop step."""
     from ..study.bench import format_table, run_benchmarks
 
-    report = run_benchmarks(repeat=args.repeat, quick=args.quick)
+    report = run_benchmarks(repeat=args.repeat, quick=args.quick, only=args.only)
     print(format_table(report))
     if args.json:
         outputs.write_json(report, args.json)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
-from .base import SWITCHING_MODES, Controller, Gains
+from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
 from .computed_torque import ComputedTorqueGains, ComputedTorquePD
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
@@ -12,6 +12,7 @@ from .ppt import PPTController, PPTGains
 
 __all__ = [
     "AFTSMC",
+    "ANTI_WINDUP",
     "AFTSMCGains",
     "ASMC",
     "ASMCGains",

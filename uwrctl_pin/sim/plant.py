@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .. import _kernels as k
 from ..exceptions import JointSelectionError, ParameterError
 from ..legs.leg import Leg
+from . import kernels as k
 from .effects import PlantEffect
 
 __all__ = ["Plant", "PinocchioPlant", "as_plant"]
@@ -140,15 +140,37 @@ class PinocchioPlant(Plant):
                 raise ParameterError(f"effects must be PlantEffect instances, got "
                                      f"{type(effect).__name__}")
             effect.attach(self.leg)
-        self._full_q, self._full_v = np.zeros(n), np.zeros(n)
+        # The state x = [q, v] and the RK4 stage state xs = [q_s, v_s], each one array so
+        # that one compiled call per stage advances both; q, v, q_s, v_s are views of them.
+        self._x, self._xs = np.zeros(2 * n), np.zeros(2 * n)
         self._u = np.zeros(n)
         self._stages = np.zeros((8, n))
-        self._q_stage = np.zeros(n)
         self._rhs = np.zeros(n)
         self._qdd = np.zeros(n)
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
-        if not self.effects and self.leg.identity_configuration:
-            # Straight to Pinocchio: q is the configuration (no continuous joints).
+        self._n = n
+        # Straight to Pinocchio's ABA when q is the configuration (no continuous joints)
+        # and nothing else acts: the stages then make no Python call but aba's.
+        self._plain = not self.effects and self.leg.identity_configuration
+        self._bind()
+
+    #: Attributes rebuilt by _bind (views of the packed state, the acceleration function).
+    _BOUND = ("_full_q", "_full_v", "_q_stage", "_v_stage", "_acceleration")
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Views would be pickled as independent arrays: rebuild them from x and xs.
+        return {key: value for key, value in self.__dict__.items() if key not in self._BOUND}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.model, self.data = self.leg.model, self.leg.data
+        self._bind()
+
+    def _bind(self) -> None:
+        n = self._n
+        self._full_q, self._full_v = self._x[:n], self._x[n:]
+        self._q_stage, self._v_stage = self._xs[:n], self._xs[n:]
+        if self._plain:
             aba = functools.partial(pin.aba, self.model, self.data)
             convention = self.leg.aba_convention
             self._acceleration = lambda t, q, v, u: aba(q, v, u, convention)
@@ -159,6 +181,7 @@ class PinocchioPlant(Plant):
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0, q0, v0) -> None:
+        """See :meth:`Plant.reset`."""
         q0 = np.asarray(q0, dtype=float).reshape(self.p)
         v0 = np.asarray(v0, dtype=float).reshape(self.p)
         self._full_q[self.actuated_index] = q0
@@ -169,6 +192,7 @@ class PinocchioPlant(Plant):
             effect.reset(t0)
 
     def step(self, t, tau, dt) -> bool:
+        """See :meth:`Plant.step`."""
         u = self._u
         if self._all_actuated:
             u[:] = tau
@@ -176,18 +200,21 @@ class PinocchioPlant(Plant):
             u[self.actuated_index] = tau
         h = dt / self.substeps
         finite = True
+        rk4 = self._rk4_aba if self._plain else self._rk4
         for i in range(self.substeps):
-            finite = self._rk4(t + i * h, self._full_q, self._full_v, u, h) and finite
+            finite = rk4(t + i * h, u, h) and finite
         for effect in self.effects:
             effect.advance(t, dt)
         return finite
 
     @property
     def q(self) -> np.ndarray:
+        """See :meth:`Plant.q`."""
         return self._full_q if self._all_actuated else self._full_q[self.actuated_index]
 
     @property
     def v(self) -> np.ndarray:
+        """See :meth:`Plant.v`."""
         return self._full_v if self._all_actuated else self._full_v[self.actuated_index]
 
     @property
@@ -196,6 +223,7 @@ class PinocchioPlant(Plant):
         return self._full_q.copy(), self._full_v.copy()
 
     def signals(self) -> dict[str, np.ndarray]:
+        """See :meth:`Plant.signals`."""
         out: dict[str, np.ndarray] = {}
         if self.passive_index.size:
             out["passive_q"] = self._full_q[self.passive_index].copy()
@@ -206,6 +234,7 @@ class PinocchioPlant(Plant):
         return out
 
     def describe(self) -> dict[str, Any]:
+        """See :meth:`Plant.describe`."""
         return {
             "plant": self.name,
             "leg": self.leg.name,
@@ -243,17 +272,26 @@ class PinocchioPlant(Plant):
         k.solve_with_added_inertia(M, added, rhs, self._qdd)
         return self._qdd
 
-    def _rk4(self, t, q, v, u, h) -> bool:
-        acc, st, qs = self._acceleration, self._stages, self._q_stage
-        st[0] = v
-        st[4] = acc(t, q, v, u)
-        k.rk4_stage(q, v, st[0], st[4], 0.5 * h, qs, st[1])
-        st[5] = acc(t + 0.5 * h, qs, st[1], u)
-        k.rk4_stage(q, v, st[1], st[5], 0.5 * h, qs, st[2])
-        st[6] = acc(t + 0.5 * h, qs, st[2], u)
-        k.rk4_stage(q, v, st[2], st[6], h, qs, st[3])
-        st[7] = acc(t + h, qs, st[3], u)
-        return k.rk4_combine(q, v, st, h)
+    def _rk4(self, t, u, h) -> bool:
+        """One classical RK4 step of x = [q, v] under u; False on a non-finite state."""
+        acc, stage = self._acceleration, k.rk4_stage
+        x, xs, st = self._x, self._xs, self._stages
+        qs, vs = self._q_stage, self._v_stage
+        stage(0, acc(t, self._full_q, self._full_v, u), x, xs, st, h)
+        stage(1, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
+        stage(2, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
+        return stage(3, acc(t + h, qs, vs, u), x, xs, st, h)
+
+    def _rk4_aba(self, t, u, h) -> bool:
+        """:meth:`_rk4` with Pinocchio's ABA called in place (no effects, q = configuration)."""
+        aba, model, data, convention = pin.aba, self.model, self.data, self.leg.aba_convention
+        stage = k.rk4_stage
+        x, xs, st = self._x, self._xs, self._stages
+        qs, vs = self._q_stage, self._v_stage
+        stage(0, aba(model, data, self._full_q, self._full_v, u, convention), x, xs, st, h)
+        stage(1, aba(model, data, qs, vs, u, convention), x, xs, st, h)
+        stage(2, aba(model, data, qs, vs, u, convention), x, xs, st, h)
+        return stage(3, aba(model, data, qs, vs, u, convention), x, xs, st, h)
 
     def __repr__(self) -> str:
         return (f"PinocchioPlant({self.leg.name!r}, p={self.p}, substeps={self.substeps}, "

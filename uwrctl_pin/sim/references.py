@@ -8,8 +8,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import _kernels
 from ..exceptions import NonFiniteError, ParameterError, ShapeError
+from . import kernels as _kernels
 
 __all__ = ["Reference", "SinusoidReference", "CallableReference", "ConstantReference"]
 

@@ -58,7 +58,8 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
     """Write ``metrics.json``, ``trajectory.npz`` and (optionally) the figures of a run.
 
     ``metrics.json`` holds E1, E2, T0, bound_violated, min_margin, max_abs_tau, chattering,
-    the other metrics, dt, duration, the steady-state window and its definition, the
+    the torque rate (max and RMS), a ``window_note`` when the window was moved, the other
+    metrics, dt, duration, the steady-state window and its definition, the
     controller (name and gains), scenario, leg and events.
     """
     out = Path(out_dir)
@@ -85,9 +86,10 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
             np.savez_compressed(handle, joint_names=np.array(result.joint_names), **arrays)
     paths["trajectory"] = out / "trajectory.npz"
     if figures:
-        from .figures import plot_run
+        from .figures import plot_run, plot_torque_rate
 
         paths.update(plot_run(result, out))
+        paths["torque_rate"] = plot_torque_rate(result, out / "torque_rate.png")
         from .walking_figures import plot_walking
 
         paths.update(plot_walking(result, out))
@@ -150,6 +152,10 @@ def table2_markdown(results: dict[str, SimulationResult], window_definition: str
             f"| {paper.get('E2', '-')} | {ours['E2']:.4g} | {paper.get('T0', '-')} "
             f"| {ours['T0']:.4g} |"
         )
+    notes = [f"{_LABELS.get(name, name)}: {r.metrics['window_note']}"
+             for name, r in results.items() if r.metrics.get("window_note")]
     if window_definition:
         lines += ["", f"Window: {window_definition}"]
+    if notes:
+        lines += ["", "Note: " + "; ".join(notes)]
     return "\n".join(lines) + "\n"

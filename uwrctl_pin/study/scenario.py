@@ -505,7 +505,8 @@ def run_scenario(
             f"scenario '{scenario.name}': initial.q has {len(scenario.q0)} values, "
             f"leg '{leg.name}' has p = {leg.p} joints ({', '.join(leg.joint_names)})")
     window = scenario.window
-    if window.start >= settings.duration:
+    moved = window.start >= settings.duration
+    if moved:
         window = SteadyStateWindow(start=0.5 * settings.duration)
     plant = build_plant(scenario.world, leg, settings)
     reference = world_reference(scenario.world, leg, scenario.reference)
@@ -518,6 +519,10 @@ def run_scenario(
               "world": {name: spec.describe() for name, spec in scenario.world.items()}},
     )
     result.metrics.update(world_metrics(scenario.world, result))
+    if moved and "window_note" not in result.metrics:
+        result.metrics["window_note"] = (
+            f"window moved from {scenario.window.start:g} s to {window.start:g} s (half the "
+            f"{settings.duration:g} s run)")
     return result
 
 

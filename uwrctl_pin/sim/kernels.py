@@ -1,0 +1,156 @@
+"""Compiled arithmetic of the closed loop: reference, actuators (2), log, RK4.
+
+See :mod:`uwrctl_pin._kernels`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._kernels import jit
+
+__all__ = ["sinusoid", "actuate_and_log", "exponential_table", "rk4_stage", "rk4_combine",
+           "solve_with_added_inertia", "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
+
+#: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
+LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
+
+
+@jit
+def sinusoid(t, amplitude, frequency, phase, offset, q_d, v_d, a_d):
+    """q_d = A sin(w t + phi) + c with analytic v_d and a_d."""
+    for i in range(q_d.shape[0]):
+        angle = frequency[i] * t + phase[i]
+        sn, cs = math.sin(angle), math.cos(angle)
+        aw = amplitude[i] * frequency[i]
+        q_d[i] = amplitude[i] * sn + offset[i]
+        v_d[i] = aw * cs
+        a_d[i] = -aw * frequency[i] * sn
+
+
+#: Flags returned by :func:`actuate_and_log`.
+CLIPPED = 1
+LEFT_ENVELOPE = 2
+
+
+@jit
+def actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho, tau_b, gain,
+                    tau_actual, u, bound, bound_logged, logs, violated):
+    """(2) with optional saturation, then the log of tick n, in one call.
+
+    tau_actual = rho_n sat(tau_c) + tau_b,n with rho, tau_b the fault tables (N, p) and
+    sat the clip at +-effort when ``saturate``; u = (1 + gain) tau_actual. Then row n of
+    ``logs`` (LOG_ROWS, N, p) gets q, v, q_d, v_d, e = q - q_d, a, tau_c, tau_actual.
+    ``bound`` is a(t_n) unless ``bound_logged`` (the log's
+    bound row was filled for the whole run beforehand). Returns CLIPPED | LEFT_ENVELOPE
+    flags: some joint was clipped; some joint newly left the envelope.
+    """
+    flags = 0
+    for i in range(q.shape[0]):
+        command = tau_c[i]
+        if saturate:
+            if command > effort[i]:
+                command = effort[i]
+                flags |= CLIPPED
+            elif command < -effort[i]:
+                command = -effort[i]
+                flags |= CLIPPED
+        tau_actual[i] = rho[n, i] * command + tau_b[n, i]
+        u[i] = (1.0 + gain) * tau_actual[i]
+        error = q[i] - q_d[i]
+        logs[0, n, i] = q[i]
+        logs[1, n, i] = v[i]
+        logs[2, n, i] = q_d[i]
+        logs[3, n, i] = v_d[i]
+        logs[4, n, i] = error
+        if not bound_logged:
+            logs[5, n, i] = bound[i]
+        logs[6, n, i] = tau_c[i]
+        logs[7, n, i] = tau_actual[i]
+        if abs(error) >= logs[5, n, i] and not violated[i]:
+            violated[i] = True
+            flags |= LEFT_ENVELOPE
+    return flags
+
+
+@jit
+def exponential_table(t, b1, b2, b3, out):
+    """out[k, i] = b1_i exp(-b2_i t_k) + b3_i: the bound (46) at every tick of a run."""
+    for k in range(t.shape[0]):
+        for i in range(out.shape[1]):
+            out[k, i] = b1[i] * math.exp(-b2[i] * t[k]) + b3[i]
+
+
+@jit
+def rk4_stage(i, acc, x, xs, stages, h):
+    """Stage i (0..3) of classical RK4 on x = [q, v] (2n), given that stage's acceleration.
+
+    Stores the stage's slopes (v_i, acc) in rows i and 4 + i of ``stages`` (8, n), where
+    v_i is v (stage 0) or the stage state's velocity xs[n:]; then writes the next stage's
+    state into xs (x + h/2 k_1, x + h/2 k_2, x + h k_3) or, at stage 3, advances x in place
+    by :func:`rk4_combine`. Returns False when the advanced x is non-finite (stage 3 only).
+    """
+    n = stages.shape[1]
+    state = xs if i > 0 else x
+    for j in range(n):
+        stages[i, j] = state[n + j]
+        stages[4 + i, j] = acc[j]
+    if i < 3:
+        c = 0.5 * h if i < 2 else h
+        for j in range(n):
+            xs[j] = x[j] + c * stages[i, j]
+            xs[n + j] = x[n + j] + c * stages[4 + i, j]
+        return True
+    return rk4_combine(x[:n], x[n:], stages, h)
+
+
+@jit
+def rk4_combine(q, v, stages, h):
+    """Q += h/6 (v1 + 2 v2 + 2 v3 + v4), v += h/6 (a1 + 2 a2 + 2 a3 + a4), in place.
+
+    stages is (8, p): rows v1..v4 then a1..a4. Returns False on a non-finite result.
+    """
+    sixth = h / 6.0
+    ok = True
+    for i in range(q.shape[0]):
+        q[i] += sixth * (stages[0, i] + 2.0 * (stages[1, i] + stages[2, i]) + stages[3, i])
+        v[i] += sixth * (stages[4, i] + 2.0 * (stages[5, i] + stages[6, i]) + stages[7, i])
+        if not (math.isfinite(q[i]) and math.isfinite(v[i])):
+            ok = False
+    return ok
+
+
+@jit
+def solve_with_added_inertia(M_upper, added, rhs, out):
+    """Solve ``(M + added) x = rhs`` by Cholesky; M given by its upper triangle (CRBA's).
+
+    The plant's stage with effects that add inertia (water's added mass). Returns False
+    when the matrix is not positive definite (``out`` then holds NaN).
+    """
+    n = rhs.shape[0]
+    L = np.empty((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            s = M_upper[j, i] + added[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not s > 0.0:
+                    out[:] = np.nan
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * out[k]
+        out[i] = s / L[i, i]
+    return True
