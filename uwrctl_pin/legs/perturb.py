@@ -31,8 +31,9 @@ class InertiaPerturbation(dict):
 
 
 def is_physical_inertia(mass: float, inertia: np.ndarray, tolerance: float = 1e-12) -> bool:
-    """Whether (m, I_c) is a rigid body: m > 0, I_c symmetric with principal moments > 0
-    obeying the triangle inequalities.
+    """Whether (m, I_c) is a rigid body.
+
+    m > 0, and I_c symmetric with principal moments > 0 obeying the triangle inequalities.
     """
     if not (np.isfinite(mass) and mass > 0 and np.all(np.isfinite(inertia))):
         return False

@@ -95,6 +95,7 @@ class JointDamping(PlantEffect):
         self._force = np.zeros(self.damping.shape)
 
     def generalized_force(self, t, q, v, model, data):
+        """``-d v - f tanh(v / 1 mm/s)`` [N m or N]."""
         np.multiply(self.damping, v, out=self._force)
         np.negative(self._force, out=self._force)
         if self.friction is not None:
@@ -102,5 +103,6 @@ class JointDamping(PlantEffect):
         return self._force
 
     def describe(self) -> dict:
+        """The coefficients."""
         return {"effect": self.name, "damping": self.damping.tolist(),
                 "friction": None if self.friction is None else self.friction.tolist()}
