@@ -217,6 +217,22 @@ class LegViewer(LegScene):
                 frame.current_frame = k
                 frame.set_property("scale", "vector3", [s, s, s])
         self._n_markers = len(self._fault_schedule(result, t))
+        water = result.info.get("world", {}).get("water")
+        if isinstance(water, dict) and water.get("preset", "") != "none" \
+                and water.get("density", 1.0) > 0:
+            # Under water: a seabed below the leg's reach, a translucent surface, the current.
+            from .water import add_water_scene
+
+            reach = max((float(np.linalg.norm(x)) for x in
+                         self.leg.frame_positions(self.leg.neutral()).values()), default=1.0)
+            current = water.get("current", (0.0, 0.0, 0.0))
+            current = current if isinstance(current, list | tuple) and len(current) == 3 \
+                else water.get("mean", (0.0, 0.0, 0.0))
+            walking = any(name.endswith("foot_position") for name in result.extras)
+            add_water_scene(self.viewer, seabed_z=-1.2 * reach - (10.0 if walking else 0.0),
+                            surface_z=1.2 * reach + 0.2, size=4.0 * reach + 1.0,
+                            current=current, arrow_origin=(-1.5 * reach, 0.0, reach),
+                            arrow_scale=reach)
         if any(name.endswith("foot_position") for name in result.extras):
             # A walking run: the seabed, the foot path and the contact force.
             from ..gait import hip_origin, leg_with_foot
