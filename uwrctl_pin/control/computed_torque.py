@@ -14,17 +14,21 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
-from numba import njit
 
-from .. import _kernels as k
 from .._arrays import as_vector
+from .._kernels import BAD_INPUT, BAD_OUTPUT, BAD_TIME, OK, jit, param_layout
 from ..exceptions import ParameterError
 from .base import Controller, Gains
+from .law_kernels import Row, inputs_finite
 
-__all__ = ["ComputedTorqueGains", "ComputedTorquePD", "computed_torque_tick"]
+__all__ = ["ComputedTorqueGains", "ComputedTorquePD", "ComputedTorqueSlots",
+           "computed_torque_tick"]
 
-#: params layout: dt, t, own_bound, then the two bookkeeping slots of the base class.
-COMPUTED_TORQUE_PARAMS = ("dt", "t", "own_bound", "ticks", "estimate")
+#: The packed parameters: the shared head and tail of every controller's layout (the
+#: switching slots are unused: the law has no switching term).
+ComputedTorqueSlots = param_layout("ComputedTorqueSlots", (
+    "dt", "t", "own_bound", "mode", "width", "freeze", "ticks", "estimate"))
+CT = ComputedTorqueSlots
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,32 +46,33 @@ class ComputedTorqueGains(Gains):
     positive: ClassVar[tuple[str, ...]] = ("kp", "kd")
 
 
-@njit(cache=True, nogil=True)
+@jit
 def computed_torque_tick(q, v, q_d, v_d, a_d, M, bias, params, kp, kd, buffers):
     """Torque ``M (a_d - kd (v - v_d) - kp (q - q_d)) + bias``, M from its upper triangle."""
-    if not (params[0] > 0.0 and math.isfinite(params[0]) and math.isfinite(params[1])):
-        return k.BAD_TIME
-    if not k.inputs_finite(q, v, q_d, v_d, a_d):
-        return k.BAD_INPUT
+    dt = params[CT.dt]
+    if not (dt > 0.0 and math.isfinite(dt) and math.isfinite(params[CT.t])):
+        return BAD_TIME
+    if not inputs_finite(q, v, q_d, v_d, a_d):
+        return BAD_INPUT
     p = q.shape[0]
     work = buffers[:, :p]
     for i in range(p):
-        work[k.E, i] = q[i] - q_d[i]
-        work[k.DE, i] = v[i] - v_d[i]
-        work[k.ACC_N, i] = a_d[i] - kd[i] * work[k.DE, i] - kp[i] * work[k.E, i]
+        work[Row.E, i] = q[i] - q_d[i]
+        work[Row.DE, i] = v[i] - v_d[i]
+        work[Row.ACC_N, i] = a_d[i] - kd[i] * work[Row.DE, i] - kp[i] * work[Row.E, i]
     for i in range(p):
         total = bias[i]
         for j in range(p):
             mij = M[i, j] if j >= i else M[j, i]
-            total += mij * work[k.ACC_N, j]
+            total += mij * work[Row.ACC_N, j]
         if not math.isfinite(total):
-            return k.BAD_OUTPUT
-        work[k.TAU_N, i] = total
-        work[k.TAU_D, i] = 0.0
-        work[k.TAU, i] = total
-        work[k.S, i] = work[k.DE, i] + work[k.E, i]
-    params[-2] += 1.0
-    return k.OK
+            return BAD_OUTPUT
+        work[Row.TAU_N, i] = total
+        work[Row.TAU_D, i] = 0.0
+        work[Row.TAU, i] = total
+        work[Row.S, i] = work[Row.DE, i] + work[Row.E, i]
+    params[CT.ticks] += 1.0
+    return OK
 
 
 class ComputedTorquePD(Controller):
@@ -82,7 +87,7 @@ class ComputedTorquePD(Controller):
 
     name: ClassVar[str] = "ctpd"
     Gains: ClassVar[type[ComputedTorqueGains]] = ComputedTorqueGains
-    PARAMS: ClassVar[tuple[str, ...]] = COMPUTED_TORQUE_PARAMS
+    PARAMS: ClassVar[Any] = ComputedTorqueSlots
 
     _kernel = staticmethod(computed_torque_tick)
 
@@ -100,7 +105,7 @@ class ComputedTorquePD(Controller):
         return gains.copy()
 
     def _reset_states(self) -> None:
-        self._params[-1] = 0.0
+        self._params[CT.estimate] = 0.0
 
     def _state_items(self) -> dict[str, Any]:
         return {}
