@@ -1,3 +1,4 @@
+# ruff: noqa: F405 - __all__ lists names resolved by __getattr__ from ._api
 """uwrctl_pin: prescribed-performance fault-tolerant sliding-mode control of robot legs.
 
 Implements the paper "Adaptive Interval Type-2 Fuzzy Fixed-time Control for Underwater
@@ -5,54 +6,13 @@ Walking Robot with Error Constraints and Actuator Faults Using Prescribed Perfor
 Terminal Sliding-mode Surfaces" on any leg Pinocchio can load from a URDF.
 """
 
-from .control import (
-    AFTSMC,
-    ASMC,
-    CONTROLLERS,
-    AFTSMCGains,
-    ASMCGains,
-    Controller,
-    IntegralGains,
-    IntegralPPTSMC,
-    NonsingularGains,
-    NonsingularPPTSMC,
-    make_controller,
-)
-from .control.fuzzy import IT2FNN, default_centres
-from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
-from .control.surfaces import integral_surface_step, ppt_surface, sig, sigma
-from .exceptions import (
-    BoundViolationError,
-    InputError,
-    JointSelectionError,
-    NonFiniteError,
-    OptionalDependencyError,
-    ParameterError,
-    ScenarioError,
-    ShapeError,
-    SimulationError,
-    URDFError,
-    UwrctlError,
-)
-from .legs.leg import (
-    PAPER_GRAVITY,
-    Leg,
-    bundled_leg,
-    example_robot_leg,
-    load_leg,
-    paper_leg,
-    serial_leg,
-)
-from .legs.robots import EXAMPLE_ROBOTS, bundled_urdf, example_robot_data_share
-from .legs.urdf import read_urdf, serial_chain_urdf
-from .sim.disturbances import CallableDisturbance, NoDisturbance, ProportionalDisturbance
-from .sim.faults import ActuatorFault
-from .sim.metrics import SteadyStateWindow, compute_metrics
-from .sim.references import CallableReference, ConstantReference, SinusoidReference
-from .sim.result import Event, SimulationResult
-from .sim.simulator import SimulationSettings, simulate
-from .study.generic import generic_scenario
-from .study.scenario import Scenario, load_scenario, run_scenario, scenario_names
+import importlib
+from typing import TYPE_CHECKING
+
+from . import exceptions as _exceptions
+
+if TYPE_CHECKING:
+    from ._api import *  # noqa: F403 - the names of __all__, for type checkers
 
 __version__ = "0.1.0"
 
@@ -119,3 +79,27 @@ __all__ = [
     "serial_chain_urdf",
     "serial_leg",
 ]
+
+
+#: Subpackages and modules reachable as attributes before they are imported.
+_SUBMODULES = frozenset({"legs", "control", "sim", "study", "viewer", "cli", "exceptions",
+                         "files", "interrupts"})
+
+
+def __getattr__(name: str):
+    """Import a public name on first use (PEP 562); errors come from the light module."""
+    if name in _exceptions.__all__:
+        return getattr(_exceptions, name)
+    if name in __all__:
+        from . import _api
+
+        value = getattr(_api, name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

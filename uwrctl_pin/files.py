@@ -9,10 +9,13 @@ usual umask 022), not the 0600 of a temporary file.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+
+from .interrupts import deferred_signals
 
 __all__ = ["atomic_path", "atomic_write_text", "creation_mode"]
 
@@ -30,20 +33,35 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
     The temporary file is hidden (``.<name>.<random><suffix>``), lives in the target's
     folder (a rename never crosses file systems) and is removed on any exception,
-    KeyboardInterrupt included.
+    KeyboardInterrupt included. An error names ``path``, never the temporary file.
+
+    Raises:
+        IsADirectoryError: ``path`` is an existing folder.
     """
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "Is a directory (give a file name)", str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp",
-                               dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
-        yield Path(tmp)
-        os.chmod(tmp, creation_mode())
-        os.replace(tmp, path)
+        # Signals wait while the temporary file is created or removed: an interrupt in
+        # between would leave it behind (uwrctl_pin.interrupts).
+        with deferred_signals():
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp",
+                                       dir=path.parent)
+            os.close(fd)
+        try:
+            yield Path(tmp)
+            os.chmod(tmp, creation_mode())
+            os.replace(tmp, path)
+        except OSError as exc:  # name the user's path, not the temporary file
+            if exc.filename in (tmp, str(tmp)) or exc.filename2 in (str(path),):
+                raise type(exc)(exc.errno, exc.strerror, str(path)) from None
+            raise
     finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        if tmp is not None:
+            with deferred_signals(), contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:

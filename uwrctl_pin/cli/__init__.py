@@ -13,20 +13,27 @@ subcommand (run, compare, view, bench, demo) is one more entry there.
 
 Errors: a :class:`uwrctl_pin.UwrctlError`, an argparse usage error or a missing file prints
 exactly one line ``uwrctl: error: <message>`` on stderr and gives exit status 2, never a
-traceback; Ctrl-C prints one line and gives 130.
+traceback; Ctrl-C (SIGINT) or SIGTERM at any moment prints one line ``uwrctl: interrupted
+(SIGINT)`` and gives 130 (143 for SIGTERM), leaving no temporary file (cli/signals.py).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import uwrctl_pin
-from uwrctl_pin.cli import commands
+import uwrctl_pin.legs.robots  # light (no Pinocchio); the leg options' help lists its legs
+from uwrctl_pin.cli import signals
+
+# The subcommands' modules import Pinocchio, numba and trimesh: imported when a command runs,
+# after main installed the signal handling (cli/signals.py).
+commands = signals.lazy_module("uwrctl_pin.cli.commands")
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -224,15 +231,25 @@ def _fail(message: object, status: int = EXIT_ERROR) -> int:
     return status
 
 
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    """One line for SIGINT/SIGTERM; status 128 + signal (a second signal is ignored now)."""
+    for signum in signals.HANDLED_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+    status = signals.exit_status(exc)
+    print(f"{PROG}: interrupted ({signals.signal_name(status - 128)})", file=sys.stderr,
+          flush=True)
+    return status
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``uwrctl`` with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    signals.install()
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)
         return int(args._run(args) or 0)
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc)
     except (UsageError, uwrctl_pin.UwrctlError) as exc:
         return _fail(exc)
     except FileNotFoundError as exc:

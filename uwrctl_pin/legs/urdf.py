@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yourdfpy
 from lxml import etree
 
 from ..exceptions import URDFError
+from ..interrupts import deferred_signals
 
 __all__ = [
     "JointInfo",
@@ -27,6 +27,17 @@ __all__ = [
     "MOVABLE_TYPES",
     "ONE_DOF_TYPES",
 ]
+
+
+def _yourdfpy():
+    """yourdfpy, imported on first use with SIGINT/SIGTERM held back.
+
+    yourdfpy imports trimesh, whose import catches BaseException (a Ctrl-C in it would be
+    swallowed); it also costs most of the package's import time (0.8 s).
+    """
+    with deferred_signals():
+        import yourdfpy
+    return yourdfpy
 
 #: URDF joint types Pinocchio turns into a joint with degrees of freedom.
 MOVABLE_TYPES = ("revolute", "continuous", "prismatic", "floating", "planar")
@@ -185,7 +196,7 @@ def read_urdf(
         raise URDFError(f"URDF {origin}: <robot> has no name attribute")
     _check_structure(root, origin)
     try:
-        urdf = yourdfpy.URDF.load(
+        urdf = _yourdfpy().URDF.load(
             io.BytesIO(xml.encode("utf-8")), build_scene_graph=False, load_meshes=False
         )
     except Exception as exc:  # yourdfpy raises KeyError/TypeError/ValueError on bad tags
@@ -413,6 +424,7 @@ def serial_chain_urdf(
         raise ParameterError(f"axes must be letters from 'xyz', got {axes!r}")
     if joint_type not in ("revolute", "continuous"):
         raise ParameterError(f"joint_type must be 'revolute' or 'continuous', got {joint_type!r}")
+    yourdfpy = _yourdfpy()
     length, mass = total_length / n, total_mass / n
     radius = 0.02
     i_perp = mass * (3 * radius**2 + length**2) / 12.0

@@ -14,6 +14,7 @@ Each control tick k at ``t_k = t0 + k dt``:
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _kernels as k
+from .. import limits
 from ..control.base import Controller
 from ..exceptions import BoundViolationError, ParameterError, SimulationError
 from ..legs.leg import Leg
@@ -54,20 +56,48 @@ class SimulationSettings:
     stop_on_violation: bool = True
 
     def __post_init__(self):
-        if not (isinstance(self.duration, int | float) and math.isfinite(self.duration)
-                and self.duration > 0):
-            raise ParameterError(f"duration must be > 0 s, got {self.duration!r}")
-        if not (isinstance(self.dt, int | float) and math.isfinite(self.dt) and self.dt > 0):
-            raise ParameterError(f"dt must be > 0 s, got {self.dt!r}")
+        # numpy scalars (np.float32 dt, np.int64 substeps) are numbers too; stored as Python's
+        object.__setattr__(self, "duration", _real(self.duration, "duration"))
+        object.__setattr__(self, "dt", _real(self.dt, "dt"))
+        object.__setattr__(self, "substeps", _count(self.substeps, "substeps"))
+        for name in ("saturate", "stop_on_violation"):
+            value = getattr(self, name)
+            if not isinstance(value, bool | np.bool_):
+                raise ParameterError(f"{name} must be True or False, got {value!r}")
+            object.__setattr__(self, name, bool(value))
         if self.dt > self.duration:
             raise ParameterError(f"dt = {self.dt} s is longer than the duration {self.duration} s")
-        if not (isinstance(self.substeps, int) and self.substeps >= 1):
-            raise ParameterError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        if self.substeps > limits.MAX_SUBSTEPS:
+            raise ParameterError(f"substeps must be at most {limits.MAX_SUBSTEPS} per tick, "
+                                 f"got {self.substeps}")
+        ticks = self.duration / self.dt
+        if not math.isfinite(ticks) or ticks > 2**62:
+            raise ParameterError(f"a run of {self.duration:.4g} s at dt = {self.dt:.4g} s has "
+                                 f"{ticks:.3g} ticks; no machine holds its record")
 
     @property
     def steps(self) -> int:
         """Number of control ticks."""
         return int(round(self.duration / self.dt))
+
+
+def _real(value, name: str) -> float:
+    """A finite positive float from a Python or numpy real number, else ParameterError."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} must be a number of seconds > 0, got {value!r}")
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} must be > 0 s, got {value!r}")
+    return value
+
+
+def _count(value, name: str) -> int:
+    """An int >= 1 from a Python or numpy integer, else ParameterError."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
+        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+    if int(value) < 1:
+        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
 
 
 def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
@@ -123,7 +153,11 @@ def simulate(
     A run that diverges (a non-finite torque or plant state) also ends with a
     ``tracking_lost`` event instead of an exception.
     """
-    settings = settings or SimulationSettings()
+    if settings is None:
+        settings = SimulationSettings()
+    if not isinstance(settings, SimulationSettings):
+        raise ParameterError(f"settings must be a SimulationSettings, got "
+                             f"{type(settings).__name__} {settings!r:.60}")
     if not isinstance(controller, Controller):
         raise ParameterError(f"controller must be a Controller, got {type(controller).__name__}")
     plant = as_plant(plant, controller.leg, settings.substeps)
@@ -133,11 +167,16 @@ def simulate(
     leg = controller.leg
     q0 = leg.check_vector(q0, "q0").copy()
     v0 = leg.check_vector(np.zeros(p) if v0 is None else v0, "v0").copy()
+    if not isinstance(reference, Reference):
+        raise ParameterError(f"reference must be a Reference (e.g. SinusoidReference), got "
+                             f"{type(reference).__name__}")
     if reference.p != p:
         raise ParameterError(f"reference has p = {reference.p} joints, leg has {p}")
     fault_model = FaultModel(faults, plant.joint_names)
     disturbance = disturbance or NoDisturbance()
     dt, steps = settings.dt, settings.steps
+    # Refuse before allocating: the logs below hold every tick.
+    limits.check_run_size(steps, p, getattr(plant, "substeps", settings.substeps))
     effort = plant.effort_limit
 
     t_log = t0 + dt * np.arange(steps)
@@ -170,6 +209,12 @@ def simulate(
     violated = np.zeros(p, dtype=bool)
     completed = steps
     report_every = max(1, steps // 100)
+    # Row 0 holds the initial state until the first tick logs over it: a run whose first
+    # update already fails still has one sample (no torque applied) and its metrics.
+    np.subtract(q0, q_d, out=error)
+    performance.evaluate_into(t0, bound, bound_rate)
+    for row, value in enumerate((q0, v0, q_d, v_d, error, bound, tau_actual, tau_actual)):
+        logs[row, 0] = value
     started = time.perf_counter()
     for n in range(steps):
         t = t_log[n]
@@ -222,7 +267,7 @@ def simulate(
         events.append(Event(t0, "saturation", None,
                             f"torque clipped at the effort limits on {saturated_ticks} ticks"))
     events.sort(key=lambda event: event.time)
-    keep = slice(0, completed)
+    keep = slice(0, max(completed, 1))
     result = SimulationResult(
         t=t_log[keep],
         **{name: logs[row, keep].copy() for row, name in enumerate(

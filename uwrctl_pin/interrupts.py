@@ -1,0 +1,61 @@
+"""Deferring SIGINT and SIGTERM over sections that must not be cut in the middle.
+
+Two kinds of code must not see an interrupt half-way:
+
+- creating or removing a temporary file or folder (an interrupt between ``mkstemp`` and the
+  ``try`` that removes it leaves the file behind);
+- importing a dependency that catches ``BaseException`` during its import (trimesh, which
+  yourdfpy imports, does so around its optional imports): an interrupt raised there is
+  swallowed and the program runs on as if nothing happened.
+
+Inside :func:`deferred_signals` a SIGINT or SIGTERM is only recorded; when the block ends
+the handler that was in place before (Python's KeyboardInterrupt, the CLI's handler, or the
+default action) runs once for it. The block is a no-op outside the main thread (signal
+handlers can only be changed there, and only the main thread runs them).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from collections.abc import Iterator
+
+__all__ = ["deferred_signals", "DEFERRED_SIGNALS"]
+
+#: The signals :func:`deferred_signals` holds back.
+DEFERRED_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends, then deliver the first one that came."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+
+    def record(signum, frame):  # noqa: ARG001 - signal handler signature
+        if not pending:
+            pending.append(signum)
+
+    previous = {}
+    try:
+        for signum in DEFERRED_SIGNALS:
+            previous[signum] = signal.signal(signum, record)
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    if pending:
+        _deliver(pending[0], previous[pending[0]])
+
+
+def _deliver(signum: int, handler) -> None:
+    """Run what would have run had the signal not been deferred."""
+    if callable(handler):
+        handler(signum, None)
+    elif handler == signal.SIG_DFL:
+        os.kill(os.getpid(), signum)  # the default action (terminate) with the restored handler
+    # SIG_IGN (or None: a handler installed outside Python): nothing to do

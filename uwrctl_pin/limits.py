@@ -1,0 +1,112 @@
+"""Size limits: what the package refuses before it starts work it could not finish.
+
+Every input that sets an amount of work or memory is bounded here, in one place, and
+``docs/errors.md`` lists them. A refusal is a :class:`~uwrctl_pin.exceptions.ParameterError`
+(or :class:`~uwrctl_pin.exceptions.ScenarioError` for a scenario file) that says how much
+the input asked for and what the limit is.
+"""
+
+from __future__ import annotations
+
+import os
+
+from .exceptions import ParameterError
+
+__all__ = [
+    "MAX_SUBSTEPS",
+    "MAX_PLANT_STEPS",
+    "MAX_REPLAY_FRAMES",
+    "MAX_NUMBER_TEXT",
+    "MAX_EXPONENT",
+    "MAX_SCENARIO_BYTES",
+    "MAX_BENCH_REPEAT",
+    "RUN_BYTES_PER_TICK_AND_JOINT",
+    "available_memory",
+    "run_bytes",
+    "check_run_size",
+    "check_replay_frames",
+]
+
+#: RK4 sub-steps per control tick (a 1 ms tick at the limit is a 1 us RK4 step).
+MAX_SUBSTEPS = 1000
+#: Control ticks x sub-steps of one run (about an hour of CPU at 3 us per step).
+MAX_PLANT_STEPS = 10**9
+#: Frames of one replay (an HTML replay or a live view): 55 min at 30 fps.
+MAX_REPLAY_FRAMES = 100_000
+#: Characters of one arithmetic number string in a scenario (``"4*pi/5"``).
+MAX_NUMBER_TEXT = 100
+#: Largest |exponent| of ``**`` in such a string.
+MAX_EXPONENT = 64
+#: Size of a scenario file [bytes].
+MAX_SCENARIO_BYTES = 1_000_000
+#: Repetitions of ``uwrctl bench``.
+MAX_BENCH_REPEAT = 1000
+#: Bytes a run holds per control tick and joint: 8 logged signals, the fault tables and
+#: the result's copies, 8 bytes each (plus one time stamp per tick).
+RUN_BYTES_PER_TICK_AND_JOINT = 8 * 18
+
+
+def available_memory() -> int:
+    """Memory the system can give a new allocation without swapping [bytes].
+
+    ``MemAvailable`` of ``/proc/meminfo`` (Linux), else the free physical pages.
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        return 2**34  # unknown: assume 16 GiB
+
+
+def run_bytes(steps: int, p: int) -> int:
+    """Memory [bytes] a run of ``steps`` ticks on ``p`` joints needs for its record."""
+    return int(steps) * (RUN_BYTES_PER_TICK_AND_JOINT * int(p) + 16)
+
+
+def _size(n: float) -> str:
+    for unit, scale in (("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n / 1e3:.3g} kB"
+
+
+def check_run_size(steps: int, p: int, substeps: int) -> None:
+    """Refuse a run whose record cannot fit in memory or whose work is unbounded.
+
+    Raises:
+        ParameterError: It would need more memory than is available, or more than
+            :data:`MAX_PLANT_STEPS` integration steps; the message says how much.
+    """
+    need = run_bytes(steps, p)
+    have = available_memory()
+    if need > have:
+        raise ParameterError(
+            f"a run of {steps:.4g} ticks on {p} joints needs {_size(need)} of memory for its "
+            f"record, more than the {_size(have)} available; shorten the duration or "
+            f"lengthen dt")
+    if steps * substeps > MAX_PLANT_STEPS:
+        raise ParameterError(
+            f"a run of {steps:.4g} ticks x {substeps} substeps is {steps * substeps:.3g} "
+            f"integration steps, more than the limit {MAX_PLANT_STEPS:.0e}; shorten the "
+            f"duration, lengthen dt or use fewer substeps")
+
+
+def check_replay_frames(duration: float, fps: float) -> None:
+    """Refuse a replay of more than :data:`MAX_REPLAY_FRAMES` frames.
+
+    Raises:
+        ParameterError: duration x fps is over the limit (or fps is not a positive number).
+    """
+    if not (isinstance(fps, int | float) and fps > 0 and fps == fps and fps != float("inf")):
+        raise ParameterError(f"fps must be a positive number, got {fps!r}")
+    frames = duration * fps + 1
+    if frames > MAX_REPLAY_FRAMES:
+        raise ParameterError(
+            f"a replay of {duration:.4g} s at {fps:.4g} fps has {frames:.3g} frames, more than "
+            f"the limit {MAX_REPLAY_FRAMES}; lower --fps")
