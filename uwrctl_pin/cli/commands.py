@@ -18,7 +18,9 @@ from ..exceptions import ScenarioError
 from ..legs.leg import example_robot_leg, load_leg
 from ..sim.simulator import SimulationSettings
 from ..study import outputs
-from ..study.scenario import Scenario, leg_from_spec, load_scenario, run_scenario
+from ..study.scenario import Scenario, load_scenario, run_scenario
+from . import guards
+from .progress import Phases, add_progress_option
 
 __all__ = [
     "add_bench_arguments", "add_compare_arguments", "add_demo_arguments", "add_run_arguments",
@@ -147,16 +149,20 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--view", action="store_true",
                         help="replay the run live in meshcat (browser) when done")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_progress_option(parser)
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """Run one scenario; write metrics.json, trajectory.npz and figures."""
+    """Run one scenario; write manifest.json, metrics.json, trajectory.npz and figures."""
+    phase = Phases(args.progress)
+    phase("load")
     scenario = _settings(_scenario_from(args), args)
     controller = args.controller or scenario.controller
-    out = Path(args.out or Path("results") / f"{scenario.name}-{controller}")
+    out = Path(args.out or Path("results") / outputs.safe_name(f"{scenario.name}-{controller}"))
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
-    result = run_scenario(scenario, controller=controller, progress=progress)
-    paths = outputs.write_run(result, out, figures=not args.no_figures)
+    phase(f"simulate {controller}")
+    result = run_scenario(scenario, controller=controller, progress=phase.fractions(progress))
+    paths = outputs.write_run(result, out, figures=not args.no_figures, phase=phase)
     m = result.metrics
     status = "completed" if m["completed"] else "TRACKING LOST"
     print(f"{scenario.name} / {controller} on {result.info['leg']} (p = {result.p}): {status}; "
@@ -164,24 +170,24 @@ def run_command(args: argparse.Namespace) -> int:
           f"min margin = {m['min_margin']:.3g}, max |tau| = {m['max_abs_tau']:.4g} N m, "
           f"{m['time_per_step'] * 1e6:.1f} us/step")
     print(f"  wrote {', '.join(str(p) for p in paths.values())}")
+    phase("done")
     if args.view:
         _serve(result)
     return 0
 
 
 def _serve(result, fps: float = 30.0) -> None:
-    """Replay a run in a live meshcat view, over and over, until Ctrl-C."""
+    """Replay a run in a live meshcat view, over and over, until Ctrl-C (exit 130)."""
     from ..viewer import LegViewer
 
+    guards.check_replay(result, fps)
     viewer = LegViewer(result.leg)
     print(f"meshcat: {viewer.url} (the run replays in sim time; Ctrl-C to stop)", flush=True)
     try:
         while True:
             viewer.animate(result, fps=fps)
             time.sleep(1.0)
-    except KeyboardInterrupt:
-        print("stopped", file=sys.stderr)
-    finally:
+    finally:  # Ctrl-C ends the replay like any command: one line, exit 130
         viewer.close()
 
 
@@ -215,27 +221,40 @@ def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default results/<scenario>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_progress_option(parser)
 
 
 def compare_command(args: argparse.Namespace) -> int:
     """Run all four controllers; print Table 2 beside the paper's; write table2.json/.md."""
+    phase = Phases(getattr(args, "progress", False))
+    phase("load")
     scenario = load_scenario(args.scenario)
-    out = Path(args.out or Path("results") / scenario.name)
-    results = outputs.compare_controllers(
-        scenario, progress=lambda name: ProgressBar(f"{scenario.name} {name}", args.quiet))
-    for name, result in results.items():
-        outputs.write_run(result, out / name, figures=not args.no_figures)
+    out = Path(args.out or Path("results") / outputs.safe_name(scenario.name))
+
+    def progress(name: str):
+        phase(f"simulate {name}")
+        return phase.fractions(ProgressBar(f"{scenario.name} {name}", args.quiet))
+
+    results = outputs.compare_controllers(scenario, progress=progress)
     definition = results["nonsingular"].metrics["window"]["definition"]
     table = outputs.table2_markdown(results, definition)
-    outputs.write_json(
-        {name: {key: r.metrics[key] for key in ("E1", "E2", "T0")} for name, r in results.items()}
-        | {"window": results["nonsingular"].metrics["window"], "paper": outputs.PAPER_TABLE2},
-        out / "table2.json",
-    )
-    with outputs.atomic_path(out / "table2.md") as tmp:
-        tmp.write_text(f"# Table 2 — {scenario.name}\n\n{table}", encoding="utf-8")
+    # The comparison folder is written as a whole too (its four run folders and the table).
+    with outputs.staged_folder(out, markers=("table2.json",)) as stage:
+        for name, result in results.items():
+            outputs.write_run(result, stage / name, figures=not args.no_figures, phase=phase)
+        outputs.write_json(
+            {name: {key: r.metrics[key] for key in ("E1", "E2", "T0")}
+             for name, r in results.items()}
+            | {"window": results["nonsingular"].metrics["window"],
+               "paper": outputs.PAPER_TABLE2},
+            stage / "table2.json",
+        )
+        with outputs.atomic_path(stage / "table2.md") as tmp:
+            tmp.write_text(f"# Table 2 — {scenario.name}\n\n{table}", encoding="utf-8")
+        phase("replace")
     print(table, end="")
     print(f"wrote {out / 'table2.json'}, {out / 'table2.md'} and one folder per controller")
+    phase("done")
     return 0
 
 
@@ -250,18 +269,7 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _result_from_dir(run_dir: Path):
-    from ..sim.result import Event, SimulationResult
-
-    metrics, arrays = outputs.load_run(run_dir)
-    info = metrics.get("info", {})
-    leg = leg_from_spec(info.get("leg_spec") or {"source": "paper"})
-    events = [Event(**e) for e in metrics.get("events", [])]
-    return SimulationResult(
-        **{name: arrays[name] for name in ("t", "q", "v", "q_d", "e", "bound", "tau",
-                                            "tau_applied")},
-        v_d=arrays.get("v_d", np.zeros_like(arrays["q"])), joint_names=leg.joint_names,
-        dt=float(metrics.get("dt", 1e-3)), events=events, metrics=metrics, leg=leg,
-    )
+    return outputs.read_result(run_dir)
 
 
 def view_command(args: argparse.Namespace) -> int:
@@ -273,6 +281,7 @@ def view_command(args: argparse.Namespace) -> int:
         result = _result_from_dir(source)
     else:
         result = run_scenario(load_scenario(args.source), controller=args.controller)
+    guards.check_replay(result, args.fps)
     if args.html:
         path = export_replay(result, args.html, fps=args.fps, leg=result.leg)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
@@ -293,6 +302,7 @@ def bench_command(args: argparse.Namespace) -> int:
     """Benchmark the Pinocchio terms, the controllers and the closed-loop step."""
     from ..study.bench import format_table, run_benchmarks
 
+    guards.check_bench_repeat(args.repeat)
     report = run_benchmarks(repeat=args.repeat, quick=args.quick)
     print(format_table(report))
     if args.json:

@@ -391,11 +391,45 @@ def load_leg(
             or a missing mesh, or the leg it gives has a singular inertia matrix.
         JointSelectionError: An unknown, floating, planar or mimic joint is selected.
     """
+    # Argument types first: each wrong one is named here, not deep inside numpy/Pinocchio.
+    if not isinstance(source, str | os.PathLike):
+        raise URDFError(f"a leg's source is a URDF file path or the URDF's XML text, got "
+                        f"{type(source).__name__} {source!r:.40}")
     if isinstance(package_dirs, str | os.PathLike):
         package_dirs = [package_dirs]
+    if package_dirs is not None and not (
+            isinstance(package_dirs, list | tuple)
+            and all(isinstance(d, str | os.PathLike) for d in package_dirs)):
+        raise ParameterError(f"package_dirs must be a folder or a list of folders, got "
+                             f"{package_dirs!r:.60}")
+    if joints is not None and not isinstance(joints, str) and not (
+            isinstance(joints, list | tuple) and all(isinstance(j, str) for j in joints)):
+        raise JointSelectionError(f"joints must be a list of joint names or a comma-separated "
+                                  f"string, got {joints!r:.60}")
+    if locked is not None and not (isinstance(locked, dict)
+                                   and all(isinstance(k, str) for k in locked)):
+        raise JointSelectionError(f"locked must map joint names to positions, got "
+                                  f"{locked!r:.60}")
+    locked_values: dict[str, float] = {}
+    for joint_name, value in (locked or {}).items():
+        if isinstance(value, bool) or not isinstance(value, int | float | np.integer
+                                                     | np.floating):
+            raise ParameterError(f"locked joint '{joint_name}' needs a position in rad or m, "
+                                 f"got {value!r}")
+        if not np.isfinite(float(value)):
+            raise ParameterError(f"locked joint '{joint_name}' needs a finite position, "
+                                 f"got {value!r}")
+        locked_values[joint_name] = float(value)
+    if name is not None and not isinstance(name, str):
+        raise ParameterError(f"name must be a string, got {name!r:.40}")
     dirs = [str(d) for d in (package_dirs or [])]
     desc = read_urdf(source, dirs, check_meshes=geometry)
     selection = _select_joints(desc, joints)
+    selected_and_locked = sorted(set(selection) & set(locked_values))
+    if selected_and_locked:
+        raise JointSelectionError(
+            f"joint(s) {', '.join(selected_and_locked)} of URDF {desc.origin} are both "
+            f"selected and locked; a locked joint is one left out of joints=...")
     g = _gravity_vector(gravity)
     # Pinocchio resolves relative mesh paths only against package_dirs, while read_urdf
     # (like ROS) resolves them against the URDF's folder: put that folder first.
@@ -419,7 +453,7 @@ def load_leg(
         ) from None
 
     reference = pin.neutral(full)
-    for joint_name, value in (locked or {}).items():
+    for joint_name, value in locked_values.items():
         if not full.existJointName(joint_name):
             raise JointSelectionError(f"locked joint '{joint_name}' not in URDF {desc.origin}")
         joint = full.joints[full.getJointId(joint_name)]

@@ -126,6 +126,8 @@ def _is_xml_text(source: str) -> bool:
 
 def _read_source(source: str | os.PathLike) -> tuple[str, str]:
     """Return (xml text, origin) for a URDF path or an XML string."""
+    if not isinstance(source, str | os.PathLike):
+        raise URDFError(f"a URDF is a file path or XML text, got {type(source).__name__}")
     if isinstance(source, str) and _is_xml_text(source):
         return source, "<string>"
     if isinstance(source, str) and not source.strip():

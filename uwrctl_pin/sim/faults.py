@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,26 +43,38 @@ class ActuatorFault:
     ramp: float = 0.0
 
     def __post_init__(self):
-        if not (isinstance(self.onset, int | float) and math.isfinite(self.onset)
-                and self.onset >= 0):
-            raise ParameterError(f"fault onset must be a finite time >= 0 s, got {self.onset!r}")
-        if not (isinstance(self.effectiveness, int | float) and 0.0 <= self.effectiveness <= 1.0):
+        object.__setattr__(self, "onset", _time(self.onset, "onset"))
+        if not (_is_real(self.effectiveness) and 0.0 <= self.effectiveness <= 1.0):
             raise ParameterError(
                 f"fault effectiveness rho must lie in [0, 1], got {self.effectiveness!r}"
             )
-        bias = np.asarray(self.bias, dtype=float)
-        if not np.all(np.isfinite(bias)):
-            raise ParameterError(f"fault bias must be finite, got {self.bias!r}")
-        if self.recovery is not None and not (
-            isinstance(self.recovery, int | float) and self.recovery > self.onset
-        ):
-            raise ParameterError(
-                f"fault recovery must come after its onset {self.onset} s, got {self.recovery!r}"
-            )
-        if not (isinstance(self.ramp, int | float) and self.ramp >= 0 and math.isfinite(self.ramp)):
-            raise ParameterError(f"fault ramp must be >= 0 s, got {self.ramp!r}")
-        if self.joints is not None and not isinstance(self.joints, tuple):
-            object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "effectiveness", float(self.effectiveness))
+        object.__setattr__(self, "bias", _bias(self.bias))
+        if self.recovery is not None:
+            recovery = _time(self.recovery, "recovery")
+            if not recovery > self.onset:
+                raise ParameterError(f"fault recovery must come after its onset {self.onset} s, "
+                                     f"got {self.recovery!r}")
+            object.__setattr__(self, "recovery", recovery)
+        object.__setattr__(self, "ramp", _time(self.ramp, "ramp"))
+        if self.joints is not None:
+            joints = self.joints
+            if isinstance(joints, str | int | np.integer):
+                joints = (joints,)
+            try:
+                joints = tuple(joints)
+            except TypeError:
+                raise ParameterError(f"fault joints must be joint names or indices, got "
+                                     f"{self.joints!r}") from None
+            if not joints or not all(isinstance(j, str | int | np.integer)
+                                     and not isinstance(j, bool) for j in joints):
+                raise ParameterError(f"fault joints must be a non-empty list of joint names or "
+                                     f"indices, got {self.joints!r}")
+            twice = sorted({str(j) for j in joints if joints.count(j) > 1})
+            if twice:
+                raise ParameterError(f"fault names joint(s) {', '.join(twice)} twice; give "
+                                     f"each faulty joint once")
+            object.__setattr__(self, "joints", joints)
 
     def level(self, t: float) -> float:
         """How developed the fault is at t: 0 healthy .. 1 full."""
@@ -69,6 +82,32 @@ class ActuatorFault:
         if self.recovery is not None:
             level *= 1.0 - _ramp(t - self.recovery, self.ramp)
         return level
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _time(value, name: str) -> float:
+    """A finite time >= 0 [s] from a Python or numpy real, else ParameterError."""
+    if not (_is_real(value) and math.isfinite(value) and value >= 0):
+        raise ParameterError(f"fault {name} must be a finite time >= 0 s, got {value!r}")
+    return float(value)
+
+
+def _bias(value) -> float | tuple[float, ...]:
+    """A finite scalar or 1-D tuple of bias torques, else ParameterError."""
+    try:
+        array = np.asarray(value)
+        if array.dtype.kind not in "iuf" or array.ndim > 1:
+            raise TypeError
+        array = array.astype(float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"fault bias must be a number or a list of numbers [N m], got "
+                             f"{value!r}") from None
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"fault bias must be finite, got {value!r}")
+    return float(array) if array.ndim == 0 else tuple(array.tolist())
 
 
 def _ramp(elapsed: float, duration: float) -> float:
@@ -129,6 +168,10 @@ class FaultModel:
                 indices.append(int(joint))
             else:
                 raise ParameterError(f"fault joint index {joint!r} outside 0..{p - 1}")
+        twice = sorted({self.joint_names[i] for i in indices if indices.count(i) > 1})
+        if twice:
+            raise ParameterError(f"fault at {fault.onset} s names joint(s) {', '.join(twice)} "
+                                 f"twice (by name and by index)")
         return indices
 
     @property

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 
@@ -43,15 +44,31 @@ class Reference(ABC):
 
 
 def _per_joint(name: str, value, p: int | None) -> np.ndarray:
-    array = np.atleast_1d(np.asarray(value, dtype=float))
+    try:
+        array = np.atleast_1d(np.asarray(value))
+        if array.dtype.kind not in "iuf":
+            raise TypeError
+        array = array.astype(float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"reference {name} must be a number or a list of numbers, "
+                             f"got {value!r}") from None
     if p is not None and array.shape == (1,):
         array = np.full(p, array[0])
     if array.ndim != 1 or (p is not None and array.shape != (p,)):
         raise ShapeError(f"reference {name} must be a scalar or have shape ({p},), "
                          f"got {array.shape}")
+    if array.shape[0] == 0:
+        raise ShapeError(f"reference {name} is empty; a reference needs one value per joint")
     if not np.all(np.isfinite(array)):
         raise ParameterError(f"reference {name} must be finite, got {value!r}")
     return array
+
+
+def _joint_count(p) -> int:
+    """The joint count p >= 1 from a Python or numpy integer, else ParameterError."""
+    if isinstance(p, bool | np.bool_) or not isinstance(p, numbers.Integral) or p < 1:
+        raise ParameterError(f"a reference needs p >= 1 joints, got p = {p!r}")
+    return int(p)
 
 
 class SinusoidReference(Reference):
@@ -67,9 +84,10 @@ class SinusoidReference(Reference):
 
     def __init__(self, amplitude, frequency, phase=0.0, offset=0.0, p: int | None = None):
         if p is None:
-            p = max(np.atleast_1d(np.asarray(x)).shape[0]
-                    for x in (amplitude, frequency, phase, offset))
-        self.p = p
+            p = max(_per_joint(name, x, None).shape[0] for name, x in (
+                ("amplitude", amplitude), ("frequency", frequency), ("phase", phase),
+                ("offset", offset)))
+        self.p = p = _joint_count(p)
         self.amplitude = _per_joint("amplitude", amplitude, p)
         self.frequency = _per_joint("frequency", frequency, p)
         self.phase = _per_joint("phase", phase, p)
@@ -123,7 +141,7 @@ class CallableReference(Reference):
         if not callable(function):
             raise ParameterError(f"reference must be callable, got {function!r}")
         self.function = function
-        self.p = int(p)
+        self.p = _joint_count(p)
 
     def evaluate(self, t: float):
         """The user's (q_d, v_d, a_d), validated."""

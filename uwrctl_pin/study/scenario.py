@@ -4,6 +4,9 @@ A scenario holds the leg, initial state, reference, faults, disturbance, control
 duration, dt and metrics window. The schema is in ``docs/scenarios.md``.
 
 Numbers may be written as arithmetic on ``pi`` in strings, e.g. ``q = ["4*pi/5", "-2*pi/3"]``.
+Such a string is evaluated in floating point with bounded work: at most
+``limits.MAX_NUMBER_TEXT`` characters, ``**`` exponents up to ``limits.MAX_EXPONENT`` in
+magnitude, and a finite real result; every number of a scenario must be finite.
 """
 
 from __future__ import annotations
@@ -22,11 +25,12 @@ from typing import Any
 
 import numpy as np
 
+from .. import limits
 from ..control import CONTROLLERS, Controller
 from ..control.performance import ExponentialPerformance, PerformanceFunction
 from ..exceptions import ParameterError, ScenarioError
-from ..legs.leg import Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
-from ..legs.robots import bundled_urdfs
+from ..legs.leg import PAPER_GRAVITY, Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
+from ..legs.robots import bundled_urdf, bundled_urdfs
 from ..sim.disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
 from ..sim.faults import ActuatorFault
 from ..sim.metrics import SteadyStateWindow
@@ -49,6 +53,8 @@ __all__ = [
     "run_scenario",
     "scenario_names",
     "leg_from_spec",
+    "check_leg_spec",
+    "LEG_KEYS",
 ]
 
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
@@ -57,31 +63,59 @@ _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
 
 
 def _number(value: Any, key: str) -> float:
-    """A float from a TOML number or an arithmetic string on pi."""
+    """A finite float from a TOML number or an arithmetic string on pi (bounded work)."""
     if isinstance(value, bool):
         raise ScenarioError(f"scenario key '{key}' must be a number, got {value!r}")
     if isinstance(value, int | float):
-        return float(value)
-    if isinstance(value, str):
         try:
-            return float(_evaluate(ast.parse(value, mode="eval").body))
-        except (SyntaxError, ValueError, ZeroDivisionError, TypeError) as exc:
+            number = float(value)
+        except OverflowError:
+            raise ScenarioError(f"scenario key '{key}': {str(value)[:20]}... is too large "
+                                f"for a float") from None
+    elif isinstance(value, str):
+        if len(value) > limits.MAX_NUMBER_TEXT:
+            raise ScenarioError(f"scenario key '{key}': the number string is "
+                                f"{len(value)} characters long, more than the limit "
+                                f"{limits.MAX_NUMBER_TEXT}")
+        try:
+            number = _evaluate(ast.parse(value.strip(), mode="eval").body)
+        except (SyntaxError, ValueError, ZeroDivisionError, TypeError, OverflowError,
+                RecursionError, MemoryError) as exc:
             raise ScenarioError(
                 f"scenario key '{key}': cannot read {value!r} as a number ({exc})"
             ) from None
-    raise ScenarioError(f"scenario key '{key}' must be a number, got {type(value).__name__}")
+    else:
+        raise ScenarioError(f"scenario key '{key}' must be a number, "
+                            f"got {type(value).__name__}")
+    if not math.isfinite(number):
+        raise ScenarioError(f"scenario key '{key}' must be finite, got {value!r}")
+    return number
 
 
 def _evaluate(node: ast.AST) -> float:
-    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
-        return node.value
-    if isinstance(node, ast.Name) and node.id == "pi":
-        return math.pi
-    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        return _BINARY[type(node.op)](_evaluate(node.left), _evaluate(node.right))
-    if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
-        return _UNARY[type(node.op)](_evaluate(node.operand))
-    raise ValueError("only numbers, pi and + - * / ** are allowed")
+    """Float arithmetic on numbers and pi; every step is O(1) and stays finite and real."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) \
+            and not isinstance(node.value, bool):
+        value = float(node.value)  # OverflowError for an integer beyond a float
+    elif isinstance(node, ast.Name) and node.id == "pi":
+        value = math.pi
+    elif isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        left, right = _evaluate(node.left), _evaluate(node.right)
+        if isinstance(node.op, ast.Pow):
+            if abs(right) > limits.MAX_EXPONENT:
+                raise ValueError(f"exponent {right:g} is beyond +-{limits.MAX_EXPONENT}")
+            if left < 0 and right != int(right):
+                raise ValueError("a negative number to a fractional power is not real")
+            if left == 0 and right < 0:
+                raise ZeroDivisionError("0 to a negative power")
+        value = _BINARY[type(node.op)](left, right)
+    elif isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+        value = _UNARY[type(node.op)](_evaluate(node.operand))
+    else:
+        raise ValueError("only numbers, pi and + - * / ** are allowed")
+    if not (isinstance(value, float) and math.isfinite(value)):
+        raise OverflowError("the result is not a finite real number")
+    return value
 
 
 def _vector(value: Any, key: str) -> list[float]:
@@ -256,24 +290,82 @@ def _to_toml(scenario: Scenario) -> str:
     return "\n".join(lines)
 
 
+#: Keys of a scenario's ``[leg]`` table (and of a run's recorded ``leg_spec``).
+LEG_KEYS = ("source", "robot", "joints", "package_dirs", "gravity")
+
+
+def check_leg_spec(spec: Any, key: str = "leg") -> dict[str, Any]:
+    """A ``[leg]`` table with every key of the right type, else a ScenarioError naming it.
+
+    ``package_dirs`` may be one string or a list of strings; ``gravity`` a number or three.
+    """
+    spec = _table(spec, key, set(LEG_KEYS))
+    for name in ("source", "robot"):
+        if name in spec:
+            _string(spec[name], f"{key}.{name}")
+    if "joints" in spec and not (isinstance(spec["joints"], list) and spec["joints"]
+                                 and all(isinstance(j, str) for j in spec["joints"])):
+        raise ScenarioError(f"scenario key '{key}.joints' must be a non-empty list of joint "
+                            f"names, got {spec['joints']!r:.60}")
+    if "package_dirs" in spec:
+        dirs = spec["package_dirs"]
+        if isinstance(dirs, str):
+            dirs = [dirs]
+        if not (isinstance(dirs, list) and all(isinstance(d, str) for d in dirs)):
+            raise ScenarioError(f"scenario key '{key}.package_dirs' must be a folder or a list "
+                                f"of folders, got {dirs!r:.60}")
+        spec = {**spec, "package_dirs": dirs}
+    if "gravity" in spec:
+        gravity = spec["gravity"]
+        if isinstance(gravity, list):
+            if len(gravity) != 3:
+                raise ScenarioError(f"scenario key '{key}.gravity' must be a number or 3 "
+                                    f"numbers, got {len(gravity)}")
+            gravity = _vector(gravity, f"{key}.gravity")
+        else:
+            gravity = _number(gravity, f"{key}.gravity")
+        spec = {**spec, "gravity": gravity}
+    if "robot" in spec and "source" in spec:
+        raise ScenarioError(f"scenario [{key}]: give 'source' or 'robot', not both")
+    if "robot" in spec and "package_dirs" in spec:
+        raise ScenarioError(f"scenario key '{key}.package_dirs' applies to a URDF source; an "
+                            f"example-robot-data robot finds its meshes itself")
+    return spec
+
+
 def leg_from_spec(spec: dict[str, Any], origin: str = "") -> Leg:
     """The leg a scenario's ``[leg]`` table describes (paths relative to ``origin``'s folder).
 
-    Also reads the ``leg_spec`` stored in a run's ``metrics.json``.
+    Every key applies to every source: ``joints``, ``package_dirs`` and ``gravity`` shape
+    the paper's and the bundled legs too (the paper's gravity defaults to 9.8). Also reads
+    the ``leg_spec`` stored in a run folder's manifest.
+
+    Raises:
+        ScenarioError: A key has the wrong type.
+        URDFError, JointSelectionError: The leg cannot be built.
     """
+    spec = check_leg_spec(spec)
     joints = spec.get("joints")
     gravity = spec.get("gravity")
+    dirs = spec.get("package_dirs")
     if "robot" in spec:
         return example_robot_leg(spec["robot"], joints=joints, gravity=gravity)
     source = spec.get("source", "paper")
     if source == "paper":
-        return paper_leg()
+        if joints is None and dirs is None and gravity is None:
+            return paper_leg()
+        return load_leg(bundled_urdf("uwr_leg_2link"), joints=joints, package_dirs=dirs,
+                        gravity=PAPER_GRAVITY if gravity is None else gravity,
+                        name="uwr_leg_2link")
     if source in bundled_urdfs():
-        return bundled_leg(source, gravity=gravity)
+        if joints is None and dirs is None:
+            return bundled_leg(source, gravity=gravity)
+        return load_leg(bundled_urdf(source), joints=joints, package_dirs=dirs,
+                        gravity=gravity, name=source)
     path = Path(source)
     if not path.is_absolute() and origin and origin != "<builtin>":
         path = Path(origin).parent / path
-    return load_leg(path, joints=joints, package_dirs=spec.get("package_dirs"), gravity=gravity)
+    return load_leg(path, joints=joints, package_dirs=dirs, gravity=gravity)
 
 
 _TOP = {"name", "description", "leg", "initial", "reference", "performance", "faults",
@@ -285,23 +377,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     _table(data, "", _TOP | set(section_names()), {"initial", "reference"})
     world = parse_world(data, source)
     name = _string(data.get("name", Path(source).stem), "name")
-    leg = _table(data.get("leg", {"source": "paper"}), "leg",
-                 {"source", "robot", "joints", "package_dirs", "gravity"})
-    if "joints" in leg and not (isinstance(leg["joints"], list)
-                                and all(isinstance(j, str) for j in leg["joints"])):
-        raise ScenarioError("scenario key 'leg.joints' must be a list of joint names")
-    if "gravity" in leg:
-        gravity = leg["gravity"]
-        if isinstance(gravity, list):
-            if len(gravity) != 3:
-                raise ScenarioError("scenario key 'leg.gravity' must be a number or 3 numbers")
-            gravity = _vector(gravity, "leg.gravity")
-        else:
-            gravity = _number(gravity, "leg.gravity")
-        leg = {**leg, "gravity": gravity}
-    for key in ("source", "robot"):
-        if key in leg:
-            _string(leg[key], f"leg.{key}")
+    leg = check_leg_spec(data.get("leg", {"source": "paper"}))
 
     initial = _table(data["initial"], "initial", {"q", "v"}, {"q"})
     q0 = np.array(_vector(initial["q"], "initial.q"))
@@ -448,6 +524,9 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     Raises:
         ScenarioError: Unknown name, missing file, invalid TOML, unknown key, wrong type.
     """
+    if not isinstance(name_or_path, str | os.PathLike):
+        raise ScenarioError(f"a scenario is a shipped name ({', '.join(scenario_names())}) or "
+                            f"a TOML file path, got {type(name_or_path).__name__}")
     text_name = str(name_or_path)
     if text_name in scenario_names():
         resource = importlib.resources.files("uwrctl_pin.study.scenarios") / f"{text_name}.toml"
@@ -458,7 +537,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
             raise ScenarioError(
                 f"no scenario '{text_name}': not a file, and not one of "
                 f"{', '.join(scenario_names())}")
-        text, source = path.read_text(encoding="utf-8"), str(path)
+        text, source = _read_text(path), str(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -466,6 +545,23 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     scenario = parse_scenario(data, source if source != "<builtin>" else f"{text_name}.toml")
     scenario.source = source
     return scenario
+
+
+def _read_text(path: Path) -> str:
+    """A scenario file's text: bounded size, UTF-8 (the error names the file and byte)."""
+    try:
+        size = path.stat().st_size
+        if size > limits.MAX_SCENARIO_BYTES:
+            raise ScenarioError(f"scenario file {path} is {size} bytes, more than the limit "
+                                f"{limits.MAX_SCENARIO_BYTES}")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"scenario file {path} is not UTF-8 text (byte {exc.start}: "
+                            f"{data[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None
 
 
 def run_scenario(

@@ -1,0 +1,36 @@
+"""Checks of command-line values that set an amount of work (limits: uwrctl_pin.limits)."""
+
+from __future__ import annotations
+
+import math
+
+from .. import limits
+from ..exceptions import ParameterError
+
+__all__ = ["check_replay", "check_bench_repeat"]
+
+
+def check_replay(result, fps: float) -> None:
+    """Refuse ``--fps`` that is not a positive number or gives too many replay frames.
+
+    Raises:
+        ParameterError: Names --fps, its value and the limit.
+    """
+    if not math.isfinite(fps) or fps <= 0:
+        raise ParameterError(f"--fps must be a positive number, got {fps!r}")
+    duration = float(result.t[-1] - result.t[0]) if len(result.t) else 0.0
+    try:
+        limits.check_replay_frames(duration, fps)
+    except ParameterError as exc:
+        raise ParameterError(f"--fps {fps:g}: {exc}") from None
+
+
+def check_bench_repeat(repeat: int) -> None:
+    """Refuse ``--repeat`` outside 1 .. MAX_BENCH_REPEAT.
+
+    Raises:
+        ParameterError: Names --repeat and the valid range.
+    """
+    if not 1 <= repeat <= limits.MAX_BENCH_REPEAT:
+        raise ParameterError(f"--repeat must be between 1 and {limits.MAX_BENCH_REPEAT}, "
+                             f"got {repeat}")
