@@ -252,14 +252,33 @@ URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", 
 
 
 def _floats(text: str | None, count: int) -> list[float] | None:
-    """``count`` floats from a whitespace-separated attribute, or None if it is not that."""
+    """``count`` finite floats from a whitespace-separated attribute, or None if not that.
+
+    NaN and inf are refused here: urdfdom accepts them and Pinocchio then builds a model
+    whose terms are NaN, failing much later without naming the element.
+    """
     if text is None:
         return None
     try:
         values = [float(x) for x in text.split()]
     except ValueError:
         return None
-    return values if len(values) == count else None
+    if len(values) != count or not all(np.isfinite(values)):
+        return None
+    return values
+
+
+def _check_origins(root, origin: str) -> None:
+    """Every ``<origin xyz rpy>`` (joints, inertials, visuals, collisions) is 3 finite numbers."""
+    for parent in root.iter("joint", "link"):
+        for element in parent.iter("origin"):
+            for key in ("xyz", "rpy"):
+                if element.get(key) is not None and _floats(element.get(key), 3) is None:
+                    owner = element.getparent()
+                    where = parent.tag if owner is parent else f"{owner.tag} of {parent.tag}"
+                    raise URDFError(
+                        f"URDF {origin}: <origin {key}> of {where} '{parent.get('name')}' "
+                        f"must be 3 finite numbers, got {element.get(key)!r}")
 
 
 def _check_structure(root, origin: str) -> None:
@@ -343,12 +362,22 @@ def _check_structure(root, origin: str) -> None:
                         f"URDF {origin}: <limit> of joint '{name}' has an invalid {key} "
                         f"{limit.get(key)!r}"
                     )
+            for key in ("effort", "velocity"):
+                if _floats(limit.get(key), 1)[0] < 0:
+                    raise URDFError(f"URDF {origin}: <limit> of joint '{name}' has a negative "
+                                    f"{key} {limit.get(key)!r}")
+            lower = _floats(limit.get("lower"), 1) or [0.0]
+            upper = _floats(limit.get("upper"), 1) or [0.0]
+            if kind in ("revolute", "prismatic") and lower[0] > upper[0]:
+                raise URDFError(f"URDF {origin}: joint '{name}' has lower limit {lower[0]:g} "
+                                f"> upper limit {upper[0]:g}")
         axis = element.find("axis")
         if axis is not None and axis.get("xyz") is not None:
             xyz = _floats(axis.get("xyz"), 3)
             if xyz is None:
                 raise URDFError(
-                    f"URDF {origin}: joint '{name}' has a malformed axis xyz={axis.get('xyz')!r}"
+                    f"URDF {origin}: joint '{name}' has a malformed axis xyz={axis.get('xyz')!r} "
+                    f"(3 finite numbers)"
                 )
             if kind in ("revolute", "continuous", "prismatic") and not any(xyz):
                 raise URDFError(f"URDF {origin}: joint '{name}' has a zero axis")
@@ -361,6 +390,25 @@ def _check_structure(root, origin: str) -> None:
             f"({', '.join(roots[:5])}{', ...' if len(roots) > 5 else ''}); "
             f"every link but the root must be the child of a joint"
         )
+    # One root and one parent per link can still hide a cycle apart from the root
+    # (c -> d -> c): every link must be reached from the root.
+    children: dict[str, list[str]] = {}
+    for element in root.findall("joint"):
+        children.setdefault(element.find("parent").get("link"), []).append(
+            element.find("child").get("link"))
+    reached, stack = {roots[0]}, [roots[0]]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            if child not in reached:
+                reached.add(child)
+                stack.append(child)
+    unreached = [link for link in links if link not in reached]
+    if unreached:
+        raise URDFError(
+            f"URDF {origin}: link(s) {', '.join(unreached[:5])}"
+            f"{', ...' if len(unreached) > 5 else ''} are not connected to the root link "
+            f"'{roots[0]}' (their joints form a cycle)")
+    _check_origins(root, origin)
 
 
 def _check_inertial(origin: str, link: str, mass: float, inertia: np.ndarray | None) -> None:
