@@ -23,6 +23,7 @@ __all__ = [
     "RUN_BYTES_PER_TICK_AND_JOINT",
     "available_memory",
     "run_bytes",
+    "format_bytes",
     "check_run_size",
     "check_replay_frames",
 ]
@@ -69,7 +70,10 @@ def run_bytes(steps: int, p: int) -> int:
     return int(steps) * (RUN_BYTES_PER_TICK_AND_JOINT * int(p) + 16)
 
 
-def _size(n: float) -> str:
+def format_bytes(n: float) -> str:
+    """A byte count for messages: ``304 PB``, ``1.2 GB``."""
+    if n != n or n == float("inf"):
+        return "an unbounded amount"
     for unit, scale in (("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
         if n >= scale:
             return f"{n / scale:.3g} {unit}"
@@ -87,8 +91,8 @@ def check_run_size(steps: int, p: int, substeps: int) -> None:
     have = available_memory()
     if need > have:
         raise ParameterError(
-            f"a run of {steps:.4g} ticks on {p} joints needs {_size(need)} of memory for its "
-            f"record, more than the {_size(have)} available; shorten the duration or "
+            f"a run of {steps:.4g} ticks on {p} joints needs {format_bytes(need)} of memory "
+            f"for its record, more than the {format_bytes(have)} available; shorten the duration or "
             f"lengthen dt")
     if steps * substeps > MAX_PLANT_STEPS:
         raise ParameterError(

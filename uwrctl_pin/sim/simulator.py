@@ -72,8 +72,10 @@ class SimulationSettings:
                                  f"got {self.substeps}")
         ticks = self.duration / self.dt
         if not math.isfinite(ticks) or ticks > 2**62:
+            need = limits.format_bytes(ticks * limits.RUN_BYTES_PER_TICK_AND_JOINT)
             raise ParameterError(f"a run of {self.duration:.4g} s at dt = {self.dt:.4g} s has "
-                                 f"{ticks:.3g} ticks; no machine holds its record")
+                                 f"{ticks:.3g} ticks; its record would need {need} of memory "
+                                 f"(more than any machine has)")
 
     @property
     def steps(self) -> int:

@@ -83,10 +83,11 @@ _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 def safe_name(text: Any, default: str = "run") -> str:
     """``text`` as one harmless path component (for folders named after a scenario or robot).
 
-    Anything but letters, digits and ``. _ + -`` becomes ``_`` and leading dots go, so a
+    Anything but letters, digits and ``. _ + -`` becomes ``_``, runs of dots become one
+    and leading dots go, so a
     name such as ``/elsewhere/x`` or ``../../x`` can never point outside the output root.
     """
-    name = _UNSAFE.sub("_", str(text)).strip("_").lstrip(".")[:100]
+    name = re.sub(r"\.{2,}", ".", _UNSAFE.sub("_", str(text))).strip("_").lstrip(".")[:100]
     return name or default
 
 
