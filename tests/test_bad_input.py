@@ -94,11 +94,10 @@ def test_non_utf8_scenario_is_a_named_error(tmp_path, cli):
     _one_error_line(*cli("run", path, "--quiet")[::2], "latin1.toml", "UTF-8")
 
 
-@pytest.mark.parametrize("duration, dt, culprit", [("1e9", "1e-6", "memory"),
-                                                    ("20", "1e-300", "memory"),
-                                                    ("1e300", "1e-300", "unbounded amount of memory")])
-def test_run_too_large_for_memory_is_refused_before_allocating(cli, duration, dt,
-                                                                culprit):
+@pytest.mark.parametrize("duration, dt, culprit", [
+    ("1e9", "1e-6", "memory"), ("20", "1e-300", "memory"),
+    ("1e300", "1e-300", "unbounded amount of memory")])
+def test_run_too_large_for_memory_is_refused_before_allocating(cli, duration, dt, culprit):
     """The message says how much the run would need."""
     status, _, err = cli("run", "paper-4.1", "--duration", duration, "--dt", dt, "--quiet")
     _one_error_line(status, err, culprit)

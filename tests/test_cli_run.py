@@ -6,7 +6,7 @@ import json
 import signal
 import subprocess
 import sys
-import time
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,8 @@ from uwrctl_pin.study.outputs import PAPER_TABLE2
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 METRIC_KEYS = {"E1", "E2", "T0", "bound_violated", "min_margin", "max_abs_tau", "chattering",
-               "dt", "duration", "window", "controller", "scenario", "leg"}
+               "window"}
+MANIFEST_KEYS = {"dt", "duration", "controller", "scenario", "leg", "joints", "events", "info"}
 ARRAYS = {"t", "q", "v", "q_d", "e", "bound", "tau", "tau_applied"}
 
 
@@ -27,8 +28,12 @@ def uwrctl(*args, timeout=120) -> subprocess.CompletedProcess:
 
 
 def _check_run_dir(out: Path, figures: bool) -> dict:
+    """The run folder's manifest merged with its metrics."""
     metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     assert METRIC_KEYS <= set(metrics), METRIC_KEYS - set(metrics)
+    manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+    assert MANIFEST_KEYS <= set(manifest), MANIFEST_KEYS - set(manifest)
+    metrics = {**manifest, **metrics}
     with np.load(out / "trajectory.npz") as data:
         assert ARRAYS <= set(data.files), ARRAYS - set(data.files)
         assert np.isfinite(data["tau"]).all()
@@ -132,14 +137,25 @@ def test_bad_input_exits_2_with_one_line(case, tmp_path):
 
 
 def test_ctrl_c_exits_130_without_half_files(tmp_path):
-    """SIGINT inside the simulation loop: exit 130, one line, no half-written metrics.json."""
+    """SIGINT inside the simulation loop: exit 130, one line, no half-written metrics.json.
+
+    Synchronised on the run's own ``progress: 0.1`` line (never on a sleep): the signal
+    arrives while the loop runs, however loaded the machine is.
+    """
     out = tmp_path / "run"
     proc = subprocess.Popen([*CLI, "run", "paper-4.1", "--duration", "20", "--out", str(out),
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    time.sleep(2.0)  # imports (~1 s) done; inside the 20 s loop
-    assert proc.poll() is None, "the run ended before the interrupt"
-    proc.send_signal(signal.SIGINT)
+                             "--quiet", "--progress"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    watchdog = threading.Timer(300, proc.kill)  # hang detection only
+    watchdog.start()
+    try:
+        for line in proc.stdout:
+            if line.strip() == "progress: 0.1":
+                break
+        assert proc.poll() is None, "the run ended before the interrupt"
+        proc.send_signal(signal.SIGINT)
+    finally:
+        watchdog.cancel()
     try:
         _, stderr = proc.communicate(timeout=30)
     except subprocess.TimeoutExpired:

@@ -92,8 +92,8 @@ def check_run_size(steps: int, p: int, substeps: int) -> None:
     if need > have:
         raise ParameterError(
             f"a run of {steps:.4g} ticks on {p} joints needs {format_bytes(need)} of memory "
-            f"for its record, more than the {format_bytes(have)} available; shorten the duration or "
-            f"lengthen dt")
+            f"for its record, more than the {format_bytes(have)} available; shorten the "
+            f"duration or lengthen dt")
     if steps * substeps > MAX_PLANT_STEPS:
         raise ParameterError(
             f"a run of {steps:.4g} ticks x {substeps} substeps is {steps * substeps:.3g} "
