@@ -293,6 +293,7 @@ def test_write_run_interrupted_first_time_leaves_nothing(short_result, tmp_path,
     with pytest.raises(OSError):
         outputs.write_run(short_result, out, figures=False)
     assert not (out / "trajectory.npz").exists()
-    assert _leftovers(out) == []
+    assert _leftovers(tmp_path) == []  # no staging folder beside it either
+    assert not out.exists() or _leftovers(out) == []
     if (out / "metrics.json").exists():
         json.loads((out / "metrics.json").read_text(encoding="utf-8"))

@@ -15,7 +15,7 @@ def as_vector(x, name: str, size: int, context: str = "") -> np.ndarray:
         ShapeError: x has another shape; the message names the expected and the given one.
     """
     if np.iscomplexobj(x):  # float() would drop the imaginary part (with a mere warning)
-        raise InputError(f"{name} must be real, got a complex array{context}")
+        raise InputError(f"{name} must be a real numeric array{context}, got a complex one")
     try:
         array = np.asarray(x, dtype=float)
     except (TypeError, ValueError):

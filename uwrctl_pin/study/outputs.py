@@ -267,8 +267,8 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.n
 
     Reads the current layout (manifest.json + metrics.json) and the older one (one
     metrics.json holding both). The result's keys: those of the manifest (dt, duration,
-    controller, scenario, leg, joints, events, info) and ``metrics`` (the metrics); for
-    an old folder the metrics' keys are at the top level too, as they were.
+    controller, scenario, leg, joints, events, info), ``metrics`` (the metrics), and the
+    metrics' keys at the top level too, as the old single file had them.
 
     Raises:
         InputError: Not a run folder, or a file that is missing, truncated, corrupt, of
@@ -285,7 +285,7 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.n
     metrics = _read_json(metrics_path)
     if manifest_path.is_file():
         manifest = _read_json(manifest_path)
-        record = {**manifest, "metrics": metrics}
+        record = {**metrics, **manifest, "metrics": metrics}
     else:  # a folder from before the split: metrics.json is the manifest
         record = {**metrics, "metrics": metrics}
     _check_manifest(record, run_dir)
