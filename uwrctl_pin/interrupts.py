@@ -21,6 +21,7 @@ import os
 import signal
 import threading
 from collections.abc import Iterator
+from typing import Any
 
 __all__ = ["deferred_signals", "DEFERRED_SIGNALS"]
 
@@ -40,7 +41,7 @@ def deferred_signals() -> Iterator[None]:
         if not pending:
             pending.append(signum)
 
-    previous = {}
+    previous: dict[int, Any] = {}
     try:
         for signum in DEFERRED_SIGNALS:
             previous[signum] = signal.signal(signum, record)
@@ -52,7 +53,7 @@ def deferred_signals() -> Iterator[None]:
         _deliver(pending[0], previous[pending[0]])
 
 
-def _deliver(signum: int, handler) -> None:
+def _deliver(signum: int, handler: Any) -> None:
     """Run what would have run had the signal not been deferred."""
     if callable(handler):
         handler(signum, None)

@@ -363,7 +363,7 @@ def _check_structure(root, origin: str) -> None:
                         f"{limit.get(key)!r}"
                     )
             for key in ("effort", "velocity"):
-                if _floats(limit.get(key), 1)[0] < 0:
+                if (_floats(limit.get(key), 1) or [0.0])[0] < 0:
                     raise URDFError(f"URDF {origin}: <limit> of joint '{name}' has a negative "
                                     f"{key} {limit.get(key)!r}")
             lower = _floats(limit.get("lower"), 1) or [0.0]
