@@ -47,8 +47,8 @@ def deferred_signals() -> Iterator[None]:
             previous[signum] = signal.signal(signum, record)
         yield
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
     if pending:
         _deliver(pending[0], previous[pending[0]])
 
