@@ -354,7 +354,7 @@ def test_scenario_name_never_leaves_the_output_root(tmp_path, cli, name):
     runs = [p for p in (tmp_path / "results").iterdir()]
     assert len(runs) == 1 and not runs[0].name.startswith("."), runs
     assert (runs[0] / "manifest.json").is_file()
-    assert not Path("/elsewhere").exists()
+    assert runs[0].resolve().parent == (tmp_path / "results").resolve()
 
 
 def test_robot_name_never_leaves_the_output_root(tmp_path, cli):
@@ -367,7 +367,7 @@ def test_robot_name_never_leaves_the_output_root(tmp_path, cli):
     assert status == 0, err
     runs = list((tmp_path / "results").iterdir())
     assert len(runs) == 1 and "/" not in runs[0].name and ".." not in runs[0].name
-    assert not (tmp_path.parent / "elsewhere").exists()
+    assert not (tmp_path.parent / "elsewhere").exists()  # ../../.. from results/ in tmp_path
 
 
 def test_rerun_without_figures_leaves_no_old_png(tmp_path):
