@@ -6,6 +6,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,8 @@ from uwrctl_pin.study.outputs import PAPER_TABLE2
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 METRIC_KEYS = {"E1", "E2", "T0", "bound_violated", "min_margin", "max_abs_tau", "chattering",
-               "dt", "duration", "window", "controller", "scenario", "leg"}
+               "window"}
+MANIFEST_KEYS = {"dt", "duration", "controller", "scenario", "leg", "joints", "events", "info"}
 ARRAYS = {"t", "q", "v", "q_d", "e", "bound", "tau", "tau_applied"}
 
 
@@ -26,8 +28,12 @@ def uwrctl(*args, timeout=120) -> subprocess.CompletedProcess:
 
 
 def _check_run_dir(out: Path, figures: bool) -> dict:
+    """The run folder's manifest merged with its metrics."""
     metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     assert METRIC_KEYS <= set(metrics), METRIC_KEYS - set(metrics)
+    manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+    assert MANIFEST_KEYS <= set(manifest), MANIFEST_KEYS - set(manifest)
+    metrics = {**manifest, **metrics}
     with np.load(out / "trajectory.npz") as data:
         assert ARRAYS <= set(data.files), ARRAYS - set(data.files)
         assert np.isfinite(data["tau"]).all()
@@ -131,27 +137,25 @@ def test_bad_input_exits_2_with_one_line(case, tmp_path):
 
 
 def test_ctrl_c_exits_130_without_half_files(tmp_path):
-    """SIGINT inside the simulation loop: exit 130, one line, no half-written metrics.json."""
+    """SIGINT inside the simulation loop: exit 130, one line, no half-written metrics.json.
+
+    Synchronised on the run's own ``progress: 0.1`` line (never on a sleep): the signal
+    arrives while the loop runs, however loaded the machine is.
+    """
     out = tmp_path / "run"
-    # The CLI in a wrapper that prints one line from the run's first progress call, i.e.
-    # from inside simulate's loop: the interrupt is sent then, whatever the machine's load.
-    announce = (
-        "import sys\n"
-        "from uwrctl_pin import cli\n"
-        "from uwrctl_pin.cli import commands\n"
-        "def announce(self, fraction):\n"
-        "    if fraction > 0 and not getattr(self, 'announced', False):\n"
-        "        self.announced = True\n"
-        "        print('in the loop', flush=True)\n"
-        "commands.ProgressBar.__call__ = announce\n"
-        "sys.exit(cli.main(sys.argv[1:]))\n"
-    )
-    proc = subprocess.Popen([sys.executable, "-c", announce, "run", "paper-4.1", "--duration",
-                             "20", "--out", str(out), "--quiet"], stdout=subprocess.PIPE,
+    proc = subprocess.Popen([*CLI, "run", "paper-4.1", "--duration", "20", "--out", str(out),
+                             "--quiet", "--progress"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    assert proc.stdout.readline() == "in the loop\n", "the run ended before the interrupt"
-    assert proc.poll() is None, "the run ended before the interrupt"
-    proc.send_signal(signal.SIGINT)
+    watchdog = threading.Timer(300, proc.kill)  # hang detection only
+    watchdog.start()
+    try:
+        for line in proc.stdout:
+            if line.strip() == "progress: 0.1":
+                break
+        assert proc.poll() is None, "the run ended before the interrupt"
+        proc.send_signal(signal.SIGINT)
+    finally:
+        watchdog.cancel()
     try:
         _, stderr = proc.communicate(timeout=30)
     except subprocess.TimeoutExpired:

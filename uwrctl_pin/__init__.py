@@ -1,3 +1,4 @@
+# ruff: noqa: F405 - __all__ lists names resolved by __getattr__ from ._api
 """uwrctl_pin: prescribed-performance fault-tolerant sliding-mode control of robot legs.
 
 Implements the paper "Adaptive Interval Type-2 Fuzzy Fixed-time Control for Underwater
@@ -11,92 +12,14 @@ lives in the rooms (``uwrctl_pin.legs``, ``.control``, ``.sim``, ``.study``, ``.
 ``.cli``), each with its own ``__all__``; see ``docs/design.md``.
 """
 
+import importlib
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING
 
-from .control import (
-    AFTSMC,
-    ASMC,
-    CONTROLLERS,
-    AFTSMCGains,
-    ASMCGains,
-    Controller,
-    Gains,
-    IntegralGains,
-    IntegralPPTSMC,
-    NonsingularGains,
-    NonsingularPPTSMC,
-    make_controller,
-)
-from .control.computed_torque import ComputedTorquePD
-from .control.fuzzy import IT2FNN
-from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
-from .control.rule_bases import working_range_rules
-from .exceptions import (
-    BoundViolationError,
-    FootFrameError,
-    GaitError,
-    InputError,
-    InterfaceError,
-    JointSelectionError,
-    LifecycleError,
-    NonFiniteError,
-    OptionalDependencyError,
-    ParameterError,
-    ScenarioError,
-    ShapeError,
-    SimulationError,
-    URDFError,
-    UwrctlError,
-    WorkspaceError,
-)
-from .gait import GaitParameters, GaitReference, StepGait
-from .legs import (
-    EXAMPLE_ROBOTS,
-    PAPER_GRAVITY,
-    InertiaPerturbation,
-    Leg,
-    bundled_leg,
-    bundled_urdf,
-    example_robot_leg,
-    load_leg,
-    paper_leg,
-    perturbed_leg,
-    read_urdf,
-    serial_chain_urdf,
-    serial_leg,
-)
-from .sim import (
-    ActuatorFault,
-    CallableDisturbance,
-    CallableReference,
-    ConstantReference,
-    Disturbance,
-    Event,
-    JointDamping,
-    NoDisturbance,
-    PinocchioPlant,
-    Plant,
-    PlantEffect,
-    ProportionalDisturbance,
-    Reference,
-    SimulationResult,
-    SimulationSettings,
-    SinusoidReference,
-    SteadyStateWindow,
-    compute_metrics,
-    simulate,
-)
-from .sim.mujoco_plant import FootContact, MujocoPlant
-from .sim.water import Water, WaterEffect, water_preset
-from .study import (
-    Scenario,
-    generic_scenario,
-    load_scenario,
-    posture_of,
-    run_scenario,
-    scenario_names,
-)
-from .study.tuned_gains import TunedGains, load_gains, load_tuned
+from . import exceptions as _exceptions
+
+if TYPE_CHECKING:
+    from ._api import *  # noqa: F403 - the names of __all__, for type checkers
 
 try:  # the one version source is pyproject.toml, read from the installed metadata
     __version__ = version("uwrctl_pin")
@@ -193,3 +116,27 @@ __all__ = [
     "water_preset",
     "working_range_rules",
 ]
+
+
+#: Subpackages and modules reachable as attributes before they are imported.
+_SUBMODULES = frozenset({"legs", "control", "sim", "study", "gait", "adapters", "viewer", "cli",
+                         "exceptions", "files", "interrupts", "limits"})
+
+
+def __getattr__(name: str):
+    """Import a public name on first use (PEP 562); errors come from the light module."""
+    if name in _exceptions.__all__:
+        return getattr(_exceptions, name)
+    if name in __all__:
+        from . import _api
+
+        value = getattr(_api, name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

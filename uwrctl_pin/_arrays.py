@@ -17,6 +17,8 @@ def as_vector(x: ArrayLike, name: str, size: int, context: str = "") -> np.ndarr
         InputError: x is not numeric.
         ShapeError: x has another shape; the message names the expected and the given one.
     """
+    if np.iscomplexobj(x):  # float() would drop the imaginary part (with a mere warning)
+        raise InputError(f"{name} must be a real numeric array{context}, got a complex one")
     try:
         array = np.asarray(x, dtype=float)
     except (TypeError, ValueError):

@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yourdfpy
 from lxml import etree
 
 from ..exceptions import URDFError
+from ..interrupts import deferred_signals
 
 __all__ = [
     "JointInfo",
@@ -29,6 +29,17 @@ __all__ = [
     "MOVABLE_TYPES",
     "ONE_DOF_TYPES",
 ]
+
+
+def _yourdfpy():
+    """yourdfpy, imported on first use with SIGINT/SIGTERM held back.
+
+    yourdfpy imports trimesh, whose import catches BaseException (a Ctrl-C in it would be
+    swallowed); it also costs most of the package's import time (0.8 s).
+    """
+    with deferred_signals():
+        import yourdfpy
+    return yourdfpy
 
 #: URDF joint types Pinocchio turns into a joint with degrees of freedom.
 MOVABLE_TYPES = ("revolute", "continuous", "prismatic", "floating", "planar")
@@ -117,6 +128,8 @@ def _is_xml_text(source: str) -> bool:
 
 def _read_source(source: str | os.PathLike) -> tuple[str, str]:
     """Return (xml text, origin) for a URDF path or an XML string."""
+    if not isinstance(source, str | os.PathLike):
+        raise URDFError(f"a URDF is a file path or XML text, got {type(source).__name__}")
     if isinstance(source, str) and _is_xml_text(source):
         return source, "<string>"
     if isinstance(source, str) and not source.strip():
@@ -187,7 +200,7 @@ def read_urdf(
         raise URDFError(f"URDF {origin}: <robot> has no name attribute")
     _check_structure(root, origin)
     try:
-        urdf = yourdfpy.URDF.load(
+        urdf = _yourdfpy().URDF.load(
             io.BytesIO(xml.encode("utf-8")), build_scene_graph=False, load_meshes=False
         )
     except Exception as exc:  # yourdfpy raises KeyError/TypeError/ValueError on bad tags
@@ -241,14 +254,33 @@ URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", 
 
 
 def _floats(text: str | None, count: int) -> list[float] | None:
-    """``count`` floats from a whitespace-separated attribute, or None if it is not that."""
+    """``count`` finite floats from a whitespace-separated attribute, or None if not that.
+
+    NaN and inf are refused here: urdfdom accepts them and Pinocchio then builds a model
+    whose terms are NaN, failing much later without naming the element.
+    """
     if text is None:
         return None
     try:
         values = [float(x) for x in text.split()]
     except ValueError:
         return None
-    return values if len(values) == count else None
+    if len(values) != count or not all(np.isfinite(values)):
+        return None
+    return values
+
+
+def _check_origins(root, origin: str) -> None:
+    """Every ``<origin xyz rpy>`` (joints, inertials, visuals, collisions) is 3 finite numbers."""
+    for parent in root.iter("joint", "link"):
+        for element in parent.iter("origin"):
+            for key in ("xyz", "rpy"):
+                if element.get(key) is not None and _floats(element.get(key), 3) is None:
+                    owner = element.getparent()
+                    where = parent.tag if owner is parent else f"{owner.tag} of {parent.tag}"
+                    raise URDFError(
+                        f"URDF {origin}: <origin {key}> of {where} '{parent.get('name')}' "
+                        f"must be 3 finite numbers, got {element.get(key)!r}")
 
 
 def _check_structure(root: Any, origin: str) -> None:
@@ -332,12 +364,22 @@ def _check_structure(root: Any, origin: str) -> None:
                         f"URDF {origin}: <limit> of joint '{name}' has an invalid {key} "
                         f"{limit.get(key)!r}"
                     )
+            for key in ("effort", "velocity"):
+                if (_floats(limit.get(key), 1) or [0.0])[0] < 0:
+                    raise URDFError(f"URDF {origin}: <limit> of joint '{name}' has a negative "
+                                    f"{key} {limit.get(key)!r}")
+            lower = _floats(limit.get("lower"), 1) or [0.0]
+            upper = _floats(limit.get("upper"), 1) or [0.0]
+            if kind in ("revolute", "prismatic") and lower[0] > upper[0]:
+                raise URDFError(f"URDF {origin}: joint '{name}' has lower limit {lower[0]:g} "
+                                f"> upper limit {upper[0]:g}")
         axis = element.find("axis")
         if axis is not None and axis.get("xyz") is not None:
             xyz = _floats(axis.get("xyz"), 3)
             if xyz is None:
                 raise URDFError(
-                    f"URDF {origin}: joint '{name}' has a malformed axis xyz={axis.get('xyz')!r}"
+                    f"URDF {origin}: joint '{name}' has a malformed axis xyz={axis.get('xyz')!r} "
+                    f"(3 finite numbers)"
                 )
             if kind in ("revolute", "continuous", "prismatic") and not any(xyz):
                 raise URDFError(f"URDF {origin}: joint '{name}' has a zero axis")
@@ -350,6 +392,25 @@ def _check_structure(root: Any, origin: str) -> None:
             f"({', '.join(roots[:5])}{', ...' if len(roots) > 5 else ''}); "
             f"every link but the root must be the child of a joint"
         )
+    # One root and one parent per link can still hide a cycle apart from the root
+    # (c -> d -> c): every link must be reached from the root.
+    children: dict[str, list[str]] = {}
+    for element in root.findall("joint"):
+        children.setdefault(element.find("parent").get("link"), []).append(
+            element.find("child").get("link"))
+    reached, stack = {roots[0]}, [roots[0]]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            if child not in reached:
+                reached.add(child)
+                stack.append(child)
+    unreached = [link for link in links if link not in reached]
+    if unreached:
+        raise URDFError(
+            f"URDF {origin}: link(s) {', '.join(unreached[:5])}"
+            f"{', ...' if len(unreached) > 5 else ''} are not connected to the root link "
+            f"'{roots[0]}' (their joints form a cycle)")
+    _check_origins(root, origin)
 
 
 def _check_inertial(origin: str, link: str, mass: float, inertia: np.ndarray | None) -> None:
@@ -415,6 +476,7 @@ def serial_chain_urdf(
         raise ParameterError(f"axes must be letters from 'xyz', got {axes!r}")
     if joint_type not in ("revolute", "continuous"):
         raise ParameterError(f"joint_type must be 'revolute' or 'continuous', got {joint_type!r}")
+    yourdfpy = _yourdfpy()
     length, mass = total_length / n, total_mass / n
     radius = 0.02
     i_perp = mass * (3 * radius**2 + length**2) / 12.0

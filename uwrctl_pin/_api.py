@@ -1,0 +1,92 @@
+# ruff: noqa: F401 - this module exists to import the public names (uwrctl_pin.__all__)
+"""The public namespace of :mod:`uwrctl_pin`, imported on first use of a top-level name.
+
+``import uwrctl_pin`` itself stays light (no Pinocchio, numba or trimesh), so the command
+line can install its signal handling before any heavy import (docs/errors.md).
+"""
+
+from .control import (
+    AFTSMC,
+    ASMC,
+    CONTROLLERS,
+    AFTSMCGains,
+    ASMCGains,
+    Controller,
+    Gains,
+    IntegralGains,
+    IntegralPPTSMC,
+    NonsingularGains,
+    NonsingularPPTSMC,
+    make_controller,
+)
+from .control.computed_torque import ComputedTorquePD
+from .control.fuzzy import IT2FNN
+from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
+from .control.rule_bases import working_range_rules
+from .exceptions import (
+    BoundViolationError,
+    FootFrameError,
+    GaitError,
+    InputError,
+    InterfaceError,
+    JointSelectionError,
+    LifecycleError,
+    NonFiniteError,
+    OptionalDependencyError,
+    ParameterError,
+    ScenarioError,
+    ShapeError,
+    SimulationError,
+    URDFError,
+    UwrctlError,
+    WorkspaceError,
+)
+from .gait import GaitParameters, GaitReference, StepGait
+from .legs import (
+    EXAMPLE_ROBOTS,
+    PAPER_GRAVITY,
+    InertiaPerturbation,
+    Leg,
+    bundled_leg,
+    bundled_urdf,
+    example_robot_leg,
+    load_leg,
+    paper_leg,
+    perturbed_leg,
+    read_urdf,
+    serial_chain_urdf,
+    serial_leg,
+)
+from .sim import (
+    ActuatorFault,
+    CallableDisturbance,
+    CallableReference,
+    ConstantReference,
+    Disturbance,
+    Event,
+    JointDamping,
+    NoDisturbance,
+    PinocchioPlant,
+    Plant,
+    PlantEffect,
+    ProportionalDisturbance,
+    Reference,
+    SimulationResult,
+    SimulationSettings,
+    SinusoidReference,
+    SteadyStateWindow,
+    compute_metrics,
+    simulate,
+)
+from .sim.mujoco_plant import FootContact, MujocoPlant
+from .sim.water import Water, WaterEffect, water_preset
+from .study import (
+    Scenario,
+    generic_scenario,
+    load_scenario,
+    posture_of,
+    run_scenario,
+    scenario_names,
+)
+from .study.tuned_gains import TunedGains, load_gains, load_tuned
+
