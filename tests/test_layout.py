@@ -15,7 +15,7 @@ import uwrctl_pin
 PACKAGE = Path(uwrctl_pin.__file__).parent
 
 #: Height of each room; the package's utility modules are the floor.
-RANK = {"exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0,
+RANK = {"exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
         "legs": 1, "control": 2, "sim": 3, "study": 4, "gait": 3, "viewer": 5, "adapters": 5,
         "cli": 6}
 
@@ -23,7 +23,8 @@ RANK = {"exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0,
 def _room(parts: tuple[str, ...]) -> str | None:
     """The room of a module path inside the package (None for the package's __init__)."""
     room = parts[0].removesuffix(".py") if parts else "__init__"
-    return None if room == "__init__" else room
+    # _api is the top-level namespace's body (imported lazily by __init__): no room.
+    return None if room in ("__init__", "_api") else room
 
 
 def _imported_rooms(path: Path) -> list[tuple[int, str]]:
