@@ -6,6 +6,8 @@ changed by relative errors, and the result must still be a physical rigid body: 
 the principal moments positive and satisfying the triangle inequalities
 (I_1 + I_2 >= I_3 and permutations), which is the pseudo-inertia being positive
 semidefinite for a body with a mass distribution.
+
+A payload at the foot is a point mass added to the last moving link at its distal end.
 """
 
 from __future__ import annotations
@@ -18,7 +20,12 @@ import pinocchio as pin
 from ..exceptions import ParameterError
 from .leg import Leg
 
-__all__ = ["InertiaPerturbation", "perturbed_leg", "is_physical_inertia"]
+__all__ = ["InertiaPerturbation", "UnphysicalInertiaError", "perturbed_leg",
+           "is_physical_inertia", "foot_point"]
+
+
+class UnphysicalInertiaError(ParameterError):
+    """A perturbation (or payload) left a link without a physical spatial inertia."""
 
 
 class InertiaPerturbation(dict):
@@ -47,8 +54,17 @@ def is_physical_inertia(mass: float, inertia: np.ndarray, tolerance: float = 1e-
     return bool(a + b >= c - scale and a + c >= b - scale and b + c >= a - scale)
 
 
+def foot_point(leg: Leg) -> tuple[int, np.ndarray]:
+    """(joint index, point [m] in that joint's frame) of the foot: the distal end of the last
+    moving link, taken as twice its centre of mass (a uniform link hinged at its joint).
+    """
+    joint = leg.model.njoints - 1
+    return joint, 2.0 * np.array(leg.model.inertias[joint].lever)
+
+
 def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
-                  name: str | None = None) -> Leg:
+                  name: str | None = None, payload: float = 0.0,
+                  payload_point: np.ndarray | None = None) -> Leg:
     """A copy of ``leg`` with each named body's inertia changed by relative errors.
 
     Args:
@@ -56,13 +72,18 @@ def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
         errors: Body (link) name -> ``{"mass": dm, "com": (dx, dy, dz), "inertia": dI}``;
             missing entries mean no change. ``"*"`` applies to every moving body.
         name: Name of the perturbed leg (default ``"<leg>-perturbed"``).
+        payload: Point mass [kg] carried at the foot (added to the last link; a negative
+            value removes mass and must leave the link physical).
+        payload_point: Where on the last link [m, in its joint frame]; default
+            :func:`foot_point`.
 
     Returns:
         A new Leg with its own copy of the Pinocchio model.
 
     Raises:
         ParameterError: An unknown body (the leg's bodies are listed), an unknown key, or
-            a perturbation that makes a body unphysical (named).
+            a perturbation that makes a body unphysical (named; an
+            :class:`UnphysicalInertiaError`).
     """
     model = leg.model.copy()
     bodies = {model.frames[i].name: model.frames[i].parentJoint
@@ -97,8 +118,17 @@ def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
             raise ParameterError(f"inertia error of link '{body}' must be one number or three, "
                                  f"got shape {factor.shape}")
         if not is_physical_inertia(mass, inertia):
-            raise ParameterError(
+            raise UnphysicalInertiaError(
                 f"perturbed link '{body}' is not a physical rigid body (mass {mass:.4g} kg, "
                 f"principal moments {np.linalg.eigvalsh(inertia).round(6).tolist()} kg m^2)")
         model.inertias[joint] = pin.Inertia(mass, com, inertia)
+    if payload:
+        joint, point = foot_point(leg)
+        point = point if payload_point is None else np.asarray(payload_point, dtype=float)
+        total = model.inertias[joint] + pin.Inertia(float(payload), point, np.zeros((3, 3)))
+        if not is_physical_inertia(total.mass, np.array(total.inertia)):
+            raise UnphysicalInertiaError(
+                f"a payload of {payload:g} kg leaves link '{model.names[joint]}' unphysical "
+                f"(mass {total.mass:.4g} kg)")
+        model.inertias[joint] = total
     return leg.with_model(model, name=name or f"{leg.name}-perturbed")

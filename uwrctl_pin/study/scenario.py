@@ -474,9 +474,14 @@ def run_scenario(
     duration: float | None = None,
     dt: float | None = None,
     progress=None,
+    plant_leg: Leg | None = None,
     **gain_overrides,
 ) -> SimulationResult:
-    """Run a scenario (optionally with another controller, duration or dt)."""
+    """Run a scenario (optionally with another controller, duration or dt).
+
+    ``plant_leg``: the leg the plant integrates instead of the scenario's (model mismatch,
+    e.g. :func:`~uwrctl_pin.legs.perturb.perturbed_leg`); the controller keeps the nominal one.
+    """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     settings = scenario.settings
@@ -495,7 +500,9 @@ def run_scenario(
     window = scenario.window
     if window.start >= settings.duration:
         window = SteadyStateWindow(start=0.5 * settings.duration)
-    plant = build_plant(scenario.world, leg, settings)
+    plant = build_plant(scenario.world, leg if plant_leg is None else plant_leg, settings)
+    if plant is None and plant_leg is not None:
+        plant = plant_leg
     reference = world_reference(scenario.world, leg, scenario.reference)
     return simulate(
         ctrl, reference, scenario.q0, scenario.v0, settings=settings,
