@@ -27,6 +27,7 @@ from pathlib import Path
 
 import uwrctl_pin
 from uwrctl_pin.cli import commands
+from uwrctl_pin.cli import sweep as sweep_cli
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -189,6 +190,11 @@ COMMANDS: dict[str, Command] = {
         help="the paper's runs: Sect. 4.1 with both PPTSMC, Table 2, an HTML replay",
         add_arguments=commands.add_demo_arguments,
         run=commands.demo_command,
+    ),
+    "sweep": Command(
+        help="a Monte Carlo sweep of a scenario on Dask: Parquet table, summary (resumable)",
+        add_arguments=sweep_cli.add_sweep_arguments,
+        run=sweep_cli.sweep_command,
     ),
 }
 

@@ -38,8 +38,10 @@ class InertiaPerturbation(dict):
 
 
 def is_physical_inertia(mass: float, inertia: np.ndarray, tolerance: float = 1e-12) -> bool:
-    """Whether (m, I_c) is a rigid body: m > 0, I_c symmetric with principal moments > 0
-    obeying the triangle inequalities.
+    """Whether (m, I_c) is a rigid body.
+
+    That is m > 0 and I_c symmetric with principal moments > 0 obeying the triangle
+    inequalities.
     """
     if not (np.isfinite(mass) and mass > 0 and np.all(np.isfinite(inertia))):
         return False
@@ -55,8 +57,10 @@ def is_physical_inertia(mass: float, inertia: np.ndarray, tolerance: float = 1e-
 
 
 def foot_point(leg: Leg) -> tuple[int, np.ndarray]:
-    """(joint index, point [m] in that joint's frame) of the foot: the distal end of the last
-    moving link, taken as twice its centre of mass (a uniform link hinged at its joint).
+    """The foot: (joint index, point [m] in that joint's frame).
+
+    The distal end of the last moving link, taken as twice its centre of mass (a uniform
+    link hinged at its joint).
     """
     joint = leg.model.njoints - 1
     return joint, 2.0 * np.array(leg.model.inertias[joint].lever)

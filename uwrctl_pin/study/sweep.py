@@ -155,8 +155,10 @@ class SweepOutcome:
     summary: dict[str, Path]
 
 
-def connect(scheduler: Any = None, workers: int | None = None):
-    """A Dask ``(client, cluster or None)``: the given Client, a scheduler address, or a new
+def connect(scheduler: Any = None, workers: int | None = None, timeout: float = 10.0):
+    """A Dask ``(client, cluster or None)``.
+
+    The given Client, a scheduler address (waiting ``timeout`` seconds for it), or a new
     LocalCluster of ``workers`` processes with one thread each.
 
     Raises:
@@ -168,7 +170,7 @@ def connect(scheduler: Any = None, workers: int | None = None):
         return scheduler, None
     if scheduler is not None:
         try:
-            return Client(scheduler, timeout="5s"), None
+            return Client(scheduler, timeout=f"{timeout}s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepSpecError(f"cannot reach the Dask scheduler at {scheduler}: "
                                  f"{type(exc).__name__}: {exc}") from None
@@ -190,7 +192,8 @@ def _progress(total: int, initial: int, enabled: bool):
 def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
           client: Any = None, *, workers: int | None = None, serial: bool = False,
           progress: bool = True, summary: bool = True,
-          on_rows: Callable[[list[dict[str, Any]]], None] | None = None) -> SweepOutcome:
+          on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+          flush_rows: int = FLUSH_ROWS, connect_timeout: float = 10.0) -> SweepOutcome:
     """Run the runs of ``spec`` that ``out`` does not hold yet, and write the table.
 
     Args:
@@ -203,6 +206,9 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         progress: A progress bar on stderr (when it is a terminal).
         summary: Write ``summary.md`` and the figures when every run is done.
         on_rows: Called with each batch of rows right after it is written.
+        flush_rows: Rows per part at most (a part is also written every
+            :data:`FLUSH_SECONDS`).
+        connect_timeout: Seconds to wait for a scheduler given by address.
 
     Returns:
         The outcome, with the whole table.
@@ -232,11 +238,11 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
 
     bar = _progress(spec.n_runs, len(done), progress)
     try:
-        for row in _rows(spec, todo, client, workers, serial):
+        for row in _rows(spec, todo, client, workers, serial, connect_timeout):
             buffer.append(row)
             ran += 1
             bar.update(1)
-            if len(buffer) >= FLUSH_ROWS or time.monotonic() - last_flush >= FLUSH_SECONDS:
+            if len(buffer) >= flush_rows or time.monotonic() - last_flush >= FLUSH_SECONDS:
                 flush()
     finally:
         # Also on Ctrl-C: the rows already received are kept.
@@ -253,7 +259,7 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
 
 
 def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
-          serial: bool) -> Iterable[dict[str, Any]]:
+          serial: bool, timeout: float) -> Iterable[dict[str, Any]]:
     """Rows of the runs in ``todo``, in completion order."""
     if serial:
         for run_id in todo:
@@ -263,7 +269,7 @@ def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
         return
     from dask.distributed import as_completed
 
-    client, cluster = connect(client, workers)
+    client, cluster = connect(client, workers, timeout)
     try:
         spec_future = client.scatter(spec, broadcast=True, hash=False)
         keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]

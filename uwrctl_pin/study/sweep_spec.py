@@ -255,8 +255,10 @@ class Choice(Dispersion):
 
 @dataclass(frozen=True)
 class Grid(Dispersion):
-    """Every value of ``values`` (or of ``linspace(low, high, num)``): the sweep takes the
-    Cartesian product of its grids and draws ``samples`` runs in each cell."""
+    """Every value of ``values`` (or of ``linspace(low, high, num)``), enumerated.
+
+    The sweep takes the Cartesian product of its grids and draws ``samples`` runs per cell.
+    """
 
     values: tuple
     kind = "grid"

@@ -1,0 +1,66 @@
+"""``uwrctl sweep SPEC --out DIR``: a Monte Carlo sweep on Dask (docs/sweeps.md).
+
+Dask and pyarrow are imported only when the command runs, so ``uwrctl --help`` stays quick.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+__all__ = ["add_sweep_arguments", "sweep_command"]
+
+
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``uwrctl sweep``."""
+    parser.add_argument("spec", metavar="SPEC", help="sweep spec TOML (docs/sweeps.md)")
+    parser.add_argument("--out", metavar="DIR", required=True,
+                        help="sweep folder: results.parquet, summary.md, figures; a restart "
+                        "with the same folder runs only the missing runs")
+    parser.add_argument("--workers", metavar="N", type=int, default=None,
+                        help="processes of the local Dask cluster (default: one per core)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="use a running Dask scheduler, e.g. tcp://host:8786")
+    parser.add_argument("--serial", action="store_true",
+                        help="run in this process without Dask (same rows)")
+    parser.add_argument("--rerun", metavar="ID", type=int, default=None,
+                        help="run only this run id and write its full result folder "
+                        "(DIR/run-ID, for uwrctl view)")
+    parser.add_argument("--connect-timeout", metavar="SECONDS", type=float, default=10.0,
+                        help="how long to wait for --scheduler (default 10 s)")
+    parser.add_argument("--flush-every", metavar="ROWS", type=int, default=64,
+                        help="rows per part file at most (a part is also written every 2 s)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    """Run (or resume) a sweep, or rerun one of its runs."""
+    from ..exceptions import ParameterError
+    from ..study.sweep import rerun, sweep
+    from ..study.sweep_spec import load_sweep_spec
+
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler is not None and args.workers is not None:
+        raise ParameterError("give --workers (a local cluster) or --scheduler, not both")
+    if args.flush_every < 1:
+        raise ParameterError(f"--flush-every must be >= 1, got {args.flush_every}")
+    spec = load_sweep_spec(args.spec)
+    if args.rerun is not None:
+        out = Path(args.out) / f"run-{args.rerun}"
+        row = rerun(spec, args.rerun, out)
+        print(f"run {row['run_id']} ({row['controller']}, sample {row['sample']}, seed "
+              f"{row['seed']}): {row['status']}"
+              + (f", E1 = {row['E1']:.6g}, min margin = {row['min_margin']:.4g}"
+                 if row["E1"] is not None else f": {row['message']}"))
+        print(f"  wrote {out} (uwrctl view {out})")
+        return 0
+    outcome = sweep(spec, args.out, args.scheduler, workers=args.workers, serial=args.serial,
+                    progress=not args.quiet, flush_rows=args.flush_every,
+                    connect_timeout=args.connect_timeout)
+    print(f"sweep {spec.name}: {outcome.ran} runs done now, {outcome.skipped} found done, "
+          f"{outcome.table.num_rows} / {spec.n_runs} in {outcome.out / 'results.parquet'} "
+          f"({outcome.elapsed:.1f} s)")
+    if "summary" in outcome.summary:
+        print(f"  summary: {outcome.summary['summary']}")
+    return 0

@@ -1,0 +1,249 @@
+"""The summary of a sweep: bound-kept rates with Wilson intervals, quantiles, worst runs.
+
+``summary.md`` holds, per controller: the runs by status, the bound-kept rate (a run keeps
+the bound when it completes with ``|e_i(t)| < a_i(t)`` at every sample) with its Wilson 95 %
+score interval, quantiles of E1 and of max |tau| over the runs that completed, and the worst
+runs (smallest margin to the bound) with their ids; then the bound-kept rate against each
+swept parameter in bins (``kept_<parameter>.png``) and the distributions of E1 and max |tau|
+(``quantiles.png``). Rejected runs (a plant left unphysical) and errors are counted, not
+rated.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from ..files import atomic_path, atomic_write_text
+from .sweep_spec import SweepSpec
+from .sweep_store import param_column
+
+__all__ = ["wilson_interval", "rate_table", "binned_rates", "write_summary"]
+
+#: Quantiles reported for E1 and max |tau|.
+QUANTILES = (0.05, 0.5, 0.95, 1.0)
+#: Bins of a numeric parameter in the rate-against-parameter plots.
+BINS = 8
+#: Worst runs listed per controller.
+WORST = 5
+_RATED = ("completed", "tracking_lost")
+
+
+def wilson_interval(kept: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion kept / n (95 % for the default z).
+
+    ``(p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)``; (0, 1) when n = 0.
+    """
+    if n == 0:
+        return 0.0, 1.0
+    p = kept / n
+    denominator = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _column(table: pa.Table, name: str) -> np.ndarray:
+    values = table.column(name).to_pylist()
+    if table.schema.field(name).type in (pa.float64(), pa.int64()):
+        return np.array([np.nan if v is None else v for v in values], dtype=float)
+    return np.array(values, dtype=object)
+
+
+def rate_table(table: pa.Table) -> list[dict[str, Any]]:
+    """Per controller: counts by status, bound-kept rate and Wilson interval, quantiles."""
+    controllers = list(dict.fromkeys(table.column("controller").to_pylist()))
+    status = _column(table, "status")
+    kept = np.array([bool(v) for v in table.column("bound_kept").to_pylist()])
+    e1, tau = _column(table, "E1"), _column(table, "max_abs_tau")
+    names = _column(table, "controller")
+    rows = []
+    for name in controllers:
+        mine = names == name
+        rated = mine & np.isin(status, _RATED)
+        n, k = int(rated.sum()), int((kept & rated).sum())
+        low, high = wilson_interval(k, n)
+        done = mine & (status == "completed")
+        rows.append({
+            "controller": name, "runs": int(mine.sum()), "rated": n, "kept": k,
+            "rate": k / n if n else float("nan"), "low": low, "high": high,
+            **{s: int((mine & (status == s)).sum())
+               for s in ("completed", "tracking_lost", "rejected", "error")},
+            "E1": _quantiles(e1[done]), "max_abs_tau": _quantiles(tau[done]),
+        })
+    return rows
+
+
+def _quantiles(values: np.ndarray) -> list[float]:
+    values = values[np.isfinite(values)]
+    if not len(values):
+        return [float("nan")] * len(QUANTILES)
+    return [float(np.quantile(values, q)) for q in QUANTILES]
+
+
+def binned_rates(table: pa.Table, path: str, bins: int = BINS) -> dict[str, Any]:
+    """Bound-kept rate per controller in bins of one swept parameter.
+
+    Numeric parameters with more than ``bins`` distinct values get ``bins`` equal-width
+    bins over the sampled range; others one bin per value.
+
+    Returns:
+        ``{"labels": [...], "centres": [...] or None, "rates": {controller: [(k, n), ...]}}``.
+    """
+    values = _column(table, param_column(path))
+    status = _column(table, "status")
+    kept = np.array([bool(v) for v in table.column("bound_kept").to_pylist()])
+    names = _column(table, "controller")
+    rated = np.isin(status, _RATED)
+    numeric = values.dtype == float
+    distinct = sorted({v for v in values[rated]}, key=str) if not numeric \
+        else sorted(set(values[rated & np.isfinite(values)].tolist()))
+    if numeric and len(distinct) > bins:
+        edges = np.linspace(min(distinct), max(distinct), bins + 1)
+        index = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, bins - 1)
+        labels = [f"[{a:.3g}, {b:.3g})" for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        centres: list[float] | None = list(0.5 * (edges[:-1] + edges[1:]))
+    else:
+        lookup = {v: i for i, v in enumerate(distinct)}
+        index = np.array([lookup.get(v, -1) for v in values])
+        labels = [f"{v:.4g}" if isinstance(v, float) else str(v) for v in distinct]
+        centres = [float(v) for v in distinct] if numeric else None
+    rates = {}
+    for name in dict.fromkeys(names.tolist()):
+        mine = rated & (names == name)
+        rates[name] = [(int((kept & mine & (index == b)).sum()), int((mine & (index == b)).sum()))
+                       for b in range(len(labels))]
+    return {"labels": labels, "centres": centres, "rates": rates}
+
+
+def _slug(path: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in path).strip("_")
+
+
+def _save(fig, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    return path
+
+
+def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths: dict[str, Path] = {}
+    for path in spec.parameters:
+        binned = binned_rates(table, path)
+        fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        x = binned["centres"] or list(range(len(binned["labels"])))
+        for name, counts in binned["rates"].items():
+            k = np.array([c[0] for c in counts], dtype=float)
+            n = np.array([c[1] for c in counts], dtype=float)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                rate = k / n
+            bounds = np.array([wilson_interval(int(a), int(b)) for a, b in counts])
+            ax.errorbar(x, rate, yerr=[rate - bounds[:, 0], bounds[:, 1] - rate],
+                        marker="o", capsize=3, label=name)
+        if binned["centres"] is None:
+            ax.set_xticks(x, binned["labels"])
+        ax.set_xlabel(path)
+        ax.set_ylabel("bound-kept rate")
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"{spec.name}: bound kept vs {path} (Wilson 95 %)", fontsize=9)
+        paths[f"kept:{path}"] = _save(fig, out / f"kept_{_slug(path)}.png")
+        plt.close(fig)
+    status = _column(table, "status")
+    names = _column(table, "controller")
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    for ax, column, label in ((axes[0], "E1", "E1 [rad]"),
+                              (axes[1], "max_abs_tau", "max |tau| [N m]")):
+        values = _column(table, column)
+        data = [values[(names == r["controller"]) & (status == "completed")
+                       & np.isfinite(values)] for r in rates]
+        ax.boxplot([d if len(d) else [np.nan] for d in data], whis=(5, 95), showfliers=False)
+        ax.set_xticks(range(1, len(rates) + 1), [r["controller"] for r in rates])
+        ax.set_ylabel(label)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{spec.name}: completed runs (box: quartiles, whiskers: 5-95 %)", fontsize=9)
+    paths["quantiles"] = _save(fig, out / "quantiles.png")
+    plt.close(fig)
+    return paths
+
+
+def _fmt(value: float) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value:.4g}"
+
+
+def write_summary(table: pa.Table, spec: SweepSpec, out: str | os.PathLike) -> dict[str, Path]:
+    """Write ``summary.md`` and its PNGs into ``out``; returns their paths."""
+    out = Path(out)
+    rates = rate_table(table)
+    paths = _figures(table, spec, out, rates)
+    q = " / ".join(f"q{int(100 * x)}" if x < 1 else "max" for x in QUANTILES)
+    lines = [f"# Sweep {spec.name}", "",
+             f"Base scenario `{spec.scenario}`, {spec.n_runs} runs ({spec.n_samples} samples x "
+             f"{len(spec.controllers)} controllers), root seed {spec.seed}; "
+             f"{table.num_rows} rows in `results.parquet`.", ""]
+    if spec.fixed:
+        lines += ["Fixed: " + ", ".join(f"`{k} = {v}`" for k, v in spec.fixed.items()), ""]
+    lines += ["Swept: " + ", ".join(f"`{p}` {d.to_table()}" for p, d in spec.parameters.items()),
+              "", "## Bound kept", "",
+              "A run keeps the bound when it completes with |e_i| < a_i(t) throughout; the rate "
+              "is over completed and tracking-lost runs, with the Wilson 95 % interval.", "",
+              "| controller | runs | kept / rated | rate | Wilson 95 % | tracking lost | "
+              "rejected | error |", "|---|---|---|---|---|---|---|---|"]
+    for r in rates:
+        lines.append(f"| {r['controller']} | {r['runs']} | {r['kept']} / {r['rated']} | "
+                     f"{_fmt(r['rate'])} | [{r['low']:.3f}, {r['high']:.3f}] | "
+                     f"{r['tracking_lost']} | {r['rejected']} | {r['error']} |")
+    redraws = int(np.nansum(_column(table, "resampled")))
+    lines += ["", f"Unphysical perturbed inertias redrawn: {redraws} times; runs rejected "
+              f"after {spec.max_resample} redraws: {sum(r['rejected'] for r in rates)}.", "",
+              f"## E1 and max |tau| of the completed runs ({q})", "",
+              "| controller | E1 [rad] | max abs tau [N m] |", "|---|---|---|"]
+    for r in rates:
+        lines.append(f"| {r['controller']} | {' / '.join(_fmt(v) for v in r['E1'])} | "
+                     f"{' / '.join(_fmt(v) for v in r['max_abs_tau'])} |")
+    lines += ["", "![E1 and max |tau|](quantiles.png)", "", "## Bound kept against each "
+              "swept parameter", ""]
+    for path in spec.parameters:
+        binned = binned_rates(table, path)
+        lines += [f"### `{path}`", "", "| bin | " + " | ".join(binned["rates"]) + " |",
+                  "|---" * (1 + len(binned["rates"])) + "|"]
+        for b, label in enumerate(binned["labels"]):
+            cells = [f"{k}/{n}" + (f" ({k / n:.2f})" if n else "")
+                     for k, n in (binned["rates"][c][b] for c in binned["rates"])]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines += ["", f"![kept vs {path}](kept_{_slug(path)}.png)", ""]
+    lines += ["## Worst runs", "",
+              "Smallest margin to the bound (min over t and i of a_i - |e_i|) per controller; "
+              "rerun one with `uwrctl sweep SPEC --rerun ID --out DIR`.", "",
+              "| controller | run id | status | min margin | E1 | parameters |",
+              "|---|---|---|---|---|---|"]
+    rows = table.to_pylist()
+    for r in rates:
+        mine = [row for row in rows if row["controller"] == r["controller"]
+                and row["status"] in _RATED]
+        mine.sort(key=lambda row: (row["min_margin"] if row["min_margin"] is not None
+                                   else -math.inf, row["run_id"]))
+        for row in mine[:WORST]:
+            params = ", ".join(f"{p} = {_fmt(v) if isinstance(v, float) else v}"
+                               for p, v in ((p, row[param_column(p)]) for p in spec.parameters))
+            lines.append(f"| {row['controller']} | {row['run_id']} | {row['status']} | "
+                         f"{_fmt(row['min_margin'])} | {_fmt(row['E1'])} | {params} |")
+    errors = [row for row in rows if row["status"] in ("error", "rejected")][:WORST]
+    if errors:
+        lines += ["", "## Errors and rejected runs (first few)", ""]
+        lines += [f"- run {row['run_id']} ({row['controller']}, {row['status']}): "
+                  f"{row['message']}" for row in errors]
+    paths["summary"] = atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
+    return paths
