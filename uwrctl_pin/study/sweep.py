@@ -204,7 +204,7 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         workers: Size of the LocalCluster.
         serial: Run in this process, without Dask (same rows; for debugging and checks).
         progress: A progress bar on stderr (when it is a terminal).
-        summary: Write ``summary.md`` and the figures when every run is done.
+        summary: Write ``summary.md`` and the figures (of the rows so far).
         on_rows: Called with each batch of rows right after it is written.
         flush_rows: Rows per part at most (a part is also written every
             :data:`FLUSH_SECONDS`).
@@ -250,7 +250,7 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         bar.close()
     table = store.consolidate()
     paths: dict[str, Path] = {}
-    if summary and table.num_rows == spec.n_runs:
+    if summary and table.num_rows:
         from .sweep_summary import write_summary
 
         paths = write_summary(table, spec, store.out)

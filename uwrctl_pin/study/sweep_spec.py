@@ -420,6 +420,8 @@ class SweepSpec:
         seed: Root seed.
         parameters: Dispersions by parameter path, in spec order.
         max_resample: Redraws allowed when a perturbed inertia is not physical.
+        tolerance: Optional tracking tolerance [rad] of the summary: the rate of completed
+            runs with E2 <= tolerance (for controllers that do not know the envelope).
         fixed: The ``[set]`` table (for the record).
     """
 
@@ -432,6 +434,7 @@ class SweepSpec:
     seed: int
     parameters: dict[str, Dispersion]
     max_resample: int = 20
+    tolerance: float | None = None
     fixed: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -465,7 +468,8 @@ class SweepSpec:
         return {"name": self.name, "scenario": self.scenario, "source": self.source,
                 "controllers": list(self.controllers), "samples": self.samples,
                 "seed": self.seed, "n_runs": self.n_runs, "set": self.fixed,
-                "max_resample": self.max_resample, "fingerprint": self.fingerprint(),
+                "max_resample": self.max_resample, "tolerance": self.tolerance,
+                "fingerprint": self.fingerprint(),
                 "parameters": {p: d.to_table() for p, d in self.parameters.items()}}
 
     def plan(self, run_id: int, leg: Leg | None = None) -> RunPlan:
@@ -537,7 +541,8 @@ def _plant_errors(values: dict[str, Any]) -> tuple[dict[str, dict[str, Any]], fl
     return errors, payload
 
 
-_SWEEP_KEYS = {"name", "scenario", "controllers", "samples", "seed", "max_resample"}
+_SWEEP_KEYS = {"name", "scenario", "controllers", "samples", "seed", "max_resample",
+               "tolerance"}
 
 
 def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSpec:
@@ -572,6 +577,11 @@ def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSp
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise SweepSpecError(f"{origin}: 'sweep.{key}' must be an integer >= {low}, "
                                  f"got {value!r}")
+    tolerance = head.get("tolerance")
+    if tolerance is not None and (isinstance(tolerance, bool)
+                                  or not isinstance(tolerance, int | float) or tolerance <= 0):
+        raise SweepSpecError(f"{origin}: 'sweep.tolerance' must be a number > 0 [rad], "
+                             f"got {tolerance!r}")
     controllers = head.get("controllers", ["nonsingular"])
     if isinstance(controllers, str):
         controllers = [controllers]
@@ -614,7 +624,8 @@ def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSp
     return SweepSpec(name=str(head.get("name", Path(origin).stem)), scenario=scenario,
                      source=source, base=base, controllers=tuple(controllers),
                      samples=samples, seed=seed, parameters=parameters,
-                     max_resample=head.get("max_resample", 20), fixed=dict(fixed))
+                     max_resample=head.get("max_resample", 20), fixed=dict(fixed),
+                     tolerance=tolerance)
 
 
 def _base_mapping(scenario: str, origin: str) -> tuple[dict[str, Any], str]:

@@ -55,13 +55,26 @@ def _column(table: pa.Table, name: str) -> np.ndarray:
     return np.array(values, dtype=object)
 
 
-def rate_table(table: pa.Table) -> list[dict[str, Any]]:
-    """Per controller: counts by status, bound-kept rate and Wilson interval, quantiles."""
+def _within(table: pa.Table, tolerance: float | None) -> np.ndarray:
+    """Completed runs with E2 <= tolerance (all False without a tolerance)."""
+    if tolerance is None:
+        return np.zeros(table.num_rows, dtype=bool)
+    e2 = _column(table, "E2")
+    done = _column(table, "status") == "completed"
+    return done & np.isfinite(e2) & (np.nan_to_num(e2, nan=np.inf) <= tolerance)
+
+
+def rate_table(table: pa.Table, tolerance: float | None = None) -> list[dict[str, Any]]:
+    """Per controller: counts by status, bound-kept rate and Wilson interval, quantiles.
+
+    With a tolerance [rad], also the rate of completed runs with E2 <= tolerance.
+    """
     controllers = list(dict.fromkeys(table.column("controller").to_pylist()))
     status = _column(table, "status")
     kept = np.array([bool(v) for v in table.column("bound_kept").to_pylist()])
     e1, tau = _column(table, "E1"), _column(table, "max_abs_tau")
     names = _column(table, "controller")
+    within = _within(table, tolerance)
     rows = []
     for name in controllers:
         mine = names == name
@@ -75,6 +88,8 @@ def rate_table(table: pa.Table) -> list[dict[str, Any]]:
             **{s: int((mine & (status == s)).sum())
                for s in ("completed", "tracking_lost", "rejected", "error")},
             "E1": _quantiles(e1[done]), "max_abs_tau": _quantiles(tau[done]),
+            "within": int((within & rated).sum()),
+            "within_interval": wilson_interval(int((within & rated).sum()), n),
         })
     return rows
 
@@ -86,14 +101,16 @@ def _quantiles(values: np.ndarray) -> list[float]:
     return [float(np.quantile(values, q)) for q in QUANTILES]
 
 
-def binned_rates(table: pa.Table, path: str, bins: int = BINS) -> dict[str, Any]:
+def binned_rates(table: pa.Table, path: str, bins: int = BINS,
+                 tolerance: float | None = None) -> dict[str, Any]:
     """Bound-kept rate per controller in bins of one swept parameter.
 
     Numeric parameters with more than ``bins`` distinct values get ``bins`` equal-width
     bins over the sampled range; others one bin per value.
 
     Returns:
-        ``{"labels": [...], "centres": [...] or None, "rates": {controller: [(k, n), ...]}}``.
+        ``{"labels": [...], "centres": [...] or None, "rates": {controller: [(k, n), ...]},
+        "within": {controller: [(k, n), ...]}, "E1": {controller: [median, ...]}}``.
     """
     values = _column(table, param_column(path))
     status = _column(table, "status")
@@ -113,12 +130,21 @@ def binned_rates(table: pa.Table, path: str, bins: int = BINS) -> dict[str, Any]
         index = np.array([lookup.get(v, -1) for v in values])
         labels = [f"{v:.4g}" if isinstance(v, float) else str(v) for v in distinct]
         centres = [float(v) for v in distinct] if numeric else None
-    rates = {}
+    within = _within(table, tolerance)
+    e1 = _column(table, "E1")
+    done = status == "completed"
+    rates, tolerated, medians = {}, {}, {}
     for name in dict.fromkeys(names.tolist()):
         mine = rated & (names == name)
         rates[name] = [(int((kept & mine & (index == b)).sum()), int((mine & (index == b)).sum()))
                        for b in range(len(labels))]
-    return {"labels": labels, "centres": centres, "rates": rates}
+        tolerated[name] = [(int((within & mine & (index == b)).sum()),
+                            int((mine & (index == b)).sum())) for b in range(len(labels))]
+        medians[name] = [float(np.median(e1[sel])) if (sel := mine & done & (index == b)
+                                                       & np.isfinite(e1)).any() else np.nan
+                         for b in range(len(labels))]
+    return {"labels": labels, "centres": centres, "rates": rates, "within": tolerated,
+            "E1": medians}
 
 
 def _slug(path: str) -> str:
@@ -139,25 +165,35 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
 
     paths: dict[str, Path] = {}
     for path in spec.parameters:
-        binned = binned_rates(table, path)
-        fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        binned = binned_rates(table, path, tolerance=spec.tolerance)
+        fig, (ax, ax_e1) = plt.subplots(1, 2, figsize=(10, 3.6))
         x = binned["centres"] or list(range(len(binned["labels"])))
-        for name, counts in binned["rates"].items():
-            k = np.array([c[0] for c in counts], dtype=float)
-            n = np.array([c[1] for c in counts], dtype=float)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                rate = k / n
-            bounds = np.array([wilson_interval(int(a), int(b)) for a, b in counts])
-            ax.errorbar(x, rate, yerr=[rate - bounds[:, 0], bounds[:, 1] - rate],
-                        marker="o", capsize=3, label=name)
-        if binned["centres"] is None:
-            ax.set_xticks(x, binned["labels"])
-        ax.set_xlabel(path)
-        ax.set_ylabel("bound-kept rate")
+        for i, (name, counts) in enumerate(binned["rates"].items()):
+            colour = f"C{i}"
+            for series, style in ((counts, "-"), (binned["within"][name], ":")):
+                if style == ":" and spec.tolerance is None:
+                    continue
+                k = np.array([c[0] for c in series], dtype=float)
+                n = np.array([c[1] for c in series], dtype=float)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    rate = k / n
+                bounds = np.array([wilson_interval(int(a), int(b)) for a, b in series])
+                ax.errorbar(x, rate, yerr=[rate - bounds[:, 0], bounds[:, 1] - rate],
+                            marker="o", capsize=3, color=colour, linestyle=style,
+                            label=name if style == "-" else f"{name}: E2 <= {spec.tolerance:g}")
+            ax_e1.plot(x, binned["E1"][name], marker="o", color=colour, label=name)
+        for axis in (ax, ax_e1):
+            if binned["centres"] is None:
+                axis.set_xticks(x, binned["labels"])
+            axis.set_xlabel(path)
+            axis.grid(alpha=0.3)
+        ax.set_ylabel("rate (Wilson 95 %)")
         ax.set_ylim(-0.03, 1.03)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(f"{spec.name}: bound kept vs {path} (Wilson 95 %)", fontsize=9)
+        ax.legend(fontsize=7)
+        ax.set_title(f"{spec.name}: bound kept (solid) vs {path}", fontsize=9)
+        ax_e1.set_ylabel("median E1 of completed runs [rad]")
+        ax_e1.set_yscale("log")
+        ax_e1.set_title("median E1", fontsize=9)
         paths[f"kept:{path}"] = _save(fig, out / f"kept_{_slug(path)}.png")
         plt.close(fig)
     status = _column(table, "status")
@@ -186,13 +222,15 @@ def _fmt(value: float) -> str:
 def write_summary(table: pa.Table, spec: SweepSpec, out: str | os.PathLike) -> dict[str, Path]:
     """Write ``summary.md`` and its PNGs into ``out``; returns their paths."""
     out = Path(out)
-    rates = rate_table(table)
+    rates = rate_table(table, spec.tolerance)
     paths = _figures(table, spec, out, rates)
     q = " / ".join(f"q{int(100 * x)}" if x < 1 else "max" for x in QUANTILES)
     lines = [f"# Sweep {spec.name}", "",
              f"Base scenario `{spec.scenario}`, {spec.n_runs} runs ({spec.n_samples} samples x "
              f"{len(spec.controllers)} controllers), root seed {spec.seed}; "
-             f"{table.num_rows} rows in `results.parquet`.", ""]
+             f"{table.num_rows} rows in `results.parquet`"
+             + ("." if table.num_rows == spec.n_runs else
+                " (a partial sweep: run the same command again to complete it)."), ""]
     if spec.fixed:
         lines += ["Fixed: " + ", ".join(f"`{k} = {v}`" for k, v in spec.fixed.items()), ""]
     lines += ["Swept: " + ", ".join(f"`{p}` {d.to_table()}" for p, d in spec.parameters.items()),
@@ -205,6 +243,13 @@ def write_summary(table: pa.Table, spec: SweepSpec, out: str | os.PathLike) -> d
         lines.append(f"| {r['controller']} | {r['runs']} | {r['kept']} / {r['rated']} | "
                      f"{_fmt(r['rate'])} | [{r['low']:.3f}, {r['high']:.3f}] | "
                      f"{r['tracking_lost']} | {r['rejected']} | {r['error']} |")
+    if spec.tolerance is not None:
+        lines += ["", f"Within tolerance (completed with E2 <= {spec.tolerance:g} rad, "
+                  f"E2 = max ||e||_1 over the metrics window):", "",
+                  "| controller | within / rated | Wilson 95 % |", "|---|---|---|"]
+        lines += [f"| {r['controller']} | {r['within']} / {r['rated']} | "
+                  f"[{r['within_interval'][0]:.3f}, {r['within_interval'][1]:.3f}] |"
+                  for r in rates]
     redraws = int(np.nansum(_column(table, "resampled")))
     lines += ["", f"Unphysical perturbed inertias redrawn: {redraws} times; runs rejected "
               f"after {spec.max_resample} redraws: {sum(r['rejected'] for r in rates)}.", "",
@@ -216,12 +261,20 @@ def write_summary(table: pa.Table, spec: SweepSpec, out: str | os.PathLike) -> d
     lines += ["", "![E1 and max |tau|](quantiles.png)", "", "## Bound kept against each "
               "swept parameter", ""]
     for path in spec.parameters:
-        binned = binned_rates(table, path)
-        lines += [f"### `{path}`", "", "| bin | " + " | ".join(binned["rates"]) + " |",
+        binned = binned_rates(table, path, tolerance=spec.tolerance)
+        lines += [f"### `{path}`", "", "bound kept k/n (rate), median E1 [rad]"
+                  + (f", within {spec.tolerance:g} rad" if spec.tolerance else ""), "",
+                  "| bin | " + " | ".join(binned["rates"]) + " |",
                   "|---" * (1 + len(binned["rates"])) + "|"]
         for b, label in enumerate(binned["labels"]):
-            cells = [f"{k}/{n}" + (f" ({k / n:.2f})" if n else "")
-                     for k, n in (binned["rates"][c][b] for c in binned["rates"])]
+            cells = []
+            for c in binned["rates"]:
+                k, n = binned["rates"][c][b]
+                cell = f"{k}/{n}" + (f" ({k / n:.2f})" if n else "")
+                cell += f", {_fmt(binned['E1'][c][b])}"
+                if spec.tolerance is not None and n:
+                    cell += f", {binned['within'][c][b][0] / n:.2f}"
+                cells.append(cell)
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
         lines += ["", f"![kept vs {path}](kept_{_slug(path)}.png)", ""]
     lines += ["## Worst runs", "",
