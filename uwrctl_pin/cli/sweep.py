@@ -30,6 +30,8 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
                         help="how long to wait for --scheduler (default 10 s)")
     parser.add_argument("--flush-every", metavar="ROWS", type=int, default=64,
                         help="rows per part file at most (a part is also written every 2 s)")
+    parser.add_argument("--summary-only", action="store_true",
+                        help="run nothing: write summary.md and the figures of the rows so far")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -46,6 +48,17 @@ def sweep_command(args: argparse.Namespace) -> int:
     if args.flush_every < 1:
         raise ParameterError(f"--flush-every must be >= 1, got {args.flush_every}")
     spec = load_sweep_spec(args.spec)
+    if args.summary_only:
+        from ..study.sweep_store import SweepStore
+        from ..study.sweep_summary import write_summary
+
+        table = SweepStore(args.out, spec).consolidate()
+        if not table.num_rows:
+            raise ParameterError(f"{args.out} holds no rows of sweep '{spec.name}' yet")
+        paths = write_summary(table, spec, args.out)
+        print(f"sweep {spec.name}: {table.num_rows} / {spec.n_runs} runs; summary: "
+              f"{paths['summary']}")
+        return 0
     if args.rerun is not None:
         out = Path(args.out) / f"run-{args.rerun}"
         row = rerun(spec, args.rerun, out)
