@@ -9,6 +9,7 @@ simulated time so the whole file stays a few seconds of CPU per check.
 from __future__ import annotations
 
 import copy
+import json
 import math
 import os
 import signal
@@ -327,3 +328,15 @@ def test_a_killed_client_resumes_with_the_same_command(tmp_path, serial_table):
     table = pq.read_table(out / "results.parquet")
     assert _without_timing(table).equals(_without_timing(serial_table.table))
     assert not list((out / "parts").iterdir())
+
+
+def test_cli_rerun_and_summary_only(tmp_path, serial_table, capsys):
+    spec_path = _spec_file(tmp_path)
+    out = serial_table.out
+    assert main(["sweep", str(spec_path), "--out", str(out), "--rerun", "3"]) == 0
+    row = json.loads((out / "run-3" / "row.json").read_text())
+    expected = _without_timing(serial_table.table).to_pylist()[3]
+    assert {k: v for k, v in row.items() if k in expected} == expected
+    assert (out / "run-3" / "errors.png").is_file()
+    assert main(["sweep", str(spec_path), "--out", str(out), "--summary-only"]) == 0
+    assert "24 / 24 runs; summary:" in capsys.readouterr().out
