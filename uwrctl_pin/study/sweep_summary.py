@@ -178,7 +178,9 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
                 with np.errstate(invalid="ignore", divide="ignore"):
                     rate = k / n
                 bounds = np.array([wilson_interval(int(a), int(b)) for a, b in series])
-                ax.errorbar(x, rate, yerr=[rate - bounds[:, 0], bounds[:, 1] - rate],
+                # Wilson bounds bracket the rate; clip the rounding below 0
+                yerr = np.clip([rate - bounds[:, 0], bounds[:, 1] - rate], 0.0, None)
+                ax.errorbar(x, rate, yerr=np.nan_to_num(yerr),
                             marker="o", capsize=3, color=colour, linestyle=style,
                             label=name if style == "-" else f"{name}: E2 <= {spec.tolerance:g}")
             ax_e1.plot(x, binned["E1"][name], marker="o", color=colour, label=name)
