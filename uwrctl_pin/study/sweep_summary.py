@@ -166,7 +166,7 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
     paths: dict[str, Path] = {}
     for path in spec.parameters:
         binned = binned_rates(table, path, tolerance=spec.tolerance)
-        fig, (ax, ax_e1) = plt.subplots(1, 2, figsize=(10, 3.6))
+        fig, (ax, ax_e1) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
         x = binned["centres"] or list(range(len(binned["labels"])))
         for i, (name, counts) in enumerate(binned["rates"].items()):
             colour = f"C{i}"
@@ -191,7 +191,8 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
             axis.grid(alpha=0.3)
         ax.set_ylabel("rate (Wilson 95 %)")
         ax.set_ylim(-0.03, 1.03)
-        ax.legend(fontsize=7)
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=4,
+                   fontsize=7)
         ax.set_title(f"{spec.name}: bound kept (solid) vs {path}", fontsize=9)
         ax_e1.set_ylabel("median E1 of completed runs [rad]")
         ax_e1.set_yscale("log")
@@ -280,7 +281,8 @@ def write_summary(table: pa.Table, spec: SweepSpec, out: str | os.PathLike) -> d
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
         lines += ["", f"![kept vs {path}](kept_{_slug(path)}.png)", ""]
     lines += ["## Worst runs", "",
-              "Smallest margin to the bound (min over t and i of a_i - |e_i|) per controller; "
+              "Smallest relative margin to the bound (min over t and i of 1 - |e_i|/a_i) per "
+              "controller; "
               "rerun one with `uwrctl sweep SPEC --rerun ID --out DIR`.", "",
               "| controller | run id | status | min margin | E1 | parameters |",
               "|---|---|---|---|---|---|"]
