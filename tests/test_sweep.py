@@ -229,6 +229,9 @@ def test_store_dedupes_ignores_torn_writes_and_refuses_another_sweep(tmp_path, s
     store.consolidate()
     store.append(rows[3:8])  # a client killed after consolidating, before deleting parts
     (store.parts / ".part-torn.parquet.x1.parquet").write_bytes(b"PAR1 torn")
+    with pytest.raises(SweepSpecError, match="another uwrctl sweep is writing"):
+        SweepStore(tmp_path, spec)  # a second client while the first one writes
+    store.close()
     store = SweepStore(tmp_path, spec)  # a restart
     assert not list(store.parts.glob(".*"))
     table = store.table()
@@ -236,6 +239,7 @@ def test_store_dedupes_ignores_torn_writes_and_refuses_another_sweep(tmp_path, s
     assert table.equals(serial_table.table.slice(0, 8))
     with pytest.raises(SweepSpecError, match="holds another sweep"):
         SweepStore(tmp_path, parse_sweep_spec(_spec_data(samples=7)))
+    store.close()
 
 
 def test_summary_and_wilson_interval(serial_table):

@@ -52,7 +52,8 @@ def sweep_command(args: argparse.Namespace) -> int:
         from ..study.sweep_store import SweepStore
         from ..study.sweep_summary import write_summary
 
-        table = SweepStore(args.out, spec).consolidate()
+        with SweepStore(args.out, spec) as store:
+            table = store.consolidate()
         if not table.num_rows:
             raise ParameterError(f"{args.out} holds no rows of sweep '{spec.name}' yet")
         paths = write_summary(table, spec, args.out)

@@ -237,6 +237,7 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         last_flush = time.monotonic()
 
     bar = _progress(spec.n_runs, len(done), progress)
+    finished = False
     try:
         for row in _rows(spec, todo, client, workers, serial, connect_timeout):
             buffer.append(row)
@@ -244,11 +245,15 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
             bar.update(1)
             if len(buffer) >= flush_rows or time.monotonic() - last_flush >= FLUSH_SECONDS:
                 flush()
+        finished = True
     finally:
         # Also on Ctrl-C: the rows already received are kept.
         flush()
         bar.close()
+        if not finished:
+            store.close()
     table = store.consolidate()
+    store.close()
     paths: dict[str, Path] = {}
     if summary and table.num_rows:
         from .sweep_summary import write_summary

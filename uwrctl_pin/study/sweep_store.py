@@ -13,6 +13,9 @@ wins: a run written twice, by a client killed between consolidating and deleting
 has identical rows). Consolidation writes the union atomically, then deletes the parts it
 merged. A client killed at any moment therefore loses at most the rows it held in memory;
 they are missing from the table, and the next start runs them again.
+
+One client at a time writes a folder: the store holds an advisory lock (``flock``) on
+``DIR/.lock`` while it is open; the kernel releases it when the client dies, however.
 """
 
 from __future__ import annotations
@@ -72,7 +75,8 @@ class SweepStore:
         spec: The sweep (its fingerprint must match the folder's, if any).
 
     Raises:
-        SweepSpecError: The folder holds another sweep (a different fingerprint).
+        SweepSpecError: The folder holds another sweep (a different fingerprint), or another
+            client is writing it now.
     """
 
     def __init__(self, out: str | os.PathLike, spec: SweepSpec):
@@ -92,11 +96,24 @@ class SweepStore:
                     f"{str(old.get('fingerprint'))[:12]}); give a new --out or remove it")
         else:
             atomic_write_text(record, json.dumps(spec.describe(), indent=2, default=str) + "\n")
+        self._lock = _lock(self.out / ".lock")
         # Temporary files of writes interrupted by a kill: never renamed, never read.
         for folder in (self.out, self.parts):
             for stale in folder.glob(".*.parquet"):
                 stale.unlink(missing_ok=True)
         self._counter = 0
+
+    def close(self) -> None:
+        """Release the folder's lock (also when the store is garbage-collected)."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    def __enter__(self) -> SweepStore:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
 
     def _part_files(self) -> list[Path]:
         return sorted(self.parts.glob("part-*.parquet"))
@@ -136,3 +153,19 @@ class SweepStore:
         for path in merged:
             path.unlink(missing_ok=True)
         return table
+
+
+def _lock(path: Path):
+    """An open file holding an exclusive flock on ``path`` (None where flock is missing)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no guard against a second client
+        return None
+    handle = open(path, "a")  # noqa: SIM115 - held open for the store's lifetime
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        raise SweepSpecError(f"another uwrctl sweep is writing {path.parent} now; wait for it "
+                             f"or give another --out") from None
+    return handle
