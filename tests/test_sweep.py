@@ -26,7 +26,7 @@ import pytest
 from uwrctl_pin import paper_leg
 from uwrctl_pin.cli import main
 from uwrctl_pin.legs.perturb import UnphysicalInertiaError, foot_point, perturbed_leg
-from uwrctl_pin.study.sweep import rerun, run_one, sweep
+from uwrctl_pin.study.sweep import rerun, run_one, run_with_result, sweep
 from uwrctl_pin.study.sweep_spec import (
     SweepSpecError,
     parse_sweep_spec,
@@ -212,7 +212,7 @@ def test_unphysical_draws_are_redrawn_then_rejected_and_counted(tmp_path):
 def test_the_controller_keeps_the_nominal_model(tmp_path):
     spec = parse_sweep_spec(_spec_data(**{"plant.mass.link2": {"dist": "grid",
                                                                "values": [1.0]}}))
-    row, result = run_one(spec, 0, keep_result=True)
+    row, result = run_with_result(spec, 0)
     assert math.isclose(result.leg.model.inertias[2].mass, 2 * paper_leg().model.inertias[2].mass)
     assert result.info["leg_spec"] == {"source": "paper"}
     nominal = run_one(parse_sweep_spec(_spec_data(**{"plant.mass.link2": {

@@ -34,7 +34,8 @@ from .scenario import leg_from_spec, parse_scenario, run_scenario
 from .sweep_spec import SweepSpec, SweepSpecError, load_sweep_spec
 from .sweep_store import METRIC_COLUMNS, SweepStore, param_column
 
-__all__ = ["SweepOutcome", "sweep", "run_one", "rerun", "default_workers", "connect"]
+__all__ = ["SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
+           "default_workers", "connect"]
 
 #: Rows kept in memory before a part is written, and the longest wait between parts [s].
 FLUSH_ROWS = 64
@@ -79,31 +80,40 @@ def _scenario_of(spec: SweepSpec, plan):
     return scenario
 
 
-def run_one(spec: SweepSpec, run_id: int, keep_result: bool = False
-            ) -> dict[str, Any] | tuple[dict[str, Any], Any]:
+def run_one(spec: SweepSpec, run_id: int) -> dict[str, Any]:
     """Run one run of a sweep; never raises for a bad run (its row says ``error``).
 
     Args:
         spec: The sweep.
         run_id: Which run (0 .. ``spec.n_runs`` - 1).
-        keep_result: Also return the :class:`~uwrctl_pin.sim.result.SimulationResult`.
 
     Returns:
         The row: run id, sample, controller, seed, redraws, every sampled parameter, status
         (``completed``, ``tracking_lost``, ``rejected`` for a plant that stayed unphysical
         after ``max_resample`` redraws, ``error`` with its message), every metric and the
         wall times [s] (``wall_time`` of the whole task, ``sim_time`` of the simulation).
-        With ``keep_result``: ``(row, result or None)``.
+
+    Raises:
+        SweepSpecError: ``run_id`` is not a run of the sweep.
     """
+    return run_with_result(spec, run_id)[0]
+
+
+def _plan(spec: SweepSpec, run_id: int):
+    """The run's plan, its mismatch draws checked against the nominal leg."""
+    nominal = _nominal_leg(spec.base.get("leg", {"source": "paper"}), spec.source) \
+        if any(p.startswith("plant.") for p in spec.parameters) else None
+    return spec.plan(run_id, nominal)
+
+
+def run_with_result(spec: SweepSpec, run_id: int) -> tuple[dict[str, Any], Any]:
+    """:func:`run_one`, also returning the SimulationResult (None if the run did not run)."""
     from ..legs.perturb import UnphysicalInertiaError, perturbed_leg
 
     started = time.perf_counter()
     result = None
-    plan = None
+    plan = _plan(spec, run_id)
     try:
-        nominal = _nominal_leg(spec.base.get("leg", {"source": "paper"}), spec.source) \
-            if any(p.startswith("plant.") for p in spec.parameters) else None
-        plan = spec.plan(run_id, nominal)
         scenario = _scenario_of(spec, plan)
         plant_leg = None
         if plan.errors or plan.payload:
@@ -121,11 +131,9 @@ def run_one(spec: SweepSpec, run_id: int, keep_result: bool = False
     except UnphysicalInertiaError as exc:
         row = _row(plan, plan.values, "rejected", str(exc), None, 0.0)
     except (UwrctlError, ValueError, ArithmeticError, RuntimeError) as exc:
-        if plan is None:  # the run id itself is bad: nothing to record
-            raise
         row = _row(plan, plan.values, "error", f"{type(exc).__name__}: {exc}", None, 0.0)
     row["wall_time"] = time.perf_counter() - started
-    return (row, result) if keep_result else row
+    return row, result
 
 
 def _task(spec: SweepSpec, run_id: int) -> dict[str, Any]:
@@ -296,7 +304,7 @@ def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
 
 
 def _failed_row(spec: SweepSpec, run_id: int, exc: BaseException) -> dict[str, Any]:
-    plan = spec.plan(run_id)
+    plan = _plan(spec, run_id)
     row = _row(plan, plan.values, "error", f"{type(exc).__name__}: {exc}", None, float("nan"))
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in row.items()}
 
@@ -316,7 +324,7 @@ def rerun(spec: SweepSpec | str | os.PathLike, run_id: int, out: str | os.PathLi
 
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
-    row, result = run_one(spec, run_id, keep_result=True)
+    row, result = run_with_result(spec, run_id)
     out = Path(out)
     if result is not None:
         write_run(result, out, figures=figures)

@@ -95,6 +95,11 @@ class Dispersion(ABC):
     def sample(self, rng: np.random.Generator) -> Any:
         """One draw from ``rng``."""
 
+    @classmethod
+    @abstractmethod
+    def from_table(cls, path: str, table: dict) -> Dispersion:
+        """Parse the TOML table ``{dist = ..., ...}`` of parameter ``path``."""
+
     def grid(self) -> list[Any]:
         """The enumerated values (grid dispersions only)."""
         raise NotImplementedError
@@ -292,7 +297,7 @@ class Grid(Dispersion):
 
 
 #: Dispersion parsers by ``dist`` name.
-DISPERSIONS: dict[str, type] = {"uniform": Uniform, "normal": Normal,
+DISPERSIONS: dict[str, type[Dispersion]] = {"uniform": Uniform, "normal": Normal,
                                 "log-uniform": LogUniform, "choice": Choice, "grid": Grid}
 
 
