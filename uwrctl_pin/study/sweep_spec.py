@@ -460,8 +460,12 @@ class SweepSpec:
         return self.n_samples * len(self.controllers)
 
     def fingerprint(self) -> str:
-        """SHA-256 of everything that decides the runs' rows (not the name)."""
-        content = {"base": self.base, "source": self.source,
+        """SHA-256 of everything that decides the runs' rows.
+
+        Not the name, nor where the files are (a study folder stays valid when the checkout
+        moves): the base scenario enters by its content.
+        """
+        content = {"base": self.base,
                    "controllers": list(self.controllers), "samples": self.samples,
                    "seed": self.seed, "max_resample": self.max_resample,
                    "parameters": {p: d.to_table() for p, d in self.parameters.items()}}
@@ -470,7 +474,7 @@ class SweepSpec:
 
     def describe(self) -> dict[str, Any]:
         """JSON-ready description (stored beside the table)."""
-        return {"name": self.name, "scenario": self.scenario, "source": self.source,
+        return {"name": self.name, "scenario": self.scenario,
                 "controllers": list(self.controllers), "samples": self.samples,
                 "seed": self.seed, "n_runs": self.n_runs, "set": self.fixed,
                 "max_resample": self.max_resample, "tolerance": self.tolerance,
