@@ -43,6 +43,7 @@ from uwrctl_pin.cli.usage import UsageError
 commands = signals.lazy_module("uwrctl_pin.cli.commands")
 info = signals.lazy_module("uwrctl_pin.cli.info")
 tune = signals.lazy_module("uwrctl_pin.cli.tune")
+sweep_cli = signals.lazy_module("uwrctl_pin.cli.sweep")
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -119,6 +120,11 @@ COMMANDS: dict[str, Command] = {
         "study); write gains.toml for 'uwrctl run --gains'",
         add_arguments=tune.add_tune_arguments,
         run=tune.tune_command,
+    ),
+    "sweep": Command(
+        help="a Monte Carlo sweep of a scenario on Dask: Parquet table, summary (resumable)",
+        add_arguments=sweep_cli.add_sweep_arguments,
+        run=sweep_cli.sweep_command,
     ),
 }
 
