@@ -72,7 +72,7 @@ def test_cli_plant_mujoco_runs_and_the_result_names_its_plant(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", "paper-4.1", "--plant", "mujoco", "--integrator", "euler",
                  "--duration", "0.3", "--out", str(out), "--no-figures", "--quiet"]) == 0
-    info = json.loads((out / "metrics.json").read_text())["info"]
+    info = json.loads((out / "manifest.json").read_text())["info"]
     assert info["plant"]["plant"] == "mujoco-euler"
     assert info["world"]["plant"]["engine"] == "mujoco"
     assert "completed" in capsys.readouterr().out
