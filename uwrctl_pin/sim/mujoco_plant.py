@@ -40,11 +40,12 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any  # MuJoCo ships no type stubs: its specs, models, data are Any
 
 import numpy as np
 import pinocchio as pin
 from lxml import etree
+from numpy.typing import ArrayLike
 
 from ..exceptions import (
     JointSelectionError,
@@ -85,10 +86,10 @@ INTEGRATORS: dict[str, str] = {
 _CALLBACK_LOCK = threading.RLock()
 
 
-def require_mujoco():
+def require_mujoco() -> Any:
     """The ``mujoco`` module, or an OptionalDependencyError saying how to install it."""
     try:
-        import mujoco  # type: ignore[import-untyped]
+        import mujoco
     except ImportError as exc:
         raise OptionalDependencyError(
             f"MuJoCo is needed for the MuJoCo plant but cannot be imported ({exc}); "
@@ -173,13 +174,13 @@ def _urdf_has_joints(leg: Leg) -> bool:
     return all(name in declared for name in leg.joint_names)
 
 
-def _pose_of(body) -> pin.SE3:
+def _pose_of(body: Any) -> pin.SE3:
     quat = np.asarray(body.quat, dtype=float)  # MuJoCo (w, x, y, z)
     rotation = pin.Quaternion(quat[0], quat[1], quat[2], quat[3]).normalized().matrix()
     return pin.SE3(rotation, np.asarray(body.pos, dtype=float))
 
 
-def _world_pose(body) -> pin.SE3:
+def _world_pose(body: Any) -> pin.SE3:
     """World placement of a spec body with every joint at zero (URDF import: joint at origin)."""
     pose = pin.SE3.Identity()
     chain = []
@@ -191,7 +192,7 @@ def _world_pose(body) -> pin.SE3:
     return pose
 
 
-def mujoco_spec(leg: Leg, gravity: np.ndarray | None = None):
+def mujoco_spec(leg: Leg, gravity: np.ndarray | None = None) -> Any:
     """A ``mujoco.MjSpec`` of ``leg``: its URDF, inertias only, locked joints welded.
 
     Args:
@@ -274,7 +275,7 @@ def mujoco_spec(leg: Leg, gravity: np.ndarray | None = None):
     return spec
 
 
-def mujoco_spec_from_model(leg: Leg, gravity: np.ndarray | None = None):
+def mujoco_spec_from_model(leg: Leg, gravity: np.ndarray | None = None) -> Any:
     """A ``mujoco.MjSpec`` built from the leg's reduced Pinocchio model, joint by joint.
 
     For legs that have no URDF of their own joints: a rig's plant leg (a passive slider
@@ -377,15 +378,15 @@ class MujocoPlant(Plant):
         integrator: str = "rk4",
         substeps: int = 1,
         actuated: Sequence[str] | None = None,
-        q_passive=None,
-        v_passive=None,
+        q_passive: ArrayLike | None = None,
+        v_passive: ArrayLike | None = None,
         seabed: float | None = None,
         foot: FootContact | None = None,
-        seabed_velocity=(0.0, 0.0, 0.0),
+        seabed_velocity: ArrayLike = (0.0, 0.0, 0.0),
         joint_limits: bool = False,
         joint_dynamics: bool = True,
         model_source: str = "auto",
-    ):
+    ) -> None:
         mujoco = require_mujoco()
         self._mj = mujoco
         if not isinstance(leg, Leg):
@@ -524,7 +525,7 @@ class MujocoPlant(Plant):
         self._bind()
 
     # ------------------------------------------------------------------ construction helpers
-    def _add_seabed(self, spec, foot: FootContact) -> None:
+    def _add_seabed(self, spec: Any, foot: FootContact) -> None:
         mujoco = self._mj
         model = self.leg.model
         if not model.existFrame(foot.frame):
@@ -556,7 +557,7 @@ class MujocoPlant(Plant):
                                 surfacevel=np.r_[rotation.matrix().T @ tangential, 0, 0, 0])
 
     # ------------------------------------------------------------------ contract
-    def reset(self, t0, q0, v0) -> None:
+    def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
         """Set the actuated joints to (q0, v0) at t0, the passive ones to their start."""
         mujoco = self._mj
         q0 = np.asarray(q0, dtype=float).reshape(self.p)
@@ -579,7 +580,7 @@ class MujocoPlant(Plant):
         self._contact[:] = 0.0
         self._penetration = 0.0
 
-    def step(self, t, tau, dt) -> bool:
+    def step(self, t: float, tau: np.ndarray, dt: float) -> bool:
         """Advance by dt in ``substeps`` MuJoCo steps under ``tau`` held in ``qfrc_applied``."""
         m, d = self.model, self.data
         if self._all_actuated and self._identity_order:
@@ -609,7 +610,7 @@ class MujocoPlant(Plant):
         return math.isfinite(self._q.sum() + self._v.sum()) and \
             int(self._warnings[self._bad_warnings].sum()) == bad
 
-    def _advance(self, m, d, t: float, h: float) -> None:
+    def _advance(self, m: Any, d: Any, t: float, h: float) -> None:
         mj_step = self._mj_step
         if self.substeps == 1:
             d.time = t
@@ -735,7 +736,7 @@ class MujocoPlant(Plant):
             finally:
                 mujoco.set_mjcb_passive(previous)
 
-    def _passive(self, m, d) -> None:
+    def _passive(self, m: Any, d: Any) -> None:
         """Add the effects' generalized forces at MuJoCo's current (stage) state."""
         if self._callback_error is not None:
             return

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,7 +49,7 @@ DRAG_COEFFICIENTS: dict[str, tuple[float, float]] = {"sphere": (0.47, 0.47),
 GAUSS_POINTS = 4
 
 
-def _nonnegative(link: str, key: str, value) -> float:
+def _nonnegative(link: str, key: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) \
             or not math.isfinite(value):
         raise ParameterError(f"water override for link '{link}': {key} must be a finite "
@@ -158,7 +159,8 @@ class LinkHydrodynamics:
         """Sums of the cross-flow, axial and isotropic C_d A of the elements [m^2]."""
         if self.elements.shape[0] == 0:
             return 0.0, 0.0, 0.0
-        return tuple(float(x) for x in self.elements[:, 6:9].sum(axis=0))
+        cross, axial, isotropic = (float(x) for x in self.elements[:, 6:9].sum(axis=0))
+        return cross, axial, isotropic
 
 
 def moving_links(model: pin.Model) -> list[tuple[str, int, int]]:
@@ -198,8 +200,9 @@ def _strip_shape(radius_a: float, radius_b: float, length: float, ca: float, cd:
     return A, elements
 
 
-def _shape_properties(geometry, ca: float | None, cd: float | None,
-                      cd_axial: float | None):
+def _shape_properties(geometry: Any, ca: float | None, cd: float | None,
+                      cd_axial: float | None
+                      ) -> tuple[str, str, float, np.ndarray, np.ndarray, np.ndarray]:
     """(kind, description, volume, centroid (shape frame), A (per rho), elements) of a shape."""
     import coal
 
@@ -266,14 +269,15 @@ def _shape_properties(geometry, ca: float | None, cd: float | None,
 
 
 def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryModel | None,
-                                overrides: dict[str, LinkOverride] | None = None
+                                overrides: Mapping[str, LinkOverride | dict[str, Any]]
+                                | None = None
                                 ) -> list[LinkHydrodynamics]:
     """The water properties of every moving link, from the collision shapes and overrides.
 
     Args:
         model: The Pinocchio model (the plant's).
         collision_model: Its collision GeometryModel (None: every link has only overrides).
-        overrides: Link name -> :class:`LinkOverride`.
+        overrides: Link name -> :class:`LinkOverride` (or a dict of its fields).
 
     Raises:
         ParameterError: An override names a link the model does not move (the message lists
@@ -281,13 +285,13 @@ def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryM
     """
     links = moving_links(model)
     names = [name for name, _, _ in links]
-    overrides = dict(overrides or {})
-    for name in overrides:
+    given = dict(overrides or {})
+    for name in given:
         if name not in names:
             raise ParameterError(f"water override for unknown link '{name}'; the model's "
                                  f"moving links: {', '.join(names)}")
-    overrides = {name: (o if isinstance(o, LinkOverride) else LinkOverride(**o)).check(name)
-                 for name, o in overrides.items()}
+    checked = {name: (o if isinstance(o, LinkOverride) else LinkOverride(**o)).check(name)
+               for name, o in given.items()}
     geoms: dict[int, list] = {}
     if collision_model is not None:
         for obj in collision_model.geometryObjects:
@@ -296,7 +300,7 @@ def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryM
     for name, frame_id, joint in links:
         frame = model.frames[frame_id]
         record = LinkHydrodynamics(link=name, joint=joint, placement=frame.placement.copy())
-        ov = overrides.get(name, LinkOverride())
+        ov = checked.get(name, LinkOverride())
         volume, moment = 0.0, np.zeros(3)
         A = np.zeros((6, 6))
         elements = []

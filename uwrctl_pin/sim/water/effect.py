@@ -20,12 +20,15 @@ base reuses it as it is.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ...exceptions import ParameterError
+from ...legs.leg import Leg
 from ..effects import PlantEffect
 from .bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from .kernel import (
@@ -116,8 +119,9 @@ class WaterEffect(PlantEffect):
 
     name = "water"
 
-    def __init__(self, water: Water, overrides: dict[str, LinkOverride | dict] | None = None,
-                 records: list[LinkHydrodynamics] | None = None):
+    def __init__(self, water: Water,
+                 overrides: Mapping[str, LinkOverride | dict[str, Any]] | None = None,
+                 records: list[LinkHydrodynamics] | None = None) -> None:
         if not isinstance(water, Water):
             raise ParameterError(f"water must be a Water, got {type(water).__name__}")
         self.water = water
@@ -125,7 +129,7 @@ class WaterEffect(PlantEffect):
         self.records = records
         self._attached = False
 
-    def attach(self, leg) -> None:
+    def attach(self, leg: Leg) -> None:
         """Derive (or take) the per-link properties and pack them for the kernel."""
         model = leg.model
         if self.records is None:
@@ -144,7 +148,8 @@ class WaterEffect(PlantEffect):
             self._link_data[i, 1:4] = rec.centre
             self._link_data[i, 4:40] = (rho * rec.added_mass).reshape(36)
             elements.append(rec.elements)
-            columns, joint = [], rec.joint
+            columns: list[int] = []
+            joint = rec.joint
             while joint > 0:
                 first = model.joints[joint].idx_v
                 columns.extend(range(first, first + model.joints[joint].nv))
@@ -174,7 +179,7 @@ class WaterEffect(PlantEffect):
         """Restart the current's process."""
         self.water.current.reset(t0)
 
-    def _stage(self, q, v, data, parts) -> None:
+    def _stage(self, q: np.ndarray, v: np.ndarray, data: pin.Data, parts: np.ndarray) -> None:
         self._env[4:7] = self.water.current.velocity()
         J = data.J
         if J.ndim == 1:  # eigenpy gives a 6 x 1 matrix as a vector
@@ -183,13 +188,15 @@ class WaterEffect(PlantEffect):
                     self._elem_data, self._env, self._oR, self._ot, self._V, self._A, self._Jl,
                     parts, self._M)
 
-    def generalized_force(self, t, q, v, model, data) -> np.ndarray:
+    def generalized_force(self, t: float, q: np.ndarray, v: np.ndarray, model: pin.Model,
+                          data: pin.Data) -> np.ndarray:
         """Buoyancy, drag and added-mass velocity terms [N m] at the stage in ``data``."""
         self._stage(q, v, data, self._parts)
         self._inertia_fresh = True
         return self._force
 
-    def added_inertia(self, q, model, data) -> np.ndarray | None:
+    def added_inertia(self, q: np.ndarray, model: pin.Model,
+                      data: pin.Data) -> np.ndarray | None:
         """``sum_i J_i^T M_A,i J_i`` (nv, nv) at the stage in ``data`` (None without added mass)."""
         if not self._has_inertia:
             return None
@@ -217,7 +224,7 @@ class WaterEffect(PlantEffect):
                                    "shapes": list(r.shapes)} for r in (self.records or [])}}
 
 
-def buoyancy_torque(leg, q, density: float,
+def buoyancy_torque(leg: Leg, q: ArrayLike, density: float,
                     records: list[LinkHydrodynamics] | None = None) -> np.ndarray:
     """The generalized static buoyancy force [N m] on the leg at q (no velocity)."""
     effect = WaterEffect(Water(density), records=records)
@@ -229,9 +236,10 @@ def buoyancy_torque(leg, q, density: float,
                                     data).copy()
 
 
-def buoyant_nominal_leg(leg, density: float,
+def buoyant_nominal_leg(leg: Leg, density: float,
                         records: list[LinkHydrodynamics] | None = None,
-                        overrides: dict[str, LinkOverride | dict] | None = None):
+                        overrides: Mapping[str, LinkOverride | dict[str, Any]] | None = None
+                        ) -> Leg:
     """The leg as a controller's nominal model that knows the static buoyancy.
 
     Each link keeps its second moment about its joint and loses the displaced mass at the

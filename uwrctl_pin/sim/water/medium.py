@@ -13,9 +13,10 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ParameterError, ShapeError
 
@@ -26,7 +27,7 @@ __all__ = ["DENSITY_PRESETS", "Current", "ConstantCurrent", "GaussMarkovCurrent"
 DENSITY_PRESETS: dict[str, float] = {"seawater": 1025.0, "fresh": 998.0, "none": 0.0}
 
 
-def _finite(name: str, value, minimum: float | None = None) -> float:
+def _finite(name: str, value: object, minimum: float | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) \
             or not math.isfinite(value):
         raise ParameterError(f"{name} must be a finite number, got {value!r}")
@@ -35,7 +36,7 @@ def _finite(name: str, value, minimum: float | None = None) -> float:
     return float(value)
 
 
-def _vector3(name: str, value) -> np.ndarray:
+def _vector3(name: str, value: ArrayLike) -> np.ndarray:
     try:
         vec = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -70,7 +71,7 @@ class Current(ABC):
 class ConstantCurrent(Current):
     """A constant current ``velocity`` [m/s] in the world frame."""
 
-    def __init__(self, velocity=(0.0, 0.0, 0.0)):
+    def __init__(self, velocity: ArrayLike = (0.0, 0.0, 0.0)) -> None:
         self._velocity = _vector3("current", velocity)
 
     def reset(self, t0: float) -> None:
@@ -101,8 +102,9 @@ class GaussMarkovCurrent(Current):
         seed: Seed of the noise.
     """
 
-    def __init__(self, mean=(0.0, 0.0, 0.0), minimum=None, maximum=None, mu: float = 0.0,
-                 noise: float = 0.0, seed: int = 0):
+    def __init__(self, mean: ArrayLike = (0.0, 0.0, 0.0), minimum: ArrayLike | None = None,
+                 maximum: ArrayLike | None = None, mu: float = 0.0,
+                 noise: float = 0.0, seed: int = 0) -> None:
         self.mean = _vector3("current mean", mean)
         self.minimum = self.mean.copy() if minimum is None else _vector3("current min", minimum)
         self.maximum = self.mean.copy() if maximum is None else _vector3("current max", maximum)
@@ -112,7 +114,8 @@ class GaussMarkovCurrent(Current):
                                  f"{self.maximum.tolist()}")
         self.mu = _finite("current mu", mu, 0.0)
         self.noise = _finite("current noise", noise, 0.0)
-        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
+        if isinstance(seed, bool) or not isinstance(cast(object, seed), numbers.Integral):
             raise ParameterError(f"current seed must be an integer, got {seed!r}")
         self.seed = int(seed)
         self._velocity = self.mean.copy()
@@ -157,7 +160,7 @@ class Water:
     density: float = 1025.0
     current: Current | Any = field(default_factory=ConstantCurrent)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.density = _finite("water density [kg/m^3]", self.density)
         if self.density < 0:
             raise ParameterError(f"water density must be >= 0 kg/m^3, got {self.density}")
@@ -174,7 +177,7 @@ class Water:
         return {"density": self.density, **self.current.to_table()}
 
 
-def water_preset(name: str, current=(0.0, 0.0, 0.0)) -> Water:
+def water_preset(name: str, current: Current | ArrayLike = (0.0, 0.0, 0.0)) -> Water:
     """Water of a named density (seawater 1025, fresh 998, none 0 kg/m^3)."""
     if name not in DENSITY_PRESETS:
         raise ParameterError(f"unknown water '{name}'; choose from {', '.join(DENSITY_PRESETS)}")
