@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..exceptions import WorkspaceError
 from ..legs.leg import Leg
@@ -36,8 +37,9 @@ class FootIK:
         tolerance: Position tolerance of the solution [m].
     """
 
-    def __init__(self, leg: Leg, frame: str, basis: np.ndarray, origin=(0.0, 0.0, 0.0),
-                 method: str = "auto", tolerance: float = 1e-10, max_iterations: int = 200):
+    def __init__(self, leg: Leg, frame: str, basis: np.ndarray,
+                 origin: ArrayLike = (0.0, 0.0, 0.0), method: str = "auto",
+                 tolerance: float = 1e-10, max_iterations: int = 200) -> None:
         self.leg = leg.copy()
         self.model, self.data = self.leg.model, self.leg.data
         self.frame = frame
@@ -56,20 +58,20 @@ class FootIK:
         self.posture: np.ndarray | None = None
 
     # ------------------------------------------------------------------ kinematics
-    def foot(self, q) -> np.ndarray:
+    def foot(self, q: ArrayLike) -> np.ndarray:
         """Foot point [m] in the hip frame at leg coordinates q."""
         config = self.leg.configuration(q)
         pin.framesForwardKinematics(self.model, self.data, config)
         return self.data.oMf[self.frame_id].translation - self.origin
 
-    def jacobian(self, q) -> np.ndarray:
+    def jacobian(self, q: ArrayLike) -> np.ndarray:
         """Task Jacobian ``B^T J_p`` (m, p) at q."""
         config = self.leg.configuration(q)
         J = pin.computeFrameJacobian(self.model, self.data, config, self.frame_id,
                                      pin.LOCAL_WORLD_ALIGNED)[:3]
         return self.basis.T @ J
 
-    def drift(self, q, v) -> np.ndarray:
+    def drift(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """``Jdot v`` of the foot point [m/s^2] in the hip frame (3,) at (q, v)."""
         config = self.leg.configuration(q)
         pin.forwardKinematics(self.model, self.data, config, np.asarray(v, float),
@@ -77,7 +79,8 @@ class FootIK:
         return np.array(pin.getFrameClassicalAcceleration(
             self.model, self.data, self.frame_id, pin.LOCAL_WORLD_ALIGNED).linear)
 
-    def rates(self, q, pdot, pddot) -> tuple[np.ndarray, np.ndarray]:
+    def rates(self, q: ArrayLike, pdot: ArrayLike,
+              pddot: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(v, a) of the joints for the foot velocity pdot and acceleration pddot at q."""
         J = self.jacobian(q)
         J_pinv = np.linalg.pinv(J)
@@ -85,13 +88,14 @@ class FootIK:
         a = J_pinv @ (self.basis.T @ (np.asarray(pddot, float) - self.drift(q, v)))
         return v, a
 
-    def conditioning(self, q) -> float:
+    def conditioning(self, q: ArrayLike) -> float:
         """sigma_min / sigma_max of the task Jacobian (0 at a singularity)."""
         S = np.linalg.svd(self.jacobian(q), compute_uv=False)
         return float(S[-1] / S[0]) if S[0] > 0 else 0.0
 
     # ------------------------------------------------------------------ position
-    def solve(self, target, q_start, t: float | None = None) -> np.ndarray:
+    def solve(self, target: ArrayLike, q_start: ArrayLike,
+              t: float | None = None) -> np.ndarray:
         """Joint coordinates putting the foot on ``target`` (hip frame) [m], from q_start.
 
         Raises:
@@ -111,7 +115,7 @@ class FootIK:
                 f"{residual:.3g} m away (outside the workspace)")
         return q
 
-    def _clik(self, target, q) -> np.ndarray:
+    def _clik(self, target: np.ndarray, q: np.ndarray) -> np.ndarray:
         damping2 = 1e-8
         for _ in range(self.max_iterations):
             error = self.basis.T @ (target - self.foot(q))
@@ -126,7 +130,7 @@ class FootIK:
             q = q + step
         return q
 
-    def _pink(self, target, q) -> np.ndarray:
+    def _pink(self, target: np.ndarray, q: np.ndarray) -> np.ndarray:
         import pink
         from pink.tasks import FrameTask, PostureTask
 

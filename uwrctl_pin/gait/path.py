@@ -28,6 +28,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import GaitError
 
@@ -45,7 +46,7 @@ class FootTrajectory(ABC):
         """(p, pdot, pddot) at t, each of shape (3,) [m, m/s, m/s^2]."""
 
     @abstractmethod
-    def in_stance(self, t) -> np.ndarray | bool:
+    def in_stance(self, t: ArrayLike) -> np.ndarray | bool:
         """Whether the foot is in stance (on the ground) at t (array of t accepted)."""
 
     def knots(self) -> np.ndarray:
@@ -96,7 +97,7 @@ class GaitParameters:
                    duty=duty, phase=phase)
 
 
-def _unit(vector, name: str) -> np.ndarray:
+def _unit(vector: ArrayLike, name: str) -> np.ndarray:
     v = np.asarray(vector, dtype=float).reshape(3)
     norm = float(np.linalg.norm(v))
     if not (math.isfinite(norm) and norm > 1e-12):
@@ -114,8 +115,9 @@ class StepGait(FootTrajectory):
         up: Up direction n (opposite gravity), hip frame; u is made orthogonal to it.
     """
 
-    def __init__(self, parameters: GaitParameters, center, direction=(1.0, 0.0, 0.0),
-                 up=(0.0, 0.0, 1.0)):
+    def __init__(self, parameters: GaitParameters, center: ArrayLike,
+                 direction: ArrayLike = (1.0, 0.0, 0.0), up: ArrayLike = (0.0, 0.0, 1.0)
+                 ) -> None:
         self.parameters = parameters
         self.period = parameters.period
         self.center = np.asarray(center, dtype=float).reshape(3)
@@ -137,11 +139,11 @@ class StepGait(FootTrajectory):
                                           half, -v * self._swing_time, 0.0)
 
     # ------------------------------------------------------------------ phase
-    def cycle_phase(self, t):
+    def cycle_phase(self, t: ArrayLike) -> np.ndarray:
         """Cycle phase s in [0, 1) at t (array of t accepted)."""
         return np.mod(np.asarray(t, dtype=float) / self.period + self.parameters.phase, 1.0)
 
-    def in_stance(self, t):
+    def in_stance(self, t: ArrayLike) -> np.ndarray:
         """Whether s(t) < beta."""
         return self.cycle_phase(t) < self.parameters.duty
 
@@ -173,13 +175,13 @@ class StepGait(FootTrajectory):
         ddz = 192.0 * h * (2.0 * w * dw * dw - 2.0 * w * w)
         return x, dx / ts, ddx / ts ** 2, z, dz / ts, ddz / ts ** 2
 
-    def evaluate(self, t: float):
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, pdot, pddot) in the hip frame [m, m/s, m/s^2]."""
         x, dx, ddx, z, dz, ddz = self.local(t)
         u, n = self.direction, self.up
         return self.center + x * u + z * n, dx * u + dz * n, ddx * u + ddz * n
 
-    def sample(self, t) -> np.ndarray:
+    def sample(self, t: ArrayLike) -> np.ndarray:
         """Foot points p(t) [m] for an array of times, shape (N, 3)."""
         return np.array([self.evaluate(float(ti))[0] for ti in np.atleast_1d(t)])
 
@@ -189,7 +191,8 @@ class StepGait(FootTrajectory):
                 f"duty={par.duty}, phase={par.phase}, center={self.center.tolist()})")
 
 
-def _quintic_hermite(x0, v0, a0, x1, v1, a1) -> np.ndarray:
+def _quintic_hermite(x0: float, v0: float, a0: float, x1: float, v1: float,
+                     a1: float) -> np.ndarray:
     """Coefficients c0..c5 of the quintic on [0, 1] with the given end values and rates."""
     c0, c1, c2 = x0, v0, 0.5 * a0
     # Remaining c3, c4, c5 from the three conditions at tau = 1.

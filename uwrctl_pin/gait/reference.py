@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numpy.typing import ArrayLike
 
 from ..exceptions import GaitError, WorkspaceError
 from ..legs.leg import Leg
@@ -82,8 +83,8 @@ class GaitReference(Reference):
     """
 
     def __init__(self, leg: Leg, path: FootTrajectory, foot: str | None = None,
-                 nodes: int = 400, q_guess=None, method: str = "auto",
-                 min_conditioning: float = 1e-2):
+                 nodes: int = 400, q_guess: ArrayLike | None = None, method: str = "auto",
+                 min_conditioning: float = 1e-2) -> None:
         if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) or nodes < 8:
             raise GaitError(f"gait grid needs an integer number of nodes >= 8, got {nodes!r}")
         self.leg, self.foot = leg_with_foot(leg, foot)
@@ -177,31 +178,32 @@ class GaitReference(Reference):
                 f"{self.leg.upper[i]:.4g}] {where}")
 
     # ------------------------------------------------------------------ Reference
-    def evaluate(self, t: float):
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_d, v_d, a_d) at t from the periodic quintic Hermite table."""
         q, v, a = np.empty(self.p), np.empty(self.p), np.empty(self.p)
         self.evaluate_into(t, q, v, a)
         return q, v, a
 
-    def evaluate_into(self, t: float, q_d, v_d, a_d) -> None:
+    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray,
+                      a_d: np.ndarray) -> None:
         """Write (q_d, v_d, a_d) at t into preallocated float arrays (compiled look-up)."""
         hermite_table(float(t), self._start, self.period, self.times, self._coeffs,
                       q_d, v_d, a_d)
 
     # ------------------------------------------------------------------ foot
-    def foot_point(self, q) -> np.ndarray:
+    def foot_point(self, q: ArrayLike) -> np.ndarray:
         """Foot point [m] in the hip frame at joint coordinates q (forward kinematics)."""
         return self.ik.foot(q)
 
-    def foot_points(self, Q) -> np.ndarray:
+    def foot_points(self, Q: ArrayLike) -> np.ndarray:
         """Foot points (N, 3) [m] in the hip frame for joint rows Q (N, p)."""
         return np.array([self.ik.foot(row) for row in np.atleast_2d(Q)])
 
-    def desired_foot(self, t) -> np.ndarray:
+    def desired_foot(self, t: ArrayLike) -> np.ndarray:
         """The foot path p_d(t) [m], shape (N, 3), for an array of times."""
         return np.array([self.path.evaluate(float(ti))[0] for ti in np.atleast_1d(t)])
 
-    def in_stance(self, t):
+    def in_stance(self, t: ArrayLike) -> np.ndarray | bool:
         """Whether the foot is in stance at t (array accepted)."""
         return self.path.in_stance(t)
 

@@ -24,7 +24,7 @@ Parsing and wiring only: the physics is in ``gait/`` and ``sim/``.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast, overload
 
 import numpy as np
 
@@ -41,6 +41,8 @@ from ..gait import (
 from ..gait.reference import mid_range_posture
 from ..legs.leg import Leg
 from ..sim.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
+from ..sim.references import Reference
+from ..sim.result import SimulationResult
 from ..sim.rig import SLIDER_JOINT, RigSlider, stance_rig_leg
 from ..sim.walking_metrics import contact_metrics, foot_tracking_metrics
 from .world import WorldSpec, register_section
@@ -55,7 +57,15 @@ def _check_keys(table: dict, section: str, allowed: set[str], source: str) -> No
                             f"[{section}]: {', '.join(sorted(allowed))}")
 
 
-def _float(table: dict, key: str, section: str, default=None):
+@overload
+def _float(table: dict, key: str, section: str, default: float) -> float: ...
+
+
+@overload
+def _float(table: dict, key: str, section: str, default: None = None) -> float | None: ...
+
+
+def _float(table: dict, key: str, section: str, default: float | None = None) -> float | None:
     value = table.get(key, default)
     if value is None:
         return None
@@ -66,7 +76,7 @@ def _float(table: dict, key: str, section: str, default=None):
     return float(value)
 
 
-def _vector3(table: dict, key: str, section: str):
+def _vector3(table: dict, key: str, section: str) -> tuple[float, ...] | None:
     value = table.get(key)
     if value is None:
         return None
@@ -82,8 +92,10 @@ class GaitSpec(WorldSpec):
 
     section = "gait"
 
-    def __init__(self, parameters: GaitParameters, foot: str | None = None, center=None,
-                 direction=None, nodes: int = 400, speed_given: bool = False):
+    def __init__(self, parameters: GaitParameters, foot: str | None = None,
+                 center: tuple[float, ...] | None = None,
+                 direction: tuple[float, ...] | None = None, nodes: int = 400,
+                 speed_given: bool = False) -> None:
         self.parameters = parameters
         self.foot = foot
         self.center = center
@@ -98,7 +110,7 @@ class GaitSpec(WorldSpec):
         key = (leg.name, leg.joint_names, leg.source)
         if key not in self._cache:
             foot_leg, foot = leg_with_foot(leg, self.foot)
-            center = self.center
+            center: tuple[float, ...] | np.ndarray | None = self.center
             if center is None:
                 ik = FootIK(foot_leg, foot, foot_task_basis(foot_leg, foot),
                             hip_origin(foot_leg))
@@ -125,24 +137,30 @@ class GaitSpec(WorldSpec):
     def stance_height(self, leg: Leg) -> float:
         """Height [m] of the stance stroke in the leg's base frame (the seabed's)."""
         ref = self.gait_reference(leg)
-        return float((ref.path.center + ref.origin) @ ref.path.up)
+        path = self._step_gait(ref)
+        return float((path.center + ref.origin) @ path.up)
 
     def treadmill_velocity(self, leg: Leg) -> np.ndarray:
         """Seabed velocity under a fixed hip walking at the gait's speed [m/s]."""
         ref = self.gait_reference(leg)
-        return -self.parameters.speed * ref.path.direction
+        return -self.parameters.speed * self._step_gait(ref).direction
 
-    def plant_leg(self, leg: Leg):
+    @staticmethod
+    def _step_gait(ref: GaitReference) -> StepGait:
+        # gait_reference builds every reference of this spec on a StepGait.
+        return cast(StepGait, ref.path)
+
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
         """The plant with the foot frame (added when the foot is the tip)."""
         self.gait_reference(leg)
         with_foot, _ = leg_with_foot(leg, self.foot)
         return None if with_foot is leg else (with_foot, None, {})
 
-    def reference(self, leg: Leg, reference):
+    def reference(self, leg: Leg, reference: Reference) -> Reference | None:
         """The IK joint reference of the foot path."""
         return self.gait_reference(leg)
 
-    def metrics(self, result) -> dict[str, Any]:
+    def metrics(self, result: SimulationResult) -> dict[str, Any]:
         """Foot tracking in stance and swing, and the contact indexes when logged.
 
         Also stores the foot path in ``result.extras``: ``foot_position`` and
@@ -162,7 +180,7 @@ class GaitSpec(WorldSpec):
             out.update(contact_metrics(
                 extras["contact_force"], extras["contact_normal_force"],
                 extras["contact_penetration"], extras["contact_slip"], stance,
-                normal=ref.path.up))
+                normal=self._step_gait(ref).up))
         out["walking_speed"] = self.parameters.speed
         out["gait_cycles"] = float(result.t[-1] + result.dt - result.t[0]) / ref.period
         return out
@@ -229,12 +247,13 @@ class ContactSpec(WorldSpec):
         self.rig: RigSpec | None = None
         self._nominal: Leg | None = None
 
-    def bind(self, world) -> None:
+    def bind(self, world: dict[str, WorldSpec]) -> None:
         """Read the gait (foot, stance height, speed) and the rig (load, treadmill)."""
-        self.gait = world.get("gait")
-        self.rig = world.get("rig")
+        # Sections are registered by name: "gait" parses to a GaitSpec, "rig" to a RigSpec.
+        self.gait = cast("GaitSpec | None", world.get("gait"))
+        self.rig = cast("RigSpec | None", world.get("rig"))
 
-    def plant_leg(self, leg: Leg):
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
         """Remember the nominal leg; add the foot frame when no gait does."""
         if self._nominal is None or SLIDER_JOINT not in leg.joint_names:
             self._nominal = leg
@@ -279,7 +298,8 @@ class ContactSpec(WorldSpec):
                 stiffness=sized.stiffness if self.stiffness is None else self.stiffness,
                 damping=sized.damping if self.damping is None else self.damping,
                 exponent=self.exponent, mu=self.mu, slip_velocity=self.slip_velocity)
-            seabed = Seabed(height=float(height), normal=tuple(up), velocity=tuple(velocity))
+            seabed = Seabed(height=float(height), normal=tuple(up), velocity=cast(
+                "tuple[float, float, float]", tuple(velocity)))
         except ParameterError as exc:
             raise ScenarioError(f"[contact]: {exc}") from None
         return [SeabedContact(feet, seabed, model)]
@@ -303,7 +323,8 @@ def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
                                  and all(isinstance(f, str) for f in feet)):
         raise ScenarioError(f"scenario key 'contact.feet' must be a list of frame names, "
                             f"got {feet!r}")
-    values = {key: _float(table, key, "contact") for key in
+    # Any: the numbers go to ContactSpec by keyword once the defaults fill the Nones.
+    values: dict[str, Any] = {key: _float(table, key, "contact") for key in
               ("seabed", "stiffness", "damping", "exponent", "mu", "slip_velocity",
                "penetration", "damping_ratio")}
     for key in ("stiffness", "exponent", "slip_velocity", "penetration"):
@@ -336,7 +357,7 @@ class RigSpec(WorldSpec):
         """The load's weight in the fluid [N]."""
         return (1.0 - self.buoyancy) * self.load_mass * g
 
-    def plant_leg(self, leg: Leg):
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
         """The leg on the slider; the leg's joints stay the actuated ones."""
         return (stance_rig_leg(leg, self.load_mass), list(leg.joint_names),
                 {"q_passive": [0.0], "v_passive": [0.0]})
