@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InterfaceError, LifecycleError, ParameterError
+from ..legs.leg import Leg
 
 __all__ = ["LifecycleController", "STATES", "POSITION", "VELOCITY", "EFFORT"]
 
@@ -114,7 +115,7 @@ class LifecycleController(ABC):
         return out
 
     # ------------------------------------------------------------------ lifecycle
-    def configure(self, leg, params: Mapping[str, Any] | None = None) -> None:
+    def configure(self, leg: Leg, params: Mapping[str, Any] | None = None) -> None:
         """Configure (unconfigured or inactive -> inactive): build the controller for ``leg``."""
         self._require("configure", ("unconfigured", "inactive"))
         joint_names = self.on_configure(leg, dict(params or {}))
@@ -163,7 +164,7 @@ class LifecycleController(ABC):
 
     # ------------------------------------------------------------------ hooks
     @abstractmethod
-    def on_configure(self, leg, params: dict[str, Any]) -> Sequence[str]:
+    def on_configure(self, leg: Leg, params: dict[str, Any]) -> Sequence[str]:
         """Build what the controller needs; return its joint names in order."""
 
     @abstractmethod
@@ -186,7 +187,7 @@ class LifecycleController(ABC):
                 f"... -> deactivate)")
 
     @staticmethod
-    def _time(value, name: str) -> float:
+    def _time(value: object, name: str) -> float:
         if not (isinstance(value, int | float) and not isinstance(value, bool)
                 and math.isfinite(value)):
             raise ParameterError(f"{name} must be a finite time [s], got {value!r}")

@@ -49,13 +49,13 @@ class JointEffortController(LifecycleController):
         reference: The tracked reference.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         super().__init__()
         self.controller: Controller | None = None
         self.reference: Reference | None = None
         self._q_d = self._v_d = self._a_d = np.zeros(0)
 
-    def on_configure(self, leg, params: dict[str, Any]) -> Sequence[str]:
+    def on_configure(self, leg: Leg, params: dict[str, Any]) -> Sequence[str]:
         """Validate ``params`` and build the controller; the leg's joints are the interfaces."""
         if not isinstance(leg, Leg):
             raise ParameterError(f"configure needs a Leg, got {type(leg).__name__}")

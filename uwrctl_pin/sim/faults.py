@@ -6,8 +6,10 @@ import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 
@@ -85,18 +87,18 @@ class ActuatorFault:
         return level
 
 
-def _is_real(value) -> bool:
+def _is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
 
 
-def _time(value, name: str) -> float:
+def _time(value: Any, name: str) -> float:
     """A finite time >= 0 [s] from a Python or numpy real, else ParameterError."""
     if not (_is_real(value) and math.isfinite(value) and value >= 0):
         raise ParameterError(f"fault {name} must be a finite time >= 0 s, got {value!r}")
     return float(value)
 
 
-def _bias(value) -> float | tuple[float, ...]:
+def _bias(value: ArrayLike) -> float | tuple[float, ...]:
     """A finite scalar or 1-D tuple of bias torques, else ParameterError."""
     try:
         array = np.asarray(value)

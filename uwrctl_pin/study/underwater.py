@@ -19,13 +19,16 @@ docs/underwater.md (Sect. 4.3's scenario, 10 s by default to fit a shared machin
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
+from ..control import Controller
 from ..control.fuzzy import IT2FNN
 from ..control.rule_bases import working_range_rules
 from ..sim.metrics import SteadyStateWindow
+from ..sim.references import SinusoidReference
 from ..sim.result import SimulationResult
 from ..sim.simulator import simulate
 from .scenario import load_scenario, run_scenario
@@ -44,7 +47,7 @@ def study_rule_base(p: int = 2) -> IT2FNN:
     Ranges: the reference's q_d range widened by 0.2 rad, speeds up to 1.2 rad/s.
     """
     scenario = load_scenario("paper-4.3")
-    ref = scenario.reference
+    ref = cast(SinusoidReference, scenario.reference)  # paper-4.3 tracks sinusoids
     lower = np.asarray(ref.offset) - np.abs(ref.amplitude) - 0.2
     upper = np.asarray(ref.offset) + np.abs(ref.amplitude) + 0.2
     speed = np.abs(ref.amplitude) * np.abs(ref.frequency) + 0.5
@@ -97,7 +100,8 @@ def _variants(p: int) -> dict[str, dict[str, Any]]:
 
 
 def variants_table(duration: float,
-                   controllers=("nonsingular", "integral")) -> tuple[str, dict[str, Any]]:
+                   controllers: Sequence[str] = ("nonsingular", "integral")
+                   ) -> tuple[str, dict[str, Any]]:
     """Table 2: the PPTSMC's approximator variants, in air and in water."""
     rows: dict[str, Any] = {}
     lines = ["| controller | IT2FNN | world | E1 | max abs(e), t >= 3 s [rad] "
@@ -115,7 +119,8 @@ def variants_table(duration: float,
     return "\n".join(lines), rows
 
 
-def run_with_controller(name: str, controller: str, duration: float, **options):
+def run_with_controller(name: str, controller: str, duration: float,
+                        **options: Any) -> tuple[SimulationResult, Controller]:
     """(result, controller) of a shipped scenario: run_scenario, keeping the controller."""
     scenario = load_scenario(name)
     settings = scenario.settings
@@ -133,7 +138,8 @@ def run_with_controller(name: str, controller: str, duration: float, **options):
     return result, ctrl
 
 
-def _approximator_output(result: SimulationResult, W, options: dict[str, Any]) -> float:
+def _approximator_output(result: SimulationResult, W: np.ndarray,
+                         options: dict[str, Any]) -> float:
     """Largest |W^T phi| over the run's last second with the final W [rad/s^2]."""
     fuzzy = options.get("fuzzy") or IT2FNN.paper(result.p)
     last = result.t >= result.t[-1] - 1.0
@@ -144,7 +150,7 @@ def _approximator_output(result: SimulationResult, W, options: dict[str, Any]) -
 
 def learning_table(duration: float) -> tuple[str, dict[str, Any]]:
     """Table 2b: the nonsingular PPTSMC in water with faster learning laws."""
-    cases = {
+    cases: dict[str, dict[str, Any]] = {
         "paper rules (45), on": {},
         "approximator off": {"gamma1": 1e-12},
         "paper rules, fast law": {"gamma1": 50.0, "delta1": 0.01},

@@ -34,6 +34,7 @@ from ..sim.effects import PlantEffect
 from ..sim.water import (
     DENSITY_PRESETS,
     ConstantCurrent,
+    Current,
     GaussMarkovCurrent,
     LinkOverride,
     Water,
@@ -100,7 +101,7 @@ class WaterSpec(WorldSpec):
         return table
 
 
-def _current(value: Any, source: str):
+def _current(value: Any, source: str) -> Current:
     if isinstance(value, dict):
         unknown = sorted(set(value) - _CURRENT_KEYS)
         if unknown:

@@ -19,8 +19,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import InputError
+from ..sim.result import SimulationResult
 
 __all__ = ["WALKING_NODE", "add_walking_scene", "force_arrow_transform"]
 
@@ -31,7 +33,8 @@ _FOOT_COLOR = 0x2266CC
 _FORCE_COLOR = 0xCC2222
 
 
-def force_arrow_transform(point, force, scale: float) -> tuple[np.ndarray, float]:
+def force_arrow_transform(point: ArrayLike, force: ArrayLike,
+                          scale: float) -> tuple[np.ndarray, float]:
     """(4x4 transform, length [m]) of a unit cylinder (meshcat: along y) showing ``force``.
 
     The cylinder's axis points along the force, its base at ``point``; its length is
@@ -54,14 +57,15 @@ def force_arrow_transform(point, force, scale: float) -> tuple[np.ndarray, float
     return T, length
 
 
-def _seabed_height(result) -> float | None:
+def _seabed_height(result: SimulationResult) -> float | None:
     for effect in result.info.get("plant", {}).get("effects", []):
         if effect.get("effect") == "contact":
             return float(effect["seabed"]["height"])
     return None
 
 
-def add_walking_scene(vis: Any, result, origin=(0.0, 0.0, 0.0), animation: Any = None,
+def add_walking_scene(vis: Any, result: SimulationResult, origin: ArrayLike = (0.0, 0.0, 0.0),
+                      animation: Any = None,
                       fps: float = 30.0, force_scale: float | None = None,
                       seabed_size: float = 1.0) -> dict[str, Any]:
     """Draw the seabed, the foot paths and the contact force of a walking run into ``vis``.
@@ -128,7 +132,7 @@ def add_walking_scene(vis: Any, result, origin=(0.0, 0.0, 0.0), animation: Any =
         drawn["nodes"].append("force")
         drawn["force_scale"] = scale
 
-    def draw(target, k: int, keyframe: bool) -> None:
+    def draw(target: Any, k: int, keyframe: bool) -> None:
         if height is not None:
             target["seabed"].set_transform(seabed_transform(k))
         if forces is not None:

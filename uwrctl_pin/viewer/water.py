@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 
@@ -34,8 +35,8 @@ def _rotation_z_to(direction: np.ndarray) -> np.ndarray:
 
 
 def add_water_scene(viewer: Any, seabed_z: float = -1.2, surface_z: float = 1.5,
-                    size: float = 4.0, current=(0.0, 0.0, 0.0),
-                    arrow_origin=(-1.5, 0.0, 1.0), arrow_scale: float = 2.0,
+                    size: float = 4.0, current: ArrayLike = (0.0, 0.0, 0.0),
+                    arrow_origin: ArrayLike = (-1.5, 0.0, 1.0), arrow_scale: float = 2.0,
                     opacity: float = 0.18) -> None:
     """Draw the seabed, the water surface and the current into a meshcat scene.
 
