@@ -14,7 +14,7 @@ lives in the rooms (``uwrctl_pin.legs``, ``.control``, ``.sim``, ``.study``, ``.
 
 import importlib
 from importlib.metadata import PackageNotFoundError, version
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from . import exceptions as _exceptions
 
@@ -123,7 +123,7 @@ _SUBMODULES = frozenset({"legs", "control", "sim", "study", "gait", "adapters", 
                          "exceptions", "files", "interrupts", "limits"})
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     """Import a public name on first use (PEP 562); errors come from the light module."""
     if name in _exceptions.__all__:
         return getattr(_exceptions, name)

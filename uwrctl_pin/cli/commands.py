@@ -9,6 +9,7 @@ import argparse
 import dataclasses
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -251,7 +252,7 @@ def compare_command(args: argparse.Namespace) -> int:
     scenario = apply_plant_options(args, load_scenario(args.scenario))
     out = Path(args.out or Path("results") / outputs.safe_name(scenario.name))
 
-    def progress(name: str):
+    def progress(name: str) -> Callable[[float], None]:
         phase(f"simulate {name}")
         return phase.fractions(ProgressBar(f"{scenario.name} {name}", args.quiet))
 

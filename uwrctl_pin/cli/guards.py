@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from .. import limits
 from ..exceptions import ParameterError
 
+if TYPE_CHECKING:
+    from ..sim.result import SimulationResult
+
 __all__ = ["check_replay", "check_bench_repeat"]
 
 
-def check_replay(result, fps: float) -> None:
+def check_replay(result: SimulationResult, fps: float) -> None:
     """Refuse ``--fps`` that is not a positive number or gives too many replay frames.
 
     Raises:

@@ -75,7 +75,7 @@ def apply_gait_options(args: argparse.Namespace, scenario: Scenario) -> Scenario
         table["foot"] = args.foot
     leg = scenario.build_leg()
     world = dict(scenario.world)
-    world["gait"] = parse_gait(table, "--gait")
+    world["gait"] = gait = parse_gait(table, "--gait")
     # A scenario's own [contact] and [rig] stay; --gait adds the defaults where missing.
     if args.no_contact:
         world.pop("contact", None)
@@ -88,7 +88,7 @@ def apply_gait_options(args: argparse.Namespace, scenario: Scenario) -> Scenario
         world["rig"] = parse_rig({"load_mass": load}, "--load-mass")
     for spec in world.values():
         spec.bind(world)
-    reference = world["gait"].reference(leg, scenario.reference)
+    reference = gait.reference(leg, scenario.reference)
     q0, v0, _ = reference.evaluate(0.0)
     return dataclasses.replace(
         scenario, name=f"{scenario.name}-walk", world=world, q0=q0, v0=v0,

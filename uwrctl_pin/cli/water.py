@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 
 from ..exceptions import ScenarioError
+from ..legs.leg import Leg
 from ..sim.water import DENSITY_PRESETS, ConstantCurrent, Water, hydrodynamics_from_geometry
 from ..sim.water.bodies import hydrodynamics_table
 from ..study.scenario import Scenario
@@ -76,7 +77,7 @@ def add_water_info_options(parser: argparse.ArgumentParser) -> None:
                         "in this water, and where each value came from")
 
 
-def print_water_info(args: argparse.Namespace, leg) -> None:
+def print_water_info(args: argparse.Namespace, leg: Leg) -> None:
     """Print the leg's water table when ``--water`` was given."""
     preset = getattr(args, "water", None)
     if preset is None:

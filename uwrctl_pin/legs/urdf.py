@@ -270,7 +270,7 @@ def _floats(text: str | None, count: int) -> list[float] | None:
     return values
 
 
-def _check_origins(root, origin: str) -> None:
+def _check_origins(root: Any, origin: str) -> None:  # an lxml element (no stubs)
     """Every ``<origin xyz rpy>`` (joints, inertials, visuals, collisions) is 3 finite numbers."""
     for parent in root.iter("joint", "link"):
         for element in parent.iter("origin"):

@@ -36,8 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numba import njit
+from numpy.typing import ArrayLike
 
 from ..exceptions import FootFrameError, ParameterError
+from ..legs.leg import Leg
 from .effects import PlantEffect
 
 __all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
@@ -153,7 +155,8 @@ class ContactModel:
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ParameterError(f"contact {name} must be >= 0, got {value!r}")
 
-    def force(self, point, velocity, seabed: Seabed) -> tuple[np.ndarray, float, float, float]:
+    def force(self, point: ArrayLike, velocity: ArrayLike,
+              seabed: Seabed) -> tuple[np.ndarray, float, float, float]:
         """(force (3,) [N], penetration [m], normal force [N], slip speed [m/s]) of a point.
 
         Args:
@@ -215,7 +218,7 @@ class SeabedContact(PlantEffect):
         self._ids: list[int] = []
         self._generalized = np.zeros(0)
 
-    def attach(self, leg) -> None:
+    def attach(self, leg: Leg) -> None:
         """Resolve the contact frames on the plant's model."""
         model = leg.model
         missing = [p for p in self.points if not model.existFrame(p)]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -65,7 +66,7 @@ def _per_joint(name: str, value: ArrayLike, p: int | None) -> np.ndarray:
     return array
 
 
-def _joint_count(p) -> int:
+def _joint_count(p: Any) -> int:
     """The joint count p >= 1 from a Python or numpy integer, else ParameterError."""
     if isinstance(p, bool | np.bool_) or not isinstance(p, numbers.Integral) or p < 1:
         raise ParameterError(f"a reference needs p >= 1 joints, got p = {p!r}")

@@ -17,6 +17,7 @@ All functions take plain arrays.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ShapeError
 
@@ -48,7 +49,7 @@ def foot_tracking_metrics(foot: np.ndarray, desired: np.ndarray, stance: np.ndar
 
 def contact_metrics(force: np.ndarray, normal_force: np.ndarray, penetration: np.ndarray,
                     slip: np.ndarray, stance: np.ndarray | None = None,
-                    normal=(0.0, 0.0, 1.0)) -> dict[str, float]:
+                    normal: ArrayLike = (0.0, 0.0, 1.0)) -> dict[str, float]:
     """Peak forces, penetration, slip and friction ratio of a run's contact signals.
 
     Args:

@@ -37,6 +37,7 @@ from ..control.base import Gains
 from ..control.performance import ExponentialPerformance, PerformanceFunction
 from ..exceptions import ParameterError
 from ..files import atomic_write_text
+from ..legs.leg import Leg
 from .scenario import Scenario
 
 __all__ = ["TunedGains", "load_gains", "load_tuned", "write_gains", "with_b2"]
@@ -93,8 +94,8 @@ class TunedGains:
             return base
         return with_b2(base if base is not None else ExponentialPerformance(), self.b2)
 
-    def make_controller(self, leg, performance: PerformanceFunction | None = None,
-                        **kwargs) -> Controller:
+    def make_controller(self, leg: Leg, performance: PerformanceFunction | None = None,
+                        **kwargs: Any) -> Controller:
         """The controller on ``leg`` with these gains (and b2 applied to ``performance``)."""
         return CONTROLLERS[self.controller](leg, gains=self.gains,
                                             performance=self.performance(performance), **kwargs)

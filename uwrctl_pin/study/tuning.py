@@ -40,7 +40,7 @@ import multiprocessing
 import os
 import socket
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -234,12 +234,13 @@ def _describe_trial(study: optuna.Study, trial: FrozenTrial) -> str:
     return f"trial {trial.number} {trial.state.name.lower()}"
 
 
-def _objective(job: _Job, scenario: Scenario):
+def _objective(job: _Job, scenario: Scenario
+               ) -> Callable[[optuna.Trial], float | tuple[float, float]]:
     dt, steps = scenario.settings.dt, scenario.settings.steps
     stride = max(1, steps // _REPORTS_PER_RUN)
     owner = _owner()
 
-    def objective(trial: optuna.Trial):
+    def objective(trial: optuna.Trial) -> float | tuple[float, float]:
         trial.set_user_attr("owner", owner)
         values = {name: _suggest(trial, r) for name, r in job.space.ranges.items()}
         try:

@@ -28,7 +28,7 @@ from .generic import generic_scenario
 from .perturbed_world import seeded_errors
 from .scenario import run_scenario
 from .tuned_gains import TunedGains
-from .tuning import ROBUST_SPREAD, tune
+from .tuning import ROBUST_SPREAD, TuningResult, tune
 from .tuning_objective import Evaluation, Reference, evaluate
 from .tuning_space import tuning_space
 
@@ -65,7 +65,8 @@ def _gains_rows(tuned: dict[str, TunedGains], defaults: dict[str, float]) -> lis
 
 
 def build_report(trials: int, duration: float, robust: int, held_out: int, out: Path,
-                 controller: str = "nonsingular", log=print) -> str:
+                 controller: str = "nonsingular",
+                 log: Callable[[str], object] = print) -> str:
     """Run the studies and checks; return the markdown tables."""
     header = ("| gains | cost | E1 [rad] | chattering [N m/s] | max abs(tau) [N m] | "
               "held-out E1 mean / worst | held-out chattering | held-out max abs(tau) | "
@@ -105,7 +106,7 @@ def build_report(trials: int, duration: float, robust: int, held_out: int, out: 
     return text
 
 
-def _states(result) -> str:
+def _states(result: TuningResult) -> str:
     counts: dict[str, int] = {}
     for trial in result.study.trials:
         counts[trial.state.name.lower()] = counts.get(trial.state.name.lower(), 0) + 1

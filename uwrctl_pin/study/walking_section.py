@@ -156,7 +156,7 @@ class GaitSpec(WorldSpec):
         with_foot, _ = leg_with_foot(leg, self.foot)
         return None if with_foot is leg else (with_foot, None, {})
 
-    def reference(self, leg: Leg, reference: Reference) -> Reference | None:
+    def reference(self, leg: Leg, reference: Reference) -> GaitReference:
         """The IK joint reference of the foot path."""
         return self.gait_reference(leg)
 

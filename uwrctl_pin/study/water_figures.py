@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..sim.result import SimulationResult
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["has_water", "water_label", "mark_water", "plot_water", "WATER_COLOR"]
 
@@ -25,14 +29,14 @@ def water_label(result: SimulationResult) -> str:
     if not has_water(result):
         return ""
     effects = result.info.get("plant", {}).get("effects", [])
-    water = next((e for e in effects if e.get("effect") == "water"), {})
+    water: dict[str, Any] = next((e for e in effects if e.get("effect") == "water"), {})
     current = result.extras["water_current"]
     speed = float(np.max(np.linalg.norm(current, axis=1))) if current.size else 0.0
     density = water.get("density", float("nan"))
     return f"in water: rho = {density:g} kg/m^3, current up to {speed:.2g} m/s"
 
 
-def mark_water(fig, result: SimulationResult) -> None:
+def mark_water(fig: Figure, result: SimulationResult) -> None:
     """Tint every axes of ``fig`` light blue and add the water label to its title."""
     if not has_water(result):
         return
