@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from ..legs.leg import Leg
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
 from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
@@ -42,7 +45,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
 }
 
 
-def make_controller(name: str, leg, **kwargs) -> Controller:
+def make_controller(name: str, leg: Leg, **kwargs: Any) -> Controller:
     """Build a controller by short name (nonsingular, integral, asmc, aftsmc)."""
     from ..exceptions import ParameterError
 

@@ -13,10 +13,12 @@ import dataclasses
 import math
 import numbers
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from collections.abc import Collection
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from .._arrays import as_vector, require_finite
 from .._kernels import BAD_BOUND, BAD_INPUT, BAD_TIME, OK
@@ -28,6 +30,9 @@ from ..exceptions import (
 )
 from . import law_kernels as k
 from .performance import ExponentialPerformance, PerformanceFunction
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["Controller", "Gains", "SWITCHING_MODES", "ANTI_WINDUP"]
 
@@ -95,14 +100,14 @@ class Gains:
         return dataclasses.asdict(self)
 
 
-def choice(name: str, value, options) -> str:
+def choice(name: str, value: str, options: Collection[str]) -> str:
     """``value`` if it is one of ``options``, else a ParameterError naming both."""
     if value not in options:
         raise ParameterError(f"{name} must be one of {', '.join(options)}, got {value!r}")
     return value
 
 
-def positive(name: str, value) -> float:
+def positive(name: str, value: object) -> float:
     """``value`` as a float if it is a finite number > 0, else a ParameterError."""
     if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
             and math.isfinite(value) and float(value) > 0):
@@ -119,7 +124,7 @@ _ARRAY = np.ndarray
 _F64 = np.dtype(np.float64)
 
 
-def _as_vector(x, name: str, p: int) -> np.ndarray:
+def _as_vector(x: ArrayLike, name: str, p: int) -> np.ndarray:
     if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (p,):
         return x
     return as_vector(x, name, p)
@@ -168,14 +173,14 @@ class Controller(ABC):
 
     def __init__(
         self,
-        leg,
+        leg: Leg,
         gains: _GainSet | None = None,
         performance: PerformanceFunction | None = None,
         switching: str | None = None,
         boundary_width: float = 0.05,
         anti_windup: str = "none",
-        **overrides,
-    ):
+        **overrides: Any,
+    ) -> None:
         self.leg = leg.copy()
         self.p = leg.p
         self.joint_names = leg.joint_names
@@ -242,7 +247,8 @@ class Controller(ABC):
         self._kernel_args = self._kernel_arguments()
 
     # ------------------------------------------------------------------ contract
-    def reset(self, t0: float, q0, v0, q_d0, v_d0) -> None:
+    def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike, q_d0: ArrayLike,
+              v_d0: ArrayLike) -> None:
         """Start a run at t0 from the measured state and the reference.
 
         Resets the adaptive estimates (and integrals) to zero and checks Assumption 5,
@@ -275,7 +281,8 @@ class Controller(ABC):
         self._e[:] = error
         self._de[:] = v0 - v_d0
 
-    def warmup(self, t0: float = 0.0, q0=None, v0=None, q_d0=None, v_d0=None) -> None:
+    def warmup(self, t0: float = 0.0, q0: ArrayLike | None = None, v0: ArrayLike | None = None,
+               q_d0: ArrayLike | None = None, v_d0: ArrayLike | None = None) -> None:
         """Load (or compile) everything a tick runs, so that the first ``update`` is on time.
 
         Runs one throw-away ``update`` at (t0, q0, v0) with the reference (q_d0, v_d0) and
@@ -303,7 +310,8 @@ class Controller(ABC):
                 target[...] = value
         self._ready = True
 
-    def update(self, t: float, q, v, q_d, v_d, a_d, dt: float,
+    def update(self, t: float, q: np.ndarray, v: np.ndarray, q_d: np.ndarray, v_d: np.ndarray,
+               a_d: np.ndarray, dt: float,
                out: np.ndarray | None = None) -> np.ndarray:
         """One control tick: the torque for the state at t, then the states advance by dt.
 
@@ -442,15 +450,15 @@ class Controller(ABC):
         """The kernel's arguments after (q, v, q_d, v_d, a_d, M, bias)."""
 
     # ------------------------------------------------------------------ errors
-    def _check_time(self, t) -> float:
+    def _check_time(self, t: object) -> float:
         if not isinstance(t, int | float | np.floating) or not math.isfinite(t):
             raise NonFiniteError(f"time must be finite, got {t!r}")
         return float(t)
 
-    def _checked(self, x, name: str) -> np.ndarray:
+    def _checked(self, x: ArrayLike, name: str) -> np.ndarray:
         return require_finite(_as_vector(x, name, self.p), name, self.joint_names)
 
-    def _raise_non_finite(self, t, **arrays) -> None:
+    def _raise_non_finite(self, t: float, **arrays: ArrayLike) -> None:
         if not math.isfinite(t):
             raise NonFiniteError(f"time must be finite, got {t!r}")
         for name, x in arrays.items():

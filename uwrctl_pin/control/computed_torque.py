@@ -14,6 +14,7 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._arrays import as_vector
 from .._kernels import BAD_INPUT, BAD_OUTPUT, BAD_TIME, OK, jit, param_layout
@@ -87,6 +88,7 @@ class ComputedTorquePD(Controller):
 
     name: ClassVar[str] = "ctpd"
     Gains: ClassVar[type[ComputedTorqueGains]] = ComputedTorqueGains
+    gains: ComputedTorqueGains
     PARAMS: ClassVar[Any] = ComputedTorqueSlots
 
     _kernel = staticmethod(computed_torque_tick)
@@ -96,7 +98,7 @@ class ComputedTorquePD(Controller):
         self._kd_joint = kd_per_joint
         super().__init__(leg, **kwargs)
 
-    def _per_joint(self, name: str, value, default: float) -> np.ndarray:
+    def _per_joint(self, name: str, value: ArrayLike | None, default: float) -> np.ndarray:
         if value is None:
             return np.full(self.p, default)
         gains = as_vector(value, name, self.p)

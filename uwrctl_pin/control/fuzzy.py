@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import NonFiniteError, ParameterError, ShapeError
 from . import fuzzy_kernels
@@ -56,7 +57,7 @@ class IT2FNN:
         self._inv2s_lower = 0.5 / self.sigma_lower
         self._inv2s_upper = 0.5 / self.sigma_upper
 
-    def _widths(self, name: str, value) -> np.ndarray:
+    def _widths(self, name: str, value: ArrayLike) -> np.ndarray:
         try:
             widths = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
@@ -87,7 +88,7 @@ class IT2FNN:
         """Number of inputs m (= 2p)."""
         return self.centres.shape[1]
 
-    def phi(self, x) -> np.ndarray:
+    def phi(self, x: ArrayLike) -> np.ndarray:
         """Activations (5) for the input x = [q, qd], shape (N,), summing to 1."""
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_inputs,):
@@ -106,7 +107,7 @@ class IT2FNN:
         """
         return np.stack([self.centres, self._inv2s_lower, self._inv2s_upper])
 
-    def output(self, W, x) -> np.ndarray:
+    def output(self, W: ArrayLike, x: ArrayLike) -> np.ndarray:
         """The approximation W^T phi(x) of (4), shape (p,)."""
         W = np.asarray(W, dtype=float)
         if W.ndim != 2 or W.shape[0] != self.n_rules:

@@ -7,6 +7,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..legs.leg import Leg
 from . import law_kernels as k
 from .base import choice, positive
 from .ppt import PPTController, PPTGains
@@ -71,7 +72,8 @@ class IntegralPPTSMC(PPTController):
     name: ClassVar[str] = "integral"
     Gains: ClassVar[type[IntegralGains]] = IntegralGains
 
-    def __init__(self, leg, *, zeta_rate: str = "smoothed", zeta_epsilon: float = 1e-4, **kwargs):
+    def __init__(self, leg: Leg, *, zeta_rate: str = "smoothed", zeta_epsilon: float = 1e-4,
+                 **kwargs: Any) -> None:
         self.zeta_rate = choice("zeta_rate", zeta_rate, ZETA_RATES)
         self.zeta_epsilon = positive("zeta_epsilon", zeta_epsilon)
         super().__init__(leg, **kwargs)

@@ -9,6 +9,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from .performance_kernels import exponential_bound
@@ -16,7 +17,7 @@ from .performance_kernels import exponential_bound
 __all__ = ["PerformanceFunction", "ExponentialPerformance", "ConstantPerformance"]
 
 
-def _per_joint(name: str, value, p: int) -> np.ndarray:
+def _per_joint(name: str, value: ArrayLike, p: int) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.ndim == 0:
         return np.full(p, float(array))

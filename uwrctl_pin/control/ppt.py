@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..legs.leg import Leg
 from . import law_kernels as k
 from .base import Controller, Gains
 from .fuzzy import IT2FNN
@@ -60,7 +61,7 @@ class PPTController(Controller):
 
     enforces_bound: ClassVar[bool] = True
 
-    def __init__(self, leg, *, fuzzy: IT2FNN | None = None, **kwargs):
+    def __init__(self, leg: Leg, *, fuzzy: IT2FNN | None = None, **kwargs: Any) -> None:
         self.fuzzy = fuzzy if fuzzy is not None else IT2FNN.paper(leg.p)
         if not isinstance(self.fuzzy, IT2FNN):
             raise ParameterError(f"fuzzy must be an IT2FNN, got {type(self.fuzzy).__name__}")

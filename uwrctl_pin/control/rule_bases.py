@@ -16,6 +16,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from .fuzzy import IT2FNN
@@ -23,7 +24,7 @@ from .fuzzy import IT2FNN
 __all__ = ["working_range_rules"]
 
 
-def working_range_rules(lower, upper, max_speed, levels: int = 3,
+def working_range_rules(lower: ArrayLike, upper: ArrayLike, max_speed: ArrayLike, levels: int = 3,
                         width_ratio: float = 0.6) -> IT2FNN:
     """A grid rule base over the joints' working ranges and speeds.
 

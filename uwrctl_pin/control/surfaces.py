@@ -5,7 +5,10 @@ These are the vectorised public forms of the kernels the controllers run each ti
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _kernels as k
 from ..exceptions import BoundViolationError, ParameterError, ShapeError
@@ -14,7 +17,7 @@ from . import surface_kernels
 __all__ = ["sigma", "sig", "ppt_surface", "integral_surface_step"]
 
 
-def sigma(x, alpha: float) -> np.ndarray:
+def sigma(x: ArrayLike, alpha: float) -> np.ndarray:
     """(11) ``sigma(x) = (e^{alpha x} - 1)/(e^{alpha x} + 1) = tanh(alpha x / 2)``.
 
     The paper writes sigma(e_i) in (10) and sigma(alpha e_i) in (32)-(33); there is one alpha,
@@ -23,13 +26,13 @@ def sigma(x, alpha: float) -> np.ndarray:
     return np.tanh(0.5 * alpha * np.asarray(x, dtype=float))
 
 
-def sig(x, power: float) -> np.ndarray:
+def sig(x: ArrayLike, power: float) -> np.ndarray:
     """``sig^k(x) = |x|^k sgn(x)`` (Table 1)."""
     x = np.asarray(x, dtype=float)
     return np.abs(x) ** power * np.sign(x)
 
 
-def _vec(name: str, x, p: int | None = None) -> np.ndarray:
+def _vec(name: str, x: ArrayLike, p: int | None = None) -> np.ndarray:
     x = np.ascontiguousarray(x, dtype=float)
     if x.ndim != 1 or (p is not None and x.shape != (p,)):
         want = f"({p},)" if p is not None else "(p,)"
@@ -38,15 +41,15 @@ def _vec(name: str, x, p: int | None = None) -> np.ndarray:
 
 
 def ppt_surface(
-    e,
-    de,
-    a,
-    da,
+    e: ArrayLike,
+    de: ArrayLike,
+    a: ArrayLike,
+    da: ArrayLike,
     k1: float = 1.0,
     k2: float = 1.0,
     alpha: float = 100.0,
     t: float = float("nan"),
-    joint_names=None,
+    joint_names: Sequence[str] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The prescribed-performance terminal sliding surface (10) and Psi.
 
@@ -84,7 +87,7 @@ def ppt_surface(
     return s, psi
 
 
-def integral_surface_step(s_integral, s, dt: float) -> np.ndarray:
+def integral_surface_step(s_integral: ArrayLike, s: ArrayLike, dt: float) -> np.ndarray:
     """(33) ``s_I = integral of s dt``, advanced one control tick (explicit Euler)."""
     if not dt > 0:
         raise ParameterError(f"dt must be > 0, got {dt!r}")

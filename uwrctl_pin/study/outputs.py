@@ -240,8 +240,9 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
         write_json(result.metrics, stage / METRICS)
         with atomic_path(stage / TRAJECTORY) as tmp:
             with open(tmp, "wb") as handle:
+                # numpy's stub types **kwds as if a key could be allow_pickle (a bool).
                 np.savez_compressed(handle, joint_names=np.array(result.joint_names),
-                                    **result.arrays())
+                                    **result.arrays())  # type: ignore[arg-type]
         if figures:
             phase("figures")
             from .figures import plot_run, plot_torque_rate

@@ -199,14 +199,14 @@ class Scenario:
             self.built_leg = leg_from_spec(self.leg, self.source)
         return self.built_leg
 
-    def make_controller(self, name: str | None = None, **overrides) -> Controller:
+    def make_controller(self, name: str | None = None, **overrides: Any) -> Controller:
         """The scenario's controller (or another by name) with its gains."""
         name = name or self.controller
         if name not in CONTROLLERS:
             raise ParameterError(
                 f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}"
             )
-        gains = dict(self.gains.get(name, {}))
+        gains: dict[str, Any] = dict(self.gains.get(name, {}))  # gain name -> value, by keyword
         gains.update(overrides)
         return CONTROLLERS[name](
             world_controller_leg(self.world, self.build_leg()), performance=self.performance,
