@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..exceptions import JointSelectionError, ParameterError
 from ..legs.leg import Leg
@@ -103,9 +104,9 @@ class PinocchioPlant(Plant):
         effects: Sequence[PlantEffect] = (),
         substeps: int = 1,
         actuated: Sequence[str] | None = None,
-        q_passive=None,
-        v_passive=None,
-    ):
+        q_passive: ArrayLike | None = None,
+        v_passive: ArrayLike | None = None,
+    ) -> None:
         if not isinstance(leg, Leg):
             raise ParameterError(f"a PinocchioPlant needs a Leg, got {type(leg).__name__}")
         if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) \
@@ -180,7 +181,7 @@ class PinocchioPlant(Plant):
             self._acceleration = self._acceleration_with_effects
 
     # ------------------------------------------------------------------ contract
-    def reset(self, t0, q0, v0) -> None:
+    def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
         """See :meth:`Plant.reset`."""
         q0 = np.asarray(q0, dtype=float).reshape(self.p)
         v0 = np.asarray(v0, dtype=float).reshape(self.p)
@@ -191,7 +192,7 @@ class PinocchioPlant(Plant):
         for effect in self.effects:
             effect.reset(t0)
 
-    def step(self, t, tau, dt) -> bool:
+    def step(self, t: float, tau: np.ndarray, dt: float) -> bool:
         """See :meth:`Plant.step`."""
         u = self._u
         if self._all_actuated:
@@ -244,14 +245,15 @@ class PinocchioPlant(Plant):
         }
 
     # ------------------------------------------------------------------ dynamics
-    def acceleration(self, t: float, q, v, tau) -> np.ndarray:
+    def acceleration(self, t: float, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """Joint accelerations of every plant joint at (q, v) under ``tau`` (full size, copy)."""
         q = self.leg.check_vector(q, "q")
         v = self.leg.check_vector(v, "v")
         tau = self.leg.check_vector(tau, "tau")
         return np.array(self._acceleration(t, q, v, tau))
 
-    def _acceleration_with_effects(self, t, q, v, u):
+    def _acceleration_with_effects(self, t: float, q: np.ndarray, v: np.ndarray,
+                                   u: np.ndarray) -> np.ndarray:
         model, data = self.model, self.data
         config = self.leg.configuration_view(q)
         pin.forwardKinematics(model, data, config, v)
@@ -272,7 +274,7 @@ class PinocchioPlant(Plant):
         k.solve_with_added_inertia(M, added, rhs, self._qdd)
         return self._qdd
 
-    def _rk4(self, t, u, h) -> bool:
+    def _rk4(self, t: float, u: np.ndarray, h: float) -> bool:
         """One classical RK4 step of x = [q, v] under u; False on a non-finite state."""
         acc, stage = self._acceleration, k.rk4_stage
         x, xs, st = self._x, self._xs, self._stages
@@ -282,7 +284,7 @@ class PinocchioPlant(Plant):
         stage(2, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
         return stage(3, acc(t + h, qs, vs, u), x, xs, st, h)
 
-    def _rk4_aba(self, t, u, h) -> bool:
+    def _rk4_aba(self, t: float, u: np.ndarray, h: float) -> bool:
         """:meth:`_rk4` with Pinocchio's ABA called in place (no effects, q = configuration)."""
         aba, model, data, convention = pin.aba, self.model, self.data, self.leg.aba_convention
         stage = k.rk4_stage

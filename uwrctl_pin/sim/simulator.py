@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import limits
 from ..control.base import Controller
@@ -30,7 +31,7 @@ from . import kernels as k
 from .disturbances import Disturbance, NoDisturbance
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
-from .plant import PinocchioPlant, as_plant
+from .plant import PinocchioPlant, Plant, as_plant
 from .references import Reference
 from .result import Event, SimulationResult
 
@@ -84,7 +85,7 @@ class SimulationSettings:
         return int(round(self.duration / self.dt))
 
 
-def _real(value, name: str) -> float:
+def _real(value: object, name: str) -> float:
     """A finite positive float from a Python or numpy real number, else ParameterError."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise ParameterError(f"{name} must be a number of seconds > 0, got {value!r}")
@@ -94,7 +95,7 @@ def _real(value, name: str) -> float:
     return value
 
 
-def _count(value, name: str) -> int:
+def _count(value: object, name: str) -> int:
     """An int >= 1 from a Python or numpy integer, else ParameterError."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
         raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
@@ -103,7 +104,8 @@ def _count(value, name: str) -> int:
     return int(value)
 
 
-def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float):
+def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray,
+             h: float) -> tuple[np.ndarray, np.ndarray]:
     """One classical RK4 step of ``qd = v, vd = ABA(q, v, u)`` with u held; returns (q, v).
 
     For a robot stack's own loop (``examples/robot_stack_loop.py``); the simulator steps a
@@ -124,13 +126,13 @@ def _read_only(view: np.ndarray) -> np.ndarray:
 def simulate(
     controller: Controller,
     reference: Reference,
-    q0,
-    v0=None,
+    q0: ArrayLike,
+    v0: ArrayLike | None = None,
     *,
     settings: SimulationSettings | None = None,
     faults: list[ActuatorFault] | tuple[ActuatorFault, ...] = (),
     disturbance: Disturbance | None = None,
-    plant=None,
+    plant: Plant | Leg | None = None,
     t0: float = 0.0,
     window: SteadyStateWindow | None = None,
     progress: Callable[[float], None] | None = None,

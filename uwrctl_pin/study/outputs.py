@@ -29,9 +29,9 @@ import shutil
 import tempfile
 import zipfile
 import zlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -39,6 +39,9 @@ from ..exceptions import InputError
 from ..files import atomic_path
 from ..interrupts import deferred_signals
 from ..sim.result import SimulationResult
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 __all__ = [
     "PAPER_TABLE2",
@@ -392,7 +395,9 @@ def read_result(run_dir: str | os.PathLike, leg: Any = None) -> SimulationResult
     )
 
 
-def compare_controllers(scenario, controllers=tuple(_LABELS), progress=None
+def compare_controllers(scenario: Scenario | str | os.PathLike,
+                        controllers: Sequence[str] = tuple(_LABELS),
+                        progress: Callable[[str], Callable[[float], None] | None] | None = None
                         ) -> dict[str, SimulationResult]:
     """Run one scenario with each controller (Table 2 of Sect. 4.3), in Table 2's order.
 

@@ -577,9 +577,9 @@ def run_scenario(
     controller: str | None = None,
     duration: float | None = None,
     dt: float | None = None,
-    progress=None,
-    monitor=None,
-    **gain_overrides,
+    progress: Callable[[float], None] | None = None,
+    monitor: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
+    **gain_overrides: Any,
 ) -> SimulationResult:
     """Run a scenario (optionally with another controller, duration or dt).
 
