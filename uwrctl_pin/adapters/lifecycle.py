@@ -21,12 +21,14 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..exceptions import InterfaceError, LifecycleError, ParameterError
-from ..legs.leg import Leg
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["LifecycleController", "STATES", "POSITION", "VELOCITY", "EFFORT"]
 

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..legs.leg import Leg
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
 from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
@@ -12,6 +11,9 @@ from .computed_torque import ComputedTorqueGains, ComputedTorquePD
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
 from .ppt import PPTController, PPTGains
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = [
     "AFTSMC",

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from ..legs.leg import Leg
 from . import law_kernels as k
 from .base import choice, positive
 from .ppt import PPTController, PPTGains
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
 

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from ..exceptions import ParameterError
-from ..legs.leg import Leg
 from . import law_kernels as k
 from .base import Controller, Gains
 from .fuzzy import IT2FNN
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["PPTGains", "PPTController"]
 

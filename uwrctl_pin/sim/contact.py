@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -39,8 +40,10 @@ from numba import njit
 from numpy.typing import ArrayLike
 
 from ..exceptions import FootFrameError, ParameterError
-from ..legs.leg import Leg
 from .effects import PlantEffect
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
            "accumulate_point"]

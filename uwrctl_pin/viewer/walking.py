@@ -16,13 +16,15 @@ Everything goes under ``/walking`` (:data:`WALKING_NODE`).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InputError
-from ..sim.result import SimulationResult
+
+if TYPE_CHECKING:
+    from ..sim.result import SimulationResult
 
 __all__ = ["WALKING_NODE", "add_walking_scene", "force_arrow_transform"]
 

@@ -21,14 +21,13 @@ base reuses it as it is.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ...exceptions import ParameterError
-from ...legs.leg import Leg
 from ..effects import PlantEffect
 from .bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from .kernel import (
@@ -42,6 +41,9 @@ from .kernel import (
     water_stage,
 )
 from .medium import Water
+
+if TYPE_CHECKING:
+    from ...legs.leg import Leg
 
 __all__ = ["WaterEffect", "joint_tables", "buoyancy_torque", "buoyant_nominal_leg"]
 
