@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
 from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
@@ -9,6 +11,9 @@ from .computed_torque import ComputedTorqueGains, ComputedTorquePD
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
 from .ppt import PPTController, PPTGains
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = [
     "AFTSMC",
@@ -42,7 +47,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
 }
 
 
-def make_controller(name: str, leg, **kwargs) -> Controller:
+def make_controller(name: str, leg: Leg, **kwargs: Any) -> Controller:
     """Build a controller by short name (nonsingular, integral, asmc, aftsmc)."""
     from ..exceptions import ParameterError
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -11,6 +11,9 @@ from ..exceptions import ParameterError
 from . import law_kernels as k
 from .base import Controller, Gains
 from .fuzzy import IT2FNN
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["PPTGains", "PPTController"]
 
@@ -60,7 +63,7 @@ class PPTController(Controller):
 
     enforces_bound: ClassVar[bool] = True
 
-    def __init__(self, leg, *, fuzzy: IT2FNN | None = None, **kwargs):
+    def __init__(self, leg: Leg, *, fuzzy: IT2FNN | None = None, **kwargs: Any) -> None:
         self.fuzzy = fuzzy if fuzzy is not None else IT2FNN.paper(leg.p)
         if not isinstance(self.fuzzy, IT2FNN):
             raise ParameterError(f"fuzzy must be an IT2FNN, got {type(self.fuzzy).__name__}")

@@ -29,9 +29,9 @@ import shutil
 import tempfile
 import zipfile
 import zlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -39,6 +39,9 @@ from ..exceptions import InputError
 from ..files import atomic_path
 from ..interrupts import deferred_signals
 from ..sim.result import SimulationResult
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 __all__ = [
     "PAPER_TABLE2",
@@ -240,8 +243,9 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
         write_json(result.metrics, stage / METRICS)
         with atomic_path(stage / TRAJECTORY) as tmp:
             with open(tmp, "wb") as handle:
+                # numpy's stub types **kwds as if a key could be allow_pickle (a bool).
                 np.savez_compressed(handle, joint_names=np.array(result.joint_names),
-                                    **result.arrays())
+                                    **result.arrays())  # type: ignore[arg-type]
         if figures:
             phase("figures")
             from .figures import plot_run, plot_torque_rate
@@ -391,7 +395,9 @@ def read_result(run_dir: str | os.PathLike, leg: Any = None) -> SimulationResult
     )
 
 
-def compare_controllers(scenario, controllers=tuple(_LABELS), progress=None
+def compare_controllers(scenario: Scenario | str | os.PathLike,
+                        controllers: Sequence[str] = tuple(_LABELS),
+                        progress: Callable[[str], Callable[[float], None] | None] | None = None
                         ) -> dict[str, SimulationResult]:
     """Run one scenario with each controller (Table 2 of Sect. 4.3), in Table 2's order.
 

@@ -199,14 +199,14 @@ class Scenario:
             self.built_leg = leg_from_spec(self.leg, self.source)
         return self.built_leg
 
-    def make_controller(self, name: str | None = None, **overrides) -> Controller:
+    def make_controller(self, name: str | None = None, **overrides: Any) -> Controller:
         """The scenario's controller (or another by name) with its gains."""
         name = name or self.controller
         if name not in CONTROLLERS:
             raise ParameterError(
                 f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}"
             )
-        gains = dict(self.gains.get(name, {}))
+        gains: dict[str, Any] = dict(self.gains.get(name, {}))  # gain name -> value, by keyword
         gains.update(overrides)
         return CONTROLLERS[name](
             world_controller_leg(self.world, self.build_leg()), performance=self.performance,
@@ -577,10 +577,10 @@ def run_scenario(
     controller: str | None = None,
     duration: float | None = None,
     dt: float | None = None,
-    progress=None,
-    monitor=None,
+    progress: Callable[[float], None] | None = None,
+    monitor: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
     plant_leg: Leg | None = None,
-    **gain_overrides,
+    **gain_overrides: Any,
 ) -> SimulationResult:
     """Run a scenario (optionally with another controller, duration or dt).
 
