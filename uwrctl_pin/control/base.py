@@ -22,9 +22,11 @@ from .._arrays import as_vector, require_finite
 from .._kernels import BAD_BOUND, BAD_INPUT, BAD_TIME, OK
 from ..exceptions import (
     BoundViolationError,
+    InputError,
     NonFiniteError,
     ParameterError,
     SimulationError,
+    UwrctlError,
 )
 from . import law_kernels as k
 from .performance import ExponentialPerformance, PerformanceFunction
@@ -52,13 +54,14 @@ class Gains:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+            if not is_real(value):
                 raise ParameterError(
                     f"{type(self).__name__}.{f.name} must be a number, got {value!r}"
                 )
-            if not math.isfinite(value):
+            number = as_float(value)
+            if not math.isfinite(number):
                 raise ParameterError(f"{type(self).__name__}.{f.name} must be finite, got {value}")
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, number)
         for name in self.positive:
             value = getattr(self, name)
             if not value > 0:
@@ -95,19 +98,68 @@ class Gains:
         return dataclasses.asdict(self)
 
 
+def is_real(value) -> bool:
+    """Whether ``value`` is a real number (numpy scalars included, bools and arrays not)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def as_float(value: numbers.Real) -> float:
+    """A real number as a float; one too large for a float (an int > 1e308) is inf."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
+
+
 def choice(name: str, value, options) -> str:
-    """``value`` if it is one of ``options``, else a ParameterError naming both."""
-    if value not in options:
+    """``value`` if it is one of the names ``options``, else a ParameterError naming both.
+
+    Anything but a string (a list, None, a number) is refused the same way, never with
+    the TypeError a dictionary look-up of an unhashable value would give.
+    """
+    if not isinstance(value, str) or value not in options:
         raise ParameterError(f"{name} must be one of {', '.join(options)}, got {value!r}")
-    return value
+    return str(value)
 
 
 def positive(name: str, value) -> float:
     """``value`` as a float if it is a finite number > 0, else a ParameterError."""
-    if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
-            and math.isfinite(value) and float(value) > 0):
+    number = as_float(value) if is_real(value) else math.nan
+    if not (math.isfinite(number) and number > 0):
         raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
+    return number
+
+
+def require_leg(leg, owner: str):
+    """``leg`` if it is a :class:`~uwrctl_pin.legs.leg.Leg`, else a ParameterError.
+
+    Args:
+        leg: What the caller passed as the leg.
+        owner: The class that needs it, for the message.
+    """
+    from ..legs.leg import Leg  # lazily: importing control must not load the URDF stack
+
+    if not isinstance(leg, Leg):
+        raise ParameterError(
+            f"{owner}: leg must be a Leg (e.g. uwrctl_pin.paper_leg() or load_leg(urdf)), "
+            f"got {type(leg).__name__} {leg!r:.60}"
+        )
+    return leg
+
+
+def require_performance(performance) -> PerformanceFunction:
+    """``performance`` if it is a PerformanceFunction instance, else a ParameterError."""
+    if isinstance(performance, type) and issubclass(performance, PerformanceFunction):
+        raise ParameterError(
+            f"performance must be a PerformanceFunction instance, got the class "
+            f"{performance.__name__}: call it, e.g. {performance.__name__}()"
+        )
+    if not isinstance(performance, PerformanceFunction):
+        raise ParameterError(
+            f"performance must be a PerformanceFunction (e.g. ExponentialPerformance()), "
+            f"got {type(performance).__name__} {performance!r:.60}"
+        )
+    return performance
 
 
 _DT, _T = k.Head.dt, k.Head.t
@@ -176,22 +228,19 @@ class Controller(ABC):
         anti_windup: str = "none",
         **overrides,
     ):
+        require_leg(leg, type(self).__name__)
         self.leg = leg.copy()
         self.p = leg.p
         self.joint_names = leg.joint_names
         self.gains = self.Gains.with_overrides(gains, overrides)
         if performance is None:
             performance = ExponentialPerformance()
-        if not hasattr(performance, "evaluate_into"):
-            raise ParameterError(
-                f"performance must be a PerformanceFunction, got {type(performance).__name__}"
-            )
-        self.performance = performance
+        self.performance = require_performance(performance)
         if switching is None:
             switching = self.default_switching
         self.switching = choice("switching", switching, SWITCHING_MODES)
         self.boundary_width = positive("boundary_width", boundary_width)
-        self._mode = SWITCHING_MODES[switching]
+        self._mode = SWITCHING_MODES[self.switching]
         self.anti_windup = choice("anti_windup", anti_windup, ANTI_WINDUP)
         p = self.p
         # Per-joint buffers of the kernels; the named arrays are views of their rows.
@@ -202,7 +251,7 @@ class Controller(ABC):
         # A built-in envelope in compiled form (the exponential bound (46)) is evaluated
         # inside the kernel: one call less per tick. Any other, or a subclass that
         # overrides its methods, is called through evaluate_into every tick.
-        form = performance.kernel_form(p) if self.enforces_bound else None
+        form = self._kernel_form(performance, p) if self.enforces_bound else None
         self._own_bound = form is not None
         if form is not None:
             for row, name in ((k.Row.B1, "b1"), (k.Row.B2, "b2"), (k.Row.B3, "b3")):
@@ -252,7 +301,7 @@ class Controller(ABC):
             BoundViolationError: The initial error is outside the envelope.
             NonFiniteError, ShapeError: Bad state.
         """
-        t0 = self._check_time(t0)
+        t0 = self._check_time(t0, "t0")
         q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
         q_d0, v_d0 = self._checked(q_d0, "q_d0"), self._checked(v_d0, "v_d0")
         if not self._ready:
@@ -260,7 +309,10 @@ class Controller(ABC):
             self.warmup(t0, q0, v0, q_d0, v_d0)
         self._reset_states()
         self._params[self.PARAMS["ticks"]] = 0.0
-        self.performance.evaluate_into(t0, self._a, self._da)
+        # NaN first: an evaluate_into that leaves a or da unwritten is caught below.
+        self._a.fill(math.nan)
+        self._da.fill(math.nan)
+        self._evaluate_bound(t0)
         self._check_bound_values(t0)
         error = q0 - q_d0
         if self.enforces_bound:
@@ -334,15 +386,17 @@ class Controller(ABC):
             q, v = _as_vector(q, "q", p), _as_vector(v, "v", p)
             q_d, v_d, a_d = _as_vector(q_d, "q_d", p), _as_vector(v_d, "v_d", p), _as_vector(
                 a_d, "a_d", p)
+        if not (isinstance(t, float) and isinstance(dt, float)):
+            # Slow path: numpy scalars and ints become floats; strings, None, arrays are named.
+            t, dt = self._check_time(t, "t"), self._check_step(dt)
+        if out is not None and not (type(out) is _ARRAY and out.shape == shape
+                                    and out.dtype is _F64):
+            self._raise_bad_out(out)  # before the tick: a refused call advances nothing
         params = self._params
-        try:
-            params[_DT] = dt
-            params[_T] = t
-        except (TypeError, ValueError):
-            self._check_time(t)
-            raise ParameterError(f"dt must be a positive finite time step, got {dt!r}") from None
+        params[_DT] = dt
+        params[_T] = t
         if self.enforces_bound and not self._own_bound:
-            self.performance.evaluate_into(t, self._a, self._da)
+            self._evaluate_bound(t)
         if self._identity_config:
             M = _crba(self._model, self._data, q, self._crba_convention)
             bias = _nle(self._model, self._data, q, v)
@@ -358,10 +412,10 @@ class Controller(ABC):
             self._raise_status(status, t)
         if out is None:
             return self._tau.copy()
-        if not (type(out) is _ARRAY and out.shape == shape and out.dtype is _F64):
-            raise ParameterError(f"out must be a float64 array of shape {shape}, got "
-                                 f"{type(out).__name__} {getattr(out, 'shape', '')}")
-        out[:] = self._tau
+        try:
+            out[:] = self._tau
+        except ValueError:  # read-only: the tick has run, its torque is in diagnostics
+            self._raise_bad_out(out)
         return out
 
     # ------------------------------------------------------------------ introspection
@@ -384,7 +438,9 @@ class Controller(ABC):
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Last tick's surface s, error ratios |e|/a(t), tau_n, tau_d and torque (copies)."""
         if not self.enforces_bound and self.ticks:
-            self.performance.evaluate_into(float(self._params[_T]), self._a, self._da)
+            t = float(self._params[_T])
+            self._evaluate_bound(t)
+            self._check_bound_values(t)
         return {
             "s": self._s.copy(),
             "e": self._e.copy(),
@@ -442,10 +498,69 @@ class Controller(ABC):
         """The kernel's arguments after (q, v, q_d, v_d, a_d, M, bias)."""
 
     # ------------------------------------------------------------------ errors
-    def _check_time(self, t) -> float:
-        if not isinstance(t, int | float | np.floating) or not math.isfinite(t):
-            raise NonFiniteError(f"time must be finite, got {t!r}")
-        return float(t)
+    def _check_time(self, t, name: str = "t") -> float:
+        if not is_real(t):
+            raise InputError(f"{name} (the time [s]) must be a real number, got "
+                             f"{type(t).__name__} {t!r:.60}")
+        number = as_float(t)
+        if not math.isfinite(number):
+            raise NonFiniteError(f"{name}: time must be finite, got {t!r}")
+        return number
+
+    def _check_step(self, dt) -> float:
+        number = as_float(dt) if is_real(dt) else math.nan
+        if not (math.isfinite(number) and number > 0):
+            raise ParameterError(f"dt must be a positive finite time step [s], got {dt!r:.60}")
+        return number
+
+    def _raise_bad_out(self, out) -> None:
+        if type(out) is _ARRAY:
+            given = (f"a {'read-only ' if not out.flags.writeable else ''}{out.dtype} array "
+                     f"of shape {out.shape}")
+        else:
+            given = f"{type(out).__name__} {out!r:.60}"
+        raise ParameterError(
+            f"out must be a writeable float64 numpy array of shape {self._shape} (or None), "
+            f"got {given}"
+        )
+
+    @staticmethod
+    def _kernel_form(performance: PerformanceFunction, p: int) -> dict[str, np.ndarray] | None:
+        """The performance's compiled form, checked: None, or b1 >= 0, b2, b3 > 0 of shape (p,)."""
+        try:
+            form = performance.kernel_form(p)
+        except UwrctlError:
+            raise
+        except Exception as exc:
+            raise ParameterError(f"performance {performance!r:.80}: kernel_form({p}) failed: "
+                                 f"{type(exc).__name__}: {exc}") from exc
+        if form is None:
+            return None
+        try:
+            values = {name: np.asarray(form[name], dtype=float) for name in ("b1", "b2", "b3")}
+        except (TypeError, ValueError, KeyError, IndexError, OverflowError):
+            values = {}
+        if (len(values) != 3 or any(x.shape != (p,) or not np.all(np.isfinite(x))
+                                    for x in values.values())
+                or np.any(values["b1"] < 0) or np.any(values["b2"] <= 0)
+                or np.any(values["b3"] <= 0)):
+            raise ParameterError(
+                f"performance {performance!r:.80}: kernel_form({p}) must be None or give "
+                f"finite b1 >= 0, b2 > 0, b3 > 0 of shape ({p},), got {form!r:.120}"
+            )
+        return values
+
+    def _evaluate_bound(self, t: float) -> None:
+        """a(t) and da/dt into their rows; a failing performance function is a ParameterError."""
+        try:
+            self.performance.evaluate_into(t, self._a, self._da)
+        except UwrctlError:
+            raise
+        except Exception as exc:  # a user's function: name it, keep its error as the cause
+            raise ParameterError(
+                f"performance {self.performance!r:.80} failed to evaluate a(t) for p = "
+                f"{self.p} joints at t = {t}: {type(exc).__name__}: {exc}"
+            ) from exc
 
     def _checked(self, x, name: str) -> np.ndarray:
         return require_finite(_as_vector(x, name, self.p), name, self.joint_names)
@@ -461,7 +576,8 @@ class Controller(ABC):
                 and np.all(np.isfinite(self._da))):
             raise ParameterError(
                 f"performance function {self.performance!r} gave a(t) = {self._a}, "
-                f"da/dt = {self._da} at t = {t}: a(t) must be positive and finite"
+                f"da/dt = {self._da} at t = {t}: a(t) must be positive and finite "
+                "(and written into every entry)"
             )
 
     def _raise_status(self, status: int, t: float) -> None:

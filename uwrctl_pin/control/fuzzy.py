@@ -42,9 +42,11 @@ class IT2FNN:
     """
 
     def __init__(self, centres, sigma_lower=1.0, sigma_upper=2.0):
+        if np.iscomplexobj(centres):
+            raise ParameterError(f"IT2FNN centres must be real numbers, got {centres!r}")
         try:
             centres = np.array(centres, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ParameterError(f"IT2FNN centres must be numbers, got {centres!r}") from None
         if centres.ndim != 2 or centres.shape[0] < 1 or centres.shape[1] < 1:
             raise ShapeError(f"IT2FNN centres must have shape (N, m), got {centres.shape}")
@@ -57,9 +59,11 @@ class IT2FNN:
         self._inv2s_upper = 0.5 / self.sigma_upper
 
     def _widths(self, name: str, value) -> np.ndarray:
+        if np.iscomplexobj(value):
+            raise ParameterError(f"IT2FNN {name} must be real numbers, got {value!r}")
         try:
             widths = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ParameterError(f"IT2FNN {name} must be numbers, got {value!r}") from None
         try:
             widths = np.broadcast_to(widths, self.centres.shape).copy()

@@ -40,10 +40,30 @@ class PerformanceFunction(ABC):
         """Return ``(a(t), da/dt(t))``, each of shape (p,) [rad, rad/s]."""
 
     def evaluate_into(self, t: float, a: np.ndarray, da: np.ndarray) -> None:
-        """Write a(t) and da/dt into preallocated arrays (override for speed)."""
-        value, rate = self.evaluate(t, a.shape[0])
-        a[:] = value
-        da[:] = rate
+        """Write a(t) and da/dt into preallocated arrays (override for speed).
+
+        Raises:
+            ParameterError: :meth:`evaluate` did not return two real arrays of shape (p,)
+                (a scalar stands for the same value on every joint).
+        """
+        p = a.shape[0]
+        result = self.evaluate(t, p)
+        if not (isinstance(result, tuple | list) and len(result) == 2):
+            raise ParameterError(
+                f"{type(self).__name__}.evaluate(t, p) must return (a, da/dt), got "
+                f"{type(result).__name__} {result!r:.60}"
+            )
+        for name, value, target in (("a(t)", result[0], a), ("da/dt", result[1], da)):
+            try:
+                array = np.asarray(value, dtype=float)
+            except (TypeError, ValueError, OverflowError):
+                array = None
+            if array is None or np.iscomplexobj(value) or array.shape not in ((), (p,)):
+                raise ParameterError(
+                    f"{type(self).__name__}.evaluate(t, p = {p}) must return {name} as real "
+                    f"numbers of shape ({p},), got {type(value).__name__} {value!r:.60}"
+                )
+            target[:] = array
 
     def __call__(self, t: float, p: int) -> np.ndarray:
         """a(t), shape (p,)."""
@@ -72,19 +92,23 @@ class ExponentialPerformance(PerformanceFunction):
     """
 
     def __init__(self, b1=3.0, b2=1.0, b3=0.01):
+        arrays = {}
         for name, value in (("b1", b1), ("b2", b2), ("b3", b3)):
             try:
                 array = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
-                raise ParameterError(
-                    f"performance parameter {name} must be a number, got {value!r}") from None
+            except (TypeError, ValueError, OverflowError):
+                array = None
+            if array is None or np.iscomplexobj(value) or array.ndim > 1:
+                raise ParameterError(f"performance parameter {name} must be a number or one "
+                                     f"per joint, got {value!r}")
             if not np.all(np.isfinite(array)):
                 raise ParameterError(f"performance parameter {name} must be finite, got {value!r}")
-        if np.any(np.asarray(b1) < 0):
+            arrays[name] = array
+        if np.any(arrays["b1"] < 0):
             raise ParameterError(f"performance parameter b1 must be >= 0, got {b1!r}")
-        if np.any(np.asarray(b2) <= 0):
+        if np.any(arrays["b2"] <= 0):
             raise ParameterError(f"performance parameter b2 must be > 0, got {b2!r}")
-        if np.any(np.asarray(b3) <= 0):
+        if np.any(arrays["b3"] <= 0):
             raise ParameterError(f"performance parameter b3 must be > 0, got {b3!r}")
         self.b1, self.b2, self.b3 = b1, b2, b3
         self._p = -1
@@ -133,8 +157,14 @@ class ConstantPerformance(PerformanceFunction):
     """A constant envelope a_i(t) = width [rad] (> 0), da/dt = 0."""
 
     def __init__(self, width=0.1):
-        if np.any(~np.isfinite(np.asarray(width, dtype=float))) or np.any(np.asarray(width) <= 0):
-            raise ParameterError(f"constant performance width must be > 0, got {width!r}")
+        try:
+            array = np.asarray(width, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            array = np.array(np.nan)
+        if array.ndim > 1 or not np.all(np.isfinite(array)) or np.any(array <= 0):
+            raise ParameterError(
+                f"constant performance width must be finite numbers > 0 (a scalar or one per "
+                f"joint), got {width!r}")
         self.width = width
 
     def evaluate(self, t: float, p: int) -> tuple[np.ndarray, np.ndarray]:

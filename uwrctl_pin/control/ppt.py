@@ -9,7 +9,7 @@ import numpy as np
 
 from ..exceptions import ParameterError
 from . import law_kernels as k
-from .base import Controller, Gains
+from .base import Controller, Gains, require_leg
 from .fuzzy import IT2FNN
 
 __all__ = ["PPTGains", "PPTController"]
@@ -61,12 +61,14 @@ class PPTController(Controller):
     enforces_bound: ClassVar[bool] = True
 
     def __init__(self, leg, *, fuzzy: IT2FNN | None = None, **kwargs):
+        require_leg(leg, type(self).__name__)
+        if fuzzy is not None and not isinstance(fuzzy, IT2FNN):
+            raise ParameterError(f"fuzzy must be an IT2FNN (e.g. IT2FNN.paper({leg.p})), got "
+                                 f"{type(fuzzy).__name__} {fuzzy!r:.60}")
         self.fuzzy = fuzzy if fuzzy is not None else IT2FNN.paper(leg.p)
-        if not isinstance(self.fuzzy, IT2FNN):
-            raise ParameterError(f"fuzzy must be an IT2FNN, got {type(self.fuzzy).__name__}")
         if self.fuzzy.n_inputs != 2 * leg.p:
             raise ParameterError(
-                f"IT2FNN has {self.fuzzy.n_inputs} inputs; a leg with p = {leg.p} needs "
+                f"fuzzy: the IT2FNN has {self.fuzzy.n_inputs} inputs; a leg with p = {leg.p} needs "
                 f"2p = {2 * leg.p} (x = [q, qd])"
             )
         self._fuzzy_stack = self.fuzzy.kernel_stack()
