@@ -43,11 +43,11 @@ class IT2FNN:
 
     def __init__(self, centres, sigma_lower=1.0, sigma_upper=2.0):
         if np.iscomplexobj(centres):
-            raise ParameterError(f"IT2FNN centres must be real numbers, got {centres!r}")
+            raise ParameterError(f"IT2FNN centres must be real numbers, got {centres!r:.60}")
         try:
             centres = np.array(centres, dtype=float)
         except (TypeError, ValueError, OverflowError):
-            raise ParameterError(f"IT2FNN centres must be numbers, got {centres!r}") from None
+            raise ParameterError(f"IT2FNN centres must be numbers, got {centres!r:.60}") from None
         if centres.ndim != 2 or centres.shape[0] < 1 or centres.shape[1] < 1:
             raise ShapeError(f"IT2FNN centres must have shape (N, m), got {centres.shape}")
         if not np.all(np.isfinite(centres)):
@@ -60,11 +60,11 @@ class IT2FNN:
 
     def _widths(self, name: str, value) -> np.ndarray:
         if np.iscomplexobj(value):
-            raise ParameterError(f"IT2FNN {name} must be real numbers, got {value!r}")
+            raise ParameterError(f"IT2FNN {name} must be real numbers, got {value!r:.60}")
         try:
             widths = np.asarray(value, dtype=float)
         except (TypeError, ValueError, OverflowError):
-            raise ParameterError(f"IT2FNN {name} must be numbers, got {value!r}") from None
+            raise ParameterError(f"IT2FNN {name} must be numbers, got {value!r:.60}") from None
         try:
             widths = np.broadcast_to(widths, self.centres.shape).copy()
         except ValueError:
@@ -73,7 +73,7 @@ class IT2FNN:
                 f"got {widths.shape}"
             ) from None
         if not np.all(np.isfinite(widths)) or np.any(widths <= 0):
-            raise ParameterError(f"IT2FNN {name} must be positive and finite, got {value!r}")
+            raise ParameterError(f"IT2FNN {name} must be positive and finite, got {value!r:.60}")
         return widths
 
     @classmethod

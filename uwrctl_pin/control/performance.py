@@ -50,17 +50,19 @@ class PerformanceFunction(ABC):
         result = self.evaluate(t, p)
         if not (isinstance(result, tuple | list) and len(result) == 2):
             raise ParameterError(
-                f"{type(self).__name__}.evaluate(t, p) must return (a, da/dt), got "
+                f"performance function {type(self).__name__}: evaluate(t, p) must return "
+                f"(a, da/dt), got "
                 f"{type(result).__name__} {result!r:.60}"
             )
         for name, value, target in (("a(t)", result[0], a), ("da/dt", result[1], da)):
             try:
-                array = np.asarray(value, dtype=float)
+                array = None if np.iscomplexobj(value) else np.asarray(value, dtype=float)
             except (TypeError, ValueError, OverflowError):
                 array = None
-            if array is None or np.iscomplexobj(value) or array.shape not in ((), (p,)):
+            if array is None or array.shape not in ((), (p,)):
                 raise ParameterError(
-                    f"{type(self).__name__}.evaluate(t, p = {p}) must return {name} as real "
+                    f"performance function {type(self).__name__}: evaluate(t, p = {p}) must "
+                    f"return {name} as real "
                     f"numbers of shape ({p},), got {type(value).__name__} {value!r:.60}"
                 )
             target[:] = array
@@ -95,14 +97,15 @@ class ExponentialPerformance(PerformanceFunction):
         arrays = {}
         for name, value in (("b1", b1), ("b2", b2), ("b3", b3)):
             try:
-                array = np.asarray(value, dtype=float)
+                array = None if np.iscomplexobj(value) else np.asarray(value, dtype=float)
             except (TypeError, ValueError, OverflowError):
                 array = None
-            if array is None or np.iscomplexobj(value) or array.ndim > 1:
+            if array is None or array.ndim > 1:
                 raise ParameterError(f"performance parameter {name} must be a number or one "
-                                     f"per joint, got {value!r}")
+                                     f"per joint, got {value!r:.60}")
             if not np.all(np.isfinite(array)):
-                raise ParameterError(f"performance parameter {name} must be finite, got {value!r}")
+                raise ParameterError(
+                    f"performance parameter {name} must be finite, got {value!r:.60}")
             arrays[name] = array
         if np.any(arrays["b1"] < 0):
             raise ParameterError(f"performance parameter b1 must be >= 0, got {b1!r}")
