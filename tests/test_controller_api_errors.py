@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from uwrctl_pin.control import CONTROLLERS
+from uwrctl_pin.control import CONTROLLERS, make_controller
 from uwrctl_pin.control.fuzzy import IT2FNN
 from uwrctl_pin.control.performance import (
     ConstantPerformance,
@@ -137,6 +137,22 @@ def test_computed_torque_per_joint_gains_named(paper_leg):
     _expect(InputError, "kp_per_joint", lambda: ctpd(paper_leg, kp_per_joint="x"))
     _expect(InputError, "kd_per_joint", lambda: ctpd(paper_leg, kd_per_joint=[1.0, 2.0, 3.0]))
     _expect(ParameterError, "kp_per_joint", lambda: ctpd(paper_leg, kp_per_joint=[1.0, -1.0]))
+
+
+@pytest.mark.parametrize("name", [["asmc"], None, 5, "ASMC"])
+def test_make_controller_with_a_name_that_is_not_one(paper_leg, name):
+    """make_controller by an unhashable or unknown name: ParameterError listing the names."""
+    error = _expect(ParameterError, "controller", lambda: make_controller(name, paper_leg))
+    assert all(known in str(error) for known in CONTROLLERS)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_warmup_with_junk_state_is_named(paper_leg, name):
+    """warmup (public) checks its state like reset: InputError/ShapeError naming it."""
+    controller = CONTROLLERS[name](paper_leg)
+    _expect(InputError, "q0", lambda: controller.warmup(0.0, q0="x"))
+    _expect(InputError, "v_d0", lambda: controller.warmup(0.0, v_d0=np.zeros(P + 1)))
+    _expect(InputError, "t0", lambda: controller.warmup("0"))
 
 
 # ------------------------------------------------------------------ performance functions

@@ -46,6 +46,6 @@ def make_controller(name: str, leg, **kwargs) -> Controller:
     """Build a controller by short name (nonsingular, integral, asmc, aftsmc)."""
     from ..exceptions import ParameterError
 
-    if name not in CONTROLLERS:
+    if not isinstance(name, str) or name not in CONTROLLERS:
         raise ParameterError(f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}")
     return CONTROLLERS[name](leg, **kwargs)

@@ -338,15 +338,16 @@ class Controller(ABC):
         any other.
         """
         p = self.p
-        q0 = np.zeros(p) if q0 is None else np.array(q0, dtype=float)
-        v0 = np.zeros(p) if v0 is None else np.array(v0, dtype=float)
-        q_d0 = q0.copy() if q_d0 is None else np.array(q_d0, dtype=float)
-        v_d0 = v0.copy() if v_d0 is None else np.array(v_d0, dtype=float)
+        t0 = self._check_time(t0, "t0")
+        q0 = np.zeros(p) if q0 is None else _as_vector(q0, "q0", p).copy()
+        v0 = np.zeros(p) if v0 is None else _as_vector(v0, "v0", p).copy()
+        q_d0 = q0.copy() if q_d0 is None else _as_vector(q_d0, "q_d0", p).copy()
+        v_d0 = v0.copy() if v_d0 is None else _as_vector(v_d0, "v_d0", p).copy()
         saved = [(x, x.copy()) for x in self._kernel_args if isinstance(x, np.ndarray)]
         buffer = np.empty(p)
         try:
             for out in (None, buffer):
-                type(self).update(self, float(t0), q0, v0, q_d0, v_d0, np.zeros(p), 1e-3,
+                type(self).update(self, t0, q0, v0, q_d0, v_d0, np.zeros(p), 1e-3,
                                   out=out)
         except (SimulationError, BoundViolationError, NonFiniteError, ParameterError):
             pass  # reset reports a bad state itself; warming up only loads code
