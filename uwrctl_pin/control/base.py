@@ -181,7 +181,8 @@ class Controller(ABC):
     """A joint-space tracking controller for a leg with p joints.
 
     Args:
-        leg: The leg whose model the controller uses (its own copy of the Data is made).
+        leg: The leg whose model the controller uses (its own copy of the Data is made);
+            anything but a :class:`~uwrctl_pin.legs.leg.Leg` is a ParameterError.
         gains: A gain set of the controller's ``Gains`` class; default the paper's Sect. 4.
         performance: The envelope a(t); default (46) with b1 = 3, b2 = 1, b3 = 0.01.
         switching: "sign" (the paper's sgn), "tanh" or "sat" boundary layer; default the
@@ -300,6 +301,9 @@ class Controller(ABC):
         Raises:
             BoundViolationError: The initial error is outside the envelope.
             NonFiniteError, ShapeError: Bad state.
+            InputError: t0 is not a real number.
+            ParameterError: The performance function fails, returns the wrong shape, leaves
+                a(t) unwritten, or gives a(t) <= 0 or non-finite.
         """
         t0 = self._check_time(t0, "t0")
         q0, v0 = self._checked(q0, "q0"), self._checked(v0, "v0")
@@ -374,6 +378,10 @@ class Controller(ABC):
         Raises:
             BoundViolationError: |e_i| >= a_i(t) for a controller that needs the envelope.
             NonFiniteError, ShapeError: Bad input.
+            InputError: t is not a real number (a string, None, an array, a bool).
+            ParameterError: dt is not a positive finite number; ``out`` is not a writeable
+                float64 array of shape (p,) (checked before the tick, so nothing advances);
+                the performance function failed or gave a(t) <= 0 or non-finite.
             SimulationError: The torque came out non-finite.
         """
         shape = self._shape
@@ -437,7 +445,12 @@ class Controller(ABC):
 
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
-        """Last tick's surface s, error ratios |e|/a(t), tau_n, tau_d and torque (copies)."""
+        """Last tick's surface s, error ratios |e|/a(t), tau_n, tau_d and torque (copies).
+
+        Raises:
+            ParameterError: The performance function gave no valid a(t) at the last tick's
+                time (the baselines only evaluate it here).
+        """
         if not self.enforces_bound and self.ticks:
             t = float(self._params[_T])
             self._evaluate_bound(t)
