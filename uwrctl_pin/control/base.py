@@ -14,7 +14,7 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Collection
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 import pinocchio as pin
@@ -108,12 +108,13 @@ def is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
 
 
-def as_float(value: numbers.Real) -> float:
-    """A real number as a float; one too large for a float (an int > 1e308) is inf."""
+def as_float(value: object) -> float:
+    """A real number (see :func:`is_real`) as a float; one too large for a float is +-inf."""
+    real = cast(float, value)
     try:
-        return float(value)
-    except OverflowError:
-        return math.inf if value > 0 else -math.inf
+        return float(real)
+    except OverflowError:  # an int beyond 1e308
+        return math.inf if real > 0 else -math.inf
 
 
 def choice(name: str, value: object, options: Collection[str]) -> str:
@@ -135,16 +136,17 @@ def positive(name: str, value: object) -> float:
     return number
 
 
-def require_leg(leg, owner: str):
+def require_leg(leg: object, owner: str) -> Leg:
     """``leg`` if it is a :class:`~uwrctl_pin.legs.leg.Leg`, else a ParameterError.
 
     Args:
         leg: What the caller passed as the leg.
         owner: The class that needs it, for the message.
     """
-    from ..legs.leg import Leg  # lazily: importing control must not load the URDF stack
+    # Imported here, not at the top: importing control must not load the URDF stack.
+    from ..legs.leg import Leg as LegClass
 
-    if not isinstance(leg, Leg):
+    if not isinstance(leg, LegClass):
         raise ParameterError(
             f"{owner}: leg must be a Leg (e.g. uwrctl_pin.paper_leg() or load_leg(urdf)), "
             f"got {type(leg).__name__} {leg!r:.60}"
@@ -152,7 +154,7 @@ def require_leg(leg, owner: str):
     return leg
 
 
-def require_performance(performance) -> PerformanceFunction:
+def require_performance(performance: object) -> PerformanceFunction:
     """``performance`` if it is a PerformanceFunction instance, else a ParameterError."""
     if isinstance(performance, type) and issubclass(performance, PerformanceFunction):
         raise ParameterError(

@@ -35,6 +35,7 @@ from ..legs.robots import bundled_urdf, bundled_urdfs
 from ..sim.disturbances import Disturbance, NoDisturbance, ProportionalDisturbance
 from ..sim.faults import ActuatorFault
 from ..sim.metrics import SteadyStateWindow
+from ..sim.plant import Plant
 from ..sim.references import Reference, SinusoidReference
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings, simulate
@@ -607,7 +608,8 @@ def run_scenario(
     moved = window.start >= settings.duration
     if moved:
         window = SteadyStateWindow(start=0.5 * settings.duration)
-    plant = build_plant(scenario.world, leg if plant_leg is None else plant_leg, settings)
+    plant: Plant | Leg | None = build_plant(
+        scenario.world, leg if plant_leg is None else plant_leg, settings)
     if plant is None and plant_leg is not None:
         plant = plant_leg
     reference = world_reference(scenario.world, leg, scenario.reference)

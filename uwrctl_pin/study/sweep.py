@@ -30,8 +30,8 @@ import pyarrow as pa
 
 from ..exceptions import UwrctlError
 from ..legs.leg import Leg
-from .scenario import leg_from_spec, parse_scenario, run_scenario
-from .sweep_spec import SweepSpec, SweepSpecError, load_sweep_spec
+from .scenario import Scenario, leg_from_spec, parse_scenario, run_scenario
+from .sweep_spec import RunPlan, SweepSpec, SweepSpecError, load_sweep_spec
 from .sweep_store import METRIC_COLUMNS, SweepStore, param_column
 
 __all__ = ["SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
@@ -60,7 +60,7 @@ def _nominal_leg(leg_table: dict[str, Any], source: str) -> Leg:
     return _LEGS[key]
 
 
-def _row(plan, values: dict[str, Any], status: str, message: str,
+def _row(plan: RunPlan, values: dict[str, Any], status: str, message: str,
          metrics: dict[str, Any] | None, wall: float) -> dict[str, Any]:
     row: dict[str, Any] = {"run_id": plan.run_id, "sample": plan.sample,
                            "controller": plan.controller, "seed": plan.seed,
@@ -74,7 +74,7 @@ def _row(plan, values: dict[str, Any], status: str, message: str,
     return row
 
 
-def _scenario_of(spec: SweepSpec, plan):
+def _scenario_of(spec: SweepSpec, plan: RunPlan) -> Scenario:
     scenario = parse_scenario(plan.mapping, spec.source)
     scenario.built_leg = _nominal_leg(scenario.leg, spec.source)
     return scenario
@@ -99,7 +99,7 @@ def run_one(spec: SweepSpec, run_id: int) -> dict[str, Any]:
     return run_with_result(spec, run_id)[0]
 
 
-def _plan(spec: SweepSpec, run_id: int):
+def _plan(spec: SweepSpec, run_id: int) -> RunPlan:
     """The run's plan, its mismatch draws checked against the nominal leg."""
     nominal = _nominal_leg(spec.base.get("leg", {"source": "paper"}), spec.source) \
         if any(p.startswith("plant.") for p in spec.parameters) else None
@@ -163,7 +163,8 @@ class SweepOutcome:
     summary: dict[str, Path]
 
 
-def connect(scheduler: Any = None, workers: int | None = None, timeout: float = 10.0):
+def connect(scheduler: Any = None, workers: int | None = None,
+            timeout: float = 10.0) -> tuple[Any, Any]:
     """A Dask ``(client, cluster or None)``.
 
     The given Client, a scheduler address (waiting ``timeout`` seconds for it), or a new
@@ -190,7 +191,7 @@ def connect(scheduler: Any = None, workers: int | None = None, timeout: float = 
     return Client(cluster), cluster
 
 
-def _progress(total: int, initial: int, enabled: bool):
+def _progress(total: int, initial: int, enabled: bool) -> Any:
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, unit="run", disable=None if enabled else True,

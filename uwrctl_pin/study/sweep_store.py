@@ -112,7 +112,7 @@ class SweepStore:
     def __enter__(self) -> SweepStore:
         return self
 
-    def __exit__(self, *exc_info) -> None:
+    def __exit__(self, *exc_info: object) -> None:
         self.close()
 
     def _part_files(self) -> list[Path]:
@@ -155,7 +155,7 @@ class SweepStore:
         return table
 
 
-def _lock(path: Path):
+def _lock(path: Path) -> Any:
     """An open file holding an exclusive flock on ``path`` (None where flock is missing)."""
     try:
         import fcntl

@@ -151,7 +151,7 @@ def _slug(path: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in path).strip("_")
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig: Any, path: Path) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
     return path
