@@ -15,7 +15,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -312,22 +311,23 @@ def test_a_killed_client_resumes_with_the_same_command(tmp_path, serial_table):
     spec_path = _spec_file(tmp_path, samples=6)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uwrctl_pin.cli", "sweep", str(spec_path), "--out",
-               str(out), "--workers", "1", "--flush-every", "1", "--quiet"]
+               str(out), "--workers", "1", "--flush-every", "1", "--progress", "--quiet"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     process = subprocess.Popen(command, env=env, start_new_session=True,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        parts = out / "parts"
-        # wait for rows on disk (not for time): poll the folder the client writes
-        while not (parts.is_dir() and list(parts.glob("part-*.parquet"))):
-            assert process.poll() is None, "the sweep ended before writing a part"
-            time.sleep(0.02)
+        # wait for the client to say a part is on disk (not for time)
+        for line in process.stdout:
+            if line.startswith("progress: "):
+                break
+        else:
+            raise AssertionError("the sweep ended before writing a part")
     finally:
         os.killpg(process.pid, signal.SIGKILL)  # the client and its cluster, at once
         process.wait()
     written = SweepStore(out, parse_sweep_spec(_spec_data())).table().num_rows
     assert 1 <= written < 24
-    again = subprocess.run(command[:-1], env=env, capture_output=True, text=True, check=True)
+    again = subprocess.run(command[:-2], env=env, capture_output=True, text=True, check=True)
     assert f"{24 - written} runs done now, {written} found done, 24 / 24" in again.stdout
     table = pq.read_table(out / "results.parquet")
     assert _without_timing(table).equals(_without_timing(serial_table.table))

@@ -33,6 +33,9 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--summary-only", action="store_true",
                         help="run nothing: write summary.md and the figures of the rows so far")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--progress", action="store_true",
+                        help="print 'progress: N rows written' on stdout after each part file "
+                        "(for scripts that wait on the sweep)")
 
 
 def sweep_command(args: argparse.Namespace) -> int:
@@ -69,9 +72,16 @@ def sweep_command(args: argparse.Namespace) -> int:
                  if row["E1"] is not None else f": {row['message']}"))
         print(f"  wrote {out} (uwrctl view {out})")
         return 0
+    written = [0]
+
+    def report(rows: list) -> None:
+        written[0] += len(rows)
+        print(f"progress: {written[0]} rows written", flush=True)
+
     outcome = sweep(spec, args.out, args.scheduler, workers=args.workers, serial=args.serial,
                     progress=not args.quiet, flush_rows=args.flush_every,
-                    connect_timeout=args.connect_timeout)
+                    connect_timeout=args.connect_timeout,
+                    on_rows=report if args.progress else None)
     print(f"sweep {spec.name}: {outcome.ran} runs done now, {outcome.skipped} found done, "
           f"{outcome.table.num_rows} / {spec.n_runs} in {outcome.out / 'results.parquet'} "
           f"({outcome.elapsed:.1f} s)")
