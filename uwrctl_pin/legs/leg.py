@@ -8,7 +8,7 @@ for g, ``nonLinearEffects`` for ``C qd + g`` and ``aba`` for the forward dynamic
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -500,18 +500,7 @@ def load_leg(
             f"Pinocchio cannot build URDF {desc.origin}: {_pinocchio_reason(exc)}"
         ) from None
 
-    reference = pin.neutral(full)
-    for joint_name, value in locked_values.items():
-        if not full.existJointName(joint_name):
-            raise JointSelectionError(f"locked joint '{joint_name}' not in URDF {desc.origin}")
-        joint = full.joints[full.getJointId(joint_name)]
-        if joint.nv != 1:
-            raise JointSelectionError(f"locked joint '{joint_name}' is not a one-DoF joint")
-        if joint.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
-            reference[joint.idx_q] = np.cos(float(value))
-            reference[joint.idx_q + 1] = np.sin(float(value))
-        else:
-            reference[joint.idx_q] = float(value)
+    reference = _locked_configuration(full, locked_values, f"URDF {desc.origin}")
     to_lock = [full.getJointId(n) for n in full.names[1:] if n not in selection]
     try:
         if visual is not None and collision is not None:
@@ -546,6 +535,27 @@ def load_leg(
     _check_inertia_matrix(leg)
     return leg
 
+
+
+def _locked_configuration(model: pin.Model, locked: Mapping[str, float],
+                          where: str) -> np.ndarray:
+    """Pinocchio's neutral configuration with the ``locked`` one-DoF joints set [rad or m].
+
+    ``where`` ends the message of an unknown joint (the file or model, and what it has).
+    """
+    reference = pin.neutral(model)
+    for joint_name, value in locked.items():
+        if not model.existJointName(joint_name):
+            raise JointSelectionError(f"locked joint '{joint_name}' not in {where}")
+        joint = model.joints[model.getJointId(joint_name)]
+        if joint.nv != 1:
+            raise JointSelectionError(f"locked joint '{joint_name}' is not a one-DoF joint")
+        if joint.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
+            reference[joint.idx_q] = np.cos(float(value))
+            reference[joint.idx_q + 1] = np.sin(float(value))
+        else:
+            reference[joint.idx_q] = float(value)
+    return reference
 
 def _pinocchio_reason(exc: Exception) -> str:
     """The useful part of a Pinocchio/coal exception text, on one line.
@@ -729,19 +739,7 @@ def _leg_from_model(
                 f"joint '{joint_name}' in {label} is a {kind}; a leg takes one-DoF revolute, "
                 f"continuous or prismatic joints (leave it out of joints=... to lock it)"
             )
-    reference = pin.neutral(model)
-    for joint_name, value in (locked or {}).items():
-        if not model.existJointName(joint_name):
-            raise JointSelectionError(f"locked joint '{joint_name}' not in {label}; "
-                                      f"joints: {valid}")
-        joint = model.joints[model.getJointId(joint_name)]
-        if joint.nv != 1:
-            raise JointSelectionError(f"locked joint '{joint_name}' is not a one-DoF joint")
-        if joint.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
-            reference[joint.idx_q] = np.cos(float(value))
-            reference[joint.idx_q + 1] = np.sin(float(value))
-        else:
-            reference[joint.idx_q] = float(value)
+    reference = _locked_configuration(model, locked or {}, f"{label}; joints: {valid}")
     to_lock = [model.getJointId(n) for n in model.names[1:] if n not in selection]
     geometries = [g for g in (visual_model, collision_model) if g is not None]
     if geometries:
