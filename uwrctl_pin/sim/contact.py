@@ -40,7 +40,7 @@ from numba import njit
 from numpy.typing import ArrayLike
 
 from ..exceptions import FootFrameError, ParameterError
-from .effects import PlantEffect
+from .effects import Kinematics, PlantEffect
 
 if TYPE_CHECKING:
     from ..legs.leg import Leg
@@ -204,6 +204,7 @@ class SeabedContact(PlantEffect):
     """
 
     name = "contact"
+    kinematics = Kinematics.JACOBIANS  # frame Jacobians and placements on demand
 
     def __init__(self, points: Sequence[str] | str, seabed: Seabed, model: ContactModel):
         self.points = (points,) if isinstance(points, str) else tuple(points)

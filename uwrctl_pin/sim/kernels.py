@@ -12,7 +12,8 @@ import numpy as np
 from .._kernels import jit
 
 __all__ = ["sinusoid", "actuate_and_log", "exponential_table", "rk4_stage", "rk4_combine",
-           "solve_with_added_inertia", "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
+           "solve_with_added_inertia", "added_inertia_rk4_stage", "RK_ROWS", "RK_Q", "RK_V",
+           "RK_QS", "RK_VS", "RK_SLOPES", "RK_ACC", "RK_TORQUE", "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
@@ -83,41 +84,52 @@ def exponential_table(t, b1, b2, b3, out):
             out[k, i] = b1[i] * math.exp(-b2[i] * t[k]) + b3[i]
 
 
-@jit
-def rk4_stage(i, acc, x, xs, stages, h):
-    """Stage i (0..3) of classical RK4 on x = [q, v] (2n), given that stage's acceleration.
+#: Rows of a plant's packed RK4 array ``rk`` (RK_ROWS, n): the state (q, v), the stage
+#: state (q_s, v_s), the stage slopes v_1..v_4 and a_1..a_4, the acceleration, the torque.
+RK_Q, RK_V, RK_QS, RK_VS, RK_SLOPES, RK_ACC, RK_TORQUE = 0, 1, 2, 3, 4, 12, 13
+RK_ROWS = 14
 
-    Stores the stage's slopes (v_i, acc) in rows i and 4 + i of ``stages`` (8, n), where
-    v_i is v (stage 0) or the stage state's velocity xs[n:]; then writes the next stage's
-    state into xs (x + h/2 k_1, x + h/2 k_2, x + h k_3) or, at stage 3, advances x in place
-    by :func:`rk4_combine`. Returns False when the advanced x is non-finite (stage 3 only).
+
+@jit
+def rk4_stage(i, acc, rk, h):
+    """Stage i (0..3) of classical RK4 on the state in ``rk``, given that stage's acceleration.
+
+    Stores the stage's slopes (v_i, acc) in rows RK_SLOPES + i and RK_SLOPES + 4 + i, where
+    v_i is v (stage 0) or the stage state's v_s; then writes the next stage's state
+    (x + h/2 k_1, x + h/2 k_2, x + h k_3) into the stage rows or, at stage 3, advances the
+    state in place by :func:`rk4_combine`. Returns False when the advanced state is
+    non-finite (stage 3 only).
     """
-    n = stages.shape[1]
-    state = xs if i > 0 else x
+    n = rk.shape[1]
+    velocity = RK_VS if i > 0 else RK_V
     for j in range(n):
-        stages[i, j] = state[n + j]
-        stages[4 + i, j] = acc[j]
+        rk[RK_SLOPES + i, j] = rk[velocity, j]
+        rk[RK_SLOPES + 4 + i, j] = acc[j]
     if i < 3:
         c = 0.5 * h if i < 2 else h
         for j in range(n):
-            xs[j] = x[j] + c * stages[i, j]
-            xs[n + j] = x[n + j] + c * stages[4 + i, j]
+            rk[RK_QS, j] = rk[RK_Q, j] + c * rk[RK_SLOPES + i, j]
+            rk[RK_VS, j] = rk[RK_V, j] + c * rk[RK_SLOPES + 4 + i, j]
         return True
-    return rk4_combine(x[:n], x[n:], stages, h)
+    return rk4_combine(rk, h)
 
 
 @jit
-def rk4_combine(q, v, stages, h):
-    """Q += h/6 (v1 + 2 v2 + 2 v3 + v4), v += h/6 (a1 + 2 a2 + 2 a3 + a4), in place.
+def rk4_combine(rk, h):
+    """Q += h/6 (v1 + 2 v2 + 2 v3 + v4), v += h/6 (a1 + 2 a2 + 2 a3 + a4), in place in ``rk``.
 
-    stages is (8, p): rows v1..v4 then a1..a4. Returns False on a non-finite result.
+    Returns False on a non-finite result.
     """
     sixth = h / 6.0
     ok = True
-    for i in range(q.shape[0]):
-        q[i] += sixth * (stages[0, i] + 2.0 * (stages[1, i] + stages[2, i]) + stages[3, i])
-        v[i] += sixth * (stages[4, i] + 2.0 * (stages[5, i] + stages[6, i]) + stages[7, i])
-        if not (math.isfinite(q[i]) and math.isfinite(v[i])):
+    s = RK_SLOPES
+    for i in range(rk.shape[1]):
+        q = rk[RK_Q, i] + sixth * (rk[s, i] + 2.0 * (rk[s + 1, i] + rk[s + 2, i]) + rk[s + 3, i])
+        v = rk[RK_V, i] + sixth * (rk[s + 4, i] + 2.0 * (rk[s + 5, i] + rk[s + 6, i])
+                                   + rk[s + 7, i])
+        rk[RK_Q, i] = q
+        rk[RK_V, i] = v
+        if not (math.isfinite(q) and math.isfinite(v)):
             ok = False
     return ok
 
@@ -154,3 +166,19 @@ def solve_with_added_inertia(M_upper, added, rhs, out):
             s -= L[k, i] * out[k]
         out[i] = s / L[i, i]
     return True
+
+
+@jit
+def added_inertia_rk4_stage(i, h, rk, M_upper, added, bias, force):
+    """RK4 stage i (see :func:`rk4_stage`) with ``(M + added) qdd = tau + force - bias``.
+
+    One compiled call per stage of a plant whose effects add inertia: the right-hand side
+    (the torque in row RK_TORQUE of ``rk``), the Cholesky solve
+    (:func:`solve_with_added_inertia`) and the stage update. A matrix that is not positive
+    definite gives NaN accelerations, so the step reports a non-finite state.
+    """
+    qdd = rk[RK_ACC]
+    for j in range(qdd.shape[0]):
+        qdd[j] = rk[RK_TORQUE, j] + force[j] - bias[j]
+    solve_with_added_inertia(M_upper, added, qdd, qdd)
+    return rk4_stage(i, qdd, rk, h)

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 from ..exceptions import JointSelectionError, ParameterError
 from ..legs.leg import Leg
 from . import kernels as k
-from .effects import PlantEffect
+from .effects import Kinematics, PlantEffect, compute_kinematics, kinematics_needed
 
 __all__ = ["Plant", "PinocchioPlant", "as_plant"]
 
@@ -81,11 +81,14 @@ class Plant(ABC):
 class PinocchioPlant(Plant):
     """Classical RK4 on Pinocchio for ``M(q) qdd + C qd + g = tau + f_effects``.
 
-    Without effects, each stage is one ``aba``. With effects, the stage computes the
-    kinematics once (``forwardKinematics``, ``updateFramePlacements``,
-    ``computeJointJacobians``), sums the effects' generalized forces and, when an effect
-    adds inertia, solves ``(M + M_added) qdd = tau + f - (C qd + g)`` with Pinocchio's
-    Cholesky of the CRBA, so added mass acts as inertia inside every stage.
+    Without effects, each stage is one ``aba``. With effects, the stage runs the kinematics
+    the effects read (:class:`~uwrctl_pin.sim.effects.Kinematics`: none, the joint
+    Jacobians, or everything), sums the effects' generalized forces and calls ``aba`` with
+    them. When an effect adds inertia, the stage is Pinocchio's ``crba`` (world convention,
+    which fills the same joint Jacobians as ``computeJointJacobians``), the effects,
+    ``nonLinearEffects``, then one compiled call that solves
+    ``(M + M_added) qdd = tau + f - (C qd + g)`` by Cholesky and advances the RK4 stage, so
+    added mass acts as inertia inside every stage.
 
     Args:
         leg: The plant's model. Its joints are the actuated ones unless ``actuated`` names
@@ -141,11 +144,10 @@ class PinocchioPlant(Plant):
                 raise ParameterError(f"effects must be PlantEffect instances, got "
                                      f"{type(effect).__name__}")
             effect.attach(self.leg)
-        # The state x = [q, v] and the RK4 stage state xs = [q_s, v_s], each one array so
-        # that one compiled call per stage advances both; q, v, q_s, v_s are views of them.
-        self._x, self._xs = np.zeros(2 * n), np.zeros(2 * n)
-        self._u = np.zeros(n)
-        self._stages = np.zeros((8, n))
+        # The state, the RK4 stage state, the slopes, the acceleration and the torque in one
+        # array (rows k.RK_*), so that one compiled call per stage advances them all; q, v,
+        # q_s, v_s and u are views of its rows.
+        self._rk = np.zeros((k.RK_ROWS, n))
         self._rhs = np.zeros(n)
         self._qdd = np.zeros(n)
         self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
@@ -153,10 +155,23 @@ class PinocchioPlant(Plant):
         # Straight to Pinocchio's ABA when q is the configuration (no continuous joints)
         # and nothing else acts: the stages then make no Python call but aba's.
         self._plain = not self.effects and self.leg.identity_configuration
+        self._kinematics = kinematics_needed(self.effects)
+        self._inertial = any(effect.adds_inertia for effect in self.effects)
+        self._force = np.zeros(n)
+        self._added = np.zeros((n, n))
+        if self._inertial and self._kinematics < Kinematics.FULL \
+                and not _crba_fills_jacobians(self.model):
+            self._kinematics = Kinematics.FULL
+        # An effect's own compiled stage (the dynamics with its forces and inertia and the
+        # RK4 update in one call) when it is the only effect.
+        self._fused = self._inertial and len(self.effects) == 1 \
+            and self.effects[0].fused_rk4_stage is not None
         self._bind()
 
-    #: Attributes rebuilt by _bind (views of the packed state, the acceleration function).
-    _BOUND = ("_full_q", "_full_v", "_q_stage", "_v_stage", "_acceleration")
+    #: Attributes rebuilt by _bind (views of the packed state and of Pinocchio's data, the
+    #: acceleration function).
+    _BOUND = ("_full_q", "_full_v", "_q_stage", "_v_stage", "_u", "_acceleration", "_mass",
+              "_bias")
 
     def __getstate__(self) -> dict[str, Any]:
         # Views would be pickled as independent arrays: rebuild them from x and xs.
@@ -168,9 +183,10 @@ class PinocchioPlant(Plant):
         self._bind()
 
     def _bind(self) -> None:
-        n = self._n
-        self._full_q, self._full_v = self._x[:n], self._x[n:]
-        self._q_stage, self._v_stage = self._xs[:n], self._xs[n:]
+        rk = self._rk
+        self._full_q, self._full_v = rk[k.RK_Q], rk[k.RK_V]
+        self._q_stage, self._v_stage = rk[k.RK_QS], rk[k.RK_VS]
+        self._u = rk[k.RK_TORQUE]
         if self._plain:
             aba = functools.partial(pin.aba, self.model, self.data)
             convention = self.leg.aba_convention
@@ -179,6 +195,8 @@ class PinocchioPlant(Plant):
             self._acceleration = lambda t, q, v, u: self.leg.aba_unchecked(q, v, u)
         else:
             self._acceleration = self._acceleration_with_effects
+        # Views of Pinocchio's storage (valid while self.data lives; never resized).
+        self._mass, self._bias = self.data.M, self.data.nle
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
@@ -201,7 +219,8 @@ class PinocchioPlant(Plant):
             u[self.actuated_index] = tau
         h = dt / self.substeps
         finite = True
-        rk4 = self._rk4_aba if self._plain else self._rk4
+        rk4 = self._rk4_aba if self._plain else self._rk4_fused if self._fused \
+            else self._rk4_inertial if self._inertial else self._rk4
         for i in range(self.substeps):
             finite = rk4(t + i * h, u, h) and finite
         for effect in self.effects:
@@ -256,48 +275,109 @@ class PinocchioPlant(Plant):
                                    u: np.ndarray) -> np.ndarray:
         model, data = self.model, self.data
         config = self.leg.configuration_view(q)
-        pin.forwardKinematics(model, data, config, v)
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, config)
+        if self._inertial:
+            force, added = self._inertial_terms(t, config, v)
+            rhs = self._rhs
+            np.add(u, force, out=rhs)
+            rhs -= self._bias
+            k.solve_with_added_inertia(self._mass, added, rhs, self._qdd)
+            return self._qdd
+        compute_kinematics(model, data, config, v, self._kinematics)
         rhs = self._rhs
         rhs[:] = u
-        added = None
         for effect in self.effects:
             rhs += effect.generalized_force(t, config, v, model, data)
-            extra = effect.added_inertia(config, model, data)
-            if extra is not None:
-                added = extra if added is None else added + extra
-        if added is None:
-            return pin.aba(model, data, config, v, rhs, self.leg.aba_convention)
-        M = pin.crba(model, data, config, pin.Convention.WORLD)  # upper triangle
-        rhs -= pin.nonLinearEffects(model, data, config, v)
-        k.solve_with_added_inertia(M, added, rhs, self._qdd)
-        return self._qdd
+        return pin.aba(model, data, config, v, rhs, self.leg.aba_convention)
+
+    def _inertial_terms(self, t: float, config: np.ndarray,
+                        v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M (upper) and b into their views, and the effects' summed force and inertia."""
+        model, data = self.model, self.data
+        pin.crba(model, data, config, pin.Convention.WORLD)  # also oMi and data.J
+        if self._kinematics is Kinematics.FULL:
+            pin.forwardKinematics(model, data, config, v)
+            pin.updateFramePlacements(model, data)
+            pin.computeJointJacobians(model, data, config)
+        effects = self.effects
+        if len(effects) == 1:
+            force = effects[0].generalized_force(t, config, v, model, data)
+            added = effects[0].added_inertia(config, model, data)
+        else:
+            force, added = self._force, self._added
+            force[:] = 0.0
+            added[:] = 0.0
+            for effect in effects:
+                force += effect.generalized_force(t, config, v, model, data)
+                extra = effect.added_inertia(config, model, data)
+                if extra is not None:
+                    added += extra
+        pin.nonLinearEffects(model, data, config, v)
+        return force, self._added if added is None else added
 
     def _rk4(self, t: float, u: np.ndarray, h: float) -> bool:
         """One classical RK4 step of x = [q, v] under u; False on a non-finite state."""
-        acc, stage = self._acceleration, k.rk4_stage
-        x, xs, st = self._x, self._xs, self._stages
+        acc, stage, rk = self._acceleration, k.rk4_stage, self._rk
         qs, vs = self._q_stage, self._v_stage
-        stage(0, acc(t, self._full_q, self._full_v, u), x, xs, st, h)
-        stage(1, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
-        stage(2, acc(t + 0.5 * h, qs, vs, u), x, xs, st, h)
-        return stage(3, acc(t + h, qs, vs, u), x, xs, st, h)
+        stage(0, acc(t, self._full_q, self._full_v, u), rk, h)
+        stage(1, acc(t + 0.5 * h, qs, vs, u), rk, h)
+        stage(2, acc(t + 0.5 * h, qs, vs, u), rk, h)
+        return stage(3, acc(t + h, qs, vs, u), rk, h)
+
+    def _rk4_inertial(self, t: float, u: np.ndarray, h: float) -> bool:
+        """:meth:`_rk4` for effects that add inertia: each stage's solve and update compiled."""
+        stage = k.added_inertia_rk4_stage
+        terms, view = self._inertial_terms, self.leg.configuration_view
+        rk, M, b = self._rk, self._mass, self._bias
+        qs, vs = self._q_stage, self._v_stage
+        f, A = terms(t, view(self._full_q), self._full_v)
+        stage(0, h, rk, M, A, b, f)
+        f, A = terms(t + 0.5 * h, view(qs), vs)
+        stage(1, h, rk, M, A, b, f)
+        f, A = terms(t + 0.5 * h, view(qs), vs)
+        stage(2, h, rk, M, A, b, f)
+        f, A = terms(t + h, view(qs), vs)
+        return stage(3, h, rk, M, A, b, f)
+
+    def _rk4_fused(self, t: float, u: np.ndarray, h: float) -> bool:
+        """:meth:`_rk4_inertial` as the one effect's compiled stages (no Pinocchio call)."""
+        stage, view, rk = self.effects[0].fused_rk4_stage, self.leg.configuration_view, self._rk
+        qs = self._q_stage
+        stage(0, t, h, rk, view(self._full_q))
+        stage(1, t + 0.5 * h, h, rk, view(qs))
+        stage(2, t + 0.5 * h, h, rk, view(qs))
+        return stage(3, t + h, h, rk, view(qs))
 
     def _rk4_aba(self, t: float, u: np.ndarray, h: float) -> bool:
         """:meth:`_rk4` with Pinocchio's ABA called in place (no effects, q = configuration)."""
         aba, model, data, convention = pin.aba, self.model, self.data, self.leg.aba_convention
-        stage = k.rk4_stage
-        x, xs, st = self._x, self._xs, self._stages
+        stage, rk = k.rk4_stage, self._rk
         qs, vs = self._q_stage, self._v_stage
-        stage(0, aba(model, data, self._full_q, self._full_v, u, convention), x, xs, st, h)
-        stage(1, aba(model, data, qs, vs, u, convention), x, xs, st, h)
-        stage(2, aba(model, data, qs, vs, u, convention), x, xs, st, h)
-        return stage(3, aba(model, data, qs, vs, u, convention), x, xs, st, h)
+        stage(0, aba(model, data, self._full_q, self._full_v, u, convention), rk, h)
+        stage(1, aba(model, data, qs, vs, u, convention), rk, h)
+        stage(2, aba(model, data, qs, vs, u, convention), rk, h)
+        return stage(3, aba(model, data, qs, vs, u, convention), rk, h)
 
     def __repr__(self) -> str:
         return (f"PinocchioPlant({self.leg.name!r}, p={self.p}, substeps={self.substeps}, "
                 f"effects={[e.name for e in self.effects]})")
+
+
+def _crba_fills_jacobians(model: pin.Model) -> bool:
+    """Whether ``crba`` (world convention) leaves ``computeJointJacobians``' oMi and J.
+
+    Pinocchio's world-convention CRBA computes both on its way (3.x does); checked once
+    per model on a generic configuration, so another version falls back to the explicit
+    calls instead of handing an effect stale Jacobians.
+    """
+    data_crba, data_jac = model.createData(), model.createData()
+    rng = np.random.default_rng(7)
+    config = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
+    pin.crba(model, data_crba, config, pin.Convention.WORLD)
+    pin.nonLinearEffects(model, data_crba, config, rng.uniform(-1.0, 1.0, model.nv))
+    pin.computeJointJacobians(model, data_jac, config)
+    return bool(np.allclose(data_crba.J, data_jac.J, atol=1e-12) and all(
+        np.allclose(a.homogeneous, b.homogeneous, atol=1e-12)
+        for a, b in zip(data_crba.oMi, data_jac.oMi, strict=True)))
 
 
 def as_plant(plant: Plant | Leg | None, default: Leg, substeps: int = 1) -> Plant:

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from ..exceptions import ParameterError
 from ..legs.leg import Leg, LinkMass
-from .effects import PlantEffect
+from .effects import Kinematics, PlantEffect
 
 __all__ = ["SLIDER_JOINT", "stance_rig_leg", "RigSlider"]
 
@@ -90,6 +90,7 @@ class RigSlider(PlantEffect):
     """
 
     name = "rig"
+    kinematics = Kinematics.NONE
 
     def __init__(self, load_mass: float, buoyancy: float = 0.0, stop: float = -0.005,
                  stop_stiffness: float | None = None, stop_damping_ratio: float = 1.0):

@@ -28,16 +28,21 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ...exceptions import ParameterError
-from ..effects import PlantEffect
+from ..effects import Kinematics, PlantEffect
 from .bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from .kernel import (
     ELEMENT_WIDTH,
+    ENV_WIDTH,
     JOINT_FREEFLYER,
+    JOINT_WIDTH,
     JOINT_PRISMATIC,
     JOINT_REVOLUTE,
     JOINT_REVOLUTE_UNBOUNDED,
     LINK_WIDTH,
+    WORK_WIDTH,
+    pack,
     placements,
+    water_aba_rk4_stage,
     water_stage,
 )
 from .medium import Water
@@ -62,8 +67,9 @@ _KINDS = {
 def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     """The joint tables of the water kernel, checked against Pinocchio's kinematics.
 
-    Returns ``jinfo`` (nj, 5) ints (parent, kind, idx_q, idx_v, nv) and ``jconst`` (nj, 15)
-    (joint placement rotation (9), translation (3), axis (3)).
+    Returns ``jinfo`` (nj, 5) ints (parent, kind, idx_q, idx_v, nv) and ``jconst``
+    (nj, JOINT_WIDTH): joint placement rotation (9), translation (3), axis (3), then the
+    body's mass, centre of mass (3), rotational inertia about it (9) and the armature.
 
     Raises:
         ParameterError: A joint type the water kinematics do not cover (planar, spherical,
@@ -71,7 +77,7 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     """
     nj = model.njoints
     jinfo = np.zeros((nj, 5), dtype=np.int64)
-    jconst = np.zeros((nj, 15))
+    jconst = np.zeros((nj, JOINT_WIDTH))
     data = model.createData()
     q0 = pin.neutral(model)
     pin.computeJointJacobians(model, data, q0)
@@ -87,6 +93,11 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
         placement = model.jointPlacements[j]
         jconst[j, 0:9] = placement.rotation.reshape(9)
         jconst[j, 9:12] = placement.translation
+        inertia = model.inertias[j]
+        jconst[j, 15] = inertia.mass
+        jconst[j, 16:19] = inertia.lever
+        jconst[j, 19:28] = inertia.inertia.reshape(9)
+        jconst[j, 28] = model.armature[joint.idx_v] if joint.nv == 1 else 0.0
         if kind != JOINT_FREEFLYER:
             local = data.oMi[j].inverse().action @ data.J.reshape(6, model.nv)[:, joint.idx_v]
             axis = local[3:] if kind != JOINT_PRISMATIC else local[:3]
@@ -95,11 +106,13 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(1)
     q = pin.integrate(model, q0, rng.uniform(-1.0, 1.0, model.nv))
     pin.forwardKinematics(model, data, q)
-    oR, ot = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
-    placements(q, jinfo, jconst, oR, ot)
+    work = np.zeros((nj, WORK_WIDTH))
+    tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
+                          np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
+    placements(q, tables, consts, work)
     for j in range(1, nj):
-        if not (np.allclose(oR[j], data.oMi[j].rotation, atol=1e-9)
-                and np.allclose(ot[j], data.oMi[j].translation, atol=1e-9)):
+        if not (np.allclose(work[j, :9].reshape(3, 3), data.oMi[j].rotation, atol=1e-9)
+                and np.allclose(work[j, 9:12], data.oMi[j].translation, atol=1e-9)):
             raise ParameterError(f"water kinematics disagree with Pinocchio at joint "
                                  f"'{model.names[j]}' ({model.joints[j].shortname()})")
     return jinfo, jconst
@@ -120,6 +133,7 @@ class WaterEffect(PlantEffect):
     """
 
     name = "water"
+    kinematics = Kinematics.JACOBIANS  # data.J only; placements are composed in the kernel
 
     def __init__(self, water: Water,
                  overrides: Mapping[str, LinkOverride | dict[str, Any]] | None = None,
@@ -143,52 +157,79 @@ class WaterEffect(PlantEffect):
         nj, nv = model.njoints, model.nv
         rho = self.water.density
         self._link_data = np.zeros((len(records), LINK_WIDTH))
-        self._ltab = np.zeros((len(records), 4 + nv), dtype=np.int64)
+        self._links = np.zeros((len(records), 3), dtype=np.int64)
         elements, start = [], 0
         for i, rec in enumerate(records):
             self._link_data[i, 0] = rec.volume
             self._link_data[i, 1:4] = rec.centre
             self._link_data[i, 4:40] = (rho * rec.added_mass).reshape(36)
             elements.append(rec.elements)
-            columns: list[int] = []
-            joint = rec.joint
-            while joint > 0:
-                first = model.joints[joint].idx_v
-                columns.extend(range(first, first + model.joints[joint].nv))
-                joint = model.parents[joint]
             n_elem = rec.elements.shape[0]
-            self._ltab[i, :4] = (rec.joint, start, start + n_elem, len(columns))
-            self._ltab[i, 4:4 + len(columns)] = sorted(columns)
+            self._links[i] = (rec.joint, start, start + n_elem)
             start += n_elem
-        self._elem_data = np.ascontiguousarray(np.concatenate(elements)) if elements \
+        elem_data = np.ascontiguousarray(np.concatenate(elements)) if elements \
             else np.zeros((0, ELEMENT_WIDTH))
-        self._env = np.zeros(8 + 42)
+        self._tables, self._consts = pack(self._jinfo, self._jconst, self._links,
+                                          self._link_data, elem_data)
+        self._env = np.zeros(ENV_WIDTH)
         self._env[0] = rho
         self._env[1:4] = model.gravity.linear
-        self._oR, self._ot = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
-        self._V, self._A = np.zeros((nj, 6)), np.zeros((nj, 6))
-        self._Jl = np.zeros((6, nv))
-        self._parts = np.zeros((5, max(nv, 6)))
-        self._force = self._parts[3, :nv]
+        self._work = np.zeros((nj, WORK_WIDTH))
+        self._parts = np.zeros((4, nv))
+        self._force = self._parts[3]
         self._M = np.zeros((nv, nv))
         self._has_inertia = bool(np.any(self._link_data[:, 4:40]))
         self._env[7] = float(self._has_inertia)
-        self._scratch = np.zeros((5, max(nv, 6)))
+        self._scratch = np.zeros((4, nv))
         self._inertia_fresh = False
+        self._data: pin.Data | None = None
+        self._J = self._mass = np.zeros((6, nv))
+        self._bias = np.zeros(nv)
+        self._read_current()
+        # One degree of freedom per joint: the plant may run the water's articulated-body
+        # stage instead of CRBA + nonLinearEffects + a dense solve (see PlantEffect).
+        one_dof = bool(np.all(self._jinfo[1:, 4] == 1))
+        self.fused_rk4_stage = self._articulated_rk4_stage if one_dof else None
         self._attached = True
+
+    @property
+    def adds_inertia(self) -> bool:
+        """Whether the links carry added mass (False before :meth:`attach`: not known yet)."""
+        return self._attached and self._has_inertia
+
+    def _read_current(self) -> None:
+        # The current is held over a control tick (it changes in reset and advance only).
+        self._env[4:7] = self.water.current.velocity()
 
     def reset(self, t0: float) -> None:
         """Restart the current's process."""
         self.water.current.reset(t0)
+        self._read_current()
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The Jacobian is a view of one pin.Data's memory: a pickled copy would go stale.
+        state = dict(self.__dict__)
+        state["_data"] = None
+        return state
+
+    def _bind_data(self, data: pin.Data) -> None:
+        # data.J, M and nle are views of Pinocchio's storage: fetched once per data.
+        J = data.J
+        self._J = J.reshape(6, -1) if J.ndim == 1 else J  # eigenpy: 6 x 1 as a vector
+        self._mass, self._bias = data.M, data.nle
+        self._data = data
 
     def _stage(self, q: np.ndarray, v: np.ndarray, data: pin.Data, parts: np.ndarray) -> None:
-        self._env[4:7] = self.water.current.velocity()
-        J = data.J
-        if J.ndim == 1:  # eigenpy gives a 6 x 1 matrix as a vector
-            J = J.reshape(6, 1)
-        water_stage(q, v, J, self._jinfo, self._jconst, self._ltab, self._link_data,
-                    self._elem_data, self._env, self._oR, self._ot, self._V, self._A, self._Jl,
-                    parts, self._M)
+        if data is not self._data:
+            self._bind_data(data)
+        water_stage(q, v, self._J, self._tables, self._consts, self._env, self._work, parts,
+                    self._M)
+
+    def _articulated_rk4_stage(self, i: int, t: float, h: float, rk: np.ndarray,
+                               config: np.ndarray) -> bool:
+        """The plant's RK4 stage with the water in one compiled call (see PlantEffect)."""
+        return water_aba_rk4_stage(i, h, rk, config, self._tables, self._consts, self._env,
+                                   self._work, self._parts)
 
     def generalized_force(self, t: float, q: np.ndarray, v: np.ndarray, model: pin.Model,
                           data: pin.Data) -> np.ndarray:
@@ -211,6 +252,7 @@ class WaterEffect(PlantEffect):
     def advance(self, t: float, dt: float) -> None:
         """Advance the current's process by one tick."""
         self.water.current.advance(t, dt)
+        self._read_current()
 
     def signals(self) -> dict[str, np.ndarray]:
         """Last stage's buoyancy, drag and added-mass terms [N m] and the current [m/s]."""

@@ -15,7 +15,12 @@ its spatial velocity and bias acceleration from the world-frame joint Jacobian c
   c_s |u| u) - c_lin u`` on the velocity ``u`` of the point relative to the current,
   split along the element's axis.
 
-Generalized forces are ``J_i^T f_i`` with the body Jacobian in its joint frame.
+The sums over bodies run on the tree the way Pinocchio's world-convention CRBA does, so a
+stage costs O(bodies), not O(bodies x depth): each body's force and added inertia are moved
+to the world frame at the origin (``X^-T f`` and ``X^-T M_A X^-1``), summed over each
+joint's subtree in one backward pass, and projected on that joint's world Jacobian columns:
+``tau_c = S_c^T F_subtree`` and ``M_A[a, c] = S_a^T I_subtree(c) S_c`` for every column a
+of c's joint and its ancestors.
 """
 
 from __future__ import annotations
@@ -25,8 +30,11 @@ import math
 import numpy as np
 from numba import njit
 
+from ..kernels import rk4_stage
+
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
-           "LINK_WIDTH", "ELEMENT_WIDTH", "water_stage"]
+           "LINK_WIDTH", "ELEMENT_WIDTH", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
+           "ENV_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage"]
 
 JOINT_REVOLUTE = 0
 JOINT_REVOLUTE_UNBOUNDED = 1
@@ -37,6 +45,30 @@ JOINT_FREEFLYER = 3
 LINK_WIDTH = 40
 #: Per-element floats: point (3), axis (3), c_n, c_a, c_s [m^2], c_lin [N s/m].
 ELEMENT_WIDTH = 10
+#: Per-joint floats: joint placement rotation (9, row-major), translation (3), axis (3),
+#: then the rigid body's mass, centre of mass (3) and rotational inertia about it (9, row-
+#: major), all in the joint frame, and the joint's armature.
+JOINT_WIDTH = 29
+_MASS, _LEVER, _ICOM, _ARMATURE = 15, 16, 19, 28
+#: Columns of the packed int table: joints (parent, kind, idx_q, idx_v, nv), then links
+#: (joint, their row in the float table, first and end row of their drag elements, 0).
+TABLE_WIDTH = 5
+
+# Per-joint work row: world rotation (9, row-major), translation (3), spatial velocity (6)
+# and bias acceleration (6) at the world origin, subtree forces (buoyancy, drag, added: 3 x 6)
+# and subtree added inertia (36), all in the world frame at the origin.
+_ROT, _POS, _VEL, _ACC, _FORCE, _INERTIA = 0, 9, 12, 18, 24, 42
+# Then, for the articulated-body stage only: the joint's world motion subspace S (6), the
+# velocity-product acceleration c (6), the articulated bias force (6), U = I^A S (6), D and
+# u (2), the spatial acceleration (6).
+_S, _C, _PA, _U, _D, _UU, _A = 78, 84, 90, 96, 102, 103, 104
+WORK_WIDTH = 110
+# env: rho, gravity (3), current (3), want_inertia, then scratch: the body's velocity nu,
+# bias acceleration, current, gravity, the three forces and M_A nu (6 each, 3 for current
+# and gravity), then 54 for the world inertia's blocks. Indexed, never sliced: a slice in a
+# compiled loop costs a reference count.
+_NU, _AL, _UC, _GL, _FB, _FD, _FA, _H, _TMP = 8, 14, 20, 23, 26, 32, 38, 44, 50
+ENV_WIDTH = _TMP + 54
 
 _jit = njit(cache=True, nogil=True)
 
@@ -70,19 +102,45 @@ def _quaternion(x, y, z, w, R):
     R[2, 2] = 1 - 2 * (x * x + y * y)
 
 
+def pack(jinfo: np.ndarray, jconst: np.ndarray, links: np.ndarray, link_data: np.ndarray,
+         elem_data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's two tables: ints (joints, then links) and floats (joints, links, elements).
+
+    Args:
+        jinfo: (nj, 5) per joint: parent, kind, idx_q, idx_v, nv.
+        jconst: (nj, JOINT_WIDTH) per joint: placement rotation, translation, axis.
+        links: (nl, 3) per link: joint, first and end index of its elements.
+        link_data: (nl, LINK_WIDTH) per link: volume, centre, M_A.
+        elem_data: (ne, ELEMENT_WIDTH) the drag elements, link by link.
+    """
+    nj, nl, ne = jinfo.shape[0], links.shape[0], elem_data.shape[0]
+    tables = np.zeros((nj + nl, TABLE_WIDTH), dtype=np.int64)
+    tables[:nj] = jinfo
+    consts = np.zeros((nj + nl + ne, max(LINK_WIDTH, JOINT_WIDTH, ELEMENT_WIDTH)))
+    consts[:nj, :JOINT_WIDTH] = jconst
+    consts[nj:nj + nl, :LINK_WIDTH] = link_data
+    consts[nj + nl:, :ELEMENT_WIDTH] = elem_data
+    for li in range(nl):
+        tables[nj + li, :4] = (links[li, 0], nj + li, nj + nl + links[li, 1],
+                               nj + nl + links[li, 2])
+    return tables, consts
+
+
 @_jit
-def placements(q, jinfo, jconst, oR, ot):
-    """World rotation oR (nj, 3, 3) and translation ot (nj, 3) of every joint frame."""
+def placements(q, tables, consts, work):
+    """World rotation and translation of every joint frame into ``work`` (see WORK_WIDTH).
+
+    The joints are the first ``work.shape[0]`` rows of the tables (see :func:`pack`).
+    """
     Rm = np.empty((3, 3))
     P = np.empty((3, 3))
     for a in range(3):
         for b in range(3):
-            oR[0, a, b] = 1.0 if a == b else 0.0
-        ot[0, a] = 0.0
-    for j in range(1, jinfo.shape[0]):
-        par, kind, iq = jinfo[j, 0], jinfo[j, 1], jinfo[j, 2]
-        c = jconst[j]
-        ax, ay, az = c[12], c[13], c[14]
+            work[0, _ROT + 3 * a + b] = 1.0 if a == b else 0.0
+        work[0, _POS + a] = 0.0
+    for j in range(1, work.shape[0]):
+        par, kind, iq = tables[j, 0], tables[j, 1], tables[j, 2]
+        ax, ay, az = consts[j, 12], consts[j, 13], consts[j, 14]
         t0 = t1 = t2 = 0.0
         if kind == JOINT_REVOLUTE:
             _rodrigues(ax, ay, az, math.cos(q[iq]), math.sin(q[iq]), Rm)
@@ -98,14 +156,18 @@ def placements(q, jinfo, jconst, oR, ot):
             t0, t1, t2 = q[iq], q[iq + 1], q[iq + 2]
         # oMj = oMparent * jointPlacement * jointMotion
         for a in range(3):
+            r0 = work[par, _ROT + 3 * a]
+            r1 = work[par, _ROT + 3 * a + 1]
+            r2 = work[par, _ROT + 3 * a + 2]
             for b in range(3):
-                P[a, b] = (oR[par, a, 0] * c[b] + oR[par, a, 1] * c[3 + b]
-                           + oR[par, a, 2] * c[6 + b])
-            ot[j, a] = (ot[par, a] + oR[par, a, 0] * c[9] + oR[par, a, 1] * c[10]
-                        + oR[par, a, 2] * c[11] + P[a, 0] * t0 + P[a, 1] * t1 + P[a, 2] * t2)
+                P[a, b] = r0 * consts[j, b] + r1 * consts[j, 3 + b] + r2 * consts[j, 6 + b]
+            work[j, _POS + a] = (work[par, _POS + a] + r0 * consts[j, 9] + r1 * consts[j, 10]
+                                 + r2 * consts[j, 11] + P[a, 0] * t0 + P[a, 1] * t1
+                                 + P[a, 2] * t2)
         for a in range(3):
             for b in range(3):
-                oR[j, a, b] = P[a, 0] * Rm[0, b] + P[a, 1] * Rm[1, b] + P[a, 2] * Rm[2, b]
+                work[j, _ROT + 3 * a + b] = (P[a, 0] * Rm[0, b] + P[a, 1] * Rm[1, b]
+                                             + P[a, 2] * Rm[2, b])
 
 
 @_jit
@@ -114,181 +176,457 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @_jit
-def water_stage(q, v, J, jinfo, jconst, ltab, link_data, elem_data, env, oR, ot, V, A, Jl,
-                parts, M_added):
+def _to_local(work, j, src, env, dst):
+    """env[dst:dst+6] = X_j^-1 work[j, src:src+6]: a world motion at the origin, in joint j's
+    frame (at its origin)."""
+    ax, ay, az = work[j, src + 3], work[j, src + 4], work[j, src + 5]
+    cx, cy, cz = _cross(ax, ay, az, work[j, _POS], work[j, _POS + 1], work[j, _POS + 2])
+    lx, ly, lz = work[j, src] + cx, work[j, src + 1] + cy, work[j, src + 2] + cz
+    for r in range(3):
+        R0, R1, R2 = work[j, _ROT + r], work[j, _ROT + 3 + r], work[j, _ROT + 6 + r]
+        env[dst + r] = R0 * lx + R1 * ly + R2 * lz
+        env[dst + 3 + r] = R0 * ax + R1 * ay + R2 * az
+
+
+@_jit
+def _add_to_world(env, src, work, j, dst):
+    """work[j, dst:dst+6] += X_j^-T env[src:src+6]: a joint-frame force (at the joint's
+    origin) in the world frame at the origin."""
+    f0, f1, f2 = env[src], env[src + 1], env[src + 2]
+    n0, n1, n2 = env[src + 3], env[src + 4], env[src + 5]
+    for a in range(3):
+        R0, R1, R2 = work[j, _ROT + 3 * a], work[j, _ROT + 3 * a + 1], work[j, _ROT + 3 * a + 2]
+        env[_H + a] = R0 * f0 + R1 * f1 + R2 * f2
+        env[_H + 3 + a] = R0 * n0 + R1 * n1 + R2 * n2
+    fx, fy, fz = env[_H], env[_H + 1], env[_H + 2]
+    cx, cy, cz = _cross(work[j, _POS], work[j, _POS + 1], work[j, _POS + 2], fx, fy, fz)
+    work[j, dst] += fx
+    work[j, dst + 1] += fy
+    work[j, dst + 2] += fz
+    work[j, dst + 3] += env[_H + 3] + cx
+    work[j, dst + 4] += env[_H + 4] + cy
+    work[j, dst + 5] += env[_H + 5] + cz
+
+
+@_jit
+def _rotate_block(work, j, consts, row, r0, c0, env, o):
+    """env[o:o+9] = R B R^T, B the 3x3 block at (r0, c0) of the link at float row ``row``'s row-major 6x6 M_A."""
+    base = 4 + 6 * r0 + c0
+    for k in range(3):  # env[o + 3k + b] = (B R^T)[k, b] first, then rotated from the left
+        for b in range(3):
+            env[o + 3 * k + b] = (consts[row, base + 6 * k] * work[j, _ROT + 3 * b]
+                                  + consts[row, base + 6 * k + 1] * work[j, _ROT + 3 * b + 1]
+                                  + consts[row, base + 6 * k + 2] * work[j, _ROT + 3 * b + 2])
+    for b in range(3):
+        x0, x1, x2 = env[o + b], env[o + 3 + b], env[o + 6 + b]
+        for a in range(3):
+            env[o + 3 * a + b] = (work[j, _ROT + 3 * a] * x0 + work[j, _ROT + 3 * a + 1] * x1
+                                  + work[j, _ROT + 3 * a + 2] * x2)
+
+
+@_jit
+def _add_world_inertia(consts, row, work, j, env):
+    """work[j, _INERTIA:] += X_j^-T M_A X_j^-1 (row-major) for the link at float row ``row``'s joint-frame M_A.
+
+    With A, B, D the blocks of M_A rotated to the world (R . R^T) and T = [t]x:
+    ``[[A, B - A T], [(B - A T)^T, D - T A T + T B + (T B)^T]]``.
+    """
+    A, B, D, P, N, Q = _TMP, _TMP + 9, _TMP + 18, _TMP + 27, _TMP + 36, _TMP + 45
+    _rotate_block(work, j, consts, row, 0, 0, env, A)
+    _rotate_block(work, j, consts, row, 0, 3, env, B)
+    _rotate_block(work, j, consts, row, 3, 3, env, D)
+    tx, ty, tz = work[j, _POS], work[j, _POS + 1], work[j, _POS + 2]
+    for a in range(3):  # P = A T: row a of A crossed with t
+        a0, a1, a2 = env[A + 3 * a], env[A + 3 * a + 1], env[A + 3 * a + 2]
+        env[P + 3 * a] = a1 * tz - a2 * ty
+        env[P + 3 * a + 1] = a2 * tx - a0 * tz
+        env[P + 3 * a + 2] = a0 * ty - a1 * tx
+    for b in range(6):  # N = T B, Q = T P: t crossed with their columns
+        src, out = (B, N) if b < 3 else (P, Q)
+        col = b % 3
+        c0, c1, c2 = env[src + col], env[src + 3 + col], env[src + 6 + col]
+        env[out + col] = ty * c2 - tz * c1
+        env[out + 3 + col] = tz * c0 - tx * c2
+        env[out + 6 + col] = tx * c1 - ty * c0
+    o = _INERTIA
+    for a in range(3):
+        for b in range(3):
+            top = env[B + 3 * a + b] - env[P + 3 * a + b]
+            work[j, o + 6 * a + b] += env[A + 3 * a + b]
+            work[j, o + 6 * a + 3 + b] += top
+            work[j, o + 6 * (3 + b) + a] += top
+            work[j, o + 6 * (3 + a) + 3 + b] += (env[D + 3 * a + b] - env[Q + 3 * a + b]
+                                                 + env[N + 3 * a + b] + env[N + 3 * b + a])
+
+
+@_jit
+def _link_forces(work, j, consts, row, e_begin, e_end, env):
+    """Buoyancy, drag and added-mass forces on the link at float row ``row`` (joint j's frame) into env."""
+    _to_local(work, j, _VEL, env, _NU)
+    _to_local(work, j, _ACC, env, _AL)
+    for r in range(3):
+        R0, R1, R2 = work[j, _ROT + r], work[j, _ROT + 3 + r], work[j, _ROT + 6 + r]
+        env[_UC + r] = R0 * env[4] + R1 * env[5] + R2 * env[6]
+        env[_GL + r] = R0 * env[1] + R1 * env[2] + R2 * env[3]
+    rho = env[0]
+    # Buoyancy -rho V g at the centre.
+    vol = consts[row, 0]
+    fbx, fby, fbz = -rho * vol * env[_GL], -rho * vol * env[_GL + 1], -rho * vol * env[_GL + 2]
+    nbx, nby, nbz = _cross(consts[row, 1], consts[row, 2], consts[row, 3], fbx, fby, fbz)
+    env[_FB], env[_FB + 1], env[_FB + 2] = fbx, fby, fbz
+    env[_FB + 3], env[_FB + 4], env[_FB + 5] = nbx, nby, nbz
+    # Added mass: f = M_A (a + (w x u_c, 0)) + nu_r x* (M_A nu_r); the fluid gives -f.
+    wx, wy, wz = env[_NU + 3], env[_NU + 4], env[_NU + 5]
+    wcx, wcy, wcz = _cross(wx, wy, wz, env[_UC], env[_UC + 1], env[_UC + 2])
+    env[_AL] += wcx
+    env[_AL + 1] += wcy
+    env[_AL + 2] += wcz
+    env[_NU] -= env[_UC]
+    env[_NU + 1] -= env[_UC + 1]
+    env[_NU + 2] -= env[_UC + 2]
+    for r in range(6):
+        s1 = 0.0
+        s2 = 0.0
+        for c in range(6):
+            m = consts[row, 4 + 6 * r + c]
+            s1 += m * env[_AL + c]
+            s2 += m * env[_NU + c]
+        env[_FA + r] = -s1
+        env[_H + r] = s2
+    # nu x* h = (w x h_lin, w x h_ang + v x h_lin)
+    c1 = _cross(wx, wy, wz, env[_H], env[_H + 1], env[_H + 2])
+    c2 = _cross(wx, wy, wz, env[_H + 3], env[_H + 4], env[_H + 5])
+    c3 = _cross(env[_NU], env[_NU + 1], env[_NU + 2], env[_H], env[_H + 1], env[_H + 2])
+    for r in range(3):
+        env[_FA + r] -= c1[r]
+        env[_FA + 3 + r] -= c2[r] + c3[r]
+    # Drag at the link's elements (they are stored contiguously, link by link).
+    vx, vy, vz = env[_NU], env[_NU + 1], env[_NU + 2]  # already relative to the current
+    half = 0.5 * rho
+    f0 = f1 = f2 = m0 = m1 = m2 = 0.0
+    for e in range(e_begin, e_end):
+        px, py, pz = consts[e, 0], consts[e, 1], consts[e, 2]
+        ex, ey, ez = consts[e, 3], consts[e, 4], consts[e, 5]
+        cx, cy, cz = _cross(wx, wy, wz, px, py, pz)
+        ux, uy, uz = vx + cx, vy + cy, vz + cz
+        ua = ux * ex + uy * ey + uz * ez
+        ax, ay, az = ua * ex, ua * ey, ua * ez
+        nx, ny, nz = ux - ax, uy - ay, uz - az
+        un = math.sqrt(nx * nx + ny * ny + nz * nz)
+        us = math.sqrt(ux * ux + uy * uy + uz * uz)
+        cn = half * consts[e, 6] * un
+        ca = half * consts[e, 7] * abs(ua)
+        cs = half * consts[e, 8] * us + consts[e, 9]
+        Fx = -(cn * nx + ca * ax + cs * ux)
+        Fy = -(cn * ny + ca * ay + cs * uy)
+        Fz = -(cn * nz + ca * az + cs * uz)
+        mx, my, mz = _cross(px, py, pz, Fx, Fy, Fz)
+        f0 += Fx
+        f1 += Fy
+        f2 += Fz
+        m0 += mx
+        m1 += my
+        m2 += mz
+    env[_FD], env[_FD + 1], env[_FD + 2] = f0, f1, f2
+    env[_FD + 3], env[_FD + 4], env[_FD + 5] = m0, m1, m2
+
+
+@_jit
+def water_stage(q, v, J, tables, consts, env, work, parts, M_added):
     """One stage of the water forces and the added inertia.
 
-    Outputs: ``parts`` (5, nv): rows buoyancy, drag, added-mass velocity terms [N m], their
-    sum, and a scratch row; ``M_added`` (nv, nv) the added joint-space inertia (when
-    env[7] != 0).
+    Outputs: ``parts`` (4, nv): rows buoyancy, drag, added-mass velocity terms [N m] and
+    their sum; ``M_added`` (nv, nv) the added joint-space inertia (when env[7] != 0).
 
-    ``env`` = [rho, g_x, g_y, g_z, u_x, u_y, u_z, want_inertia]; ``ltab`` (nl, 4 + nv) per
-    link: joint, first element, end of its elements, number of velocity columns moving
-    it, then those columns. ``V`` and ``A`` (nj, 6) receive the
-    world-frame spatial velocity and bias acceleration of every joint frame.
+    ``tables``, ``consts``: see :func:`pack`; ``env`` (ENV_WIDTH,) = [rho, g_x, g_y, g_z,
+    u_x, u_y, u_z, want_inertia, scratch...]; ``work`` (nj, WORK_WIDTH) receives every
+    joint frame's placement, velocity and bias acceleration and the subtree sums (see the
+    module docstring).
     """
-    nj = jinfo.shape[0]
-    nv = v.shape[0]
-    placements(q, jinfo, jconst, oR, ot)
-    V[0] = 0.0
-    A[0] = 0.0
+    nj = work.shape[0]
+    placements(q, tables, consts, work)
+    for r in range(_VEL, WORK_WIDTH):
+        work[0, r] = 0.0
     for j in range(1, nj):
-        par, iv, nvj = jinfo[j, 0], jinfo[j, 3], jinfo[j, 4]
-        sv = parts[4]
-        sv[:6] = 0.0
-        for k in range(nvj):
-            for r in range(6):
-                sv[r] += J[r, iv + k] * v[iv + k]
-        for r in range(6):
-            V[j, r] = V[par, r] + sv[r]
+        par, iv, nvj = tables[j, 0], tables[j, 3], tables[j, 4]
+        s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+        for k in range(iv, iv + nvj):
+            vk = v[k]
+            s0 += J[0, k] * vk
+            s1 += J[1, k] * vk
+            s2 += J[2, k] * vk
+            s3 += J[3, k] * vk
+            s4 += J[4, k] * vk
+            s5 += J[5, k] * vk
+        vx, vy, vz = work[par, _VEL] + s0, work[par, _VEL + 1] + s1, work[par, _VEL + 2] + s2
+        wx, wy, wz = (work[par, _VEL + 3] + s3, work[par, _VEL + 4] + s4,
+                      work[par, _VEL + 5] + s5)
+        work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2] = vx, vy, vz
+        work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5] = wx, wy, wz
         # a_j = a_par + V_j x (S_j v_j), motion cross (v, w) x (u, n) = (w x u + v x n, w x n)
-        vx, vy, vz, wx, wy, wz = V[j, 0], V[j, 1], V[j, 2], V[j, 3], V[j, 4], V[j, 5]
-        c1 = _cross(wx, wy, wz, sv[0], sv[1], sv[2])
-        c2 = _cross(vx, vy, vz, sv[3], sv[4], sv[5])
-        c3 = _cross(wx, wy, wz, sv[3], sv[4], sv[5])
-        A[j, 0] = A[par, 0] + c1[0] + c2[0]
-        A[j, 1] = A[par, 1] + c1[1] + c2[1]
-        A[j, 2] = A[par, 2] + c1[2] + c2[2]
-        A[j, 3] = A[par, 3] + c3[0]
-        A[j, 4] = A[par, 4] + c3[1]
-        A[j, 5] = A[par, 5] + c3[2]
-    want_inertia = env[7] != 0.0
-    parts[:4] = 0.0
-    if want_inertia:
-        M_added[:] = 0.0
-    rho = env[0]
-    gw = env[1:4]
-    uw = env[4:7]
-    nl = ltab.shape[0]
-    scratch = env[8:]
-    nu = scratch[0:6]
-    al = scratch[6:12]
-    ucl = scratch[12:15]
-    gl = scratch[15:18]
-    f_b = scratch[18:24]
-    f_d = scratch[24:30]
-    f_a = scratch[30:36]
-    h = scratch[36:42]
-    for li in range(nl):
-        j = ltab[li, 0]
-        R = oR[j]
-        t = ot[j]
-        # Local (joint-frame) Jacobian columns of every supporting joint: X J_world.
-        Jl[:, :] = 0.0
-        k = j
-        while k > 0:
-            iv, nvk = jinfo[k, 3], jinfo[k, 4]
-            for c in range(iv, iv + nvk):
-                lx, ly, lz = J[0, c], J[1, c], J[2, c]
-                ax, ay, az = J[3, c], J[4, c], J[5, c]
-                cx, cy, cz = _cross(ax, ay, az, t[0], t[1], t[2])
-                lx, ly, lz = lx + cx, ly + cy, lz + cz
-                for r in range(3):
-                    Jl[r, c] = R[0, r] * lx + R[1, r] * ly + R[2, r] * lz
-                    Jl[3 + r, c] = R[0, r] * ax + R[1, r] * ay + R[2, r] * az
-            k = jinfo[k, 0]
-        # Local velocity, bias acceleration, current and gravity.
-        for src, dst in ((V, nu), (A, al)):
-            lx, ly, lz = src[j, 0], src[j, 1], src[j, 2]
-            ax, ay, az = src[j, 3], src[j, 4], src[j, 5]
-            cx, cy, cz = _cross(ax, ay, az, t[0], t[1], t[2])
-            lx, ly, lz = lx + cx, ly + cy, lz + cz
-            for r in range(3):
-                dst[r] = R[0, r] * lx + R[1, r] * ly + R[2, r] * lz
-                dst[3 + r] = R[0, r] * ax + R[1, r] * ay + R[2, r] * az
+        c1 = _cross(wx, wy, wz, s0, s1, s2)
+        c2 = _cross(vx, vy, vz, s3, s4, s5)
+        c3 = _cross(wx, wy, wz, s3, s4, s5)
         for r in range(3):
-            ucl[r] = R[0, r] * uw[0] + R[1, r] * uw[1] + R[2, r] * uw[2]
-            gl[r] = R[0, r] * gw[0] + R[1, r] * gw[1] + R[2, r] * gw[2]
-        d = link_data[li]
-        # Buoyancy -rho V g at the centre d[1:4].
-        fbx, fby, fbz = -rho * d[0] * gl[0], -rho * d[0] * gl[1], -rho * d[0] * gl[2]
-        nbx, nby, nbz = _cross(d[1], d[2], d[3], fbx, fby, fbz)
-        f_b[0], f_b[1], f_b[2], f_b[3], f_b[4], f_b[5] = fbx, fby, fbz, nbx, nby, nbz
-        # Added mass: f = M_A (a + (w x u_c, 0)) + nu_r x* (M_A nu_r); the fluid gives -f.
-        wcx, wcy, wcz = _cross(nu[3], nu[4], nu[5], ucl[0], ucl[1], ucl[2])
-        al[0] += wcx
-        al[1] += wcy
-        al[2] += wcz
-        nu[0] -= ucl[0]
-        nu[1] -= ucl[1]
-        nu[2] -= ucl[2]
-        for r in range(6):
-            s1 = 0.0
-            s2 = 0.0
-            for c in range(6):
-                m = d[4 + 6 * r + c]
-                s1 += m * al[c]
-                s2 += m * nu[c]
-            f_a[r] = -s1
-            h[r] = s2
-        # nu x* h = (w x h_lin, w x h_ang + v x h_lin)
-        c1 = _cross(nu[3], nu[4], nu[5], h[0], h[1], h[2])
-        c2 = _cross(nu[3], nu[4], nu[5], h[3], h[4], h[5])
-        c3 = _cross(nu[0], nu[1], nu[2], h[0], h[1], h[2])
-        f_a[0] -= c1[0]
-        f_a[1] -= c1[1]
-        f_a[2] -= c1[2]
-        f_a[3] -= c2[0] + c3[0]
-        f_a[4] -= c2[1] + c3[1]
-        f_a[5] -= c2[2] + c3[2]
-        # Drag at the link's elements (they are stored contiguously, link by link).
-        f_d[:] = 0.0
-        for e0 in range(ltab[li, 1], ltab[li, 2]):
-            ed = elem_data[e0]
-            px, py, pz = ed[0], ed[1], ed[2]
-            wx, wy, wz = _cross(nu[3], nu[4], nu[5], px, py, pz)
-            ux, uy, uz = nu[0] + wx, nu[1] + wy, nu[2] + wz  # nu[0:3] is already relative
-            ua = ux * ed[3] + uy * ed[4] + uz * ed[5]
-            ax, ay, az = ua * ed[3], ua * ed[4], ua * ed[5]
-            nx, ny, nz = ux - ax, uy - ay, uz - az
-            un = math.sqrt(nx * nx + ny * ny + nz * nz)
-            us = math.sqrt(ux * ux + uy * uy + uz * uz)
-            half = 0.5 * rho
-            cn = half * ed[6] * un
-            ca = half * ed[7] * abs(ua)
-            cs = half * ed[8] * us + ed[9]
-            Fx = -(cn * nx + ca * ax + cs * ux)
-            Fy = -(cn * ny + ca * ay + cs * uy)
-            Fz = -(cn * nz + ca * az + cs * uz)
-            mx, my, mz = _cross(px, py, pz, Fx, Fy, Fz)
-            f_d[0] += Fx
-            f_d[1] += Fy
-            f_d[2] += Fz
-            f_d[3] += mx
-            f_d[4] += my
-            f_d[5] += mz
-        # Generalized forces J^T f and the added inertia J^T M_A J.
-        k = j
-        while k > 0:
-            iv, nvk = jinfo[k, 3], jinfo[k, 4]
-            for c in range(iv, iv + nvk):
-                sb = 0.0
-                sd = 0.0
-                sa = 0.0
-                for r in range(6):
-                    sb += Jl[r, c] * f_b[r]
-                    sd += Jl[r, c] * f_d[r]
-                    sa += Jl[r, c] * f_a[r]
-                parts[0, c] += sb
-                parts[1, c] += sd
-                parts[2, c] += sa
-            k = jinfo[k, 0]
+            work[j, _ACC + r] = work[par, _ACC + r] + c1[r] + c2[r]
+            work[j, _ACC + 3 + r] = work[par, _ACC + 3 + r] + c3[r]
+        for r in range(_FORCE, WORK_WIDTH):
+            work[j, r] = 0.0
+    want_inertia = env[7] != 0.0
+    for li in range(nj, tables.shape[0]):
+        j, row = tables[li, 0], tables[li, 1]
+        _link_forces(work, j, consts, row, tables[li, 2], tables[li, 3], env)
+        _add_to_world(env, _FB, work, j, _FORCE)
+        _add_to_world(env, _FD, work, j, _FORCE + 6)
+        _add_to_world(env, _FA, work, j, _FORCE + 12)
         if want_inertia:
-            ns = ltab[li, 3]
-            for ci in range(ns):
-                c = ltab[li, 4 + ci]
-                for r in range(6):
-                    s = 0.0
-                    for m in range(6):
-                        s += d[4 + 6 * r + m] * Jl[m, c]
-                    if s != 0.0:  # lower triangle only; mirrored below
-                        for ci2 in range(ci, ns):
-                            c2_ = ltab[li, 4 + ci2]
-                            M_added[c2_, c] += Jl[r, c2_] * s
+            _add_world_inertia(consts, row, work, j, env)
+    # Backward pass: project each subtree's sums on its joint's columns, then hand them up.
     if want_inertia:
-        for c in range(nv):
-            for c2_ in range(c + 1, nv):
-                M_added[c, c2_] = M_added[c2_, c]
-    for c in range(nv):
+        M_added[:, :] = 0.0
+    F = _NU  # scratch for I_subtree S_c
+    for j in range(nj - 1, 0, -1):
+        par, iv, nvj = tables[j, 0], tables[j, 3], tables[j, 4]
+        for c in range(iv, iv + nvj):
+            for part in range(3):
+                o = _FORCE + 6 * part
+                acc = 0.0
+                for r in range(6):
+                    acc += J[r, c] * work[j, o + r]
+                parts[part, c] = acc
+            if want_inertia:
+                for r in range(6):
+                    acc = 0.0
+                    for m in range(6):
+                        acc += work[j, _INERTIA + 6 * r + m] * J[m, c]
+                    env[F + r] = acc
+                k = j
+                while k > 0:
+                    for a in range(tables[k, 3], tables[k, 3] + tables[k, 4]):
+                        acc = 0.0
+                        for r in range(6):
+                            acc += J[r, a] * env[F + r]
+                        M_added[a, c] = acc
+                        M_added[c, a] = acc
+                    k = tables[k, 0]
+        if par > 0:
+            last = WORK_WIDTH if want_inertia else _INERTIA
+            for r in range(_FORCE, last):
+                work[par, r] += work[j, r]
+    for c in range(v.shape[0]):
         parts[3, c] = parts[0, c] + parts[1, c] + parts[2, c]
     return 0
+
+
+@_jit
+def _rigid_world_inertia(consts, j, work):
+    """work[j, _INERTIA:] = joint j's rigid body inertia in the world frame at the origin.
+
+    ``[[m 1, -m [c]x], [m [c]x, R I_c R^T - m [c]x [c]x]]`` with c the world centre of mass.
+    """
+    m = consts[j, _MASS]
+    lx, ly, lz = consts[j, _LEVER], consts[j, _LEVER + 1], consts[j, _LEVER + 2]
+    c = (work[j, _POS] + work[j, _ROT] * lx + work[j, _ROT + 1] * ly + work[j, _ROT + 2] * lz,
+         work[j, _POS + 1] + work[j, _ROT + 3] * lx + work[j, _ROT + 4] * ly
+         + work[j, _ROT + 5] * lz,
+         work[j, _POS + 2] + work[j, _ROT + 6] * lx + work[j, _ROT + 7] * ly
+         + work[j, _ROT + 8] * lz)
+    o = _INERTIA
+    for a in range(3):
+        for b in range(3):
+            # (R I_c R^T)[a, b]
+            s = 0.0
+            for k in range(3):
+                rk = (consts[j, _ICOM + 3 * k] * work[j, _ROT + 3 * b]
+                      + consts[j, _ICOM + 3 * k + 1] * work[j, _ROT + 3 * b + 1]
+                      + consts[j, _ICOM + 3 * k + 2] * work[j, _ROT + 3 * b + 2])
+                s += work[j, _ROT + 3 * a + k] * rk
+            # -m [c]x [c]x = m (|c|^2 1 - c c^T)
+            cc = m * ((c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) * (1.0 if a == b else 0.0)
+                      - c[a] * c[b])
+            work[j, o + 6 * (3 + a) + 3 + b] = s + cc
+            work[j, o + 6 * a + b] = m if a == b else 0.0
+    # m [c]x in the lower-left block, its transpose -m [c]x upper-right.
+    for a in range(3):
+        work[j, o + 6 * (3 + a) + a] = 0.0
+        work[j, o + 6 * a + 3 + a] = 0.0
+    work[j, o + 6 * 4 + 0], work[j, o + 6 * 5 + 0] = m * c[2], -m * c[1]
+    work[j, o + 6 * 3 + 1], work[j, o + 6 * 5 + 1] = -m * c[2], m * c[0]
+    work[j, o + 6 * 3 + 2], work[j, o + 6 * 4 + 2] = m * c[1], -m * c[0]
+    for a in range(3):
+        for b in range(3):
+            work[j, o + 6 * a + 3 + b] = work[j, o + 6 * (3 + b) + a]
+    # Gravity on the body: f = m g at c, as a world wrench at the origin (into _PA, negated
+    # later with the other external forces).
+    return c
+
+
+@_jit
+def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
+    """RK4 stage i of a plant whose only effect is the water: the articulated-body algorithm.
+
+    Pinocchio's ABA takes rigid-body inertias only (10 parameters); added mass is a general
+    symmetric 6 x 6 (a cylinder's has no axial term), so this stage runs the same recursion
+    in the world convention (Featherstone; Pinocchio's ``aba`` with ``Convention.WORLD``)
+    with each body's inertia ``I_i + M_A,i`` in the world frame at the origin and the
+    water's other terms in the bias force:
+
+    ``p_i = V_i x* I_i V_i - f_gravity + M_A,i (V_i x U) + V_r x* M_A,i V_r - f_buoyancy
+    - f_drag`` with ``U = (u_c, 0)`` the current and ``V_r = V_i - U``,
+
+    which is Fossen's ``M_A nu_r_dot + C_A(nu_r) nu_r`` written with spatial vectors. One
+    degree of freedom per joint (revolute, continuous, prismatic); the rows of ``rk`` are
+    those of :mod:`uwrctl_pin.sim.kernels`. At stage 3 it also writes the generalized
+    buoyancy, drag and added-mass velocity terms into ``parts`` (as :func:`water_stage`).
+    Checked against Pinocchio's ``aba`` without water and its ``crba`` and
+    ``nonLinearEffects`` plus :func:`water_stage` with water (``tests/test_water_speed.py``).
+    """
+    nj = work.shape[0]
+    v = rk[1] if i == 0 else rk[3]
+    qdd = rk[12]
+    placements(config, tables, consts, work)
+    for r in range(_VEL, WORK_WIDTH):
+        work[0, r] = 0.0
+    gx, gy, gz = env[1], env[2], env[3]
+    ux, uy, uz = env[4], env[5], env[6]
+    # Forward: motion subspace, velocity, c = V x S qd, rigid inertia and bias force.
+    for j in range(1, nj):
+        par, kind, iv = tables[j, 0], tables[j, 1], tables[j, 3]
+        ax = (work[j, _ROT] * consts[j, 12] + work[j, _ROT + 1] * consts[j, 13]
+              + work[j, _ROT + 2] * consts[j, 14])
+        ay = (work[j, _ROT + 3] * consts[j, 12] + work[j, _ROT + 4] * consts[j, 13]
+              + work[j, _ROT + 5] * consts[j, 14])
+        az = (work[j, _ROT + 6] * consts[j, 12] + work[j, _ROT + 7] * consts[j, 13]
+              + work[j, _ROT + 8] * consts[j, 14])
+        if kind == JOINT_PRISMATIC:
+            s0, s1, s2, s3, s4, s5 = ax, ay, az, 0.0, 0.0, 0.0
+        else:
+            tx, ty, tz = work[j, _POS], work[j, _POS + 1], work[j, _POS + 2]
+            l0, l1, l2 = _cross(tx, ty, tz, ax, ay, az)
+            s0, s1, s2, s3, s4, s5 = l0, l1, l2, ax, ay, az
+        work[j, _S], work[j, _S + 1], work[j, _S + 2] = s0, s1, s2
+        work[j, _S + 3], work[j, _S + 4], work[j, _S + 5] = s3, s4, s5
+        qd = v[iv]
+        m0, m1, m2, m3, m4, m5 = s0 * qd, s1 * qd, s2 * qd, s3 * qd, s4 * qd, s5 * qd
+        vx, vy, vz = work[par, _VEL] + m0, work[par, _VEL + 1] + m1, work[par, _VEL + 2] + m2
+        wx, wy, wz = (work[par, _VEL + 3] + m3, work[par, _VEL + 4] + m4,
+                      work[par, _VEL + 5] + m5)
+        work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2] = vx, vy, vz
+        work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5] = wx, wy, wz
+        c1 = _cross(wx, wy, wz, m0, m1, m2)
+        c2 = _cross(vx, vy, vz, m3, m4, m5)
+        c3 = _cross(wx, wy, wz, m3, m4, m5)
+        for r in range(3):
+            work[j, _C + r] = c1[r] + c2[r]
+            work[j, _C + 3 + r] = c3[r]
+            work[j, _ACC + r] = work[par, _ACC + r] + c1[r] + c2[r]
+            work[j, _ACC + 3 + r] = work[par, _ACC + 3 + r] + c3[r]
+        for r in range(_FORCE, _INERTIA):
+            work[j, r] = 0.0
+        c = _rigid_world_inertia(consts, j, work)
+        # p = V x* (I V) - (m g, c x m g)
+        for r in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += work[j, _INERTIA + 6 * r + k] * work[j, _VEL + k]
+            env[_H + r] = acc
+        h0, h1, h2, h3, h4, h5 = (env[_H], env[_H + 1], env[_H + 2], env[_H + 3],
+                                  env[_H + 4], env[_H + 5])
+        d1 = _cross(wx, wy, wz, h0, h1, h2)
+        d2 = _cross(wx, wy, wz, h3, h4, h5)
+        d3 = _cross(vx, vy, vz, h0, h1, h2)
+        m = consts[j, _MASS]
+        fg0, fg1, fg2 = m * gx, m * gy, m * gz
+        n0, n1, n2 = _cross(c[0], c[1], c[2], fg0, fg1, fg2)
+        work[j, _PA] = d1[0] - fg0
+        work[j, _PA + 1] = d1[1] - fg1
+        work[j, _PA + 2] = d1[2] - fg2
+        work[j, _PA + 3] = d2[0] + d3[0] - n0
+        work[j, _PA + 4] = d2[1] + d3[1] - n1
+        work[j, _PA + 5] = d2[2] + d3[2] - n2
+    # The water on each link: buoyancy and drag as forces, added mass into the inertia and
+    # its velocity terms into the bias force (the acceleration part of _link_forces' f_a is
+    # the velocity-product one, c accumulated in _ACC).
+    last = i == 3
+    for li in range(nj, tables.shape[0]):
+        j, row = tables[li, 0], tables[li, 1]
+        if j == 0:
+            continue
+        _link_forces(work, j, consts, row, tables[li, 2], tables[li, 3], env)
+        # env[_FA] = -(M_A (a_bias + w x u) + nu_r x* M_A nu_r) in the joint frame: all of
+        # it is velocity terms (the bias acceleration is the velocity product), so it is
+        # the added mass's bias force with the sign of an external force.
+        for part, src in ((0, _FB), (1, _FD), (2, _FA)):
+            _add_to_world(env, src, work, j, _FORCE + 6 * part)
+        _add_world_inertia(consts, row, work, j, env)
+    for j in range(1, nj):
+        for r in range(6):
+            work[j, _PA + r] -= (work[j, _FORCE + r] + work[j, _FORCE + 6 + r]
+                                 + work[j, _FORCE + 12 + r])
+    # The added-mass force above used the bias acceleration a_bias = sum of c (no qdd): its
+    # qdd part is -M_A S qdd, which the inertia I + M_A carries. But the bias force must
+    # not count M_A a_bias twice: the recursion adds I^A c itself. Remove M_A a_bias.
+    for li in range(nj, tables.shape[0]):
+        j, row = tables[li, 0], tables[li, 1]
+        if j == 0:
+            continue
+        _to_local(work, j, _ACC, env, _AL)
+        for r in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += consts[row, 4 + 6 * r + k] * env[_AL + k]
+            env[_H + r] = -acc
+        _add_to_world(env, _H, work, j, _PA)
+    # Backward: articulated inertias and bias forces, handed to the parent (world frame).
+    for j in range(nj - 1, 0, -1):
+        par, iv = tables[j, 0], tables[j, 3]
+        for r in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += work[j, _INERTIA + 6 * r + k] * work[j, _S + k]
+            work[j, _U + r] = acc
+        D = consts[j, _ARMATURE]
+        sp = 0.0
+        for r in range(6):
+            D += work[j, _S + r] * work[j, _U + r]
+            sp += work[j, _S + r] * work[j, _PA + r]
+        u = rk[13, iv] - sp
+        work[j, _D] = D
+        work[j, _UU] = u
+        if par > 0:
+            ud = u / D
+            for r in range(6):
+                Ur = work[j, _U + r] / D
+                acc = 0.0
+                for k in range(6):
+                    ia = work[j, _INERTIA + 6 * r + k] - Ur * work[j, _U + k]
+                    work[par, _INERTIA + 6 * r + k] += ia
+                    acc += ia * work[j, _C + k]
+                work[par, _PA + r] += work[j, _PA + r] + acc + work[j, _U + r] * ud
+    # Forward: accelerations.
+    for j in range(1, nj):
+        par, iv = tables[j, 0], tables[j, 3]
+        ua = 0.0
+        for r in range(6):
+            a = work[par, _A + r] + work[j, _C + r]
+            work[j, _A + r] = a
+            ua += work[j, _U + r] * a
+        x = (work[j, _UU] - ua) / work[j, _D]
+        qdd[iv] = x
+        for r in range(6):
+            work[j, _A + r] += work[j, _S + r] * x
+    if last:
+        # Generalized buoyancy, drag and added-mass velocity terms, as water_stage gives.
+        for j in range(nj - 1, 0, -1):
+            par, iv = tables[j, 0], tables[j, 3]
+            for part in range(3):
+                acc = 0.0
+                for r in range(6):
+                    acc += work[j, _S + r] * work[j, _FORCE + 6 * part + r]
+                parts[part, iv] = acc
+            if par > 0:
+                for r in range(_FORCE, _INERTIA):
+                    work[par, r] += work[j, r]
+        for c in range(parts.shape[1]):
+            parts[3, c] = parts[0, c] + parts[1, c] + parts[2, c]
+    return rk4_stage(i, qdd, rk, h)
