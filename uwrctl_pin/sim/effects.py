@@ -19,7 +19,7 @@ floating base can reuse them as they are.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from enum import IntEnum
 from typing import TYPE_CHECKING
 
@@ -71,7 +71,7 @@ class PlantEffect(ABC):
     #: plant uses it only when this is its only effect and it adds inertia; it must give
     #: what :meth:`generalized_force`, :meth:`added_inertia` and the plant's
     #: CRBA + nonLinearEffects solve give (tested for the water).
-    fused_rk4_stage = None
+    fused_rk4_stage: Callable[[int, float, float, np.ndarray, np.ndarray], bool] | None = None
 
     @property
     def adds_inertia(self) -> bool:

@@ -13,7 +13,8 @@ from .._kernels import jit
 
 __all__ = ["sinusoid", "actuate_and_log", "exponential_table", "rk4_stage", "rk4_combine",
            "solve_with_added_inertia", "added_inertia_rk4_stage", "RK_ROWS", "RK_Q", "RK_V",
-           "RK_QS", "RK_VS", "RK_SLOPES", "RK_ACC", "RK_TORQUE", "LOG_ROWS", "CLIPPED", "LEFT_ENVELOPE"]
+           "RK_QS", "RK_VS", "RK_SLOPES", "RK_ACC", "RK_TORQUE", "LOG_ROWS", "CLIPPED",
+           "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")

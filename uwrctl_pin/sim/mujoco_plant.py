@@ -55,7 +55,7 @@ from ..exceptions import (
     URDFError,
 )
 from ..legs.leg import Leg
-from .effects import JointDamping, PlantEffect
+from .effects import JointDamping, PlantEffect, compute_kinematics, kinematics_needed
 from .plant import Plant
 
 __all__ = [
@@ -444,6 +444,7 @@ class MujocoPlant(Plant):
                 raise ParameterError(f"effects must be PlantEffect instances, got "
                                      f"{type(effect).__name__}")
             effect.attach(self.leg)
+        self._kinematics = kinematics_needed(self.effects)
 
         # ----- the MuJoCo model
         if model_source not in MODEL_SOURCES:
@@ -746,9 +747,7 @@ class MujocoPlant(Plant):
             v = np.asarray(d.qvel)[self._dadr]
             model, data = leg.model, leg.data
             config = leg.configuration_view(q)
-            pin.forwardKinematics(model, data, config, v)
-            pin.updateFramePlacements(model, data)
-            pin.computeJointJacobians(model, data, config)
+            compute_kinematics(model, data, config, v, self._kinematics)
             force = self._force
             force[:] = 0.0
             t = float(d.time)

@@ -340,7 +340,9 @@ class PinocchioPlant(Plant):
 
     def _rk4_fused(self, t: float, u: np.ndarray, h: float) -> bool:
         """:meth:`_rk4_inertial` as the one effect's compiled stages (no Pinocchio call)."""
-        stage, view, rk = self.effects[0].fused_rk4_stage, self.leg.configuration_view, self._rk
+        stage = self.effects[0].fused_rk4_stage
+        assert stage is not None  # checked in __init__
+        view, rk = self.leg.configuration_view, self._rk
         qs = self._q_stage
         stage(0, t, h, rk, view(self._full_q))
         stage(1, t + 0.5 * h, h, rk, view(qs))

@@ -34,10 +34,10 @@ from .kernel import (
     ELEMENT_WIDTH,
     ENV_WIDTH,
     JOINT_FREEFLYER,
-    JOINT_WIDTH,
     JOINT_PRISMATIC,
     JOINT_REVOLUTE,
     JOINT_REVOLUTE_UNBOUNDED,
+    JOINT_WIDTH,
     LINK_WIDTH,
     WORK_WIDTH,
     pack,
@@ -176,7 +176,6 @@ class WaterEffect(PlantEffect):
         self._env[1:4] = model.gravity.linear
         self._work = np.zeros((nj, WORK_WIDTH))
         self._parts = np.zeros((4, nv))
-        self._force = self._parts[3]
         self._M = np.zeros((nv, nv))
         self._has_inertia = bool(np.any(self._link_data[:, 4:40]))
         self._env[7] = float(self._has_inertia)
@@ -236,7 +235,7 @@ class WaterEffect(PlantEffect):
         """Buoyancy, drag and added-mass velocity terms [N m] at the stage in ``data``."""
         self._stage(q, v, data, self._parts)
         self._inertia_fresh = True
-        return self._force
+        return self._parts[3]  # not a stored view: a pickled view would be a stale copy
 
     def added_inertia(self, q: np.ndarray, model: pin.Model,
                       data: pin.Data) -> np.ndarray | None:

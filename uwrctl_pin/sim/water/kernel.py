@@ -65,10 +65,11 @@ _S, _C, _PA, _U, _D, _UU, _A = 78, 84, 90, 96, 102, 103, 104
 WORK_WIDTH = 110
 # env: rho, gravity (3), current (3), want_inertia, then scratch: the body's velocity nu,
 # bias acceleration, current, gravity, the three forces and M_A nu (6 each, 3 for current
-# and gravity), then 54 for the world inertia's blocks. Indexed, never sliced: a slice in a
-# compiled loop costs a reference count.
-_NU, _AL, _UC, _GL, _FB, _FD, _FA, _H, _TMP = 8, 14, 20, 23, 26, 32, 38, 44, 50
-ENV_WIDTH = _TMP + 54
+# and gravity), 54 for the world inertia's blocks, then the added-mass force without its
+# bias-acceleration part (6). Indexed, never sliced: a slice in a compiled loop costs a
+# reference count.
+_NU, _AL, _UC, _GL, _FB, _FD, _FA, _H, _TMP, _FV = 8, 14, 20, 23, 26, 32, 38, 44, 50, 104
+ENV_WIDTH = _FV + 6
 
 _jit = njit(cache=True, nogil=True)
 
@@ -177,8 +178,7 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 @_jit
 def _to_local(work, j, src, env, dst):
-    """env[dst:dst+6] = X_j^-1 work[j, src:src+6]: a world motion at the origin, in joint j's
-    frame (at its origin)."""
+    """env[dst:dst+6] = X_j^-1 work[j, src:src+6]: a world motion in joint j's frame."""
     ax, ay, az = work[j, src + 3], work[j, src + 4], work[j, src + 5]
     cx, cy, cz = _cross(ax, ay, az, work[j, _POS], work[j, _POS + 1], work[j, _POS + 2])
     lx, ly, lz = work[j, src] + cx, work[j, src + 1] + cy, work[j, src + 2] + cz
@@ -190,8 +190,7 @@ def _to_local(work, j, src, env, dst):
 
 @_jit
 def _add_to_world(env, src, work, j, dst):
-    """work[j, dst:dst+6] += X_j^-T env[src:src+6]: a joint-frame force (at the joint's
-    origin) in the world frame at the origin."""
+    """work[j, dst:dst+6] += X_j^-T env[src:src+6]: a joint-j-frame force in the world."""
     f0, f1, f2 = env[src], env[src + 1], env[src + 2]
     n0, n1, n2 = env[src + 3], env[src + 4], env[src + 5]
     for a in range(3):
@@ -210,7 +209,7 @@ def _add_to_world(env, src, work, j, dst):
 
 @_jit
 def _rotate_block(work, j, consts, row, r0, c0, env, o):
-    """env[o:o+9] = R B R^T, B the 3x3 block at (r0, c0) of the link at float row ``row``'s row-major 6x6 M_A."""
+    """env[o:o+9] = R B R^T, B the 3x3 block at (r0, c0) of M_A (float row ``row``)."""
     base = 4 + 6 * r0 + c0
     for k in range(3):  # env[o + 3k + b] = (B R^T)[k, b] first, then rotated from the left
         for b in range(3):
@@ -226,7 +225,7 @@ def _rotate_block(work, j, consts, row, r0, c0, env, o):
 
 @_jit
 def _add_world_inertia(consts, row, work, j, env):
-    """work[j, _INERTIA:] += X_j^-T M_A X_j^-1 (row-major) for the link at float row ``row``'s joint-frame M_A.
+    """work[j, _INERTIA:] += X_j^-T M_A X_j^-1 (row-major), M_A at float row ``row``.
 
     With A, B, D the blocks of M_A rotated to the world (R . R^T) and T = [t]x:
     ``[[A, B - A T], [(B - A T)^T, D - T A T + T B + (T B)^T]]``.
@@ -261,7 +260,7 @@ def _add_world_inertia(consts, row, work, j, env):
 
 @_jit
 def _link_forces(work, j, consts, row, e_begin, e_end, env):
-    """Buoyancy, drag and added-mass forces on the link at float row ``row`` (joint j's frame) into env."""
+    """Buoyancy, drag and added-mass forces on a link (float row ``row``, joint j) into env."""
     _to_local(work, j, _VEL, env, _NU)
     _to_local(work, j, _ACC, env, _AL)
     for r in range(3):
@@ -277,10 +276,9 @@ def _link_forces(work, j, consts, row, e_begin, e_end, env):
     env[_FB + 3], env[_FB + 4], env[_FB + 5] = nbx, nby, nbz
     # Added mass: f = M_A (a + (w x u_c, 0)) + nu_r x* (M_A nu_r); the fluid gives -f.
     wx, wy, wz = env[_NU + 3], env[_NU + 4], env[_NU + 5]
+    # env[_FV] is f without its M_A a part (a the velocity-product acceleration), which the
+    # articulated-body stage carries in the inertia instead.
     wcx, wcy, wcz = _cross(wx, wy, wz, env[_UC], env[_UC + 1], env[_UC + 2])
-    env[_AL] += wcx
-    env[_AL + 1] += wcy
-    env[_AL + 2] += wcz
     env[_NU] -= env[_UC]
     env[_NU + 1] -= env[_UC + 1]
     env[_NU + 2] -= env[_UC + 2]
@@ -291,7 +289,10 @@ def _link_forces(work, j, consts, row, e_begin, e_end, env):
             m = consts[row, 4 + 6 * r + c]
             s1 += m * env[_AL + c]
             s2 += m * env[_NU + c]
-        env[_FA + r] = -s1
+        current = (consts[row, 4 + 6 * r] * wcx + consts[row, 5 + 6 * r] * wcy
+                   + consts[row, 6 + 6 * r] * wcz)
+        env[_FV + r] = -current
+        env[_FA + r] = -s1 - current
         env[_H + r] = s2
     # nu x* h = (w x h_lin, w x h_ang + v x h_lin)
     c1 = _cross(wx, wy, wz, env[_H], env[_H + 1], env[_H + 2])
@@ -300,6 +301,8 @@ def _link_forces(work, j, consts, row, e_begin, e_end, env):
     for r in range(3):
         env[_FA + r] -= c1[r]
         env[_FA + 3 + r] -= c2[r] + c3[r]
+        env[_FV + r] -= c1[r]
+        env[_FV + 3 + r] -= c2[r] + c3[r]
     # Drag at the link's elements (they are stored contiguously, link by link).
     vx, vy, vz = env[_NU], env[_NU + 1], env[_NU + 2]  # already relative to the current
     half = 0.5 * rho
@@ -488,7 +491,6 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
     for r in range(_VEL, WORK_WIDTH):
         work[0, r] = 0.0
     gx, gy, gz = env[1], env[2], env[3]
-    ux, uy, uz = env[4], env[5], env[6]
     # Forward: motion subspace, velocity, c = V x S qd, rigid inertia and bias force.
     for j in range(1, nj):
         par, kind, iv = tables[j, 0], tables[j, 1], tables[j, 3]
@@ -544,39 +546,22 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
         work[j, _PA + 3] = d2[0] + d3[0] - n0
         work[j, _PA + 4] = d2[1] + d3[1] - n1
         work[j, _PA + 5] = d2[2] + d3[2] - n2
-    # The water on each link: buoyancy and drag as forces, added mass into the inertia and
-    # its velocity terms into the bias force (the acceleration part of _link_forces' f_a is
-    # the velocity-product one, c accumulated in _ACC).
-    last = i == 3
+    # The water on each link: buoyancy, drag and the added mass's velocity terms as
+    # external forces (subtracted from the bias force), its inertia into the body's.
     for li in range(nj, tables.shape[0]):
         j, row = tables[li, 0], tables[li, 1]
         if j == 0:
             continue
         _link_forces(work, j, consts, row, tables[li, 2], tables[li, 3], env)
-        # env[_FA] = -(M_A (a_bias + w x u) + nu_r x* M_A nu_r) in the joint frame: all of
-        # it is velocity terms (the bias acceleration is the velocity product), so it is
-        # the added mass's bias force with the sign of an external force.
         for part, src in ((0, _FB), (1, _FD), (2, _FA)):
             _add_to_world(env, src, work, j, _FORCE + 6 * part)
+        for r in range(6):
+            env[_FV + r] = -env[_FV + r]
+        _add_to_world(env, _FV, work, j, _PA)
         _add_world_inertia(consts, row, work, j, env)
     for j in range(1, nj):
         for r in range(6):
-            work[j, _PA + r] -= (work[j, _FORCE + r] + work[j, _FORCE + 6 + r]
-                                 + work[j, _FORCE + 12 + r])
-    # The added-mass force above used the bias acceleration a_bias = sum of c (no qdd): its
-    # qdd part is -M_A S qdd, which the inertia I + M_A carries. But the bias force must
-    # not count M_A a_bias twice: the recursion adds I^A c itself. Remove M_A a_bias.
-    for li in range(nj, tables.shape[0]):
-        j, row = tables[li, 0], tables[li, 1]
-        if j == 0:
-            continue
-        _to_local(work, j, _ACC, env, _AL)
-        for r in range(6):
-            acc = 0.0
-            for k in range(6):
-                acc += consts[row, 4 + 6 * r + k] * env[_AL + k]
-            env[_H + r] = -acc
-        _add_to_world(env, _H, work, j, _PA)
+            work[j, _PA + r] -= work[j, _FORCE + r] + work[j, _FORCE + 6 + r]
     # Backward: articulated inertias and bias forces, handed to the parent (world frame).
     for j in range(nj - 1, 0, -1):
         par, iv = tables[j, 0], tables[j, 3]
@@ -615,7 +600,7 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
         qdd[iv] = x
         for r in range(6):
             work[j, _A + r] += work[j, _S + r] * x
-    if last:
+    if i == 3:
         # Generalized buoyancy, drag and added-mass velocity terms, as water_stage gives.
         for j in range(nj - 1, 0, -1):
             par, iv = tables[j, 0], tables[j, 3]
