@@ -1,8 +1,9 @@
 """The water plant's two dynamics paths agree, and the fast one is Pinocchio's ABA without water.
 
-A plant whose only effect is the water runs the water's articulated-body stage (one compiled
-call per RK4 stage, ``I + M_A`` per body); every other plant with added inertia runs
-Pinocchio's CRBA + nonLinearEffects and a Cholesky solve of ``M + sum J^T M_A J``. Both are
+A plant whose only effect adding inertia is the water runs the water's articulated-body
+stage (one compiled call per RK4 stage, ``I + M_A`` per body, the other effects' forces as
+joint torques); every other plant with added inertia runs Pinocchio's CRBA +
+nonLinearEffects and a Cholesky solve of ``M + sum J^T M_A J``. Both are
 checked here on chains and a branched tree with revolute, continuous, prismatic and
 unaligned joints, full (coupled) 6 x 6 added-mass matrices, drag elements and a current.
 """
@@ -93,6 +94,22 @@ def _water(records, density=1025.0, current=(0.3, -0.1, 0.05)):
     return WaterEffect(Water(density, ConstantCurrent(current)), records=records)
 
 
+class _ZeroInertia(PlantEffect):
+    """Adds a zero inertia: a second effect adding inertia, so the plant takes the CRBA path."""
+
+    name = "zero"
+    kinematics = Kinematics.NONE
+
+    def attach(self, leg):
+        self._zero, self._zeros = np.zeros(leg.model.nv), np.zeros((leg.model.nv,) * 2)
+
+    def generalized_force(self, t, q, v, model, data):
+        return self._zero
+
+    def added_inertia(self, q, model, data):
+        return self._zeros
+
+
 def _fused_acceleration(effect: WaterEffect, leg: Leg, q, v, tau) -> np.ndarray:
     rk = np.zeros((k.RK_ROWS, leg.p))
     rk[k.RK_Q], rk[k.RK_V], rk[k.RK_TORQUE] = q, v, tau
@@ -105,7 +122,7 @@ def _fused_acceleration(effect: WaterEffect, leg: Leg, q, v, tau) -> np.ndarray:
 def test_articulated_stage_equals_the_crba_solve(name):
     leg, records = LEGS[name]
     fast = PinocchioPlant(leg, effects=[_water(records)])
-    general = PinocchioPlant(leg, effects=[_water(records), JointDamping(np.zeros(leg.p))])
+    general = PinocchioPlant(leg, effects=[_water(records), _ZeroInertia()])
     assert fast.effects[0].adds_inertia and fast.effects[0].fused_rk4_stage is not None
     rng = np.random.default_rng(2)
     for _ in range(5):
@@ -123,6 +140,28 @@ def test_articulated_stage_equals_the_crba_solve(name):
     np.testing.assert_allclose(fast.v, general.v, atol=1e-11)
     for key in ("water_buoyancy", "water_drag", "water_added"):
         np.testing.assert_allclose(fast.signals()[key], general.signals()[key], atol=1e-10)
+
+
+def test_other_effects_forces_enter_the_articulated_stage():
+    """Water and joint damping (a joint-space force) step as the CRBA path steps them."""
+    leg, records = LEGS["tree"]
+    damping = np.linspace(0.5, 2.0, leg.p)
+    fast = PinocchioPlant(leg, effects=[_water(records), JointDamping(damping)])
+    general = PinocchioPlant(leg, effects=[_water(records), JointDamping(damping),
+                                           _ZeroInertia()])
+    rng = np.random.default_rng(8)
+    q0, v0, tau = rng.uniform(-1, 1, leg.p), rng.uniform(-2, 2, leg.p), rng.uniform(-3, 3, leg.p)
+    for plant in (fast, general):
+        plant.reset(0.0, q0, v0)
+        for n in range(20):
+            assert plant.step(n * 1e-3, tau, 1e-3)
+    np.testing.assert_allclose(fast.q, general.q, atol=1e-12)
+    np.testing.assert_allclose(fast.v, general.v, atol=1e-10)
+    undamped = PinocchioPlant(leg, effects=[_water(records)])
+    undamped.reset(0.0, q0, v0)
+    for n in range(20):
+        undamped.step(n * 1e-3, tau, 1e-3)
+    assert np.abs(undamped.v - fast.v).max() > 1e-3  # the damping did act
 
 
 @pytest.mark.parametrize("name", list(LEGS))

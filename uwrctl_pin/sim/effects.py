@@ -67,9 +67,10 @@ class PlantEffect(ABC):
     #: Optional compiled fast path, ``fused_rk4_stage(i, t, h, rk, config) -> bool``: the
     #: whole RK4 stage i of the plant's packed array ``rk`` (rows ``sim.kernels.RK_*``) at
     #: the stage's configuration ``config``: the rigid-body dynamics of the plant's model
-    #: with this effect's force and added inertia, and the stage update, in one call. A
-    #: plant uses it only when this is its only effect and it adds inertia; it must give
-    #: what :meth:`generalized_force`, :meth:`added_inertia` and the plant's
+    #: with this effect's force and added inertia under the torque ``rk[RK_TORQUE] +
+    #: rk[RK_EXTRA]`` (the plant puts the other effects' forces in RK_EXTRA), and the stage
+    #: update, in one call. A plant uses it when this is its only effect adding inertia; it
+    #: must give what :meth:`generalized_force`, :meth:`added_inertia` and the plant's
     #: CRBA + nonLinearEffects solve give (tested for the water).
     fused_rk4_stage: Callable[[int, float, float, np.ndarray, np.ndarray], bool] | None = None
 

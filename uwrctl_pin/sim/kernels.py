@@ -13,7 +13,7 @@ from .._kernels import jit
 
 __all__ = ["sinusoid", "actuate_and_log", "exponential_table", "rk4_stage", "rk4_combine",
            "solve_with_added_inertia", "added_inertia_rk4_stage", "RK_ROWS", "RK_Q", "RK_V",
-           "RK_QS", "RK_VS", "RK_SLOPES", "RK_ACC", "RK_TORQUE", "LOG_ROWS", "CLIPPED",
+           "RK_QS", "RK_VS", "RK_SLOPES", "RK_ACC", "RK_TORQUE", "RK_EXTRA", "LOG_ROWS", "CLIPPED",
            "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
@@ -86,9 +86,10 @@ def exponential_table(t, b1, b2, b3, out):
 
 
 #: Rows of a plant's packed RK4 array ``rk`` (RK_ROWS, n): the state (q, v), the stage
-#: state (q_s, v_s), the stage slopes v_1..v_4 and a_1..a_4, the acceleration, the torque.
-RK_Q, RK_V, RK_QS, RK_VS, RK_SLOPES, RK_ACC, RK_TORQUE = 0, 1, 2, 3, 4, 12, 13
-RK_ROWS = 14
+#: state (q_s, v_s), the stage slopes v_1..v_4 and a_1..a_4, the acceleration, the torque,
+#: and the stage's generalized force of the effects a fused stage does not compute itself.
+RK_Q, RK_V, RK_QS, RK_VS, RK_SLOPES, RK_ACC, RK_TORQUE, RK_EXTRA = 0, 1, 2, 3, 4, 12, 13, 14
+RK_ROWS = 15
 
 
 @jit

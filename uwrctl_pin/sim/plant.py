@@ -163,15 +163,18 @@ class PinocchioPlant(Plant):
                 and not _crba_fills_jacobians(self.model):
             self._kinematics = Kinematics.FULL
         # An effect's own compiled stage (the dynamics with its forces and inertia and the
-        # RK4 update in one call) when it is the only effect.
-        self._fused = self._inertial and len(self.effects) == 1 \
-            and self.effects[0].fused_rk4_stage is not None
+        # RK4 update in one call) when it is the only one adding inertia; the others' forces
+        # (contact, damping) enter that stage as joint torques.
+        inertial = [effect for effect in self.effects if effect.adds_inertia]
+        self._fused = len(inertial) == 1 and inertial[0].fused_rk4_stage is not None
+        self._others = tuple(e for e in self.effects if not (self._fused and e is inertial[0]))
+        self._others_kinematics = kinematics_needed(self._others)
         self._bind()
 
     #: Attributes rebuilt by _bind (views of the packed state and of Pinocchio's data, the
     #: acceleration function).
-    _BOUND = ("_full_q", "_full_v", "_q_stage", "_v_stage", "_u", "_acceleration", "_mass",
-              "_bias")
+    _BOUND = ("_full_q", "_full_v", "_q_stage", "_v_stage", "_u", "_extra", "_acceleration",
+              "_mass", "_bias", "_fused_stage")
 
     def __getstate__(self) -> dict[str, Any]:
         # Views would be pickled as independent arrays: rebuild them from x and xs.
@@ -187,6 +190,7 @@ class PinocchioPlant(Plant):
         self._full_q, self._full_v = rk[k.RK_Q], rk[k.RK_V]
         self._q_stage, self._v_stage = rk[k.RK_QS], rk[k.RK_VS]
         self._u = rk[k.RK_TORQUE]
+        self._extra = rk[k.RK_EXTRA]
         if self._plain:
             aba = functools.partial(pin.aba, self.model, self.data)
             convention = self.leg.aba_convention
@@ -197,6 +201,8 @@ class PinocchioPlant(Plant):
             self._acceleration = self._acceleration_with_effects
         # Views of Pinocchio's storage (valid while self.data lives; never resized).
         self._mass, self._bias = self.data.M, self.data.nle
+        inertial = [effect for effect in self.effects if effect.adds_inertia]
+        self._fused_stage = inertial[0].fused_rk4_stage if self._fused else None
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
@@ -339,15 +345,39 @@ class PinocchioPlant(Plant):
         return stage(3, h, rk, M, A, b, f)
 
     def _rk4_fused(self, t: float, u: np.ndarray, h: float) -> bool:
-        """:meth:`_rk4_inertial` as the one effect's compiled stages (no Pinocchio call)."""
-        stage = self.effects[0].fused_rk4_stage
+        """:meth:`_rk4_inertial` through the inertial effect's compiled stages."""
+        stage = self._fused_stage
         assert stage is not None  # checked in __init__
-        view, rk = self.leg.configuration_view, self._rk
-        qs = self._q_stage
+        view, rk, qs = self.leg.configuration_view, self._rk, self._q_stage
+        if self._others:
+            return self._rk4_fused_with_others(stage, t, h)
         stage(0, t, h, rk, view(self._full_q))
         stage(1, t + 0.5 * h, h, rk, view(qs))
         stage(2, t + 0.5 * h, h, rk, view(qs))
         return stage(3, t + h, h, rk, view(qs))
+
+    def _rk4_fused_with_others(self, stage: Any, t: float, h: float) -> bool:
+        view, rk, others = self.leg.configuration_view, self._rk, self._other_forces
+        config = view(self._full_q)
+        others(t, config, self._full_v)
+        stage(0, t, h, rk, config)
+        qs, vs = self._q_stage, self._v_stage
+        finite = True
+        for i, ti in ((1, t + 0.5 * h), (2, t + 0.5 * h), (3, t + h)):
+            config = view(qs)
+            others(ti, config, vs)
+            finite = stage(i, ti, h, rk, config)
+        return finite
+
+    def _other_forces(self, t: float, config: np.ndarray, v: np.ndarray) -> None:
+        """The non-inertial effects' summed force into the fused stage's torque row."""
+        model, data = self.model, self.data
+        compute_kinematics(model, data, config, v, self._others_kinematics)
+        row = self._extra
+        others = self._others
+        np.copyto(row, others[0].generalized_force(t, config, v, model, data))
+        for effect in others[1:]:
+            row += effect.generalized_force(t, config, v, model, data)
 
     def _rk4_aba(self, t: float, u: np.ndarray, h: float) -> bool:
         """:meth:`_rk4` with Pinocchio's ABA called in place (no effects, q = configuration)."""

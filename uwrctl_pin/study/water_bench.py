@@ -2,10 +2,12 @@
 
 For the paper leg (its collision cylinders) and generated chains p = 3 and 12 (their
 visual cylinders taken as the hull), seawater with a 0.3 m/s current: median over
-repetitions of ``PinocchioPlant.step`` (RK4, 1 ms) dry, in water, and with a null effect
-(zero joint damping: the cost of the plant's effect path itself, which runs the kinematics,
-CRBA and bias terms instead of one ABA per stage), measured alternately so a loaded machine
-slows all alike.
+repetitions of ``PinocchioPlant.step`` (RK4, 1 ms) dry; in water alone (the water's
+articulated-body stage, one compiled call per RK4 stage); in water beside a joint-space
+effect (zero joint damping: its force computed in Python each stage and handed to that
+stage, as crab-walk's seabed contact is); and with the damping alone (the plant's Python
+effect path: the effects' forces, then Pinocchio's ABA), measured alternately so a loaded
+machine slows all alike.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..legs.leg import Leg, paper_leg, serial_leg
-from ..sim.effects import JointDamping
+from ..sim.effects import JointDamping, PlantEffect
 from ..sim.plant import PinocchioPlant
 from ..sim.water import WaterEffect, hydrodynamics_from_geometry, water_preset
 
@@ -29,12 +31,12 @@ def water_bench_legs() -> dict[str, Leg]:
     return {"paper (p=2)": paper_leg(), "chain p=3": serial_leg(3), "chain p=12": serial_leg(12)}
 
 
-def _water_plant(leg: Leg) -> PinocchioPlant:
+def _water_plant(leg: Leg, *others: PlantEffect) -> PinocchioPlant:
     hull = leg.collision_model if leg.collision_model is not None and \
         leg.collision_model.ngeoms else leg.visual_model
     records = hydrodynamics_from_geometry(leg.model, hull)
     effect = WaterEffect(water_preset("seawater", (0.3, 0.0, 0.0)), records=records)
-    return PinocchioPlant(leg, effects=[effect])
+    return PinocchioPlant(leg, effects=[effect, *others])
 
 
 def bench_water_plants(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
@@ -47,7 +49,8 @@ def bench_water_plants(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
         v0 = 0.5 * rng.standard_normal(leg.p)
         tau = leg.gravity_torque(q0)
         plants = {"dry": PinocchioPlant(leg), "water": _water_plant(leg),
-                  "null": PinocchioPlant(leg, effects=[JointDamping(np.zeros(leg.p))])}
+                  "with_damping": _water_plant(leg, JointDamping(np.zeros(leg.p))),
+                  "damping": PinocchioPlant(leg, effects=[JointDamping(np.zeros(leg.p))])}
         samples: dict[str, list[float]] = {name: [] for name in plants}
         for plant in plants.values():
             plant.reset(0.0, q0, v0)
@@ -60,19 +63,23 @@ def bench_water_plants(repeat: int = 7, quick: bool = False) -> dict[str, Any]:
                     plant.step(0.0, tau, 1e-3)
                 samples[name].append((time.perf_counter() - start) / number * 1e6)
         dry, wet = statistics.median(samples["dry"]), statistics.median(samples["water"])
-        null = statistics.median(samples["null"])
+        damping = statistics.median(samples["damping"])
+        with_damping = statistics.median(samples["with_damping"])
         out[label] = {"p": leg.p, "dry_step_us": dry, "water_step_us": wet,
-                      "ratio": wet / dry, "null_effect_step_us": null,
-                      "null_ratio": null / dry}
+                      "ratio": wet / dry, "with_damping_step_us": with_damping,
+                      "with_damping_ratio": with_damping / dry, "damping_step_us": damping,
+                      "damping_ratio": damping / dry}
     return out
 
 
 def format_water_table(report: dict[str, Any]) -> str:
     """The water benchmark as a Markdown table."""
     lines = ["| leg | p | dry plant step [us] | water plant step [us] | water/dry "
-             "| null-effect step [us] | null/dry |", "|---|---|---|---|---|---|---|"]
+             "| water + damping [us] | ratio | damping alone [us] | ratio |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for label, row in report.items():
         lines.append(f"| {label} | {row['p']} | {row['dry_step_us']:.1f} "
                      f"| {row['water_step_us']:.1f} | {row['ratio']:.2f} "
-                     f"| {row['null_effect_step_us']:.1f} | {row['null_ratio']:.2f} |")
+                     f"| {row['with_damping_step_us']:.1f} | {row['with_damping_ratio']:.2f} "
+                     f"| {row['damping_step_us']:.1f} | {row['damping_ratio']:.2f} |")
     return "\n".join(lines)

@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..kernels import rk4_stage
+from ..kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stage
 
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
            "LINK_WIDTH", "ELEMENT_WIDTH", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
@@ -479,14 +479,15 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
 
     which is Fossen's ``M_A nu_r_dot + C_A(nu_r) nu_r`` written with spatial vectors. One
     degree of freedom per joint (revolute, continuous, prismatic); the rows of ``rk`` are
-    those of :mod:`uwrctl_pin.sim.kernels`. At stage 3 it also writes the generalized
+    those of :mod:`uwrctl_pin.sim.kernels`, the joint torque their RK_TORQUE plus RK_EXTRA
+    (the plant's other effects). At stage 3 it also writes the generalized
     buoyancy, drag and added-mass velocity terms into ``parts`` (as :func:`water_stage`).
     Checked against Pinocchio's ``aba`` without water and its ``crba`` and
     ``nonLinearEffects`` plus :func:`water_stage` with water (``tests/test_water_speed.py``).
     """
     nj = work.shape[0]
-    v = rk[1] if i == 0 else rk[3]
-    qdd = rk[12]
+    v = rk[RK_V] if i == 0 else rk[RK_VS]
+    qdd = rk[RK_ACC]
     placements(config, tables, consts, work)
     for r in range(_VEL, WORK_WIDTH):
         work[0, r] = 0.0
@@ -575,7 +576,7 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
         for r in range(6):
             D += work[j, _S + r] * work[j, _U + r]
             sp += work[j, _S + r] * work[j, _PA + r]
-        u = rk[13, iv] - sp
+        u = rk[RK_TORQUE, iv] + rk[RK_EXTRA, iv] - sp  # the other effects' force in EXTRA
         work[j, _D] = D
         work[j, _UU] = u
         if par > 0:
