@@ -288,10 +288,11 @@ class PinocchioPlant(Plant):
             rhs -= self._bias
             k.solve_with_added_inertia(self._mass, added, rhs, self._qdd)
             return self._qdd
-        compute_kinematics(model, data, config, v, self._kinematics)
-        rhs = self._rhs
-        rhs[:] = u
-        for effect in self.effects:
+        if self._kinematics:
+            compute_kinematics(model, data, config, v, self._kinematics)
+        rhs, effects = self._rhs, self.effects
+        np.add(u, effects[0].generalized_force(t, config, v, model, data), out=rhs)
+        for effect in effects[1:]:
             rhs += effect.generalized_force(t, config, v, model, data)
         return pin.aba(model, data, config, v, rhs, self.leg.aba_convention)
 
@@ -372,7 +373,8 @@ class PinocchioPlant(Plant):
     def _other_forces(self, t: float, config: np.ndarray, v: np.ndarray) -> None:
         """The non-inertial effects' summed force into the fused stage's torque row."""
         model, data = self.model, self.data
-        compute_kinematics(model, data, config, v, self._others_kinematics)
+        if self._others_kinematics:
+            compute_kinematics(model, data, config, v, self._others_kinematics)
         row = self._extra
         others = self._others
         np.copyto(row, others[0].generalized_force(t, config, v, model, data))
