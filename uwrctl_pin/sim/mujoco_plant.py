@@ -56,7 +56,7 @@ from ..exceptions import (
 )
 from ..legs.leg import Leg
 from .effects import JointDamping, PlantEffect, compute_kinematics, kinematics_needed
-from .plant import Plant
+from .plant import LegPlant
 
 __all__ = [
     "MujocoPlant",
@@ -336,7 +336,7 @@ def mujoco_spec_from_model(leg: Leg, gravity: np.ndarray | None = None) -> Any:
     return spec
 
 
-class MujocoPlant(Plant):
+class MujocoPlant(LegPlant):
     """MuJoCo integrating the leg's URDF under the held torque (``docs/plants.md``).
 
     Args:
@@ -417,33 +417,9 @@ class MujocoPlant(Plant):
         self.joint_dynamics = bool(joint_dynamics)
         self.name = f"mujoco-{integrator}"
 
-        # ----- which joints the controller drives (as in PinocchioPlant)
-        if actuated is None:
-            index = np.arange(leg.p)
-        else:
-            names = list(actuated)
-            unknown = [n for n in names if n not in leg.joint_names]
-            if unknown:
-                raise JointSelectionError(
-                    f"plant '{leg.name}' has no joint(s) {', '.join(map(repr, unknown))}; "
-                    f"its joints: {', '.join(leg.joint_names)}")
-            index = np.array([leg.joint_names.index(n) for n in names], dtype=int)
-        self.actuated_index = index
-        self.joint_names = tuple(leg.joint_names[i] for i in index)
-        self.p = len(index)
-        self.effort_limit = leg.effort_limit[index]
-        self.passive_index = np.setdiff1d(np.arange(leg.p), index)
-        self._q0_passive = np.zeros(self.passive_index.size) if q_passive is None \
-            else np.asarray(q_passive, dtype=float).reshape(self.passive_index.size)
-        self._v0_passive = np.zeros(self.passive_index.size) if v_passive is None \
-            else np.asarray(v_passive, dtype=float).reshape(self.passive_index.size)
-
-        self.effects = tuple(effects)
-        for effect in self.effects:
-            if not isinstance(effect, PlantEffect):
-                raise ParameterError(f"effects must be PlantEffect instances, got "
-                                     f"{type(effect).__name__}")
-            effect.attach(self.leg)
+        # ----- which joints the controller drives, the effects
+        self._select_joints(leg, actuated, q_passive, v_passive)
+        self._attach_effects(effects)
         self._kinematics = kinematics_needed(self.effects)
 
         # ----- the MuJoCo model
@@ -491,7 +467,7 @@ class MujocoPlant(Plant):
             mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, self._foot_geom_name)
 
         n = leg.p
-        self._q, self._v = np.zeros(n), np.zeros(n)
+        self._full_q, self._full_v = np.zeros(n), np.zeros(n)
         self._u = np.zeros(n)
         self._force = np.zeros(n)
         self._contact = np.zeros(3)
@@ -501,7 +477,6 @@ class MujocoPlant(Plant):
         warnings = mujoco.mjtWarning
         self._bad_warnings = np.array([int(warnings.mjWARN_BADQACC), int(warnings.mjWARN_BADQPOS),
                                        int(warnings.mjWARN_BADQVEL)])
-        self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
         self._identity_order = np.array_equal(self._qadr, np.arange(n)) and \
             np.array_equal(self._dadr, np.arange(n))
         self._timestep = float(m.opt.timestep)
@@ -561,14 +536,10 @@ class MujocoPlant(Plant):
     def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
         """Set the actuated joints to (q0, v0) at t0, the passive ones to their start."""
         mujoco = self._mj
-        q0 = np.asarray(q0, dtype=float).reshape(self.p)
-        v0 = np.asarray(v0, dtype=float).reshape(self.p)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         full_q, full_v = np.zeros(self.leg.p), np.zeros(self.leg.p)
-        full_q[self.actuated_index], full_v[self.actuated_index] = q0, v0
-        full_q[self.passive_index], full_v[self.passive_index] = self._q0_passive, \
-            self._v0_passive
+        self._start_state(q0, v0, full_q, full_v)
         d.qpos[self._qadr] = full_q
         d.qvel[self._dadr] = full_v
         d.time = float(t0)
@@ -608,7 +579,7 @@ class MujocoPlant(Plant):
         self._read_state()
         if self._foot_geom >= 0:
             self._read_contact()
-        return math.isfinite(self._q.sum() + self._v.sum()) and \
+        return math.isfinite(self._full_q.sum() + self._full_v.sum()) and \
             int(self._warnings[self._bad_warnings].sum()) == bad
 
     def _advance(self, m: Any, d: Any, t: float, h: float) -> None:
@@ -621,37 +592,16 @@ class MujocoPlant(Plant):
             d.time = t + i * h
             mj_step(m, d)
 
-    @property
-    def q(self) -> np.ndarray:
-        """Actuated joint positions [rad or m] (a view: copy to keep)."""
-        return self._q if self._all_actuated else self._q[self.actuated_index]
-
-    @property
-    def v(self) -> np.ndarray:
-        """Actuated joint velocities [rad/s or m/s] (a view: copy to keep)."""
-        return self._v if self._all_actuated else self._v[self.actuated_index]
-
-    @property
-    def full_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of every joint's (q, v), passive ones included, in the plant leg's order."""
-        return self._q.copy(), self._v.copy()
-
     def signals(self) -> dict[str, np.ndarray]:
         """Passive states, the seabed's force on the foot [N, world] and penetration [m].
 
         The contact values are those MuJoCo solved in the tick's last step: at its start
         for Euler and the implicit integrators, at the last stage for RK4.
         """
-        out: dict[str, np.ndarray] = {}
-        if self.passive_index.size:
-            out["passive_q"] = self._q[self.passive_index].copy()
-            out["passive_v"] = self._v[self.passive_index].copy()
+        out = super().signals()
         if self._foot_geom >= 0:
             out["mujoco_contact_force"] = self._contact.copy()
             out["mujoco_penetration"] = np.array(self._penetration)
-        for effect in self.effects:
-            for key, value in effect.signals().items():
-                out[f"{effect.name}_{key}"] = np.asarray(value, dtype=float)
         return out
 
     def describe(self) -> dict[str, Any]:
@@ -679,11 +629,11 @@ class MujocoPlant(Plant):
     # ------------------------------------------------------------------ internals
     def _read_state(self) -> None:
         if self._identity_order:
-            self._q[:] = self._qpos
-            self._v[:] = self._qvel
+            self._full_q[:] = self._qpos
+            self._full_v[:] = self._qvel
         else:
-            self._q[:] = self._qpos[self._qadr]
-            self._v[:] = self._qvel[self._dadr]
+            self._full_q[:] = self._qpos[self._qadr]
+            self._full_v[:] = self._qvel[self._dadr]
 
     def _read_contact(self) -> None:
         """World-frame force of the seabed on the foot over the last step, and penetration."""

@@ -29,7 +29,7 @@ from ..legs.leg import Leg
 from . import kernels as k
 from .effects import Kinematics, PlantEffect, compute_kinematics, kinematics_needed
 
-__all__ = ["Plant", "PinocchioPlant", "as_plant"]
+__all__ = ["Plant", "LegPlant", "PinocchioPlant", "as_plant"]
 
 
 class Plant(ABC):
@@ -78,7 +78,89 @@ class Plant(ABC):
         return {"plant": self.name}
 
 
-class PinocchioPlant(Plant):
+class LegPlant(Plant):
+    """A plant of a Leg's joints, some actuated and some passive, with effects acting on it.
+
+    What the Pinocchio and MuJoCo plants share: which joints the controller drives (in its
+    order), the passive joints' start, the effects attached to the plant's leg, the
+    actuated views ``q``/``v`` of the full state, and the passive and effect signals.
+    Subclasses hold the full state in ``_full_q``, ``_full_v`` (the plant leg's order).
+    """
+
+    leg: Leg
+    effects: tuple[PlantEffect, ...]
+    _full_q: np.ndarray
+    _full_v: np.ndarray
+
+    def _select_joints(self, leg: Leg, actuated: Sequence[str] | None,
+                       q_passive: ArrayLike | None, v_passive: ArrayLike | None) -> None:
+        """The actuated joints (named, in the controller's order) and the passive ones."""
+        if actuated is None:
+            index = np.arange(leg.p)
+        else:
+            names = list(actuated)
+            unknown = [n for n in names if n not in leg.joint_names]
+            if unknown:
+                raise JointSelectionError(
+                    f"plant '{leg.name}' has no joint(s) {', '.join(map(repr, unknown))}; "
+                    f"its joints: {', '.join(leg.joint_names)}")
+            index = np.array([leg.joint_names.index(n) for n in names], dtype=int)
+        self.actuated_index = index
+        self.joint_names = tuple(leg.joint_names[i] for i in index)
+        self.p = len(index)
+        self.effort_limit = leg.effort_limit[index]
+        self.passive_index = np.setdiff1d(np.arange(leg.p), index)
+        self._all_actuated = self.passive_index.size == 0 \
+            and np.array_equal(index, np.arange(leg.p))
+        self._q0_passive = np.zeros(self.passive_index.size) if q_passive is None \
+            else np.asarray(q_passive, dtype=float).reshape(self.passive_index.size)
+        self._v0_passive = np.zeros(self.passive_index.size) if v_passive is None \
+            else np.asarray(v_passive, dtype=float).reshape(self.passive_index.size)
+
+    def _attach_effects(self, effects: Sequence[PlantEffect]) -> None:
+        self.effects = tuple(effects)
+        for effect in self.effects:
+            if not isinstance(effect, PlantEffect):
+                raise ParameterError(f"effects must be PlantEffect instances, got "
+                                     f"{type(effect).__name__}")
+            effect.attach(self.leg)
+
+    def _start_state(self, q0: ArrayLike, v0: ArrayLike, full_q: np.ndarray,
+                     full_v: np.ndarray) -> None:
+        """The actuated joints at (q0, v0), the passive ones at their start, into full_q/v."""
+        full_q[self.actuated_index] = np.asarray(q0, dtype=float).reshape(self.p)
+        full_v[self.actuated_index] = np.asarray(v0, dtype=float).reshape(self.p)
+        full_q[self.passive_index] = self._q0_passive
+        full_v[self.passive_index] = self._v0_passive
+
+    @property
+    def q(self) -> np.ndarray:
+        """See :meth:`Plant.q`."""
+        return self._full_q if self._all_actuated else self._full_q[self.actuated_index]
+
+    @property
+    def v(self) -> np.ndarray:
+        """See :meth:`Plant.v`."""
+        return self._full_v if self._all_actuated else self._full_v[self.actuated_index]
+
+    @property
+    def full_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of every joint's (q, v), passive ones included, in the plant leg's order."""
+        return self._full_q.copy(), self._full_v.copy()
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """The passive joints' state and each effect's signals (prefixed by its name)."""
+        out: dict[str, np.ndarray] = {}
+        if self.passive_index.size:
+            out["passive_q"] = self._full_q[self.passive_index].copy()
+            out["passive_v"] = self._full_v[self.passive_index].copy()
+        for effect in self.effects:
+            for key, value in effect.signals().items():
+                out[f"{effect.name}_{key}"] = np.asarray(value, dtype=float)
+        return out
+
+
+class PinocchioPlant(LegPlant):
     """Classical RK4 on Pinocchio for ``M(q) qdd + C qd + g = tau + f_effects``.
 
     Without effects, each stage is one ``aba``. With effects, the stage runs the kinematics
@@ -118,39 +200,15 @@ class PinocchioPlant(Plant):
         self.leg = leg.copy()
         self.model, self.data = self.leg.model, self.leg.data
         self.substeps = int(substeps)
-        if actuated is None:
-            index = np.arange(leg.p)
-        else:
-            names = list(actuated)
-            unknown = [n for n in names if n not in leg.joint_names]
-            if unknown:
-                raise JointSelectionError(
-                    f"plant '{leg.name}' has no joint(s) {', '.join(map(repr, unknown))}; "
-                    f"its joints: {', '.join(leg.joint_names)}")
-            index = np.array([leg.joint_names.index(n) for n in names], dtype=int)
-        self.actuated_index = index
-        self.joint_names = tuple(leg.joint_names[i] for i in index)
-        self.p = len(index)
-        self.effort_limit = leg.effort_limit[index]
-        self.passive_index = np.setdiff1d(np.arange(leg.p), index)
+        self._select_joints(leg, actuated, q_passive, v_passive)
+        self._attach_effects(effects)
         n = leg.p
-        self._q0_passive = np.zeros(self.passive_index.size) if q_passive is None \
-            else np.asarray(q_passive, dtype=float).reshape(self.passive_index.size)
-        self._v0_passive = np.zeros(self.passive_index.size) if v_passive is None \
-            else np.asarray(v_passive, dtype=float).reshape(self.passive_index.size)
-        self.effects = tuple(effects)
-        for effect in self.effects:
-            if not isinstance(effect, PlantEffect):
-                raise ParameterError(f"effects must be PlantEffect instances, got "
-                                     f"{type(effect).__name__}")
-            effect.attach(self.leg)
         # The state, the RK4 stage state, the slopes, the acceleration and the torque in one
         # array (rows k.RK_*), so that one compiled call per stage advances them all; q, v,
         # q_s, v_s and u are views of its rows.
         self._rk = np.zeros((k.RK_ROWS, n))
         self._rhs = np.zeros(n)
         self._qdd = np.zeros(n)
-        self._all_actuated = self.passive_index.size == 0 and np.array_equal(index, np.arange(n))
         self._n = n
         # Straight to Pinocchio's ABA when q is the configuration (no continuous joints)
         # and nothing else acts: the stages then make no Python call but aba's.
@@ -207,12 +265,7 @@ class PinocchioPlant(Plant):
     # ------------------------------------------------------------------ contract
     def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
         """See :meth:`Plant.reset`."""
-        q0 = np.asarray(q0, dtype=float).reshape(self.p)
-        v0 = np.asarray(v0, dtype=float).reshape(self.p)
-        self._full_q[self.actuated_index] = q0
-        self._full_v[self.actuated_index] = v0
-        self._full_q[self.passive_index] = self._q0_passive
-        self._full_v[self.passive_index] = self._v0_passive
+        self._start_state(q0, v0, self._full_q, self._full_v)
         for effect in self.effects:
             effect.reset(t0)
 
@@ -232,32 +285,6 @@ class PinocchioPlant(Plant):
         for effect in self.effects:
             effect.advance(t, dt)
         return finite
-
-    @property
-    def q(self) -> np.ndarray:
-        """See :meth:`Plant.q`."""
-        return self._full_q if self._all_actuated else self._full_q[self.actuated_index]
-
-    @property
-    def v(self) -> np.ndarray:
-        """See :meth:`Plant.v`."""
-        return self._full_v if self._all_actuated else self._full_v[self.actuated_index]
-
-    @property
-    def full_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of every joint's (q, v), passive ones included, in the plant leg's order."""
-        return self._full_q.copy(), self._full_v.copy()
-
-    def signals(self) -> dict[str, np.ndarray]:
-        """See :meth:`Plant.signals`."""
-        out: dict[str, np.ndarray] = {}
-        if self.passive_index.size:
-            out["passive_q"] = self._full_q[self.passive_index].copy()
-            out["passive_v"] = self._full_v[self.passive_index].copy()
-        for effect in self.effects:
-            for key, value in effect.signals().items():
-                out[f"{effect.name}_{key}"] = np.asarray(value, dtype=float)
-        return out
 
     def describe(self) -> dict[str, Any]:
         """See :meth:`Plant.describe`."""

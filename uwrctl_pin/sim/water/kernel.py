@@ -177,6 +177,27 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @_jit
+def _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5):
+    """Joint j's velocity and velocity-product acceleration from its parent's (world frame).
+
+    With m = S_j qd_j the joint's own motion: V_j = V_par + m, c_j = V_j x m (motion cross
+    (v, w) x (u, n) = (w x u + v x n, w x n)) into work[j, _C:], a_j = a_par + c_j.
+    """
+    vx, vy, vz = work[par, _VEL] + m0, work[par, _VEL + 1] + m1, work[par, _VEL + 2] + m2
+    wx, wy, wz = work[par, _VEL + 3] + m3, work[par, _VEL + 4] + m4, work[par, _VEL + 5] + m5
+    work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2] = vx, vy, vz
+    work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5] = wx, wy, wz
+    c1 = _cross(wx, wy, wz, m0, m1, m2)
+    c2 = _cross(vx, vy, vz, m3, m4, m5)
+    c3 = _cross(wx, wy, wz, m3, m4, m5)
+    for r in range(3):
+        work[j, _C + r] = c1[r] + c2[r]
+        work[j, _C + 3 + r] = c3[r]
+        work[j, _ACC + r] = work[par, _ACC + r] + c1[r] + c2[r]
+        work[j, _ACC + 3 + r] = work[par, _ACC + 3 + r] + c3[r]
+
+
+@_jit
 def _to_local(work, j, src, env, dst):
     """env[dst:dst+6] = X_j^-1 work[j, src:src+6]: a world motion in joint j's frame."""
     ax, ay, az = work[j, src + 3], work[j, src + 4], work[j, src + 5]
@@ -361,19 +382,8 @@ def water_stage(q, v, J, tables, consts, env, work, parts, M_added):
             s3 += J[3, k] * vk
             s4 += J[4, k] * vk
             s5 += J[5, k] * vk
-        vx, vy, vz = work[par, _VEL] + s0, work[par, _VEL + 1] + s1, work[par, _VEL + 2] + s2
-        wx, wy, wz = (work[par, _VEL + 3] + s3, work[par, _VEL + 4] + s4,
-                      work[par, _VEL + 5] + s5)
-        work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2] = vx, vy, vz
-        work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5] = wx, wy, wz
-        # a_j = a_par + V_j x (S_j v_j), motion cross (v, w) x (u, n) = (w x u + v x n, w x n)
-        c1 = _cross(wx, wy, wz, s0, s1, s2)
-        c2 = _cross(vx, vy, vz, s3, s4, s5)
-        c3 = _cross(wx, wy, wz, s3, s4, s5)
-        for r in range(3):
-            work[j, _ACC + r] = work[par, _ACC + r] + c1[r] + c2[r]
-            work[j, _ACC + 3 + r] = work[par, _ACC + 3 + r] + c3[r]
-        for r in range(_FORCE, WORK_WIDTH):
+        _propagate_motion(work, j, par, s0, s1, s2, s3, s4, s5)
+        for r in range(_FORCE, _S):  # the subtree sums
             work[j, r] = 0.0
     want_inertia = env[7] != 0.0
     for li in range(nj, tables.shape[0]):
@@ -511,19 +521,9 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
         work[j, _S + 3], work[j, _S + 4], work[j, _S + 5] = s3, s4, s5
         qd = v[iv]
         m0, m1, m2, m3, m4, m5 = s0 * qd, s1 * qd, s2 * qd, s3 * qd, s4 * qd, s5 * qd
-        vx, vy, vz = work[par, _VEL] + m0, work[par, _VEL + 1] + m1, work[par, _VEL + 2] + m2
-        wx, wy, wz = (work[par, _VEL + 3] + m3, work[par, _VEL + 4] + m4,
-                      work[par, _VEL + 5] + m5)
-        work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2] = vx, vy, vz
-        work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5] = wx, wy, wz
-        c1 = _cross(wx, wy, wz, m0, m1, m2)
-        c2 = _cross(vx, vy, vz, m3, m4, m5)
-        c3 = _cross(wx, wy, wz, m3, m4, m5)
-        for r in range(3):
-            work[j, _C + r] = c1[r] + c2[r]
-            work[j, _C + 3 + r] = c3[r]
-            work[j, _ACC + r] = work[par, _ACC + r] + c1[r] + c2[r]
-            work[j, _ACC + 3 + r] = work[par, _ACC + 3 + r] + c3[r]
+        _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5)
+        vx, vy, vz = work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2]
+        wx, wy, wz = work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
         for r in range(_FORCE, _INERTIA):
             work[j, r] = 0.0
         c = _rigid_world_inertia(consts, j, work)
