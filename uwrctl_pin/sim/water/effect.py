@@ -130,6 +130,11 @@ class WaterEffect(PlantEffect):
     Signals (logged per tick, generalized forces [N m] of the plant's coordinates at the
     tick's last stage): ``buoyancy``, ``drag``, ``added`` (added-mass velocity terms),
     ``current`` (world velocity [m/s]).
+
+    On a model with one degree of freedom per joint the effect also offers
+    ``fused_rk4_stage``: the articulated-body algorithm with ``I + M_A`` per body
+    (:func:`~.kernel.water_aba_rk4_stage`), which a plant whose only effect adding inertia
+    is the water runs instead of CRBA + nonLinearEffects + a dense solve.
     """
 
     name = "water"
