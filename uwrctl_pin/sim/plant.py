@@ -217,15 +217,16 @@ class PinocchioPlant(LegPlant):
         self._inertial = any(effect.adds_inertia for effect in self.effects)
         self._force = np.zeros(n)
         self._added = np.zeros((n, n))
-        if self._inertial and self._kinematics < Kinematics.FULL \
-                and not _crba_fills_jacobians(self.model):
-            self._kinematics = Kinematics.FULL
+        # crba (world convention) leaves oMi and data.J as computeJointJacobians does; where
+        # a Pinocchio version does not, the inertial stage calls the latter too.
+        self._crba_jacobians = not self._inertial or _crba_fills_jacobians(self.model)
         # An effect's own compiled stage (the dynamics with its forces and inertia and the
         # RK4 update in one call) when it is the only one adding inertia; the others' forces
         # (contact, damping) enter that stage as joint torques.
         inertial = [effect for effect in self.effects if effect.adds_inertia]
         self._fused = len(inertial) == 1 and inertial[0].fused_rk4_stage is not None
-        self._others = tuple(e for e in self.effects if not (self._fused and e is inertial[0]))
+        self._fused_effect = inertial[0] if self._fused else None
+        self._others = tuple(e for e in self.effects if e is not self._fused_effect)
         self._others_kinematics = kinematics_needed(self._others)
         self._bind()
 
@@ -259,8 +260,8 @@ class PinocchioPlant(LegPlant):
             self._acceleration = self._acceleration_with_effects
         # Views of Pinocchio's storage (valid while self.data lives; never resized).
         self._mass, self._bias = self.data.M, self.data.nle
-        inertial = [effect for effect in self.effects if effect.adds_inertia]
-        self._fused_stage = inertial[0].fused_rk4_stage if self._fused else None
+        self._fused_stage = None if self._fused_effect is None \
+            else self._fused_effect.fused_rk4_stage
 
     # ------------------------------------------------------------------ contract
     def reset(self, t0: float, q0: ArrayLike, v0: ArrayLike) -> None:
@@ -331,6 +332,7 @@ class PinocchioPlant(LegPlant):
         if self._kinematics is Kinematics.FULL:
             pin.forwardKinematics(model, data, config, v)
             pin.updateFramePlacements(model, data)
+        if not self._crba_jacobians and self._kinematics:
             pin.computeJointJacobians(model, data, config)
         effects = self.effects
         if len(effects) == 1:

@@ -187,8 +187,7 @@ class WaterEffect(PlantEffect):
         self._scratch = np.zeros((4, nv))
         self._inertia_fresh = False
         self._data: pin.Data | None = None
-        self._J = self._mass = np.zeros((6, nv))
-        self._bias = np.zeros(nv)
+        self._J = np.zeros((6, nv))
         self._read_current()
         # One degree of freedom per joint: the plant may run the water's articulated-body
         # stage instead of CRBA + nonLinearEffects + a dense solve (see PlantEffect).
@@ -217,10 +216,9 @@ class WaterEffect(PlantEffect):
         return state
 
     def _bind_data(self, data: pin.Data) -> None:
-        # data.J, M and nle are views of Pinocchio's storage: fetched once per data.
+        # data.J is a view of Pinocchio's storage: fetched once per data, not per stage.
         J = data.J
         self._J = J.reshape(6, -1) if J.ndim == 1 else J  # eigenpy: 6 x 1 as a vector
-        self._mass, self._bias = data.M, data.nle
         self._data = data
 
     def _stage(self, q: np.ndarray, v: np.ndarray, data: pin.Data, parts: np.ndarray) -> None:
