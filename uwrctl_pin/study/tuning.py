@@ -438,19 +438,34 @@ def _portable(scenario: Scenario, leg_spec: dict[str, Any]) -> Scenario:
     return dataclasses.replace(scenario, leg=dict(leg_spec), built_leg=None)
 
 
+def _wait_for_queue(job: _Job, process: Any) -> None:
+    """Return once the study has no queued (WAITING) trial left, or ``process`` ended."""
+    with _quiet_optuna():
+        study = optuna.load_study(study_name=job.study, storage=open_storage(job.storage))
+        while process.is_alive() and study.get_trials(deepcopy=False,
+                                                      states=(TrialState.WAITING,)):
+            process.join(0.1)
+
+
 def _run_workers(jobs: list[_Job]) -> None:
     context = multiprocessing.get_context("spawn")
     processes = [context.Process(target=_worker, args=(job,), daemon=True) for job in jobs]
     try:
-        for process in processes:
+        # Optuna gives a queued trial (the defaults, a retried one) to the first process
+        # that asks, and on SQLite two processes can both take it and run it twice
+        # (optuna#4621): the first worker takes the queue alone, then the others start.
+        processes[0].start()
+        _wait_for_queue(jobs[0], processes[0])
+        for process in processes[1:]:
             process.start()
         for process in processes:
             process.join()
     except BaseException:
-        for process in processes:
+        started = [process for process in processes if process.pid is not None]
+        for process in started:
             if process.is_alive():
                 process.terminate()
-        for process in processes:
+        for process in started:
             process.join()
         raise
     failed = [(i, p.exitcode) for i, p in enumerate(processes) if p.exitcode != 0]
