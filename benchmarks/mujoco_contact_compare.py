@@ -20,9 +20,9 @@ import dataclasses
 import numpy as np
 
 import uwrctl_pin as u
-from uwrctl_pin.sim.mujoco_plant import FootContact
-from uwrctl_pin.study.plant_section import PlantSpec
-from uwrctl_pin.study.world import build_plant
+from uwrctl_pin.plants.mujoco import FootContact
+from uwrctl_pin.scenario.sections.plant import PlantSpec
+from uwrctl_pin.scenario.world import build_plant
 
 
 def mujoco_twin(scenario: u.Scenario, radius: float, integrator: str):

@@ -16,9 +16,10 @@ import time
 import numpy as np
 
 import uwrctl_pin as u
-from uwrctl_pin.sim.mujoco_plant import MujocoPlant, joint_damping_effect
-from uwrctl_pin.sim.plant import PinocchioPlant
-from uwrctl_pin.study.plant_section import PlantSpec
+from uwrctl_pin.effects.damping import joint_damping_effect
+from uwrctl_pin.plants.mujoco import MujocoPlant
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
+from uwrctl_pin.scenario.sections.plant import PlantSpec
 
 
 def legs() -> dict[str, u.Leg]:
@@ -156,7 +157,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="closed loop over 12 s only")
     args = parser.parse_args()
-    print(f"MuJoCo {u.sim.mujoco_plant.require_mujoco().__version__}\n")
+    print(f"MuJoCo {u.plants.mujoco.require_mujoco().__version__}\n")
     open_loop()
     step_cost()
     closed_loop(12.0 if args.quick else 20.0)

@@ -29,7 +29,7 @@ import numpy as np
 
 
 def _spec(runs: int, duration: float):
-    from uwrctl_pin.study.sweep_spec import parse_sweep_spec
+    from uwrctl_pin.sweep.spec import parse_sweep_spec
 
     return parse_sweep_spec({
         "sweep": {"name": f"bench-{runs}x{duration:g}s", "scenario": "paper-4.3",
@@ -43,7 +43,7 @@ def measure(workers: int, runs: int, duration: float) -> dict:
     """One configuration: elapsed, overhead; the cluster's start-up is not timed."""
     from dask.distributed import Client, LocalCluster
 
-    from uwrctl_pin.study.sweep import sweep
+    from uwrctl_pin.sweep.runner import sweep
 
     with tempfile.TemporaryDirectory() as tmp, \
             LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['mean_sim']:>13.3f} {100 * r['overhead_fraction']:>12.1f}% "
               f"{100 * r['task_overhead_fraction']:>9.1f}%")
     if args.json:
-        from uwrctl_pin.study.outputs import write_json
+        from uwrctl_pin.results.folders import write_json
 
         write_json({"results": results}, args.json)
         print(f"wrote {args.json}")

@@ -21,7 +21,7 @@ import numpy as np
 
 import uwrctl_pin as u
 from uwrctl_pin.control import CONTROLLERS
-from uwrctl_pin.study.scenario import load_scenario
+from uwrctl_pin.scenario.spec import load_scenario
 
 NAMES = ("asmc", "aftsmc", "nonsingular", "integral")
 

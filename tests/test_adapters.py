@@ -9,8 +9,8 @@ import pytest
 import uwrctl_pin as u
 from uwrctl_pin.adapters import JointEffortController
 from uwrctl_pin.exceptions import InterfaceError, LifecycleError, ParameterError
-from uwrctl_pin.sim.mujoco_plant import MujocoPlant
-from uwrctl_pin.sim.plant import PinocchioPlant
+from uwrctl_pin.plants.mujoco import MujocoPlant
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
 

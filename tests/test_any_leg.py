@@ -1,7 +1,7 @@
 """Every controller on any leg: generated chains p = 1..24 and example-robot-data legs.
 
 Each controller must give finite torques; both PPTSMC must keep the bound of the generic
-scenario (:func:`uwrctl_pin.study.generic.generic_scenario`).
+scenario (:func:`uwrctl_pin.scenario.generic.generic_scenario`).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from uwrctl_pin import bundled_leg, example_robot_leg, serial_leg
-from uwrctl_pin.study.generic import generic_scenario
-from uwrctl_pin.study.scenario import run_scenario
+from uwrctl_pin.scenario.generic import generic_scenario
+from uwrctl_pin.scenario.spec import run_scenario
 
 CONTROLLERS = ("nonsingular", "integral", "asmc", "aftsmc")
 PPTSMC = ("nonsingular", "integral")

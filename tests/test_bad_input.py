@@ -23,8 +23,8 @@ import pytest
 
 import uwrctl_pin as u
 from uwrctl_pin.cli import main
-from uwrctl_pin.study import outputs
-from uwrctl_pin.study.scenario import parse_scenario
+from uwrctl_pin.results import folders as outputs
+from uwrctl_pin.scenario.spec import parse_scenario
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 PAPER_URDF = Path(u.bundled_urdf("uwr_leg_2link")).read_text(encoding="utf-8")
@@ -64,7 +64,7 @@ def _one_error_line(status: int, err: str, *culprits: str) -> str:
 def _scenario_text(**replace: str) -> str:
     import importlib.resources
 
-    text = (importlib.resources.files("uwrctl_pin.study.scenarios") / "paper-4.1.toml"
+    text = (importlib.resources.files("uwrctl_pin.scenario.bundled") / "paper-4.1.toml"
             ).read_text(encoding="utf-8")
     for old, new in replace.items():
         assert old in text, old
@@ -260,7 +260,7 @@ def test_leg_keys_apply_to_the_paper_and_bundled_legs():
     leg = paper.build_leg()
     assert leg.joint_names == ("J1",)
     np.testing.assert_allclose(leg.gravity, [0.0, 0.0, -3.0])
-    from uwrctl_pin.study.scenario import leg_from_spec
+    from uwrctl_pin.scenario.spec import leg_from_spec
 
     three = leg_from_spec({"source": "uwr_leg_3link", "joints": ["femur_pitch", "tibia_pitch"],
                            "gravity": 1.5})

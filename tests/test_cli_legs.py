@@ -103,7 +103,7 @@ def test_scenario_writes_the_leg_options(capsys):
     assert status == 0, err
     table = tomllib.loads(out)["leg"]
     assert table["joints"] == ["femur_pitch", "tibia_pitch"]
-    rebuilt = u.study.leg_from_spec(table)
+    rebuilt = u.scenario.leg_from_spec(table)
     assert rebuilt.joint_names == ("femur_pitch", "tibia_pitch")
     np.testing.assert_allclose(rebuilt.gravity, [0.0, 0.0, -9.7])
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import uwrctl_pin
-from uwrctl_pin.study.outputs import PAPER_TABLE2
+from uwrctl_pin.results.folders import PAPER_TABLE2
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 METRIC_KEYS = {"E1", "E2", "T0", "bound_violated", "min_margin", "max_abs_tau", "chattering",
@@ -102,7 +102,7 @@ def _bad_urdf(tmp_path: Path) -> list:
 def _unknown_key(tmp_path: Path) -> list:
     import importlib.resources
 
-    text = (importlib.resources.files("uwrctl_pin.study.scenarios") / "paper-4.1.toml").read_text(
+    text = (importlib.resources.files("uwrctl_pin.scenario.bundled") / "paper-4.1.toml").read_text(
         encoding="utf-8")
     path = tmp_path / "bad.toml"
     path.write_text(text.replace("[simulation]\n", "[simulation]\nspeed = 3\n"),

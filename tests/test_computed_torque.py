@@ -10,8 +10,8 @@ import pytest
 from uwrctl_pin.control import CONTROLLERS, ComputedTorquePD
 from uwrctl_pin.exceptions import ParameterError
 from uwrctl_pin.legs.leg import paper_leg
+from uwrctl_pin.scenario.spec import load_scenario, run_scenario
 from uwrctl_pin.sim.disturbances import NoDisturbance
-from uwrctl_pin.study.scenario import load_scenario, run_scenario
 
 
 def test_torque_is_the_computed_torque_law():

@@ -9,16 +9,11 @@ import pinocchio as pin
 import pytest
 
 import uwrctl_pin as u
+from uwrctl_pin.effects.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
+from uwrctl_pin.effects.rig import SLIDER_JOINT, RigSlider, stance_rig_leg
 from uwrctl_pin.exceptions import FootFrameError, ParameterError
-from uwrctl_pin.gait import FootIK, foot_task_basis, leg_with_foot
-from uwrctl_pin.sim.contact import (
-    ContactModel,
-    Seabed,
-    SeabedContact,
-    contact_sized_for_load,
-)
-from uwrctl_pin.sim.plant import PinocchioPlant
-from uwrctl_pin.sim.rig import SLIDER_JOINT, RigSlider, stance_rig_leg
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
+from uwrctl_pin.walking import FootIK, foot_task_basis, leg_with_foot
 
 LOAD = 3.0  # kg on the slider
 Q_STANCE = np.array([0.0, 0.3, -1.6])

@@ -1,4 +1,4 @@
-"""Tests of uwrctl_pin.study.figures on small synthetic runs (fast: coarse sampling)."""
+"""Tests of uwrctl_pin.results.figures on small synthetic runs (fast: coarse sampling)."""
 
 from __future__ import annotations
 
@@ -13,14 +13,14 @@ import pytest
 from matplotlib.figure import Figure
 
 from uwrctl_pin.exceptions import ParameterError, ShapeError
-from uwrctl_pin.sim.result import Event, SimulationResult
-from uwrctl_pin.study.figures import (
+from uwrctl_pin.results.figures import (
     errors_figure,
     plot_errors,
     plot_run,
     plot_torques,
     torques_figure,
 )
+from uwrctl_pin.sim.result import Event, SimulationResult
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -214,7 +214,7 @@ def test_pyplot_is_never_imported(tmp_path):
         import sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         from test_figures import synthetic_result
-        from uwrctl_pin.study.figures import plot_run
+        from uwrctl_pin.results.figures import plot_run
         plot_run(synthetic_result(1, n=101, dt=0.2), {str(tmp_path)!r})
         print("pyplot" if "matplotlib.pyplot" in sys.modules else "clean")
         """

@@ -7,7 +7,7 @@ import pytest
 
 import uwrctl_pin as u
 from uwrctl_pin.exceptions import FootFrameError, GaitError, WorkspaceError
-from uwrctl_pin.gait import (
+from uwrctl_pin.walking import (
     FootIK,
     GaitParameters,
     GaitReference,

@@ -30,7 +30,7 @@ def test_generic_scenario_is_admissible(name):
     # The mid-run fault: rho 0.6 and per-joint bias = 20 % of that joint's gravity torque.
     (fault,) = scenario.faults
     assert fault.onset == 2.0 and fault.effectiveness == 0.6
-    gravity = np.abs(leg.gravity_torque(u.study.generic.posture_of(leg)))
+    gravity = np.abs(leg.gravity_torque(u.scenario.generic.posture_of(leg)))
     np.testing.assert_allclose(fault.bias, 0.2 * gravity)
     assert scenario.disturbance.fraction == 0.05
 

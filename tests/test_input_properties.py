@@ -26,14 +26,14 @@ from hypothesis import strategies as st
 from lxml import etree
 
 import uwrctl_pin as u
-from uwrctl_pin.study.scenario import parse_scenario, run_scenario
+from uwrctl_pin.scenario.spec import parse_scenario, run_scenario
 
 HANG = 120  # s per example: hang detection only
 PROPERTY = settings(derandomize=True, database=None, deadline=None, max_examples=80,
                     suppress_health_check=[HealthCheck.too_slow])
 
 BASE = tomllib.loads(
-    (Path(u.__file__).parent / "study" / "scenarios" / "paper-4.1.toml").read_text("utf-8"))
+    (Path(u.__file__).parent / "scenario" / "bundled" / "paper-4.1.toml").read_text("utf-8"))
 
 #: Where a value may be replaced (and a few keys that do not exist).
 KEYS = [

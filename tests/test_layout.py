@@ -1,6 +1,11 @@
-"""The rooms' imports point one way: a lower room never imports a higher one (docs/design.md).
+"""The package's imports point one way, file to file (docs/design.md).
 
-Parsed (ast), not imported, so lazy imports inside functions count too.
+Parsed (ast), not imported, so lazy imports inside functions count too, and so do module
+names written as strings (``importlib.import_module("uwrctl_pin.x")``, the CLI's lazy
+command registry, the deprecated aliases). Two checks:
+
+* rooms: a module never imports a module of a higher room;
+* files: no circle of imports anywhere (equal rooms included), e.g. ``a -> b -> a``.
 """
 
 from __future__ import annotations
@@ -14,62 +19,185 @@ import uwrctl_pin
 
 PACKAGE = Path(uwrctl_pin.__file__).parent
 
-#: Height of each room; the package's utility modules are the floor.
-RANK = {"exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
-        "legs": 1, "control": 2, "sim": 3, "study": 4, "gait": 3, "viewer": 5, "adapters": 5,
-        "cli": 6}
+#: Height of each room, in the order data flows; the utility modules are the floor.
+RANK = {
+    "exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
+    "extras": 0,
+    "legs": 1, "control": 2, "plants": 3, "effects": 4, "sim": 5, "walking": 6, "adapters": 6,
+    "scenario": 7, "results": 8, "sweep": 9, "tune": 9, "bench": 9, "viewer": 10,
+    "study": 11, "gait": 11,  # deprecated aliases of moved rooms (one release)
+    "cli": 12,
+}
 
 
-def _room(parts: tuple[str, ...]) -> str | None:
-    """The room of a module path inside the package (None for the package's __init__)."""
-    room = parts[0].removesuffix(".py") if parts else "__init__"
-    # _api is the top-level namespace's body (imported lazily by __init__): no room.
-    return None if room in ("__init__", "_api") else room
+def module_name(path: Path, package: Path = PACKAGE) -> str:
+    """Dotted name below ``uwrctl_pin`` ('' for the package itself)."""
+    parts = path.relative_to(package).with_suffix("").parts
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
 
 
-def _imported_rooms(path: Path) -> list[tuple[int, str]]:
-    """(line, room) of every package module this file imports."""
-    relative = path.relative_to(PACKAGE).with_suffix("").parts
-    package = relative[:-1]  # the module's own package, as parts below uwrctl_pin
-    found = []
+def imported_modules(path: Path, package: Path = PACKAGE) -> list[tuple[int, str]]:
+    """(line, module below uwrctl_pin) of every package module ``path`` imports or names."""
+    known = {module_name(p, package) for p in package.rglob("*.py")}
+    own = module_name(path, package)
+    own_package = own if path.name == "__init__.py" else own.rpartition(".")[0]
+    found: list[tuple[int, str]] = []
+
+    def add(line: int, dotted: str) -> None:
+        while dotted and dotted not in known:  # a name inside a module: the module
+            dotted = dotted.rpartition(".")[0]
+        if dotted and dotted != own:
+            found.append((line, dotted))
+
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
             if node.level:
-                base = package[:len(package) - (node.level - 1)] if node.level > 1 else package
-                target = (*base, *(node.module or "").split(".")) if node.module else base
-            elif (node.module or "").startswith("uwrctl_pin"):
-                target = tuple(node.module.split(".")[1:])
+                base = own_package.split(".") if own_package else []
+                base = base[:len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            elif (node.module or "").split(".")[0] == "uwrctl_pin":
+                target = node.module.partition(".")[2]
             else:
                 continue
-            if not target:  # ``from .. import _kernels``: each name is a module
-                found += [(node.lineno, alias.name) for alias in node.names]
-            else:
-                found.append((node.lineno, target[0]))
+            for alias in node.names:
+                sub = f"{target}.{alias.name}" if target else alias.name
+                add(node.lineno, sub if sub in known else target)
         elif isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.name.startswith("uwrctl_pin."):
-                    found.append((node.lineno, alias.name.split(".")[1]))
-    return [(line, room) for line, room in found if room in RANK]
+                    add(node.lineno, alias.name.partition(".")[2])
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            if node.value.startswith("uwrctl_pin.") and " " not in node.value:
+                add(node.lineno, node.value.partition(".")[2])
+    return found
 
 
-MODULES = sorted(p for p in PACKAGE.rglob("*.py") if _room(p.relative_to(PACKAGE).parts))
+def room_of(module: str) -> str | None:
+    """The room of a module (None for the package's namespace and its body ``_api``)."""
+    room = module.split(".")[0]
+    return None if room in ("", "_api") else room
+
+
+MODULES = sorted(p for p in PACKAGE.rglob("*.py") if room_of(module_name(p)))
 
 
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: p.relative_to(PACKAGE).as_posix())
 def test_imports_point_down(path):
-    room = _room(path.relative_to(PACKAGE).parts)
+    room = room_of(module_name(path))
     assert room in RANK, f"{path} is in no known room; add it to RANK and docs/design.md"
-    upward = [(line, target) for line, target in _imported_rooms(path)
-              if RANK[target] > RANK[room] and target != room]
+    upward = [(line, target) for line, target in imported_modules(path)
+              if room_of(target) and RANK[room_of(target)] > RANK[room]]
     assert not upward, f"{room} imports higher rooms: {upward}"
     if room == "viewer":  # the two top rooms: the viewer never calls the CLI
-        assert "cli" not in {target for _, target in _imported_rooms(path)}
+        assert "cli" not in {room_of(target) for _, target in imported_modules(path)}
 
 
-def test_the_checker_sees_an_upward_import(tmp_path):
-    probe = PACKAGE / "legs" / "_probe_layout.py"
-    probe.write_text("from ..sim.plant import Plant\nfrom .. import _kernels\n")
-    try:
-        assert _imported_rooms(probe) == [(1, "sim"), (2, "_kernels")]
-    finally:
-        probe.unlink()
+def find_cycle(graph: dict[str, list[str]]) -> list[str] | None:
+    """One import circle of ``graph`` (module -> imported modules), or None."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in graph.get(node, []):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if not state.get(nxt):
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if not state.get(node):
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def package_graph(package: Path = PACKAGE) -> dict[str, list[str]]:
+    return {module_name(p, package): sorted({m for _, m in imported_modules(p, package)})
+            for p in package.rglob("*.py")}
+
+
+def test_no_import_circles():
+    cycle = find_cycle(package_graph())
+    assert cycle is None, f"import circle: {' -> '.join(cycle)}"
+
+
+def _fake_package(root: Path, files: dict[str, str]) -> Path:
+    package = root / "uwrctl_pin"
+    for name, text in files.items():
+        path = package / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return package
+
+
+def test_the_checker_sees_upward_string_and_relative_imports(tmp_path):
+    package = _fake_package(tmp_path, {
+        "__init__.py": "", "_kernels.py": "", "legs/__init__.py": "",
+        "sim/__init__.py": "", "sim/plant.py": "",
+        "legs/probe.py": ("from ..sim.plant import Plant\nfrom .. import _kernels\n"
+                          "def f():\n    import importlib\n"
+                          "    return importlib.import_module('uwrctl_pin.sim')\n"),
+    })
+    assert imported_modules(package / "legs" / "probe.py", package) == [
+        (1, "sim.plant"), (2, "_kernels"), (5, "sim")]
+
+
+def test_the_checker_sees_a_circle_of_equal_rank(tmp_path):
+    package = _fake_package(tmp_path, {
+        "__init__.py": "", "cli/__init__.py": "",
+        "cli/a.py": "from . import b\n",
+        "cli/b.py": "def f():\n    from .a import x\n",
+        "cli/c.py": "from .a import y\n",
+    })
+    assert find_cycle(package_graph(package)) == ["cli.a", "cli.b", "cli.a"]
+    (package / "cli" / "b.py").write_text("")
+    assert find_cycle(package_graph(package)) is None
+
+
+def _design_rooms() -> dict[str, set[str]]:
+    """Room -> module paths named in docs/design.md's rooms table (braces expanded)."""
+    import re
+
+    text = (PACKAGE.parent / "docs" / "design.md").read_text(encoding="utf-8")
+    rooms: dict[str, set[str]] = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        if len(cells) != 3 or not cells[0] or cells[0] in ("room", "---"):
+            continue
+        room = cells[0].strip("`").rstrip("/")
+        names: set[str] = set()
+        for item in re.findall(r"`([^`]+)`", cells[1]):
+            brace = re.fullmatch(r"(.*)\{([^}]*)\}(.*)", item)
+            parts = [brace[1] + x + brace[3] for x in brace[2].split(",")] if brace else [item]
+            names.update(parts)
+        rooms[room] = names
+    return rooms
+
+
+def test_design_md_names_every_module():
+    rooms = _design_rooms()
+    missing = []
+    for path in MODULES + [PACKAGE / "__init__.py"]:
+        rel = path.relative_to(PACKAGE)
+        if rel.name == "__init__.py" and len(rel.parts) > 1 and rel.parts[0] not in (
+                "study", "gait", "cli"):
+            continue  # a room's own __init__ lists its modules
+        room = rel.parts[0] if len(rel.parts) > 1 else "floor"
+        inner = Path(*rel.parts[1:]).as_posix() if len(rel.parts) > 1 else rel.name
+        if room in ("study", "gait"):
+            room, inner = "deprecated", rel.as_posix()
+        if rel.name in ("__init__.py", "_api.py") and len(rel.parts) == 1:
+            continue  # the namespace and its body
+        if inner not in rooms.get(room, set()):
+            missing.append(rel.as_posix())
+    assert not missing, f"modules docs/design.md does not name: {missing}"

@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 
 import uwrctl_pin as u
-from uwrctl_pin.study.plant_section import PlantSpec
+from uwrctl_pin.scenario.sections.plant import PlantSpec
 
 #: Long enough to cross the faults at t = 10 s and recover.
 DURATION = 12.0

@@ -1,19 +1,17 @@
 """MuJoCo as a second plant: the same URDF, the same dynamics, to roundoff (docs/plants.md)."""
 
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import uwrctl_pin as u
+from uwrctl_pin.effects.damping import JointDamping, joint_damping_effect
 from uwrctl_pin.exceptions import OptionalDependencyError, ParameterError, URDFError
-from uwrctl_pin.sim.effects import JointDamping, PlantEffect
-from uwrctl_pin.sim.mujoco_plant import (
-    FootContact,
-    MujocoPlant,
-    joint_damping_effect,
-    require_mujoco,
-)
-from uwrctl_pin.sim.plant import PinocchioPlant
+from uwrctl_pin.plants.effect import PlantEffect
+from uwrctl_pin.plants.mujoco import FootContact, MujocoPlant, require_mujoco
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
 
 
 def _torques(leg, hold, duration, seed=1):
@@ -235,17 +233,9 @@ def test_bad_options_are_named_errors():
 
 
 def test_the_import_guard_names_the_package(monkeypatch):
-    import builtins
 
-    real = builtins.__import__
-
-    def no_mujoco(name, *args, **kwargs):
-        if name == "mujoco":
-            raise ImportError("No module named 'mujoco'")
-        return real(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_mujoco)
-    with pytest.raises(OptionalDependencyError, match="pip install mujoco"):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # what an uninstalled module imports as
+    with pytest.raises(OptionalDependencyError, match=r"uwrctl_pin\[mujoco\]"):
         require_mujoco()
 
 
@@ -337,3 +327,33 @@ def test_a_pickled_plant_continues_bit_for_bit():
         plant.step(k * 1e-3, tau, 1e-3)
         copy.step(k * 1e-3, tau, 1e-3)
     assert np.array_equal(plant.q, copy.q) and np.array_equal(plant.v, copy.v)
+
+
+def test_a_diverging_mujoco_plant_reports_and_writes_no_file(tmp_path, monkeypatch, caplog):
+    """MuJoCo's warnings reach the run's events and logging, never MUJOCO_LOG.TXT in the cwd."""
+    require_mujoco()
+    monkeypatch.chdir(tmp_path)
+    leg = u.paper_leg()
+    plant = MujocoPlant(leg)
+    plant.reset(0.0, np.zeros(2), np.zeros(2))
+    with caplog.at_level("WARNING", logger="uwrctl_pin.mujoco"):
+        finite = plant.step(0.0, np.array([1e300, -1e300]), 1e-3)
+    assert finite is False
+    assert plant.warning_log and "MuJoCo" in plant.divergence_detail()
+    assert any("MuJoCo" in r.getMessage() for r in caplog.records)
+    assert list(tmp_path.iterdir()) == []
+    import mujoco
+    assert mujoco.get_mju_user_warning() is None  # the caller's handler is back
+
+
+def test_a_diverging_run_on_mujoco_ends_with_the_engine_s_words(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    leg = u.paper_leg()
+    ctrl = u.NonsingularPPTSMC(leg)
+    ref = u.ConstantReference([0.0, 0.0])
+    result = u.simulate(ctrl, ref, np.zeros(2), settings=u.SimulationSettings(duration=0.01),
+                        plant=MujocoPlant(leg),
+                        disturbance=u.CallableDisturbance(lambda t, q, v, tau: 1e300 * np.ones(2)))
+    lost = [e for e in result.events if e.kind == "tracking_lost"]
+    assert lost and "MuJoCo" in lost[0].detail
+    assert list(tmp_path.iterdir()) == []

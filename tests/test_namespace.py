@@ -8,7 +8,7 @@ import pytest
 
 import uwrctl_pin as u
 
-ROOMS = ("legs", "control", "sim", "study", "viewer", "cli")
+ROOMS = ("legs", "control", "plants", "effects", "sim", "walking", "scenario", "viewer", "cli")
 EXAMPLES = Path(__file__).parent.parent / "examples"
 
 

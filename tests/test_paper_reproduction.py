@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import uwrctl_pin as u
-from uwrctl_pin.study.outputs import PAPER_TABLE2
+from uwrctl_pin.results.folders import PAPER_TABLE2
 
 
 @pytest.fixture(scope="module")

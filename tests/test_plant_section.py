@@ -8,11 +8,11 @@ import pytest
 import uwrctl_pin as u
 from uwrctl_pin.cli import main
 from uwrctl_pin.exceptions import ScenarioError
-from uwrctl_pin.sim.mujoco_plant import MujocoPlant
-from uwrctl_pin.sim.plant import PinocchioPlant
-from uwrctl_pin.study.plant_section import PlantSpec
-from uwrctl_pin.study.scenario import parse_scenario
-from uwrctl_pin.study.world import build_plant
+from uwrctl_pin.plants.mujoco import MujocoPlant
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
+from uwrctl_pin.scenario.sections.plant import PlantSpec
+from uwrctl_pin.scenario.spec import parse_scenario
+from uwrctl_pin.scenario.world import build_plant
 
 BASE = {"initial": {"q": [0.3, 0.2]},
         "reference": {"amplitude": [0.1, 0.1], "frequency": [1.0, 1.0]},

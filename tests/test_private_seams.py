@@ -45,8 +45,8 @@ def _defined_here(tree: ast.Module) -> set[str]:
     return names
 
 
-def _violations(path: Path) -> list[tuple[str, str]]:
-    module = path.relative_to(PACKAGE.parent).as_posix()
+def _violations(path: Path, package: Path = PACKAGE) -> list[tuple[str, str]]:
+    module = path.relative_to(package.parent).as_posix()
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     own = _defined_here(tree)
     found = []
@@ -69,16 +69,16 @@ def _violations(path: Path) -> list[tuple[str, str]]:
             found.append((module, f"line {node.lineno}: {ast.unparse(node)}"))
         elif isinstance(node, ast.ImportFrom):
             for alias in node.names:
-                if _private(alias.name) and not _is_module(node, alias.name, path):
+                if _private(alias.name) and not _is_module(node, alias.name, path, package):
                     found.append((module, f"line {node.lineno}: from {'.' * node.level}"
                                           f"{node.module or ''} import {alias.name}"))
     return found
 
 
-def _is_module(node: ast.ImportFrom, name: str, path: Path) -> bool:
+def _is_module(node: ast.ImportFrom, name: str, path: Path, package: Path) -> bool:
     """Whether ``from <node.module> import name`` imports a module of the package."""
     if node.level == 0:
-        base = PACKAGE.parent / Path(*(node.module or "").split("."))
+        base = package.parent / Path(*(node.module or "").split("."))
     else:
         base = path.parent
         for _ in range(node.level - 1):
@@ -97,11 +97,11 @@ def test_no_module_reads_another_modules_private_names():
 
 def test_the_check_sees_a_private_read(tmp_path):
     """The checker flags ``other._x`` and ``from .m import _f``, not ``self._x``."""
-    sample = PACKAGE / "_probe_for_test.py"
+    package = tmp_path / "uwrctl_pin"  # a copy of the shape, never the package's own source
+    package.mkdir()
+    (package / "files.py").write_text("_hidden = 1\n")
+    sample = package / "_probe_for_test.py"
     sample.write_text("from .files import _hidden\n\n"
                       "def f(self, leg):\n    self._ok = 1\n    return leg._mass + self._ok\n")
-    try:
-        found = [where for _, where in _violations(sample)]
-    finally:
-        sample.unlink()
+    found = [where for _, where in _violations(sample, package)]
     assert found == ["line 1: from .files import _hidden", "line 5: leg._mass"]

@@ -33,9 +33,9 @@ from uwrctl_pin import (
     paper_leg,
 )
 from uwrctl_pin.control import CONTROLLERS
+from uwrctl_pin.results import folders as outputs
+from uwrctl_pin.scenario.spec import load_scenario, run_scenario
 from uwrctl_pin.sim.faults import ActuatorFault
-from uwrctl_pin.study import outputs
-from uwrctl_pin.study.scenario import load_scenario, run_scenario
 
 NAMES = ("nonsingular", "integral", "asmc", "aftsmc")
 PPTSMC = ("nonsingular", "integral")
@@ -188,7 +188,7 @@ def test_long_all_massless_chain_names_first_joint(tmp_path):
 def _paper_text() -> str:
     import importlib.resources
 
-    return (importlib.resources.files("uwrctl_pin.study.scenarios") / "paper-4.1.toml").read_text(
+    return (importlib.resources.files("uwrctl_pin.scenario.bundled") / "paper-4.1.toml").read_text(
         encoding="utf-8")
 
 

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
-from uwrctl_pin.study import outputs
-from uwrctl_pin.study.scenario import run_scenario
+from uwrctl_pin.results import folders as outputs
+from uwrctl_pin.scenario.spec import run_scenario
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 HANG = 300  # s: only a hang gets this far
@@ -49,7 +49,7 @@ def short_compare(tmp_path_factory) -> Path:
     """paper-4.3 shortened to 0.3 s (compare has no --duration)."""
     import importlib.resources
 
-    text = (importlib.resources.files("uwrctl_pin.study.scenarios") / "paper-4.3.toml"
+    text = (importlib.resources.files("uwrctl_pin.scenario.bundled") / "paper-4.3.toml"
             ).read_text(encoding="utf-8")
     lines = [line for line in text.splitlines() if not line.startswith("duration")]
     index = lines.index("[simulation]")

@@ -8,7 +8,7 @@ import uwrctl_pin as u
 from uwrctl_pin._kernels import param_layout
 from uwrctl_pin.control.baseline import BaselineController
 from uwrctl_pin.control.law_kernels import Row
-from uwrctl_pin.sim.plant import PinocchioPlant
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
 
 ConstantSlots = param_layout("ConstantSlots", ("dt", "t", "own_bound", "level", "mode", "width",
                                                 "ticks", "estimate"))
@@ -250,7 +250,7 @@ def test_a_pickled_plant_steps_like_the_original():
 @pytest.mark.parametrize("case", ["plain", "damped", "passive", "continuous"])
 def test_plant_step_is_classical_rk4_on_its_acceleration(case):
     """One step equals RK4 written out on Plant.acceleration (every path of the plant)."""
-    from uwrctl_pin.sim.effects import JointDamping
+    from uwrctl_pin.effects.damping import JointDamping
 
     leg = u.serial_leg(3, joint_type="continuous") if case == "continuous" else u.serial_leg(3)
     options = {"damped": {"effects": [JointDamping([0.5, 0.2, 0.1])]},

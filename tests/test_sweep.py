@@ -25,15 +25,10 @@ import pytest
 from uwrctl_pin import paper_leg
 from uwrctl_pin.cli import main
 from uwrctl_pin.legs.perturb import UnphysicalInertiaError, foot_point, perturbed_leg
-from uwrctl_pin.study.sweep import rerun, run_one, run_with_result, sweep
-from uwrctl_pin.study.sweep_spec import (
-    SweepSpecError,
-    parse_sweep_spec,
-    sample_seed,
-    set_path,
-)
-from uwrctl_pin.study.sweep_store import TIMING_COLUMNS, SweepStore
-from uwrctl_pin.study.sweep_summary import wilson_interval
+from uwrctl_pin.sweep.runner import rerun, run_one, run_with_result, sweep
+from uwrctl_pin.sweep.spec import SweepSpecError, parse_sweep_spec, sample_seed, set_path
+from uwrctl_pin.sweep.store import TIMING_COLUMNS, SweepStore
+from uwrctl_pin.sweep.summary import wilson_interval
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -21,17 +21,12 @@ import uwrctl_pin
 from uwrctl_pin.cli import main
 from uwrctl_pin.control import CONTROLLERS
 from uwrctl_pin.exceptions import ParameterError
-from uwrctl_pin.study.perturbed_world import perturbed_scenario, seeded_errors
-from uwrctl_pin.study.scenario import load_scenario, run_scenario
-from uwrctl_pin.study.tuned_gains import TunedGains, load_gains, load_tuned
-from uwrctl_pin.study.tuning import tune
-from uwrctl_pin.study.tuning_objective import Reference, RunningCost, score_run
-from uwrctl_pin.study.tuning_space import (
-    DEFAULT_WEIGHTS,
-    default_ranges,
-    gain_limits,
-    load_tuning_space,
-)
+from uwrctl_pin.scenario.sections.mismatch import perturbed_scenario, seeded_errors
+from uwrctl_pin.scenario.spec import load_scenario, run_scenario
+from uwrctl_pin.tune.gains import TunedGains, load_gains, load_tuned
+from uwrctl_pin.tune.objective import Reference, RunningCost, score_run
+from uwrctl_pin.tune.space import DEFAULT_WEIGHTS, default_ranges, gain_limits, load_tuning_space
+from uwrctl_pin.tune.study import tune
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 #: A short run: 0.5 s of paper-4.1 (500 ticks, ~30 ms).

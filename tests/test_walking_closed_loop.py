@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from uwrctl_pin.study.scenario import parse_scenario, run_scenario
+from uwrctl_pin.scenario.spec import parse_scenario, run_scenario
 
 CRAB = {
     "leg": {"source": "uwr_leg_3link"},

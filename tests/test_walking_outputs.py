@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from uwrctl_pin.cli import main
-from uwrctl_pin.study.scenario import load_scenario, parse_scenario, run_scenario
-from uwrctl_pin.study.walking_figures import plot_walking
+from uwrctl_pin.results.walking_figures import plot_walking
+from uwrctl_pin.scenario.spec import load_scenario, parse_scenario, run_scenario
 from uwrctl_pin.viewer.walking import WALKING_NODE, add_walking_scene, force_arrow_transform
 
 WALKING_KEYS = {"foot_stance_rms", "foot_stance_max", "foot_swing_rms", "foot_swing_max",

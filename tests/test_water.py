@@ -8,10 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from uwrctl_pin.exceptions import ParameterError, ShapeError, UwrctlError
-from uwrctl_pin.legs.leg import load_leg, paper_leg
-from uwrctl_pin.sim.plant import PinocchioPlant
-from uwrctl_pin.sim.water import (
+from uwrctl_pin.effects.water import (
     GaussMarkovCurrent,
     LinkOverride,
     Water,
@@ -19,7 +16,10 @@ from uwrctl_pin.sim.water import (
     hydrodynamics_from_geometry,
     water_preset,
 )
-from uwrctl_pin.sim.water.effect import joint_tables
+from uwrctl_pin.effects.water.effect import joint_tables
+from uwrctl_pin.exceptions import ParameterError, ShapeError, UwrctlError
+from uwrctl_pin.legs.leg import load_leg, paper_leg
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
 
 RHO = 1025.0
 
@@ -273,7 +273,7 @@ def test_bad_water_input_is_named(make, match):
 
 
 def test_buoyancy_aware_nominal_has_gravity_minus_buoyancy():
-    from uwrctl_pin.sim.water import buoyancy_torque, buoyant_nominal_leg
+    from uwrctl_pin.effects.water import buoyancy_torque, buoyant_nominal_leg
 
     leg = paper_leg()
     nominal = buoyant_nominal_leg(leg, RHO)

@@ -8,7 +8,7 @@ import pytest
 
 from uwrctl_pin.cli import main
 from uwrctl_pin.exceptions import ScenarioError
-from uwrctl_pin.study.scenario import load_scenario, parse_scenario, run_scenario
+from uwrctl_pin.scenario.spec import load_scenario, parse_scenario, run_scenario
 
 BASE = load_scenario("paper-4.3-water")
 
@@ -78,8 +78,8 @@ def test_info_lists_water_sources(capsys):
 
 
 def test_water_run_writes_the_water_figure_and_the_viewer_draws_water(tmp_path):
-    from uwrctl_pin.study.outputs import write_run
-    from uwrctl_pin.study.water_figures import has_water, water_label
+    from uwrctl_pin.results.folders import write_run
+    from uwrctl_pin.results.water_figures import has_water, water_label
     from uwrctl_pin.viewer.water import add_water_scene
 
     result = run_scenario("paper-4.3-water", duration=0.05)

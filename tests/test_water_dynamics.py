@@ -17,12 +17,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from uwrctl_pin.effects.damping import JointDamping
+from uwrctl_pin.effects.water import LinkHydrodynamics, Water, WaterEffect, water_preset
+from uwrctl_pin.effects.water.medium import ConstantCurrent
 from uwrctl_pin.legs.leg import Leg, bundled_leg, load_leg, paper_leg
-from uwrctl_pin.sim import kernels as k
-from uwrctl_pin.sim.effects import JointDamping, Kinematics, PlantEffect
-from uwrctl_pin.sim.plant import PinocchioPlant
-from uwrctl_pin.sim.water import LinkHydrodynamics, Water, WaterEffect, water_preset
-from uwrctl_pin.sim.water.medium import ConstantCurrent
+from uwrctl_pin.plants import kernels as k
+from uwrctl_pin.plants.effect import Kinematics, PlantEffect
+from uwrctl_pin.plants.pinocchio import PinocchioPlant
 
 _LINK = """<link name="{name}">
     <inertial><origin xyz="{com}" rpy="{rpy}"/><mass value="{mass}"/>

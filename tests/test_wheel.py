@@ -23,7 +23,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 #: What the wheel is built from (the rest of the repo plays no part in it).
-SOURCES = ("pyproject.toml", "README.md", "LICENSE", "uwrctl_pin", "urdf")
+SOURCES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE", "uwrctl_pin", "urdf")
 CMEEL_SITELIB = Path("cmeel.prefix", "lib", f"python{sys.version_info[0]}.{sys.version_info[1]}",
                      "site-packages")
 NETWORK_HINTS = (
@@ -126,7 +126,9 @@ def test_wheel_contents(installed):
                 for p in (REPO / "uwrctl_pin").rglob("*")
                 if p.is_file() and p.suffix in (".py", ".toml", ".urdf", ".typed")
                 and "__pycache__" not in p.parts}
-    assert "uwrctl_pin/legs/urdf_files/uwr_leg_2link.urdf" in expected
+    # the top-level urdf/ folder travels inside the wheel as uwrctl_pin/urdf/ (setup.py)
+    expected |= {f"uwrctl_pin/urdf/{p.name}" for p in (REPO / "urdf").glob("*.urdf")}
+    assert "uwrctl_pin/urdf/uwr_leg_2link.urdf" in expected
     assert "uwrctl_pin/py.typed" in expected
     missing = sorted(expected - names)
     assert not missing, f"not packaged (add to pyproject's packages/package-data): {missing}"
@@ -150,6 +152,8 @@ print(json.dumps({
     "three_link": str(three),
     "three_link_exists": three.is_file(),
     "three_link_p": uwrctl_pin.bundled_leg("uwr_leg_3link").p,
+    "bundled": {name: uwrctl_pin.bundled_leg(name).p
+                for name in uwrctl_pin.legs.robots.bundled_urdfs()},
     "editable_finder": any("__editable__" in repr(f) for f in sys.meta_path),
 }))
 """
@@ -171,6 +175,7 @@ def test_import_comes_from_the_wheel(installed):
     assert info["three_link_exists"]
     assert Path(info["three_link"]).resolve().is_relative_to(venv)
     assert info["three_link_p"] == 3
+    assert set(info["bundled"]) == {p.stem for p in (REPO / "urdf").glob("*.urdf")}
 
 
 def test_console_script(installed):

@@ -119,7 +119,9 @@ __all__ = [
 
 
 #: Subpackages and modules reachable as attributes before they are imported.
-_SUBMODULES = frozenset({"legs", "control", "sim", "study", "gait", "adapters", "viewer", "cli",
+_SUBMODULES = frozenset({"legs", "control", "plants", "effects", "sim", "walking", "scenario",
+                         "results", "sweep", "tune", "bench", "study", "gait", "adapters",
+                         "viewer", "cli", "extras",
                          "exceptions", "files", "interrupts", "limits"})
 
 

@@ -23,6 +23,8 @@ from .control.computed_torque import ComputedTorquePD
 from .control.fuzzy import IT2FNN
 from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
 from .control.rule_bases import working_range_rules
+from .effects import JointDamping
+from .effects.water import Water, WaterEffect, water_preset
 from .exceptions import (
     BoundViolationError,
     FootFrameError,
@@ -41,7 +43,6 @@ from .exceptions import (
     UwrctlError,
     WorkspaceError,
 )
-from .gait import GaitParameters, GaitReference, StepGait
 from .legs import (
     EXAMPLE_ROBOTS,
     PAPER_GRAVITY,
@@ -57,6 +58,16 @@ from .legs import (
     serial_chain_urdf,
     serial_leg,
 )
+from .plants import PinocchioPlant, Plant, PlantEffect
+from .plants.mujoco import FootContact, MujocoPlant
+from .scenario import (
+    Scenario,
+    generic_scenario,
+    load_scenario,
+    posture_of,
+    run_scenario,
+    scenario_names,
+)
 from .sim import (
     ActuatorFault,
     CallableDisturbance,
@@ -64,11 +75,7 @@ from .sim import (
     ConstantReference,
     Disturbance,
     Event,
-    JointDamping,
     NoDisturbance,
-    PinocchioPlant,
-    Plant,
-    PlantEffect,
     ProportionalDisturbance,
     Reference,
     SimulationResult,
@@ -78,15 +85,6 @@ from .sim import (
     compute_metrics,
     simulate,
 )
-from .sim.mujoco_plant import FootContact, MujocoPlant
-from .sim.water import Water, WaterEffect, water_preset
-from .study import (
-    Scenario,
-    generic_scenario,
-    load_scenario,
-    posture_of,
-    run_scenario,
-    scenario_names,
-)
-from .study.tuned_gains import TunedGains, load_gains, load_tuned
+from .tune.gains import TunedGains, load_gains, load_tuned
+from .walking import GaitParameters, GaitReference, StepGait
 

@@ -18,15 +18,15 @@ import numpy as np
 from ..control import CONTROLLERS
 from ..exceptions import ScenarioError
 from ..legs.leg import Leg
+from ..results import folders as outputs
+from ..scenario.spec import Scenario, load_scenario, run_scenario
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings
-from ..study import outputs
-from ..study.scenario import Scenario, load_scenario, run_scenario
 from . import guards
+from .gains import add_gains_options, apply_gains_options
 from .legs import add_leg_options, leg_given, resolve_leg
 from .plant import add_plant_options, apply_plant_options
 from .progress import Phases, add_progress_option
-from .tune import add_gains_options, apply_gains_options
 from .usage import UsageError
 from .walking import add_gait_options, apply_gait_options
 from .water import add_water_options, apply_water_options
@@ -97,7 +97,7 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
                                 "file), or a leg: --leg LEG, --urdf PATH or --robot NAME")
         _no_generic_flags(args)
         return load_scenario(args.scenario)
-    from ..study.generic import generic_scenario
+    from ..scenario.generic import generic_scenario
 
     overrides = {key: value for key, value in (
         ("fault_time", args.fault_time), ("effectiveness", args.effectiveness),
@@ -108,7 +108,7 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
     _no_generic_flags(args)
     # A user scenario file on a user leg: the file's settings, this leg.
     scenario = load_scenario(args.scenario)
-    return dataclasses.replace(scenario, built_leg=leg, leg={"source": leg.source})
+    return dataclasses.replace(scenario, leg=leg)
 
 
 def _with_generic_defaults(args: argparse.Namespace, **values: Any) -> argparse.Namespace:
@@ -186,6 +186,8 @@ def run_command(args: argparse.Namespace) -> int:
     if m.get("window_note"):
         print(f"  note: {m['window_note']}")
     print(f"  wrote {', '.join(str(p) for p in paths.values())}")
+    if not args.no_figures and not outputs.plots_available():
+        print(f"  note: figures {outputs.FIGURES_SKIPPED}")
     phase("done")
     if args.view:
         _serve(result)
@@ -327,7 +329,7 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
 
 def bench_command(args: argparse.Namespace) -> int:
     """Benchmark the Pinocchio terms, the controllers and the closed-loop step."""
-    from ..study.bench import format_table, run_benchmarks
+    from ..bench.suite import format_table, run_benchmarks
 
     guards.check_bench_repeat(args.repeat)
     report = run_benchmarks(repeat=args.repeat, quick=args.quick, only=args.only)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ..study.plant_section import ENGINES, PlantSpec
-from ..study.scenario import Scenario
+from ..scenario.sections.plant import ENGINES, PlantSpec
+from ..scenario.spec import Scenario
 
 __all__ = ["add_plant_options", "apply_plant_options"]
 

@@ -41,8 +41,11 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
 def sweep_command(args: argparse.Namespace) -> int:
     """Run (or resume) a sweep, or rerun one of its runs."""
     from ..exceptions import ParameterError
-    from ..study.sweep import rerun, sweep
-    from ..study.sweep_spec import load_sweep_spec
+    from ..extras import Extra, require
+
+    require(Extra.SWEEP)
+    from ..sweep.runner import rerun, sweep
+    from ..sweep.spec import load_sweep_spec
 
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
@@ -52,8 +55,8 @@ def sweep_command(args: argparse.Namespace) -> int:
         raise ParameterError(f"--flush-every must be >= 1, got {args.flush_every}")
     spec = load_sweep_spec(args.spec)
     if args.summary_only:
-        from ..study.sweep_store import SweepStore
-        from ..study.sweep_summary import write_summary
+        from ..sweep.store import SweepStore
+        from ..sweep.summary import write_summary
 
         with SweepStore(args.out, spec) as store:
             table = store.consolidate()

@@ -19,34 +19,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..study.scenario import Scenario
-
-__all__ = ["HELP", "add_gains_options", "add_tune_arguments", "apply_gains_options",
-           "tune_command"]
+__all__ = ["HELP", "add_tune_arguments", "tune_command"]
 
 HELP = ("tune a controller's gains on a scenario with Optuna (persistent, resumable study); "
         "write gains.toml for 'uwrctl run --gains'")
-
-
-def add_gains_options(parser: argparse.ArgumentParser) -> None:
-    """The ``--gains FILE`` option of ``uwrctl run``."""
-    parser.add_argument("--gains", metavar="FILE",
-                        help="run with the controller and gains of a gains.toml written by "
-                        "'uwrctl tune' (b2 of the performance function too, if tuned)")
-
-
-def apply_gains_options(args: argparse.Namespace, scenario: Scenario) -> Scenario:
-    """The scenario with the ``--gains`` file's controller, gains and b2 (if given)."""
-    if getattr(args, "gains", None) is None:
-        return scenario
-    from ..exceptions import ParameterError
-    from ..study.tuned_gains import load_tuned
-
-    tuned = load_tuned(args.gains)
-    if args.controller is not None and args.controller != tuned.controller:
-        raise ParameterError(f"--gains {args.gains} holds gains of controller "
-                             f"'{tuned.controller}', not --controller {args.controller}")
-    return tuned.apply(scenario)
 
 
 def _integer_at_least(minimum: int) -> Callable[[str], int]:
@@ -99,8 +75,11 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
 
 def tune_command(args: argparse.Namespace) -> int:
     """Run (or resume) the study; write its outputs; print the best against the defaults."""
-    from ..study.tuning import open_storage, tune
-    from ..study.tuning_space import load_tuning_space
+    from ..extras import Extra, require
+
+    require(Extra.TUNE)
+    from ..tune.space import load_tuning_space
+    from ..tune.study import open_storage, tune
     from . import commands
 
     scenario = commands.apply_run_settings(commands.scenario_from_args(args), args)

@@ -15,8 +15,8 @@ import dataclasses
 
 from ..control.performance import ExponentialPerformance
 from ..exceptions import ScenarioError
-from ..study.scenario import Scenario
-from ..study.walking_section import parse_contact, parse_gait, parse_rig
+from ..scenario.sections.walking import parse_contact, parse_gait, parse_rig
+from ..scenario.spec import Scenario
 
 __all__ = ["add_gait_options", "apply_gait_options", "parse_gait_option"]
 

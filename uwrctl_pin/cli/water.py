@@ -7,12 +7,12 @@ import dataclasses
 
 import numpy as np
 
+from ..effects.water import DENSITY_PRESETS, ConstantCurrent, Water, hydrodynamics_from_geometry
+from ..effects.water.bodies import hydrodynamics_table
 from ..exceptions import ScenarioError
 from ..legs.leg import Leg
-from ..sim.water import DENSITY_PRESETS, ConstantCurrent, Water, hydrodynamics_from_geometry
-from ..sim.water.bodies import hydrodynamics_table
-from ..study.scenario import Scenario
-from ..study.water_section import WaterSpec
+from ..scenario.sections.water import WaterSpec
+from ..scenario.spec import Scenario
 
 __all__ = ["add_water_options", "apply_water_options", "add_water_info_options",
            "print_water_info", "parse_current"]

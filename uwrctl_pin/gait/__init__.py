@@ -1,17 +1,32 @@
-"""Walking: foot trajectories in the hip frame and the joint references that follow them.
+"""Deprecated aliases of rooms that moved in 0.2 (issue 21); removed in the next release.
 
-``path`` (stance stroke + C2 swing arc), ``foot`` (which frame is the foot, the plane a
-planar leg moves it in), ``ik`` (Pinocchio CLIK / pink), ``reference`` (a
-:class:`~uwrctl_pin.sim.references.Reference` from the IK on a grid). A whole robot
-reuses these per leg: one :class:`StepGait` per leg (its phase), one
-:class:`GaitReference` per leg.
+``uwrctl_pin.gait`` is now ``uwrctl_pin.walking``. Importing a name from here still
+works and warns once with :class:`DeprecationWarning`.
 """
 
-from .foot import TIP_FRAME, foot_task_basis, hip_origin, leg_with_foot, resolve_foot
-from .ik import FootIK
-from .path import FootTrajectory, GaitParameters, StepGait
-from .reference import GaitReference, mid_range_posture
+import importlib
+import warnings
+from typing import Any
 
-__all__ = ["TIP_FRAME", "FootIK", "FootTrajectory", "GaitParameters", "GaitReference",
-           "StepGait", "foot_task_basis", "hip_origin", "leg_with_foot", "mid_range_posture",
-           "resolve_foot"]
+#: Old name -> module that now holds it.
+_MOVED: dict[str, str] = dict.fromkeys([
+    "FootIK",
+    "FootTrajectory",
+    "GaitParameters",
+    "GaitReference",
+    "StepGait",
+    "TIP_FRAME",
+    "foot_task_basis",
+    "hip_origin",
+    "leg_with_foot",
+    "mid_range_posture",
+    "resolve_foot",
+], "uwrctl_pin.walking")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _MOVED:
+        warnings.warn(f"uwrctl_pin.gait.{name} moved to {_MOVED[name]}; "
+                      f"import it from there", DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

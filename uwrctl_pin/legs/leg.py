@@ -621,7 +621,7 @@ def _check_inertia_matrix(leg: Leg) -> None:
 
 
 def paper_leg() -> Leg:
-    """The two-link leg of the paper's Sect. 4 (``legs/urdf_files/uwr_leg_2link.urdf``, g = 9.8).
+    """The two-link leg of the paper's Sect. 4 (``urdf/uwr_leg_2link.urdf``, g = 9.8).
 
     Link 1 is the physically valid equivalent described in ``docs/design.md``: it has the
     paper's first and second moments about joint 1, so M, C and g equal the printed ones.

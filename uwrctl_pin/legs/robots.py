@@ -8,7 +8,6 @@ example-robot-data 6 on PyPI ships only data, under its distribution's
 from __future__ import annotations
 
 import importlib.metadata
-import importlib.resources
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 from ..exceptions import OptionalDependencyError, URDFError
 
 __all__ = [
+    "urdf_folder",
     "ExampleRobot",
     "EXAMPLE_ROBOTS",
     "bundled_urdf",
@@ -100,10 +100,25 @@ def example_robot_urdf(robot: str) -> tuple[Path, ExampleRobot]:
     )
 
 
+def urdf_folder() -> Path:
+    """The folder of the bundled URDFs: the repository's top-level ``urdf/``.
+
+    From a checkout or an editable install it is ``urdf/`` beside the package; an installed
+    wheel carries the same files inside the package (``uwrctl_pin/urdf``, copied there at
+    build time by ``setup.py``). The first of the two that exists is the one.
+    """
+    package = Path(__file__).resolve().parents[1]
+    for folder in (package.parent / "urdf", package / "urdf"):
+        if folder.is_dir() and any(folder.glob("*.urdf")):
+            return folder
+    raise URDFError(f"the bundled URDF folder is missing (looked in {package.parent / 'urdf'} "
+                    f"and {package / 'urdf'}); reinstall uwrctl_pin")
+
+
 def bundled_urdf(name: str) -> Path:
-    """Path of a URDF shipped with the package, e.g. ``uwr_leg_2link``."""
+    """Path of a URDF shipped with the package (top-level ``urdf/``), e.g. ``uwr_leg_2link``."""
     filename = name if name.endswith(".urdf") else f"{name}.urdf"
-    path = Path(str(importlib.resources.files("uwrctl_pin.legs.urdf_files").joinpath(filename)))
+    path = urdf_folder() / filename
     if not path.is_file():
         raise URDFError(f"no bundled URDF '{name}'; bundled: {', '.join(bundled_urdfs())}")
     return path
@@ -111,5 +126,4 @@ def bundled_urdf(name: str) -> Path:
 
 def bundled_urdfs() -> list[str]:
     """Names of the URDFs shipped with the package."""
-    folder = importlib.resources.files("uwrctl_pin.legs.urdf_files")
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".urdf"))
+    return sorted(p.name[:-5] for p in urdf_folder().iterdir() if p.name.endswith(".urdf"))

@@ -1,13 +1,20 @@
-"""Simulation: references, faults, disturbances, the plant(s) and the closed loop, results.
+"""Simulation: references, faults, disturbances, the closed loop, results and metrics.
 
-Imports legs and control, never study, viewer or cli. See ``docs/design.md``.
+* :mod:`.references`: q_d(t); :mod:`.faults`: actuator faults (2); :mod:`.disturbances`: omega;
+* :mod:`.simulator`: :func:`simulate`, the closed loop (ZOH torque on a plant);
+* :mod:`.result`: the record of a run; :mod:`.metrics`: Sect. 4.3's indexes and others;
+* :mod:`.kernels`: the compiled arithmetic of a tick (reference, actuators, log).
+
+Imports legs, control and plants; never effects, scenario or above. See ``docs/design.md``.
 """
 
+import importlib
+import warnings
+from typing import Any
+
 from .disturbances import CallableDisturbance, Disturbance, NoDisturbance, ProportionalDisturbance
-from .effects import JointDamping, PlantEffect
 from .faults import ActuatorFault
 from .metrics import SteadyStateWindow, compute_metrics, metrics_of
-from .plant import PinocchioPlant, Plant, as_plant
 from .references import CallableReference, ConstantReference, Reference, SinusoidReference
 from .result import Event, SimulationResult
 from .simulator import SimulationSettings, simulate
@@ -19,19 +26,27 @@ __all__ = [
     "ConstantReference",
     "Disturbance",
     "Event",
-    "JointDamping",
     "NoDisturbance",
-    "PinocchioPlant",
-    "Plant",
-    "PlantEffect",
     "ProportionalDisturbance",
     "Reference",
     "SimulationResult",
     "SimulationSettings",
     "SinusoidReference",
     "SteadyStateWindow",
-    "as_plant",
     "compute_metrics",
     "metrics_of",
     "simulate",
 ]
+
+#: Names that moved out of ``uwrctl_pin.sim`` in 0.2 (deprecated aliases, one release).
+_MOVED = {"Plant": "uwrctl_pin.plants", "PinocchioPlant": "uwrctl_pin.plants",
+          "PlantEffect": "uwrctl_pin.plants", "as_plant": "uwrctl_pin.plants",
+          "JointDamping": "uwrctl_pin.effects"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _MOVED:
+        warnings.warn(f"uwrctl_pin.sim.{name} moved to {_MOVED[name]}; import it from there",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -27,11 +27,12 @@ from .. import limits
 from ..control.base import Controller
 from ..exceptions import BoundViolationError, ParameterError, SimulationError
 from ..legs.leg import Leg
+from ..plants.base import Plant
+from ..plants.pinocchio import PinocchioPlant, as_plant
 from . import kernels as k
 from .disturbances import Disturbance, NoDisturbance
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
-from .plant import PinocchioPlant, Plant, as_plant
 from .references import Reference
 from .result import Event, SimulationResult
 
@@ -109,7 +110,7 @@ def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray,
     """One classical RK4 step of ``qd = v, vd = ABA(q, v, u)`` with u held; returns (q, v).
 
     For a robot stack's own loop (``examples/robot_stack_loop.py``); the simulator steps a
-    :class:`~uwrctl_pin.sim.plant.Plant`.
+    :class:`~uwrctl_pin.plants.base.Plant`.
     """
     plant = PinocchioPlant(leg)
     plant.reset(0.0, q, v)
@@ -148,7 +149,7 @@ def simulate(
         settings: Duration, dt, sub-steps, saturation.
         faults: Actuator faults (2).
         disturbance: omega; default none.
-        plant: What is integrated: a :class:`~uwrctl_pin.sim.plant.Plant` (Pinocchio RK4
+        plant: What is integrated: a :class:`~uwrctl_pin.plants.base.Plant` (Pinocchio RK4
             with water or contact effects, MuJoCo, ...), or a Leg (RK4 on it with
             ``settings.substeps``; give another Leg to study model mismatch); default RK4
             on a copy of the controller's leg.
@@ -283,9 +284,11 @@ def simulate(
                     extras[name] = np.full((steps, *np.shape(value)), np.nan)
                 extras[name][n] = value
         if not finite:
+            said = plant.divergence_detail()
             events.append(Event(t + dt, "tracking_lost", None,
                                 f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
-                                f"under |torque| up to {np.max(np.abs(u)):.3g}"))
+                                f"under |torque| up to {np.max(np.abs(u)):.3g}"
+                                + (f" ({said})" if said else "")))
             completed = n + 1
             break
         if watched and n % report_every == 0:

@@ -235,7 +235,7 @@ class LegViewer(LegScene):
                             arrow_scale=reach)
         if any(name.endswith("foot_position") for name in result.extras):
             # A walking run: the seabed, the foot path and the contact force.
-            from ..gait import hip_origin, leg_with_foot
+            from ..walking import hip_origin, leg_with_foot
             from .walking import add_walking_scene
 
             add_walking_scene(self.viewer, result, origin=hip_origin(leg_with_foot(self.leg)[0]),

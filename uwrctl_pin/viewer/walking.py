@@ -76,7 +76,7 @@ def add_walking_scene(vis: Any, result: SimulationResult, origin: ArrayLike = (0
         vis: A ``meshcat.Visualizer`` (or anything with its ``[]``/``set_object``/
             ``set_transform``/``set_property`` and ``path``).
         result: A walking run (its ``extras`` hold ``foot_position``/``foot_desired``).
-        origin: The hip's origin in the scene [m] (:func:`uwrctl_pin.gait.hip_origin`).
+        origin: The hip's origin in the scene [m] (:func:`uwrctl_pin.walking.hip_origin`).
         animation: A ``meshcat.animation.Animation`` to keyframe the force and the seabed
             into, one frame per ``1/fps`` s from ``result.t[0]``; None draws the last sample.
         fps: Frame rate of ``animation``.

@@ -1,0 +1,276 @@
+"""Seabed contact: unilateral compliant contact of foot points on a plane, as a PlantEffect.
+
+For each contact point (a frame of the plant's model: a foot) at position p with velocity
+pdot, against the seabed plane ``{x : n . x = h}`` moving tangentially at velocity w (a
+treadmill under a rig's hip; zero for a still seabed):
+
+* penetration ``delta = h - n . p`` and its rate ``deltadot = -n . (pdot - w)``;
+* normal force, Hunt-Crossley: ``f_n = max(0, k delta^e (1 + d deltadot))`` for
+  ``delta > 0``, else 0. It is continuous at touchdown (no jump at delta = 0, unlike a
+  spring-dashpot), dissipates on impact and never pulls (the clip at 0 catches the
+  rebound);
+* friction, regularised Coulomb: ``f_t = -mu f_n v_t / sqrt(|v_t|^2 + eps^2)`` with the
+  slip velocity ``v_t`` (the tangential part of ``pdot - w``): always inside the friction
+  cone ``|f_t| <= mu f_n``, equal to Coulomb's ``mu f_n`` when slipping faster than eps;
+* the force ``f = f_n n + f_t`` enters the plant as the generalized force ``J_p^T f``,
+  J_p the point's translational Jacobian (``getFrameJacobian`` in ``LOCAL_WORLD_ALIGNED``).
+
+Default sizing from the load W [N] the contact carries (:func:`contact_sized_for_load`):
+the static penetration is ``delta_0`` (1 mm), ``k = W / delta_0^e``, and d gives the
+linearised contact (stiffness ``e W / delta_0``, the load's mass ``W / g``) the damping
+ratio zeta (0.2 by default: the foot, far lighter than the load, then still sees a
+contact an explicit RK4 step of 0.5 ms integrates stably; docs/walking.md).
+
+Logged per tick (``contact_<name>``, one row per point): ``force`` (k, 3) [N] in the world
+frame, ``normal_force`` (k,), ``penetration`` (k,) [m], ``slip_speed`` (k,) [m/s],
+``slip`` (k,) [m] the slip distance so far, ``position`` (k, 3) [m]. They are the values
+at the tick's last integration stage.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+from numba import njit
+from numpy.typing import ArrayLike
+
+from ..exceptions import FootFrameError, ParameterError
+from ..plants.effect import Kinematics, PlantEffect
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
+
+__all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
+           "accumulate_point"]
+
+
+@njit(cache=True, nogil=True)
+def point_force(p, velocity, height, normal, ground_velocity, stiffness, damping, exponent,
+                mu, eps, force):  # pragma: no cover - numba
+    """Contact force (3,) [N] of one point into ``force``; returns (depth, f_n, slip speed).
+
+    The arithmetic of the module docstring: Hunt-Crossley normal force, regularised Coulomb
+    friction, on the plane ``normal . x = height`` moving at ``ground_velocity``.
+    """
+    depth = height - (normal[0] * p[0] + normal[1] * p[1] + normal[2] * p[2])
+    r0 = velocity[0] - ground_velocity[0]
+    r1 = velocity[1] - ground_velocity[1]
+    r2 = velocity[2] - ground_velocity[2]
+    rate = -(normal[0] * r0 + normal[1] * r1 + normal[2] * r2)
+    force[0] = force[1] = force[2] = 0.0
+    if depth <= 0.0:
+        return depth, 0.0, 0.0
+    fn = stiffness * depth ** exponent * (1.0 + damping * rate)
+    if fn <= 0.0:
+        return depth, 0.0, 0.0
+    s0, s1, s2 = r0 + rate * normal[0], r1 + rate * normal[1], r2 + rate * normal[2]
+    speed = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    scale = -mu * fn / math.sqrt(speed * speed + eps * eps)
+    force[0] = fn * normal[0] + scale * s0
+    force[1] = fn * normal[1] + scale * s1
+    force[2] = fn * normal[2] + scale * s2
+    return depth, fn, speed
+
+
+@njit(cache=True, nogil=True)
+def accumulate_point(J, p, v, height, normal, ground_velocity, stiffness, damping, exponent,
+                     mu, eps, force, out):  # pragma: no cover - numba
+    """Add ``J_p^T f`` of one contact point to ``out``; J (6, nv) in LOCAL_WORLD_ALIGNED.
+
+    Returns (depth, f_n, slip speed); the force goes into ``force``.
+    """
+    nv = v.shape[0]
+    velocity = np.zeros(3)
+    for r in range(3):
+        acc = 0.0
+        for c in range(nv):
+            acc += J[r, c] * v[c]
+        velocity[r] = acc
+    depth, fn, speed = point_force(p, velocity, height, normal, ground_velocity, stiffness,
+                                   damping, exponent, mu, eps, force)
+    if fn > 0.0:
+        for c in range(nv):
+            out[c] += J[0, c] * force[0] + J[1, c] * force[1] + J[2, c] * force[2]
+    return depth, fn, speed
+
+
+@dataclass(frozen=True)
+class Seabed:
+    """The seabed plane ``n . x = height`` in the plant's world frame.
+
+    Attributes:
+        height: Plane offset along the normal [m].
+        normal: Unit normal (up), default +z.
+        velocity: Tangential velocity of the seabed [m/s] (a treadmill), default still.
+    """
+
+    height: float = 0.0
+    normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        n = np.asarray(self.normal, dtype=float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
+            raise ParameterError(f"seabed normal must be a non-zero 3-vector, got {self.normal}")
+        if not math.isfinite(self.height):
+            raise ParameterError(f"seabed height must be finite, got {self.height!r}")
+        n = n / np.linalg.norm(n)
+        w = np.asarray(self.velocity, dtype=float)
+        if w.shape != (3,) or not np.all(np.isfinite(w)):
+            raise ParameterError(f"seabed velocity must be a finite 3-vector, got "
+                                 f"{self.velocity}")
+        if abs(float(w @ n)) > 1e-12:
+            raise ParameterError(f"seabed velocity {self.velocity} must be tangential "
+                                 f"(orthogonal to the normal {tuple(n)})")
+        object.__setattr__(self, "normal", tuple(n.tolist()))
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """Hunt-Crossley normal force and regularised Coulomb friction.
+
+    Attributes:
+        stiffness: k [N/m^e].
+        damping: d [s/m] (Hunt-Crossley's ``f_n = k delta^e (1 + d deltadot)``).
+        exponent: e (1.5: Hertz's sphere on a plane; 1: linear).
+        mu: Coulomb friction coefficient.
+        slip_velocity: eps [m/s] of the friction's regularisation.
+    """
+
+    stiffness: float
+    damping: float
+    exponent: float = 1.5
+    mu: float = 0.5
+    slip_velocity: float = 0.05
+
+    def __post_init__(self):
+        for name in ("stiffness", "exponent", "slip_velocity"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"contact {name} must be > 0, got {value!r}")
+        for name in ("damping", "mu"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ParameterError(f"contact {name} must be >= 0, got {value!r}")
+
+    def force(self, point: ArrayLike, velocity: ArrayLike,
+              seabed: Seabed) -> tuple[np.ndarray, float, float, float]:
+        """(force (3,) [N], penetration [m], normal force [N], slip speed [m/s]) of a point.
+
+        Args:
+            point, velocity: The point's position [m] and velocity [m/s], world frame.
+            seabed: The plane.
+        """
+        force = np.zeros(3)
+        depth, fn, speed = point_force(
+            np.asarray(point, dtype=float), np.asarray(velocity, dtype=float),
+            float(seabed.height), np.array(seabed.normal), np.array(seabed.velocity),
+            self.stiffness, self.damping, self.exponent, self.mu, self.slip_velocity, force)
+        return force, depth, fn, speed
+
+
+def contact_sized_for_load(load: float, penetration: float = 1e-3, exponent: float = 1.5,
+                           damping_ratio: float = 0.2, gravity: float = 9.81,
+                           mu: float = 0.5, slip_velocity: float = 0.05) -> ContactModel:
+    """A contact whose static penetration under ``load`` [N] is ``penetration`` [m].
+
+    k = W / delta_0^e; the linearised stiffness ``e W / delta_0`` with the load's mass
+    ``W / g`` gets the damping ratio zeta: ``c = 2 zeta sqrt(e W / delta_0 * W / g)`` and
+    Hunt-Crossley's d = c / (k delta_0^e) = c / W.
+    """
+    if not (math.isfinite(load) and load > 0):
+        raise ParameterError(f"contact load must be > 0 N, got {load!r}")
+    if not (math.isfinite(penetration) and penetration > 0):
+        raise ParameterError(f"contact penetration must be > 0 m, got {penetration!r}")
+    stiffness = load / penetration ** exponent
+    linear = exponent * load / penetration
+    damping = 2.0 * damping_ratio * math.sqrt(linear * load / gravity) / load
+    return ContactModel(stiffness=stiffness, damping=damping, exponent=exponent, mu=mu,
+                        slip_velocity=slip_velocity)
+
+
+class SeabedContact(PlantEffect):
+    """Contact of the plant's foot points (frames) with the seabed.
+
+    Args:
+        points: Frame names of the contact points (feet), one or more.
+        seabed: The plane (and its treadmill velocity).
+        model: Contact law and its parameters.
+    """
+
+    name = "contact"
+    kinematics = Kinematics.JACOBIANS  # frame Jacobians and placements on demand
+
+    def __init__(self, points: Sequence[str] | str, seabed: Seabed, model: ContactModel):
+        self.points = (points,) if isinstance(points, str) else tuple(points)
+        if not self.points:
+            raise ParameterError("seabed contact needs at least one contact point (frame)")
+        self.seabed = seabed
+        self.model = model
+        self.normal = np.array(seabed.normal)
+        self.ground_velocity = np.array(seabed.velocity)
+        self._height = float(seabed.height)
+        k = len(self.points)
+        self._force, self._fn = np.zeros((k, 3)), np.zeros(k)
+        self._depth, self._slip_speed = np.zeros(k), np.zeros(k)
+        self._slip, self._position = np.zeros(k), np.zeros((k, 3))
+        self._ids: list[int] = []
+        self._generalized = np.zeros(0)
+
+    def attach(self, leg: Leg) -> None:
+        """Resolve the contact frames on the plant's model."""
+        model = leg.model
+        missing = [p for p in self.points if not model.existFrame(p)]
+        if missing:
+            names = [f.name for f in model.frames][1:]
+            raise FootFrameError(f"plant '{leg.name}' has no contact frame(s) "
+                                 f"{', '.join(map(repr, missing))}; its frames: "
+                                 f"{', '.join(names)}")
+        self._ids = [model.getFrameId(p) for p in self.points]
+        self._generalized = np.zeros(model.nv)
+
+    def reset(self, t0: float) -> None:
+        """Zero the slip distance and the logged values."""
+        for array in (self._force, self._fn, self._depth, self._slip_speed, self._slip,
+                      self._position):
+            array[...] = 0.0
+
+    def generalized_force(self, t, q, v, model, data):
+        """Sum of ``J_p^T f`` over the contact points at the stage's kinematics."""
+        out = self._generalized
+        out[:] = 0.0
+        m = self.model
+        for i, fid in enumerate(self._ids):
+            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            p = pin.updateFramePlacement(model, data, fid).translation
+            self._position[i] = p
+            depth, fn, speed = accumulate_point(
+                J, p, v, self._height, self.normal, self.ground_velocity, m.stiffness,
+                m.damping, m.exponent, m.mu, m.slip_velocity, self._force[i], out)
+            self._depth[i], self._fn[i], self._slip_speed[i] = depth, fn, speed
+        return out
+
+    def advance(self, t: float, dt: float) -> None:
+        """Accumulate the slip distance of the points in contact."""
+        self._slip += self._slip_speed * dt
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """Contact force, normal force, penetration, slip speed and distance, position."""
+        return {"force": self._force.copy(), "normal_force": self._fn.copy(),
+                "penetration": np.maximum(self._depth, 0.0),
+                "slip_speed": self._slip_speed.copy(), "slip": self._slip.copy(),
+                "position": self._position.copy()}
+
+    def describe(self) -> dict:
+        """Points, seabed and the contact law."""
+        m = self.model
+        return {"effect": self.name, "points": list(self.points),
+                "seabed": {"height": self.seabed.height, "normal": list(self.seabed.normal),
+                           "velocity": list(self.seabed.velocity)},
+                "stiffness": m.stiffness, "damping": m.damping, "exponent": m.exponent,
+                "mu": m.mu, "slip_velocity": m.slip_velocity}

@@ -1,0 +1,145 @@
+"""A single-leg test stand: the hip on a passive vertical slider carrying a share of the body.
+
+Single-leg rigs of walking robots hang the hip on a vertical linear guide loaded with the
+mass the leg carries in the robot, and run a treadmill under it. Here, in the plant only:
+
+* :func:`stance_rig_leg` builds the plant's model with Pinocchio: a root prismatic joint
+  along z (``rig_slider``) carrying the load mass, and the leg's model appended under it
+  (``pinocchio.appendModel``). The leg's joints stay the actuated ones; the slider is
+  passive. The controller's model stays the fixed-base leg: it never knows about the load;
+* :class:`RigSlider` is the slider's world: in water the load's weight is reduced by its
+  buoyancy (``buoyancy`` = the fraction of the load's weight buoyancy carries; 0 dry; the
+  water model acts on the leg itself), and a compliant stop below the hip's nominal height
+  stands for the other legs of the robot: when the leg is in swing the body rests on them
+  instead of falling, and at touchdown the leg takes the load back from them (the impacts
+  and load changes the controller does not model);
+* the treadmill is the seabed moving under the hip at the walking speed
+  (:class:`~uwrctl_pin.effects.contact.Seabed` ``velocity``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import ParameterError
+from ..legs.leg import Leg, LinkMass
+from ..plants.effect import Kinematics, PlantEffect
+
+__all__ = ["SLIDER_JOINT", "stance_rig_leg", "RigSlider"]
+
+#: Name of the rig's passive vertical joint.
+SLIDER_JOINT = "rig_slider"
+
+
+def stance_rig_leg(leg: Leg, load_mass: float, travel: tuple[float, float] = (-1.0, 1.0),
+                   name: str | None = None) -> Leg:
+    """The plant's model: ``leg`` hanging from a vertical slider that carries ``load_mass``.
+
+    Args:
+        leg: The fixed-base leg (its frames, a foot frame included, are kept).
+        load_mass: Mass of the body share on the slider [kg] (> 0).
+        travel: Slider limits [m] (for the record; the stop is :class:`RigSlider`'s).
+        name: Name of the plant leg (default ``<leg>-rig``).
+
+    Returns:
+        A Leg whose first joint is ``rig_slider`` (z up, at the leg's base origin) followed
+        by the leg's joints in their order.
+    """
+    if not (isinstance(load_mass, int | float) and math.isfinite(load_mass) and load_mass > 0):
+        raise ParameterError(f"rig load mass must be > 0 kg, got {load_mass!r}")
+    rig = pin.Model()
+    rig.name = f"{leg.name}-rig"
+    joint = rig.addJoint(0, pin.JointModelPZ(), pin.SE3.Identity(), SLIDER_JOINT)
+    # A point mass: only its mass enters a prismatic joint's dynamics (no rotation).
+    rig.appendBodyToJoint(joint, pin.Inertia(float(load_mass), np.zeros(3), np.zeros((3, 3))),
+                          pin.SE3.Identity())
+    frame = rig.addBodyFrame("rig_body", joint, pin.SE3.Identity(), 0)
+    # The leg's base (a robot's trunk and locked legs, welded to the universe of the
+    # fixed-base model) is the body: the slider carries load_mass instead of it.
+    base_free = leg.model.copy()
+    base_free.inertias[0] = pin.Inertia.Zero()
+    model = pin.appendModel(rig, base_free, frame, pin.SE3.Identity())
+    model.gravity = leg.model.gravity
+    return Leg(
+        model=model,
+        visual_model=None,
+        joint_types=("prismatic", *leg.joint_types),
+        lower=np.concatenate([[travel[0]], leg.lower]),
+        upper=np.concatenate([[travel[1]], leg.upper]),
+        velocity_limit=np.concatenate([[np.inf], leg.velocity_limit]),
+        effort_limit=np.concatenate([[0.0], leg.effort_limit]),
+        link_masses=(LinkMass("rig_body", float(load_mass)), *leg.link_masses),
+        name=name or f"{leg.name}-rig",
+        source=leg.source,
+        package_dirs=leg.package_dirs,
+    )
+
+
+class RigSlider(PlantEffect):
+    """Forces on the rig's slider: the load's buoyancy and the stop of the other legs.
+
+    Args:
+        load_mass: The body share on the slider [kg].
+        buoyancy: Fraction of the load's weight carried by buoyancy, in [0, 1) (0 dry).
+        stop: Slider position of the support stop [m] (below the nominal 0).
+        stop_stiffness: [N/m]; default ``W / 1 mm`` with W the load's weight in the fluid.
+        stop_damping_ratio: Damping ratio of the stop with the load's mass.
+    """
+
+    name = "rig"
+    kinematics = Kinematics.NONE
+
+    def __init__(self, load_mass: float, buoyancy: float = 0.0, stop: float = -0.005,
+                 stop_stiffness: float | None = None, stop_damping_ratio: float = 1.0):
+        if not 0.0 <= buoyancy < 1.0:
+            raise ParameterError(f"rig buoyancy must lie in [0, 1), got {buoyancy!r}")
+        if not math.isfinite(stop):
+            raise ParameterError(f"rig stop must be finite, got {stop!r}")
+        self.load_mass = float(load_mass)
+        self.buoyancy = float(buoyancy)
+        self.stop = float(stop)
+        self.stop_stiffness = stop_stiffness
+        self.stop_damping_ratio = float(stop_damping_ratio)
+        self._force = np.zeros(0)
+        self._support = 0.0
+        self._index = self._q_index = 0
+
+    def attach(self, leg: Leg) -> None:
+        """Find the slider and size the stop from the load's weight in the fluid."""
+        if SLIDER_JOINT not in leg.joint_names:
+            raise ParameterError(f"plant '{leg.name}' has no joint '{SLIDER_JOINT}' (build it "
+                                 f"with stance_rig_leg)")
+        model = leg.model
+        slider = model.joints[model.getJointId(SLIDER_JOINT)]
+        self._index, self._q_index = slider.idx_v, slider.idx_q
+        self._force = np.zeros(model.nv)
+        g = float(np.linalg.norm(model.gravity.linear))
+        self.weight = (1.0 - self.buoyancy) * self.load_mass * g
+        if self.stop_stiffness is None:
+            self.stop_stiffness = max(self.weight, 1e-3) / 1e-3
+        self._damping = 2.0 * self.stop_damping_ratio * math.sqrt(
+            self.stop_stiffness * self.load_mass)
+        self._lift = self.buoyancy * self.load_mass * g
+
+    def generalized_force(self, t, q, v, model, data):
+        """Buoyancy of the load plus the stop's push (never a pull)."""
+        i = self._index
+        z, zdot = q[self._q_index], v[i]
+        support = 0.0
+        if z < self.stop:
+            support = max(0.0, self.stop_stiffness * (self.stop - z) - self._damping * zdot)
+        self._support = support
+        self._force[i] = self._lift + support
+        return self._force
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """Force of the stop (the other legs) on the body [N]."""
+        return {"support_force": np.array(self._support)}
+
+    def describe(self) -> dict:
+        """Load, buoyancy and stop."""
+        return {"effect": self.name, "load_mass": self.load_mass, "buoyancy": self.buoyancy,
+                "stop": self.stop, "stop_stiffness": self.stop_stiffness}

@@ -1,0 +1,37 @@
+"""Scenarios: a run as data (a frozen object, TOML one serialization of it) and its world.
+
+* :mod:`.spec`: :class:`Scenario`, loading, TOML, :func:`run_scenario`;
+* :mod:`.world`: the world-section contract (:class:`WorldSpec`) and its one registry;
+* :mod:`.sections`: the sections (water, walking, plant, plant mismatch);
+* :mod:`.generic`: the default run for any leg;
+* ``bundled/``: the bundled scenario files.
+
+Imports legs, control, plants, effects, sim and walking; never results, sweep, tune, viewer
+or cli. See ``docs/design.md``.
+"""
+
+from .generic import generic_scenario, posture_of
+from .registry import register_section, section_names
+from .spec import (
+    Scenario,
+    leg_from_spec,
+    load_scenario,
+    parse_scenario,
+    run_scenario,
+    scenario_names,
+)
+from .world import WorldSpec
+
+__all__ = [
+    "Scenario",
+    "WorldSpec",
+    "generic_scenario",
+    "leg_from_spec",
+    "load_scenario",
+    "parse_scenario",
+    "posture_of",
+    "register_section",
+    "run_scenario",
+    "scenario_names",
+    "section_names",
+]

@@ -1,0 +1,224 @@
+"""The ``[plant]`` section of a scenario: which engine integrates the leg, and how.
+
+```toml
+[plant]
+engine = "mujoco"         # "pinocchio" (RK4 on Pinocchio, the default plant) or "mujoco"
+integrator = "rk4"        # mujoco: rk4 | euler | implicit | implicitfast; pinocchio: rk4
+timestep = 0.001          # engine step [s]; divides simulation.dt (default dt / substeps)
+joint_dynamics = true     # the URDF's joint damping and friction on both engines
+joint_limits = false      # mujoco: enforce the URDF position limits
+seabed = -0.35            # mujoco: seabed plane height [m] (MuJoCo's own contact)
+seabed_velocity = [0.0, 0.0, 0.0]  # mujoco: a treadmill's surface velocity [m/s]
+
+[plant.foot]              # mujoco, with seabed: the contact sphere
+frame = "tibia"           # a frame of the leg
+offset = [0.3, 0.0, 0.0]  # sphere centre in that frame [m]
+radius = 0.02             # [m]
+friction = 0.5
+```
+
+The section only parses and wires; the physics is in :mod:`uwrctl_pin.plants.mujoco`
+and :mod:`uwrctl_pin.sim.plant`. With MuJoCo's seabed, effects named in
+``replace_effects`` (default ``["contact"]``: the compliant seabed of a ``[contact]``
+section) are left out, so the foot does not meet two grounds.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ...effects.damping import joint_damping_effect
+from ...exceptions import ParameterError, ScenarioError
+from ...legs.leg import Leg
+from ...plants.base import Plant
+from ...plants.effect import PlantEffect
+from ...plants.mujoco import INTEGRATORS, FootContact, MujocoPlant
+from ...plants.pinocchio import PinocchioPlant
+from ..world import WorldSpec
+
+__all__ = ["PlantSpec", "ENGINES", "parse_plant_section"]
+
+#: Engine name -> integrators it offers (the first is the default).
+ENGINES: dict[str, tuple[str, ...]] = {
+    "pinocchio": ("rk4",),
+    "mujoco": tuple(INTEGRATORS),
+}
+
+_KEYS = {"engine", "integrator", "timestep", "joint_dynamics", "joint_limits", "seabed",
+         "foot", "replace_effects", "seabed_velocity"}
+_FOOT_KEYS = {"frame", "offset", "radius", "friction"}
+
+
+class PlantSpec(WorldSpec):
+    """A validated ``[plant]`` section.
+
+    Attributes:
+        engine: "pinocchio" or "mujoco".
+        integrator: The engine's integrator.
+        timestep: Engine step [s], or None for ``simulation.dt / simulation.substeps``.
+        joint_dynamics: Apply the URDF's joint damping and friction.
+        joint_limits: MuJoCo only: enforce position limits.
+        seabed: MuJoCo only: seabed height [m] or None.
+        foot: MuJoCo only: the contact sphere.
+        replace_effects: Names of effects MuJoCo's seabed replaces.
+    """
+
+    section = "plant"
+
+    def __init__(self, engine: str = "pinocchio", integrator: str | None = None,
+                 timestep: float | None = None, joint_dynamics: bool = True,
+                 joint_limits: bool = False, seabed: float | None = None,
+                 foot: FootContact | None = None,
+                 replace_effects: tuple[str, ...] = ("contact",),
+                 seabed_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+        if engine not in ENGINES:
+            raise ParameterError(f"unknown plant engine {engine!r}; choose from "
+                                 f"{', '.join(ENGINES)}")
+        integrator = integrator or ENGINES[engine][0]
+        if integrator not in ENGINES[engine]:
+            raise ParameterError(f"engine {engine!r} has no integrator {integrator!r}; choose "
+                                 f"from {', '.join(ENGINES[engine])}")
+        if timestep is not None and not (isinstance(timestep, int | float)
+                                         and not isinstance(timestep, bool)
+                                         and math.isfinite(timestep) and timestep > 0):
+            raise ParameterError(f"plant timestep must be a time > 0 s, got {timestep!r}")
+        if engine == "pinocchio" and (joint_limits or seabed is not None or foot is not None):
+            raise ParameterError("joint_limits, seabed and foot are MuJoCo options "
+                                 "(engine = \"mujoco\")")
+        if seabed is not None and foot is None:
+            raise ParameterError("a [plant] seabed needs a [plant.foot] (frame, offset, radius)")
+        self.engine, self.integrator = engine, integrator
+        self.timestep = None if timestep is None else float(timestep)
+        self.joint_dynamics, self.joint_limits = bool(joint_dynamics), bool(joint_limits)
+        self.seabed = None if seabed is None else float(seabed)
+        self.foot = foot
+        self.replace_effects = tuple(replace_effects)
+        self.seabed_velocity = tuple(float(x) for x in seabed_velocity)
+        if len(self.seabed_velocity) != 3 or not all(map(math.isfinite, self.seabed_velocity)):
+            raise ParameterError(f"seabed_velocity must be 3 finite numbers [m/s], got "
+                                 f"{seabed_velocity!r}")
+
+    def substeps(self, settings: Any) -> int:
+        """Engine steps per control period."""
+        if self.timestep is None:
+            return int(settings.substeps)
+        ratio = settings.dt / self.timestep
+        substeps = int(round(ratio))
+        if substeps < 1 or abs(substeps - ratio) > 1e-9 * ratio:
+            raise ParameterError(f"plant timestep {self.timestep} s does not divide the control "
+                                 f"period dt = {settings.dt} s")
+        return substeps
+
+    def make_plant(self, leg: Leg, effects: list[PlantEffect], settings: Any,
+                   actuated: list[str] | None, plant_options: dict[str, Any]) -> Plant:
+        """The plant of this engine with the world's effects."""
+        substeps = self.substeps(settings)
+        if self.engine == "pinocchio":
+            effects = list(effects)
+            damping = joint_damping_effect(leg) if self.joint_dynamics else None
+            if damping is not None:
+                effects.append(damping)
+            return PinocchioPlant(leg, effects=effects, substeps=substeps, actuated=actuated,
+                                  **plant_options)
+        if self.seabed is not None:
+            effects = [e for e in effects if e.name not in self.replace_effects]
+        return MujocoPlant(leg, effects=effects, integrator=self.integrator, substeps=substeps,
+                           actuated=actuated, seabed=self.seabed, foot=self.foot,
+                           seabed_velocity=self.seabed_velocity,
+                           joint_limits=self.joint_limits, joint_dynamics=self.joint_dynamics,
+                           **plant_options)
+
+    def to_table(self) -> dict[str, Any]:
+        """The section as a TOML table."""
+        table: dict[str, Any] = {"engine": self.engine, "integrator": self.integrator}
+        if self.timestep is not None:
+            table["timestep"] = self.timestep
+        table["joint_dynamics"] = self.joint_dynamics
+        if self.engine == "mujoco":
+            table["joint_limits"] = self.joint_limits
+        if self.seabed is not None:
+            table["seabed"] = self.seabed
+            table["replace_effects"] = list(self.replace_effects)
+            if any(self.seabed_velocity):
+                table["seabed_velocity"] = list(self.seabed_velocity)
+        if self.foot is not None:
+            table["foot"] = self.foot_table()
+        return table
+
+    def foot_table(self) -> dict[str, Any] | None:
+        """The ``[plant.foot]`` sub-table, or None."""
+        if self.foot is None:
+            return None
+        return {"frame": self.foot.frame, "offset": list(self.foot.offset),
+                "radius": self.foot.radius, "friction": self.foot.friction}
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description."""
+        return {"section": self.section, **self.to_table()}
+
+
+def _bool(table: dict[str, Any], key: str, default: bool, source: str) -> bool:
+    value = table.get(key, default)
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{source}: [plant] {key} must be true or false, got {value!r}")
+    return value
+
+
+def _number(value: Any, key: str, source: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(f"{source}: [plant] {key} must be a number, got {value!r}")
+    return float(value)
+
+
+def _velocity(value: Any, source: str) -> tuple[float, float, float]:
+    if not (isinstance(value, list) and len(value) == 3):
+        raise ScenarioError(f"{source}: [plant] seabed_velocity must be 3 numbers [m/s], got "
+                            f"{value!r}")
+    x, y, z = (_number(x, "seabed_velocity", source) for x in value)
+    return x, y, z
+
+
+def parse_plant_section(table: dict[str, Any], source: str) -> PlantSpec:
+    """Parse and validate a ``[plant]`` table (every unknown key or bad value named)."""
+    unknown = sorted(set(table) - _KEYS)
+    if unknown:
+        raise ScenarioError(f"{source}: unknown key 'plant.{unknown[0]}'; allowed in [plant]: "
+                            f"{', '.join(sorted(_KEYS))}")
+    foot = None
+    if "foot" in table:
+        foot_table = table["foot"]
+        if not isinstance(foot_table, dict):
+            raise ScenarioError(f"{source}: [plant.foot] must be a table")
+        bad = sorted(set(foot_table) - _FOOT_KEYS)
+        if bad or "frame" not in foot_table:
+            raise ScenarioError(
+                f"{source}: " + (f"unknown key 'plant.foot.{bad[0]}'" if bad
+                                 else "[plant.foot] needs a frame")
+                + f"; allowed in [plant.foot]: {', '.join(sorted(_FOOT_KEYS))}")
+        try:
+            foot = FootContact(
+                frame=foot_table["frame"], offset=tuple(foot_table.get("offset", (0, 0, 0))),
+                radius=foot_table.get("radius", 0.02), friction=foot_table.get("friction", 0.5))
+        except (ParameterError, TypeError, ValueError) as exc:
+            raise ScenarioError(f"{source}: [plant.foot]: {exc}") from None
+    engine = table.get("engine", "pinocchio")
+    integrator = table.get("integrator")
+    for key, value in (("engine", engine), ("integrator", integrator)):
+        if value is not None and not isinstance(value, str):
+            raise ScenarioError(f"{source}: [plant] {key} must be a string, got {value!r}")
+    replace = table.get("replace_effects", ["contact"])
+    if not (isinstance(replace, list) and all(isinstance(x, str) for x in replace)):
+        raise ScenarioError(f"{source}: [plant] replace_effects must be a list of effect names")
+    try:
+        return PlantSpec(
+            engine=engine, integrator=integrator,
+            timestep=None if "timestep" not in table
+            else _number(table["timestep"], "timestep", source),
+            joint_dynamics=_bool(table, "joint_dynamics", True, source),
+            joint_limits=_bool(table, "joint_limits", False, source),
+            seabed=None if "seabed" not in table else _number(table["seabed"], "seabed", source),
+            foot=foot, replace_effects=tuple(replace),
+            seabed_velocity=_velocity(table.get("seabed_velocity", [0.0, 0.0, 0.0]), source))
+    except ParameterError as exc:
+        raise ScenarioError(f"{source}: [plant]: {exc}") from None

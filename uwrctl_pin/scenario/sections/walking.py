@@ -1,0 +1,403 @@
+"""The walking sections of a scenario: ``[gait]``, ``[contact]``, ``[rig]``.
+
+* ``[gait]`` replaces the joint reference by the IK of a foot path
+  (:class:`~uwrctl_pin.walking.GaitReference`): ``step`` [m], ``height`` [m], ``period`` [s],
+  ``duty``, ``phase``, ``speed`` [m/s] (instead of ``step``: ``step = speed duty period``),
+  ``foot`` (a frame; default the leg's tip), ``center`` (mid-stance foot point in the hip
+  frame [m]; default the foot at the middle of the joint ranges), ``direction`` (walking
+  direction, default x), ``nodes`` (IK grid per period). It adds the foot frame to the
+  plant when the foot is the tip.
+* ``[contact]`` adds the seabed contact (:class:`~uwrctl_pin.effects.contact.SeabedContact`)
+  at the foot: ``seabed`` (height [m] in the plant's world frame; default the gait's
+  stance height), ``stiffness`` [N/m^e], ``damping`` [s/m], ``exponent``, ``mu``,
+  ``slip_velocity`` [m/s], ``penetration`` [m] and ``damping_ratio`` (the sizing from the
+  load when stiffness/damping are not given), ``feet`` (contact frames; default the gait's
+  foot).
+* ``[rig]`` hangs the leg on the stance rig (:mod:`uwrctl_pin.effects.rig`): ``load_mass``
+  [kg] (the body share on the slider) or ``body_mass`` [kg] with ``share``; ``buoyancy``
+  (fraction of the load's weight buoyancy carries, 0 dry); ``stop`` [m] (where the other
+  legs catch the body); ``treadmill`` (the seabed moves under the hip at the gait's speed).
+
+Parsing and wiring only: the physics is in ``gait/`` and ``sim/``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, cast, overload
+
+import numpy as np
+
+from ...effects.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
+from ...effects.rig import SLIDER_JOINT, RigSlider, stance_rig_leg
+from ...exceptions import ParameterError, ScenarioError, WorkspaceError
+from ...legs.leg import Leg
+from ...sim.references import Reference
+from ...sim.result import SimulationResult
+from ...walking import (
+    FootIK,
+    GaitParameters,
+    GaitReference,
+    StepGait,
+    foot_task_basis,
+    hip_origin,
+    leg_with_foot,
+)
+from ...walking.metrics import contact_metrics, foot_tracking_metrics
+from ...walking.reference import mid_range_posture
+from ..world import WorldSpec
+
+__all__ = ["GaitSpec", "ContactSpec", "RigSpec", "parse_gait", "parse_contact", "parse_rig"]
+
+
+def _check_keys(table: dict, section: str, allowed: set[str], source: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ScenarioError(f"{source}: unknown key '{section}.{unknown[0]}'; allowed in "
+                            f"[{section}]: {', '.join(sorted(allowed))}")
+
+
+@overload
+def _float(table: dict, key: str, section: str, default: float) -> float: ...
+
+
+@overload
+def _float(table: dict, key: str, section: str, default: None = None) -> float | None: ...
+
+
+def _float(table: dict, key: str, section: str, default: float | None = None) -> float | None:
+    value = table.get(key, default)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) \
+            or not math.isfinite(value):
+        raise ScenarioError(f"scenario key '{section}.{key}' must be a finite number, "
+                            f"got {value!r}")
+    return float(value)
+
+
+def _vector3(table: dict, key: str, section: str) -> tuple[float, ...] | None:
+    value = table.get(key)
+    if value is None:
+        return None
+    if not (isinstance(value, list) and len(value) == 3
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):
+        raise ScenarioError(f"scenario key '{section}.{key}' must be 3 numbers, got {value!r}")
+    return tuple(float(x) for x in value)
+
+
+# ---------------------------------------------------------------------- [gait]
+class GaitSpec(WorldSpec):
+    """``[gait]``: the foot path whose IK replaces the joint reference."""
+
+    section = "gait"
+
+    def __init__(self, parameters: GaitParameters, foot: str | None = None,
+                 center: tuple[float, ...] | None = None,
+                 direction: tuple[float, ...] | None = None, nodes: int = 400,
+                 speed_given: bool = False) -> None:
+        self.parameters = parameters
+        self.foot = foot
+        self.center = center
+        self.direction = direction
+        self.nodes = nodes
+        self.speed_given = speed_given
+        self._cache: dict[tuple, GaitReference] = {}
+
+    def gait_reference(self, leg: Leg) -> GaitReference:
+        """The GaitReference of this gait on ``leg`` (built once per leg)."""
+        # A leg and its copy with the foot frame added give the same reference.
+        key = (leg.name, leg.joint_names, leg.source)
+        if key not in self._cache:
+            foot_leg, foot = leg_with_foot(leg, self.foot)
+            center: tuple[float, ...] | np.ndarray | None = self.center
+            if center is None:
+                ik = FootIK(foot_leg, foot, foot_task_basis(foot_leg, foot),
+                            hip_origin(foot_leg))
+                center = ik.foot(mid_range_posture(leg))
+            up = -leg.gravity / max(np.linalg.norm(leg.gravity), 1e-12)
+            direction = self.direction or (1.0, 0.0, 0.0)
+            path = StepGait(self.parameters, center=center, direction=direction, up=up)
+            try:
+                self._cache[key] = GaitReference(leg, path, foot=self.foot, nodes=self.nodes)
+            except WorkspaceError as exc:
+                if self.center is not None:
+                    raise
+                raise WorkspaceError(
+                    f"{exc} (the gait's default centre is the foot at the middle of the joint "
+                    f"ranges, {np.round(center, 4).tolist()} m; give center = [x, y, z] in "
+                    f"the hip frame)") from None
+        return self._cache[key]
+
+    @property
+    def reference_built(self) -> GaitReference | None:
+        """The reference built last (for metrics and figures), or None."""
+        return next(reversed(self._cache.values()), None) if self._cache else None
+
+    def stance_height(self, leg: Leg) -> float:
+        """Height [m] of the stance stroke in the leg's base frame (the seabed's)."""
+        ref = self.gait_reference(leg)
+        path = self._step_gait(ref)
+        return float((path.center + ref.origin) @ path.up)
+
+    def treadmill_velocity(self, leg: Leg) -> np.ndarray:
+        """Seabed velocity under a fixed hip walking at the gait's speed [m/s]."""
+        ref = self.gait_reference(leg)
+        return -self.parameters.speed * self._step_gait(ref).direction
+
+    @staticmethod
+    def _step_gait(ref: GaitReference) -> StepGait:
+        # gait_reference builds every reference of this spec on a StepGait.
+        return cast(StepGait, ref.path)
+
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
+        """The plant with the foot frame (added when the foot is the tip)."""
+        self.gait_reference(leg)
+        with_foot, _ = leg_with_foot(leg, self.foot)
+        return None if with_foot is leg else (with_foot, None, {})
+
+    def reference(self, leg: Leg, reference: Reference) -> GaitReference:
+        """The IK joint reference of the foot path."""
+        return self.gait_reference(leg)
+
+    def metrics(self, result: SimulationResult) -> dict[str, Any]:
+        """Foot tracking in stance and swing, and the contact indexes when logged.
+
+        Also stores the foot path in ``result.extras``: ``foot_position`` and
+        ``foot_desired`` (N, 3) [m] in the hip frame, ``foot_stance`` (N,) (1 in stance).
+        """
+        ref = self.reference_built
+        if ref is None or result.q.shape[0] == 0:
+            return {}
+        stance = np.asarray(ref.in_stance(result.t), dtype=bool)
+        foot, desired = ref.foot_points(result.q), ref.desired_foot(result.t)
+        # Logged with the run (trajectory.npz, figures, replay): the foot in the hip frame.
+        result.extras.update(foot_position=foot, foot_desired=desired,
+                             foot_stance=stance.astype(float))
+        out: dict[str, Any] = foot_tracking_metrics(foot, desired, stance)
+        extras = result.extras
+        if "contact_force" in extras:
+            out.update(contact_metrics(
+                extras["contact_force"], extras["contact_normal_force"],
+                extras["contact_penetration"], extras["contact_slip"], stance,
+                normal=self._step_gait(ref).up))
+        out["walking_speed"] = self.parameters.speed
+        out["gait_cycles"] = float(result.t[-1] + result.dt - result.t[0]) / ref.period
+        return out
+
+    def to_table(self) -> dict[str, Any]:
+        """The ``[gait]`` table."""
+        par = self.parameters
+        table: dict[str, Any] = {"step": par.step, "height": par.height, "period": par.period,
+                                 "duty": par.duty, "phase": par.phase, "nodes": self.nodes}
+        if self.foot is not None:
+            table["foot"] = self.foot
+        if self.center is not None:
+            table["center"] = list(self.center)
+        if self.direction is not None:
+            table["direction"] = list(self.direction)
+        return table
+
+
+def parse_gait(table: dict[str, Any], source: str) -> GaitSpec:
+    """Parse ``[gait]`` (module docstring); a bad value is a ScenarioError naming it."""
+    _check_keys(table, "gait", {"step", "height", "period", "duty", "phase", "speed", "foot",
+                                "center", "direction", "nodes"}, source)
+    period = _float(table, "period", "gait", 1.0)
+    duty = _float(table, "duty", "gait", 0.6)
+    step, speed = _float(table, "step", "gait"), _float(table, "speed", "gait")
+    try:
+        if speed is not None:
+            from_speed = GaitParameters.from_speed(speed, period=period, duty=duty)
+            if step is not None and abs(step - from_speed.step) > 1e-9 * max(1.0, step):
+                raise ScenarioError(
+                    f"{source}: [gait] step = {step} m and speed = {speed} m/s disagree: "
+                    f"step = speed x duty x period = {from_speed.step:.6g} m; give one")
+            step = from_speed.step
+        parameters = GaitParameters(
+            step=0.1 if step is None else step, height=_float(table, "height", "gait", 0.05),
+            period=period, duty=duty, phase=_float(table, "phase", "gait", 0.0))
+    except ParameterError as exc:
+        raise type(exc)(f"{source}: [gait] {exc}") from None
+    foot = table.get("foot")
+    if foot is not None and not isinstance(foot, str):
+        raise ScenarioError(f"scenario key 'gait.foot' must be a frame name, got {foot!r}")
+    nodes = table.get("nodes", 400)
+    if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 8:
+        raise ScenarioError(f"scenario key 'gait.nodes' must be an integer >= 8, got {nodes!r}")
+    return GaitSpec(parameters, foot=foot, center=_vector3(table, "center", "gait"),
+                    direction=_vector3(table, "direction", "gait"), nodes=nodes,
+                    speed_given=speed is not None)
+
+
+# ---------------------------------------------------------------------- [contact]
+class ContactSpec(WorldSpec):
+    """``[contact]``: the seabed contact at the foot (or the named contact frames)."""
+
+    section = "contact"
+
+    def __init__(self, seabed: float | None = None, stiffness: float | None = None,
+                 damping: float | None = None, exponent: float = 1.5, mu: float = 0.5,
+                 slip_velocity: float = 0.05, penetration: float = 1e-3,
+                 damping_ratio: float = 0.2, feet: list[str] | None = None):
+        self.seabed, self.stiffness, self.damping = seabed, stiffness, damping
+        self.exponent, self.mu, self.slip_velocity = exponent, mu, slip_velocity
+        self.penetration, self.damping_ratio, self.feet = penetration, damping_ratio, feet
+        self.gait: GaitSpec | None = None
+        self.rig: RigSpec | None = None
+        self._nominal: Leg | None = None
+
+    def bind(self, world: dict[str, WorldSpec]) -> None:
+        """Read the gait (foot, stance height, speed) and the rig (load, treadmill)."""
+        # Sections are registered by name: "gait" parses to a GaitSpec, "rig" to a RigSpec.
+        self.gait = cast("GaitSpec | None", world.get("gait"))
+        self.rig = cast("RigSpec | None", world.get("rig"))
+
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
+        """Remember the nominal leg; add the foot frame when no gait does."""
+        if self._nominal is None or SLIDER_JOINT not in leg.joint_names:
+            self._nominal = leg
+        if self.gait is None and self.feet is None:
+            with_foot, _ = leg_with_foot(leg)
+            return None if with_foot is leg else (with_foot, None, {})
+        return None
+
+    def load(self, leg: Leg) -> float:
+        """The weight [N] the contact carries at rest: the rig's load plus the leg's."""
+        g = float(np.linalg.norm(leg.gravity))
+        load = leg.total_mass * g
+        if self.rig is not None:
+            load += self.rig.load_weight(g)
+        return load
+
+    def effects(self, leg: Leg) -> list:
+        """The SeabedContact on the plant's foot frames."""
+        nominal = self._nominal or leg
+        if self.feet is not None:
+            feet = list(self.feet)
+        elif self.gait is not None:
+            feet = [self.gait.gait_reference(nominal).foot]
+        else:
+            feet = [leg_with_foot(nominal)[1]]
+        height = self.seabed
+        if height is None:
+            if self.gait is None:
+                raise ScenarioError("[contact] needs 'seabed' (the seabed height [m]) when "
+                                    "the scenario has no [gait]")
+            height = self.gait.stance_height(nominal)
+        velocity = np.zeros(3)
+        if self.rig is not None and self.rig.treadmill and self.gait is not None:
+            velocity = self.gait.treadmill_velocity(nominal)
+        up = -leg.gravity / max(np.linalg.norm(leg.gravity), 1e-12)
+        try:
+            sized = contact_sized_for_load(
+                self.load(nominal), self.penetration, self.exponent, self.damping_ratio,
+                gravity=float(np.linalg.norm(leg.gravity)), mu=self.mu,
+                slip_velocity=self.slip_velocity)
+            model = ContactModel(
+                stiffness=sized.stiffness if self.stiffness is None else self.stiffness,
+                damping=sized.damping if self.damping is None else self.damping,
+                exponent=self.exponent, mu=self.mu, slip_velocity=self.slip_velocity)
+            seabed = Seabed(height=float(height), normal=tuple(up), velocity=cast(
+                "tuple[float, float, float]", tuple(velocity)))
+        except ParameterError as exc:
+            raise ScenarioError(f"[contact]: {exc}") from None
+        return [SeabedContact(feet, seabed, model)]
+
+    def to_table(self) -> dict[str, Any]:
+        """The ``[contact]`` table."""
+        table = {"seabed": self.seabed, "stiffness": self.stiffness, "damping": self.damping,
+                 "exponent": self.exponent, "mu": self.mu, "slip_velocity": self.slip_velocity,
+                 "penetration": self.penetration, "damping_ratio": self.damping_ratio,
+                 "feet": self.feet}
+        return {k: v for k, v in table.items() if v is not None}
+
+
+def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
+    """Parse ``[contact]`` (module docstring)."""
+    _check_keys(table, "contact", {"seabed", "stiffness", "damping", "exponent", "mu",
+                                   "slip_velocity", "penetration", "damping_ratio", "feet"},
+                source)
+    feet = table.get("feet")
+    if feet is not None and not (isinstance(feet, list) and feet
+                                 and all(isinstance(f, str) for f in feet)):
+        raise ScenarioError(f"scenario key 'contact.feet' must be a list of frame names, "
+                            f"got {feet!r}")
+    # Any: the numbers go to ContactSpec by keyword once the defaults fill the Nones.
+    values: dict[str, Any] = {key: _float(table, key, "contact") for key in
+              ("seabed", "stiffness", "damping", "exponent", "mu", "slip_velocity",
+               "penetration", "damping_ratio")}
+    for key in ("stiffness", "exponent", "slip_velocity", "penetration"):
+        if values[key] is not None and values[key] <= 0:
+            raise ScenarioError(f"scenario key 'contact.{key}' must be > 0, got {values[key]}")
+    for key in ("damping", "mu", "damping_ratio"):
+        if values[key] is not None and values[key] < 0:
+            raise ScenarioError(f"scenario key 'contact.{key}' must be >= 0, "
+                                f"got {values[key]}")
+    defaults = {"exponent": 1.5, "mu": 0.5, "slip_velocity": 0.05, "penetration": 1e-3,
+                "damping_ratio": 0.2}
+    for key, value in defaults.items():
+        if values[key] is None:
+            values[key] = value
+    return ContactSpec(feet=feet, **values)
+
+
+# ---------------------------------------------------------------------- [rig]
+class RigSpec(WorldSpec):
+    """``[rig]``: the passive vertical slider with the body share, and the treadmill."""
+
+    section = "rig"
+
+    def __init__(self, load_mass: float, buoyancy: float = 0.0, stop: float = -0.01,
+                 treadmill: bool = True):
+        self.load_mass, self.buoyancy = load_mass, buoyancy
+        self.stop, self.treadmill = stop, treadmill
+
+    def load_weight(self, g: float) -> float:
+        """The load's weight in the fluid [N]."""
+        return (1.0 - self.buoyancy) * self.load_mass * g
+
+    def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
+        """The leg on the slider; the leg's joints stay the actuated ones."""
+        return (stance_rig_leg(leg, self.load_mass), list(leg.joint_names),
+                {"q_passive": [0.0], "v_passive": [0.0]})
+
+    def effects(self, leg: Leg) -> list:
+        """The slider's buoyancy and stop."""
+        return [RigSlider(self.load_mass, buoyancy=self.buoyancy, stop=self.stop)]
+
+    def to_table(self) -> dict[str, Any]:
+        """The ``[rig]`` table."""
+        return {"load_mass": self.load_mass, "buoyancy": self.buoyancy, "stop": self.stop,
+                "treadmill": self.treadmill}
+
+
+def parse_rig(table: dict[str, Any], source: str) -> RigSpec:
+    """Parse ``[rig]`` (module docstring)."""
+    _check_keys(table, "rig", {"load_mass", "body_mass", "share", "buoyancy", "stop",
+                               "treadmill"}, source)
+    load = _float(table, "load_mass", "rig")
+    body, share = _float(table, "body_mass", "rig"), _float(table, "share", "rig")
+    if load is None:
+        if body is None:
+            raise ScenarioError("[rig] needs 'load_mass' [kg], or 'body_mass' [kg] and 'share'")
+        share = 1.0 / 3.0 if share is None else share
+        if not 0 < share <= 1:
+            raise ScenarioError(f"scenario key 'rig.share' must lie in (0, 1], got {share}")
+        load = body * share
+    elif body is not None or share is not None:
+        raise ScenarioError("[rig]: give 'load_mass', or 'body_mass' with 'share', not both")
+    if not load > 0:
+        raise ScenarioError(f"scenario key 'rig.load_mass' must be > 0 kg, got {load}")
+    buoyancy = _float(table, "buoyancy", "rig", 0.0)
+    if not 0 <= buoyancy < 1:
+        raise ScenarioError(f"scenario key 'rig.buoyancy' must lie in [0, 1), got {buoyancy}")
+    treadmill = table.get("treadmill", True)
+    if not isinstance(treadmill, bool):
+        raise ScenarioError(f"scenario key 'rig.treadmill' must be true or false, "
+                            f"got {treadmill!r}")
+    return RigSpec(load, buoyancy=buoyancy, stop=_float(table, "stop", "rig", -0.01),
+                   treadmill=treadmill)
+
+
+# Registration order matters: the gait adds the foot frame before the rig wraps the leg.

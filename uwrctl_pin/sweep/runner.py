@@ -1,0 +1,332 @@
+"""Monte Carlo sweeps on Dask: thousands of runs of one scenario under dispersed parameters.
+
+:func:`sweep` runs every run of a :class:`~uwrctl_pin.sweep.spec.SweepSpec` that its
+output folder does not hold yet, on a Dask ``distributed`` cluster: by default a
+``LocalCluster`` of processes, one thread each, one per core; or any scheduler
+(``tcp://host:8786``) or ``Client`` given. Each task is one run (:func:`run_one`): it draws
+the run's parameters from its own seed, builds the scenario (mapping paths) and the plant's
+perturbed model (mismatch paths), simulates, and returns one row. The client writes rows as
+they arrive (:class:`~uwrctl_pin.sweep.store.SweepStore`), so a sweep killed at any
+moment resumes where it stopped. A worker that dies is replaced by Dask and its runs are
+scheduled again; a run's row is written once, by the client, when its result arrives.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import json
+import logging
+import math
+import os
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from ..exceptions import UwrctlError
+from ..legs.leg import Leg
+from ..scenario.spec import Scenario, leg_from_spec, parse_scenario, run_scenario
+from .spec import RunPlan, SweepSpec, SweepSpecError, load_sweep_spec
+from .store import METRIC_COLUMNS, SweepStore, param_column
+
+__all__ = ["SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
+           "default_workers", "connect"]
+
+#: Rows kept in memory before a part is written, and the longest wait between parts [s].
+FLUSH_ROWS = 64
+FLUSH_SECONDS = 2.0
+
+# Nominal legs a worker has loaded, by leg table and source (a sweep loads its leg once).
+_LEGS: dict[str, Leg] = {}
+
+
+def default_workers() -> int:
+    """Cores this process may use (the default size of the LocalCluster)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _nominal_leg(leg_table: dict[str, Any], source: str) -> Leg:
+    key = json.dumps([leg_table, source], sort_keys=True, default=str)
+    if key not in _LEGS:
+        _LEGS[key] = leg_from_spec(leg_table, source)
+    return _LEGS[key]
+
+
+def _row(plan: RunPlan, values: dict[str, Any], status: str, message: str,
+         metrics: dict[str, Any] | None, wall: float) -> dict[str, Any]:
+    row: dict[str, Any] = {"run_id": plan.run_id, "sample": plan.sample,
+                           "controller": plan.controller, "seed": plan.seed,
+                           "resampled": plan.resampled}
+    row.update({param_column(p): v for p, v in values.items()})
+    row.update(status=status, message=message)
+    for name in METRIC_COLUMNS:
+        row[name] = None if metrics is None else metrics.get(name)
+    row["sim_time"] = None if metrics is None else metrics.get("wall_time")
+    row["wall_time"] = wall
+    return row
+
+
+def _scenario_of(spec: SweepSpec, plan: RunPlan) -> Scenario:
+    # the leg is loaded once per process (Scenario.build_leg shares equal descriptions)
+    return parse_scenario(plan.mapping, spec.source)
+
+
+def run_one(spec: SweepSpec, run_id: int) -> dict[str, Any]:
+    """Run one run of a sweep; never raises for a bad run (its row says ``error``).
+
+    Args:
+        spec: The sweep.
+        run_id: Which run (0 .. ``spec.n_runs`` - 1).
+
+    Returns:
+        The row: run id, sample, controller, seed, redraws, every sampled parameter, status
+        (``completed``, ``tracking_lost``, ``rejected`` for a plant that stayed unphysical
+        after ``max_resample`` redraws, ``error`` with its message), every metric and the
+        wall times [s] (``wall_time`` of the whole task, ``sim_time`` of the simulation).
+
+    Raises:
+        SweepSpecError: ``run_id`` is not a run of the sweep.
+    """
+    return run_with_result(spec, run_id)[0]
+
+
+def _plan(spec: SweepSpec, run_id: int) -> RunPlan:
+    """The run's plan, its mismatch draws checked against the nominal leg."""
+    nominal = _nominal_leg(spec.base.get("leg", {"source": "paper"}), spec.source) \
+        if any(p.startswith("plant.") for p in spec.parameters) else None
+    return spec.plan(run_id, nominal)
+
+
+def run_with_result(spec: SweepSpec, run_id: int) -> tuple[dict[str, Any], Any]:
+    """:func:`run_one`, also returning the SimulationResult (None if the run did not run)."""
+    from ..legs.perturb import UnphysicalInertiaError, perturbed_leg
+
+    started = time.perf_counter()
+    result = None
+    plan = _plan(spec, run_id)
+    try:
+        scenario = _scenario_of(spec, plan)
+        plant_leg = None
+        if plan.errors or plan.payload:
+            plant_leg = perturbed_leg(scenario.build_leg(), plan.errors, payload=plan.payload)
+        result = run_scenario(scenario, controller=plan.controller, plant_leg=plant_leg)
+        metrics = dict(result.metrics)
+        metrics["bound_kept"] = bool(metrics["completed"] and not metrics["bound_violated"])
+        metrics["t_end"] = float(result.t[-1] + result.dt) if len(result.t) else 0.0
+        lost = result.events_of("tracking_lost")
+        status = "completed" if metrics["completed"] else "tracking_lost"
+        message = lost[0].detail if lost else ""
+        metrics = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                   for k, v in metrics.items()}
+        row = _row(plan, plan.values, status, message, metrics, 0.0)
+    except UnphysicalInertiaError as exc:
+        row = _row(plan, plan.values, "rejected", str(exc), None, 0.0)
+    except (UwrctlError, ValueError, ArithmeticError, RuntimeError) as exc:
+        row = _row(plan, plan.values, "error", f"{type(exc).__name__}: {exc}", None, 0.0)
+    row["wall_time"] = time.perf_counter() - started
+    return row, result
+
+
+def _task(spec: SweepSpec, run_id: int) -> dict[str, Any]:
+    """The Dask task: one run's row (numpy scalars made plain for Arrow)."""
+    row = run_one(spec, run_id)
+    return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in row.items()}
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep did.
+
+    Attributes:
+        out: The sweep folder.
+        table: The whole table (every run written so far).
+        ran: Runs done by this call.
+        skipped: Runs found done already (a resumed sweep).
+        elapsed: Wall time of this call [s].
+        summary: Paths of the summary files (empty when not written).
+    """
+
+    out: Path
+    table: pa.Table
+    ran: int
+    skipped: int
+    elapsed: float
+    summary: dict[str, Path]
+
+
+def connect(scheduler: Any = None, workers: int | None = None,
+            timeout: float = 10.0) -> tuple[Any, Any]:
+    """A Dask ``(client, cluster or None)``.
+
+    The given Client, a scheduler address (waiting ``timeout`` seconds for it), or a new
+    LocalCluster of ``workers`` processes with one thread each.
+
+    Raises:
+        SweepSpecError: An unreachable scheduler, or ``workers`` < 1.
+    """
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None and not isinstance(scheduler, str):
+        return scheduler, None
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=f"{timeout}s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepSpecError(f"cannot reach the Dask scheduler at {scheduler}: "
+                                 f"{type(exc).__name__}: {exc}") from None
+    n = default_workers() if workers is None else workers
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise SweepSpecError(f"workers must be an integer >= 1, got {workers!r}")
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def _progress(total: int, initial: int, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", disable=None if enabled else True,
+                dynamic_ncols=True, desc="sweep")
+
+
+def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
+          client: Any = None, *, workers: int | None = None, serial: bool = False,
+          progress: bool = True, summary: bool = True,
+          on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+          flush_rows: int = FLUSH_ROWS, connect_timeout: float = 10.0) -> SweepOutcome:
+    """Run the runs of ``spec`` that ``out`` does not hold yet, and write the table.
+
+    Args:
+        spec: A SweepSpec or a spec file.
+        out: The sweep folder (created; a folder of another sweep is refused).
+        client: A ``dask.distributed.Client`` or a scheduler address; default a new
+            LocalCluster of ``workers`` processes (default: one per core), closed at the end.
+        workers: Size of the LocalCluster.
+        serial: Run in this process, without Dask (same rows; for debugging and checks).
+        progress: A progress bar on stderr (when it is a terminal).
+        summary: Write ``summary.md`` and the figures (of the rows so far).
+        on_rows: Called with each batch of rows right after it is written.
+        flush_rows: Rows per part at most (a part is also written every
+            :data:`FLUSH_SECONDS`).
+        connect_timeout: Seconds to wait for a scheduler given by address.
+
+    Returns:
+        The outcome, with the whole table.
+
+    Raises:
+        SweepSpecError: A bad spec, another sweep in ``out``, an unreachable scheduler.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_sweep_spec(spec)
+    started = time.perf_counter()
+    store = SweepStore(out, spec)
+    store.consolidate()
+    done = store.done()
+    todo = [i for i in range(spec.n_runs) if i not in done]
+    ran = 0
+    buffer: list[dict[str, Any]] = []
+    last_flush = time.monotonic()
+
+    def flush() -> None:
+        nonlocal last_flush
+        if buffer:
+            store.append(buffer)
+            if on_rows is not None:
+                on_rows(list(buffer))
+            buffer.clear()
+        last_flush = time.monotonic()
+
+    bar = _progress(spec.n_runs, len(done), progress)
+    finished = False
+    try:
+        for row in _rows(spec, todo, client, workers, serial, connect_timeout):
+            buffer.append(row)
+            ran += 1
+            bar.update(1)
+            if len(buffer) >= flush_rows or time.monotonic() - last_flush >= FLUSH_SECONDS:
+                flush()
+        finished = True
+    finally:
+        # Also on Ctrl-C: the rows already received are kept.
+        flush()
+        bar.close()
+        if not finished:
+            store.close()
+    table = store.consolidate()
+    store.close()
+    paths: dict[str, Path] = {}
+    if summary and table.num_rows:
+        from .summary import write_summary
+
+        paths = write_summary(table, spec, store.out)
+    return SweepOutcome(out=store.out, table=table, ran=ran, skipped=len(done),
+                        elapsed=time.perf_counter() - started, summary=paths)
+
+
+def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
+          serial: bool, timeout: float) -> Iterable[dict[str, Any]]:
+    """Rows of the runs in ``todo``, in completion order."""
+    if serial:
+        for run_id in todo:
+            yield _task(spec, run_id)
+        return
+    if not todo:
+        return
+    from dask.distributed import as_completed
+
+    client, cluster = connect(client, workers, timeout)
+    try:
+        spec_future = client.scatter(spec, broadcast=True, hash=False)
+        keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]
+        futures = client.map(_task, [spec_future] * len(todo), todo, key=keys, pure=False)
+        ids = dict(zip((f.key for f in futures), todo, strict=True))
+        for future in as_completed(futures):
+            try:
+                row = future.result()
+            except Exception as exc:  # noqa: BLE001 - a run Dask gave up on (KilledWorker)
+                row = _failed_row(spec, ids[future.key], exc)
+            future.release()
+            yield row
+    finally:
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                client.close()
+            with contextlib.suppress(Exception):
+                cluster.close()
+
+
+def _failed_row(spec: SweepSpec, run_id: int, exc: BaseException) -> dict[str, Any]:
+    plan = _plan(spec, run_id)
+    row = _row(plan, plan.values, "error", f"{type(exc).__name__}: {exc}", None, float("nan"))
+    return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in row.items()}
+
+
+def rerun(spec: SweepSpec | str | os.PathLike, run_id: int, out: str | os.PathLike,
+          figures: bool = True) -> dict[str, Any]:
+    """Run one run alone and write its full result folder (``uwrctl view`` reads it).
+
+    Returns:
+        Its row (equal to the sweep table's row but for the wall times); also written to
+        ``out/row.json``.
+
+    Raises:
+        SweepSpecError: ``run_id`` is not a run of the sweep.
+    """
+    from ..results.folders import write_json, write_run
+
+    if not isinstance(spec, SweepSpec):
+        spec = load_sweep_spec(spec)
+    row, result = run_with_result(spec, run_id)
+    out = Path(out)
+    if result is not None:
+        write_run(result, out, figures=figures)
+    write_json({**copy.deepcopy(row), "sweep": spec.name}, out / "row.json")
+    return row

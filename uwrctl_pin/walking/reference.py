@@ -1,0 +1,212 @@
+"""A joint reference q_d(t), v_d(t), a_d(t) that walks a foot path: IK on a time grid.
+
+Over one gait period the foot path is sampled on a grid whose nodes include liftoff and
+touchdown. At each node the IK (:class:`~uwrctl_pin.walking.ik.FootIK`) gives q_k, then
+``v_k = J^+ pdot_d`` and ``a_k = J^+ (pddot_d - Jdot v_k)``. Between nodes each joint
+follows the quintic Hermite polynomial matching (q, v, a) at both ends, so q_d is C2, v_d
+and a_d are exactly its derivatives (the simulator and the controllers see one consistent
+reference) and ``evaluate`` costs a table look-up and a Horner step. The path is smooth
+inside every interval (its jerk jumps only at nodes), so the interpolation error of the
+foot point is far below 1e-6 m on the default grid.
+
+Everything that can go wrong is found here, before a run starts: a point outside the
+workspace, a singular configuration (``sigma_min / sigma_max`` of the task Jacobian below
+``min_conditioning``), a joint limit, an IK that does not close over a period (a branch
+change) are :class:`~uwrctl_pin.exceptions.WorkspaceError` s naming the time and the point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike
+
+from ..exceptions import GaitError, WorkspaceError
+from ..legs.leg import Leg
+from ..sim.references import Reference
+from .foot import foot_task_basis, hip_origin, leg_with_foot
+from .ik import FootIK
+from .path import FootTrajectory
+
+__all__ = ["GaitReference", "mid_range_posture", "hermite_table"]
+
+
+@njit(cache=True, nogil=True)
+def hermite_table(t, start, period, times, coeffs, q, v, a):  # pragma: no cover - numba
+    """Evaluate a periodic table of quintic Hermite pieces at t into (q, v, a).
+
+    ``coeffs[k, j, i]``: coefficient of tau^j of joint i on node interval k, tau in [0, 1].
+    """
+    s = start + (t - start) % period
+    n = times.shape[0] - 1
+    lo, hi = 0, n - 1
+    while lo < hi:  # the interval [times[k], times[k+1]) holding s
+        mid = (lo + hi + 1) // 2
+        if times[mid] <= s:
+            lo = mid
+        else:
+            hi = mid - 1
+    k = lo
+    h = times[k + 1] - times[k]
+    tau = (s - times[k]) / h
+    for i in range(q.shape[0]):
+        c0, c1, c2 = coeffs[k, 0, i], coeffs[k, 1, i], coeffs[k, 2, i]
+        c3, c4, c5 = coeffs[k, 3, i], coeffs[k, 4, i], coeffs[k, 5, i]
+        q[i] = ((((c5 * tau + c4) * tau + c3) * tau + c2) * tau + c1) * tau + c0
+        v[i] = ((((5 * c5 * tau + 4 * c4) * tau + 3 * c3) * tau + 2 * c2) * tau + c1) / h
+        a[i] = (((20 * c5 * tau + 12 * c4) * tau + 6 * c3) * tau + 2 * c2) / (h * h)
+
+
+def mid_range_posture(leg: Leg) -> np.ndarray:
+    """The middle of each joint's range (0 where a limit is missing) [rad or m]."""
+    bounded = np.isfinite(leg.lower) & np.isfinite(leg.upper)
+    return np.where(bounded, 0.5 * (np.where(bounded, leg.lower, 0.0)
+                                     + np.where(bounded, leg.upper, 0.0)), 0.0)
+
+
+class GaitReference(Reference):
+    """Joint reference of a leg whose foot follows a :class:`FootTrajectory` (hip frame).
+
+    Args:
+        leg: The (controller's) leg; the foot frame is added to a copy when it is the tip.
+        path: The foot path in the hip frame.
+        foot: Foot frame name, or None for the default (:func:`..foot.resolve_foot`).
+        nodes: Grid nodes per gait period (>= 8).
+        q_guess: Start of the IK at the first node; default the mid-range posture.
+        method: IK method ("auto", "clik", "pink").
+        min_conditioning: Smallest allowed sigma_min / sigma_max of the task Jacobian.
+
+    Raises:
+        WorkspaceError: The path is unreachable, singular, outside the joint limits, out of
+            the leg's plane of motion, or its IK does not close over a period.
+        FootFrameError: Unknown foot frame.
+    """
+
+    def __init__(self, leg: Leg, path: FootTrajectory, foot: str | None = None,
+                 nodes: int = 400, q_guess: ArrayLike | None = None, method: str = "auto",
+                 min_conditioning: float = 1e-2) -> None:
+        if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) or nodes < 8:
+            raise GaitError(f"gait grid needs an integer number of nodes >= 8, got {nodes!r}")
+        self.leg, self.foot = leg_with_foot(leg, foot)
+        self.p = leg.p
+        self.path = path
+        self.period = float(path.period)
+        self.origin = hip_origin(self.leg)
+        self.basis = foot_task_basis(self.leg, self.foot)
+        if self.basis.shape[1] > leg.p:
+            raise WorkspaceError(
+                f"leg '{leg.name}' has {leg.p} joints but moves its foot '{self.foot}' in "
+                f"{self.basis.shape[1]} dimensions: a foot path needs as many joints")
+        self.ik = FootIK(self.leg, self.foot, self.basis, self.origin, method=method)
+        self.min_conditioning = float(min_conditioning)
+        start = mid_range_posture(leg) if q_guess is None else np.asarray(q_guess, float)
+        self.ik.posture = start
+        self._build(int(nodes), start)
+
+    # ------------------------------------------------------------------ grid
+    def _grid(self, nodes: int) -> np.ndarray:
+        # One period from the first knot (touchdown or liftoff), every knot a node.
+        knots = np.unique(np.mod(self.path.knots(), self.period))
+        bounds = np.append(knots, knots[0] + self.period)
+        times = [bounds[:1]]
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            n = max(2, int(round(nodes * (b - a) / self.period)))
+            times.append(np.linspace(a, b, n + 1)[1:])
+        return np.concatenate(times)
+
+    def _build(self, nodes: int, q_guess: np.ndarray) -> None:
+        t = self._grid(nodes)
+        n, p = t.size, self.p
+        Q, V, A = np.zeros((n, p)), np.zeros((n, p)), np.zeros((n, p))
+        targets = np.zeros((n, 3))
+        q = q_guess
+        for k, tk in enumerate(t):
+            point, pdot, pddot = self.path.evaluate(float(tk))
+            targets[k] = point
+            self._check_plane(point, float(tk))
+            if k:
+                q = Q[k - 1] + V[k - 1] * (tk - t[k - 1])
+            q = self.ik.solve(point, q, t=float(tk))
+            self._check_configuration(q, point, float(tk))
+            Q[k] = q
+            V[k], A[k] = self.ik.rates(q, pdot, pddot)
+        closure = np.max(np.abs(Q[-1] - Q[0]))
+        if closure > 1e-6:
+            raise WorkspaceError(
+                f"the IK of foot '{self.foot}' does not close over one gait period (it "
+                f"changes branch): q differs by {closure:.3g} between t = {t[0]:.6g} s and "
+                f"t = {t[-1]:.6g} s at the point {np.round(targets[0], 6).tolist()} m")
+        self.times, self.q_nodes, self.v_nodes, self.a_nodes = t, Q, V, A
+        self.targets = targets
+        h = np.diff(t)[:, None]
+        dq = Q[1:] - Q[:-1]
+        v0, v1, a0, a1 = V[:-1] * h, V[1:] * h, A[:-1] * h * h, A[1:] * h * h
+        # Quintic Hermite on tau in [0, 1]: q, q' (= v h), q'' (= a h^2) at both ends.
+        self._coeffs = np.stack([
+            Q[:-1], v0, 0.5 * a0,
+            10 * dq - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1,
+            -15 * dq + 8 * v0 + 7 * v1 + 1.5 * a0 - a1,
+            6 * dq - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1,
+        ], axis=1).copy()  # (intervals, 6, p)
+        self._start = float(t[0])
+
+    def _check_plane(self, point: np.ndarray, t: float) -> None:
+        if self.basis.shape[1] == 3:
+            return
+        # The foot of a planar leg stays in the affine plane through its neutral point.
+        reference = self.ik.foot(self.leg.neutral())
+        off = (point - reference) - self.basis @ (self.basis.T @ (point - reference))
+        if np.linalg.norm(off) > 1e-9:
+            raise WorkspaceError(
+                f"foot path point {np.round(point, 6).tolist()} m at t = {t:.6g} s leaves the "
+                f"plane leg '{self.leg.name}' moves its foot '{self.foot}' in by "
+                f"{np.linalg.norm(off):.3g} m")
+
+    def _check_configuration(self, q: np.ndarray, point: np.ndarray, t: float) -> None:
+        where = f"at t = {t:.6g} s, foot point {np.round(point, 6).tolist()} m"
+        conditioning = self.ik.conditioning(q)
+        if conditioning < self.min_conditioning:
+            raise WorkspaceError(
+                f"foot path of leg '{self.leg.name}' passes a singularity {where}: "
+                f"sigma_min/sigma_max of the foot Jacobian = {conditioning:.3g} < "
+                f"{self.min_conditioning:g} (q = {np.round(q, 4).tolist()})")
+        low, high = q < self.leg.lower - 1e-9, q > self.leg.upper + 1e-9
+        for i in np.flatnonzero(low | high):
+            raise WorkspaceError(
+                f"foot path of leg '{self.leg.name}' needs joint '{self.leg.joint_names[i]}' "
+                f"at {q[i]:.4g}, outside its limits [{self.leg.lower[i]:.4g}, "
+                f"{self.leg.upper[i]:.4g}] {where}")
+
+    # ------------------------------------------------------------------ Reference
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d) at t from the periodic quintic Hermite table."""
+        q, v, a = np.empty(self.p), np.empty(self.p), np.empty(self.p)
+        self.evaluate_into(t, q, v, a)
+        return q, v, a
+
+    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray,
+                      a_d: np.ndarray) -> None:
+        """Write (q_d, v_d, a_d) at t into preallocated float arrays (compiled look-up)."""
+        hermite_table(float(t), self._start, self.period, self.times, self._coeffs,
+                      q_d, v_d, a_d)
+
+    # ------------------------------------------------------------------ foot
+    def foot_point(self, q: ArrayLike) -> np.ndarray:
+        """Foot point [m] in the hip frame at joint coordinates q (forward kinematics)."""
+        return self.ik.foot(q)
+
+    def foot_points(self, Q: ArrayLike) -> np.ndarray:
+        """Foot points (N, 3) [m] in the hip frame for joint rows Q (N, p)."""
+        return np.array([self.ik.foot(row) for row in np.atleast_2d(Q)])
+
+    def desired_foot(self, t: ArrayLike) -> np.ndarray:
+        """The foot path p_d(t) [m], shape (N, 3), for an array of times."""
+        return np.array([self.path.evaluate(float(ti))[0] for ti in np.atleast_1d(t)])
+
+    def in_stance(self, t: ArrayLike) -> np.ndarray | bool:
+        """Whether the foot is in stance at t (array accepted)."""
+        return self.path.in_stance(t)
+
+    def __repr__(self) -> str:
+        return (f"GaitReference(leg={self.leg.name!r}, foot={self.foot!r}, path={self.path!r}, "
+                f"nodes={self.times.size - 1})")
