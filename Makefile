@@ -22,7 +22,7 @@ bench: $(STAMP)
 	$(VENV)/bin/uwrctl bench --json results/bench.json
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check uwrctl_pin tests benchmarks examples
+	$(VENV)/bin/ruff check uwrctl_pin tests benchmarks examples tools
 	$(VENV)/bin/mypy
 
 clean:

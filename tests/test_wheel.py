@@ -23,7 +23,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 #: What the wheel is built from (the rest of the repo plays no part in it).
-SOURCES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE", "uwrctl_pin", "urdf")
+SOURCES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE", "uwrctl_pin",
+           "urdf")
 CMEEL_SITELIB = Path("cmeel.prefix", "lib", f"python{sys.version_info[0]}.{sys.version_info[1]}",
                      "site-packages")
 NETWORK_HINTS = (
