@@ -16,7 +16,8 @@ PACKAGE = Path(uwrctl_pin.__file__).parent
 
 #: Height of each room; the package's utility modules are the floor.
 RANK = {"exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
-        "legs": 1, "control": 2, "sim": 3, "study": 4, "gait": 3, "viewer": 5, "adapters": 5,
+        "legs": 1, "control": 2, "sim": 3, "effects": 3, "plants": 3, "study": 4, "gait": 3,
+        "viewer": 5, "adapters": 5,
         "cli": 6}
 
 

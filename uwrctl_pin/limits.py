@@ -20,6 +20,7 @@ __all__ = [
     "MAX_EXPONENT",
     "MAX_SCENARIO_BYTES",
     "MAX_BENCH_REPEAT",
+    "MAX_TERRAIN_CELLS",
     "RUN_BYTES_PER_TICK_AND_JOINT",
     "available_memory",
     "run_bytes",
@@ -42,6 +43,9 @@ MAX_EXPONENT = 64
 MAX_SCENARIO_BYTES = 1_000_000
 #: Repetitions of ``uwrctl bench``.
 MAX_BENCH_REPEAT = 1000
+#: Grid nodes of one terrain heightfield (a rough seabed's FFT grid included): 32 MB of
+#: heights, e.g. 20 x 20 m at 1 cm.
+MAX_TERRAIN_CELLS = 4_000_000
 #: Bytes a run holds per control tick and joint: 8 logged signals, the fault tables and
 #: the result's copies, 8 bytes each (plus one time stamp per tick).
 RUN_BYTES_PER_TICK_AND_JOINT = 8 * 18
