@@ -50,7 +50,7 @@ from .medium import Water
 if TYPE_CHECKING:
     from ...legs.leg import Leg
 
-__all__ = ["WaterEffect", "joint_tables", "buoyancy_torque", "buoyant_nominal_leg"]
+__all__ = ["WaterEffect", "joint_tables", "link_tables", "buoyancy_torque", "buoyant_nominal_leg"]
 
 _KINDS = {
     "JointModelRX": JOINT_REVOLUTE, "JointModelRY": JOINT_REVOLUTE,
@@ -118,6 +118,31 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     return jinfo, jconst
 
 
+def link_tables(records: list[LinkHydrodynamics], density: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The water kernel's link rows of the records that carry water (see :func:`.kernel.pack`).
+
+    Returns ``links`` (nl, 3) ints (joint, first and end element), ``link_data``
+    (nl, LINK_WIDTH) (volume, centre, rho M_A) and the drag elements (ne, ELEMENT_WIDTH).
+    """
+    records = [r for r in records
+               if r.volume > 0 or np.any(r.added_mass) or r.elements.shape[0]]
+    link_data = np.zeros((len(records), LINK_WIDTH))
+    links = np.zeros((len(records), 3), dtype=np.int64)
+    elements, start = [], 0
+    for i, rec in enumerate(records):
+        link_data[i, 0] = rec.volume
+        link_data[i, 1:4] = rec.centre
+        link_data[i, 4:40] = (density * rec.added_mass).reshape(36)
+        elements.append(rec.elements)
+        n_elem = rec.elements.shape[0]
+        links[i] = (rec.joint, start, start + n_elem)
+        start += n_elem
+    elem_data = np.ascontiguousarray(np.concatenate(elements)) if elements \
+        else np.zeros((0, ELEMENT_WIDTH))
+    return links, link_data, elem_data
+
+
 class WaterEffect(PlantEffect):
     """Water acting on the plant's bodies (see the module docstring for the equations).
 
@@ -156,24 +181,10 @@ class WaterEffect(PlantEffect):
         if self.records is None:
             self.records = hydrodynamics_from_geometry(model, leg.collision_model,
                                                        self.overrides)
-        records = [r for r in self.records
-                   if r.volume > 0 or np.any(r.added_mass) or r.elements.shape[0]]
         self._jinfo, self._jconst = joint_tables(model)
         nj, nv = model.njoints, model.nv
         rho = self.water.density
-        self._link_data = np.zeros((len(records), LINK_WIDTH))
-        self._links = np.zeros((len(records), 3), dtype=np.int64)
-        elements, start = [], 0
-        for i, rec in enumerate(records):
-            self._link_data[i, 0] = rec.volume
-            self._link_data[i, 1:4] = rec.centre
-            self._link_data[i, 4:40] = (rho * rec.added_mass).reshape(36)
-            elements.append(rec.elements)
-            n_elem = rec.elements.shape[0]
-            self._links[i] = (rec.joint, start, start + n_elem)
-            start += n_elem
-        elem_data = np.ascontiguousarray(np.concatenate(elements)) if elements \
-            else np.zeros((0, ELEMENT_WIDTH))
+        self._links, self._link_data, elem_data = link_tables(self.records, rho)
         self._tables, self._consts = pack(self._jinfo, self._jconst, self._links,
                                           self._link_data, elem_data)
         self._env = np.zeros(ENV_WIDTH)

@@ -34,7 +34,8 @@ from ..kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stage
 
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
            "LINK_WIDTH", "ELEMENT_WIDTH", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
-           "ENV_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage"]
+           "ENV_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage",
+           "aba_forward", "aba_solve", "aba_water_parts", "point_motion", "add_point_force"]
 
 JOINT_REVOLUTE = 0
 JOINT_REVOLUTE_UNBOUNDED = 1
@@ -475,29 +476,23 @@ def _rigid_world_inertia(consts, j, work):
 
 
 @_jit
-def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
-    """RK4 stage i of a plant whose only effect is the water: the articulated-body algorithm.
+def aba_forward(v, config, tables, consts, env, work):
+    """The articulated-body algorithm's forward pass with the water (world convention).
 
-    Pinocchio's ABA takes rigid-body inertias only (10 parameters); added mass is a general
-    symmetric 6 x 6 (a cylinder's has no axial term), so this stage runs the same recursion
-    in the world convention (Featherstone; Pinocchio's ``aba`` with ``Convention.WORLD``)
-    with each body's inertia ``I_i + M_A,i`` in the world frame at the origin and the
-    water's other terms in the bias force:
+    Into ``work``: every joint's placement, motion subspace S (1-DoF joints), velocity V,
+    velocity-product acceleration c = V x S qd, rigid-plus-added inertia ``I_i + M_A,i``
+    (world frame at the origin) and bias force
 
     ``p_i = V_i x* I_i V_i - f_gravity + M_A,i (V_i x U) + V_r x* M_A,i V_r - f_buoyancy
-    - f_drag`` with ``U = (u_c, 0)`` the current and ``V_r = V_i - U``,
+    - f_drag`` (see :func:`water_aba_rk4_stage`).
 
-    which is Fossen's ``M_A nu_r_dot + C_A(nu_r) nu_r`` written with spatial vectors. One
-    degree of freedom per joint (revolute, continuous, prismatic); the rows of ``rk`` are
-    those of :mod:`uwrctl_pin.sim.kernels`, the joint torque their RK_TORQUE plus RK_EXTRA
-    (the plant's other effects). At stage 3 it also writes the generalized
-    buoyancy, drag and added-mass velocity terms into ``parts`` (as :func:`water_stage`).
-    Checked against Pinocchio's ``aba`` without water and its ``crba`` and
-    ``nonLinearEffects`` plus :func:`water_stage` with water (``tests/test_water_speed.py``).
+    A free-flyer joint is allowed as the root (its parent the universe): its velocity is
+    ``V = X v`` with X the joint's placement acting on motions (Pinocchio's free-flyer
+    velocity is in the joint frame) and its c is 0. External forces on a body (contact)
+    may then be subtracted from its bias force (:func:`add_point_force`) before
+    :func:`aba_solve`.
     """
     nj = work.shape[0]
-    v = rk[RK_V] if i == 0 else rk[RK_VS]
-    qdd = rk[RK_ACC]
     placements(config, tables, consts, work)
     for r in range(_VEL, WORK_WIDTH):
         work[0, r] = 0.0
@@ -505,22 +500,36 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
     # Forward: motion subspace, velocity, c = V x S qd, rigid inertia and bias force.
     for j in range(1, nj):
         par, kind, iv = tables[j, 0], tables[j, 1], tables[j, 3]
-        ax = (work[j, _ROT] * consts[j, 12] + work[j, _ROT + 1] * consts[j, 13]
-              + work[j, _ROT + 2] * consts[j, 14])
-        ay = (work[j, _ROT + 3] * consts[j, 12] + work[j, _ROT + 4] * consts[j, 13]
-              + work[j, _ROT + 5] * consts[j, 14])
-        az = (work[j, _ROT + 6] * consts[j, 12] + work[j, _ROT + 7] * consts[j, 13]
-              + work[j, _ROT + 8] * consts[j, 14])
-        if kind == JOINT_PRISMATIC:
-            s0, s1, s2, s3, s4, s5 = ax, ay, az, 0.0, 0.0, 0.0
+        if kind == JOINT_FREEFLYER:
+            # m = X v: (R u + t x R w, R w) with v = (u, w) in the joint frame.
+            for r in range(3):
+                env[_H + r] = (work[j, _ROT + 3 * r] * v[iv]
+                               + work[j, _ROT + 3 * r + 1] * v[iv + 1]
+                               + work[j, _ROT + 3 * r + 2] * v[iv + 2])
+                env[_H + 3 + r] = (work[j, _ROT + 3 * r] * v[iv + 3]
+                                   + work[j, _ROT + 3 * r + 1] * v[iv + 4]
+                                   + work[j, _ROT + 3 * r + 2] * v[iv + 5])
+            m3, m4, m5 = env[_H + 3], env[_H + 4], env[_H + 5]
+            l0, l1, l2 = _cross(work[j, _POS], work[j, _POS + 1], work[j, _POS + 2],
+                                m3, m4, m5)
+            m0, m1, m2 = env[_H] + l0, env[_H + 1] + l1, env[_H + 2] + l2
         else:
-            tx, ty, tz = work[j, _POS], work[j, _POS + 1], work[j, _POS + 2]
-            l0, l1, l2 = _cross(tx, ty, tz, ax, ay, az)
-            s0, s1, s2, s3, s4, s5 = l0, l1, l2, ax, ay, az
-        work[j, _S], work[j, _S + 1], work[j, _S + 2] = s0, s1, s2
-        work[j, _S + 3], work[j, _S + 4], work[j, _S + 5] = s3, s4, s5
-        qd = v[iv]
-        m0, m1, m2, m3, m4, m5 = s0 * qd, s1 * qd, s2 * qd, s3 * qd, s4 * qd, s5 * qd
+            ax = (work[j, _ROT] * consts[j, 12] + work[j, _ROT + 1] * consts[j, 13]
+                  + work[j, _ROT + 2] * consts[j, 14])
+            ay = (work[j, _ROT + 3] * consts[j, 12] + work[j, _ROT + 4] * consts[j, 13]
+                  + work[j, _ROT + 5] * consts[j, 14])
+            az = (work[j, _ROT + 6] * consts[j, 12] + work[j, _ROT + 7] * consts[j, 13]
+                  + work[j, _ROT + 8] * consts[j, 14])
+            if kind == JOINT_PRISMATIC:
+                s0, s1, s2, s3, s4, s5 = ax, ay, az, 0.0, 0.0, 0.0
+            else:
+                tx, ty, tz = work[j, _POS], work[j, _POS + 1], work[j, _POS + 2]
+                l0, l1, l2 = _cross(tx, ty, tz, ax, ay, az)
+                s0, s1, s2, s3, s4, s5 = l0, l1, l2, ax, ay, az
+            work[j, _S], work[j, _S + 1], work[j, _S + 2] = s0, s1, s2
+            work[j, _S + 3], work[j, _S + 4], work[j, _S + 5] = s3, s4, s5
+            qd = v[iv]
+            m0, m1, m2, m3, m4, m5 = s0 * qd, s1 * qd, s2 * qd, s3 * qd, s4 * qd, s5 * qd
         _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5)
         vx, vy, vz = work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2]
         wx, wy, wz = work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
@@ -563,9 +572,104 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
     for j in range(1, nj):
         for r in range(6):
             work[j, _PA + r] -= work[j, _FORCE + r] + work[j, _FORCE + 6 + r]
+
+
+@_jit
+def point_motion(work, j, r0, r1, r2, out):
+    """World position and velocity of the point r (joint j's frame) after :func:`aba_forward`.
+
+    ``out[0:3]`` = p = R_j r + t_j, ``out[3:6]`` = v_o + omega x p, (v_o, omega) the body's
+    world velocity at the origin.
+    """
+    for a in range(3):
+        out[a] = (work[j, _POS + a] + work[j, _ROT + 3 * a] * r0
+                  + work[j, _ROT + 3 * a + 1] * r1 + work[j, _ROT + 3 * a + 2] * r2)
+    cx, cy, cz = _cross(work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5],
+                        out[0], out[1], out[2])
+    out[3] = work[j, _VEL] + cx
+    out[4] = work[j, _VEL + 1] + cy
+    out[5] = work[j, _VEL + 2] + cz
+
+
+@_jit
+def add_point_force(work, j, p0, p1, p2, f0, f1, f2):
+    """An external world force f at the world point p on joint j's body (after the forward pass).
+
+    The bias force loses the wrench ``(f, p x f)`` at the world origin.
+    """
+    n0, n1, n2 = _cross(p0, p1, p2, f0, f1, f2)
+    work[j, _PA] -= f0
+    work[j, _PA + 1] -= f1
+    work[j, _PA + 2] -= f2
+    work[j, _PA + 3] -= n0
+    work[j, _PA + 4] -= n1
+    work[j, _PA + 5] -= n2
+
+
+@_jit
+def _root_acceleration(work, j, tau, iv, consts):
+    """A free-flyer root's world acceleration a = (I^A)^-1 (X^-T tau - p^A), into work[j, _A].
+
+    Cholesky of the 6 x 6 articulated inertia in place (not needed after this), the right-
+    hand side in the joint's unused U row.
+    """
+    # X^-T tau: the joint-frame wrench (f, n) to the world at the origin.
+    for a in range(3):
+        f = 0.0
+        n = 0.0
+        for b in range(3):
+            f += work[j, _ROT + 3 * a + b] * tau[iv + b]
+            n += work[j, _ROT + 3 * a + b] * tau[iv + 3 + b]
+        work[j, _U + a] = f
+        work[j, _U + 3 + a] = n
+    cx, cy, cz = _cross(work[j, _POS], work[j, _POS + 1], work[j, _POS + 2],
+                        work[j, _U], work[j, _U + 1], work[j, _U + 2])
+    work[j, _U + 3] += cx
+    work[j, _U + 4] += cy
+    work[j, _U + 5] += cz
+    for r in range(6):
+        work[j, _U + r] -= work[j, _PA + r]
+    o = _INERTIA
+    for a in range(6):
+        for b in range(a + 1):
+            s = work[j, o + 6 * a + b]
+            for k in range(b):
+                s -= work[j, o + 6 * a + k] * work[j, o + 6 * b + k]
+            if a == b:
+                if not s > 0.0:
+                    for r in range(6):
+                        work[j, _A + r] = math.nan
+                    return
+                work[j, o + 6 * a + a] = math.sqrt(s)
+            else:
+                work[j, o + 6 * a + b] = s / work[j, o + 6 * b + b]
+    for a in range(6):
+        s = work[j, _U + a]
+        for k in range(a):
+            s -= work[j, o + 6 * a + k] * work[j, _A + k]
+        work[j, _A + a] = s / work[j, o + 6 * a + a]
+    for a in range(5, -1, -1):
+        s = work[j, _A + a]
+        for k in range(a + 1, 6):
+            s -= work[j, o + 6 * k + a] * work[j, _A + k]
+        work[j, _A + a] = s / work[j, o + 6 * a + a]
+
+
+@_jit
+def aba_solve(tau, tables, consts, work, qdd):
+    """The articulated-body algorithm's backward and acceleration passes after the forward one.
+
+    ``tau`` (nv) the generalized force (a free-flyer root's six entries a wrench in its
+    joint frame, as Pinocchio's); ``qdd`` (nv) receives the accelerations (Pinocchio's:
+    a free-flyer's is the derivative of its joint-frame velocity, ``X^-1 a``). ``qdd`` may
+    be ``tau`` itself: every torque is read before any acceleration is written.
+    """
+    nj = work.shape[0]
     # Backward: articulated inertias and bias forces, handed to the parent (world frame).
     for j in range(nj - 1, 0, -1):
         par, iv = tables[j, 0], tables[j, 3]
+        if tables[j, 1] == JOINT_FREEFLYER:  # the root: solved in the forward pass
+            continue
         for r in range(6):
             acc = 0.0
             for k in range(6):
@@ -576,7 +680,7 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
         for r in range(6):
             D += work[j, _S + r] * work[j, _U + r]
             sp += work[j, _S + r] * work[j, _PA + r]
-        u = rk[RK_TORQUE, iv] + rk[RK_EXTRA, iv] - sp  # the other effects' force in EXTRA
+        u = tau[iv] - sp
         work[j, _D] = D
         work[j, _UU] = u
         if par > 0:
@@ -592,6 +696,18 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
     # Forward: accelerations.
     for j in range(1, nj):
         par, iv = tables[j, 0], tables[j, 3]
+        if tables[j, 1] == JOINT_FREEFLYER:
+            _root_acceleration(work, j, tau, iv, consts)
+            # qdd = X^-1 a (c = 0 at the root)
+            ax, ay, az = work[j, _A + 3], work[j, _A + 4], work[j, _A + 5]
+            cx, cy, cz = _cross(ax, ay, az, work[j, _POS], work[j, _POS + 1],
+                                work[j, _POS + 2])
+            lx, ly, lz = work[j, _A] + cx, work[j, _A + 1] + cy, work[j, _A + 2] + cz
+            for r in range(3):
+                R0, R1, R2 = work[j, _ROT + r], work[j, _ROT + 3 + r], work[j, _ROT + 6 + r]
+                qdd[iv + r] = R0 * lx + R1 * ly + R2 * lz
+                qdd[iv + 3 + r] = R0 * ax + R1 * ay + R2 * az
+            continue
         ua = 0.0
         for r in range(6):
             a = work[par, _A + r] + work[j, _C + r]
@@ -601,18 +717,72 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
         qdd[iv] = x
         for r in range(6):
             work[j, _A + r] += work[j, _S + r] * x
-    if i == 3:
-        # Generalized buoyancy, drag and added-mass velocity terms, as water_stage gives.
-        for j in range(nj - 1, 0, -1):
-            par, iv = tables[j, 0], tables[j, 3]
-            for part in range(3):
+
+
+@_jit
+def aba_water_parts(tables, work, parts):
+    """Generalized buoyancy, drag and added-mass velocity terms (as :func:`water_stage`).
+
+    From the per-body world forces :func:`aba_forward` left in ``work``: each joint's
+    subtree sum projected on its motion subspace (a free-flyer's ``X^T F``: the wrench in
+    its joint frame). Consumes the subtree sums.
+    """
+    nj = work.shape[0]
+    for j in range(nj - 1, 0, -1):
+        par, iv = tables[j, 0], tables[j, 3]
+        for part in range(3):
+            o = _FORCE + 6 * part
+            if tables[j, 1] == JOINT_FREEFLYER:
+                fx, fy, fz = work[j, o], work[j, o + 1], work[j, o + 2]
+                cx, cy, cz = _cross(work[j, _POS], work[j, _POS + 1], work[j, _POS + 2],
+                                    fx, fy, fz)
+                nx, ny, nz = work[j, o + 3] - cx, work[j, o + 4] - cy, work[j, o + 5] - cz
+                for r in range(3):
+                    R0, R1, R2 = (work[j, _ROT + r], work[j, _ROT + 3 + r],
+                                  work[j, _ROT + 6 + r])
+                    parts[part, iv + r] = R0 * fx + R1 * fy + R2 * fz
+                    parts[part, iv + 3 + r] = R0 * nx + R1 * ny + R2 * nz
+            else:
                 acc = 0.0
                 for r in range(6):
-                    acc += work[j, _S + r] * work[j, _FORCE + 6 * part + r]
+                    acc += work[j, _S + r] * work[j, o + r]
                 parts[part, iv] = acc
-            if par > 0:
-                for r in range(_FORCE, _INERTIA):
-                    work[par, r] += work[j, r]
-        for c in range(parts.shape[1]):
-            parts[3, c] = parts[0, c] + parts[1, c] + parts[2, c]
+        if par > 0:
+            for r in range(_FORCE, _INERTIA):
+                work[par, r] += work[j, r]
+    for c in range(parts.shape[1]):
+        parts[3, c] = parts[0, c] + parts[1, c] + parts[2, c]
+
+
+@_jit
+def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
+    """RK4 stage i of a plant whose only effect is the water: the articulated-body algorithm.
+
+    Pinocchio's ABA takes rigid-body inertias only (10 parameters); added mass is a general
+    symmetric 6 x 6 (a cylinder's has no axial term), so this stage runs the same recursion
+    in the world convention (Featherstone; Pinocchio's ``aba`` with ``Convention.WORLD``)
+    with each body's inertia ``I_i + M_A,i`` in the world frame at the origin and the
+    water's other terms in the bias force:
+
+    ``p_i = V_i x* I_i V_i - f_gravity + M_A,i (V_i x U) + V_r x* M_A,i V_r - f_buoyancy
+    - f_drag`` with ``U = (u_c, 0)`` the current and ``V_r = V_i - U``,
+
+    which is Fossen's ``M_A nu_r_dot + C_A(nu_r) nu_r`` written with spatial vectors. One
+    degree of freedom per joint (revolute, continuous, prismatic); the rows of ``rk`` are
+    those of :mod:`uwrctl_pin.sim.kernels`, the joint torque their RK_TORQUE plus RK_EXTRA
+    (the plant's other effects). At stage 3 it also writes the generalized
+    buoyancy, drag and added-mass velocity terms into ``parts`` (as :func:`water_stage`).
+    Checked against Pinocchio's ``aba`` without water and its ``crba`` and
+    ``nonLinearEffects`` plus :func:`water_stage` with water (``tests/test_water_speed.py``).
+    The passes are :func:`aba_forward` and :func:`aba_solve` (which the whole-robot plant
+    runs with a free-flyer root and contact forces in between).
+    """
+    v = rk[RK_V] if i == 0 else rk[RK_VS]
+    qdd = rk[RK_ACC]
+    aba_forward(v, config, tables, consts, env, work)
+    for c in range(qdd.shape[0]):
+        qdd[c] = rk[RK_TORQUE, c] + rk[RK_EXTRA, c]  # the other effects' force in EXTRA
+    aba_solve(qdd, tables, consts, work, qdd)
+    if i == 3:
+        aba_water_parts(tables, work, parts)
     return rk4_stage(i, qdd, rk, h)
