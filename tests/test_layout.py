@@ -16,8 +16,8 @@ PACKAGE = Path(uwrctl_pin.__file__).parent
 
 #: Height of each room; the package's utility modules are the floor.
 RANK = {"exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
-        "legs": 1, "control": 2, "sim": 3, "study": 4, "gait": 3, "viewer": 5, "adapters": 5,
-        "cli": 6}
+        "legs": 1, "robot": 1.5, "control": 2, "sim": 3, "plants": 3, "study": 4, "gait": 3,
+        "viewer": 5, "adapters": 5, "cli": 6}
 
 
 def _room(parts: tuple[str, ...]) -> str | None:

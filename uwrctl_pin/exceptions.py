@@ -24,6 +24,11 @@ __all__ = [
     "GaitError",
     "FootFrameError",
     "WorkspaceError",
+    "FixedBaseError",
+    "LegDefinitionError",
+    "MissingFootError",
+    "SharedJointError",
+    "FootNotBelowLegError",
 ]
 
 
@@ -112,3 +117,23 @@ class WorkspaceError(ParameterError):
 
     The message names the time [s] and the point [m] where it first happens.
     """
+
+
+class FixedBaseError(URDFError):
+    """A robot model has no floating base (a root fixed to ``world``, no free-flyer joint)."""
+
+
+class LegDefinitionError(JointSelectionError):
+    """The legs of a floating-base robot cannot be found or do not form valid legs."""
+
+
+class MissingFootError(LegDefinitionError):
+    """A leg has no foot frame below its last joint (the message lists the candidates)."""
+
+
+class SharedJointError(LegDefinitionError):
+    """Two legs of a robot share a joint (the message names both legs and the joint)."""
+
+
+class FootNotBelowLegError(LegDefinitionError):
+    """A foot frame is not moved by every joint of its leg (it is on another branch)."""

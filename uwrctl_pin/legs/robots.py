@@ -41,6 +41,12 @@ EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
         "hyq_description/robots/hyq_no_sensors.urdf",
         ("lf_haa_joint", "lf_hfe_joint", "lf_kfe_joint"),
     ),
+    "go1": ExampleRobot(
+        "go1_description/urdf/go1.urdf", ("FL_hip_joint", "FL_thigh_joint", "FL_calf_joint")
+    ),
+    "a1": ExampleRobot(
+        "a1_description/urdf/a1.urdf", ("FL_hip_joint", "FL_thigh_joint", "FL_calf_joint")
+    ),
     "anymal": ExampleRobot(
         "anymal_b_simple_description/robots/anymal.urdf", ("LF_HAA", "LF_HFE", "LF_KFE")
     ),
