@@ -524,7 +524,7 @@ def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | No
     roots = [link.name for link in desc.links if link.name not in children]
     root = roots[0] if roots else ""
     from_root = [j for j in desc.joints if j.parent == root]
-    if root == "world":
+    if root == "world" and not any(j.type == "floating" for j in from_root):
         fixing = ", ".join(f"'{j.name}' ({j.type})" for j in from_root) or "none"
         raise FixedBaseError(
             f"URDF {desc.origin} fixes the robot to the world: its root link is 'world' "
