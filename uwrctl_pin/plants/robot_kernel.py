@@ -148,8 +148,10 @@ def robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, 
                    heights, scratch, cout, qdd):  # pragma: no cover - numba
     """Accelerations ``qdd`` (nv) of the robot at (q, v) under the generalized force tau.
 
-    ``contacts`` (k,) the joints carrying the contact points ``points`` (k, 3) (joint
-    frames); ``law`` = (stiffness, damping, exponent, mu, slip velocity); the terrain as
+    ``contacts`` (k,) the joints carrying the contact points ``points`` (k, 4): the point
+    in the joint frame and a foot sphere's radius (0: the point itself touches; r > 0: the
+    sphere's point deepest along the normal, ``p - r n``, with the normal and tangent plane
+    taken below its centre); ``law`` = (stiffness, damping, exponent, mu, slip velocity); the terrain as
     ``hf_meta`` (x0, y0, dx, dy) and ``heights``; ``scratch`` (k, CONTACT_SCRATCH_WIDTH);
     ``cout`` (k, CONTACT_OUT_WIDTH) receives each contact's force and state.
     """
@@ -158,11 +160,20 @@ def robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, 
     for c in range(contacts.shape[0]):
         j = contacts[c]
         row = scratch[c]
-        point_motion(work, j, points[c, 0], points[c, 1], points[c, 2], row)
+        wx, wy, wz = point_motion(work, j, points[c, 0], points[c, 1], points[c, 2], row)
         normal = row[6:9]
         h = heightfield_lookup(hf_meta, heights, row[0], row[1], normal)
         # The tangent plane n . x = n . (x, y, h(x, y)) below the point.
         offset = normal[0] * row[0] + normal[1] * row[1] + normal[2] * h
+        radius = points[c, 3]
+        if radius > 0.0:  # a foot sphere: its point deepest along -n, moving with the body
+            n0, n1, n2 = normal[0], normal[1], normal[2]
+            row[0] -= radius * n0
+            row[1] -= radius * n1
+            row[2] -= radius * n2
+            row[3] -= radius * (wy * n2 - wz * n1)
+            row[4] -= radius * (wz * n0 - wx * n2)
+            row[5] -= radius * (wx * n1 - wy * n0)
         force = row[12:15]
         depth, fn, speed = point_force(row[0:3], row[3:6], offset, normal, row[9:12],
                                        k_stiff, k_damp, k_exp, k_mu, k_eps, force)

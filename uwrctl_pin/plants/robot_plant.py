@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike
 from ..effects.terrain import FlatTerrain, Terrain, heightfield_lookup
 from ..exceptions import FootFrameError, JointSelectionError, ParameterError, ShapeError
 from ..limits import MAX_SUBSTEPS
+from ..robot.robot import Robot
 from ..sim.contact import ContactModel, contact_sized_for_load, point_force
 from ..sim.water.bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from ..sim.water.effect import joint_tables, link_tables
@@ -85,6 +86,8 @@ class RobotPlant:
         actuated: Joint names the torque drives, in its order; default every joint below
             the base, in model order.
         substeps: RK4 steps per control tick (>= 1).
+        foot_radius: Radius [m] of each foot's sphere centred on its frame (one number or
+            one per foot; 0: the frame's origin is the contact point).
 
     Raises:
         ParameterError: The root is not a free-flyer, a joint type is not covered, a
@@ -100,7 +103,8 @@ class RobotPlant:
                  collision_model: pin.GeometryModel | None = None,
                  records: list[LinkHydrodynamics] | None = None,
                  overrides: Mapping[str, LinkOverride | dict[str, Any]] | None = None,
-                 actuated: Sequence[str] | None = None, substeps: int = 1) -> None:
+                 actuated: Sequence[str] | None = None, substeps: int = 1,
+                 foot_radius: ArrayLike | float = 0.0) -> None:
         if not isinstance(model, pin.Model):
             raise ParameterError(f"a RobotPlant needs a pinocchio.Model, got "
                                  f"{type(model).__name__}")
@@ -134,7 +138,7 @@ class RobotPlant:
             raise ParameterError(f"the base's armature must be zero, got "
                                  f"{self.model.armature[:6].tolist()}")
         self._select_actuated(actuated)
-        self._attach_feet(feet)
+        self._attach_feet(feet, foot_radius)
         mass = sum(inertia.mass for inertia in self.model.inertias[1:])
         self.mass = float(mass)
         g = float(np.linalg.norm(self.model.gravity.linear))
@@ -161,6 +165,18 @@ class RobotPlant:
         self._st = rk.step_scratch(nq)
         self._acc = np.zeros(nv)
 
+    @classmethod
+    def from_robot(cls, robot: Robot, **options: Any) -> RobotPlant:
+        """The plant of a :class:`~uwrctl_pin.robot.robot.Robot`: its model, collision
+        geometry (the water's), every leg's foot with its sphere's radius, its joints
+        actuated; ``options`` as the constructor's (terrain, water, contact, ...)."""
+        if not isinstance(robot, Robot):
+            raise ParameterError(f"from_robot needs a Robot, got {type(robot).__name__}")
+        names = list(robot.legs)
+        options.setdefault("collision_model", robot.collision_model)
+        options.setdefault("foot_radius", [robot.foot_radius(n) for n in names])
+        return cls(robot.model, [robot.legs[n].foot for n in names], **options)
+
     # ------------------------------------------------------------------ set-up
     def _select_actuated(self, actuated: Sequence[str] | None) -> None:
         model = self.model
@@ -180,7 +196,7 @@ class RobotPlant:
         self.actuated_q = np.array([model.joints[j].idx_q for j in ids], dtype=np.int64)
         self.effort_limit = np.array(model.effortLimit)[self.actuated_v]
 
-    def _attach_feet(self, feet: Sequence[str]) -> None:
+    def _attach_feet(self, feet: Sequence[str], radii: ArrayLike | float) -> None:
         model = self.model
         feet = (feet,) if isinstance(feet, str) else tuple(feet)
         missing = [f for f in feet if not model.existFrame(f)]
@@ -188,12 +204,22 @@ class RobotPlant:
             names = [f.name for f in model.frames][1:]
             raise FootFrameError(f"robot has no foot frame(s) {', '.join(map(repr, missing))};"
                                  f" its frames: {', '.join(names)}")
+        try:
+            r = np.broadcast_to(np.asarray(radii, dtype=float), (len(feet),)).copy()
+        except (TypeError, ValueError):
+            raise ParameterError(f"foot_radius must be one number or one per foot "
+                                 f"({len(feet)}), got {radii!r}") from None
+        if not np.all(np.isfinite(r)) or np.any(r < 0):
+            raise ParameterError(f"foot radii must be finite and >= 0 m, got {r.tolist()}")
+        self.foot_radii = r
         self.feet = feet
         self._foot_ids = [model.getFrameId(f) for f in feet]
         self._contacts = np.array([model.frames[i].parentJoint for i in self._foot_ids],
                                   dtype=np.int64)
-        self._points = np.array([model.frames[i].placement.translation for i in
-                                 self._foot_ids], dtype=float).reshape(len(feet), 3)
+        self._points = np.zeros((len(feet), 4))
+        for c, i in enumerate(self._foot_ids):
+            self._points[c, :3] = model.frames[i].placement.translation
+        self._points[:, 3] = self.foot_radii
         self._slip = np.zeros(len(feet))
 
     def _pack_water(self, jinfo: np.ndarray, jconst: np.ndarray,
@@ -368,13 +394,20 @@ class ReferenceRobotPlant(RobotPlant):
         meta, heights = hf.meta, hf.heights
         normal, force = np.zeros(3), np.zeros(3)
         for c, fid in enumerate(self._foot_ids):
-            Jp = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
-            p = data.oMf[fid].translation.copy()
-            h = heightfield_lookup(meta, heights, p[0], p[1], normal)
-            depth, fn, speed = point_force(p, Jp @ v, float(normal @ (p[0], p[1], h)),
-                                           normal, np.zeros(3), m.stiffness, m.damping,
-                                           m.exponent, m.mu, m.slip_velocity, force)
-            rhs += Jp.T @ force
+            J6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            centre = data.oMf[fid].translation.copy()
+            h = heightfield_lookup(meta, heights, centre[0], centre[1], normal)
+            offset = float(normal @ (centre[0], centre[1], h))
+            # The contact point p = centre - r n: velocity v + omega x (-r n), wrench at the
+            # frame (f, -r n x f).
+            r = self.foot_radii[c]
+            p = centre - r * normal
+            twist = J6 @ v
+            velocity = twist[:3] - r * np.cross(twist[3:], normal)
+            depth, fn, speed = point_force(p, velocity, offset, normal, np.zeros(3),
+                                           m.stiffness, m.damping, m.exponent, m.mu,
+                                           m.slip_velocity, force)
+            rhs += J6.T @ np.concatenate([force, -r * np.cross(normal, force)])
             self._cout[c, 0:3], self._cout[c, 3:6] = force, (fn, depth, speed)
             self._cout[c, 6:9], self._cout[c, 9:12] = p, normal
         self._parts[:] = parts

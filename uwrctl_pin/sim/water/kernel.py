@@ -579,7 +579,7 @@ def point_motion(work, j, r0, r1, r2, out):
     """World position and velocity of the point r (joint j's frame) after :func:`aba_forward`.
 
     ``out[0:3]`` = p = R_j r + t_j, ``out[3:6]`` = v_o + omega x p, (v_o, omega) the body's
-    world velocity at the origin.
+    world velocity at the origin. Returns omega.
     """
     for a in range(3):
         out[a] = (work[j, _POS + a] + work[j, _ROT + 3 * a] * r0
@@ -589,6 +589,7 @@ def point_motion(work, j, r0, r1, r2, out):
     out[3] = work[j, _VEL] + cx
     out[4] = work[j, _VEL + 1] + cy
     out[5] = work[j, _VEL + 2] + cz
+    return work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
 
 
 @_jit
