@@ -311,6 +311,12 @@ class RobotPlant:
         return self._v
 
     @property
+    def kernel_tables(self) -> np.ndarray:
+        """The compiled kernel's joint and link table (see :func:`~uwrctl_pin.sim.water.
+        kernel.pack`), read-only use."""
+        return self._tables
+
+    @property
     def joint_q(self) -> np.ndarray:
         """Actuated joint positions (p,) (a copy)."""
         return self._q[self.actuated_q]

@@ -1,0 +1,335 @@
+"""The whole-robot plant (plants/robot_plant.py, plants/robot_kernel.py), each property
+against its closed form or a reference: Pinocchio's aba and its CRBA path, pin.integrate,
+conservation of momentum, neutral buoyancy, the seabed's statics and Coulomb on a slope."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed, SlopeTerrain
+from uwrctl_pin.exceptions import (
+    FootFrameError,
+    JointSelectionError,
+    ParameterError,
+    ShapeError,
+)
+from uwrctl_pin.legs.robots import example_robot_data_share, example_robot_urdf
+from uwrctl_pin.plants import robot_kernel as rk
+from uwrctl_pin.plants.robot_plant import ReferenceRobotPlant, RobotPlant, free_flyer_model
+from uwrctl_pin.robot.bundled import crab_robot
+from uwrctl_pin.sim.contact import contact_sized_for_load
+from uwrctl_pin.sim.water.bodies import hydrodynamics_from_geometry
+from uwrctl_pin.sim.water.medium import Water
+
+SOLO_FEET = [f"{leg}_FOOT" for leg in ("FL", "FR", "HL", "HR")]
+
+
+@pytest.fixture(scope="module")
+def solo12():
+    path, _ = example_robot_urdf("solo12")
+    model, geometry = free_flyer_model(path, [example_robot_data_share()])
+    return model, geometry, SOLO_FEET, np.zeros(4)
+
+
+@pytest.fixture(scope="module")
+def crab():
+    robot = crab_robot()
+    feet = [robot.legs[n].foot for n in robot.legs]
+    radii = np.array([robot.foot_radius(n) for n in robot.legs])
+    return robot.model, robot.collision_model, feet, radii, robot
+
+
+@pytest.fixture(params=["solo12", "crab"])
+def robot(request, solo12, crab):
+    return (solo12 if request.param == "solo12" else crab[:4])
+
+
+def _random_state(model, rng, scale=1.0):
+    q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+    q[3:7] = rng.normal(size=4)
+    q[3:7] /= np.linalg.norm(q[3:7])
+    return q, scale * rng.normal(size=model.nv)
+
+
+def _relative(a, b):
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+def test_stage_without_water_is_pinocchios_aba(robot):
+    """Free-flyer ABA: accelerations equal pin.aba's (base wrench included), 1e-10."""
+    model, _, feet, radii = robot
+    plant = RobotPlant(model, feet, terrain=FlatTerrain(height=-50.0), foot_radius=radii)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q, v = _random_state(model, rng, 2.0)
+        tau = rng.normal(size=model.nv) * 5.0
+        assert _relative(plant.acceleration(q, v, tau), pin.aba(model, data, q, v, tau)) < 1e-10
+
+
+def _coupled_added_mass(records, rng):
+    """Every link's added mass replaced by a random symmetric positive 6 x 6 (per rho)."""
+    for record in records:
+        A = rng.normal(size=(6, 6)) * 1e-4
+        record.added_mass = A @ A.T + 1e-5 * np.eye(6)
+    return records
+
+
+def test_stage_with_water_and_contact_is_the_crba_reference(robot):
+    """Water (coupled added mass, drag, current) and feet in the terrain: the compiled stage
+    equals crba + nonLinearEffects + water_stage + J^T f, and so do the contact forces."""
+    model, geometry, feet, radii = robot
+    rng = np.random.default_rng(1)
+    records = _coupled_added_mass(hydrodynamics_from_geometry(model, geometry), rng)
+    water = Water(1025.0, current=(0.4, -0.3, 0.1))
+    terrain = RoughSeabed(0.03, 0.3, seed=4, extent=4.0)
+    options = dict(terrain=terrain, water=water, records=records, foot_radius=radii)
+    ours, ref = RobotPlant(model, feet, **options), ReferenceRobotPlant(model, feet, **options)
+    data = model.createData()
+    touching = 0
+    for _ in range(5):
+        q, v = _random_state(model, rng, 0.2)  # slow enough for the feet to press
+        # Lower the body until half its feet are in the seabed below them.
+        pin.framesForwardKinematics(model, data, q)
+        gaps = [data.oMf[model.getFrameId(f)].translation[2] - r
+                - terrain.height(*data.oMf[model.getFrameId(f)].translation[:2])
+                for f, r in zip(feet, radii)]
+        q[2] -= float(np.median(gaps)) + 0.01
+        tau = rng.normal(size=model.nv)
+        a, b = ours.acceleration(q, v, tau), ref.acceleration(q, v, tau)
+        assert _relative(a, b) < 1e-10
+        fo, fr = ours.signals()["contact_force"], ref.signals()["contact_force"]
+        assert np.allclose(fo, fr, rtol=1e-10, atol=1e-9 * np.max(np.abs(fr)))
+        touching += int(np.sum(ours.signals()["contact_normal_force"] > 0))
+    assert touching >= 5  # the contacts were exercised
+
+
+def test_integration_is_pinocchios_on_the_manifold(solo12):
+    """``integrate`` equals pin.integrate (small and large rotations); the compiled RKMK4
+    tick equals the reference plant's (written with pin.integrate); the quaternion stays
+    unit."""
+    model, geometry, feet, _ = solo12
+    plant = RobotPlant(model, feet)
+    rng = np.random.default_rng(2)
+    out = np.zeros(model.nq)
+    for scale in (1e-7, 1e-3, 0.5, 3.0):
+        q, _ = _random_state(model, rng)
+        dv = scale * rng.normal(size=model.nv)
+        rk.integrate(q, dv, plant.kernel_tables, model.njoints, out)
+        expected = pin.integrate(model, q, dv)
+        if out[3:7] @ expected[3:7] < 0:  # q and -q: the same orientation
+            expected[3:7] *= -1.0
+        assert np.allclose(out, expected, rtol=0, atol=1e-14)
+    water = Water(1025.0, current=(0.2, 0.0, 0.0))
+    options = dict(terrain=RoughSeabed(0.02, 0.3, seed=1, extent=4.0), water=water,
+                   collision_model=geometry, substeps=2)
+    ours, ref = RobotPlant(model, feet, **options), ReferenceRobotPlant(model, feet, **options)
+    q, v = _random_state(model, rng)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    q[2] -= min(data.oMf[model.getFrameId(f)].translation[2] for f in feet) + 0.005
+    ours.reset(0.0, q, v)
+    ref.reset(0.0, q, v)
+    tau = rng.normal(size=ours.p)
+    for k in range(10):
+        assert ours.step(k * 1e-3, tau, 1e-3) and ref.step(k * 1e-3, tau, 1e-3)
+    assert np.allclose(ours.q, ref.q, rtol=0, atol=1e-11)
+    assert np.allclose(ours.v, ref.v, rtol=0, atol=1e-9)
+    assert abs(np.linalg.norm(ours.q[3:7]) - 1.0) < 1e-15
+
+
+def test_rkmk4_is_fourth_order(solo12):
+    """Halving the step divides the error of a spinning, flailing free robot by ~16."""
+    model, _, _, _ = solo12
+    free = model.copy()
+    free.gravity.linear = np.zeros(3)
+    plant = RobotPlant(free, [])
+    rng = np.random.default_rng(3)
+    q0, v0 = _random_state(free, rng)
+    v0[3:6] *= 3.0  # the body spinning at a few rad/s, the joints slower
+    v0[6:] *= 0.3
+    tau = 0.05 * rng.normal(size=plant.p)
+
+    def run(h):
+        plant.reset(0.0, q0, v0)
+        for k in range(int(round(0.2 / h))):
+            plant.step(k * h, tau, h)
+        return plant.q.copy()
+
+    exact = run(1e-4)
+    errors = [np.linalg.norm(pin.difference(free, exact, run(h))) for h in (2e-3, 1e-3)]
+    assert 14.0 < errors[0] / errors[1] < 18.0
+
+
+def test_momentum_is_conserved_in_free_space(robot):
+    """No gravity, water or contact, joints flailing for 1 s: the centroidal linear and
+    angular momentum (pin.computeCentroidalMomentum) stay to 1e-9 relative."""
+    model, _, _, _ = robot
+    free = model.copy()
+    free.gravity.linear = np.zeros(3)
+    plant = RobotPlant(free, [])
+    rng = np.random.default_rng(4)
+    q0, v0 = _random_state(free, rng)
+    plant.reset(0.0, q0, v0)
+    data = free.createData()
+    h0 = pin.computeCentroidalMomentum(free, data, q0, v0).copy()
+    amplitude = 0.5 * rng.uniform(0.5, 1.0, plant.p) * np.max(
+        np.abs(pin.crba(free, data, q0)[6:, 6:]))
+    omega, phase = rng.uniform(3.0, 8.0, plant.p), rng.uniform(0, 2 * np.pi, plant.p)
+    dt = 1e-3
+    travel = 0.0
+    for k in range(1000):
+        tau = amplitude * np.sin(omega * k * dt + phase)
+        assert plant.step(k * dt, tau, dt)
+        travel = max(travel, float(np.max(np.abs(plant.joint_q - q0[7:]))))
+    h1 = pin.computeCentroidalMomentum(free, data, plant.q, plant.v)
+    assert travel > 0.3  # the joints did flail
+    assert np.linalg.norm(h1.linear - h0.linear) <= 1e-9 * np.linalg.norm(h0.linear)
+    assert np.linalg.norm(h1.angular - h0.angular) <= 1e-9 * np.linalg.norm(h0.angular)
+
+
+def _neutral_records(model, geometry, density):
+    """Geometry's records with each joint's volume rho V = m at its centre of mass."""
+    records = hydrodynamics_from_geometry(model, geometry)
+    first: dict[int, object] = {}
+    for record in records:
+        record.volume = 0.0
+        first.setdefault(record.joint, record)
+    for joint, record in first.items():
+        inertia = model.inertias[joint]
+        record.volume = inertia.mass / density
+        record.centre = inertia.lever.copy()
+    return records
+
+
+def test_neutrally_buoyant_robot_stays_at_rest(robot):
+    """rho V = m and the centre of buoyancy at the centre of mass on every body: at rest in
+    any posture it stays (with added mass and drag on); dry, the same robot falls at g."""
+    model, geometry, feet, radii = robot
+    water = Water(1025.0)
+    records = _neutral_records(model, geometry, water.density)
+    far = FlatTerrain(height=-50.0)
+    plant = RobotPlant(model, feet, terrain=far, water=water, records=records,
+                       foot_radius=radii)
+    q0, _ = _random_state(model, np.random.default_rng(5))
+    plant.reset(0.0, q0, np.zeros(model.nv))
+    for k in range(1000):
+        assert plant.step(k * 1e-3, np.zeros(plant.p), 1e-3)
+    assert np.max(np.abs(plant.v)) < 1e-12
+    assert np.max(np.abs(pin.difference(model, q0, plant.q))) < 1e-12
+    dry = RobotPlant(model, feet, terrain=far, foot_radius=radii)
+    a = dry.acceleration(q0, np.zeros(model.nv), np.zeros(model.nv))
+    data = model.createData()
+    pin.centerOfMass(model, data, q0, np.zeros(model.nv), a)
+    assert np.allclose(data.acom[0], model.gravity.linear, atol=1e-9)
+
+
+def test_dropped_robot_settles_on_its_submerged_weight(crab):
+    """Dropped 2 cm onto flat seabed in seawater, joints held by a PD: the feet's normal
+    forces sum to the submerged weight (0.1 %), never pull, friction inside the cone."""
+    model, geometry, feet, radii, robot = crab
+    water = Water(1025.0)
+    plant = RobotPlant.from_robot(robot, water=water, terrain=FlatTerrain())
+    volume = sum(r.volume for r in plant.records)
+    g = float(np.linalg.norm(model.gravity.linear))
+    submerged = (plant.mass - water.density * volume) * g
+    assert 0.25 < submerged / (plant.mass * g) < 0.5
+    q0 = robot.standing_configuration()
+    q0[2] += 0.02
+    plant.reset(0.0, q0, np.zeros(model.nv))
+    target = q0[7:].copy()
+    kp, kd = 400.0, 8.0
+    dt, mu = 1e-3, plant.contact.mu
+    worst_cone, lowest_normal = -np.inf, np.inf
+    for k in range(3000):
+        tau = kp * (target - plant.joint_q) - kd * plant.joint_v
+        assert plant.step(k * dt, tau, dt)
+        f = plant.signals()["contact_force"]
+        tangential = np.linalg.norm(f[:, :2], axis=1)
+        worst_cone = max(worst_cone, float(np.max(tangential - mu * f[:, 2])))
+        lowest_normal = min(lowest_normal, float(np.min(f[:, 2])))
+    s = plant.signals()
+    assert np.all(s["contact_normal_force"] > 0)  # standing on all six
+    assert abs(np.sum(s["contact_normal_force"]) / submerged - 1.0) < 1e-3
+    assert lowest_normal >= 0.0
+    assert worst_cone <= 1e-9
+    assert np.max(np.abs(plant.v)) < 1e-3  # settled
+
+
+def _on_slope(crab, theta, mu, eps):
+    """The crab with its joints locked at standing, on a dry slope, feet just touching."""
+    model, _, feet, radii, robot = crab
+    q_stand = robot.standing_configuration()
+    locked = list(range(2, model.njoints))
+    rigid = pin.buildReducedModel(model, locked, q_stand)
+    mass = sum(i.mass for i in rigid.inertias[1:])
+    g = float(np.linalg.norm(rigid.gravity.linear))
+    law = contact_sized_for_load(mass * g / len(feet), mu=mu, slip_velocity=eps)
+    terrain = SlopeTerrain(theta, 0.0, extent=20.0)
+    plant = RobotPlant(rigid, feet, terrain=terrain, contact=law, foot_radius=radii)
+    # Tilt the standing body with the slope (about y by -theta), feet on the plane.
+    q = pin.neutral(rigid)
+    q[2] = q_stand[2]
+    q[3:7] = pin.Quaternion(pin.utils.rotate("y", -theta)).coeffs()
+    data = rigid.createData()
+    pin.framesForwardKinematics(rigid, data, q)
+    normal = terrain.normal(0.0, 0.0)
+    distance = min(float(normal @ data.oMf[rigid.getFrameId(f)].translation) - r
+                   for f, r in zip(feet, radii))
+    q[:3] -= distance * normal
+    plant.reset(0.0, q, np.zeros(rigid.nv))
+    return plant, rigid, data
+
+
+def _downhill_speed(plant, rigid, data, theta):
+    pin.centerOfMass(rigid, data, plant.q, plant.v)
+    return float(-data.vcom[0] @ np.array([math.cos(theta), 0.0, math.sin(theta)]))
+
+
+def test_slope_holds_above_the_friction_angle_and_slides_below(crab):
+    """Dry, joints held: mu > tan(theta) holds (creeping at regularised Coulomb's closed
+    form eps tan(theta) / sqrt(mu^2 - tan^2(theta))); mu < tan(theta) slides with
+    g (sin(theta) - mu cos(theta)) (2 %)."""
+    theta, eps, dt = 0.2, 5e-3, 1e-3
+    g = 9.81
+    plant, rigid, data = _on_slope(crab, theta, mu=0.4, eps=eps)
+    for k in range(1500):
+        assert plant.step(k * dt, np.zeros(0), dt)
+    t = math.tan(theta)
+    creep = eps * t / math.sqrt(0.4 ** 2 - t ** 2)
+    assert abs(_downhill_speed(plant, rigid, data, theta) / creep - 1.0) < 0.02
+    assert creep < 0.6 * eps
+    plant, rigid, data = _on_slope(crab, theta, mu=0.1, eps=eps)
+    speeds = {}
+    for k in range(1000):
+        assert plant.step(k * dt, np.zeros(0), dt)
+        if k + 1 in (500, 1000):
+            speeds[k + 1] = _downhill_speed(plant, rigid, data, theta)
+    measured = (speeds[1000] - speeds[500]) / (500 * dt)
+    expected = g * (math.sin(theta) - 0.1 * math.cos(theta))
+    assert abs(measured / expected - 1.0) < 0.02
+
+
+def test_bad_robot_plants_are_named(solo12):
+    model, _, feet, _ = solo12
+    path, _ = example_robot_urdf("solo12")
+    fixed = pin.buildModelFromUrdf(str(path))
+    with pytest.raises(ParameterError, match="free-flyer"):
+        RobotPlant(fixed, feet)
+    with pytest.raises(FootFrameError, match="'nofoot'"):
+        RobotPlant(model, ["nofoot"])
+    with pytest.raises(JointSelectionError, match="'root_joint'"):
+        RobotPlant(model, feet, actuated=["root_joint"])
+    with pytest.raises(ParameterError, match="foot radii"):
+        RobotPlant(model, feet, foot_radius=-0.01)
+    with pytest.raises(ParameterError, match="substeps"):
+        RobotPlant(model, feet, substeps=0)
+    plant = RobotPlant(model, feet)
+    with pytest.raises(ShapeError, match="q of 19"):
+        plant.reset(0.0, np.zeros(18), np.zeros(18))
+    with pytest.raises(ParameterError, match="quaternion"):
+        plant.reset(0.0, np.zeros(19), np.zeros(18))
