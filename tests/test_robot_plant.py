@@ -97,7 +97,7 @@ def test_stage_with_water_and_contact_is_the_crba_reference(robot):
         pin.framesForwardKinematics(model, data, q)
         gaps = [data.oMf[model.getFrameId(f)].translation[2] - r
                 - terrain.height(*data.oMf[model.getFrameId(f)].translation[:2])
-                for f, r in zip(feet, radii)]
+                for f, r in zip(feet, radii, strict=True)]
         q[2] -= float(np.median(gaps)) + 0.01
         tau = rng.normal(size=model.nv)
         a, b = ours.acceleration(q, v, tau), ref.acceleration(q, v, tau)
@@ -279,7 +279,7 @@ def _on_slope(crab, theta, mu, eps):
     pin.framesForwardKinematics(rigid, data, q)
     normal = terrain.normal(0.0, 0.0)
     distance = min(float(normal @ data.oMf[rigid.getFrameId(f)].translation) - r
-                   for f, r in zip(feet, radii))
+                   for f, r in zip(feet, radii, strict=True))
     q[:3] -= distance * normal
     plant.reset(0.0, q, np.zeros(rigid.nv))
     return plant, rigid, data

@@ -118,7 +118,7 @@ def _mujoco_heights(terrain, x, y):
     geom = np.zeros(1, dtype=np.int32)
     top = float(np.max(terrain.heightfield.heights)) + 1.0
     return np.array([top - mujoco.mj_ray(m, d, np.array([a, b, top]), np.array([0, 0, -1.0]),
-                                         None, 1, -1, geom) for a, b in zip(x, y)])
+                                         None, 1, -1, geom) for a, b in zip(x, y, strict=True)])
 
 
 def test_mujoco_heightfield_is_the_same_surface():

@@ -151,8 +151,9 @@ def robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, 
     ``contacts`` (k,) the joints carrying the contact points ``points`` (k, 4): the point
     in the joint frame and a foot sphere's radius (0: the point itself touches; r > 0: the
     sphere's point deepest along the normal, ``p - r n``, with the normal and tangent plane
-    taken below its centre); ``law`` = (stiffness, damping, exponent, mu, slip velocity); the terrain as
-    ``hf_meta`` (x0, y0, dx, dy) and ``heights``; ``scratch`` (k, CONTACT_SCRATCH_WIDTH);
+    taken below its centre); ``law`` = (stiffness, damping, exponent, mu, slip velocity);
+    the terrain as ``hf_meta`` (x0, y0, dx, dy) and ``heights``; ``scratch``
+    (k, CONTACT_SCRATCH_WIDTH);
     ``cout`` (k, CONTACT_OUT_WIDTH) receives each contact's force and state.
     """
     aba_forward(v, q, tables, consts, env, work)

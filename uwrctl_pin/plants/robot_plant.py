@@ -167,9 +167,12 @@ class RobotPlant:
 
     @classmethod
     def from_robot(cls, robot: Robot, **options: Any) -> RobotPlant:
-        """The plant of a :class:`~uwrctl_pin.robot.robot.Robot`: its model, collision
-        geometry (the water's), every leg's foot with its sphere's radius, its joints
-        actuated; ``options`` as the constructor's (terrain, water, contact, ...)."""
+        """The plant of a :class:`~uwrctl_pin.robot.robot.Robot`.
+
+        Its model, collision geometry (the water's), every leg's foot with its sphere's
+        radius, its joints actuated; ``options`` as the constructor's (terrain, water,
+        contact, ...).
+        """
         if not isinstance(robot, Robot):
             raise ParameterError(f"from_robot needs a Robot, got {type(robot).__name__}")
         names = list(robot.legs)
@@ -312,8 +315,7 @@ class RobotPlant:
 
     @property
     def kernel_tables(self) -> np.ndarray:
-        """The compiled kernel's joint and link table (see :func:`~uwrctl_pin.sim.water.
-        kernel.pack`), read-only use."""
+        """The compiled kernel's joint and link table (read-only; see ``pack``)."""
         return self._tables
 
     @property
@@ -343,8 +345,12 @@ class RobotPlant:
         return self._cout[:, 0:3].copy()
 
     def signals(self) -> dict[str, np.ndarray]:
-        """Per foot: force (k, 3), normal force, penetration, slip speed and distance,
-        position (k, 3); the water's generalized buoyancy, drag and added-mass terms (nv)."""
+        """Logged extras, at the last stage of the tick.
+
+        Per foot: force (k, 3) [N, world], normal force, penetration, slip speed and
+        distance, position (k, 3); the water's generalized buoyancy, drag and added-mass
+        terms (nv).
+        """
         c = self._cout
         return {"contact_force": c[:, 0:3].copy(), "contact_normal_force": c[:, 3].copy(),
                 "contact_penetration": np.maximum(c[:, 4], 0.0),
@@ -426,7 +432,7 @@ class ReferenceRobotPlant(RobotPlant):
             a1 = self.acceleration(q, v, tau)
             ksum, asum = v.copy(), a1.copy()
             slope, acc = v.copy(), a1
-            for s, (c, w) in enumerate(((0.5 * h, 2.0), (0.5 * h, 2.0), (h, 1.0))):
+            for c, w in ((0.5 * h, 2.0), (0.5 * h, 2.0), (h, 1.0)):
                 xi = c * slope
                 vs = v + c * acc
                 acc = self.acceleration(pin.integrate(model, q, xi), vs, tau)
