@@ -125,18 +125,28 @@ def test_integration_is_pinocchios_on_the_manifold(solo12):
             expected[3:7] *= -1.0
         assert np.allclose(out, expected, rtol=0, atol=1e-14)
     water = Water(1025.0, current=(0.2, 0.0, 0.0))
-    options = dict(terrain=RoughSeabed(0.02, 0.3, seed=1, extent=4.0), water=water,
-                   collision_model=geometry, substeps=2)
+    terrain = RoughSeabed(0.02, 0.3, seed=1, extent=4.0)
+    options = dict(terrain=terrain, water=water, collision_model=geometry, substeps=2)
     ours, ref = RobotPlant(model, feet, **options), ReferenceRobotPlant(model, feet, **options)
-    q, v = _random_state(model, rng)
+    q, v = _random_state(model, rng, 0.05)
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
-    q[2] -= min(data.oMf[model.getFrameId(f)].translation[2] for f in feet) + 0.005
+    feet_at = [data.oMf[model.getFrameId(f)].translation for f in feet]
+    q[2] -= min(p[2] - terrain.height(p[0], p[1]) for p in feet_at) + 5e-4
     ours.reset(0.0, q, v)
     ref.reset(0.0, q, v)
     tau = rng.normal(size=ours.p)
+    touched = 0
     for k in range(10):
         assert ours.step(k * 1e-3, tau, 1e-3) and ref.step(k * 1e-3, tau, 1e-3)
+        # The logged water terms (the free-flyer's as a base-frame wrench) and contact
+        # forces of the last stage are the CRBA path's.
+        so, sr = ours.signals(), ref.signals()
+        for key in ("water_buoyancy", "water_drag", "water_added", "contact_force"):
+            assert np.allclose(so[key], sr[key], rtol=1e-8,
+                               atol=1e-9 * max(np.max(np.abs(sr[key])), 1.0))
+        touched += int(np.sum(so["contact_normal_force"] > 0))
+    assert touched > 0
     assert np.allclose(ours.q, ref.q, rtol=0, atol=1e-11)
     assert np.allclose(ours.v, ref.v, rtol=0, atol=1e-9)
     assert abs(np.linalg.norm(ours.q[3:7]) - 1.0) < 1e-15
@@ -333,3 +343,5 @@ def test_bad_robot_plants_are_named(solo12):
         plant.reset(0.0, np.zeros(18), np.zeros(18))
     with pytest.raises(ParameterError, match="quaternion"):
         plant.reset(0.0, np.zeros(19), np.zeros(18))
+    with pytest.raises(ShapeError, match="12 values"):
+        plant.step(0.0, np.zeros(18), 1e-3)

@@ -288,7 +288,14 @@ class RobotPlant:
 
         Returns:
             False if the state came out non-finite.
+
+        Raises:
+            ShapeError: ``tau`` is not of the actuated joints' size.
         """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.p,):
+            raise ShapeError(f"robot torque needs {self.p} values (the actuated joints), got "
+                             f"shape {tau.shape}")
         self._tau[self.actuated_v] = tau
         ok = self._advance(dt / self.substeps)
         self._slip += self._cout[:, 5] * dt
