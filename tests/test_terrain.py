@@ -107,12 +107,17 @@ def test_steps_have_their_rise_between_edges():
     assert np.isclose(stairs.height(edge + stairs.resolution, 0.0), 0.2)
 
 
-def _mujoco_heights(terrain, x, y):
+def _mujoco_heights(terrain, x, y, spec=False):
     mujoco = pytest.importorskip("mujoco")
     hf = terrain.to_mujoco_hfield()
-    xml = (f"<mujoco><asset>{hf.asset_xml()}</asset><worldbody>{hf.geom_xml()}"
-           f"</worldbody></mujoco>")
-    m = mujoco.MjModel.from_xml_string(xml)
+    if spec:
+        model_spec = mujoco.MjSpec()
+        hf.add_to_spec(model_spec)
+        m = model_spec.compile()
+    else:
+        xml = (f"<mujoco><asset>{hf.asset_xml()}</asset><worldbody>{hf.geom_xml()}"
+               f"</worldbody></mujoco>")
+        m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     geom = np.zeros(1, dtype=np.int32)
@@ -121,20 +126,22 @@ def _mujoco_heights(terrain, x, y):
                                          None, 1, -1, geom) for a, b in zip(x, y, strict=True)])
 
 
-def test_mujoco_heightfield_is_the_same_surface():
-    """MuJoCo's hfield (ray cast) equals ours at the nodes (rough) and everywhere (slope)."""
+@pytest.mark.parametrize("spec", [False, True], ids=["mjcf", "mjspec"])
+def test_mujoco_heightfield_is_the_same_surface(spec):
+    """MuJoCo's hfield (ray cast) equals ours at the nodes (rough) and everywhere (slope),
+    written as MJCF or added to an MjSpec."""
     rough = RoughSeabed(0.05, 0.4, seed=3, extent=(4.0, 3.0), resolution=0.05)
     xs, ys = rough.heightfield.nodes()
     rng = np.random.default_rng(2)
     i, j = rng.integers(1, len(xs) - 1, 60), rng.integers(1, len(ys) - 1, 60)
-    got = _mujoco_heights(rough, xs[i], ys[j])
+    got = _mujoco_heights(rough, xs[i], ys[j], spec)
     span = np.ptp(rough.heightfield.heights)
     assert np.allclose(got, rough.heightfield.heights[i, j], atol=1e-6 * span + 1e-9)
     slope = SlopeTerrain(0.3, 0.5, extent=6.0)
     x, y = rng.uniform(-2.9, 2.9, 30), rng.uniform(-2.9, 2.9, 30)
-    assert np.allclose(_mujoco_heights(slope, x, y), slope.height(x, y), atol=1e-6)
+    assert np.allclose(_mujoco_heights(slope, x, y, spec), slope.height(x, y), atol=1e-6)
     flat = FlatTerrain(height=0.25)
-    assert np.allclose(_mujoco_heights(flat, x, y), 0.25, atol=1e-7)
+    assert np.allclose(_mujoco_heights(flat, x, y, spec), 0.25, atol=1e-7)
 
 
 def test_mesh_is_the_grid_with_upward_faces():

@@ -185,7 +185,8 @@ class MujocoHeightfield:
     MuJoCo spans ``x in [-size[0], size[0]]`` over ``ncol`` columns and ``y in [-size[1],
     size[1]]`` over ``nrow`` rows, with heights ``pos[2] + elevation * size[2]``, elevation
     in [0, 1], and a base of depth size[3]. ``elevation`` is in the order of the loaded
-    ``MjModel.hfield_data`` (row-major, first row at -y); MJCF's ``elevation`` attribute
+    ``MjModel.hfield_data`` (row-major, first row at -y), which is also the order of an
+    ``MjSpec`` hfield's ``userdata`` (:meth:`add_to_spec`); MJCF's ``elevation`` attribute
     lists the rows the other way round (first row at +y, as an image), which
     :meth:`asset_xml` writes.
 
@@ -209,6 +210,18 @@ class MujocoHeightfield:
         size = " ".join(f"{x:.12g}" for x in self.size)
         return (f'<hfield name="{name}" nrow="{self.nrow}" ncol="{self.ncol}" size="{size}" '
                 f'elevation="{data}"/>')
+
+    def add_to_spec(self, spec: Any, name: str = "terrain") -> Any:
+        """Add the hfield asset and its geom (in the world body) to a ``mujoco.MjSpec``.
+
+        Returns the geom (set its friction, contact flags, ... on it).
+        """
+        import mujoco
+
+        spec.add_hfield(name=name, nrow=self.nrow, ncol=self.ncol, size=list(self.size),
+                        userdata=self.elevation.tolist())
+        return spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_HFIELD,
+                                       hfieldname=name, pos=list(self.pos))
 
     def geom_xml(self, name: str = "terrain", **attributes: str) -> str:
         """The ``<geom type="hfield">`` element placing it (extra attributes as given)."""
