@@ -19,10 +19,17 @@ from uwrctl_pin.exceptions import (
 )
 from uwrctl_pin.legs.robots import example_robot_data_share, example_robot_urdf
 from uwrctl_pin.plants import robot_kernel as rk
-from uwrctl_pin.plants.robot_plant import ReferenceRobotPlant, RobotPlant, free_flyer_model
+from uwrctl_pin.plants.robot_plant import (
+    ReferenceRobotPlant,
+    RobotPlant,
+    free_flyer_model,
+    merged_by_joint,
+)
 from uwrctl_pin.robot.bundled import crab_robot
 from uwrctl_pin.sim.contact import contact_sized_for_load
 from uwrctl_pin.sim.water.bodies import hydrodynamics_from_geometry
+from uwrctl_pin.sim.water.effect import joint_tables, link_tables
+from uwrctl_pin.sim.water.kernel import ENV_WIDTH, WORK_WIDTH, pack, water_stage
 from uwrctl_pin.sim.water.medium import Water
 
 SOLO_FEET = [f"{leg}_FOOT" for leg in ("FL", "FR", "HL", "HR")]
@@ -106,6 +113,30 @@ def test_stage_with_water_and_contact_is_the_crba_reference(robot):
         assert np.allclose(fo, fr, rtol=1e-10, atol=1e-9 * np.max(np.abs(fr)))
         touching += int(np.sum(ours.signals()["contact_normal_force"] > 0))
     assert touching >= 5  # the contacts were exercised
+
+
+def test_links_merged_per_joint_are_the_same_water(crab):
+    """The plant's one water row per joint gives the per-link rows' forces and inertia."""
+    model, geometry, _, _, _ = crab
+    rng = np.random.default_rng(6)
+    records = _coupled_added_mass(hydrodynamics_from_geometry(model, geometry), rng)
+    merged = merged_by_joint(records)
+    assert len(merged) < len(records)
+    jinfo, jconst = joint_tables(model)
+    q, v = _random_state(model, rng)
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    results = []
+    for rows in (records, merged):
+        tables, consts = pack(jinfo, jconst, *link_tables(rows, 1025.0))
+        env = np.zeros(ENV_WIDTH)
+        env[0], env[1:4], env[4:7], env[7] = 1025.0, model.gravity.linear, (0.3, 0.2, 0), 1
+        parts, added = np.zeros((4, model.nv)), np.zeros((model.nv, model.nv))
+        water_stage(q, v, data.J.reshape(6, -1), tables, consts, env,
+                    np.zeros((model.njoints, WORK_WIDTH)), parts, added)
+        results.append((parts, added))
+    assert np.allclose(results[0][0], results[1][0], rtol=1e-12, atol=1e-12)
+    assert np.allclose(results[0][1], results[1][1], rtol=1e-12, atol=1e-12)
 
 
 def test_integration_is_pinocchios_on_the_manifold(solo12):

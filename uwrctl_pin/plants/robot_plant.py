@@ -55,7 +55,7 @@ from ..sim.water.kernel import (
 from ..sim.water.medium import Water
 from . import robot_kernel as rk
 
-__all__ = ["RobotPlant", "ReferenceRobotPlant", "free_flyer_model"]
+__all__ = ["RobotPlant", "ReferenceRobotPlant", "free_flyer_model", "merged_by_joint"]
 
 
 def free_flyer_model(urdf: str | Path, package_dirs: Sequence[str | Path] = ()
@@ -66,6 +66,32 @@ def free_flyer_model(urdf: str | Path, package_dirs: Sequence[str | Path] = ()
     geometry = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION,
                                      package_dirs=[str(p) for p in package_dirs])
     return model, geometry
+
+
+def merged_by_joint(records: Sequence[LinkHydrodynamics]) -> list[LinkHydrodynamics]:
+    """The links' water properties summed per joint (exact: all are in the joint's frame).
+
+    Volumes add at their volume-weighted centre (the resultant of the buoyancies), added
+    masses add (the same frame), drag elements are kept one by one.
+    """
+    by_joint: dict[int, list[LinkHydrodynamics]] = {}
+    for record in records:
+        by_joint.setdefault(record.joint, []).append(record)
+    out = []
+    for joint, group in by_joint.items():
+        if len(group) == 1:
+            out.append(group[0])
+            continue
+        volume = sum(r.volume for r in group)
+        centre = (sum(r.volume * r.centre for r in group) / volume if volume > 0
+                  else group[0].centre.copy())
+        out.append(LinkHydrodynamics(
+            link="+".join(r.link for r in group), joint=joint,
+            placement=group[0].placement, volume=volume, centre=np.asarray(centre),
+            added_mass=sum(r.added_mass for r in group),
+            elements=np.concatenate([r.elements for r in group]),
+            shapes=[s for r in group for s in r.shapes]))
+    return out
 
 
 class RobotPlant:
@@ -237,7 +263,8 @@ class RobotPlant:
             self.records = records
         else:
             self.records = []
-        links, link_data, elements = link_tables(self.records, rho)
+        # One row per joint, not per link: the kernel's per-body work is per joint.
+        links, link_data, elements = link_tables(merged_by_joint(self.records), rho)
         self._tables, self._consts = pack(jinfo, jconst, links, link_data, elements)
         self._env = np.zeros(ENV_WIDTH)
         self._env[0] = rho
