@@ -23,7 +23,8 @@ PACKAGE = Path(uwrctl_pin.__file__).parent
 RANK = {
     "exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
     "extras": 0,
-    "legs": 1, "control": 2, "plants": 3, "effects": 4, "sim": 5, "walking": 6, "adapters": 6,
+    "legs": 1, "robot": 1.5, "control": 2, "plants": 3, "effects": 3, "sim": 5, "walking": 6,
+    "adapters": 6,
     "scenario": 7, "results": 8, "sweep": 9, "tune": 9, "bench": 9, "viewer": 10,
     "study": 11, "gait": 11,  # deprecated aliases of moved rooms (one release)
     "cli": 12,

@@ -4,7 +4,7 @@ Usage::
 
     python tools/legs_report.py [--out docs/legs.md]
 
-Every run is a :func:`uwrctl_pin.scenario.generic.generic_scenario` (6 s) or the paper's Sect. 4.1
+Every run is a :func:`uwrctl_pin.scenario.spec.generic_scenario` (6 s) or the paper's Sect. 4.1
 scenario; a run whose tracking is lost is reported as such, never as a crash.
 """
 
@@ -23,8 +23,8 @@ import numpy as np
 from uwrctl_pin.exceptions import UwrctlError
 from uwrctl_pin.legs.leg import Leg, bundled_leg, example_robot_leg, paper_leg, serial_leg
 from uwrctl_pin.results import folders as outputs
-from uwrctl_pin.scenario.generic import generic_scenario, posture_of
-from uwrctl_pin.scenario.spec import Scenario, load_scenario, run_scenario
+from uwrctl_pin.scenario.generic import posture_of
+from uwrctl_pin.scenario.spec import Scenario, generic_scenario, load_scenario, run_scenario
 from uwrctl_pin.sim.faults import ActuatorFault
 
 __all__ = ["CONTROLLER_ORDER", "LEGS", "FAULTS", "build_report", "main"]
@@ -184,7 +184,7 @@ Do not edit by hand: rerun the command.
 
 ## How the generic scenario is built
 
-`uwrctl_pin.scenario.generic.generic_scenario(leg)` (what `uwrctl run --urdf/--robot` runs when no
+`uwrctl_pin.scenario.spec.generic_scenario(leg)` (what `uwrctl run --urdf/--robot` runs when no
 scenario is given) is built from the leg itself:
 
 * posture: the middle of each joint's range (0 where a limit is missing), clipped to 0

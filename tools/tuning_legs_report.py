@@ -6,7 +6,7 @@ Usage::
         [--held-out 10] [--out results/tuning-legs]
 
 For each leg (the bundled crab leg ``uwr_leg_3link``, solo12's front-left leg, the UR5 arm)
-on its generic scenario (:func:`~uwrctl_pin.scenario.generic.generic_scenario`, fault at half
+on its generic scenario (:func:`~uwrctl_pin.scenario.spec.generic_scenario`, fault at half
 the run): one study on the nominal plant and one with ``robust`` perturbed plants, each of
 ``trials`` trials of the nonsingular PPTSMC; then the default and both tuned gain sets on
 ``held_out`` perturbed plants none of the studies saw (another seed). Every study's folder
@@ -24,9 +24,8 @@ from pathlib import Path
 
 from uwrctl_pin.files import atomic_write_text
 from uwrctl_pin.legs.leg import Leg, bundled_leg, example_robot_leg
-from uwrctl_pin.scenario.generic import generic_scenario
 from uwrctl_pin.scenario.sections.mismatch import seeded_errors
-from uwrctl_pin.scenario.spec import run_scenario
+from uwrctl_pin.scenario.spec import generic_scenario, run_scenario
 from uwrctl_pin.tune.gains import TunedGains
 from uwrctl_pin.tune.objective import Evaluation, Reference, evaluate
 from uwrctl_pin.tune.space import tuning_space

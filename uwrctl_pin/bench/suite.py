@@ -31,8 +31,7 @@ import pinocchio as pin
 
 from ..control import CONTROLLERS, make_controller
 from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
-from ..scenario.generic import generic_scenario
-from ..scenario.spec import run_scenario
+from ..scenario.spec import generic_scenario, run_scenario
 from .water import bench_water_plants, format_water_table
 
 __all__ = ["bench_legs", "latency_legs", "tick_latency", "run_benchmarks", "format_table"]

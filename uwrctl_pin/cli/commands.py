@@ -97,7 +97,7 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
                                 "file), or a leg: --leg LEG, --urdf PATH or --robot NAME")
         _no_generic_flags(args)
         return load_scenario(args.scenario)
-    from ..scenario.generic import generic_scenario
+    from ..scenario.spec import generic_scenario
 
     overrides = {key: value for key, value in (
         ("fault_time", args.fault_time), ("effectiveness", args.effectiveness),

@@ -10,10 +10,11 @@ Imports legs, control, plants, effects, sim and walking; never results, sweep, t
 or cli. See ``docs/design.md``.
 """
 
-from .generic import generic_scenario, posture_of
+from .generic import posture_of
 from .registry import register_section, section_names
 from .spec import (
     Scenario,
+    generic_scenario,
     leg_from_spec,
     load_scenario,
     parse_scenario,

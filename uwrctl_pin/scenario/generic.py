@@ -1,4 +1,8 @@
-"""A default scenario for any leg: what ``uwrctl run --urdf`` runs when given no scenario.
+"""The default run for any leg: what ``uwrctl run --urdf`` runs when given no scenario.
+
+:func:`generic_fields` derives a scenario's fields from the leg;
+:meth:`~uwrctl_pin.scenario.spec.Scenario.for_leg` (and ``generic_scenario``) make the
+scenario of them.
 
 Built from the leg itself (documented in ``docs/legs.md``):
 
@@ -17,6 +21,8 @@ Built from the leg itself (documented in ``docs/legs.md``):
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..control.performance import ExponentialPerformance
@@ -27,9 +33,8 @@ from ..sim.faults import ActuatorFault
 from ..sim.metrics import SteadyStateWindow
 from ..sim.references import SinusoidReference
 from ..sim.simulator import SimulationSettings
-from .spec import Scenario
 
-__all__ = ["generic_scenario", "posture_of"]
+__all__ = ["generic_fields", "posture_of"]
 
 
 def posture_of(leg: Leg) -> np.ndarray:
@@ -40,7 +45,7 @@ def posture_of(leg: Leg) -> np.ndarray:
     return np.where(bounded, middle, 0.0)
 
 
-def generic_scenario(
+def generic_fields(
     leg: Leg,
     *,
     duration: float = 10.0,
@@ -56,7 +61,7 @@ def generic_scenario(
     disturbance_fraction: float = 0.05,
     controller: str = "nonsingular",
     name: str | None = None,
-) -> Scenario:
+) -> dict[str, Any]:
     """A scenario for an arbitrary leg (see the module docstring for each choice).
 
     Args:
@@ -101,7 +106,7 @@ def generic_scenario(
         bias=bias,
     )
     start = min(2.0, 0.25 * duration)
-    return Scenario(
+    return dict(
         name=name or f"generic-{leg.name}",
         leg=leg,
         q0=q0,

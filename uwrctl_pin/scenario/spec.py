@@ -15,6 +15,7 @@ import ast
 import dataclasses
 import functools
 import importlib.resources
+import inspect
 import json
 import math
 import operator
@@ -41,6 +42,7 @@ from ..sim.metrics import SteadyStateWindow
 from ..sim.references import Reference, SinusoidReference
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings, simulate
+from .generic import generic_fields
 from .registry import parse_world, section_names
 from .world import (
     WorldSpec,
@@ -53,6 +55,7 @@ from .world import (
 
 __all__ = [
     "Scenario",
+    "generic_scenario",
     "load_scenario",
     "parse_scenario",
     "run_scenario",
@@ -220,13 +223,18 @@ class Scenario:
         ``contact=...``, ``rig=...``, ``plant=...`` (their dataclasses in
         :mod:`uwrctl_pin.scenario.sections`). An unknown option is named.
         """
-        from .generic import generic_scenario
         from .registry import SECTIONS
 
         fields = {f.name for f in dataclasses.fields(cls)} - {"leg"}
         sections = {k: options.pop(k) for k in list(options) if k in SECTIONS}
         own = {k: options.pop(k) for k in list(options) if k in fields}
-        scenario = generic_scenario(leg, **options)
+        try:
+            scenario = cls(**generic_fields(leg, **options))
+        except TypeError as exc:  # an unknown keyword: name it and what is valid
+            valid = sorted(set(inspect.signature(generic_fields).parameters) - {"leg"}
+                           | fields | set(SECTIONS))
+            raise ParameterError(f"Scenario.for_leg: {exc}; valid options: "
+                                 f"{', '.join(valid)}") from None
         world = {**scenario.world, **own.pop("world", {}), **sections}
         for name, spec in world.items():
             if not isinstance(spec, WorldSpec):
@@ -266,6 +274,14 @@ class Scenario:
                 user-defined performance function, a leg given as XML text).
         """
         return _to_toml(self)
+
+
+def generic_scenario(leg: Leg, **options: Any) -> Scenario:
+    """The default scenario for any leg (:func:`~uwrctl_pin.scenario.generic.generic_fields`).
+
+    The same as :meth:`Scenario.for_leg` without world sections.
+    """
+    return Scenario(**generic_fields(leg, **options))
 
 
 def _toml_value(value: Any) -> str:
