@@ -67,6 +67,7 @@ __all__ = [
     "mujoco_spec",
     "mujoco_spec_from_model",
     "MODEL_SOURCES",
+    "CALLBACK_LOCK",
 ]
 
 #: Where :class:`MujocoPlant` takes its model from: the URDF (MuJoCo's own reading, the
@@ -84,6 +85,9 @@ INTEGRATORS: dict[str, str] = {
 
 #: Held while a plant's effects occupy MuJoCo's process-wide passive-force callback.
 _CALLBACK_LOCK = threading.RLock()
+#: The same lock, public for the other MuJoCo plants (plants/mujoco_robot.py): MuJoCo has
+#: one passive-force callback per process, so every plant that sets it holds this lock.
+CALLBACK_LOCK = _CALLBACK_LOCK
 
 
 def require_mujoco() -> Any:
