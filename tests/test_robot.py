@@ -321,3 +321,34 @@ def test_unknown_names_are_named(crab_model):
         Robot(crab_model, feet={"A": "paw"})
     with pytest.raises(JointSelectionError, match="unknown joint 'knee'"):
         crab_robot(geometry=False).standing_configuration({"knee": 0.1})
+
+
+# ---------------------------------------------------------------------- the CLI
+def test_cli_info_crab_robot_in_seawater(capsys):
+    from uwrctl_pin import cli
+
+    assert cli.main(["info", "crab-robot", "--water", "seawater"]) == 0
+    out = capsys.readouterr().out
+    robot = crab_robot()
+    for name, leg in robot.legs.items():
+        assert f"{name} " in out and leg.foot in out
+        for joint in leg.joints:
+            assert joint in out
+    rows = {line.split()[0]: line.split()[1:] for line in out.splitlines() if line.strip()}
+    assert float(rows["carapace"][0]) == 26 and float(rows["carapace"][1]) == 0.018
+    from uwrctl_pin.sim.water import hydrodynamics_from_geometry
+
+    volume = sum(r.volume for r in hydrodynamics_from_geometry(robot.model,
+                                                              robot.collision_model))
+    submerged = (robot.total_mass - 1025.0 * volume) * 9.81
+    assert f"submerged weight {submerged:.4g} N = " \
+        f"{100 * submerged / (robot.total_mass * 9.81):.3g} % of the dry weight" in out
+    assert f"dry weight {robot.total_mass * 9.81:.4g} N" in out
+
+
+def test_cli_info_crab_robot_refuses_leg_options(capsys):
+    from uwrctl_pin import cli
+
+    assert cli.main(["info", "crab-robot", "--joints", "L1_coxa_yaw"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "--joints applies to a leg" in err[0]

@@ -1,10 +1,13 @@
-"""``uwrctl info LEG [--water PRESET]``: a leg's joints, limits, masses (and hydrodynamics)."""
+"""``uwrctl info LEG [--water PRESET]``: a leg's joints, limits, masses (and hydrodynamics).
+
+A bundled robot's name (``crab-robot``) prints the whole robot (:mod:`.robot_info`).
+"""
 
 from __future__ import annotations
 
 import argparse
 
-from . import water
+from . import robot_info, water
 from .legs import add_leg_options, resolve_leg
 
 __all__ = ["add_info_arguments", "info_command"]
@@ -17,7 +20,9 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def info_command(args: argparse.Namespace) -> int:
-    """Print the leg's joints, types, limits, link masses and total mass."""
+    """Print the leg's joints, types, limits, link masses and total mass (or the robot's)."""
+    if robot_info.names_a_robot(args):
+        return robot_info.robot_info_command(args)
     leg = resolve_leg(args)
     print(leg.summary())
     water.print_water_info(args, leg)
