@@ -352,3 +352,46 @@ def test_cli_info_crab_robot_refuses_leg_options(capsys):
     assert cli.main(["info", "crab-robot", "--joints", "L1_coxa_yaw"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and "--joints applies to a leg" in err[0]
+
+
+# ---------------------------------------------------------------------- the viewer
+def test_html_replay_of_the_crab_holds_every_link(tmp_path):
+    pytest.importorskip("meshcat")
+    import base64
+    import json
+    import re
+
+    import umsgpack
+
+    from uwrctl_pin.viewer.robot import ROBOT_NODE, export_robot_replay
+
+    robot = crab_robot()
+    standing = robot.standing_configuration()
+    t = np.linspace(0.0, 1.0, 101)
+    q = np.array([robot.configuration(np.asarray(robot.standing_angles)
+                                      + 0.2 * np.sin(2 * np.pi * s), base=pin.SE3(
+                                          pin.rpy.rpyToMatrix(0.0, 0.0, 0.3 * s),
+                                          np.array([0.0, 0.1 * s, standing[2]])))
+                  for s in t])
+    _, forces = robot.stance_torques(standing)
+    foot_forces = np.repeat(np.array([forces[n] for n in robot.legs])[None], len(t), axis=0)
+    path = export_robot_replay(robot, t, q, tmp_path / "crab.html", fps=20,
+                               foot_forces=foot_forces)
+    html = path.read_text(encoding="utf-8")
+    manifest = json.loads(re.search(r'id="uwrctl-robot-replay">(.*?)</script>', html,
+                                    re.S).group(1).replace("<\\/", "</"))
+    links = [link.get("name") for link in
+             etree.parse(str(bundled_robot_urdf("crab_robot"))).getroot().findall("link")]
+    assert sorted(manifest["links"]) == sorted(links)
+    assert manifest["frames"] == 21 and manifest["foot_forces"]
+    blobs = re.findall(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html)
+    commands = [umsgpack.unpackb(base64.b64decode(blob)) for blob in blobs]
+    objects = {c["path"] for c in commands if c["type"] == "set_object"}
+    for obj in robot.visual_model.geometryObjects:
+        assert f"/meshcat/{ROBOT_NODE}/visuals/{obj.name}" in objects
+    for link in links:  # every link has its geometry on the page
+        assert any(f"/visuals/{link}_" in path for path in objects), link
+    animation = next(c for c in commands if c["type"] == "set_animation")
+    animated = {clip["path"] for clip in animation["animations"]}
+    assert any("L1_tibia" in p for p in animated) and any("carapace" in p for p in animated)
+    assert any("foot_forces/L1" in p for p in animated)
