@@ -170,3 +170,69 @@ def test_bad_input_is_named():
         plant.step(0.0, np.zeros(12), DT)
     with pytest.raises(ParameterError, match="unit quaternion"):
         plant.reset(0.0, np.zeros(robot.nq), np.zeros(robot.nv))
+
+
+# ---------------------------------------------------------------------- against our plant
+def _hold(plant, robot, q0, reference, seconds=3.0):
+    plant.reset(0.0, q0, np.zeros(robot.nv))
+    for k in range(int(round(seconds / DT))):
+        tau = 400.0 * (reference - plant.joint_q) - 20.0 * plant.joint_v
+        assert plant.step(k * DT, tau, DT)
+    q = plant.q.copy()
+    rpy = pin.rpy.matrixToRpy(pin.Quaternion(q[6], q[3], q[4], q[5]).matrix())
+    return q, np.degrees(rpy)
+
+
+def test_standing_height_and_attitude_match_our_robot_plant():
+    """Dry, flat ground, joints held by the same PD, a posture that tilts the body (~5 deg
+    of pitch): at rest the body's height within 2 mm and its attitude within 0.2 deg of
+    RobotPlant's (seen 0.57 mm and 0.026 deg: MuJoCo's soft contact against Hunt-Crossley)."""
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+
+    robot = crab_robot()
+    angles = np.asarray(robot.standing_angles) + np.random.default_rng(1).uniform(-0.12, 0.12,
+                                                                                  18)
+    standing = robot.standing_configuration(angles)
+    q0 = standing.copy()
+    q0[2] += 0.01
+    q_mj, att_mj = _hold(MujocoRobotPlant(robot, integrator="implicitfast", ground=0.0),
+                         robot, q0, standing[7:])
+    q_us, att_us = _hold(RobotPlant.from_robot(robot, terrain=FlatTerrain()), robot, q0,
+                         standing[7:])
+    assert abs(att_mj[1]) > 2.0  # the posture does tilt the body
+    assert abs(q_mj[2] - q_us[2]) < 2e-3
+    assert np.abs(att_mj - att_us).max() < 0.2
+
+
+def test_the_terrain_heightfield_is_where_the_terrain_is():
+    """A flat terrain raised by 5 cm as a MuJoCo hfield: the body rests 5 cm higher than on
+    the plane; on a rough seabed every foot rests on the terrain's surface below it."""
+    from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
+
+    robot = crab_robot()
+    standing = robot.standing_configuration()
+    q0 = standing.copy()
+    q0[2] += 0.01
+    plane, _ = _hold(MujocoRobotPlant(robot, integrator="implicitfast", ground=0.0), robot,
+                     q0, standing[7:], 2.0)
+    raised = q0.copy()
+    raised[2] += 0.05
+    hfield, _ = _hold(MujocoRobotPlant(robot, integrator="implicitfast",
+                                       terrain=FlatTerrain(0.05, extent=3.0)), robot, raised,
+                      standing[7:], 2.0)
+    assert hfield[2] - plane[2] == pytest.approx(0.05, abs=1e-4)
+    rough = RoughSeabed(0.02, 0.4, seed=3, extent=3.0, resolution=0.05)
+    lift = max(float(rough.height(p[0], p[1])) for p in robot.foot_positions(standing).values())
+    start = q0.copy()
+    start[2] += lift
+    plant = MujocoRobotPlant(robot, integrator="implicitfast", terrain=rough)
+    q, attitude = _hold(plant, robot, start, standing[7:], 2.0)
+    assert np.abs(attitude[:2]).max() > 0.3  # the seabed tilts the body
+    for name, foot in robot.foot_positions(q).items():
+        bottom = foot[2] - plant.foot_radii[name]
+        # resting on the surface (MuJoCo's soft contact sinks it ~0.5 mm; the sphere touches
+        # the triangulated cells near, not exactly at, the point below its centre)
+        assert bottom - float(rough.height(foot[0], foot[1])) == pytest.approx(0.0, abs=2e-3)
+    assert plant.contact_forces()[:, 2].sum() == pytest.approx(robot.total_mass * 9.81,
+                                                              rel=5e-3)
