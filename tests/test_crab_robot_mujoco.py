@@ -231,8 +231,8 @@ def test_the_terrain_heightfield_is_where_the_terrain_is():
     assert np.abs(attitude[:2]).max() > 0.3  # the seabed tilts the body
     for name, foot in robot.foot_positions(q).items():
         bottom = foot[2] - plant.foot_radii[name]
-        # resting on the surface (MuJoCo's soft contact sinks it ~0.5 mm; the sphere touches
+        # resting on the surface (seen sunk 0.05-0.76 mm: soft contact; the sphere touches
         # the triangulated cells near, not exactly at, the point below its centre)
-        assert bottom - float(rough.height(foot[0], foot[1])) == pytest.approx(0.0, abs=2e-3)
+        assert bottom - float(rough.height(foot[0], foot[1])) == pytest.approx(0.0, abs=1e-3)
     assert plant.contact_forces()[:, 2].sum() == pytest.approx(robot.total_mass * 9.81,
                                                               rel=5e-3)
