@@ -8,7 +8,7 @@ import pytest
 
 import uwrctl_pin as u
 
-ROOMS = ("legs", "control", "sim", "study", "viewer", "cli")
+ROOMS = ("legs", "robot", "control", "sim", "study", "viewer", "cli")
 EXAMPLES = Path(__file__).parent.parent / "examples"
 
 
