@@ -140,6 +140,56 @@ def test_tilted_base_leg_gravity_equals_the_floating_models_joint_rows(robot):
     assert not np.allclose(upright.gravity_torque(q[record.q_index]), g[record.v_index])
 
 
+def test_hip_placements_and_description_of_the_crab():
+    robot = crab_robot(geometry=False)
+    for side, sign in (("L", 1.0), ("R", -1.0)):
+        for k, x in enumerate((0.16, 0.0, -0.16)):
+            hip = robot.hip_placement(f"{side}{k + 1}")
+            assert np.allclose(hip.translation, [x, sign * 0.18, 0.0])
+            yaw = sign * (np.pi / 2 - 0.35 * (1 - k))
+            assert np.allclose(hip.rotation, pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
+            # the fixed-base leg's first joint sits at the hip in the body frame
+            leg = robot.leg(f"{side}{k + 1}")
+            assert leg.model.jointPlacements[1].isApprox(hip)
+    import json
+
+    described = json.loads(json.dumps(robot.describe()))
+    assert described["nq"] == 25 and described["nv"] == 24
+    assert described["legs"]["R3"]["v_index"] == list(range(21, 24))
+
+
+CONTINUOUS = """<robot name="wheelie">
+  <link name="body"><inertial><mass value="2"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="spin" type="continuous"><parent link="body"/><child link="arm"/>
+    <axis xyz="0 0 1"/></joint>
+  <link name="arm"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="knee" type="revolute"><parent link="arm"/><child link="shin"/>
+    <origin xyz="0.2 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="5" velocity="5"/></joint>
+  <link name="shin"><inertial><origin xyz="0 0 -0.1"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="toe_joint" type="fixed"><parent link="shin"/><child link="toe"/>
+    <origin xyz="0 0 -0.2"/></joint>
+  <link name="toe"/>
+</robot>"""
+
+
+def test_a_continuous_joint_takes_two_coordinates():
+    robot = load_robot(CONTINUOUS, geometry=False)
+    assert robot.nq == robot.nv + 2  # the quaternion's extra number and (cos, sin)
+    leg = robot.legs["toe"]
+    assert leg.joints == ("spin", "knee") and len(leg.q_index) == 3
+    q = robot.with_leg_coordinates(robot.neutral(), "toe", [2.5, -0.4])
+    assert np.allclose(robot.leg_coordinates("toe", q), [2.5, -0.4])
+    assert np.allclose(q[leg.q_index[:2]], [np.cos(2.5), np.sin(2.5)])
+    fixed = robot.leg("toe")
+    assert fixed.joint_types == ("continuous", "revolute")
+    g = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
+    assert np.allclose(fixed.gravity_torque([2.5, -0.4]), g[leg.v_index], atol=1e-12)
+
+
 def test_leg_is_a_fresh_copy_each_call():
     robot = crab_robot(geometry=False)
     a, b = robot.leg("L1"), robot.leg("L1")
@@ -363,7 +413,7 @@ def test_html_replay_of_the_crab_holds_every_link(tmp_path):
 
     import umsgpack
 
-    from uwrctl_pin.viewer.robot import ROBOT_NODE, export_robot_replay
+    from uwrctl_pin.viewer.robot import GROUND_NODE, ROBOT_NODE, export_robot_replay
 
     robot = crab_robot()
     standing = robot.standing_configuration()
@@ -375,8 +425,11 @@ def test_html_replay_of_the_crab_holds_every_link(tmp_path):
                   for s in t])
     _, forces = robot.stance_torques(standing)
     foot_forces = np.repeat(np.array([forces[n] for n in robot.legs])[None], len(t), axis=0)
+    from uwrctl_pin.effects.terrain import RoughSeabed
+
+    terrain = RoughSeabed(0.02, 0.4, seed=1, extent=2.0, resolution=0.1)
     path = export_robot_replay(robot, t, q, tmp_path / "crab.html", fps=20,
-                               foot_forces=foot_forces)
+                               foot_forces=foot_forces, terrain=terrain, water=(0.3, 0, 0))
     html = path.read_text(encoding="utf-8")
     manifest = json.loads(re.search(r'id="uwrctl-robot-replay">(.*?)</script>', html,
                                     re.S).group(1).replace("<\\/", "</"))
@@ -389,6 +442,14 @@ def test_html_replay_of_the_crab_holds_every_link(tmp_path):
     objects = {c["path"] for c in commands if c["type"] == "set_object"}
     for obj in robot.visual_model.geometryObjects:
         assert f"/meshcat/{ROBOT_NODE}/visuals/{obj.name}" in objects
+    ground = next(c for c in commands if c["type"] == "set_object"
+                  and c["path"] == f"/meshcat/{GROUND_NODE}")
+    geometry = ground["object"]["geometries"][0]  # the terrain's own mesh, not a slab
+    assert geometry["type"] == "BufferGeometry"
+    positions = np.frombuffer(geometry["data"]["attributes"]["position"]["array"].data,
+                              dtype=np.float32).reshape(-1, 3)
+    assert np.allclose(positions, terrain.to_mesh().vertices, atol=1e-6)
+    assert any(p.startswith("/meshcat/water") for p in objects)
     for link in links:  # every link has its geometry on the page
         assert any(f"/visuals/{link}_" in path for path in objects), link
     animation = next(c for c in commands if c["type"] == "set_animation")
