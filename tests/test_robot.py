@@ -47,7 +47,7 @@ def _robot(name: str) -> Robot:
     if name == "crab_robot":
         return crab_robot()
     try:
-        return example_robot(name)
+        return example_robot(name, geometry=False)  # meshes are slow to load, not needed
     except OptionalDependencyError as exc:  # pragma: no cover - dependency missing
         pytest.skip(str(exc))
 
