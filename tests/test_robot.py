@@ -40,6 +40,8 @@ EXPECTED = {
     "go1": {leg: f"{leg}_foot" for leg in ("FL", "FR", "RL", "RR")},
     "a1": {leg: f"{leg}_foot" for leg in ("FL", "FR", "RL", "RR")},
     "anymal": {leg: f"{leg}_FOOT" for leg in ("LF", "LH", "RF", "RH")},
+    # links named as joints (LF_HAA is both): renamed <name>_link, as for a leg
+    "anymal_c": {leg: f"{leg}_FOOT" for leg in ("LF", "LH", "RF", "RH")},
 }
 
 

@@ -571,6 +571,14 @@ def _pinocchio_reason(exc: Exception) -> str:
     return " ".join(kept) if kept else type(exc).__name__
 
 
+def pinocchio_xml(desc: URDFDescription) -> str:
+    """The URDF text Pinocchio should build (links renamed where a joint has their name).
+
+    See :func:`_pinocchio_xml`; public for the whole-robot loader (``robot/``).
+    """
+    return _pinocchio_xml(desc)
+
+
 def _pinocchio_xml(desc: URDFDescription) -> str:
     """The URDF text for Pinocchio, with links renamed where a joint has the same name.
 

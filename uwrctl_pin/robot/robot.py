@@ -46,7 +46,7 @@ from ..exceptions import (
     SharedJointError,
     URDFError,
 )
-from ..legs.leg import Leg
+from ..legs.leg import Leg, pinocchio_xml
 from ..legs.robots import example_robot_data_share, example_robot_urdf
 from ..legs.urdf import read_urdf
 
@@ -542,15 +542,17 @@ def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | No
             f"below the root link '{root}'; only the body may float")
     mesh_dirs = dirs if desc.origin == "<string>" else [str(Path(desc.origin).resolve().parent),
                                                         *dirs]
+    # A link named as a joint becomes <name>_link (Pinocchio's reduced models would find
+    # two frames of that name; anymal_c's LF_HAA is both), as for a leg.
+    xml = pinocchio_xml(desc)
     try:
-        model = pin.buildModelFromXML(desc.xml) if own_flyer else \
-            pin.buildModelFromXML(desc.xml, pin.JointModelFreeFlyer())
+        model = pin.buildModelFromXML(xml) if own_flyer else \
+            pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
         visual = collision = None
         if geometry:
-            visual = pin.buildGeomFromUrdfString(model, desc.xml, pin.GeometryType.VISUAL,
+            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL,
                                                  package_dirs=mesh_dirs)
-            collision = pin.buildGeomFromUrdfString(model, desc.xml,
-                                                    pin.GeometryType.COLLISION,
+            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION,
                                                     package_dirs=mesh_dirs)
     except Exception as exc:  # Pinocchio's C++ text
         reason = " ".join(str(exc).split())
