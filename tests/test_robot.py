@@ -89,6 +89,7 @@ def test_configuration_convention_and_index_maps(robot):
     for leg in robot.legs.values():
         assert leg.q_index.tolist() == [m.joints[j].idx_q for j in leg.joint_ids]
         assert leg.v_index.tolist() == [m.joints[j].idx_v for j in leg.joint_ids]
+        assert [robot.joint_names[i] for i in leg.joint_index] == list(leg.joints)
     q = robot.neutral()
     assert q[:7].tolist() == [0, 0, 0, 0, 0, 0, 1]  # x y z qx qy qz qw
     # the leg's coordinates sit at its q indices

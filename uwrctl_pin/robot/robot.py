@@ -82,6 +82,14 @@ class RobotLeg:
     q_index: np.ndarray
     v_index: np.ndarray
 
+    @property
+    def joint_index(self) -> np.ndarray:
+        """Indices of the leg's joints among the joints after the free flyer (v_index - 6).
+
+        Where the leg sits in a whole-robot plant's joint torque and joint velocity.
+        """
+        return self.v_index - 6
+
 
 class Robot:
     """A legged robot: a free-flyer Pinocchio model, its geometry and its legs.
@@ -141,7 +149,9 @@ class Robot:
                    legs: Mapping[str, Sequence[str]] | None = None,
                    feet: Mapping[str, str] | None = None, name: str | None = None,
                    gravity: float | ArrayLike | None = None,
-                   foot_pattern: str = FOOT_PATTERN) -> Robot:
+                   foot_pattern: str = FOOT_PATTERN,
+                   standing_angles: Mapping[str, float] | Sequence[float] | None = None
+                   ) -> Robot:
         """A robot from a Pinocchio model with a free-flyer root joint.
 
         Build the model with ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``
@@ -156,6 +166,8 @@ class Robot:
             name: Robot name; default the model's.
             gravity: Gravity magnitude along -z [m/s^2] or a 3-vector; None keeps the model's.
             foot_pattern: Regular expression (case-insensitive) of foot frame names.
+            standing_angles: Default joint angles of :meth:`standing_configuration` (a
+                mapping, a per-leg pattern or one per joint).
 
         Raises:
             FixedBaseError: The root joint is not a free flyer.
@@ -167,7 +179,7 @@ class Robot:
             model = model.copy()
             model.gravity.linear = _gravity_vector(gravity)
         return cls(model, visual_model, collision_model, legs, feet, name,
-                   foot_pattern=foot_pattern)
+                   foot_pattern=foot_pattern, standing_angles=standing_angles)
 
     # ------------------------------------------------------------------ sizes and masses
     @property
