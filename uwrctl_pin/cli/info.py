@@ -17,6 +17,9 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``uwrctl info``: the leg grammar of :mod:`uwrctl_pin.cli.legs`."""
     add_leg_options(parser, positional=True)
     water.add_water_info_options(parser)
+    if robot_info.ROBOT_NAMES:
+        parser.epilog = (f"LEG may also name a bundled robot ({', '.join(robot_info.ROBOT_NAMES)}):"
+                         f" its legs, bodies' volumes, dry and submerged weight")
 
 
 def info_command(args: argparse.Namespace) -> int:

@@ -134,7 +134,6 @@ class Robot:
         self.name = name or model.name or "robot"
         self.source = source or (f"<pinocchio model {model.name}>" if model.name
                                  else "<pinocchio model>")
-        self._label = label
         self.base_frame = _base_frame(model)
         self.legs: dict[str, RobotLeg] = _find_legs(model, legs, feet, foot_pattern, label)
         self._leg_cache: dict[str, Leg] = {}
