@@ -22,11 +22,11 @@ import numpy as np
 import pinocchio as pin
 
 from uwrctl_pin.effects.terrain import RoughSeabed, Terrain
-from uwrctl_pin.legs.robots import example_robot_data_share, example_robot_urdf
-from uwrctl_pin.plants.robot_plant import RobotPlant, free_flyer_model
 from uwrctl_pin.effects.water.bodies import hydrodynamics_from_geometry
 from uwrctl_pin.effects.water.effect import joint_tables
 from uwrctl_pin.effects.water.medium import ConstantCurrent, Water
+from uwrctl_pin.legs.robots import example_robot_data_share, example_robot_urdf
+from uwrctl_pin.plants.robot_plant import RobotPlant, free_flyer_model
 
 SOLO_FEET = [f"{leg}_FOOT" for leg in ("FL", "FR", "HL", "HR")]
 SOLO_STANCE = [0.0, 0.8, -1.6, 0.0, 0.8, -1.6, 0.0, -0.8, 1.6, 0.0, -0.8, 1.6]

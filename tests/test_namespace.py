@@ -8,7 +8,8 @@ import pytest
 
 import uwrctl_pin as u
 
-ROOMS = ("legs", "control", "plants", "effects", "sim", "walking", "scenario", "viewer", "cli")
+ROOMS = ("legs", "robot", "control", "plants", "effects", "sim", "walking", "scenario",
+         "viewer", "cli")
 EXAMPLES = Path(__file__).parent.parent / "examples"
 
 

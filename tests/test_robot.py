@@ -40,6 +40,8 @@ EXPECTED = {
     "go1": {leg: f"{leg}_foot" for leg in ("FL", "FR", "RL", "RR")},
     "a1": {leg: f"{leg}_foot" for leg in ("FL", "FR", "RL", "RR")},
     "anymal": {leg: f"{leg}_FOOT" for leg in ("LF", "LH", "RF", "RH")},
+    # links named as joints (LF_HAA is both): renamed <name>_link, as for a leg
+    "anymal_c": {leg: f"{leg}_FOOT" for leg in ("LF", "LH", "RF", "RH")},
 }
 
 
@@ -47,7 +49,7 @@ def _robot(name: str) -> Robot:
     if name == "crab_robot":
         return crab_robot()
     try:
-        return example_robot(name)
+        return example_robot(name, geometry=False)  # meshes are slow to load, not needed
     except OptionalDependencyError as exc:  # pragma: no cover - dependency missing
         pytest.skip(str(exc))
 
@@ -87,6 +89,7 @@ def test_configuration_convention_and_index_maps(robot):
     for leg in robot.legs.values():
         assert leg.q_index.tolist() == [m.joints[j].idx_q for j in leg.joint_ids]
         assert leg.v_index.tolist() == [m.joints[j].idx_v for j in leg.joint_ids]
+        assert [robot.joint_names[i] for i in leg.joint_index] == list(leg.joints)
     q = robot.neutral()
     assert q[:7].tolist() == [0, 0, 0, 0, 0, 0, 1]  # x y z qx qy qz qw
     # the leg's coordinates sit at its q indices
@@ -138,6 +141,56 @@ def test_tilted_base_leg_gravity_equals_the_floating_models_joint_rows(robot):
                        atol=1e-12)
     upright = robot.leg(name)
     assert not np.allclose(upright.gravity_torque(q[record.q_index]), g[record.v_index])
+
+
+def test_hip_placements_and_description_of_the_crab():
+    robot = crab_robot(geometry=False)
+    for side, sign in (("L", 1.0), ("R", -1.0)):
+        for k, x in enumerate((0.16, 0.0, -0.16)):
+            hip = robot.hip_placement(f"{side}{k + 1}")
+            assert np.allclose(hip.translation, [x, sign * 0.18, 0.0])
+            yaw = sign * (np.pi / 2 - 0.35 * (1 - k))
+            assert np.allclose(hip.rotation, pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
+            # the fixed-base leg's first joint sits at the hip in the body frame
+            leg = robot.leg(f"{side}{k + 1}")
+            assert leg.model.jointPlacements[1].isApprox(hip)
+    import json
+
+    described = json.loads(json.dumps(robot.describe()))
+    assert described["nq"] == 25 and described["nv"] == 24
+    assert described["legs"]["R3"]["v_index"] == list(range(21, 24))
+
+
+CONTINUOUS = """<robot name="wheelie">
+  <link name="body"><inertial><mass value="2"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="spin" type="continuous"><parent link="body"/><child link="arm"/>
+    <axis xyz="0 0 1"/></joint>
+  <link name="arm"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="knee" type="revolute"><parent link="arm"/><child link="shin"/>
+    <origin xyz="0.2 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="5" velocity="5"/></joint>
+  <link name="shin"><inertial><origin xyz="0 0 -0.1"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="toe_joint" type="fixed"><parent link="shin"/><child link="toe"/>
+    <origin xyz="0 0 -0.2"/></joint>
+  <link name="toe"/>
+</robot>"""
+
+
+def test_a_continuous_joint_takes_two_coordinates():
+    robot = load_robot(CONTINUOUS, geometry=False)
+    assert robot.nq == robot.nv + 2  # the quaternion's extra number and (cos, sin)
+    leg = robot.legs["toe"]
+    assert leg.joints == ("spin", "knee") and len(leg.q_index) == 3
+    q = robot.with_leg_coordinates(robot.neutral(), "toe", [2.5, -0.4])
+    assert np.allclose(robot.leg_coordinates("toe", q), [2.5, -0.4])
+    assert np.allclose(q[leg.q_index[:2]], [np.cos(2.5), np.sin(2.5)])
+    fixed = robot.leg("toe")
+    assert fixed.joint_types == ("continuous", "revolute")
+    g = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
+    assert np.allclose(fixed.gravity_torque([2.5, -0.4]), g[leg.v_index], atol=1e-12)
 
 
 def test_leg_is_a_fresh_copy_each_call():
@@ -321,3 +374,88 @@ def test_unknown_names_are_named(crab_model):
         Robot(crab_model, feet={"A": "paw"})
     with pytest.raises(JointSelectionError, match="unknown joint 'knee'"):
         crab_robot(geometry=False).standing_configuration({"knee": 0.1})
+
+
+# ---------------------------------------------------------------------- the CLI
+def test_cli_info_crab_robot_in_seawater(capsys):
+    from uwrctl_pin import cli
+
+    assert cli.main(["info", "crab-robot", "--water", "seawater"]) == 0
+    out = capsys.readouterr().out
+    robot = crab_robot()
+    for name, leg in robot.legs.items():
+        assert f"{name} " in out and leg.foot in out
+        for joint in leg.joints:
+            assert joint in out
+    rows = {line.split()[0]: line.split()[1:] for line in out.splitlines() if line.strip()}
+    assert float(rows["carapace"][0]) == 26 and float(rows["carapace"][1]) == 0.018
+    from uwrctl_pin.effects.water import hydrodynamics_from_geometry
+
+    volume = sum(r.volume for r in hydrodynamics_from_geometry(robot.model,
+                                                              robot.collision_model))
+    submerged = (robot.total_mass - 1025.0 * volume) * 9.81
+    assert f"submerged weight {submerged:.4g} N = " \
+        f"{100 * submerged / (robot.total_mass * 9.81):.3g} % of the dry weight" in out
+    assert f"dry weight {robot.total_mass * 9.81:.4g} N" in out
+
+
+def test_cli_info_crab_robot_refuses_leg_options(capsys):
+    from uwrctl_pin import cli
+
+    assert cli.main(["info", "crab-robot", "--joints", "L1_coxa_yaw"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "--joints applies to a leg" in err[0]
+
+
+# ---------------------------------------------------------------------- the viewer
+def test_html_replay_of_the_crab_holds_every_link(tmp_path):
+    pytest.importorskip("meshcat")
+    import base64
+    import json
+    import re
+
+    import umsgpack
+
+    from uwrctl_pin.viewer.robot import GROUND_NODE, ROBOT_NODE, export_robot_replay
+
+    robot = crab_robot()
+    standing = robot.standing_configuration()
+    t = np.linspace(0.0, 1.0, 101)
+    q = np.array([robot.configuration(np.asarray(robot.standing_angles)
+                                      + 0.2 * np.sin(2 * np.pi * s), base=pin.SE3(
+                                          pin.rpy.rpyToMatrix(0.0, 0.0, 0.3 * s),
+                                          np.array([0.0, 0.1 * s, standing[2]])))
+                  for s in t])
+    _, forces = robot.stance_torques(standing)
+    foot_forces = np.repeat(np.array([forces[n] for n in robot.legs])[None], len(t), axis=0)
+    from uwrctl_pin.effects.terrain import RoughSeabed
+
+    terrain = RoughSeabed(0.02, 0.4, seed=1, extent=2.0, resolution=0.1)
+    path = export_robot_replay(robot, t, q, tmp_path / "crab.html", fps=20,
+                               foot_forces=foot_forces, terrain=terrain, water=(0.3, 0, 0))
+    html = path.read_text(encoding="utf-8")
+    manifest = json.loads(re.search(r'id="uwrctl-robot-replay">(.*?)</script>', html,
+                                    re.S).group(1).replace("<\\/", "</"))
+    links = [link.get("name") for link in
+             etree.parse(str(bundled_robot_urdf("crab_robot"))).getroot().findall("link")]
+    assert sorted(manifest["links"]) == sorted(links)
+    assert manifest["frames"] == 21 and manifest["foot_forces"]
+    blobs = re.findall(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html)
+    commands = [umsgpack.unpackb(base64.b64decode(blob)) for blob in blobs]
+    objects = {c["path"] for c in commands if c["type"] == "set_object"}
+    for obj in robot.visual_model.geometryObjects:
+        assert f"/meshcat/{ROBOT_NODE}/visuals/{obj.name}" in objects
+    ground = next(c for c in commands if c["type"] == "set_object"
+                  and c["path"] == f"/meshcat/{GROUND_NODE}")
+    geometry = ground["object"]["geometries"][0]  # the terrain's own mesh, not a slab
+    assert geometry["type"] == "BufferGeometry"
+    positions = np.frombuffer(geometry["data"]["attributes"]["position"]["array"].data,
+                              dtype=np.float32).reshape(-1, 3)
+    assert np.allclose(positions, terrain.to_mesh().vertices, atol=1e-6)
+    assert any(p.startswith("/meshcat/water") for p in objects)
+    for link in links:  # every link has its geometry on the page
+        assert any(f"/visuals/{link}_" in path for path in objects), link
+    animation = next(c for c in commands if c["type"] == "set_animation")
+    animated = {clip["path"] for clip in animation["animations"]}
+    assert any("L1_tibia" in p for p in animated) and any("carapace" in p for p in animated)
+    assert any("foot_forces/L1" in p for p in animated)

@@ -155,6 +155,9 @@ print(json.dumps({
     "three_link_p": uwrctl_pin.bundled_leg("uwr_leg_3link").p,
     "bundled": {name: uwrctl_pin.bundled_leg(name).p
                 for name in uwrctl_pin.legs.robots.bundled_urdfs()},
+    "robots": {name: uwrctl_pin.robot.load_robot(
+                   uwrctl_pin.robot.bundled_robot_urdf(name)).model.nv - 6
+               for name in uwrctl_pin.robot.bundled_robots()},
     "editable_finder": any("__editable__" in repr(f) for f in sys.meta_path),
 }))
 """
@@ -176,7 +179,9 @@ def test_import_comes_from_the_wheel(installed):
     assert info["three_link_exists"]
     assert Path(info["three_link"]).resolve().is_relative_to(venv)
     assert info["three_link_p"] == 3
-    assert set(info["bundled"]) == {p.stem for p in (REPO / "urdf").glob("*.urdf")}
+    assert set(info["bundled"]) == {p.stem for p in (REPO / "urdf").glob("*.urdf")
+                                    if not p.stem.endswith("_robot")}
+    assert info["robots"] == {"crab_robot": 18}
 
 
 def test_console_script(installed):

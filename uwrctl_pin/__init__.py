@@ -99,6 +99,9 @@ __all__ = [
     "LifecycleError",
     "FootContact",
     "MujocoPlant",
+    "Robot",
+    "crab_robot",
+    "load_robot",
     "NonFiniteError",
     "OptionalDependencyError",
     "ParameterError",
@@ -119,10 +122,10 @@ __all__ = [
 
 
 #: Subpackages and modules reachable as attributes before they are imported.
-_SUBMODULES = frozenset({"legs", "control", "plants", "effects", "sim", "walking", "scenario",
-                         "results", "sweep", "tune", "bench", "study", "gait", "adapters",
-                         "viewer", "cli", "extras",
-                         "exceptions", "files", "interrupts", "limits"})
+_SUBMODULES = frozenset({"legs", "robot", "control", "plants", "effects", "sim", "walking",
+                         "scenario", "results", "sweep", "tune", "bench", "study", "gait",
+                         "adapters", "viewer", "cli", "extras", "exceptions", "files",
+                         "interrupts", "limits"})
 
 
 def __getattr__(name: str) -> Any:

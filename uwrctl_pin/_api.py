@@ -60,6 +60,7 @@ from .legs import (
 )
 from .plants import PinocchioPlant, Plant, PlantEffect
 from .plants.mujoco import FootContact, MujocoPlant
+from .robot import Robot, crab_robot, load_robot
 from .scenario import (
     Scenario,
     generic_scenario,

@@ -15,6 +15,7 @@ from pathlib import Path
 from ..exceptions import OptionalDependencyError, URDFError
 
 __all__ = [
+    "ROBOT_SUFFIX",
     "urdf_folder",
     "ExampleRobot",
     "EXAMPLE_ROBOTS",
@@ -106,6 +107,10 @@ def example_robot_urdf(robot: str) -> tuple[Path, ExampleRobot]:
     )
 
 
+#: A bundled URDF named ``<name>_robot.urdf`` is a whole robot (``uwrctl_pin.robot``), not a leg.
+ROBOT_SUFFIX = "_robot"
+
+
 def urdf_folder() -> Path:
     """The folder of the bundled URDFs: the repository's top-level ``urdf/``.
 
@@ -131,5 +136,6 @@ def bundled_urdf(name: str) -> Path:
 
 
 def bundled_urdfs() -> list[str]:
-    """Names of the URDFs shipped with the package."""
-    return sorted(p.name[:-5] for p in urdf_folder().iterdir() if p.name.endswith(".urdf"))
+    """Names of the leg URDFs shipped with the package (whole robots, ``*_robot``, apart)."""
+    return sorted(p.stem for p in urdf_folder().glob("*.urdf")
+                  if not p.stem.endswith(ROBOT_SUFFIX))

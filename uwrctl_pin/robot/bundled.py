@@ -1,19 +1,18 @@
 """The robots bundled with the package: the top-level ``urdf/`` folder and the crab robot.
 
-The bundled whole-robot URDFs live in the repository's top-level ``urdf/`` folder, beside
-the package: for a checkout or an editable install that is ``Path(uwrctl_pin.__file__)
-.parents[1] / "urdf"``.
+The bundled whole-robot URDFs live in the repository's top-level ``urdf/`` folder beside the
+legs, named ``*_robot.urdf`` (found like the legs: :func:`uwrctl_pin.legs.robots.urdf_folder`).
 """
 
 from __future__ import annotations
 
-from functools import cache
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import URDFError
+from ..legs.robots import ROBOT_SUFFIX, urdf_folder
 from .robot import Robot, load_robot
 
 __all__ = ["CRAB_STANDING_ANGLES", "robot_urdf_dir", "bundled_robot_urdf", "bundled_robots",
@@ -25,25 +24,18 @@ __all__ = ["CRAB_STANDING_ANGLES", "robot_urdf_dir", "bundled_robot_urdf", "bund
 CRAB_STANDING_ANGLES: tuple[float, float, float] = (0.0, 0.25, -(0.25 + np.pi / 2))
 
 
-@cache
 def robot_urdf_dir() -> Path:
-    """The top-level ``urdf/`` folder of the bundled robots.
+    """The top-level ``urdf/`` folder (:func:`uwrctl_pin.legs.robots.urdf_folder`).
 
     Raises:
-        URDFError: The folder is not there (an install without the repository's urdf/).
+        URDFError: The folder is not there.
     """
-    import uwrctl_pin
-
-    folder = Path(uwrctl_pin.__file__).resolve().parents[1] / "urdf"
-    if not folder.is_dir():
-        raise URDFError(f"the bundled robots' folder {folder} is missing (uwrctl_pin is "
-                        f"installed without the repository's top-level urdf/)")
-    return folder
+    return urdf_folder()
 
 
 def bundled_robots() -> list[str]:
-    """Names of the bundled robot URDFs (``crab_robot``)."""
-    return sorted(p.stem for p in robot_urdf_dir().glob("*.urdf"))
+    """Names of the bundled robot URDFs (``crab_robot``): the files named ``*_robot.urdf``."""
+    return sorted(p.stem for p in robot_urdf_dir().glob(f"*{ROBOT_SUFFIX}.urdf"))
 
 
 def bundled_robot_urdf(name: str) -> Path:

@@ -46,7 +46,7 @@ from ..exceptions import (
     SharedJointError,
     URDFError,
 )
-from ..legs.leg import Leg
+from ..legs.leg import Leg, pinocchio_xml
 from ..legs.robots import example_robot_data_share, example_robot_urdf
 from ..legs.urdf import read_urdf
 
@@ -81,6 +81,14 @@ class RobotLeg:
     joint_ids: tuple[int, ...]
     q_index: np.ndarray
     v_index: np.ndarray
+
+    @property
+    def joint_index(self) -> np.ndarray:
+        """Indices of the leg's joints among the joints after the free flyer (v_index - 6).
+
+        Where the leg sits in a whole-robot plant's joint torque and joint velocity.
+        """
+        return self.v_index - 6
 
 
 class Robot:
@@ -126,7 +134,6 @@ class Robot:
         self.name = name or model.name or "robot"
         self.source = source or (f"<pinocchio model {model.name}>" if model.name
                                  else "<pinocchio model>")
-        self._label = label
         self.base_frame = _base_frame(model)
         self.legs: dict[str, RobotLeg] = _find_legs(model, legs, feet, foot_pattern, label)
         self._leg_cache: dict[str, Leg] = {}
@@ -141,7 +148,9 @@ class Robot:
                    legs: Mapping[str, Sequence[str]] | None = None,
                    feet: Mapping[str, str] | None = None, name: str | None = None,
                    gravity: float | ArrayLike | None = None,
-                   foot_pattern: str = FOOT_PATTERN) -> Robot:
+                   foot_pattern: str = FOOT_PATTERN,
+                   standing_angles: Mapping[str, float] | Sequence[float] | None = None
+                   ) -> Robot:
         """A robot from a Pinocchio model with a free-flyer root joint.
 
         Build the model with ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``
@@ -156,6 +165,8 @@ class Robot:
             name: Robot name; default the model's.
             gravity: Gravity magnitude along -z [m/s^2] or a 3-vector; None keeps the model's.
             foot_pattern: Regular expression (case-insensitive) of foot frame names.
+            standing_angles: Default joint angles of :meth:`standing_configuration` (a
+                mapping, a per-leg pattern or one per joint).
 
         Raises:
             FixedBaseError: The root joint is not a free flyer.
@@ -167,7 +178,7 @@ class Robot:
             model = model.copy()
             model.gravity.linear = _gravity_vector(gravity)
         return cls(model, visual_model, collision_model, legs, feet, name,
-                   foot_pattern=foot_pattern)
+                   foot_pattern=foot_pattern, standing_angles=standing_angles)
 
     # ------------------------------------------------------------------ sizes and masses
     @property
@@ -542,15 +553,17 @@ def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | No
             f"below the root link '{root}'; only the body may float")
     mesh_dirs = dirs if desc.origin == "<string>" else [str(Path(desc.origin).resolve().parent),
                                                         *dirs]
+    # A link named as a joint becomes <name>_link (Pinocchio's reduced models would find
+    # two frames of that name; anymal_c's LF_HAA is both), as for a leg.
+    xml = pinocchio_xml(desc)
     try:
-        model = pin.buildModelFromXML(desc.xml) if own_flyer else \
-            pin.buildModelFromXML(desc.xml, pin.JointModelFreeFlyer())
+        model = pin.buildModelFromXML(xml) if own_flyer else \
+            pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
         visual = collision = None
         if geometry:
-            visual = pin.buildGeomFromUrdfString(model, desc.xml, pin.GeometryType.VISUAL,
+            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL,
                                                  package_dirs=mesh_dirs)
-            collision = pin.buildGeomFromUrdfString(model, desc.xml,
-                                                    pin.GeometryType.COLLISION,
+            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION,
                                                     package_dirs=mesh_dirs)
     except Exception as exc:  # Pinocchio's C++ text
         reason = " ".join(str(exc).split())
