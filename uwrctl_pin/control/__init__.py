@@ -6,9 +6,9 @@ from typing import TYPE_CHECKING, Any
 
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
-from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
+from .base import ANTI_WINDUP, SWITCHING_MODES, AntiWindup, Controller, Gains, Switching
 from .computed_torque import ComputedTorqueGains, ComputedTorquePD
-from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
+from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC, ZetaRate
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
 from .ppt import PPTController, PPTGains
 
@@ -16,6 +16,9 @@ if TYPE_CHECKING:
     from ..legs.leg import Leg
 
 __all__ = [
+    "AntiWindup",
+    "Switching",
+    "ZetaRate",
     "AFTSMC",
     "ANTI_WINDUP",
     "AFTSMCGains",

@@ -14,6 +14,7 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Collection
+from enum import StrEnum
 from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
@@ -36,15 +37,32 @@ from .performance import ExponentialPerformance, PerformanceFunction
 if TYPE_CHECKING:
     from ..legs.leg import Leg
 
-__all__ = ["Controller", "Gains", "SWITCHING_MODES", "ANTI_WINDUP"]
+__all__ = ["Controller", "Gains", "Switching", "AntiWindup", "SWITCHING_MODES", "ANTI_WINDUP",
+           "choice"]
 
 #: Switching functions replacing the paper's sgn: name -> kernel code.
-SWITCHING_MODES = {"sign": k.SWITCH_SIGN, "tanh": k.SWITCH_TANH, "sat": k.SWITCH_SAT}
+class Switching(StrEnum):
+    """The switching function of a law: the paper's sgn, or a boundary layer of width phi."""
+
+    SIGN = "sign"
+    TANH = "tanh"
+    SAT = "sat"
+
+
+class AntiWindup(StrEnum):
+    """What the adaptive estimates do while the torque exceeds the leg's effort limits."""
+
+    NONE = "none"  # they keep adapting (the paper's laws)
+    FREEZE = "freeze"  # they hold on any tick whose torque exceeds a joint's limit
+
+
+SWITCHING_MODES: dict[str, int] = {Switching.SIGN: k.SWITCH_SIGN,
+                                   Switching.TANH: k.SWITCH_TANH, Switching.SAT: k.SWITCH_SAT}
 
 #: What the adaptive estimates do while the torque exceeds the leg's effort limits:
 #: "none" (they keep adapting, the paper's laws) or "freeze" (they hold their value on any
 #: tick whose torque exceeds the limit of some joint: conditional integration).
-ANTI_WINDUP = {"none": 0.0, "freeze": 1.0}
+ANTI_WINDUP: dict[str, float] = {AntiWindup.NONE: 0.0, AntiWindup.FREEZE: 1.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,14 +135,22 @@ def as_float(value: object) -> float:
         return math.inf if real > 0 else -math.inf
 
 
-def choice(name: str, value: object, options: Collection[str]) -> str:
+def choice(name: str, value: object, options: Collection[str] | type[StrEnum]) -> str:
     """``value`` if it is one of the names ``options``, else a ParameterError naming both.
 
-    Anything but a string (a list, None, a number) is refused the same way, never with
-    the TypeError a dictionary look-up of an unhashable value would give.
+    ``options`` may be a :class:`~enum.StrEnum` (the value then comes back as its member,
+    which equals its string) or any collection of names. Anything but a string (a list,
+    None, a number) is refused the same way, never with the TypeError a dictionary
+    look-up of an unhashable value would give.
     """
-    if not isinstance(value, str) or value not in options:
-        raise ParameterError(f"{name} must be one of {', '.join(options)}, got {value!r}")
+    if not isinstance(value, str) or value not in [str(o) for o in options]:
+        names = ", ".join(str(o) for o in options)
+        raise ParameterError(f"{name} must be one of {names}, got {value!r}")
+    if isinstance(options, type) and issubclass(options, StrEnum):
+        return options(value)
+    for option in options:  # a dict keyed by enum members gives the member back
+        if option == value:
+            return option
     return str(value)
 
 
@@ -246,10 +272,10 @@ class Controller(ABC):
         self.performance = require_performance(performance)
         if switching is None:
             switching = self.default_switching
-        self.switching = choice("switching", switching, SWITCHING_MODES)
+        self.switching = choice("switching", switching, Switching)
         self.boundary_width = positive("boundary_width", boundary_width)
         self._mode = SWITCHING_MODES[self.switching]
-        self.anti_windup = choice("anti_windup", anti_windup, ANTI_WINDUP)
+        self.anti_windup = choice("anti_windup", anti_windup, AntiWindup)
         p = self.p
         # Per-joint buffers of the kernels; the named arrays are views of their rows.
         self._work = np.zeros((len(k.Row), self._work_width()))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from enum import StrEnum
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -14,10 +15,17 @@ from .ppt import PPTController, PPTGains
 if TYPE_CHECKING:
     from ..legs.leg import Leg
 
-__all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
+__all__ = ["ZetaRate", "IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
 
 #: Ways to keep d(zeta)/dt finite at s_I = 0 (see IntegralPPTSMC).
-ZETA_RATES = {"secant": k.ZETA_SECANT, "smoothed": k.ZETA_SMOOTHED}
+class ZetaRate(StrEnum):
+    """How the integral law takes the rate of its virtual control zeta (docs/design.md)."""
+
+    SMOOTHED = "smoothed"  # |s_I| floored at zeta_epsilon (the default)
+    SECANT = "secant"  # (zeta(s_I + s dt) - zeta(s_I)) / dt, the former default
+
+
+ZETA_RATES: dict[str, int] = {ZetaRate.SECANT: k.ZETA_SECANT, ZetaRate.SMOOTHED: k.ZETA_SMOOTHED}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +84,7 @@ class IntegralPPTSMC(PPTController):
 
     def __init__(self, leg: Leg, *, zeta_rate: str = "smoothed", zeta_epsilon: float = 1e-4,
                  **kwargs: Any) -> None:
-        self.zeta_rate = choice("zeta_rate", zeta_rate, ZETA_RATES)
+        self.zeta_rate = choice("zeta_rate", zeta_rate, ZetaRate)
         self.zeta_epsilon = positive("zeta_epsilon", zeta_epsilon)
         super().__init__(leg, **kwargs)
 

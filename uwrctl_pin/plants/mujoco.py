@@ -39,6 +39,7 @@ import math
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 from typing import Any  # MuJoCo ships no type stubs: its specs, models, data are Any
 
@@ -63,6 +64,7 @@ __all__ = [
     "MujocoPlant",
     "FootContact",
     "INTEGRATORS",
+    "Integrator",
     "require_mujoco",
     "mujoco_spec",
     "mujoco_spec_from_model",
@@ -75,11 +77,20 @@ __all__ = [
 MODEL_SOURCES = ("auto", "urdf", "pinocchio")
 
 #: Integrator names accepted by :class:`MujocoPlant` -> ``mujoco.mjtIntegrator`` member.
+class Integrator(StrEnum):
+    """MuJoCo's integrators, by the names the scenario's ``[plant] integrator`` takes."""
+
+    RK4 = "rk4"
+    EULER = "euler"
+    IMPLICIT = "implicit"
+    IMPLICITFAST = "implicitfast"
+
+
 INTEGRATORS: dict[str, str] = {
-    "rk4": "mjINT_RK4",
-    "euler": "mjINT_EULER",
-    "implicit": "mjINT_IMPLICIT",
-    "implicitfast": "mjINT_IMPLICITFAST",
+    Integrator.RK4: "mjINT_RK4",
+    Integrator.EULER: "mjINT_EULER",
+    Integrator.IMPLICIT: "mjINT_IMPLICIT",
+    Integrator.IMPLICITFAST: "mjINT_IMPLICITFAST",
 }
 
 

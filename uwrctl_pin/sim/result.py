@@ -3,11 +3,24 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
 
-__all__ = ["Event", "SimulationResult"]
+from ..exceptions import ParameterError
+
+__all__ = ["Event", "EventKind", "SimulationResult"]
+
+
+class EventKind(StrEnum):
+    """What an :class:`Event` records."""
+
+    FAULT_ONSET = "fault_onset"
+    FAULT_RECOVERY = "fault_recovery"
+    BOUND_VIOLATION = "bound_violation"
+    SATURATION = "saturation"
+    TRACKING_LOST = "tracking_lost"
 
 
 @dataclass(frozen=True)
@@ -16,20 +29,27 @@ class Event:
 
     Attributes:
         time: When [s].
-        kind: ``"fault_onset"``, ``"fault_recovery"``, ``"bound_violation"``,
-            ``"saturation"`` or ``"tracking_lost"``.
+        kind: An :class:`EventKind` (a string is accepted and checked).
         joint: Joint name, or None when it concerns the whole leg.
         detail: Human-readable detail.
     """
 
     time: float
-    kind: str
+    kind: EventKind | str
     joint: str | None = None
     detail: str = ""
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, EventKind):
+            if self.kind not in [str(k) for k in EventKind]:
+                raise ParameterError(f"event kind must be one of "
+                                     f"{', '.join(EventKind)}, got {self.kind!r}")
+            object.__setattr__(self, "kind", EventKind(self.kind))
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
-        return {"time": self.time, "kind": self.kind, "joint": self.joint, "detail": self.detail}
+        return {"time": self.time, "kind": str(self.kind), "joint": self.joint,
+                "detail": self.detail}
 
 
 @dataclass

@@ -26,6 +26,7 @@ section) are left out, so the foot does not meet two grounds.
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 from typing import Any
 
 from ...effects.damping import joint_damping_effect
@@ -37,12 +38,19 @@ from ...plants.mujoco import INTEGRATORS, FootContact, MujocoPlant
 from ...plants.pinocchio import PinocchioPlant
 from ..world import WorldSpec
 
-__all__ = ["PlantSpec", "ENGINES", "parse_plant_section"]
+__all__ = ["PlantSpec", "PlantEngine", "ENGINES", "parse_plant_section"]
 
 #: Engine name -> integrators it offers (the first is the default).
+class PlantEngine(StrEnum):
+    """What integrates the plant: Pinocchio RK4 (the default) or MuJoCo."""
+
+    PINOCCHIO = "pinocchio"
+    MUJOCO = "mujoco"
+
+
 ENGINES: dict[str, tuple[str, ...]] = {
-    "pinocchio": ("rk4",),
-    "mujoco": tuple(INTEGRATORS),
+    PlantEngine.PINOCCHIO: ("rk4",),
+    PlantEngine.MUJOCO: tuple(INTEGRATORS),
 }
 
 _KEYS = {"engine", "integrator", "timestep", "joint_dynamics", "joint_limits", "seabed",

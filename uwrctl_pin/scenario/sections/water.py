@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
+from enum import StrEnum
 from typing import Any
 
 from ...effects.water import (
@@ -43,10 +44,17 @@ from ...legs.leg import Leg
 from ...plants.effect import PlantEffect
 from ..world import WorldSpec
 
-__all__ = ["WaterSpec", "parse_water", "NOMINAL_MODELS"]
+__all__ = ["WaterSpec", "parse_water", "NominalModel", "NOMINAL_MODELS"]
 
 #: The controller's nominal model in water: the dry leg, or the leg knowing the buoyancy.
-NOMINAL_MODELS = ("dry", "buoyancy")
+class NominalModel(StrEnum):
+    """The controller's nominal model in water."""
+
+    DRY = "dry"  # the dry leg: the IT2FNN learns the water
+    BUOYANCY = "buoyancy"  # the leg knowing its buoyancy (gravity minus buoyancy)
+
+
+NOMINAL_MODELS = tuple(NominalModel)
 _KEYS = {"preset", "density", "current", "nominal", "links"}
 _CURRENT_KEYS = {"mean", "min", "max", "mu", "noise", "seed"}
 _LINK_KEYS = {f.name for f in dataclasses.fields(LinkOverride)}
