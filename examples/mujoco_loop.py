@@ -21,7 +21,8 @@ def main(argv: list[str]) -> float:
     """Run the loop; return the largest |e|/a(t) seen (< 1: the envelope held)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="simulated time [s]")
-    parser.add_argument("--controller", default="nonsingular", choices=sorted(u.CONTROLLERS))
+    parser.add_argument("--controller", default="nonsingular",
+                        choices=sorted(u.control.CONTROLLERS))
     args = parser.parse_args(argv)
 
     # The robot: MuJoCo's own reading of the URDF (inertias from <inertial>, visuals dropped).
@@ -57,7 +58,7 @@ def main(argv: list[str]) -> float:
         time = tick * period
         try:
             commands = controller.update(time, period, read_state())
-        except u.BoundViolationError as exc:  # the envelope was lost: stop commanding
+        except u.exceptions.BoundViolationError as exc:  # the envelope was lost: stop commanding
             print(f"stopping: {exc}")
             worst = max(worst, 1.0)
             break

@@ -27,7 +27,7 @@ def main(argv: list[str]) -> float:
         kappa2=30.0,  # any gain by name; validated
     )
     reference = u.SinusoidReference(amplitude=0.2, frequency=2.0, phase=0.0,
-                                    offset=u.posture_of(leg), p=leg.p)
+                                    offset=u.scenario.posture_of(leg), p=leg.p)
 
     robot = u.PinocchioPlant(leg.copy())  # stands in for the hardware
     robot.reset(0.0, reference.evaluate(0.0)[0] + 0.05, np.zeros(leg.p))
@@ -48,7 +48,7 @@ def main(argv: list[str]) -> float:
         q_d, v_d, a_d = reference.evaluate(t)
         try:
             tau = controller.update(t, q_meas, v_meas, q_d, v_d, a_d, period)
-        except u.BoundViolationError as exc:  # the envelope was lost: stop safely
+        except u.exceptions.BoundViolationError as exc:  # the envelope was lost: stop safely
             print(f"stopping: {exc}")
             break
         send_torque(t, tau)

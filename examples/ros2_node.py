@@ -33,12 +33,12 @@ def main(argv: list[str]) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--urdf", help="leg URDF (default: the paper's leg)")
     parser.add_argument("--joints", help="joints of the leg, comma-separated")
-    parser.add_argument("--controller", default="integral", choices=sorted(u.CONTROLLERS))
+    parser.add_argument("--controller", default="integral", choices=sorted(u.control.CONTROLLERS))
     parser.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz]")
     args, ros_args = parser.parse_known_args(argv)
 
     leg = u.load_leg(args.urdf, joints=args.joints) if args.urdf else u.paper_leg()
-    posture = u.posture_of(leg)
+    posture = u.scenario.posture_of(leg)
     reference = u.SinusoidReference(amplitude=0.1, frequency=1.0, phase=0.0,
                                     offset=posture, p=leg.p)
 
@@ -75,7 +75,7 @@ def main(argv: list[str]) -> None:
                 return
             try:
                 commands = self.adapter.update(time, period, self.state)
-            except u.BoundViolationError as exc:
+            except u.exceptions.BoundViolationError as exc:
                 self.get_logger().error(f"envelope lost, stopping: {exc}")
                 self.stop()
                 return

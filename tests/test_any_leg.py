@@ -11,7 +11,8 @@ import functools
 import numpy as np
 import pytest
 
-from uwrctl_pin import bundled_leg, example_robot_leg, serial_leg
+from uwrctl_pin import bundled_leg, example_robot_leg
+from uwrctl_pin.legs import serial_leg
 from uwrctl_pin.scenario.spec import generic_scenario, run_scenario
 
 CONTROLLERS = ("nonsingular", "integral", "asmc", "aftsmc")

@@ -27,7 +27,7 @@ from uwrctl_pin.results import folders as outputs
 from uwrctl_pin.scenario.spec import parse_scenario
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
-PAPER_URDF = Path(u.bundled_urdf("uwr_leg_2link")).read_text(encoding="utf-8")
+PAPER_URDF = Path(u.legs.bundled_urdf("uwr_leg_2link")).read_text(encoding="utf-8")
 SHORT = u.SimulationSettings(duration=0.02, dt=1e-3)
 
 
@@ -188,7 +188,7 @@ CORRUPTIONS = ["truncated", "bit_flipped", "empty", "missing_array", "metrics_li
 def test_damaged_run_folder_is_a_named_error(tmp_path, kind):
     run = _run_dir(tmp_path)
     _corrupt(kind, run)
-    with pytest.raises(u.InputError, match=str(run)):
+    with pytest.raises(u.exceptions.InputError, match=str(run)):
         outputs.read_result(run)
 
 
@@ -235,7 +235,7 @@ def test_leg_package_dirs_of_wrong_type(tmp_path):
     with pytest.raises(u.ScenarioError, match="leg.package_dirs"):
         parse_scenario(_paper_table(**{"leg.package_dirs": 5}))
     with pytest.raises(u.ParameterError, match="package_dirs"):
-        u.load_leg(u.bundled_urdf("uwr_leg_2link"), package_dirs=5)
+        u.load_leg(u.legs.bundled_urdf("uwr_leg_2link"), package_dirs=5)
 
 
 def test_bench_repeat_zero_is_refused(cli):
@@ -280,17 +280,17 @@ def test_fault_naming_a_joint_twice_is_refused():
 
 
 def test_complex_state_is_refused(paper_leg):
-    with pytest.raises(u.InputError, match="real"):
+    with pytest.raises(u.exceptions.InputError, match="real"):
         paper_leg.mass_matrix(np.array([0.1 + 1j, 0.2]))
 
 
 def test_locked_values_and_selection_are_checked():
-    path = u.bundled_urdf("uwr_leg_3link")
+    path = u.legs.bundled_urdf("uwr_leg_3link")
     with pytest.raises(u.ParameterError, match="tibia_pitch.*finite"):
         u.load_leg(path, joints=["coxa_yaw", "femur_pitch"], locked={"tibia_pitch": math.nan})
     with pytest.raises(u.ParameterError, match="tibia_pitch"):
         u.load_leg(path, joints=["coxa_yaw", "femur_pitch"], locked={"tibia_pitch": "x"})
-    with pytest.raises(u.JointSelectionError, match="femur_pitch.*selected and locked"):
+    with pytest.raises(u.exceptions.JointSelectionError, match="femur_pitch.*selected and locked"):
         u.load_leg(path, joints=["coxa_yaw", "femur_pitch"], locked={"femur_pitch": 0.1})
 
 
@@ -324,8 +324,9 @@ def test_metrics_json_is_strict_json(tmp_path):
 
 @pytest.mark.parametrize("call, error", [
     (lambda: u.load_leg(None), u.URDFError),
-    (lambda: u.load_leg(u.bundled_urdf("uwr_leg_2link"), joints=5), u.JointSelectionError),
-    (lambda: u.load_leg(u.bundled_urdf("uwr_leg_2link"), joints=["J1"], locked={"J2": "x"}),
+    (lambda: u.load_leg(u.legs.bundled_urdf("uwr_leg_2link"), joints=5),
+     u.exceptions.JointSelectionError),
+    (lambda: u.load_leg(u.legs.bundled_urdf("uwr_leg_2link"), joints=["J1"], locked={"J2": "x"}),
      u.ParameterError),
     (lambda: u.ActuatorFault(onset=1.0, bias="x"), u.ParameterError),
     (lambda: u.SinusoidReference("x", 1.0), u.ParameterError),
@@ -412,7 +413,7 @@ def test_out_folder_that_is_not_a_run_is_not_replaced(tmp_path):
     mine.mkdir()
     (mine / "thesis.tex").write_text("precious", encoding="utf-8")
     result = u.run_scenario("paper-4.1", duration=0.02)
-    with pytest.raises(u.InputError, match="mine"):
+    with pytest.raises(u.exceptions.InputError, match="mine"):
         outputs.write_run(result, mine, figures=False)
     assert (mine / "thesis.tex").read_text(encoding="utf-8") == "precious"
 

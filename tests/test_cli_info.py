@@ -13,7 +13,7 @@ import pytest
 import uwrctl_pin
 from uwrctl_pin import cli
 
-THREE_LINK = uwrctl_pin.bundled_urdf("uwr_leg_3link")
+THREE_LINK = uwrctl_pin.legs.bundled_urdf("uwr_leg_3link")
 
 
 def uwrctl(*args: str, cwd: Path, script: bool = False) -> subprocess.CompletedProcess:
@@ -222,7 +222,7 @@ def test_keyboard_interrupt(monkeypatch, capsys):
     [
         uwrctl_pin.URDFError("first line\nsecond line"),
         uwrctl_pin.SimulationError("plant state is not finite"),
-        uwrctl_pin.BoundViolationError("J1", 0.5, 0.3, 0.2),
+        uwrctl_pin.exceptions.BoundViolationError("J1", 0.5, 0.3, 0.2),
         FileNotFoundError(2, "No such file or directory", "scenario.toml"),
     ],
 )

@@ -14,7 +14,7 @@ from uwrctl_pin import cli
 from uwrctl_pin.cli.legs import add_leg_options, resolve_leg
 from uwrctl_pin.cli.usage import UsageError
 
-THREE_LINK = str(u.bundled_urdf("uwr_leg_3link"))
+THREE_LINK = str(u.legs.bundled_urdf("uwr_leg_3link"))
 COMMANDS = ("info", "run", "scenario", "view")
 
 

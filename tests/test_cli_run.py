@@ -58,7 +58,7 @@ def test_run_paper(tmp_path):
 def test_run_urdf_generic(tmp_path):
     """run --urdf <bundled 3-link> --controller integral: the generic scenario."""
     out = tmp_path / "run"
-    urdf = uwrctl_pin.bundled_urdf("uwr_leg_3link")
+    urdf = uwrctl_pin.legs.bundled_urdf("uwr_leg_3link")
     proc = uwrctl("run", "--urdf", urdf, "--duration", 2, "--controller", "integral",
                   "--out", out, "--quiet")
     assert proc.returncode == 0, proc.stderr

@@ -181,10 +181,10 @@ def _alternating(p, magnitude):
 
 
 LEGS = {
-    "serial_1": (lambda: uwrctl_pin.serial_leg(1), None, 4.0),
-    "serial_3": (lambda: uwrctl_pin.serial_leg(3), None, 4.0),
-    "serial_6": (lambda: uwrctl_pin.serial_leg(6), None, 3.0),
-    "serial_12": (lambda: uwrctl_pin.serial_leg(12), None, 3.0),
+    "serial_1": (lambda: uwrctl_pin.legs.serial_leg(1), None, 4.0),
+    "serial_3": (lambda: uwrctl_pin.legs.serial_leg(3), None, 4.0),
+    "serial_6": (lambda: uwrctl_pin.legs.serial_leg(6), None, 3.0),
+    "serial_12": (lambda: uwrctl_pin.legs.serial_leg(12), None, 3.0),
     "solo12": (lambda: uwrctl_pin.example_robot_leg("solo12", geometry=False),
                np.array([0.0, 0.7, -1.4]), 4.0),
     "ur5": (lambda: uwrctl_pin.example_robot_leg("ur5", geometry=False),

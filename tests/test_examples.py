@@ -22,5 +22,5 @@ def test_robot_stack_example_keeps_the_envelope(capsys):
 
 
 def test_robot_stack_example_on_a_urdf():
-    urdf = str(u.bundled_urdf("uwr_leg_3link"))
+    urdf = str(u.legs.bundled_urdf("uwr_leg_3link"))
     assert _load().main([urdf, "coxa_yaw,femur_pitch,tibia_pitch"]) < 1.0

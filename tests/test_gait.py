@@ -188,7 +188,7 @@ def test_evaluate_into_matches_evaluate(crab_reference):
 
 def test_redundant_planar_leg_uses_pink_and_closes():
     """A planar 3-link leg moves its foot in 2D with 3 joints: pink's QP with a posture."""
-    leg = u.load_leg(u.serial_chain_urdf(3, axes="yyy"))
+    leg = u.load_leg(u.legs.serial_chain_urdf(3, axes="yyy"))
     legf, foot = leg_with_foot(leg)
     basis = foot_task_basis(legf, foot)
     assert basis.shape == (3, 2)

@@ -10,14 +10,14 @@ LEGS = {
     "3link": lambda: u.bundled_leg("uwr_leg_3link"),
     "panda": lambda: u.example_robot_leg("panda", geometry=False),
     "dp_continuous": lambda: u.example_robot_leg("double_pendulum_continuous", geometry=False),
-    "chain7": lambda: u.serial_leg(7),
+    "chain7": lambda: u.legs.serial_leg(7),
 }
 
 
 @pytest.mark.parametrize("name", list(LEGS))
 def test_generic_scenario_is_admissible(name):
     leg = LEGS[name]()
-    scenario = u.generic_scenario(leg, duration=4.0)
+    scenario = u.scenario.generic_scenario(leg, duration=4.0)
     times = np.linspace(0, 4.0, 401)
     q_d = np.array([scenario.reference.evaluate(t)[0] for t in times])
     # The reference stays inside the joint limits.
@@ -37,14 +37,14 @@ def test_generic_scenario_is_admissible(name):
 
 def test_generic_overrides_and_validation():
     leg = u.paper_leg()
-    scenario = u.generic_scenario(leg, duration=6.0, fault_time=1.0, effectiveness=0.3,
+    scenario = u.scenario.generic_scenario(leg, duration=6.0, fault_time=1.0, effectiveness=0.3,
                                   bias_fraction=0.5, controller="integral")
     assert scenario.faults[0].onset == 1.0 and scenario.faults[0].effectiveness == 0.3
     assert scenario.controller == "integral"
     with pytest.raises(u.ParameterError, match="bound_margin"):
-        u.generic_scenario(leg, bound_margin=1.0)
+        u.scenario.generic_scenario(leg, bound_margin=1.0)
     with pytest.raises(u.ParameterError, match="amplitude_fraction"):
-        u.generic_scenario(leg, amplitude_fraction=0.0)
+        u.scenario.generic_scenario(leg, amplitude_fraction=0.0)
 
 
 def test_generic_run_on_a_prismatic_and_continuous_leg(tmp_path):
@@ -62,5 +62,6 @@ def test_generic_run_on_a_prismatic_and_continuous_leg(tmp_path):
     leg = u.load_leg(urdf)
     assert leg.joint_types == ("prismatic", "continuous") and leg.model.nq == 3
     for controller in ("nonsingular", "integral"):
-        result = u.run_scenario(u.generic_scenario(leg, duration=3.0), controller=controller)
+        result = u.run_scenario(u.scenario.generic_scenario(leg, duration=3.0),
+                                controller=controller)
         assert result.metrics["completed"] and not result.metrics["bound_violated"]

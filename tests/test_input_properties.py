@@ -126,7 +126,7 @@ def test_scenario_values_give_a_result_or_one_named_error(changes):
     assert isinstance(result.metrics["completed"], bool)
 
 
-PAPER_URDF = Path(u.bundled_urdf("uwr_leg_2link")).read_text(encoding="utf-8")
+PAPER_URDF = Path(u.legs.bundled_urdf("uwr_leg_2link")).read_text(encoding="utf-8")
 #: (XPath of the element, attribute) whose value is replaced.
 URDF_ATTRIBUTES = [
     ("joint[@name='J1']/limit", "lower"), ("joint[@name='J1']/limit", "upper"),

@@ -83,7 +83,7 @@ def test_paper_leg_layout(paper_leg):
     assert paper_leg.model.nq == 2
     assert paper_leg.joint_names == ("J1", "J2")
     np.testing.assert_array_equal(paper_leg.gravity, [0.0, 0.0, -G_ACC])
-    assert uwrctl_pin.PAPER_GRAVITY == G_ACC
+    assert uwrctl_pin.legs.PAPER_GRAVITY == G_ACC
 
 
 def test_mass_matrix_equals_closed_form(paper_leg, states):

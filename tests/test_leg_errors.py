@@ -341,7 +341,7 @@ def test_bad_gravity(gravity):
 def test_bad_serial_chain(kwargs):
     """Invalid chain parameters raise ParameterError."""
     with pytest.raises(uwrctl_pin.ParameterError):
-        uwrctl_pin.serial_leg(**kwargs)
+        uwrctl_pin.legs.serial_leg(**kwargs)
 
 
 # ---------------------------------------------------------------------- numeric inputs
@@ -441,6 +441,6 @@ def test_every_exception_derives_from_uwrctl_error():
 
 def test_bound_violation_error_message():
     """BoundViolationError names the joint, the time and the hint."""
-    err = uwrctl_pin.BoundViolationError("J2", 1.5, 0.2, 0.1, hint="raise a_inf")
+    err = uwrctl_pin.exceptions.BoundViolationError("J2", 1.5, 0.2, 0.1, hint="raise a_inf")
     assert "'J2'" in str(err) and "1.5" in str(err) and "raise a_inf" in str(err)
     assert (err.joint, err.time, err.error, err.bound) == ("J2", 1.5, 0.2, 0.1)

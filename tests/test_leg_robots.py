@@ -41,7 +41,7 @@ def any_leg(request) -> tuple[uwrctl_pin.Leg, int]:
     if request.param == "uwr_leg_3link":
         return uwrctl_pin.bundled_leg("uwr_leg_3link"), 3
     n = int(request.param.split("_")[1])
-    return uwrctl_pin.serial_leg(n), n
+    return uwrctl_pin.legs.serial_leg(n), n
 
 
 def assert_spd(M: np.ndarray) -> None:
@@ -112,7 +112,7 @@ def test_robot_forward_inverse_dynamics_roundtrip(robot_leg, rng, random_state):
 
 # ---------------------------------------------------------------------- double pendulum
 def _inertials(urdf_text: str) -> dict[str, tuple]:
-    desc = uwrctl_pin.read_urdf(urdf_text, check_meshes=False)
+    desc = uwrctl_pin.legs.read_urdf(urdf_text, check_meshes=False)
     return {
         link.name: (link.mass, None if link.inertia is None else tuple(link.inertia.ravel()))
         for link in desc.links
@@ -267,7 +267,7 @@ def test_anymal_c_link_and_joint_share_names():
     )
 
 
-@pytest.mark.parametrize("robot", sorted(uwrctl_pin.EXAMPLE_ROBOTS))
+@pytest.mark.parametrize("robot", sorted(uwrctl_pin.legs.EXAMPLE_ROBOTS))
 def test_every_listed_example_robot_loads(robot):
     """Every robot of EXAMPLE_ROBOTS loads with an SPD M."""
     leg = _example_leg(robot)

@@ -223,12 +223,12 @@ def test_bad_options_are_named_errors():
         MujocoPlant(leg, seabed=-1.0, foot=FootContact("toe"))
     with pytest.raises(ParameterError, match="radius"):
         FootContact("link2", radius=-1.0)
-    text = u.bundled_urdf("uwr_leg_2link").read_text()
+    text = u.legs.bundled_urdf("uwr_leg_2link").read_text()
     with pytest.raises(URDFError, match="no URDF file"):
         MujocoPlant(u.load_leg(text), model_source="urdf")
     with pytest.raises(ParameterError, match="unknown model_source 'sdf'"):
         MujocoPlant(leg, model_source="sdf")
-    with pytest.raises(u.JointSelectionError, match="no joint"):
+    with pytest.raises(u.exceptions.JointSelectionError, match="no joint"):
         MujocoPlant(leg, actuated=["J3"])
 
 
@@ -273,7 +273,7 @@ def test_a_leg_without_its_urdf_joints_is_built_from_the_pinocchio_model():
     assert np.max(np.abs(mj_plant.full_state[0] - pin_plant.full_state[0])) < 1e-9
     assert abs(mj_plant.full_state[0][0] - 0.05) > 0.1  # the slider fell: it is passive
     # A leg given as URDF text has no file: the model path again, same dynamics as the file.
-    text_leg = u.load_leg(u.bundled_urdf("uwr_leg_3link").read_text())
+    text_leg = u.load_leg(u.legs.bundled_urdf("uwr_leg_3link").read_text())
     q_text = _replay(MujocoPlant(text_leg), q0, torques, 1e-3, 1e-3)
     q_file = _replay(MujocoPlant(leg, model_source="urdf"), q0, torques, 1e-3, 1e-3)
     assert np.max(np.abs(q_text - q_file)) < 1e-9
@@ -350,10 +350,11 @@ def test_a_diverging_run_on_mujoco_ends_with_the_engine_s_words(tmp_path, monkey
     monkeypatch.chdir(tmp_path)
     leg = u.paper_leg()
     ctrl = u.NonsingularPPTSMC(leg)
-    ref = u.ConstantReference([0.0, 0.0])
+    ref = u.sim.ConstantReference([0.0, 0.0])
     result = u.simulate(ctrl, ref, np.zeros(2), settings=u.SimulationSettings(duration=0.01),
                         plant=MujocoPlant(leg),
-                        disturbance=u.CallableDisturbance(lambda t, q, v, tau: 1e300 * np.ones(2)))
+                        disturbance=u.sim.CallableDisturbance(
+                            lambda t, q, v, tau: 1e300 * np.ones(2)))
     lost = [e for e in result.events if e.kind == "tracking_lost"]
     assert lost and "MuJoCo" in lost[0].detail
     assert list(tmp_path.iterdir()) == []

@@ -24,8 +24,7 @@ def test_every_listed_name_exists(module):
 
 def test_top_level_holds_the_users_names_not_internals():
     needed = {"Leg", "load_leg", "example_robot_leg", "NonsingularPPTSMC", "IntegralPPTSMC",
-              "ASMC", "AFTSMC", "NonsingularGains", "IntegralGains", "ASMCGains",
-              "AFTSMCGains", "ExponentialPerformance", "IT2FNN", "simulate",
+              "ASMC", "AFTSMC", "ExponentialPerformance", "IT2FNN", "simulate",
               "SimulationSettings", "Plant", "PinocchioPlant", "Scenario", "run_scenario",
               "compute_metrics", "UwrctlError", "SinusoidReference", "ActuatorFault",
               "ProportionalDisturbance"}
@@ -35,6 +34,18 @@ def test_top_level_holds_the_users_names_not_internals():
         assert internal not in u.__all__
         assert not hasattr(u, internal)
     assert callable(u.Leg.from_model)
+    assert len(u.__all__) <= 45  # a curated namespace; the rest lives in the rooms
+
+
+def test_names_that_left_the_top_level_still_resolve_with_a_warning():
+    import warnings
+
+    for name in sorted(u._DEPRECATED):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            value = getattr(u, name)
+        is_error = isinstance(value, type) and issubclass(value, u.UwrctlError)
+        assert is_error or any(issubclass(w.category, DeprecationWarning) for w in caught), name
 
 
 def test_version_comes_from_the_package_metadata():
@@ -57,6 +68,11 @@ def test_examples_use_only_top_level_public_names(example):
         if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
                 and node.value.id == "u":
             used.append(node.attr)
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Attribute) \
+                and isinstance(node.value.value, ast.Name) and node.value.value.id == "u":
+            room = importlib.import_module(f"uwrctl_pin.{node.value.attr}")  # u.room.name
+            if node.attr not in room.__all__:
+                outside.append(f"u.{node.value.attr}.{node.attr}")
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("uwrctl_pin."):
             room = node.module.split(".")
             if len(room) == 2 and room[1] in TOP_ROOMS:
@@ -65,4 +81,5 @@ def test_examples_use_only_top_level_public_names(example):
             else:
                 outside.append(node.module)
     assert used
-    assert [name for name in used if name not in u.__all__] + outside == []
+    rooms = {r for r in u._SUBMODULES if r not in ("study", "gait")}
+    assert [name for name in used if name not in u.__all__ and name not in rooms] + outside == []

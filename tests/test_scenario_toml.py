@@ -15,9 +15,9 @@ def _run(scenario, duration=0.5):
 
 @pytest.mark.parametrize("make", [
     lambda: u.load_scenario("paper-4.3"),
-    lambda: u.generic_scenario(u.example_robot_leg("solo12", geometry=False),
+    lambda: u.scenario.generic_scenario(u.example_robot_leg("solo12", geometry=False),
                                effectiveness=0.4, fault_time=0.2),
-    lambda: u.generic_scenario(u.bundled_leg("uwr_leg_3link")),
+    lambda: u.scenario.generic_scenario(u.bundled_leg("uwr_leg_3link")),
 ])
 def test_round_trip_runs_identically(make, tmp_path):
     scenario = make()
@@ -30,13 +30,13 @@ def test_round_trip_runs_identically(make, tmp_path):
 
 
 def test_scenarios_without_a_toml_form_say_why():
-    leg = u.serial_leg(2)  # built from URDF text
+    leg = u.legs.serial_leg(2)  # built from URDF text
     with pytest.raises(u.ScenarioError, match="URDF text"):
-        u.generic_scenario(leg).to_toml()
+        u.scenario.generic_scenario(leg).to_toml()
     import dataclasses
     scenario = dataclasses.replace(
         u.load_scenario("paper-4.1"),
-        reference=u.CallableReference(lambda t: (np.zeros(2),) * 3, p=2))
+        reference=u.sim.CallableReference(lambda t: (np.zeros(2),) * 3, p=2))
     with pytest.raises(u.ScenarioError, match="sinusoid"):
         scenario.to_toml()
 
@@ -48,7 +48,7 @@ def _cli(*args):
 
 def test_cli_scenario_writes_an_editable_generic_scenario(tmp_path):
     out = tmp_path / "leg.toml"
-    urdf = str(u.bundled_urdf("uwr_leg_3link"))
+    urdf = str(u.legs.bundled_urdf("uwr_leg_3link"))
     done = _cli("scenario", "--urdf", urdf, "--effectiveness", "0.3", "--fault-time", "1.5",
                 "--disturbance", "0.1", "--out", str(out))
     assert done.returncode == 0, done.stderr

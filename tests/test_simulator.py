@@ -39,7 +39,7 @@ class ConstantTorque(BaselineController):
 
 
 def _hold(p):
-    return u.ConstantReference(np.zeros(p))
+    return u.sim.ConstantReference(np.zeros(p))
 
 
 def test_exactly_one_update_per_tick_at_tick_times():
@@ -62,7 +62,7 @@ def test_exactly_one_update_per_tick_at_tick_times():
 
 
 def _pendulum_error(dt, duration=1.0):
-    leg = u.serial_leg(2, joint_type="revolute")
+    leg = u.legs.serial_leg(2, joint_type="revolute")
     q0, v0 = np.array([1.0, -0.5]), np.array([0.0, 0.3])
 
     def run(h):
@@ -84,7 +84,7 @@ def test_rk4_is_fourth_order():
 
 def test_simulate_with_substeps_matches_a_finer_plant():
     """The controller still runs at dt; the plant error shrinks with sub-steps."""
-    leg = u.serial_leg(2)
+    leg = u.legs.serial_leg(2)
     results = {}
     for substeps in (1, 2, 8):
         settings = u.SimulationSettings(duration=0.5, dt=0.02, substeps=substeps)
@@ -166,14 +166,14 @@ def test_user_disturbance_is_called_and_checked():
 
     settings = u.SimulationSettings(duration=0.01, dt=1e-3)
     u.simulate(ConstantTorque(leg), _hold(2), [0.0, 0.0], settings=settings,
-               disturbance=u.CallableDisturbance(omega))
+               disturbance=u.sim.CallableDisturbance(omega))
     assert len(seen) == 10
-    with pytest.raises(u.ShapeError):
+    with pytest.raises(u.exceptions.ShapeError):
         u.simulate(ConstantTorque(leg), _hold(2), [0.0, 0.0], settings=settings,
-                   disturbance=u.CallableDisturbance(lambda t, q, v, tau: np.zeros(3)))
-    with pytest.raises(u.NonFiniteError):
+                   disturbance=u.sim.CallableDisturbance(lambda t, q, v, tau: np.zeros(3)))
+    with pytest.raises(u.exceptions.NonFiniteError):
         u.simulate(ConstantTorque(leg), _hold(2), [0.0, 0.0], settings=settings,
-                   disturbance=u.CallableDisturbance(lambda t, q, v, tau: np.full(2, np.nan)))
+                   disturbance=u.sim.CallableDisturbance(lambda t, q, v, tau: np.full(2, np.nan)))
 
 
 def test_saturation_clips_and_counts():
@@ -215,7 +215,7 @@ def test_result_rows_are_state_and_torque_of_each_tick():
 
 def test_model_mismatch_plant_is_integrated_with_its_own_model():
     controller_leg = u.paper_leg()
-    heavier = u.load_leg(u.bundled_urdf("uwr_leg_2link").read_text().replace(
+    heavier = u.load_leg(u.legs.bundled_urdf("uwr_leg_2link").read_text().replace(
         '<mass value="1.12"/>', '<mass value="1.5"/>'), gravity=9.8)
     settings = u.SimulationSettings(duration=0.05, dt=1e-3)
     same = u.simulate(ConstantTorque(controller_leg, level=1.0), _hold(2), [0.0, 0.0],
@@ -252,7 +252,8 @@ def test_plant_step_is_classical_rk4_on_its_acceleration(case):
     """One step equals RK4 written out on Plant.acceleration (every path of the plant)."""
     from uwrctl_pin.effects.damping import JointDamping
 
-    leg = u.serial_leg(3, joint_type="continuous") if case == "continuous" else u.serial_leg(3)
+    leg = (u.legs.serial_leg(3, joint_type="continuous") if case == "continuous"
+           else u.legs.serial_leg(3))
     options = {"damped": {"effects": [JointDamping([0.5, 0.2, 0.1])]},
                "passive": {"actuated": ["joint2", "joint3"] if "joint2" in leg.joint_names
                            else list(leg.joint_names[1:])}}.get(case, {})

@@ -88,6 +88,6 @@ def test_proportional_subclass_runs_its_own_call():
 def test_builtins_keep_their_kernel_form():
     """The hook still offers the compiled path to the unmodified classes."""
     assert u.ProportionalDisturbance(0.05).kernel_form() == {"gain": 0.05 / 0.95}
-    assert u.NoDisturbance().kernel_form() == {"gain": 0.0}
+    assert u.sim.NoDisturbance().kernel_form() == {"gain": 0.0}
     form = u.SinusoidReference([0.1, 0.2], [1.0, 2.0]).kernel_form()
     np.testing.assert_array_equal(form["amplitude"], [0.1, 0.2])

@@ -64,7 +64,7 @@ def expected_rate(name, ctrl, s, de, dt):
 
 
 LEGS = {"paper": u.paper_leg, "solo12": lambda: u.example_robot_leg("solo12", geometry=False),
-        "chain5": lambda: u.serial_leg(5)}
+        "chain5": lambda: u.legs.serial_leg(5)}
 
 
 @pytest.mark.parametrize("leg_name", list(LEGS))

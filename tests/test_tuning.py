@@ -157,7 +157,7 @@ def test_gains_file_round_trips_exactly(tmp_path):
     back = load_tuned(path)
     assert back.controller == "integral" and back.gains == tuned.gains and back.b2 == math.pi
     gains = load_gains(path)
-    assert isinstance(gains, uwrctl_pin.IntegralGains) and gains.kappa1 == 1 / 3
+    assert isinstance(gains, uwrctl_pin.control.IntegralGains) and gains.kappa1 == 1 / 3
     ctrl = uwrctl_pin.make_controller("integral", uwrctl_pin.paper_leg(), gains=gains)
     assert ctrl.gains == tuned.gains
 

@@ -289,7 +289,7 @@ def test_draws_into_a_given_visualizer_without_owning_it():
 
 def test_leg_without_geometry_is_rejected():
     """A leg loaded with geometry=False cannot be shown."""
-    leg = uwrctl_pin.load_leg(uwrctl_pin.bundled_urdf("uwr_leg_2link"), geometry=False)
+    leg = uwrctl_pin.load_leg(uwrctl_pin.legs.bundled_urdf("uwr_leg_2link"), geometry=False)
     with pytest.raises(ParameterError, match="geometry=True"):
         LegViewer(leg)
 

@@ -143,7 +143,7 @@ PROBE = """
 import json, sys
 import uwrctl_pin
 leg = uwrctl_pin.paper_leg()
-three = uwrctl_pin.bundled_urdf("uwr_leg_3link")
+three = uwrctl_pin.legs.bundled_urdf("uwr_leg_3link")
 print(json.dumps({
     "file": uwrctl_pin.__file__,
     "prefix": sys.prefix,

@@ -27,99 +27,105 @@ except PackageNotFoundError:  # a source tree that was never installed
     __version__ = "0+unknown"
 
 __all__ = [
+    # legs and robots
+    "Leg",
+    "load_leg",
+    "paper_leg",
+    "bundled_leg",
+    "example_robot_leg",
+    "Robot",
+    "load_robot",
+    "crab_robot",
+    # control
+    "Controller",
+    "NonsingularPPTSMC",
+    "IntegralPPTSMC",
+    "ASMC",
+    "AFTSMC",
+    "ComputedTorquePD",
+    "make_controller",
+    "PerformanceFunction",
+    "ExponentialPerformance",
+    "IT2FNN",
+    # plants and the world
+    "Plant",
+    "PinocchioPlant",
+    "MujocoPlant",
+    "PlantEffect",
+    "Water",
+    "WaterEffect",
+    # simulation
+    "simulate",
+    "SimulationSettings",
+    "SimulationResult",
+    "Reference",
+    "SinusoidReference",
+    "ActuatorFault",
+    "Disturbance",
+    "ProportionalDisturbance",
+    "compute_metrics",
+    # scenarios
+    "Scenario",
+    "load_scenario",
+    "run_scenario",
+    "scenario_names",
+    # errors (all of them: uwrctl_pin.exceptions)
+    "UwrctlError",
+    "ParameterError",
+    "URDFError",
+    "ScenarioError",
+    "SimulationError",
+    "OptionalDependencyError",
+]
+
+
+#: Names that left the top level in 0.2 (still reachable, with a DeprecationWarning, for one
+#: release; each lives in its room: ``uwrctl_pin.<room>.<name>``).
+_DEPRECATED = frozenset({
     "FootFrameError",
     "GaitError",
     "GaitParameters",
     "GaitReference",
     "StepGait",
     "WorkspaceError",
-    # legs
     "EXAMPLE_ROBOTS",
     "InertiaPerturbation",
-    "Leg",
     "PAPER_GRAVITY",
-    "bundled_leg",
     "bundled_urdf",
-    "example_robot_leg",
-    "load_leg",
-    "paper_leg",
     "perturbed_leg",
     "read_urdf",
     "serial_chain_urdf",
     "serial_leg",
-    # control
-    "AFTSMC",
     "AFTSMCGains",
-    "ASMC",
     "ASMCGains",
     "CONTROLLERS",
     "ConstantPerformance",
-    "Controller",
-    "ExponentialPerformance",
     "Gains",
-    "IT2FNN",
     "IntegralGains",
-    "IntegralPPTSMC",
     "NonsingularGains",
-    "NonsingularPPTSMC",
-    "PerformanceFunction",
-    "make_controller",
-    # sim
-    "ActuatorFault",
     "CallableDisturbance",
     "CallableReference",
     "ConstantReference",
-    "Disturbance",
     "Event",
     "JointDamping",
     "NoDisturbance",
-    "PinocchioPlant",
-    "Plant",
-    "PlantEffect",
-    "ProportionalDisturbance",
-    "Reference",
-    "SimulationResult",
-    "SimulationSettings",
-    "SinusoidReference",
     "SteadyStateWindow",
-    "compute_metrics",
-    "simulate",
-    # study
-    "Scenario",
     "generic_scenario",
-    "load_scenario",
     "posture_of",
-    "run_scenario",
-    "scenario_names",
-    # errors
     "BoundViolationError",
     "InputError",
     "InterfaceError",
     "JointSelectionError",
     "LifecycleError",
     "FootContact",
-    "MujocoPlant",
-    "Robot",
-    "crab_robot",
-    "load_robot",
     "NonFiniteError",
-    "OptionalDependencyError",
-    "ParameterError",
-    "ScenarioError",
     "ShapeError",
-    "SimulationError",
-    "URDFError",
-    "UwrctlError",
     "TunedGains",
     "load_gains",
     "load_tuned",
-    "ComputedTorquePD",
-    "Water",
-    "WaterEffect",
     "water_preset",
     "working_range_rules",
-]
-
+})
 
 #: Subpackages and modules reachable as attributes before they are imported.
 _SUBMODULES = frozenset({"legs", "robot", "control", "plants", "effects", "sim", "walking",
@@ -137,6 +143,16 @@ def __getattr__(name: str) -> Any:
 
         value = getattr(_api, name)
         globals()[name] = value
+        return value
+    if name in _DEPRECATED:
+        import warnings
+
+        from . import _api
+
+        value = getattr(_api, name)
+        warnings.warn(f"uwrctl_pin.{name} left the top-level namespace in 0.2; import it from "
+                      f"{value.__module__ if hasattr(value, '__module__') else 'its room'}",
+                      DeprecationWarning, stacklevel=2)
         return value
     if name in _SUBMODULES:
         return importlib.import_module(f"{__name__}.{name}")

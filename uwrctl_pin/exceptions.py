@@ -9,6 +9,8 @@ from __future__ import annotations
 
 __all__ = [
     "UwrctlError",
+    "UnphysicalInertiaError",
+    "SweepSpecError",
     "URDFError",
     "JointSelectionError",
     "InputError",
@@ -137,3 +139,11 @@ class SharedJointError(LegDefinitionError):
 
 class FootNotBelowLegError(LegDefinitionError):
     """A foot frame is not moved by every joint of its leg (it is on another branch)."""
+
+
+class UnphysicalInertiaError(ParameterError):
+    """A perturbation (or payload) left a link without a physical spatial inertia."""
+
+
+class SweepSpecError(ScenarioError):
+    """A sweep spec is invalid; the message names the key, path or value."""

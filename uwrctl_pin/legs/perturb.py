@@ -17,15 +17,11 @@ from collections.abc import Mapping
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ParameterError
+from ..exceptions import ParameterError, UnphysicalInertiaError
 from .leg import Leg
 
 __all__ = ["InertiaPerturbation", "UnphysicalInertiaError", "perturbed_leg",
            "is_physical_inertia", "foot_point"]
-
-
-class UnphysicalInertiaError(ParameterError):
-    """A perturbation (or payload) left a link without a physical spatial inertia."""
 
 
 class InertiaPerturbation(dict):

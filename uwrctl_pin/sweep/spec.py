@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from ..control import CONTROLLERS
-from ..exceptions import ScenarioError, UwrctlError
+from ..exceptions import SweepSpecError, UwrctlError
 from ..legs.leg import Leg
 from ..scenario.spec import parse_scenario, scenario_names
 
@@ -77,10 +77,6 @@ __all__ = [
 MISMATCH_PREFIX = "plant."
 _MISMATCH_KINDS = ("mass", "inertia", "com", "payload")
 _AXES = {"x": 0, "y": 1, "z": 2}
-
-
-class SweepSpecError(ScenarioError):
-    """A sweep spec is invalid; the message names the key, path or value."""
 
 
 # --------------------------------------------------------------------------- dispersions
