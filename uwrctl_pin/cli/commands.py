@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -26,7 +25,7 @@ from . import guards
 from .gains import add_gains_options, apply_gains_options
 from .legs import add_leg_options, leg_given, resolve_leg
 from .plant import add_plant_options, apply_plant_options
-from .progress import Phases, add_progress_option
+from .progress import Phases, ProgressBar, add_progress_option
 from .usage import UsageError
 from .walking import add_gait_options, apply_gait_options
 from .water import add_water_options, apply_water_options
@@ -37,29 +36,6 @@ __all__ = [
     "demo_command", "run_command", "scenario_command", "view_command",
     "add_scenario_source", "scenario_from_args", "apply_run_settings",
 ]
-
-
-class ProgressBar:
-    """A one-line progress bar on stderr; silent when stderr is not a TTY or when quiet."""
-
-    def __init__(self, label: str, quiet: bool = False):
-        self.label = label
-        self.enabled = not quiet and sys.stderr.isatty()
-        self._last = -1
-
-    def __call__(self, fraction: float) -> None:
-        """Show the completed fraction."""
-        if not self.enabled:
-            return
-        percent = int(100 * fraction)
-        if percent == self._last:
-            return
-        self._last = percent
-        filled = percent // 4
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{' ' * (25 - filled)}] {percent:3d}%")
-        if fraction >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
 
 
 # ---------------------------------------------------------------------- scenario selection

@@ -1,4 +1,7 @@
-"""``--progress``: the phases of a command as lines on stdout, for scripts and tests.
+"""Progress of a command: a bar for people (tqdm), phase lines for programs.
+
+The bar (:class:`ProgressBar`, and the sweep's) is tqdm on stderr: off with ``--quiet`` and
+when stderr is not a terminal. ``--progress`` is the other audience:
 
 With ``--progress``, ``uwrctl run`` and ``uwrctl compare`` print one line per phase
 (``progress: load``, ``progress: simulate nonsingular``, ``progress: 0.30``,
@@ -10,9 +13,10 @@ at a known phase instead of after a sleep).
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Callable
 
-__all__ = ["add_progress_option", "Phases"]
+__all__ = ["add_progress_option", "Phases", "ProgressBar"]
 
 
 def add_progress_option(parser: argparse.ArgumentParser) -> None:
@@ -47,3 +51,32 @@ class Phases:
                 print(f"progress: {tenth / 10:.1f}", flush=True)
 
         return report
+
+
+class ProgressBar:
+    """A simulation's progress as a tqdm bar on stderr (a ``simulate`` progress callback).
+
+    Silent with ``quiet`` or when stderr is not a terminal (tqdm's own rule, ``disable=None``).
+    """
+
+    def __init__(self, label: str, quiet: bool = False):
+        self.label = label
+        self.quiet = bool(quiet)
+        self._bar = None
+        self._last = 0
+
+    def __call__(self, fraction: float) -> None:
+        """Show the completed fraction (0..1)."""
+        if self.quiet:
+            return
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=100, desc=self.label, unit="%", file=sys.stderr,
+                             disable=None, leave=False, dynamic_ncols=True)
+        percent = min(100, int(100 * fraction))
+        if percent > self._last:
+            self._bar.update(percent - self._last)
+            self._last = percent
+        if fraction >= 1.0:
+            self._bar.close()

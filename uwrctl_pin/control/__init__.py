@@ -1,4 +1,17 @@
-"""The controllers: the paper's two PPTSMC laws and the two baselines of Sect. 4.3."""
+"""The controllers: the paper's two PPTSMC laws, its two baselines, and a computed-torque PD.
+
+* :mod:`.performance` (+ ``_kernels``): a(t) (46); :mod:`.surfaces` (+ ``_kernels``): sigma
+  (11), sig^k, the surfaces (10) and (33); :mod:`.fuzzy` (+ ``_kernels``), :mod:`.rule_bases`:
+  the IT2FNN (4)-(8) and its rules (45);
+* :mod:`.base`: the :class:`Controller` ABC, :class:`Gains`, the typed options
+  (:class:`Switching`, :class:`AntiWindup`); :mod:`.ppt`: what both PPTSMC laws share;
+* the laws: :mod:`.nonsingular` (17)-(21), :mod:`.integral` (35)-(39), :mod:`.asmc`
+  (47)-(48), :mod:`.aftsmc` (49)-(50), :mod:`.computed_torque` (a PD on the nominal model);
+  each law's tick is one numba kernel in :mod:`.law_kernels`.
+
+:data:`CONTROLLERS` names them; :func:`make_controller` is the one place a name becomes a
+controller. Imports legs only.
+"""
 
 from __future__ import annotations
 
@@ -51,7 +64,14 @@ CONTROLLERS: dict[str, type[Controller]] = {
 
 
 def make_controller(name: str, leg: Leg, **kwargs: Any) -> Controller:
-    """Build a controller by short name (nonsingular, integral, asmc, aftsmc)."""
+    """Build a controller by short name: a key of :data:`CONTROLLERS`.
+
+    ``nonsingular``, ``integral``, ``asmc``, ``aftsmc`` or ``ctpd``; ``kwargs`` are the
+    class's options and gains (an unknown one is named by the class).
+
+    Raises:
+        ParameterError: An unknown name (the message lists the valid ones).
+    """
     from ..exceptions import ParameterError
 
     if not isinstance(name, str) or name not in CONTROLLERS:

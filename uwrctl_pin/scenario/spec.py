@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import limits
-from ..control import CONTROLLERS, Controller
+from ..control import CONTROLLERS, Controller, make_controller
 from ..control.performance import ExponentialPerformance, PerformanceFunction
 from ..exceptions import ParameterError, ScenarioError
 from ..legs.leg import PAPER_GRAVITY, Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
@@ -254,16 +254,14 @@ class Scenario:
     def make_controller(self, name: str | None = None, **overrides: Any) -> Controller:
         """The scenario's controller (or another by name) with its gains."""
         name = name or self.controller
-        if name not in CONTROLLERS:
-            raise ParameterError(
-                f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}"
-            )
-        gains: dict[str, Any] = dict(self.gains.get(name, {}))  # gain name -> value, by keyword
+        gains: dict[str, Any] = {}
+        if isinstance(name, str):
+            gains.update(self.gains.get(name, {}))  # gain name -> value, by keyword
         gains.update(overrides)
-        return CONTROLLERS[name](
-            world_controller_leg(self.world, self.build_leg()), performance=self.performance,
-            switching=self.switching, boundary_width=self.boundary_width, **gains,
-        )
+        return make_controller(  # the one place a controller name is resolved
+            name, world_controller_leg(self.world, self.build_leg()),
+            performance=self.performance, switching=self.switching,
+            boundary_width=self.boundary_width, **gains)
 
 
     def to_toml(self) -> str:
