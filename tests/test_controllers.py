@@ -154,9 +154,9 @@ def test_nonsingular_adaptive_laws_20_21(paper_leg):
 
 
 def test_integral_adaptive_laws_38_39(paper_leg):
-    """(38)(39) on s - zeta, and s_I advances by s dt (33)."""
+    """(38)(39) on s - zeta, and s_I advances by s dt (33) (the paper's zeta: "smoothed")."""
     g = INT_GAINS
-    ctrl = started(IntegralPPTSMC, paper_leg, ticks=2)
+    ctrl = started(IntegralPPTSMC, paper_leg, ticks=2, zeta_rate="smoothed")
     before = ctrl.state
     assert np.all(before["W_hat"] != 0) and before["Lambda_hat"] > 0
     assert np.all(before["s_I"] != 0)
@@ -886,10 +886,10 @@ def test_bad_boundary_width(paper_leg, width):
 
 @pytest.mark.parametrize("rate", ["exact", "", None])
 def test_bad_zeta_rate(paper_leg, rate):
-    """zeta_rate must be secant or smoothed."""
+    """zeta_rate must be lipschitz, smoothed or secant."""
     with pytest.raises(ParameterError) as info:
         IntegralPPTSMC(paper_leg, zeta_rate=rate)
-    _assert_names(info, "zeta_rate", repr(rate), "secant", "smoothed")
+    _assert_names(info, "zeta_rate", repr(rate), "lipschitz", "secant", "smoothed")
 
 
 @pytest.mark.parametrize("epsilon", [0.0, -1e-3, np.nan, np.inf, "small"])

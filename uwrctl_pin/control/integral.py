@@ -14,10 +14,14 @@ from .ppt import PPTController, PPTGains
 if TYPE_CHECKING:
     from ..legs.leg import Leg
 
-__all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_RATES"]
+__all__ = ["IntegralGains", "IntegralPPTSMC", "ZETA_EPSILON", "ZETA_RATES"]
 
 #: Ways to keep d(zeta)/dt finite at s_I = 0 (see IntegralPPTSMC).
-ZETA_RATES = {"secant": k.ZETA_SECANT, "smoothed": k.ZETA_SMOOTHED}
+ZETA_RATES = {"lipschitz": k.ZETA_LIPSCHITZ, "smoothed": k.ZETA_SMOOTHED,
+              "secant": k.ZETA_SECANT}
+#: Default zeta_epsilon of each form, chosen by measurement (docs/reproduction.md): 5e-5 keeps
+#: paper-4.3's E1 and E2 within 1 % of the former default's; 1e-4 gave E2 +5.7 %.
+ZETA_EPSILON = {"lipschitz": 5e-5, "smoothed": 1e-4, "secant": 1e-4}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,34 +53,45 @@ class IntegralPPTSMC(PPTController):
     - lambda2 sig^nu(s - zeta)) / k2)`` (36); ``tau_d = -M (W^T phi + Lambda sgn(s - zeta))``
     (37); adaptive laws (38)(39) on s - zeta.
 
-    The paper's d(zeta)/dt = -(kappa1 mu |s_I|^(mu-1) + lambda1 nu |s_I|^(nu-1)) s is
-    unbounded at s_I = 0, where every run starts, and steep near it, where s_I sits in steady
-    state (|s_I| ~ 1e-6, crossing 0 hundreds of times a second). Two realisable forms:
+    The paper's zeta has an infinite slope at s_I = 0: d(zeta)/dt = -(kappa1 mu
+    |s_I|^(mu-1) + lambda1 nu |s_I|^(nu-1)) s is unbounded there, where every run starts,
+    and zeta itself jumps by 2 kappa1 |s_I|^mu whenever the sampled s_I crosses 0, which it
+    does hundreds of times a second before a fault (|s_I| ~ 2e-6 on paper-4.3: zeta flips by
+    +-3e-3 and the kappa2 sig^mu(s - zeta) and d(zeta)/dt terms of (36) carry the flips into
+    the torque, 3 300 N m/s in every second; docs/claims.md, item 4). Three realisable forms:
 
-    * ``zeta_rate="smoothed"`` (default): that rate with |s_I| floored at ``zeta_epsilon``
-      (default 1e-4 rad s): a gain on s of at most kappa1 mu eps^(mu-1) + ..., so the torque
-      has a limit as dt -> 0 (481 N m at t = 0 on paper-4.3 for every dt) and does not
-      chatter (paper-4.3 chattering index 1 666 N m/s, E1 unchanged);
-    * ``zeta_rate="secant"`` (the former default): the rate of zeta over the coming tick,
-      (zeta(s_I + s dt) - zeta(s_I)) / dt, the change the sampled controller applies. Its
-      gain near s_I = 0 grows like dt^(mu-1): the initial torque grows without limit as
-      dt -> 0 and the steady-state torque chatters (15 800 N m/s on paper-4.3 at 1 ms).
+    * ``zeta_rate="lipschitz"`` (default): sig^mu(s_I) in zeta replaced for |s_I| <
+      ``zeta_epsilon`` (default 5e-5 rad s) by the odd quintic with sig^mu's value and slope
+      at eps and the slope mu eps^(mu-1) at 0 (:func:`~uwrctl_pin.control.law_kernels.sig_c1`);
+      d(zeta)/dt is the exact rate of that zeta along d s_I/dt = s, so (36)-(40) hold as
+      printed with it. paper-4.3: worst 1 s chattering window 29 N m/s (was 3 700), E1 and
+      E2 within 1 % of the "smoothed" form;
+    * ``zeta_rate="smoothed"`` (the former default): the paper's zeta, and its rate with
+      |s_I| floored at ``zeta_epsilon`` (default 1e-4): finite as dt -> 0, but zeta still
+      flips with s_I;
+    * ``zeta_rate="secant"``: the paper's zeta and its rate over the coming tick,
+      (zeta(s_I + s dt) - zeta(s_I)) / dt. Its gain near s_I = 0 grows like dt^(mu-1): the
+      initial torque grows without limit as dt -> 0 and the steady-state torque chatters
+      (15 800 N m/s on paper-4.3 at 1 ms).
 
-    docs/reproduction.md holds the measurements behind the default.
+    docs/reproduction.md and docs/claims.md hold the measurements behind the default.
 
     Args:
         leg: The leg.
-        zeta_rate: "smoothed" or "secant".
-        zeta_epsilon: Floor of |s_I| for "smoothed" [rad s] (> 0).
+        zeta_rate: "lipschitz", "smoothed" or "secant".
+        zeta_epsilon: Half-width of the "lipschitz" layer, or floor of |s_I| for "smoothed"
+            [rad s] (> 0); default :data:`ZETA_EPSILON` of the chosen form.
         **kwargs: See :class:`~uwrctl_pin.control.ppt.PPTController`.
     """
 
     name: ClassVar[str] = "integral"
     Gains: ClassVar[type[IntegralGains]] = IntegralGains
 
-    def __init__(self, leg: Leg, *, zeta_rate: str = "smoothed", zeta_epsilon: float = 1e-4,
-                 **kwargs: Any) -> None:
+    def __init__(self, leg: Leg, *, zeta_rate: str = "lipschitz",
+                 zeta_epsilon: float | None = None, **kwargs: Any) -> None:
         self.zeta_rate = choice("zeta_rate", zeta_rate, ZETA_RATES)
+        if zeta_epsilon is None:
+            zeta_epsilon = ZETA_EPSILON[self.zeta_rate]
         self.zeta_epsilon = positive("zeta_epsilon", zeta_epsilon)
         super().__init__(leg, **kwargs)
 

@@ -23,9 +23,9 @@ from .performance_kernels import exponential_bound
 from .surface_kernels import ppt_surface, sig
 
 __all__ = [
-    "SWITCH_SIGN", "SWITCH_TANH", "SWITCH_SAT", "ZETA_SECANT", "ZETA_SMOOTHED",
+    "SWITCH_SIGN", "SWITCH_TANH", "SWITCH_SAT", "ZETA_SECANT", "ZETA_SMOOTHED", "ZETA_LIPSCHITZ",
     "Row", "Head", "PptSlots", "NonsingularSlots", "IntegralSlots", "ASMCSlots",
-    "AFTSMCSlots", "switch", "zeta_of", "zeta_rate", "inputs_finite",
+    "AFTSMCSlots", "switch", "zeta_of", "zeta_rate", "sig_c1", "lipschitz_zeta", "inputs_finite",
     "nonsingular_tick", "integral_tick", "asmc_tick", "aftsmc_tick",
 ]
 
@@ -35,6 +35,7 @@ SWITCH_SAT = 2
 
 ZETA_SECANT = 0
 ZETA_SMOOTHED = 1
+ZETA_LIPSCHITZ = 2
 
 #: Rows of the per-joint work array. A, DA: the bound a(t) and its rate; B1..B3: the
 #: parameters of (46) when the kernel evaluates the exponential bound itself
@@ -215,6 +216,7 @@ def zeta_rate(s_i, s, dt, kappa1, lambda1, mu, nu, zeta_mode, zeta_epsilon):
 
     ZETA_SECANT: the rate of zeta over this tick, (zeta(s_I + s dt) - zeta(s_I)) / dt;
     ZETA_SMOOTHED: the exact form with |s_I| replaced by max(|s_I|, zeta_epsilon).
+    (ZETA_LIPSCHITZ changes zeta itself: :func:`lipschitz_zeta`.)
     """
     if zeta_mode == ZETA_SECANT:
         return (zeta_of(s_i + s * dt, kappa1, lambda1, mu, nu)
@@ -223,6 +225,47 @@ def zeta_rate(s_i, s, dt, kappa1, lambda1, mu, nu, zeta_mode, zeta_epsilon):
     if mag < zeta_epsilon:
         mag = zeta_epsilon
     return -(kappa1 * mu * mag ** (mu - 1.0) + lambda1 * nu * mag ** (nu - 1.0)) * s
+
+
+@jit
+def sig_c1(x, mu, eps):
+    """sig^mu(x) (0 < mu < 1) made C1 and Lipschitz at 0: an odd quintic for |x| < eps.
+
+    Returns (value, slope). For |x| >= eps it is |x|^mu sgn(x) with slope mu |x|^(mu-1);
+    inside, with u = x / eps, ``eps^mu (mu u + 5/2 (1 - mu) u^3 - 3/2 (1 - mu) u^5)``: the
+    odd quintic with sig^mu's value and slope at |x| = eps and the slope mu eps^(mu-1) at 0
+    (the gain of the floored "smoothed" rate at the same eps, so a run's first torque is
+    the same as with it). Its slope ``eps^(mu-1) (mu + 15/2 (1 - mu) u^2 (1 - u^2))`` lies
+    between mu eps^(mu-1) and (mu + 15/8 (1 - mu)) eps^(mu-1): increasing, Lipschitz.
+    """
+    mag = abs(x)
+    if mag >= eps:
+        power = mag ** mu
+        return (power if x > 0.0 else -power), mu * power / mag
+    u = x / eps
+    u2 = u * u
+    c5 = -1.5 * (1.0 - mu)
+    c3 = 1.0 - mu - c5
+    scale = eps ** mu
+    value = scale * u * (mu + u2 * (c3 + c5 * u2))
+    slope = scale / eps * (mu + u2 * (3.0 * c3 + 5.0 * c5 * u2))
+    return value, slope
+
+
+@jit
+def lipschitz_zeta(s_i, s, kappa1, lambda1, mu, nu, eps):
+    """(zeta, d zeta/dt) with sig^mu(s_I) replaced by :func:`sig_c1` (ZETA_LIPSCHITZ).
+
+    ``zeta = -kappa1 sig_c1(s_I) - lambda1 sig^nu(s_I)`` and its exact rate along
+    ``d s_I/dt = s``: ``-(kappa1 sig_c1'(s_I) + lambda1 nu |s_I|^(nu-1)) s``. The paper's
+    zeta (36) has an infinite slope at s_I = 0: the sampled s_I, which sits near 0 before a
+    fault, flips sign hundreds of times a second and each flip moves zeta by 2 kappa1
+    |s_I|^mu (docs/claims.md, item 4); here zeta is continuous with a finite slope there.
+    """
+    value, slope = sig_c1(s_i, mu, eps)
+    zeta = -kappa1 * value - lambda1 * sig(s_i, nu)
+    rate = -(kappa1 * slope + lambda1 * nu * abs(s_i) ** (nu - 1.0)) * s
+    return zeta, rate
 
 
 @jit
@@ -243,8 +286,11 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     for i in range(p):
         si = work[S_INT, i]
         s = work[S, i]
-        zeta = zeta_of(si, kappa1, lambda1, mu, nu)
-        dzeta = zeta_rate(si, s, dt, kappa1, lambda1, mu, nu, zeta_mode, zeta_epsilon)
+        if zeta_mode == ZETA_LIPSCHITZ:
+            zeta, dzeta = lipschitz_zeta(si, s, kappa1, lambda1, mu, nu, zeta_epsilon)
+        else:
+            zeta = zeta_of(si, kappa1, lambda1, mu, nu)
+            dzeta = zeta_rate(si, s, dt, kappa1, lambda1, mu, nu, zeta_mode, zeta_epsilon)
         r = s - zeta
         work[ZETA, i] = zeta
         work[R, i] = r
