@@ -418,8 +418,8 @@ def test_compute_metrics_values_and_types():
     m = compute_metrics(t, e, bound, tau, DT, window)
     assert set(m) == {
         "E1", "E2", "T0", "T0_window", "min_margin", "bound_violated", "IAE",
-        "torque_energy", "chattering", "max_torque_rate", "rms_torque_rate", "max_abs_tau",
-        "window",
+        "torque_energy", "chattering", "chattering_worst_1s", "max_torque_rate",
+        "rms_torque_rate", "max_abs_tau", "window",
     }
     for key in set(m) - {"bound_violated", "window"}:
         assert type(m[key]) is float, key

@@ -25,7 +25,9 @@ equal. The former reading is kept as ``T0_window`` (:func:`arrival_time`).
 
 Further indexes: the smallest margin to the prescribed performance bound
 (:func:`min_bound_margin`), the integral of absolute error (:func:`iae`), the torque energy
-(:func:`torque_energy`), a chattering index (:func:`chattering_index`), the torque rate
+(:func:`torque_energy`), a chattering index (:func:`chattering_index`) and its worst sliding
+1 s window after the first second (:func:`worst_window_chattering`: an actuator sees the
+worst window, not the run's average), the torque rate
 (:func:`torque_rate`: the largest and the RMS |d tau/dt| an actuator has to follow) and the
 largest torque (:func:`max_abs_torque`).
 
@@ -63,6 +65,7 @@ __all__ = [
     "settling_start",
     "torque_energy",
     "torque_rate",
+    "worst_window_chattering",
 ]
 
 
@@ -521,6 +524,55 @@ def chattering_index(tau: np.ndarray, dt: float) -> float:
     return float(variation / (tau.shape[0] * step))
 
 
+def worst_window_chattering(tau: np.ndarray, dt: float, width: float = 1.0,
+                            skip: float = 1.0) -> float:
+    """Chattering of the worst sliding window: max over k of TV(tau on [t_k, t_k + width)) / width.
+
+    ``TV`` is the total variation ``sum ||tau_{j+1} - tau_j||_1`` over the ``n = round(width
+    / dt)`` sample steps of a window; windows start at every sample from ``skip`` seconds
+    after the first sample on (the first second holds the reaching transient, which every
+    law has). A run shorter than ``skip + width`` is scored on its last ``width`` seconds,
+    one shorter than ``width`` on all of it (as :func:`chattering_index`, per step). The
+    average :func:`chattering_index` of a run hides a burst: 3 300 N m/s over 9 s and
+    14 N m/s over 10 s average to 1 666.
+
+    Args:
+        tau: Torques [N m], shape (N, p); finite.
+        dt: Sample period [s], > 0.
+        width: Window length [s], >= dt.
+        skip: Time after the first sample before the first window starts [s], >= 0.
+
+    Returns:
+        The index [N m / s]; 0 for a single sample.
+
+    Raises:
+        ShapeError: ``tau`` is not (N, p).
+        NonFiniteError: ``tau`` holds NaN or inf.
+        ParameterError: ``dt`` is not a finite positive number, ``width`` is shorter than
+            ``dt`` or not finite, or ``skip`` is negative or not finite.
+
+    """
+    tau = _torque(tau)
+    step = _dt(dt)
+    span = _as_float(width, "width")
+    if not (math.isfinite(span) and span >= step):
+        raise ParameterError(f"width must be a finite window of at least dt = {step:g} s, "
+                             f"got {width!r}")
+    lead = _as_float(skip, "skip")
+    if not (math.isfinite(lead) and lead >= 0.0):
+        raise ParameterError(f"skip must be a finite time >= 0 s, got {skip!r}")
+    steps = np.sum(np.abs(np.diff(tau, axis=0)), axis=1)  # variation of each sample step
+    if steps.size == 0:
+        return 0.0
+    n = max(1, int(round(span / step)))
+    if steps.size <= n:
+        return float(np.sum(steps) / (steps.size * step))
+    first = min(int(math.ceil(lead / step - 1e-9)), steps.size - n)
+    total = np.concatenate(([0.0], np.cumsum(steps)))
+    windows = total[first + n:] - total[first:steps.size - n + 1]
+    return float(np.max(windows) / (n * step))
+
+
 def torque_rate(tau: np.ndarray, dt: float) -> dict[str, float]:
     """How fast the torque moves: ``|tau_{k+1,i} - tau_{k,i}| / dt`` over samples and joints.
 
@@ -589,11 +641,13 @@ def compute_metrics(
 
     Returns:
         ``{"E1", "E2", "T0", "T0_window", "min_margin", "bound_violated", "IAE",
-        "torque_energy", "chattering", "max_torque_rate", "rms_torque_rate", "max_abs_tau",
-        "window"}``; ``T0`` from :func:`settled_arrival_time`, ``T0_window`` from
-        :func:`arrival_time` with E2 (the former reading); ``bound_violated`` is True when
-        some ``|e_i| >= a_i``; ``window`` is :meth:`SteadyStateWindow.to_dict` plus
-        ``"definition"``: :meth:`SteadyStateWindow.describe`.
+        "torque_energy", "chattering", "chattering_worst_1s", "max_torque_rate",
+        "rms_torque_rate", "max_abs_tau", "window"}``; ``chattering_worst_1s`` from
+        :func:`worst_window_chattering` (1 s windows after the first second); ``T0`` from
+        :func:`settled_arrival_time`, ``T0_window`` from :func:`arrival_time` with E2 (the
+        former reading); ``bound_violated`` is True when some ``|e_i| >= a_i``; ``window``
+        is :meth:`SteadyStateWindow.to_dict` plus ``"definition"``:
+        :meth:`SteadyStateWindow.describe`.
 
     Raises:
         ShapeError: an array has the wrong shape (the message names expected and given).
@@ -622,6 +676,7 @@ def compute_metrics(
         "IAE": iae(t, E, step),
         "torque_energy": torque_energy(tau, step),
         "chattering": chattering_index(tau, step),
+        "chattering_worst_1s": worst_window_chattering(tau, step),
         "max_torque_rate": rate["max"],
         "rms_torque_rate": rate["rms"],
         "max_abs_tau": max_abs_torque(tau),

@@ -436,6 +436,13 @@ def table2_markdown(results: dict[str, SimulationResult], window_definition: str
              for name, r in results.items() if r.metrics.get("window_note")]
     if window_definition:
         lines += ["", f"Window: {window_definition}"]
+    # An actuator sees the worst second, which the run's average can hide (docs/claims.md).
+    chattering = [f"{_LABELS.get(name, name)} {r.metrics['chattering']:.4g} / "
+                  f"{r.metrics['chattering_worst_1s']:.4g}"
+                  for name, r in results.items() if "chattering_worst_1s" in r.metrics]
+    if chattering:
+        lines += ["", "Chattering [N m/s], run average / worst 1 s window after the first "
+                  "second: " + "; ".join(chattering)]
     if notes:
         lines += ["", "Note: " + "; ".join(notes)]
     return "\n".join(lines) + "\n"
