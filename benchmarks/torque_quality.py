@@ -43,25 +43,30 @@ def run(scenario, ctrl, plant=None, **settings):
 
 
 def line(label, result) -> None:
-    """One row of E1, E2, T0, chattering, torque rate and largest torque."""
+    """One row of E1, E2, T0, chattering (average, worst 1 s), torque rate, largest torque."""
     m = result.metrics
     print(f"| {label} | {m['E1']:.5g} | {m['E2']:.4g} | {m['T0']:.4g} | {m['chattering']:.5g} "
-          f"| {m['max_torque_rate']:.4g} | {m['max_abs_tau']:.4g} |", flush=True)
+          f"| {m['chattering_worst_1s']:.5g} | {m['max_torque_rate']:.4g} "
+          f"| {m['max_abs_tau']:.4g} |", flush=True)
 
 
 def header() -> None:
     """Columns of :func:`line`."""
-    print("| case | E1 | E2 | T0 [s] | chattering [N m/s] | max rate [N m/s] | max tau [N m] |")
-    print("|---|---|---|---|---|---|---|")
+    print("| case | E1 | E2 | T0 [s] | chattering [N m/s] | worst 1 s window [N m/s] "
+          "| max rate [N m/s] | max tau [N m] |")
+    print("|---|---|---|---|---|---|---|---|")
 
 
 def zeta() -> None:
     """d(zeta)/dt treatments of the integral PPTSMC."""
-    cases = [("smoothed, eps 1e-4 (default)", {}),
-             ("smoothed, eps 3e-4", {"zeta_epsilon": 3e-4}),
-             ("smoothed, eps 1e-3", {"zeta_epsilon": 1e-3}),
-             ("smoothed, eps 1e-2", {"zeta_epsilon": 1e-2}),
-             ("secant (former default)", {"zeta_rate": "secant"})]
+    cases = [("lipschitz, eps 5e-5 (default)", {}),
+             ("lipschitz, eps 3e-5", {"zeta_epsilon": 3e-5}),
+             ("lipschitz, eps 1e-4", {"zeta_epsilon": 1e-4}),
+             ("smoothed, eps 1e-4 (former default)", {"zeta_rate": "smoothed"}),
+             ("smoothed, eps 3e-4", {"zeta_rate": "smoothed", "zeta_epsilon": 3e-4}),
+             ("smoothed, eps 1e-3", {"zeta_rate": "smoothed", "zeta_epsilon": 1e-3}),
+             ("smoothed, eps 1e-2", {"zeta_rate": "smoothed", "zeta_epsilon": 1e-2}),
+             ("secant", {"zeta_rate": "secant"})]
     for name in ("paper-4.3", "paper-4.2"):
         scenario = load_scenario(name)
         print(f"\n{name}, integral PPTSMC\n")
@@ -74,11 +79,13 @@ def zeta() -> None:
     scenario = load_scenario("paper-4.3")
     q_d, v_d, a_d = scenario.reference.evaluate(0.0)
     print("\npaper-4.3, first torque tau(0) [N m] as dt shrinks\n")
-    print("| dt [s] | smoothed 1e-4 (default) | smoothed 1e-3 | secant |")
-    print("|---|---|---|---|")
+    print("| dt [s] | lipschitz 5e-5 (default) | smoothed 1e-4 | smoothed 1e-3 | secant |")
+    print("|---|---|---|---|---|")
     for dt in (1e-3, 1e-4, 1e-5, 1e-6):
         cells = []
-        for options in ({}, {"zeta_epsilon": 1e-3}, {"zeta_rate": "secant"}):
+        for options in ({}, {"zeta_rate": "smoothed"},
+                        {"zeta_rate": "smoothed", "zeta_epsilon": 1e-3},
+                        {"zeta_rate": "secant"}):
             ctrl = controller(scenario, "integral", **options)
             ctrl.reset(0.0, scenario.q0, scenario.v0, q_d, v_d)
             tau = ctrl.update(0.0, scenario.q0, scenario.v0, q_d, v_d, a_d, dt)
