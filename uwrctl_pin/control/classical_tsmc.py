@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from ..exceptions import ParameterError
 from .base import Controller, Gains
 from .law_kernels import Row, inputs_finite
 from .surface_kernels import sig
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["ClassicalTerminalSMC", "ClassicalTSMCGains", "ClassicalTSMCSlots", "TSMCForm",
            "classical_tsmc_tick", "singular_term"]
@@ -143,11 +146,12 @@ class ClassicalTerminalSMC(Controller):
 
     name: ClassVar[str] = "classical_tsmc"
     Gains: ClassVar[type[ClassicalTSMCGains]] = ClassicalTSMCGains
+    gains: ClassicalTSMCGains
     PARAMS: ClassVar[Any] = ClassicalTSMCSlots
 
     _kernel = staticmethod(classical_tsmc_tick)
 
-    def __init__(self, leg, *, form: TSMCForm | str = TSMCForm.NONSINGULAR,
+    def __init__(self, leg: Leg, *, form: TSMCForm | str = TSMCForm.NONSINGULAR,
                  **kwargs: Any) -> None:
         try:
             self.form = TSMCForm(form)

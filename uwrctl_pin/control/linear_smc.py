@@ -90,6 +90,7 @@ class LinearSMC(Controller):
 
     name: ClassVar[str] = "linear_smc"
     Gains: ClassVar[type[LinearSMCGains]] = LinearSMCGains
+    gains: LinearSMCGains
     PARAMS: ClassVar[Any] = LinearSMCSlots
 
     _kernel = staticmethod(linear_smc_tick)
