@@ -138,3 +138,16 @@ def test_the_cause_is_zeta_flipping_with_s_i(paper_leg):
         assert fixed_jump == pytest.approx(2 * kappa1 * mu * eps ** (mu - 1) * x, rel=0.01)
         assert paper_jump / fixed_jump == pytest.approx((x / eps) ** (mu - 1) / mu, rel=0.01)
     assert math.isfinite(fixed_jump)
+
+
+def test_table2_notes_hold_the_worst_window():
+    """Table 2's Markdown names each controller's average and worst-window chattering."""
+    from types import SimpleNamespace
+
+    from uwrctl_pin.study.outputs import table2_markdown
+
+    metrics = {"E1": 0.01, "E2": 1e-4, "T0": 1.0, "chattering": 1666.0,
+               "chattering_worst_1s": 3681.0}
+    table = table2_markdown({"integral": SimpleNamespace(metrics=metrics)})
+    assert "worst 1 s window" in table
+    assert "Integral PPTSMC 1666 / 3681" in table
