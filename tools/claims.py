@@ -369,7 +369,8 @@ def precision_section(quick: bool) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- chattering
-CHATTER_SCENARIOS = ("paper-4.1", "paper-4.3", "paper-4.1-water", "paper-4.3-water")
+CHATTER_SCENARIOS = ("paper-4.1", "paper-4.3", "paper-4.1-water", "paper-4.3-water",
+                     "crab-walk")
 
 
 def _zeta_flips(scenario: str) -> dict[str, Any]:
@@ -579,11 +580,11 @@ def write_page(data: dict[str, Any], path: Path, command: str) -> None:
                      paper["below_1"] > 0.5 or crab["below_1"] > 0.5)))
     if ch:
         target = [r for r in ch["rows"] if r["switching"] == "sign"
-                  and "former" not in r["law"]]
+                  and "former" not in r["law"] and r["scenario"].startswith("paper")]
         dry = [r for r in target if "water" not in r["scenario"]]
         wet = [r for r in target if "water" in r["scenario"]]
         wet_tanh = [r for r in ch["rows"] if r["switching"] == "tanh"
-                    and "water" in r["scenario"]]
+                    and "water" in r["scenario"] and r["scenario"].startswith("paper")]
         ok_dry = all(r["worst_1s"] <= 500 for r in dry)
         ok_wet = all(r["worst_1s"] <= 500 for r in wet)
         rows.append((
@@ -808,7 +809,11 @@ def _chattering_text(add, ch: dict[str, Any]) -> None:
         "In water, the remaining chattering of both laws is their sgn switching term: "
         "Lambda_hat grows there (to ~0.5 rad/s^2) and sgn(s) flips it every tick in "
         "bursts; the library's `switching=\"tanh\"` (width 0.05) removes it with E1 and "
-        "E2 unchanged (rows 'tanh').")
+        "E2 unchanged (rows 'tanh'). The same holds on crab-walk (seawater and contact, sgn "
+        "switching, not part of the target): there the new zeta makes the sgn term chatter "
+        "more than the former one did, because s - zeta now reaches 0 and sgn flips there, "
+        "where the paper's zeta kept s - zeta away from 0; with tanh the new zeta is the "
+        "quieter of the two.")
     add("")
 
 
@@ -870,26 +875,33 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     doc = Path(args.doc) if args.doc else out.parent / "claims.md"
-    started = time.time()
     store = out / "claims.json"
     data: dict[str, Any] = json.loads(store.read_text()) if store.exists() else {}
+    seconds: dict[str, float] = data.setdefault("seconds", {})
+
+    def timed(name: str, function, *arguments):
+        started = time.time()
+        value = function(*arguments)
+        seconds[name] = time.time() - started
+        return value
+
     if "bounds" in args.only or "fixed_time" in args.only:
-        data["bounds"] = bounds_section()
+        data["bounds"] = timed("bounds", bounds_section)
     if "fixed_time" in args.only:
-        ft = fixed_time_section(args.quick)
+        ft = timed("fixed_time", fixed_time_section, args.quick)
         ft["summary"] = fixed_time_summary(ft)
         data["fixed_time"] = ft
         fixed_time_figure(ft, data["bounds"], out / "fixed_time.png")
     if "singularity" in args.only:
-        data["singularity"] = singularity_section()
+        data["singularity"] = timed("singularity", singularity_section)
     if "precision" in args.only:
-        data["precision"] = precision_section(args.quick)
+        data["precision"] = timed("precision", precision_section, args.quick)
     if "chattering" in args.only:
-        data["chattering"] = chattering_section(args.quick)
+        data["chattering"] = timed("chattering", chattering_section, args.quick)
     if "sampling" in args.only:
-        data["sampling"] = sampling_section(args.quick)
-    data["elapsed"] = time.time() - started + (0.0 if set(args.only) == set(SECTIONS)
-                                               else data.get("elapsed", 0.0))
+        data["sampling"] = timed("sampling", sampling_section, args.quick)
+    # The page's run time: the sum over sections of each one's last run.
+    data["elapsed"] = sum(seconds.values())
     data["quick"] = args.quick
     store.write_text(json.dumps(data, indent=1, allow_nan=True) + "\n", encoding="utf-8")
     command = "python tools/claims.py" + (" --quick" if args.quick else "") + f" --out {out}"
