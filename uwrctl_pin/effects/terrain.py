@@ -31,7 +31,7 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numba import njit
@@ -403,7 +403,9 @@ class StepsTerrain(Terrain):
                  resolution: float | None = None):
         self.rise = _positive("step rise [m]", rise)
         self.run = _positive("step run [m]", run)
-        if isinstance(count, bool) or not isinstance(count, numbers.Integral) or count < 1:
+        # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
+        if isinstance(count, bool) or not isinstance(cast(object, count), numbers.Integral) \
+                or count < 1:
             raise ParameterError(f"terrain step count must be an integer >= 1, got {count!r}")
         self.count = int(count)
         self.direction = _finite("steps direction [rad]", direction)
@@ -455,7 +457,9 @@ class RoughSeabed(Terrain):
                  resolution: float | None = None, height: float = 0.0):
         self.rms = _positive("rms height [m]", rms, allow_zero=True)
         self.correlation_length = _positive("correlation length [m]", correlation_length)
-        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
+        if isinstance(seed, bool) or not isinstance(cast(object, seed), numbers.Integral) \
+                or seed < 0:
             raise ParameterError(f"terrain seed must be an integer >= 0, got {seed!r}")
         self.seed = int(seed)
         self.extent = _pair("extent", extent)

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numbers
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -82,7 +82,7 @@ def merged_by_joint(records: Sequence[LinkHydrodynamics]) -> list[LinkHydrodynam
         out.append(LinkHydrodynamics(
             link="+".join(r.link for r in group), joint=joint,
             placement=group[0].placement, volume=volume, centre=np.asarray(centre),
-            added_mass=sum(r.added_mass for r in group),
+            added_mass=np.asarray(sum(r.added_mass for r in group)),
             elements=np.concatenate([r.elements for r in group]),
             shapes=[s for r in group for s in r.shapes]))
     return out
@@ -134,7 +134,9 @@ class RobotPlant:
             raise ParameterError(f"a RobotPlant's root joint must be a free-flyer, got "
                                  f"{root} ('{model.names[1] if model.njoints > 1 else ''}');"
                                  f" build the model with pin.JointModelFreeFlyer()")
-        if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) \
+        # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
+        if isinstance(substeps, bool) \
+                or not isinstance(cast(object, substeps), numbers.Integral) \
                 or not 1 <= substeps <= MAX_SUBSTEPS:
             raise ParameterError(f"substeps must be an integer in [1, {MAX_SUBSTEPS}], got "
                                  f"{substeps!r}")
