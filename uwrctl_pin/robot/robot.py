@@ -731,16 +731,16 @@ def _find_legs(model: pin.Model, legs: Mapping[str, Sequence[str]] | None,
     owner: dict[str, str] = {}
     out: dict[str, RobotLeg] = {}
     for leg, joints in joints_of.items():
-        foot = foot_ids[leg]
-        chain = _chain(model, model.frames[foot].parentJoint)
+        foot_id = foot_ids[leg]
+        chain = _chain(model, model.frames[foot_id].parentJoint)
         chain_names = [model.names[j] for j in chain]
         if not joints:
-            raise MissingFootError(f"foot frame '{frame_names[foot]}' of leg '{leg}' in {label} "
+            raise MissingFootError(f"foot frame '{frame_names[foot_id]}' of leg '{leg}' in {label} "
                                    f"is on the body: no joint moves it")
         off = [j for j in joints if j not in chain_names]
         if off:
             raise FootNotBelowLegError(
-                f"foot frame '{frame_names[foot]}' of leg '{leg}' in {label} is not below "
+                f"foot frame '{frame_names[foot_id]}' of leg '{leg}' in {label} is not below "
                 f"joint(s) {', '.join(off)} of the leg (it is moved by "
                 f"{', '.join(chain_names) or 'no joint'})")
         for joint in joints:
@@ -759,7 +759,7 @@ def _find_legs(model: pin.Model, legs: Mapping[str, Sequence[str]] | None,
                                             model.joints[j].idx_q + model.joints[j].nq)
                                   for j in ids])
         v_index = np.array([model.joints[j].idx_v for j in ids])
-        out[leg] = RobotLeg(leg, tuple(ordered), frame_names[foot], ids, q_index, v_index)
+        out[leg] = RobotLeg(leg, tuple(ordered), frame_names[foot_id], ids, q_index, v_index)
     if not out:
         raise LegDefinitionError(f"{label} has no legs")
     # The order of the legs' first joints in the model (a stable, tree-derived order).
