@@ -109,13 +109,16 @@ class RobotViewer:
                  open_browser: bool = False, ground: float | None = 0.0, terrain: Any = None,
                  water: tuple[float, float, float] | None = None) -> None:
         meshcat = require_meshcat()
-        if robot.visual_model is None:
+        visual_model = robot.visual_model
+        if visual_model is None:
             raise ParameterError(f"robot '{robot.name}' has no visual geometry; load it with "
                                  f"geometry=True to view it")
         if terrain is not None and not callable(getattr(terrain, "to_mesh", None)):
             raise ParameterError(f"terrain must offer to_mesh() (a Terrain), got "
                                  f"{type(terrain).__name__}")
         self.robot = robot
+        #: The visual geometry drawn (checked above: never None).
+        self._visual_model: pin.GeometryModel = visual_model
         self._server: MeshcatServer | None = None
         self._closed = False
         if viewer is None:
@@ -129,7 +132,7 @@ class RobotViewer:
         self.viewer = viewer
         try:
             self.url = viewer.url()
-            self._viz = meshcat_visualizer_class()(robot.model, None, robot.visual_model)
+            self._viz = meshcat_visualizer_class()(robot.model, None, visual_model)
             self._viz.initViewer(viewer=viewer)
             self._viz.loadViewerModel(rootNodeName=ROBOT_NODE)
             self._q = robot.standing_configuration()
@@ -164,14 +167,14 @@ class RobotViewer:
     @property
     def geometry_names(self) -> tuple[str, ...]:
         """Names of the visual geometry objects (nodes ``robot/visuals/<name>``)."""
-        return tuple(obj.name for obj in self.robot.visual_model.geometryObjects)
+        return tuple(obj.name for obj in self._visual_model.geometryObjects)
 
     @property
     def link_names(self) -> tuple[str, ...]:
         """The robot's links (body frames) that carry visual geometry."""
         frames = self.robot.model.frames
         seen: list[str] = []
-        for obj in self.robot.visual_model.geometryObjects:
+        for obj in self._visual_model.geometryObjects:
             name = frames[obj.parentFrame].name
             if name not in seen:
                 seen.append(name)
