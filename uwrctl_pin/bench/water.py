@@ -23,7 +23,7 @@ import numpy as np
 from ..effects.damping import JointDamping
 from ..effects.water import WaterEffect, hydrodynamics_from_geometry, water_preset
 from ..legs.leg import Leg, paper_leg, serial_leg
-from ..plants.effect import Kinematics, PlantEffect
+from ..plants.effect import EffectHost, Kinematics, PlantEffect
 from ..plants.pinocchio import PinocchioPlant
 
 __all__ = ["water_bench_legs", "bench_water_plants", "format_water_table"]
@@ -40,7 +40,7 @@ class _ZeroAddedInertia(PlantEffect):
     name = "zero"
     kinematics = Kinematics.NONE
 
-    def attach(self, leg: Leg) -> None:
+    def attach(self, leg: EffectHost) -> None:
         nv = leg.model.nv
         self._force, self._inertia = np.zeros(nv), np.zeros((nv, nv))
 

@@ -32,18 +32,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 import numpy as np
 import pinocchio as pin
 from numba import njit
 from numpy.typing import ArrayLike
 
 from ..exceptions import FootFrameError, ParameterError
-from ..plants.effect import Kinematics, PlantEffect
-
-if TYPE_CHECKING:
-    from ..legs.leg import Leg
+from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
 __all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
            "accumulate_point"]
@@ -222,7 +217,7 @@ class SeabedContact(PlantEffect):
         self._ids: list[int] = []
         self._generalized = np.zeros(0)
 
-    def attach(self, leg: Leg) -> None:
+    def attach(self, leg: EffectHost) -> None:
         """Resolve the contact frames on the plant's model."""
         model = leg.model
         missing = [p for p in self.points if not model.existFrame(p)]

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from ..exceptions import ParameterError
 from ..legs.leg import Leg, LinkMass
-from ..plants.effect import Kinematics, PlantEffect
+from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
 __all__ = ["SLIDER_JOINT", "stance_rig_leg", "RigSlider"]
 
@@ -107,7 +107,7 @@ class RigSlider(PlantEffect):
         self._support = 0.0
         self._index = self._q_index = 0
 
-    def attach(self, leg: Leg) -> None:
+    def attach(self, leg: EffectHost) -> None:
         """Find the slider and size the stop from the load's weight in the fluid."""
         if SLIDER_JOINT not in leg.joint_names:
             raise ParameterError(f"plant '{leg.name}' has no joint '{SLIDER_JOINT}' (build it "

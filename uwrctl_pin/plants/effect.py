@@ -10,26 +10,25 @@ so, and a plant whose effects all read less skips the calls nobody needs. An eff
 a generalized force in the plant's joint space and, optionally, an added joint-space inertia
 (water's added mass acts as inertia, ``M + sum_i J_i^T M_A,i J_i``, not as a lagged force).
 
-Effects know nothing about legs or controllers: they are attached to a
-:class:`~uwrctl_pin.legs.leg.Leg` (the plant's model, which may carry passive joints the
-controller does not see) and work in that model's coordinates, so a whole robot on a
-floating base can reuse them as they are.
+Effects know nothing about legs or controllers: they are attached to an
+:class:`EffectHost`, a :class:`~uwrctl_pin.legs.leg.Leg` (the plant's model, which may carry
+passive joints the controller does not see) or a :class:`~uwrctl_pin.robot.robot.Robot`, and
+work in that model's coordinates, so a whole robot on a floating base can reuse them as they
+are.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from enum import IntEnum
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
-if TYPE_CHECKING:
-    from ..legs.leg import Leg
-
-__all__ = ["Kinematics", "PlantEffect", "kinematics_needed", "compute_kinematics"]
+__all__ = ["Kinematics", "EffectHost", "PlantEffect", "kinematics_needed",
+           "compute_kinematics"]
 
 
 class Kinematics(IntEnum):
@@ -49,10 +48,36 @@ class Kinematics(IntEnum):
     FULL = 2
 
 
+class EffectHost(Protocol):
+    """What :meth:`PlantEffect.attach` reads: the plant's model, named, with its geometry.
+
+    A :class:`~uwrctl_pin.legs.leg.Leg` (its model from the first joint) and a
+    :class:`~uwrctl_pin.robot.robot.Robot` (its model on a free-flyer) both are one.
+
+    Attributes:
+        name: Name used in error messages.
+        model: The plant's ``pinocchio.Model`` (the effect works in its coordinates).
+        collision_model: Its collision geometry (the water's volumes), or None.
+        joint_names: The model's joints the host names (a leg's, a robot's below the base).
+    """
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def model(self) -> pin.Model: ...
+
+    @property
+    def collision_model(self) -> pin.GeometryModel | None: ...
+
+    @property
+    def joint_names(self) -> Sequence[str]: ...
+
+
 class PlantEffect(ABC):
     """One force model acting on a Pinocchio plant (water, seabed contact, damping, ...).
 
-    Lifecycle: :meth:`attach` once with the plant's leg, :meth:`reset` at the start of each
+    Lifecycle: :meth:`attach` once with the plant's leg or robot, :meth:`reset` at the start of each
     run, :meth:`generalized_force` (and :meth:`added_inertia`) at every integration stage,
     :meth:`advance` once per control tick after the plant stepped, :meth:`signals` after
     each tick for the log.
@@ -82,8 +107,9 @@ class PlantEffect(ABC):
         """
         return type(self).added_inertia is not PlantEffect.added_inertia
 
-    def attach(self, leg: Leg) -> None:  # noqa: B027 - optional hook
-        """Resolve links and frames on the plant's leg; raise a named error if one is missing."""
+    def attach(self, leg: EffectHost) -> None:  # noqa: B027 - optional hook
+        """Resolve links and frames on the plant's leg or robot; raise a named error if one
+        is missing."""
 
     def reset(self, t0: float) -> None:  # noqa: B027 - optional hook
         """Start a run at t0 [s] (reset internal states, e.g. a random current's)."""

@@ -28,7 +28,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ...exceptions import ParameterError
-from ...plants.effect import Kinematics, PlantEffect
+from ...plants.effect import EffectHost, Kinematics, PlantEffect
 from .bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from .kernel import (
     ELEMENT_WIDTH,
@@ -175,7 +175,7 @@ class WaterEffect(PlantEffect):
         self.records = records
         self._attached = False
 
-    def attach(self, leg: Leg) -> None:
+    def attach(self, leg: EffectHost) -> None:
         """Derive (or take) the per-link properties and pack them for the kernel."""
         model = leg.model
         if self.records is None:
