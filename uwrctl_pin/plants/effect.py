@@ -62,16 +62,20 @@ class EffectHost(Protocol):
     """
 
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """See the class docstring."""
 
     @property
-    def model(self) -> pin.Model: ...
+    def model(self) -> pin.Model:
+        """See the class docstring."""
 
     @property
-    def collision_model(self) -> pin.GeometryModel | None: ...
+    def collision_model(self) -> pin.GeometryModel | None:
+        """See the class docstring."""
 
     @property
-    def joint_names(self) -> Sequence[str]: ...
+    def joint_names(self) -> Sequence[str]:
+        """See the class docstring."""
 
 
 class PlantEffect(ABC):
@@ -108,8 +112,7 @@ class PlantEffect(ABC):
         return type(self).added_inertia is not PlantEffect.added_inertia
 
     def attach(self, leg: EffectHost) -> None:  # noqa: B027 - optional hook
-        """Resolve links and frames on the plant's leg or robot; raise a named error if one
-        is missing."""
+        """Resolve links and frames on the plant's leg or robot; raise a named error if missing."""
 
     def reset(self, t0: float) -> None:  # noqa: B027 - optional hook
         """Start a run at t0 [s] (reset internal states, e.g. a random current's)."""
