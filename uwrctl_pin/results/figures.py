@@ -25,7 +25,6 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ..exceptions import InputError, ParameterError, ShapeError
-from ..files import atomic_path
 from .figure_file import DPI, image_format, save_figure
 
 if TYPE_CHECKING:

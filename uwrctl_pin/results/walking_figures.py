@@ -19,11 +19,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..exceptions import InputError
-from ..files import atomic_path
 from .figure_file import save_figure
 
 if TYPE_CHECKING:
@@ -117,5 +115,6 @@ def plot_walking(result: SimulationResult, out_dir: str | os.PathLike) -> dict[s
     if has_walking_signals(result):
         paths["foot_path"] = save_figure(foot_path_figure(result), out / "foot_path.png")
     if "contact_normal_force" in result.extras:
-        paths["contact_force"] = save_figure(contact_force_figure(result), out / "contact_force.png")
+        paths["contact_force"] = save_figure(contact_force_figure(result),
+                                             out / "contact_force.png")
     return paths
