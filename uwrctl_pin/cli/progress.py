@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from typing import Any
 
 __all__ = ["add_progress_option", "Phases", "ProgressBar"]
 
@@ -62,7 +63,7 @@ class ProgressBar:
     def __init__(self, label: str, quiet: bool = False):
         self.label = label
         self.quiet = bool(quiet)
-        self._bar = None
+        self._bar: Any = None  # a tqdm bar, made on the first call
         self._last = 0
 
     def __call__(self, fraction: float) -> None:
