@@ -67,3 +67,31 @@ def test_cli_generic_flags_need_the_generic_scenario():
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--effectiveness" in lines[0] and "Traceback" not in done.stderr
+
+
+def test_for_leg_round_trips_through_toml_and_runs_the_same(tmp_path):
+    import dataclasses
+    import tomllib
+
+    import uwrctl_pin as u
+    from uwrctl_pin.effects.water import water_preset
+    from uwrctl_pin.scenario import WaterSpec, parse_scenario
+
+    leg = u.bundled_leg("uwr_leg_3link")
+    s = u.Scenario.for_leg(leg, duration=0.3, controller="integral",
+                           water=WaterSpec(water=water_preset("seawater"), preset="seawater"))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.name = "x"  # type: ignore[misc]
+    again = parse_scenario(tomllib.loads(s.to_toml()), "<round trip>")
+    assert again.to_toml() == s.to_toml()
+    assert set(again.world) == {"water"}
+    a, b = u.run_scenario(s), u.run_scenario(again)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert np.any(a.extras["water_buoyancy"] != 0.0)  # the water is in the run
+
+
+def test_for_leg_names_an_unknown_option():
+    import uwrctl_pin as u
+
+    with pytest.raises(u.ParameterError, match="durations.*valid options.*duration"):
+        u.Scenario.for_leg(u.paper_leg(), durations=1.0)

@@ -20,7 +20,7 @@ import pinocchio as pin
 from ..exceptions import ParameterError, UnphysicalInertiaError
 from .leg import Leg
 
-__all__ = ["InertiaPerturbation", "UnphysicalInertiaError", "perturbed_leg",
+__all__ = ["InertiaPerturbation", "UnphysicalInertiaError", "perturbed_leg", "moving_links",
            "is_physical_inertia", "foot_point"]
 
 
@@ -59,6 +59,14 @@ def foot_point(leg: Leg) -> tuple[int, np.ndarray]:
     """
     joint = leg.model.njoints - 1
     return joint, 2.0 * np.array(leg.model.inertias[joint].lever)
+
+
+def moving_links(leg: Leg) -> list[str]:
+    """Names of the links that move with some joint of the leg (the perturbable bodies)."""
+    import pinocchio as pin
+
+    return [frame.name for frame in leg.model.frames
+            if frame.type == pin.FrameType.BODY and frame.parentJoint > 0]
 
 
 def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],

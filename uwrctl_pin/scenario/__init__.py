@@ -12,6 +12,10 @@ or cli. See ``docs/design.md``.
 
 from .generic import posture_of
 from .registry import register_section, section_names
+from .sections.mismatch import PerturbedInertia, perturbed_scenario
+from .sections.plant import PlantSpec
+from .sections.walking import ContactSpec, GaitSpec, RigSpec
+from .sections.water import WaterSpec
 from .spec import (
     Scenario,
     generic_scenario,
@@ -24,6 +28,13 @@ from .spec import (
 from .world import WorldSpec
 
 __all__ = [
+    "ContactSpec",
+    "GaitSpec",
+    "PerturbedInertia",
+    "PlantSpec",
+    "RigSpec",
+    "WaterSpec",
+    "perturbed_scenario",
     "Scenario",
     "WorldSpec",
     "generic_scenario",

@@ -636,14 +636,14 @@ def run_scenario(
     dt: float | None = None,
     progress: Callable[[float], None] | None = None,
     monitor: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
-    plant_leg: Leg | None = None,
     **gain_overrides: Any,
 ) -> SimulationResult:
     """Run a scenario (optionally with another controller, duration or dt).
 
+    ``scenario``: a :class:`Scenario`, a bundled scenario's name or a TOML file.
     ``progress`` and ``monitor`` are passed to :func:`~uwrctl_pin.sim.simulator.simulate`.
-    ``plant_leg``: the leg the plant integrates instead of the scenario's (model mismatch,
-    e.g. :func:`~uwrctl_pin.legs.perturb.perturbed_leg`); the controller keeps the nominal one.
+    A plant mismatch (the plant's model differs from the controller's) is a world section:
+    :func:`~uwrctl_pin.scenario.sections.mismatch.perturbed_scenario`.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -664,10 +664,7 @@ def run_scenario(
     moved = window.start >= settings.duration
     if moved:
         window = SteadyStateWindow(start=0.5 * settings.duration)
-    plant: Plant | Leg | None = build_plant(
-        scenario.world, leg if plant_leg is None else plant_leg, settings)
-    if plant is None and plant_leg is not None:
-        plant = plant_leg
+    plant: Plant | Leg | None = build_plant(scenario.world, leg, settings)
     reference = world_reference(scenario.world, leg, scenario.reference)
     result = simulate(
         ctrl, reference, scenario.q0, scenario.v0, settings=settings,

@@ -107,17 +107,18 @@ def _plan(spec: SweepSpec, run_id: int) -> RunPlan:
 
 def run_with_result(spec: SweepSpec, run_id: int) -> tuple[dict[str, Any], Any]:
     """:func:`run_one`, also returning the SimulationResult (None if the run did not run)."""
-    from ..legs.perturb import UnphysicalInertiaError, perturbed_leg
+    from ..legs.perturb import UnphysicalInertiaError
+    from ..scenario.sections.mismatch import perturbed_scenario
 
     started = time.perf_counter()
     result = None
     plan = _plan(spec, run_id)
     try:
         scenario = _scenario_of(spec, plan)
-        plant_leg = None
-        if plan.errors or plan.payload:
-            plant_leg = perturbed_leg(scenario.build_leg(), plan.errors, payload=plan.payload)
-        result = run_scenario(scenario, controller=plan.controller, plant_leg=plant_leg)
+        if plan.errors or plan.payload:  # the one plant-mismatch path (a world section)
+            scenario = perturbed_scenario(scenario, plan.errors, label=f"run-{plan.run_id}",
+                                          payload=plan.payload)
+        result = run_scenario(scenario, controller=plan.controller)
         metrics = dict(result.metrics)
         metrics["bound_kept"] = bool(metrics["completed"] and not metrics["bound_violated"])
         metrics["t_end"] = float(result.t[-1] + result.dt) if len(result.t) else 0.0

@@ -51,6 +51,7 @@ import numpy as np
 from ..control import CONTROLLERS
 from ..exceptions import SweepSpecError, UwrctlError
 from ..legs.leg import Leg
+from ..legs.perturb import moving_links
 from ..scenario.spec import parse_scenario, scenario_names
 
 __all__ = [
@@ -369,16 +370,9 @@ def set_path(mapping: dict, path: str, value: Any, create: bool = False) -> None
             node = node[key]
 
 
-def _moving_links(leg: Leg) -> list[str]:
-    import pinocchio as pin
-
-    return [f.name for f in leg.model.frames
-            if f.type == pin.FrameType.BODY and f.parentJoint > 0]
-
-
 def mismatch_paths(leg: Leg) -> list[str]:
     """The plant-mismatch paths of a leg."""
-    links = _moving_links(leg)
+    links = moving_links(leg)
     paths = [f"plant.mass.{link}" for link in [*links, "*"]]
     paths += [f"plant.inertia.{link}" for link in [*links, "*"]]
     paths += [f"plant.com.{link}.{axis}" for link in links for axis in _AXES]
