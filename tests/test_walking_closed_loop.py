@@ -8,6 +8,8 @@ weight). The scenario goes through the TOML sections, so the wiring of
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from uwrctl_pin.scenario.spec import parse_scenario, run_scenario
@@ -44,8 +46,7 @@ def _scenario(world: dict, controller: str):
     scenario = parse_scenario(data, "<test>")
     reference = scenario.world["gait"].gait_reference(scenario.build_leg())
     q0, v0, _ = reference.evaluate(0.0)
-    scenario.q0, scenario.v0 = q0, v0
-    return scenario
+    return dataclasses.replace(scenario, q0=q0, v0=v0)
 
 
 def _in_seawater(world: dict) -> dict:
