@@ -6,6 +6,8 @@ Dask and pyarrow are imported only when the command runs, so ``uwrctl --help`` s
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from pathlib import Path
 
 __all__ = ["add_sweep_arguments", "sweep_command"]
@@ -38,8 +40,23 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
                         "(for scripts that wait on the sweep)")
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
+    """A warning (a damaged file of the sweep folder) as one line on stderr."""
+    text = " ".join(str(message).split())
+    print(f"uwrctl: warning: {text}", file=sys.stderr, flush=True)
+
+
 def sweep_command(args: argparse.Namespace) -> int:
     """Run (or resume) a sweep, or rerun one of its runs."""
+    from ..study.sweep_store import SweepStoreWarning
+
+    with warnings.catch_warnings():
+        warnings.showwarning = _warning_line
+        warnings.simplefilter("always", SweepStoreWarning)
+        return _sweep_command(args)
+
+
+def _sweep_command(args: argparse.Namespace) -> int:
     from ..exceptions import ParameterError
     from ..study.sweep import rerun, sweep
     from ..study.sweep_spec import load_sweep_spec
@@ -55,8 +72,9 @@ def sweep_command(args: argparse.Namespace) -> int:
         from ..study.sweep_store import SweepStore
         from ..study.sweep_summary import write_summary
 
-        with SweepStore(args.out, spec) as store:
-            table = store.consolidate()
+        # read only: a summary writes summary.md and its figures, nothing of the table
+        with SweepStore(args.out, spec, readonly=True) as store:
+            table = store.table()
         if not table.num_rows:
             raise ParameterError(f"{args.out} holds no rows of sweep '{spec.name}' yet")
         paths = write_summary(table, spec, args.out)
@@ -64,6 +82,9 @@ def sweep_command(args: argparse.Namespace) -> int:
               f"{paths['summary']}")
         return 0
     if args.rerun is not None:
+        from ..study.sweep_store import check_folder
+
+        check_folder(args.out, spec)  # also when DIR holds no sweep.json yet
         out = Path(args.out) / f"run-{args.rerun}"
         row = rerun(spec, args.rerun, out)
         print(f"run {row['run_id']} ({row['controller']}, sample {row['sample']}, seed "

@@ -20,6 +20,7 @@ import logging
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +33,13 @@ from ..exceptions import UwrctlError
 from ..legs.leg import Leg
 from .scenario import Scenario, leg_from_spec, parse_scenario, run_scenario
 from .sweep_spec import RunPlan, SweepSpec, SweepSpecError, load_sweep_spec
-from .sweep_store import METRIC_COLUMNS, SweepStore, param_column
+from .sweep_store import (
+    METRIC_COLUMNS,
+    SweepStore,
+    SweepStoreWarning,
+    check_folder,
+    param_column,
+)
 
 __all__ = ["SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
            "default_workers", "connect"]
@@ -228,6 +235,35 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
     started = time.perf_counter()
+    # Everything that can refuse (another sweep's folder, a scheduler that does not answer)
+    # is checked before anything is written into ``out``.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SweepStoreWarning)  # the writing store says it
+        with SweepStore(out, spec, readonly=True) as reader:
+            pending = spec.n_runs - len(reader.done())
+    cluster = None
+    if pending and not serial:
+        client, cluster = connect(client, workers, connect_timeout)
+    try:
+        return _sweep(spec, out, client, serial, progress, summary, on_rows, flush_rows,
+                      started)
+    finally:
+        if cluster is not None:
+            _close(client, cluster)
+
+
+def _close(client: Any, cluster: Any) -> None:
+    """Close a LocalCluster this module made, quietly (its workers may be gone already)."""
+    with contextlib.suppress(Exception):
+        client.close()
+    with contextlib.suppress(Exception):
+        cluster.close()
+
+
+def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
+           progress: bool, summary: bool,
+           on_rows: Callable[[list[dict[str, Any]]], None] | None, flush_rows: int,
+           started: float) -> SweepOutcome:
     store = SweepStore(out, spec)
     store.consolidate()
     done = store.done()
@@ -248,7 +284,7 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
     bar = _progress(spec.n_runs, len(done), progress)
     finished = False
     try:
-        for row in _rows(spec, todo, client, workers, serial, connect_timeout):
+        for row in _rows(spec, todo, client, serial):
             buffer.append(row)
             ran += 1
             bar.update(1)
@@ -272,9 +308,9 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
                         elapsed=time.perf_counter() - started, summary=paths)
 
 
-def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
-          serial: bool, timeout: float) -> Iterable[dict[str, Any]]:
-    """Rows of the runs in ``todo``, in completion order."""
+def _rows(spec: SweepSpec, todo: list[int], client: Any,
+          serial: bool) -> Iterable[dict[str, Any]]:
+    """Rows of the runs in ``todo``, in completion order (``client``: a connected Client)."""
     if serial:
         for run_id in todo:
             yield _task(spec, run_id)
@@ -283,25 +319,17 @@ def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
         return
     from dask.distributed import as_completed
 
-    client, cluster = connect(client, workers, timeout)
-    try:
-        spec_future = client.scatter(spec, broadcast=True, hash=False)
-        keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]
-        futures = client.map(_task, [spec_future] * len(todo), todo, key=keys, pure=False)
-        ids = dict(zip((f.key for f in futures), todo, strict=True))
-        for future in as_completed(futures):
-            try:
-                row = future.result()
-            except Exception as exc:  # noqa: BLE001 - a run Dask gave up on (KilledWorker)
-                row = _failed_row(spec, ids[future.key], exc)
-            future.release()
-            yield row
-    finally:
-        if cluster is not None:
-            with contextlib.suppress(Exception):
-                client.close()
-            with contextlib.suppress(Exception):
-                cluster.close()
+    spec_future = client.scatter(spec, broadcast=True, hash=False)
+    keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]
+    futures = client.map(_task, [spec_future] * len(todo), todo, key=keys, pure=False)
+    ids = dict(zip((f.key for f in futures), todo, strict=True))
+    for future in as_completed(futures):
+        try:
+            row = future.result()
+        except Exception as exc:  # noqa: BLE001 - a run Dask gave up on (KilledWorker)
+            row = _failed_row(spec, ids[future.key], exc)
+        future.release()
+        yield row
 
 
 def _failed_row(spec: SweepSpec, run_id: int, exc: BaseException) -> dict[str, Any]:
@@ -314,20 +342,29 @@ def rerun(spec: SweepSpec | str | os.PathLike, run_id: int, out: str | os.PathLi
           figures: bool = True) -> dict[str, Any]:
     """Run one run alone and write its full result folder (``uwrctl view`` reads it).
 
+    ``out`` is usually ``DIR/run-ID`` of the sweep folder ``DIR`` (``uwrctl sweep --rerun``):
+    when its parent is a sweep folder, its fingerprint must be the spec's (a rerun of another
+    spec would write a run that the table beside it does not hold).
+
     Returns:
         Its row (equal to the sweep table's row but for the wall times); also written to
-        ``out/row.json``.
+        ``out/row.json`` with the sweep's name and fingerprint.
 
     Raises:
-        SweepSpecError: ``run_id`` is not a run of the sweep.
+        SweepSpecError: ``run_id`` is not a run of the sweep, or ``out``'s parent is the
+            folder of another sweep.
     """
     from .outputs import write_json, write_run
 
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
-    row, result = run_with_result(spec, run_id)
     out = Path(out)
+    if (out.parent / "sweep.json").exists():
+        check_folder(out.parent, spec)
+    spec.plan(run_id)  # an id outside the sweep is refused before any work
+    row, result = run_with_result(spec, run_id)
     if result is not None:
         write_run(result, out, figures=figures)
-    write_json({**copy.deepcopy(row), "sweep": spec.name}, out / "row.json")
+    write_json({**copy.deepcopy(row), "sweep": spec.name, "fingerprint": spec.fingerprint()},
+               out / "row.json")
     return row

@@ -16,6 +16,15 @@ they are missing from the table, and the next start runs them again.
 
 One client at a time writes a folder: the store holds an advisory lock (``flock``) on
 ``DIR/.lock`` while it is open; the kernel releases it when the client dies, however.
+
+Every entry point (a run, a resume, ``--rerun``, ``--summary-only``) checks the folder's
+fingerprint first, reading only (:func:`check_folder`): a folder of another spec is refused
+before anything is written into it. A damaged file (an empty or truncated part, a
+``results.parquet`` or ``sweep.json`` that is not ours) is named in a
+:class:`SweepStoreWarning`; a writing store moves a damaged table file to ``DIR/damaged/``,
+so the runs it held are missing from the table and the next run of the sweep runs them
+again. A damaged ``sweep.json`` is rewritten when the table's own fingerprint (every part
+and table carries it in its Arrow metadata) matches the spec, refused when it does not.
 """
 
 from __future__ import annotations
@@ -23,6 +32,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +43,8 @@ import pyarrow.parquet as pq
 from ..files import atomic_path, atomic_write_text
 from .sweep_spec import SweepSpec, SweepSpecError
 
-__all__ = ["METRIC_COLUMNS", "TIMING_COLUMNS", "SweepStore", "table_schema", "param_column"]
+__all__ = ["METRIC_COLUMNS", "TIMING_COLUMNS", "SweepStore", "SweepStoreWarning",
+           "check_folder", "table_schema", "param_column"]
 
 #: Metric columns: name -> Arrow type (from the run's ``result.metrics``).
 METRIC_COLUMNS: dict[str, pa.DataType] = {
@@ -47,6 +58,85 @@ METRIC_COLUMNS: dict[str, pa.DataType] = {
 TIMING_COLUMNS = ("wall_time", "sim_time")
 
 _TYPES = {"float": pa.float64(), "string": pa.string(), "bool": pa.bool_()}
+#: Where a writing store moves the table files it cannot read.
+DAMAGED = "damaged"
+#: What reading a damaged Parquet file raises (pyarrow's errors, a file cut short, ...).
+_READ_ERRORS = (pa.ArrowException, OSError, ValueError, TypeError, KeyError)
+
+
+class SweepStoreWarning(UserWarning):
+    """A file of a sweep folder is damaged; the message names it and what is done."""
+
+
+def _table_files(out: Path) -> list[Path]:
+    files = [out / "results.parquet"] if (out / "results.parquet").is_file() else []
+    return files + sorted((out / "parts").glob("part-*.parquet"))
+
+
+def _file_fingerprint(path: Path) -> str | None:
+    """The fingerprint in a table file's Arrow metadata (None: unreadable or absent)."""
+    try:
+        metadata = pq.read_schema(path).metadata or {}
+    except _READ_ERRORS:
+        return None
+    value = metadata.get(b"fingerprint")
+    return value.decode("utf-8", "replace") if value is not None else None
+
+
+def _record(path: Path) -> dict[str, Any] | None:
+    """``sweep.json`` as a mapping with a fingerprint; None when it is damaged."""
+    try:
+        old = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not isinstance(old, dict) or not isinstance(old.get("fingerprint"), str):
+        return None
+    return old
+
+
+def check_folder(out: str | os.PathLike, spec: SweepSpec) -> bool:
+    """Refuse a folder that holds another sweep; reads only, creates nothing.
+
+    The fingerprint of ``DIR/sweep.json`` must be the spec's; when that file is damaged,
+    the fingerprints the table files carry decide.
+
+    Returns:
+        True when ``sweep.json`` is damaged but the table matches (or there is no table):
+        a writing store rewrites it.
+
+    Raises:
+        SweepSpecError: ``out`` is a file, or holds another sweep (its name and fingerprint
+            are given), or its ``sweep.json`` is damaged and its table is of another sweep.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SweepSpecError(f"--out {out} is a file, not a sweep folder")
+    record = out / "sweep.json"
+    fingerprint = spec.fingerprint()
+    if not record.exists():
+        recorded = None
+    else:
+        old = _record(record)
+        if old is not None:
+            if old["fingerprint"] != fingerprint:
+                raise SweepSpecError(
+                    f"{out} holds another sweep ('{old.get('name')}', fingerprint "
+                    f"{old['fingerprint'][:12]}); give a new --out or remove it")
+            return False
+        recorded = "damaged"
+    for path in _table_files(out):
+        found = _file_fingerprint(path)
+        if found is not None and found != fingerprint:
+            why = "is damaged (not a JSON object with a fingerprint) and " \
+                if recorded else "is missing and "
+            raise SweepSpecError(
+                f"{out}: {record.name} {why}{path} holds another sweep (fingerprint "
+                f"{found[:12]}); give a new --out or remove it")
+    if recorded:
+        warnings.warn(f"{record} is damaged (not a JSON object with a fingerprint); the "
+                      f"table's fingerprint matches the spec, so it is rewritten",
+                      SweepStoreWarning, stacklevel=2)
+    return recorded is not None
 
 
 def param_column(path: str) -> str:
@@ -73,35 +163,42 @@ class SweepStore:
     Args:
         out: The sweep folder.
         spec: The sweep (its fingerprint must match the folder's, if any).
+        readonly: Only read (``--summary-only``): create, lock and move nothing; a damaged
+            file is skipped with a warning.
 
     Raises:
         SweepSpecError: The folder holds another sweep (a different fingerprint), or another
             client is writing it now.
     """
 
-    def __init__(self, out: str | os.PathLike, spec: SweepSpec):
+    def __init__(self, out: str | os.PathLike, spec: SweepSpec, readonly: bool = False):
         self.out = Path(out)
         self.spec = spec
+        self.readonly = readonly
         self.schema = table_schema(spec)
         self.parts = self.out / "parts"
         self.table_path = self.out / "results.parquet"
+        self._lock = None
+        self._counter = 0
+        with warnings.catch_warnings():
+            # a writing store says what it does with a damaged sweep.json itself
+            if not readonly:
+                warnings.simplefilter("ignore", SweepStoreWarning)
+            rewrite = check_folder(self.out, spec)
+        if readonly:
+            return
         self.parts.mkdir(parents=True, exist_ok=True)
-        record = self.out / "sweep.json"
-        fingerprint = spec.fingerprint()
-        if record.is_file():
-            old = json.loads(record.read_text(encoding="utf-8"))
-            if old.get("fingerprint") != fingerprint:
-                raise SweepSpecError(
-                    f"{self.out} holds another sweep ('{old.get('name')}', fingerprint "
-                    f"{str(old.get('fingerprint'))[:12]}); give a new --out or remove it")
-        else:
-            atomic_write_text(record, json.dumps(spec.describe(), indent=2, default=str) + "\n")
         self._lock = _lock(self.out / ".lock")
+        record = self.out / "sweep.json"
+        if rewrite:
+            warnings.warn(f"{record} was damaged (not a JSON object with a fingerprint) and "
+                          f"is rewritten from the spec", SweepStoreWarning, stacklevel=2)
+        if rewrite or not record.is_file():
+            atomic_write_text(record, json.dumps(spec.describe(), indent=2, default=str) + "\n")
         # Temporary files of writes interrupted by a kill: never renamed, never read.
         for folder in (self.out, self.parts):
             for stale in folder.glob(".*.parquet"):
                 stale.unlink(missing_ok=True)
-        self._counter = 0
 
     def close(self) -> None:
         """Release the folder's lock (also when the store is garbage-collected)."""
@@ -129,10 +226,38 @@ class SweepStore:
             pq.write_table(table, tmp)
         return path
 
+    def _read(self, path: Path) -> pa.Table | None:
+        """One table file; None (and a warning naming it) when it is damaged.
+
+        A writing store moves a damaged file to ``DIR/damaged/``: its runs are then
+        missing from the table, and the sweep runs them again.
+
+        Raises:
+            SweepSpecError: The file is a table of another sweep (its fingerprint differs).
+        """
+        found = _file_fingerprint(path)
+        if found is not None and found != self.spec.fingerprint():
+            raise SweepSpecError(f"{path} holds rows of another sweep (fingerprint "
+                                 f"{found[:12]}); remove it or give a new --out")
+        try:
+            return pq.read_table(path, schema=self.schema)
+        except _READ_ERRORS as exc:
+            reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
+        if self.readonly:
+            what = "its runs are left out of this summary; run the sweep again to redo them"
+        else:
+            damaged = self.out / DAMAGED
+            damaged.mkdir(exist_ok=True)
+            os.replace(path, damaged / f"{path.name}.{time.time_ns()}")
+            what = f"moved to {damaged}/; the runs it held are run again"
+        warnings.warn(f"{path} is damaged ({reason}); {what}", SweepStoreWarning,
+                      stacklevel=3)
+        return None
+
     def table(self) -> pa.Table:
         """Every run written so far, one row per run id, sorted by run id."""
-        tables = [pq.read_table(path, schema=self.schema)
-                  for path in [self.table_path, *self._part_files()] if path.is_file()]
+        tables = [table for path in [self.table_path, *self._part_files()]
+                  if path.is_file() and (table := self._read(path)) is not None]
         if not tables:
             return self.schema.empty_table()
         table = pa.concat_tables(tables)
@@ -146,8 +271,12 @@ class SweepStore:
 
     def consolidate(self) -> pa.Table:
         """Merge the parts into ``results.parquet`` (atomically), then delete them."""
+        if self.readonly:
+            raise SweepSpecError(f"{self.out} is open read-only (a summary); it is not "
+                                 f"consolidated")
         merged = self._part_files()
         table = self.table()
+        merged = [path for path in merged if path.is_file()]  # a damaged part was moved
         with atomic_path(self.table_path) as tmp:
             pq.write_table(table, tmp)
         for path in merged:

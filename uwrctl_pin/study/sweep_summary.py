@@ -157,6 +157,16 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
+def _log_scale(ax: Any, values: Any) -> None:
+    """A log y axis when there is a positive value to show (none: every run failed)."""
+    values = np.asarray(values, dtype=float)
+    if np.any(np.isfinite(values) & (values > 0)):
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "no completed run", transform=ax.transAxes, ha="center",
+                va="center", fontsize=9, color="0.4")
+
+
 def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> dict[str, Path]:
     import matplotlib
 
@@ -177,7 +187,9 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
                 n = np.array([c[1] for c in series], dtype=float)
                 with np.errstate(invalid="ignore", divide="ignore"):
                     rate = k / n
-                bounds = np.array([wilson_interval(int(a), int(b)) for a, b in series])
+                # reshape: a parameter with no rated run has no bins (an empty 0 x 2 array)
+                bounds = np.array([wilson_interval(int(a), int(b)) for a, b in series],
+                                  dtype=float).reshape(-1, 2)
                 # Wilson bounds bracket the rate; clip the rounding below 0
                 yerr = np.clip([rate - bounds[:, 0], bounds[:, 1] - rate], 0.0, None)
                 ax.errorbar(x, rate, yerr=np.nan_to_num(yerr),
@@ -195,7 +207,7 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
                    fontsize=7)
         ax.set_title(f"{spec.name}: bound kept (solid) vs {path}", fontsize=9)
         ax_e1.set_ylabel("median E1 of completed runs [rad]")
-        ax_e1.set_yscale("log")
+        _log_scale(ax_e1, [v for m in binned["E1"].values() for v in m])
         ax_e1.set_title("median E1", fontsize=9)
         paths[f"kept:{path}"] = _save(fig, out / f"kept_{_slug(path)}.png")
         plt.close(fig)
@@ -210,7 +222,7 @@ def _figures(table: pa.Table, spec: SweepSpec, out: Path, rates: list[dict]) -> 
         ax.boxplot([d if len(d) else [np.nan] for d in data], whis=(5, 95), showfliers=False)
         ax.set_xticks(range(1, len(rates) + 1), [r["controller"] for r in rates])
         ax.set_ylabel(label)
-        ax.set_yscale("log")
+        _log_scale(ax, np.concatenate(data) if data else [])
         ax.grid(alpha=0.3)
     fig.suptitle(f"{spec.name}: completed runs (box: quartiles, whiskers: 5-95 %)", fontsize=9)
     paths["quantiles"] = _save(fig, out / "quantiles.png")
