@@ -9,8 +9,9 @@ the input asked for and what the limit is.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
-from .exceptions import ParameterError
+from .exceptions import ParameterError, UwrctlError
 
 __all__ = [
     "MAX_SUBSTEPS",
@@ -20,12 +21,15 @@ __all__ = [
     "MAX_EXPONENT",
     "MAX_SCENARIO_BYTES",
     "MAX_BENCH_REPEAT",
+    "MAX_SWEEP_RUNS",
+    "MAX_GAIT_NODES",
     "RUN_BYTES_PER_TICK_AND_JOINT",
     "available_memory",
     "run_bytes",
     "format_bytes",
     "check_run_size",
     "check_replay_frames",
+    "read_text_file",
 ]
 
 #: RK4 sub-steps per control tick (a 1 ms tick at the limit is a 1 us RK4 step).
@@ -42,6 +46,11 @@ MAX_EXPONENT = 64
 MAX_SCENARIO_BYTES = 1_000_000
 #: Repetitions of ``uwrctl bench``.
 MAX_BENCH_REPEAT = 1000
+#: Runs of one sweep (samples x grid cells x controllers): about 12 CPU-days at 1 s a run;
+#: the plan, the task list and the table stay below a GB.
+MAX_SWEEP_RUNS = 10**6
+#: Nodes of a gait's foot path (its IK is solved at every node before the run).
+MAX_GAIT_NODES = 10_000
 #: Bytes a run holds per control tick and joint: 8 logged signals, the fault tables and
 #: the result's copies, 8 bytes each (plus one time stamp per tick).
 RUN_BYTES_PER_TICK_AND_JOINT = 8 * 18
@@ -114,3 +123,34 @@ def check_replay_frames(duration: float, fps: float) -> None:
         raise ParameterError(
             f"a replay of {duration:.4g} s at {fps:.4g} fps has {frames:.3g} frames, more than "
             f"the limit {MAX_REPLAY_FRAMES}; lower --fps")
+
+
+def read_text_file(path: str | os.PathLike, what: str,
+                   error: type[UwrctlError] = ParameterError) -> str:
+    """The text of a small input file (a sweep spec, a ranges file): bounded, UTF-8.
+
+    Args:
+        path: The file.
+        what: What it is, for the message ("sweep spec").
+        error: The exception class raised.
+
+    Raises:
+        error: The file is missing or unreadable, larger than :data:`MAX_SCENARIO_BYTES`,
+            or not UTF-8 (the message gives the byte and its offset).
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_SCENARIO_BYTES:
+            raise error(f"{what} {path} is {size} bytes, more than the limit "
+                        f"{MAX_SCENARIO_BYTES}")
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise error(f"{what} not found: {path}") from None
+    except OSError as exc:
+        raise error(f"cannot read {what} {path}: {exc.strerror}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: "
+                    f"{data[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None

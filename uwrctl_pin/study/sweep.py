@@ -184,18 +184,87 @@ def connect(scheduler: Any = None, workers: int | None = None,
 
     if scheduler is not None and not isinstance(scheduler, str):
         return scheduler, None
+    if isinstance(timeout, bool) or not isinstance(timeout, int | float) \
+            or not 0 < timeout < math.inf:
+        raise SweepSpecError(f"the connect timeout must be a finite number of seconds > 0, "
+                             f"got {timeout!r}")
     if scheduler is not None:
+        deadline = time.monotonic() + timeout
+        _probe_scheduler(scheduler, timeout)
         try:
-            return Client(scheduler, timeout=f"{timeout}s"), None
+            return Client(scheduler, timeout=f"{max(deadline - time.monotonic(), 0.1)}s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepSpecError(f"cannot reach the Dask scheduler at {scheduler}: "
                                  f"{type(exc).__name__}: {exc}") from None
     n = default_workers() if workers is None else workers
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise SweepSpecError(f"workers must be an integer >= 1, got {workers!r}")
+    # The scheduler serves HTTP (health, metrics) even without a dashboard, on 8787 by
+    # default, and warns when that port is taken: any free port, no dashboard.
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=None, silence_logs=logging.ERROR,
+                           scheduler_kwargs={"dashboard_address": ":0"})
     return Client(cluster), cluster
+
+
+#: Largest first message a Dask scheduler sends (its handshake: a small msgpack mapping).
+MAX_HANDSHAKE_BYTES = 1 << 20
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Check that a ``tcp://`` address answers like a Dask scheduler, within ``timeout``.
+
+    A Dask listener writes its handshake first: an 8-byte length, then that many bytes.
+    Dask's own client waits for it without a deadline (an HTTP server, which says nothing
+    until asked, hangs it) and allocates whatever length it is sent (a peer that sends
+    2**61 crashes it), so this reads it first, bounded in time and size.
+
+    Raises:
+        SweepSpecError: Unreachable, silent, or sends something that is not a handshake.
+    """
+    import socket
+    import struct
+
+    scheme, _, location = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return  # tls://, ws://, inproc://: Dask's own connection only
+    host, _, port = location.rpartition(":")
+    host = host.strip("[]")
+    if not host or not port.isdigit():
+        raise SweepSpecError(f"scheduler address {address!r} is not tcp://HOST:PORT")
+    deadline = time.monotonic() + timeout
+
+    def left() -> float:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            raise TimeoutError
+        return remaining
+
+    try:
+        with socket.create_connection((host, int(port)), timeout=left()) as sock:
+            received = b""
+            need = 8
+            while len(received) < need:
+                sock.settimeout(left())
+                chunk = sock.recv(need - len(received))
+                if not chunk:
+                    raise SweepSpecError(f"{address} closed the connection before a Dask "
+                                         f"handshake: not a Dask scheduler")
+                received += chunk
+                if need == 8 and len(received) == 8:
+                    (length,) = struct.unpack("<Q", received)
+                    if not 0 < length <= MAX_HANDSHAKE_BYTES:
+                        raise SweepSpecError(
+                            f"{address} sent a first message of {length} bytes, not a Dask "
+                            f"handshake (at most {MAX_HANDSHAKE_BYTES}): not a Dask scheduler")
+                    need = 8 + length
+    except (TimeoutError, socket.timeout):
+        raise SweepSpecError(f"no Dask handshake from {address} within {timeout:g} s "
+                             f"(--connect-timeout): not a Dask scheduler, or not answering"
+                             ) from None
+    except OSError as exc:
+        raise SweepSpecError(f"cannot reach the Dask scheduler at {address}: "
+                             f"{exc.strerror or type(exc).__name__}") from None
 
 
 def _progress(total: int, initial: int, enabled: bool) -> Any:

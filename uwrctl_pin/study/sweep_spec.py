@@ -51,6 +51,7 @@ import numpy as np
 from ..control import CONTROLLERS
 from ..exceptions import ScenarioError, UwrctlError
 from ..legs.leg import Leg
+from ..limits import MAX_SWEEP_RUNS, read_text_file
 from .scenario import leg_from_spec, parse_scenario, scenario_names
 
 __all__ = [
@@ -105,7 +106,7 @@ class Dispersion(ABC):
         raise NotImplementedError
 
     def value_type(self) -> str:
-        """Column type of the sampled values: "float", "string" or "bool"."""
+        """Column type of the sampled values: "float", "int", "string" or "bool"."""
         return "float"
 
     def to_table(self) -> dict[str, Any]:
@@ -206,16 +207,21 @@ def _values(path: str, table: dict, allowed: set[str]) -> list[Any]:
     if not isinstance(values, list) or not values:
         raise SweepSpecError(f"parameter '{path}': 'values' must be a non-empty list")
     kinds = {_value_kind(v) for v in values}
+    if kinds == {"int", "float"}:  # numbers, some written 1 and some 1.5: all floats
+        kinds = {"float"}
     if len(kinds) != 1 or None in kinds:
         raise SweepSpecError(f"parameter '{path}': 'values' must be all numbers, all strings "
                              f"or all booleans, got {values!r}")
+    # Integers stay integers: an integer key (simulation.substeps) refuses 2.0.
     return [float(v) if kinds == {"float"} else v for v in values]
 
 
 def _value_kind(value: Any) -> str | None:
     if isinstance(value, bool):
         return "bool"
-    if isinstance(value, int | float):
+    if isinstance(value, int):
+        return "int" if abs(value) < 2**63 else None
+    if isinstance(value, float):
         return "float" if math.isfinite(value) else None
     if isinstance(value, str):
         return "string"
@@ -250,7 +256,7 @@ class Choice(Dispersion):
         weights = table.get("weights")
         if weights is not None:
             if not (isinstance(weights, list) and len(weights) == len(values)
-                    and all(_value_kind(w) == "float" and w >= 0 for w in weights)
+                    and all(_value_kind(w) in ("int", "float") and w >= 0 for w in weights)
                     and sum(weights) > 0):
                 raise SweepSpecError(f"parameter '{path}': 'weights' must be {len(values)} "
                                      f"numbers >= 0, not all 0")
@@ -290,10 +296,17 @@ class Grid(Dispersion):
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise SweepSpecError(f"parameter '{path}': grid needs 'values' or low, high and "
                                  f"an integer num >= 1, got num = {num!r}")
+        if num > MAX_SWEEP_RUNS:  # refused before linspace allocates it
+            raise SweepSpecError(f"parameter '{path}': grid num = {num} is more than the "
+                                 f"limit of {MAX_SWEEP_RUNS} runs of a sweep")
         low, high = _numbers(path, {k: v for k, v in table.items() if k != "num"},
                              ("low", "high"))
         _ordered(path, low, high)
-        return cls(tuple(float(v) for v in np.linspace(low, high, num)))
+        values = np.linspace(low, high, num)
+        if all(_value_kind(table[k]) == "int" for k in ("low", "high")) \
+                and np.all(values == np.round(values)):
+            return cls(tuple(int(v) for v in values))  # low = 1, high = 4, num = 4: 1 .. 4
+        return cls(tuple(float(v) for v in values))
 
 
 #: Dispersion parsers by ``dist`` name.
@@ -450,9 +463,23 @@ class SweepSpec:
                 for combo in itertools.product(*grids.values())]
 
     @property
+    def n_cells(self) -> int:
+        """Grid cells: the product of the grids' sizes (1 without a grid)."""
+        return math.prod(len(d.grid()) for d in self.parameters.values() if d.enumerated)
+
+    def cell(self, index: int) -> dict[str, Any]:
+        """Grid cell ``index`` (``cells[index]``, without building the product)."""
+        grids = {p: d.grid() for p, d in self.parameters.items() if d.enumerated}
+        values = {}
+        for path in reversed(list(grids)):  # the last grid varies fastest, as in product()
+            index, i = divmod(index, len(grids[path]))
+            values[path] = grids[path][i]
+        return {p: values[p] for p in grids}
+
+    @property
     def n_samples(self) -> int:
         """Samples in all: ``samples`` x grid cells."""
-        return self.samples * len(self.cells)
+        return self.samples * self.n_cells
 
     @property
     def n_runs(self) -> int:
@@ -499,7 +526,7 @@ class SweepSpec:
                                  f"(sweep '{self.name}' has {self.n_runs} runs)")
         run_id = int(run_id)
         sample, c = divmod(run_id, len(self.controllers))
-        cell = self.cells[sample // self.samples]
+        cell = self.cell(sample // self.samples)
         seed = sample_seed(self.seed, sample)
         rng = np.random.default_rng(seed)
         random = [p for p, d in self.parameters.items() if not d.enumerated]
@@ -630,6 +657,14 @@ def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSp
             raise SweepSpecError(f"{origin}: unknown parameter path '{path}'; valid paths: "
                                  f"{', '.join(valid)}")
         parameters[path] = _dispersion(path, spec)
+    grids = {p: len(d.grid()) for p, d in parameters.items() if d.enumerated}
+    runs = samples * math.prod(grids.values()) * len(controllers)
+    if runs > MAX_SWEEP_RUNS:  # refused before anything is planned, allocated or written
+        cells = " x ".join(f"{n} ({p})" for p, n in grids.items())
+        raise SweepSpecError(
+            f"{origin}: the sweep has {runs:.3g} runs ({samples} samples"
+            + (f" x {cells} grid cells" if grids else "")
+            + f" x {len(controllers)} controllers), more than the limit {MAX_SWEEP_RUNS:.0e}")
     return SweepSpec(name=str(head.get("name", Path(origin).stem)), scenario=scenario,
                      source=source, base=base, controllers=tuple(controllers),
                      samples=samples, seed=seed, parameters=parameters,
@@ -650,7 +685,8 @@ def _base_mapping(scenario: str, origin: str) -> tuple[dict[str, Any], str]:
         if not path.is_file():
             raise SweepSpecError(f"{origin}: base scenario '{scenario}' is not a file nor one "
                                  f"of {', '.join(scenario_names())}")
-        text, source = path.read_text(encoding="utf-8"), str(path.resolve())
+        text, source = read_text_file(path, "base scenario", SweepSpecError), \
+            str(path.resolve())
     try:
         return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:
@@ -667,7 +703,7 @@ def load_sweep_spec(path: str | os.PathLike) -> SweepSpec:
     if not path.is_file():
         raise SweepSpecError(f"sweep spec not found: {path}")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_text_file(path, "sweep spec", SweepSpecError))
     except tomllib.TOMLDecodeError as exc:
         raise SweepSpecError(f"invalid TOML in sweep spec {path}: {exc}") from None
     return parse_sweep_spec(data, str(path))

@@ -57,7 +57,7 @@ METRIC_COLUMNS: dict[str, pa.DataType] = {
 #: Columns that measure time, the only ones that differ between two runs of the same id.
 TIMING_COLUMNS = ("wall_time", "sim_time")
 
-_TYPES = {"float": pa.float64(), "string": pa.string(), "bool": pa.bool_()}
+_TYPES = {"float": pa.float64(), "int": pa.int64(), "string": pa.string(), "bool": pa.bool_()}
 #: Where a writing store moves the table files it cannot read.
 DAMAGED = "damaged"
 #: What reading a damaged Parquet file raises (pyarrow's errors, a file cut short, ...).

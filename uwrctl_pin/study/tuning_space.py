@@ -50,12 +50,12 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from ..control import CONTROLLERS
 from ..control.base import Gains
 from ..exceptions import ParameterError
+from ..limits import read_text_file
 
 __all__ = [
     "B2",
@@ -325,9 +325,7 @@ def load_tuning_space(path: str | os.PathLike | None, controller: str, *,
     if path is not None:
         where = str(path)
         try:
-            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ParameterError(f"ranges file not found: {path}") from None
+            data = tomllib.loads(read_text_file(path, "ranges file"))
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"invalid TOML in ranges file {path}: {exc}") from None
     unknown = sorted(set(data) - {"ranges", "weights"})
