@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from typing import NoReturn
 
 import uwrctl_pin
-import uwrctl_pin.legs.robots  # light (no Pinocchio); the leg options' help lists its legs
 from uwrctl_pin.cli import signals
 from uwrctl_pin.cli.usage import UsageError
 

@@ -19,6 +19,7 @@ import json
 import logging
 import math
 import os
+import signal
 import time
 import warnings
 from collections.abc import Callable, Iterable
@@ -199,12 +200,35 @@ def connect(scheduler: Any = None, workers: int | None = None,
     n = default_workers() if workers is None else workers
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise SweepSpecError(f"workers must be an integer >= 1, got {workers!r}")
-    # The scheduler serves HTTP (health, metrics) even without a dashboard, on 8787 by
-    # default, and warns when that port is taken: any free port, no dashboard.
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR,
-                           scheduler_kwargs={"dashboard_address": ":0"})
-    return Client(cluster), cluster
+    cluster = None
+    try:
+        # The worker processes must not see the terminal's Ctrl-C (it goes to the whole
+        # process group; each worker printed a KeyboardInterrupt trace): SIGINT is blocked
+        # in this thread while the cluster starts, so its event-loop thread, and every
+        # worker it spawns (also a restarted one), inherit the blocked mask. This thread's
+        # mask is restored at once; a SIGINT that came meanwhile is delivered then. The
+        # client closes the workers when it stops. multiprocessing's resource tracker is
+        # started first: starting it unblocks SIGINT in the thread that starts it.
+        from multiprocessing import resource_tracker
+
+        resource_tracker.ensure_running()
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            # The scheduler serves HTTP (health, metrics) even without a dashboard, on 8787
+            # by default, and warns when that port is taken: any free port, no dashboard.
+            # A worker's errors are its runs' rows; the cluster's own logs (a heartbeat
+            # that fails while the cluster closes) are silenced.
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.CRITICAL,
+                                   scheduler_kwargs={"dashboard_address": ":0"})
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        return Client(cluster), cluster
+    except BaseException:
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close()
+        raise
 
 
 #: Largest first message a Dask scheduler sends (its handshake: a small msgpack mapping).
@@ -258,7 +282,7 @@ def _probe_scheduler(address: str, timeout: float) -> None:
                             f"{address} sent a first message of {length} bytes, not a Dask "
                             f"handshake (at most {MAX_HANDSHAKE_BYTES}): not a Dask scheduler")
                     need = 8 + length
-    except (TimeoutError, socket.timeout):
+    except TimeoutError:
         raise SweepSpecError(f"no Dask handshake from {address} within {timeout:g} s "
                              f"(--connect-timeout): not a Dask scheduler, or not answering"
                              ) from None
@@ -322,11 +346,27 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
 
 
 def _close(client: Any, cluster: Any) -> None:
-    """Close a LocalCluster this module made, quietly (its workers may be gone already)."""
-    with contextlib.suppress(Exception):
-        client.close()
-    with contextlib.suppress(Exception):
-        cluster.close()
+    """Close a LocalCluster this module made, quietly (its workers may be gone already).
+
+    Closed after Ctrl-C, the in-process scheduler logs the tasks it was handling (a scatter
+    that lost its worker) as errors, and asyncio the futures nobody awaits any more: noise
+    of a shutdown we asked for, so those loggers are quiet while it closes.
+    """
+    import gc
+
+    loggers = [logging.getLogger(name) for name in ("distributed", "asyncio", "tornado")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        with contextlib.suppress(Exception):
+            client.close()
+        with contextlib.suppress(Exception):
+            cluster.close()
+        gc.collect()  # the abandoned tasks are reported when collected: now, quietly
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,

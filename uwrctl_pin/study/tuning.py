@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import logging
 import math
 import multiprocessing
 import os
@@ -241,6 +242,15 @@ def _objective(job: _Job, scenario: Scenario
     owner = _owner()
 
     def objective(trial: optuna.Trial) -> float | tuple[float, float]:
+        try:
+            return run_trial(trial)
+        except KeyboardInterrupt:
+            # Wherever Ctrl-C lands in the trial (sampling, the run, the attributes), Optuna
+            # marks it failed; this reason makes a resumed study run its parameters again.
+            trial.set_user_attr("reason", "interrupted")
+            raise
+
+    def run_trial(trial: optuna.Trial) -> float | tuple[float, float]:
         trial.set_user_attr("owner", owner)
         values = {name: _suggest(trial, r) for name, r in job.space.ranges.items()}
         try:
@@ -265,13 +275,8 @@ def _objective(job: _Job, scenario: Scenario
                 trial.set_user_attr("reason", reason)
                 raise optuna.TrialPruned(reason)
 
-        try:
-            evaluation = evaluate(scenario, tuned, job.reference, job.space.weights,
-                                  plants=job.plants, watch=watch)
-        except KeyboardInterrupt:
-            # Optuna marks the trial failed; a resumed study runs its parameters again.
-            trial.set_user_attr("reason", "interrupted")
-            raise
+        evaluation = evaluate(scenario, tuned, job.reference, job.space.weights,
+                              plants=job.plants, watch=watch)
         trial.set_user_attr("cost", evaluation.cost)
         trial.set_user_attr("metrics", _metrics_attr(evaluation))
         constrain(trial, *evaluation.constraints)
@@ -292,15 +297,43 @@ def _objective(job: _Job, scenario: Scenario
     return objective
 
 
+class _NotInterrupted(logging.Filter):
+    """Drop Optuna's report of a trial stopped by Ctrl-C (a 48-line trace and a line).
+
+    The CLI says "interrupted" in one line, and the trial is queued again on resume. Optuna
+    reports a failed trial in two records, the trace then "Trial N failed with value None.":
+    the second is dropped only after the first was.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.dropped: str | None = None
+
+    def filter(self, record: logging.LogRecord) -> bool:  # noqa: D102 - logging API
+        message = record.getMessage()
+        if record.exc_info and isinstance(record.exc_info[1], KeyboardInterrupt):
+            self.dropped = message.split(" failed ")[0]  # "Trial 3"
+            return False
+        if self.dropped is not None and message.startswith(f"{self.dropped} failed with"):
+            self.dropped = None
+            return False
+        return True
+
+
 @contextlib.contextmanager
 def _quiet_optuna() -> Iterator[None]:
     level = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # The logger that reports failed trials (optuna/study/_optimize.py).
+    reporter = logging.getLogger("optuna.study._optimize")
+    quiet = _NotInterrupted()
+    reporter.addFilter(quiet)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             yield
     finally:
+        reporter.removeFilter(quiet)
         optuna.logging.set_verbosity(level)
 
 
