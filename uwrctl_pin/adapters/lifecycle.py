@@ -19,13 +19,14 @@ name, a missing interface, a period <= 0 or a call out of order is a named error
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import InterfaceError, LifecycleError, ParameterError
+from ..exceptions import InputError, InterfaceError, LifecycleError, ParameterError
 
 if TYPE_CHECKING:
     from ..legs.leg import Leg
@@ -36,6 +37,14 @@ __all__ = ["LifecycleController", "STATES", "POSITION", "VELOCITY", "EFFORT"]
 STATES = ("unconfigured", "inactive", "active")
 #: Interface suffixes.
 POSITION, VELOCITY, EFFORT = "position", "velocity", "effort"
+
+
+def _real(state: Mapping[str, Any], name: str) -> float:
+    """A state interface's value as a float; a string, complex or other non-real is named."""
+    value = state[name]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"state interface {name} must be a real number, got {value!r}")
+    return float(value)
 
 
 class LifecycleController(ABC):
@@ -88,8 +97,8 @@ class LifecycleController(ABC):
                                  f"{', '.join(valid)}")
         q, v = self._q, self._v
         for i, joint in enumerate(self.joint_names):
-            q[i] = state[f"{joint}/{POSITION}"]
-            v[i] = state[f"{joint}/{VELOCITY}"]
+            q[i] = _real(state, f"{joint}/{POSITION}")
+            v[i] = _real(state, f"{joint}/{VELOCITY}")
         return q, v
 
     def state_from_arrays(self, names: Sequence[str], position: Sequence[float],

@@ -116,7 +116,9 @@ def foot_task_basis(leg: Leg, frame: str, samples: int = 6, seed: int = 0,
         q = leg.configuration(rng.uniform(lo, hi))
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+        # reshape: a one-joint leg's 6 x 1 Jacobian comes back from eigenpy as a vector
+        J = np.reshape(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED),
+                       (6, -1))[:3]
         columns.append(J)
     U, S, _ = np.linalg.svd(np.hstack(columns))
     rank = int(np.sum(S > tolerance * max(1.0, S[0])))

@@ -24,6 +24,7 @@ on the ground. A whole robot gives each leg its own :class:`StepGait` (its phase
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -31,6 +32,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import GaitError
+
+#: Longest gait period [s] and longest step, height or centre distance [m] a gait takes:
+#: beyond them the path's derivatives (L / T, z'' ~ h / T^2) overflow or vanish.
+MAX_GAIT_PERIOD = 1e6
+MAX_GAIT_LENGTH = 1e3
 
 __all__ = ["FootTrajectory", "GaitParameters", "StepGait"]
 
@@ -72,11 +78,18 @@ class GaitParameters:
     def __post_init__(self):
         for name in ("step", "height", "period", "duty", "phase"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) \
+            # numbers.Real: numpy scalars (np.float32(1.0)) are numbers too
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                     or not math.isfinite(value):
                 raise GaitError(f"gait {name} must be a finite number, got {value!r}")
-        if not self.period > 0:
-            raise GaitError(f"gait period must be > 0 s, got {self.period!r}")
+            object.__setattr__(self, name, float(value))
+        if not 0 < self.period <= MAX_GAIT_PERIOD:
+            raise GaitError(f"gait period must be > 0 s and at most {MAX_GAIT_PERIOD:g} s, "
+                            f"got {self.period!r}")
+        for name in ("step", "height"):
+            if abs(getattr(self, name)) > MAX_GAIT_LENGTH:
+                raise GaitError(f"gait {name} must be at most {MAX_GAIT_LENGTH:g} m, got "
+                                f"{getattr(self, name)!r}")
         if not 0 < self.duty < 1:
             raise GaitError(f"gait duty factor must lie in (0, 1), got {self.duty!r}")
         if self.step < 0:
@@ -120,9 +133,14 @@ class StepGait(FootTrajectory):
                  ) -> None:
         self.parameters = parameters
         self.period = parameters.period
-        self.center = np.asarray(center, dtype=float).reshape(3)
-        if not np.all(np.isfinite(self.center)):
-            raise GaitError(f"gait center must be a finite 3-vector, got {center!r}")
+        try:
+            self.center = np.asarray(center, dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            raise GaitError(f"gait center must be a 3-vector [m], got {center!r}") from None
+        if not np.all(np.isfinite(self.center)) \
+                or np.max(np.abs(self.center)) > MAX_GAIT_LENGTH:
+            raise GaitError(f"gait center must be a finite 3-vector within "
+                            f"{MAX_GAIT_LENGTH:g} m of the hip, got {center!r}")
         self.up = _unit(up, "up")
         u = _unit(direction, "walking")
         u = u - self.up * float(u @ self.up)

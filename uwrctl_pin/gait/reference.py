@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import GaitError, WorkspaceError
 from ..legs.leg import Leg
+from ..limits import MAX_GAIT_NODES
 from ..sim.references import Reference
 from .foot import foot_task_basis, hip_origin, leg_with_foot
 from .ik import FootIK
@@ -85,8 +86,11 @@ class GaitReference(Reference):
     def __init__(self, leg: Leg, path: FootTrajectory, foot: str | None = None,
                  nodes: int = 400, q_guess: ArrayLike | None = None, method: str = "auto",
                  min_conditioning: float = 1e-2) -> None:
-        if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) or nodes < 8:
-            raise GaitError(f"gait grid needs an integer number of nodes >= 8, got {nodes!r}")
+        if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) \
+                or not 8 <= nodes <= MAX_GAIT_NODES:
+            raise GaitError(f"gait grid needs an integer number of nodes in 8 .. "
+                            f"{MAX_GAIT_NODES} (an IK solve each, before the run), got "
+                            f"{nodes!r}")
         self.leg, self.foot = leg_with_foot(leg, foot)
         self.p = leg.p
         self.path = path

@@ -30,9 +30,10 @@ at the tick's last integration stage.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -99,6 +100,19 @@ def accumulate_point(J, p, v, height, normal, ground_velocity, stiffness, dampin
     return depth, fn, speed
 
 
+def _real_array(value: Any) -> np.ndarray | None:
+    """``value`` as a float array; None when it is not real numbers (strings, complex)."""
+    if isinstance(value, str | bytes):
+        return None
+    try:
+        array = np.asarray(value)
+        if array.dtype.kind not in "biuf":
+            return None
+        return array.astype(float)
+    except (TypeError, ValueError):
+        return None
+
+
 @dataclass(frozen=True)
 class Seabed:
     """The seabed plane ``n . x = height`` in the plant's world frame.
@@ -114,14 +128,17 @@ class Seabed:
     velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        n = np.asarray(self.normal, dtype=float)
-        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
-            raise ParameterError(f"seabed normal must be a non-zero 3-vector, got {self.normal}")
-        if not math.isfinite(self.height):
-            raise ParameterError(f"seabed height must be finite, got {self.height!r}")
+        n = _real_array(self.normal)
+        if n is None or n.shape != (3,) or not np.all(np.isfinite(n)) \
+                or np.linalg.norm(n) < 1e-12:
+            raise ParameterError(f"seabed normal must be a non-zero 3-vector, got {self.normal!r}")
+        if isinstance(self.height, bool) or not isinstance(self.height, numbers.Real) \
+                or not math.isfinite(self.height):
+            raise ParameterError(f"seabed height must be a finite number [m], got "
+                                 f"{self.height!r}")
         n = n / np.linalg.norm(n)
-        w = np.asarray(self.velocity, dtype=float)
-        if w.shape != (3,) or not np.all(np.isfinite(w)):
+        w = _real_array(self.velocity)
+        if w is None or w.shape != (3,) or not np.all(np.isfinite(w)):
             raise ParameterError(f"seabed velocity must be a finite 3-vector, got "
                                  f"{self.velocity}")
         if abs(float(w @ n)) > 1e-12:

@@ -102,6 +102,12 @@ def open_storage(url: str) -> optuna.storages.BaseStorage:
             return JournalStorage(JournalFileBackend(str(path)))
         except OSError as exc:
             raise ParameterError(f"cannot open storage {url}: {exc}") from None
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            # Optuna replays the journal when it opens it: a file that is not one fails there
+            # (JSONDecodeError, a record without its keys)
+            raise ParameterError(f"storage {url}: {path} is not an Optuna journal "
+                                 f"({type(exc).__name__}: {' '.join(str(exc).split())[:120]})"
+                                 ) from None
     if "://" not in url:
         raise ParameterError(f"invalid storage URL {url!r}: give an RDB URL (e.g. "
                              f"sqlite:///DIR/study.db, postgresql://user@host/db) or journal:FILE")
@@ -578,9 +584,12 @@ def tune(
         raise ParameterError(f"the search space is for controller '{space.controller}', "
                              f"not '{controller}'")
     out = Path(out)
+    if storage is not None:  # a storage that cannot be opened leaves no empty --out behind
+        backend = open_storage(storage)
     out.mkdir(parents=True, exist_ok=True)
     url = storage or f"sqlite:///{out.resolve() / 'study.db'}"
-    backend = open_storage(url)
+    if storage is None:
+        backend = open_storage(url)
     leg = scenario.build_leg()
     base = _base_gains(scenario, space)
     defaults = TunedGains.from_values(controller, {}, base=base)

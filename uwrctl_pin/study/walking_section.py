@@ -40,6 +40,7 @@ from ..gait import (
 )
 from ..gait.reference import mid_range_posture
 from ..legs.leg import Leg
+from ..limits import MAX_GAIT_NODES
 from ..sim.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
 from ..sim.references import Reference
 from ..sim.result import SimulationResult
@@ -223,8 +224,9 @@ def parse_gait(table: dict[str, Any], source: str) -> GaitSpec:
     if foot is not None and not isinstance(foot, str):
         raise ScenarioError(f"scenario key 'gait.foot' must be a frame name, got {foot!r}")
     nodes = table.get("nodes", 400)
-    if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 8:
-        raise ScenarioError(f"scenario key 'gait.nodes' must be an integer >= 8, got {nodes!r}")
+    if isinstance(nodes, bool) or not isinstance(nodes, int) or not 8 <= nodes <= MAX_GAIT_NODES:
+        raise ScenarioError(f"scenario key 'gait.nodes' must be an integer in 8 .. "
+                            f"{MAX_GAIT_NODES} (an IK solve each, before the run), got {nodes!r}")
     return GaitSpec(parameters, foot=foot, center=_vector3(table, "center", "gait"),
                     direction=_vector3(table, "direction", "gait"), nodes=nodes,
                     speed_given=speed is not None)

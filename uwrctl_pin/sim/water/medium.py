@@ -115,8 +115,9 @@ class GaussMarkovCurrent(Current):
         self.mu = _finite("current mu", mu, 0.0)
         self.noise = _finite("current noise", noise, 0.0)
         # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
-        if isinstance(seed, bool) or not isinstance(cast(object, seed), numbers.Integral):
-            raise ParameterError(f"current seed must be an integer, got {seed!r}")
+        if isinstance(seed, bool) or not isinstance(cast(object, seed), numbers.Integral) \
+                or int(seed) < 0:
+            raise ParameterError(f"current seed must be an integer >= 0, got {seed!r}")
         self.seed = int(seed)
         self._velocity = self.mean.copy()
         self._rng = np.random.default_rng(self.seed)
