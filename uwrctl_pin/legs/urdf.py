@@ -411,6 +411,35 @@ def _check_structure(root: Any, origin: str) -> None:
             f"{', ...' if len(unreached) > 5 else ''} are not connected to the root link "
             f"'{roots[0]}' (their joints form a cycle)")
     _check_origins(root, origin)
+    _check_shapes(root, origin)
+
+
+#: Size attributes of URDF's primitive shapes (how many numbers each holds).
+_SHAPE_SIZES = {"sphere": (("radius", 1),), "box": (("size", 3),),
+                "cylinder": (("radius", 1), ("length", 1)), "capsule": (("radius", 1),
+                                                                        ("length", 1))}
+
+
+def _check_shapes(root: Any, origin: str) -> None:  # an lxml element (no stubs)
+    """Every primitive shape's size is finite and >= 0.
+
+    A negative radius, side or length gives a negative volume, hence negative buoyancy,
+    added mass and drag (the water model reads the collision shapes), silently.
+    """
+    for link in root.iter("link"):
+        for geometry in link.iter("geometry"):
+            for shape in geometry:
+                for key, count in _SHAPE_SIZES.get(shape.tag, ()):
+                    text = shape.get(key)
+                    if text is None:
+                        continue
+                    values = _floats(text, count)
+                    if values is None or min(values) < 0:
+                        where = geometry.getparent().tag
+                        raise URDFError(
+                            f"URDF {origin}: <{shape.tag} {key}> of the {where} of link "
+                            f"'{link.get('name')}' must be {count} finite number(s) >= 0 [m], "
+                            f"got {text!r}")
 
 
 def _check_inertial(origin: str, link: str, mass: float, inertia: np.ndarray | None) -> None:

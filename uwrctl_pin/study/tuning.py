@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import logging
 import math
 import multiprocessing
@@ -98,6 +99,7 @@ def open_storage(url: str) -> optuna.storages.BaseStorage:
             raise ParameterError(f"storage {url}: folder {path.parent} does not exist")
         from optuna.storages.journal import JournalFileBackend, JournalStorage
 
+        _check_journal(url, path)
         try:
             return JournalStorage(JournalFileBackend(str(path)))
         except OSError as exc:
@@ -122,6 +124,32 @@ def open_storage(url: str) -> optuna.storages.BaseStorage:
     except Exception as exc:  # sqlalchemy raises many kinds: name the URL, keep one line
         message = " ".join(str(exc).split("\n")[0].split()) or type(exc).__name__
         raise ParameterError(f"cannot open storage {url}: {message}") from None
+
+
+def _check_journal(url: str, path: Path) -> None:
+    """Refuse a file that is not an Optuna journal: one JSON record with an op_code a line.
+
+    Optuna holds back the error of a bad last line (another process may be writing it) and
+    raises it only once a record follows it, i.e. in the middle of the study.
+    """
+    if not path.is_file():
+        return
+    try:
+        with path.open("rb") as handle:
+            for number, line in enumerate(handle, start=1):
+                if not line.endswith(b"\n"):
+                    break  # a record being written by another process
+                try:
+                    record = json.loads(line)
+                except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+                    raise ParameterError(
+                        f"storage {url}: {path} is not an Optuna journal (line {number}: "
+                        f"{type(exc).__name__}: {' '.join(str(exc).split())[:80]})") from None
+                if not isinstance(record, dict) or "op_code" not in record:
+                    raise ParameterError(f"storage {url}: {path} is not an Optuna journal "
+                                         f"(line {number}: a record without op_code)")
+    except OSError as exc:
+        raise ParameterError(f"cannot open storage {url}: {exc.strerror}") from None
 
 
 def tuning_directions(pareto: bool) -> list[optuna.study.StudyDirection]:

@@ -203,8 +203,23 @@ def _strip_shape(radius_a: float, radius_b: float, length: float, ca: float, cd:
 def _shape_properties(geometry: Any, ca: float | None, cd: float | None,
                       cd_axial: float | None
                       ) -> tuple[str, str, float, np.ndarray, np.ndarray, np.ndarray]:
-    """(kind, description, volume, centroid (shape frame), A (per rho), elements) of a shape."""
+    """(kind, description, volume, centroid (shape frame), A (per rho), elements) of a shape.
+
+    Raises:
+        ParameterError: A primitive with a negative or non-finite size (its volume, hence
+            its buoyancy and added mass, would be negative).
+    """
     import coal
+
+    sizes = {coal.Sphere: ("radius",), coal.Cylinder: ("radius", "halfLength"),
+             coal.Capsule: ("radius", "halfLength"), coal.Box: ("halfSide",)}
+    for cls, names in sizes.items():
+        if isinstance(geometry, cls):
+            for name in names:
+                value = np.asarray(getattr(geometry, name), dtype=float)
+                if not np.all(np.isfinite(value)) or np.any(value < 0):
+                    raise ParameterError(f"{cls.__name__.lower()} {name} must be finite and "
+                                         f">= 0 [m], got {value.tolist()}")
 
     if isinstance(geometry, coal.Sphere):
         r = geometry.radius
@@ -305,9 +320,13 @@ def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryM
         A = np.zeros((6, 6))
         elements = []
         for obj in geoms.get(frame_id, []):
-            kind, text, vol, centroid, A_s, elem = _shape_properties(
-                obj.geometry, ov.added_mass_coefficient, ov.drag_coefficient,
-                ov.axial_drag_coefficient)
+            try:
+                kind, text, vol, centroid, A_s, elem = _shape_properties(
+                    obj.geometry, ov.added_mass_coefficient, ov.drag_coefficient,
+                    ov.axial_drag_coefficient)
+            except ParameterError as exc:
+                raise ParameterError(f"collision shape '{obj.name}' of link '{name}': "
+                                     f"{exc}") from None
             placement = obj.placement  # shape frame in the joint frame
             record.shapes.append(text)
             volume += vol

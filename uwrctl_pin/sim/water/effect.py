@@ -20,6 +20,8 @@ base reuses it as it is.
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -297,6 +299,10 @@ def buoyant_nominal_leg(leg: Leg, density: float,
         ParameterError: A link is neutrally or positively buoyant (m - rho V <= 0), which a
             rigid body cannot represent, or the result is not a physical inertia.
     """
+    if isinstance(density, bool) or not isinstance(density, numbers.Real) \
+            or not math.isfinite(density) or density < 0:
+        raise ParameterError(f"water density must be a finite number >= 0 [kg/m^3], got "
+                             f"{density!r}")
     model = leg.model
     if records is None:
         records = hydrodynamics_from_geometry(model, leg.collision_model, overrides)
