@@ -111,6 +111,7 @@ __all__ = [
     "load_gains",
     "load_tuned",
     "ComputedTorquePD",
+    "OpenLoop",
     "Water",
     "WaterEffect",
     "water_preset",

@@ -21,6 +21,7 @@ from .control import (
 )
 from .control.computed_torque import ComputedTorquePD
 from .control.fuzzy import IT2FNN
+from .control.open_loop import OpenLoop
 from .control.performance import ConstantPerformance, ExponentialPerformance, PerformanceFunction
 from .control.rule_bases import working_range_rules
 from .exceptions import (

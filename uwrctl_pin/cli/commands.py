@@ -24,6 +24,7 @@ from ..study import outputs
 from ..study.scenario import Scenario, load_scenario, run_scenario
 from . import guards
 from .legs import add_leg_options, leg_given, resolve_leg
+from .open_loop import add_open_loop_options, open_loop_controller
 from .plant import add_plant_options, apply_plant_options
 from .progress import Phases, add_progress_option
 from .tune import add_gains_options, apply_gains_options
@@ -159,6 +160,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     add_gait_options(parser)
     add_gains_options(parser)
     add_water_options(parser)
+    add_open_loop_options(parser)
     add_progress_option(parser)
 
 
@@ -171,11 +173,13 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = apply_gait_options(args, scenario)
     scenario = apply_gains_options(args, scenario)
     scenario = apply_water_options(args, scenario)
-    controller = args.controller or scenario.controller
+    open_loop = open_loop_controller(args, scenario)
+    controller = open_loop.name if open_loop else (args.controller or scenario.controller)
     out = Path(args.out or Path("results") / outputs.safe_name(f"{scenario.name}-{controller}"))
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
     phase(f"simulate {controller}")
-    result = run_scenario(scenario, controller=controller, progress=phase.fractions(progress))
+    result = run_scenario(scenario, controller=open_loop or controller,
+                          progress=phase.fractions(progress))
     paths = outputs.write_run(result, out, figures=not args.no_figures, phase=phase)
     m = result.metrics
     status = "completed" if m["completed"] else "TRACKING LOST"

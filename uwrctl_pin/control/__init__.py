@@ -10,6 +10,7 @@ from .base import ANTI_WINDUP, SWITCHING_MODES, Controller, Gains
 from .computed_torque import ComputedTorqueGains, ComputedTorquePD
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
+from .open_loop import OpenLoop, OpenLoopGains
 from .ppt import PPTController, PPTGains
 
 if TYPE_CHECKING:
@@ -30,6 +31,8 @@ __all__ = [
     "IntegralPPTSMC",
     "NonsingularGains",
     "NonsingularPPTSMC",
+    "OpenLoop",
+    "OpenLoopGains",
     "PPTController",
     "PPTGains",
     "SWITCHING_MODES",

@@ -575,7 +575,7 @@ def _read_text(path: Path) -> str:
 
 def run_scenario(
     scenario: Scenario | str | os.PathLike,
-    controller: str | None = None,
+    controller: str | Controller | None = None,
     duration: float | None = None,
     dt: float | None = None,
     progress: Callable[[float], None] | None = None,
@@ -588,6 +588,8 @@ def run_scenario(
     ``progress`` and ``monitor`` are passed to :func:`~uwrctl_pin.sim.simulator.simulate`.
     ``plant_leg``: the leg the plant integrates instead of the scenario's (model mismatch,
     e.g. :func:`~uwrctl_pin.legs.perturb.perturbed_leg`); the controller keeps the nominal one.
+    ``controller``: a name (the scenario's gains apply), or a Controller built by the caller
+    on the scenario's controller leg, e.g. ``OpenLoop(leg, torque=...)`` for an open-loop run.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -598,7 +600,13 @@ def run_scenario(
             duration=settings.duration if duration is None else duration,
             dt=settings.dt if dt is None else dt,
         )
-    ctrl = scenario.make_controller(controller, **gain_overrides)
+    if isinstance(controller, Controller):  # built by the caller (e.g. an OpenLoop)
+        if gain_overrides:
+            raise ParameterError(f"gain overrides {', '.join(gain_overrides)} apply to a "
+                                 f"controller named here, not to the given {controller.name}")
+        ctrl = controller
+    else:
+        ctrl = scenario.make_controller(controller, **gain_overrides)
     leg = scenario.build_leg()
     if len(scenario.q0) != leg.p:
         raise ScenarioError(
