@@ -161,3 +161,44 @@ def test_a_scenario_gait_with_too_many_nodes_is_refused():
 
     with pytest.raises(ScenarioError, match="8 .. 10000"):
         parse_gait({"nodes": 100_000}, "test")
+
+
+# ------------------------------------------------------------------ minor
+@pytest.mark.parametrize("argv, needle", [
+    (["--gait", "step=0.1,step=0.2"], "step is given twice"),
+    (["--no-rig"], "--no-rig applies to a walking run"),
+    (["--load-mass", "2"], "--load-mass applies to a walking run"),
+    (["--no-contact"], "--no-contact applies to a walking run"),
+])
+def test_walking_options_are_not_ignored(tmp_path, capsys, argv, needle):
+    assert main(["run", "paper-4.1", "--duration", "0.05", "--out", str(tmp_path / "r"),
+                 *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_an_unwritable_out_names_the_users_folder(tmp_path, monkeypatch):
+    import errno
+    import os
+    import tempfile
+
+    from uwrctl_pin.study import outputs
+
+    def refuse(prefix, suffix, dir):  # noqa: A002 - tempfile's signature
+        raise PermissionError(errno.EACCES, "Permission denied",
+                              os.path.join(dir, f"{prefix}x1{suffix}"))
+
+    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
+    out = tmp_path / "run"
+    with pytest.raises(PermissionError) as error, outputs.staged_folder(out):
+        pass
+    assert error.value.filename == str(out) and ".staging" not in str(error.value)
+
+
+def test_a_first_tick_divergence_holds_zero_torque_and_finite_water_signals():
+    result = u.run_scenario("paper-4.1-water", duration=0.05, kappa=1e300)
+    assert not result.metrics["completed"] and len(result.t) == 1
+    assert not np.any(result.tau) and not np.any(result.tau_applied)
+    assert result.extras and all(np.all(np.isfinite(v)) for v in result.extras.values())
+    assert "e+300" in result.events_of("tracking_lost")[0].detail

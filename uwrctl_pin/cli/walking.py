@@ -51,6 +51,8 @@ def parse_gait_option(text: str) -> dict:
         if not sep or key not in allowed:
             raise ScenarioError(f"--gait: cannot read {item!r}; give key=value items with "
                                 f"keys {', '.join(allowed)}")
+        if key in table:
+            raise ScenarioError(f"--gait: {key} is given twice ({text!r}); give it once")
         try:
             if key in _VECTOR_KEYS:
                 table[key] = [float(x) for x in value.split(":")]
@@ -69,6 +71,11 @@ def apply_gait_options(args: argparse.Namespace, scenario: Scenario) -> Scenario
     if gait_text is None:
         if getattr(args, "foot", None) is not None:
             raise ScenarioError("--foot names the foot of a gait: give --gait too")
+        for option, given in (("--load-mass", getattr(args, "load_mass", None) is not None),
+                              ("--no-rig", getattr(args, "no_rig", False)),
+                              ("--no-contact", getattr(args, "no_contact", False))):
+            if given:
+                raise ScenarioError(f"{option} applies to a walking run: give --gait too")
         return scenario
     table = parse_gait_option(gait_text)
     if args.foot is not None:

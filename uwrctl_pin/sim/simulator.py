@@ -228,7 +228,8 @@ def simulate(
     bound, bound_rate = np.zeros(p), np.zeros(p)
     tau_actual, u = np.zeros(p), np.zeros(p)
     extras: dict[str, np.ndarray] = {}
-    logs_signals = bool(plant.signals())
+    initial_signals = plant.signals()  # before any step: what a run that never stepped holds
+    logs_signals = bool(initial_signals)
     saturated_ticks = 0
     saturate = bool(settings.saturate)
     violated = np.zeros(p, dtype=bool)
@@ -287,6 +288,14 @@ def simulate(
                                 f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
                                 f"under |torque| up to {np.max(np.abs(u)):.3g}"))
             completed = n + 1
+            if n == 0:
+                # docs/errors.md: a run that failed on its first tick holds one sample, the
+                # initial state with zero torque (the torque that diverged it is in the
+                # event), and the plant's signals from before the step, not its NaN ones.
+                logs[6, 0] = logs[7, 0] = 0.0
+                for name, value in initial_signals.items():
+                    if name in extras:
+                        extras[name][0] = value
             break
         if watched and n % report_every == 0:
             if progress is not None:

@@ -159,6 +159,14 @@ def staged_folder(out_dir: str | os.PathLike, markers: tuple[str, ...] = (MANIFE
         yield stage
         with deferred_signals():
             _swap(stage, out)
+    except OSError as exc:
+        # A read-only or full --out: name the user's folder, not the hidden staging one.
+        named = str(exc.filename or "")
+        if named.startswith(str(out.parent / f".{out.name}.")):
+            inside = Path(named).relative_to(stage) if stage is not None and \
+                Path(named).is_relative_to(stage) else Path()
+            raise type(exc)(exc.errno, exc.strerror, str(out / inside)) from None
+        raise
     finally:
         if stage is not None and stage.exists():
             with deferred_signals():
