@@ -202,3 +202,20 @@ def test_a_first_tick_divergence_holds_zero_torque_and_finite_water_signals():
     assert not np.any(result.tau) and not np.any(result.tau_applied)
     assert result.extras and all(np.all(np.isfinite(v)) for v in result.extras.values())
     assert "e+300" in result.events_of("tracking_lost")[0].detail
+
+
+def test_numpy_scalars_are_numbers_across_the_api():
+    from uwrctl_pin.limits import check_replay_frames
+
+    scenario = u.load_scenario("paper-4.1")
+    adapter = JointEffortController()
+    adapter.configure(scenario.build_leg(), {"controller": "nonsingular",
+                                             "reference": scenario.reference})
+    state = {name: 0.0 for name in adapter.state_interfaces}
+    adapter.activate(np.float32(0.0), state)
+    commands = adapter.update(np.float64(0.001), np.float32(0.001), state)
+    assert all(np.isfinite(list(commands.values())))
+    assert u.ProportionalDisturbance(np.float32(0.05)).kernel_form() is not None
+    check_replay_frames(1.0, np.float32(30.0))
+    with pytest.raises(ParameterError, match="period must be a finite time > 0"):
+        adapter.update(0.002, np.float32(-1.0), state)

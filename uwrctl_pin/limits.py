@@ -8,6 +8,7 @@ the input asked for and what the limit is.
 
 from __future__ import annotations
 
+import numbers
 import os
 from pathlib import Path
 
@@ -116,7 +117,7 @@ def check_replay_frames(duration: float, fps: float) -> None:
     Raises:
         ParameterError: duration x fps is over the limit (or fps is not a positive number).
     """
-    if not (isinstance(fps, int | float) and fps > 0 and fps == fps and fps != float("inf")):
+    if not (isinstance(fps, numbers.Real) and fps > 0 and fps == fps and fps != float("inf")):
         raise ParameterError(f"fps must be a positive number, got {fps!r}")
     frames = duration * fps + 1
     if frames > MAX_REPLAY_FRAMES:

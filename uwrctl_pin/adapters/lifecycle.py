@@ -159,7 +159,7 @@ class LifecycleController(ABC):
         """
         if self.lifecycle_state != "active":
             self._require("update", ("active",))
-        if not (isinstance(period, int | float) and not isinstance(period, bool)
+        if not (isinstance(period, numbers.Real) and not isinstance(period, bool)
                 and math.isfinite(period) and period > 0):
             raise ParameterError(f"update period must be a finite time > 0 s, got {period!r}")
         time = self._time(time, "time")
@@ -199,7 +199,7 @@ class LifecycleController(ABC):
 
     @staticmethod
     def _time(value: object, name: str) -> float:
-        if not (isinstance(value, int | float) and not isinstance(value, bool)
+        if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
                 and math.isfinite(value)):
             raise ParameterError(f"{name} must be a finite time [s], got {value!r}")
         return float(value)

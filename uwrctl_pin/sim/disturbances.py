@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 
@@ -55,7 +56,7 @@ class ProportionalDisturbance(Disturbance):
     """
 
     def __init__(self, fraction: float = 0.05):
-        if not (isinstance(fraction, int | float) and 0.0 <= fraction < 1.0):
+        if not (isinstance(fraction, numbers.Real) and 0.0 <= fraction < 1.0):
             raise ParameterError(f"disturbance fraction must lie in [0, 1), got {fraction!r}")
         self.fraction = float(fraction)
         self.gain = self.fraction / (1.0 - self.fraction)

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -139,7 +140,7 @@ class FootContact:
         object.__setattr__(self, "offset", offset)
         for name in ("radius", "friction"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) \
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                     or not math.isfinite(value) or value <= 0:
                 raise ParameterError(f"FootContact.{name} must be a number > 0, got {value!r}")
             object.__setattr__(self, name, float(value))
@@ -399,7 +400,7 @@ class MujocoPlant(LegPlant):
             raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
         if seabed is not None and foot is None:
             raise ParameterError("a seabed needs a foot: give foot=FootContact(frame, ...)")
-        if seabed is not None and not (isinstance(seabed, int | float)
+        if seabed is not None and not (isinstance(seabed, numbers.Real)
                                        and not isinstance(seabed, bool)
                                        and math.isfinite(seabed)):
             raise ParameterError(f"seabed must be a height [m], got {seabed!r}")

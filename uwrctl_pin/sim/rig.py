@@ -20,6 +20,7 @@ mass the leg carries in the robot, and run a treadmill under it. Here, in the pl
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 import pinocchio as pin
@@ -48,7 +49,7 @@ def stance_rig_leg(leg: Leg, load_mass: float, travel: tuple[float, float] = (-1
         A Leg whose first joint is ``rig_slider`` (z up, at the leg's base origin) followed
         by the leg's joints in their order.
     """
-    if not (isinstance(load_mass, int | float) and math.isfinite(load_mass) and load_mass > 0):
+    if not (isinstance(load_mass, numbers.Real) and math.isfinite(load_mass) and load_mass > 0):
         raise ParameterError(f"rig load mass must be > 0 kg, got {load_mass!r}")
     rig = pin.Model()
     rig.name = f"{leg.name}-rig"

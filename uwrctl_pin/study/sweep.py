@@ -18,6 +18,7 @@ import copy
 import json
 import logging
 import math
+import numbers
 import os
 import signal
 import time
@@ -185,7 +186,7 @@ def connect(scheduler: Any = None, workers: int | None = None,
 
     if scheduler is not None and not isinstance(scheduler, str):
         return scheduler, None
-    if isinstance(timeout, bool) or not isinstance(timeout, int | float) \
+    if isinstance(timeout, bool) or not isinstance(timeout, numbers.Real) \
             or not 0 < timeout < math.inf:
         raise SweepSpecError(f"the connect timeout must be a finite number of seconds > 0, "
                              f"got {timeout!r}")
