@@ -13,7 +13,6 @@ lives in the rooms (``uwrctl_pin.legs``, ``.control``, ``.sim``, ``.study``, ``.
 """
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 from . import exceptions as _exceptions
@@ -21,10 +20,21 @@ from . import exceptions as _exceptions
 if TYPE_CHECKING:
     from ._api import *  # noqa: F403 - the names of __all__, for type checkers
 
-try:  # the one version source is pyproject.toml, read from the installed metadata
-    __version__ = version("uwrctl_pin")
-except PackageNotFoundError:  # a source tree that was never installed
-    __version__ = "0+unknown"
+    __version__: str
+
+
+def _version() -> str:
+    """The installed version: the one version source is pyproject.toml's metadata.
+
+    Read on first use (``importlib.metadata`` costs a tenth of a second to import, and
+    ``uwrctl`` installs its signal handling only once this package is imported).
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("uwrctl_pin")
+    except PackageNotFoundError:  # a source tree that was never installed
+        return "0+unknown"
 
 __all__ = [
     "FootFrameError",
@@ -126,6 +136,9 @@ _SUBMODULES = frozenset({"legs", "control", "sim", "study", "gait", "adapters", 
 
 def __getattr__(name: str) -> Any:
     """Import a public name on first use (PEP 562); errors come from the light module."""
+    if name == "__version__":
+        globals()[name] = value = _version()
+        return value
     if name in _exceptions.__all__:
         return getattr(_exceptions, name)
     if name in __all__:
