@@ -65,6 +65,9 @@ def _sweep_command(args: argparse.Namespace) -> int:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     if args.scheduler is not None and args.workers is not None:
         raise ParameterError("give --workers (a local cluster) or --scheduler, not both")
+    if not 0 < args.connect_timeout < float("inf"):  # NaN fails too
+        raise ParameterError(f"--connect-timeout must be a finite number of seconds > 0, "
+                             f"got {args.connect_timeout!r}")
     if args.flush_every < 1:
         raise ParameterError(f"--flush-every must be >= 1, got {args.flush_every}")
     spec = load_sweep_spec(args.spec)
