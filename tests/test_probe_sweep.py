@@ -267,3 +267,19 @@ def test_a_real_scheduler_passes_the_handshake_check():
         client, owned = connect(cluster.scheduler_address, timeout=10)
         assert owned is None and client.scheduler_info()["address"] == cluster.scheduler_address
         client.close()
+
+
+def test_a_summary_where_one_controller_only_failed(done, tmp_path):
+    spec = parse_sweep_spec(_data())
+    good = done[1]
+    bad = good.set_column(good.schema.get_field_index("controller"), "controller",
+                          pa.array(["asmc"] * good.num_rows))
+    bad = bad.set_column(bad.schema.get_field_index("status"), "status",
+                         pa.array(["rejected"] * good.num_rows))
+    bad = bad.set_column(bad.schema.get_field_index("run_id"), "run_id",
+                         pa.array([i + good.num_rows for i in range(good.num_rows)]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        paths = write_summary(pa.concat_tables([good, bad]), spec, tmp_path)
+    text = paths["summary"].read_text()
+    assert "| asmc | 3 | 0 / 0 | - |" in text and "| nonsingular | 3 |" in text
