@@ -469,8 +469,8 @@ def rerun(spec: SweepSpec | str | os.PathLike, run_id: int, out: str | os.PathLi
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
     out = Path(out)
-    if (out.parent / "sweep.json").exists():
-        check_folder(out.parent, spec)
+    if any((out.parent / name).exists() for name in ("sweep.json", "results.parquet", "parts")):
+        check_folder(out.parent, spec)  # out's parent is a sweep folder
     spec.plan(run_id)  # an id outside the sweep is refused before any work
     row, result = run_with_result(spec, run_id)
     if result is not None:
