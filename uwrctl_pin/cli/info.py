@@ -100,6 +100,7 @@ def gait_info(leg: Leg, gait: str, foot: str | None = None) -> dict[str, Any]:
     Raises:
         ScenarioError, GaitError, FootFrameError: A bad ``--gait`` text or foot frame.
     """
+    from ..gait import StepGait
     from ..gait.foot import foot_task_basis, hip_origin, leg_with_foot, resolve_foot
     from ..study.walking_section import parse_gait
     from .walking import parse_gait_option
@@ -128,6 +129,7 @@ def gait_info(leg: Leg, gait: str, foot: str | None = None) -> dict[str, Any]:
         out["refused"] = str(exc)
         return out
     path = reference.path
+    assert isinstance(path, StepGait)  # a GaitSpec walks a StepGait
     out.update(center=_vector(path.center), direction=_vector(path.direction),
                up=_vector(path.up))
     return out

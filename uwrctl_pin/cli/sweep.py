@@ -9,6 +9,7 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
+from typing import TextIO
 
 __all__ = ["add_sweep_arguments", "sweep_command"]
 
@@ -40,7 +41,8 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
                         "(for scripts that wait on the sweep)")
 
 
-def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
+def _warning_line(message: Warning | str, category: type[Warning], filename: str,  # noqa: ARG001
+                  lineno: int, file: TextIO | None = None, line: str | None = None) -> None:
     """A warning (a damaged file of the sweep folder) as one line on stderr."""
     text = " ".join(str(message).split())
     print(f"uwrctl: warning: {text}", file=sys.stderr, flush=True)

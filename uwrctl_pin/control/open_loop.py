@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -23,6 +23,9 @@ from .._arrays import as_vector
 from .._kernels import param_layout
 from ..exceptions import ParameterError, SimulationError, UwrctlError
 from .base import Controller, Gains
+
+if TYPE_CHECKING:
+    from ..legs.leg import Leg
 
 __all__ = ["OpenLoop", "OpenLoopGains", "OpenLoopSlots"]
 
@@ -58,7 +61,7 @@ class OpenLoop(Controller):
     Gains: ClassVar[type[OpenLoopGains]] = OpenLoopGains
     PARAMS: ClassVar[Any] = OpenLoopSlots
 
-    def __init__(self, leg, torque: Torque = None, **kwargs: Any) -> None:
+    def __init__(self, leg: Leg, torque: Torque = None, **kwargs: Any) -> None:
         self._torque_given = torque
         super().__init__(leg, **kwargs)
 
@@ -105,8 +108,10 @@ class OpenLoop(Controller):
 
     # ------------------------------------------------------------------ helpers
     def _call(self, t: float) -> np.ndarray:
+        function = self._function
+        assert function is not None  # update calls it only then
         try:
-            tau = as_vector(self._function(t), "torque(t)", self.p)
+            tau = as_vector(function(t), "torque(t)", self.p)
         except UwrctlError as exc:
             raise SimulationError(f"open-loop torque(t) at t = {t:.6g} s: {exc}") from None
         except Exception as exc:  # a user's function: name it

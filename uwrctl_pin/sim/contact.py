@@ -168,11 +168,12 @@ class ContactModel:
     def __post_init__(self):
         for name in ("stiffness", "exponent", "slip_velocity"):
             value = getattr(self, name)
-            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and float(value) > 0):
                 raise ParameterError(f"contact {name} must be > 0, got {value!r}")
         for name in ("damping", "mu"):
             value = getattr(self, name)
-            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value >= 0):
+            if not (isinstance(value, numbers.Real) and math.isfinite(value)
+                    and float(value) >= 0):
                 raise ParameterError(f"contact {name} must be >= 0, got {value!r}")
 
     def force(self, point: ArrayLike, velocity: ArrayLike,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 
@@ -56,7 +57,8 @@ class ProportionalDisturbance(Disturbance):
     """
 
     def __init__(self, fraction: float = 0.05):
-        if not (isinstance(fraction, numbers.Real) and 0.0 <= fraction < 1.0):
+        # typeshed's float is no numbers.Real; the check is for numpy scalars and bad input
+        if not (isinstance(cast(object, fraction), numbers.Real) and 0.0 <= float(fraction) < 1.0):
             raise ParameterError(f"disturbance fraction must lie in [0, 1), got {fraction!r}")
         self.fraction = float(fraction)
         self.gain = self.fraction / (1.0 - self.fraction)
