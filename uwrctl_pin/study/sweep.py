@@ -23,7 +23,7 @@ import os
 import signal
 import time
 import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -338,12 +338,31 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
     cluster = None
     if pending and not serial:
         client, cluster = connect(client, workers, connect_timeout)
+    # Ctrl-C while a call to our own cluster waits makes Dask's event loop log a callback
+    # error (tornado) at once, and the closing cluster more: our own cluster's noise, quiet
+    # while it lives.
+    quiet = _quiet_cluster_logs() if cluster is not None else contextlib.nullcontext()
+    with quiet:
+        try:
+            return _sweep(spec, out, client, serial, progress, summary, on_rows, flush_rows,
+                          started)
+        finally:
+            if cluster is not None:
+                _close(client, cluster)
+
+
+@contextlib.contextmanager
+def _quiet_cluster_logs() -> Iterator[None]:
+    """The loggers of Dask's client-side event loop at CRITICAL, restored after."""
+    loggers = [logging.getLogger(name) for name in ("distributed", "asyncio", "tornado")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
     try:
-        return _sweep(spec, out, client, serial, progress, summary, on_rows, flush_rows,
-                      started)
+        yield
     finally:
-        if cluster is not None:
-            _close(client, cluster)
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def _close(client: Any, cluster: Any) -> None:
@@ -351,23 +370,16 @@ def _close(client: Any, cluster: Any) -> None:
 
     Closed after Ctrl-C, the in-process scheduler logs the tasks it was handling (a scatter
     that lost its worker) as errors, and asyncio the futures nobody awaits any more: noise
-    of a shutdown we asked for, so those loggers are quiet while it closes.
+    of a shutdown we asked for (the loggers are quiet meanwhile, :func:`_quiet_cluster_logs`).
     """
     import gc
 
-    loggers = [logging.getLogger(name) for name in ("distributed", "asyncio", "tornado")]
-    levels = [logger.level for logger in loggers]
-    for logger in loggers:
-        logger.setLevel(logging.CRITICAL)
-    try:
+    with _quiet_cluster_logs():
         with contextlib.suppress(Exception):
             client.close()
         with contextlib.suppress(Exception):
             cluster.close()
         gc.collect()  # the abandoned tasks are reported when collected: now, quietly
-    finally:
-        for logger, level in zip(loggers, levels, strict=True):
-            logger.setLevel(level)
 
 
 def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
