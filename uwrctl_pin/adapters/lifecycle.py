@@ -19,13 +19,14 @@ name, a missing interface, a period <= 0 or a call out of order is a named error
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import InterfaceError, LifecycleError, ParameterError
+from ..exceptions import InputError, InterfaceError, LifecycleError, ParameterError
 
 if TYPE_CHECKING:
     from ..legs.leg import Leg
@@ -36,6 +37,14 @@ __all__ = ["LifecycleController", "STATES", "POSITION", "VELOCITY", "EFFORT"]
 STATES = ("unconfigured", "inactive", "active")
 #: Interface suffixes.
 POSITION, VELOCITY, EFFORT = "position", "velocity", "effort"
+
+
+def _real(state: Mapping[str, Any], name: str) -> float:
+    """A state interface's value as a float; a string, complex or other non-real is named."""
+    value = state[name]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"state interface {name} must be a real number, got {value!r}")
+    return float(value)
 
 
 class LifecycleController(ABC):
@@ -88,8 +97,8 @@ class LifecycleController(ABC):
                                  f"{', '.join(valid)}")
         q, v = self._q, self._v
         for i, joint in enumerate(self.joint_names):
-            q[i] = state[f"{joint}/{POSITION}"]
-            v[i] = state[f"{joint}/{VELOCITY}"]
+            q[i] = _real(state, f"{joint}/{POSITION}")
+            v[i] = _real(state, f"{joint}/{VELOCITY}")
         return q, v
 
     def state_from_arrays(self, names: Sequence[str], position: Sequence[float],
@@ -150,7 +159,7 @@ class LifecycleController(ABC):
         """
         if self.lifecycle_state != "active":
             self._require("update", ("active",))
-        if not (isinstance(period, int | float) and not isinstance(period, bool)
+        if not (isinstance(period, numbers.Real) and not isinstance(period, bool)
                 and math.isfinite(period) and period > 0):
             raise ParameterError(f"update period must be a finite time > 0 s, got {period!r}")
         time = self._time(time, "time")
@@ -190,7 +199,7 @@ class LifecycleController(ABC):
 
     @staticmethod
     def _time(value: object, name: str) -> float:
-        if not (isinstance(value, int | float) and not isinstance(value, bool)
+        if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
                 and math.isfinite(value)):
             raise ParameterError(f"{name} must be a finite time [s], got {value!r}")
         return float(value)

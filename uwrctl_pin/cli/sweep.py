@@ -6,7 +6,10 @@ Dask and pyarrow are imported only when the command runs, so ``uwrctl --help`` s
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from pathlib import Path
+from typing import TextIO
 
 __all__ = ["add_sweep_arguments", "sweep_command"]
 
@@ -38,8 +41,24 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
                         "(for scripts that wait on the sweep)")
 
 
+def _warning_line(message: Warning | str, category: type[Warning], filename: str,  # noqa: ARG001
+                  lineno: int, file: TextIO | None = None, line: str | None = None) -> None:
+    """A warning (a damaged file of the sweep folder) as one line on stderr."""
+    text = " ".join(str(message).split())
+    print(f"uwrctl: warning: {text}", file=sys.stderr, flush=True)
+
+
 def sweep_command(args: argparse.Namespace) -> int:
     """Run (or resume) a sweep, or rerun one of its runs."""
+    from ..sweep.store import SweepStoreWarning
+
+    with warnings.catch_warnings():
+        warnings.showwarning = _warning_line
+        warnings.simplefilter("always", SweepStoreWarning)
+        return _sweep_command(args)
+
+
+def _sweep_command(args: argparse.Namespace) -> int:
     from ..exceptions import ParameterError
     from ..extras import Extra, require
 
@@ -51,6 +70,9 @@ def sweep_command(args: argparse.Namespace) -> int:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     if args.scheduler is not None and args.workers is not None:
         raise ParameterError("give --workers (a local cluster) or --scheduler, not both")
+    if not 0 < args.connect_timeout < float("inf"):  # NaN fails too
+        raise ParameterError(f"--connect-timeout must be a finite number of seconds > 0, "
+                             f"got {args.connect_timeout!r}")
     if args.flush_every < 1:
         raise ParameterError(f"--flush-every must be >= 1, got {args.flush_every}")
     spec = load_sweep_spec(args.spec)
@@ -58,8 +80,9 @@ def sweep_command(args: argparse.Namespace) -> int:
         from ..sweep.store import SweepStore
         from ..sweep.summary import write_summary
 
-        with SweepStore(args.out, spec) as store:
-            table = store.consolidate()
+        # read only: a summary writes summary.md and its figures, nothing of the table
+        with SweepStore(args.out, spec, readonly=True) as store:
+            table = store.table()
         if not table.num_rows:
             raise ParameterError(f"{args.out} holds no rows of sweep '{spec.name}' yet")
         paths = write_summary(table, spec, args.out)
@@ -67,6 +90,9 @@ def sweep_command(args: argparse.Namespace) -> int:
               f"{paths['summary']}")
         return 0
     if args.rerun is not None:
+        from ..sweep.store import check_folder
+
+        check_folder(args.out, spec)  # also when DIR holds no sweep.json yet
         out = Path(args.out) / f"run-{args.rerun}"
         row = rerun(spec, args.rerun, out)
         print(f"run {row['run_id']} ({row['controller']}, sample {row['sample']}, seed "

@@ -23,6 +23,7 @@ from .base import ANTI_WINDUP, SWITCHING_MODES, AntiWindup, Controller, Gains, S
 from .computed_torque import ComputedTorqueGains, ComputedTorquePD
 from .integral import ZETA_RATES, IntegralGains, IntegralPPTSMC, ZetaRate
 from .nonsingular import NonsingularGains, NonsingularPPTSMC
+from .open_loop import OpenLoop, OpenLoopGains
 from .ppt import PPTController, PPTGains
 
 if TYPE_CHECKING:
@@ -46,6 +47,8 @@ __all__ = [
     "IntegralPPTSMC",
     "NonsingularGains",
     "NonsingularPPTSMC",
+    "OpenLoop",
+    "OpenLoopGains",
     "PPTController",
     "PPTGains",
     "SWITCHING_MODES",

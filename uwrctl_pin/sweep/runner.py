@@ -18,9 +18,12 @@ import copy
 import json
 import logging
 import math
+import numbers
 import os
+import signal
 import time
-from collections.abc import Callable, Iterable
+import warnings
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,7 +35,13 @@ from ..exceptions import UwrctlError
 from ..legs.leg import Leg
 from ..scenario.spec import Scenario, leg_from_spec, parse_scenario, run_scenario
 from .spec import RunPlan, SweepSpec, SweepSpecError, load_sweep_spec
-from .store import METRIC_COLUMNS, SweepStore, param_column
+from .store import (
+    METRIC_COLUMNS,
+    SweepStore,
+    SweepStoreWarning,
+    check_folder,
+    param_column,
+)
 
 __all__ = ["SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
            "default_workers", "connect"]
@@ -177,18 +186,110 @@ def connect(scheduler: Any = None, workers: int | None = None,
 
     if scheduler is not None and not isinstance(scheduler, str):
         return scheduler, None
+    if isinstance(timeout, bool) or not isinstance(timeout, numbers.Real) \
+            or not 0 < timeout < math.inf:
+        raise SweepSpecError(f"the connect timeout must be a finite number of seconds > 0, "
+                             f"got {timeout!r}")
     if scheduler is not None:
+        deadline = time.monotonic() + timeout
+        _probe_scheduler(scheduler, timeout)
         try:
-            return Client(scheduler, timeout=f"{timeout}s"), None
+            return Client(scheduler, timeout=f"{max(deadline - time.monotonic(), 0.1)}s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepSpecError(f"cannot reach the Dask scheduler at {scheduler}: "
                                  f"{type(exc).__name__}: {exc}") from None
     n = default_workers() if workers is None else workers
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise SweepSpecError(f"workers must be an integer >= 1, got {workers!r}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    cluster = None
+    try:
+        # The worker processes must not see the terminal's Ctrl-C (it goes to the whole
+        # process group; each worker printed a KeyboardInterrupt trace): SIGINT is blocked
+        # in this thread while the cluster starts, so its event-loop thread, and every
+        # worker it spawns (also a restarted one), inherit the blocked mask. This thread's
+        # mask is restored at once; a SIGINT that came meanwhile is delivered then. The
+        # client closes the workers when it stops. multiprocessing's resource tracker is
+        # started first: starting it unblocks SIGINT in the thread that starts it.
+        from multiprocessing import resource_tracker
+
+        resource_tracker.ensure_running()
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            # The scheduler serves HTTP (health, metrics) even without a dashboard, on 8787
+            # by default, and warns when that port is taken: any free port, no dashboard.
+            # A worker's errors are its runs' rows; the cluster's own logs (a heartbeat
+            # that fails while the cluster closes) are silenced.
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.CRITICAL,
+                                   scheduler_kwargs={"dashboard_address": ":0"})
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        return Client(cluster), cluster
+    except BaseException:
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close()
+        raise
+
+
+#: Largest first message a Dask scheduler sends (its handshake: a small msgpack mapping).
+MAX_HANDSHAKE_BYTES = 1 << 20
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Check that a ``tcp://`` address answers like a Dask scheduler, within ``timeout``.
+
+    A Dask listener writes its handshake first: an 8-byte length, then that many bytes.
+    Dask's own client waits for it without a deadline (an HTTP server, which says nothing
+    until asked, hangs it) and allocates whatever length it is sent (a peer that sends
+    2**61 crashes it), so this reads it first, bounded in time and size.
+
+    Raises:
+        SweepSpecError: Unreachable, silent, or sends something that is not a handshake.
+    """
+    import socket
+    import struct
+
+    scheme, _, location = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return  # tls://, ws://, inproc://: Dask's own connection only
+    host, _, port = location.rpartition(":")
+    host = host.strip("[]")
+    if not host or not port.isdigit():
+        raise SweepSpecError(f"scheduler address {address!r} is not tcp://HOST:PORT")
+    deadline = time.monotonic() + timeout
+
+    def left() -> float:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            raise TimeoutError
+        return remaining
+
+    try:
+        with socket.create_connection((host, int(port)), timeout=left()) as sock:
+            received = b""
+            need = 8
+            while len(received) < need:
+                sock.settimeout(left())
+                chunk = sock.recv(need - len(received))
+                if not chunk:
+                    raise SweepSpecError(f"{address} closed the connection before a Dask "
+                                         f"handshake: not a Dask scheduler")
+                received += chunk
+                if need == 8 and len(received) == 8:
+                    (length,) = struct.unpack("<Q", received)
+                    if not 0 < length <= MAX_HANDSHAKE_BYTES:
+                        raise SweepSpecError(
+                            f"{address} sent a first message of {length} bytes, not a Dask "
+                            f"handshake (at most {MAX_HANDSHAKE_BYTES}): not a Dask scheduler")
+                    need = 8 + length
+    except TimeoutError:
+        raise SweepSpecError(f"no Dask handshake from {address} within {timeout:g} s "
+                             f"(--connect-timeout): not a Dask scheduler, or not answering"
+                             ) from None
+    except OSError as exc:
+        raise SweepSpecError(f"cannot reach the Dask scheduler at {address}: "
+                             f"{exc.strerror or type(exc).__name__}") from None
 
 
 def _progress(total: int, initial: int, enabled: bool) -> Any:
@@ -228,6 +329,63 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
     started = time.perf_counter()
+    # Everything that can refuse (another sweep's folder, a scheduler that does not answer)
+    # is checked before anything is written into ``out``.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SweepStoreWarning)  # the writing store says it
+        with SweepStore(out, spec, readonly=True) as reader:
+            pending = spec.n_runs - len(reader.done())
+    cluster = None
+    if pending and not serial:
+        client, cluster = connect(client, workers, connect_timeout)
+    # Ctrl-C while a call to our own cluster waits makes Dask's event loop log a callback
+    # error (tornado) at once, and the closing cluster more: our own cluster's noise, quiet
+    # while it lives.
+    quiet = _quiet_cluster_logs() if cluster is not None else contextlib.nullcontext()
+    with quiet:
+        try:
+            return _sweep(spec, out, client, serial, progress, summary, on_rows, flush_rows,
+                          started)
+        finally:
+            if cluster is not None:
+                _close(client, cluster)
+
+
+@contextlib.contextmanager
+def _quiet_cluster_logs() -> Iterator[None]:
+    """The loggers of Dask's client-side event loop at CRITICAL, restored after."""
+    loggers = [logging.getLogger(name) for name in ("distributed", "asyncio", "tornado")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+def _close(client: Any, cluster: Any) -> None:
+    """Close a LocalCluster this module made, quietly (its workers may be gone already).
+
+    Closed after Ctrl-C, the in-process scheduler logs the tasks it was handling (a scatter
+    that lost its worker) as errors, and asyncio the futures nobody awaits any more: noise
+    of a shutdown we asked for (the loggers are quiet meanwhile, :func:`_quiet_cluster_logs`).
+    """
+    import gc
+
+    with _quiet_cluster_logs():
+        with contextlib.suppress(Exception):
+            client.close()
+        with contextlib.suppress(Exception):
+            cluster.close()
+        gc.collect()  # the abandoned tasks are reported when collected: now, quietly
+
+
+def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
+           progress: bool, summary: bool,
+           on_rows: Callable[[list[dict[str, Any]]], None] | None, flush_rows: int,
+           started: float) -> SweepOutcome:
     store = SweepStore(out, spec)
     store.consolidate()
     done = store.done()
@@ -248,7 +406,7 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
     bar = _progress(spec.n_runs, len(done), progress)
     finished = False
     try:
-        for row in _rows(spec, todo, client, workers, serial, connect_timeout):
+        for row in _rows(spec, todo, client, serial):
             buffer.append(row)
             ran += 1
             bar.update(1)
@@ -272,9 +430,9 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
                         elapsed=time.perf_counter() - started, summary=paths)
 
 
-def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
-          serial: bool, timeout: float) -> Iterable[dict[str, Any]]:
-    """Rows of the runs in ``todo``, in completion order."""
+def _rows(spec: SweepSpec, todo: list[int], client: Any,
+          serial: bool) -> Iterable[dict[str, Any]]:
+    """Rows of the runs in ``todo``, in completion order (``client``: a connected Client)."""
     if serial:
         for run_id in todo:
             yield _task(spec, run_id)
@@ -283,25 +441,17 @@ def _rows(spec: SweepSpec, todo: list[int], client: Any, workers: int | None,
         return
     from dask.distributed import as_completed
 
-    client, cluster = connect(client, workers, timeout)
-    try:
-        spec_future = client.scatter(spec, broadcast=True, hash=False)
-        keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]
-        futures = client.map(_task, [spec_future] * len(todo), todo, key=keys, pure=False)
-        ids = dict(zip((f.key for f in futures), todo, strict=True))
-        for future in as_completed(futures):
-            try:
-                row = future.result()
-            except Exception as exc:  # noqa: BLE001 - a run Dask gave up on (KilledWorker)
-                row = _failed_row(spec, ids[future.key], exc)
-            future.release()
-            yield row
-    finally:
-        if cluster is not None:
-            with contextlib.suppress(Exception):
-                client.close()
-            with contextlib.suppress(Exception):
-                cluster.close()
+    spec_future = client.scatter(spec, broadcast=True, hash=False)
+    keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]
+    futures = client.map(_task, [spec_future] * len(todo), todo, key=keys, pure=False)
+    ids = dict(zip((f.key for f in futures), todo, strict=True))
+    for future in as_completed(futures):
+        try:
+            row = future.result()
+        except Exception as exc:  # noqa: BLE001 - a run Dask gave up on (KilledWorker)
+            row = _failed_row(spec, ids[future.key], exc)
+        future.release()
+        yield row
 
 
 def _failed_row(spec: SweepSpec, run_id: int, exc: BaseException) -> dict[str, Any]:
@@ -314,20 +464,29 @@ def rerun(spec: SweepSpec | str | os.PathLike, run_id: int, out: str | os.PathLi
           figures: bool = True) -> dict[str, Any]:
     """Run one run alone and write its full result folder (``uwrctl view`` reads it).
 
+    ``out`` is usually ``DIR/run-ID`` of the sweep folder ``DIR`` (``uwrctl sweep --rerun``):
+    when its parent is a sweep folder, its fingerprint must be the spec's (a rerun of another
+    spec would write a run that the table beside it does not hold).
+
     Returns:
         Its row (equal to the sweep table's row but for the wall times); also written to
-        ``out/row.json``.
+        ``out/row.json`` with the sweep's name and fingerprint.
 
     Raises:
-        SweepSpecError: ``run_id`` is not a run of the sweep.
+        SweepSpecError: ``run_id`` is not a run of the sweep, or ``out``'s parent is the
+            folder of another sweep.
     """
     from ..results.folders import write_json, write_run
 
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
-    row, result = run_with_result(spec, run_id)
     out = Path(out)
+    if any((out.parent / name).exists() for name in ("sweep.json", "results.parquet", "parts")):
+        check_folder(out.parent, spec)  # out's parent is a sweep folder
+    spec.plan(run_id)  # an id outside the sweep is refused before any work
+    row, result = run_with_result(spec, run_id)
     if result is not None:
         write_run(result, out, figures=figures)
-    write_json({**copy.deepcopy(row), "sweep": spec.name}, out / "row.json")
+    write_json({**copy.deepcopy(row), "sweep": spec.name, "fingerprint": spec.fingerprint()},
+               out / "row.json")
     return row

@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
+import logging
 import math
 import multiprocessing
 import os
@@ -91,10 +93,17 @@ def open_storage(url: str) -> optuna.storages.BaseStorage:
             raise ParameterError(f"storage {url}: folder {path.parent} does not exist")
         from optuna.storages.journal import JournalFileBackend, JournalStorage
 
+        _check_journal(url, path)
         try:
             return JournalStorage(JournalFileBackend(str(path)))
         except OSError as exc:
             raise ParameterError(f"cannot open storage {url}: {exc}") from None
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            # Optuna replays the journal when it opens it: a file that is not one fails there
+            # (JSONDecodeError, a record without its keys)
+            raise ParameterError(f"storage {url}: {path} is not an Optuna journal "
+                                 f"({type(exc).__name__}: {' '.join(str(exc).split())[:120]})"
+                                 ) from None
     if "://" not in url:
         raise ParameterError(f"invalid storage URL {url!r}: give an RDB URL (e.g. "
                              f"sqlite:///DIR/study.db, postgresql://user@host/db) or journal:FILE")
@@ -109,6 +118,32 @@ def open_storage(url: str) -> optuna.storages.BaseStorage:
     except Exception as exc:  # sqlalchemy raises many kinds: name the URL, keep one line
         message = " ".join(str(exc).split("\n")[0].split()) or type(exc).__name__
         raise ParameterError(f"cannot open storage {url}: {message}") from None
+
+
+def _check_journal(url: str, path: Path) -> None:
+    """Refuse a file that is not an Optuna journal: one JSON record with an op_code a line.
+
+    Optuna holds back the error of a bad last line (another process may be writing it) and
+    raises it only once a record follows it, i.e. in the middle of the study.
+    """
+    if not path.is_file():
+        return
+    try:
+        with path.open("rb") as handle:
+            for number, line in enumerate(handle, start=1):
+                if not line.endswith(b"\n"):
+                    break  # a record being written by another process
+                try:
+                    record = json.loads(line)
+                except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+                    raise ParameterError(
+                        f"storage {url}: {path} is not an Optuna journal (line {number}: "
+                        f"{type(exc).__name__}: {' '.join(str(exc).split())[:80]})") from None
+                if not isinstance(record, dict) or "op_code" not in record:
+                    raise ParameterError(f"storage {url}: {path} is not an Optuna journal "
+                                         f"(line {number}: a record without op_code)")
+    except OSError as exc:
+        raise ParameterError(f"cannot open storage {url}: {exc.strerror}") from None
 
 
 def tuning_directions(pareto: bool) -> list[optuna.study.StudyDirection]:
@@ -206,6 +241,15 @@ def _objective(job: _Job, scenario: Scenario
     owner = _owner()
 
     def objective(trial: optuna.Trial) -> float | tuple[float, float]:
+        try:
+            return run_trial(trial)
+        except KeyboardInterrupt:
+            # Wherever Ctrl-C lands in the trial (sampling, the run, the attributes), Optuna
+            # marks it failed; this reason makes a resumed study run its parameters again.
+            trial.set_user_attr("reason", "interrupted")
+            raise
+
+    def run_trial(trial: optuna.Trial) -> float | tuple[float, float]:
         trial.set_user_attr("owner", owner)
         values = {name: _suggest(trial, r) for name, r in job.space.ranges.items()}
         try:
@@ -230,13 +274,8 @@ def _objective(job: _Job, scenario: Scenario
                 trial.set_user_attr("reason", reason)
                 raise optuna.TrialPruned(reason)
 
-        try:
-            evaluation = evaluate(scenario, tuned, job.reference, job.space.weights,
-                                  plants=job.plants, watch=watch)
-        except KeyboardInterrupt:
-            # Optuna marks the trial failed; a resumed study runs its parameters again.
-            trial.set_user_attr("reason", "interrupted")
-            raise
+        evaluation = evaluate(scenario, tuned, job.reference, job.space.weights,
+                              plants=job.plants, watch=watch)
         trial.set_user_attr("cost", evaluation.cost)
         trial.set_user_attr("metrics", _metrics_attr(evaluation))
         constrain(trial, *evaluation.constraints)
@@ -257,15 +296,43 @@ def _objective(job: _Job, scenario: Scenario
     return objective
 
 
+class _NotInterrupted(logging.Filter):
+    """Drop Optuna's report of a trial stopped by Ctrl-C (a 48-line trace and a line).
+
+    The CLI says "interrupted" in one line, and the trial is queued again on resume. Optuna
+    reports a failed trial in two records, the trace then "Trial N failed with value None.":
+    the second is dropped only after the first was.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.dropped: str | None = None
+
+    def filter(self, record: logging.LogRecord) -> bool:  # noqa: D102 - logging API
+        message = record.getMessage()
+        if record.exc_info and isinstance(record.exc_info[1], KeyboardInterrupt):
+            self.dropped = message.split(" failed ")[0]  # "Trial 3"
+            return False
+        if self.dropped is not None and message.startswith(f"{self.dropped} failed with"):
+            self.dropped = None
+            return False
+        return True
+
+
 @contextlib.contextmanager
 def _quiet_optuna() -> Iterator[None]:
     level = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # The logger that reports failed trials (optuna/study/_optimize.py).
+    reporter = logging.getLogger("optuna.study._optimize")
+    quiet = _NotInterrupted()
+    reporter.addFilter(quiet)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             yield
     finally:
+        reporter.removeFilter(quiet)
         optuna.logging.set_verbosity(level)
 
 
@@ -510,9 +577,12 @@ def tune(
         raise ParameterError(f"the search space is for controller '{space.controller}', "
                              f"not '{controller}'")
     out = Path(out)
+    if storage is not None:  # a storage that cannot be opened leaves no empty --out behind
+        backend = open_storage(storage)
     out.mkdir(parents=True, exist_ok=True)
     url = storage or f"sqlite:///{out.resolve() / 'study.db'}"
-    backend = open_storage(url)
+    if storage is None:
+        backend = open_storage(url)
     leg = scenario.build_leg()
     base = _base_gains(scenario, space)
     defaults = TunedGains.from_values(controller, {}, base=base)
