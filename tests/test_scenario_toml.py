@@ -95,3 +95,23 @@ def test_for_leg_names_an_unknown_option():
 
     with pytest.raises(u.ParameterError, match="durations.*valid options.*duration"):
         u.Scenario.for_leg(u.paper_leg(), durations=1.0)
+
+
+@pytest.mark.parametrize("table, message", [
+    ({"water": {"presett": "seawater"}}, "unknown key 'water.presett' (did you mean 'preset'?)"),
+    ({"plant": {"engin": "mujoco"}}, "unknown key 'plant.engin' (did you mean 'engine'?)"),
+    ({"simulation": {"durration": 1.0}}, "unknown scenario key 'simulation.durration' "
+                                         "(did you mean 'duration'?)"),
+    ({"gait": {"stepp": 0.05}}, "unknown key 'gait.stepp' (did you mean 'step'?)"),
+])
+def test_an_unknown_key_is_named_with_the_nearest_valid_one(table, message):
+    import tomllib
+
+    from uwrctl_pin.scenario import parse_scenario
+
+    data = tomllib.loads(u.load_scenario("paper-4.1").to_toml())
+    for section, values in table.items():
+        data.setdefault(section, {}).update(values)
+    with pytest.raises(u.ScenarioError) as info:
+        parse_scenario(data, "<test>")
+    assert message in str(info.value)

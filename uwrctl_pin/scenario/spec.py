@@ -11,14 +11,11 @@ magnitude, and a finite real result; every number of a scenario must be finite.
 
 from __future__ import annotations
 
-import ast
 import dataclasses
 import functools
 import importlib.resources
 import inspect
 import json
-import math
-import operator
 import os
 import tomllib
 import warnings
@@ -42,6 +39,7 @@ from ..sim.metrics import SteadyStateWindow
 from ..sim.references import Reference, SinusoidReference
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings, simulate
+from . import tables
 from .generic import generic_fields
 from .registry import parse_world, section_names
 from .world import (
@@ -64,97 +62,6 @@ __all__ = [
     "check_leg_spec",
     "LEG_KEYS",
 ]
-
-_BINARY: dict[type[ast.operator], Callable[[Any, Any], Any]] = {
-    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-    ast.Div: operator.truediv, ast.Pow: operator.pow}
-_UNARY: dict[type[ast.unaryop], Callable[[Any], Any]] = {
-    ast.USub: operator.neg, ast.UAdd: operator.pos}
-
-
-def _number(value: Any, key: str) -> float:
-    """A finite float from a TOML number or an arithmetic string on pi (bounded work)."""
-    if isinstance(value, bool):
-        raise ScenarioError(f"scenario key '{key}' must be a number, got {value!r}")
-    if isinstance(value, int | float):
-        try:
-            number = float(value)
-        except OverflowError:
-            raise ScenarioError(f"scenario key '{key}': {str(value)[:20]}... is too large "
-                                f"for a float") from None
-    elif isinstance(value, str):
-        if len(value) > limits.MAX_NUMBER_TEXT:
-            raise ScenarioError(f"scenario key '{key}': the number string is "
-                                f"{len(value)} characters long, more than the limit "
-                                f"{limits.MAX_NUMBER_TEXT}")
-        try:
-            number = _evaluate(ast.parse(value.strip(), mode="eval").body)
-        except (SyntaxError, ValueError, ZeroDivisionError, TypeError, OverflowError,
-                RecursionError, MemoryError) as exc:
-            raise ScenarioError(
-                f"scenario key '{key}': cannot read {value!r} as a number ({exc})"
-            ) from None
-    else:
-        raise ScenarioError(f"scenario key '{key}' must be a number, "
-                            f"got {type(value).__name__}")
-    if not math.isfinite(number):
-        raise ScenarioError(f"scenario key '{key}' must be finite, got {value!r}")
-    return number
-
-
-def _evaluate(node: ast.AST) -> float:
-    """Float arithmetic on numbers and pi; every step is O(1) and stays finite and real."""
-    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) \
-            and not isinstance(node.value, bool):
-        value = float(node.value)  # OverflowError for an integer beyond a float
-    elif isinstance(node, ast.Name) and node.id == "pi":
-        value = math.pi
-    elif isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        left, right = _evaluate(node.left), _evaluate(node.right)
-        if isinstance(node.op, ast.Pow):
-            if abs(right) > limits.MAX_EXPONENT:
-                raise ValueError(f"exponent {right:g} is beyond +-{limits.MAX_EXPONENT}")
-            if left < 0 and right != int(right):
-                raise ValueError("a negative number to a fractional power is not real")
-            if left == 0 and right < 0:
-                raise ZeroDivisionError("0 to a negative power")
-        value = _BINARY[type(node.op)](left, right)
-    elif isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
-        value = _UNARY[type(node.op)](_evaluate(node.operand))
-    else:
-        raise ValueError("only numbers, pi and + - * / ** are allowed")
-    if not (isinstance(value, float) and math.isfinite(value)):
-        raise OverflowError("the result is not a finite real number")
-    return value
-
-
-def _vector(value: Any, key: str) -> list[float]:
-    if isinstance(value, list):
-        return [_number(x, f"{key}[{i}]") for i, x in enumerate(value)]
-    return [_number(value, key)]
-
-
-def _table(data: dict, key: str, allowed: set[str],
-           required: set[str] | frozenset[str] = frozenset()) -> dict:
-    if not isinstance(data, dict):
-        raise ScenarioError(f"scenario key '{key}' must be a table, got {type(data).__name__}")
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise ScenarioError(
-            f"unknown scenario key '{key + '.' if key else ''}{unknown[0]}'; "
-            f"allowed in [{key or 'top level'}]: {', '.join(sorted(allowed))}"
-        )
-    missing = sorted(required - set(data))
-    if missing:
-        raise ScenarioError(f"scenario is missing required key '{key}.{missing[0]}'")
-    return data
-
-
-def _string(value: Any, key: str) -> str:
-    if not isinstance(value, str):
-        raise ScenarioError(f"scenario key '{key}' must be a string, got {value!r}")
-    return value
-
 
 @dataclass(frozen=True)
 class Scenario:
@@ -365,10 +272,10 @@ def check_leg_spec(spec: Any, key: str = "leg") -> dict[str, Any]:
 
     ``package_dirs`` may be one string or a list of strings; ``gravity`` a number or three.
     """
-    spec = _table(spec, key, set(LEG_KEYS))
+    spec = tables.table(spec, key, set(LEG_KEYS))
     for name in ("source", "robot"):
         if name in spec:
-            _string(spec[name], f"{key}.{name}")
+            tables.string(spec[name], f"{key}.{name}")
     if "joints" in spec and not (isinstance(spec["joints"], list) and spec["joints"]
                                  and all(isinstance(j, str) for j in spec["joints"])):
         raise ScenarioError(f"scenario key '{key}.joints' must be a non-empty list of joint "
@@ -387,9 +294,9 @@ def check_leg_spec(spec: Any, key: str = "leg") -> dict[str, Any]:
             if len(gravity) != 3:
                 raise ScenarioError(f"scenario key '{key}.gravity' must be a number or 3 "
                                     f"numbers, got {len(gravity)}")
-            gravity = _vector(gravity, f"{key}.gravity")
+            gravity = tables.vector(gravity, f"{key}.gravity")
         else:
-            gravity = _number(gravity, f"{key}.gravity")
+            gravity = tables.number(gravity, f"{key}.gravity")
         spec = {**spec, "gravity": gravity}
     if "robot" in spec and "source" in spec:
         raise ScenarioError(f"scenario [{key}]: give 'source' or 'robot', not both")
@@ -440,39 +347,39 @@ _TOP = {"name", "description", "leg", "initial", "reference", "performance", "fa
 
 def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     """Build a Scenario from a TOML mapping; every unknown key or wrong type is named."""
-    _table(data, "", _TOP | set(section_names()), {"initial", "reference"})
+    tables.table(data, "", _TOP | set(section_names()), {"initial", "reference"})
     world = parse_world(data, source)
-    name = _string(data.get("name", Path(source).stem), "name")
+    name = tables.string(data.get("name", Path(source).stem), "name")
     leg = check_leg_spec(data.get("leg", {"source": "paper"}))
 
-    initial = _table(data["initial"], "initial", {"q", "v"}, {"q"})
-    q0 = np.array(_vector(initial["q"], "initial.q"))
-    v0 = np.array(_vector(initial.get("v", [0.0] * len(q0)), "initial.v"))
+    initial = tables.table(data["initial"], "initial", {"q", "v"}, {"q"})
+    q0 = np.array(tables.vector(initial["q"], "initial.q"))
+    v0 = np.array(tables.vector(initial.get("v", [0.0] * len(q0)), "initial.v"))
     if v0.shape != q0.shape:
         raise ScenarioError(f"scenario key 'initial.v' needs {len(q0)} values, got {len(v0)}")
 
-    ref = _table(data["reference"], "reference",
+    ref = tables.table(data["reference"], "reference",
                  {"type", "amplitude", "frequency", "phase", "offset"}, {"amplitude", "frequency"})
     if ref.get("type", "sinusoid") != "sinusoid":
         raise ScenarioError(
             f"scenario key 'reference.type' must be 'sinusoid', got {ref['type']!r}")
     try:
         reference = SinusoidReference(
-            _vector(ref["amplitude"], "reference.amplitude"),
-            _vector(ref["frequency"], "reference.frequency"),
-            _vector(ref.get("phase", 0.0), "reference.phase"),
-            _vector(ref.get("offset", 0.0), "reference.offset"),
+            tables.vector(ref["amplitude"], "reference.amplitude"),
+            tables.vector(ref["frequency"], "reference.frequency"),
+            tables.vector(ref.get("phase", 0.0), "reference.phase"),
+            tables.vector(ref.get("offset", 0.0), "reference.offset"),
             p=len(q0),
         )
     except (ParameterError, ValueError) as exc:
         raise ScenarioError(f"scenario [reference]: {exc}") from None
 
-    perf = _table(data.get("performance", {}), "performance", {"type", "b1", "b2", "b3"})
+    perf = tables.table(data.get("performance", {}), "performance", {"type", "b1", "b2", "b3"})
     if perf.get("type", "exponential") != "exponential":
         raise ScenarioError("scenario key 'performance.type' must be 'exponential'")
     try:
         performance = ExponentialPerformance(
-            *(np.array(_vector(perf.get(k, d), f"performance.{k}")).squeeze()
+            *(np.array(tables.vector(perf.get(k, d), f"performance.{k}")).squeeze()
               for k, d in (("b1", 3.0), ("b2", 1.0), ("b3", 0.01)))
         )
     except ParameterError as exc:
@@ -484,59 +391,61 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     faults = []
     for i, item in enumerate(faults_data):
         key = f"faults[{i}]"
-        item = _table(item, key, {"joints", "onset", "effectiveness", "bias", "recovery", "ramp"},
-                      {"onset"})
+        item = tables.table(item, key, {"joints", "onset", "effectiveness", "bias", "recovery",
+                                        "ramp"}, {"onset"})
         joints = item.get("joints", "all")
         if joints != "all" and not (isinstance(joints, list)
                                     and all(isinstance(j, str | int) for j in joints)):
             raise ScenarioError(f"scenario key '{key}.joints' must be \"all\" or a list")
-        bias = _vector(item.get("bias", 0.0), f"{key}.bias")
+        bias = tables.vector(item.get("bias", 0.0), f"{key}.bias")
         try:
             faults.append(ActuatorFault(
-                onset=_number(item["onset"], f"{key}.onset"),
-                effectiveness=_number(item.get("effectiveness", 1.0), f"{key}.effectiveness"),
+                onset=tables.number(item["onset"], f"{key}.onset"),
+                effectiveness=tables.number(item.get("effectiveness", 1.0), f"{key}.effectiveness"),
                 bias=bias[0] if len(bias) == 1 else tuple(bias),
                 joints=None if joints == "all" else tuple(joints),
                 recovery=None if "recovery" not in item
-                else _number(item["recovery"], f"{key}.recovery"),
-                ramp=_number(item.get("ramp", 0.0), f"{key}.ramp"),
+                else tables.number(item["recovery"], f"{key}.recovery"),
+                ramp=tables.number(item.get("ramp", 0.0), f"{key}.ramp"),
             ))
         except ParameterError as exc:
             raise ScenarioError(f"scenario [[faults]] #{i}: {exc}") from None
 
-    dist = _table(data.get("disturbance", {"type": "none"}), "disturbance", {"type", "fraction"})
+    dist = tables.table(data.get("disturbance", {"type": "none"}), "disturbance",
+                        {"type", "fraction"})
     kind = dist.get("type", "proportional")
     if kind == "none":
         disturbance: Disturbance = NoDisturbance()
     elif kind == "proportional":
         try:
             disturbance = ProportionalDisturbance(
-                _number(dist.get("fraction", 0.05), "disturbance.fraction"))
+                tables.number(dist.get("fraction", 0.05), "disturbance.fraction"))
         except ParameterError as exc:
             raise ScenarioError(f"scenario [disturbance]: {exc}") from None
     else:
         raise ScenarioError(
             f"scenario key 'disturbance.type' must be 'none' or 'proportional', got {kind!r}")
 
-    ctrl = _table(data.get("controller", {}), "controller",
+    ctrl = tables.table(data.get("controller", {}), "controller",
                   {"name", "switching", "boundary_width", "gains"})
-    controller = _string(ctrl.get("name", "nonsingular"), "controller.name")
+    controller = tables.string(ctrl.get("name", "nonsingular"), "controller.name")
     if controller not in CONTROLLERS:
         raise ScenarioError(
             f"scenario key 'controller.name': unknown controller {controller!r}; "
             f"choose from {', '.join(CONTROLLERS)}")
-    gains_data = _table(ctrl.get("gains", {}), "controller.gains", set(CONTROLLERS))
+    gains_data = tables.table(ctrl.get("gains", {}), "controller.gains", set(CONTROLLERS))
     gains: dict[str, dict[str, float]] = {}
     for cname, table in gains_data.items():
         fields = {f.name for f in dataclasses.fields(CONTROLLERS[cname].Gains)}
-        table = _table(table, f"controller.gains.{cname}", fields)
-        gains[cname] = {k: _number(v, f"controller.gains.{cname}.{k}") for k, v in table.items()}
+        table = tables.table(table, f"controller.gains.{cname}", fields)
+        gains[cname] = {k: tables.number(v, f"controller.gains.{cname}.{k}")
+                        for k, v in table.items()}
         try:
             CONTROLLERS[cname].Gains.with_overrides(None, gains[cname])
         except ParameterError as exc:
             raise ScenarioError(f"scenario [controller.gains.{cname}]: {exc}") from None
 
-    sim = _table(data.get("simulation", {}), "simulation",
+    sim = tables.table(data.get("simulation", {}), "simulation",
                  {"duration", "dt", "substeps", "saturate"})
     substeps = sim.get("substeps", 1)
     if not isinstance(substeps, int) or isinstance(substeps, bool):
@@ -548,30 +457,30 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
                             f"got {saturate!r}")
     try:
         settings = SimulationSettings(
-            duration=_number(sim.get("duration", 20.0), "simulation.duration"),
-            dt=_number(sim.get("dt", 1e-3), "simulation.dt"),
+            duration=tables.number(sim.get("duration", 20.0), "simulation.duration"),
+            dt=tables.number(sim.get("dt", 1e-3), "simulation.dt"),
             substeps=substeps, saturate=saturate,
         )
     except ParameterError as exc:
         raise ScenarioError(f"scenario [simulation]: {exc}") from None
 
-    met = _table(data.get("metrics", {}), "metrics", {"window_start", "window_end"})
+    met = tables.table(data.get("metrics", {}), "metrics", {"window_start", "window_end"})
     try:
         window = SteadyStateWindow(
-            start=_number(met.get("window_start", 2.0), "metrics.window_start"),
+            start=tables.number(met.get("window_start", 2.0), "metrics.window_start"),
             end=None if "window_end" not in met
-            else _number(met["window_end"], "metrics.window_end"),
+            else tables.number(met["window_end"], "metrics.window_end"),
         )
     except ParameterError as exc:
         raise ScenarioError(f"scenario [metrics]: {exc}") from None
-    switching = _string(ctrl.get("switching", "sign"), "controller.switching")
+    switching = tables.string(ctrl.get("switching", "sign"), "controller.switching")
     return Scenario(
         name=name, leg=dict(leg), q0=q0, v0=v0, reference=reference, performance=performance,
         faults=tuple(faults), disturbance=disturbance, controller=controller, gains=gains,
         switching=switching,
-        boundary_width=_number(ctrl.get("boundary_width", 0.05), "controller.boundary_width"),
+        boundary_width=tables.number(ctrl.get("boundary_width", 0.05), "controller.boundary_width"),
         settings=settings, window=window,
-        description=_string(data.get("description", ""), "description"), source=source,
+        description=tables.string(data.get("description", ""), "description"), source=source,
         world=world,
     )
 

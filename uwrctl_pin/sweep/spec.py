@@ -54,6 +54,7 @@ from ..legs.leg import Leg
 from ..legs.perturb import moving_links
 from ..limits import MAX_SWEEP_RUNS, read_text_file
 from ..scenario.spec import parse_scenario, scenario_names
+from ..scenario.tables import check_keys
 
 __all__ = [
     "SweepSpecError",
@@ -590,10 +591,8 @@ def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSp
     head = data.get("sweep")
     if not isinstance(head, dict):
         raise SweepSpecError(f"{origin}: a sweep spec needs a [sweep] table")
-    bad = sorted(set(head) - _SWEEP_KEYS)
-    if bad:
-        raise SweepSpecError(f"{origin}: unknown key 'sweep.{bad[0]}'; allowed: "
-                             f"{', '.join(sorted(_SWEEP_KEYS))}")
+    check_keys(head, _SWEEP_KEYS, "sweep", origin, error=SweepSpecError,
+               allowed_label="allowed")
     for key in ("scenario", "samples"):
         if key not in head:
             raise SweepSpecError(f"{origin}: missing key 'sweep.{key}'")

@@ -39,6 +39,7 @@ from ..exceptions import ParameterError
 from ..files import atomic_write_text
 from ..legs.leg import Leg
 from ..scenario.spec import Scenario
+from ..scenario.tables import nearest_hint
 
 __all__ = ["TunedGains", "load_gains", "load_tuned", "write_gains", "with_b2"]
 
@@ -138,6 +139,10 @@ def write_gains(tuned: TunedGains, path: str | os.PathLike) -> Path:
     return atomic_write_text(path, tuned.to_toml())
 
 
+#: The top-level keys of a gains file.
+_GAINS_FILE_KEYS = {"controller", "gains", "performance", "provenance"}
+
+
 def load_tuned(path: str | os.PathLike) -> TunedGains:
     """Read a ``gains.toml``.
 
@@ -153,9 +158,10 @@ def load_tuned(path: str | os.PathLike) -> TunedGains:
         raise ParameterError(f"cannot read gains file {path}: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"invalid TOML in gains file {path}: {exc}") from None
-    unknown = sorted(set(data) - {"controller", "gains", "performance", "provenance"})
+    unknown = sorted(set(data) - _GAINS_FILE_KEYS)
     if unknown:
-        raise ParameterError(f"gains file {path}: unknown key '{unknown[0]}'; valid: "
+        raise ParameterError(f"gains file {path}: unknown key '{unknown[0]}'"
+                             f"{nearest_hint(unknown[0], _GAINS_FILE_KEYS)}; valid: "
                              f"controller, [gains], [performance], [provenance]")
     controller = data.get("controller")
     if controller not in CONTROLLERS:

@@ -36,6 +36,7 @@ from ...plants.base import Plant
 from ...plants.effect import PlantEffect
 from ...plants.mujoco import INTEGRATORS, FootContact, MujocoPlant
 from ...plants.pinocchio import PinocchioPlant
+from ..tables import check_keys
 from ..world import WorldSpec
 
 __all__ = ["PlantSpec", "PlantEngine", "ENGINES", "parse_plant_section"]
@@ -189,21 +190,16 @@ def _velocity(value: Any, source: str) -> tuple[float, float, float]:
 
 def parse_plant_section(table: dict[str, Any], source: str) -> PlantSpec:
     """Parse and validate a ``[plant]`` table (every unknown key or bad value named)."""
-    unknown = sorted(set(table) - _KEYS)
-    if unknown:
-        raise ScenarioError(f"{source}: unknown key 'plant.{unknown[0]}'; allowed in [plant]: "
-                            f"{', '.join(sorted(_KEYS))}")
+    check_keys(table, _KEYS, "plant", source)
     foot = None
     if "foot" in table:
         foot_table = table["foot"]
         if not isinstance(foot_table, dict):
             raise ScenarioError(f"{source}: [plant.foot] must be a table")
-        bad = sorted(set(foot_table) - _FOOT_KEYS)
-        if bad or "frame" not in foot_table:
-            raise ScenarioError(
-                f"{source}: " + (f"unknown key 'plant.foot.{bad[0]}'" if bad
-                                 else "[plant.foot] needs a frame")
-                + f"; allowed in [plant.foot]: {', '.join(sorted(_FOOT_KEYS))}")
+        check_keys(foot_table, _FOOT_KEYS, "plant.foot", source)
+        if "frame" not in foot_table:
+            raise ScenarioError(f"{source}: [plant.foot] needs a frame; allowed in "
+                                f"[plant.foot]: {', '.join(sorted(_FOOT_KEYS))}")
         try:
             foot = FootContact(
                 frame=foot_table["frame"], offset=tuple(foot_table.get("offset", (0, 0, 0))),

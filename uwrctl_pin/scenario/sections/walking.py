@@ -46,16 +46,14 @@ from ...walking import (
 )
 from ...walking.metrics import contact_metrics, foot_tracking_metrics
 from ...walking.reference import mid_range_posture
+from ..tables import check_keys
 from ..world import WorldSpec
 
 __all__ = ["GaitSpec", "ContactSpec", "RigSpec", "parse_gait", "parse_contact", "parse_rig"]
 
 
 def _check_keys(table: dict, section: str, allowed: set[str], source: str) -> None:
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise ScenarioError(f"{source}: unknown key '{section}.{unknown[0]}'; allowed in "
-                            f"[{section}]: {', '.join(sorted(allowed))}")
+    check_keys(table, allowed, section, source)
 
 
 @overload

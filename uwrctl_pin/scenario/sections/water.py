@@ -42,6 +42,7 @@ from ...effects.water import (
 from ...exceptions import ParameterError, ScenarioError, UwrctlError
 from ...legs.leg import Leg
 from ...plants.effect import PlantEffect
+from ..tables import check_keys
 from ..world import WorldSpec
 
 __all__ = ["WaterSpec", "parse_water", "NominalModel", "NOMINAL_MODELS"]
@@ -111,10 +112,7 @@ class WaterSpec(WorldSpec):
 
 def _current(value: Any, source: str) -> Current:
     if isinstance(value, dict):
-        unknown = sorted(set(value) - _CURRENT_KEYS)
-        if unknown:
-            raise ScenarioError(f"{source}: unknown key 'water.current.{unknown[0]}'; "
-                                f"allowed: {', '.join(sorted(_CURRENT_KEYS))}")
+        check_keys(value, _CURRENT_KEYS, "water.current", source, allowed_label="allowed")
         return GaussMarkovCurrent(mean=value.get("mean", (0.0, 0.0, 0.0)),
                                   minimum=value.get("min"), maximum=value.get("max"),
                                   mu=value.get("mu", 0.0), noise=value.get("noise", 0.0),
@@ -128,10 +126,7 @@ def _current(value: Any, source: str) -> Current:
 
 def parse_water(table: dict[str, Any], source: str) -> WaterSpec:
     """Validate a ``[water]`` table (every bad key or value named)."""
-    unknown = sorted(set(table) - _KEYS)
-    if unknown:
-        raise ScenarioError(f"{source}: unknown key 'water.{unknown[0]}'; allowed in [water]: "
-                            f"{', '.join(sorted(_KEYS))}")
+    check_keys(table, _KEYS, "water", source)
     preset = table.get("preset")
     try:
         if preset is not None:
@@ -162,10 +157,8 @@ def parse_water(table: dict[str, Any], source: str) -> WaterSpec:
         for name, values in links_table.items():
             if not isinstance(values, dict):
                 raise ScenarioError(f"{source}: [water.links.{name}] must be a table")
-            bad = sorted(set(values) - _LINK_KEYS)
-            if bad:
-                raise ScenarioError(f"{source}: unknown key 'water.links.{name}.{bad[0]}'; "
-                                    f"allowed: {', '.join(sorted(_LINK_KEYS))}")
+            check_keys(values, _LINK_KEYS, f"water.links.{name}", source,
+                       allowed_label="allowed")
             links[name] = LinkOverride(**values).check(name)
     except ScenarioError:
         raise
