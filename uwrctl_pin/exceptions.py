@@ -18,6 +18,7 @@ __all__ = [
     "BoundViolationError",
     "ScenarioError",
     "SimulationError",
+    "EngineUnavailableError",
     "OptionalDependencyError",
     "InterfaceError",
     "LifecycleError",
@@ -85,6 +86,14 @@ class ScenarioError(UwrctlError, ValueError):
 
 class SimulationError(UwrctlError):
     """The closed loop cannot continue (e.g. the plant state became non-finite)."""
+
+
+class EngineUnavailableError(ParameterError):
+    """``engine="compiled"`` was asked for a run with a part that has no compiled form.
+
+    The message names the part (controller, reference, envelope, disturbance, plant or one
+    of its effects) and why.
+    """
 
 
 class OptionalDependencyError(UwrctlError, ImportError):

@@ -54,6 +54,8 @@ class AFTSMC(BaselineController):
     """
 
     name: ClassVar[str] = "aftsmc"
+    #: The tick the simulator's compiled engine runs (see Controller.kernel_form).
+    kernel_law: ClassVar[str] = "aftsmc"
     Gains: ClassVar[type[AFTSMCGains]] = AFTSMCGains
 
     PARAMS: ClassVar[Any] = k.AFTSMCSlots

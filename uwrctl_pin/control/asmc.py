@@ -39,6 +39,8 @@ class ASMC(BaselineController):
     """
 
     name: ClassVar[str] = "asmc"
+    #: The tick the simulator's compiled engine runs (see Controller.kernel_form).
+    kernel_law: ClassVar[str] = "asmc"
     Gains: ClassVar[type[ASMCGains]] = ASMCGains
     #: sgn(s_L) makes the torque chatter (19 000 N m/s on paper-4.3); tanh of width 0.05
     #: brings it to 14 N m/s with E1 0.6 % lower (docs/reproduction.md).

@@ -475,6 +475,21 @@ class Controller(ABC):
             "tau": self._tau.copy(),
         }
 
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The compiled tick of a built-in controller, or None (then ``update`` is called).
+
+        ``{"law": name, "arguments": (params, ...)}``: the law's tick kernel (see
+        :mod:`uwrctl_pin.control.law_kernels`) and the live arrays it takes after
+        ``(q, v, q_d, v_d, a_d, M, bias)``, which the simulator's compiled engine advances in
+        place exactly as ``update`` would. Only the built-in classes themselves give it
+        (their own ``kernel_law``): a subclass, whatever it overrides, gets None, so its
+        Python methods always run.
+        """
+        law = type(self).__dict__.get("kernel_law")
+        if law is None:
+            return None
+        return {"law": law, "arguments": self._kernel_args}
+
     def describe(self) -> dict[str, Any]:
         """JSON-ready description: name, gains, switching, performance."""
         return {

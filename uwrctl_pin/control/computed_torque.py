@@ -87,6 +87,8 @@ class ComputedTorquePD(Controller):
     """
 
     name: ClassVar[str] = "ctpd"
+    #: The tick the simulator's compiled engine runs (see Controller.kernel_form).
+    kernel_law: ClassVar[str] = "ctpd"
     Gains: ClassVar[type[ComputedTorqueGains]] = ComputedTorqueGains
     gains: ComputedTorqueGains
     PARAMS: ClassVar[Any] = ComputedTorqueSlots

@@ -72,6 +72,8 @@ class IntegralPPTSMC(PPTController):
     """
 
     name: ClassVar[str] = "integral"
+    #: The tick the simulator's compiled engine runs (see Controller.kernel_form).
+    kernel_law: ClassVar[str] = "integral"
     Gains: ClassVar[type[IntegralGains]] = IntegralGains
 
     def __init__(self, leg: Leg, *, zeta_rate: str = "smoothed", zeta_epsilon: float = 1e-4,

@@ -42,6 +42,8 @@ class NonsingularPPTSMC(PPTController):
     """
 
     name: ClassVar[str] = "nonsingular"
+    #: The tick the simulator's compiled engine runs (see Controller.kernel_form).
+    kernel_law: ClassVar[str] = "nonsingular"
     Gains: ClassVar[type[NonsingularGains]] = NonsingularGains
 
     PARAMS: ClassVar[Any] = k.NonsingularSlots

@@ -287,6 +287,19 @@ class PinocchioPlant(LegPlant):
             effect.advance(t, dt)
         return finite
 
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The packed state a compiled engine steps in place, or None for a subclass.
+
+        ``{"rk": the (RK_ROWS, n) array of sim.kernels (state rows RK_Q, RK_V), "substeps":
+        int}``. Given only while ``reset``, ``step``, ``q``, ``v`` and ``signals`` are this
+        class's own; which effects and joints an engine can step is its own check.
+        """
+        cls = type(self)
+        if any(getattr(cls, name) is not getattr(PinocchioPlant, name)
+               for name in ("reset", "step", "q", "v", "signals")):
+            return None
+        return {"rk": self._rk, "substeps": self.substeps}
+
     def describe(self) -> dict[str, Any]:
         """See :meth:`Plant.describe`."""
         return {

@@ -29,13 +29,14 @@ from ..exceptions import BoundViolationError, ParameterError, SimulationError
 from ..legs.leg import Leg
 from . import kernels as k
 from .disturbances import Disturbance, NoDisturbance
+from .engine import Engine, as_engine, choose_engine, run_compiled
 from .faults import ActuatorFault, FaultModel
 from .metrics import SteadyStateWindow, metrics_of
 from .plant import PinocchioPlant, Plant, as_plant
 from .references import Reference
 from .result import Event, SimulationResult
 
-__all__ = ["SimulationSettings", "simulate", "rk4_step"]
+__all__ = ["SimulationSettings", "simulate", "rk4_step", "Engine"]
 
 
 @dataclass(frozen=True)
@@ -138,6 +139,7 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     info: dict | None = None,
     monitor: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
+    engine: Engine | str = Engine.AUTO,
 ) -> SimulationResult:
     """Run the closed loop and return the sampled result with its metrics.
 
@@ -161,6 +163,10 @@ def simulate(
             [rad] and commanded torque [N m], each of shape (ticks, p), to watch a run while
             it goes (a tuner stops hopeless trials by raising from it; the exception
             propagates out of ``simulate``).
+        engine: Which engine runs the ticks (:class:`~uwrctl_pin.sim.engine.Engine` or its
+            name): "auto" (default) the compiled one when every part has a compiled form,
+            else the Python loop; "compiled" (an ``EngineUnavailableError`` naming the
+            part that has none); "python". Recorded in ``result.info["engine"]``.
 
     Returns:
         The result. When a PPTSMC loses the envelope (a fault beyond what it can absorb),
@@ -170,6 +176,7 @@ def simulate(
     A run that diverges (a non-finite torque or plant state) also ends with a
     ``tracking_lost`` event instead of an exception.
     """
+    engine = as_engine(engine)
     if settings is None:
         settings = SimulationSettings()
     if not isinstance(settings, SimulationSettings):
@@ -241,58 +248,72 @@ def simulate(
         logs[row, 0] = value
     # One flag per tick whether or not anyone watches: the loop costs the same without them.
     watched = progress is not None or monitor is not None
+    # The compiled engine when every part has a compiled form (see sim/engine.py).
+    compiled = choose_engine(engine, controller, reference, disturbance, plant)
     error_log, torque_log = logs[4], logs[6]
     started = time.perf_counter()
-    for n in range(steps):
-        t = t_log[n]
-        if n:
-            reference.evaluate_into(t, q_d, v_d, a_d)
-        q, v = plant.q, plant.v
-        try:
-            tau_c = controller.update(t, q, v, q_d, v_d, a_d, dt)
-        except BoundViolationError as exc:
-            events.append(Event(exc.time, "bound_violation", exc.joint, str(exc)))
-            events.append(Event(exc.time, "tracking_lost", exc.joint,
-                                f"{controller.name} cannot keep joint '{exc.joint}' inside its "
-                                f"envelope; run ended at t = {exc.time:.4g} s"))
-            completed = n
-            break
-        except SimulationError as exc:
-            events.append(Event(t, "tracking_lost", None, str(exc)))
-            completed = n
-            break
-        if not bound_logged:
-            performance.evaluate_into(t, bound, bound_rate)
-        flags = k.actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho_table,
-                                  bias_table, gain, tau_actual, u, bound, bound_logged, logs,
-                                  violated)
-        if flags:
-            if flags & k.CLIPPED:
-                saturated_ticks += 1
-            if flags & k.LEFT_ENVELOPE:
-                error_n, bound_n = logs[4, n], logs[5, n]
-                for i in np.flatnonzero(np.abs(error_n) >= bound_n):
-                    events.append(Event(t, "bound_violation", plant.joint_names[i],
-                                        f"|e| = {abs(error_n[i]):.4g} >= a = {bound_n[i]:.4g}"))
-        if not compiled_disturbance:
-            u[:] = tau_actual + disturbance(t, q, v, tau_actual)
-        finite = plant.step(t, u, dt)
-        if logs_signals:
-            for name, value in plant.signals().items():
-                if name not in extras:
-                    extras[name] = np.full((steps, *np.shape(value)), np.nan)
-                extras[name][n] = value
-        if not finite:
-            events.append(Event(t + dt, "tracking_lost", None,
-                                f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
-                                f"under |torque| up to {np.max(np.abs(u)):.3g}"))
-            completed = n + 1
-            break
-        if watched and n % report_every == 0:
-            if progress is not None:
-                progress(n / steps)
-            if monitor is not None:
-                monitor(n + 1, _read_only(error_log[: n + 1]), _read_only(torque_log[: n + 1]))
+    if compiled is not None:
+        held = np.stack([q_d, v_d, a_d, np.zeros(p), tau_actual, u, bound])
+        outcome = run_compiled(compiled, t_log=t_log, dt=dt, logs=logs, signals=held,
+                               joint_names=plant.joint_names, effort=effort, saturate=saturate,
+                               rho_table=rho_table, bias_table=bias_table, violated=violated,
+                               progress=progress, monitor=monitor, read_only=_read_only)
+        completed, saturated_ticks = outcome.completed, outcome.saturated_ticks
+        events += outcome.events
+        extras = outcome.extras
+    else:
+        for n in range(steps):
+            t = t_log[n]
+            if n:
+                reference.evaluate_into(t, q_d, v_d, a_d)
+            q, v = plant.q, plant.v
+            try:
+                tau_c = controller.update(t, q, v, q_d, v_d, a_d, dt)
+            except BoundViolationError as exc:
+                events.append(Event(exc.time, "bound_violation", exc.joint, str(exc)))
+                events.append(Event(exc.time, "tracking_lost", exc.joint,
+                                    f"{controller.name} cannot keep joint '{exc.joint}' "
+                                    f"inside its envelope; run ended at t = {exc.time:.4g} s"))
+                completed = n
+                break
+            except SimulationError as exc:
+                events.append(Event(t, "tracking_lost", None, str(exc)))
+                completed = n
+                break
+            if not bound_logged:
+                performance.evaluate_into(t, bound, bound_rate)
+            flags = k.actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate,
+                                      rho_table, bias_table, gain, tau_actual, u, bound,
+                                      bound_logged, logs, violated)
+            if flags:
+                if flags & k.CLIPPED:
+                    saturated_ticks += 1
+                if flags & k.LEFT_ENVELOPE:
+                    error_n, bound_n = logs[4, n], logs[5, n]
+                    for i in np.flatnonzero(np.abs(error_n) >= bound_n):
+                        events.append(Event(t, "bound_violation", plant.joint_names[i],
+                                            f"|e| = {abs(error_n[i]):.4g} >= "
+                                            f"a = {bound_n[i]:.4g}"))
+            if not compiled_disturbance:
+                u[:] = tau_actual + disturbance(t, q, v, tau_actual)
+            finite = plant.step(t, u, dt)
+            if logs_signals:
+                for name, value in plant.signals().items():
+                    if name not in extras:
+                        extras[name] = np.full((steps, *np.shape(value)), np.nan)
+                    extras[name][n] = value
+            if not finite:
+                events.append(Event(t + dt, "tracking_lost", None,
+                                    f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
+                                    f"under |torque| up to {np.max(np.abs(u)):.3g}"))
+                completed = n + 1
+                break
+            if watched and n % report_every == 0:
+                if progress is not None:
+                    progress(n / steps)
+                if monitor is not None:
+                    monitor(n + 1, _read_only(error_log[: n + 1]),
+                            _read_only(torque_log[: n + 1]))
     if progress is not None:
         progress(1.0)
     wall = time.perf_counter() - started
@@ -326,6 +347,7 @@ def simulate(
             "faults": [repr(f) for f in fault_model.faults],
             "disturbance": repr(disturbance),
             "reference": repr(reference),
+            "engine": str(Engine.PYTHON if compiled is None else Engine.COMPILED),
             **(info or {}),
         },
     )

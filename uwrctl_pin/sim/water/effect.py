@@ -45,7 +45,7 @@ from .kernel import (
     water_aba_rk4_stage,
     water_stage,
 )
-from .medium import Water
+from .medium import ConstantCurrent, Current, Water
 
 if TYPE_CHECKING:
     from ...legs.leg import Leg
@@ -232,6 +232,28 @@ class WaterEffect(PlantEffect):
         """The plant's RK4 stage with the water in one compiled call (see PlantEffect)."""
         return water_aba_rk4_stage(i, h, rk, config, self._tables, self._consts, self._env,
                                    self._work, self._parts)
+
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The articulated-body stage's packed arrays for a compiled engine, or None.
+
+        ``{"tables", "consts", "env", "work", "parts"}``: the arguments of
+        :func:`~.kernel.water_aba_rk4_stage` after ``(i, h, rk, config)``, live (``parts``
+        holds the logged signals). None before :meth:`attach`, without the stage (a joint
+        with several degrees of freedom), under a current that changes in time (its
+        ``advance`` runs in Python), or for a subclass overriding any of the effect's
+        methods.
+        """
+        cls = type(self)
+        if not self._attached or self.fused_rk4_stage is None or any(
+                getattr(cls, name) is not getattr(WaterEffect, name)
+                for name in ("attach", "reset", "advance", "signals", "generalized_force",
+                             "added_inertia", "_articulated_rk4_stage")):
+            return None
+        current = type(self.water.current)
+        if current.advance is not Current.advance or current is not ConstantCurrent:
+            return None
+        return {"tables": self._tables, "consts": self._consts, "env": self._env,
+                "work": self._work, "parts": self._parts}
 
     def generalized_force(self, t: float, q: np.ndarray, v: np.ndarray, model: pin.Model,
                           data: pin.Data) -> np.ndarray:

@@ -1,0 +1,326 @@
+"""The compiled engine of :func:`~uwrctl_pin.sim.simulator.simulate`: all ticks in one call.
+
+When every part of a run offers a compiled form, the run's ticks run in
+:func:`uwrctl_pin.sim.engine_kernels.run_ticks` (numba) instead of the Python loop, with the
+same stages in the same order and the same logs, events and metrics:
+
+* the controller: a built-in class's own tick kernel (``Controller.kernel_form``; a
+  subclass gets None), its model terms M(q) and C qd + g from a compiled CRBA and RNEA
+  of its own leg (one degree of freedom per joint, no continuous joint);
+* the reference (``SinusoidReference.kernel_form``), the envelope
+  (``ExponentialPerformance.kernel_form``), the disturbance (``kernel_form``: omega = c tau)
+  and the fault table (always: faults are tabulated);
+* the plant: a ``PinocchioPlant`` (``kernel_form``) with every joint actuated and no
+  continuous joint, dry or with one ``WaterEffect`` under a constant current
+  (``WaterEffect.kernel_form``), stepped by the articulated-body RK4 stage
+  (:func:`~uwrctl_pin.sim.water.kernel.water_aba_rk4_stage`; dry, it is Featherstone's ABA
+  on the rigid bodies, Pinocchio's ``aba`` to round-off).
+
+:class:`Engine` chooses: ``auto`` (compiled when every part has a compiled form, else
+the Python loop), ``compiled`` (an :class:`~uwrctl_pin.exceptions.EngineUnavailableError`
+naming the first part without one) or ``python``. The stage is written for several
+controllers on slices of one plant state (``segments``), so a robot with one controller
+per leg is the same construction; a single leg is one segment.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba.typed import List
+
+from ..control.base import Controller
+from ..exceptions import (
+    BoundViolationError,
+    EngineUnavailableError,
+    ParameterError,
+    SimulationError,
+)
+from . import engine_kernels as ek
+from .disturbances import Disturbance
+from .plant import PinocchioPlant, Plant
+from .references import Reference
+from .result import Event
+from .water.effect import joint_tables
+from .water.kernel import ELEMENT_WIDTH, ENV_WIDTH, LINK_WIDTH, WORK_WIDTH, pack
+
+__all__ = ["Engine", "as_engine", "CompiledRun", "compiled_run", "choose_engine"]
+
+
+class Engine(enum.StrEnum):
+    """Which engine runs the ticks of :func:`~uwrctl_pin.sim.simulator.simulate`."""
+
+    AUTO = "auto"
+    COMPILED = "compiled"
+    PYTHON = "python"
+
+
+def as_engine(value: object) -> Engine:
+    """An :class:`Engine` from itself or its name, else a ParameterError naming the value."""
+    if isinstance(value, Engine):
+        return value
+    if isinstance(value, str):
+        try:
+            return Engine(value)
+        except ValueError:
+            pass
+    raise ParameterError(f"engine must be one of {', '.join(e.value for e in Engine)}, "
+                         f"got {value!r}")
+
+
+_KINDS = {"nonsingular": ek.KIND_NONSINGULAR, "integral": ek.KIND_INTEGRAL,
+          "asmc": ek.KIND_ASMC, "aftsmc": ek.KIND_AFTSMC, "ctpd": ek.KIND_CTPD}
+_NO_FUZZY, _NO_MATRIX, _NO_VECTOR = np.zeros((1, 1, 1)), np.zeros((1, 1)), np.zeros(0)
+
+
+@dataclass
+class CompiledRun:
+    """The compiled forms of a run's parts, ready for :func:`run_ticks`.
+
+    Attributes:
+        segments: (controllers, 3) int64: kind, first and end joint of each controller.
+        controllers: The controllers, in segment order.
+        lists: The per-controller typed lists of :func:`~.engine_kernels.run_ticks`.
+        reference: (4, p) amplitude, frequency, phase, offset.
+        gain: omega = gain tau.
+        rk: The plant's packed state (stepped in place).
+        substeps: RK4 steps per tick.
+        plant_arrays: tables, consts, env, work, parts of the articulated-body stage.
+        water: Whether the plant's water signals are logged (the water effect's name).
+        current: The constant current's velocity [m/s] (logged with the water).
+    """
+
+    segments: np.ndarray
+    controllers: tuple[Controller, ...]
+    lists: tuple[Any, ...]
+    reference: np.ndarray
+    gain: float
+    rk: np.ndarray
+    substeps: int
+    plant_arrays: tuple[np.ndarray, ...]
+    water: str | None
+    current: np.ndarray | None
+
+
+def _refuse(part: str) -> EngineUnavailableError:
+    return EngineUnavailableError(f"engine 'compiled' cannot run this simulation: {part} has "
+                                  f"no compiled form (engine='auto' runs it in Python)")
+
+
+def _model_tables(model: Any) -> tuple[np.ndarray, np.ndarray]:
+    jinfo, jconst = joint_tables(model)
+    return pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64), np.zeros((0, LINK_WIDTH)),
+                np.zeros((0, ELEMENT_WIDTH)))
+
+
+def compiled_run(controller: Controller, reference: Reference, disturbance: Disturbance,
+                 plant: Plant) -> CompiledRun | EngineUnavailableError:
+    """The run's compiled forms, or the error naming the first part without one.
+
+    Call after ``plant.reset`` and ``controller.reset``: the forms are the parts' live
+    arrays, which the compiled ticks advance in place.
+    """
+    form = controller.kernel_form()
+    if form is None or form["law"] not in _KINDS:
+        return _refuse(f"the controller {type(controller).__name__} (only the built-in "
+                       f"classes themselves have one; a subclass runs its own methods)")
+    if not controller.leg.identity_configuration:
+        return _refuse(f"the controller's leg '{controller.leg.name}' (continuous joints)")
+    p = controller.p
+    envelope = controller.performance.kernel_form(p)
+    if envelope is None:
+        return _refuse(f"the envelope {controller.performance!r:.80}")
+    ref = reference.kernel_form()
+    if ref is None:
+        return _refuse(f"the reference {type(reference).__name__}")
+    omega = disturbance.kernel_form()
+    if omega is None:
+        return _refuse(f"the disturbance {disturbance!r:.80}")
+    plant_form = plant.kernel_form() if isinstance(plant, PinocchioPlant) else None
+    if plant_form is None:
+        return _refuse(f"the plant {type(plant).__name__}")
+    if plant.passive_index.size or not np.array_equal(plant.actuated_index, np.arange(p)):
+        return _refuse(f"the plant '{plant.leg.name}' (passive joints "
+                       f"{[plant.leg.joint_names[i] for i in plant.passive_index]})")
+    if not plant.leg.identity_configuration:
+        return _refuse(f"the plant '{plant.leg.name}' (continuous joints)")
+    model = plant.leg.model
+    nv = model.nv
+    water, current = None, None
+    if not plant.effects:
+        tables, consts = _model_tables(model)
+        env = np.zeros(ENV_WIDTH)
+        env[1:4] = model.gravity.linear
+        arrays = (tables, consts, env, np.zeros((model.njoints, WORK_WIDTH)),
+                  np.zeros((4, nv)))
+    else:
+        effect = plant.effects[0]
+        water_form = getattr(effect, "kernel_form", lambda: None)() \
+            if len(plant.effects) == 1 else None
+        if water_form is None:
+            names = ", ".join(f"'{e.name}' ({type(e).__name__})" for e in plant.effects)
+            return _refuse(f"the plant's effects {names}")
+        arrays = tuple(water_form[name] for name in ("tables", "consts", "env", "work",
+                                                     "parts"))
+        water = effect.name
+        current = water_form["env"][4:7].copy()
+    arguments = form["arguments"]
+    kind = _KINDS[form["law"]]
+    if kind in (ek.KIND_NONSINGULAR, ek.KIND_INTEGRAL):
+        params, fuzzy, W, work = arguments
+        kp = kd = _NO_VECTOR
+    elif kind == ek.KIND_CTPD:
+        params, kp, kd, work = arguments
+        fuzzy, W = _NO_FUZZY, _NO_MATRIX
+    else:
+        params, work = arguments
+        fuzzy, W, kp, kd = _NO_FUZZY, _NO_MATRIX, _NO_VECTOR, _NO_VECTOR
+    c_model = controller.leg.model
+    c_tables, c_consts = _model_tables(c_model)
+    per_controller = (params, fuzzy, W, work, kp, kd, c_tables, c_consts,
+                      np.array(c_model.gravity.linear, dtype=float),
+                      np.zeros((c_model.njoints, ek.MODEL_WIDTH)), np.zeros((p, p)),
+                      np.zeros(p))
+    lists = tuple(List([array]) for array in per_controller)
+    reference_table = np.array([ref["amplitude"], ref["frequency"], ref["phase"],
+                                ref["offset"]], dtype=float)
+    return CompiledRun(
+        segments=np.array([[kind, 0, p]], dtype=np.int64), controllers=(controller,),
+        lists=lists, reference=reference_table, gain=float(omega["gain"]),
+        rk=plant_form["rk"], substeps=int(plant_form["substeps"]), plant_arrays=arrays,
+        water=water, current=current)
+
+
+def choose_engine(engine: Engine | str, controller: Controller, reference: Reference,
+                  disturbance: Disturbance, plant: Plant) -> CompiledRun | None:
+    """The compiled run when the engine is (or may be) compiled, else None (the Python loop).
+
+    Raises:
+        ParameterError: ``engine`` is not an engine's name.
+        EngineUnavailableError: ``engine`` is "compiled" and some part has no compiled form.
+    """
+    engine = as_engine(engine)
+    if engine is Engine.PYTHON:
+        return None
+    run = compiled_run(controller, reference, disturbance, plant)
+    if isinstance(run, EngineUnavailableError):
+        if engine is Engine.COMPILED:
+            raise run
+        return None
+    return run
+
+
+@dataclass
+class Outcome:
+    """What the compiled ticks did: ticks logged, saturated ticks, events, extras."""
+
+    completed: int
+    saturated_ticks: int
+    events: list[Event]
+    extras: dict[str, np.ndarray]
+
+
+def run_compiled(run: CompiledRun, *, t_log: np.ndarray, dt: float, logs: np.ndarray,
+                 signals: np.ndarray, joint_names: tuple[str, ...], effort: np.ndarray,
+                 saturate: bool, rho_table: np.ndarray, bias_table: np.ndarray,
+                 violated: np.ndarray, progress: Callable[[float], None] | None,
+                 monitor: Callable[[int, np.ndarray, np.ndarray], None] | None,
+                 read_only: Callable[[np.ndarray], np.ndarray]) -> Outcome:
+    """Run every tick of ``t_log`` compiled, in chunks between ``progress``/``monitor`` calls.
+
+    ``signals`` (7, p): q_d, v_d, a_d at t0, then tau_c, tau_actual, u, bound. The
+    callbacks are called after the same ticks as in the Python loop (every
+    ``max(1, steps // 100)``-th, starting with the first).
+    """
+    steps = t_log.shape[0]
+    p = logs.shape[2]
+    out = np.zeros(ek.OUT_WIDTH + p + 1, dtype=np.int64)
+    nv = run.plant_arrays[4].shape[1]
+    extras = np.full((3, steps, nv), np.nan) if run.water else np.zeros((3, 1, 1))
+    (c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model,
+     c_M, c_bias) = run.lists
+    tables, consts, env, work, parts = run.plant_arrays
+    watched = progress is not None or monitor is not None
+    report_every = max(1, steps // 100)
+
+    def ticks(start: int, stop: int) -> int:
+        return ek.run_ticks(start, stop, dt, t_log, run.reference, signals, run.segments,
+                            c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts,
+                            c_gravity, c_model, c_M, c_bias, effort, saturate, rho_table,
+                            bias_table, run.gain, logs, violated, run.rk, run.substeps,
+                            tables, consts, env, work, parts, run.water is not None,
+                            extras, out)
+
+    if not watched:
+        ticks(0, steps)
+    else:
+        start = 0
+        error_log, torque_log = logs[4], logs[6]
+        while start < steps:
+            # The Python loop reports after ticks 0, k, 2k, ...: chunks end on them.
+            stop = min(steps, 1 if start == 0 else start + report_every)
+            done = ticks(start, stop)
+            if done < stop or out[ek.OUT_STOP] != ek.STOP_NONE:
+                break
+            n = stop - 1
+            if progress is not None:
+                progress(n / steps)
+            if monitor is not None:
+                monitor(n + 1, read_only(error_log[: n + 1]), read_only(torque_log[: n + 1]))
+            start = stop
+    completed = int(out[ek.OUT_COMPLETED])
+    events: list[Event] = []
+    for index in out[ek.OUT_WIDTH: ek.OUT_WIDTH + out[ek.OUT_FLAGGED]]:
+        n = int(index)
+        error_n, bound_n = logs[4, n], logs[5, n]
+        for i in np.flatnonzero(np.abs(error_n) >= bound_n):
+            events.append(Event(t_log[n], "bound_violation", joint_names[i],
+                                f"|e| = {abs(error_n[i]):.4g} >= a = {bound_n[i]:.4g}"))
+    stop = int(out[ek.OUT_STOP])
+    if stop == ek.STOP_CONTROLLER:
+        events += _controller_failure(run, int(out[ek.OUT_DETAIL]), t_log[completed], dt,
+                                      signals)
+    elif stop == ek.STOP_PLANT:
+        t = t_log[completed - 1]
+        events.append(Event(t + dt, "tracking_lost", None,
+                            f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
+                            f"under |torque| up to {np.max(np.abs(signals[5])):.3g}"))
+    logged: dict[str, np.ndarray] = {}
+    if run.water and completed:
+        for row, name in enumerate(("buoyancy", "drag", "added")):
+            logged[f"{run.water}_{name}"] = extras[row]
+        current = np.full((steps, 3), np.nan)
+        current[:completed] = run.current
+        logged[f"{run.water}_current"] = current
+    return Outcome(completed, int(out[ek.OUT_SATURATED]), events, logged)
+
+
+def _controller_failure(run: CompiledRun, index: int, t: float, dt: float,
+                        signals: np.ndarray) -> list[Event]:
+    """The events of a controller's failed tick, from its own ``update`` at that tick.
+
+    A failed tick kernel leaves the controller's states as they were, so running the tick
+    again through ``update`` raises the controller's own exception with its message.
+    """
+    controller = run.controllers[index]
+    first, end = int(run.segments[index, 1]), int(run.segments[index, 2])
+    q, v = run.rk[0, first:end].copy(), run.rk[1, first:end].copy()
+    q_d, v_d, a_d = (signals[row, first:end].copy() for row in range(3))
+    try:
+        controller.update(t, q, v, q_d, v_d, a_d, dt)
+    except BoundViolationError as exc:
+        return [Event(exc.time, "bound_violation", exc.joint, str(exc)),
+                Event(exc.time, "tracking_lost", exc.joint,
+                      f"{controller.name} cannot keep joint '{exc.joint}' inside its "
+                      f"envelope; run ended at t = {exc.time:.4g} s")]
+    except SimulationError as exc:
+        return [Event(t, "tracking_lost", None, str(exc))]
+    # Pinocchio's model terms let the tick through where the compiled ones did not (a
+    # state at the edge of round-off): the run still ends here, as the compiled tick did.
+    return [Event(t, "tracking_lost", None,
+                  f"{controller.name} controller produced a non-finite torque at "
+                  f"t = {t:.6g} s in the compiled engine")]

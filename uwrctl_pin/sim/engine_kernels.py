@@ -1,0 +1,304 @@
+"""Compiled arithmetic of the engine (numba): the controllers' model terms and the run's ticks.
+
+* :func:`mass_and_bias`: M(q) (the composite-rigid-body algorithm) and C(q, qd) qd + g(q)
+  (the recursive Newton-Euler algorithm with qdd = 0) of a chain of one-degree-of-freedom
+  joints, in the world convention at the origin, on the joint tables of
+  :func:`uwrctl_pin.sim.water.effect.joint_tables` (what Pinocchio's ``crba`` and
+  ``nonLinearEffects`` give; checked against them in ``tests/test_engine.py``);
+* :func:`run_ticks`: ticks [start, stop) of the closed loop of
+  :mod:`uwrctl_pin.sim.simulator`, the same stages in the same order: the sinusoid
+  reference, each controller's tick kernel on its slice of the plant's state, the
+  actuators (2) and the log (:func:`~uwrctl_pin.sim.kernels.actuate_and_log`), and the
+  plant's RK4 through the articulated-body stage
+  (:func:`~uwrctl_pin.sim.water.kernel.water_aba_rk4_stage`, with or without water).
+
+Controllers are given as lists (numba typed lists), one entry per controller, with
+``segments[c] = (kind, first, end)``: controller c drives the plant's joints
+[first, end). A single leg is one controller on [0, p); a robot is one per leg.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._kernels import OK, jit
+from ..control.computed_torque import computed_torque_tick
+from ..control.law_kernels import (
+    Head,
+    Row,
+    aftsmc_tick,
+    asmc_tick,
+    integral_tick,
+    nonsingular_tick,
+)
+from .kernels import (
+    CLIPPED,
+    LEFT_ENVELOPE,
+    RK_Q,
+    RK_QS,
+    RK_TORQUE,
+    RK_V,
+    actuate_and_log,
+    sinusoid,
+)
+from .water.kernel import placements, water_aba_rk4_stage
+
+__all__ = ["KIND_NONSINGULAR", "KIND_INTEGRAL", "KIND_ASMC", "KIND_AFTSMC", "KIND_CTPD",
+           "MODEL_WIDTH", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT", "OUT_COMPLETED",
+           "OUT_STOP", "OUT_DETAIL", "OUT_SATURATED", "OUT_FLAGGED", "OUT_WIDTH",
+           "mass_and_bias", "run_ticks"]
+
+#: Controller kinds (which tick kernel a segment runs).
+KIND_NONSINGULAR, KIND_INTEGRAL, KIND_ASMC, KIND_AFTSMC, KIND_CTPD = 0, 1, 2, 3, 4
+
+# Per-joint work of mass_and_bias: world rotation (9) and translation (3), as
+# water.kernel.placements writes them, then the motion subspace S, the velocity V, the
+# bias acceleration A, the force F (6 each) and the composite inertia IC (36, row-major).
+_ROT, _POS, _S, _V, _A, _F, _IC = 0, 9, 12, 18, 24, 30, 36
+MODEL_WIDTH = 72
+# Columns of joint_tables' float rows read here (see water.kernel.JOINT_WIDTH).
+_AXIS, _MASS, _LEVER, _ICOM, _ARMATURE = 12, 15, 16, 19, 28
+_PRISMATIC = 2
+
+#: Why a run stopped: it did not; a controller's status was not OK; the plant diverged.
+STOP_NONE, STOP_CONTROLLER, STOP_PLANT = 0, 1, 2
+#: Slots of the int64 ``out`` vector of run_ticks: ticks done, stop reason, its detail (the
+#: controller's index), saturated ticks, the number of ticks that flagged a joint leaving the
+#: envelope (their indices follow from OUT_WIDTH on).
+OUT_COMPLETED, OUT_STOP, OUT_DETAIL, OUT_SATURATED, OUT_FLAGGED = 0, 1, 2, 3, 4
+OUT_WIDTH = 5
+
+
+@jit
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@jit
+def _body(consts, j, work):
+    """Joint j's body in the world: mass, centre of mass c and R I_c R^T (into work[j, _IC])."""
+    m = consts[j, _MASS]
+    lx, ly, lz = consts[j, _LEVER], consts[j, _LEVER + 1], consts[j, _LEVER + 2]
+    cx = work[j, _POS] + work[j, _ROT] * lx + work[j, _ROT + 1] * ly + work[j, _ROT + 2] * lz
+    cy = (work[j, _POS + 1] + work[j, _ROT + 3] * lx + work[j, _ROT + 4] * ly
+          + work[j, _ROT + 5] * lz)
+    cz = (work[j, _POS + 2] + work[j, _ROT + 6] * lx + work[j, _ROT + 7] * ly
+          + work[j, _ROT + 8] * lz)
+    return m, cx, cy, cz
+
+
+@jit
+def _rotated_inertia(consts, j, work, a, b):
+    """(R I_c R^T)[a, b] of joint j's body."""
+    s = 0.0
+    for k in range(3):
+        rk = (consts[j, _ICOM + 3 * k] * work[j, _ROT + 3 * b]
+              + consts[j, _ICOM + 3 * k + 1] * work[j, _ROT + 3 * b + 1]
+              + consts[j, _ICOM + 3 * k + 2] * work[j, _ROT + 3 * b + 2])
+        s += work[j, _ROT + 3 * a + k] * rk
+    return s
+
+
+@jit
+def _spatial_inertia(consts, j, work, out):
+    """Out (6, 6) = joint j's body's spatial inertia in the world frame at the origin.
+
+    ``[[m 1, -m [c]x], [m [c]x, R I_c R^T - m [c]x [c]x]]`` (linear, angular order).
+    """
+    m, cx, cy, cz = _body(consts, j, work)
+    c = (cx, cy, cz)
+    for a in range(3):
+        for b in range(3):
+            cc = m * ((cx * cx + cy * cy + cz * cz) * (1.0 if a == b else 0.0) - c[a] * c[b])
+            out[3 + a, 3 + b] = _rotated_inertia(consts, j, work, a, b) + cc
+            out[a, b] = m if a == b else 0.0
+            out[3 + a, b] = 0.0
+    out[4, 0], out[5, 0] = m * cz, -m * cy
+    out[3, 1], out[5, 1] = -m * cz, m * cx
+    out[3, 2], out[4, 2] = m * cy, -m * cx
+    for a in range(3):
+        for b in range(3):
+            out[a, 3 + b] = out[3 + b, a]
+
+
+@jit
+def mass_and_bias(q, v, tables, consts, gravity, work, M, bias):
+    """M(q) (full, symmetric) and b = C(q, qd) qd + g(q) of a chain of 1-DoF joints.
+
+    World convention at the origin: S_j = (t_j x a_j, a_j) for a revolute joint through
+    t_j about a_j, (a_j, 0) for a prismatic one. CRBA: I^c_j = I_j + sum of its children's,
+    M[k, j] = S_k^T I^c_j S_j for j and every ancestor k; the armature adds to the
+    diagonal. RNEA with qdd = 0 and a_0 = (-g, 0): V_j = V_parent + S_j qd_j,
+    A_j = A_parent + V_j x S_j qd_j, F_j = I_j A_j + V_j x* I_j V_j, b_j = S_j^T (F_j + its
+    children's). ``tables``, ``consts``: joint_tables packed without links
+    (:func:`uwrctl_pin.sim.water.kernel.pack`); ``work`` (njoints, MODEL_WIDTH).
+    """
+    nj = work.shape[0]
+    placements(q, tables, consts, work)
+    for r in range(_S, MODEL_WIDTH):
+        work[0, r] = 0.0
+    work[0, _A], work[0, _A + 1], work[0, _A + 2] = -gravity[0], -gravity[1], -gravity[2]
+    inertia = np.empty((6, 6))
+    for j in range(1, nj):
+        par, kind, iv = tables[j, 0], tables[j, 1], tables[j, 3]
+        ax = (work[j, _ROT] * consts[j, _AXIS] + work[j, _ROT + 1] * consts[j, _AXIS + 1]
+              + work[j, _ROT + 2] * consts[j, _AXIS + 2])
+        ay = (work[j, _ROT + 3] * consts[j, _AXIS] + work[j, _ROT + 4] * consts[j, _AXIS + 1]
+              + work[j, _ROT + 5] * consts[j, _AXIS + 2])
+        az = (work[j, _ROT + 6] * consts[j, _AXIS] + work[j, _ROT + 7] * consts[j, _AXIS + 1]
+              + work[j, _ROT + 8] * consts[j, _AXIS + 2])
+        if kind == _PRISMATIC:
+            s = (ax, ay, az, 0.0, 0.0, 0.0)
+        else:
+            l0, l1, l2 = _cross(work[j, _POS], work[j, _POS + 1], work[j, _POS + 2], ax, ay, az)
+            s = (l0, l1, l2, ax, ay, az)
+        qd = v[iv]
+        for r in range(6):
+            work[j, _S + r] = s[r]
+            work[j, _V + r] = work[par, _V + r] + s[r] * qd
+        vx, vy, vz = work[j, _V], work[j, _V + 1], work[j, _V + 2]
+        wx, wy, wz = work[j, _V + 3], work[j, _V + 4], work[j, _V + 5]
+        m0, m1, m2, m3, m4, m5 = s[0] * qd, s[1] * qd, s[2] * qd, s[3] * qd, s[4] * qd, s[5] * qd
+        c1 = _cross(wx, wy, wz, m0, m1, m2)
+        c2 = _cross(vx, vy, vz, m3, m4, m5)
+        c3 = _cross(wx, wy, wz, m3, m4, m5)
+        for r in range(3):
+            work[j, _A + r] = work[par, _A + r] + c1[r] + c2[r]
+            work[j, _A + 3 + r] = work[par, _A + 3 + r] + c3[r]
+        _spatial_inertia(consts, j, work, inertia)
+        h = np.empty(6)
+        for r in range(6):
+            fa = 0.0
+            hv = 0.0
+            for k in range(6):
+                fa += inertia[r, k] * work[j, _A + k]
+                hv += inertia[r, k] * work[j, _V + k]
+            work[j, _F + r] = fa
+            h[r] = hv
+            for k in range(6):
+                work[j, _IC + 6 * r + k] = inertia[r, k]
+        # V x* h = (w x h_lin, w x h_ang + v x h_lin)
+        d1 = _cross(wx, wy, wz, h[0], h[1], h[2])
+        d2 = _cross(wx, wy, wz, h[3], h[4], h[5])
+        d3 = _cross(vx, vy, vz, h[0], h[1], h[2])
+        for r in range(3):
+            work[j, _F + r] += d1[r]
+            work[j, _F + 3 + r] += d2[r] + d3[r]
+    column = np.empty(6)
+    for j in range(nj - 1, 0, -1):
+        par, iv = tables[j, 0], tables[j, 3]
+        b = 0.0
+        for r in range(6):
+            b += work[j, _S + r] * work[j, _F + r]
+            acc = 0.0
+            for k in range(6):
+                acc += work[j, _IC + 6 * r + k] * work[j, _S + k]
+            column[r] = acc
+        bias[iv] = b
+        k = j
+        while k > 0:
+            ik = tables[k, 3]
+            acc = 0.0
+            for r in range(6):
+                acc += work[k, _S + r] * column[r]
+            M[ik, iv] = acc
+            M[iv, ik] = acc
+            k = tables[k, 0]
+        M[iv, iv] += consts[j, _ARMATURE]
+        if par > 0:
+            for r in range(6):
+                work[par, _F + r] += work[j, _F + r]
+            for r in range(36):
+                work[par, _IC + r] += work[j, _IC + r]
+
+
+@jit
+def _controller_tick(kind, q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers, kp, kd):
+    if kind == KIND_NONSINGULAR:
+        return nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers)
+    if kind == KIND_INTEGRAL:
+        return integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers)
+    if kind == KIND_ASMC:
+        return asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers)
+    if kind == KIND_AFTSMC:
+        return aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers)
+    return computed_torque_tick(q, v, q_d, v_d, a_d, M, bias, params, kp, kd, buffers)
+
+
+@jit
+def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_fuzzy, c_W,
+              c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model, c_M, c_bias,
+              effort, saturate, rho_table, bias_table, gain, logs, violated,
+              rk, substeps, p_tables, p_consts, p_env, p_work, p_parts, water, extras, out):
+    """Ticks [start, stop) of the closed loop; returns the next tick (``stop`` unless stopped).
+
+    Per tick n at t = t_log[n], as :func:`uwrctl_pin.sim.simulator.simulate` does: the
+    reference (rows 0-2 of ``signals``: q_d, v_d, a_d; tick 0's is given), every
+    controller's tick on its joints (its model terms from :func:`mass_and_bias`) into row 3
+    (tau_c), the actuators (2) and the log into rows 4 (tau_actual) and 5 (u) with the
+    envelope row of ``logs`` tabulated beforehand, then ``substeps`` RK4 steps of the plant
+    (``rk``: its packed state, rows of :mod:`uwrctl_pin.sim.kernels`) under u held. With
+    ``water``, the last stage's buoyancy, drag and added-mass terms
+    go to ``extras[0:3, n]``.
+
+    ``reference`` (4, p): amplitude, frequency, phase, offset of the sinusoid. ``out``
+    (OUT_WIDTH + p,) int64: see OUT_*; a controller's failure leaves its status for the
+    caller to raise (the tick is not logged), a non-finite plant state ends the run after
+    the tick's log.
+    """
+    q_d, v_d, a_d = signals[0], signals[1], signals[2]
+    tau_c, tau_actual, u = signals[3], signals[4], signals[5]
+    bound = signals[6]
+    amp, freq, phase, offset = reference[0], reference[1], reference[2], reference[3]
+    q, v = rk[RK_Q], rk[RK_V]
+    for n in range(start, stop):
+        t = t_log[n]
+        if n:
+            sinusoid(t, amp, freq, phase, offset, q_d, v_d, a_d)
+        for c in range(segments.shape[0]):
+            kind, first, end = segments[c, 0], segments[c, 1], segments[c, 2]
+            params, work = c_params[c], c_work[c]
+            params[Head.dt] = dt
+            params[Head.t] = t
+            qc, vc = q[first:end], v[first:end]
+            M, b = c_M[c], c_bias[c]
+            mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
+            status = _controller_tick(kind, qc, vc, q_d[first:end], v_d[first:end],
+                                      a_d[first:end], M, b, params, c_fuzzy[c], c_W[c], work,
+                                      c_kp[c], c_kd[c])
+            if status != OK:
+                out[OUT_COMPLETED] = n
+                out[OUT_STOP] = STOP_CONTROLLER
+                out[OUT_DETAIL] = c
+                return n
+            for i in range(end - first):
+                tau_c[first + i] = work[Row.TAU, i]
+        flags = actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho_table,
+                                bias_table, gain, tau_actual, u, bound, True, logs, violated)
+        if flags & CLIPPED:
+            out[OUT_SATURATED] += 1
+        if flags & LEFT_ENVELOPE:
+            out[OUT_WIDTH + out[OUT_FLAGGED]] = n
+            out[OUT_FLAGGED] += 1
+        torque = rk[RK_TORQUE]
+        for i in range(u.shape[0]):
+            torque[i] = u[i]
+        h = dt / substeps
+        finite = True
+        for _ in range(substeps):
+            step_ok = True
+            for i in range(4):
+                config = rk[RK_Q] if i == 0 else rk[RK_QS]
+                step_ok = water_aba_rk4_stage(i, h, rk, config, p_tables, p_consts, p_env,
+                                              p_work, p_parts)
+            finite = step_ok and finite
+        if water:
+            for r in range(3):
+                for i in range(p_parts.shape[1]):
+                    extras[r, n, i] = p_parts[r, i]
+        if not finite:
+            out[OUT_COMPLETED] = n + 1
+            out[OUT_STOP] = STOP_PLANT
+            return n + 1
+    out[OUT_COMPLETED] = stop
+    return stop
