@@ -267,11 +267,13 @@ def run_compiled(run: CompiledRun, *, t_log: np.ndarray, dt: float, logs: np.nda
             if done < stop or out[ek.OUT_STOP] != ek.STOP_NONE:
                 break
             n = stop - 1
+            start = stop
+            if n % report_every:
+                continue  # the run's last chunk, shorter than the others
             if progress is not None:
                 progress(n / steps)
             if monitor is not None:
                 monitor(n + 1, read_only(error_log[: n + 1]), read_only(torque_log[: n + 1]))
-            start = stop
     completed = int(out[ek.OUT_COMPLETED])
     events: list[Event] = []
     for index in out[ek.OUT_WIDTH: ek.OUT_WIDTH + out[ek.OUT_FLAGGED]]:
