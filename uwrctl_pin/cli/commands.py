@@ -320,9 +320,10 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE", help="write the measurements as JSON")
     parser.add_argument("--repeat", type=int, default=7, help="repetitions (median)")
     parser.add_argument("--quick", action="store_true", help="fewer iterations")
-    parser.add_argument("--only", choices=("all", "legs", "latency", "paper", "water"),
+    parser.add_argument("--only", choices=("all", "legs", "latency", "paper", "water",
+                                           "engine"),
                         default="all", help="measure one part: per-leg table, tick latency, "
-                        "paper-4.1 run, water plant step")
+                        "paper-4.1 run, water plant step, compiled engine against Python")
 
 
 def bench_command(args: argparse.Namespace) -> int:

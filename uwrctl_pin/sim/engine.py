@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba.typed import List
 
 from ..control.base import Controller
 from ..exceptions import (
@@ -84,7 +83,7 @@ class CompiledRun:
     Attributes:
         segments: (controllers, 3) int64: kind, first and end joint of each controller.
         controllers: The controllers, in segment order.
-        lists: The per-controller typed lists of :func:`~.engine_kernels.run_ticks`.
+        lists: The per-controller tuples of :func:`~.engine_kernels.run_ticks`.
         reference: (4, p) amplitude, frequency, phase, offset.
         gain: omega = gain tau.
         rk: The plant's packed state (stepped in place).
@@ -185,7 +184,9 @@ def compiled_run(controller: Controller, reference: Reference, disturbance: Dist
                       np.array(c_model.gravity.linear, dtype=float),
                       np.zeros((c_model.njoints, ek.MODEL_WIDTH)), np.zeros((p, p)),
                       np.zeros(p))
-    lists = tuple(List([array]) for array in per_controller)
+    # One-entry tuples: numba indexes a tuple of like arrays at run time, and a tuple
+    # costs nothing to pass (a typed list costs about 0.1 ms to build).
+    lists = tuple((array,) for array in per_controller)
     reference_table = np.array([ref["amplitude"], ref["frequency"], ref["phase"],
                                 ref["offset"]], dtype=float)
     return CompiledRun(

@@ -12,14 +12,12 @@
   plant's RK4 through the articulated-body stage
   (:func:`~uwrctl_pin.sim.water.kernel.water_aba_rk4_stage`, with or without water).
 
-Controllers are given as lists (numba typed lists), one entry per controller, with
+Controllers are given as tuples of arrays, one entry per controller, with
 ``segments[c] = (kind, first, end)``: controller c drives the plant's joints
 [first, end). A single leg is one controller on [0, p); a robot is one per leg.
 """
 
 from __future__ import annotations
-
-import numpy as np
 
 from .._kernels import OK, jit
 from ..control.computed_torque import computed_torque_tick
@@ -53,9 +51,10 @@ KIND_NONSINGULAR, KIND_INTEGRAL, KIND_ASMC, KIND_AFTSMC, KIND_CTPD = 0, 1, 2, 3,
 
 # Per-joint work of mass_and_bias: world rotation (9) and translation (3), as
 # water.kernel.placements writes them, then the motion subspace S, the velocity V, the
-# bias acceleration A, the force F (6 each) and the composite inertia IC (36, row-major).
-_ROT, _POS, _S, _V, _A, _F, _IC = 0, 9, 12, 18, 24, 30, 36
-MODEL_WIDTH = 72
+# bias acceleration A, the force F (6 each), the composite inertia IC (36, row-major) and
+# scratch (the momentum I V, then I^c S; 6). Indexed, never allocated per call.
+_ROT, _POS, _S, _V, _A, _F, _IC, _H = 0, 9, 12, 18, 24, 30, 36, 72
+MODEL_WIDTH = 78
 # Columns of joint_tables' float rows read here (see water.kernel.JOINT_WIDTH).
 _AXIS, _MASS, _LEVER, _ICOM, _ARMATURE = 12, 15, 16, 19, 28
 _PRISMATIC = 2
@@ -100,25 +99,26 @@ def _rotated_inertia(consts, j, work, a, b):
 
 
 @jit
-def _spatial_inertia(consts, j, work, out):
-    """Out (6, 6) = joint j's body's spatial inertia in the world frame at the origin.
+def _spatial_inertia(consts, j, work):
+    """Work[j, _IC:] = joint j's body's spatial inertia in the world frame at the origin.
 
     ``[[m 1, -m [c]x], [m [c]x, R I_c R^T - m [c]x [c]x]]`` (linear, angular order).
     """
     m, cx, cy, cz = _body(consts, j, work)
     c = (cx, cy, cz)
+    o = _IC
     for a in range(3):
         for b in range(3):
             cc = m * ((cx * cx + cy * cy + cz * cz) * (1.0 if a == b else 0.0) - c[a] * c[b])
-            out[3 + a, 3 + b] = _rotated_inertia(consts, j, work, a, b) + cc
-            out[a, b] = m if a == b else 0.0
-            out[3 + a, b] = 0.0
-    out[4, 0], out[5, 0] = m * cz, -m * cy
-    out[3, 1], out[5, 1] = -m * cz, m * cx
-    out[3, 2], out[4, 2] = m * cy, -m * cx
+            work[j, o + 6 * (3 + a) + 3 + b] = _rotated_inertia(consts, j, work, a, b) + cc
+            work[j, o + 6 * a + b] = m if a == b else 0.0
+            work[j, o + 6 * (3 + a) + b] = 0.0
+    work[j, o + 6 * 4 + 0], work[j, o + 6 * 5 + 0] = m * cz, -m * cy
+    work[j, o + 6 * 3 + 1], work[j, o + 6 * 5 + 1] = -m * cz, m * cx
+    work[j, o + 6 * 3 + 2], work[j, o + 6 * 4 + 2] = m * cy, -m * cx
     for a in range(3):
         for b in range(3):
-            out[a, 3 + b] = out[3 + b, a]
+            work[j, o + 6 * a + 3 + b] = work[j, o + 6 * (3 + b) + a]
 
 
 @jit
@@ -138,7 +138,6 @@ def mass_and_bias(q, v, tables, consts, gravity, work, M, bias):
     for r in range(_S, MODEL_WIDTH):
         work[0, r] = 0.0
     work[0, _A], work[0, _A + 1], work[0, _A + 2] = -gravity[0], -gravity[1], -gravity[2]
-    inertia = np.empty((6, 6))
     for j in range(1, nj):
         par, kind, iv = tables[j, 0], tables[j, 1], tables[j, 3]
         ax = (work[j, _ROT] * consts[j, _AXIS] + work[j, _ROT + 1] * consts[j, _AXIS + 1]
@@ -165,26 +164,22 @@ def mass_and_bias(q, v, tables, consts, gravity, work, M, bias):
         for r in range(3):
             work[j, _A + r] = work[par, _A + r] + c1[r] + c2[r]
             work[j, _A + 3 + r] = work[par, _A + 3 + r] + c3[r]
-        _spatial_inertia(consts, j, work, inertia)
-        h = np.empty(6)
+        _spatial_inertia(consts, j, work)
         for r in range(6):
             fa = 0.0
             hv = 0.0
             for k in range(6):
-                fa += inertia[r, k] * work[j, _A + k]
-                hv += inertia[r, k] * work[j, _V + k]
+                fa += work[j, _IC + 6 * r + k] * work[j, _A + k]
+                hv += work[j, _IC + 6 * r + k] * work[j, _V + k]
             work[j, _F + r] = fa
-            h[r] = hv
-            for k in range(6):
-                work[j, _IC + 6 * r + k] = inertia[r, k]
+            work[j, _H + r] = hv
         # V x* h = (w x h_lin, w x h_ang + v x h_lin)
-        d1 = _cross(wx, wy, wz, h[0], h[1], h[2])
-        d2 = _cross(wx, wy, wz, h[3], h[4], h[5])
-        d3 = _cross(vx, vy, vz, h[0], h[1], h[2])
+        d1 = _cross(wx, wy, wz, work[j, _H], work[j, _H + 1], work[j, _H + 2])
+        d2 = _cross(wx, wy, wz, work[j, _H + 3], work[j, _H + 4], work[j, _H + 5])
+        d3 = _cross(vx, vy, vz, work[j, _H], work[j, _H + 1], work[j, _H + 2])
         for r in range(3):
             work[j, _F + r] += d1[r]
             work[j, _F + 3 + r] += d2[r] + d3[r]
-    column = np.empty(6)
     for j in range(nj - 1, 0, -1):
         par, iv = tables[j, 0], tables[j, 3]
         b = 0.0
@@ -193,14 +188,14 @@ def mass_and_bias(q, v, tables, consts, gravity, work, M, bias):
             acc = 0.0
             for k in range(6):
                 acc += work[j, _IC + 6 * r + k] * work[j, _S + k]
-            column[r] = acc
+            work[j, _H + r] = acc
         bias[iv] = b
         k = j
         while k > 0:
             ik = tables[k, 3]
             acc = 0.0
             for r in range(6):
-                acc += work[k, _S + r] * column[r]
+                acc += work[k, _S + r] * work[j, _H + r]
             M[ik, iv] = acc
             M[iv, ik] = acc
             k = tables[k, 0]

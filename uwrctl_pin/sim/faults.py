@@ -86,6 +86,14 @@ class ActuatorFault:
             level *= 1.0 - _ramp(t - self.recovery, self.ramp)
         return level
 
+    def levels(self, times: np.ndarray) -> np.ndarray:
+        """:meth:`level` at each of ``times`` (the same arithmetic, vectorised)."""
+        times = np.asarray(times, dtype=float)
+        level = _ramps(times - self.onset, self.ramp)
+        if self.recovery is not None:
+            level *= 1.0 - _ramps(times - self.recovery, self.ramp)
+        return level
+
 
 def _is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
@@ -111,6 +119,16 @@ def _bias(value: ArrayLike) -> float | tuple[float, ...]:
     if not np.all(np.isfinite(array)):
         raise ParameterError(f"fault bias must be finite, got {value!r}")
     return float(array) if array.ndim == 0 else tuple(array.tolist())
+
+
+def _ramps(elapsed: np.ndarray, duration: float) -> np.ndarray:
+    """:func:`_ramp` of each entry of ``elapsed``."""
+    if duration == 0.0:
+        out = np.ones_like(elapsed)
+    else:
+        out = np.minimum(1.0, np.fmax(0.0, elapsed / duration))  # max(0, nan) = 0, as _ramp
+    out[elapsed < -ONSET_TOLERANCE] = 0.0
+    return out
 
 
 def _ramp(elapsed: float, duration: float) -> float:
@@ -194,7 +212,8 @@ class FaultModel:
         rho = np.ones((len(times), p))
         tau_b = np.zeros((len(times), p))
         for fault, mask, bias in zip(self.faults, self._masks, self._bias, strict=True):
-            level = np.array([fault.level(float(t)) for t in times])
+            # Vectorised: a run's table is built once per run, 6 000 ticks for a 6 s run.
+            level = fault.levels(times)
             rho[:, mask] *= 1.0 - level[:, None] * (1.0 - fault.effectiveness)
             tau_b += level[:, None] * bias
         return rho, tau_b

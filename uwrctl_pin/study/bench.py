@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from ..control import CONTROLLERS, make_controller
 from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
+from .engine_bench import bench_engine, format_engine_table
 from .generic import generic_scenario
 from .scenario import run_scenario
 from .water_bench import bench_water_plants, format_water_table
@@ -184,7 +185,7 @@ def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> d
     Args:
         repeat: Repetitions per median.
         quick: Fewer iterations.
-        only: "all", or one part: "legs", "latency", "paper", "water".
+        only: "all", or one part: "legs", "latency", "paper", "water", "engine".
     """
     report: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "processor": platform.machine(),
@@ -216,6 +217,8 @@ def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> d
         report["paper_4_1_cpu_s"] = statistics.median(cpu)
     if only in ("all", "water"):
         report["water"] = bench_water_plants(repeat, quick)
+    if only in ("all", "engine"):
+        report["engine"] = bench_engine(repeat, quick)
     return report
 
 
@@ -243,6 +246,9 @@ def format_table(report: dict[str, Any]) -> str:
     if "water" in report:
         lines += ["", "Plant step dry and in seawater with a 0.3 m/s current "
                   "(docs/underwater.md):", "", format_water_table(report["water"])]
+    if "engine" in report:
+        lines += ["", "Closed-loop step, compiled engine against the Python loop "
+                  "(docs/performance.md):", "", format_engine_table(report["engine"])]
     return "\n".join(lines).lstrip("\n")
 
 
