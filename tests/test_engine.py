@@ -258,3 +258,17 @@ def test_sweep_rows_same(monkeypatch):
                 continue
             rtol = LOOSE if key in RATE_METRICS else RTOL
             assert _same_numbers(value, rows["compiled"][key], rtol), (run_id, key)
+
+
+def test_manifest_records_the_engine(tmp_path):
+    import json
+
+    from uwrctl_pin.study.outputs import write_run
+
+    leg, reference, q0 = _paper_parts()
+    settings = SimulationSettings(duration=0.05)
+    for engine in ("python", "compiled"):
+        result = simulate(ASMC(leg), reference, q0, settings=settings, engine=engine)
+        paths = write_run(result, tmp_path / engine, figures=False)
+        manifest = json.loads(paths["manifest"].read_text())
+        assert manifest["engine"] == engine and manifest["info"]["engine"] == engine

@@ -231,6 +231,7 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
         "controller": controller.get("controller") if isinstance(controller, dict)
         else controller,
         "controller_settings": controller,
+        "engine": info.get("engine"),  # which engine ran the ticks (sim/engine.py)
         "scenario": info.get("scenario"),
         "leg": info.get("leg"),
         "joints": list(result.joint_names),

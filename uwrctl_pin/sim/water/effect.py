@@ -110,11 +110,15 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
                           np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
     placements(q, tables, consts, work)
-    for j in range(1, nj):
-        if not (np.allclose(work[j, :9].reshape(3, 3), data.oMi[j].rotation, atol=1e-9)
-                and np.allclose(work[j, 9:12], data.oMi[j].translation, atol=1e-9)):
-            raise ParameterError(f"water kinematics disagree with Pinocchio at joint "
-                                 f"'{model.names[j]}' ({model.joints[j].shortname()})")
+    # np.allclose(atol=1e-9) of every joint's placement at once (one numpy pass per run).
+    pinocchio = np.array([np.concatenate((data.oMi[j].rotation.reshape(9),
+                                          data.oMi[j].translation)) for j in range(1, nj)]
+                         ).reshape(nj - 1, 12)
+    close = np.abs(work[1:, :12] - pinocchio) <= 1e-9 + 1e-5 * np.abs(pinocchio)
+    if not close.all():
+        j = 1 + int(np.flatnonzero(~close.all(axis=1))[0])
+        raise ParameterError(f"water kinematics disagree with Pinocchio at joint "
+                             f"'{model.names[j]}' ({model.joints[j].shortname()})")
     return jinfo, jconst
 
 
