@@ -482,11 +482,12 @@ class Controller(ABC):
         :mod:`uwrctl_pin.control.law_kernels`) and the live arrays it takes after
         ``(q, v, q_d, v_d, a_d, M, bias)``, which the simulator's compiled engine advances in
         place exactly as ``update`` would. Only the built-in classes themselves give it
-        (their own ``kernel_law``): a subclass, whatever it overrides, gets None, so its
-        Python methods always run.
+        (their own ``kernel_law``): a subclass, whatever it overrides, or an instance whose
+        ``update`` or ``reset`` was replaced gets None, so its Python methods always run.
         """
         law = type(self).__dict__.get("kernel_law")
-        if law is None:
+        # An instance's own update or reset (a wrapper set on the object) runs too.
+        if law is None or "update" in vars(self) or "reset" in vars(self):
             return None
         return {"law": law, "arguments": self._kernel_args}
 

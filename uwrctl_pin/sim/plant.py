@@ -296,7 +296,7 @@ class PinocchioPlant(LegPlant):
         """
         cls = type(self)
         if any(getattr(cls, name) is not getattr(PinocchioPlant, name)
-               for name in ("reset", "step", "q", "v", "signals")):
+               or name in vars(self) for name in ("reset", "step", "q", "v", "signals")):
             return None
         return {"rk": self._rk, "substeps": self.substeps}
 
