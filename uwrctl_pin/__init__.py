@@ -105,6 +105,8 @@ __all__ = [
     "ScenarioError",
     "ShapeError",
     "SimulationError",
+    "Engine",
+    "EngineUnavailableError",
     "URDFError",
     "UwrctlError",
     "TunedGains",

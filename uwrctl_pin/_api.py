@@ -25,6 +25,7 @@ from .control.performance import ConstantPerformance, ExponentialPerformance, Pe
 from .control.rule_bases import working_range_rules
 from .exceptions import (
     BoundViolationError,
+    EngineUnavailableError,
     FootFrameError,
     GaitError,
     InputError,
@@ -63,6 +64,7 @@ from .sim import (
     CallableReference,
     ConstantReference,
     Disturbance,
+    Engine,
     Event,
     JointDamping,
     NoDisturbance,

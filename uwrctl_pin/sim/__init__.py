@@ -5,6 +5,7 @@ Imports legs and control, never study, viewer or cli. See ``docs/design.md``.
 
 from .disturbances import CallableDisturbance, Disturbance, NoDisturbance, ProportionalDisturbance
 from .effects import JointDamping, PlantEffect
+from .engine import Engine
 from .faults import ActuatorFault
 from .metrics import SteadyStateWindow, compute_metrics, metrics_of
 from .plant import PinocchioPlant, Plant, as_plant
@@ -18,6 +19,7 @@ __all__ = [
     "CallableReference",
     "ConstantReference",
     "Disturbance",
+    "Engine",
     "Event",
     "JointDamping",
     "NoDisturbance",
