@@ -47,7 +47,7 @@ def _relative(a: np.ndarray, b: np.ndarray) -> float:
 
 def _same_numbers(x, y, rtol: float = RTOL) -> bool:
     if isinstance(x, float) and isinstance(y, float):
-        if np.isnan(x) and np.isnan(y):
+        if (np.isnan(x) and np.isnan(y)) or x == y:
             return True
         return abs(x - y) <= rtol * max(abs(x), abs(y), 1e-300)
     return x == y
@@ -272,3 +272,28 @@ def test_manifest_records_the_engine(tmp_path):
         paths = write_run(result, tmp_path / engine, figures=False)
         manifest = json.loads(paths["manifest"].read_text())
         assert manifest["engine"] == engine and manifest["info"]["engine"] == engine
+
+
+def test_saturation_and_divergence_same():
+    """Clipped ticks, a non-finite torque on the first tick and a diverging plant: the same
+    events and metrics from both engines."""
+    from uwrctl_pin.control import ComputedTorquePD
+
+    leg, reference, q0 = _paper_parts()
+    cases = {
+        "saturated": (lambda: NonsingularPPTSMC(leg, kappa=300.0),
+                      SimulationSettings(duration=0.3, saturate=True)),
+        "torque": (lambda: NonsingularPPTSMC(leg, kappa=1e308),
+                   SimulationSettings(duration=0.1)),
+        "plant": (lambda: ComputedTorquePD(leg, kp=1e150, kd=1e150),
+                  SimulationSettings(duration=0.1)),
+    }
+    kinds = {}
+    for label, (make, settings) in cases.items():
+        python = simulate(make(), reference, q0 + 0.02, settings=settings, engine="python")
+        compiled = simulate(make(), reference, q0 + 0.02, settings=settings,
+                            engine="compiled")
+        assert_same_run(python, compiled, label)
+        kinds[label] = {e.kind for e in python.events}
+    assert "saturation" in kinds["saturated"]
+    assert "tracking_lost" in kinds["torque"] and "tracking_lost" in kinds["plant"]
