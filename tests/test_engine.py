@@ -80,24 +80,35 @@ def _both(monkeypatch, scenario, **kwargs):
     return results["python"], results["compiled"]
 
 
-def _model_tables(leg):
-    jinfo, jconst = joint_tables(leg.model)
-    return pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64), np.zeros((0, LINK_WIDTH)),
-                np.zeros((0, ELEMENT_WIDTH)))
+def _slider_arm() -> pin.Model:
+    """A prismatic joint under two unaligned revolute ones, with armature."""
+    model = pin.Model()
+    rng = np.random.default_rng(5)
+    parent = 0
+    for k, joint in enumerate((pin.JointModelPZ(), pin.JointModelRX(),
+                               pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])))):
+        placement = pin.SE3(pin.exp3(rng.uniform(-1, 1, 3)), rng.uniform(-0.3, 0.3, 3))
+        parent = model.addJoint(parent, joint, placement, f"j{k}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+    model.armature[:] = [0.1, 0.02, 0.05]
+    return model
 
 
-@pytest.mark.parametrize("leg", [paper_leg(), serial_leg(6), serial_leg(12, axes="zyx")],
-                         ids=["paper", "chain6", "chain12"])
-def test_model_terms_are_pinocchios(leg):
+@pytest.mark.parametrize("model", [paper_leg().model, serial_leg(6).model,
+                                   serial_leg(12, axes="zyx").model, _slider_arm()],
+                         ids=["paper", "chain6", "chain12", "slider-arm"])
+def test_model_terms_are_pinocchios(model):
     """The engine's CRBA and RNEA give Pinocchio's crba and nonLinearEffects."""
-    tables, consts = _model_tables(leg)
-    model = leg.model
+    jinfo, jconst = joint_tables(model)
+    tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
+                          np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
+    nv = model.nv
     work = np.zeros((model.njoints, ek.MODEL_WIDTH))
-    M, bias = np.zeros((leg.p, leg.p)), np.zeros(leg.p)
+    M, bias = np.zeros((nv, nv)), np.zeros(nv)
     data = model.createData()
     rng = np.random.default_rng(3)
     for _ in range(5):
-        q, v = rng.uniform(-2, 2, leg.p), rng.uniform(-3, 3, leg.p)
+        q, v = rng.uniform(-2, 2, nv), rng.uniform(-3, 3, nv)
         ek.mass_and_bias(q, v, tables, consts, model.gravity.linear.copy(), work, M, bias)
         upper = pin.crba(model, data, q)
         expected = np.triu(upper) + np.triu(upper, 1).T
