@@ -140,7 +140,7 @@ def compiled_run(controller: Controller, reference: Reference, disturbance: Dist
     if omega is None:
         return _refuse(f"the disturbance {disturbance!r:.80}")
     plant_form = plant.kernel_form() if isinstance(plant, PinocchioPlant) else None
-    if plant_form is None:
+    if plant_form is None or not isinstance(plant, PinocchioPlant):
         return _refuse(f"the plant {type(plant).__name__}")
     if plant.passive_index.size or not np.array_equal(plant.actuated_index, np.arange(p)):
         return _refuse(f"the plant '{plant.leg.name}' (passive joints "
