@@ -308,3 +308,66 @@ def test_saturation_and_divergence_same():
         kinds[label] = {e.kind for e in python.events}
     assert "saturation" in kinds["saturated"]
     assert "tracking_lost" in kinds["torque"] and "tracking_lost" in kinds["plant"]
+
+
+def test_two_controllers_on_one_plant_are_two_legs():
+    """The robot's construction: two controllers on the slices of one plant holding two
+    copies of the paper leg give, bit for bit, the two single-leg compiled runs."""
+    from uwrctl_pin import Leg
+    from uwrctl_pin.sim import kernels
+    from uwrctl_pin.sim.disturbances import NoDisturbance
+    from uwrctl_pin.sim.engine import compiled_segments, run_compiled
+    from uwrctl_pin.sim.plant import PinocchioPlant
+
+    leg = paper_leg()
+    twin = leg.model.copy()
+    for j in range(1, twin.njoints):
+        twin.names[j] = f"{twin.names[j]}_b"
+    for i in range(1, len(twin.frames)):
+        frame = twin.frames[i]
+        frame.name = f"{frame.name}_b"
+        twin.frames[i] = frame
+    both = pin.appendModel(leg.model, twin, 0, pin.SE3.Identity())
+    both.gravity = leg.model.gravity
+    robot = Leg.from_model(both, name="two-legs")
+    references = (SinusoidReference([0.3, 0.2], [1.5, 3.0], offset=[0.2, 0.3]),
+                  SinusoidReference([0.25, 0.1], [2.0, 1.0], phase=[0.3, 0.0],
+                                    offset=[0.1, 0.4]))
+    starts = (np.array([0.25, 0.35]), np.array([0.05, 0.5]))
+    settings = SimulationSettings(duration=0.4)
+    makers = (NonsingularPPTSMC, ASMC)
+    single = [simulate(make(leg), ref, q0, settings=settings, engine="compiled")
+              for make, ref, q0 in zip(makers, references, starts, strict=True)]
+
+    reference = SinusoidReference(*(np.concatenate([getattr(r, name) for r in references])
+                                    for name in ("amplitude", "frequency", "phase",
+                                                 "offset")))
+    q0, zeros = np.concatenate(starts), np.zeros(4)
+    plant = PinocchioPlant(robot)
+    plant.reset(0.0, q0, zeros)
+    q_d, v_d, a_d = np.zeros(4), np.zeros(4), np.zeros(4)
+    reference.evaluate_into(0.0, q_d, v_d, a_d)
+    controllers = [make(leg) for make in makers]
+    for k, controller in enumerate(controllers):
+        part = slice(2 * k, 2 * k + 2)
+        controller.reset(0.0, q0[part], zeros[part], q_d[part], v_d[part])
+    run = compiled_segments([(controllers[0], 0), (controllers[1], 2)], reference,
+                            NoDisturbance(), plant)
+    assert not isinstance(run, Exception)
+    steps, dt = settings.steps, settings.dt
+    t_log = dt * np.arange(steps)
+    logs = np.empty((8, steps, 4))
+    b1, b2, b3 = controllers[0].performance.per_joint(4)
+    kernels.exponential_table(t_log, b1, b2, b3, logs[5])
+    held = np.stack([q_d, v_d, a_d, zeros, zeros, zeros, zeros])
+    outcome = run_compiled(run, t_log=t_log, dt=dt, logs=logs, signals=held,
+                           joint_names=robot.joint_names, effort=plant.effort_limit,
+                           saturate=False, rho_table=np.ones((steps, 4)),
+                           bias_table=np.zeros((steps, 4)), violated=np.zeros(4, dtype=bool),
+                           progress=None, monitor=None, read_only=lambda x: x)
+    assert outcome.completed == steps and not outcome.events
+    for k, result in enumerate(single):
+        part = slice(2 * k, 2 * k + 2)
+        for row, name in enumerate(("q", "v", "q_d", "v_d", "e", "bound", "tau")):
+            np.testing.assert_array_equal(logs[row, :, part], getattr(result, name),
+                                          err_msg=f"leg {k}: {name}")

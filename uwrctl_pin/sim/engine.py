@@ -26,7 +26,7 @@ per leg is the same construction; a single leg is one segment.
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,7 +47,8 @@ from .result import Event
 from .water.effect import joint_tables
 from .water.kernel import ELEMENT_WIDTH, ENV_WIDTH, LINK_WIDTH, WORK_WIDTH, pack
 
-__all__ = ["Engine", "as_engine", "CompiledRun", "compiled_run", "choose_engine"]
+__all__ = ["Engine", "as_engine", "CompiledRun", "compiled_segments", "compiled_run",
+           "choose_engine", "run_compiled"]
 
 
 class Engine(enum.StrEnum):
@@ -116,13 +117,9 @@ def _model_tables(model: Any) -> tuple[np.ndarray, np.ndarray]:
                 np.zeros((0, ELEMENT_WIDTH)))
 
 
-def compiled_run(controller: Controller, reference: Reference, disturbance: Disturbance,
-                 plant: Plant) -> CompiledRun | EngineUnavailableError:
-    """The run's compiled forms, or the error naming the first part without one.
-
-    Call after ``plant.reset`` and ``controller.reset``: the forms are the parts' live
-    arrays, which the compiled ticks advance in place.
-    """
+def _segment(controller: Controller, first: int
+             ) -> tuple[tuple[int, int, int], tuple[np.ndarray, ...]] | EngineUnavailableError:
+    """One controller's segment (kind, first, end) and arrays, or the refusal naming it."""
     form = controller.kernel_form()
     if form is None or form["law"] not in _KINDS:
         return _refuse(f"the controller {type(controller).__name__} (only the built-in "
@@ -130,43 +127,8 @@ def compiled_run(controller: Controller, reference: Reference, disturbance: Dist
     if not controller.leg.identity_configuration:
         return _refuse(f"the controller's leg '{controller.leg.name}' (continuous joints)")
     p = controller.p
-    envelope = controller.performance.kernel_form(p)
-    if envelope is None:
+    if controller.performance.kernel_form(p) is None:
         return _refuse(f"the envelope {controller.performance!r:.80}")
-    ref = reference.kernel_form()
-    if ref is None:
-        return _refuse(f"the reference {type(reference).__name__}")
-    omega = disturbance.kernel_form()
-    if omega is None:
-        return _refuse(f"the disturbance {disturbance!r:.80}")
-    plant_form = plant.kernel_form() if isinstance(plant, PinocchioPlant) else None
-    if plant_form is None or not isinstance(plant, PinocchioPlant):
-        return _refuse(f"the plant {type(plant).__name__}")
-    if plant.passive_index.size or not np.array_equal(plant.actuated_index, np.arange(p)):
-        return _refuse(f"the plant '{plant.leg.name}' (passive joints "
-                       f"{[plant.leg.joint_names[i] for i in plant.passive_index]})")
-    if not plant.leg.identity_configuration:
-        return _refuse(f"the plant '{plant.leg.name}' (continuous joints)")
-    model = plant.leg.model
-    nv = model.nv
-    water, current = None, None
-    if not plant.effects:
-        tables, consts = _model_tables(model)
-        env = np.zeros(ENV_WIDTH)
-        env[1:4] = model.gravity.linear
-        arrays = (tables, consts, env, np.zeros((model.njoints, WORK_WIDTH)),
-                  np.zeros((4, nv)))
-    else:
-        effect = plant.effects[0]
-        water_form = getattr(effect, "kernel_form", lambda: None)() \
-            if len(plant.effects) == 1 else None
-        if water_form is None:
-            names = ", ".join(f"'{e.name}' ({type(e).__name__})" for e in plant.effects)
-            return _refuse(f"the plant's effects {names}")
-        arrays = tuple(water_form[name] for name in ("tables", "consts", "env", "work",
-                                                     "parts"))
-        water = effect.name
-        current = water_form["env"][4:7].copy()
     arguments = form["arguments"]
     kind = _KINDS[form["law"]]
     if kind in (ek.KIND_NONSINGULAR, ek.KIND_INTEGRAL):
@@ -178,22 +140,90 @@ def compiled_run(controller: Controller, reference: Reference, disturbance: Dist
     else:
         params, work = arguments
         fuzzy, W, kp, kd = _NO_FUZZY, _NO_MATRIX, _NO_VECTOR, _NO_VECTOR
-    c_model = controller.leg.model
-    c_tables, c_consts = _model_tables(c_model)
-    per_controller = (params, fuzzy, W, work, kp, kd, c_tables, c_consts,
-                      np.array(c_model.gravity.linear, dtype=float),
-                      np.zeros((c_model.njoints, ek.MODEL_WIDTH)), np.zeros((p, p)),
-                      np.zeros(p))
-    # One-entry tuples: numba indexes a tuple of like arrays at run time, and a tuple
-    # costs nothing to pass (a typed list costs about 0.1 ms to build).
-    lists = tuple((array,) for array in per_controller)
+    model = controller.leg.model
+    tables, consts = _model_tables(model)
+    return (kind, first, first + p), (
+        params, fuzzy, W, work, kp, kd, tables, consts,
+        np.array(model.gravity.linear, dtype=float), np.zeros((model.njoints, ek.MODEL_WIDTH)),
+        np.zeros((p, p)), np.zeros(p))
+
+
+def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: Reference,
+                      disturbance: Disturbance, plant: Plant
+                      ) -> CompiledRun | EngineUnavailableError:
+    """The compiled forms of several controllers on one plant, or the refusal naming a part.
+
+    ``controllers``: (controller, first joint) pairs, in joint order; controller c drives
+    the plant's joints [first, first + p_c), and together they drive each actuated joint
+    once. A single leg is one pair (its controller, 0); a robot one pair per leg. Call
+    after ``plant.reset`` and the controllers' ``reset``: the forms are the parts' live
+    arrays, which the compiled ticks advance in place.
+
+    Raises:
+        ParameterError: The slices do not tile the plant's joints.
+    """
+    segments, arrays = [], []
+    for controller, first in controllers:
+        segment = _segment(controller, first)
+        if isinstance(segment, EngineUnavailableError):
+            return segment
+        segments.append(segment[0])
+        arrays.append(segment[1])
+    ends = [0] + [end for _, _, end in segments]
+    if [first for _, first, _ in segments] != ends[:-1] or ends[-1] != plant.p:
+        raise ParameterError(f"the controllers' joints {[s[1:] for s in segments]} do not "
+                             f"tile the plant's {plant.p} joints in order")
+    ref = reference.kernel_form()
+    if ref is None:
+        return _refuse(f"the reference {type(reference).__name__}")
+    omega = disturbance.kernel_form()
+    if omega is None:
+        return _refuse(f"the disturbance {disturbance!r:.80}")
+    plant_form = plant.kernel_form() if isinstance(plant, PinocchioPlant) else None
+    if plant_form is None or not isinstance(plant, PinocchioPlant):
+        return _refuse(f"the plant {type(plant).__name__}")
+    if plant.passive_index.size or not np.array_equal(plant.actuated_index,
+                                                      np.arange(plant.p)):
+        return _refuse(f"the plant '{plant.leg.name}' (passive joints "
+                       f"{[plant.leg.joint_names[i] for i in plant.passive_index]})")
+    if not plant.leg.identity_configuration:
+        return _refuse(f"the plant '{plant.leg.name}' (continuous joints)")
+    model = plant.leg.model
+    water, current = None, None
+    if not plant.effects:
+        tables, consts = _model_tables(model)
+        env = np.zeros(ENV_WIDTH)
+        env[1:4] = model.gravity.linear
+        stage = (tables, consts, env, np.zeros((model.njoints, WORK_WIDTH)),
+                 np.zeros((4, model.nv)))
+    else:
+        effect = plant.effects[0]
+        water_form = getattr(effect, "kernel_form", lambda: None)() \
+            if len(plant.effects) == 1 else None
+        if water_form is None:
+            names = ", ".join(f"'{e.name}' ({type(e).__name__})" for e in plant.effects)
+            return _refuse(f"the plant's effects {names}")
+        stage = tuple(water_form[name] for name in ("tables", "consts", "env", "work",
+                                                    "parts"))
+        water = effect.name
+        current = water_form["env"][4:7].copy()
+    # Tuples, one entry per controller: numba indexes a tuple of like arrays at run time,
+    # and a tuple costs nothing to pass (a typed list costs about 0.1 ms to build).
+    lists = tuple(zip(*arrays, strict=True))
     reference_table = np.array([ref["amplitude"], ref["frequency"], ref["phase"],
                                 ref["offset"]], dtype=float)
     return CompiledRun(
-        segments=np.array([[kind, 0, p]], dtype=np.int64), controllers=(controller,),
-        lists=lists, reference=reference_table, gain=float(omega["gain"]),
-        rk=plant_form["rk"], substeps=int(plant_form["substeps"]), plant_arrays=arrays,
-        water=water, current=current)
+        segments=np.array(segments, dtype=np.int64),
+        controllers=tuple(controller for controller, _ in controllers), lists=lists,
+        reference=reference_table, gain=float(omega["gain"]), rk=plant_form["rk"],
+        substeps=int(plant_form["substeps"]), plant_arrays=stage, water=water,
+        current=current)
+
+
+def compiled_run(controller: Controller, reference: Reference, disturbance: Disturbance,
+                 plant: Plant) -> CompiledRun | EngineUnavailableError:
+    """:func:`compiled_segments` of one controller on all of the plant's joints."""
+    return compiled_segments([(controller, 0)], reference, disturbance, plant)
 
 
 def choose_engine(engine: Engine | str, controller: Controller, reference: Reference,
