@@ -285,6 +285,7 @@ def test_manifest_records_the_engine(tmp_path):
         assert manifest["engine"] == engine and manifest["info"]["engine"] == engine
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered")  # the diverged run's metrics
 def test_saturation_and_divergence_same():
     """Clipped ticks, a non-finite torque on the first tick and a diverging plant: the same
     events and metrics from both engines."""
@@ -360,7 +361,7 @@ def test_two_controllers_on_one_plant_are_two_legs():
     b1, b2, b3 = controllers[0].performance.per_joint(4)
     kernels.exponential_table(t_log, b1, b2, b3, logs[5])
     held = np.stack([q_d, v_d, a_d, zeros, zeros, zeros, zeros])
-    outcome = run_compiled(run, t_log=t_log, dt=dt, logs=logs, signals=held,
+    outcome = run_compiled(run, plant, t_log=t_log, dt=dt, logs=logs, signals=held,
                            joint_names=robot.joint_names, effort=plant.effort_limit,
                            saturate=False, rho_table=np.ones((steps, 4)),
                            bias_table=np.zeros((steps, 4)), violated=np.zeros(4, dtype=bool),

@@ -255,7 +255,8 @@ class Outcome:
     extras: dict[str, np.ndarray]
 
 
-def run_compiled(run: CompiledRun, *, t_log: np.ndarray, dt: float, logs: np.ndarray,
+def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float,
+                 logs: np.ndarray,
                  signals: np.ndarray, joint_names: tuple[str, ...], effort: np.ndarray,
                  saturate: bool, rho_table: np.ndarray, bias_table: np.ndarray,
                  violated: np.ndarray, progress: Callable[[float], None] | None,
@@ -263,7 +264,8 @@ def run_compiled(run: CompiledRun, *, t_log: np.ndarray, dt: float, logs: np.nda
                  read_only: Callable[[np.ndarray], np.ndarray]) -> Outcome:
     """Run every tick of ``t_log`` compiled, in chunks between ``progress``/``monitor`` calls.
 
-    ``signals`` (7, p): q_d, v_d, a_d at t0, then tau_c, tau_actual, u, bound. The
+    ``plant``: the run's plant (whose state ``run`` steps). ``signals`` (7, p): q_d, v_d,
+    a_d at t0, then tau_c, tau_actual, u, bound. The
     callbacks are called after the same ticks as in the Python loop (every
     ``max(1, steps // 100)``-th, starting with the first).
     """
@@ -319,9 +321,12 @@ def run_compiled(run: CompiledRun, *, t_log: np.ndarray, dt: float, logs: np.nda
                                       signals)
     elif stop == ek.STOP_PLANT:
         t = t_log[completed - 1]
+        # The Python loop's message (with what the plant says, on plants that say it).
+        said = getattr(plant, "divergence_detail", lambda: "")()
         events.append(Event(t + dt, "tracking_lost", None,
                             f"plant state diverged (non-finite) at t = {t + dt:.6g} s "
-                            f"under |torque| up to {np.max(np.abs(signals[5])):.3g}"))
+                            f"under |torque| up to {np.max(np.abs(signals[5])):.3g}"
+                            + (f" ({said})" if said else "")))
     logged: dict[str, np.ndarray] = {}
     if run.water and completed:
         for row, name in enumerate(("buoyancy", "drag", "added")):

@@ -254,7 +254,7 @@ def simulate(
     started = time.perf_counter()
     if compiled is not None:
         held = np.stack([q_d, v_d, a_d, np.zeros(p), tau_actual, u, bound])
-        outcome = run_compiled(compiled, t_log=t_log, dt=dt, logs=logs, signals=held,
+        outcome = run_compiled(compiled, plant, t_log=t_log, dt=dt, logs=logs, signals=held,
                                joint_names=plant.joint_names, effort=effort, saturate=saturate,
                                rho_table=rho_table, bias_table=bias_table, violated=violated,
                                progress=progress, monitor=monitor, read_only=_read_only)
