@@ -256,18 +256,18 @@ class Outcome:
 
 
 def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float,
-                 logs: np.ndarray,
-                 signals: np.ndarray, joint_names: tuple[str, ...], effort: np.ndarray,
+                 logs: np.ndarray, signals: np.ndarray, joint_names: tuple[str, ...],
+                 effort: np.ndarray,
                  saturate: bool, rho_table: np.ndarray, bias_table: np.ndarray,
                  violated: np.ndarray, progress: Callable[[float], None] | None,
                  monitor: Callable[[int, np.ndarray, np.ndarray], None] | None,
                  read_only: Callable[[np.ndarray], np.ndarray]) -> Outcome:
     """Run every tick of ``t_log`` compiled, in chunks between ``progress``/``monitor`` calls.
 
-    ``plant``: the run's plant (whose state ``run`` steps). ``signals`` (7, p): q_d, v_d,
-    a_d at t0, then tau_c, tau_actual, u, bound. The
-    callbacks are called after the same ticks as in the Python loop (every
-    ``max(1, steps // 100)``-th, starting with the first).
+    ``plant``: the run's plant (whose state ``run`` steps); ``logs``: the simulator's
+    (LOG_ROWS, steps, p) log, its envelope row filled; ``signals`` (7, p): q_d, v_d, a_d at
+    t0, then tau_c, tau_actual, u, bound. The callbacks are called after the same ticks as
+    in the Python loop (every ``max(1, steps // 100)``-th, starting with the first).
     """
     steps = t_log.shape[0]
     p = logs.shape[2]
