@@ -111,10 +111,24 @@ def _refuse(part: str) -> EngineUnavailableError:
                                   f"no compiled form (engine='auto' runs it in Python)")
 
 
+#: Recent models' joint tables: (a copy of the model, tables, consts), newest last. A sweep
+#: builds the same nominal model for every run; Pinocchio's ``Model ==`` (every joint,
+#: placement, inertia and the gravity) finds it again in microseconds.
+_TABLES: list[tuple[Any, np.ndarray, np.ndarray]] = []
+_TABLES_KEPT = 8
+
+
 def _model_tables(model: Any) -> tuple[np.ndarray, np.ndarray]:
+    """joint_tables packed without links (shared between runs: no kernel writes them)."""
+    for cached, tables, consts in reversed(_TABLES):
+        if cached == model:
+            return tables, consts
     jinfo, jconst = joint_tables(model)
-    return pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64), np.zeros((0, LINK_WIDTH)),
-                np.zeros((0, ELEMENT_WIDTH)))
+    tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
+                          np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
+    _TABLES.append((model.copy(), tables, consts))
+    del _TABLES[:-_TABLES_KEPT]
+    return tables, consts
 
 
 def _segment(controller: Controller, first: int
