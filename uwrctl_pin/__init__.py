@@ -67,6 +67,7 @@ __all__ = [
     "WaterEffect",
     # simulation
     "simulate",
+    "Engine",
     "SimulationSettings",
     "SimulationResult",
     "Reference",

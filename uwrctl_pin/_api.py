@@ -28,6 +28,7 @@ from .effects import JointDamping
 from .effects.water import Water, WaterEffect, water_preset
 from .exceptions import (
     BoundViolationError,
+    EngineUnavailableError,
     FootFrameError,
     GaitError,
     InputError,
@@ -76,6 +77,7 @@ from .sim import (
     CallableReference,
     ConstantReference,
     Disturbance,
+    Engine,
     Event,
     NoDisturbance,
     ProportionalDisturbance,

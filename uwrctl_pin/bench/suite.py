@@ -32,6 +32,7 @@ import pinocchio as pin
 from ..control import CONTROLLERS, make_controller
 from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
 from ..scenario.spec import generic_scenario, run_scenario
+from .engine import bench_engine, format_engine_table
 from .water import bench_water_plants, format_water_table
 
 __all__ = ["bench_legs", "latency_legs", "tick_latency", "run_benchmarks", "format_table"]
@@ -183,7 +184,7 @@ def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> d
     Args:
         repeat: Repetitions per median.
         quick: Fewer iterations.
-        only: "all", or one part: "legs", "latency", "paper", "water".
+        only: "all", or one part: "legs", "latency", "paper", "water", "engine".
     """
     report: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "processor": platform.machine(),
@@ -215,6 +216,8 @@ def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> d
         report["paper_4_1_cpu_s"] = statistics.median(cpu)
     if only in ("all", "water"):
         report["water"] = bench_water_plants(repeat, quick)
+    if only in ("all", "engine"):
+        report["engine"] = bench_engine(repeat, quick)
     return report
 
 
@@ -242,6 +245,9 @@ def format_table(report: dict[str, Any]) -> str:
     if "water" in report:
         lines += ["", "Plant step dry and in seawater with a 0.3 m/s current "
                   "(docs/underwater.md):", "", format_water_table(report["water"])]
+    if "engine" in report:
+        lines += ["", "Closed-loop step, compiled engine against the Python loop "
+                  "(docs/performance.md):", "", format_engine_table(report["engine"])]
     return "\n".join(lines).lstrip("\n")
 
 

@@ -501,6 +501,22 @@ class Controller(ABC):
             "tau": self._tau.copy(),
         }
 
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The compiled tick of a built-in controller, or None (then ``update`` is called).
+
+        ``{"law": name, "arguments": (params, ...)}``: the law's tick kernel (see
+        :mod:`uwrctl_pin.control.law_kernels`) and the live arrays it takes after
+        ``(q, v, q_d, v_d, a_d, M, bias)``, which the simulator's compiled engine advances in
+        place exactly as ``update`` would. Only the built-in classes themselves give it
+        (their own ``kernel_law``): a subclass, whatever it overrides, or an instance whose
+        ``update`` or ``reset`` was replaced gets None, so its Python methods always run.
+        """
+        law = type(self).__dict__.get("kernel_law")
+        # An instance's own update or reset (a wrapper set on the object) runs too.
+        if law is None or "update" in vars(self) or "reset" in vars(self):
+            return None
+        return {"law": law, "arguments": self._kernel_args}
+
     def describe(self) -> dict[str, Any]:
         """JSON-ready description: name, gains, switching, performance."""
         return {

@@ -13,6 +13,7 @@ import warnings
 from typing import Any
 
 from .disturbances import CallableDisturbance, Disturbance, NoDisturbance, ProportionalDisturbance
+from .engine import Engine
 from .faults import ActuatorFault
 from .metrics import SteadyStateWindow, compute_metrics, metrics_of
 from .references import CallableReference, ConstantReference, Reference, SinusoidReference
@@ -25,6 +26,7 @@ __all__ = [
     "CallableReference",
     "ConstantReference",
     "Disturbance",
+    "Engine",
     "Event",
     "NoDisturbance",
     "ProportionalDisturbance",

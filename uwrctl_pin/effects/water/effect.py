@@ -47,7 +47,7 @@ from .kernel import (
     water_aba_rk4_stage,
     water_stage,
 )
-from .medium import Water
+from .medium import ConstantCurrent, Current, Water
 
 if TYPE_CHECKING:
     from ...legs.leg import Leg
@@ -112,11 +112,15 @@ def joint_tables(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
                           np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
     placements(q, tables, consts, work)
-    for j in range(1, nj):
-        if not (np.allclose(work[j, :9].reshape(3, 3), data.oMi[j].rotation, atol=1e-9)
-                and np.allclose(work[j, 9:12], data.oMi[j].translation, atol=1e-9)):
-            raise ParameterError(f"water kinematics disagree with Pinocchio at joint "
-                                 f"'{model.names[j]}' ({model.joints[j].shortname()})")
+    # np.allclose(atol=1e-9) of every joint's placement at once (one numpy pass per run).
+    pinocchio = np.array([np.concatenate((data.oMi[j].rotation.reshape(9),
+                                          data.oMi[j].translation)) for j in range(1, nj)]
+                         ).reshape(nj - 1, 12)
+    close = np.abs(work[1:, :12] - pinocchio) <= 1e-9 + 1e-5 * np.abs(pinocchio)
+    if not close.all():
+        j = 1 + int(np.flatnonzero(~close.all(axis=1))[0])
+        raise ParameterError(f"water kinematics disagree with Pinocchio at joint "
+                             f"'{model.names[j]}' ({model.joints[j].shortname()})")
     return jinfo, jconst
 
 
@@ -245,6 +249,28 @@ class WaterEffect(PlantEffect):
         """The plant's RK4 stage with the water in one compiled call (see PlantEffect)."""
         return water_aba_rk4_stage(i, h, rk, config, self._tables, self._consts, self._env,
                                    self._work, self._parts)
+
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The articulated-body stage's packed arrays for a compiled engine, or None.
+
+        ``{"tables", "consts", "env", "work", "parts"}``: the arguments of
+        :func:`~.kernel.water_aba_rk4_stage` after ``(i, h, rk, config)``, live (``parts``
+        holds the logged signals). None before :meth:`attach`, without the stage (a joint
+        with several degrees of freedom), under a current that changes in time (its
+        ``advance`` runs in Python), or for a subclass overriding any of the effect's
+        methods.
+        """
+        cls = type(self)
+        if not self._attached or self.fused_rk4_stage is None or any(
+                getattr(cls, name) is not getattr(WaterEffect, name)
+                for name in ("attach", "reset", "advance", "signals", "generalized_force",
+                             "added_inertia", "_articulated_rk4_stage")):
+            return None
+        current = type(self.water.current)
+        if current.advance is not Current.advance or current is not ConstantCurrent:
+            return None
+        return {"tables": self._tables, "consts": self._consts, "env": self._env,
+                "work": self._work, "parts": self._parts}
 
     def generalized_force(self, t: float, q: np.ndarray, v: np.ndarray, model: pin.Model,
                           data: pin.Data) -> np.ndarray:
