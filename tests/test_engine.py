@@ -130,7 +130,6 @@ def test_fault_and_violation_events_same(monkeypatch):
     """A fault beyond what ASMC absorbs: bound violations logged the same; a PPTSMC run ends
     at the same tick with the same events."""
     scenario = load_scenario("paper-4.3")
-    import dataclasses
 
     fault = dataclasses.replace(scenario.faults[0], onset=0.3, effectiveness=0.05,
                                 bias=(80.0, -60.0))
