@@ -61,11 +61,28 @@ def stance_rig_leg(leg: Leg, load_mass: float, travel: tuple[float, float] = (-1
     # fixed-base model) is the body: the slider carries load_mass instead of it.
     base_free = leg.model.copy()
     base_free.inertias[0] = pin.Inertia.Zero()
-    model = pin.appendModel(rig, base_free, frame, pin.SE3.Identity())
+    # The geometry models go through appendModel with the model, which renumbers their
+    # parent joints and frames: the water reads the collision shapes per link (#22: a bare
+    # appendModel dropped them and the leg walked dry in water).
+    geometries = {}
+    model = None
+    for kind in ("collision_model", "visual_model"):
+        geometry = getattr(leg, kind)
+        if geometry is None:
+            continue
+        # The base's shapes (trunk, locked legs) go with its inertia: the load stands for
+        # them, and its buoyancy is RigSlider's ``buoyancy``.
+        geometry = geometry.copy()
+        for base_shape in [o.name for o in geometry.geometryObjects if o.parentJoint == 0]:
+            geometry.removeGeometryObject(base_shape)
+        model, geometries[kind] = pin.appendModel(rig, base_free, pin.GeometryModel(),
+                                                  geometry, frame, pin.SE3.Identity())
+    if model is None:
+        model = pin.appendModel(rig, base_free, frame, pin.SE3.Identity())
     model.gravity = leg.model.gravity
     return Leg(
         model=model,
-        visual_model=None,
+        visual_model=geometries.get("visual_model"),
         joint_types=("prismatic", *leg.joint_types),
         lower=np.concatenate([[travel[0]], leg.lower]),
         upper=np.concatenate([[travel[1]], leg.upper]),
@@ -75,6 +92,7 @@ def stance_rig_leg(leg: Leg, load_mass: float, travel: tuple[float, float] = (-1
         name=name or f"{leg.name}-rig",
         source=leg.source,
         package_dirs=leg.package_dirs,
+        collision_model=geometries.get("collision_model"),
     )
 
 
