@@ -1,6 +1,7 @@
 """A controller hosted by a plain MuJoCo stepping loop, through the adapter only.
 
 Run: python examples/mujoco_loop.py [--duration S] [--controller NAME]
+(exit status 0 when the envelope held, 1 when it did not)
 
 MuJoCo loads the paper leg's URDF itself; the loop reads joint positions and velocities
 from ``mjData``, hands them to :class:`uwrctl_pin.adapters.JointEffortController` by
@@ -78,4 +79,5 @@ def main(argv: list[str]) -> float:
 if __name__ == "__main__":
     import sys
 
-    main(sys.argv[1:])
+    # The example checks its own result: a lost envelope is a failure for the shell and CI.
+    sys.exit(0 if main(sys.argv[1:]) < 1.0 else 1)

@@ -1,6 +1,7 @@
 """Calling a controller from your own robot stack: one update per control period.
 
 Run: python examples/robot_stack_loop.py [path/to/leg.urdf joint1,joint2,...]
+(exit status 0 when the envelope held, 1 when it did not)
 
 The "robot" here is a PinocchioPlant (RK4 on a copy of the leg); on hardware, replace
 `read_state` and `send_torque` with your drivers. Only top-level names of uwrctl_pin are used.
@@ -50,6 +51,7 @@ def main(argv: list[str]) -> float:
             tau = controller.update(t, q_meas, v_meas, q_d, v_d, a_d, period)
         except u.BoundViolationError as exc:  # the envelope was lost: stop safely
             print(f"stopping: {exc}")
+            worst = max(worst, 1.0)
             break
         send_torque(t, tau)
         worst = max(worst, float(np.max(controller.diagnostics["error_ratio"])))
@@ -59,4 +61,5 @@ def main(argv: list[str]) -> float:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    # The example checks its own result: a lost envelope is a failure for the shell and CI.
+    sys.exit(0 if main(sys.argv[1:]) < 1.0 else 1)

@@ -10,7 +10,8 @@ commands out (``std_msgs/msg/Float64MultiArray`` in the controller's joint order
 message ros2_controllers' forward_command_controller takes). The node only calls
 :class:`uwrctl_pin.adapters.JointEffortController`: configure when built, activate on the
 first JointState, update on each timer tick with the period measured from the node's clock,
-deactivate (and zero efforts) on shutdown or when the envelope is lost.
+deactivate (and zero efforts) on shutdown or when the envelope is lost; a lost envelope
+ends the node with exit status 1 (0 after Ctrl-C).
 
 ROS 2 cannot be installed in this project's environment; ``examples/mujoco_loop.py`` runs
 the same adapter from a MuJoCo loop and is tested.
@@ -23,8 +24,8 @@ import uwrctl_pin as u
 from uwrctl_pin.adapters import JointEffortController
 
 
-def main(argv: list[str]) -> None:
-    """Spin the node until Ctrl-C."""
+def main(argv: list[str]) -> int:
+    """Spin the node until Ctrl-C (return 0) or until the envelope is lost (return 1)."""
     import rclpy  # ROS 2 only: imported here so the module can be read without it
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
@@ -52,6 +53,7 @@ def main(argv: list[str]) -> None:
                 "switching": "tanh", "boundary_width": 0.05})
             self.state = None
             self.last_time = None
+            self.failed = False
             self.publisher = self.create_publisher(
                 Float64MultiArray, "/effort_controller/commands", 10)
             self.create_subscription(JointState, "/joint_states", self.on_joint_state, 10)
@@ -78,7 +80,8 @@ def main(argv: list[str]) -> None:
             except u.BoundViolationError as exc:
                 self.get_logger().error(f"envelope lost, stopping: {exc}")
                 self.stop()
-                return
+                self.failed = True
+                raise SystemExit(1) from None  # out of rclpy.spin: the node's run failed
             self.publisher.publish(Float64MultiArray(
                 data=[commands[name] for name in self.adapter.command_interfaces]))
 
@@ -91,13 +94,14 @@ def main(argv: list[str]) -> None:
     node = EffortNode()
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemExit):
         pass
     finally:
         node.stop()
         node.destroy_node()
         rclpy.shutdown()
+    return 1 if node.failed else 0
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    sys.exit(main(sys.argv[1:]))

@@ -146,6 +146,11 @@ def _settings(scenario: Scenario, args: argparse.Namespace) -> Scenario:
 
 
 # ---------------------------------------------------------------------- run
+#: Exit status of ``uwrctl run`` when the run ended early: the controller lost the envelope
+#: (``tracking_lost``) or the plant diverged. Its outputs are still written.
+EXIT_TRACKING_LOST = 1
+
+
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``uwrctl run``."""
     _add_scenario_source(parser)
@@ -189,7 +194,8 @@ def run_command(args: argparse.Namespace) -> int:
     phase("done")
     if args.view:
         _serve(result)
-    return 0
+    # Scripts and CI read the status (docs/errors.md): the outputs are written either way.
+    return 0 if m["completed"] else EXIT_TRACKING_LOST
 
 
 def _serve(result: SimulationResult, fps: float = 30.0) -> None:

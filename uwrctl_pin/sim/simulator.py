@@ -340,6 +340,11 @@ def simulate(
         # The run ended before the steady-state window: report what exists.
         metrics = metrics_of(result, SteadyStateWindow(start=float(result.t[0])))
         metrics["window_note"] = "run ended before the steady-state window; window = whole run"
+    # The logs stop before the tick whose error left the envelope (the controller raised
+    # on it), so the samples alone can miss it: a run that ended on a violation or a lost
+    # tracking violated its bound (#22: it was reported as kept).
+    ended_lost = any(event.kind in ("bound_violation", "tracking_lost") for event in events)
+    metrics["bound_violated"] = bool(metrics["bound_violated"] or ended_lost)
     metrics.update(
         completed=completed == steps,
         steps=completed,
