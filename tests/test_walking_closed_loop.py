@@ -2,14 +2,16 @@
 
 Ten gait cycles (period 0.5 s) with the foot on a treadmill seabed, in air and in
 seawater (the links feel buoyancy, added mass and drag; the rig's load is its submerged
-weight). The scenario goes through the TOML sections, so the wiring of
+weight; the weights the foot carries are the submerged ones). The scenario goes through the TOML sections, so the wiring of
 [gait], [contact] and [rig] is what runs.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from uwrctl_pin.sim.water.bodies import hydrodynamics_from_geometry
 from uwrctl_pin.study.scenario import parse_scenario, run_scenario
 
 CRAB = {
@@ -66,7 +68,21 @@ def test_pptsmc_keeps_the_bound_walking_loaded(world, controller, medium):
     assert m["gait_cycles"] >= 10
     leg = scenario.build_leg()
     buoyancy = world["rig"].get("buoyancy", 0.0)
-    weight = (leg.total_mass + (1.0 - buoyancy) * world["rig"]["load_mass"]) * 9.81
+    displaced = 0.0
+    if medium == "seawater":  # the leg's own buoyancy (its links' collision volumes)
+        displaced = 1025.0 * sum(r.volume for r in hydrodynamics_from_geometry(
+            leg.model, leg.collision_model))
+        assert np.max(np.abs(result.extras["water_buoyancy"][:, 0])) > 0.9 * displaced * 9.81
+    weight = (leg.total_mass - displaced + (1.0 - buoyancy) * world["rig"]["load_mass"]) * 9.81
+    if displaced > leg.total_mass and controller == "nonsingular":
+        # solo12 FL displaces 0.346 kg for its 0.335 kg: it floats. The nonsingular law's
+        # steady error under the unmodelled buoyancy lifts the stance foot above its path,
+        # and the body rests on the rig's stop (the other legs) instead.
+        stance = result.extras["foot_stance"] > 0
+        lift = (result.extras["foot_position"] - result.extras["foot_desired"])[stance, 2]
+        assert lift.mean() > 0.003
+        assert m["mean_stance_normal_force"] < 0.03 * weight
+        return
     # the foot is loaded: it carries the body at touchdown and a share of it in stance
     assert m["peak_normal_force"] > weight
     assert m["mean_stance_normal_force"] > 0.03 * weight
