@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import uwrctl_pin as u
-from uwrctl_pin.sim.mujoco_plant import MujocoPlant, joint_damping_effect
+from uwrctl_pin.sim.mujoco_plant import MujocoPlant
 from uwrctl_pin.sim.plant import PinocchioPlant
 from uwrctl_pin.study.plant_section import PlantSpec
 
@@ -64,8 +64,7 @@ def replay(plant, q0, torques, hold: float, dt: float) -> np.ndarray:
 
 def pinocchio_plant(leg: u.Leg) -> PinocchioPlant:
     """RK4 on Pinocchio with the URDF's joint damping, as MuJoCo has it."""
-    damping = joint_damping_effect(leg)
-    return PinocchioPlant(leg, effects=[damping] if damping else [])
+    return PinocchioPlant(leg)  # the URDF's damping is the default plant's
 
 
 def open_loop(duration: float = 2.0) -> None:

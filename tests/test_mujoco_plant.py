@@ -10,7 +10,6 @@ from uwrctl_pin.sim.effects import JointDamping, PlantEffect
 from uwrctl_pin.sim.mujoco_plant import (
     FootContact,
     MujocoPlant,
-    joint_damping_effect,
     require_mujoco,
 )
 from uwrctl_pin.sim.plant import PinocchioPlant
@@ -44,8 +43,8 @@ def _replay(plant, q0, torques, hold, dt):
 
 
 def _pinocchio(leg):
-    damping = joint_damping_effect(leg)
-    return PinocchioPlant(leg, effects=[damping] if damping else [])
+    # The default Pinocchio plant applies the URDF's damping, as MuJoCo does (#22).
+    return PinocchioPlant(leg)
 
 
 LEGS = {
@@ -119,7 +118,7 @@ def test_armature_and_damping_reach_both_engines_identically():
     q_mj = _replay(MujocoPlant(heavy), q0, torques, 1e-3, 1e-3)
     assert np.max(np.abs(q_mj - q_pin)) < 1e-9
     # Dropping the damping on the Pinocchio side is visible: the copy matters.
-    q_bare = _replay(PinocchioPlant(heavy), q0, torques, 1e-3, 1e-3)
+    q_bare = _replay(PinocchioPlant(heavy, joint_dynamics=False), q0, torques, 1e-3, 1e-3)
     assert np.max(np.abs(q_bare - q_pin)) > 1e-4
 
 

@@ -16,8 +16,9 @@ rigid-body algorithms and the integrators of two engines written independently
 * joint damping, Coulomb friction (MuJoCo's ``frictionloss``) and armature copied from the
   Leg's Pinocchio model (``model.damping``, ``model.friction``, ``model.armature``, which
   Pinocchio's URDF parser fills), so both plants see the same joints. Pinocchio's ABA honours
-  ``model.armature`` but not ``model.damping``: the Pinocchio side adds damping with
-  :func:`joint_damping_effect` (:class:`~uwrctl_pin.sim.effects.JointDamping`);
+  ``model.armature`` but not ``model.damping``: the Pinocchio plant applies damping and
+  friction itself (:mod:`~uwrctl_pin.sim.joint_dissipation`); with MuJoCo's RK4 a damping
+  too stiff for the step goes to the same backward-Euler step;
 * joint limits off by default (the Pinocchio plant has none), MuJoCo's automatic reset on
   a bad state off (a divergence is reported, not hidden);
 * optional seabed plane and a foot sphere, with MuJoCo's own soft contact
@@ -56,6 +57,7 @@ from ..exceptions import (
 )
 from ..legs.leg import Leg
 from .effects import JointDamping, PlantEffect, compute_kinematics, kinematics_needed
+from .joint_dissipation import JointDissipation
 from .plant import LegPlant
 
 __all__ = [
@@ -463,6 +465,13 @@ class MujocoPlant(LegPlant):
         else:
             m.dof_damping[:] = 0.0
             m.dof_frictionloss[:] = 0.0
+        # MuJoCo's RK4 integrates dof_damping explicitly: a damping too stiff for the step
+        # goes to the Pinocchio plant's backward-Euler step instead (sim/joint_dissipation;
+        # Euler and the implicit integrators treat it implicitly themselves, and friction is
+        # MuJoCo's frictionloss constraint on every integrator).
+        self._dissipation: JointDissipation | None = None
+        if self.joint_dynamics and integrator == "rk4" and np.any(pin_model.damping):
+            self._dissipation = JointDissipation(self.leg, friction=np.zeros(self.leg.p))
         self._foot_geom = -1 if self._foot_geom_name is None else \
             mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, self._foot_geom_name)
 
@@ -565,6 +574,9 @@ class MujocoPlant(LegPlant):
         h = dt / self.substeps
         if h != self._timestep:
             m.opt.timestep = self._timestep = h
+        if self._dissipation is not None and self._dissipation.h != h:
+            implicit = self._dissipation.configure(h, self._full_q.copy())
+            m.dof_damping[self._dadr] = 0.0 if implicit else self._dissipation.damping
         bad = int(self._warnings[self._bad_warnings].sum())
         if self.effects:
             with self._callback():
@@ -584,6 +596,12 @@ class MujocoPlant(LegPlant):
 
     def _advance(self, m: Any, d: Any, t: float, h: float) -> None:
         mj_step = self._mj_step
+        if self._dissipation is not None and self._dissipation.implicit:
+            for i in range(self.substeps):
+                d.time = t + i * h
+                mj_step(m, d)
+                self._implicit_damping(h)
+            return
         if self.substeps == 1:
             d.time = t
             mj_step(m, d)
@@ -627,6 +645,16 @@ class MujocoPlant(LegPlant):
         }
 
     # ------------------------------------------------------------------ internals
+    def _implicit_damping(self, h: float) -> None:
+        """The backward-Euler damping step on MuJoCo's velocities (M from Pinocchio)."""
+        assert self._dissipation is not None
+        q, v = self._qpos[self._qadr], self._qvel[self._dadr]
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            return  # reported as diverged by step()
+        M = self.leg.mass_matrix(q)  # MuJoCo's hinge angles are the leg's coordinates
+        self._dissipation.apply(M, v, h)
+        self._qvel[self._dadr] = v
+
     def _read_state(self) -> None:
         if self._identity_order:
             self._full_q[:] = self._qpos

@@ -27,7 +27,8 @@ from numpy.typing import ArrayLike
 from ..exceptions import JointSelectionError, ParameterError
 from ..legs.leg import Leg
 from . import kernels as k
-from .effects import Kinematics, PlantEffect, compute_kinematics, kinematics_needed
+from .effects import JointDamping, Kinematics, PlantEffect, compute_kinematics, kinematics_needed
+from .joint_dissipation import JointDissipation, mass_matrix_at
 
 __all__ = ["Plant", "LegPlant", "PinocchioPlant", "as_plant"]
 
@@ -179,6 +180,11 @@ class PinocchioPlant(LegPlant):
         substeps: RK4 steps per control period (>= 1).
         actuated: Names of the joints the controller drives, in its order; default all.
         q_passive, v_passive: Initial state of the passive joints (default zeros).
+        joint_dynamics: Apply the leg's URDF joint damping and Coulomb friction
+            (``model.damping``, ``model.friction``; default, as the MuJoCo plant does), with
+            :class:`~uwrctl_pin.sim.joint_dissipation.JointDissipation`: friction by a
+            backward-Euler step after each RK4 step, damping in the RK4 stages unless it is
+            too stiff for the step (then in that backward-Euler step). False: bare joints.
     """
 
     name = "pinocchio-rk4"
@@ -191,6 +197,7 @@ class PinocchioPlant(LegPlant):
         actuated: Sequence[str] | None = None,
         q_passive: ArrayLike | None = None,
         v_passive: ArrayLike | None = None,
+        joint_dynamics: bool = True,
     ) -> None:
         if not isinstance(leg, Leg):
             raise ParameterError(f"a PinocchioPlant needs a Leg, got {type(leg).__name__}")
@@ -201,6 +208,14 @@ class PinocchioPlant(LegPlant):
         self.model, self.data = self.leg.model, self.leg.data
         self.substeps = int(substeps)
         self._select_joints(leg, actuated, q_passive, v_passive)
+        # The URDF's damping and friction (#22: the default plant ignored them while the
+        # named one added an explicit f tanh(v / 1 mm/s) that diverged at 1 ms).
+        self.joint_dynamics = bool(joint_dynamics)
+        self._dissipation = JointDissipation.of(self.leg) if self.joint_dynamics else None
+        self._damping_effect: JointDamping | None = None
+        if self._dissipation is not None and np.any(self._dissipation.damping):
+            self._damping_effect = JointDamping(self._dissipation.damping.copy())
+            effects = (*effects, self._damping_effect)
         self._attach_effects(effects)
         n = leg.p
         # The state, the RK4 stage state, the slopes, the acceleration and the torque in one
@@ -281,11 +296,25 @@ class PinocchioPlant(LegPlant):
         finite = True
         rk4 = self._rk4_aba if self._plain else self._rk4_fused if self._fused \
             else self._rk4_inertial if self._inertial else self._rk4
+        dissipation = self._dissipation
+        if dissipation is not None and dissipation.h != h:
+            self._configure_dissipation(h)
         for i in range(self.substeps):
             finite = rk4(t + i * h, u, h) and finite
+            if dissipation is not None and dissipation.implicit and finite:
+                config = self.leg.configuration_view(self._full_q)
+                dissipation.apply(mass_matrix_at(self.model, self.data, config),
+                                  self._full_v, h)
         for effect in self.effects:
             effect.advance(t, dt)
         return finite
+
+    def _configure_dissipation(self, h: float) -> None:
+        """Where the URDF damping goes for steps of h: the RK4 stages or the implicit step."""
+        assert self._dissipation is not None
+        implicit = self._dissipation.configure(h, self._full_q.copy())
+        if self._damping_effect is not None:
+            self._damping_effect.damping[:] = 0.0 if implicit else self._dissipation.damping
 
     def describe(self) -> dict[str, Any]:
         """See :meth:`Plant.describe`."""
@@ -295,6 +324,8 @@ class PinocchioPlant(LegPlant):
             "substeps": self.substeps,
             "passive_joints": [self.leg.joint_names[i] for i in self.passive_index],
             "effects": [effect.describe() for effect in self.effects],
+            "joint_dynamics": None if self._dissipation is None
+            else self._dissipation.describe(),
         }
 
     # ------------------------------------------------------------------ dynamics

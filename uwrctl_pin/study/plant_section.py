@@ -31,7 +31,7 @@ from typing import Any
 from ..exceptions import ParameterError, ScenarioError
 from ..legs.leg import Leg
 from ..sim.effects import PlantEffect
-from ..sim.mujoco_plant import INTEGRATORS, FootContact, MujocoPlant, joint_damping_effect
+from ..sim.mujoco_plant import INTEGRATORS, FootContact, MujocoPlant
 from ..sim.plant import PinocchioPlant, Plant
 from .world import WorldSpec, register_section
 
@@ -113,11 +113,9 @@ class PlantSpec(WorldSpec):
         """The plant of this engine with the world's effects."""
         substeps = self.substeps(settings)
         if self.engine == "pinocchio":
-            effects = list(effects)
-            damping = joint_damping_effect(leg) if self.joint_dynamics else None
-            if damping is not None:
-                effects.append(damping)
-            return PinocchioPlant(leg, effects=effects, substeps=substeps, actuated=actuated,
+            # The same plant as the default one (no [plant]): one meaning for one name.
+            return PinocchioPlant(leg, effects=list(effects), substeps=substeps,
+                                  actuated=actuated, joint_dynamics=self.joint_dynamics,
                                   **plant_options)
         if self.seabed is not None:
             effects = [e for e in effects if e.name not in self.replace_effects]
