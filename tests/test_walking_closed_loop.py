@@ -2,8 +2,8 @@
 
 Ten gait cycles (period 0.5 s) with the foot on a treadmill seabed, in air and in
 seawater (the links feel buoyancy, added mass and drag; the rig's load is its submerged
-weight; the weights the foot carries are the submerged ones). The scenario goes through the TOML sections, so the wiring of
-[gait], [contact] and [rig] is what runs.
+weight; the weights the foot carries are the submerged ones). The scenario goes through
+the TOML sections, so the wiring of [gait], [contact] and [rig] is what runs.
 """
 
 from __future__ import annotations

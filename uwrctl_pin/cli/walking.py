@@ -4,8 +4,10 @@
 ``center=x:y:z`` and ``direction=x:y:z`` in the hip frame) replaces the scenario's joint
 reference by the IK of the foot path (``[gait]``), and adds the seabed contact at the foot
 (``[contact]``) and the stance rig with a treadmill (``[rig]``, load ``--load-mass``,
-default twice the leg's own mass) unless ``--no-contact`` / ``--no-rig``. The run starts on
-the reference (q0 = q_d(0), v0 = v_d(0)) with the walking envelope a(t) = 0.15 e^-t + 0.05.
+default derived from the leg's stance and effort limits, ``gait/stance.py``) unless
+``--no-contact`` / ``--no-rig``. The gait's default centre is the leg's own stance. The run
+starts on the reference (q0 = q_d(0), v0 = v_d(0)) with the walking envelope
+a(t) = 0.15 e^-t + 0.05.
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ def add_gait_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--foot", metavar="FRAME",
                        help="the foot frame (default: the last link's tip)")
     group.add_argument("--load-mass", type=float, metavar="KG",
-                       help="body share on the rig's slider [kg] (default 2 x the leg's mass)")
+                       help="body share on the rig's slider [kg] (default: what a quarter "
+                       "of the leg's effort limits holds at its stance, at most 2 x its mass)")
     group.add_argument("--no-contact", action="store_true", help="walk in the air")
     group.add_argument("--no-rig", action="store_true",
                        help="fixed hip, still seabed (no slider, no treadmill)")
@@ -84,8 +87,8 @@ def apply_gait_options(args: argparse.Namespace, scenario: Scenario) -> Scenario
     if args.no_rig:
         world.pop("rig", None)
     elif "rig" not in world or args.load_mass is not None:
-        load = 2.0 * leg.total_mass if args.load_mass is None else args.load_mass
-        world["rig"] = parse_rig({"load_mass": load}, "--load-mass")
+        table = {} if args.load_mass is None else {"load_mass": args.load_mass}
+        world["rig"] = parse_rig(table, "--load-mass")
     for spec in world.values():
         spec.bind(world)
     reference = gait.reference(leg, scenario.reference)

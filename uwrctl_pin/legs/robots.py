@@ -27,26 +27,52 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ExampleRobot:
-    """An example-robot-data robot: its URDF below ``robots/`` and a default leg."""
+    """An example-robot-data robot: its URDF below ``robots/``, a default leg, its legs.
+
+    ``legs``: the joints of each of a legged robot's legs (empty for an arm), the default
+    leg first.
+    """
 
     urdf: str
     default_joints: tuple[str, ...] | None
+    legs: tuple[tuple[str, ...], ...] = ()
 
 
-#: Robots known by short name. ``default_joints`` is the leg picked when none is given.
+def _legs(prefixes: str, joints: str, form: str = "{p}_{j}") -> tuple[tuple[str, ...], ...]:
+    """One joint tuple per leg: ``form`` filled with each prefix and joint name."""
+    return tuple(tuple(form.format(p=p, j=j) for j in joints.split()) for p in prefixes.split())
+
+
+_SOLO12 = _legs("FL FR HL HR", "HAA HFE KFE")
+_ANYMAL = _legs("LF RF LH RH", "HAA HFE KFE")
+_UNITREE = _legs("FL FR RL RR", "hip thigh calf", "{p}_{j}_joint")
+
+
+#: Robots known by short name. ``default_joints`` is the leg picked when none is given;
+#: ``legs`` lists a legged robot's legs (the walking tests walk each).
 EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
-    "solo12": ExampleRobot("solo_description/robots/solo12.urdf", ("FL_HAA", "FL_HFE", "FL_KFE")),
-    "solo": ExampleRobot("solo_description/robots/solo.urdf", ("FL_HFE", "FL_KFE")),
+    "solo12": ExampleRobot("solo_description/robots/solo12.urdf", _SOLO12[0], _SOLO12),
+    "solo": ExampleRobot("solo_description/robots/solo.urdf", ("FL_HFE", "FL_KFE"),
+                         _legs("FL FR HL HR", "HFE KFE")),
     "hyq": ExampleRobot(
         "hyq_description/robots/hyq_no_sensors.urdf",
         ("lf_haa_joint", "lf_hfe_joint", "lf_kfe_joint"),
+        _legs("lf rf lh rh", "haa hfe kfe", "{p}_{j}_joint"),
     ),
     "anymal": ExampleRobot(
-        "anymal_b_simple_description/robots/anymal.urdf", ("LF_HAA", "LF_HFE", "LF_KFE")
+        "anymal_b_simple_description/robots/anymal.urdf", _ANYMAL[0], _ANYMAL
     ),
     "anymal_c": ExampleRobot(
-        "anymal_c_simple_description/urdf/anymal.urdf", ("LF_HAA", "LF_HFE", "LF_KFE")
+        "anymal_c_simple_description/urdf/anymal.urdf", _ANYMAL[0], _ANYMAL
     ),
+    "go1": ExampleRobot("go1_description/urdf/go1.urdf", _UNITREE[0], _UNITREE),
+    "go2": ExampleRobot("go2_description/urdf/go2.urdf", _UNITREE[0], _UNITREE),
+    "a1": ExampleRobot("a1_description/urdf/a1.urdf", _UNITREE[0], _UNITREE),
+    "b1": ExampleRobot("b1_description/urdf/b1.urdf", _UNITREE[0], _UNITREE),
+    "laikago": ExampleRobot("laikago_description/urdf/laikago.urdf", _UNITREE[0], _UNITREE),
+    "bolt": ExampleRobot("bolt_description/robots/bolt.urdf", _SOLO12[0], _SOLO12[:2]),
+    "quadruped": ExampleRobot("quadruped_description/urdf/quadruped.urdf", ("FL_HFE", "FL_KFE"),
+                              _legs("FL FR BL BR", "HFE KFE")),
     "ur5": ExampleRobot("ur_description/urdf/ur5_robot.urdf", None),
     "ur3": ExampleRobot("ur_description/urdf/ur3_robot.urdf", None),
     "ur10": ExampleRobot("ur_description/urdf/ur10_robot.urdf", None),

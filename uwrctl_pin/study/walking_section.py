@@ -4,9 +4,11 @@
   (:class:`~uwrctl_pin.gait.GaitReference`): ``step`` [m], ``height`` [m], ``period`` [s],
   ``duty``, ``phase``, ``speed`` [m/s] (instead of ``step``: ``step = speed duty period``),
   ``foot`` (a frame; default the leg's tip), ``center`` (mid-stance foot point in the hip
-  frame [m]; default the foot at the middle of the joint ranges), ``direction`` (walking
-  direction, default x), ``nodes`` (IK grid per period). It adds the foot frame to the
-  plant when the foot is the tip.
+  frame [m]; default the leg's own stance, :func:`~uwrctl_pin.gait.stance.default_stance`:
+  the foot below the hip at a reachable fraction of the leg's length, within its joint
+  limits), ``direction`` (walking direction, default x, or the horizontal of a planar
+  leg's plane), ``nodes`` (IK grid per period). It adds the foot frame to the plant when the
+  foot is the tip.
 * ``[contact]`` adds the seabed contact (:class:`~uwrctl_pin.sim.contact.SeabedContact`)
   at the foot: ``seabed`` (height [m] in the plant's world frame; default the gait's
   stance height), ``stiffness`` [N/m^e], ``damping`` [s/m], ``exponent``, ``mu``,
@@ -14,9 +16,12 @@
   load when stiffness/damping are not given), ``feet`` (contact frames; default the gait's
   foot).
 * ``[rig]`` hangs the leg on the stance rig (:mod:`uwrctl_pin.sim.rig`): ``load_mass``
-  [kg] (the body share on the slider) or ``body_mass`` [kg] with ``share``; ``buoyancy``
+  [kg] (the body share on the slider) or ``body_mass`` [kg] with ``share``, default the
+  share the leg's joints hold with a quarter of their effort limits at its stance
+  (:func:`~uwrctl_pin.gait.stance.stance_load`, at most twice the leg's mass); ``buoyancy``
   (fraction of the load's weight buoyancy carries, 0 dry); ``stop`` [m] (where the other
-  legs catch the body); ``treadmill`` (the seabed moves under the hip at the gait's speed).
+  legs catch the body; default 0.5 % of the stance depth below the hip's height);
+  ``treadmill`` (the seabed moves under the hip at the gait's speed).
 
 Parsing and wiring only: the physics is in ``gait/`` and ``sim/``.
 """
@@ -30,15 +35,12 @@ import numpy as np
 
 from ..exceptions import ParameterError, ScenarioError, WorkspaceError
 from ..gait import (
-    FootIK,
     GaitParameters,
     GaitReference,
     StepGait,
-    foot_task_basis,
-    hip_origin,
     leg_with_foot,
 )
-from ..gait.reference import mid_range_posture
+from ..gait.stance import Stance, default_stance, leg_length, stance_load, walking_direction
 from ..legs.leg import Leg
 from ..sim.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
 from ..sim.references import Reference
@@ -103,31 +105,52 @@ class GaitSpec(WorldSpec):
         self.nodes = nodes
         self.speed_given = speed_given
         self._cache: dict[tuple, GaitReference] = {}
+        self._stances: dict[tuple, Stance] = {}
 
     def gait_reference(self, leg: Leg) -> GaitReference:
         """The GaitReference of this gait on ``leg`` (built once per leg)."""
         # A leg and its copy with the foot frame added give the same reference.
         key = (leg.name, leg.joint_names, leg.source)
         if key not in self._cache:
-            foot_leg, foot = leg_with_foot(leg, self.foot)
             center: tuple[float, ...] | np.ndarray | None = self.center
+            q_guess = None
             if center is None:
-                ik = FootIK(foot_leg, foot, foot_task_basis(foot_leg, foot),
-                            hip_origin(foot_leg))
-                center = ik.foot(mid_range_posture(leg))
+                # The leg's own stance (#22: the middle of the joint ranges put a quadruped's
+                # thigh at 1.9 rad); a leg without one is refused here, before any run.
+                stance = default_stance(leg, self.foot, self.direction)
+                self._stances[key] = stance
+                center, q_guess = stance.center, stance.posture
             up = -leg.gravity / max(np.linalg.norm(leg.gravity), 1e-12)
-            direction = self.direction or (1.0, 0.0, 0.0)
+            direction = self.direction or tuple(walking_direction(leg, self.foot))
             path = StepGait(self.parameters, center=center, direction=direction, up=up)
             try:
-                self._cache[key] = GaitReference(leg, path, foot=self.foot, nodes=self.nodes)
+                self._cache[key] = GaitReference(leg, path, foot=self.foot, nodes=self.nodes,
+                                                 q_guess=q_guess)
             except WorkspaceError as exc:
                 if self.center is not None:
                     raise
                 raise WorkspaceError(
-                    f"{exc} (the gait's default centre is the foot at the middle of the joint "
-                    f"ranges, {np.round(center, 4).tolist()} m; give center = [x, y, z] in "
-                    f"the hip frame)") from None
+                    f"{exc} (the gait's default centre is leg '{leg.name}''s stance, the foot "
+                    f"{np.round(center, 4).tolist()} m below its hip; give a smaller step or "
+                    f"height, or center = [x, y, z] in the hip frame)") from None
         return self._cache[key]
+
+    def stance(self, leg: Leg) -> Stance:
+        """The leg's mid-stance posture under this gait (the default stance or the centre's)."""
+        ref = self.gait_reference(leg)
+        key = (leg.name, leg.joint_names, leg.source)
+        if key not in self._stances:
+            path = self._step_gait(ref)
+            # Mid-stance: half the duty after touchdown (cycle phase 0).
+            t_mid = (0.5 * path.parameters.duty - path.parameters.phase) * ref.period
+            q = ref.evaluate(float(np.mod(t_mid, ref.period)))[0]
+            depth = float(-(path.center @ path.up))
+            length = leg_length(leg, self.foot)
+            self._stances[key] = Stance(posture=q, center=np.asarray(path.center, float),
+                                        foot=ref.foot, length=length, depth=depth,
+                                        fraction=depth / length,
+                                        conditioning=ref.ik.conditioning(q))
+        return self._stances[key]
 
     @property
     def reference_built(self) -> GaitReference | None:
@@ -267,7 +290,7 @@ class ContactSpec(WorldSpec):
         g = float(np.linalg.norm(leg.gravity))
         load = leg.total_mass * g
         if self.rig is not None:
-            load += self.rig.load_weight(g)
+            load += self.rig.load_weight(g, leg)
         return load
 
     def effects(self, leg: Leg) -> list:
@@ -343,33 +366,84 @@ def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
 
 
 # ---------------------------------------------------------------------- [rig]
+#: The default stop below the hip's height, as a fraction of the stance depth: the other
+#: legs catch a body that barely drops (a deeper drop is an impact the controller does not
+#: model: 1.5 % lost anymal's knee envelope in 2.8 s, 0.5 % keeps it).
+STOP_FRACTION = 0.005
+
+
 class RigSpec(WorldSpec):
-    """``[rig]``: the passive vertical slider with the body share, and the treadmill."""
+    """``[rig]``: the passive vertical slider with the body share, and the treadmill.
+
+    ``load_mass`` and ``stop`` None: derived from the leg's stance (module docstring).
+    """
 
     section = "rig"
 
-    def __init__(self, load_mass: float, buoyancy: float = 0.0, stop: float = -0.01,
-                 treadmill: bool = True):
+    def __init__(self, load_mass: float | None = None, buoyancy: float = 0.0,
+                 stop: float | None = None, treadmill: bool = True):
         self.load_mass, self.buoyancy = load_mass, buoyancy
         self.stop, self.treadmill = stop, treadmill
+        self.gait: GaitSpec | None = None
+        self._derived: dict[tuple, tuple[float, float]] = {}
+        self._nominal: Leg | None = None
 
-    def load_weight(self, g: float) -> float:
-        """The load's weight in the fluid [N]."""
-        return (1.0 - self.buoyancy) * self.load_mass * g
+    def bind(self, world: dict[str, WorldSpec]) -> None:
+        """Read the gait (its stance gives the default load and stop)."""
+        self.gait = cast("GaitSpec | None", world.get("gait"))
+
+    def resolved(self, leg: Leg) -> tuple[float, float]:
+        """(load [kg], stop [m]) on ``leg``: the given ones, else from the leg's stance.
+
+        Raises:
+            WorkspaceError: The leg has no stance, or its joints cannot carry a load there
+                (named by :func:`~uwrctl_pin.gait.stance.stance_load`).
+        """
+        if self.load_mass is not None and self.stop is not None:
+            return self.load_mass, self.stop
+        key = (leg.name, leg.joint_names, leg.source)
+        if key not in self._derived:
+            nominal = leg
+            stance = self.gait.stance(nominal) if self.gait is not None \
+                else default_stance(nominal)
+            load = self.load_mass
+            if load is None:
+                load = stance_load(nominal, stance)
+                if not load > 0:
+                    raise WorkspaceError(
+                        f"leg '{leg.name}' cannot carry a body share on the rig: a quarter of "
+                        f"its effort limits holds only its own weight at its stance; give "
+                        f"[rig] load_mass")
+            stop = self.stop if self.stop is not None else -STOP_FRACTION * stance.depth
+            self._derived[key] = (float(load), float(stop))
+        return self._derived[key]
+
+    def load_weight(self, g: float, leg: Leg | None = None) -> float:
+        """The load's weight in the fluid [N] (``leg``: to derive a default load)."""
+        load = self.load_mass
+        if load is None:
+            if leg is None:
+                raise ScenarioError("[rig] load_mass is derived from the leg: give the leg")
+            load = self.resolved(leg)[0]
+        return (1.0 - self.buoyancy) * load * g
 
     def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
         """The leg on the slider; the leg's joints stay the actuated ones."""
-        return (stance_rig_leg(leg, self.load_mass), list(leg.joint_names),
+        load, _ = self.resolved(leg)
+        self._nominal = leg
+        return (stance_rig_leg(leg, load), list(leg.joint_names),
                 {"q_passive": [0.0], "v_passive": [0.0]})
 
     def effects(self, leg: Leg) -> list:
         """The slider's buoyancy and stop."""
-        return [RigSlider(self.load_mass, buoyancy=self.buoyancy, stop=self.stop)]
+        load, stop = self.resolved(self._nominal or leg)
+        return [RigSlider(load, buoyancy=self.buoyancy, stop=stop)]
 
     def to_table(self) -> dict[str, Any]:
-        """The ``[rig]`` table."""
-        return {"load_mass": self.load_mass, "buoyancy": self.buoyancy, "stop": self.stop,
-                "treadmill": self.treadmill}
+        """The ``[rig]`` table (a derived load or stop is left out: it is derived again)."""
+        table = {"load_mass": self.load_mass, "buoyancy": self.buoyancy, "stop": self.stop,
+                 "treadmill": self.treadmill}
+        return {k: v for k, v in table.items() if v is not None}
 
 
 def parse_rig(table: dict[str, Any], source: str) -> RigSpec:
@@ -378,16 +452,16 @@ def parse_rig(table: dict[str, Any], source: str) -> RigSpec:
                                "treadmill"}, source)
     load = _float(table, "load_mass", "rig")
     body, share = _float(table, "body_mass", "rig"), _float(table, "share", "rig")
-    if load is None:
-        if body is None:
-            raise ScenarioError("[rig] needs 'load_mass' [kg], or 'body_mass' [kg] and 'share'")
+    if load is None and body is None and share is not None:
+        raise ScenarioError("[rig] 'share' needs 'body_mass' [kg]")
+    if load is None and body is not None:
         share = 1.0 / 3.0 if share is None else share
         if not 0 < share <= 1:
             raise ScenarioError(f"scenario key 'rig.share' must lie in (0, 1], got {share}")
         load = body * share
-    elif body is not None or share is not None:
+    elif load is not None and (body is not None or share is not None):
         raise ScenarioError("[rig]: give 'load_mass', or 'body_mass' with 'share', not both")
-    if not load > 0:
+    if load is not None and not load > 0:
         raise ScenarioError(f"scenario key 'rig.load_mass' must be > 0 kg, got {load}")
     buoyancy = _float(table, "buoyancy", "rig", 0.0)
     if not 0 <= buoyancy < 1:
@@ -396,7 +470,7 @@ def parse_rig(table: dict[str, Any], source: str) -> RigSpec:
     if not isinstance(treadmill, bool):
         raise ScenarioError(f"scenario key 'rig.treadmill' must be true or false, "
                             f"got {treadmill!r}")
-    return RigSpec(load, buoyancy=buoyancy, stop=_float(table, "stop", "rig", -0.01),
+    return RigSpec(load, buoyancy=buoyancy, stop=_float(table, "stop", "rig"),
                    treadmill=treadmill)
 
 
