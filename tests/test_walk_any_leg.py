@@ -199,3 +199,14 @@ def test_an_unreachable_step_is_refused_before_the_run():
     }
     with pytest.raises(WorkspaceError, match="go1.*stance"):
         run_scenario(parse_scenario(data, "<too-long>"))
+
+
+def test_a_leg_with_a_vertical_first_axis_stands_its_foot_out_from_the_axis():
+    # The crab leg's coxa turns about z: a foot on that axis is a singularity, so the stance
+    # stands it out at half the neutral (stretched) foot's reach, 0.315 m of 0.63 m.
+    leg = u.bundled_leg("uwr_leg_3link")
+    stance = default_stance(leg)
+    assert stance.outward == 0.5
+    assert stance.center[0] == pytest.approx(0.5 * 0.63, abs=1e-9)
+    assert stance.center[2] == pytest.approx(-stance.depth, abs=1e-9)
+    assert stance.conditioning >= MIN_CONDITIONING

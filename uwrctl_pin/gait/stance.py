@@ -8,11 +8,14 @@ share on the slider. Neither may come from another leg's numbers (issue #22: the
   origin) along the up direction ``u = -g/|g|``, at the lateral offset the foot has in the
   neutral posture, at a depth ``d = fraction L``, L the leg's stretched length (the sum of
   the distances between successive joint origins and the foot at the neutral posture).
-  Fractions 0.75, 0.7, 0.8, 0.65, 0.6, 0.85, 0.55, 0.5 are tried in this order; each by the
-  foot IK from the neutral, mid-range and 6 seeded postures, keeping the solutions within
-  the joint limits whose task Jacobian has ``sigma_min / sigma_max >= 0.15``, scored by
-  the smaller of that conditioning and the distance to the nearest joint limit (as a
-  fraction of its range); the best of the first fraction that has one wins;
+  Fractions 0.75, 0.7, 0.8, 0.65, 0.6, 0.85, 0.55, 0.5 are tried in this order (then the
+  same with the foot out at half the neutral foot's offset along the walk: a leg whose first
+  joint turns about the vertical, a crab's coxa, is singular with its foot on that axis);
+  each by the foot IK from the neutral, mid-range and 6 seeded postures, keeping the
+  solutions within the joint limits whose task Jacobian has ``sigma_min / sigma_max``
+  >= 0.15, scored by the smaller of that conditioning and the distance to the nearest
+  joint limit (as a fraction of its range); the best of the first fraction that has one
+  wins;
 * **direction** (:func:`walking_direction`): x, or for a planar leg the horizontal of
   its plane (a leg swinging about x walks along y);
 * **stroke** (:func:`stance_gait`): a step of 0.25 d and a swing height of 0.12 d, so the
@@ -48,6 +51,10 @@ __all__ = ["Stance", "default_stance", "stance_gait", "stance_load", "leg_length
 
 #: Depths tried, as fractions of the leg's stretched length, in order.
 DEPTH_FRACTIONS = (0.75, 0.7, 0.8, 0.65, 0.6, 0.85, 0.55, 0.5)
+#: Horizontal offsets tried, as shares of the neutral foot's offset along the walk: 0 is the
+#: foot below the hip; 0.5 for a leg whose first joint turns about the vertical (a crab's or
+#: a hexapod's coxa), where a foot on that axis is a singularity.
+OUTWARD_FRACTIONS = (0.0, 0.5)
 #: Smallest sigma_min / sigma_max of the task Jacobian at the stance posture.
 MIN_CONDITIONING = 0.15
 #: Step length and swing height as fractions of the stance depth.
@@ -66,6 +73,7 @@ class Stance:
         depth: Depth of the foot below the hip [m] (``fraction L``).
         fraction: The depth fraction used.
         conditioning: sigma_min / sigma_max of the task Jacobian at the posture.
+        outward: Share of the neutral foot's horizontal offset along the walk (0: below).
     """
 
     posture: np.ndarray
@@ -75,6 +83,7 @@ class Stance:
     depth: float
     fraction: float
     conditioning: float
+    outward: float = 0.0
 
 
 def _up(leg: Leg) -> np.ndarray:
@@ -148,9 +157,13 @@ def default_stance(leg: Leg, foot: str | None = None,
     unbounded = np.array([kind in ("revolute", "continuous") for kind in leg.joint_types]) \
         & ~(np.isfinite(leg.lower) & np.isfinite(leg.upper))
     reason = "no IK solution"
-    for fraction in DEPTH_FRACTIONS:
+    horizontal = neutral_foot - (neutral_foot @ up) * up
+    for out, fraction in ((o, f) for o in OUTWARD_FRACTIONS for f in DEPTH_FRACTIONS):
         depth = fraction * length
-        target = (neutral_foot @ side) * side - depth * up
+        # Below the hip (out = 0): the neutral foot's sideways offset only; further out, a
+        # share of its whole horizontal offset (a foot on a vertical first axis is singular).
+        target = (neutral_foot @ side) * side + out * (horizontal - (horizontal @ side) * side) \
+            - depth * up
         if basis.shape[1] < 3:  # a planar leg: the target in its plane through the neutral
             offset = target - neutral_foot
             target = neutral_foot + basis @ (basis.T @ offset)
@@ -180,10 +193,11 @@ def default_stance(leg: Leg, foot: str | None = None,
                 best = (score, q, conditioning)
         if best is not None:
             return Stance(posture=best[1], center=ik.foot(best[1]), foot=name, length=length,
-                          depth=depth, fraction=fraction, conditioning=best[2])
+                          depth=depth, fraction=fraction, conditioning=best[2], outward=out)
     raise WorkspaceError(
-        f"leg '{leg.name}' has no stance with its foot '{name}' below the hip at "
-        f"{DEPTH_FRACTIONS[-1]:g}-{max(DEPTH_FRACTIONS):g} of its length {length:.4g} m: "
+        f"leg '{leg.name}' has no stance with its foot '{name}' below the hip (or out by "
+        f"{max(OUTWARD_FRACTIONS):g} of its neutral reach) at {min(DEPTH_FRACTIONS):g}-"
+        f"{max(DEPTH_FRACTIONS):g} of its length {length:.4g} m: "
         f"{reason}; give the gait's center = [x, y, z] in the hip frame")
 
 
