@@ -32,7 +32,7 @@ EXTRA_MODULES: dict[Extra, tuple[str, ...]] = {
     Extra.MUJOCO: ("mujoco",),
     Extra.SWEEP: ("dask", "distributed", "pyarrow"),
     Extra.TUNE: ("optuna",),
-    Extra.WALK: ("pink", "daqp"),
+    Extra.WALK: ("pink",),
     Extra.PLOTS: ("matplotlib",),
 }
 

@@ -50,6 +50,9 @@ def _warning_line(message: Warning | str, category: type[Warning], filename: str
 
 def sweep_command(args: argparse.Namespace) -> int:
     """Run (or resume) a sweep, or rerun one of its runs."""
+    from ..extras import Extra, require
+
+    require(Extra.SWEEP)  # before any import of the store (pyarrow)
     from ..sweep.store import SweepStoreWarning
 
     with warnings.catch_warnings():
@@ -60,9 +63,6 @@ def sweep_command(args: argparse.Namespace) -> int:
 
 def _sweep_command(args: argparse.Namespace) -> int:
     from ..exceptions import ParameterError
-    from ..extras import Extra, require
-
-    require(Extra.SWEEP)
     from ..sweep.runner import rerun, sweep
     from ..sweep.spec import load_sweep_spec
 

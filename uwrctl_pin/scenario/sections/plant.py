@@ -29,7 +29,6 @@ import math
 from enum import StrEnum
 from typing import Any
 
-from ...effects.damping import joint_damping_effect
 from ...exceptions import ParameterError, ScenarioError
 from ...legs.leg import Leg
 from ...plants.base import Plant
@@ -124,11 +123,9 @@ class PlantSpec(WorldSpec):
         """The plant of this engine with the world's effects."""
         substeps = self.substeps(settings)
         if self.engine == "pinocchio":
-            effects = list(effects)
-            damping = joint_damping_effect(leg) if self.joint_dynamics else None
-            if damping is not None:
-                effects.append(damping)
-            return PinocchioPlant(leg, effects=effects, substeps=substeps, actuated=actuated,
+            # The same plant as the default one (no [plant]): one meaning for one name.
+            return PinocchioPlant(leg, effects=list(effects), substeps=substeps,
+                                  actuated=actuated, joint_dynamics=self.joint_dynamics,
                                   **plant_options)
         if self.seabed is not None:
             effects = [e for e in effects if e.name not in self.replace_effects]
