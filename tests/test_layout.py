@@ -202,3 +202,17 @@ def test_design_md_names_every_module():
         if inner not in rooms.get(room, set()):
             missing.append(rel.as_posix())
     assert not missing, f"modules docs/design.md does not name: {missing}"
+
+
+def test_every_kernel_uses_the_shared_compile_settings():
+    """numba's njit is called in one place (``_kernels.jit``), so one setting covers all."""
+    found = []
+    for path in PACKAGE.rglob("*.py"):
+        if path.name == "_kernels.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Name) and node.id == "njit":
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+            elif isinstance(node, ast.Attribute) and node.attr == "njit":
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+    assert not found, f"njit outside _kernels.py: {found}"

@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 from numpy.typing import ArrayLike
 
+from .._kernels import jit
 from ..exceptions import FootFrameError, ParameterError
 from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
@@ -47,7 +47,7 @@ __all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", 
            "accumulate_point"]
 
 
-@njit(cache=True, nogil=True)
+@jit
 def point_force(p, velocity, height, normal, ground_velocity, stiffness, damping, exponent,
                 mu, eps, force):  # pragma: no cover - numba
     """Contact force (3,) [N] of one point into ``force``; returns (depth, f_n, slip speed).
@@ -75,7 +75,7 @@ def point_force(p, velocity, height, normal, ground_velocity, stiffness, damping
     return depth, fn, speed
 
 
-@njit(cache=True, nogil=True)
+@jit
 def accumulate_point(J, p, v, height, normal, ground_velocity, stiffness, damping, exponent,
                      mu, eps, force, out):  # pragma: no cover - numba
     """Add ``J_p^T f`` of one contact point to ``out``; J (6, nv) in LOCAL_WORLD_ALIGNED.

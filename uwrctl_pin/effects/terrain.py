@@ -34,9 +34,9 @@ from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike
 
+from .._kernels import jit
 from ..exceptions import ParameterError
 from ..limits import MAX_TERRAIN_CELLS
 
@@ -44,7 +44,7 @@ __all__ = ["Heightfield", "MujocoHeightfield", "TerrainMesh", "Terrain", "FlatTe
            "SlopeTerrain", "StepsTerrain", "RoughSeabed", "heightfield_lookup",
            "heightfield_lookup_many"]
 
-_jit = njit(cache=True, nogil=True)
+_jit = jit  # the shared compile settings (uwrctl_pin._kernels)
 
 
 @_jit

@@ -29,8 +29,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .._kernels import jit
 from ..effects.contact import point_force
 from ..effects.terrain import heightfield_lookup
 from ..effects.water.kernel import (
@@ -56,7 +56,7 @@ CONTACT_SCRATCH_WIDTH = 15
 STEP_ROWS = 7
 _QS, _VS, _XI, _KSUM, _ASUM, _ACC, _K = 0, 1, 2, 3, 4, 5, 6
 
-_jit = njit(cache=True, nogil=True)
+_jit = jit  # the shared compile settings (uwrctl_pin._kernels)
 
 
 @_jit

@@ -18,9 +18,9 @@ change) are :class:`~uwrctl_pin.exceptions.WorkspaceError` s naming the time and
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike
 
+from .._kernels import jit
 from ..exceptions import GaitError, WorkspaceError
 from ..legs.leg import Leg
 from ..limits import MAX_GAIT_NODES
@@ -32,7 +32,7 @@ from .path import FootTrajectory
 __all__ = ["GaitReference", "mid_range_posture", "hermite_table"]
 
 
-@njit(cache=True, nogil=True)
+@jit
 def hermite_table(t, start, period, times, coeffs, q, v, a):  # pragma: no cover - numba
     """Evaluate a periodic table of quintic Hermite pieces at t into (q, v, a).
 

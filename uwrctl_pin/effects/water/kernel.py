@@ -28,8 +28,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..._kernels import jit
 from ...plants.kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stage
 
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
@@ -72,7 +72,7 @@ WORK_WIDTH = 110
 _NU, _AL, _UC, _GL, _FB, _FD, _FA, _H, _TMP, _FV = 8, 14, 20, 23, 26, 32, 38, 44, 50, 104
 ENV_WIDTH = _FV + 6
 
-_jit = njit(cache=True, nogil=True)
+_jit = jit  # the shared compile settings (uwrctl_pin._kernels)
 
 
 @_jit
