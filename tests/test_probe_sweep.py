@@ -283,3 +283,22 @@ def test_a_summary_where_one_controller_only_failed(done, tmp_path):
         paths = write_summary(pa.concat_tables([good, bad]), spec, tmp_path)
     text = paths["summary"].read_text()
     assert "| asmc | 3 | 0 / 0 | - |" in text and "| nonsingular | 3 |" in text
+
+
+def test_a_sweep_takes_a_scenario_object_as_run_scenario_and_tune_do():
+    import uwrctl_pin as u
+    from uwrctl_pin.sweep.spec import parse_sweep_spec
+
+    def spec(scenario):
+        return parse_sweep_spec({"sweep": {"scenario": scenario, "samples": 3, "seed": 1,
+                                           "controllers": ["nonsingular"]},
+                                 "parameters": {"simulation.duration": {
+                                     "dist": "uniform", "low": 0.1, "high": 0.2}}})
+
+    by_name, by_object = spec("paper-4.1"), spec(u.load_scenario("paper-4.1"))
+    assert by_name.n_runs == by_object.n_runs == 3
+    for run in range(3):
+        a, b = by_name.plan(run, None), by_object.plan(run, None)
+        assert a.values == b.values
+        assert u.scenario.parse_scenario(a.mapping).to_toml() == \
+            u.scenario.parse_scenario(b.mapping).to_toml()

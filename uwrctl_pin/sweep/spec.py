@@ -53,7 +53,7 @@ from ..exceptions import SweepSpecError, UwrctlError
 from ..legs.leg import Leg
 from ..legs.perturb import moving_links
 from ..limits import MAX_SWEEP_RUNS, read_text_file
-from ..scenario.spec import parse_scenario, scenario_names
+from ..scenario.spec import Scenario, parse_scenario, scenario_names
 from ..scenario.tables import check_keys
 
 __all__ = [
@@ -620,9 +620,14 @@ def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSp
         raise SweepSpecError(f"{origin}: sweep.controllers lists a controller twice")
 
     scenario = head["scenario"]
-    if not isinstance(scenario, str):
-        raise SweepSpecError(f"{origin}: 'sweep.scenario' must be a string, got {scenario!r}")
-    base, source = _base_mapping(scenario, origin)
+    if isinstance(scenario, Scenario):  # in code: the same forms as run_scenario and tune
+        base, source = tomllib.loads(scenario.to_toml()), scenario.source or "<scenario>"
+        scenario = scenario.name
+    elif not isinstance(scenario, str | os.PathLike):
+        raise SweepSpecError(f"{origin}: 'sweep.scenario' must be a scenario name, a TOML "
+                             f"file or a Scenario, got {scenario!r}")
+    else:
+        base, source = _base_mapping(os.fspath(scenario), origin)
     fixed = data.get("set", {})
     if not isinstance(fixed, dict):
         raise SweepSpecError(f"{origin}: [set] must be a table of path = value")

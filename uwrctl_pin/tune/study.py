@@ -54,7 +54,7 @@ from optuna.trial import FrozenTrial, TrialState
 from ..control import CONTROLLERS
 from ..exceptions import ParameterError, SimulationError, UwrctlError
 from ..scenario.sections.mismatch import seeded_errors
-from ..scenario.spec import Scenario, leg_from_spec, run_scenario
+from ..scenario.spec import Scenario, leg_from_spec, load_scenario, run_scenario
 from .gains import TunedGains, write_gains
 from .objective import Evaluation, Reference, constrain, constraints_of, evaluate, score_run
 from .result import TuningResult
@@ -520,7 +520,7 @@ def _evaluate_fixed(scenario: Scenario, tuned: TunedGains, reference: Reference,
 
 
 def tune(
-    scenario: Scenario,
+    scenario: Scenario | str | os.PathLike,
     controller: str | None = None,
     trials: int = 20,
     *,
@@ -538,7 +538,8 @@ def tune(
     """Tune a controller's gains on a scenario; write ``gains.toml``, a summary and figures.
 
     Args:
-        scenario: The scenario the trials run (its duration sets the cost of a trial).
+        scenario: The scenario the trials run (its duration sets the cost of a trial): a
+            :class:`Scenario`, a bundled scenario's name or a TOML file, as ``run_scenario``.
         controller: Controller short name (default: the space's, else the scenario's).
         trials: Trials the study must hold when done (complete or pruned), >= 1; a study
             holding that many already only rewrites the outputs.
@@ -564,6 +565,7 @@ def tune(
     """
     from .report import write_outputs
 
+    scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     trials = _check_count("trials", trials, 1)
     workers = _check_count("workers", workers, 1)
     robust = _check_count("robust", robust, 0)
