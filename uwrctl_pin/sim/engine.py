@@ -45,6 +45,7 @@ from ..plants.base import Plant
 from ..plants.pinocchio import PinocchioPlant
 from . import engine_kernels as ek
 from .disturbances import Disturbance
+from .kernels import LogRow
 from .references import Reference
 from .result import Event
 
@@ -308,7 +309,7 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
         ticks(0, steps)
     else:
         start = 0
-        error_log, torque_log = logs[4], logs[6]
+        error_log, torque_log = logs[LogRow.E], logs[LogRow.TAU]
         while start < steps:
             # The Python loop reports after ticks 0, k, 2k, ...: chunks end on them.
             stop = min(steps, 1 if start == 0 else start + report_every)
@@ -327,7 +328,7 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
     events: list[Event] = []
     for index in out[ek.OUT_WIDTH: ek.OUT_WIDTH + out[ek.OUT_FLAGGED]]:
         n = int(index)
-        error_n, bound_n = logs[4, n], logs[5, n]
+        error_n, bound_n = logs[LogRow.E, n], logs[LogRow.BOUND, n]
         for i in np.flatnonzero(np.abs(error_n) >= bound_n):
             events.append(Event(t_log[n], "bound_violation", joint_names[i],
                                 f"|e| = {abs(error_n[i]):.4g} >= a = {bound_n[i]:.4g}"))

@@ -6,14 +6,34 @@ See :mod:`uwrctl_pin._kernels`.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 from .._kernels import jit
 
-__all__ = ["sinusoid", "actuate_and_log", "exponential_table", "LOG_ROWS", "CLIPPED",
+__all__ = ["sinusoid", "actuate_and_log", "exponential_table", "LOG_ROWS", "LogRow", "CLIPPED",
            "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
+
+
+class LogRow(IntEnum):
+    """The rows of the simulator's log, by name (a kernel reads the ``LOG_*`` constants)."""
+
+    Q = 0
+    V = 1
+    Q_D = 2
+    V_D = 3
+    E = 4
+    BOUND = 5
+    TAU = 6
+    TAU_APPLIED = 7
+
+
+# Plain ints for the compiled kernels (numba folds module-level ints into constants).
+LOG_Q, LOG_V, LOG_Q_D, LOG_V_D, LOG_E, LOG_BOUND, LOG_TAU, LOG_TAU_APPLIED = (
+    int(row) for row in LogRow)
+assert tuple(row.name.lower() for row in LogRow) == LOG_ROWS
 
 
 @jit
@@ -58,16 +78,16 @@ def actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho, tau_b, gain
         tau_actual[i] = rho[n, i] * command + tau_b[n, i]
         u[i] = (1.0 + gain) * tau_actual[i]
         error = q[i] - q_d[i]
-        logs[0, n, i] = q[i]
-        logs[1, n, i] = v[i]
-        logs[2, n, i] = q_d[i]
-        logs[3, n, i] = v_d[i]
-        logs[4, n, i] = error
+        logs[LOG_Q, n, i] = q[i]
+        logs[LOG_V, n, i] = v[i]
+        logs[LOG_Q_D, n, i] = q_d[i]
+        logs[LOG_V_D, n, i] = v_d[i]
+        logs[LOG_E, n, i] = error
         if not bound_logged:
-            logs[5, n, i] = bound[i]
-        logs[6, n, i] = tau_c[i]
-        logs[7, n, i] = tau_actual[i]
-        if abs(error) >= logs[5, n, i] and not violated[i]:
+            logs[LOG_BOUND, n, i] = bound[i]
+        logs[LOG_TAU, n, i] = tau_c[i]
+        logs[LOG_TAU_APPLIED, n, i] = tau_actual[i]
+        if abs(error) >= logs[LOG_BOUND, n, i] and not violated[i]:
             violated[i] = True
             flags |= LEFT_ENVELOPE
     return flags

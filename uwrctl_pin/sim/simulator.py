@@ -33,6 +33,7 @@ from . import kernels as k
 from .disturbances import Disturbance, NoDisturbance
 from .engine import Engine, as_engine, choose_engine, run_compiled
 from .faults import ActuatorFault, FaultModel
+from .kernels import LogRow
 from .metrics import SteadyStateWindow, metrics_of
 from .references import Reference
 from .result import Event, SimulationResult
@@ -232,7 +233,7 @@ def simulate(
     bound_logged = bound_form is not None
     if bound_form is not None:
         k.exponential_table(t_log, bound_form["b1"], bound_form["b2"], bound_form["b3"],
-                            logs[5])
+                            logs[LogRow.BOUND])
     bound, bound_rate = np.zeros(p), np.zeros(p)
     tau_actual, u = np.zeros(p), np.zeros(p)
     extras: dict[str, np.ndarray] = {}
@@ -252,7 +253,7 @@ def simulate(
     watched = progress is not None or monitor is not None
     # The compiled engine when every part has a compiled form (see sim/engine.py).
     compiled = choose_engine(engine, controller, reference, disturbance, plant)
-    error_log, torque_log = logs[4], logs[6]
+    error_log, torque_log = logs[LogRow.E], logs[LogRow.TAU]
     started = time.perf_counter()
     plant_diverged = False
     if compiled is not None:
@@ -293,7 +294,7 @@ def simulate(
                 if flags & k.CLIPPED:
                     saturated_ticks += 1
                 if flags & k.LEFT_ENVELOPE:
-                    error_n, bound_n = logs[4, n], logs[5, n]
+                    error_n, bound_n = logs[LogRow.E, n], logs[LogRow.BOUND, n]
                     for i in np.flatnonzero(np.abs(error_n) >= bound_n):
                         events.append(Event(t, "bound_violation", plant.joint_names[i],
                                             f"|e| = {abs(error_n[i]):.4g} >= a = {bound_n[i]:.4g}"))
@@ -323,7 +324,7 @@ def simulate(
         # docs/errors.md: a run that failed on its first tick holds one sample, the initial
         # state with zero torque (the torque that diverged it is in the event), and the
         # plant's signals from before the step, not its NaN ones (both engines alike).
-        logs[6, 0] = logs[7, 0] = 0.0
+        logs[LogRow.TAU, 0] = logs[LogRow.TAU_APPLIED, 0] = 0.0
         for name, value in initial_signals.items():
             if name in extras:
                 extras[name][0] = value
