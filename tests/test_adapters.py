@@ -39,8 +39,10 @@ def test_a_run_through_the_adapter_equals_simulate_bit_for_bit(engine, controlle
     def plant():
         return PinocchioPlant(leg) if engine == "pinocchio" else MujocoPlant(leg)
 
+    # the Python loop: the adapter calls the controller's update, tick by tick, as it does
     expected = u.simulate(scenario.make_controller(controller), scenario.reference,
-                          scenario.q0, scenario.v0, settings=settings, plant=plant())
+                          scenario.q0, scenario.v0, settings=settings, plant=plant(),
+                          engine="python")
     robot = plant()
     robot.reset(0.0, scenario.q0, scenario.v0)
     adapter.activate(0.0, _state(adapter, robot.q, robot.v))

@@ -19,7 +19,9 @@ DT = 1e-3
 
 
 def run(ctrl, duration=0.5):
-    return u.simulate(ctrl, REFERENCE, Q0, settings=u.SimulationSettings(duration=duration))
+    # the Python loop: a wrapper has no compiled form, so both runs take the same path
+    return u.simulate(ctrl, REFERENCE, Q0, settings=u.SimulationSettings(duration=duration),
+                      engine="python")
 
 
 def states(n, rng):

@@ -67,10 +67,14 @@ def test_a_given_centre_is_said_and_an_unwalkable_path_is_explained(capsys):
     gait = data["gait"]
     assert gait["center_default"] is False and gait["refused"]
     assert "cannot reach" in gait["refused"] and len(gait["motion_basis"]) == 2
-    assert main(["info", "paper", "--gait", "step=0.05"]) == 0
+    assert main(["info", "paper", "--gait", "step=0.05,center=1.5:0:0"]) == 0
     text = capsys.readouterr().out
     assert "gait: foot frame 'tip'" in text and "hip frame: origin" in text
-    assert "cannot walk it:" in text and "default centre" in text
+    assert "cannot walk it:" in text
+    # the default centre is the leg's own stance (issue 22), which the paper leg can walk
+    assert main(["info", "paper", "--gait", "step=0.05"]) == 0
+    text = capsys.readouterr().out
+    assert "default: the leg's own stance" in text and "cannot walk it:" not in text
 
 
 def test_foot_without_gait_is_refused(capsys):

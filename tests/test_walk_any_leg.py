@@ -13,6 +13,7 @@ cannot walk is refused by name before its run (tested below on legs made unable)
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -83,11 +84,11 @@ def _scenario(robot, joints, controller, medium):
     if medium == "seawater":
         data["water"] = {"preset": "seawater"}
         data["rig"]["buoyancy"] = 0.5
-    scenario = parse_scenario(data, "<walk>")
-    scenario.built_leg = leg  # loaded once (the meshes only where the water reads them)
+    # the leg, loaded once (the meshes only where the water reads them)
+    scenario = dataclasses.replace(parse_scenario(data, "<walk>"), leg=leg)
     reference = scenario.world["gait"].gait_reference(scenario.build_leg())
-    scenario.q0, scenario.v0 = reference.evaluate(0.0)[:2]
-    return scenario
+    q0, v0 = reference.evaluate(0.0)[:2]
+    return dataclasses.replace(scenario, q0=q0, v0=v0)
 
 
 def _walk(robot, joints, controller, medium):

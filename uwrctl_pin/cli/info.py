@@ -155,8 +155,8 @@ def _gait_text(info: dict[str, Any]) -> str:
                  + (", spanned by " + ", ".join(fmt(b) for b in info["motion_basis"])
                     if dims < 3 else ""))
     if "center" in info:
-        source = ("default: the foot at the middle of the joint ranges"
-                  if info["center_default"] else "given")
+        source = ("default: the leg's own stance, the foot below the hip within its joint "
+                  "limits" if info["center_default"] else "given")
         lines.append(f"    centre of the stance stroke {fmt(info['center'])} m in the hip frame "
                      f"({source}); walking direction {fmt(info['direction'])}, up "
                      f"{fmt(info['up'])}")
