@@ -282,7 +282,7 @@ def test_two_workers_share_one_storage(tmp_path):
 
 @pytest.mark.parametrize(("ranges", "extra", "needle"), [
     ('[ranges.nonsingular]\nkapa = [1.0, 10.0]\n', [], "unknown gain 'kapa'"),
-    ('[ranges.pid]\nkp = [1.0, 10.0]\n', [], "unknown controller [ranges.pid]"),
+    ('[ranges.pid]\nkp = [1.0, 10.0]\n', [], "[ranges.pid]: unknown controller 'pid'"),
     ('[ranges.nonsingular]\nkappa = [10.0, 10.0]\n', [], "low must be < high"),
     ('[ranges.nonsingular]\nmu = [0.5, 1.5]\n', [], "outside what NonsingularGains allows"),
     (None, ["--storage", "not-a-url"], "invalid storage URL"),

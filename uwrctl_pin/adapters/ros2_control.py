@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control import CONTROLLERS, Controller, make_controller
+from ..control import Controller, controller_class, make_controller
 from ..control.performance import ExponentialPerformance, PerformanceFunction
 from ..exceptions import ParameterError
 from ..legs.leg import Leg
@@ -81,9 +81,7 @@ class JointEffortController(LifecycleController):
                 raise ParameterError(f"parameter(s) {', '.join(extra)} shape a controller "
                                      f"built by name; a ready Controller already has them")
         elif isinstance(controller, str):
-            if controller not in CONTROLLERS:
-                raise ParameterError(f"unknown controller {controller!r}; choose from "
-                                     f"{', '.join(CONTROLLERS)}")
+            controller_class(controller)
             performance = params.get("performance")
             if isinstance(performance, dict):
                 performance = ExponentialPerformance(**performance)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from ..exceptions import UwrctlError
 from .aftsmc import AFTSMC, AFTSMCGains
 from .asmc import ASMC, ASMCGains
 from .base import ANTI_WINDUP, SWITCHING_MODES, AntiWindup, Controller, Gains, Switching
@@ -53,6 +54,7 @@ __all__ = [
     "PPTGains",
     "SWITCHING_MODES",
     "ZETA_RATES",
+    "controller_class",
     "make_controller",
 ]
 
@@ -66,6 +68,31 @@ CONTROLLERS: dict[str, type[Controller]] = {
 }
 
 
+def controller_class(name: object, where: str = "",
+                     error: type[UwrctlError] | None = None) -> type[Controller]:
+    """The class a controller name stands for: the one place a name is resolved.
+
+    Args:
+        name: A key of :data:`CONTROLLERS`.
+        where: Prefix of the message (a file, a key), e.g. ``"sweep.toml: "``.
+        error: The error class to raise (default ParameterError).
+
+    Raises:
+        ParameterError (or ``error``): ``name`` is not a controller; the message gives the
+            nearest name and every valid one.
+    """
+    import difflib
+
+    from ..exceptions import ParameterError
+
+    if isinstance(name, str) and name in CONTROLLERS:
+        return CONTROLLERS[name]
+    close = difflib.get_close_matches(str(name), list(CONTROLLERS), n=1, cutoff=0.6)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    raise (error or ParameterError)(f"{where}unknown controller {name!r}{hint}; choose from "
+                                    f"{', '.join(CONTROLLERS)}")
+
+
 def make_controller(name: str, leg: Leg, **kwargs: Any) -> Controller:
     """Build a controller by short name: a key of :data:`CONTROLLERS`.
 
@@ -75,8 +102,4 @@ def make_controller(name: str, leg: Leg, **kwargs: Any) -> Controller:
     Raises:
         ParameterError: An unknown name (the message lists the valid ones).
     """
-    from ..exceptions import ParameterError
-
-    if not isinstance(name, str) or name not in CONTROLLERS:
-        raise ParameterError(f"unknown controller '{name}'; choose from {', '.join(CONTROLLERS)}")
-    return CONTROLLERS[name](leg, **kwargs)
+    return controller_class(name)(leg, **kwargs)

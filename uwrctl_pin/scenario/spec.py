@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .. import limits
-from ..control import CONTROLLERS, Controller, make_controller
+from ..control import CONTROLLERS, Controller, controller_class, make_controller
 from ..control.performance import ExponentialPerformance, PerformanceFunction
 from ..exceptions import ParameterError, ScenarioError
 from ..legs.leg import PAPER_GRAVITY, Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
@@ -429,10 +429,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     ctrl = tables.table(data.get("controller", {}), "controller",
                   {"name", "switching", "boundary_width", "gains"})
     controller = tables.string(ctrl.get("name", "nonsingular"), "controller.name")
-    if controller not in CONTROLLERS:
-        raise ScenarioError(
-            f"scenario key 'controller.name': unknown controller {controller!r}; "
-            f"choose from {', '.join(CONTROLLERS)}")
+    controller_class(controller, where="scenario key 'controller.name': ", error=ScenarioError)
     gains_data = tables.table(ctrl.get("gains", {}), "controller.gains", set(CONTROLLERS))
     gains: dict[str, dict[str, float]] = {}
     for cname, table in gains_data.items():

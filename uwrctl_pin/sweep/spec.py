@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control import CONTROLLERS
+from ..control import controller_class
 from ..exceptions import SweepSpecError, UwrctlError
 from ..legs.leg import Leg
 from ..legs.perturb import moving_links
@@ -613,9 +613,7 @@ def parse_sweep_spec(data: dict[str, Any], origin: str = "<mapping>") -> SweepSp
     if not (isinstance(controllers, list) and controllers):
         raise SweepSpecError(f"{origin}: 'sweep.controllers' must be a non-empty list")
     for name in controllers:
-        if name not in CONTROLLERS:
-            raise SweepSpecError(f"{origin}: unknown controller {name!r} in sweep.controllers; "
-                                 f"choose from {', '.join(CONTROLLERS)}")
+        controller_class(name, where=f"{origin}: sweep.controllers: ", error=SweepSpecError)
     if len(set(controllers)) != len(controllers):
         raise SweepSpecError(f"{origin}: sweep.controllers lists a controller twice")
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control import CONTROLLERS, Controller
+from ..control import CONTROLLERS, Controller, controller_class
 from ..control.base import Gains
 from ..control.performance import ExponentialPerformance, PerformanceFunction
 from ..exceptions import ParameterError
@@ -78,9 +78,7 @@ class TunedGains:
             ParameterError: Unknown controller or gain, or gains that break the controller's
                 constraints (named).
         """
-        if controller not in CONTROLLERS:
-            raise ParameterError(f"unknown controller '{controller}'; choose from "
-                                 f"{', '.join(CONTROLLERS)}")
+        controller_class(controller)
         values = dict(values)
         b2 = values.pop("b2", None)
         gains_cls = CONTROLLERS[controller].Gains
@@ -164,9 +162,9 @@ def load_tuned(path: str | os.PathLike) -> TunedGains:
                              f"{nearest_hint(unknown[0], _GAINS_FILE_KEYS)}; valid: "
                              f"controller, [gains], [performance], [provenance]")
     controller = data.get("controller")
-    if controller not in CONTROLLERS:
-        raise ParameterError(f"gains file {path}: controller must be one of "
-                             f"{', '.join(CONTROLLERS)}, got {controller!r}")
+    controller_class(controller, where=f"gains file {path}: controller must be one of "
+                                       f"the controllers: ")
+    assert isinstance(controller, str)  # controller_class refused anything else
     gains = data.get("gains", {})
     performance = data.get("performance", {})
     if not isinstance(gains, dict) or not isinstance(performance, dict):

@@ -52,7 +52,7 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..control import CONTROLLERS
+from ..control import CONTROLLERS, controller_class
 from ..control.base import Gains
 from ..exceptions import ParameterError
 from ..limits import read_text_file
@@ -150,10 +150,7 @@ class TuningSpace:
 
 
 def _gains_class(controller: str) -> type[Gains]:
-    if controller not in CONTROLLERS:
-        raise ParameterError(f"unknown controller '{controller}'; choose from "
-                             f"{', '.join(CONTROLLERS)}")
-    return CONTROLLERS[controller].Gains
+    return controller_class(controller).Gains
 
 
 def _accepts(cls: type[Gains], name: str, value: float) -> bool:
@@ -336,9 +333,7 @@ def load_tuning_space(path: str | os.PathLike | None, controller: str, *,
     if not isinstance(tables, dict):
         raise ParameterError(f"{where}: [ranges] must hold one table per controller")
     for name, table in tables.items():
-        if name not in CONTROLLERS:
-            raise ParameterError(f"{where}: unknown controller [ranges.{name}]; choose from "
-                                 f"{', '.join(CONTROLLERS)}")
+        controller_class(name, where=f"{where}: [ranges.{name}]: ")
         if not isinstance(table, dict):
             raise ParameterError(f"{where}: [ranges.{name}] must be a table of gains")
     weights_table = data.get("weights", {})

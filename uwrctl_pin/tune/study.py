@@ -51,7 +51,7 @@ import numpy as np
 import optuna
 from optuna.trial import FrozenTrial, TrialState
 
-from ..control import CONTROLLERS
+from ..control import CONTROLLERS, controller_class
 from ..exceptions import ParameterError, SimulationError, UwrctlError
 from ..scenario.sections.mismatch import seeded_errors
 from ..scenario.spec import Scenario, leg_from_spec, load_scenario, run_scenario
@@ -571,9 +571,7 @@ def tune(
     robust = _check_count("robust", robust, 0)
     seed = _check_count("seed", seed, 0)
     controller = controller or (space.controller if space else scenario.controller)
-    if controller not in CONTROLLERS:
-        raise ParameterError(f"unknown controller '{controller}'; choose from "
-                             f"{', '.join(CONTROLLERS)}")
+    controller_class(controller)
     space = space or tuning_space(controller)
     if space.controller != controller:
         raise ParameterError(f"the search space is for controller '{space.controller}', "
