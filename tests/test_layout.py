@@ -216,3 +216,20 @@ def test_every_kernel_uses_the_shared_compile_settings():
             elif isinstance(node, ast.Attribute) and node.attr == "njit":
                 found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
     assert not found, f"njit outside _kernels.py: {found}"
+
+
+def test_the_library_never_touches_pyplot_or_the_backend():
+    """Figures are Figure objects on their own canvas: no pyplot, no matplotlib.use."""
+    found = []
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import | ast.ImportFrom):
+                names = [a.name for a in node.names]
+                module = getattr(node, "module", None) or ""
+                if "matplotlib.pyplot" in names + [module] or (
+                        module == "matplotlib" and "pyplot" in names):
+                    found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+            elif isinstance(node, ast.Attribute) and node.attr == "use" and \
+                    isinstance(node.value, ast.Name) and node.value.id == "matplotlib":
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+    assert not found, f"pyplot or matplotlib.use in the library: {found}"

@@ -54,7 +54,7 @@ from ..legs.leg import Leg
 from ..legs.perturb import moving_links
 from ..limits import MAX_SWEEP_RUNS, read_text_file
 from ..scenario.spec import Scenario, parse_scenario, scenario_names
-from ..scenario.tables import check_keys
+from ..scenario.tables import check_keys, nearest_hint
 
 __all__ = [
     "SweepSpecError",
@@ -126,7 +126,8 @@ def _numbers(path: str, table: dict, keys: tuple[str, ...]) -> list[float]:
         values.append(float(value))
     extra = sorted(set(table) - set(keys) - {"dist"})
     if extra:
-        raise SweepSpecError(f"parameter '{path}': unknown key '{extra[0]}' for "
+        raise SweepSpecError(f"parameter '{path}': unknown key '{extra[0]}'"
+                             f"{nearest_hint(extra[0], keys)} for "
                              f"dist = {table['dist']!r} (it takes {', '.join(keys)})")
     return values
 
@@ -199,7 +200,8 @@ class LogUniform(Dispersion):
 def _values(path: str, table: dict, allowed: set[str]) -> list[Any]:
     extra = sorted(set(table) - allowed - {"dist"})
     if extra:
-        raise SweepSpecError(f"parameter '{path}': unknown key '{extra[0]}' for "
+        raise SweepSpecError(f"parameter '{path}': unknown key '{extra[0]}'"
+                             f"{nearest_hint(extra[0], allowed)} for "
                              f"dist = {table['dist']!r} (it takes {', '.join(sorted(allowed))})")
     values = table.get("values")
     if not isinstance(values, list) or not values:

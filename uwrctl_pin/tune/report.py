@@ -10,10 +10,10 @@ from __future__ import annotations
 import csv
 import io
 import math
-import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+import numpy as np
 from optuna.trial import FrozenTrial, TrialState
 
 from ..files import atomic_write_text
@@ -119,34 +119,55 @@ def trials_csv(trials: list[FrozenTrial], names: list[str]) -> str:
     return buffer.getvalue()
 
 
-def _save(ax: Any, path: Path) -> Path:
-    import matplotlib.pyplot as plt
+def _figures(result: TuningResult, out: Path, pareto: bool) -> dict[str, Path]:
+    """history.png (cost per trial, best so far) and, for pareto, pareto.png.
+
+    pareto.png is E1 against chattering with the front marked. Both are ``Figure``
+    objects, never pyplot's global state.
+    """
+    from matplotlib.figure import Figure
 
     from ..results.figure_file import save_figure
 
-    figure = ax.figure
-    figure.set_size_inches(8, 5)
-    figure.tight_layout()
-    try:  # optuna draws through pyplot; the figure is closed so no pyplot state remains
-        return save_figure(figure, path)
-    finally:
-        plt.close(figure)
-
-
-def _figures(result: TuningResult, out: Path, pareto: bool) -> dict[str, Path]:
-    from optuna.visualization import matplotlib as vis
-
-    study = result.study
+    trials = [t for t in result.study.get_trials(deepcopy=False)
+              if t.state == TrialState.COMPLETE]
     paths: dict[str, Path] = {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ax = vis.plot_optimization_history(
-            study, target=lambda t: t.user_attrs.get("cost", math.nan), target_name="cost")
-        paths["history"] = _save(ax, out / "history.png")
-        if pareto:
-            ax = vis.plot_pareto_front(study, target_names=["E1 [rad]", "chattering [N m/s]"])
-            ax.set_yscale("log")  # chattering spans decades between trials
-            paths["pareto_png"] = _save(ax, out / "pareto.png")
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.subplots()
+    numbers = [t.number for t in trials]
+    costs = np.array([t.user_attrs.get("cost", math.nan) for t in trials], dtype=float)
+    ax.plot(numbers, costs, "o", ms=4, label="cost of the trial")
+    if costs.size:
+        best = np.fmin.accumulate(np.where(np.isfinite(costs), costs, np.inf))
+        ax.step(numbers, np.where(np.isfinite(best), best, np.nan), where="post",
+                label="best so far")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("cost")
+    ax.set_title("optimization history")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    paths["history"] = save_figure(fig, out / "history.png")
+    if pareto:
+        fig = Figure(figsize=(8, 5), layout="constrained")
+        ax = fig.subplots()
+        points = np.array([t.values[:2] for t in trials if t.values is not None
+                           and len(t.values) >= 2], dtype=float).reshape(-1, 2)
+        front = {t.number for t in result.front}
+        on_front = np.array([t.number in front for t in trials if t.values is not None
+                             and len(t.values) >= 2], dtype=bool)
+        if points.size:
+            ax.plot(points[~on_front, 0], points[~on_front, 1], "o", ms=4, color="0.6",
+                    label="trials")
+            ax.plot(points[on_front, 0], points[on_front, 1], "o", ms=6, color="C3",
+                    label="Pareto front (feasible)")
+            if np.any(points[:, 1] > 0):
+                ax.set_yscale("log")  # chattering spans decades between trials
+        ax.set_xlabel("E1 [rad]")
+        ax.set_ylabel("chattering [N m/s]")
+        ax.set_title("Pareto front")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        paths["pareto_png"] = save_figure(fig, out / "pareto.png")
     return paths
 
 
