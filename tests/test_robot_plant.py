@@ -56,7 +56,11 @@ def robot(request, solo12, crab):
 
 
 def _random_state(model, rng, scale=1.0):
-    q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+    # from the test's own generator (pin.randomConfiguration draws from Pinocchio's global
+    # one, which other tests in the same process move: the run would depend on them)
+    q = pin.neutral(model)
+    q[:3] = rng.uniform(-1.0, 1.0, size=3)
+    q[7:] = rng.uniform(-1.0, 1.0, size=model.nq - 7)
     q[3:7] = rng.normal(size=4)
     q[3:7] /= np.linalg.norm(q[3:7])
     return q, scale * rng.normal(size=model.nv)

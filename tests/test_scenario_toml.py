@@ -115,3 +115,30 @@ def test_an_unknown_key_is_named_with_the_nearest_valid_one(table, message):
     with pytest.raises(u.ScenarioError) as info:
         parse_scenario(data, "<test>")
     assert message in str(info.value)
+
+
+def test_world_sections_are_frozen_dataclasses_with_no_state_of_their_own():
+    import dataclasses
+
+    scenario = u.load_scenario("crab-walk")
+    assert set(scenario.world) >= {"water", "gait", "contact", "rig"}
+    for name, spec in scenario.world.items():
+        assert dataclasses.is_dataclass(spec), name
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            spec.section_note = 1  # type: ignore[attr-defined]
+        first = dataclasses.fields(spec)[0].name
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(spec, first, None)
+    # the contact sees the gait and the rig through bind, which returns a new section
+    contact = scenario.world["contact"]
+    assert contact.gait is scenario.world["gait"] and contact.rig == scenario.world["rig"]
+    assert contact.rig.gait is scenario.world["gait"]  # the chain contact -> rig -> gait
+    # running the scenario leaves its sections as they were
+    before = {name: dataclasses.asdict(spec) if name != "water" else spec.to_table()
+              for name, spec in scenario.world.items()}
+    u.run_scenario(scenario, duration=0.05)
+    after = {name: dataclasses.asdict(spec) if name != "water" else spec.to_table()
+             for name, spec in scenario.world.items()}
+    assert before.keys() == after.keys()
+    for name in before:
+        assert str(before[name]) == str(after[name]), name

@@ -19,6 +19,7 @@ from ..control.performance import ExponentialPerformance
 from ..exceptions import ScenarioError
 from ..scenario.sections.walking import parse_contact, parse_gait, parse_rig
 from ..scenario.spec import Scenario
+from ..scenario.world import bind_world
 
 __all__ = ["add_gait_options", "apply_gait_options", "parse_gait_option"]
 
@@ -96,8 +97,7 @@ def apply_gait_options(args: argparse.Namespace, scenario: Scenario) -> Scenario
     elif "rig" not in world or args.load_mass is not None:
         table = {} if args.load_mass is None else {"load_mass": args.load_mass}
         world["rig"] = parse_rig(table, "--load-mass")
-    for spec in world.values():
-        spec.bind(world)
+    world = bind_world(world)
     reference = gait.reference(leg, scenario.reference)
     q0, v0, _ = reference.evaluate(0.0)
     return dataclasses.replace(

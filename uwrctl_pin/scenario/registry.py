@@ -14,7 +14,7 @@ from ..exceptions import ScenarioError
 from .sections.plant import parse_plant_section
 from .sections.walking import parse_contact, parse_gait, parse_rig
 from .sections.water import parse_water
-from .world import WorldSpec
+from .world import WorldSpec, bind_world
 
 __all__ = ["SECTIONS", "register_section", "section_names", "parse_world"]
 
@@ -47,6 +47,4 @@ def parse_world(data: dict[str, Any], source: str) -> dict[str, WorldSpec]:
             if not isinstance(table, dict):
                 raise ScenarioError(f"{source}: [{name}] must be a table, got {table!r}")
             world[name] = parser(table, source)
-    for spec in world.values():
-        spec.bind(world)
-    return world
+    return bind_world(world)

@@ -44,6 +44,7 @@ from .generic import generic_fields
 from .registry import parse_world, section_names
 from .world import (
     WorldSpec,
+    bind_world,
     build_plant,
     world_controller_leg,
     world_metrics,
@@ -147,9 +148,7 @@ class Scenario:
             if not isinstance(spec, WorldSpec):
                 raise ScenarioError(f"world section '{name}' must be a WorldSpec, got "
                                     f"{type(spec).__name__}")
-        for spec in world.values():
-            spec.bind(world)
-        return dataclasses.replace(scenario, world=world, **own)
+        return dataclasses.replace(scenario, world=bind_world(world), **own)
 
     def build_leg(self) -> Leg:
         """The scenario's leg (loaded from its description on first use in the process)."""

@@ -25,12 +25,17 @@ from ..plants.effect import PlantEffect
 from ..plants.pinocchio import PinocchioPlant
 from ..sim.references import Reference
 
-__all__ = ["WorldSpec", "build_plant", "world_reference", "world_to_toml", "world_metrics",
-           "world_controller_leg"]
+__all__ = ["WorldSpec", "bind_world", "build_plant", "world_reference", "world_to_toml",
+           "world_metrics", "world_controller_leg"]
 
 
 class WorldSpec:
-    """One validated world section. Override the hooks the section needs."""
+    """One validated world section. Override the hooks the section needs.
+
+    A section is a frozen dataclass: what it builds for a leg (a gait's IK reference, a
+    rig's derived load) is computed from the leg when asked, or kept in a bounded cache of
+    its module keyed by the (hashable) section and the leg, never on the section itself.
+    """
 
     #: TOML section name.
     section: str = ""
@@ -39,8 +44,12 @@ class WorldSpec:
         """(plant leg, actuated joint names, PinocchioPlant keyword args) or None (no change)."""
         return None
 
-    def effects(self, leg: Leg) -> list[PlantEffect]:
-        """Effects this section adds to the plant whose model is ``leg``."""
+    def effects(self, leg: Leg, nominal: Leg | None = None) -> list[PlantEffect]:
+        """Effects this section adds to the plant whose model is ``leg``.
+
+        ``nominal``: the scenario's own leg (before any section replaced the plant's model,
+        e.g. with a rig's slider), for sections that size their effect from it.
+        """
         return []
 
     def make_plant(self, leg: Leg, effects: list[PlantEffect], settings: Any,
@@ -60,8 +69,13 @@ class WorldSpec:
         """The section as a TOML table (round trip)."""
         return {}
 
-    def bind(self, world: dict[str, WorldSpec]) -> None:  # noqa: B027 - optional hook
-        """See the scenario's other sections once all are parsed (a contact reads the gait)."""
+    def bind(self, world: dict[str, WorldSpec]) -> WorldSpec:
+        """This section having seen the others once all are parsed (a contact reads the gait).
+
+        Returns the section itself, or a new one (``dataclasses.replace``): sections are
+        frozen.
+        """
+        return self
 
     def metrics(self, result: Any) -> dict[str, Any]:
         """Metrics this section adds to a finished run's ``result.metrics``."""
@@ -70,6 +84,17 @@ class WorldSpec:
     def describe(self) -> dict[str, Any]:
         """JSON-ready description, stored in the result's info."""
         return {"section": self.section, **self.to_table()}
+
+
+def bind_world(world: dict[str, WorldSpec]) -> dict[str, WorldSpec]:
+    """The sections after each has seen the others (:meth:`WorldSpec.bind`), in order.
+
+    One pass per section: a section bound in one pass sees the others as the previous pass
+    bound them, so a chain (the contact reads the rig, which reads the gait) ends bound.
+    """
+    for _ in range(max(1, len(world))):
+        world = {name: spec.bind(world) for name, spec in world.items()}
+    return world
 
 
 def build_plant(world: dict[str, WorldSpec], leg: Leg, settings: Any) -> Plant | None:
@@ -84,7 +109,7 @@ def build_plant(world: dict[str, WorldSpec], leg: Leg, settings: Any) -> Plant |
             options.update(extra)
     effects: list[PlantEffect] = []
     for spec in world.values():
-        effects.extend(spec.effects(plant_leg))
+        effects.extend(spec.effects(plant_leg, leg))
     for spec in world.values():
         plant = spec.make_plant(plant_leg, effects, settings, actuated, options)
         if plant is not None:

@@ -46,7 +46,7 @@ def seeded_errors(leg: Leg, count: int, seed: int, spread: float = 0.2
             for child in children]
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class PerturbedInertia(WorldSpec):
     """A world spec replacing the plant's model by the leg with perturbed link inertias.
 

@@ -25,6 +25,7 @@ section) are left out, so the foot does not meet two grounds.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from enum import StrEnum
 from typing import Any
@@ -58,28 +59,35 @@ _KEYS = {"engine", "integrator", "timestep", "joint_dynamics", "joint_limits", "
 _FOOT_KEYS = {"frame", "offset", "radius", "friction"}
 
 
+@dataclasses.dataclass(frozen=True)
 class PlantSpec(WorldSpec):
     """A validated ``[plant]`` section.
 
     Attributes:
         engine: "pinocchio" or "mujoco".
-        integrator: The engine's integrator.
+        integrator: The engine's integrator (None: the engine's first).
         timestep: Engine step [s], or None for ``simulation.dt / simulation.substeps``.
         joint_dynamics: Apply the URDF's joint damping and friction.
         joint_limits: MuJoCo only: enforce position limits.
         seabed: MuJoCo only: seabed height [m] or None.
         foot: MuJoCo only: the contact sphere.
         replace_effects: Names of effects MuJoCo's seabed replaces.
+        seabed_velocity: MuJoCo only: the seabed's velocity (a treadmill) [m/s].
     """
 
+    engine: str = "pinocchio"
+    integrator: str | None = None
+    timestep: float | None = None
+    joint_dynamics: bool = True
+    joint_limits: bool = False
+    seabed: float | None = None
+    foot: FootContact | None = None
+    replace_effects: tuple[str, ...] = ("contact",)
+    seabed_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     section = "plant"
 
-    def __init__(self, engine: str = "pinocchio", integrator: str | None = None,
-                 timestep: float | None = None, joint_dynamics: bool = True,
-                 joint_limits: bool = False, seabed: float | None = None,
-                 foot: FootContact | None = None,
-                 replace_effects: tuple[str, ...] = ("contact",),
-                 seabed_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+    def __post_init__(self) -> None:
+        engine, integrator, timestep = self.engine, self.integrator, self.timestep
         if engine not in ENGINES:
             raise ParameterError(f"unknown plant engine {engine!r}; choose from "
                                  f"{', '.join(ENGINES)}")
@@ -91,21 +99,25 @@ class PlantSpec(WorldSpec):
                                          and not isinstance(timestep, bool)
                                          and math.isfinite(timestep) and timestep > 0):
             raise ParameterError(f"plant timestep must be a time > 0 s, got {timestep!r}")
-        if engine == "pinocchio" and (joint_limits or seabed is not None or foot is not None):
+        if engine == "pinocchio" and (self.joint_limits or self.seabed is not None
+                                      or self.foot is not None):
             raise ParameterError("joint_limits, seabed and foot are MuJoCo options "
                                  "(engine = \"mujoco\")")
-        if seabed is not None and foot is None:
+        if self.seabed is not None and self.foot is None:
             raise ParameterError("a [plant] seabed needs a [plant.foot] (frame, offset, radius)")
-        self.engine, self.integrator = engine, integrator
-        self.timestep = None if timestep is None else float(timestep)
-        self.joint_dynamics, self.joint_limits = bool(joint_dynamics), bool(joint_limits)
-        self.seabed = None if seabed is None else float(seabed)
-        self.foot = foot
-        self.replace_effects = tuple(replace_effects)
-        self.seabed_velocity = tuple(float(x) for x in seabed_velocity)
-        if len(self.seabed_velocity) != 3 or not all(map(math.isfinite, self.seabed_velocity)):
+        velocity = tuple(float(x) for x in self.seabed_velocity)
+        if len(velocity) != 3 or not all(map(math.isfinite, velocity)):
             raise ParameterError(f"seabed_velocity must be 3 finite numbers [m/s], got "
-                                 f"{seabed_velocity!r}")
+                                 f"{self.seabed_velocity!r}")
+        # A frozen dataclass normalises its own fields once, here (the values are checked).
+        normal = {"integrator": integrator,
+                  "timestep": None if timestep is None else float(timestep),
+                  "joint_dynamics": bool(self.joint_dynamics),
+                  "joint_limits": bool(self.joint_limits),
+                  "seabed": None if self.seabed is None else float(self.seabed),
+                  "replace_effects": tuple(self.replace_effects), "seabed_velocity": velocity}
+        for name, value in normal.items():
+            object.__setattr__(self, name, value)
 
     def substeps(self, settings: Any) -> int:
         """Engine steps per control period."""
@@ -129,7 +141,8 @@ class PlantSpec(WorldSpec):
                                   **plant_options)
         if self.seabed is not None:
             effects = [e for e in effects if e.name not in self.replace_effects]
-        return MujocoPlant(leg, effects=effects, integrator=self.integrator, substeps=substeps,
+        integrator = self.integrator or ENGINES[self.engine][0]
+        return MujocoPlant(leg, effects=effects, integrator=integrator, substeps=substeps,
                            actuated=actuated, seabed=self.seabed, foot=self.foot,
                            seabed_velocity=self.seabed_velocity,
                            joint_limits=self.joint_limits, joint_dynamics=self.joint_dynamics,

@@ -28,13 +28,15 @@ Parsing and wiring only: the physics is in ``gait/`` and ``sim/``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections import OrderedDict
 from typing import Any, cast, overload
 
 import numpy as np
 
 from ...effects.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
-from ...effects.rig import SLIDER_JOINT, RigSlider, stance_rig_leg
+from ...effects.rig import RigSlider, stance_rig_leg
 from ...exceptions import ParameterError, ScenarioError, WorkspaceError
 from ...legs.leg import Leg
 from ...limits import MAX_GAIT_NODES
@@ -88,43 +90,67 @@ def _vector3(table: dict, key: str, section: str) -> tuple[float, ...] | None:
 
 
 # ---------------------------------------------------------------------- [gait]
-class GaitSpec(WorldSpec):
-    """``[gait]``: the foot path whose IK replaces the joint reference."""
+def _leg_key(leg: Leg) -> tuple:
+    """What a gait's reference depends on: the leg's name, joints, file, kinematics, "up".
 
+    A leg and its copy with the foot frame added (or with other inertias, or a gravity of
+    another size) give the same key: the IK reference is the same.
+    """
+    model = leg.model
+    placements = tuple(float(x) for j in range(1, model.njoints)
+                       for x in (*model.jointPlacements[j].translation,
+                                 *model.jointPlacements[j].rotation.ravel()))
+    g = np.asarray(leg.gravity, dtype=float)
+    up = tuple(np.round(-g / max(float(np.linalg.norm(g)), 1e-12), 12))
+    return (leg.name, leg.joint_names, str(leg.source), placements, up)
+
+
+#: Gait references already built, by (GaitSpec, leg key): a bounded cache of this module
+#: (a section is frozen and carries none), so a sweep of many gaits does not grow it.
+_REFERENCES: OrderedDict[tuple, GaitReference] = OrderedDict()
+_MAX_REFERENCES = 32
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitSpec(WorldSpec):
+    """``[gait]``: the foot path whose IK replaces the joint reference.
+
+    Attributes:
+        parameters: Step, height, period, duty, phase (and speed) of the foot path.
+        foot: The foot frame (None: the leg's tip).
+        center: Mid-stance foot point in the hip frame [m]; None: the leg's own stance.
+        direction: Walking direction in the hip frame; None: x (or a planar leg's plane).
+        nodes: IK grid points per period.
+        speed_given: Whether the TOML gave ``speed`` (rather than ``step``).
+    """
+
+    parameters: GaitParameters
+    foot: str | None = None
+    center: tuple[float, ...] | None = None
+    direction: tuple[float, ...] | None = None
+    nodes: int = 400
+    speed_given: bool = False
     section = "gait"
 
-    def __init__(self, parameters: GaitParameters, foot: str | None = None,
-                 center: tuple[float, ...] | None = None,
-                 direction: tuple[float, ...] | None = None, nodes: int = 400,
-                 speed_given: bool = False) -> None:
-        self.parameters = parameters
-        self.foot = foot
-        self.center = center
-        self.direction = direction
-        self.nodes = nodes
-        self.speed_given = speed_given
-        self._cache: dict[tuple, GaitReference] = {}
-        self._stances: dict[tuple, Stance] = {}
-
     def gait_reference(self, leg: Leg) -> GaitReference:
-        """The GaitReference of this gait on ``leg`` (built once per leg)."""
-        # A leg and its copy with the foot frame added give the same reference.
-        key = (leg.name, leg.joint_names, leg.source)
-        if key not in self._cache:
+        """The GaitReference of this gait on ``leg`` (built once per leg and gait)."""
+        key = (self, _leg_key(leg))
+        if key in _REFERENCES:
+            _REFERENCES.move_to_end(key)
+        else:
             center: tuple[float, ...] | np.ndarray | None = self.center
             q_guess = None
             if center is None:
                 # The leg's own stance (#22: the middle of the joint ranges put a quadruped's
                 # thigh at 1.9 rad); a leg without one is refused here, before any run.
                 stance = default_stance(leg, self.foot, self.direction)
-                self._stances[key] = stance
                 center, q_guess = stance.center, stance.posture
             up = -leg.gravity / max(np.linalg.norm(leg.gravity), 1e-12)
             direction = self.direction or tuple(walking_direction(leg, self.foot))
             path = StepGait(self.parameters, center=center, direction=direction, up=up)
             try:
-                self._cache[key] = GaitReference(leg, path, foot=self.foot, nodes=self.nodes,
-                                                 q_guess=q_guess)
+                built = GaitReference(leg, path, foot=self.foot, nodes=self.nodes,
+                                      q_guess=q_guess)
             except WorkspaceError as exc:
                 if self.center is not None:
                     raise
@@ -132,29 +158,23 @@ class GaitSpec(WorldSpec):
                     f"{exc} (the gait's default centre is leg '{leg.name}''s stance, the foot "
                     f"{np.round(center, 4).tolist()} m below its hip; give a smaller step or "
                     f"height, or center = [x, y, z] in the hip frame)") from None
-        return self._cache[key]
+            _REFERENCES[key] = built
+            while len(_REFERENCES) > _MAX_REFERENCES:
+                _REFERENCES.popitem(last=False)
+        return _REFERENCES[key]
 
     def stance(self, leg: Leg) -> Stance:
         """The leg's mid-stance posture under this gait (the default stance or the centre's)."""
         ref = self.gait_reference(leg)
-        key = (leg.name, leg.joint_names, leg.source)
-        if key not in self._stances:
-            path = self._step_gait(ref)
-            # Mid-stance: half the duty after touchdown (cycle phase 0).
-            t_mid = (0.5 * path.parameters.duty - path.parameters.phase) * ref.period
-            q = ref.evaluate(float(np.mod(t_mid, ref.period)))[0]
-            depth = float(-(path.center @ path.up))
-            length = leg_length(leg, self.foot)
-            self._stances[key] = Stance(posture=q, center=np.asarray(path.center, float),
-                                        foot=ref.foot, length=length, depth=depth,
-                                        fraction=depth / length,
-                                        conditioning=ref.ik.conditioning(q))
-        return self._stances[key]
-
-    @property
-    def reference_built(self) -> GaitReference | None:
-        """The reference built last (for metrics and figures), or None."""
-        return next(reversed(self._cache.values()), None) if self._cache else None
+        path = self._step_gait(ref)
+        # Mid-stance: half the duty after touchdown (cycle phase 0).
+        t_mid = (0.5 * path.parameters.duty - path.parameters.phase) * ref.period
+        q = ref.evaluate(float(np.mod(t_mid, ref.period)))[0]
+        depth = float(-(path.center @ path.up))
+        length = leg_length(leg, self.foot)
+        return Stance(posture=q, center=np.asarray(path.center, float), foot=ref.foot,
+                      length=length, depth=depth, fraction=depth / length,
+                      conditioning=ref.ik.conditioning(q))
 
     def stance_height(self, leg: Leg) -> float:
         """Height [m] of the stance stroke in the leg's base frame (the seabed's)."""
@@ -188,9 +208,9 @@ class GaitSpec(WorldSpec):
         Also stores the foot path in ``result.extras``: ``foot_position`` and
         ``foot_desired`` (N, 3) [m] in the hip frame, ``foot_stance`` (N,) (1 in stance).
         """
-        ref = self.reference_built
-        if ref is None or result.q.shape[0] == 0:
+        if result.leg is None or result.q.shape[0] == 0:
             return {}
+        ref = self.gait_reference(result.leg)  # the run's (the controller's) leg
         stance = np.asarray(ref.in_stance(result.t), dtype=bool)
         foot, desired = ref.foot_points(result.q), ref.desired_foot(result.t)
         # Logged with the run (trajectory.npz, figures, replay): the foot in the hip frame.
@@ -254,32 +274,34 @@ def parse_gait(table: dict[str, Any], source: str) -> GaitSpec:
 
 
 # ---------------------------------------------------------------------- [contact]
+@dataclasses.dataclass(frozen=True)
 class ContactSpec(WorldSpec):
-    """``[contact]``: the seabed contact at the foot (or the named contact frames)."""
+    """``[contact]``: the seabed contact at the foot (or the named contact frames).
 
+    ``gait`` and ``rig`` are the scenario's other sections, seen through :meth:`bind`.
+    """
+
+    seabed: float | None = None
+    stiffness: float | None = None
+    damping: float | None = None
+    exponent: float = 1.5
+    mu: float = 0.5
+    slip_velocity: float = 0.05
+    penetration: float = 1e-3
+    damping_ratio: float = 0.2
+    feet: tuple[str, ...] | None = None
+    gait: GaitSpec | None = dataclasses.field(default=None, compare=False, repr=False)
+    rig: RigSpec | None = dataclasses.field(default=None, compare=False, repr=False)
     section = "contact"
 
-    def __init__(self, seabed: float | None = None, stiffness: float | None = None,
-                 damping: float | None = None, exponent: float = 1.5, mu: float = 0.5,
-                 slip_velocity: float = 0.05, penetration: float = 1e-3,
-                 damping_ratio: float = 0.2, feet: list[str] | None = None):
-        self.seabed, self.stiffness, self.damping = seabed, stiffness, damping
-        self.exponent, self.mu, self.slip_velocity = exponent, mu, slip_velocity
-        self.penetration, self.damping_ratio, self.feet = penetration, damping_ratio, feet
-        self.gait: GaitSpec | None = None
-        self.rig: RigSpec | None = None
-        self._nominal: Leg | None = None
-
-    def bind(self, world: dict[str, WorldSpec]) -> None:
-        """Read the gait (foot, stance height, speed) and the rig (load, treadmill)."""
+    def bind(self, world: dict[str, WorldSpec]) -> ContactSpec:
+        """This contact reading the gait (foot, stance height, speed) and the rig (load)."""
         # Sections are registered by name: "gait" parses to a GaitSpec, "rig" to a RigSpec.
-        self.gait = cast("GaitSpec | None", world.get("gait"))
-        self.rig = cast("RigSpec | None", world.get("rig"))
+        return dataclasses.replace(self, gait=cast("GaitSpec | None", world.get("gait")),
+                                   rig=cast("RigSpec | None", world.get("rig")))
 
     def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
-        """Remember the nominal leg; add the foot frame when no gait does."""
-        if self._nominal is None or SLIDER_JOINT not in leg.joint_names:
-            self._nominal = leg
+        """Add the foot frame when no gait does."""
         if self.gait is None and self.feet is None:
             with_foot, _ = leg_with_foot(leg)
             return None if with_foot is leg else (with_foot, None, {})
@@ -293,9 +315,9 @@ class ContactSpec(WorldSpec):
             load += self.rig.load_weight(g, leg)
         return load
 
-    def effects(self, leg: Leg) -> list:
-        """The SeabedContact on the plant's foot frames."""
-        nominal = self._nominal or leg
+    def effects(self, leg: Leg, nominal: Leg | None = None) -> list:
+        """The SeabedContact on the plant's foot frames (sized from the nominal leg)."""
+        nominal = nominal or leg
         if self.feet is not None:
             feet = list(self.feet)
         elif self.gait is not None:
@@ -332,7 +354,7 @@ class ContactSpec(WorldSpec):
         table = {"seabed": self.seabed, "stiffness": self.stiffness, "damping": self.damping,
                  "exponent": self.exponent, "mu": self.mu, "slip_velocity": self.slip_velocity,
                  "penetration": self.penetration, "damping_ratio": self.damping_ratio,
-                 "feet": self.feet}
+                 "feet": None if self.feet is None else list(self.feet)}
         return {k: v for k, v in table.items() if v is not None}
 
 
@@ -362,7 +384,7 @@ def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
     for key, value in defaults.items():
         if values[key] is None:
             values[key] = value
-    return ContactSpec(feet=feet, **values)
+    return ContactSpec(feet=None if feet is None else tuple(feet), **values)
 
 
 # ---------------------------------------------------------------------- [rig]
@@ -372,25 +394,24 @@ def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
 STOP_FRACTION = 0.005
 
 
+@dataclasses.dataclass(frozen=True)
 class RigSpec(WorldSpec):
     """``[rig]``: the passive vertical slider with the body share, and the treadmill.
 
     ``load_mass`` and ``stop`` None: derived from the leg's stance (module docstring).
+    ``gait``: the scenario's gait, seen through :meth:`bind`.
     """
 
+    load_mass: float | None = None
+    buoyancy: float = 0.0
+    stop: float | None = None
+    treadmill: bool = True
+    gait: GaitSpec | None = dataclasses.field(default=None, compare=False, repr=False)
     section = "rig"
 
-    def __init__(self, load_mass: float | None = None, buoyancy: float = 0.0,
-                 stop: float | None = None, treadmill: bool = True):
-        self.load_mass, self.buoyancy = load_mass, buoyancy
-        self.stop, self.treadmill = stop, treadmill
-        self.gait: GaitSpec | None = None
-        self._derived: dict[tuple, tuple[float, float]] = {}
-        self._nominal: Leg | None = None
-
-    def bind(self, world: dict[str, WorldSpec]) -> None:
-        """Read the gait (its stance gives the default load and stop)."""
-        self.gait = cast("GaitSpec | None", world.get("gait"))
+    def bind(self, world: dict[str, WorldSpec]) -> RigSpec:
+        """This rig reading the gait (its stance gives the default load and stop)."""
+        return dataclasses.replace(self, gait=cast("GaitSpec | None", world.get("gait")))
 
     def resolved(self, leg: Leg) -> tuple[float, float]:
         """(load [kg], stop [m]) on ``leg``: the given ones, else from the leg's stance.
@@ -401,22 +422,17 @@ class RigSpec(WorldSpec):
         """
         if self.load_mass is not None and self.stop is not None:
             return self.load_mass, self.stop
-        key = (leg.name, leg.joint_names, leg.source)
-        if key not in self._derived:
-            nominal = leg
-            stance = self.gait.stance(nominal) if self.gait is not None \
-                else default_stance(nominal)
-            load = self.load_mass
-            if load is None:
-                load = stance_load(nominal, stance)
-                if not load > 0:
-                    raise WorkspaceError(
-                        f"leg '{leg.name}' cannot carry a body share on the rig: a quarter of "
-                        f"its effort limits holds only its own weight at its stance; give "
-                        f"[rig] load_mass")
-            stop = self.stop if self.stop is not None else -STOP_FRACTION * stance.depth
-            self._derived[key] = (float(load), float(stop))
-        return self._derived[key]
+        stance = self.gait.stance(leg) if self.gait is not None else default_stance(leg)
+        load = self.load_mass
+        if load is None:
+            load = stance_load(leg, stance)
+            if not load > 0:
+                raise WorkspaceError(
+                    f"leg '{leg.name}' cannot carry a body share on the rig: a quarter of "
+                    f"its effort limits holds only its own weight at its stance; give "
+                    f"[rig] load_mass")
+        stop = self.stop if self.stop is not None else -STOP_FRACTION * stance.depth
+        return float(load), float(stop)
 
     def load_weight(self, g: float, leg: Leg | None = None) -> float:
         """The load's weight in the fluid [N] (``leg``: to derive a default load)."""
@@ -430,13 +446,12 @@ class RigSpec(WorldSpec):
     def plant_leg(self, leg: Leg) -> tuple[Leg, list[str] | None, dict[str, Any]] | None:
         """The leg on the slider; the leg's joints stay the actuated ones."""
         load, _ = self.resolved(leg)
-        self._nominal = leg
         return (stance_rig_leg(leg, load), list(leg.joint_names),
                 {"q_passive": [0.0], "v_passive": [0.0]})
 
-    def effects(self, leg: Leg) -> list:
-        """The slider's buoyancy and stop."""
-        load, stop = self.resolved(self._nominal or leg)
+    def effects(self, leg: Leg, nominal: Leg | None = None) -> list:
+        """The slider's buoyancy and stop (derived from the nominal leg)."""
+        load, stop = self.resolved(nominal or leg)
         return [RigSlider(load, buoyancy=self.buoyancy, stop=stop)]
 
     def to_table(self) -> dict[str, Any]:

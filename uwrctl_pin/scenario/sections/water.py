@@ -61,7 +61,7 @@ _CURRENT_KEYS = {"mean", "min", "max", "mu", "noise", "seed"}
 _LINK_KEYS = {f.name for f in dataclasses.fields(LinkOverride)}
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class WaterSpec(WorldSpec):
     """A validated ``[water]`` section."""
 
@@ -70,9 +70,9 @@ class WaterSpec(WorldSpec):
     nominal: str = "dry"
     links: dict[str, LinkOverride] = dataclasses.field(default_factory=dict)
     source: str = ""
-    section: str = "water"
+    section = "water"
 
-    def effects(self, leg: Leg) -> list[PlantEffect]:
+    def effects(self, leg: Leg, nominal: Leg | None = None) -> list[PlantEffect]:
         """The water effect on the plant (none for density 0)."""
         if not self.water.wet:
             return []
