@@ -7,10 +7,9 @@ back the measured joint positions and velocities, plus any logged extras (contac
 water forces, passive-joint states). The controller never sees the plant: its own model
 stays the nominal leg.
 
-:class:`PinocchioPlant` integrates (1) with classical RK4 on Pinocchio, optionally with
-:class:`~uwrctl_pin.plants.effect.PlantEffect` s (water, seabed contact, joint damping) and
-passive joints (a test-rig slider) that the controller does not know about. Another engine
-implements the same contract (``MujocoPlant``).
+:class:`LegPlant` is what the plants of a :class:`~uwrctl_pin.legs.leg.Leg` share: which
+joints are actuated and which passive, the effects attached to the plant's leg, and the
+state views (:mod:`.pinocchio` and :mod:`.mujoco` implement it).
 """
 
 from __future__ import annotations

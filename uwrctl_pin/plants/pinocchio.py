@@ -1,16 +1,10 @@
-"""The Pinocchio plant: classical RK4 on Pinocchio's dynamics, with effects.
-
-A :class:`Plant` holds the true state of the robot the controller acts on. Each control
-tick the simulator hands it the torque actually reaching the actuated joints (after
-faults, saturation and disturbance), held over [t, t + dt] (zero-order hold), and reads
-back the measured joint positions and velocities, plus any logged extras (contact forces,
-water forces, passive-joint states). The controller never sees the plant: its own model
-stays the nominal leg.
+"""The Pinocchio plant: classical RK4 on Pinocchio's dynamics (1), with effects.
 
 :class:`PinocchioPlant` integrates (1) with classical RK4 on Pinocchio, optionally with
 :class:`~uwrctl_pin.plants.effect.PlantEffect` s (water, seabed contact, joint damping) and
-passive joints (a test-rig slider) that the controller does not know about. Another engine
-implements the same contract (``MujocoPlant``).
+passive joints (a test-rig slider) that the controller does not know about; the URDF's own
+joint damping and friction go through :mod:`.joint_dissipation`, stable at any step. The
+contract it implements is :class:`~uwrctl_pin.plants.base.Plant`.
 """
 
 from __future__ import annotations
