@@ -46,3 +46,15 @@ def random_state():
     is unbounded); v is uniform in [-speed, speed].
     """
     return _random_state
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_engine_log_in_the_checkout():
+    """The library never writes into its caller's directory: after the session, no
+    MUJOCO_LOG.TXT (MuJoCo's default warning file) stands in the checkout."""
+    from pathlib import Path
+
+    log = Path(__file__).resolve().parents[1] / "MUJOCO_LOG.TXT"
+    existed = log.exists()
+    yield
+    assert existed or not log.exists(), f"a test let MuJoCo write {log}"

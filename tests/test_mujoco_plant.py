@@ -358,3 +358,22 @@ def test_a_diverging_run_on_mujoco_ends_with_the_engine_s_words(tmp_path, monkey
     lost = [e for e in result.events if e.kind == "tracking_lost"]
     assert lost and "MuJoCo" in lost[0].detail
     assert list(tmp_path.iterdir()) == []
+
+
+def test_mujoco_s_parser_warnings_are_routed_too(tmp_path, monkeypatch, caplog):
+    """A URDF MuJoCo warns about while compiling (a joint with equal limits): the warning
+    is in the plant's log and on the logger, and no MUJOCO_LOG.TXT appears in the cwd."""
+    require_mujoco()
+    from uwrctl_pin.legs.urdf import serial_chain_urdf
+
+    text = serial_chain_urdf(2).replace('lower="-3.141592653589793" upper="3.141592653589793"',
+                                        'lower="0.0" upper="0.0"', 1)
+    path = tmp_path / "equal_limits.urdf"
+    path.write_text(text)
+    monkeypatch.chdir(tmp_path)
+    leg = u.load_leg(path)
+    with caplog.at_level("WARNING", logger="uwrctl_pin.mujoco"):
+        plant = MujocoPlant(leg, model_source="urdf")
+    assert any("equal lower and upper limits" in w for w in plant.warning_log)
+    assert any("equal lower and upper limits" in r.getMessage() for r in caplog.records)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["equal_limits.urdf"]

@@ -426,14 +426,19 @@ class MujocoPlant(LegPlant):
         if model_source == "auto":
             model_source = "urdf" if _urdf_has_joints(self.leg) else "pinocchio"
         self.model_source = model_source
-        spec = mujoco_spec(self.leg) if model_source == "urdf" else \
-            mujoco_spec_from_model(self.leg)
+        #: MuJoCo's warnings since the last reset (also logged on ``uwrctl_pin.mujoco``);
+        #: its parser's and compiler's warnings land here too, never in MUJOCO_LOG.TXT.
+        self.warning_log: list[str] = []
+        with routed_warnings(mujoco, self.warning_log):
+            spec = mujoco_spec(self.leg) if model_source == "urdf" else \
+                mujoco_spec_from_model(self.leg)
         spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATORS[integrator])
         self._foot_geom_name: str | None = None
         if self.seabed is not None and foot is not None:
             self._add_seabed(spec, foot)
         try:
-            self.model = spec.compile()
+            with routed_warnings(mujoco, self.warning_log):
+                self.model = spec.compile()
         except Exception as exc:
             what = f"URDF {self.leg.source}" if model_source == "urdf" else \
                 f"the Pinocchio model of leg '{self.leg.name}'"
@@ -478,8 +483,6 @@ class MujocoPlant(LegPlant):
         self._wrench = np.zeros(6)
         self._penetration = 0.0
         self._callback_error: BaseException | None = None
-        #: MuJoCo's warnings since the last reset (also logged on ``uwrctl_pin.mujoco``).
-        self.warning_log: list[str] = []
         warnings = mujoco.mjtWarning
         self._bad_warnings = np.array([int(warnings.mjWARN_BADQACC), int(warnings.mjWARN_BADQPOS),
                                        int(warnings.mjWARN_BADQVEL)])

@@ -171,12 +171,17 @@ class MujocoRobotPlant:
             effect.attach(robot)  # an effect reads robot.model and robot.collision_model
         self._kinematics = kinematics_needed(self.effects)
 
-        spec = robot_mujoco_spec(robot)
+        #: MuJoCo's warnings since the last reset (also logged on ``uwrctl_pin.mujoco``);
+        #: its parser's and compiler's warnings land here too, never in MUJOCO_LOG.TXT.
+        self.warning_log: list[str] = []
+        with routed_warnings(mujoco, self.warning_log):
+            spec = robot_mujoco_spec(robot)
         spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATORS[integrator])
         self.foot_radii = self._add_feet(spec, foot_radius, solref)
         self._add_ground(spec, solref)
         try:
-            self.model = spec.compile()
+            with routed_warnings(mujoco, self.warning_log):
+                self.model = spec.compile()
         except Exception as exc:
             raise URDFError(f"MuJoCo cannot compile URDF {robot.source}: {exc}") from None
         m = self.model
@@ -207,8 +212,6 @@ class MujocoRobotPlant:
         self._wrench = np.zeros(6)
         self._u = np.zeros(m.nv)
         self._callback_error: BaseException | None = None
-        #: MuJoCo's warnings since the last reset (also logged on ``uwrctl_pin.mujoco``).
-        self.warning_log: list[str] = []
         warnings = mujoco.mjtWarning
         self._bad = np.array([int(warnings.mjWARN_BADQACC), int(warnings.mjWARN_BADQPOS),
                               int(warnings.mjWARN_BADQVEL)])
