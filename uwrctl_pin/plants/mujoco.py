@@ -38,7 +38,6 @@ from __future__ import annotations
 import contextlib
 import math
 import numbers
-import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
@@ -61,7 +60,12 @@ from ..legs.leg import Leg
 from .base import LegPlant
 from .effect import PlantEffect, compute_kinematics, kinematics_needed
 from .joint_dissipation import JointDissipation
-from .mujoco_warnings import routed_warnings
+from .mujoco_bridge import (  # CALLBACK_LOCK: re-exported, the name plants used
+    CALLBACK_LOCK,
+    passive_callback,
+    refuse_added_inertia,
+    routed_warnings,
+)
 
 __all__ = [
     "MujocoPlant",
@@ -96,12 +100,6 @@ INTEGRATORS: dict[str, str] = {
     Integrator.IMPLICITFAST: "mjINT_IMPLICITFAST",
 }
 
-
-#: Held while a plant's effects occupy MuJoCo's process-wide passive-force callback.
-_CALLBACK_LOCK = threading.RLock()
-#: The same lock, public for the other MuJoCo plants (plants/mujoco_robot.py): MuJoCo has
-#: one passive-force callback per process, so every plant that sets it holds this lock.
-CALLBACK_LOCK = _CALLBACK_LOCK
 
 
 def require_mujoco() -> Any:
@@ -691,37 +689,14 @@ class MujocoPlant(LegPlant):
         self._penetration = depth
 
     def _check_no_added_inertia(self, full_q: np.ndarray) -> None:
-        model, data = self.leg.model, self.leg.data
-        config = self.leg.configuration(full_q)
-        pin.forwardKinematics(model, data, config, np.zeros(model.nv))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, config)
-        for effect in self.effects:
-            if effect.added_inertia(config, model, data) is not None:
-                raise ParameterError(
-                    f"effect '{effect.name}' adds inertia (added mass); the MuJoCo plant "
-                    f"cannot put a joint-space inertia into MuJoCo's mass matrix and will not "
-                    f"apply it as a lagged force. Turn the added mass off in that effect or "
-                    f"use the Pinocchio plant (--plant pinocchio)")
+        refuse_added_inertia(self.effects, self.leg.model, self.leg.data,
+                             self.leg.configuration(full_q), "the MuJoCo plant",
+                             "Turn the added mass off in that effect or use the Pinocchio "
+                             "plant (--plant pinocchio)")
 
-    @contextlib.contextmanager
-    def _callback(self):
-        """MuJoCo's global passive-force callback set to this plant's effects while stepping.
-
-        The callback is one per process: plants with effects step one at a time (a lock), so
-        threads running several of them never see each other's forces.
-        """
-        if not self.effects:
-            yield
-            return
-        mujoco = self._mj
-        with _CALLBACK_LOCK:
-            previous = mujoco.get_mjcb_passive()
-            mujoco.set_mjcb_passive(self._passive)
-            try:
-                yield
-            finally:
-                mujoco.set_mjcb_passive(previous)
+    def _callback(self) -> contextlib.AbstractContextManager[None]:
+        """MuJoCo's passive-force callback set to this plant's effects while stepping."""
+        return passive_callback(self._mj, self._passive, bool(self.effects))
 
     def _passive(self, m: Any, d: Any) -> None:
         """Add the effects' generalized forces at MuJoCo's current (stage) state."""

@@ -47,8 +47,8 @@ from .._arrays import as_vector, require_finite
 from ..exceptions import ParameterError, SimulationError, URDFError
 from ..robot.robot import Robot
 from .effect import PlantEffect, compute_kinematics, kinematics_needed
-from .mujoco import CALLBACK_LOCK, INTEGRATORS, require_mujoco
-from .mujoco_warnings import routed_warnings
+from .mujoco import INTEGRATORS, require_mujoco
+from .mujoco_bridge import passive_callback, refuse_added_inertia, routed_warnings
 
 __all__ = ["MujocoRobotPlant", "robot_mujoco_spec"]
 
@@ -387,32 +387,14 @@ class MujocoRobotPlant:
 
     # ------------------------------------------------------------------ effects
     def _check_no_added_inertia(self, q: np.ndarray) -> None:
-        model, data = self.model_pin, self.data_pin
-        pin.forwardKinematics(model, data, q, np.zeros(model.nv))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, q)
-        for effect in self.effects:
-            if effect.added_inertia(q, model, data) is not None:
-                raise ParameterError(
-                    f"effect '{effect.name}' adds inertia (added mass); the MuJoCo robot "
-                    f"plant cannot put a joint-space inertia into MuJoCo's mass matrix and "
-                    f"will not apply it as a lagged force. Turn the added mass off in that "
-                    f"effect (zero added-mass overrides) or use the Pinocchio robot plant")
+        refuse_added_inertia(self.effects, self.model_pin, self.data_pin, q,
+                             "the MuJoCo robot plant",
+                             "Turn the added mass off in that effect (zero added-mass "
+                             "overrides) or use the Pinocchio robot plant")
 
-    @contextlib.contextmanager
-    def _callback(self):
+    def _callback(self) -> contextlib.AbstractContextManager[None]:
         """MuJoCo's process-wide passive callback set to this plant's effects while stepping."""
-        if not self.effects:
-            yield
-            return
-        mujoco = self._mj
-        with CALLBACK_LOCK:
-            previous = mujoco.get_mjcb_passive()
-            mujoco.set_mjcb_passive(self._passive)
-            try:
-                yield
-            finally:
-                mujoco.set_mjcb_passive(previous)
+        return passive_callback(self._mj, self._passive, bool(self.effects))
 
     def _passive(self, m: Any, d: Any) -> None:
         """Add the effects' generalized forces at MuJoCo's current (stage) state."""
