@@ -77,6 +77,7 @@ __all__ = [
     "mujoco_spec_from_model",
     "MODEL_SOURCES",
     "CALLBACK_LOCK",
+    "urdf_without_geometry",
 ]
 
 #: Where :class:`MujocoPlant` takes its model from: the URDF (MuJoCo's own reading, the
@@ -140,13 +141,17 @@ class FootContact:
             object.__setattr__(self, name, float(value))
 
 
-def _urdf_without_geometry(leg: Leg) -> str:
-    """The leg's URDF text with every visual, collision and <mujoco> element removed."""
-    source = leg.source
+def urdf_without_geometry(source: str, owner: str) -> str:
+    """The URDF file's text without its visual, collision, <mujoco>, <gazebo>, <transmission>.
+
+    MuJoCo then parses the dynamics only.
+
+    ``owner`` names what the URDF is of in the messages (``"leg 'x'"``, ``"robot 'y'"``).
+    """
     if source == "<string>" or not Path(source).is_file():
         raise URDFError(
-            f"leg '{leg.name}' has no URDF file (source {source!r}); the MuJoCo plant parses "
-            f"the URDF itself: load the leg from a file")
+            f"{owner} has no URDF file (source {source!r}); the MuJoCo plant parses "
+            f"the URDF itself: load it from a file")
     try:
         root = etree.fromstring(Path(source).read_bytes())
     except (OSError, etree.XMLSyntaxError) as exc:
@@ -202,7 +207,7 @@ def mujoco_spec(leg: Leg, gravity: np.ndarray | None = None) -> Any:
         JointSelectionError: A joint the Leg locked has no fixed frame in its model.
     """
     mujoco = require_mujoco()
-    xml = _urdf_without_geometry(leg)
+    xml = urdf_without_geometry(leg.source, f"leg '{leg.name}'")
     try:
         spec = mujoco.MjSpec.from_string(xml)
     except Exception as exc:  # MuJoCo raises ValueError with the parser's text

@@ -35,38 +35,20 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any  # MuJoCo ships no type stubs
 
 import numpy as np
 import pinocchio as pin
-from lxml import etree
 from numpy.typing import ArrayLike
 
 from .._arrays import as_vector, require_finite
 from ..exceptions import ParameterError, SimulationError, URDFError
 from ..robot.robot import Robot
 from .effect import PlantEffect, compute_kinematics, kinematics_needed
-from .mujoco import INTEGRATORS, require_mujoco
+from .mujoco import INTEGRATORS, require_mujoco, urdf_without_geometry
 from .mujoco_bridge import passive_callback, refuse_added_inertia, routed_warnings
 
 __all__ = ["MujocoRobotPlant", "robot_mujoco_spec"]
-
-
-def _urdf_dynamics_only(robot: Robot) -> str:
-    """The robot's URDF text without visual, collision, <mujoco> and <gazebo> elements."""
-    source = robot.source
-    if not Path(source).is_file():
-        raise URDFError(f"robot '{robot.name}' has no URDF file (source {source!r}); the "
-                        f"MuJoCo plant parses the URDF itself: load the robot from a file")
-    try:
-        root = etree.fromstring(Path(source).read_bytes())
-    except (OSError, etree.XMLSyntaxError) as exc:
-        raise URDFError(f"cannot read URDF {source} for MuJoCo: {exc}") from None
-    for tag in ("link/visual", "link/collision", "mujoco", "gazebo", "transmission"):
-        for element in root.findall(tag):
-            element.getparent().remove(element)
-    return etree.tostring(root, encoding="unicode")
 
 
 def robot_mujoco_spec(robot: Robot) -> Any:
@@ -77,8 +59,9 @@ def robot_mujoco_spec(robot: Robot) -> Any:
             Robot's (a joint of the robot missing, the body not a root link).
     """
     mujoco = require_mujoco()
+    text = urdf_without_geometry(robot.source, f"robot '{robot.name}'")
     try:
-        spec = mujoco.MjSpec.from_string(_urdf_dynamics_only(robot))
+        spec = mujoco.MjSpec.from_string(text)
     except Exception as exc:  # MuJoCo raises ValueError with the parser's text
         raise URDFError(f"MuJoCo cannot parse URDF {robot.source}: {exc}") from None
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
@@ -239,13 +222,10 @@ class MujocoRobotPlant:
         common = dict(contype=1, conaffinity=2, condim=3, solref=list(solref),
                       friction=[self.friction, 0.005, 0.0001])
         if self.terrain is not None:
-            hfield = self.terrain.to_mujoco_hfield()
-            spec.add_hfield(name="uwrctl_terrain", nrow=int(hfield.nrow),
-                            ncol=int(hfield.ncol), size=list(hfield.size),
-                            userdata=[float(x) for x in np.asarray(hfield.elevation)])
-            spec.worldbody.add_geom(name="uwrctl_ground", type=mujoco.mjtGeom.mjGEOM_HFIELD,
-                                    hfieldname="uwrctl_terrain", pos=list(hfield.pos),
-                                    **common)
+            # the terrain's own MjSpec form (the same grid as RobotPlant's heightfield)
+            geom = self.terrain.to_mujoco_hfield().add_to_spec(spec, name="uwrctl_terrain")
+            for key, value in common.items():
+                setattr(geom, key, value)
         elif self.ground is not None:
             spec.worldbody.add_geom(name="uwrctl_ground", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                     size=[0, 0, 1], pos=[0, 0, self.ground], **common)
