@@ -32,7 +32,7 @@ import numpy as np
 from .._kernels import BAD_INPUT, BAD_OUTPUT, BAD_TIME, OK, jit, param_layout
 from ..exceptions import ParameterError
 from .base import Controller, Gains
-from .law_kernels import Row, inputs_finite
+from .law_kernels import Row, inputs_finite, model_torque
 from .surface_kernels import sig
 
 if TYPE_CHECKING:
@@ -115,18 +115,8 @@ def classical_tsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
         work[Row.S, i] = s
         work[Row.ACC_N, i] = a_d[i] + equivalent - k * s
         work[Row.ACC_D, i] = -eta * math.tanh(s / width)
-    for i in range(p):
-        total_n = bias[i]
-        total_d = 0.0
-        for j in range(p):
-            mij = M[i, j] if j >= i else M[j, i]
-            total_n += mij * work[Row.ACC_N, j]
-            total_d += mij * work[Row.ACC_D, j]
-        if not (math.isfinite(total_n) and math.isfinite(total_d)):
-            return BAD_OUTPUT
-        work[Row.TAU_N, i] = total_n
-        work[Row.TAU_D, i] = total_d
-        work[Row.TAU, i] = total_n + total_d
+    if not model_torque(M, bias, work):  # tau = bias + M (acc_n + acc_d), as every law
+        return BAD_OUTPUT
     params[CS.ticks] += 1.0
     return OK
 

@@ -23,6 +23,7 @@ from .performance_kernels import exponential_bound
 from .surface_kernels import ppt_surface, sig
 
 __all__ = [
+    "model_torque",
     "SWITCH_SIGN", "SWITCH_TANH", "SWITCH_SAT", "ZETA_SECANT", "ZETA_SMOOTHED", "ZETA_LIPSCHITZ",
     "Row", "Head", "PptSlots", "NonsingularSlots", "IntegralSlots", "ASMCSlots",
     "AFTSMCSlots", "switch", "zeta_of", "zeta_rate", "sig_c1", "lipschitz_zeta", "inputs_finite",
@@ -111,7 +112,7 @@ def _errors(q, v, q_d, v_d, work):
 
 
 @inline
-def _torque(M, bias, work):
+def model_torque(M, bias, work):
     """tau_n = bias + M acc_n, tau_d = M acc_d, tau = tau_n + tau_d (work is p wide).
 
     One pass over M (read as symmetric from its upper triangle) for both products.
@@ -192,7 +193,7 @@ def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
         work[ACC_N, i] = a_d[i] - (work[PSI, i] + kappa * sig(s, mu) + lam * sig(s, nu)) / k2
         # (19): -(W^T phi + Lambda sgn(s))
         work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(s, mode, width))
-    if not _torque(M, bias, work):
+    if not model_torque(M, bias, work):
         return BAD_OUTPUT
     if _adapting(params[NS.freeze], work):
         params[NS.estimate] = adapt(W, lam_hat, phi, work[S], dt, params[NS.gamma1],
@@ -300,7 +301,7 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
         ) / k2
         # (37): -(W^T phi + Lambda sgn(s - zeta))
         work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(r, mode, width))
-    if not _torque(M, bias, work):
+    if not model_torque(M, bias, work):
         return BAD_OUTPUT
     if _adapting(params[IN.freeze], work):
         params[IN.estimate] = adapt(W, lam_hat, phi, work[R], dt, params[IN.gamma1],
@@ -330,7 +331,7 @@ def asmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
         norm1 += abs(s)
         work[ACC_N, i] = a_d[i] - k3 / k4 * work[DE, i] - lambda_l * s
         work[ACC_D, i] = -d_hat * switch(s, mode, width)
-    if not _torque(M, bias, work):
+    if not model_torque(M, bias, work):
         return BAD_OUTPUT
     # (48): dD/dt = gamma3 s^T sign(s) - gamma4 D = gamma3 ||s||_1 - gamma4 D
     if _adapting(params[AS.freeze], work):
@@ -367,7 +368,7 @@ def aftsmc_tick(q, v, q_d, v_d, a_d, M, bias, params, buffers):
         equivalent = -sig(de, 2.0 - mu_t) * (1.0 + k6 * nu_t * abs(e) ** (nu_t - 1.0))
         work[ACC_N, i] = a_d[i] + equivalent / (k5 * mu_t)
         work[ACC_D, i] = -(d_hat * switch(s, mode, width) + lambda_t * sig(s, kappa_t))
-    if not _torque(M, bias, work):
+    if not model_torque(M, bias, work):
         return BAD_OUTPUT
     # (50): dD/dt = gamma5 ||s_T||_1 - gamma6 D
     if _adapting(params[AF.freeze], work):
