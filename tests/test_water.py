@@ -285,3 +285,23 @@ def test_buoyancy_aware_nominal_has_gravity_minus_buoyancy():
     # a link displacing more than its mass cannot be a rigid nominal: named
     with pytest.raises(ParameterError, match="link1"):
         buoyant_nominal_leg(leg, RHO, overrides={"link1": LinkOverride(volume=3e-3)})
+
+
+def test_a_plant_mismatch_in_water_keeps_the_water():
+    """The mismatch section replaces the plant's model; the water still acts on it (the
+    buoyancy of the same volumes), and the mismatch is felt (another motion)."""
+    import uwrctl_pin as u
+    from uwrctl_pin.scenario import perturbed_scenario
+
+    scenario = u.load_scenario("paper-4.3-water")
+    nominal = u.run_scenario(scenario, duration=0.3)
+    perturbed = u.run_scenario(perturbed_scenario(
+        scenario, {"link1": {"mass": 0.3}, "link2": {"inertia": -0.2}}), duration=0.3)
+    for result in (nominal, perturbed):
+        assert np.abs(result.extras["water_buoyancy"]).max() > 1.0
+        assert np.abs(result.extras["water_drag"]).max() > 1.0
+    # buoyancy depends on the geometry and the posture only: the same after the first tick
+    # (logged after its step, the two states 1 ms apart from the same start)
+    np.testing.assert_allclose(perturbed.extras["water_buoyancy"][0],
+                               nominal.extras["water_buoyancy"][0], rtol=1e-5)
+    assert np.abs(perturbed.q - nominal.q).max() > 1e-3
