@@ -370,6 +370,21 @@ class RobotPlant:
                           self._heights, self._scratch, self._cout, self._acc)
         return self._acc.copy()
 
+    def buoyancy(self, q: ArrayLike) -> np.ndarray:
+        """The water's buoyancy as a generalized force (nv,) at q (zeros when dry).
+
+        The buoyancy part of the compiled stage (the same numbers the plant integrates),
+        evaluated at rest; the plant's own state is not touched. A plan's feed-forward uses
+        it: ``robot.stance_torques(q, generalized_force=plant.buoyancy(q))``.
+        """
+        if not (self.water is not None and self.water.wet):
+            return np.zeros(self.nv)
+        saved = (self._cout.copy(), self._parts.copy(), self._scratch.copy())
+        self.acceleration(q, np.zeros(self.nv), np.zeros(self.nv))
+        out = self._parts[0].copy()
+        self._cout[:], self._parts[:], self._scratch[:] = saved
+        return out
+
     def contact_forces(self) -> np.ndarray:
         """Each foot's contact force (k, 3) [N, world] at the last stage (a copy)."""
         return self._cout[:, 0:3].copy()

@@ -1,0 +1,430 @@
+"""The whole robot's closed loop: one controller per leg on one floating-base plant.
+
+``simulate_robot`` runs a walk (a plan with one joint reference per leg) on a
+:class:`~uwrctl_pin.plants.robot_plant.RobotPlant` under one controller per leg, each on its
+own fixed-base :class:`~uwrctl_pin.legs.leg.Leg` (``robot.leg(name)``, the model (1) of
+Sect. 2), with its own envelope a(t), gains and faults. Each control tick, for every leg:
+its reference ``q_d, v_d, a_d`` at t, exactly one ``update`` of its controller on the leg's
+measured joints, then the planned stance feed-forward (optional), the effort limits, the
+faults (2) ``rho(t) tau + tau_b(t)`` and locked joints; then one plant step (RK4 with the
+water and the terrain's contacts). What each fixed-base model misses (the body's motion, the
+water, the ground, the other legs) is what each leg's IT2FNN (4)-(8) and switching gain
+learn, and what the feed-forward of the plan removes in part.
+
+The run stops at the first envelope a PPTSMC leaves (its barrier (10) is undefined there;
+the leg and time are recorded), at a non-finite state, or at the end. Controllers that do
+not need the envelope (ASMC, AFTSMC, the computed-torque PD) run on and their envelope is
+measured: ``RobotRun.kept`` says whether every |e_i| < a_i(t) at every tick.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from ..control.base import Controller
+from ..exceptions import BoundViolationError, ParameterError, SimulationError
+from ..limits import check_run_size
+from ..plants.robot_plant import RobotPlant
+from ..robot.robot import Robot
+from ..sim.faults import ActuatorFault, FaultModel
+from ..sim.references import Reference
+
+__all__ = ["Feedforward", "LockedJoint", "RobotPlan", "RobotRun", "leg_fault",
+           "simulate_robot", "StopReason"]
+
+
+class Feedforward(enum.StrEnum):
+    """What is added to each leg's controller output."""
+
+    NONE = "none"
+    #: The plan's static stance torques (the weight shared by the stance feet, the water's
+    #: buoyancy): :meth:`RobotPlan.feedforward_into`.
+    PLANNED = "planned"
+
+
+class StopReason(enum.StrEnum):
+    """Why a run ended."""
+
+    END = "end"
+    ENVELOPE = "envelope"
+    DIVERGED = "diverged"
+
+
+class RobotPlan(Protocol):
+    """What the loop needs of a walk plan (:class:`~uwrctl_pin.walking.robot_plan.WalkPlan`)."""
+
+    legs: tuple[str, ...]
+    references: Mapping[str, Reference]
+
+    def stance(self, t: float) -> np.ndarray:
+        """Planned stance of each leg at t (n_legs,) bool."""
+
+    def feedforward_into(self, t: float, out: np.ndarray) -> None:
+        """Planned joint torques at t into ``out`` (robot joint order)."""
+
+    def body_pose(self, t: float) -> np.ndarray:
+        """Planned body pose at t: position, quaternion (x, y, z, w)."""
+
+    def commanded_displacement(self, t: float) -> np.ndarray:
+        """Planned (x, y, yaw) displacement of the body from t = 0."""
+
+    def initial_configuration(self) -> np.ndarray:
+        """Where the run starts (nq,)."""
+
+
+@dataclass(frozen=True)
+class LockedJoint:
+    """A joint whose brake locks it from ``onset`` on: its actuator's torque is lost.
+
+    The brake holds the joint where it was at the onset with a stiff, critically damped
+    spring applied each tick, ``tau = -k (q - q_lock) - d qd``, capped at ``torque_limit``
+    (a brake slips beyond what it can hold). Default gains come from the joint's inertia I
+    at the onset (the leg's M_jj): ``d = I / (2 dt)``, ``k = d^2 / (4 I)`` (a discrete
+    natural frequency of a quarter of the tick rate, inside RK4's stable range), so the
+    lock is as stiff as the control rate allows.
+
+    Attributes:
+        joint: The joint's name (in the robot's joints).
+        onset: When the joint locks [s].
+        torque_limit: The most the brake holds [N m]; default twice the joint's effort
+            limit (or unlimited when the joint has none).
+    """
+
+    joint: str
+    onset: float
+    torque_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.onset, int | float) and math.isfinite(self.onset)
+                and self.onset >= 0):
+            raise ParameterError(f"locked joint '{self.joint}': onset must be a finite "
+                                 f"time >= 0 s, got {self.onset!r}")
+        if self.torque_limit is not None and not self.torque_limit > 0:
+            raise ParameterError(f"locked joint '{self.joint}': torque_limit must be > 0, "
+                                 f"got {self.torque_limit!r}")
+
+
+def leg_fault(robot: Robot, leg: str, onset: float, *, effectiveness: float = 1.0,
+              bias: float | Sequence[float] = 0.0, ramp: float = 0.0,
+              recovery: float | None = None, joints: Sequence[str] | None = None
+              ) -> ActuatorFault:
+    """An actuator fault (2) on one leg's joints (all of them, or ``joints`` of that leg)."""
+    record = robot.robot_leg(leg)
+    chosen = list(record.joints) if joints is None else list(joints)
+    stray = [j for j in chosen if j not in record.joints]
+    if stray:
+        raise ParameterError(f"leg '{leg}' has no joint(s) {', '.join(stray)}; its joints: "
+                             f"{', '.join(record.joints)}")
+    return ActuatorFault(joints=tuple(chosen), onset=onset, effectiveness=effectiveness,
+                         bias=bias if np.ndim(bias) == 0 else tuple(bias), ramp=ramp,
+                         recovery=recovery)
+
+
+@dataclass
+class RobotRun:
+    """The record of one walk, sampled every ``log_every`` ticks.
+
+    Joint arrays are in the robot's joint order (``robot.joint_names``), foot arrays in
+    ``legs`` order. Row k holds the state at ``t[k]`` and the torques commanded from it.
+
+    Attributes:
+        robot: The robot.
+        legs: Leg names.
+        dt: Control period [s].
+        t: Sample times (n,) [s].
+        q, v: Floating configuration (n, nq) and velocity (n, nv) (pinocchio's conventions).
+        tau_command: Controllers' torque plus the feed-forward, after the effort limits.
+        tau: Torque reaching the joints (faults, locks) (n, nj) [N m].
+        q_d, v_d: Joint references (n, nj).
+        error: q_joint - q_d (n, nj).
+        bound: Envelope a_i(t) of each joint's controller (n, nj).
+        foot_force: World contact force on each foot (n, n_legs, 3) [N].
+        foot_position: World position of each foot frame (n, n_legs, 3) [m].
+        stance: Planned stance (n, n_legs).
+        body_plan: Planned body pose (n, 7): position, quaternion (x, y, z, w).
+        commanded: Planned (x, y, yaw) displacement of the body from t = 0 (n, 3).
+        margin: Per leg, min over every tick of min_i (1 - |e_i| / a_i(t)) (not sampled).
+        stop: Why the run ended; ``ended_at``: when [s]; ``stopped_leg``: the leg that left
+            its envelope (PPTSMC) or None.
+        events: Human-readable events (fault onsets, locks, the stop).
+        info: Controllers, plan, plant, timing.
+    """
+
+    robot: Robot
+    legs: tuple[str, ...]
+    dt: float
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau_command: np.ndarray
+    tau: np.ndarray
+    q_d: np.ndarray
+    v_d: np.ndarray
+    error: np.ndarray
+    bound: np.ndarray
+    foot_force: np.ndarray
+    foot_position: np.ndarray
+    stance: np.ndarray
+    body_plan: np.ndarray
+    commanded: np.ndarray
+    margin: dict[str, float]
+    stop: StopReason
+    ended_at: float
+    stopped_leg: str | None = None
+    events: list[str] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def kept(self) -> bool:
+        """Every leg kept its envelope at every tick, to the end of the run."""
+        return self.stop == StopReason.END and all(m > 0 for m in self.margin.values())
+
+    @property
+    def joint_velocity(self) -> np.ndarray:
+        """Joint rates (n, nj) (v after the base's six)."""
+        return self.v[:, 6:]
+
+
+def _leg_slices(robot: Robot, legs: Sequence[str]) -> dict[str, slice]:
+    out = {}
+    for name in legs:
+        index = robot.robot_leg(name).joint_index
+        if not np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+            raise ParameterError(f"leg '{name}': its joints are not consecutive in the "
+                                 f"robot's joint order ({index.tolist()})")
+        out[name] = slice(int(index[0]), int(index[0]) + len(index))
+    return out
+
+
+def _brake_gains(robot: Robot, lock: LockedJoint, q: np.ndarray, dt: float
+                 ) -> tuple[int, float, float, float]:
+    names = robot.joint_names
+    if lock.joint not in names:
+        raise ParameterError(f"locked joint '{lock.joint}' is not a joint of robot "
+                             f"'{robot.name}'; joints: {', '.join(names)}")
+    j = names.index(lock.joint)
+    M = pin.crba(robot.model, robot.model.createData(), q)
+    inertia = float(M[6 + j, 6 + j])
+    d = inertia / (2.0 * dt)
+    k = d * d / (4.0 * inertia)
+    limit = lock.torque_limit
+    if limit is None:
+        effort = float(robot.effort_limits()[j])
+        limit = 2.0 * effort if math.isfinite(effort) else math.inf
+    return j, k, d, limit
+
+
+def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Controller],
+                   plant: RobotPlant, duration: float, *, dt: float = 1e-3,
+                   faults: Sequence[ActuatorFault] = (), locks: Sequence[LockedJoint] = (),
+                   feedforward: Feedforward | str = Feedforward.PLANNED, log_every: int = 10,
+                   q0: np.ndarray | None = None,
+                   progress: Callable[[float], None] | None = None) -> RobotRun:
+    """Walk the robot: one controller update per leg per tick, one plant step per tick.
+
+    Args:
+        robot: The robot (its legs, joint order, effort limits).
+        plan: The walk (one joint reference per leg, stance, feed-forward, body plan).
+        controllers: One controller per leg of the plan, each built on that leg's
+            fixed-base ``robot.leg(name)`` (the same law on every leg, or mixed).
+        plant: The whole-robot plant (its actuated joints in the robot's joint order).
+        duration: Simulated time [s].
+        dt: Control period [s] (the plant steps once per tick).
+        faults: Actuator faults (2) on robot joints (:func:`leg_fault` builds one per leg).
+        locks: Joints that lock at a time (:class:`LockedJoint`).
+        feedforward: Add the plan's stance torques to each controller's output.
+        log_every: Log one row every this many ticks (the envelope is checked every tick).
+        q0: Initial configuration; default the plan's (``plan.initial_configuration()``),
+            started at rest.
+        progress: Called with the simulated time now and then (a progress bar).
+
+    Raises:
+        ParameterError: A leg without a controller or a controller on no leg, a controller
+            whose leg has another number of joints, a plant whose joints are not the
+            robot's, bad numbers (named).
+    """
+    legs = tuple(plan.legs)
+    if set(controllers) != set(legs):
+        raise ParameterError(f"one controller per leg: the plan's legs are {', '.join(legs)},"
+                             f" controllers were given for {', '.join(controllers) or 'none'}")
+    if tuple(plant.joint_names) != tuple(robot.joint_names):
+        raise ParameterError("the plant's actuated joints must be the robot's joints in its "
+                             "order (RobotPlant.from_robot(robot, ...))")
+    for name in legs:
+        if controllers[name].p != len(robot.robot_leg(name).joints):
+            raise ParameterError(f"controller of leg '{name}' has {controllers[name].p} "
+                                 f"joints; the leg has {len(robot.robot_leg(name).joints)}")
+    if not (isinstance(dt, float | int) and math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"dt must be a positive number of seconds, got {dt!r}")
+    if not (isinstance(duration, float | int) and math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"duration must be a positive number of seconds, got "
+                             f"{duration!r}")
+    if isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1:
+        raise ParameterError(f"log_every must be an integer >= 1, got {log_every!r}")
+    steps = int(round(duration / dt))
+    # The record holds about six numbers per joint per logged row (joints and feet).
+    check_run_size(steps // log_every + 1, 6 * robot.nv, plant.substeps * log_every)
+    mode = Feedforward(feedforward)
+    slices = _leg_slices(robot, legs)
+    nj, nq, nv, nl = len(robot.joint_names), robot.nq, robot.nv, len(legs)
+    feet = [robot.legs[name].foot for name in legs]
+    foot_ids = [robot.model.getFrameId(f) for f in feet]
+    plant_feet = list(plant.feet)
+    foot_rows = [plant_feet.index(f) for f in feet]
+
+    q_start = plan.initial_configuration() if q0 is None else robot.check_configuration(q0)
+    plant.reset(0.0, q_start, np.zeros(nv))
+    q_d, v_d, a_d = np.zeros(nj), np.zeros(nj), np.zeros(nj)
+    a_now, da_now = np.zeros(nj), np.zeros(nj)
+    for name in legs:
+        s = slices[name]
+        plan.references[name].evaluate_into(0.0, q_d[s], v_d[s], a_d[s])
+    joints0 = plant.joint_q
+    for name in legs:
+        s = slices[name]
+        controllers[name].reset(0.0, joints0[s], plant.joint_v[s], q_d[s], v_d[s])
+
+    fault_model = FaultModel(list(faults), robot.joint_names)
+    limits = robot.effort_limits()
+    brakes: list[tuple[LockedJoint, int, float, float, float, float]] = []
+    lock_pending = sorted(locks, key=lambda lock: lock.onset)
+
+    rows = steps // log_every + 2
+    log = {key: np.zeros((rows,) + shape) for key, shape in (
+        ("t", ()), ("q", (nq,)), ("v", (nv,)), ("tau_command", (nj,)), ("tau", (nj,)),
+        ("q_d", (nj,)), ("v_d", (nj,)), ("bound", (nj,)), ("foot_force", (nl, 3)),
+        ("foot_position", (nl, 3)), ("stance", (nl,)), ("body_plan", (7,)),
+        ("commanded", (3,)))}
+    margin = {name: math.inf for name in legs}
+    command = np.zeros(nj)
+    feed = np.zeros(nj)
+    applied = np.zeros(nj)
+    events: list[str] = []
+    for fault in faults:
+        events.append(f"{fault.onset:g} s: fault on {', '.join(map(str, fault.joints or ()))}"
+                      f" (effectiveness {fault.effectiveness:g}, bias {fault.bias})")
+    data = robot.model.createData()
+    stop, stopped_leg, ended = StopReason.END, None, steps * dt
+    chunk = 1000
+    rho_table = bias_table = np.zeros((0, nj))
+    started = time.process_time()
+    row = 0
+    t = 0.0
+    # Every per-leg view bound once: the tick touches no dict and slices nothing.
+    q_meas, v_meas = np.zeros(nj), np.zeros(nj)
+    q_index, v_index = plant.actuated_q, plant.actuated_v
+    ticks = [(name, plan.references[name].evaluate_into,
+              controllers[name].performance.evaluate_into, controllers[name].update,
+              q_meas[s], v_meas[s], q_d[s], v_d[s], a_d[s], a_now[s], da_now[s], command[s])
+             for name, s in slices.items()]
+    starts = np.array([slices[name].start for name in legs], dtype=np.intp)
+    worst = np.zeros(nl)
+    gap = np.zeros(nj)
+    for n in range(steps):
+        t = n * dt
+        if n % chunk == 0:
+            rho_table, bias_table = fault_model.tabulate(
+                np.arange(n, min(n + chunk, steps)) * dt)
+        np.take(plant.q, q_index, out=q_meas)
+        np.take(plant.v, v_index, out=v_meas)
+        try:
+            for name, ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
+                ref(t, qd, vd, ad)
+                perf(t, a, da)
+                update(t, qm, vm, qd, vd, ad, dt, out)
+        except BoundViolationError as exc:
+            stop, stopped_leg, ended = StopReason.ENVELOPE, name, t
+            margin[name] = min(margin[name], 0.0)
+            events.append(f"{t:.3f} s: leg {name} left its envelope ({exc})")
+            break
+        np.subtract(q_meas, q_d, out=gap)
+        np.abs(gap, out=gap)
+        gap /= a_now
+        np.maximum.reduceat(gap, starts, out=worst)
+        for c, name in enumerate(legs):
+            if 1.0 - worst[c] < margin[name]:
+                margin[name] = 1.0 - float(worst[c])
+        if mode == Feedforward.PLANNED:
+            plan.feedforward_into(t, feed)
+            command += feed
+        np.clip(command, -limits, limits, out=command)
+        k = n % chunk
+        np.multiply(rho_table[k], command, out=applied)
+        applied += bias_table[k]
+        while lock_pending and t >= lock_pending[0].onset - 1e-9:
+            lock = lock_pending.pop(0)
+            j, kb, db, cap = _brake_gains(robot, lock, plant.q, dt)
+            brakes.append((lock, j, kb, db, cap, float(q_meas[j])))
+            events.append(f"{t:.3f} s: joint {lock.joint} locked at {q_meas[j]:.4f} rad")
+        for _lock, j, kb, db, cap, q_lock in brakes:
+            applied[j] = min(cap, max(-cap, -kb * (q_meas[j] - q_lock) - db * v_meas[j]))
+        if n % log_every == 0:
+            _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
+                     robot, foot_ids, foot_rows)
+            row += 1
+            if progress is not None and row % 100 == 0:
+                progress(t)
+        if not plant.step(t, applied, dt):
+            stop, ended = StopReason.DIVERGED, t
+            events.append(f"{t:.3f} s: the plant's state came out non-finite")
+            break
+    else:
+        t = steps * dt
+    # The state where the run ended (its last torques), unless that row is logged already.
+    if np.all(np.isfinite(plant.q)) and (row == 0 or log["t"][row - 1] < t - 0.5 * dt):
+        for name in legs:
+            s = slices[name]
+            plan.references[name].evaluate_into(t, q_d[s], v_d[s], a_d[s])
+            controllers[name].performance.evaluate_into(t, a_now[s], da_now[s])
+        _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
+                 robot, foot_ids, foot_rows)
+        row += 1
+    cpu = time.process_time() - started
+    if row == 0:
+        raise SimulationError("the run stopped before its first sample")
+    cut = {key: value[:row] for key, value in log.items()}
+    info = {"controllers": {name: type(controllers[name]).__name__ for name in legs},
+            "feedforward": str(mode), "dt": dt, "duration": duration,
+            "log_every": log_every, "cpu_seconds": cpu,
+            "real_time_factor": (ended / cpu) if cpu > 0 else math.inf,
+            "plant": plant.describe()}
+    joints = cut["q"][:, 7:] if nq == nv + 1 else None
+    if joints is None:  # continuous joints: read each leg's coordinates
+        joints = np.array([[c for name in legs for c in robot.leg_coordinates(name, qk)]
+                           for qk in cut["q"]])
+    return RobotRun(robot=robot, legs=legs, dt=dt, t=cut["t"], q=cut["q"], v=cut["v"],
+                    tau_command=cut["tau_command"], tau=cut["tau"], q_d=cut["q_d"],
+                    v_d=cut["v_d"], error=joints - cut["q_d"], bound=cut["bound"],
+                    foot_force=cut["foot_force"], foot_position=cut["foot_position"],
+                    stance=cut["stance"].astype(bool), body_plan=cut["body_plan"],
+                    commanded=cut["commanded"], margin=margin, stop=stop, ended_at=ended,
+                    stopped_leg=stopped_leg, events=events, info=info)
+
+
+def _log_row(log: dict[str, np.ndarray], row: int, t: float, plant: RobotPlant,
+             plan: RobotPlan, command: np.ndarray, applied: np.ndarray, q_d: np.ndarray,
+             v_d: np.ndarray, bound: np.ndarray, data: pin.Data, robot: Robot,
+             foot_ids: list[int], foot_rows: list[int]) -> None:
+    log["t"][row] = t
+    log["q"][row] = plant.q
+    log["v"][row] = plant.v
+    log["tau_command"][row] = command
+    log["tau"][row] = applied
+    log["q_d"][row] = q_d
+    log["v_d"][row] = v_d
+    log["bound"][row] = bound
+    log["foot_force"][row] = plant.contact_forces()[foot_rows]
+    pin.framesForwardKinematics(robot.model, data, plant.q)
+    for c, frame in enumerate(foot_ids):
+        log["foot_position"][row, c] = data.oMf[frame].translation
+    log["stance"][row] = plan.stance(t)
+    log["body_plan"][row] = plan.body_pose(t)
+    log["commanded"][row] = plan.commanded_displacement(t)
