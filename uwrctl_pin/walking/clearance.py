@@ -230,10 +230,11 @@ class LegClearance:
         if robot.collision_model is None or robot.collision_model.ngeoms == 0:
             raise ParameterError(f"robot '{robot.name}' has no collision geometry (load it "
                                  f"with geometry=True)")
+        self._collision: pin.GeometryModel = robot.collision_model
         self.robot = robot
         self._model = robot.model
         self._data = robot.model.createData()
-        source = robot.collision_model
+        source = self._collision
         self._owner = [self._owner_of(obj.parentJoint) for obj in source.geometryObjects]
         names = [obj.name for obj in source.geometryObjects]
         rules = PairRules() if pairs is None else pairs
@@ -275,7 +276,7 @@ class LegClearance:
         return None
 
     def _pair(self, a: int, b: int) -> ClearancePair:
-        objects = self.robot.collision_model.geometryObjects
+        objects = self._collision.geometryObjects
         frames = self._model.frames
         return ClearancePair(objects[a].name, objects[b].name,
                              frames[objects[a].parentFrame].name,
@@ -298,7 +299,7 @@ class LegClearance:
             for a, b in legs:
                 out.extend((i, j) for i in by_leg[a] for j in by_leg[b])
         if rules.body:
-            objects = self.robot.collision_model.geometryObjects
+            objects = self._collision.geometryObjects
             for name, leg in self.robot.legs.items():
                 first = leg.joint_ids[0]
                 # The link the first joint mounts on the body is adjacent to it: skipped.
@@ -309,7 +310,7 @@ class LegClearance:
     def _named_pairs(self, pairs: Sequence[tuple[str, str]], names: list[str]
                      ) -> list[tuple[int, int]]:
         frames = self._model.frames
-        objects = self.robot.collision_model.geometryObjects
+        objects = self._collision.geometryObjects
 
         def resolve(name: object) -> list[int]:
             if name in names:
@@ -336,7 +337,7 @@ class LegClearance:
 
     def _with_pairs(self, pairs: list[tuple[int, int]]
                     ) -> tuple[pin.GeometryModel, pin.GeometryData]:
-        model = self.robot.collision_model.copy()
+        model = self._collision.copy()
         model.removeAllCollisionPairs()
         for a, b in pairs:
             model.addCollisionPair(pin.CollisionPair(a, b))
@@ -501,7 +502,7 @@ class LegClearance:
         model, data = self._model, self._data
         wanted = sorted({g for pair in self._index for g in pair
                          if self._owner[g] not in (BODY, None)})
-        objects = self.robot.collision_model.geometryObjects
+        objects = self._collision.geometryObjects
         chains = {g: self.chain(g) for g in wanted}
         joints = sorted({j for c in chains.values() for j in c}
                         | {objects[g].parentJoint for g in wanted})
@@ -556,7 +557,7 @@ class LegClearance:
         if owner in (BODY, None):
             return ()
         leg = set(self.robot.legs[owner].joint_ids)
-        joint = self.robot.collision_model.geometryObjects[geometry].parentJoint
+        joint = self._collision.geometryObjects[geometry].parentJoint
         chain = []
         while joint > 1:
             if joint in leg:
