@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -11,6 +12,7 @@ from uwrctl_pin.robot import crab_robot, load_robot
 from uwrctl_pin.walking.clearance import (
     BODY,
     LegClearance,
+    MeshShape,
     PairRules,
     envelope_clearance,
     guaranteed_width,
@@ -180,6 +182,13 @@ def test_solo12_pairs_and_distances():
     assert closer[fl_hl].min() < d[fl_hl].min()
     crossed = c.distances(solo.configuration({"FL_HFE": 1.0, "HL_HFE": -1.0}))
     assert crossed[fl_hl].min() <= 0.0
+    # The meshes' convex hulls contain the meshes: their distances are never above.
+    hulls = LegClearance(solo, PairRules(across=True, exclude_touching=False),
+                         meshes=MeshShape.CONVEX)
+    exact = LegClearance(solo, hulls.pair_names())
+    for q_test in (q, solo.configuration({"FL_HFE": 0.5, "HL_HFE": -0.5, "FR_KFE": -1.0})):
+        assert np.all(hulls.distances(q_test) <= exact.distances(q_test) + 1e-6)
+    assert isinstance(solo.collision_model.geometryObjects[1].geometry, coal.BVHModelBase)
 
 
 # ---------------------------------------------------------------------- the envelope's bound
@@ -242,7 +251,11 @@ def test_guaranteed_width_by_hand():
     ref = np.zeros((3, 2))
     a_star = guaranteed_width(c, ref)
     assert a_star == pytest.approx((0.2 - 2 * r) / (2 * (L + r)), rel=1e-9)
-    assert envelope_clearance(c, ref, a_star).minimum == pytest.approx(0.0, abs=1e-12)
+    env = envelope_clearance(c, ref, a_star)
+    assert env.minimum == pytest.approx(0.0, abs=1e-12)
+    # Each arm's sphere moves at most (L + r) a*: the half of the gap each may take.
+    for leg in ("A", "B"):
+        np.testing.assert_allclose(env.leg_deviation[leg], (L + r) * a_star, rtol=1e-9)
     # The arms really touch when both turn towards each other by asin((0.2 - 2r) / 2L):
     # a* is below it by the radius' share of the reach (chord <= arc, r counted in rho).
     a_touch = np.arcsin((0.2 - 2 * r) / (2 * L))

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -37,7 +38,7 @@ from ..exceptions import ParameterError, ShapeError
 from ..robot import Robot
 
 __all__ = ["BODY", "ClearancePair", "ClearanceRun", "EnvelopeClearance", "ExcludedPair",
-           "LegClearance", "PairRules", "envelope_clearance", "guaranteed_width",
+           "LegClearance", "MeshShape", "PairRules", "envelope_clearance", "guaranteed_width",
            "leg_neighbours"]
 
 #: The body's pose at which distances are computed (origin, level): x, y, z, qx, qy, qz, qw.
@@ -45,6 +46,20 @@ _BODY_AT_ORIGIN = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 
 #: The owner name of the body's (carapace's) geometry in a pair.
 BODY = "body"
+
+
+class MeshShape(StrEnum):
+    """How :class:`LegClearance` takes a mesh (a coal ``BVHModel``) of the collision model.
+
+    ``EXACT``: the mesh as it is (coal's BVH distance: exact, 0 in contact, and slow:
+    ~1 ms per mesh pair on solo12, see ``benchmarks/clearance_cost.py``). ``CONVEX``: its
+    convex hull (``buildConvexHull``, GJK: microseconds), which contains the mesh, so the
+    distance is never above the mesh's: a conservative clearance, and a hull's depth when
+    two hulls overlap.
+    """
+
+    EXACT = "exact"
+    CONVEX = "convex"
 
 
 @dataclass(frozen=True)
@@ -159,6 +174,21 @@ class ClearanceRun:
                                  strict=True)]}
 
 
+def _with_meshes(model: pin.GeometryModel, meshes: MeshShape) -> pin.GeometryModel:
+    """The collision model, its meshes replaced by their convex hulls for ``CONVEX``."""
+    if meshes is MeshShape.EXACT:
+        return model
+    import coal
+
+    out = model.copy()
+    for obj in out.geometryObjects:
+        if isinstance(obj.geometry, coal.BVHModelBase):
+            mesh = obj.geometry.clone()  # the robot's own mesh is left as it is
+            mesh.buildConvexHull(True, "Qt")
+            obj.geometry = mesh.convex
+    return out
+
+
 def leg_neighbours(robot: Robot, across: bool = False) -> list[tuple[str, str]]:
     """The pairs of neighbouring legs, derived from where the hips are on the body.
 
@@ -210,6 +240,7 @@ class LegClearance:
             default ``robot.standing_configuration()``.
         tolerance: Coal's GJK tolerance [m] (its default is 1e-6); a penetration depth
             (EPA) keeps coal's 1e-6 m.
+        meshes: Meshes as they are or as their convex hulls (:class:`MeshShape`).
 
     Threads: the object owns its ``pinocchio.Data`` and ``GeometryData``; one per thread.
 
@@ -221,7 +252,8 @@ class LegClearance:
     """
 
     def __init__(self, robot: Robot, pairs: PairRules | Sequence[tuple[str, str]] | None = None,
-                 standing: ArrayLike | None = None, tolerance: float = 1e-9) -> None:
+                 standing: ArrayLike | None = None, tolerance: float = 1e-9,
+                 meshes: MeshShape | str = MeshShape.EXACT) -> None:
         if not isinstance(robot, Robot):
             raise ParameterError(f"LegClearance needs a Robot, got {type(robot).__name__}")
         if not (isinstance(tolerance, int | float) and 0 < tolerance <= 1e-3):
@@ -230,7 +262,12 @@ class LegClearance:
         if robot.collision_model is None or robot.collision_model.ngeoms == 0:
             raise ParameterError(f"robot '{robot.name}' has no collision geometry (load it "
                                  f"with geometry=True)")
-        self._collision: pin.GeometryModel = robot.collision_model
+        try:
+            self.meshes = MeshShape(meshes)
+        except ValueError:
+            raise ParameterError(f"meshes must be one of {', '.join(m.value for m in MeshShape)}"
+                                 f", got {meshes!r}") from None
+        self._collision: pin.GeometryModel = _with_meshes(robot.collision_model, self.meshes)
         self.robot = robot
         self._model = robot.model
         self._data = robot.model.createData()
@@ -476,6 +513,10 @@ class LegClearance:
         """The pairs as indices into ``robot.collision_model.geometryObjects``."""
         return list(self._index)
 
+    def pair_names(self) -> list[tuple[str, str]]:
+        """The pairs as (geometry_a, geometry_b) names: a ``pairs=`` for another instance."""
+        return [(p.geometry_a, p.geometry_b) for p in self.pairs]
+
     def owner(self, geometry: int) -> str | None:
         """The leg owning a geometry object (by index), :data:`BODY`, or None."""
         return self._owner[geometry]
@@ -590,6 +631,8 @@ class EnvelopeClearance:
         width_star: The uniform envelope width a* [rad] guaranteeing clearance
             (:func:`guaranteed_width` on the same samples).
         pairs: The pairs.
+        leg_deviation: Per leg, delta_leg(t) [m] (n,): the largest delta of the leg's
+            paired shapes, how far the envelope lets any point of them move.
     """
 
     times: np.ndarray = field(repr=False)
@@ -603,6 +646,7 @@ class EnvelopeClearance:
     reference_minimum: float
     width_star: float
     pairs: tuple[ClearancePair, ...] = field(repr=False)
+    leg_deviation: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def guaranteed(self) -> bool:
@@ -616,7 +660,9 @@ class EnvelopeClearance:
                 "guaranteed_clearance_pair": self.pair.as_dict(),
                 "guaranteed": self.guaranteed,
                 "reference_clearance_min": _json_float(self.reference_minimum),
-                "guaranteed_width": _json_float(self.width_star)}
+                "guaranteed_width": _json_float(self.width_star),
+                "leg_deviation_max": {leg: float(np.max(d))
+                                      for leg, d in self.leg_deviation.items()}}
 
 
 def _reach_sums(clearance: LegClearance, Q: np.ndarray, width: np.ndarray | None
@@ -680,9 +726,14 @@ def envelope_clearance(clearance: LegClearance, reference: ArrayLike, width: Arr
     da, db = _reach_sums(clearance, Q, a)
     lower = d_ref - da - db
     k, pair = np.unravel_index(int(np.argmin(lower)), lower.shape)
+    legs: dict[str, np.ndarray] = {}
+    for i, p in enumerate(clearance.pairs):
+        for leg, delta in ((p.leg_a, da[:, i]), (p.leg_b, db[:, i])):
+            if leg in clearance.robot.legs:
+                legs[leg] = np.maximum(legs.get(leg, delta), delta)
     return EnvelopeClearance(times, d_ref, da, db, lower, float(lower[k, pair]),
                              float(times[k]), clearance.pairs[pair], float(d_ref.min()),
-                             _width_star(clearance, Q, d_ref), clearance.pairs)
+                             _width_star(clearance, Q, d_ref), clearance.pairs, legs)
 
 
 def _width_star(clearance: LegClearance, Q: np.ndarray, d_ref: np.ndarray) -> float:
