@@ -416,12 +416,17 @@ def _zeta_flips(scenario: str) -> dict[str, Any]:
 
 
 def chattering_section(quick: bool) -> dict[str, Any]:
-    """Average and worst 1 s window of both PPTSMC, today's and the former integral law."""
+    """Average and worst 1 s window of both PPTSMC, today's and the former integral law.
+
+    Each law with the paper's sgn and with tanh (the scenario's width); ``bundled`` marks
+    the rows whose switching is the scenario file's own (the target is judged on those).
+    """
     cases = [("nonsingular", {}, "sign"), ("integral", {}, "sign"),
              ("integral", {"zeta_rate": "smoothed"}, "sign"),
              ("nonsingular", {}, "tanh"), ("integral", {}, "tanh")]
     rows = []
     for name in CHATTER_SCENARIOS[:2] if quick else CHATTER_SCENARIOS:
+        bundled = load_scenario(name).switching
         for law, options, switching in cases:
             sc = load_scenario(name)
             sc = dataclasses.replace(sc, switching=switching)
@@ -430,6 +435,8 @@ def chattering_section(quick: bool) -> dict[str, Any]:
             m = result.metrics
             label = law + (" (former: smoothed)" if options else "")
             rows.append({"scenario": name, "law": label, "switching": switching,
+                         "bundled": switching == bundled and not options,
+                         "width": sc.boundary_width,
                          "E1": m["E1"], "E2": m["E2"], "T0": m["T0"],
                          "chattering": m["chattering"], "worst_1s": m["chattering_worst_1s"],
                          "max_abs_tau": m["max_abs_tau"], "completed": m["completed"]})
@@ -579,25 +586,7 @@ def write_page(data: dict[str, Any], path: Path, command: str) -> None:
             _verdict(paper["below_1"] > 0.95 and crab["below_1"] > 0.95,
                      paper["below_1"] > 0.5 or crab["below_1"] > 0.5)))
     if ch:
-        target = [r for r in ch["rows"] if r["switching"] == "sign"
-                  and "former" not in r["law"] and r["scenario"].startswith("paper")]
-        dry = [r for r in target if "water" not in r["scenario"]]
-        wet = [r for r in target if "water" in r["scenario"]]
-        wet_tanh = [r for r in ch["rows"] if r["switching"] == "tanh"
-                    and "water" in r["scenario"] and r["scenario"].startswith("paper")]
-        ok_dry = all(r["worst_1s"] <= 500 for r in dry)
-        ok_wet = all(r["worst_1s"] <= 500 for r in wet)
-        rows.append((
-            "What an actuator sees: worst 1 s chattering window <= 500 N m/s for both "
-            "PPTSMC (issue 26's target; the paper shows Figs. 9, 12)",
-            "`tools/claims.py --only chattering`; `tests/test_claims_chattering.py`",
-            "dry (paper-4.1, paper-4.3): worst " + ", ".join(
-                f"{_f(r['worst_1s'])}" for r in dry) + " N m/s; water (sgn): " + ", ".join(
-                f"{_f(r['worst_1s'])}" for r in wet) + " N m/s; water with tanh: " + ", ".join(
-                f"{_f(r['worst_1s'])}" for r in wet_tanh) + " N m/s",
-            _verdict(ok_dry and ok_wet, ok_dry) + (
-                "" if ok_wet else ": in water the paper's sgn term with a growing "
-                "Lambda_hat chatters; the library's tanh switching meets the target")))
+        rows.append(_chattering_row(ch))
     if sa:
         largest = sa["largest_kept_ms"]
         rows.append((
@@ -765,19 +754,70 @@ def _precision_text(add, pr: dict[str, Any]) -> None:
     add("")
 
 
+def _chattering_row(ch: dict[str, Any]) -> tuple[str, str, str, str]:
+    """The claims table's row of item 4: the target judged on the scenarios as bundled.
+
+    E1 and E2 of each bundled row are compared with the paper's sgn form's (the setting
+    the water variants had before they took tanh): the target allows 5 %.
+    """
+    def paper(r):
+        return r["scenario"].startswith("paper") and "former" not in r["law"]
+
+    target = [r for r in ch["rows"] if paper(r) and r.get("bundled", r["switching"] == "sign")]
+    sign = {(r["scenario"], r["law"]): r for r in ch["rows"]
+            if paper(r) and r["switching"] == "sign"}
+    dry = [r for r in target if "water" not in r["scenario"]]
+    wet = [r for r in target if "water" in r["scenario"]]
+    wet_sign = [r for r in sign.values() if "water" in r["scenario"]]
+    change = max((abs(r[k] / sign[(r["scenario"], r["law"])][k] - 1.0)
+                  for r in target for k in ("E1", "E2")), default=0.0)
+    ok_dry = all(r["worst_1s"] <= 500 for r in dry)
+    ok_wet = all(r["worst_1s"] <= 500 for r in wet) and change <= 0.05
+    switchings = sorted({r["switching"] + (f" (width {r['width']:g})"
+                                           if r["switching"] != "sign" else "")
+                         for r in wet})
+    measured = ("as bundled, dry (paper-4.1, paper-4.3; sgn): worst " + ", ".join(
+        f"{_f(r['worst_1s'])}" for r in dry) + " N m/s")
+    if wet:
+        measured += ("; water variants, " + ", ".join(switchings) + ": " + ", ".join(
+            f"{_f(r['worst_1s'])}" for r in wet) + " N m/s, E1 and E2 within "
+            f"{change:.2%} of the sgn form's; the paper's sgn law in water: " + ", ".join(
+                f"{_f(r['worst_1s'])}" for r in wet_sign) + " N m/s")
+    if ok_dry and ok_wet and wet and all(r["switching"] != "sign" for r in wet):
+        verdict = (_verdict(True) + " for the scenarios as bundled: in air with the paper's "
+                   "sgn, in water with the library's " + ", ".join(switchings) + " switching, "
+                   "the water variants' setting (they are the library's scenarios, not the "
+                   "paper's). The paper's printed sgn law still chatters in water ("
+                   + _f(min(r["worst_1s"] for r in wet_sign)) + "-"
+                   + _f(max(r["worst_1s"] for r in wet_sign)) + " N m/s): its switching term "
+                   "with a growing Lambda_hat (section 4)")
+    else:
+        verdict = _verdict(ok_dry and ok_wet, ok_dry) + (
+            "" if ok_wet else ": in water the paper's sgn term with a growing "
+            "Lambda_hat chatters; the library's tanh switching meets the target")
+    return ("What an actuator sees: worst 1 s chattering window <= 500 N m/s for both "
+            "PPTSMC, E1 and E2 within 5 % (issue 26's target; the paper shows Figs. 9, 12)",
+            "`tools/claims.py --only chattering`; `tests/test_claims_chattering.py`",
+            measured, verdict)
+
+
 def _chattering_text(add, ch: dict[str, Any]) -> None:
     add("## 4. What an actuator sees")
     add("")
     add("`metrics[\"chattering_worst_1s\"]` (`uwrctl_pin.sim.metrics.worst_window_chattering`): "
         "the torque's total variation over every sliding 1 s window starting after the "
         "first second, the largest, per second; beside the run's average "
-        "(`metrics[\"chattering\"]`), in every run's metrics and in Table 2's notes.")
+        "(`metrics[\"chattering\"]`), in every run's metrics and in Table 2's notes. "
+        "Each law with the paper's sgn and with tanh (width 0.05); '(bundled)' marks the "
+        "scenario file's own switching: sgn for paper-4.x and crab-walk, tanh for "
+        "paper-4.1-water and paper-4.3-water.")
     add("")
     add("| scenario | law | switching | E1 | E2 | chattering, average [N m/s] | worst 1 s "
         "window [N m/s] | max abs(tau) [N m] |")
     add("|---|---|---|---|---|---|---|---|")
     for r in ch["rows"]:
-        add(f"| {r['scenario']} | {r['law']} | {r['switching']} | {_f(r['E1'], 5)} | "
+        mark = " (bundled)" if r.get("bundled") else ""
+        add(f"| {r['scenario']} | {r['law']} | {r['switching']}{mark} | {_f(r['E1'], 5)} | "
             f"{_f(r['E2'], 4)} | {_f(r['chattering'], 4)} | {_f(r['worst_1s'], 4)} | "
             f"{_f(r['max_abs_tau'], 4)} |")
     add("")
@@ -809,7 +849,10 @@ def _chattering_text(add, ch: dict[str, Any]) -> None:
         "In water, the remaining chattering of both laws is their sgn switching term: "
         "Lambda_hat grows there (to ~0.5 rad/s^2) and sgn(s) flips it every tick in "
         "bursts; the library's `switching=\"tanh\"` (width 0.05) removes it with E1 and "
-        "E2 unchanged (rows 'tanh'). The same holds on crab-walk (seawater and contact, sgn "
+        "E2 unchanged (rows 'tanh'), so it is the water variants' setting "
+        "(`switching = \"tanh\"`, `boundary_width = 0.05` in paper-4.1-water.toml and "
+        "paper-4.3-water.toml; `uwrctl run paper-4.3-water --switching sign` runs the "
+        "paper's law). The same holds on crab-walk (seawater and contact, sgn "
         "switching, not part of the target): there the new zeta makes the sgn term chatter "
         "more than the former one did, because s - zeta now reaches 0 and sgn flips there, "
         "where the paper's zeta kept s - zeta away from 0; with tanh the new zeta is the "
