@@ -215,7 +215,7 @@ def representation_table(duration: float) -> tuple[str, dict[str, float]]:
         residual = float(np.linalg.norm(Phi @ W - D) / np.linalg.norm(D))
         rows[label] = residual
         n = 1 if fuzzy is None else fuzzy.n_rules
-        lines.append(f"| {label} | {n} | {residual:.3f} | {scale:.3g} |")
+        lines.append(f"| {label} | {n} | {residual:.3g} | {scale:.3g} |")
     return "\n".join(lines), rows
 
 
