@@ -151,3 +151,30 @@ def test_table2_notes_hold_the_worst_window():
     table = table2_markdown({"integral": SimpleNamespace(metrics=metrics)})
     assert "worst 1 s window" in table
     assert "Integral PPTSMC 1666 / 3681" in table
+
+
+@pytest.mark.parametrize("name", ["paper-4.1-water", "paper-4.3-water"])
+def test_the_water_variants_as_bundled_meet_the_target(name):
+    """Issue 26's target on the water variants as shipped: worst 1 s window <= 500 N m/s for
+    both PPTSMC, E1 and E2 within 5 % of the paper's sgn form's, over the whole 20 s run.
+
+    The files set tanh of width 0.05 (docs/claims.md item 4): in water Lambda_hat grows and
+    the sgn term flips it every tick in bursts; on paper-4.3-water that form exceeds the
+    target late in the run (after ~14 s), so the setting, not the scenario, is what meets it.
+    """
+    import dataclasses
+
+    bundled = u.load_scenario(name)
+    assert (bundled.switching, bundled.boundary_width) == ("tanh", 0.05)
+    paper_law = dataclasses.replace(bundled, switching="sign")
+    worst_sign = []
+    for law in ("nonsingular", "integral"):
+        mine = u.run_scenario(bundled, controller=law).metrics
+        sign = u.run_scenario(paper_law, controller=law).metrics
+        assert mine["completed"] and not mine["bound_violated"], law
+        assert mine["chattering_worst_1s"] <= 500.0, law
+        assert mine["E1"] == pytest.approx(sign["E1"], rel=0.05), law
+        assert mine["E2"] == pytest.approx(sign["E2"], rel=0.05), law
+        worst_sign.append(sign["chattering_worst_1s"])
+    if name == "paper-4.3-water":
+        assert min(worst_sign) > 500.0
