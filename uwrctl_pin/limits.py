@@ -25,6 +25,7 @@ __all__ = [
     "MAX_TERRAIN_CELLS",
     "MAX_SWEEP_RUNS",
     "MAX_GAIT_NODES",
+    "MAX_WALK_NODES",
     "RUN_BYTES_PER_TICK_AND_JOINT",
     "available_memory",
     "run_bytes",
@@ -56,6 +57,10 @@ MAX_TERRAIN_CELLS = 4_000_000
 MAX_SWEEP_RUNS = 10**6
 #: Nodes of a gait's foot path (its IK is solved at every node before the run).
 MAX_GAIT_NODES = 10_000
+#: Grid nodes x legs of a robot's walking plan (one IK solve and one static balance each,
+#: before the run: about 0.1 ms each, so a minute of precompute): 30 s at 5 ms on six legs
+#: is 4e4.
+MAX_WALK_NODES = 600_000
 #: Bytes a run holds per control tick and joint: 8 logged signals, the fault tables and
 #: the result's copies, 8 bytes each (plus one time stamp per tick).
 RUN_BYTES_PER_TICK_AND_JOINT = 8 * 18

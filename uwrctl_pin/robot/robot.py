@@ -409,7 +409,8 @@ class Robot:
                 for name, leg in self.legs.items()}
 
     def stance_torques(self, q: ArrayLike, stance: Sequence[str] | None = None,
-                       generalized_force: ArrayLike | None = None
+                       generalized_force: ArrayLike | None = None,
+                       weights: Mapping[str, float] | None = None
                        ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Joint torques and foot forces holding the robot still at q on the stance feet.
 
@@ -422,18 +423,35 @@ class Robot:
             stance: Legs whose feet carry the robot; default all.
             generalized_force: Another generalized force acting (nv,), e.g. the water's
                 buoyancy (:func:`~uwrctl_pin.effects.water.buoyancy_torque`-like); default none.
+            weights: Stance leg -> load weight w >= 0: the forces then minimise
+                ``sum |F_f|^2 / w_f`` (the least-norm solution of the scaled system
+                ``J_b W^1/2``, ``F = W^1/2 y``); a foot of weight 0 carries nothing, so a
+                weight ramped to 0 unloads a foot continuously. Default (and all 1): the
+                least-norm solution.
 
         Returns:
             (tau, forces): tau of the joints after the free flyer (nv - 6,) [N m], and the
             world force [N] of the ground on each stance foot.
 
         Raises:
-            ParameterError: An unknown leg in ``stance``.
+            ParameterError: An unknown leg in ``stance``, a weight that is negative, not
+                finite or of a leg not in ``stance``.
         """
         q = self.check_configuration(q)
         legs = list(self.legs) if stance is None else list(stance)
         for name in legs:
             self.robot_leg(name)
+        scale = None
+        if weights is not None:
+            off = sorted(set(weights) - set(legs))
+            if off:
+                raise ParameterError(f"weights of leg(s) {', '.join(map(str, off))} not in the "
+                                     f"stance {legs}")
+            w = np.array([float(weights.get(n, 1.0)) for n in legs])
+            if not np.all(np.isfinite(w) & (w >= 0)):
+                raise ParameterError(f"stance weights must be finite and >= 0, got "
+                                     f"{dict(weights)}")
+            scale = np.repeat(np.sqrt(w), 3)
         model, data = self.model, self.data
         g = pin.computeGeneralizedGravity(model, data, q).copy()
         if generalized_force is not None:
@@ -444,7 +462,12 @@ class Robot:
         rows = [pin.getFrameJacobian(model, data, model.getFrameId(self.legs[n].foot),
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3] for n in legs]
         J = np.vstack(rows) if rows else np.zeros((0, model.nv))
-        forces = np.linalg.lstsq(J[:, :6].T, g[:6], rcond=None)[0] if rows else np.zeros(0)
+        if not rows:
+            forces = np.zeros(0)
+        elif scale is None:
+            forces = np.linalg.lstsq(J[:, :6].T, g[:6], rcond=None)[0]
+        else:
+            forces = scale * np.linalg.lstsq(J[:, :6].T * scale, g[:6], rcond=None)[0]
         tau = (g - J.T @ forces)[6:]
         return tau, {n: forces[3 * k:3 * k + 3].copy() for k, n in enumerate(legs)}
 

@@ -29,7 +29,7 @@ from .foot import foot_task_basis, hip_origin, leg_with_foot
 from .ik import FootIK
 from .path import FootTrajectory
 
-__all__ = ["GaitReference", "mid_range_posture", "hermite_table"]
+__all__ = ["GaitReference", "mid_range_posture", "hermite_table", "hermite_coefficients"]
 
 
 @jit
@@ -56,6 +56,24 @@ def hermite_table(t, start, period, times, coeffs, q, v, a):  # pragma: no cover
         q[i] = ((((c5 * tau + c4) * tau + c3) * tau + c2) * tau + c1) * tau + c0
         v[i] = ((((5 * c5 * tau + 4 * c4) * tau + 3 * c3) * tau + 2 * c2) * tau + c1) / h
         a[i] = (((20 * c5 * tau + 12 * c4) * tau + 6 * c3) * tau + 2 * c2) / (h * h)
+
+
+def hermite_coefficients(times: np.ndarray, Q: np.ndarray, V: np.ndarray,
+                         A: np.ndarray) -> np.ndarray:
+    """The table ``coeffs`` of :func:`hermite_table`: (intervals, 6, p) quintic pieces.
+
+    On node interval k, tau in [0, 1], each joint's quintic matches q, q' (= v h) and
+    q'' (= a h^2) of nodes k and k + 1 (h the interval), so q is C2 across nodes.
+    """
+    h = np.diff(times)[:, None]
+    dq = Q[1:] - Q[:-1]
+    v0, v1, a0, a1 = V[:-1] * h, V[1:] * h, A[:-1] * h * h, A[1:] * h * h
+    return np.stack([
+        Q[:-1], v0, 0.5 * a0,
+        10 * dq - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1,
+        -15 * dq + 8 * v0 + 7 * v1 + 1.5 * a0 - a1,
+        6 * dq - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1,
+    ], axis=1).copy()
 
 
 def mid_range_posture(leg: Leg) -> np.ndarray:
@@ -142,16 +160,7 @@ class GaitReference(Reference):
                 f"t = {t[-1]:.6g} s at the point {np.round(targets[0], 6).tolist()} m")
         self.times, self.q_nodes, self.v_nodes, self.a_nodes = t, Q, V, A
         self.targets = targets
-        h = np.diff(t)[:, None]
-        dq = Q[1:] - Q[:-1]
-        v0, v1, a0, a1 = V[:-1] * h, V[1:] * h, A[:-1] * h * h, A[1:] * h * h
-        # Quintic Hermite on tau in [0, 1]: q, q' (= v h), q'' (= a h^2) at both ends.
-        self._coeffs = np.stack([
-            Q[:-1], v0, 0.5 * a0,
-            10 * dq - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1,
-            -15 * dq + 8 * v0 + 7 * v1 + 1.5 * a0 - a1,
-            6 * dq - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1,
-        ], axis=1).copy()  # (intervals, 6, p)
+        self._coeffs = hermite_coefficients(t, Q, V, A)
         self._start = float(t[0])
 
     def _check_plane(self, point: np.ndarray, t: float) -> None:

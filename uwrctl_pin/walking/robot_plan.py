@@ -1,0 +1,748 @@
+"""A walking plan of a legged robot on a known terrain: body path, footholds, joint references.
+
+:func:`plan_walk` precomputes everything a walk needs before it starts (issue 24, item 1):
+
+1. **Body** (:class:`BodyPath`): the command (:class:`BodyCommand`) is a body-frame
+   velocity ``v (cos d, sin d)`` and a yaw rate w, both scaled by the ramp
+   ``sigma(t / ramp)`` (the quintic smoothstep, ``10 u^3 - 15 u^4 + 6 u^5``). With the
+   progress ``S(t) = int_0^t sigma`` [s] (closed form, ``t - ramp / 2`` after the ramp) the
+   planar pose is the closed-form arc ``psi = psi0 + w S``,
+   ``x = x0 + v S cos(psi0 + d + w S / 2) sinc(w S / 2)``, y likewise with sin (a straight
+   line at w = 0). Its height is ``Z(S) + height``: Z the mean terrain height under the
+   nominal footholds along the path, smoothed by a Gaussian of half a gait period (in S)
+   and carried by a uniform cubic B-spline (C2, so the body's acceleration is continuous);
+   roll = pitch = 0. Velocities and accelerations follow by the chain rule (they move the
+   feet in the body frame).
+2. **Footholds**: each leg's nominal foothold is its foot frame in the body frame in the
+   standing posture. The touchdown of every step is that point carried by the planned body
+   pose at the middle of the next stance (so the stance foot is symmetric about the
+   nominal), dropped onto the terrain: the foot frame is the centre of the foot's sphere
+   (``robot.foot_radius``), so it sits at ``s + r n(s)`` above the surface point s below the
+   nominal. A stance foot is fixed in the world. A swing goes from its liftoff point to its
+   touchdown point in ``(1 - duty) T``: vertically up to ``max(terrain along the segment,
+   sampled at half the terrain's cell) + r + step_height`` over its first half and down
+   over its second (quintic smoothsteps), horizontally by a quintic smoothstep over the
+   middle ``1 - 2 SWING_LIFT_SHARE`` of it (the foot rises before it moves and stops before
+   it lands). Every piece has zero velocity and acceleration at its ends: the path is C2.
+3. **Joint references** (:class:`WalkReference`): on a grid of ``grid`` seconds plus every
+   liftoff, touchdown, swing knot, load-ramp end and the body ramp's end, each foot target
+   is expressed in the body frame (the planned body pose inverse times the world target,
+   with its velocity and acceleration) and solved on the fixed-base ``robot.leg(name)``
+   (whose world frame is the body frame) by :class:`~uwrctl_pin.walking.ik.FootIK` (full 3-D
+   position task, warm-started from the previous node), then ``v = J^+ pdot`` and
+   ``a = J^+ (pddot - Jdot v)``; between nodes a quintic Hermite
+   (:func:`~uwrctl_pin.walking.reference.hermite_table`, with a period longer than the run
+   so that it never wraps).
+4. **Feed-forward**: at every node the static stance torques of the planned configuration,
+   ``robot.stance_torques(q_plan, stance, buoyancy(q_plan), weights)``, linearly
+   interpolated between nodes. Chosen for continuity: each stance foot's weight in the
+   force distribution (``min sum |F|^2 / w``) ramps from 0 to 1 over ``load_ramp`` after
+   touchdown and back to 0 over the same before liftoff (quintic smoothstep), so a foot is
+   loaded and unloaded continuously; a swing leg's share is 0 (its joints hold its own
+   weight only).
+
+Cost (precompute, not online): one IK solve, one SVD and one static balance per node and
+leg, about 0.1 ms each in Python: a 30 s crab walk at 5 ms (6.4e3 nodes x 6 legs) takes a
+few seconds (:attr:`WalkPlan.precompute_seconds`, measured). Online, a reference costs a
+compiled table look-up and the feed-forward a compiled linear interpolation. Node counts
+are refused beyond :data:`~uwrctl_pin.limits.MAX_WALK_NODES` before any work.
+
+Unreachable targets, joint limits and singular configurations raise
+:class:`~uwrctl_pin.exceptions.WorkspaceError` naming the leg, the time and the point.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from .._kernels import jit
+from ..effects.terrain import Terrain
+from ..exceptions import GaitError, ParameterError, WorkspaceError
+from ..limits import MAX_WALK_NODES
+from ..sim.references import Reference
+from .ik import FootIK
+from .reference import hermite_coefficients, hermite_table
+from .robot_gait import GaitSchedule, RobotGait, support_margin
+from .stance import MIN_CONDITIONING, default_stance
+
+__all__ = ["BodyCommand", "BodyPath", "WalkReference", "WalkPlan", "plan_walk",
+           "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID"]
+
+#: Share of the swing at each end where the foot moves vertically only.
+SWING_LIFT_SHARE = 0.2
+#: Standard deviation of the body height's smoothing, in gait periods of progress S.
+SMOOTHING_PERIODS = 0.5
+#: Default grid step of the joint references [s].
+DEFAULT_GRID = 0.005
+#: Smallest sigma_min / sigma_max of a foot Jacobian along the plan.
+PLAN_MIN_CONDITIONING = 1e-2
+
+
+def smoothstep(u: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The quintic smoothstep ``10 u^3 - 15 u^4 + 6 u^5`` of u clipped to [0, 1], with its
+    first two derivatives (zero at both ends)."""
+    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    u2 = u * u
+    return (u2 * u * (10.0 + u * (-15.0 + 6.0 * u)),
+            30.0 * u2 * (1.0 - u) ** 2,
+            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
+
+
+def _real(name: str, value: object, low: float | None = None, strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value):
+        raise ParameterError(f"{name} must be a finite number, got {value!r}")
+    value = float(value)
+    if low is not None and (value < low or (strict and value == low)):
+        raise ParameterError(f"{name} must be {'>' if strict else '>='} {low:g}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class BodyCommand:
+    """What the body does: speed, direction and yaw rate in its plane, height, ramp.
+
+    Attributes:
+        speed: Walking speed [m/s] (>= 0).
+        direction: Direction of the velocity in the body frame [rad] from +x towards +y;
+            pi/2 = +y, the crab's sideways walk (the default).
+        yaw_rate: Turn rate [rad/s] (counter-clockwise seen from above).
+        height: Body frame above the smoothed terrain under the feet [m] (> 0); None = the
+            standing height.
+        ramp: Time [s] over which speed and yaw rate rise from 0 (>= 0; quintic smoothstep).
+
+    Raises:
+        ParameterError: A negative speed, height or ramp, or a value that is not finite.
+    """
+
+    speed: float = 0.1
+    direction: float = 0.5 * math.pi
+    yaw_rate: float = 0.0
+    height: float | None = None
+    ramp: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "speed", _real("command speed [m/s]", self.speed, 0.0))
+        object.__setattr__(self, "direction", _real("command direction [rad]", self.direction))
+        object.__setattr__(self, "yaw_rate", _real("command yaw rate [rad/s]", self.yaw_rate))
+        if self.height is not None:
+            object.__setattr__(self, "height", _real("command height [m]", self.height, 0.0,
+                                                     strict=True))
+        object.__setattr__(self, "ramp", _real("command ramp [s]", self.ramp, 0.0))
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready fields."""
+        return {"speed": self.speed, "direction": self.direction, "yaw_rate": self.yaw_rate,
+                "height": self.height, "ramp": self.ramp}
+
+
+class BodyPath:
+    """The planned body pose (module docstring, item 1) with its rates.
+
+    Args:
+        command: The body command (its height set).
+        start: (x0, y0, psi0) of the body at t = 0 [m, m, rad].
+        nominal: (n_legs, 3) nominal foot frames in the body frame [m].
+        terrain: The terrain.
+        period: Gait period T [s] (sets the smoothing and the sampling of Z).
+        duration: Length of the plan [s].
+    """
+
+    def __init__(self, command: BodyCommand, start: Sequence[float], nominal: np.ndarray,
+                 terrain: Terrain, period: float, duration: float) -> None:
+        self.command = command
+        self.start = tuple(float(s) for s in start)
+        self.height = float(command.height)  # type: ignore[arg-type]
+        self.step = period / 20.0
+        s_end = float(self.progress(np.array([duration]))[0][0]) + 2.0 * period
+        n = int(math.ceil(s_end / self.step)) + 1
+        S = self.step * np.arange(n)
+        x, y, psi = self.planar(S)[:3]
+        c, s = np.cos(psi), np.sin(psi)
+        fx = x[:, None] + c[:, None] * nominal[None, :, 0] - s[:, None] * nominal[None, :, 1]
+        fy = y[:, None] + s[:, None] * nominal[None, :, 0] + c[:, None] * nominal[None, :, 1]
+        raw = np.mean(terrain.height(fx, fy), axis=1)
+        sigma = SMOOTHING_PERIODS * period / self.step
+        half = int(math.ceil(4.0 * sigma))
+        kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma) ** 2)
+        kernel /= kernel.sum()
+        smooth = np.convolve(np.pad(raw, half, mode="edge"), kernel, mode="valid")
+        #: Control points of the cubic B-spline Z (two edge copies each side).
+        self.control = np.pad(smooth, 2, mode="edge")
+        self.s_max = S[-1]
+
+    # ------------------------------------------------------------------ progress, plane
+    def progress(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(S, dS/dt, d2S/dt2) at t: the ramped progress [s] (0 before t = 0)."""
+        t = np.asarray(t, dtype=float)
+        R = self.command.ramp
+        if R == 0.0:
+            on = t >= 0.0
+            return np.where(on, t, 0.0), on.astype(float), np.zeros_like(t)
+        u = np.clip(t / R, 0.0, 1.0)
+        sig, dsig, _ = smoothstep(u)
+        S = np.where(t >= R, t - 0.5 * R, R * u ** 4 * (2.5 + u * (-3.0 + u)))
+        return np.where(t > 0.0, S, 0.0), sig, dsig / R
+
+    def planar(self, S: ArrayLike) -> tuple[np.ndarray, ...]:
+        """(x, y, psi, x', y', psi', x'', y''): the pose at progress S and its S-rates."""
+        S = np.asarray(S, dtype=float)
+        v, d, w = self.command.speed, self.command.direction, self.command.yaw_rate
+        x0, y0, psi0 = self.start
+        half = 0.5 * w * S
+        chord = v * S * np.sinc(half / math.pi)
+        mid = psi0 + d + half
+        heading = psi0 + d + w * S
+        x, y = x0 + chord * np.cos(mid), y0 + chord * np.sin(mid)
+        cos, sin = np.cos(heading), np.sin(heading)
+        return (x, y, psi0 + w * S, v * cos, v * sin, np.full_like(S, w),
+                -v * w * sin, v * w * cos)
+
+    def terrain_level(self, S: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Z, Z', Z''): the smoothed terrain under the footprint at progress S (B-spline)."""
+        S = np.clip(np.asarray(S, dtype=float), 0.0, self.s_max)
+        f = S / self.step
+        j = np.minimum(np.floor(f).astype(int), self.control.size - 5)
+        u = f - j
+        P = self.control
+        p0, p1, p2, p3 = P[j], P[j + 1], P[j + 2], P[j + 3]  # P[j + 1] is node j
+        m = 1.0 - u
+        Z = (m ** 3 * p0 + (3 * u ** 3 - 6 * u ** 2 + 4) * p1
+             + (-3 * u ** 3 + 3 * u ** 2 + 3 * u + 1) * p2 + u ** 3 * p3) / 6.0
+        dZ = (-3 * m ** 2 * p0 + (9 * u ** 2 - 12 * u) * p1 + (-9 * u ** 2 + 6 * u + 3) * p2
+              + 3 * u ** 2 * p3) / (6.0 * self.step)
+        ddZ = (6 * m * p0 + (18 * u - 12) * p1 + (-18 * u + 6) * p2 + 6 * u * p3) \
+            / (6.0 * self.step ** 2)
+        return Z, dZ, ddZ
+
+    def state(self, t: ArrayLike) -> tuple[np.ndarray, ...]:
+        """(position (n, 3), velocity (n, 3), acceleration (n, 3), yaw, yaw rate, yaw acc)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        S, dS, ddS = self.progress(t)
+        x, y, psi, x1, y1, psi1, x2, y2 = self.planar(S)
+        Z, Z1, Z2 = self.terrain_level(S)
+        position = np.stack([x, y, Z + self.height], axis=1)
+        velocity = np.stack([x1, y1, Z1], axis=1) * dS[:, None]
+        acceleration = np.stack([x2, y2, Z2], axis=1) * (dS ** 2)[:, None] \
+            + np.stack([x1, y1, Z1], axis=1) * ddS[:, None]
+        return position, velocity, acceleration, psi, psi1 * dS, psi1 * ddS
+
+    def poses(self, t: ArrayLike) -> np.ndarray:
+        """(n, 7) xyz + quaternion (x, y, z, w) of pure yaw."""
+        position, _, _, psi = self.state(t)[:4]
+        half = 0.5 * psi
+        zeros = np.zeros_like(psi)
+        return np.column_stack([position, zeros, zeros, np.sin(half), np.cos(half)])
+
+
+class WalkReference(Reference):
+    """A leg's joint reference of a walk: a non-wrapping quintic Hermite table.
+
+    ``evaluate_into`` clamps t to the plan's ``[times[0], times[-1]]`` and looks up
+    :func:`~uwrctl_pin.walking.reference.hermite_table` with a period longer than the plan
+    (so it never wraps): q_d is C2 and v_d, a_d are its exact derivatives.
+
+    Attributes:
+        leg: Leg name; joint_names: its joints (the fixed-base Leg's order); times, q_nodes,
+        v_nodes, a_nodes: the grid and the IK at its nodes.
+    """
+
+    def __init__(self, leg: str, joint_names: Sequence[str], times: np.ndarray,
+                 Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> None:
+        self.leg = leg
+        self.joint_names = tuple(joint_names)
+        self.p = Q.shape[1]
+        self.times = np.ascontiguousarray(times, dtype=float)
+        self.q_nodes, self.v_nodes, self.a_nodes = Q, V, A
+        self.coeffs = hermite_coefficients(self.times, Q, V, A)
+        self.start, self.end = float(self.times[0]), float(self.times[-1])
+        self.span = 2.0 * (self.end - self.start) + 1.0
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d) at t (clamped to the plan)."""
+        q, v, a = np.empty(self.p), np.empty(self.p), np.empty(self.p)
+        self.evaluate_into(t, q, v, a)
+        return q, v, a
+
+    def evaluate_into(self, t: float, q_d: np.ndarray, v_d: np.ndarray,
+                      a_d: np.ndarray) -> None:
+        """Write (q_d, v_d, a_d) at t into preallocated arrays (compiled look-up)."""
+        s = min(max(float(t), self.start), self.end)
+        hermite_table(s, self.start, self.span, self.times, self.coeffs, q_d, v_d, a_d)
+
+    def __repr__(self) -> str:
+        return f"WalkReference(leg={self.leg!r}, nodes={self.times.size})"
+
+
+@jit
+def _lerp_table(t, times, values, out):  # pragma: no cover - numba
+    """Linear interpolation of the rows ``values`` (n, m) at t, clamped to the table."""
+    n = times.shape[0]
+    if t <= times[0]:
+        out[:] = values[0]
+        return
+    if t >= times[n - 1]:
+        out[:] = values[n - 1]
+        return
+    lo, hi = 0, n - 2
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if times[mid] <= t:
+            lo = mid
+        else:
+            hi = mid - 1
+    s = (t - times[lo]) / (times[lo + 1] - times[lo])
+    for i in range(out.shape[0]):
+        out[i] = (1.0 - s) * values[lo, i] + s * values[lo + 1, i]
+
+
+def _yaw_frame(d: np.ndarray, dd: np.ndarray, ddd: np.ndarray, psi: np.ndarray,
+               dpsi: np.ndarray, ddpsi: np.ndarray) -> tuple[np.ndarray, ...]:
+    """World offsets d (n, 3) and their rates in the body frame rotated by yaw psi.
+
+    ``p = A d`` with ``A = Rz(-psi)``; with ``theta = -psi`` and ``S`` the cross product
+    with z: ``pdot = theta' S A d + A d'``, ``pddot = theta'' S A d + theta'^2 S^2 A d +
+    2 theta' S A d' + A d''``.
+    """
+    c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
+
+    def rot(v):  # Rz(-psi) v
+        return np.column_stack([c[:, 0] * v[:, 0] + s[:, 0] * v[:, 1],
+                                -s[:, 0] * v[:, 0] + c[:, 0] * v[:, 1], v[:, 2]])
+
+    def cross_z(v):
+        return np.column_stack([-v[:, 1], v[:, 0], np.zeros(len(v))])
+
+    th1, th2 = -dpsi[:, None], -ddpsi[:, None]
+    Ad, Add, Addd = rot(d), rot(dd), rot(ddd)
+    SAd = cross_z(Ad)
+    p = Ad
+    pd = th1 * SAd + Add
+    pdd = th2 * SAd + th1 ** 2 * cross_z(SAd) + 2.0 * th1 * cross_z(Add) + Addd
+    return p, pd, pdd
+
+
+@dataclass(frozen=True)
+class Footholds:
+    """A leg's steps: footholds, swing times and apexes (world frame).
+
+    Attributes:
+        frames: (K + 1, 3) foot frame at each foothold (sphere centre), K swings.
+        surface: (K + 1, 3) the terrain point below each (the contact point).
+        liftoff, touchdown: (K,) swing times [s].
+        apex: (K,) the foot frame's height at mid-swing [m].
+    """
+
+    frames: np.ndarray
+    surface: np.ndarray
+    liftoff: np.ndarray
+    touchdown: np.ndarray
+    apex: np.ndarray
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World foot frame target (n, 3) at times t with velocity and acceleration."""
+        t = np.asarray(t, dtype=float)
+        n = t.size
+        j = np.searchsorted(self.liftoff, t, side="right")  # liftoffs at or before t
+        p = self.frames[j].copy()
+        pd, pdd = np.zeros((n, 3)), np.zeros((n, 3))
+        k = j - 1
+        swing = (k >= 0) & (t < self.touchdown[np.maximum(k, 0)]) if self.liftoff.size \
+            else np.zeros(n, bool)
+        if not np.any(swing):
+            return p, pd, pdd
+        k = k[swing]
+        lo, td = self.liftoff[k], self.touchdown[k]
+        Ts = td - lo
+        tau = (t[swing] - lo) / Ts
+        P0, P1 = self.frames[k], self.frames[k + 1]
+        move = 1.0 - 2.0 * SWING_LIFT_SHARE
+        sg, dsg, ddsg = smoothstep((tau - SWING_LIFT_SHARE) / move)
+        delta = P1 - P0
+        h = (move * Ts)[:, None]
+        xy = P0[:, :2] + delta[:, :2] * sg[:, None]
+        vxy = delta[:, :2] * (dsg[:, None] / h)
+        axy = delta[:, :2] * (ddsg[:, None] / h ** 2)
+        up = tau < 0.5
+        base = np.where(up, P0[:, 2], self.apex[k])
+        rise = np.where(up, self.apex[k] - P0[:, 2], P1[:, 2] - self.apex[k])
+        zs, dzs, ddzs = smoothstep(np.where(up, 2.0 * tau, 2.0 * tau - 1.0))
+        p[swing] = np.column_stack([xy, base + rise * zs])
+        pd[swing] = np.column_stack([vxy, rise * dzs * 2.0 / Ts])
+        pdd[swing] = np.column_stack([axy, rise * ddzs * 4.0 / Ts ** 2])
+        return p, pd, pdd
+
+    def knots(self) -> np.ndarray:
+        """Times where the swing path changes piece (liftoff, touchdown, inner knots)."""
+        Ts = self.touchdown - self.liftoff
+        a = SWING_LIFT_SHARE
+        return np.concatenate([self.liftoff, self.touchdown, self.liftoff + a * Ts,
+                               self.liftoff + 0.5 * Ts, self.touchdown - a * Ts])
+
+
+class WalkPlan:
+    """A precomputed walk (module docstring); build it with :func:`plan_walk`.
+
+    Attributes:
+        robot, gait (resolved), command (its height set), terrain, duration, grid: inputs.
+        legs: Leg names, in the robot's order.
+        references: Leg -> :class:`WalkReference` (the fixed-base Leg's joint order).
+        times: The grid's nodes [s].
+        schedule: The gait's :class:`~uwrctl_pin.walking.robot_gait.GaitSchedule`.
+        body: The :class:`BodyPath`.
+        footholds: Leg -> :class:`Footholds`.
+        nominal: (n_legs, 3) nominal foot frames in the body frame [m].
+        standing: The standing configuration the nominal footholds come from.
+        load_ramp: Load-in / load-out time of a stance foot in the feed-forward [s].
+        precompute_seconds: Wall time of :func:`plan_walk` [s].
+    """
+
+    def __init__(self) -> None:  # filled by plan_walk
+        self.robot: Any = None
+        self.legs: tuple[str, ...] = ()
+        self.references: dict[str, WalkReference] = {}
+        self.precompute_seconds = 0.0
+
+    # ------------------------------------------------------------------ gait
+    def stance(self, t: float) -> np.ndarray:
+        """(n_legs,) bool: planned stance at t."""
+        return self.schedule.stance_table([float(t)])[0]
+
+    def stance_table(self, times: ArrayLike) -> np.ndarray:
+        """(n, n_legs) bool: planned stance at each time."""
+        return self.schedule.stance_table(times)
+
+    def load_weights(self, times: ArrayLike) -> np.ndarray:
+        """(n, n_legs) weight of each foot in the force distribution (0 in swing)."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        out = np.zeros((times.size, len(self.legs)))
+        r = self.load_ramp
+        for i, name in enumerate(self.legs):
+            f = self.footholds[name]
+            j = np.searchsorted(f.liftoff, times, side="right")
+            previous = np.where(j > 0, f.touchdown[np.maximum(j - 1, 0)], -np.inf) \
+                if f.liftoff.size else np.full(times.size, -np.inf)
+            following = np.where(j < f.liftoff.size, f.liftoff[np.minimum(j, f.liftoff.size
+                                                                          - 1)], np.inf) \
+                if f.liftoff.size else np.full(times.size, np.inf)
+            share = np.minimum(times - previous, following - times) / r
+            out[:, i] = np.where(share >= 0.0, smoothstep(share)[0], 0.0)
+        return out
+
+    # ------------------------------------------------------------------ body, feet
+    def body_pose(self, t: float) -> np.ndarray:
+        """(7,) planned body pose: xyz + quaternion (x, y, z, w)."""
+        return self.body.poses([float(t)])[0]
+
+    def body_poses(self, times: ArrayLike) -> np.ndarray:
+        """(n, 7) planned body poses."""
+        return self.body.poses(times)
+
+    def commanded_displacement(self, t: float) -> np.ndarray:
+        """(3,) planned (x, y, yaw) of the body at t minus that at t = 0 (world frame)."""
+        S = self.body.progress(np.array([float(t), 0.0]))[0]
+        x, y, psi = self.body.planar(S)[:3]
+        return np.array([x[0] - x[1], y[0] - y[1], psi[0] - psi[1]])
+
+    def foot_targets(self, times: ArrayLike) -> np.ndarray:
+        """(n, n_legs, 3) planned world foot frame positions."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        return np.stack([self.footholds[n].evaluate(times)[0] for n in self.legs], axis=1)
+
+    def joint_references(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d) of every joint at t in the robot's joint order."""
+        nj = len(self.robot.joint_names)
+        q, v, a = np.zeros(nj), np.zeros(nj), np.zeros(nj)
+        for name in self.legs:
+            index = self.robot.legs[name].joint_index
+            qi, vi, ai = self.references[name].evaluate(t)
+            q[index], v[index], a[index] = qi, vi, ai
+        return q, v, a
+
+    def configuration(self, t: float) -> np.ndarray:
+        """(nq,) planned configuration: body pose and every leg's q_d at t."""
+        q = pin.neutral(self.robot.model)
+        q[:7] = self.body_pose(t)
+        for name in self.legs:
+            q = self.robot.with_leg_coordinates(q, name, self.references[name].evaluate(t)[0])
+        return q
+
+    def initial_configuration(self) -> np.ndarray:
+        """The plan at t = 0 with its lowest foot contact point on the terrain.
+
+        Every foot stands at t = 0 on its first foothold (a contact point on the terrain to
+        the IK's tolerance); the body is shifted vertically by the lowest foot's gap (a
+        rounding) so that foot touches exactly.
+        """
+        q = self.configuration(0.0)
+        feet = self.robot.foot_positions(q)
+        gaps = [self._gap(name, feet[name]) for name in self.legs]
+        q[2] -= min(gaps)
+        return q
+
+    def _gap(self, name: str, frame: np.ndarray) -> float:
+        """Height of the foot sphere's lowest point along the normal above the terrain."""
+        r = self.robot.foot_radius(name)
+        s = frame.copy()
+        for _ in range(5):  # the surface point s with frame = s + r n(s)
+            n = self.terrain.normal(s[0], s[1])
+            s = frame - r * n
+        return float(s[2] - self.terrain.height(s[0], s[1]))
+
+    def feedforward_into(self, t: float, out: np.ndarray) -> None:
+        """Write the planned static stance torques at t into out (n_joints,), robot order."""
+        _lerp_table(float(t), self.times, self.feedforward_table, out)
+
+    def stability_margins(self, times: ArrayLike) -> np.ndarray:
+        """(n,) static margin [m] of the planned support polygon about the planned CoM.
+
+        The stance feet's contact points and the centre of mass of the planned
+        configuration, projected on the horizontal (:func:`support_margin`).
+        """
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        stance = self.stance_table(times)
+        targets = self.foot_targets(times)
+        out = np.empty(times.size)
+        model, data = self.robot.model, self.robot.model.createData()
+        for k, t in enumerate(times):
+            com = pin.centerOfMass(model, data, self.configuration(float(t)))
+            out[k] = support_margin(targets[k, stance[k], :2], com[:2])
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description of the plan."""
+        return {"robot": self.robot.name, "legs": list(self.legs),
+                "gait": self.gait.describe(), "command": self.command.describe(),
+                "terrain": self.terrain.describe(), "duration": self.duration,
+                "grid": self.grid, "nodes": int(self.times.size),
+                "load_ramp": self.load_ramp,
+                "steps": {n: int(self.footholds[n].liftoff.size) for n in self.legs},
+                "precompute_seconds": self.precompute_seconds}
+
+
+def _standing(robot, angles) -> np.ndarray:
+    """The standing configuration; a leg singular or off its limits there takes its
+    :func:`~uwrctl_pin.walking.stance.default_stance` posture (when no angles are given)."""
+    q = robot.standing_configuration(angles)
+    values = np.zeros(len(robot.joint_names))
+    for name, record in robot.legs.items():
+        values[record.joint_index] = robot.leg_coordinates(name, q)
+    changed = False
+    for name, record in robot.legs.items():
+        leg = robot.leg(name)
+        ik = FootIK(leg, record.foot, np.eye(3), method="clik")
+        qi = robot.leg_coordinates(name, q)
+        within = np.all(qi >= leg.lower - 1e-9) and np.all(qi <= leg.upper + 1e-9)
+        conditioning = ik.conditioning(qi)
+        if conditioning >= MIN_CONDITIONING and within:
+            continue
+        if angles is not None:
+            raise WorkspaceError(
+                f"leg '{name}' of robot '{robot.name}' stands singular or off its limits in "
+                f"the given standing angles (sigma_min/sigma_max {conditioning:.3g}, q = "
+                f"{np.round(qi, 4).tolist()}); give another posture")
+        values[record.joint_index] = default_stance(leg, foot=record.foot).posture
+        changed = True
+    return robot.standing_configuration(values) if changed else q
+
+
+def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
+              duration: float, *, grid: float = DEFAULT_GRID,
+              buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
+              standing: Mapping[str, float] | Sequence[float] | None = None,
+              start: Sequence[float] = (0.0, 0.0, 0.0),
+              load_ramp: float | None = None) -> WalkPlan:
+    """Precompute a walk of ``robot`` on ``terrain`` (module docstring).
+
+    Args:
+        robot: A :class:`~uwrctl_pin.robot.Robot`.
+        gait: Its gait; unset fields take the robot's defaults (:meth:`RobotGait.resolve`).
+        command: The body command.
+        terrain: The known terrain (heights and normals).
+        duration: Length of the plan [s] (> 0).
+        grid: Step of the reference grid [s] (> 0).
+        buoyancy: Optional ``q -> generalized force (nv,)`` of the water (feed-forward).
+        standing: Standing joint angles (default the robot's; a leg singular there takes
+            :func:`~uwrctl_pin.walking.stance.default_stance`, e.g. solo12's straight legs).
+        start: (x, y, yaw) of the body at t = 0 [m, m, rad].
+        load_ramp: Load ramp of a stance foot in the feed-forward [s]; default 0.1 of the
+            stance time.
+
+    Raises:
+        ParameterError: Bad duration, grid, start, buoyancy or load ramp; too many nodes
+            (:data:`~uwrctl_pin.limits.MAX_WALK_NODES`).
+        GaitError: Bad gait (offsets naming unknown legs, ...).
+        WorkspaceError: A foot target out of reach, a joint limit or a singularity (names
+            the leg, the time and the point).
+    """
+    began = time.perf_counter()
+    from ..robot.robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise ParameterError(f"plan_walk needs a Robot, got {type(robot).__name__}")
+    if not isinstance(gait, RobotGait):
+        raise GaitError(f"plan_walk needs a RobotGait, got {type(gait).__name__}")
+    if not isinstance(command, BodyCommand):
+        raise ParameterError(f"plan_walk needs a BodyCommand, got {type(command).__name__}")
+    if not isinstance(terrain, Terrain):
+        raise ParameterError(f"plan_walk needs a Terrain, got {type(terrain).__name__}")
+    duration = _real("walk duration [s]", duration, 0.0, strict=True)
+    grid = _real("walk grid [s]", grid, 0.0, strict=True)
+    if buoyancy is not None and not callable(buoyancy):
+        raise ParameterError(f"buoyancy must be a callable q -> generalized force, got "
+                             f"{buoyancy!r:.60}")
+    try:
+        start = tuple(_real("start", s) for s in start)
+    except TypeError:
+        raise ParameterError(f"start must be (x, y, yaw), got {start!r}") from None
+    if len(start) != 3:
+        raise ParameterError(f"start must be (x, y, yaw), got {start!r}")
+
+    q_stand = _standing(robot, standing)
+    gait = gait.resolve(robot, q_stand)
+    legs = robot.leg_names
+    T, duty = gait.period, gait.duty
+    # The node count, bounded before any work: the uniform grid plus 7 knots per swing.
+    estimate = (math.ceil(duration / grid) + 1 + len(legs) * 7 * (duration / T + 2)) \
+        * len(legs)
+    if estimate > MAX_WALK_NODES:
+        raise ParameterError(
+            f"a walk of {duration:.4g} s on a {grid:.4g} s grid with {len(legs)} legs needs "
+            f"about {estimate:.3g} IK solves, more than the limit {MAX_WALK_NODES:.3g}; "
+            f"shorten the duration or coarsen the grid")
+    ramp = 0.1 * duty * T if load_ramp is None else _real("load ramp [s]", load_ramp, 0.0,
+                                                          strict=True)
+    if ramp > 0.5 * duty * T:
+        raise ParameterError(f"load ramp {ramp:.4g} s is longer than half the stance "
+                             f"{0.5 * duty * T:.4g} s")
+
+    base = q_stand[:3]
+    feet = robot.foot_positions(q_stand)
+    nominal = np.array([feet[n] - base for n in legs])
+    height = float(q_stand[2]) if command.height is None else command.height
+    command = BodyCommand(command.speed, command.direction, command.yaw_rate, height,
+                          command.ramp)
+    body = BodyPath(command, start, nominal, terrain, T, duration)
+    schedule = GaitSchedule(gait, legs, duration)
+
+    # Footholds of every step (module docstring, item 2).
+    spacing = 0.5 * min(terrain.heightfield.spacing)
+    footholds: dict[str, Footholds] = {}
+    for i, name in enumerate(legs):
+        lo, td = schedule.liftoff[i], schedule.touchdown[i]
+        mids = np.concatenate([[0.0], td + 0.5 * duty * T])
+        position, _, _, psi = body.state(mids)[:4]
+        S = body.progress(mids)[0]
+        x, y = body.planar(S)[:2]
+        c, s = np.cos(psi), np.sin(psi)
+        fx = x + c * nominal[i, 0] - s * nominal[i, 1]
+        fy = y + s * nominal[i, 0] + c * nominal[i, 1]
+        r = robot.foot_radius(name)
+        surface = np.column_stack([fx, fy, terrain.height(fx, fy)])
+        frames = surface + r * terrain.normal(fx, fy)
+        apex = np.empty(lo.size)
+        step_height = gait.step_height
+        for k in range(lo.size):
+            a, b = frames[k, :2], frames[k + 1, :2]
+            count = max(9, int(math.ceil(np.linalg.norm(b - a) / spacing)) + 1)
+            u = np.linspace(0.0, 1.0, count)
+            line = a[None, :] + u[:, None] * (b - a)[None, :]
+            apex[k] = float(np.max(terrain.height(line[:, 0], line[:, 1]))) + r + step_height
+        footholds[name] = Footholds(frames, surface, lo, td, apex)
+
+    # The grid: uniform, plus every knot (event, swing piece, load ramp, body ramp).
+    knots = [np.array([0.0, duration, min(command.ramp, duration)])]
+    for name in legs:
+        f = footholds[name]
+        knots += [f.knots(), f.touchdown + ramp, f.liftoff - ramp]
+    knots = np.concatenate(knots)
+    knots = np.unique(knots[(knots >= 0.0) & (knots <= duration)])
+    uniform = np.linspace(0.0, duration, int(math.ceil(duration / grid)) + 1)
+    near = np.searchsorted(knots, uniform)
+    gap = np.minimum(np.abs(uniform - knots[np.clip(near, 0, knots.size - 1)]),
+                     np.abs(uniform - knots[np.clip(near - 1, 0, knots.size - 1)]))
+    times = np.unique(np.concatenate([knots, uniform[gap > 1e-3 * grid]]))
+    times = times[np.concatenate([[True], np.diff(times) > 1e-9])]
+
+    # Joint references per leg (module docstring, item 3).
+    position, velocity, acceleration, psi, dpsi, ddpsi = body.state(times)
+    references: dict[str, WalkReference] = {}
+    Qs = {}
+    for i, name in enumerate(legs):
+        record = robot.legs[name]
+        leg = robot.leg(name)
+        ik = FootIK(leg, record.foot, np.eye(3), method="clik")
+        world, world_d, world_dd = footholds[name].evaluate(times)
+        p, pd, pdd = _yaw_frame(world - position, world_d - velocity,
+                                world_dd - acceleration, psi, dpsi, ddpsi)
+        n, m = times.size, leg.p
+        Q, V, A = np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m))
+        q = robot.leg_coordinates(name, q_stand)
+        for k in range(n):
+            tk = float(times[k])
+            if k:
+                q = Q[k - 1] + V[k - 1] * (tk - times[k - 1])
+            where = (f"at t = {tk:.6g} s, foot target {np.round(world[k], 6).tolist()} m "
+                     f"(world), {np.round(p[k], 6).tolist()} m (body)")
+            try:
+                q = ik.solve(p[k], q, t=tk)
+            except WorkspaceError as exc:
+                raise WorkspaceError(f"leg '{name}' cannot reach its foot target {where}: "
+                                     f"{exc}") from None
+            J = ik.jacobian(q)
+            U, sv, Vt = np.linalg.svd(J)
+            conditioning = sv[-1] / sv[0] if sv[0] > 0 else 0.0
+            if conditioning < PLAN_MIN_CONDITIONING:
+                raise WorkspaceError(
+                    f"leg '{name}' passes a singularity {where}: sigma_min/sigma_max = "
+                    f"{conditioning:.3g} < {PLAN_MIN_CONDITIONING:g} (q = "
+                    f"{np.round(q, 4).tolist()})")
+            off = np.flatnonzero((q < leg.lower - 1e-9) | (q > leg.upper + 1e-9))
+            if off.size:
+                j = int(off[0])
+                raise WorkspaceError(
+                    f"leg '{name}' needs joint '{leg.joint_names[j]}' at {q[j]:.4g}, outside "
+                    f"its limits [{leg.lower[j]:.4g}, {leg.upper[j]:.4g}] {where}")
+            J_pinv = (Vt.T / sv) @ U.T
+            Q[k] = q
+            V[k] = J_pinv @ pd[k]
+            A[k] = J_pinv @ (pdd[k] - ik.drift(q, V[k]))
+        references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
+        Qs[name] = Q
+
+    # Feed-forward (module docstring, item 4).
+    plan = WalkPlan()
+    plan.robot, plan.gait, plan.command, plan.terrain = robot, gait, command, terrain
+    plan.duration, plan.grid, plan.legs = duration, grid, legs
+    plan.references, plan.times, plan.schedule, plan.body = references, times, schedule, body
+    plan.footholds, plan.nominal, plan.standing, plan.load_ramp = (footholds, nominal,
+                                                                   q_stand, ramp)
+    weights = plan.load_weights(times)
+    poses = body.poses(times)
+    table = np.zeros((times.size, len(robot.joint_names)))
+    q = pin.neutral(robot.model)
+    direct = all(r.q_index.size == len(r.joints) for r in robot.legs.values())
+    for k in range(times.size):
+        q[:7] = poses[k]
+        for name in legs:
+            if direct:  # one coordinate per joint: write q_d as it is
+                q[robot.legs[name].q_index] = Qs[name][k]
+            else:
+                q = robot.with_leg_coordinates(q, name, Qs[name][k])
+        stance = [n for i, n in enumerate(legs) if weights[k, i] > 0.0]
+        force = None if buoyancy is None else buoyancy(q.copy())
+        table[k] = robot.stance_torques(q, stance=stance, generalized_force=force,
+                                        weights={n: weights[k, legs.index(n)]
+                                                 for n in stance})[0]
+    plan.feedforward_table = table
+    plan.precompute_seconds = time.perf_counter() - began
+    return plan
