@@ -88,8 +88,10 @@ PLAN_MIN_CONDITIONING = 1e-2
 
 
 def smoothstep(u: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The quintic smoothstep ``10 u^3 - 15 u^4 + 6 u^5`` of u clipped to [0, 1], with its
-    first two derivatives (zero at both ends)."""
+    """The quintic smoothstep ``10 u^3 - 15 u^4 + 6 u^5`` with its first two derivatives.
+
+    u is clipped to [0, 1]; both derivatives are zero at both ends.
+    """
     u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
     u2 = u * u
     return (u2 * u * (10.0 + u * (-15.0 + 6.0 * u)),
@@ -530,8 +532,11 @@ class WalkPlan:
 
 
 def _standing(robot, angles) -> np.ndarray:
-    """The standing configuration; a leg singular or off its limits there takes its
-    :func:`~uwrctl_pin.walking.stance.default_stance` posture (when no angles are given)."""
+    """The standing configuration of the plan's nominal footholds.
+
+    A leg singular or off its limits there takes its
+    :func:`~uwrctl_pin.walking.stance.default_stance` posture (when no angles are given).
+    """
     q = robot.standing_configuration(angles)
     values = np.zeros(len(robot.joint_names))
     for name, record in robot.legs.items():
@@ -677,7 +682,7 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
     position, velocity, acceleration, psi, dpsi, ddpsi = body.state(times)
     references: dict[str, WalkReference] = {}
     Qs = {}
-    for i, name in enumerate(legs):
+    for name in legs:
         record = robot.legs[name]
         leg = robot.leg(name)
         ik = FootIK(leg, record.foot, np.eye(3), method="clik")
