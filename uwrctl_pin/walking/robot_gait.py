@@ -150,7 +150,8 @@ class RobotGait:
     """A gait of a whole robot: a pattern or explicit offsets, period, duty, step height.
 
     Attributes:
-        pattern: A named pattern, or None when ``offsets`` are given.
+        pattern: A named pattern; ignored when ``offsets`` are given (the resolved gait
+            then has pattern None).
         offsets: Leg -> liftoff phase in [0, 1) (overrides the pattern); every leg named.
         period: T [s]; None = ``2 pi sqrt(h / |g|)`` (module docstring).
         duty: beta in (0, 1); None = the pattern's default (module docstring; explicit
@@ -224,17 +225,19 @@ class RobotGait:
                 raise GaitError(f"gait offsets miss leg(s) {', '.join(missing)} of robot "
                                 f"'{robot.name}'")
             offsets = {n: self.offsets[n] for n in robot.leg_names}
+            pattern = None  # explicit offsets override the pattern
         else:
             offsets = phase_offsets(robot, self.pattern)
-        duty = self.duty if self.duty is not None else _default_duty(robot, self.pattern,
-                                                                     offsets)
+            pattern = self.pattern
+        duty = self.duty if self.duty is not None else _default_duty(robot, pattern, offsets)
         h = standing_height(robot, q_standing)
         g = float(np.linalg.norm(robot.gravity))
         period = self.period if self.period is not None else (
             2.0 * math.pi * math.sqrt(h / g) if g > 0 and h > 0 else 1.0)
         height = self.step_height if self.step_height is not None \
             else STEP_HEIGHT_FRACTION * h
-        return replace(self, offsets=offsets, period=period, duty=duty, step_height=height)
+        return replace(self, pattern=pattern, offsets=offsets, period=period, duty=duty,
+                       step_height=height)
 
     def describe(self) -> dict:
         """JSON-ready fields."""

@@ -1,0 +1,314 @@
+"""The walking plan of a legged robot (uwrctl_pin.walking.robot_plan): real properties.
+
+Each plan is a few seconds of walking (a few hundred nodes, a second of precompute).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
+from uwrctl_pin.exceptions import GaitError, ParameterError, WorkspaceError
+from uwrctl_pin.robot import Robot, crab_robot, example_robot
+from uwrctl_pin.sim.references import Reference
+from uwrctl_pin.walking.robot_gait import GaitPattern, RobotGait
+from uwrctl_pin.walking.robot_plan import BodyCommand, WalkPlan, plan_walk
+
+DURATION = 3.0
+
+
+@pytest.fixture(scope="module")
+def crab() -> Robot:
+    return crab_robot()
+
+
+@pytest.fixture(scope="module")
+def rough() -> RoughSeabed:
+    return RoughSeabed(rms=0.03, correlation_length=0.5, seed=3, extent=8.0)
+
+
+@pytest.fixture(scope="module")
+def crab_flat(crab) -> WalkPlan:
+    return plan_walk(crab, RobotGait(GaitPattern.TRIPOD), BodyCommand(), FlatTerrain(),
+                     DURATION)
+
+
+@pytest.fixture(scope="module")
+def crab_rough(crab, rough) -> WalkPlan:
+    """Sideways and turning on the rough seabed."""
+    return plan_walk(crab, RobotGait(GaitPattern.TRIPOD), BodyCommand(yaw_rate=0.15), rough,
+                     DURATION, start=(0.3, -0.2, 0.4))
+
+
+@pytest.fixture(scope="module")
+def solo_flat() -> WalkPlan:
+    return plan_walk(example_robot("solo12"), RobotGait(GaitPattern.TRIPOD),
+                     BodyCommand(speed=0.05), FlatTerrain(), DURATION)
+
+
+PLANS = ["crab_flat", "crab_rough", "solo_flat"]
+
+
+def _foot_points(plan: WalkPlan, times: np.ndarray) -> np.ndarray:
+    """(n, legs, 3) world foot frames: FK of q_d on the fixed-base legs, then the body pose."""
+    out = np.zeros((times.size, len(plan.legs), 3))
+    poses = plan.body_poses(times)
+    for i, name in enumerate(plan.legs):
+        leg = plan.robot.leg(name)
+        data, fid = leg.model.createData(), leg.model.getFrameId(plan.robot.legs[name].foot)
+        for k, t in enumerate(times):
+            q = plan.references[name].evaluate(float(t))[0]
+            pin.framesForwardKinematics(leg.model, data, leg.configuration(q))
+            out[k, i] = pin.XYZQUATToSE3(poses[k]) * data.oMf[fid].translation
+    return out
+
+
+@pytest.mark.parametrize("name", PLANS)
+def test_reference_puts_the_foot_on_the_planned_target(name, request):
+    plan = request.getfixturevalue(name)
+    times = np.random.default_rng(7).uniform(0.0, DURATION, 40)
+    err = np.abs(_foot_points(plan, times) - plan.foot_targets(times)).max()
+    assert err < 1e-6
+    assert all(isinstance(r, Reference) for r in plan.references.values())
+    assert plan.stance_table(times).shape == (times.size, len(plan.legs))
+
+
+@pytest.mark.parametrize("name", PLANS)
+def test_rates_are_the_derivatives_of_the_reference(name, request):
+    plan = request.getfixturevalue(name)
+    h = 1e-5
+    for t in np.random.default_rng(8).uniform(0.1, DURATION - 0.1, 25):
+        for ref in plan.references.values():
+            q0, v0, a0 = ref.evaluate(t)
+            qm, vm, _ = ref.evaluate(t - h)
+            qp, vp, _ = ref.evaluate(t + h)
+            assert np.allclose((qp - qm) / (2 * h), v0, atol=1e-6 * (1 + np.abs(v0).max()))
+            assert np.allclose((vp - vm) / (2 * h), a0, atol=1e-4 * (1 + np.abs(a0).max()))
+            q, v, a = np.empty(ref.p), np.empty(ref.p), np.empty(ref.p)
+            ref.evaluate_into(t, q, v, a)
+            assert np.array_equal(q, q0) and np.array_equal(a, a0)
+
+
+def test_stance_feet_stay_fixed_in_the_world(crab_rough):
+    plan = crab_rough
+    checked = 0
+    for i, name in enumerate(plan.legs):
+        f = plan.footholds[name]
+        for k in range(f.liftoff.size - 1):  # the stance between two swings
+            a, b = f.touchdown[k], f.liftoff[k + 1]
+            times = np.linspace(a, min(b, DURATION), 7)
+            feet = _foot_points(plan, times)[:, i]
+            assert np.abs(feet - f.frames[k + 1]).max() < 1e-6
+            assert plan.stance_table(times[1:-1])[:, i].all()
+            checked += 1
+    assert checked >= 6
+
+
+def _surface_point(terrain, frame: np.ndarray, radius: float) -> np.ndarray:
+    """The terrain point s with frame = s + radius n(s) horizontally (fixed point)."""
+    s = frame.copy()
+    for _ in range(20):
+        s = frame - radius * terrain.normal(s[0], s[1])
+    return s
+
+
+def test_feet_touch_down_on_the_rough_terrain(crab_rough, rough):
+    plan = crab_rough
+    count = 0
+    for i, name in enumerate(plan.legs):
+        r = plan.robot.foot_radius(name)
+        assert r > 0
+        td = plan.footholds[name].touchdown
+        td = td[td <= DURATION]
+        feet = _foot_points(plan, td)[:, i]
+        for p in feet:
+            s = _surface_point(rough, p, r)
+            assert abs(s[2] - float(rough.height(s[0], s[1]))) < 1e-6
+            count += 1
+    assert count >= 12
+    heights = np.concatenate([f.surface[:, 2] for f in plan.footholds.values()])
+    assert np.ptp(heights) > 0.01  # the steps do land at different heights
+
+
+def test_swing_clears_the_terrain_at_its_middle(crab_rough, rough):
+    plan = crab_rough
+    for i, name in enumerate(plan.legs):
+        f = plan.footholds[name]
+        r = plan.robot.foot_radius(name)
+        mids = 0.5 * (f.liftoff + f.touchdown)
+        mids = mids[mids <= DURATION]
+        feet = _foot_points(plan, mids)[:, i]
+        clearance = feet[:, 2] - r - rough.height(feet[:, 0], feet[:, 1])
+        assert np.all(clearance >= 0.5 * plan.gait.step_height), (name, clearance)
+        assert not plan.stance_table(mids)[:, i].any()
+
+
+def test_body_walks_sideways_the_commanded_distance(crab_flat):
+    plan = crab_flat
+    cmd = plan.command
+    assert cmd.direction == pytest.approx(math.pi / 2)
+    travelled = cmd.speed * (DURATION - 0.5 * cmd.ramp)
+    end = plan.body_pose(DURATION)
+    assert end[:2] == pytest.approx([0.0, travelled], abs=1e-12)
+    assert plan.commanded_displacement(DURATION) == pytest.approx([0, travelled, 0], abs=1e-12)
+    # Level, at the standing height above the flat seabed.
+    assert end[3:] == pytest.approx([0, 0, 0, 1])
+    assert end[2] == pytest.approx(plan.standing[2], abs=1e-12)
+
+
+def test_body_turns_on_the_closed_form_arc(crab_rough):
+    plan = crab_rough
+    v, d, w, R = (plan.command.speed, plan.command.direction, plan.command.yaw_rate,
+                  plan.command.ramp)
+    x0, y0, psi0 = 0.3, -0.2, 0.4
+    for t in (0.4, 1.7, DURATION):
+        S = t - 0.5 * R if t >= R else R * ((t / R) ** 4 * 2.5 - 3 * (t / R) ** 5
+                                            + (t / R) ** 6)
+        psi = psi0 + w * S
+        x = x0 + v / w * (math.sin(psi + d) - math.sin(psi0 + d))
+        y = y0 - v / w * (math.cos(psi + d) - math.cos(psi0 + d))
+        pose = plan.body_pose(t)
+        assert pose[:2] == pytest.approx([x, y], abs=1e-12)
+        assert 2 * math.atan2(pose[5], pose[6]) == pytest.approx(psi, abs=1e-12)
+        assert plan.commanded_displacement(t) == pytest.approx([x - x0, y - y0, psi - psi0],
+                                                               abs=1e-12)
+    # The body's velocity is the command in its own frame (sideways), and the body's
+    # rates are the derivatives of its pose.
+    position, velocity, acceleration, yaw, rate, _ = plan.body.state(np.array([2.0]))
+    c, s = math.cos(yaw[0]), math.sin(yaw[0])
+    local = np.array([c * velocity[0, 0] + s * velocity[0, 1],
+                      -s * velocity[0, 0] + c * velocity[0, 1]])
+    assert local == pytest.approx([0.0, v], abs=1e-12)
+    assert rate[0] == pytest.approx(w)
+    h = 1e-5
+    p = plan.body.state(np.array([2.0 - h, 2.0 + h]))
+    assert (p[0][1] - p[0][0]) / (2 * h) == pytest.approx(velocity[0], abs=1e-8)
+    assert (p[1][1] - p[1][0]) / (2 * h) == pytest.approx(acceleration[0], abs=1e-6)
+
+
+def test_body_follows_the_terrain_height(crab_rough, rough):
+    plan = crab_rough
+    times = np.linspace(0, DURATION, 31)
+    z = plan.body_poses(times)[:, 2]
+    feet = plan.foot_targets(times)
+    under = rough.height(feet[..., 0], feet[..., 1]).mean(axis=1)
+    # Within the terrain's roughness of the mean under the feet plus the height.
+    assert np.abs(z - plan.command.height - under).max() < 3 * rough.rms
+
+
+def test_feedforward_is_the_stance_torques_when_every_foot_stands(crab):
+    """Liftoffs at 0.5 T and later: every foot stands, fully loaded, before 0.45 T."""
+    offsets = {n: 0.5 + 0.08 * k for k, n in enumerate(crab.leg_names)}
+    plan = plan_walk(crab, RobotGait(offsets=offsets, duty=0.6), BodyCommand(),
+                     FlatTerrain(), 1.0)
+    T = plan.gait.period
+    nodes = plan.times[(plan.times > 0.05 * T) & (plan.times < 0.4 * T)]
+    assert nodes.size > 10
+    assert np.all(plan.load_weights(nodes) == 1.0)
+    out = np.zeros(len(crab.joint_names))
+    for t in nodes[::5]:
+        plan.feedforward_into(float(t), out)
+        tau, _ = crab.stance_torques(plan.configuration(float(t)))
+        assert out == pytest.approx(tau, abs=1e-9)
+
+
+def test_feedforward_of_a_swing_leg_is_its_own_gravity(crab_flat):
+    plan = crab_flat
+    robot = plan.robot
+    data = robot.model.createData()
+    out = np.zeros(len(robot.joint_names))
+    checked = 0
+    for t in plan.times[(plan.times > 0.2) & (plan.times < DURATION)][::17]:
+        plan.feedforward_into(float(t), out)
+        g = pin.computeGeneralizedGravity(robot.model, data, plan.configuration(float(t)))
+        for i, name in enumerate(plan.legs):
+            if not plan.stance(float(t))[i]:
+                index = robot.legs[name].joint_index
+                assert out[index] == pytest.approx(g[6:][index], abs=1e-9)
+                checked += 1
+    assert checked > 10
+
+
+def test_feedforward_is_continuous_across_touchdown_and_liftoff(crab_flat):
+    plan = crab_flat
+    out_a, out_b = np.zeros(18), np.zeros(18)
+    events = plan.schedule.events()
+    events = events[(events > 0) & (events < DURATION)]
+    assert events.size >= 6
+    step = np.abs(np.diff(plan.feedforward_table, axis=0)).max()
+    for t in events:
+        plan.feedforward_into(t - 1e-7, out_a)
+        plan.feedforward_into(t + 1e-7, out_b)
+        assert np.abs(out_a - out_b).max() < 1e-3 * max(step, 1.0)
+    # The weight of a foot is 0 at touchdown and liftoff.
+    w = plan.load_weights(events)
+    stance = plan.stance_table(events)
+    for k, t in enumerate(events):
+        for i, name in enumerate(plan.legs):
+            f = plan.footholds[name]
+            if np.any(np.isclose(f.touchdown, t)) or np.any(np.isclose(f.liftoff, t)):
+                assert w[k, i] == pytest.approx(0.0, abs=1e-12)
+            elif not stance[k, i]:
+                assert w[k, i] == 0.0
+
+
+@pytest.mark.parametrize("pattern", [GaitPattern.WAVE, GaitPattern.RIPPLE])
+def test_wave_and_ripple_keep_the_com_inside_the_support(crab, pattern):
+    plan = plan_walk(crab, RobotGait(pattern), BodyCommand(), FlatTerrain(), 2.5, grid=0.01)
+    T = plan.gait.period
+    times = np.linspace(2.5 - T, 2.5, 60)  # a whole cycle at full speed
+    margins = plan.stability_margins(times)
+    assert margins.min() > 0.05, margins.min()
+
+
+def test_initial_configuration_stands_on_the_terrain(crab_rough, rough):
+    plan = crab_rough
+    q0 = plan.initial_configuration()
+    robot = plan.robot
+    assert q0[:2] == pytest.approx([0.3, -0.2])
+    feet = robot.foot_positions(q0)
+    gaps = []
+    for name in plan.legs:
+        s = _surface_point(rough, feet[name], robot.foot_radius(name))
+        gaps.append(s[2] - float(rough.height(s[0], s[1])))
+    assert min(gaps) == pytest.approx(0.0, abs=1e-12)
+    assert max(gaps) < 1e-3
+    q, _, _ = plan.joint_references(0.0)
+    assert q == pytest.approx(q0[7:])
+
+
+def test_solo12_walks_with_a_trot(solo_flat):
+    plan = solo_flat
+    assert plan.gait.offsets["FL"] == plan.gait.offsets["HR"]
+    assert plan.body_pose(DURATION)[1] == pytest.approx(0.05 * (DURATION - 0.5), abs=1e-12)
+    json.dumps(plan.describe())
+    assert plan.describe()["nodes"] == plan.times.size
+
+
+@pytest.mark.parametrize("kwargs", [{"speed": -0.1}, {"height": -0.2}, {"height": 0.0},
+                                    {"ramp": -1.0}, {"yaw_rate": float("inf")}])
+def test_bad_commands_are_named_errors(kwargs):
+    with pytest.raises(ParameterError):
+        BodyCommand(**kwargs)
+
+
+def test_bad_plans_are_named_errors(crab):
+    gait, cmd, flat = RobotGait(), BodyCommand(), FlatTerrain()
+    with pytest.raises(ParameterError, match="duration"):
+        plan_walk(crab, gait, cmd, flat, -1.0)
+    with pytest.raises(ParameterError, match="grid"):
+        plan_walk(crab, gait, cmd, flat, 1.0, grid=0.0)
+    with pytest.raises(ParameterError, match="limit"):
+        plan_walk(crab, gait, cmd, flat, 1e4, grid=1e-3)
+    with pytest.raises(GaitError, match="unknown leg"):
+        plan_walk(crab, RobotGait(offsets={"L1": 0.0, "Z": 0.5}), cmd, flat, 1.0)
+    with pytest.raises(ParameterError, match="Terrain"):
+        plan_walk(crab, gait, cmd, "flat", 1.0)
+    # The body 0.6 m above the seabed: no leg reaches down.
+    with pytest.raises(WorkspaceError, match=r"leg '\w+'.*t = 0 s.*foot target"):
+        plan_walk(crab, gait, BodyCommand(height=0.6), flat, 1.0)
