@@ -217,6 +217,18 @@ def test_feedforward_is_the_stance_torques_when_every_foot_stands(crab):
         assert out == pytest.approx(tau, abs=1e-9)
 
 
+def test_feedforward_with_buoyancy_of_a_share_of_gravity_scales_by_the_rest(crab_flat, crab):
+    """Water lifting 40 % of the weight (a generalized force 0.4 g(q)) leaves 60 % of every
+    torque, loaded feet and swinging legs alike (the balance is linear in the load)."""
+    data = crab.model.createData()
+    wet = plan_walk(crab, crab_flat.gait, crab_flat.command, FlatTerrain(), 1.5,
+                    buoyancy=lambda q: 0.4 * pin.computeGeneralizedGravity(crab.model, data, q))
+    n = wet.times.size
+    assert np.array_equal(wet.times, crab_flat.times[:n])
+    assert wet.feedforward_table == pytest.approx(0.6 * crab_flat.feedforward_table[:n],
+                                                  abs=1e-8)
+
+
 def test_feedforward_of_a_swing_leg_is_its_own_gravity(crab_flat):
     plan = crab_flat
     robot = plan.robot

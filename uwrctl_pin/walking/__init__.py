@@ -4,14 +4,19 @@
 planar leg moves it in), ``ik`` (Pinocchio CLIK / pink), ``reference`` (a
 :class:`~uwrctl_pin.sim.references.Reference` from the IK on a grid). A whole robot
 reuses these per leg: one :class:`StepGait` per leg (its phase), one
-:class:`GaitReference` per leg.
+:class:`GaitReference` per leg; or ``robot_gait`` (gait patterns of N legs from the robot's
+geometry) and ``robot_plan`` (:func:`plan_walk`: body path, footholds from the terrain, one
+:class:`WalkReference` per leg and the feed-forward).
 """
 
 from .foot import TIP_FRAME, foot_task_basis, hip_origin, leg_with_foot, resolve_foot
 from .ik import FootIK
 from .path import FootTrajectory, GaitParameters, StepGait
 from .reference import GaitReference, mid_range_posture
+from .robot_gait import GaitPattern, GaitSchedule, RobotGait, phase_offsets, support_margin
+from .robot_plan import BodyCommand, WalkPlan, WalkReference, plan_walk
 
-__all__ = ["TIP_FRAME", "FootIK", "FootTrajectory", "GaitParameters", "GaitReference",
-           "StepGait", "foot_task_basis", "hip_origin", "leg_with_foot", "mid_range_posture",
-           "resolve_foot"]
+__all__ = ["TIP_FRAME", "BodyCommand", "FootIK", "FootTrajectory", "GaitParameters",
+           "GaitPattern", "GaitReference", "GaitSchedule", "RobotGait", "StepGait", "WalkPlan",
+           "WalkReference", "foot_task_basis", "hip_origin", "leg_with_foot",
+           "mid_range_posture", "phase_offsets", "plan_walk", "resolve_foot", "support_margin"]

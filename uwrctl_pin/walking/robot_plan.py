@@ -68,6 +68,7 @@ from .._kernels import jit
 from ..effects.terrain import Terrain
 from ..exceptions import GaitError, ParameterError, WorkspaceError
 from ..limits import MAX_WALK_NODES
+from ..robot.robot import Robot
 from ..sim.references import Reference
 from .ik import FootIK
 from .reference import hermite_coefficients, hermite_table
@@ -531,6 +532,11 @@ class WalkPlan:
                 "precompute_seconds": self.precompute_seconds}
 
 
+def _where(t: float, world: np.ndarray, body: np.ndarray) -> str:
+    return (f"at t = {t:.6g} s, foot target {np.round(world, 6).tolist()} m (world), "
+            f"{np.round(body, 6).tolist()} m (body frame)")
+
+
 def _standing(robot, angles) -> np.ndarray:
     """The standing configuration of the plan's nominal footholds.
 
@@ -590,8 +596,6 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
             the leg, the time and the point).
     """
     began = time.perf_counter()
-    from ..robot.robot import Robot
-
     if not isinstance(robot, Robot):
         raise ParameterError(f"plan_walk needs a Robot, got {type(robot).__name__}")
     if not isinstance(gait, RobotGait):
@@ -694,21 +698,21 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
         q = robot.leg_coordinates(name, q_stand)
         for k in range(n):
             tk = float(times[k])
-            if k:
-                q = Q[k - 1] + V[k - 1] * (tk - times[k - 1])
-            where = (f"at t = {tk:.6g} s, foot target {np.round(world[k], 6).tolist()} m "
-                     f"(world), {np.round(p[k], 6).tolist()} m (body)")
+            if k:  # warm start: the Taylor step of the previous node
+                h = tk - times[k - 1]
+                q = Q[k - 1] + h * (V[k - 1] + 0.5 * h * A[k - 1])
             try:
                 q = ik.solve(p[k], q, t=tk)
             except WorkspaceError as exc:
-                raise WorkspaceError(f"leg '{name}' cannot reach its foot target {where}: "
-                                     f"{exc}") from None
+                raise WorkspaceError(f"leg '{name}' cannot reach its foot target "
+                                     f"{_where(tk, world[k], p[k])}: {exc}") from None
             J = ik.jacobian(q)
             U, sv, Vt = np.linalg.svd(J)
             conditioning = sv[-1] / sv[0] if sv[0] > 0 else 0.0
             if conditioning < PLAN_MIN_CONDITIONING:
                 raise WorkspaceError(
-                    f"leg '{name}' passes a singularity {where}: sigma_min/sigma_max = "
+                    f"leg '{name}' passes a singularity {_where(tk, world[k], p[k])}: "
+                    f"sigma_min/sigma_max = "
                     f"{conditioning:.3g} < {PLAN_MIN_CONDITIONING:g} (q = "
                     f"{np.round(q, 4).tolist()})")
             off = np.flatnonzero((q < leg.lower - 1e-9) | (q > leg.upper + 1e-9))
@@ -716,7 +720,8 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
                 j = int(off[0])
                 raise WorkspaceError(
                     f"leg '{name}' needs joint '{leg.joint_names[j]}' at {q[j]:.4g}, outside "
-                    f"its limits [{leg.lower[j]:.4g}, {leg.upper[j]:.4g}] {where}")
+                    f"its limits [{leg.lower[j]:.4g}, {leg.upper[j]:.4g}] "
+                    f"{_where(tk, world[k], p[k])}")
             J_pinv = (Vt.T / sv) @ U.T
             Q[k] = q
             V[k] = J_pinv @ pd[k]
