@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import GaitError
+from ..robot.robot import Robot
 from .path import MAX_GAIT_PERIOD
 
 __all__ = ["GaitPattern", "RobotGait", "GaitSchedule", "leg_sides", "neighbour_pairs",
@@ -69,14 +70,15 @@ class GaitPattern(StrEnum):
     WAVE = "wave"
 
 
-def leg_sides(robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def leg_sides(robot: Robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(left, right) legs, each front to back: the sign of the hip's y, then its x.
 
     Raises:
         GaitError: A hip on the body's mid-plane (|y| < 1 mm): its side is undefined; give
             the gait's offsets.
     """
-    left, right = [], []
+    left: list[tuple[float, str]] = []
+    right: list[tuple[float, str]] = []
     for name in robot.leg_names:
         x, y = robot.hip_placement(name).translation[:2]
         if abs(y) < 1e-3:
@@ -87,7 +89,7 @@ def leg_sides(robot) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(n for _, n in sorted(left)), tuple(n for _, n in sorted(right))
 
 
-def neighbour_pairs(robot) -> list[tuple[str, str]]:
+def neighbour_pairs(robot: Robot) -> list[tuple[str, str]]:
     """Neighbouring legs: successive legs on a side, and the two legs of each rank."""
     left, right = leg_sides(robot)
     pairs = [(a, b) for side in (left, right) for a, b in zip(side[:-1], side[1:],
@@ -96,7 +98,7 @@ def neighbour_pairs(robot) -> list[tuple[str, str]]:
     return pairs
 
 
-def phase_offsets(robot, pattern: GaitPattern | str) -> dict[str, float]:
+def phase_offsets(robot: Robot, pattern: GaitPattern | str) -> dict[str, float]:
     """Leg -> liftoff phase in [0, 1) of a named pattern (module docstring).
 
     Raises:
@@ -106,9 +108,9 @@ def phase_offsets(robot, pattern: GaitPattern | str) -> dict[str, float]:
     left, right = leg_sides(robot)
     offsets: dict[str, float] = {}
     if pattern is GaitPattern.TRIPOD:
-        for side, shift in ((left, 0), (right, 1)):
+        for side, parity in ((left, 0), (right, 1)):
             for rank, name in enumerate(side):
-                offsets[name] = 0.5 * ((rank + shift) % 2)
+                offsets[name] = 0.5 * ((rank + parity) % 2)
     elif pattern is GaitPattern.RIPPLE:
         for side, shift in ((left, 0.0), (right, 0.5)):
             n = len(side)
@@ -121,7 +123,7 @@ def phase_offsets(robot, pattern: GaitPattern | str) -> dict[str, float]:
     return {name: offsets[name] for name in robot.leg_names}
 
 
-def standing_height(robot, q: ArrayLike | None = None) -> float:
+def standing_height(robot: Robot, q: ArrayLike | None = None) -> float:
     """Mean height [m] of the hips above their foot frames at q (default: standing)."""
     q = robot.standing_configuration() if q is None else np.asarray(q, dtype=float)
     feet = robot.foot_positions(q)
@@ -132,7 +134,8 @@ def standing_height(robot, q: ArrayLike | None = None) -> float:
 
 def _pattern(pattern: object) -> GaitPattern:
     try:
-        return GaitPattern(pattern)
+        return GaitPattern(str(pattern)) if isinstance(pattern, str) else GaitPattern(
+            pattern)  # type: ignore[arg-type]
     except ValueError:
         raise GaitError(f"unknown gait pattern {pattern!r}; patterns: "
                         f"{', '.join(p.value for p in GaitPattern)}") from None
@@ -206,7 +209,7 @@ class RobotGait:
                 raise GaitError(f"gait step height must be >= 0 m, got {self.step_height!r}")
             object.__setattr__(self, "step_height", height)
 
-    def resolve(self, robot, q_standing: ArrayLike | None = None) -> RobotGait:
+    def resolve(self, robot: Robot, q_standing: ArrayLike | None = None) -> RobotGait:
         """This gait with every field set for ``robot`` (the defaults of the docstring).
 
         ``q_standing``: the standing configuration the height h is measured at (default
@@ -227,8 +230,8 @@ class RobotGait:
             offsets = {n: self.offsets[n] for n in robot.leg_names}
             pattern = None  # explicit offsets override the pattern
         else:
-            offsets = phase_offsets(robot, self.pattern)
-            pattern = self.pattern
+            pattern = _pattern(self.pattern)
+            offsets = phase_offsets(robot, pattern)
         duty = self.duty if self.duty is not None else _default_duty(robot, pattern, offsets)
         h = standing_height(robot, q_standing)
         g = float(np.linalg.norm(robot.gravity))
@@ -246,7 +249,8 @@ class RobotGait:
                 "period": self.period, "duty": self.duty, "step_height": self.step_height}
 
 
-def _default_duty(robot, pattern: GaitPattern | None, offsets: Mapping[str, float]) -> float:
+def _default_duty(robot: Robot, pattern: GaitPattern | None,
+                  offsets: Mapping[str, float]) -> float:
     if pattern is GaitPattern.TRIPOD:
         return TRIPOD_DUTY
     if pattern is GaitPattern.RIPPLE:

@@ -93,11 +93,11 @@ def smoothstep(u: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     u is clipped to [0, 1]; both derivatives are zero at both ends.
     """
-    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-    u2 = u * u
-    return (u2 * u * (10.0 + u * (-15.0 + 6.0 * u)),
-            30.0 * u2 * (1.0 - u) ** 2,
-            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
+    x: np.ndarray = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    x2 = x * x
+    return (x2 * x * (10.0 + x * (-15.0 + 6.0 * x)),
+            30.0 * x2 * (1.0 - x) ** 2,
+            60.0 * x * (1.0 - x) * (1.0 - 2.0 * x))
 
 
 def _real(name: str, value: object, low: float | None = None, strict: bool = False) -> float:
@@ -164,7 +164,9 @@ class BodyPath:
                  terrain: Terrain, period: float, duration: float) -> None:
         self.command = command
         self.start = tuple(float(s) for s in start)
-        self.height = float(command.height)  # type: ignore[arg-type]
+        if command.height is None:
+            raise ParameterError("a body path needs the command's height set")
+        self.height = float(command.height)
         self.step = period / 20.0
         s_end = float(self.progress(np.array([duration]))[0][0]) + 2.0 * period
         n = int(math.ceil(s_end / self.step)) + 1
@@ -212,8 +214,8 @@ class BodyPath:
 
     def terrain_level(self, S: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Z, Z', Z''): the smoothed terrain under the footprint at progress S (B-spline)."""
-        S = np.clip(np.asarray(S, dtype=float), 0.0, self.s_max)
-        f = S / self.step
+        s: np.ndarray = np.clip(np.asarray(S, dtype=float), 0.0, self.s_max)
+        f = s / self.step
         j = np.minimum(np.floor(f).astype(int), self.control.size - 5)
         u = f - j
         P = self.control
@@ -409,11 +411,45 @@ class WalkPlan:
         precompute_seconds: Wall time of :func:`plan_walk` [s].
     """
 
-    def __init__(self) -> None:  # filled by plan_walk
-        self.robot: Any = None
-        self.legs: tuple[str, ...] = ()
-        self.references: dict[str, WalkReference] = {}
+    def __init__(self, *, robot: Robot, gait: RobotGait, command: BodyCommand,
+                 terrain: Terrain, duration: float, grid: float,
+                 references: dict[str, WalkReference], times: np.ndarray,
+                 schedule: GaitSchedule, body: BodyPath, footholds: dict[str, Footholds],
+                 nominal: np.ndarray, standing: np.ndarray, load_ramp: float,
+                 buoyancy: Callable[[np.ndarray], ArrayLike] | None = None) -> None:
+        self.robot, self.gait, self.command, self.terrain = robot, gait, command, terrain
+        self.duration, self.grid = duration, grid
+        self.legs: tuple[str, ...] = robot.leg_names
+        self.references, self.times, self.schedule, self.body = (references, times,
+                                                                 schedule, body)
+        self.footholds, self.nominal, self.standing = footholds, nominal, standing
+        self.load_ramp = load_ramp
         self.precompute_seconds = 0.0
+        #: (nodes, n_joints) the feed-forward at the nodes (module docstring, item 4).
+        self.feedforward_table = self._tabulate(buoyancy)
+
+    def _tabulate(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None) -> np.ndarray:
+        """Static stance torques at every node, each foot weighted by its load ramp."""
+        robot, legs, times = self.robot, self.legs, self.times
+        weights = self.load_weights(times)
+        poses = self.body.poses(times)
+        table = np.zeros((times.size, len(robot.joint_names)))
+        q = pin.neutral(robot.model)
+        direct = all(r.q_index.size == len(r.joints) for r in robot.legs.values())
+        for k in range(times.size):
+            q[:7] = poses[k]
+            for name in legs:
+                Q = self.references[name].q_nodes
+                if direct:  # one coordinate per joint: write q_d as it is
+                    q[robot.legs[name].q_index] = Q[k]
+                else:
+                    q = robot.with_leg_coordinates(q, name, Q[k])
+            stance = {n: float(weights[k, i]) for i, n in enumerate(legs)
+                      if weights[k, i] > 0.0}
+            force = None if buoyancy is None else buoyancy(q.copy())
+            table[k] = robot.stance_torques(q, stance=list(stance), generalized_force=force,
+                                            weights=stance)[0]
+        return table
 
     # ------------------------------------------------------------------ gait
     def stance(self, t: float) -> np.ndarray:
@@ -537,7 +573,8 @@ def _where(t: float, world: np.ndarray, body: np.ndarray) -> str:
             f"{np.round(body, 6).tolist()} m (body frame)")
 
 
-def _standing(robot, angles) -> np.ndarray:
+def _standing(robot: Robot, angles: Mapping[str, float] | Sequence[float] | None
+              ) -> np.ndarray:
     """The standing configuration of the plan's nominal footholds.
 
     A leg singular or off its limits there takes its
@@ -563,10 +600,10 @@ def _standing(robot, angles) -> np.ndarray:
                 f"{np.round(qi, 4).tolist()}); give another posture")
         values[record.joint_index] = default_stance(leg, foot=record.foot).posture
         changed = True
-    return robot.standing_configuration(values) if changed else q
+    return robot.standing_configuration(values.tolist()) if changed else q
 
 
-def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
+def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
               duration: float, *, grid: float = DEFAULT_GRID,
               buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
               standing: Mapping[str, float] | Sequence[float] | None = None,
@@ -619,7 +656,9 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
     q_stand = _standing(robot, standing)
     gait = gait.resolve(robot, q_stand)
     legs = robot.leg_names
-    T, duty = gait.period, gait.duty
+    if gait.period is None or gait.duty is None or gait.step_height is None:
+        raise GaitError(f"gait {gait!r} did not resolve")  # resolve sets every field
+    T, duty, step_height = gait.period, gait.duty, gait.step_height
     # The node count, bounded before any work: the uniform grid plus 7 knots per swing.
     estimate = (math.ceil(duration / grid) + 1 + len(legs) * 7 * (duration / T + 2)) \
         * len(legs)
@@ -659,7 +698,6 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
         surface = np.column_stack([fx, fy, terrain.height(fx, fy)])
         frames = surface + r * terrain.normal(fx, fy)
         apex = np.empty(lo.size)
-        step_height = gait.step_height
         for k in range(lo.size):
             a, b = frames[k, :2], frames[k + 1, :2]
             count = max(9, int(math.ceil(np.linalg.norm(b - a) / spacing)) + 1)
@@ -669,11 +707,11 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
         footholds[name] = Footholds(frames, surface, lo, td, apex)
 
     # The grid: uniform, plus every knot (event, swing piece, load ramp, body ramp).
-    knots = [np.array([0.0, duration, min(command.ramp, duration)])]
+    pieces = [np.array([0.0, duration, min(command.ramp, duration)])]
     for name in legs:
         f = footholds[name]
-        knots += [f.knots(), f.touchdown + ramp, f.liftoff - ramp]
-    knots = np.concatenate(knots)
+        pieces += [f.knots(), f.touchdown + ramp, f.liftoff - ramp]
+    knots = np.concatenate(pieces)
     knots = np.unique(knots[(knots >= 0.0) & (knots <= duration)])
     uniform = np.linspace(0.0, duration, int(math.ceil(duration / grid)) + 1)
     near = np.searchsorted(knots, uniform)
@@ -685,7 +723,6 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
     # Joint references per leg (module docstring, item 3).
     position, velocity, acceleration, psi, dpsi, ddpsi = body.state(times)
     references: dict[str, WalkReference] = {}
-    Qs = {}
     for name in legs:
         record = robot.legs[name]
         leg = robot.leg(name)
@@ -727,32 +764,10 @@ def plan_walk(robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
             V[k] = J_pinv @ pd[k]
             A[k] = J_pinv @ (pdd[k] - ik.drift(q, V[k]))
         references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
-        Qs[name] = Q
 
-    # Feed-forward (module docstring, item 4).
-    plan = WalkPlan()
-    plan.robot, plan.gait, plan.command, plan.terrain = robot, gait, command, terrain
-    plan.duration, plan.grid, plan.legs = duration, grid, legs
-    plan.references, plan.times, plan.schedule, plan.body = references, times, schedule, body
-    plan.footholds, plan.nominal, plan.standing, plan.load_ramp = (footholds, nominal,
-                                                                   q_stand, ramp)
-    weights = plan.load_weights(times)
-    poses = body.poses(times)
-    table = np.zeros((times.size, len(robot.joint_names)))
-    q = pin.neutral(robot.model)
-    direct = all(r.q_index.size == len(r.joints) for r in robot.legs.values())
-    for k in range(times.size):
-        q[:7] = poses[k]
-        for name in legs:
-            if direct:  # one coordinate per joint: write q_d as it is
-                q[robot.legs[name].q_index] = Qs[name][k]
-            else:
-                q = robot.with_leg_coordinates(q, name, Qs[name][k])
-        stance = [n for i, n in enumerate(legs) if weights[k, i] > 0.0]
-        force = None if buoyancy is None else buoyancy(q.copy())
-        table[k] = robot.stance_torques(q, stance=stance, generalized_force=force,
-                                        weights={n: weights[k, legs.index(n)]
-                                                 for n in stance})[0]
-    plan.feedforward_table = table
+    plan = WalkPlan(robot=robot, gait=gait, command=command, terrain=terrain,
+                    duration=duration, grid=grid, references=references, times=times,
+                    schedule=schedule, body=body, footholds=footholds, nominal=nominal,
+                    standing=q_stand, load_ramp=ramp, buoyancy=buoyancy)
     plan.precompute_seconds = time.perf_counter() - began
     return plan
