@@ -324,3 +324,22 @@ def test_bad_plans_are_named_errors(crab):
     # The body 0.6 m above the seabed: no leg reaches down.
     with pytest.raises(WorkspaceError, match=r"leg '\w+'.*t = 0 s.*foot target"):
         plan_walk(crab, gait, BodyCommand(height=0.6), flat, 1.0)
+
+
+def test_a_joint_limit_on_the_path_is_a_named_error(crab):
+    """A coxa held within +-0.02 rad cannot swing the foot through a 6 cm sideways stroke."""
+    model = crab.model.copy()
+    i = model.joints[model.getJointId("L1_coxa_yaw")].idx_q
+    model.lowerPositionLimit[i], model.upperPositionLimit[i] = -0.02, 0.02
+    tight = Robot.from_model(model, crab.visual_model, crab.collision_model,
+                             standing_angles=crab.standing_angles)
+    with pytest.raises(WorkspaceError,
+                       match=r"leg 'L1' needs joint 'L1_coxa_yaw' at .* outside its limits "
+                             r".*at t = .* s, foot target \["):
+        plan_walk(tight, RobotGait(), BodyCommand(), FlatTerrain(), 2.0)
+
+
+def test_a_singular_standing_posture_given_is_refused():
+    solo = example_robot("solo12")
+    with pytest.raises(WorkspaceError, match="leg 'FL'.*singular"):
+        plan_walk(solo, RobotGait(), BodyCommand(), FlatTerrain(), 0.5, standing=[0.0] * 12)
