@@ -58,8 +58,8 @@ MAX_SWEEP_RUNS = 10**6
 #: Nodes of a gait's foot path (its IK is solved at every node before the run).
 MAX_GAIT_NODES = 10_000
 #: Grid nodes x legs of a robot's walking plan (one IK solve and one static balance each,
-#: before the run: about 0.1 ms each, so a minute of precompute): 30 s at 5 ms on six legs
-#: is 4e4.
+#: before the run: 0.25-0.5 ms each, so up to 5 minutes of precompute): 30 s at 5 ms on six
+#: legs is 3.9e4.
 MAX_WALK_NODES = 600_000
 #: Bytes a run holds per control tick and joint: 8 logged signals, the fault tables and
 #: the result's copies, 8 bytes each (plus one time stamp per tick).

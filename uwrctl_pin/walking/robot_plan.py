@@ -41,11 +41,13 @@
    loaded and unloaded continuously; a swing leg's share is 0 (its joints hold its own
    weight only).
 
-Cost (precompute, not online): one IK solve, one SVD and one static balance per node and
-leg, about 0.1 ms each in Python: a 30 s crab walk at 5 ms (6.4e3 nodes x 6 legs) takes a
-few seconds (:attr:`WalkPlan.precompute_seconds`, measured). Online, a reference costs a
-compiled table look-up and the feed-forward a compiled linear interpolation. Node counts
-are refused beyond :data:`~uwrctl_pin.limits.MAX_WALK_NODES` before any work.
+Cost: everything is precomputed per step before the run (nothing is solved online): per
+node and leg one warm-started IK solve (three forward kinematics, one Jacobian), one SVD and
+one Jdot v, and per node one static balance. A 30 s crab walk at 5 ms (6422 nodes x 6
+legs) took 9-20 s (:attr:`WalkPlan.precompute_seconds`, 0.24-0.5 ms per node and leg,
+measured on a shared 2-core machine, flat and rough seabed alike). Online, a reference
+costs a compiled table look-up and the feed-forward a compiled linear interpolation. Node
+counts are refused beyond :data:`~uwrctl_pin.limits.MAX_WALK_NODES` before any work.
 
 Unreachable targets, joint limits and singular configurations raise
 :class:`~uwrctl_pin.exceptions.WorkspaceError` naming the leg, the time and the point.
