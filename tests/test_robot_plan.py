@@ -343,3 +343,41 @@ def test_a_singular_standing_posture_given_is_refused():
     solo = example_robot("solo12")
     with pytest.raises(WorkspaceError, match="leg 'FL'.*singular"):
         plan_walk(solo, RobotGait(), BodyCommand(), FlatTerrain(), 0.5, standing=[0.0] * 12)
+
+
+@pytest.mark.parametrize("name", ["crab_rough", "solo_flat"])
+def test_joint_rates_move_the_foot_as_the_planned_target_moves_in_the_body(name, request):
+    """J v_d and J a_d + Jdot v_d (Pinocchio) equal the finite-difference velocity and
+    acceleration of the target in the body frame (pose(t)^-1 * world target(t)): the body's
+    motion and turn enter the legs' rates."""
+    plan = request.getfixturevalue(name)
+    rng = np.random.default_rng(11)
+    times = rng.uniform(0.2, DURATION - 0.2, 200)
+    # Away from the nodes, where the path's jerk may jump (the difference would see it).
+    gap = np.abs(times[:, None] - plan.times[None, :]).min(axis=1)
+    times = times[gap > 1e-3][:25]
+    h = 1e-4
+
+    def body_target(t: float) -> np.ndarray:
+        poses = plan.body_poses(np.array([t]))
+        world = plan.foot_targets(np.array([t]))[0]
+        inverse = pin.XYZQUATToSE3(poses[0]).inverse()
+        return np.array([inverse * p for p in world])
+
+    moving = 0
+    for t in times:
+        m, c, p = body_target(t - h), body_target(t), body_target(t + h)
+        velocity, acceleration = (p - m) / (2 * h), (p - 2 * c + m) / h ** 2
+        for i, leg_name in enumerate(plan.legs):
+            leg = plan.robot.leg(leg_name)
+            data = leg.model.createData()
+            fid = leg.model.getFrameId(plan.robot.legs[leg_name].foot)
+            q, v, a = plan.references[leg_name].evaluate(float(t))
+            pin.forwardKinematics(leg.model, data, leg.configuration(q), v, a)
+            frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            assert pin.getFrameVelocity(leg.model, data, fid, frame).linear \
+                == pytest.approx(velocity[i], abs=1e-6)
+            assert pin.getFrameClassicalAcceleration(leg.model, data, fid, frame).linear \
+                == pytest.approx(acceleration[i], abs=2e-4)
+            moving += np.linalg.norm(velocity[i]) > 0.01
+    assert moving > 10

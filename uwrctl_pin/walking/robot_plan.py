@@ -546,8 +546,9 @@ class WalkPlan:
     def stability_margins(self, times: ArrayLike) -> np.ndarray:
         """(n,) static margin [m] of the planned support polygon about the planned CoM.
 
-        The stance feet's contact points and the centre of mass of the planned
-        configuration, projected on the horizontal (:func:`support_margin`).
+        The stance feet (their planned frames, the spheres' centres: above their contact
+        points on flat ground) and the centre of mass of the planned configuration,
+        projected on the horizontal (:func:`support_margin`).
         """
         times = np.atleast_1d(np.asarray(times, dtype=float))
         stance = self.stance_table(times)
