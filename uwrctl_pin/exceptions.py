@@ -11,6 +11,7 @@ __all__ = [
     "UwrctlError",
     "UnphysicalInertiaError",
     "SweepSpecError",
+    "TerrainSpecError",
     "URDFError",
     "JointSelectionError",
     "InputError",
@@ -156,3 +157,11 @@ class UnphysicalInertiaError(ParameterError):
 
 class SweepSpecError(ScenarioError):
     """A sweep spec is invalid; the message names the key, path or value."""
+
+
+class TerrainSpecError(ParameterError):
+    """A one-line terrain spec (``rough:rms=0.03,length=0.3``) is invalid.
+
+    The message names the spec, the kind or key that is wrong and its value (with the
+    nearest valid name for a misspelt one).
+    """

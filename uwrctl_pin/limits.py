@@ -8,6 +8,7 @@ the input asked for and what the limit is.
 
 from __future__ import annotations
 
+import math
 import numbers
 import os
 from pathlib import Path
@@ -31,6 +32,7 @@ __all__ = [
     "format_bytes",
     "check_run_size",
     "check_replay_frames",
+    "check_terrain_grid",
     "read_text_file",
 ]
 
@@ -128,6 +130,29 @@ def check_replay_frames(duration: float, fps: float) -> None:
         raise ParameterError(
             f"a replay of {duration:.4g} s at {fps:.4g} fps has {frames:.3g} frames, more than "
             f"the limit {MAX_REPLAY_FRAMES}; lower --fps")
+
+
+def check_terrain_grid(extent: tuple[float, float], resolution: float, pad: float = 0.0
+                       ) -> tuple[int, int]:
+    """Grid nodes (nx, ny) covering ``extent`` [m] at ``resolution`` [m], refused over the limit.
+
+    Called before anything is allocated; ``pad`` [m] on every side counts too (the rough
+    seabed's FFT grid).
+
+    Raises:
+        ParameterError: The padded grid has more than :data:`MAX_TERRAIN_CELLS` nodes; the
+            message gives the extent, the resolution and the count.
+    """
+    nx = math.ceil(extent[0] / resolution) + 1
+    ny = math.ceil(extent[1] / resolution) + 1
+    px = nx + 2 * math.ceil(pad / resolution)
+    py = ny + 2 * math.ceil(pad / resolution)
+    if px * py > MAX_TERRAIN_CELLS:
+        raise ParameterError(
+            f"terrain of {extent[0]:.4g} x {extent[1]:.4g} m at resolution {resolution:.4g} m "
+            f"needs {px} x {py} = {px * py:.3g} cells, more than the limit "
+            f"{MAX_TERRAIN_CELLS:.3g}; coarsen the resolution or shrink the extent")
+    return nx, ny
 
 
 def read_text_file(path: str | os.PathLike, what: str,

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 
 from .._kernels import jit
 from ..exceptions import ParameterError
-from ..limits import MAX_TERRAIN_CELLS
+from ..limits import check_terrain_grid
 
 __all__ = ["Heightfield", "MujocoHeightfield", "TerrainMesh", "Terrain", "FlatTerrain",
            "SlopeTerrain", "StepsTerrain", "RoughSeabed", "heightfield_lookup",
@@ -112,19 +112,11 @@ def _nodes(extent: tuple[float, float], resolution: float, pad: float = 0.0
            ) -> tuple[int, int]:
     """Grid nodes (nx, ny) covering ``extent`` at ``resolution``, refused over the limit.
 
-    Checked before anything is allocated; ``pad`` [m] on every side counts too (the rough
-    seabed's FFT grid).
+    Checked before anything is allocated (:func:`uwrctl_pin.limits.check_terrain_grid`,
+    which the one-line terrain specs call too); ``pad`` [m] on every side counts too (the
+    rough seabed's FFT grid).
     """
-    nx = math.ceil(extent[0] / resolution) + 1
-    ny = math.ceil(extent[1] / resolution) + 1
-    px = nx + 2 * math.ceil(pad / resolution)
-    py = ny + 2 * math.ceil(pad / resolution)
-    if px * py > MAX_TERRAIN_CELLS:
-        raise ParameterError(
-            f"terrain of {extent[0]:.4g} x {extent[1]:.4g} m at resolution {resolution:.4g} m "
-            f"needs {px} x {py} = {px * py:.3g} cells, more than the limit "
-            f"{MAX_TERRAIN_CELLS:.3g}; coarsen the resolution or shrink the extent")
-    return nx, ny
+    return check_terrain_grid(extent, resolution, pad)
 
 
 @dataclass(frozen=True)
