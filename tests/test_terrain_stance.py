@@ -1,0 +1,129 @@
+"""The crab robot at rest on a terrain (effects/terrain_stance.py), against closed forms:
+flat ground is Robot.standing_configuration, a plane tilts the body by its angle with
+friction tan(theta), the feet carry the (submerged) weight, and the rest pose is a minimum."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from uwrctl_pin.effects.terrain_spec import parse_terrain
+from uwrctl_pin.effects.terrain_stance import stand_on_terrain
+from uwrctl_pin.effects.water import DENSITY_PRESETS, hydrodynamics_from_geometry
+from uwrctl_pin.exceptions import ParameterError
+from uwrctl_pin.robot import crab_robot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return crab_robot()
+
+
+def _weight(robot, density=0.0):
+    g = float(np.linalg.norm(robot.gravity))
+    volume = sum(r.volume for r in hydrodynamics_from_geometry(robot.model,
+                                                               robot.collision_model))
+    return (robot.total_mass - density * volume) * g
+
+
+def test_flat_is_the_standing_configuration(robot):
+    """On flat ground at h the rest pose is standing_configuration(ground=h), all six down."""
+    stance = stand_on_terrain(robot, parse_terrain("flat:height=0.1"))
+    expected = robot.standing_configuration(ground=0.1)
+    np.testing.assert_allclose(stance.q[2:], expected[2:], atol=1e-9)
+    com = pin.centerOfMass(robot.model, robot.model.createData(), stance.q)
+    np.testing.assert_allclose(com[:2], 0.0, atol=1e-12)  # the weight above (0, 0)
+    assert stance.stands and stance.reason == ""
+    assert set(stance.touching) == set(robot.legs)
+    total = sum(stance.forces.values())
+    np.testing.assert_allclose(total, [0.0, 0.0, _weight(robot)], rtol=1e-10, atol=1e-9)
+    assert stance.height_above_terrain == pytest.approx(expected[2] - 0.1, abs=1e-9)
+
+
+def test_slope_tilts_the_body_and_needs_tan_theta(robot):
+    """On a plane the body lies parallel to it and the feet need friction tan(theta)."""
+    theta, psi = 5.0, 30.0
+    terrain = parse_terrain(f"slope:angle={theta},direction={psi}")
+    stance = stand_on_terrain(robot, terrain)
+    assert stance.stands and set(stance.touching) == set(robot.legs)
+    R = pin.Quaternion(stance.q[6], *stance.q[3:6]).matrix()
+    normal = terrain.normal(0.0, 0.0)
+    np.testing.assert_allclose(R[:, 2], normal, atol=1e-6)
+    assert max(stance.gaps.values()) < 1e-6 and min(stance.gaps.values()) >= 0.0
+    total = sum(stance.forces.values())
+    np.testing.assert_allclose(total, [0.0, 0.0, _weight(robot)], rtol=1e-10, atol=1e-9)
+    fn = total @ normal
+    ft = np.linalg.norm(total - fn * normal)
+    assert ft / fn == pytest.approx(math.tan(math.radians(theta)), rel=1e-9)
+
+
+def test_in_water_the_feet_carry_the_submerged_weight(robot):
+    rho = DENSITY_PRESETS["seawater"]
+    stance = stand_on_terrain(robot, parse_terrain("flat"), density=rho)
+    assert stance.stands
+    total = sum(stance.forces.values())
+    np.testing.assert_allclose(total, [0.0, 0.0, _weight(robot, rho)], rtol=1e-9, atol=1e-9)
+    assert 0.25 < total[2] / _weight(robot) < 0.5  # issue 23: 25-50 % of the dry weight
+
+
+@pytest.mark.parametrize("spec", ["rough:rms=0.03,length=0.3,seed=1",
+                                  "rough:rms=0.05,length=0.2,seed=3",
+                                  "steps:rise=0.02,run=0.2,direction=90"])
+def test_rest_pose_on_uneven_ground_is_a_minimum(robot, spec):
+    """Three feet or more touch, none is in the ground, the weight is inside their polygon
+    and no feasible nearby pose (weight above the same point) lies lower."""
+    terrain = parse_terrain(spec)
+    stance = stand_on_terrain(robot, terrain)
+    assert stance.stands, stance.reason
+    assert len(stance.touching) >= 3 and stance.support_margin > 0
+    assert min(stance.gaps.values()) >= 0.0
+    total = sum(stance.forces.values())
+    np.testing.assert_allclose(total, [0.0, 0.0, _weight(robot)], rtol=1e-9, atol=1e-8)
+    assert all(f[2] > 0 for f in stance.forces.values())
+
+    q0 = robot.configuration(robot.standing_angles)
+    body_feet = np.array(list(robot.foot_positions(q0).values()))
+    radius = np.array([robot.foot_radius(leg) for leg in robot.legs])
+    p_w = np.array(pin.centerOfMass(robot.model, robot.model.createData(), q0))
+    best = stance.weight_point[2]
+    roll, pitch = stance.roll_pitch
+    rng = np.random.default_rng(0)
+    for d_roll, d_pitch in rng.uniform(-0.02, 0.02, (40, 2)):
+        R = pin.rpy.rpyToMatrix(roll + d_roll, pitch + d_pitch, 0.0)
+        xy = stance.weight_point[:2] - (R @ p_w)[:2]
+        # The lowest z with every foot out of the ground (bisection on the clearance).
+        low, high = best - 0.2, best + 0.2
+
+        def clearance(z, R=R, xy=xy):
+            C = body_feet @ R.T + np.array([*xy, z])
+            n = terrain.normal(C[:, 0], C[:, 1])
+            return np.min((C[:, 2] - terrain.height(C[:, 0], C[:, 1])) * n[:, 2] - radius)
+
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if clearance(mid) < 0 else (low, mid)
+        assert high + (R @ p_w)[2] >= best - 1e-7
+
+
+def test_a_steep_slope_is_not_a_stance(robot):
+    stance = stand_on_terrain(robot, parse_terrain("slope:angle=40"))
+    assert not stance.stands and "pull" in stance.reason
+    assert stance.forces == {}
+
+
+def test_a_floating_robot_does_not_stand(robot):
+    stance = stand_on_terrain(robot, parse_terrain("flat"), density=5000.0)
+    assert not stance.stands and "floats" in stance.reason
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"density": -1.0}, "density"), ({"density": float("nan")}, "density"),
+    ({"position": (float("inf"), 0.0)}, "finite"), ({"max_tilt": 2.0}, "max_tilt")])
+def test_bad_arguments_are_named(robot, kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        stand_on_terrain(robot, parse_terrain("flat"), **kwargs)
+    with pytest.raises(ParameterError, match="Terrain"):
+        stand_on_terrain(robot, "flat")  # type: ignore[arg-type]
