@@ -6,7 +6,8 @@ the last link's tip), the hip frame, the plane or space the foot moves in, the c
 the stance stroke (given, or the default) and the gait's numbers. ``--json`` prints the
 same as one JSON object (``docs/info.md`` gives its shape): scripts read keys, not columns.
 
-A bundled robot's name (``crab-robot``) prints the whole robot (:mod:`.robot_info`).
+A bundled robot's name (``crab-robot``) prints the whole robot (:mod:`.robot_info`), and
+with ``--terrain SPEC`` the terrain and the robot's rest pose on it (:mod:`.terrain`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 
 from ..exceptions import WorkspaceError
 from ..legs.leg import Leg
-from . import robot_info, water
+from . import robot_info, terrain, water
 from .legs import add_leg_options, resolve_leg
 
 __all__ = ["add_info_arguments", "info_command", "leg_info", "gait_info", "INFO_FORMAT"]
@@ -39,9 +40,11 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--foot", metavar="FRAME", help="the foot frame of --gait")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object instead of the tables (docs/info.md)")
+    terrain.add_terrain_option(parser)
     if robot_info.ROBOT_NAMES:
         parser.epilog = (f"LEG may also name a bundled robot ({', '.join(robot_info.ROBOT_NAMES)}):"
-                         f" its legs, bodies' volumes, dry and submerged weight")
+                         f" its legs, bodies' volumes, dry and submerged weight; with "
+                         f"--terrain its rest pose on the terrain")
 
 
 def _number(x: float) -> float | None:
@@ -169,6 +172,12 @@ def info_command(args: argparse.Namespace) -> int:
     """Print the leg's joints, types, limits, link masses and total mass (or the robot's)."""
     if robot_info.names_a_robot(args):
         return robot_info.robot_info_command(args)
+    if getattr(args, "terrain", None) is not None:
+        from .usage import UsageError
+
+        raise UsageError(f"--terrain applies to a whole robot "
+                         f"({', '.join(robot_info.ROBOT_NAMES) or 'none bundled'}), not to "
+                         f"the leg {args.leg or args.urdf or args.robot!r}")
     if args.foot is not None and args.gait is None:
         from ..exceptions import ScenarioError
 

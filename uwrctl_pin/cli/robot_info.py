@@ -1,11 +1,13 @@
-"""``uwrctl info crab-robot [--water PRESET]``: a whole robot's legs, bodies and weights.
+"""``uwrctl info crab-robot [--water PRESET] [--terrain SPEC]``: a whole robot's legs, bodies.
 
 A bundled robot name (``crab-robot``, the top-level ``urdf/crab_robot.urdf``) given to
 ``uwrctl info`` prints the floating-base robot instead of a leg: its legs (joints, foot
 frames, indices in q and v), every body's mass and displaced volume (from its collision
 geometry, as the water model computes it), the dry weight and, with ``--water``, the
 buoyancy and the submerged weight; then the joint torques that hold it standing on all
-its feet against their effort limits.
+its feet against their effort limits; with ``--terrain`` the terrain and the robot's rest
+pose on it, in the water if given (:mod:`.terrain`: height, attitude, feet touching, whether
+it stands, foot forces and the friction they need), one fact per line.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from ..effects.water import DENSITY_PRESETS, hydrodynamics_from_geometry
 from ..exceptions import URDFError
 from ..legs.urdf import read_urdf
 from ..robot import Robot, bundled_robot_urdf, bundled_robots, crab_robot, load_robot
+from . import terrain as terrain_cli
 from .usage import UsageError
 
 __all__ = ["names_a_robot", "robot_info_command", "resolve_robot", "ROBOT_NAMES"]
@@ -59,6 +62,7 @@ def resolve_robot(args: argparse.Namespace) -> Robot:
 
 def robot_info_command(args: argparse.Namespace) -> int:
     """Print the robot's legs, bodies, volumes, dry and submerged weight, stance torques."""
+    ground = terrain_cli.terrain_from_args(args)  # a bad spec fails before anything prints
     robot = resolve_robot(args)
     print(robot.summary())
     g = float(np.linalg.norm(robot.gravity))
@@ -99,4 +103,9 @@ def robot_info_command(args: argparse.Namespace) -> int:
     print(f"  standing dry on all {len(forces)} feet (body at z = {q[2]:.4g} m): largest "
           f"|tau|/effort limit {abs(tau[worst]) / limits[worst]:.3g} at "
           f"{robot.joint_names[worst]} ({abs(tau[worst]):.4g} of {limits[worst]:.4g} N m)")
+    if ground is not None:
+        if robot.collision_model is None and preset:
+            raise UsageError("--water needs the collision geometry: not with --no-geometry")
+        _, lines = terrain_cli.stance_lines(robot, ground, density=rho, water=preset)
+        print("\n".join(lines))
     return 0
