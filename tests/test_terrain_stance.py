@@ -69,12 +69,16 @@ def test_in_water_the_feet_carry_the_submerged_weight(robot):
     assert 0.25 < total[2] / _weight(robot) < 0.5  # issue 23: 25-50 % of the dry weight
 
 
-@pytest.mark.parametrize("spec", ["rough:rms=0.03,length=0.3,seed=1",
-                                  "rough:rms=0.05,length=0.2,seed=3",
-                                  "steps:rise=0.02,run=0.2,direction=90"])
-def test_rest_pose_on_uneven_ground_is_a_minimum(robot, spec):
-    """Three feet or more touch, none is in the ground, the weight is inside their polygon
-    and no feasible nearby pose (weight above the same point) lies lower."""
+UNEVEN = ["rough:rms=0.03,length=0.3,seed=1", "rough:rms=0.05,length=0.2,seed=3",
+          "rough:rms=0.03,length=0.3,seed=2,extent=3,resolution=0.05",
+          "steps:rise=0.02,run=0.2,direction=90", "steps:rise=0.05,run=0.3"]
+
+
+@pytest.mark.parametrize("spec", UNEVEN)
+def test_rest_pose_on_uneven_ground_is_stable(robot, spec):
+    """Three feet or more touch, none is in the ground, the weight is inside their polygon,
+    and tipping the body about any foot that touches, lifting the other touching feet
+    (they stick: no slip), lifts the weight: it rests as a stool does."""
     terrain = parse_terrain(spec)
     stance = stand_on_terrain(robot, terrain)
     assert stance.stands, stance.reason
@@ -82,36 +86,50 @@ def test_rest_pose_on_uneven_ground_is_a_minimum(robot, spec):
     assert min(stance.gaps.values()) >= 0.0
     total = sum(stance.forces.values())
     np.testing.assert_allclose(total, [0.0, 0.0, _weight(robot)], rtol=1e-9, atol=1e-8)
-    assert all(f[2] > 0 for f in stance.forces.values())
 
     q0 = robot.configuration(robot.standing_angles)
     body_feet = np.array(list(robot.foot_positions(q0).values()))
     radius = np.array([robot.foot_radius(leg) for leg in robot.legs])
     p_w = np.array(pin.centerOfMass(robot.model, robot.model.createData(), q0))
-    best = stance.weight_point[2]
-    roll, pitch = stance.roll_pitch
+    R = pin.Quaternion(stance.q[6], *stance.q[3:6]).matrix()
+    t = stance.q[:3]
+    np.testing.assert_allclose(R @ p_w + t, stance.weight_point, atol=1e-12)
+    centres = body_feet @ R.T + t
+
+    def clearances(Q, A):
+        C = (centres - A) @ Q.T + A
+        n = terrain.normal(C[:, 0], C[:, 1])
+        return (C[:, 2] - terrain.height(C[:, 0], C[:, 1])) * n[:, 2] - radius
+
     rng = np.random.default_rng(0)
-    for d_roll, d_pitch in rng.uniform(-0.02, 0.02, (40, 2)):
-        R = pin.rpy.rpyToMatrix(roll + d_roll, pitch + d_pitch, 0.0)
-        xy = stance.weight_point[:2] - (R @ p_w)[:2]
-        # The lowest z with every foot out of the ground (bisection on the clearance).
-        low, high = best - 0.2, best + 0.2
+    legs = list(robot.legs)
+    tipped = 0
+    for leg in stance.touching:
+        A = centres[legs.index(leg)]
+        for heading in rng.uniform(0.0, 2 * np.pi, 24):
+            Q = pin.AngleAxis(np.radians(0.1), np.array([np.cos(heading), np.sin(heading),
+                                                         0.0])).matrix()
+            moved = (centres - A) @ Q.T + A
+            # A tip on the feet as they stick: every other touching foot rises (or stays),
+            # no foot enters the ground; then the weight must not go down.
+            rise = np.array([moved[k, 2] - centres[k, 2] for k, name in enumerate(legs)
+                             if name in stance.touching and name != leg])
+            if np.min(rise) >= 0.0 and np.min(clearances(Q, A)) >= -1e-9:
+                tipped += 1
+                assert (Q @ (stance.weight_point - A) + A)[2] >= stance.weight_point[2] - 1e-9
+    assert tipped > 0
 
-        def clearance(z, R=R, xy=xy):
-            C = body_feet @ R.T + np.array([*xy, z])
-            n = terrain.normal(C[:, 0], C[:, 1])
-            return np.min((C[:, 2] - terrain.height(C[:, 0], C[:, 1])) * n[:, 2] - radius)
 
-        for _ in range(60):
-            mid = 0.5 * (low + high)
-            low, high = (mid, high) if clearance(mid) < 0 else (low, mid)
-        assert high + (R @ p_w)[2] >= best - 1e-7
-
-
-def test_a_steep_slope_is_not_a_stance(robot):
+def test_a_steep_slope_needs_friction_tan_theta_or_tips_over(robot):
     stance = stand_on_terrain(robot, parse_terrain("slope:angle=40"))
-    assert not stance.stands and "pull" in stance.reason
-    assert stance.forces == {}
+    assert stance.stands
+    total = sum(stance.forces.values())
+    normal = parse_terrain("slope:angle=40").normal(0.0, 0.0)
+    fn = total @ normal
+    assert np.linalg.norm(total - fn * normal) / fn == pytest.approx(np.tan(np.radians(40)))
+    steep = stand_on_terrain(robot, parse_terrain("slope:angle=60"))
+    assert not steep.stands and "tips over" in steep.reason
+    assert steep.forces == {}
 
 
 def test_a_floating_robot_does_not_stand(robot):

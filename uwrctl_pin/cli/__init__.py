@@ -7,6 +7,7 @@ Usage::
     uwrctl info --robot solo12 --joints FL_HFE,FL_KFE --lock FL_HAA=0.1
     uwrctl run --urdf path/to/leg.urdf --joints hip,knee
     uwrctl scenario --leg uwr_leg_3link --out generic.toml
+    uwrctl view crab-robot --terrain rough:rms=0.03,length=0.3,seed=1 --water seawater
 
 Every command that works on a leg picks it with the same options, resolved in one place
 (:mod:`uwrctl_pin.cli.legs`): ``LEG`` (``info``) or ``--leg LEG``, ``--urdf PATH``,
@@ -100,7 +101,8 @@ COMMANDS: dict[str, Command] = {
         run=commands.compare_command,
     ),
     "view": Command(
-        help="replay a run in meshcat (browser) or write a self-contained HTML replay",
+        help="replay a run in meshcat (browser) or write a self-contained HTML replay; "
+        "or show a whole robot (crab-robot) at rest on a --terrain with its foot forces",
         add_arguments=commands.add_view_arguments,
         run=commands.view_command,
     ),

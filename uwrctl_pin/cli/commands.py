@@ -21,7 +21,7 @@ from ..results import folders as outputs
 from ..scenario.spec import Scenario, load_scenario, run_scenario
 from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings
-from . import guards
+from . import guards, robot_view
 from .gains import add_gains_options, apply_gains_options
 from .legs import add_leg_options, leg_given, resolve_leg
 from .open_loop import add_open_loop_options, open_loop_controller
@@ -270,13 +270,16 @@ def compare_command(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------- view
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``uwrctl view``."""
-    parser.add_argument("source", nargs="?", metavar="RESULT_DIR|SCENARIO",
+    parser.add_argument("source", nargs="?", metavar="RESULT_DIR|SCENARIO|ROBOT",
                         help="a folder written by 'uwrctl run', or a scenario to run first "
-                        "(default with a leg: the generic scenario on it)")
+                        "(default with a leg: the generic scenario on it); or a whole robot "
+                        "(a bundled one such as crab-robot, or a *_robot.urdf file) to show "
+                        "at rest on --terrain with its foot forces")
     parser.add_argument("--html", metavar="FILE", help="write a self-contained HTML replay")
     parser.add_argument("--fps", type=float, default=30.0, help="replay frame rate")
     parser.add_argument("--controller", choices=sorted(CONTROLLERS))
     add_leg_options(parser)
+    robot_view.add_robot_view_options(parser)
 
 
 def _result_from_dir(run_dir: Path, leg: Leg | None = None) -> SimulationResult:
@@ -284,9 +287,12 @@ def _result_from_dir(run_dir: Path, leg: Leg | None = None) -> SimulationResult:
 
 
 def view_command(args: argparse.Namespace) -> int:
-    """Show a run live in meshcat, or write its HTML replay."""
+    """Show a run live in meshcat, or write its HTML replay (a whole robot: robot_view)."""
     from ..viewer import export_replay
 
+    if robot_view.names_a_robot(args.source):
+        return robot_view.robot_view_command(args)
+    robot_view.leg_view_refusals(args)
     if args.source is not None and Path(args.source).is_dir():
         leg = resolve_leg(args) if leg_given(args) else None
         result = _result_from_dir(Path(args.source), leg)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,8 +31,8 @@ TERRAIN_HELP = ("the seabed a whole robot stands on: flat[:height=H], slope:angl
                 "docs/viewer.md)")
 
 
-def add_terrain_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--terrain SPEC``."""
+def add_terrain_option(parser: Any) -> None:
+    """Add ``--terrain SPEC`` to a parser or an argument group."""
     parser.add_argument("--terrain", metavar="SPEC", help=TERRAIN_HELP)
 
 
@@ -90,6 +90,10 @@ def stance_lines(robot: Robot, terrain: Terrain, density: float = 0.0,
     worst = max(stance.friction, key=lambda leg: stance.friction[leg])
     lines.append(f"  foot forces (Robot.stance_torques): {min(size):.4g} .. {max(size):.4g} N "
                  f"per foot, {float(sum(stance.forces.values())[2]):.4g} N up in all")
-    lines.append(f"  friction needed: |F_t|/F_n up to {_clean(stance.friction[worst]):.3g} (at "
-                 f"{worst}); the feet slip on a seabed of lower friction coefficient")
+    if stance.pulling:
+        lines.append(f"  these forces pull on {', '.join(stance.pulling)} (the least-norm "
+                     f"balance; pushing forces exist, the weight being inside the polygon)")
+    else:
+        lines.append(f"  friction needed: |F_t|/F_n up to {_clean(stance.friction[worst]):.3g} "
+                     f"(at {worst}); the feet slip on a seabed of lower friction coefficient")
     return stance, lines

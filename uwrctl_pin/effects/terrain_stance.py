@@ -1,30 +1,33 @@
 """A robot at rest on a terrain: its standing pose, the feet that touch and their forces.
 
-With its joints held at given angles the robot is one rigid body on point feet (spheres of
-:meth:`~uwrctl_pin.robot.Robot.foot_radius` on the foot frames). Placed above (x, y) with a
-given yaw and let down, it comes to rest where its potential energy is least with no foot
-in the ground: the rest pose minimises the height of the point where its (submerged) weight
-acts,
+With its joints held at given angles the robot is one rigid body on sphere feet (radius
+:meth:`~uwrctl_pin.robot.Robot.foot_radius`, centred on the foot frames). A foot's
+clearance is that of its sphere above the terrain's local tangent plane below its centre,
+``gap = (c_z - h(c_x, c_y)) n_z - r`` (the contact law's plane,
+:mod:`uwrctl_pin.effects.terrain`). Its (submerged) weight acts at ``p_w``: the centre of
+mass, and in water ``(m c - rho V c_B) / (m - rho V)`` (the weight and the buoyancy are one
+vertical force ``(m - rho V) g`` there).
 
-    min over (z, roll, pitch) of  e_z . (R p_w + t)   subject to   gap_f(z, roll, pitch) >= 0,
+The rest pose is found as the body settles quasi-statically with its feet sticking (no
+slip), the way a stool comes to rest on uneven ground:
 
-with ``p_w`` the centre of mass in the body frame (in water ``(m c - rho V c_B) / (m - rho
-V)``, the centre of mass and of buoyancy combined: the weight and the buoyancy are then one
-vertical force ``(m - rho V) g`` there) and ``gap_f`` the clearance of foot f's sphere
-above the terrain's local tangent plane, ``(c_z - h(c_x, c_y)) n_z - r`` (the contact law's
-plane, :mod:`uwrctl_pin.effects.terrain`), with ``t`` such that the weight point stays above
-the given (x, y) (the feet slide over the terrain without friction while the body settles;
-a fixed body origin instead would let it lean on two feet, held sideways). It is solved by
-SLSQP (SciPy), and by COBYLA then SLSQP where a kink of the terrain under a foot stalls
-SLSQP (a step's edge, a cell edge of the bilinear grid). On a plane the
-crab's six feet all touch and the body lies parallel to it; on a rough seabed three or more
-touch. The robot *stands* when at least three feet touch and the vertical through ``p_w``
-passes inside their support polygon (the convex hull of their contact points), at a tilt
-below ``max_tilt`` (the classical static criterion), and the feet's forces from the robot's
-static balance, :meth:`~uwrctl_pin.robot.Robot.stance_torques` on the touching feet (with
-the buoyancy as the generalized force in water; its least-norm solution), push on every
-foot. On a rough seabed the frictionless settling can end with the weight just outside the
-polygon (the local normals are tilted): reported as not standing, with the reason.
+1. level, with its origin at (x, y) and the given yaw, it is lowered until the first foot
+   touches;
+2. on one touching foot it tips about the horizontal axis through that foot's centre that
+   gravity turns it about (perpendicular to the line from the foot to ``p_w``), on two
+   about the line through their centres, the way that lowers ``p_w``, until the next foot
+   touches (the smallest such angle: a 0.25 deg scan, then 60 bisections); the
+   pivot spheres do not move, so they stay in touch exactly;
+3. on three feet or more it rests when the vertical through ``p_w`` passes inside their
+   support polygon (the convex hull of their contact points); else it tips over the
+   polygon's edge that ``p_w`` is farthest outside, on the two feet of that edge (2).
+
+It *stands* when it comes to rest within ``max_tilt`` of level. On a plane the crab's six
+feet all touch and its body lies parallel to the plane; on a rough seabed three or more
+touch. The feet's forces are the robot's static balance on the touching feet,
+:meth:`~uwrctl_pin.robot.Robot.stance_torques` (its least-norm solution; the buoyancy as the
+generalized force in water); a resting robot has a pushing solution (vertical forces in the
+barycentric proportions of ``p_w``), but the least-norm one can pull on a foot (``pulling``).
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["TerrainStance", "stand_on_terrain"]
 
 #: [m] a foot closer than this to the terrain touches it.
-TOUCH_TOLERANCE = 1e-4
+TOUCH_TOLERANCE = 1e-7
 
 
 @dataclass(frozen=True)
@@ -63,10 +66,14 @@ class TerrainStance:
         stands: Whether the robot stands (three feet or more, the weight inside, the tilt
             below the limit, the pose found).
         reason: Why it does not stand ("" when it does).
-        forces: World force [N] of the ground on each touching foot (empty when it does
-            not stand).
+        forces: World force [N] of the ground on each touching foot,
+            :meth:`Robot.stance_torques` (least norm; empty when it does not stand).
         tau: Joint torques [N m] holding the stance (empty when it does not stand).
-        friction: |F_t| / F_n of each touching foot (the friction coefficient it needs).
+        friction: |F_t| / F_n of each touching foot (the friction coefficient it needs;
+            inf where the force pulls).
+        pulling: Feet whose force (the least-norm balance) pulls on the ground: the robot
+            still stands (its weight is inside the polygon, so vertical pushing forces
+            balance it), but not with these forces.
         height_above_terrain: Body origin above the terrain below it [m].
     """
 
@@ -80,6 +87,7 @@ class TerrainStance:
     forces: dict[str, np.ndarray] = field(default_factory=dict)
     tau: np.ndarray = field(default_factory=lambda: np.zeros(0))
     friction: dict[str, float] = field(default_factory=dict)
+    pulling: tuple[str, ...] = ()
     height_above_terrain: float = math.nan
 
     @property
@@ -129,17 +137,119 @@ def _buoyancy(robot: Robot, q: np.ndarray, density: float) -> np.ndarray | None:
     return effect.generalized_force(0.0, q, np.zeros(robot.nv), robot.model, data).copy()
 
 
-def _support_margin(points: np.ndarray, point: np.ndarray) -> float:
-    """Signed distance of ``point`` (2,) inside the convex hull of ``points`` (k, 2)."""
-    if len(points) < 3:
-        return -math.inf
-    from scipy.spatial import ConvexHull, QhullError
+class _Settling:
+    """The quasi-static settling of a rigid body on sphere feet (see the module docstring)."""
 
-    try:
-        hull = ConvexHull(points)
-    except QhullError:  # collinear feet
-        return -math.inf
-    return float(-np.max(hull.equations[:, :2] @ point + hull.equations[:, 2]))
+    def __init__(self, feet: np.ndarray, radii: np.ndarray, weight: np.ndarray,
+                 terrain: Terrain, max_tilt: float) -> None:
+        self.P, self.r, self.p_w, self.terrain = feet, radii, weight, terrain
+        self.max_tilt = max_tilt
+
+    def centres(self, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+        return self.P @ R.T + t
+
+    def normals(self, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+        C = self.centres(R, t)
+        return self.terrain.normal(C[:, 0], C[:, 1])
+
+    def gaps(self, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Each sphere's clearance above the local tangent plane below its centre [m]."""
+        C = self.centres(R, t)
+        h, n = self.terrain.height(C[:, 0], C[:, 1]), self.terrain.normal(C[:, 0], C[:, 1])
+        return (C[:, 2] - h) * n[:, 2] - self.r
+
+    def margin(self, R: np.ndarray, t: np.ndarray) -> tuple[float, tuple[int, int] | None]:
+        """The weight's support margin and the hull edge it is farthest outside (or None)."""
+        touching = np.flatnonzero(self.gaps(R, t) < TOUCH_TOLERANCE)
+        contacts = (self.centres(R, t) - self.r[:, None] * self.normals(R, t))[touching, :2]
+        w = (R @ self.p_w + t)[:2]
+        if len(contacts) < 3:
+            return -math.inf, None
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            hull = ConvexHull(contacts)
+        except QhullError:  # collinear feet
+            return -math.inf, None
+        outside = hull.equations[:, :2] @ w + hull.equations[:, 2]
+        k = int(np.argmax(outside))
+        edge = (int(touching[hull.simplices[k][0]]), int(touching[hull.simplices[k][1]]))
+        return float(-outside[k]), edge
+
+    def _rotated(self, R: np.ndarray, t: np.ndarray, A: np.ndarray, u: np.ndarray,
+                 angle: float) -> tuple[np.ndarray, np.ndarray]:
+        Q = pin.AngleAxis(angle, u).matrix()
+        return Q @ R, A + Q @ (t - A)
+
+    def run(self, R: np.ndarray, t: np.ndarray, lower_only: bool = False
+            ) -> tuple[np.ndarray, np.ndarray, str]:
+        """Lower the body, then pivot it on its touching feet until it rests.
+
+        Returns the pose and why it does not rest ("" when it does).
+        """
+        g = self.gaps(R, t)
+        n_z = self.normals(R, t)[:, 2]
+        t = t - np.array([0.0, 0.0, float(np.min(g / n_z))])  # gap is linear in z here
+        if lower_only:
+            return R, t, ""
+        for _ in range(4 * len(self.P) + 8):
+            g = self.gaps(R, t)
+            touching = [int(k) for k in np.flatnonzero(g < TOUCH_TOLERANCE)]
+            C = self.centres(R, t)
+            w = R @ self.p_w + t
+            if len(touching) >= 3:
+                margin, edge = self.margin(R, t)
+                if margin > 0.0:
+                    return R, t, ""
+                if edge is None:  # collinear: pivot on the two farthest apart
+                    pts = C[touching]
+                    i, j = np.unravel_index(np.argmax(np.linalg.norm(
+                        pts[:, None] - pts[None], axis=-1)), (len(pts), len(pts)))
+                    edge = (touching[int(i)], touching[int(j)])
+                pivots = list(edge)
+            else:
+                pivots = touching
+            A = C[pivots[0]]
+            if len(pivots) == 1:  # tip about the horizontal axis gravity turns it about
+                d = w - A
+                u = np.array([-d[1], d[0], 0.0])
+                if np.linalg.norm(u) < 1e-12:
+                    u = np.array([1.0, 0.0, 0.0])  # balanced on one foot: tip either way
+            else:
+                u = C[pivots[1]] - A
+            u = u / np.linalg.norm(u)
+            if np.cross(u, w - A)[2] > 0.0:  # turn the way that lowers the weight
+                u = -u
+            free = [k for k in range(len(self.P)) if k not in pivots]
+            angle = self._first_touch(R, t, A, u, free)
+            if angle is None:
+                return R, t, (f"it tips over (no foot touches within "
+                              f"{math.degrees(self.max_tilt):.3g} deg of turning)")
+            R, t = self._rotated(R, t, A, u, angle)
+            rpy = pin.rpy.matrixToRpy(R)
+            if max(abs(rpy[0]), abs(rpy[1])) >= self.max_tilt:
+                return R, t, f"it tips over (tilt beyond {math.degrees(self.max_tilt):.3g} deg)"
+        return R, t, "no rest pose found (the settling did not end)"
+
+    def _first_touch(self, R: np.ndarray, t: np.ndarray, A: np.ndarray, u: np.ndarray,
+                     free: list[int]) -> float | None:
+        """The smallest turn [rad] about (A, u) at which a free foot touches, or None."""
+        step = math.radians(0.25)
+        previous = 0.0
+        for k in range(1, int(self.max_tilt / step) + 2):
+            angle = k * step
+            if np.min(self.gaps(*self._rotated(R, t, A, u, angle))[free]) <= 0.0:
+                low, high = previous, angle
+                for _ in range(60):  # bisection to the touch
+                    mid = 0.5 * (low + high)
+                    if np.min(self.gaps(*self._rotated(R, t, A, u, mid))[free]) <= 0.0:
+                        high = mid
+                    else:
+                        low = mid
+                return high if np.min(self.gaps(*self._rotated(
+                    R, t, A, u, high))[free]) > -TOUCH_TOLERANCE else low
+            previous = angle
+        return None
 
 
 def stand_on_terrain(robot: Robot, terrain: Terrain,
@@ -164,8 +274,6 @@ def stand_on_terrain(robot: Robot, terrain: Terrain,
         ParameterError: A non-finite position or yaw, a negative density, a robot without
             collision geometry in water, or a terrain that is not a Terrain.
     """
-    from scipy.optimize import minimize
-
     if not isinstance(terrain, Terrain):
         raise ParameterError(f"terrain must be a Terrain, got {type(terrain).__name__}")
     px, py = (float(c) for c in position)
@@ -183,74 +291,19 @@ def stand_on_terrain(robot: Robot, terrain: Terrain,
     r = np.array([robot.foot_radius(leg) for leg in legs])
     p_w, submerged = _weight_point(robot, q0, density)
 
-    def pose(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # The weight point stays above (px, py): the body pivots on its feet instead of
-        # sliding (a fixed body origin would let it lean on two feet, held sideways).
-        R = pin.rpy.rpyToMatrix(float(x[1]), float(x[2]), float(yaw))
-        w = R @ p_w
-        return R, np.array([px - w[0], py - w[1], float(x[0])])
-
-    def gaps(x: np.ndarray) -> np.ndarray:
-        R, t = pose(x)
-        C = P @ R.T + t
-        h, n = terrain.height(C[:, 0], C[:, 1]), terrain.normal(C[:, 0], C[:, 1])
-        return (C[:, 2] - h) * n[:, 2] - r
-
-    def height(x: np.ndarray) -> float:
-        R, t = pose(x)
-        return float((R @ p_w + t)[2])
-
-    def support(x: np.ndarray) -> tuple[tuple[str, ...], np.ndarray, float]:
-        """The touching legs, every foot's normal and the weight's support margin at x."""
-        R, t = pose(x)
-        C = P @ R.T + t
-        normals = terrain.normal(C[:, 0], C[:, 1])
-        g = gaps(x)
-        touching = tuple(leg for leg, gap in zip(legs, g, strict=True)
-                         if gap < TOUCH_TOLERANCE)
-        contacts = np.array([C[k] - r[k] * normals[k] for k, leg in enumerate(legs)
-                             if leg in touching]).reshape(-1, 3)
-        w = R @ p_w + t
-        return touching, normals, _support_margin(contacts[:, :2], w[:2])
-
-    start = np.zeros(3)
-    start[0] = -float(np.min(gaps(start)) / terrain.normal(px, py)[2])  # lowest foot touches
-    start[0] -= float(np.min(gaps(start)))  # exact on a level patch, close elsewhere
     reason = ""
     if submerged <= 0.0:
-        x, reason = start, f"it floats: its buoyancy is at least its weight ({submerged:.4g} kg)"
-    else:
-        tilt = (-max_tilt, max_tilt)
-        bounds = [(None, None), tilt, tilt]
-        constraints = [{"type": "ineq", "fun": gaps}]
-
-        def slsqp(x0: np.ndarray) -> np.ndarray:
-            return minimize(height, x0, method="SLSQP", bounds=bounds, constraints=constraints,
-                            options={"ftol": 1e-12, "maxiter": 200}).x
-
-        def cobyla(x0: np.ndarray) -> np.ndarray:
-            return minimize(height, x0, method="COBYLA", bounds=bounds, constraints=constraints,
-                            options={"tol": 1e-10, "maxiter": 5000, "rhobeg": 0.01}).x
-
-        def score(x: np.ndarray) -> tuple[bool, bool, float]:
-            return (bool(np.min(gaps(x)) > -1e-7), support(x)[2] > 0.0, -height(x))
-
-        x = slsqp(start)
-        if not all(score(x)[:2]):
-            # A kink of the terrain under a foot (a step's edge, a cell's edge of the
-            # bilinear grid) can stall SLSQP short of the rest pose (it stops on two
-            # feet, or with the weight outside): derivative-free COBYLA, then SLSQP again.
-            again = slsqp(cobyla(start))
-            x = max((x, again), key=score)
-        if not score(x)[0]:
-            reason = "no rest pose found (the feet stay in the ground)"
-        elif max(abs(x[1]), abs(x[2])) >= max_tilt - 1e-6:
-            reason = f"it tips over (tilt reaches {math.degrees(max_tilt):.3g} deg)"
-    R, t = pose(x)
+        reason = f"it floats: its buoyancy is at least its weight ({submerged:.4g} kg)"
+    settle = _Settling(P, r, p_w, terrain, max_tilt)
+    R, t, settled = settle.run(pin.rpy.rpyToMatrix(0.0, 0.0, float(yaw)),
+                               np.array([px, py, 0.0]), lower_only=bool(reason))
+    reason = reason or settled
     q = robot.configuration(values, base=pin.SE3(R, t))
-    g = gaps(x)
-    touching, normals, margin = support(x)
+    g = settle.gaps(R, t)
+    touching = tuple(leg for leg, gap in zip(legs, g, strict=True) if gap < TOUCH_TOLERANCE)
+    normals = settle.normals(R, t)
     weight_point = R @ p_w + t
+    margin = settle.margin(R, t)[0]
     if not reason and len(touching) < 3:
         reason = f"only {len(touching)} feet touch"
     if not reason and margin <= 0.0:
@@ -262,22 +315,16 @@ def stand_on_terrain(robot: Robot, terrain: Terrain,
     if not reason:
         tau, forces = robot.stance_torques(q, stance=touching,
                                            generalized_force=_buoyancy(robot, q, density))
-        pulling = []
         for k, leg in enumerate(legs):
             if leg in forces:
                 fn = float(forces[leg] @ normals[k])
                 ft = float(np.linalg.norm(forces[leg] - fn * normals[k]))
                 friction[leg] = ft / fn if fn > 0 else math.inf
-                if fn <= 0.0:
-                    pulling.append(f"{leg} ({fn:.3g} N)")
-        if pulling:
-            reason = (f"the balancing foot forces (Robot.stance_torques, least norm) pull on "
-                      f"{', '.join(pulling)}")
-            forces, tau, friction = {}, np.zeros(0), {}
     return TerrainStance(
         q=q, gaps={leg: max(float(gap), 0.0) if gap < TOUCH_TOLERANCE else float(gap)
                    for leg, gap in zip(legs, g, strict=True)},
         touching=touching, weight_point=weight_point, support_margin=margin,
         stands=not reason, reason=reason,
         forces=forces, tau=tau, friction=friction,
+        pulling=tuple(leg for leg, ratio in friction.items() if ratio == math.inf),
         height_above_terrain=float(q[2] - terrain.height(q[0], q[1])))

@@ -71,18 +71,23 @@ def _frames(t: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
     return times, rows
 
 
+def _arrow_parts(origin: np.ndarray, force: np.ndarray
+                 ) -> tuple[np.ndarray, pin.Quaternion, np.ndarray]:
+    """Position, rotation and scale taking meshcat's unit cylinder (along y) to the arrow."""
+    length = float(np.linalg.norm(force)) * _FORCE_SCALE
+    if length < 1e-9:
+        return np.asarray(origin, dtype=float), pin.Quaternion.Identity(), np.full(3, _HIDDEN)
+    direction = force / np.linalg.norm(force)
+    rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 1.0, 0.0]), direction)
+    return origin + 0.5 * length * direction, rotation, np.array([1.0, length, 1.0])
+
+
 def _arrow_transform(origin: np.ndarray, force: np.ndarray) -> np.ndarray:
     """A transform taking meshcat's unit cylinder (along y, centred) to the force's arrow."""
-    length = float(np.linalg.norm(force)) * _FORCE_SCALE
+    position, rotation, scale = _arrow_parts(origin, force)
     T = np.eye(4)
-    if length < 1e-9:
-        T[:3, :3] *= _HIDDEN
-        T[:3, 3] = origin
-        return T
-    direction = force / np.linalg.norm(force)
-    R = pin.Quaternion.FromTwoVectors(np.array([0.0, 1.0, 0.0]), direction).matrix()
-    T[:3, :3] = R @ np.diag([1.0, length, 1.0])
-    T[:3, 3] = origin + 0.5 * length * direction
+    T[:3, :3] = rotation.matrix() @ np.diag(scale)
+    T[:3, 3] = position
     return T
 
 
@@ -324,8 +329,14 @@ class RobotViewer:
             for k, row in enumerate(rows):
                 feet = self.robot.foot_positions(q[row])
                 for j, leg in enumerate(self.robot.legs):
-                    transform = _arrow_transform(feet[leg], forces[row, j])
-                    anim.at_frame(nodes[leg], k).set_transform(transform)
+                    # An animation's set_transform keeps only position and quaternion (the
+                    # arrow's length is its scale): the three tracks one by one.
+                    position, rotation, scale = _arrow_parts(feet[leg], forces[row, j])
+                    frame = anim.at_frame(nodes[leg], k)
+                    frame.set_property("position", "vector3", position.tolist())
+                    frame.set_property("quaternion", "quaternion",
+                                       rotation.coeffs().tolist())  # (x, y, z, w)
+                    frame.set_property("scale", "vector3", scale.tolist())
         self.display(q[rows[-1]])
         self.viewer.set_animation(anim, play=play, repetitions=1)
         self._last_replay = {
