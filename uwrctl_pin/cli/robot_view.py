@@ -110,8 +110,10 @@ def robot_view_command(args: argparse.Namespace) -> int:
     forces = None
     if stance.stands:
         forces = np.array([stance.forces.get(leg, np.zeros(3)) for leg in robot.legs])
-    options = {"terrain": terrain, "ground": 0.0 if terrain is None else None,
-               "water": None if preset is None else tuple(current or (0.0, 0.0, 0.0))}
+    flow = None if preset is None else (0.0, 0.0, 0.0) if current is None else (
+        current[0], current[1], current[2])
+    ground = 0.0 if terrain is None else None  # the flat slab, or the terrain's mesh
+    options = {"terrain": terrain, "ground": ground, "water": flow}
     if args.html:
         path = export_robot_replay(robot, [0.0], stance.q[None], args.html, fps=args.fps,
                                    foot_forces=None if forces is None else forces[None],
@@ -119,7 +121,7 @@ def robot_view_command(args: argparse.Namespace) -> int:
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         return 0
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat's own line: ours follows
-        viewer = RobotViewer(robot, **options)
+        viewer = RobotViewer(robot, terrain=terrain, ground=ground, water=flow)
     try:
         viewer.display(stance.q)
         if forces is not None:

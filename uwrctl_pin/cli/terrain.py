@@ -88,8 +88,9 @@ def stance_lines(robot: Robot, terrain: Terrain, density: float = 0.0,
                  f"support polygon of {len(stance.touching)} feet")
     size = [float(np.linalg.norm(f)) for f in stance.forces.values()]
     worst = max(stance.friction, key=lambda leg: stance.friction[leg])
+    up = float(np.sum([f[2] for f in stance.forces.values()]))
     lines.append(f"  foot forces (Robot.stance_torques): {min(size):.4g} .. {max(size):.4g} N "
-                 f"per foot, {float(sum(stance.forces.values())[2]):.4g} N up in all")
+                 f"per foot, {up:.4g} N up in all")
     if stance.pulling:
         lines.append(f"  these forces pull on {', '.join(stance.pulling)} (the least-norm "
                      f"balance; pushing forces exist, the weight being inside the polygon)")

@@ -137,6 +137,30 @@ def _buoyancy(robot: Robot, q: np.ndarray, density: float) -> np.ndarray | None:
     return effect.generalized_force(0.0, q, np.zeros(robot.nv), robot.model, data).copy()
 
 
+def _convex_hull(points: np.ndarray) -> np.ndarray | None:
+    """Indices of the 2-D convex hull's vertices, counter-clockwise (None if collinear).
+
+    Andrew's monotone chain: the core dependencies have no hull (SciPy's is not one of
+    them), and a robot has a handful of feet.
+    """
+    order = sorted(range(len(points)), key=lambda i: (points[i, 0], points[i, 1]))
+
+    def cross(o: int, a: int, b: int) -> float:
+        return float((points[a, 0] - points[o, 0]) * (points[b, 1] - points[o, 1])
+                     - (points[a, 1] - points[o, 1]) * (points[b, 0] - points[o, 0]))
+
+    def chain(indices: list[int]) -> list[int]:
+        out: list[int] = []
+        for i in indices:
+            while len(out) >= 2 and cross(out[-2], out[-1], i) <= 1e-12:
+                out.pop()
+            out.append(i)
+        return out[:-1]
+
+    hull = chain(order) + chain(order[::-1])
+    return np.array(hull) if len(hull) >= 3 else None
+
+
 class _Settling:
     """The quasi-static settling of a rigid body on sphere feet (see the module docstring)."""
 
@@ -165,15 +189,15 @@ class _Settling:
         w = (R @ self.p_w + t)[:2]
         if len(contacts) < 3:
             return -math.inf, None
-        from scipy.spatial import ConvexHull, QhullError
-
-        try:
-            hull = ConvexHull(contacts)
-        except QhullError:  # collinear feet
+        hull = _convex_hull(contacts)
+        if hull is None:  # collinear feet
             return -math.inf, None
-        outside = hull.equations[:, :2] @ w + hull.equations[:, 2]
+        # Signed distances of w outside each edge (counter-clockwise: the inside on the left).
+        a, b = contacts[hull], contacts[np.roll(hull, -1)]
+        edge_dir = (b - a) / np.linalg.norm(b - a, axis=1)[:, None]
+        outside = edge_dir[:, 1] * (w[0] - a[:, 0]) - edge_dir[:, 0] * (w[1] - a[:, 1])
         k = int(np.argmax(outside))
-        edge = (int(touching[hull.simplices[k][0]]), int(touching[hull.simplices[k][1]]))
+        edge = (int(touching[hull[k]]), int(touching[np.roll(hull, -1)[k]]))
         return float(-outside[k]), edge
 
     def _rotated(self, R: np.ndarray, t: np.ndarray, A: np.ndarray, u: np.ndarray,
