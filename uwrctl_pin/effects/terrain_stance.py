@@ -63,8 +63,8 @@ class TerrainStance:
         weight_point: World point [m] where the (submerged) weight acts.
         support_margin: Distance [m] of the weight's vertical inside the support polygon
             (negative outside; -inf with fewer than three feet or collinear ones).
-        stands: Whether the robot stands (three feet or more, the weight inside, the tilt
-            below the limit, the pose found).
+        stands: Whether the robot stands (it came to rest on three feet or more with the
+            weight inside their polygon, within ``max_tilt``; it does not float).
         reason: Why it does not stand ("" when it does).
         forces: World force [N] of the ground on each touching foot,
             :meth:`Robot.stance_torques` (least norm; empty when it does not stand).
@@ -288,11 +288,11 @@ def stand_on_terrain(robot: Robot, terrain: Terrain,
         terrain: The seabed.
         angles: Joint angles (as :meth:`Robot.configuration`); default the robot's standing
             angles.
-        position: (x, y) [m] the weight point stays above (the centre of mass, dry); the
-            body's origin is where the rest pose puts it (above it when level).
+        position: (x, y) [m] of the body frame's origin when it is let down (level); the
+            settling tips it about its feet from there (they do not slip).
         yaw: Heading [rad] of the body.
         density: Water density [kg/m^3] (0: dry); needs the robot's collision geometry.
-        max_tilt: Largest roll or pitch [rad] searched; a rest pose at it does not stand.
+        max_tilt: Largest roll or pitch [rad]; a body tipping beyond it does not stand.
 
     Raises:
         ParameterError: A non-finite position or yaw, a negative density, a robot without

@@ -57,6 +57,7 @@ FORCES_NODE = "overlays/foot_forces"
 _GROUND_COLOR = 0x8A7F6A
 _FORCE_COLOR = 0x2266DD
 _FORCE_SCALE = 1.0 / 400.0  # [m/N] arrow length per newton
+_FORCE_RADIUS = 0.03  # [m], more than the crab's tibia (0.022)
 _HIDDEN = 1e-6
 
 
@@ -146,8 +147,13 @@ class RobotViewer:
                 from .water import add_water_scene
 
                 span = self._span()
-                add_water_scene(viewer, seabed_z=-0.002 if ground is None else ground - 0.002,
-                                surface_z=self._q[2] + span, size=4.0 * span,
+                seabed = -0.002 if ground is None else ground - 0.002
+                surface = self._q[2] + span
+                if terrain is not None:  # the water's seabed slab below the terrain's mesh
+                    heights = np.asarray(terrain.to_mesh().vertices)[:, 2]
+                    seabed = float(heights.min()) - 0.002
+                    surface = max(surface, float(heights.max()) + span)
+                add_water_scene(viewer, seabed_z=seabed, surface_z=surface, size=4.0 * span,
                                 current=tuple(water), arrow_origin=(-span, 0.0, span),
                                 arrow_scale=0.5 * span)
             self._last_replay: dict[str, Any] = {}
@@ -258,7 +264,8 @@ class RobotViewer:
         import meshcat.geometry as mg
 
         node = self.viewer[f"{FORCES_NODE}/{leg}"]
-        node.set_object(mg.Cylinder(1.0, 0.008),
+        # Wider than a leg: the force of a vertical leg's foot runs up along the leg.
+        node.set_object(mg.Cylinder(1.0, _FORCE_RADIUS),
                         mg.MeshPhongMaterial(color=_FORCE_COLOR, opacity=0.9))
         return node
 
