@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import difflib
 import io
 import time
 from pathlib import Path
@@ -67,7 +68,20 @@ def names_a_robot(source: str | None) -> bool:
 
 
 def leg_view_refusals(args: argparse.Namespace) -> None:
-    """Refuse the whole-robot options on a leg's view (one line, exit 2)."""
+    """Refuse a misspelt robot and the whole-robot options on a leg's view (one line, exit 2).
+
+    A SOURCE that is no file or folder and close to a robot's name (difflib) is taken as a
+    misspelt robot; with a whole-robot option any such near name counts.
+    """
+    source = args.source
+    robot_options = [flag for flag, key in _ROBOT_ONLY if getattr(args, key, None) is not None]
+    if source is not None and not Path(source).exists():
+        close = difflib.get_close_matches(source, robot_info.ROBOT_NAMES, n=1,
+                                          cutoff=0.6 if robot_options else 0.8)
+        if close:
+            raise UsageError(f"no robot or scenario {source!r} (did you mean the robot "
+                             f"'{close[0]}'?); robots: "
+                             f"{', '.join(robot_info.ROBOT_NAMES)}, or a *_robot.urdf file")
     for flag, key in _ROBOT_ONLY:
         if getattr(args, key, None) is not None:
             raise UsageError(f"{flag} applies to a whole robot's view (uwrctl view "
