@@ -7,6 +7,10 @@ Each is a :class:`~uwrctl_pin.plants.effect.PlantEffect`:
 * :mod:`.rig`: the stance rig's passive vertical slider and its load;
 * :mod:`.damping`: the joint damping and friction a URDF declares.
 
+Beside them, the surface the feet stand on: :mod:`.terrain` (flat, slope, steps, rough
+seabed as one heightfield), :mod:`.terrain_spec` (a terrain from a one-line spec and back)
+and :mod:`.terrain_stance` (a robot at rest on a terrain).
+
 Imports legs and plants. See ``docs/design.md``.
 """
 
