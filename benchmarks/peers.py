@@ -150,6 +150,7 @@ class FaultyTwoLinkArm(TwoLinkArm):
     def __init__(self, case: Case, **parameters: float):
         super().__init__(**parameters)
         self.case = case
+        self.tick_time = 0.0  # set by the controller each tick: the fault acts at tick times
 
     def dynamics(self, t, x, u, d=None):
         return super().dynamics(t, x, self.case.applied(self.tick_time, u), d)
@@ -189,7 +190,6 @@ OPENSMC_LEG = {"m1": 2.04, "m2": 1.12, "l1": 1.0, "l2": 1.0, "lc1": 0.25, "lc2":
 def run_opensmc(case: Case) -> Run:
     """opensmc: NFTSMC per joint + model torque on TwoLinkArm, its Simulator's RK4."""
     plant = FaultyTwoLinkArm(case, **OPENSMC_LEG)
-    plant.tick_time = 0.0
     controller = JointwiseNFTSMC(case, **NFTSMC_GAINS)
 
     def ref_fn(t):
