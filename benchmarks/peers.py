@@ -1,6 +1,6 @@
 """The 20 s paper-4.1 closed loop in uwrctl_pin and in two peer libraries (docs/performance.md).
 
-Run: python benchmarks/peers.py [--repeat 3] [--duration 20]
+Run: pip install -e ".[peers]"; python benchmarks/peers.py [--repeat 3] [--duration 20]
 
 Each library runs a 20 s closed loop on the paper's two-link leg (Sect. 4: M, C, g of the
 printed theta_1..theta_5, g = 9.8) from Sect. 4.1's initial state q(0) = (4 pi/5, -2 pi/3),
