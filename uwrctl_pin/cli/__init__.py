@@ -44,6 +44,7 @@ commands = signals.lazy_module("uwrctl_pin.cli.commands")
 info = signals.lazy_module("uwrctl_pin.cli.info")
 tune = signals.lazy_module("uwrctl_pin.cli.tune")
 sweep_cli = signals.lazy_module("uwrctl_pin.cli.sweep")
+robot_walk = signals.lazy_module("uwrctl_pin.cli.robot_walk")
 
 __all__ = ["main", "Command", "COMMANDS", "PROG", "EXIT_ERROR", "EXIT_INTERRUPTED"]
 
@@ -121,6 +122,12 @@ COMMANDS: dict[str, Command] = {
         "study); write gains.toml for 'uwrctl run --gains'",
         add_arguments=tune.add_tune_arguments,
         run=tune.tune_command,
+    ),
+    "walk": Command(
+        help="a whole robot walks (the crab robot on the seabed): gait, terrain, current, "
+        "one controller per leg; metrics, targets, HTML replay",
+        add_arguments=robot_walk.add_walk_arguments,
+        run=robot_walk.walk_command,
     ),
     "sweep": Command(
         help="a Monte Carlo sweep of a scenario on Dask: Parquet table, summary (resumable)",

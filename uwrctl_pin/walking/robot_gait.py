@@ -271,9 +271,11 @@ class GaitSchedule:
         gait: A resolved :class:`RobotGait` (offsets, period and duty set).
         legs: Leg names, in order.
         duration: Length of the plan [s].
+        delay: The gait's clock starts here [s]: every foot stands until then.
     """
 
-    def __init__(self, gait: RobotGait, legs: Sequence[str], duration: float) -> None:
+    def __init__(self, gait: RobotGait, legs: Sequence[str], duration: float,
+                 delay: float = 0.0) -> None:
         if gait.offsets is None or gait.period is None or gait.duty is None:
             raise GaitError("a gait schedule needs a resolved gait (RobotGait.resolve)")
         self.legs = tuple(legs)
@@ -281,8 +283,8 @@ class GaitSchedule:
         T, swing = self.period, (1.0 - self.duty) * self.period
         lift, land = [], []
         for name in self.legs:
-            k = np.arange(int(math.floor(duration / T - gait.offsets[name])) + 1)
-            lo = (gait.offsets[name] + k) * T
+            k = np.arange(int(math.floor((duration - delay) / T - gait.offsets[name])) + 1)
+            lo = delay + (gait.offsets[name] + k) * T
             lo = lo[lo <= duration]
             lift.append(lo)
             land.append(lo + swing)

@@ -160,11 +160,14 @@ class BodyPath:
         terrain: The terrain.
         period: Gait period T [s] (sets the smoothing and the sampling of Z).
         duration: Length of the plan [s].
+        delay: The body starts moving here [s] (it stands still before).
     """
 
     def __init__(self, command: BodyCommand, start: Sequence[float], nominal: np.ndarray,
-                 terrain: Terrain, period: float, duration: float) -> None:
+                 terrain: Terrain, period: float, duration: float, delay: float = 0.0
+                 ) -> None:
         self.command = command
+        self.delay = float(delay)
         self.start = tuple(float(s) for s in start)
         if command.height is None:
             raise ParameterError("a body path needs the command's height set")
@@ -189,8 +192,8 @@ class BodyPath:
 
     # ------------------------------------------------------------------ progress, plane
     def progress(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(S, dS/dt, d2S/dt2) at t: the ramped progress [s] (0 before t = 0)."""
-        t = np.asarray(t, dtype=float)
+        """(S, dS/dt, d2S/dt2) at t: the ramped progress [s] (0 before the delay)."""
+        t = np.asarray(t, dtype=float) - self.delay
         R = self.command.ramp
         if R == 0.0:
             on = t >= 0.0
@@ -611,7 +614,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
               buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
               standing: Mapping[str, float] | Sequence[float] | None = None,
               start: Sequence[float] = (0.0, 0.0, 0.0),
-              load_ramp: float | None = None) -> WalkPlan:
+              load_ramp: float | None = None, settle: float = 0.0) -> WalkPlan:
     """Precompute a walk of ``robot`` on ``terrain`` (module docstring).
 
     Args:
@@ -627,6 +630,8 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         start: (x, y, yaw) of the body at t = 0 [m, m, rad].
         load_ramp: Load ramp of a stance foot in the feed-forward [s]; default 0.1 of the
             stance time.
+        settle: Stand still on every foot for this long first [s] (the controllers'
+            adaptation and the contacts settle before the first liftoff).
 
     Raises:
         ParameterError: Bad duration, grid, start, buoyancy or load ramp; too many nodes
@@ -646,6 +651,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         raise ParameterError(f"plan_walk needs a Terrain, got {type(terrain).__name__}")
     duration = _real("walk duration [s]", duration, 0.0, strict=True)
     grid = _real("walk grid [s]", grid, 0.0, strict=True)
+    settle = _real("settle time [s]", settle, 0.0)
     if buoyancy is not None and not callable(buoyancy):
         raise ParameterError(f"buoyancy must be a callable q -> generalized force, got "
                              f"{buoyancy!r:.60}")
@@ -682,8 +688,8 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     height = float(q_stand[2]) if command.height is None else command.height
     command = BodyCommand(command.speed, command.direction, command.yaw_rate, height,
                           command.ramp)
-    body = BodyPath(command, start, nominal, terrain, T, duration)
-    schedule = GaitSchedule(gait, legs, duration)
+    body = BodyPath(command, start, nominal, terrain, T, duration, delay=settle)
+    schedule = GaitSchedule(gait, legs, duration, delay=settle)
 
     # Footholds of every step (module docstring, item 2).
     spacing = 0.5 * min(terrain.heightfield.spacing)
@@ -710,7 +716,8 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         footholds[name] = Footholds(frames, surface, lo, td, apex)
 
     # The grid: uniform, plus every knot (event, swing piece, load ramp, body ramp).
-    pieces = [np.array([0.0, duration, min(command.ramp, duration)])]
+    pieces = [np.array([0.0, duration, min(settle, duration),
+                        min(settle + command.ramp, duration)])]
     for name in legs:
         f = footholds[name]
         pieces += [f.knots(), f.touchdown + ramp, f.liftoff - ramp]

@@ -1,0 +1,120 @@
+"""Robot walking scenarios (scenario/robot_walk.py) and ``uwrctl walk``.
+
+A short walk of every bundled scenario's kind: the walk, the water, the terrain and the
+fault each still do what they do in the combination; bad keys and values are named.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from uwrctl_pin.cli import main
+from uwrctl_pin.exceptions import ScenarioError, UwrctlError
+from uwrctl_pin.scenario.robot_walk import (
+    FailureReason,
+    load_robot_scenario,
+    parse_robot_scenario,
+    robot_scenario_names,
+    run_robot_walk,
+)
+
+
+def test_the_bundled_scenarios_load():
+    names = robot_scenario_names()
+    for name in ("crab-robot-walk", "crab-robot-rough", "crab-robot-fault", "crab-robot-turn"):
+        assert name in names
+        scenario = load_robot_scenario(name)
+        assert scenario.name == name and scenario.duration == 30.0
+    rough = load_robot_scenario("crab-robot-rough")
+    assert rough.terrain.startswith("rough:rms=0.03") and rough.current[0] == 0.3
+    fault = load_robot_scenario("crab-robot-fault")
+    assert fault.faults[0].effectiveness == pytest.approx(0.4)
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"speeed": 0.1}, "did you mean 'speed'"),
+    ({"controller": "nonsingularr"}, "did you mean 'nonsingular'"),
+    ({"gait": "gallop"}, "gait must be one of"),
+    ({"speed": -1.0}, "speed must be >= 0"),
+    ({"envelope": [1.0, 0.0, 0.01]}, "envelope"),
+    ({"terrain": "rough:rms=-1,length=0.3"}, "rms"),
+    ({"faults": [{"leg": "L1"}]}, "needs 'leg' and 'onset'"),
+    ({"faults": [{"leg": "L1", "onset": 1.0, "effectivenes": 0.5}]}, "effectiveness"),
+    ({"current": [0.3, 0.0]}, "three numbers"),
+    ({"feedforward": "some"}, "feedforward must be one of"),
+])
+def test_bad_keys_and_values_are_named(data, match):
+    with pytest.raises(UwrctlError, match=match):
+        parse_robot_scenario(data, "bad.toml")
+
+
+def test_replace_refuses_unknown_fields():
+    with pytest.raises(ScenarioError, match="did you mean 'duration'"):
+        load_robot_scenario("crab-robot-walk").replace(durationn=3.0)
+
+
+def test_an_unknown_scenario_lists_the_bundled_ones():
+    with pytest.raises(ScenarioError, match="crab-robot-walk"):
+        load_robot_scenario("crab-robot-wlak")
+
+
+@pytest.fixture(scope="module")
+def short_walk():
+    scenario = load_robot_scenario("crab-robot-walk").replace(duration=4.0)
+    return run_robot_walk(scenario)
+
+
+def test_a_short_walk_walks_sideways_and_keeps_its_envelopes(short_walk):
+    m, run = short_walk.metrics, short_walk.run
+    assert run.kept, run.events
+    # sideways: the body moved along its +y, as commanded, and by about the command
+    moved = run.q[-1, :2] - run.q[0, :2]
+    assert moved[1] > 5 * abs(moved[0])
+    assert m["distance_ratio"] > 0.7
+    assert m["max_roll_deg"] < 10 and m["max_pitch_deg"] < 10
+    # the water is there: the stance feet carry the submerged weight, not the dry one
+    weight = run.robot.total_mass * 9.81
+    normal = run.foot_force[run.t > 1.0, :, 2].sum(axis=1).mean()
+    assert 0.2 * weight < normal < 0.6 * weight
+    # the swing feet are off the ground most of their swing
+    swing = ~run.stance[run.t > 1.0]
+    lifted = run.foot_force[run.t > 1.0, :, 2][swing] == 0
+    assert lifted.mean() > 0.7
+
+
+def test_a_fault_in_the_walk_reaches_its_leg():
+    scenario = load_robot_scenario("crab-robot-fault").replace(duration=3.0)
+    scenario = scenario.replace(faults=(scenario.faults[0].__class__(
+        leg="R2", onset=1.5, effectiveness=0.4, bias=2.0),))
+    outcome = run_robot_walk(scenario, clearance_every=0)
+    run = outcome.run
+    index = run.robot.robot_leg("R2").joint_index
+    after = run.t >= 1.5 + 1e-9
+    np.testing.assert_allclose(run.tau[after][:, index],
+                               0.4 * run.tau_command[after][:, index] + 2.0, atol=1e-9)
+
+
+def test_cli_walk_bad_input_is_one_line(capsys):
+    assert main(["walk", "crab-robot-walk", "--terrain", "rough:rms=abc"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("uwrctl: error:")
+    assert main(["walk", "nope-robot"]) == 2
+    assert main(["walk", "crab-robot-walk", "--current", "1,2,3,4"]) == 2
+    assert main(["walk", "crab-robot-walk", "--gait", "gallop"]) == 2
+
+
+def test_cli_walk_writes_its_folder(tmp_path, capsys):
+    out = tmp_path / "walk"
+    status = main(["walk", "crab-robot-walk", "--duration", "2", "--out", str(out),
+                   "--no-replay"])
+    assert status in (0, 1)
+    text = capsys.readouterr().out
+    assert "distance" in text and "clearance" in text and "margins" in text
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert "success" in metrics and "clearance" in metrics
+    arrays = np.load(out / "trajectory.npz")
+    assert arrays["q"].shape[1] == 25 and arrays["foot_force"].shape[1:] == (6, 3)
+    assert set(metrics["reasons"]) <= {str(r) for r in FailureReason}

@@ -1,0 +1,132 @@
+r"""``uwrctl walk``: a whole robot walks (the crab robot on the seabed, issue 24).
+
+Usage::
+
+    uwrctl walk crab-robot-rough --controller integral --out results/rough
+    uwrctl walk crab-robot-walk --gait ripple --speed 0.15 --direction 90 --turn 2 \\
+        --terrain rough:rms=0.02,length=0.3,seed=4 --current 0.5
+
+A bundled robot scenario (``uwrctl walk --list``) or a TOML file; the options change it.
+Prints one line per result (distance, tilt, height, clearance, margins, targets) and writes
+the walk's folder (``results/robot_walk.py``: metrics, trajectory, figure, HTML replay).
+Exit status 0 when every target is met, 1 when one is missed, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from ..scenario.robot_walk import load_robot_scenario, robot_scenario_names, run_robot_walk
+from .usage import UsageError
+
+__all__ = ["add_walk_arguments", "walk_command"]
+
+
+def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``uwrctl walk``."""
+    parser.add_argument("scenario", nargs="?", help="a robot scenario name or TOML file")
+    parser.add_argument("--list", action="store_true", help="list the bundled scenarios")
+    parser.add_argument("--controller", help="the law on every leg: nonsingular, integral, "
+                        "asmc, aftsmc, ctpd")
+    parser.add_argument("--gait", help="tripod, ripple or wave")
+    parser.add_argument("--speed", type=float, help="body speed [m/s]")
+    parser.add_argument("--direction", type=float, metavar="DEG",
+                        help="walking direction in the body plane [deg] (90: sideways)")
+    parser.add_argument("--turn", type=float, metavar="DEG_S", help="yaw rate [deg/s]")
+    parser.add_argument("--terrain", metavar="SPEC", help="flat | slope:angle=5 | "
+                        "steps:rise=0.05,run=0.3 | rough:rms=0.03,length=0.3,seed=1")
+    parser.add_argument("--current", metavar="VX[,VY[,VZ]]",
+                        help="water current [m/s] in the world frame (one number: along x)")
+    parser.add_argument("--duration", type=float, help="simulated time [s]")
+    parser.add_argument("--feedforward", choices=("planned", "none"),
+                        help="add the plan's stance torques to each leg's law (default "
+                        "planned)")
+    parser.add_argument("--out", metavar="DIR", help="the walk's folder (default "
+                        "results/<scenario>-<controller>)")
+    parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
+
+
+def _current(text: str) -> tuple[float, float, float]:
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--current: cannot read {text!r}; give VX or VX,VY,VZ in m/s") \
+            from None
+    if not 1 <= len(values) <= 3 or not all(math.isfinite(x) for x in values):
+        raise UsageError(f"--current: give one to three finite numbers [m/s], got {text!r}")
+    values += [0.0] * (3 - len(values))
+    return (values[0], values[1], values[2])
+
+
+def walk_command(args: argparse.Namespace) -> int:
+    """Run ``uwrctl walk``."""
+    if args.list:
+        for name in robot_scenario_names():
+            scenario = load_robot_scenario(name)
+            print(f"{name:20s} {scenario.description}")
+        return 0
+    if not args.scenario:
+        raise UsageError("walk: give a robot scenario (uwrctl walk --list) or a TOML file")
+    scenario = load_robot_scenario(args.scenario)
+    changes: dict = {}
+    for option, key in (("controller", "controller"), ("gait", "gait"), ("speed", "speed"),
+                        ("direction", "direction_deg"), ("turn", "turn_deg_s"),
+                        ("terrain", "terrain"), ("duration", "duration"),
+                        ("feedforward", "feedforward")):
+        value = getattr(args, option)
+        if value is not None:
+            changes[key] = value
+    if args.current is not None:
+        changes["current"] = _current(args.current)
+    if changes:
+        from ..scenario.robot_walk import check_scenario
+
+        scenario = scenario.replace(**changes)
+        check_scenario(scenario, "uwrctl walk")
+    out = Path(args.out) if args.out else Path("results") / f"{scenario.name}-" \
+        f"{scenario.controller}"
+    from .progress import ProgressBar
+
+    bar = ProgressBar(scenario.name)
+    duration = scenario.duration
+    outcome = run_robot_walk(scenario, progress=lambda t: bar(t / duration))
+    bar(1.0)
+    from ..results.robot_walk import write_walk
+
+    def replay(stage: Path) -> dict[str, str]:
+        from ..effects.terrain_spec import parse_terrain
+        from ..viewer.robot import export_robot_replay
+
+        run = outcome.run
+        export_robot_replay(run.robot, run.t, run.q, stage / "replay.html", fps=25.0,
+                            foot_forces=run.foot_force, ground=None,
+                            terrain=parse_terrain(scenario.terrain),
+                            water=tuple(scenario.current) if scenario.density > 0 else None)
+        return {"replay": "replay.html"}
+
+    files = write_walk(outcome, out, also=None if args.no_replay else replay)
+    m = outcome.metrics
+    clearance = m.get("clearance")
+    print(f"{scenario.name}: {scenario.controller} on every leg, {scenario.gait} gait, "
+          f"{scenario.speed:g} m/s at {scenario.direction_deg:g} deg, {scenario.terrain}, "
+          f"current {list(scenario.current)} m/s")
+    print(f"  ran {outcome.run.ended_at:.2f} of {scenario.duration:g} s ({outcome.run.stop}),"
+          f" {m['real_time_factor']:.1f}x real time")
+    print(f"  distance {m['distance']:.3f} m of {m['commanded_distance']:.3f} m commanded "
+          f"({100 * m['distance_ratio']:.1f} %), lateral drift {m['lateral_drift']:.3f} m, "
+          f"heading drift {m['heading_drift_deg']:.2f} deg, slip per stance "
+          f"{1000 * (m['slip_mean'] or 0):.1f} mm mean")
+    print(f"  max roll {m['max_roll_deg']:.2f} deg, max pitch {m['max_pitch_deg']:.2f} deg, "
+          f"body height error {1000 * m['height_error_max']:.1f} mm")
+    if clearance is not None:
+        pair = clearance["clearance_pair"]
+        print(f"  leg clearance min {1000 * clearance['clearance_min']:.1f} mm at "
+              f"{clearance['clearance_time']:.2f} s ({pair['link_a']} ({pair['leg_a']}) - "
+              f"{pair['link_b']} ({pair['leg_b']}))")
+    print("  margins " + ", ".join(f"{k} {v:.3f}" for k, v in m["margin"].items()))
+    verdict = "met" if outcome.success else "missed: " + ", ".join(map(str, outcome.reasons))
+    print(f"  targets {verdict}")
+    print(f"  wrote {files['manifest'].parent}")
+    return 0 if outcome.success else 1

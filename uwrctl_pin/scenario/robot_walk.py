@@ -1,0 +1,479 @@
+"""Walking scenarios of a whole robot: the crab robot on the seabed, as code and as TOML.
+
+A :class:`RobotWalkScenario` is everything one walk needs, frozen: the robot, the world
+(terrain, water with its current, contact friction), the walk (gait pattern, body
+command), the control (the law of every leg, its gains for this robot, its envelope a(t)
+(46), the feed-forward), the faults per leg and the targets. :func:`run_robot_walk` builds
+the physics (a :class:`~uwrctl_pin.plants.robot_plant.RobotPlant`), the task (a
+:class:`~uwrctl_pin.walking.robot_plan.WalkPlan` and one controller per leg) and runs the
+loop (:func:`~uwrctl_pin.walking.robot_loop.simulate_robot`), then measures the walk
+(:mod:`~uwrctl_pin.walking.walk_metrics`, :mod:`~uwrctl_pin.walking.clearance`) and checks
+the targets of issue 24 (:class:`WalkTargets`).
+
+Bundled: ``crab-robot-walk`` (flat seabed, still water, tripod, sideways at 0.1 m/s),
+``crab-robot-rough`` (RMS 3 cm seabed, 0.3 m/s cross-current), ``crab-robot-fault`` (one
+leg loses 60 % effectiveness plus a bias in mid-walk), ``crab-robot-turn`` (walking while
+turning), ``crab-robot-close`` (legs passing close: a fast ripple with long steps, for the
+no-collision study). ``docs/crab-robot.md`` gives their results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control import CONTROLLERS, controller_class
+from ..control.performance import ExponentialPerformance
+from ..effects.contact import contact_sized_for_load
+from ..effects.terrain_spec import parse_terrain
+from ..effects.water.medium import ConstantCurrent, Water
+from ..exceptions import ScenarioError
+from ..plants.robot_plant import RobotPlant
+from ..robot.bundled import bundled_robot_urdf, crab_robot
+from ..robot.robot import Robot, load_robot
+from ..walking.clearance import LegClearance
+from ..walking.robot_gait import GaitPattern, RobotGait
+from ..walking.robot_loop import Feedforward, LockedJoint, RobotRun, leg_fault, simulate_robot
+from ..walking.robot_plan import BodyCommand, plan_walk
+from ..walking.walk_metrics import walk_metrics
+from .tables import check_keys, number, string
+
+__all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
+           "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS"]
+
+#: Gains of every law for the crab robot's legs. The paper's (Sect. 4.1) are for a
+#: two-link leg carrying only itself; a crab leg carries a sixth of the robot's submerged
+#: weight through its foot, an acceleration its fixed-base model does not see, so the
+#: reaching gains are ten times the paper's and the barrier weight k1 three times, found
+#: by standing the robot in a 0.3 m/s current on a 3 cm rough seabed (docs/crab-robot.md).
+ROBOT_GAINS: dict[str, dict[str, float]] = {
+    "nonsingular": {"kappa": 100.0, "lam": 20.0, "k1": 3.0},
+    "integral": {"kappa1": 100.0, "lambda1": 20.0, "kappa2": 100.0, "lambda2": 20.0,
+                 "k1": 3.0},
+    "asmc": {},
+    "aftsmc": {},
+    "ctpd": {},
+}
+
+
+class FailureReason(enum.StrEnum):
+    """Why a walk missed its targets (the first that applies, in this order)."""
+
+    ENVELOPE = "envelope"
+    TIP_OVER = "tip-over"
+    SLIP = "slip"
+    FALL_BEHIND = "fall-behind"
+    HEIGHT = "height"
+    COLLISION = "collision"
+
+
+@dataclass(frozen=True)
+class LegFaultSpec:
+    """A fault on one leg (2): loss of effectiveness and a bias from ``onset``, or a lock.
+
+    Attributes:
+        leg: The leg.
+        onset: When [s].
+        effectiveness: rho of every joint of the leg once developed, in [0, 1].
+        bias: tau_b of every joint [N m].
+        ramp: Onset ramp [s].
+        lock: Lock this joint of the leg instead (a brake, :class:`LockedJoint`).
+    """
+
+    leg: str
+    onset: float
+    effectiveness: float = 1.0
+    bias: float = 0.0
+    ramp: float = 0.0
+    lock: str | None = None
+
+
+@dataclass(frozen=True)
+class WalkTargets:
+    """The targets a walk is judged by (issue 24 item 6).
+
+    Attributes:
+        distance_ratio: Distance covered along the command at least this share of it.
+        max_tilt_deg: |roll| and |pitch| at most this [deg].
+        height_error: Body height within this of the plan [m].
+        envelopes: Every leg keeps its envelope.
+        clearance: Leg clearance above zero throughout.
+        max_slip: Mean horizontal slip of a foot per stance at most this [m].
+    """
+
+    distance_ratio: float = 0.9
+    max_tilt_deg: float = 10.0
+    height_error: float = 0.03
+    envelopes: bool = True
+    clearance: bool = True
+    max_slip: float = 0.05
+
+
+@dataclass(frozen=True)
+class RobotWalkScenario:
+    """One walk of a robot, frozen (see the module docstring; TOML keys are the fields).
+
+    Attributes:
+        name, description: Identity.
+        robot: A bundled robot name (``crab-robot``) or a URDF path.
+        duration, dt: Simulated time and control period [s].
+        controller: The law on every leg (a key of CONTROLLERS); ``controllers`` maps legs
+            to other laws (mixed).
+        gains: Gains per law (overrides of :data:`ROBOT_GAINS`).
+        envelope: (b1, b2, b3) of a(t) = b1 exp(-b2 t) + b3 (46) on every joint [rad, 1/s,
+            rad].
+        gait, period, duty, step_height: The gait (None: derived from the robot).
+        speed, direction_deg, turn_deg_s, height: The body command: speed [m/s], direction
+            in the body plane [deg] (90 = the body's +y: sideways), yaw rate [deg/s],
+            height above the terrain [m] (None: the standing height).
+        settle: Stand on every foot this long before the first step [s] (the laws'
+            adaptation and the contacts settle while a(t) is still wide).
+        grid: Step of the plan's reference grid [s] (quintic Hermite between nodes).
+        terrain: A terrain spec (``flat``, ``rough:rms=0.03,length=0.3,seed=1``, ...).
+        density: Water density [kg/m^3] (0: dry); ``current``: its velocity [m/s] (world).
+        mu: Friction coefficient of the feet on the seabed.
+        slip_velocity: Slip speed at which the regularised Coulomb friction reaches mu N
+            [m/s] (below it a stance foot creeps at a speed proportional to its load).
+        contact_damping: Damping ratio of a foot's Hunt-Crossley contact under its share of
+            the dry weight (the stiffness gives 1 mm static penetration under it).
+        substeps: RK4 steps of the plant per control tick.
+        feedforward: ``planned`` (the plan's stance torques) or ``none``.
+        faults: Faults per leg.
+        targets: What the walk is judged by.
+        log_every: Log one row every this many ticks.
+    """
+
+    name: str = "robot-walk"
+    description: str = ""
+    robot: str = "crab-robot"
+    duration: float = 30.0
+    dt: float = 1e-3
+    controller: str = "nonsingular"
+    controllers: Mapping[str, str] = field(default_factory=dict)
+    gains: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    envelope: tuple[float, float, float] = (0.3, 1.0, 0.03)
+    gait: str = "tripod"
+    period: float | None = None
+    duty: float | None = None
+    step_height: float | None = None
+    speed: float = 0.1
+    direction_deg: float = 90.0
+    turn_deg_s: float = 0.0
+    height: float | None = None
+    settle: float = 1.0
+    grid: float = 0.02
+    terrain: str = "flat"
+    density: float = 1025.0
+    current: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mu: float = 0.5
+    slip_velocity: float = 0.01
+    contact_damping: float = 0.5
+    substeps: int = 1
+    feedforward: str = "planned"
+    faults: tuple[LegFaultSpec, ...] = ()
+    targets: WalkTargets = WalkTargets()
+    log_every: int = 10
+
+    def replace(self, **changes: Any) -> RobotWalkScenario:
+        """A copy with some fields changed (unknown names are refused)."""
+        fields = {f.name for f in dataclasses.fields(self)}
+        check_keys(changes, fields, "scenario", self.name)
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping of the fields."""
+        return json_ready(dataclasses.asdict(self))
+
+
+def json_ready(value: Any) -> Any:
+    """Tuples to lists, mappings to dicts, recursively (for JSON)."""
+    if isinstance(value, Mapping):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+# ---------------------------------------------------------------------- TOML
+_SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "direction_deg",
+            "turn_deg_s", "height", "density", "mu", "settle", "grid", "slip_velocity",
+            "contact_damping"}
+_STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward"}
+_FAULT_KEYS = {"leg", "onset", "effectiveness", "bias", "ramp", "lock"}
+_TARGET_KEYS = {f.name for f in dataclasses.fields(WalkTargets)}
+
+
+def _bundled_folder() -> Path:
+    return Path(str(resources.files("uwrctl_pin.scenario") / "robots"))
+
+
+def robot_scenario_names() -> list[str]:
+    """The bundled robot walking scenarios."""
+    return sorted(p.stem for p in _bundled_folder().glob("*.toml"))
+
+
+def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
+                         ) -> RobotWalkScenario:
+    """A scenario from a TOML-like mapping; every bad key or value is a named ScenarioError."""
+    fields = {f.name for f in dataclasses.fields(RobotWalkScenario)}
+    check_keys(dict(data), fields, "scenario", source)
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        where = f"{source}: {key}"
+        if key in _SCALARS:
+            out[key] = number(value, where)
+        elif key in _STRINGS:
+            out[key] = string(value, where)
+        elif key in ("log_every", "substeps"):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ScenarioError(f"{where} must be an integer >= 1, got {value!r}")
+            out[key] = value
+        elif key in ("envelope", "current"):
+            if not isinstance(value, list) or len(value) != 3:
+                raise ScenarioError(f"{where} must be a list of three numbers, got {value!r}")
+            out[key] = tuple(number(v, f"{where}[{i}]") for i, v in enumerate(value))
+        elif key == "controllers":
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where} must be a table leg = law, got {value!r}")
+            out[key] = {str(leg): string(law, f"{where}.{leg}") for leg, law in value.items()}
+        elif key == "gains":
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where} must be a table of tables, got {value!r}")
+            gains = {}
+            for law, table in value.items():
+                controller_class(law, f"{where}: ", ScenarioError)
+                if not isinstance(table, dict):
+                    raise ScenarioError(f"{where}.{law} must be a table, got {table!r}")
+                gains[law] = {k: number(v, f"{where}.{law}.{k}") for k, v in table.items()}
+            out[key] = gains
+        elif key == "faults":
+            if not isinstance(value, list):
+                raise ScenarioError(f"{where} must be an array of tables [[faults]]")
+            specs = []
+            for i, item in enumerate(value):
+                if not isinstance(item, dict):
+                    raise ScenarioError(f"{where}[{i}] must be a table")
+                check_keys(item, _FAULT_KEYS, f"faults[{i}]", source)
+                if "leg" not in item or "onset" not in item:
+                    raise ScenarioError(f"{where}[{i}] needs 'leg' and 'onset'")
+                specs.append(LegFaultSpec(
+                    leg=string(item["leg"], f"{where}[{i}].leg"),
+                    onset=number(item["onset"], f"{where}[{i}].onset"),
+                    effectiveness=number(item.get("effectiveness", 1.0),
+                                         f"{where}[{i}].effectiveness"),
+                    bias=number(item.get("bias", 0.0), f"{where}[{i}].bias"),
+                    ramp=number(item.get("ramp", 0.0), f"{where}[{i}].ramp"),
+                    lock=None if "lock" not in item else string(item["lock"],
+                                                                 f"{where}[{i}].lock")))
+            out[key] = tuple(specs)
+        elif key == "targets":
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where} must be a table")
+            check_keys(value, _TARGET_KEYS, "targets", source)
+            out[key] = WalkTargets(**{k: (bool(v) if isinstance(v, bool) else
+                                          number(v, f"{where}.{k}")) for k, v in value.items()})
+    scenario = RobotWalkScenario(**out)
+    check_scenario(scenario, source)
+    return scenario
+
+
+def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
+    """Refuse values no walk can run with (each named)."""
+    where = f"{source}: " if source else ""
+    controller_class(scenario.controller, where, ScenarioError)
+    for law in scenario.controllers.values():
+        controller_class(law, where, ScenarioError)
+    try:
+        GaitPattern(scenario.gait)
+    except ValueError:
+        raise ScenarioError(f"{where}gait must be one of {', '.join(GaitPattern)}, got "
+                            f"{scenario.gait!r}") from None
+    try:
+        Feedforward(scenario.feedforward)
+    except ValueError:
+        raise ScenarioError(f"{where}feedforward must be one of {', '.join(Feedforward)}, "
+                            f"got {scenario.feedforward!r}") from None
+    for key in ("duration", "dt"):
+        value = getattr(scenario, key)
+        if not (math.isfinite(value) and value > 0):
+            raise ScenarioError(f"{where}{key} must be > 0, got {value!r}")
+    if not (math.isfinite(scenario.speed) and scenario.speed >= 0):
+        raise ScenarioError(f"{where}speed must be >= 0 m/s, got {scenario.speed!r}")
+    if not (math.isfinite(scenario.density) and scenario.density >= 0):
+        raise ScenarioError(f"{where}density must be >= 0 kg/m^3, got {scenario.density!r}")
+    if not (math.isfinite(scenario.mu) and scenario.mu > 0):
+        raise ScenarioError(f"{where}mu must be > 0, got {scenario.mu!r}")
+    b1, b2, b3 = scenario.envelope
+    if not (b1 >= 0 and b2 > 0 and b3 > 0):
+        raise ScenarioError(f"{where}envelope (b1, b2, b3) needs b1 >= 0, b2 > 0, b3 > 0, got "
+                            f"{list(scenario.envelope)}")
+    parse_terrain(scenario.terrain)  # a bad spec is named before any work
+
+
+def load_robot_scenario(name_or_path: str | os.PathLike) -> RobotWalkScenario:
+    """A bundled robot scenario by name, or a TOML file.
+
+    Raises:
+        ScenarioError: Unknown name (the bundled ones listed), bad TOML, bad keys.
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if not path.suffix:
+        candidate = _bundled_folder() / f"{text}.toml"
+        if not candidate.is_file():
+            raise ScenarioError(f"no robot scenario '{text}'; bundled: "
+                                f"{', '.join(robot_scenario_names())}")
+        path = candidate
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"robot scenario file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    return parse_robot_scenario(data, str(path.name))
+
+
+# ---------------------------------------------------------------------- running
+@dataclass
+class WalkOutcome:
+    """A walk and how it measured up.
+
+    Attributes:
+        scenario: What was run.
+        run: The record (:class:`~uwrctl_pin.walking.robot_loop.RobotRun`).
+        metrics: The walk's metrics (JSON-ready), clearance included.
+        success: Every target met.
+        reasons: The targets missed (:class:`FailureReason`), first the decisive one.
+    """
+
+    scenario: RobotWalkScenario
+    run: RobotRun
+    metrics: dict[str, Any]
+    success: bool
+    reasons: list[FailureReason]
+
+
+def scenario_robot(scenario: RobotWalkScenario) -> Robot:
+    """The scenario's robot (the bundled crab, another bundled robot or a URDF)."""
+    if scenario.robot in ("crab-robot", "crab_robot"):
+        return crab_robot()
+    path = Path(scenario.robot)
+    if path.suffix == ".urdf":
+        return load_robot(path)
+    return load_robot(bundled_robot_urdf(scenario.robot))
+
+
+def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
+    b1, b2, b3 = scenario.envelope
+    out = {}
+    unknown = sorted(set(scenario.controllers) - set(robot.legs))
+    if unknown:
+        raise ScenarioError(f"{scenario.name}: controllers name unknown leg '{unknown[0]}'; "
+                            f"legs: {', '.join(robot.legs)}")
+    for name in robot.legs:
+        law = scenario.controllers.get(name, scenario.controller)
+        gains = dict(ROBOT_GAINS.get(law, {})) | dict(scenario.gains.get(law, {}))
+        out[name] = CONTROLLERS[law](robot.leg(name),
+                                     performance=ExponentialPerformance(b1, b2, b3), **gains)
+    return out
+
+
+def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
+                   progress: Any = None) -> WalkOutcome:
+    """Run a walk and judge it (see the module docstring).
+
+    Args:
+        scenario: The walk.
+        clearance_every: Measure the legs' clearance on every this many logged rows
+            (0: not at all, as the robustness map, whose targets leave it out).
+        progress: Called with the simulated time now and then.
+    """
+    robot = scenario_robot(scenario)
+    terrain = parse_terrain(scenario.terrain)
+    water = (Water(density=scenario.density, current=ConstantCurrent(scenario.current))
+             if scenario.density > 0 else None)
+    mass = robot.total_mass
+    g = float(np.linalg.norm(robot.gravity))
+    contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
+                                     slip_velocity=scenario.slip_velocity,
+                                     damping_ratio=scenario.contact_damping,
+                                     gravity=max(g, 1e-9))
+    plant = RobotPlant.from_robot(robot, terrain=terrain, water=water, contact=contact,
+                                  substeps=scenario.substeps)
+    gait = RobotGait(pattern=GaitPattern(scenario.gait), **{
+        k: getattr(scenario, k) for k in ("period", "duty", "step_height")
+        if getattr(scenario, k) is not None})
+    command = BodyCommand(speed=scenario.speed, direction=math.radians(scenario.direction_deg),
+                          yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
+    plan = plan_walk(robot, gait, command, terrain, scenario.duration, grid=scenario.grid,
+                     settle=scenario.settle,
+                     buoyancy=plant.buoyancy if water is not None else None)
+    faults, locks = [], []
+    for spec in scenario.faults:
+        if spec.lock is not None:
+            locks.append(LockedJoint(spec.lock, spec.onset))
+        else:
+            faults.append(leg_fault(robot, spec.leg, spec.onset,
+                                    effectiveness=spec.effectiveness, bias=spec.bias,
+                                    ramp=spec.ramp))
+    run = simulate_robot(robot, plan, _controllers(scenario, robot), plant,
+                         scenario.duration, dt=scenario.dt, faults=faults, locks=locks,
+                         feedforward=Feedforward(scenario.feedforward),
+                         log_every=scenario.log_every, progress=progress)
+    clearance = LegClearance(robot) if clearance_every > 0 else None
+    measured = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
+                            joint_velocity=run.joint_velocity, foot_force=run.foot_force,
+                            foot_position=run.foot_position, stance=run.stance,
+                            body_plan=run.body_plan, commanded=run.commanded,
+                            error=run.error, bound=run.bound, legs=run.legs,
+                            clearance=clearance, clearance_every=max(clearance_every, 1))
+    metrics = measured.as_dict()
+    for key in ("max_roll", "max_pitch", "heading_drift", "heading_drift_max"):
+        value = metrics.get(key)
+        metrics[f"{key}_deg"] = None if value is None else math.degrees(value)
+    # Judged against the whole command, also when the run stopped early.
+    metrics["scenario_distance"] = scenario.speed * max(
+        scenario.duration - scenario.settle - 0.5 * BodyCommand().ramp, 0.0)
+    metrics["margin"] = dict(run.margin)
+    metrics["kept"] = run.kept
+    metrics["stop"] = str(run.stop)
+    metrics["ended_at"] = run.ended_at
+    metrics["real_time_factor"] = run.info["real_time_factor"]
+    metrics["plan_seconds"] = getattr(plan, "precompute_seconds", None)
+    reasons = judge(scenario, run, metrics)
+    return WalkOutcome(scenario, run, json_ready(metrics), not reasons, reasons)
+
+
+def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
+          ) -> list[FailureReason]:
+    """The targets a walk missed, the decisive one first."""
+    targets = scenario.targets
+    reasons = []
+    if targets.envelopes and not run.kept:
+        reasons.append(FailureReason.ENVELOPE)
+    tilt = max(metrics["max_roll_deg"] or 0.0, metrics["max_pitch_deg"] or 0.0)
+    if tilt > targets.max_tilt_deg:
+        reasons.append(FailureReason.TIP_OVER)
+    if (metrics["slip_mean"] or 0.0) > targets.max_slip:
+        reasons.append(FailureReason.SLIP)
+    if scenario.speed > 0 and (metrics["distance_ratio"] or 0.0) < targets.distance_ratio:
+        reasons.append(FailureReason.FALL_BEHIND)
+    if (metrics["height_error_max"] or 0.0) > targets.height_error:
+        reasons.append(FailureReason.HEIGHT)
+    clearance = metrics.get("clearance")
+    if targets.clearance and clearance is not None \
+            and (clearance["clearance_min"] is None or clearance["clearance_min"] <= 0):
+        reasons.append(FailureReason.COLLISION)
+    return reasons

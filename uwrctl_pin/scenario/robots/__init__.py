@@ -1,0 +1,1 @@
+"""Bundled robot walking scenarios (TOML): read by uwrctl_pin.scenario.robot_walk."""
