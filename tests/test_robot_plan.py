@@ -381,3 +381,21 @@ def test_joint_rates_move_the_foot_as_the_planned_target_moves_in_the_body(name,
                 == pytest.approx(acceleration[i], abs=2e-4)
             moving += np.linalg.norm(velocity[i]) > 0.01
     assert moving > 10
+
+
+def test_settle_stands_on_every_foot_before_the_first_step():
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.robot.bundled import crab_robot
+    from uwrctl_pin.walking.robot_gait import RobotGait
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    robot = crab_robot()
+    plan = plan_walk(robot, RobotGait(), BodyCommand(), FlatTerrain(), 3.0, grid=0.02,
+                     settle=1.0)
+    before = np.linspace(0.0, 0.999, 50)
+    assert plan.stance_table(before).all()  # every foot down until the settle ends
+    poses = plan.body_poses(before)
+    np.testing.assert_allclose(poses, poses[0], atol=1e-12)  # the body still
+    assert not plan.stance_table(np.linspace(1.0, 2.0, 200)).all()  # then it steps
+    moved = plan.commanded_displacement(3.0)
+    assert moved[1] > 0.1  # and walks sideways

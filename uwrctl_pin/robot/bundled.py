@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..exceptions import URDFError
+from ..exceptions import ParameterError, URDFError
 from ..legs.robots import ROBOT_SUFFIX, urdf_folder
 from .robot import Robot, load_robot
 
@@ -51,12 +51,38 @@ def bundled_robot_urdf(name: str) -> Path:
     return path
 
 
-def crab_robot(gravity: float | ArrayLike | None = None, geometry: bool = True) -> Robot:
+def crab_robot(gravity: float | ArrayLike | None = None, geometry: bool = True,
+               hip_spacing: float = 1.0) -> Robot:
     """The bundled crab robot (``urdf/crab_robot.urdf``), standing on its six feet by default.
 
     Args:
         gravity: Gravity magnitude along -z [m/s^2] or a 3-vector; None keeps 9.81.
         geometry: Load the visual and collision geometry (the water model needs it).
+        hip_spacing: Scale of the hips' fore-aft positions on the carapace (1: the bundled
+            robot; < 1 mounts the legs closer together, e.g. the no-collision study of
+            docs/crab-robot.md). The robot is then named ``crab_robot_hips<scale>``.
+
+    Raises:
+        ParameterError: ``hip_spacing`` not in (0, 2].
     """
-    return load_robot(bundled_robot_urdf("crab_robot"), gravity=gravity, geometry=geometry,
-                      name="crab_robot", standing_angles=CRAB_STANDING_ANGLES)
+    path = bundled_robot_urdf("crab_robot")
+    if hip_spacing == 1.0:
+        return load_robot(path, gravity=gravity, geometry=geometry, name="crab_robot",
+                          standing_angles=CRAB_STANDING_ANGLES)
+    if not (isinstance(hip_spacing, int | float) and 0.0 < hip_spacing <= 2.0):
+        raise ParameterError(f"hip_spacing must be a scale in (0, 2], got {hip_spacing!r}")
+    import re
+    import xml.etree.ElementTree as ElementTree
+
+    tree = ElementTree.parse(path)
+    for joint in tree.getroot().iter("joint"):
+        if joint.get("name", "").endswith("_coxa_yaw"):
+            origin = joint.find("origin")
+            if origin is not None:
+                x, y, z = (float(v) for v in re.split(r"\s+", origin.get("xyz", "0 0 0").strip()))
+                origin.set("xyz", f"{x * hip_spacing!r} {y!r} {z!r}")
+    text = ElementTree.tostring(tree.getroot(), encoding="unicode")
+    return load_robot(text, gravity=gravity, geometry=geometry,
+                      name=f"crab_robot_hips{hip_spacing:g}",
+                      standing_angles=CRAB_STANDING_ANGLES,
+                      package_dirs=[str(path.parent)])

@@ -42,6 +42,7 @@ from ..plants.robot_plant import RobotPlant
 from ..robot.bundled import bundled_robot_urdf, crab_robot
 from ..robot.robot import Robot, load_robot
 from ..walking.clearance import LegClearance
+from ..walking.landing import LandingCorrection
 from ..walking.robot_gait import GaitPattern, RobotGait
 from ..walking.robot_loop import Feedforward, LockedJoint, RobotRun, leg_fault, simulate_robot
 from ..walking.robot_plan import BodyCommand, plan_walk
@@ -51,14 +52,17 @@ from .tables import check_keys, number, string
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS"]
 
-#: Gains of every law for the crab robot's legs. The paper's (Sect. 4.1) are for a
-#: two-link leg carrying only itself; a crab leg carries a sixth of the robot's submerged
-#: weight through its foot, an acceleration its fixed-base model does not see, so the
-#: reaching gains are ten times the paper's and the barrier weight k1 three times, found
-#: by standing the robot in a 0.3 m/s current on a 3 cm rough seabed (docs/crab-robot.md).
+#: Gains of the PPTSMC laws for the crab robot's legs. The paper's (Sect. 4.1) are for a
+#: two-link leg carrying only itself; a crab leg carries its share of the robot's
+#: submerged weight through its foot, an acceleration its fixed-base model does not see,
+#: so the reaching gains of (18) and of the outer loop of (36) are three to four times the
+#: paper's and the barrier weight k1 of (10) three times (the integral law's inner zeta
+#: gains kappa1, lambda1 stay the paper's: larger, its loop chatters at the effort limits).
+#: Found by standing and walking the robot in a 0.3 m/s current on a 3 cm rough seabed
+#: (docs/crab-robot.md). The baselines keep their defaults.
 ROBOT_GAINS: dict[str, dict[str, float]] = {
     "nonsingular": {"kappa": 100.0, "lam": 20.0, "k1": 3.0},
-    "integral": {"kappa1": 100.0, "lambda1": 20.0, "kappa2": 100.0, "lambda2": 20.0,
+    "integral": {"kappa1": 8.0, "lambda1": 10.0, "kappa2": 120.0, "lambda2": 30.0,
                  "k1": 3.0},
     "asmc": {},
     "aftsmc": {},
@@ -126,6 +130,8 @@ class RobotWalkScenario:
     Attributes:
         name, description: Identity.
         robot: A bundled robot name (``crab-robot``) or a URDF path.
+        hip_spacing: The crab's hips' fore-aft positions scaled (1: as bundled; < 1: legs
+            mounted closer, :func:`~uwrctl_pin.robot.bundled.crab_robot`).
         duration, dt: Simulated time and control period [s].
         controller: The law on every leg (a key of CONTROLLERS); ``controllers`` maps legs
             to other laws (mixed).
@@ -148,6 +154,8 @@ class RobotWalkScenario:
             the dry weight (the stiffness gives 1 mm static penetration under it).
         substeps: RK4 steps of the plant per control tick.
         feedforward: ``planned`` (the plan's stance torques) or ``none``.
+        landing: Find each landing's height online where the drifted body puts the foot
+            (:class:`~uwrctl_pin.walking.landing.LandingCorrection`).
         faults: Faults per leg.
         targets: What the walk is judged by.
         log_every: Log one row every this many ticks.
@@ -156,6 +164,7 @@ class RobotWalkScenario:
     name: str = "robot-walk"
     description: str = ""
     robot: str = "crab-robot"
+    hip_spacing: float = 1.0
     duration: float = 30.0
     dt: float = 1e-3
     controller: str = "nonsingular"
@@ -180,6 +189,7 @@ class RobotWalkScenario:
     contact_damping: float = 0.5
     substeps: int = 1
     feedforward: str = "planned"
+    landing: bool = True
     faults: tuple[LegFaultSpec, ...] = ()
     targets: WalkTargets = WalkTargets()
     log_every: int = 10
@@ -209,7 +219,7 @@ def json_ready(value: Any) -> Any:
 # ---------------------------------------------------------------------- TOML
 _SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "direction_deg",
             "turn_deg_s", "height", "density", "mu", "settle", "grid", "slip_velocity",
-            "contact_damping"}
+            "contact_damping", "hip_spacing"}
 _STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward"}
 _FAULT_KEYS = {"leg", "onset", "effectiveness", "bias", "ramp", "lock"}
 _TARGET_KEYS = {f.name for f in dataclasses.fields(WalkTargets)}
@@ -236,6 +246,10 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
             out[key] = number(value, where)
         elif key in _STRINGS:
             out[key] = string(value, where)
+        elif key == "landing":
+            if not isinstance(value, bool):
+                raise ScenarioError(f"{where} must be true or false, got {value!r}")
+            out[key] = value
         elif key in ("log_every", "substeps"):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ScenarioError(f"{where} must be an integer >= 1, got {value!r}")
@@ -368,7 +382,10 @@ class WalkOutcome:
 def scenario_robot(scenario: RobotWalkScenario) -> Robot:
     """The scenario's robot (the bundled crab, another bundled robot or a URDF)."""
     if scenario.robot in ("crab-robot", "crab_robot"):
-        return crab_robot()
+        return crab_robot(hip_spacing=scenario.hip_spacing)
+    if scenario.hip_spacing != 1.0:
+        raise ScenarioError(f"{scenario.name}: hip_spacing is the crab robot's; robot "
+                            f"'{scenario.robot}' has none")
     path = Path(scenario.robot)
     if path.suffix == ".urdf":
         return load_robot(path)
@@ -431,7 +448,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     run = simulate_robot(robot, plan, _controllers(scenario, robot), plant,
                          scenario.duration, dt=scenario.dt, faults=faults, locks=locks,
                          feedforward=Feedforward(scenario.feedforward),
-                         log_every=scenario.log_every, progress=progress)
+                         log_every=scenario.log_every, progress=progress,
+                         landing=LandingCorrection(robot, plan, terrain) if scenario.landing
+                         else None)
     clearance = LegClearance(robot) if clearance_every > 0 else None
     measured = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
                             joint_velocity=run.joint_velocity, foot_force=run.foot_force,

@@ -226,7 +226,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                    plant: RobotPlant, duration: float, *, dt: float = 1e-3,
                    faults: Sequence[ActuatorFault] = (), locks: Sequence[LockedJoint] = (),
                    feedforward: Feedforward | str = Feedforward.PLANNED, log_every: int = 10,
-                   q0: np.ndarray | None = None,
+                   q0: np.ndarray | None = None, landing: Any = None,
                    progress: Callable[[float], None] | None = None) -> RobotRun:
     """Walk the robot: one controller update per leg per tick, one plant step per tick.
 
@@ -244,6 +244,9 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         log_every: Log one row every this many ticks (the envelope is checked every tick).
         q0: Initial configuration; default the plan's (``plan.initial_configuration()``),
             started at rest.
+        landing: An online landing correction (:class:`~.landing.LandingCorrection`):
+            each tick, after the references and before the laws, the references move to
+            the heights where the drifted body puts the feet (logged so: q_d, body_plan).
         progress: Called with the simulated time now and then (a progress bar).
 
     Raises:
@@ -335,9 +338,13 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                 np.arange(n, min(n + chunk, steps)) * dt)
         np.take(plant.q, q_index, out=q_meas)
         np.take(plant.v, v_index, out=v_meas)
+        for _name, ref, _perf, _update, _qm, _vm, qd, vd, ad, _a, _da, _out in ticks:
+            ref(t, qd, vd, ad)
+        if landing is not None:
+            landing.update(t, plant.q)
+            landing.apply(q_d, v_d, a_d, t)
         try:
-            for name, ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
-                ref(t, qd, vd, ad)
+            for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
                 perf(t, a, da)
                 update(t, qm, vm, qd, vd, ad, dt, out)
         except BoundViolationError as exc:
@@ -368,7 +375,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             applied[j] = min(cap, max(-cap, -kb * (q_meas[j] - q_lock) - db * v_meas[j]))
         if n % log_every == 0:
             _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
-                     robot, foot_ids, foot_rows)
+                     robot, foot_ids, foot_rows, landing)
             row += 1
             if progress is not None and row % 100 == 0:
                 progress(t)
@@ -384,8 +391,11 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             s = slices[name]
             plan.references[name].evaluate_into(t, q_d[s], v_d[s], a_d[s])
             controllers[name].performance.evaluate_into(t, a_now[s], da_now[s])
+        if landing is not None:
+            landing.update(t, plant.q)
+            landing.apply(q_d, v_d, a_d, t)
         _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
-                 robot, foot_ids, foot_rows)
+                 robot, foot_ids, foot_rows, landing)
         row += 1
     cpu = time.process_time() - started
     if row == 0:
@@ -412,7 +422,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
 def _log_row(log: dict[str, np.ndarray], row: int, t: float, plant: RobotPlant,
              plan: RobotPlan, command: np.ndarray, applied: np.ndarray, q_d: np.ndarray,
              v_d: np.ndarray, bound: np.ndarray, data: pin.Data, robot: Robot,
-             foot_ids: list[int], foot_rows: list[int]) -> None:
+             foot_ids: list[int], foot_rows: list[int], landing: Any = None) -> None:
     log["t"][row] = t
     log["q"][row] = plant.q
     log["v"][row] = plant.v
@@ -427,4 +437,6 @@ def _log_row(log: dict[str, np.ndarray], row: int, t: float, plant: RobotPlant,
         log["foot_position"][row, c] = data.oMf[frame].translation
     log["stance"][row] = plan.stance(t)
     log["body_plan"][row] = plan.body_pose(t)
+    if landing is not None:
+        log["body_plan"][row, 2] += landing.body_offset
     log["commanded"][row] = plan.commanded_displacement(t)

@@ -1,0 +1,161 @@
+"""Footholds found again online: each landing's height where the drifted body puts the foot.
+
+A walk plan (:mod:`.robot_plan`) is computed before the run for the planned body path. In
+a current the body drifts from that path (its feet slip a little at every stance), and a
+rigid planar drift moves every future foothold with it: in the body frame the legs' foot
+targets do not change, but the seabed under the drifted footholds is not at the planned
+height. On a rough seabed a swing foot then meets the ground early, at speed, or reaches
+for ground that is lower.
+
+:class:`LandingCorrection` corrects that, online, within the tick: at every liftoff it
+takes the body's measured planar drift (position and yaw against the plan), carries the
+step's planned landing point by it, and reads the terrain map there (height and normal:
+the foot frame sits at surface + radius x normal). The difference from the planned landing
+height, ``delta_i``, is blended in over the swing (a quintic smoothstep in the swing's
+phase) and held through the stance that follows. The body's height follows the feet:
+``beta = mean_i delta_i`` is added to the planned body height, and each leg's foot target
+in the body frame moves by ``(0, 0, delta_i - beta)`` (the planned body is level, so the
+world's vertical is the body's). The joint reference moves by the first-order IK step
+``dq = J^+ dp``, ``dqd = J^+ dpd``, ``dqdd = J^+ dpdd`` with J the foot's Jacobian at q_d
+(the offsets are centimetres; the neglected terms are second order in them).
+
+Cost: one terrain look-up per liftoff, and per tick and leg with a non-zero offset one
+frame Jacobian and a small solve (about 10 us per leg); on flat ground nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..effects.terrain import Terrain
+from ..robot.robot import Robot
+from .robot_plan import WalkPlan, smoothstep
+
+__all__ = ["LandingCorrection"]
+
+
+class LandingCorrection:
+    """Online landing heights for a precomputed walk (module docstring).
+
+    Args:
+        robot: The robot.
+        plan: Its walk plan (footholds, swing times, body path).
+        terrain: The terrain map the plan used (the feet's real ground may differ only by
+            where the drifted body puts them).
+    """
+
+    def __init__(self, robot: Robot, plan: WalkPlan, terrain: Terrain) -> None:
+        self.robot, self.plan, self.terrain = robot, plan, terrain
+        self.legs = tuple(plan.legs)
+        self._legs = {name: robot.leg(name) for name in self.legs}
+        self._frames = {name: self._legs[name].model.getFrameId(robot.legs[name].foot)
+                        for name in self.legs}
+        self._radius = {name: robot.foot_radius(name) for name in self.legs}
+        self._slices = {}
+        for name in self.legs:
+            index = robot.robot_leg(name).joint_index
+            self._slices[name] = slice(int(index[0]), int(index[0]) + len(index))
+        n = len(self.legs)
+        #: Per leg: the offset [m] held since the last landing, the one of this swing,
+        #: and the swing being corrected (-1: none).
+        self.held = np.zeros(n)
+        self.target = np.zeros(n)
+        self._swing = np.full(n, -1, dtype=np.int64)
+        self.offset = np.zeros(n)
+        self.offset_rate = np.zeros(n)
+        self.offset_acc = np.zeros(n)
+        self.body_offset = 0.0
+        #: Per leg: J^+ e_z and when it was computed (J moves slowly: every RECOMPUTE s).
+        self._column: dict[str, np.ndarray] = {}
+        self._column_time = np.full(n, -np.inf)
+
+    #: Recompute a leg's vertical-step column J^+ e_z at most this often [s].
+    RECOMPUTE = 0.01
+
+    def reset(self) -> None:
+        """Back to the plan (no offsets)."""
+        self.held[:] = self.target[:] = self.offset[:] = 0.0
+        self.offset_rate[:] = self.offset_acc[:] = 0.0
+        self._swing[:] = -1
+        self.body_offset = 0.0
+        self._column.clear()
+        self._column_time[:] = -np.inf
+
+    def _drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
+        """The landing offset of swing k of a leg, from the body's drift at liftoff t."""
+        footholds = self.plan.footholds[name]
+        planned = self.plan.body_pose(t)
+        yaw_plan = _yaw(planned[3:7])
+        yaw_now = _yaw(q[3:7])
+        turn = yaw_now - yaw_plan
+        c, s = math.cos(turn), math.sin(turn)
+        landing = footholds.frames[k + 1]
+        rel = landing[:2] - planned[:2]
+        moved = q[:2] + np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1]])
+        r = self._radius[name]
+        h_plan = landing[2]
+        height = float(self.terrain.height(moved[0], moved[1]))
+        normal = np.asarray(self.terrain.normal(moved[0], moved[1]), dtype=float).reshape(3)
+        return height + r * float(normal[2]) - h_plan
+
+    def update(self, t: float, q: np.ndarray) -> None:
+        """Advance the offsets to time t from the measured configuration q."""
+        for i, name in enumerate(self.legs):
+            footholds = self.plan.footholds[name]
+            lo, td = footholds.liftoff, footholds.touchdown
+            k = int(np.searchsorted(lo, t, side="right")) - 1
+            swinging = k >= 0 and t < td[k]
+            if swinging and self._swing[i] != k:  # liftoff: where will this foot land?
+                self.held[i] = self.offset[i]
+                self.target[i] = self._drifted_landing(name, k, t, q)
+                self._swing[i] = k
+            if swinging:
+                T = td[k] - lo[k]
+                u = (t - lo[k]) / T
+                value, rate, acc = (float(x[0]) for x in smoothstep(np.array([u])))
+                jump = self.target[i] - self.held[i]
+                self.offset[i] = self.held[i] + jump * value
+                self.offset_rate[i] = jump * rate / T
+                self.offset_acc[i] = jump * acc / (T * T)
+            else:
+                if self._swing[i] >= 0:  # landed: hold this offset through the stance
+                    self.offset[i] = self.target[i]
+                    self._swing[i] = -1
+                self.offset_rate[i] = self.offset_acc[i] = 0.0
+        self.body_offset = float(np.mean(self.offset))
+
+    def apply(self, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray, t: float = 0.0
+              ) -> None:
+        """Move the joint references (robot joint order, in place) by the offsets at t."""
+        beta = self.body_offset
+        beta_rate, beta_acc = float(np.mean(self.offset_rate)), float(np.mean(self.offset_acc))
+        for i, name in enumerate(self.legs):
+            dz = self.offset[i] - beta
+            dzd = self.offset_rate[i] - beta_rate
+            dzdd = self.offset_acc[i] - beta_acc
+            if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
+                continue
+            s = self._slices[name]
+            if abs(t - self._column_time[i]) >= self.RECOMPUTE or name not in self._column:
+                leg = self._legs[name]
+                J = pin.computeFrameJacobian(leg.model, leg.data, q_d[s], self._frames[name],
+                                             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+                # J^+ e_z: the joint motion of a vertical foot step
+                self._column[name] = (np.linalg.solve(J, _UP) if J.shape[1] == 3
+                                      else np.linalg.pinv(J)[:, 2])
+                self._column_time[i] = t
+            column = self._column[name]
+            q_d[s] += dz * column
+            v_d[s] += dzd * column
+            a_d[s] += dzdd * column
+
+
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+def _yaw(quaternion: np.ndarray) -> float:
+    x, y, z, w = (float(v) for v in quaternion)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
