@@ -395,7 +395,7 @@ def test_settle_stands_on_every_foot_before_the_first_step():
     before = np.linspace(0.0, 0.999, 50)
     assert plan.stance_table(before).all()  # every foot down until the settle ends
     poses = plan.body_poses(before)
-    np.testing.assert_allclose(poses, poses[0], atol=1e-12)  # the body still
+    np.testing.assert_allclose(poses, np.broadcast_to(poses[0], poses.shape), atol=1e-12)
     assert not plan.stance_table(np.linspace(1.0, 2.0, 200)).all()  # then it steps
     moved = plan.commanded_displacement(3.0)
     assert moved[1] > 0.1  # and walks sideways
