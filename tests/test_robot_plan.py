@@ -211,10 +211,14 @@ def test_feedforward_is_the_stance_torques_when_every_foot_stands(crab):
     assert nodes.size > 10
     assert np.all(plan.load_weights(nodes) == 1.0)
     out = np.zeros(len(crab.joint_names))
+    data = crab.model.createData()
     for t in nodes[::5]:
         plan.feedforward_into(float(t), out)
-        tau, _ = crab.stance_torques(plan.configuration(float(t)))
-        assert out == pytest.approx(tau, abs=1e-9)
+        q = plan.configuration(float(t))
+        tau, _ = crab.stance_torques(q)
+        # less the legs' own gravity, which every law's model torque holds already
+        gravity = pin.computeGeneralizedGravity(crab.model, data, q)[6:]
+        assert out == pytest.approx(tau - gravity, abs=1e-9)
 
 
 def test_feedforward_with_buoyancy_of_a_share_of_gravity_scales_by_the_rest(crab_flat, crab):
@@ -225,23 +229,29 @@ def test_feedforward_with_buoyancy_of_a_share_of_gravity_scales_by_the_rest(crab
                     buoyancy=lambda q: 0.4 * pin.computeGeneralizedGravity(crab.model, data, q))
     n = wet.times.size
     assert np.array_equal(wet.times, crab_flat.times[:n])
-    assert wet.feedforward_table == pytest.approx(0.6 * crab_flat.feedforward_table[:n],
-                                                  abs=1e-8)
+    assert wet.static_table == pytest.approx(0.6 * crab_flat.static_table[:n], abs=1e-8)
+    # the feed-forward is the static torques less the legs' gravity, dry or wet
+    gravity = crab_flat.static_table[:n] - crab_flat.feedforward_table[:n]
+    assert wet.feedforward_table == pytest.approx(wet.static_table - gravity, abs=1e-8)
 
 
-def test_feedforward_of_a_swing_leg_is_its_own_gravity(crab_flat):
+def test_feedforward_of_a_swing_leg_is_nothing_beyond_its_own_model(crab_flat):
+    """A swinging leg holds only its own weight, which its law's model torque holds: the
+    static torques are its gravity, the feed-forward zero."""
     plan = crab_flat
     robot = plan.robot
     data = robot.model.createData()
     out = np.zeros(len(robot.joint_names))
     checked = 0
-    for t in plan.times[(plan.times > 0.2) & (plan.times < DURATION)][::17]:
-        plan.feedforward_into(float(t), out)
-        g = pin.computeGeneralizedGravity(robot.model, data, plan.configuration(float(t)))
+    for k in np.flatnonzero((plan.times > 0.2) & (plan.times < DURATION))[::17]:
+        t = float(plan.times[k])
+        plan.feedforward_into(t, out)
+        g = pin.computeGeneralizedGravity(robot.model, data, plan.configuration(t))
         for i, name in enumerate(plan.legs):
-            if not plan.stance(float(t))[i]:
+            if not plan.stance(t)[i]:
                 index = robot.legs[name].joint_index
-                assert out[index] == pytest.approx(g[6:][index], abs=1e-9)
+                assert out[index] == pytest.approx(0.0, abs=1e-9)
+                assert plan.static_table[k][index] == pytest.approx(g[6:][index], abs=1e-9)
                 checked += 1
     assert checked > 10
 

@@ -363,13 +363,20 @@ def demo_command(args: argparse.Namespace) -> int:
     outputs.write_run(walk, out / "crab-walk-integral")
     outputs.write_run(run_scenario("paper-4.3-water", progress=ProgressBar(  # docs/underwater.md
         "paper-4.3-water nonsingular", args.quiet)), out / "paper-4.3-water-nonsingular")
+    from .robot_walk import walk_command  # the crab robot walks (docs/crab-robot.md)
+
+    walk_command(argparse.Namespace(
+        scenario="crab-robot-rough", list=False, controller=None, gait=None, speed=None,
+        direction=None, turn=None, terrain=None, current=None, duration=10.0,
+        feedforward=None, out=str(out / "crab-robot-rough"), no_replay=args.no_html))
     if not args.no_html and replay_source is not None:
         from ..viewer import export_replay
 
         path = export_replay(replay_source, out / "paper-4.1.html")
         print(f"HTML replay: {path} ({path.stat().st_size / 1e6:.2f} MB); open it in a browser")
     print(f"figures: {out}/paper-4.1-*/errors.png, torques.png; {out}/paper-4.3/table2.md; "
-          f"{out}/crab-walk-integral/foot_path.png, contact_force.png")
+          f"{out}/crab-walk-integral/foot_path.png, contact_force.png; "
+          f"{out}/crab-robot-rough/replay.html, walk.png")
     return 0
 
 

@@ -59,14 +59,16 @@ __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "F
 #: paper's and the barrier weight k1 of (10) three times (the integral law's inner zeta
 #: gains kappa1, lambda1 stay the paper's: larger, its loop chatters at the effort limits).
 #: Found by standing and walking the robot in a 0.3 m/s current on a 3 cm rough seabed
-#: (docs/crab-robot.md). The baselines keep their defaults.
+#: (docs/crab-robot.md). The baselines' gains are scaled alike (their surface slopes three
+#: times, their reaching gains four times, the PD's natural frequency three times): with
+#: their defaults ASMC and the PD let the robot fold and roll over.
 ROBOT_GAINS: dict[str, dict[str, float]] = {
     "nonsingular": {"kappa": 100.0, "lam": 20.0, "k1": 3.0},
     "integral": {"kappa1": 8.0, "lambda1": 10.0, "kappa2": 120.0, "lambda2": 30.0,
                  "k1": 3.0},
-    "asmc": {},
-    "aftsmc": {},
-    "ctpd": {},
+    "asmc": {"k3": 30.0, "k4": 60.0},
+    "aftsmc": {"k5": 45.0, "k6": 140.0},
+    "ctpd": {"kp": 900.0, "kd": 60.0},
 }
 
 

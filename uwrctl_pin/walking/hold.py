@@ -2,8 +2,9 @@
 
 :class:`HoldPlan` has the shape of a walk plan (:class:`~.robot_loop.RobotPlan`): one
 constant joint reference per leg (the standing angles), every foot in stance, the body's
-planned pose where it starts, and the static stance torques as feed-forward (the weight
-shared by all feet, less the water's buoyancy when a plant in water is given). It is the
+planned pose where it starts, and as feed-forward the static stance torques less the legs'
+own gravity (the weight shared by all feet, less the water's buoyancy when a plant in
+water is given: what each leg's fixed-base model lacks). It is the
 first case of :func:`~.robot_loop.simulate_robot` and the benchmark of a robot standing in
 a current (``benchmarks/robot_closed_loop.py``).
 """
@@ -63,7 +64,10 @@ class HoldPlan:
             name: ConstantReference(robot.leg_coordinates(name, self.q0)) for name in self.legs}
         tau, _ = robot.stance_torques(self.q0, stance=list(self.legs),
                                       generalized_force=buoyancy)
-        self._feedforward = tau
+        # Every law's model torque holds the leg's own gravity: the feed-forward is the rest
+        # (the feet's share of the weight, the water's buoyancy), as a walk plan's.
+        gravity = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), self.q0)
+        self._feedforward = tau - gravity[6:]
         self._stance = np.ones(len(self.legs), dtype=bool)
         self._pose = self.q0[:7].copy()
 
@@ -72,7 +76,7 @@ class HoldPlan:
         return self._stance
 
     def feedforward_into(self, t: float, out: np.ndarray) -> None:
-        """The static stance torques at q0 (robot joint order)."""
+        """The static stance torques at q0 less the legs' gravity (robot joint order)."""
         out[:] = self._feedforward
 
     def body_pose(self, t: float) -> np.ndarray:

@@ -33,9 +33,13 @@
    ``a = J^+ (pddot - Jdot v)``; between nodes a quintic Hermite
    (:func:`~uwrctl_pin.walking.reference.hermite_table`, with a period longer than the run
    so that it never wraps).
-4. **Feed-forward**: at every node the static stance torques of the planned configuration,
-   ``robot.stance_torques(q_plan, stance, buoyancy(q_plan), weights)``, linearly
-   interpolated between nodes. Chosen for continuity: each stance foot's weight in the
+4. **Feed-forward**: at every node what each leg's fixed-base model (1) does not hold: the
+   static stance torques of the planned configuration,
+   ``robot.stance_torques(q_plan, stance, buoyancy(q_plan), weights)``, less the legs' own
+   gravity ``g(q_plan)`` (every law's model torque already holds that: counted twice, the
+   legs would push the body up by their own weight), so ``-J^T F - f_buoyancy`` on the
+   legs' joints; linearly interpolated between nodes (:attr:`WalkPlan.static_table` keeps
+   the whole static torques). Chosen for continuity: each stance foot's weight in the
    force distribution (``min sum |F|^2 / w``) ramps from 0 to 1 over ``load_ramp`` after
    touchdown and back to 0 over the same before liftoff (quintic smoothstep), so a foot is
    loaded and unloaded continuously; a swing leg's share is 0 (its joints hold its own
@@ -430,15 +434,21 @@ class WalkPlan:
         self.footholds, self.nominal, self.standing = footholds, nominal, standing
         self.load_ramp = load_ramp
         self.precompute_seconds = 0.0
-        #: (nodes, n_joints) the feed-forward at the nodes (module docstring, item 4).
-        self.feedforward_table = self._tabulate(buoyancy)
+        #: (nodes, n_joints) the static stance torques at the nodes (module docstring, 4).
+        self.static_table, gravity = self._tabulate(buoyancy)
+        #: (nodes, n_joints) the feed-forward: the static torques less the legs' gravity.
+        self.feedforward_table = self.static_table - gravity
 
-    def _tabulate(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None) -> np.ndarray:
-        """Static stance torques at every node, each foot weighted by its load ramp."""
+    def _tabulate(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """Static stance torques at every node (each foot weighted by its load ramp), and
+        the legs' own gravity torques there."""
         robot, legs, times = self.robot, self.legs, self.times
         weights = self.load_weights(times)
         poses = self.body.poses(times)
         table = np.zeros((times.size, len(robot.joint_names)))
+        gravity = np.zeros_like(table)
+        data = robot.model.createData()
         q = pin.neutral(robot.model)
         direct = all(r.q_index.size == len(r.joints) for r in robot.legs.values())
         for k in range(times.size):
@@ -454,7 +464,8 @@ class WalkPlan:
             force = None if buoyancy is None else buoyancy(q.copy())
             table[k] = robot.stance_torques(q, stance=list(stance), generalized_force=force,
                                             weights=stance)[0]
-        return table
+            gravity[k] = pin.computeGeneralizedGravity(robot.model, data, q)[6:]
+        return table, gravity
 
     # ------------------------------------------------------------------ gait
     def stance(self, t: float) -> np.ndarray:
@@ -543,7 +554,8 @@ class WalkPlan:
         return float(s[2] - self.terrain.height(s[0], s[1]))
 
     def feedforward_into(self, t: float, out: np.ndarray) -> None:
-        """Write the planned static stance torques at t into out (n_joints,), robot order."""
+        """Write the feed-forward at t into out (n_joints,), robot order: the planned static
+        stance torques less the legs' own gravity (module docstring, item 4)."""
         _lerp_table(float(t), self.times, self.feedforward_table, out)
 
     def stability_margins(self, times: ArrayLike) -> np.ndarray:
