@@ -118,3 +118,18 @@ def test_cli_walk_writes_its_folder(tmp_path, capsys):
     arrays = np.load(out / "trajectory.npz")
     assert arrays["q"].shape[1] == 25 and arrays["foot_force"].shape[1:] == (6, 3)
     assert set(metrics["reasons"]) <= {str(r) for r in FailureReason}
+
+
+def test_legs_mounted_closer_move_only_the_hips_fore_and_aft():
+    from uwrctl_pin.exceptions import ParameterError
+    from uwrctl_pin.robot.bundled import crab_robot
+
+    robot, closer = crab_robot(), crab_robot(hip_spacing=0.7)
+    for name in robot.legs:
+        a = robot.hip_placement(name).translation
+        b = closer.hip_placement(name).translation
+        assert b[0] == pytest.approx(0.7 * a[0], abs=1e-12)
+        assert b[1:] == pytest.approx(a[1:], abs=1e-12)
+    assert closer.total_mass == pytest.approx(robot.total_mass)
+    with pytest.raises(ParameterError, match="hip_spacing"):
+        crab_robot(hip_spacing=0.0)

@@ -1,0 +1,61 @@
+"""The robustness map of a walking robot (sweep/robot_map.py) on a real Dask LocalCluster."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from uwrctl_pin.exceptions import SweepSpecError
+from uwrctl_pin.scenario.robot_walk import load_robot_scenario
+from uwrctl_pin.sweep.robot_map import RobotMap, done_keys, map_markdown, robot_map
+
+distributed = pytest.importorskip("dask.distributed")
+
+
+@pytest.fixture(scope="module")
+def grid():
+    base = load_robot_scenario("crab-robot-rough").replace(duration=1.6, settle=0.5)
+    return RobotMap(base=base, currents=(0.0, 0.4), roughness=(0.0, 0.02),
+                    controllers=("nonsingular",), seeds=(1,))
+
+
+def test_the_runs_of_a_map(grid):
+    runs = grid.runs()
+    assert len(runs) == 4  # 2 currents x (flat + one seeded rough seabed) x 1 law
+    rough = grid.scenario(next(r for r in runs if r["rms"] > 0 and r["current"] > 0))
+    assert rough.terrain.startswith("rough:rms=0.02") and rough.current == (0.4, 0.0, 0.0)
+    assert rough.targets.clearance is False  # item 8: the targets without clearance
+    flat_seeds = [r for r in RobotMap(base=grid.base, seeds=(1, 2, 3)).runs() if r["rms"] == 0]
+    assert len({(r["controller"], r["current"]) for r in flat_seeds}) == len(flat_seeds)
+
+
+def test_bad_grids_are_named(grid):
+    with pytest.raises(SweepSpecError, match="currents"):
+        RobotMap(base=grid.base, currents=(-1.0,))
+    with pytest.raises(SweepSpecError, match="seed"):
+        RobotMap(base=grid.base, seeds=())
+
+
+def test_a_map_on_a_local_cluster_resumes_and_summarises(grid, tmp_path):
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        seen = []
+        summary = robot_map(grid, tmp_path, client=client,
+                            progress=lambda done, total: seen.append((done, total)))
+        assert seen[-1] == (4, 4)
+        assert len(done_keys(tmp_path)) == 4
+        # a rerun finds every run written and runs none
+        again = []
+        robot_map(grid, tmp_path, client=client, progress=lambda d, t: again.append(d))
+        assert again == []
+    cells = summary["cells"]
+    assert len(cells) == 4 and all(c["runs"] == 1 for c in cells)
+    for cell in cells:
+        assert 0.0 <= cell["wilson_low"] <= cell["rate"] <= cell["wilson_high"] <= 1.0
+    rows = [json.loads(p.read_text()) for p in (tmp_path / "runs").glob("*.json")]
+    assert all(r["status"] == "ok" for r in rows)
+    text = map_markdown(summary)
+    assert "**nonsingular**" in text and "RMS 20 mm" in text
+    assert (tmp_path / "summary.md").read_text() == text
