@@ -140,6 +140,9 @@ class RobotWalkScenario:
         gains: Gains per law (overrides of :data:`ROBOT_GAINS`).
         envelope: (b1, b2, b3) of a(t) = b1 exp(-b2 t) + b3 (46) on every joint [rad, 1/s,
             rad].
+        switching: The laws' switching term (``sign``, ``tanh``, ``sat``; None: each law's
+            default); ``anti_windup``: ``none`` (the paper's) or ``freeze`` (the adaptive
+            estimates hold while a torque exceeds its effort limit).
         gait, period, duty, step_height: The gait (None: derived from the robot).
         speed, direction_deg, turn_deg_s, height: The body command: speed [m/s], direction
             in the body plane [deg] (90 = the body's +y: sideways), yaw rate [deg/s],
@@ -173,6 +176,8 @@ class RobotWalkScenario:
     controllers: Mapping[str, str] = field(default_factory=dict)
     gains: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     envelope: tuple[float, float, float] = (0.3, 1.0, 0.03)
+    switching: str | None = None
+    anti_windup: str = "none"
     gait: str = "tripod"
     period: float | None = None
     duty: float | None = None
@@ -222,7 +227,8 @@ def json_ready(value: Any) -> Any:
 _SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "direction_deg",
             "turn_deg_s", "height", "density", "mu", "settle", "grid", "slip_velocity",
             "contact_damping", "hip_spacing"}
-_STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward"}
+_STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward",
+            "switching", "anti_windup"}
 _FAULT_KEYS = {"leg", "onset", "effectiveness", "bias", "ramp", "lock"}
 _TARGET_KEYS = {f.name for f in dataclasses.fields(WalkTargets)}
 
@@ -404,8 +410,12 @@ def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
     for name in robot.legs:
         law = scenario.controllers.get(name, scenario.controller)
         gains = dict(ROBOT_GAINS.get(law, {})) | dict(scenario.gains.get(law, {}))
+        options: dict[str, Any] = {"anti_windup": scenario.anti_windup}
+        if scenario.switching is not None:
+            options["switching"] = scenario.switching
         out[name] = CONTROLLERS[law](robot.leg(name),
-                                     performance=ExponentialPerformance(b1, b2, b3), **gains)
+                                     performance=ExponentialPerformance(b1, b2, b3),
+                                     **options, **gains)
     return out
 
 
