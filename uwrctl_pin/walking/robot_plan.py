@@ -441,8 +441,10 @@ class WalkPlan:
 
     def _tabulate(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None
                   ) -> tuple[np.ndarray, np.ndarray]:
-        """Static stance torques at every node (each foot weighted by its load ramp), and
-        the legs' own gravity torques there."""
+        """Static stance torques and the legs' own gravity torques at every node.
+
+        Each foot is weighted by its load ramp in the force distribution.
+        """
         robot, legs, times = self.robot, self.legs, self.times
         weights = self.load_weights(times)
         poses = self.body.poses(times)
@@ -554,8 +556,11 @@ class WalkPlan:
         return float(s[2] - self.terrain.height(s[0], s[1]))
 
     def feedforward_into(self, t: float, out: np.ndarray) -> None:
-        """Write the feed-forward at t into out (n_joints,), robot order: the planned static
-        stance torques less the legs' own gravity (module docstring, item 4)."""
+        """Write the feed-forward at t into out (n_joints,), robot order.
+
+        The planned static stance torques less the legs' own gravity (module docstring,
+        item 4).
+        """
         _lerp_table(float(t), self.times, self.feedforward_table, out)
 
     def stability_margins(self, times: ArrayLike) -> np.ndarray:
