@@ -304,8 +304,9 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
             if not isinstance(value, dict):
                 raise ScenarioError(f"{where} must be a table")
             check_keys(value, _TARGET_KEYS, "targets", source)
-            out[key] = WalkTargets(**{k: (bool(v) if isinstance(v, bool) else
-                                          number(v, f"{where}.{k}")) for k, v in value.items()})
+            table_fields: dict[str, Any] = {k: (bool(v) if isinstance(v, bool) else
+                                          number(v, f"{where}.{k}")) for k, v in value.items()}
+            out[key] = WalkTargets(**table_fields)
     scenario = RobotWalkScenario(**out)
     check_scenario(scenario, source)
     return scenario
@@ -409,7 +410,8 @@ def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
                             f"legs: {', '.join(robot.legs)}")
     for name in robot.legs:
         law = scenario.controllers.get(name, scenario.controller)
-        gains = dict(ROBOT_GAINS.get(law, {})) | dict(scenario.gains.get(law, {}))
+        gains: dict[str, Any] = dict(ROBOT_GAINS.get(law, {})) | dict(scenario.gains.get(law,
+                                                                                  {}))
         options: dict[str, Any] = {"anti_windup": scenario.anti_windup}
         if scenario.switching is not None:
             options["switching"] = scenario.switching

@@ -61,8 +61,13 @@ class StopReason(enum.StrEnum):
 class RobotPlan(Protocol):
     """What the loop needs of a walk plan (:class:`~uwrctl_pin.walking.robot_plan.WalkPlan`)."""
 
-    legs: tuple[str, ...]
-    references: Mapping[str, Reference]
+    @property
+    def legs(self) -> tuple[str, ...]:
+        """The legs, in the plan's order."""
+
+    @property
+    def references(self) -> Mapping[str, Reference]:
+        """One joint reference per leg (its fixed-base Leg's joint order)."""
 
     def stance(self, t: float) -> np.ndarray:
         """Planned stance of each leg at t (n_legs,) bool."""
@@ -123,9 +128,13 @@ def leg_fault(robot: Robot, leg: str, onset: float, *, effectiveness: float = 1.
     if stray:
         raise ParameterError(f"leg '{leg}' has no joint(s) {', '.join(stray)}; its joints: "
                              f"{', '.join(record.joints)}")
+    value: float | tuple[float, ...]
+    if isinstance(bias, int | float):
+        value = float(bias)
+    else:
+        value = tuple(float(b) for b in bias)
     return ActuatorFault(joints=tuple(chosen), onset=onset, effectiveness=effectiveness,
-                         bias=bias if np.ndim(bias) == 0 else tuple(bias), ramp=ramp,
-                         recovery=recovery)
+                         bias=value, ramp=ramp, recovery=recovery)
 
 
 @dataclass
