@@ -158,3 +158,20 @@ def test_a_baseline_runs_on_and_its_envelope_is_measured(robot):
     run = simulate_robot(robot, plan, ctrls, plant, 0.2)
     assert run.stop == StopReason.END  # a baseline does not stop at its envelope
     assert not run.kept and min(run.margin.values()) < 0  # a 0.1 mrad envelope is left
+
+
+def test_a_diverging_plant_stops_the_run_and_logs_only_finite_states(robot):
+    plant, plan = _world(robot, water=False)
+    real_step = plant.step
+
+    def step(t, tau, dt):
+        ok = real_step(t, tau, dt)
+        if t >= 0.05:
+            plant.v[0] = np.nan  # what a blown-up integration leaves behind
+            return False
+        return ok
+
+    plant.step = step
+    run = simulate_robot(robot, plan, _controllers(robot), plant, 0.2, log_every=1)
+    assert run.stop == StopReason.DIVERGED and run.ended_at == pytest.approx(0.05)
+    assert np.all(np.isfinite(run.v)) and np.all(np.isfinite(run.q))

@@ -409,3 +409,12 @@ def test_settle_stands_on_every_foot_before_the_first_step():
     assert not plan.stance_table(np.linspace(1.0, 2.0, 200)).all()  # then it steps
     moved = plan.commanded_displacement(3.0)
     assert moved[1] > 0.1  # and walks sideways
+
+
+def test_vectorised_plan_signals_equal_the_scalar_ones(crab_flat):
+    times = np.linspace(0.0, DURATION, 17)
+    np.testing.assert_allclose(crab_flat.commanded_displacements(times),
+                               [crab_flat.commanded_displacement(t) for t in times], atol=1e-14)
+    np.testing.assert_allclose(crab_flat.body_poses(times),
+                               [crab_flat.body_pose(t) for t in times], atol=1e-14)
+    assert np.array_equal(crab_flat.stance_table(times), [crab_flat.stance(t) for t in times])

@@ -185,9 +185,9 @@ def _plot_map(summary: dict[str, Any], path: Path) -> None:
 
     laws = summary["controllers"]
     currents, roughness = summary["currents"], summary["roughness"]
-    figure = Figure(figsize=(3.0 * len(laws), 3.2))
-    axes = figure.subplots(1, len(laws), squeeze=False)[0]
-    for ax, law in zip(axes, laws, strict=True):
+    figure = Figure(figsize=(2.6 * len(laws) + 1.0, 3.0), layout="constrained")
+    axes = figure.subplots(1, len(laws), squeeze=False, sharey=True)[0]
+    for k, (ax, law) in enumerate(zip(axes, laws, strict=True)):
         grid = np.full((len(currents), len(roughness)), np.nan)
         for cell in summary["cells"]:
             if cell["controller"] == law:
@@ -196,7 +196,9 @@ def _plot_map(summary: dict[str, Any], path: Path) -> None:
         image = ax.imshow(grid, origin="lower", vmin=0, vmax=1, cmap="RdYlGn", aspect="auto")
         ax.set_xticks(range(len(roughness)), [f"{1000 * r:g}" for r in roughness])
         ax.set_yticks(range(len(currents)), [f"{c:g}" for c in currents])
-        ax.set(xlabel="seabed RMS [mm]", ylabel="current [m/s]", title=law)
+        ax.set(xlabel="seabed RMS [mm]", title=law)
+        if k == 0:
+            ax.set_ylabel("current [m/s]")
     figure.colorbar(image, ax=list(axes), label="success rate")
     save_figure(figure, path)
 

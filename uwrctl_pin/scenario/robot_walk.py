@@ -44,7 +44,14 @@ from ..robot.robot import Robot, load_robot
 from ..walking.clearance import LegClearance
 from ..walking.landing import LandingCorrection
 from ..walking.robot_gait import GaitPattern, RobotGait
-from ..walking.robot_loop import Feedforward, LockedJoint, RobotRun, leg_fault, simulate_robot
+from ..walking.robot_loop import (
+    Feedforward,
+    LockedJoint,
+    RobotRun,
+    StopReason,
+    leg_fault,
+    simulate_robot,
+)
 from ..walking.robot_plan import BodyCommand, plan_walk
 from ..walking.walk_metrics import walk_metrics
 from .tables import check_keys, number, string
@@ -75,6 +82,7 @@ ROBOT_GAINS: dict[str, dict[str, float]] = {
 class FailureReason(enum.StrEnum):
     """Why a walk missed its targets (the first that applies, in this order)."""
 
+    DIVERGED = "diverged"
     ENVELOPE = "envelope"
     TIP_OVER = "tip-over"
     SLIP = "slip"
@@ -494,6 +502,8 @@ def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
     """The targets a walk missed, the decisive one first."""
     targets = scenario.targets
     reasons = []
+    if run.stop == StopReason.DIVERGED:
+        reasons.append(FailureReason.DIVERGED)
     if targets.envelopes and not run.kept:
         reasons.append(FailureReason.ENVELOPE)
     tilt = max(metrics["max_roll_deg"] or 0.0, metrics["max_pitch_deg"] or 0.0)

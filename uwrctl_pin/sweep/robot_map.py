@@ -171,7 +171,7 @@ def summarize_map(grid: RobotMap, out: str | os.PathLike) -> dict[str, Any]:
         low, high = wilson_interval(ok, n)
         reasons: dict[str, int] = {}
         for r in group:
-            for reason in r["reasons"][:1]:  # the decisive one
+            for reason in r["reasons"]:  # every target a run missed
                 reasons[reason] = reasons.get(reason, 0) + 1
         table.append({"controller": law, "current": current, "rms": rms, "runs": n,
                       "success": ok, "rate": ok / n, "wilson_low": low, "wilson_high": high,
@@ -191,7 +191,8 @@ def map_markdown(summary: dict[str, Any]) -> str:
     roughness: Sequence[float] = summary["roughness"]
     for law in summary["controllers"]:
         cells = by_law.get(law, {})
-        lines.append(f"**{law}** (success / runs, Wilson 95 %; failures: decisive reason)")
+        lines.append(f"**{law}** (success / runs [Wilson 95 %]; the targets missed, by how "
+                     f"many runs)")
         lines.append("")
         lines.append("| current [m/s] | " + " | ".join(f"RMS {1000 * r:g} mm"
                                                       for r in roughness) + " |")

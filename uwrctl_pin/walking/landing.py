@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from ..effects.terrain import Terrain
 from ..robot.robot import Robot
-from .robot_plan import WalkPlan, smoothstep
+from .robot_plan import WalkPlan
 
 __all__ = ["LandingCorrection"]
 
@@ -71,6 +71,9 @@ class LandingCorrection:
         #: Per leg: J^+ e_z and when it was computed (J moves slowly: every RECOMPUTE s).
         self._column: dict[str, np.ndarray] = {}
         self._column_time = np.full(n, -np.inf)
+        self._next = np.zeros(n, dtype=np.int64)
+        self._active = False
+        self._body_rate = self._body_acc = 0.0
 
     #: Recompute a leg's vertical-step column J^+ e_z at most this often [s].
     RECOMPUTE = 0.01
@@ -83,6 +86,9 @@ class LandingCorrection:
         self.body_offset = 0.0
         self._column.clear()
         self._column_time[:] = -np.inf
+        self._next[:] = 0
+        self._active = False
+        self._body_rate = self._body_acc = 0.0
 
     def _drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
         """The landing offset of swing k of a leg, from the body's drift at liftoff t."""
@@ -103,35 +109,50 @@ class LandingCorrection:
 
     def update(self, t: float, q: np.ndarray) -> None:
         """Advance the offsets to time t from the measured configuration q."""
+        changed = False
         for i, name in enumerate(self.legs):
             footholds = self.plan.footholds[name]
             lo, td = footholds.liftoff, footholds.touchdown
-            k = int(np.searchsorted(lo, t, side="right")) - 1
-            swinging = k >= 0 and t < td[k]
+            k = self._next[i]  # time only moves forward: walk the swings in order
+            while k < lo.size and t >= td[k]:
+                k += 1
+            self._next[i] = k
+            swinging = k < lo.size and lo[k] <= t < td[k]
             if swinging and self._swing[i] != k:  # liftoff: where will this foot land?
                 self.held[i] = self.offset[i]
                 self.target[i] = self._drifted_landing(name, k, t, q)
                 self._swing[i] = k
             if swinging:
-                T = td[k] - lo[k]
-                u = (t - lo[k]) / T
-                value, rate, acc = (float(x[0]) for x in smoothstep(np.array([u])))
                 jump = self.target[i] - self.held[i]
-                self.offset[i] = self.held[i] + jump * value
-                self.offset_rate[i] = jump * rate / T
-                self.offset_acc[i] = jump * acc / (T * T)
-            else:
-                if self._swing[i] >= 0:  # landed: hold this offset through the stance
-                    self.offset[i] = self.target[i]
-                    self._swing[i] = -1
+                if jump != 0.0:
+                    T = td[k] - lo[k]
+                    u = (t - lo[k]) / T
+                    u2 = u * u
+                    self.offset[i] = self.held[i] + jump * u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
+                    self.offset_rate[i] = jump * 30.0 * u2 * (1.0 - u) ** 2 / T
+                    self.offset_acc[i] = jump * 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (T * T)
+                    changed = True
+                elif self.offset_rate[i] != 0.0 or self.offset_acc[i] != 0.0:
+                    self.offset_rate[i] = self.offset_acc[i] = 0.0
+                    changed = True
+            elif self._swing[i] >= 0:  # landed: hold this offset through the stance
+                self.offset[i] = self.target[i]
                 self.offset_rate[i] = self.offset_acc[i] = 0.0
-        self.body_offset = float(np.mean(self.offset))
+                self._swing[i] = -1
+                changed = True
+        if changed:
+            n = len(self.legs)
+            self.body_offset = float(self.offset.sum()) / n
+            self._body_rate = float(self.offset_rate.sum()) / n
+            self._body_acc = float(self.offset_acc.sum()) / n
+            self._active = bool(np.any(self.offset != 0.0) or np.any(self.offset_rate != 0.0))
 
     def apply(self, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray, t: float = 0.0
               ) -> None:
         """Move the joint references (robot joint order, in place) by the offsets at t."""
-        beta = self.body_offset
-        beta_rate, beta_acc = float(np.mean(self.offset_rate)), float(np.mean(self.offset_acc))
+        if not self._active:
+            return
+        beta, beta_rate, beta_acc = self.body_offset, self._body_rate, self._body_acc
         for i, name in enumerate(self.legs):
             dz = self.offset[i] - beta
             dzd = self.offset_rate[i] - beta_rate

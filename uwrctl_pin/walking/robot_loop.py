@@ -395,7 +395,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     else:
         t = steps * dt
     # The state where the run ended (its last torques), unless that row is logged already.
-    if np.all(np.isfinite(plant.q)) and (row == 0 or log["t"][row - 1] < t - 0.5 * dt):
+    finite = bool(np.all(np.isfinite(plant.q)) and np.all(np.isfinite(plant.v)))
+    if finite and (row == 0 or log["t"][row - 1] < t - 0.5 * dt):
         for name in legs:
             s = slices[name]
             plan.references[name].evaluate_into(t, q_d[s], v_d[s], a_d[s])
@@ -410,6 +411,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     if row == 0:
         raise SimulationError("the run stopped before its first sample")
     cut = {key: value[:row] for key, value in log.items()}
+    _plan_rows(plan, cut)
     info = {"controllers": {name: type(controllers[name]).__name__ for name in legs},
             "feedforward": str(mode), "dt": dt, "duration": duration,
             "log_every": log_every, "cpu_seconds": cpu,
@@ -428,6 +430,21 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                     stopped_leg=stopped_leg, events=events, info=info)
 
 
+def _plan_rows(plan: RobotPlan, log: dict[str, np.ndarray]) -> None:
+    """Fill the plan's columns of the logged rows (vectorised where the plan offers it)."""
+    times = log["t"]
+    offset = log["body_plan"][:, 2].copy()
+    table = getattr(plan, "stance_table", None)
+    poses = getattr(plan, "body_poses", None)
+    log["stance"][:] = table(times) if table is not None else [plan.stance(t) for t in times]
+    log["body_plan"][:] = poses(times) if poses is not None else [plan.body_pose(t)
+                                                                   for t in times]
+    log["body_plan"][:, 2] += offset
+    commanded = getattr(plan, "commanded_displacements", None)
+    log["commanded"][:] = commanded(times) if commanded is not None else [
+        plan.commanded_displacement(float(t)) for t in times]
+
+
 def _log_row(log: dict[str, np.ndarray], row: int, t: float, plant: RobotPlant,
              plan: RobotPlan, command: np.ndarray, applied: np.ndarray, q_d: np.ndarray,
              v_d: np.ndarray, bound: np.ndarray, data: pin.Data, robot: Robot,
@@ -444,8 +461,6 @@ def _log_row(log: dict[str, np.ndarray], row: int, t: float, plant: RobotPlant,
     pin.framesForwardKinematics(robot.model, data, plant.q)
     for c, frame in enumerate(foot_ids):
         log["foot_position"][row, c] = data.oMf[frame].translation
-    log["stance"][row] = plan.stance(t)
-    log["body_plan"][row] = plan.body_pose(t)
-    if landing is not None:
-        log["body_plan"][row, 2] += landing.body_offset
-    log["commanded"][row] = plan.commanded_displacement(t)
+    # The plan's own signals (stance, body pose, command) are functions of t: they are
+    # evaluated for every row at once after the run (_plan_rows); the online part here.
+    log["body_plan"][row, 2] = 0.0 if landing is None else landing.body_offset

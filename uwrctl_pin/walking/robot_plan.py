@@ -510,6 +510,13 @@ class WalkPlan:
         x, y, psi = self.body.planar(S)[:3]
         return np.array([x[0] - x[1], y[0] - y[1], psi[0] - psi[1]])
 
+    def commanded_displacements(self, times: ArrayLike) -> np.ndarray:
+        """(n, 3) :meth:`commanded_displacement` at each time."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        S = self.body.progress(np.concatenate([times, [0.0]]))[0]
+        x, y, psi = self.body.planar(S)[:3]
+        return np.column_stack([x[:-1] - x[-1], y[:-1] - y[-1], psi[:-1] - psi[-1]])
+
     def foot_targets(self, times: ArrayLike) -> np.ndarray:
         """(n, n_legs, 3) planned world foot frame positions."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
