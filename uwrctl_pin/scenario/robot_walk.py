@@ -63,15 +63,17 @@ __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "F
 #: two-link leg carrying only itself; a crab leg carries its share of the robot's
 #: submerged weight through its foot, an acceleration its fixed-base model does not see,
 #: so the reaching gains of (18) and of the outer loop of (36) are three to four times the
-#: paper's and the barrier weight k1 of (10) three times (the integral law's inner zeta
-#: gains kappa1, lambda1 stay the paper's: larger, its loop chatters at the effort limits).
-#: Found by standing and walking the robot in a 0.3 m/s current on a 3 cm rough seabed
-#: (docs/crab-robot.md). The baselines' gains are scaled alike (their surface slopes three
-#: times, their reaching gains four times, the PD's natural frequency three times): with
-#: their defaults ASMC and the PD let the robot fold and roll over.
+#: paper's and the barrier weight k1 of (10) three times. The integral law's inner zeta
+#: gains kappa1, lambda1 of (36) are half the paper's: with the paper's, its command rides
+#: the 100 N m effort limit after the mid-walk fault and a leg leaves its envelope; ten
+#: times larger, its loop chatters at the limits. Found by standing and walking the robot in
+#: a 0.3 m/s current on a 3 cm rough seabed (docs/crab-robot.md). The baselines' gains are
+#: scaled alike (their surface slopes three times, their reaching gains four times, the
+#: PD's natural frequency three times): with their defaults ASMC and the PD let the robot
+#: fold and roll over.
 ROBOT_GAINS: dict[str, dict[str, float]] = {
     "nonsingular": {"kappa": 100.0, "lam": 20.0, "k1": 3.0},
-    "integral": {"kappa1": 8.0, "lambda1": 10.0, "kappa2": 120.0, "lambda2": 30.0,
+    "integral": {"kappa1": 4.0, "lambda1": 5.0, "kappa2": 120.0, "lambda2": 30.0,
                  "k1": 3.0},
     "asmc": {"k3": 30.0, "k4": 60.0},
     "aftsmc": {"k5": 45.0, "k6": 140.0},
