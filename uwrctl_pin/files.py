@@ -1,6 +1,7 @@
 """Atomic file writes: a file is either its old self (or absent) or complete, never half.
 
-One writer for the whole package (results, figures, replays, scenarios): the content goes
+One writer for the whole package (results, figures, replays, scenarios), and the one
+conversion of results to plain JSON data (:func:`json_ready`): the content goes
 to a temporary file beside the target, then ``os.replace`` renames it over the target. The
 file gets the permissions any newly created file would (``0666 & ~umask``, 0644 under the
 usual umask 022), not the 0600 of a temporary file.
@@ -10,14 +11,18 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import math
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from .interrupts import deferred_signals
 
-__all__ = ["atomic_path", "atomic_write_text", "creation_mode"]
+__all__ = ["atomic_path", "atomic_write_text", "creation_mode", "json_ready"]
 
 
 def creation_mode() -> int:
@@ -69,3 +74,23 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
+
+
+def json_ready(value: Any) -> Any:
+    """``value`` as plain JSON data.
+
+    Mappings become dicts (string keys), tuples and arrays lists, numpy scalars Python ones,
+    and non-finite floats None (JSON has no inf or NaN; JavaScript's JSON.stringify writes
+    null too).
+    """
+    if isinstance(value, Mapping):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.floating | np.integer | np.bool_):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..exceptions import InputError
-from ..files import atomic_path
+from ..files import atomic_path, json_ready
 from ..interrupts import deferred_signals
 from ..sim.result import SimulationResult
 
@@ -96,23 +96,9 @@ def safe_name(text: Any, default: str = "run") -> str:
     return name or default
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.floating | np.integer | np.bool_):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None  # JSON has no inf or NaN (JavaScript's JSON.stringify writes null too)
-    return value
-
-
 def to_json(data: Any) -> str:
     """Strict JSON text of ``data`` (numpy values converted, non-finite numbers as null)."""
-    return json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n"
+    return json.dumps(json_ready(data), indent=2, allow_nan=False) + "\n"
 
 
 def write_json(data: dict[str, Any], path: str | os.PathLike) -> Path:

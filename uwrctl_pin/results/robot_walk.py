@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ..files import atomic_path
-from ..scenario.robot_walk import WalkOutcome, json_ready
+from ..files import atomic_path, json_ready
+from ..scenario.robot_walk import WalkOutcome
 from .folders import MANIFEST, METRICS, TRAJECTORY, plots_available, staged_folder, write_json
 
 __all__ = ["write_walk", "plot_walk", "walk_arrays"]

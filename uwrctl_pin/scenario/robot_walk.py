@@ -38,6 +38,7 @@ from ..effects.contact import contact_sized_for_load
 from ..effects.terrain_spec import parse_terrain
 from ..effects.water.medium import ConstantCurrent, Water
 from ..exceptions import ScenarioError
+from ..files import json_ready
 from ..plants.robot_plant import RobotPlant
 from ..robot.bundled import bundled_robot_urdf, crab_robot
 from ..robot.robot import Robot, load_robot
@@ -220,17 +221,6 @@ class RobotWalkScenario:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping of the fields."""
         return json_ready(dataclasses.asdict(self))
-
-
-def json_ready(value: Any) -> Any:
-    """Tuples to lists, mappings to dicts, recursively (for JSON)."""
-    if isinstance(value, Mapping):
-        return {str(k): json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_ready(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
 
 
 # ---------------------------------------------------------------------- TOML
