@@ -90,6 +90,20 @@ class RobotLeg:
         """
         return self.v_index - 6
 
+    @property
+    def joint_slice(self) -> slice:
+        """:attr:`joint_index` as a slice (a view into a whole-robot joint array).
+
+        Raises:
+            ParameterError: The leg's joints are not consecutive in the robot's order.
+        """
+        index = self.joint_index
+        start = int(index[0])
+        if not np.array_equal(index, np.arange(start, start + len(index))):
+            raise ParameterError(f"leg '{self.name}': its joints are not consecutive in the "
+                                 f"robot's joint order ({index.tolist()})")
+        return slice(start, start + len(index))
+
 
 class Robot:
     """A legged robot: a free-flyer Pinocchio model, its geometry and its legs.

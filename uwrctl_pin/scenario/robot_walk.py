@@ -166,7 +166,7 @@ class RobotWalkScenario:
         mu: Friction coefficient of the feet on the seabed.
         slip_velocity: Slip speed at which the regularised Coulomb friction reaches mu N
             [m/s] (below it a stance foot creeps at a speed proportional to its load).
-        contact_damping: Damping ratio of a foot's Hunt-Crossley contact under its share of
+        damping_ratio: Damping ratio of a foot's Hunt-Crossley contact under its share of
             the dry weight (the stiffness gives 1 mm static penetration under it).
         substeps: RK4 steps of the plant per control tick.
         feedforward: ``planned`` (the plan's stance torques) or ``none``.
@@ -204,7 +204,7 @@ class RobotWalkScenario:
     current: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mu: float = 0.5
     slip_velocity: float = 0.01
-    contact_damping: float = 0.5
+    damping_ratio: float = 0.5
     substeps: int = 1
     feedforward: str = "planned"
     landing: bool = True
@@ -226,7 +226,7 @@ class RobotWalkScenario:
 # ---------------------------------------------------------------------- TOML
 _SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "direction_deg",
             "turn_deg_s", "height", "density", "mu", "settle", "grid", "slip_velocity",
-            "contact_damping", "hip_spacing"}
+            "damping_ratio", "hip_spacing"}
 _STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward",
             "switching", "anti_windup"}
 _FAULT_KEYS = {"leg", "onset", "effectiveness", "bias", "ramp", "lock"}
@@ -439,7 +439,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     g = float(np.linalg.norm(robot.gravity))
     contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
                                      slip_velocity=scenario.slip_velocity,
-                                     damping_ratio=scenario.contact_damping,
+                                     damping_ratio=scenario.damping_ratio,
                                      gravity=max(g, 1e-9))
     plant = RobotPlant.from_robot(robot, terrain=terrain, water=water, contact=contact,
                                   substeps=scenario.substeps)

@@ -132,7 +132,8 @@ def robot_map(grid: RobotMap, out: str | os.PathLike, *, client: Any = None,
     folder = _runs_folder(Path(out))
     folder.mkdir(parents=True, exist_ok=True)
     runs = grid.runs()
-    todo = [run for run in runs if run["key"] not in done_keys(out)]
+    done = done_keys(out)
+    todo = [run for run in runs if run["key"] not in done]
     finished = len(runs) - len(todo)
     if todo:
         from dask.distributed import as_completed

@@ -54,10 +54,7 @@ class LandingCorrection:
         self._frames = {name: self._legs[name].model.getFrameId(robot.legs[name].foot)
                         for name in self.legs}
         self._radius = {name: robot.foot_radius(name) for name in self.legs}
-        self._slices = {}
-        for name in self.legs:
-            index = robot.robot_leg(name).joint_index
-            self._slices[name] = slice(int(index[0]), int(index[0]) + len(index))
+        self._slices = {name: robot.robot_leg(name).joint_slice for name in self.legs}
         n = len(self.legs)
         #: Per leg: the offset [m] held since the last landing, the one of this swing,
         #: and the swing being corrected (-1: none).

@@ -202,17 +202,6 @@ class RobotRun:
         return self.v[:, 6:]
 
 
-def _leg_slices(robot: Robot, legs: Sequence[str]) -> dict[str, slice]:
-    out = {}
-    for name in legs:
-        index = robot.robot_leg(name).joint_index
-        if not np.array_equal(index, np.arange(index[0], index[0] + len(index))):
-            raise ParameterError(f"leg '{name}': its joints are not consecutive in the "
-                                 f"robot's joint order ({index.tolist()})")
-        out[name] = slice(int(index[0]), int(index[0]) + len(index))
-    return out
-
-
 def _brake_gains(robot: Robot, lock: LockedJoint, q: np.ndarray, dt: float
                  ) -> tuple[int, float, float, float]:
     names = robot.joint_names
@@ -285,7 +274,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     # The record holds about six numbers per joint per logged row (joints and feet).
     check_run_size(steps // log_every + 1, 6 * robot.nv, plant.substeps * log_every)
     mode = Feedforward(feedforward)
-    slices = _leg_slices(robot, legs)
+    slices = {name: robot.robot_leg(name).joint_slice for name in legs}
     nj, nq, nv, nl = len(robot.joint_names), robot.nq, robot.nv, len(legs)
     feet = [robot.legs[name].foot for name in legs]
     foot_ids = [robot.model.getFrameId(f) for f in feet]
