@@ -194,12 +194,16 @@ def robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, 
 
 @_jit
 def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, points, law,
-               hf_meta, heights, scratch, cout, parts, st):  # pragma: no cover - numba
+               hf_meta, heights, scratch, cout, parts, st, cmean):  # pragma: no cover
     """``substeps`` RKMK4 steps of length h of the robot (see the module docstring).
 
     ``q`` (nq), ``v`` (nv) advanced in place; ``tau`` (nv) held; ``parts`` (4, nv) gets
     the water's generalized buoyancy, drag and added-mass terms and ``cout`` the contacts
-    at the last stage; ``st`` (STEP_ROWS, nq) scratch. Returns False on a non-finite state.
+    at the last stage, except its force and normal force (columns 0-3): those are the
+    step's RK4-weighted mean over its stages and substeps, ``(f1 + 2 f2 + 2 f3 + f4) / 6``,
+    the force whose impulse over the tick the integration applied (a stiff contact's last
+    stage alone can be far from it); ``st`` (STEP_ROWS, nq) and ``cmean`` (k, 4) scratch.
+    Returns False on a non-finite state.
     """
     nj = work.shape[0]
     nv = v.shape[0]
@@ -208,9 +212,17 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
     qs, vs, xi, ksum, asum = st[_QS], st[_VS, :nv], st[_XI, :nv], st[_KSUM, :nv], \
         st[_ASUM, :nv]
     acc, kk = st[_ACC, :nv], st[_K, :nv]
+    nc = cmean.shape[0]
+    share = 1.0 / (6.0 * substeps)
+    for c in range(nc):
+        for r in range(4):
+            cmean[c, r] = 0.0
     for _ in range(substeps):
         robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, hf_meta,
                        heights, scratch, cout, acc)
+        for c in range(nc):
+            for r in range(4):
+                cmean[c, r] += share * cout[c, r]
         for r in range(nv):
             ksum[r] = v[r]
             asum[r] = acc[r]
@@ -225,6 +237,9 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
             integrate(q, xi, tables, nj, qs)
             robot_dynamics(qs, vs, tau, tables, consts, env, work, contacts, points, law,
                            hf_meta, heights, scratch, cout, acc)
+            for c in range(nc):
+                for r in range(4):
+                    cmean[c, r] += w * share * cout[c, r]
             for r in range(nv):
                 kk[r] = vs[r]
             if ff >= 0:
@@ -240,6 +255,9 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
         for r in range(nq):
             q[r] = qs[r]
     aba_water_parts(tables, work, parts)
+    for c in range(nc):
+        for r in range(4):
+            cout[c, r] = cmean[c, r]
     for r in range(nq):
         if not math.isfinite(q[r]):
             return False

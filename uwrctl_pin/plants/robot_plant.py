@@ -183,6 +183,7 @@ class RobotPlant:
         k = len(self.feet)
         self._scratch = np.zeros((k, rk.CONTACT_SCRATCH_WIDTH))
         self._cout = np.zeros((k, rk.CONTACT_OUT_WIDTH))
+        self._cmean = np.zeros((k, 4))
         self._parts = np.zeros((4, nv))
         self._st = rk.step_scratch(nq)
         self._acc = np.zeros(nv)
@@ -331,7 +332,8 @@ class RobotPlant:
         return bool(rk.robot_step(h, self.substeps, self._q, self._v, self._tau, self._tables,
                                   self._consts, self._env, self._work, self._contacts,
                                   self._points, self._law, self._hf_meta, self._heights,
-                                  self._scratch, self._cout, self._parts, self._st))
+                                  self._scratch, self._cout, self._parts, self._st,
+                                  self._cmean))
 
     @property
     def q(self) -> np.ndarray:
@@ -386,15 +388,21 @@ class RobotPlant:
         return out
 
     def contact_forces(self) -> np.ndarray:
-        """Each foot's contact force (k, 3) [N, world] at the last stage (a copy)."""
+        """Each foot's contact force (k, 3) [N, world] over the last step (a copy).
+
+        The RK4-weighted mean of its stages, ``(f1 + 2 f2 + 2 f3 + f4) / 6``: the force
+        whose impulse over the step the integration applied (a stiff contact's last stage
+        alone can be far from it). After :meth:`acceleration`, the force at that state.
+        """
         return self._cout[:, 0:3].copy()
 
     def signals(self) -> dict[str, np.ndarray]:
-        """Logged extras, at the last stage of the tick.
+        """Logged extras of the last tick.
 
-        Per foot: force (k, 3) [N, world], normal force, penetration, slip speed and
-        distance, position (k, 3); the water's generalized buoyancy, drag and added-mass
-        terms (nv).
+        The contacts' forces as :meth:`contact_forces`; their positions, depths and slip
+        speeds at the tick's last stage. Per foot: force (k, 3) [N, world], normal force,
+        penetration, slip speed and distance, position (k, 3); the water's generalized
+        buoyancy, drag and added-mass terms (nv).
         """
         c = self._cout
         return {"contact_force": c[:, 0:3].copy(), "contact_normal_force": c[:, 3].copy(),
@@ -473,20 +481,25 @@ class ReferenceRobotPlant(RobotPlant):
     def _advance(self, h: float) -> bool:
         model = self.model
         q, v, tau = self._q, self._v, self._tau
+        mean = np.zeros((len(self.feet), 4))
+        share = 1.0 / (6.0 * self.substeps)
         for _ in range(self.substeps):
             a1 = self.acceleration(q, v, tau)
+            mean += share * self._cout[:, 0:4]
             ksum, asum = v.copy(), a1.copy()
             slope, acc = v.copy(), a1
             for c, w in ((0.5 * h, 2.0), (0.5 * h, 2.0), (h, 1.0)):
                 xi = c * slope
                 vs = v + c * acc
                 acc = self.acceleration(pin.integrate(model, q, xi), vs, tau)
+                mean += w * share * self._cout[:, 0:4]
                 slope = vs.copy()
                 slope[:6] = _dexp_inverse(xi[:6], vs[:6])
                 ksum += w * slope
                 asum += w * acc
             q[:] = pin.integrate(model, q, h / 6.0 * ksum)
             v += h / 6.0 * asum
+        self._cout[:, 0:4] = mean  # as the compiled step: the tick's RK4-weighted force
         return bool(np.all(np.isfinite(q)) and np.all(np.isfinite(v)))
 
 
