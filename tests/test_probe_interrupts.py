@@ -106,8 +106,8 @@ samples = 8
 "faults.0.effectiveness" = { dist = "uniform", low = 0.1, high = 1.0 }
 """)
     command = [sys.executable, "-m", "uwrctl_pin.cli", "sweep", str(spec), "--out",
-               str(tmp_path / "out"), "--workers", "2", "--flush-every", "1", "--progress",
-               "--quiet"]
+               str(tmp_path / "out"), "--workers", "2", "--cluster", "--flush-every", "1",
+               "--progress", "--quiet"]
     process = subprocess.Popen(command, env=ENV, start_new_session=True, text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:

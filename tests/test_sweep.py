@@ -25,7 +25,15 @@ import pytest
 from uwrctl_pin import paper_leg
 from uwrctl_pin.cli import main
 from uwrctl_pin.legs.perturb import UnphysicalInertiaError, foot_point, perturbed_leg
-from uwrctl_pin.sweep.runner import rerun, run_one, run_with_result, sweep
+from uwrctl_pin.sweep import runner
+from uwrctl_pin.sweep.runner import (
+    Execution,
+    rerun,
+    run_one,
+    run_with_result,
+    stays_in_process,
+    sweep,
+)
 from uwrctl_pin.sweep.spec import SweepSpecError, parse_sweep_spec, sample_seed, set_path
 from uwrctl_pin.sweep.store import TIMING_COLUMNS, SweepStore
 from uwrctl_pin.sweep.summary import wilson_interval
@@ -302,11 +310,53 @@ def test_a_killed_worker_is_survived(tmp_path, cluster, serial_table):
     cluster.wait_for_workers(2, timeout=60)  # the nanny restarted it
 
 
+def test_auto_runs_a_small_sweep_here_and_a_large_one_on_a_cluster(tmp_path, serial_table,
+                                                                    monkeypatch):
+    spec = parse_sweep_spec(_spec_data())
+    here = sweep(spec, tmp_path / "here", progress=False, summary=False)
+    assert (here.execution, here.in_process, here.ran) == (Execution.SERIAL, 24, 24)
+    assert _without_timing(here.table).equals(_without_timing(serial_table.table))
+    # No work is small enough: after the one run that measures, the rest goes to a
+    # LocalCluster of one worker, and the table is the same.
+    monkeypatch.setattr(runner, "IN_PROCESS_SECONDS", 0.0)
+    there = sweep(spec, tmp_path / "there", workers=1, progress=False, summary=False)
+    assert (there.execution, there.in_process, there.ran) == (Execution.CLUSTER, 1, 24)
+    assert _without_timing(there.table).equals(_without_timing(serial_table.table))
+
+
+@pytest.mark.parametrize(("times", "left", "here"), [
+    ([], 10_000, True),                 # nothing measured yet: one run measures
+    ([5.0], 1, True),                   # 5 s left
+    ([5.0], 3, False),                  # 15 s left
+    ([3.0, 0.02, 0.04], 300, True),     # the first run (kernels loading) is not typical
+    ([3.0, 0.02, 0.04], 400, False),    # 12 s left
+    ([60.0], 0, True),                  # nothing left
+])
+def test_stays_in_process_estimates_the_work_left(times, left, here):
+    assert runner.IN_PROCESS_SECONDS == 10.0
+    assert stays_in_process(times, left) is here
+
+
+def test_bad_execution_and_flags_are_named(tmp_path, capsys):
+    with pytest.raises(SweepSpecError, match="execution must be one of auto, cluster, serial, "
+                                             "got 'threads'"):
+        sweep(parse_sweep_spec(_spec_data()), tmp_path / "a", execution="threads")
+    with pytest.raises(SweepSpecError, match="workers must be an integer >= 1, got 0"):
+        sweep(parse_sweep_spec(_spec_data()), tmp_path / "b", workers=0)
+    spec_path = _spec_file(tmp_path)
+    assert main(["sweep", str(spec_path), "--out", str(tmp_path / "c"), "--serial",
+                 "--cluster"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--serial runs in this process" in err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
+
+
 def test_a_killed_client_resumes_with_the_same_command(tmp_path, serial_table):
     spec_path = _spec_file(tmp_path, samples=6)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uwrctl_pin.cli", "sweep", str(spec_path), "--out",
-               str(out), "--workers", "1", "--flush-every", "1", "--progress", "--quiet"]
+               str(out), "--workers", "1", "--cluster", "--flush-every", "1", "--progress",
+               "--quiet"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     process = subprocess.Popen(command, env=env, start_new_session=True,
                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)

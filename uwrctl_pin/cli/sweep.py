@@ -26,6 +26,10 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
                         help="use a running Dask scheduler, e.g. tcp://host:8786")
     parser.add_argument("--serial", action="store_true",
                         help="run in this process without Dask (same rows)")
+    parser.add_argument("--cluster", action="store_true",
+                        help="always run on Dask; by default a sweep estimated at less than "
+                        "10 s of work runs in this process (same rows), as a cluster "
+                        "would take longer to start")
     parser.add_argument("--rerun", metavar="ID", type=int, default=None,
                         help="run only this run id and write its full result folder "
                         "(DIR/run-ID, for uwrctl view)")
@@ -70,6 +74,9 @@ def _sweep_command(args: argparse.Namespace) -> int:
         raise ParameterError(f"--workers must be >= 1, got {args.workers}")
     if args.scheduler is not None and args.workers is not None:
         raise ParameterError("give --workers (a local cluster) or --scheduler, not both")
+    if args.serial and (args.cluster or args.scheduler is not None):
+        raise ParameterError("--serial runs in this process: give it without --cluster "
+                             "and --scheduler")
     if not 0 < args.connect_timeout < float("inf"):  # NaN fails too
         raise ParameterError(f"--connect-timeout must be a finite number of seconds > 0, "
                              f"got {args.connect_timeout!r}")
@@ -107,13 +114,20 @@ def _sweep_command(args: argparse.Namespace) -> int:
         written[0] += len(rows)
         print(f"progress: {written[0]} rows written", flush=True)
 
-    outcome = sweep(spec, args.out, args.scheduler, workers=args.workers, serial=args.serial,
+    execution = "serial" if args.serial else "cluster" if args.cluster else "auto"
+    outcome = sweep(spec, args.out, args.scheduler, workers=args.workers, execution=execution,
                     progress=not args.quiet, flush_rows=args.flush_every,
                     connect_timeout=args.connect_timeout,
                     on_rows=report if args.progress else None)
     print(f"sweep {spec.name}: {outcome.ran} runs done now, {outcome.skipped} found done, "
           f"{outcome.table.num_rows} / {spec.n_runs} in {outcome.out / 'results.parquet'} "
           f"({outcome.elapsed:.1f} s)")
+    if outcome.ran and not args.serial:
+        where = (f"all {outcome.ran} in this process (less work than a cluster's start)"
+                 if outcome.in_process == outcome.ran else
+                 f"{outcome.in_process} in this process, {outcome.ran - outcome.in_process} "
+                 f"on Dask")
+        print(f"  runs: {where}")
     if "summary" in outcome.summary:
         print(f"  summary: {outcome.summary['summary']}")
     return 0

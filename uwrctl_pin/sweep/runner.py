@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import enum
 import json
 import logging
 import math
@@ -43,12 +44,50 @@ from .store import (
     param_column,
 )
 
-__all__ = ["SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
-           "default_workers", "connect"]
+__all__ = ["Execution", "SweepOutcome", "sweep", "run_one", "run_with_result", "rerun",
+           "default_workers", "connect", "stays_in_process", "IN_PROCESS_SECONDS"]
 
 #: Rows kept in memory before a part is written, and the longest wait between parts [s].
 FLUSH_ROWS = 64
 FLUSH_SECONDS = 2.0
+
+#: The most estimated work [s of one core] that ``Execution.AUTO`` runs in this process
+#: rather than on a new LocalCluster. Starting one costs 1-2 s of wall time before its first
+#: row on an idle 2-core machine and 10-21 s on a loaded one, and each worker then loads the
+#: compiled kernels (about 1 s of CPU); the summary waits for the cluster's shutdown as well.
+#: Below this much work a cluster of two cannot finish first (docs/sweeps.md, "Where the
+#: runs run").
+IN_PROCESS_SECONDS = 10.0
+
+
+class Execution(enum.StrEnum):
+    """Where a sweep's runs run."""
+
+    #: In this process while the work left is estimated below :data:`IN_PROCESS_SECONDS`
+    #: (from the runs done here so far), else on the cluster (started then); a given
+    #: client or scheduler is always used.
+    AUTO = "auto"
+    #: Always on Dask: the given client or scheduler, else a new LocalCluster.
+    CLUSTER = "cluster"
+    #: In this process, one run after the other, without Dask.
+    SERIAL = "serial"
+
+
+def stays_in_process(times: list[float], left: int) -> bool:
+    """Whether ``Execution.AUTO`` runs the next run here, given the runs done here so far.
+
+    ``times``: wall times [s] of the runs this process did, in order; ``left``: runs still
+    to do. The first run loads the compiled kernels and is not typical of the others, so
+    the estimate is the mean of the later ones (the first, until there is a second):
+    ``left * mean <= IN_PROCESS_SECONDS``.
+    """
+    if left <= 0:
+        return True
+    if not times:
+        return True  # nothing measured yet: one run here tells how long runs take
+    typical = times[1:] or times
+    return left * (sum(typical) / len(typical)) <= IN_PROCESS_SECONDS
+
 
 # Nominal legs a worker has loaded, by leg table and source (a sweep loads its leg once).
 _LEGS: dict[str, Leg] = {}
@@ -162,6 +201,8 @@ class SweepOutcome:
         skipped: Runs found done already (a resumed sweep).
         elapsed: Wall time of this call [s].
         summary: Paths of the summary files (empty when not written).
+        in_process: Runs of this call that ran in this process (the rest ran on Dask).
+        execution: How the runs were placed (:class:`Execution`).
     """
 
     out: Path
@@ -170,6 +211,8 @@ class SweepOutcome:
     skipped: int
     elapsed: float
     summary: dict[str, Path]
+    in_process: int = 0
+    execution: Execution = Execution.AUTO
 
 
 def connect(scheduler: Any = None, workers: int | None = None,
@@ -301,8 +344,8 @@ def _progress(total: int, initial: int, enabled: bool) -> Any:
 
 def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
           client: Any = None, *, workers: int | None = None, serial: bool = False,
-          progress: bool = True, summary: bool = True,
-          on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+          execution: Execution | str = Execution.AUTO, progress: bool = True,
+          summary: bool = True, on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
           flush_rows: int = FLUSH_ROWS, connect_timeout: float = 10.0) -> SweepOutcome:
     """Run the runs of ``spec`` that ``out`` does not hold yet, and write the table.
 
@@ -312,7 +355,11 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         client: A ``dask.distributed.Client`` or a scheduler address; default a new
             LocalCluster of ``workers`` processes (default: one per core), closed at the end.
         workers: Size of the LocalCluster.
-        serial: Run in this process, without Dask (same rows; for debugging and checks).
+        serial: Run in this process, without Dask (``execution="serial"``).
+        execution: Where the runs run (:class:`Execution`): ``auto`` (default) keeps a
+            sweep whose work is estimated below :data:`IN_PROCESS_SECONDS` in this process
+            and starts the LocalCluster only for a larger one; ``cluster`` always uses Dask;
+            ``serial`` never. The rows are the same in each.
         progress: A progress bar on stderr (when it is a terminal).
         summary: Write ``summary.md`` and the figures (of the rows so far).
         on_rows: Called with each batch of rows right after it is written.
@@ -324,10 +371,22 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         The outcome, with the whole table.
 
     Raises:
-        SweepSpecError: A bad spec, another sweep in ``out``, an unreachable scheduler.
+        SweepSpecError: A bad spec, another sweep in ``out``, an unreachable scheduler,
+            an unknown ``execution``.
     """
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
+    try:
+        mode = Execution.SERIAL if serial else Execution(execution)
+    except ValueError:
+        raise SweepSpecError(f"execution must be one of "
+                             f"{', '.join(e.value for e in Execution)}, got {execution!r}"
+                             ) from None
+    if mode is Execution.SERIAL and client is not None:
+        raise SweepSpecError("a serial sweep runs in this process: give no client or "
+                             "scheduler")
+    if mode is Execution.AUTO and client is not None:
+        mode = Execution.CLUSTER  # the caller's cluster is what they asked for
     started = time.perf_counter()
     # Everything that can refuse (another sweep's folder, a scheduler that does not answer)
     # is checked before anything is written into ``out``.
@@ -335,20 +394,45 @@ def sweep(spec: SweepSpec | str | os.PathLike, out: str | os.PathLike,
         warnings.simplefilter("ignore", SweepStoreWarning)  # the writing store says it
         with SweepStore(out, spec, readonly=True) as reader:
             pending = spec.n_runs - len(reader.done())
-    cluster = None
-    if pending and not serial:
-        client, cluster = connect(client, workers, connect_timeout)
-    # Ctrl-C while a call to our own cluster waits makes Dask's event loop log a callback
-    # error (tornado) at once, and the closing cluster more: our own cluster's noise, quiet
-    # while it lives.
-    quiet = _quiet_cluster_logs() if cluster is not None else contextlib.nullcontext()
-    with quiet:
-        try:
-            return _sweep(spec, out, client, serial, progress, summary, on_rows, flush_rows,
-                          started)
-        finally:
-            if cluster is not None:
-                _close(client, cluster)
+    if mode is Execution.AUTO and workers is not None and (
+            isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SweepSpecError(f"workers must be an integer >= 1, got {workers!r}")
+    dask = _Dask(client, workers, connect_timeout)
+    if pending and mode is Execution.CLUSTER:
+        dask.connect()
+    try:
+        return _sweep(spec, out, dask, mode, progress, summary, on_rows, flush_rows, started)
+    finally:
+        dask.close()
+
+
+class _Dask:
+    """The sweep's Dask client, connected when first needed; a cluster it made is closed.
+
+    While a LocalCluster of this sweep lives, the loggers of Dask's client-side event loop
+    are quiet: Ctrl-C while a call waits makes them log callback errors, and the closing
+    cluster more (our own cluster's noise).
+    """
+
+    def __init__(self, client: Any, workers: int | None, timeout: float) -> None:
+        self.given, self.workers, self.timeout = client, workers, timeout
+        self.client: Any = None
+        self.cluster: Any = None
+        self._quiet: contextlib.ExitStack | None = None
+
+    def connect(self) -> Any:
+        if self.client is None:
+            self.client, self.cluster = connect(self.given, self.workers, self.timeout)
+            if self.cluster is not None:
+                self._quiet = contextlib.ExitStack()
+                self._quiet.enter_context(_quiet_cluster_logs())
+        return self.client
+
+    def close(self) -> None:
+        if self.cluster is not None:
+            _close(self.client, self.cluster)
+        if self._quiet is not None:
+            self._quiet.close()
 
 
 @contextlib.contextmanager
@@ -382,7 +466,7 @@ def _close(client: Any, cluster: Any) -> None:
         gc.collect()  # the abandoned tasks are reported when collected: now, quietly
 
 
-def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
+def _sweep(spec: SweepSpec, out: str | os.PathLike, dask: _Dask, mode: Execution,
            progress: bool, summary: bool,
            on_rows: Callable[[list[dict[str, Any]]], None] | None, flush_rows: int,
            started: float) -> SweepOutcome:
@@ -391,6 +475,7 @@ def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
     done = store.done()
     todo = [i for i in range(spec.n_runs) if i not in done]
     ran = 0
+    here: list[float] = []  # wall times of the runs done in this process
     buffer: list[dict[str, Any]] = []
     last_flush = time.monotonic()
 
@@ -406,7 +491,7 @@ def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
     bar = _progress(spec.n_runs, len(done), progress)
     finished = False
     try:
-        for row in _rows(spec, todo, client, serial):
+        for row in _rows(spec, todo, dask, mode, here):
             buffer.append(row)
             ran += 1
             bar.update(1)
@@ -426,25 +511,38 @@ def _sweep(spec: SweepSpec, out: str | os.PathLike, client: Any, serial: bool,
         from .summary import write_summary
 
         paths = write_summary(table, spec, store.out)
+    if mode is Execution.AUTO:
+        mode = Execution.CLUSTER if dask.client is not None else Execution.SERIAL
     return SweepOutcome(out=store.out, table=table, ran=ran, skipped=len(done),
-                        elapsed=time.perf_counter() - started, summary=paths)
+                        elapsed=time.perf_counter() - started, summary=paths,
+                        in_process=len(here), execution=mode)
 
 
-def _rows(spec: SweepSpec, todo: list[int], client: Any,
-          serial: bool) -> Iterable[dict[str, Any]]:
-    """Rows of the runs in ``todo``, in completion order (``client``: a connected Client)."""
-    if serial:
-        for run_id in todo:
-            yield _task(spec, run_id)
-        return
-    if not todo:
+def _rows(spec: SweepSpec, todo: list[int], dask: _Dask, mode: Execution,
+          here: list[float]) -> Iterable[dict[str, Any]]:
+    """Rows of the runs in ``todo``, in completion order.
+
+    ``mode`` AUTO runs here while :func:`stays_in_process` says so, then connects ``dask``
+    for the rest; the wall time of every run done here is appended to ``here``.
+    """
+    position = 0
+    while position < len(todo) and (
+            mode is Execution.SERIAL
+            or (mode is Execution.AUTO and stays_in_process(here, len(todo) - position))):
+        row = _task(spec, todo[position])
+        position += 1
+        here.append(float(row["wall_time"]))
+        yield row
+    rest = todo[position:]
+    if not rest:
         return
     from dask.distributed import as_completed
 
+    client = dask.connect()
     spec_future = client.scatter(spec, broadcast=True, hash=False)
-    keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in todo]
-    futures = client.map(_task, [spec_future] * len(todo), todo, key=keys, pure=False)
-    ids = dict(zip((f.key for f in futures), todo, strict=True))
+    keys = [f"uwrctl-sweep-{spec.fingerprint()[:16]}-{i}" for i in rest]
+    futures = client.map(_task, [spec_future] * len(rest), rest, key=keys, pure=False)
+    ids = dict(zip((f.key for f in futures), rest, strict=True))
     for future in as_completed(futures):
         try:
             row = future.result()
