@@ -10,6 +10,7 @@ period, a simulator once per zero-order-hold interval.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from abc import ABC, abstractmethod
@@ -111,14 +112,26 @@ class Gains:
                 f"unknown gain(s) {', '.join(unknown)} for {cls.__name__}; "
                 f"valid: {', '.join(sorted(names))}"
             )
-        base = base if base is not None else cls()
-        if not isinstance(base, cls):
+        if base is not None and not isinstance(base, cls):
             raise ParameterError(f"gains must be a {cls.__name__}, got {type(base).__name__}")
-        return dataclasses.replace(base, **overrides)
+        try:
+            # A sweep builds the same few gain sets in every run: frozen, so shared. The
+            # key holds each value's type: True == 1, but True is refused and 1 is not.
+            return _gains_with(cls, base, tuple(sorted((k, type(v), v)
+                                                       for k, v in overrides.items())))
+        except TypeError:  # an unhashable value: validated (and refused) uncached
+            return dataclasses.replace(base if base is not None else cls(), **overrides)
 
     def to_dict(self) -> dict[str, float]:
         """The gains by name."""
         return dataclasses.asdict(self)
+
+
+@functools.lru_cache(maxsize=256)
+def _gains_with(cls: type[Gains], base: Gains | None,
+                overrides: tuple[tuple[str, type, Any], ...]) -> Gains:
+    return dataclasses.replace(base if base is not None else cls(),
+                               **{k: v for k, _, v in overrides})
 
 
 def is_real(value: object) -> bool:

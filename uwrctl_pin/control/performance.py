@@ -7,6 +7,7 @@ A controller evaluates ``a(t)`` and ``da/dt`` once per tick for all p joints.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -154,7 +155,13 @@ class ExponentialPerformance(PerformanceFunction):
         exponential_bound(float(t), self._b1, self._b2, self._b3, a, da)
 
     def __repr__(self) -> str:
-        return f"ExponentialPerformance(b1={self.b1!r}, b2={self.b2!r}, b3={self.b3!r})"
+        # Plain numbers (what a user writes): numpy's array repr costs about 0.2 ms per
+        # array, and a sweep describes every run's envelope.
+        def plain(value: Any) -> Any:
+            return value.tolist() if isinstance(value, np.ndarray) else value
+
+        return (f"ExponentialPerformance(b1={plain(self.b1)!r}, b2={plain(self.b2)!r}, "
+                f"b3={plain(self.b3)!r})")
 
 
 class ConstantPerformance(PerformanceFunction):

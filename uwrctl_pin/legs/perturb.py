@@ -12,6 +12,7 @@ A payload at the foot is a point mass added to the last moving link at its dista
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -20,7 +21,8 @@ import pinocchio as pin
 from ..exceptions import ParameterError, UnphysicalInertiaError
 from .leg import Leg
 
-__all__ = ["InertiaPerturbation", "UnphysicalInertiaError", "perturbed_leg", "moving_links",
+__all__ = ["InertiaPerturbation", "UnphysicalInertiaError", "perturbed_leg",
+           "perturbed_inertias", "moving_links",
            "is_physical_inertia", "foot_point"]
 
 
@@ -38,16 +40,17 @@ def is_physical_inertia(mass: float, inertia: np.ndarray, tolerance: float = 1e-
 
     m > 0, and I_c symmetric with principal moments > 0 obeying the triangle inequalities.
     """
-    if not (np.isfinite(mass) and mass > 0 and np.all(np.isfinite(inertia))):
-        return False
     inertia = np.asarray(inertia, dtype=float)
-    if not np.allclose(inertia, inertia.T, atol=1e-12):
+    if not (math.isfinite(mass) and mass > 0 and bool(np.isfinite(inertia).all())):
+        return False
+    # np.allclose(I, I.T, atol=1e-12), written out: a sweep checks every run's links
+    if not bool((np.abs(inertia - inertia.T) <= 1e-12 + 1e-5 * np.abs(inertia.T)).all()):
         return False
     moments = np.linalg.eigvalsh(inertia)
-    if np.any(moments <= 0):
+    a, b, c = (float(m) for m in moments)
+    if a <= 0 or b <= 0 or c <= 0:
         return False
-    a, b, c = moments
-    scale = tolerance * max(1.0, float(np.max(moments)))
+    scale = tolerance * max(1.0, a, b, c)
     return bool(a + b >= c - scale and a + c >= b - scale and b + c >= a - scale)
 
 
@@ -69,30 +72,15 @@ def moving_links(leg: Leg) -> list[str]:
             if frame.type == pin.FrameType.BODY and frame.parentJoint > 0]
 
 
-def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
-                  name: str | None = None, payload: float = 0.0,
-                  payload_point: np.ndarray | None = None) -> Leg:
-    """A copy of ``leg`` with each named body's inertia changed by relative errors.
+def perturbed_inertias(leg: Leg, errors: Mapping[str, Mapping[str, object]],
+                       payload: float = 0.0, payload_point: np.ndarray | None = None
+                       ) -> dict[int, pin.Inertia]:
+    """The changed inertias of :func:`perturbed_leg` by joint index, its model untouched.
 
-    Args:
-        leg: The nominal leg (unchanged).
-        errors: Body (link) name -> ``{"mass": dm, "com": (dx, dy, dz), "inertia": dI}``;
-            missing entries mean no change. ``"*"`` applies to every moving body.
-        name: Name of the perturbed leg (default ``"<leg>-perturbed"``).
-        payload: Point mass [kg] carried at the foot (added to the last link; a negative
-            value removes mass and must leave the link physical).
-        payload_point: Where on the last link [m, in its joint frame]; default
-            :func:`foot_point`.
-
-    Returns:
-        A new Leg with its own copy of the Pinocchio model.
-
-    Raises:
-        ParameterError: An unknown body (the leg's bodies are listed), an unknown key, or
-            a perturbation that makes a body unphysical (named; an
-            :class:`UnphysicalInertiaError`).
+    The same arguments, checks and errors as :func:`perturbed_leg` (which applies them to
+    a copy of the model); a sweep checks each draw with it before the run builds the leg.
     """
-    model = leg.model.copy()
+    model = leg.model
     bodies = {model.frames[i].name: model.frames[i].parentJoint
               for i in range(len(model.frames))
               if model.frames[i].type == pin.FrameType.BODY and model.frames[i].parentJoint > 0}
@@ -101,6 +89,7 @@ def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
         raise ParameterError(f"leg '{leg.name}' has no link(s) {', '.join(unknown)}; "
                              f"its moving links: {', '.join(bodies)}")
     touched: dict[int, Mapping[str, object]] = {}
+    inertias: dict[int, pin.Inertia] = {}
     for body, joint in bodies.items():
         spec = errors.get(body, errors.get("*"))
         if spec is not None:
@@ -128,14 +117,44 @@ def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
             raise UnphysicalInertiaError(
                 f"perturbed link '{body}' is not a physical rigid body (mass {mass:.4g} kg, "
                 f"principal moments {np.linalg.eigvalsh(inertia).round(6).tolist()} kg m^2)")
-        model.inertias[joint] = pin.Inertia(mass, com, inertia)
+        inertias[joint] = pin.Inertia(mass, com, inertia)
     if payload:
         joint, point = foot_point(leg)
         point = point if payload_point is None else np.asarray(payload_point, dtype=float)
-        total = model.inertias[joint] + pin.Inertia(float(payload), point, np.zeros((3, 3)))
+        total = inertias.get(joint, model.inertias[joint]) + pin.Inertia(
+            float(payload), point, np.zeros((3, 3)))
         if not is_physical_inertia(total.mass, np.array(total.inertia)):
             raise UnphysicalInertiaError(
                 f"a payload of {payload:g} kg leaves link '{model.names[joint]}' unphysical "
                 f"(mass {total.mass:.4g} kg)")
-        model.inertias[joint] = total
+        inertias[joint] = total
+    return inertias
+
+
+def perturbed_leg(leg: Leg, errors: Mapping[str, Mapping[str, object]],
+                  name: str | None = None, payload: float = 0.0,
+                  payload_point: np.ndarray | None = None) -> Leg:
+    """A copy of ``leg`` with each named body's inertia changed by relative errors.
+
+    Args:
+        leg: The nominal leg (unchanged).
+        errors: Body (link) name -> ``{"mass": dm, "com": (dx, dy, dz), "inertia": dI}``;
+            missing entries mean no change. ``"*"`` applies to every moving body.
+        name: Name of the perturbed leg (default ``"<leg>-perturbed"``).
+        payload: Point mass [kg] carried at the foot (added to the last link; a negative
+            value removes mass and must leave the link physical).
+        payload_point: Where on the last link [m, in its joint frame]; default
+            :func:`foot_point`.
+
+    Returns:
+        A new Leg with its own copy of the Pinocchio model.
+
+    Raises:
+        ParameterError: An unknown body (the leg's bodies are listed), an unknown key, or
+            a perturbation that makes a body unphysical (named; an
+            :class:`UnphysicalInertiaError`).
+    """
+    model = leg.model.copy()
+    for joint, inertia in perturbed_inertias(leg, errors, payload, payload_point).items():
+        model.inertias[joint] = inertia
     return leg.with_model(model, name=name or f"{leg.name}-perturbed")

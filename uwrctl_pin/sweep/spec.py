@@ -512,7 +512,7 @@ class SweepSpec:
         Raises:
             SweepSpecError: ``run_id`` outside 0 .. n_runs - 1.
         """
-        from ..legs.perturb import UnphysicalInertiaError, perturbed_leg
+        from ..legs.perturb import UnphysicalInertiaError, perturbed_inertias
 
         if not (isinstance(run_id, int | np.integer) and 0 <= run_id < self.n_runs):
             raise SweepSpecError(f"run id {run_id!r} is not in 0 .. {self.n_runs - 1} "
@@ -532,7 +532,7 @@ class SweepSpec:
             if not errors and not payload or leg is None:
                 break
             try:
-                perturbed_leg(leg, errors, payload=payload)
+                perturbed_inertias(leg, errors, payload=payload)
                 break
             except UnphysicalInertiaError:
                 if resampled >= self.max_resample:
