@@ -375,3 +375,32 @@ def test_two_controllers_on_one_plant_are_two_legs():
         for row, name in enumerate(("q", "v", "q_d", "v_d", "e", "bound", "tau")):
             np.testing.assert_array_equal(logs[row, :, part], getattr(result, name),
                                           err_msg=f"leg {k}: {name}")
+
+
+def test_one_compiled_specialisation_serves_every_single_leg_run():
+    """Nothing is recompiled per run: every controller, air and water, another leg and a
+    perturbed sweep run reuse the one specialisation of run_ticks the first run made (or
+    loaded from numba's cache)."""
+    from pathlib import Path
+
+    from uwrctl_pin.sweep import runner as sweep
+    from uwrctl_pin.sweep.spec import load_sweep_spec
+
+    def short(name: str, **changes):
+        scenario = load_scenario(name)
+        return dataclasses.replace(scenario, settings=dataclasses.replace(
+            scenario.settings, duration=0.02), **changes)
+
+    before = set(ek.run_ticks.signatures)
+    first = run_scenario(short("paper-4.3"), controller="nonsingular")
+    assert first.info["engine"] == "compiled"
+    made = set(ek.run_ticks.signatures)
+    assert len(made - before) <= 1
+    for name in ("paper-4.1", "paper-4.3-water", "crab-leg-water"):
+        for controller in CONTROLLERS:
+            result = run_scenario(short(name), controller=controller)
+            assert result.info["engine"] == "compiled", (name, controller)
+    spec = load_sweep_spec(Path(__file__).parents[1] / "docs/sweeps/robustness-paper.toml")
+    for run_id in range(4):
+        assert sweep.run_one(spec, run_id)["status"] == "completed"
+    assert set(ek.run_ticks.signatures) == made
