@@ -336,3 +336,20 @@ def test_robust_trials_run_on_the_same_plants(tmp_path):
         assert len(plants) == 2
         assert trial.value == pytest.approx(np.mean([p["cost"] for p in plants]), rel=1e-12)
     assert len(result.tuned.scores) == 2 and len(result.defaults.scores) == 2
+
+
+def test_trials_run_on_the_compiled_engine(tmp_path, monkeypatch):
+    """The tuner's runs (with their running-cost monitor) take the compiled engine as they are."""
+    import uwrctl_pin.tune.objective as objective
+
+    engines: list[str] = []
+    real = objective.run_scenario
+
+    def recording(*args, **kwargs):
+        result = real(*args, **kwargs)
+        engines.append(result.info["engine"])
+        return result
+
+    monkeypatch.setattr(objective, "run_scenario", recording)
+    tune(_short_scenario(0.3), "nonsingular", 2, out=tmp_path / "t", figures=False)
+    assert len(engines) >= 2 and set(engines) == {"compiled"}
