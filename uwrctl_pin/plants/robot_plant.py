@@ -43,7 +43,7 @@ from ..effects.terrain import FlatTerrain, Terrain, heightfield_lookup
 from ..effects.water.bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from ..effects.water.effect import joint_tables, link_tables
 from ..effects.water.kernel import ENV_WIDTH, JOINT_FREEFLYER, WORK_WIDTH, pack, water_stage
-from ..effects.water.medium import Water
+from ..effects.water.medium import ConstantCurrent, Water
 from ..exceptions import FootFrameError, JointSelectionError, ParameterError, ShapeError
 from ..limits import MAX_SUBSTEPS
 from ..robot.robot import Robot
@@ -334,6 +334,31 @@ class RobotPlant:
                                   self._points, self._law, self._hf_meta, self._heights,
                                   self._scratch, self._cout, self._parts, self._st,
                                   self._cmean))
+
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The live arrays of :func:`~.robot_kernel.robot_step` for a compiled engine, or None.
+
+        ``{"q", "v", "tau", "tables", "consts", "env", "work", "contacts", "points", "law",
+        "hf_meta", "heights", "scratch", "cout", "parts", "st", "cmean"}`` in that call's
+        order, then ``"slip"`` (the feet's slip distances :meth:`step` accumulates) and
+        ``"substeps"``. An engine that steps them as :meth:`step` does (``tau`` of the
+        actuated joints at ``actuated_v``, ``h = dt / substeps``, ``slip += cout[:, 5] dt``)
+        leaves the plant as its own steps would. None for a subclass that overrides
+        ``reset``, ``step``, ``acceleration`` or ``_advance`` (the reference plant), or under
+        a current that changes in time (its ``advance`` runs in Python).
+        """
+        cls = type(self)
+        if any(getattr(cls, name) is not getattr(RobotPlant, name)
+               or name in vars(self) for name in ("reset", "step", "acceleration", "_advance")):
+            return None
+        if self.water is not None and type(self.water.current) is not ConstantCurrent:
+            return None
+        return {"q": self._q, "v": self._v, "tau": self._tau, "tables": self._tables,
+                "consts": self._consts, "env": self._env, "work": self._work,
+                "contacts": self._contacts, "points": self._points, "law": self._law,
+                "hf_meta": self._hf_meta, "heights": self._heights, "scratch": self._scratch,
+                "cout": self._cout, "parts": self._parts, "st": self._st, "cmean": self._cmean,
+                "slip": self._slip, "substeps": self.substeps}
 
     @property
     def q(self) -> np.ndarray:

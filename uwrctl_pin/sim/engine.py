@@ -50,7 +50,7 @@ from .references import Reference
 from .result import Event
 
 __all__ = ["Engine", "as_engine", "CompiledRun", "compiled_segments", "compiled_run",
-           "choose_engine", "run_compiled"]
+           "choose_engine", "controller_segment", "refusal", "run_compiled"]
 
 
 class Engine(enum.StrEnum):
@@ -108,7 +108,8 @@ class CompiledRun:
     current: np.ndarray | None
 
 
-def _refuse(part: str) -> EngineUnavailableError:
+def refusal(part: str) -> EngineUnavailableError:
+    """The error of ``engine="compiled"`` where ``part`` has no compiled form."""
     return EngineUnavailableError(f"engine 'compiled' cannot run this simulation: {part} has "
                                   f"no compiled form (engine='auto' runs it in Python)")
 
@@ -133,18 +134,27 @@ def _model_tables(model: Any) -> tuple[np.ndarray, np.ndarray]:
     return tables, consts
 
 
-def _segment(controller: Controller, first: int
-             ) -> tuple[tuple[int, int, int], tuple[np.ndarray, ...]] | EngineUnavailableError:
-    """One controller's segment (kind, first, end) and arrays, or the refusal naming it."""
+def controller_segment(controller: Controller, first: int, where: str = ""
+                       ) -> tuple[tuple[int, int, int], tuple[np.ndarray, ...]] \
+        | EngineUnavailableError:
+    """One controller's segment (kind, first, end) and arrays, or the refusal naming it.
+
+    The arrays, in the order of :func:`~.engine_kernels.run_ticks`' per-controller tuples:
+    params, fuzzy, W, work, kp, kd (the law's live arrays), then the model tables, consts,
+    gravity, scratch, M and bias of :func:`~.engine_kernels.mass_and_bias` on its own leg.
+    A robot's engine builds one per leg with the same call (``where`` prefixes the part
+    a refusal names, e.g. "leg 'L1': ").
+    """
     form = controller.kernel_form()
     if form is None or form["law"] not in _KINDS:
-        return _refuse(f"the controller {type(controller).__name__} (only the built-in "
+        return refusal(f"{where}the controller {type(controller).__name__} (only the built-in "
                        f"classes themselves have one; a subclass runs its own methods)")
     if not controller.leg.identity_configuration:
-        return _refuse(f"the controller's leg '{controller.leg.name}' (continuous joints)")
+        return refusal(f"{where}the controller's leg '{controller.leg.name}' (continuous "
+                       f"joints)")
     p = controller.p
     if controller.performance.kernel_form(p) is None:
-        return _refuse(f"the envelope {controller.performance!r:.80}")
+        return refusal(f"{where}the envelope {controller.performance!r:.80}")
     arguments = form["arguments"]
     kind = _KINDS[form["law"]]
     if kind in (ek.KIND_NONSINGULAR, ek.KIND_INTEGRAL):
@@ -180,7 +190,7 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
     """
     segments, arrays = [], []
     for controller, first in controllers:
-        segment = _segment(controller, first)
+        segment = controller_segment(controller, first)
         if isinstance(segment, EngineUnavailableError):
             return segment
         segments.append(segment[0])
@@ -191,19 +201,19 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
                              f"tile the plant's {plant.p} joints in order")
     ref = reference.kernel_form()
     if ref is None:
-        return _refuse(f"the reference {type(reference).__name__}")
+        return refusal(f"the reference {type(reference).__name__}")
     omega = disturbance.kernel_form()
     if omega is None:
-        return _refuse(f"the disturbance {disturbance!r:.80}")
+        return refusal(f"the disturbance {disturbance!r:.80}")
     plant_form = plant.kernel_form() if isinstance(plant, PinocchioPlant) else None
     if plant_form is None or not isinstance(plant, PinocchioPlant):
-        return _refuse(f"the plant {type(plant).__name__}")
+        return refusal(f"the plant {type(plant).__name__}")
     if plant.passive_index.size or not np.array_equal(plant.actuated_index,
                                                       np.arange(plant.p)):
-        return _refuse(f"the plant '{plant.leg.name}' (passive joints "
+        return refusal(f"the plant '{plant.leg.name}' (passive joints "
                        f"{[plant.leg.joint_names[i] for i in plant.passive_index]})")
     if not plant.leg.identity_configuration:
-        return _refuse(f"the plant '{plant.leg.name}' (continuous joints)")
+        return refusal(f"the plant '{plant.leg.name}' (continuous joints)")
     model = plant.leg.model
     water, current = None, None
     if not plant.effects:
@@ -218,7 +228,7 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
             if len(plant.effects) == 1 else None
         if water_form is None:
             names = ", ".join(f"'{e.name}' ({type(e).__name__})" for e in plant.effects)
-            return _refuse(f"the plant's effects {names}")
+            return refusal(f"the plant's effects {names}")
         stage = tuple(water_form[name] for name in ("tables", "consts", "env", "work",
                                                     "parts"))
         water = effect.name

@@ -36,7 +36,7 @@ from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, sinusoid
 __all__ = ["KIND_NONSINGULAR", "KIND_INTEGRAL", "KIND_ASMC", "KIND_AFTSMC", "KIND_CTPD",
            "MODEL_WIDTH", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT", "OUT_COMPLETED",
            "OUT_STOP", "OUT_DETAIL", "OUT_SATURATED", "OUT_FLAGGED", "OUT_WIDTH",
-           "mass_and_bias", "run_ticks"]
+           "mass_and_bias", "controller_tick", "run_ticks"]
 
 #: Controller kinds (which tick kernel a segment runs).
 KIND_NONSINGULAR, KIND_INTEGRAL, KIND_ASMC, KIND_AFTSMC, KIND_CTPD = 0, 1, 2, 3, 4
@@ -200,7 +200,8 @@ def mass_and_bias(q, v, tables, consts, gravity, work, M, bias):
 
 
 @jit
-def _controller_tick(kind, q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers, kp, kd):
+def controller_tick(kind, q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers, kp, kd):
+    """One tick of the controller of kind ``kind`` (KIND_*) on its model terms; its status."""
     if kind == KIND_NONSINGULAR:
         return nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers)
     if kind == KIND_INTEGRAL:
@@ -250,7 +251,7 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
             qc, vc = q[first:end], v[first:end]
             M, b = c_M[c], c_bias[c]
             mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
-            status = _controller_tick(kind, qc, vc, q_d[first:end], v_d[first:end],
+            status = controller_tick(kind, qc, vc, q_d[first:end], v_d[first:end],
                                       a_d[first:end], M, b, params, c_fuzzy[c], c_W[c], work,
                                       c_kp[c], c_kd[c])
             if status != OK:

@@ -132,6 +132,14 @@ class ConstantReference(Reference):
         self.position = _per_joint("position", position, None)
         self.p = self.position.shape[0]
 
+    def kernel_form(self) -> dict[str, np.ndarray] | None:
+        """``{"position": c}``, unless a subclass overrides ``evaluate`` or ``evaluate_into``."""
+        cls = type(self)
+        if (cls.evaluate is not ConstantReference.evaluate
+                or cls.evaluate_into is not Reference.evaluate_into):
+            return None
+        return {"position": self.position}
+
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(c, 0, 0)."""
         zeros = np.zeros(self.p)

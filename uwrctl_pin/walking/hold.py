@@ -79,6 +79,16 @@ class HoldPlan:
         """The static stance torques at q0 less the legs' gravity (robot joint order)."""
         out[:] = self._feedforward
 
+    def feedforward_form(self) -> dict[str, np.ndarray] | None:
+        """The feed-forward as a one-row table for a compiled engine, or None.
+
+        ``{"times", "values"}`` as :meth:`~.robot_plan.WalkPlan.feedforward_form`'s; None for
+        a subclass that overrides :meth:`feedforward_into`.
+        """
+        if type(self).feedforward_into is not HoldPlan.feedforward_into:
+            return None
+        return {"times": np.zeros(1), "values": self._feedforward.reshape(1, -1)}
+
     def body_pose(self, t: float) -> np.ndarray:
         """Where the body starts (position, quaternion x y z w)."""
         return self._pose

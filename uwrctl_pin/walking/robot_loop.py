@@ -30,12 +30,19 @@ import numpy as np
 import pinocchio as pin
 
 from ..control.base import Controller
-from ..exceptions import BoundViolationError, ParameterError, SimulationError
+from ..exceptions import (
+    BoundViolationError,
+    EngineUnavailableError,
+    ParameterError,
+    SimulationError,
+)
 from ..limits import check_run_size
 from ..plants.robot_plant import RobotPlant
 from ..robot.robot import Robot
+from ..sim.engine import Engine, as_engine
 from ..sim.faults import ActuatorFault, FaultModel
 from ..sim.references import Reference
+from .robot_engine import compiled_robot, run_robot_ticks
 
 __all__ = ["Feedforward", "LockedJoint", "RobotPlan", "RobotRun", "leg_fault",
            "simulate_robot", "StopReason"]
@@ -225,7 +232,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                    faults: Sequence[ActuatorFault] = (), locks: Sequence[LockedJoint] = (),
                    feedforward: Feedforward | str = Feedforward.PLANNED, log_every: int = 10,
                    q0: np.ndarray | None = None, landing: Any = None,
-                   progress: Callable[[float], None] | None = None) -> RobotRun:
+                   progress: Callable[[float], None] | None = None,
+                   engine: Engine | str = Engine.AUTO) -> RobotRun:
     """Walk the robot: one controller update per leg per tick, one plant step per tick.
 
     Args:
@@ -246,6 +254,12 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             each tick, after the references and before the laws, the references move to
             the heights where the drifted body puts the feet (logged so: q_d, body_plan).
         progress: Called with the simulated time now and then (a progress bar).
+        engine: Which engine runs the ticks (:class:`~uwrctl_pin.sim.engine.Engine` or its
+            name): "auto" (the default) the compiled one
+            (:mod:`~uwrctl_pin.walking.robot_engine`: the same stages, logs, events and
+            margins) when every part has a compiled form, else this loop; "compiled" (an
+            ``EngineUnavailableError`` naming the first part without one); "python".
+            Recorded in ``run.info["engine"]``.
 
     Raises:
         ParameterError: A leg without a controller or a controller on no leg, a controller
@@ -270,6 +284,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                              f"{duration!r}")
     if isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1:
         raise ParameterError(f"log_every must be an integer >= 1, got {log_every!r}")
+    engine = as_engine(engine)
     steps = int(round(duration / dt))
     # The record holds about six numbers per joint per logged row (joints and feet).
     check_run_size(steps // log_every + 1, 6 * robot.nv, plant.substeps * log_every)
@@ -329,60 +344,102 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     starts = np.array([slices[name].start for name in legs], dtype=np.intp)
     worst = np.zeros(nl)
     gap = np.zeros(nj)
-    for n in range(steps):
-        t = n * dt
-        if n % chunk == 0:
-            rho_table, bias_table = fault_model.tabulate(
-                np.arange(n, min(n + chunk, steps)) * dt)
-        np.take(plant.q, q_index, out=q_meas)
-        np.take(plant.v, v_index, out=v_meas)
-        for _name, ref, _perf, _update, _qm, _vm, qd, vd, ad, _a, _da, _out in ticks:
-            ref(t, qd, vd, ad)
-        if landing is not None:
-            landing.update(t, plant.q)
-            landing.apply(q_d, v_d, a_d, t)
-        try:
-            for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
-                perf(t, a, da)
-                update(t, qm, vm, qd, vd, ad, dt, out)
-        except BoundViolationError as exc:
+    compiled = None
+    if engine is not Engine.PYTHON:
+        form = compiled_robot(robot, plan, controllers, plant,
+                              feedforward=mode == Feedforward.PLANNED, landing=landing)
+        if isinstance(form, EngineUnavailableError):
+            if engine is Engine.COMPILED:
+                raise form
+        else:
+            compiled = form
+    if compiled is not None:
+        leg_margin = np.full(nl, math.inf)
+
+        def on_lock(lock: LockedJoint, t: float) -> tuple[tuple[float, ...], str]:
+            j, kb, db, cap = _brake_gains(robot, lock, plant.q, dt)
+            q_lock = float(plant.q[q_index[j]])
+            return (j, kb, db, cap, q_lock), _lock_event(t, lock, q_lock)
+
+        outcome = run_robot_ticks(
+            compiled, steps=steps, dt=dt, log_every=log_every,
+            feedforward=mode == Feedforward.PLANNED, limits=limits, faults=fault_model,
+            locks=lock_pending, on_lock=on_lock,
+            signals={"q_d": q_d, "v_d": v_d, "a_d": a_d, "a_now": a_now, "da_now": da_now,
+                     "command": command, "feed": feed, "applied": applied},
+            margin=leg_margin, foot_rows=np.array(foot_rows, dtype=np.int64), log=log,
+            progress=progress)
+        t, row = outcome.t, outcome.rows
+        events += outcome.locks
+        for c, name in enumerate(legs):
+            margin[name] = float(leg_margin[c])
+        for k in range(row):  # the logged rows' feet, as _log_row finds them
+            pin.framesForwardKinematics(robot.model, data, log["q"][k])
+            for c, frame in enumerate(foot_ids):
+                log["foot_position"][k, c] = data.oMf[frame].translation
+        if outcome.diverged:
+            stop, ended = StopReason.DIVERGED, t
+            events.append(_diverged_event(t))
+        elif outcome.stopped is not None:
+            name = legs[outcome.stopped]
             stop, stopped_leg, ended = StopReason.ENVELOPE, name, t
             margin[name] = min(margin[name], 0.0)
-            events.append(f"{t:.3f} s: leg {name} left its envelope ({exc})")
-            break
-        np.subtract(q_meas, q_d, out=gap)
-        np.abs(gap, out=gap)
-        gap /= a_now
-        np.maximum.reduceat(gap, starts, out=worst)
-        for c, name in enumerate(legs):
-            if 1.0 - worst[c] < margin[name]:
-                margin[name] = 1.0 - float(worst[c])
-        if mode == Feedforward.PLANNED:
-            plan.feedforward_into(t, feed)
-            command += feed
-        np.clip(command, -limits, limits, out=command)
-        k = n % chunk
-        np.multiply(rho_table[k], command, out=applied)
-        applied += bias_table[k]
-        while lock_pending and t >= lock_pending[0].onset - 1e-9:
-            lock = lock_pending.pop(0)
-            j, kb, db, cap = _brake_gains(robot, lock, plant.q, dt)
-            brakes.append((lock, j, kb, db, cap, float(q_meas[j])))
-            events.append(f"{t:.3f} s: joint {lock.joint} locked at {q_meas[j]:.4f} rad")
-        for _lock, j, kb, db, cap, q_lock in brakes:
-            applied[j] = min(cap, max(-cap, -kb * (q_meas[j] - q_lock) - db * v_meas[j]))
-        if n % log_every == 0:
-            _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
-                     robot, foot_ids, foot_rows, landing)
-            row += 1
-            if progress is not None and row % 100 == 0:
-                progress(t)
-        if not plant.step(t, applied, dt):
-            stop, ended = StopReason.DIVERGED, t
-            events.append(f"{t:.3f} s: the plant's state came out non-finite")
-            break
+            events.append(_envelope_event(t, name, outcome.failure))
     else:
-        t = steps * dt
+        for n in range(steps):
+            t = n * dt
+            if n % chunk == 0:
+                rho_table, bias_table = fault_model.tabulate(
+                    np.arange(n, min(n + chunk, steps)) * dt)
+            np.take(plant.q, q_index, out=q_meas)
+            np.take(plant.v, v_index, out=v_meas)
+            for _name, ref, _perf, _update, _qm, _vm, qd, vd, ad, _a, _da, _out in ticks:
+                ref(t, qd, vd, ad)
+            if landing is not None:
+                landing.update(t, plant.q)
+                landing.apply(q_d, v_d, a_d, t)
+            try:
+                for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
+                    perf(t, a, da)
+                    update(t, qm, vm, qd, vd, ad, dt, out)
+            except BoundViolationError as exc:
+                stop, stopped_leg, ended = StopReason.ENVELOPE, name, t
+                margin[name] = min(margin[name], 0.0)
+                events.append(_envelope_event(t, name, exc))
+                break
+            np.subtract(q_meas, q_d, out=gap)
+            np.abs(gap, out=gap)
+            gap /= a_now
+            np.maximum.reduceat(gap, starts, out=worst)
+            for c, name in enumerate(legs):
+                if 1.0 - worst[c] < margin[name]:
+                    margin[name] = 1.0 - float(worst[c])
+            if mode == Feedforward.PLANNED:
+                plan.feedforward_into(t, feed)
+                command += feed
+            np.clip(command, -limits, limits, out=command)
+            k = n % chunk
+            np.multiply(rho_table[k], command, out=applied)
+            applied += bias_table[k]
+            while lock_pending and t >= lock_pending[0].onset - 1e-9:
+                lock = lock_pending.pop(0)
+                j, kb, db, cap = _brake_gains(robot, lock, plant.q, dt)
+                brakes.append((lock, j, kb, db, cap, float(q_meas[j])))
+                events.append(_lock_event(t, lock, float(q_meas[j])))
+            for _lock, j, kb, db, cap, q_lock in brakes:
+                applied[j] = min(cap, max(-cap, -kb * (q_meas[j] - q_lock) - db * v_meas[j]))
+            if n % log_every == 0:
+                _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
+                         robot, foot_ids, foot_rows, landing)
+                row += 1
+                if progress is not None and row % 100 == 0:
+                    progress(t)
+            if not plant.step(t, applied, dt):
+                stop, ended = StopReason.DIVERGED, t
+                events.append(_diverged_event(t))
+                break
+        else:
+            t = steps * dt
     # The state where the run ended (its last torques), unless that row is logged already.
     finite = bool(np.all(np.isfinite(plant.q)) and np.all(np.isfinite(plant.v)))
     if finite and (row == 0 or log["t"][row - 1] < t - 0.5 * dt):
@@ -404,6 +461,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     info = {"controllers": {name: type(controllers[name]).__name__ for name in legs},
             "feedforward": str(mode), "dt": dt, "duration": duration,
             "log_every": log_every, "cpu_seconds": cpu,
+            "engine": str(Engine.PYTHON if compiled is None else Engine.COMPILED),
             "real_time_factor": (ended / cpu) if cpu > 0 else math.inf,
             "plant": plant.describe()}
     joints = cut["q"][:, 7:] if nq == nv + 1 else None
@@ -417,6 +475,18 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                     stance=cut["stance"].astype(bool), body_plan=cut["body_plan"],
                     commanded=cut["commanded"], margin=margin, stop=stop, ended_at=ended,
                     stopped_leg=stopped_leg, events=events, info=info)
+
+
+def _envelope_event(t: float, leg: str, exc: BaseException | None) -> str:
+    return f"{t:.3f} s: leg {leg} left its envelope ({exc})"
+
+
+def _lock_event(t: float, lock: LockedJoint, q_lock: float) -> str:
+    return f"{t:.3f} s: joint {lock.joint} locked at {q_lock:.4f} rad"
+
+
+def _diverged_event(t: float) -> str:
+    return f"{t:.3f} s: the plant's state came out non-finite"
 
 
 def _plan_rows(plan: RobotPlan, log: dict[str, np.ndarray]) -> None:

@@ -81,7 +81,7 @@ from .reference import hermite_coefficients, hermite_table
 from .robot_gait import GaitSchedule, RobotGait, support_margin
 from .stance import MIN_CONDITIONING, default_stance
 
-__all__ = ["BodyCommand", "BodyPath", "WalkReference", "WalkPlan", "plan_walk",
+__all__ = ["BodyCommand", "BodyPath", "WalkReference", "WalkPlan", "plan_walk", "lerp_table",
            "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID"]
 
 #: Share of the swing at each end where the foot moves vertically only.
@@ -293,12 +293,26 @@ class WalkReference(Reference):
         s = min(max(float(t), self.start), self.end)
         hermite_table(s, self.start, self.span, self.times, self.coeffs, q_d, v_d, a_d)
 
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The table a compiled engine looks up, unless a subclass overrides ``evaluate``.
+
+        ``{"times", "coeffs", "start", "end", "span"}``: what :meth:`evaluate_into` passes
+        to :func:`~uwrctl_pin.walking.reference.hermite_table` (t clamped to [start, end]);
+        None when a subclass overrides :meth:`evaluate` or :meth:`evaluate_into`.
+        """
+        cls = type(self)
+        if (cls.evaluate is not WalkReference.evaluate
+                or cls.evaluate_into is not WalkReference.evaluate_into):
+            return None
+        return {"times": self.times, "coeffs": self.coeffs, "start": self.start,
+                "end": self.end, "span": self.span}
+
     def __repr__(self) -> str:
         return f"WalkReference(leg={self.leg!r}, nodes={self.times.size})"
 
 
 @jit
-def _lerp_table(t, times, values, out):  # pragma: no cover - numba
+def lerp_table(t, times, values, out):  # pragma: no cover - numba
     """Linear interpolation of the rows ``values`` (n, m) at t, clamped to the table."""
     n = times.shape[0]
     if t <= times[0]:
@@ -568,7 +582,17 @@ class WalkPlan:
         The planned static stance torques less the legs' own gravity (module docstring,
         item 4).
         """
-        _lerp_table(float(t), self.times, self.feedforward_table, out)
+        lerp_table(float(t), self.times, self.feedforward_table, out)
+
+    def feedforward_form(self) -> dict[str, np.ndarray] | None:
+        """The feed-forward's table for a compiled engine, unless a subclass overrides it.
+
+        ``{"times", "values"}``: the rows :meth:`feedforward_into` interpolates
+        (:func:`lerp_table`); None when a subclass overrides :meth:`feedforward_into`.
+        """
+        if type(self).feedforward_into is not WalkPlan.feedforward_into:
+            return None
+        return {"times": self.times, "values": self.feedforward_table}
 
     def stability_margins(self, times: ArrayLike) -> np.ndarray:
         """(n,) static margin [m] of the planned support polygon about the planned CoM.

@@ -1,0 +1,299 @@
+"""The compiled engine of :func:`~uwrctl_pin.walking.robot_loop.simulate_robot`.
+
+The leg engine's construction (:mod:`uwrctl_pin.sim.engine`) on the whole robot: one
+segment per leg, each with its controller's own tick kernel and the model tables of its own
+fixed-base leg (:func:`~uwrctl_pin.sim.engine.controller_segment`), on the leg's slice of
+the robot's joints, and the floating-base plant's compiled step
+(:meth:`~uwrctl_pin.plants.robot_plant.RobotPlant.kernel_form`) on its own arrays. All the
+ticks between two Python events run in one call of
+:func:`~uwrctl_pin.walking.robot_engine_kernels.robot_ticks`; the events are the fault
+tables' chunks (1 000 ticks, as the Python loop tabulates them), a joint's lock (its brake's
+gains are found from the state at its onset) and the progress reports.
+
+A run has a compiled form when every part has one: each leg's controller (a built-in class
+itself), its envelope (the exponential bound (46)) and its reference (a walk's
+:class:`~uwrctl_pin.walking.robot_plan.WalkReference` or a
+:class:`~uwrctl_pin.sim.references.ConstantReference`, neither subclassed), the plan's
+feed-forward (``feedforward_form``: :class:`~uwrctl_pin.walking.robot_plan.WalkPlan`,
+:class:`~uwrctl_pin.walking.hold.HoldPlan`), no landing correction (it runs in Python), and
+a :class:`~uwrctl_pin.plants.robot_plant.RobotPlant` (not subclassed, under a constant
+current) whose joints are the robot's, one coordinate each, at ``q[7:]``, ``v[6:]``.
+Faults (2) are tabulated (always compiled); locked joints are compiled.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..control.base import Controller
+from ..exceptions import BoundViolationError, EngineUnavailableError, SimulationError
+from ..plants.robot_plant import RobotPlant
+from ..sim.engine import controller_segment, refusal
+from ..sim.faults import FaultModel
+from ..sim.references import Reference
+from . import robot_engine_kernels as rek
+
+__all__ = ["CompiledRobot", "compiled_robot", "RobotTicks", "run_robot_ticks", "lock_tick",
+           "CHUNK"]
+
+#: Ticks per fault table (the Python loop's chunk: the tables hold the same rows).
+CHUNK = 1000
+
+
+@dataclass
+class CompiledRobot:
+    """The compiled forms of a robot run's parts, ready for :func:`run_robot_ticks`.
+
+    Attributes:
+        segments: (legs, 3) int64: kind, first and end joint of each leg's controller.
+        controllers: The controllers, in the plan's leg order.
+        lists: The per-controller tuples of :func:`~uwrctl_pin.sim.engine.controller_segment`.
+        ref_kind, ref_scalars, ref_times, ref_coeffs: Each leg's reference (see
+            :func:`~.robot_engine_kernels.robot_ticks`).
+        bounds: Per leg (3, p): b1, b2, b3 of the envelope (46).
+        feed_times, feed_values: The plan's feed-forward table (unused when off).
+        plant: The plant's arrays (:meth:`RobotPlant.kernel_form`).
+    """
+
+    segments: np.ndarray
+    controllers: tuple[Controller, ...]
+    lists: tuple[Any, ...]
+    ref_kind: np.ndarray
+    ref_scalars: np.ndarray
+    ref_times: tuple[np.ndarray, ...]
+    ref_coeffs: tuple[np.ndarray, ...]
+    bounds: tuple[np.ndarray, ...]
+    feed_times: np.ndarray
+    feed_values: np.ndarray
+    plant: dict[str, Any]
+
+
+def _reference_form(reference: Reference, p: int
+                    ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(kind, (start, end, span), times, coeffs) of a walk's or a constant reference."""
+    form = reference.kernel_form()
+    if form is None:
+        return None
+    if "coeffs" in form:
+        coeffs = np.ascontiguousarray(form["coeffs"], dtype=float)
+        if coeffs.ndim != 3 or coeffs.shape[2] != p:
+            return None
+        return (rek.REF_HERMITE, np.array([form["start"], form["end"], form["span"]], float),
+                np.ascontiguousarray(form["times"], dtype=float), coeffs)
+    if set(form) == {"position"}:
+        position = np.asarray(form["position"], dtype=float)
+        if position.shape != (p,):
+            return None
+        return (rek.REF_CONSTANT, np.zeros(3), np.zeros(2),
+                np.ascontiguousarray(position.reshape(1, 1, p)))
+    return None  # another reference's form (a sinusoid): not this engine's
+
+
+def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
+                   plant: RobotPlant, *, feedforward: bool, landing: Any
+                   ) -> CompiledRobot | EngineUnavailableError:
+    """The compiled forms of a robot run, or the refusal naming the first part without one.
+
+    Parts are checked leg by leg in the plan's order (controller, its envelope, its
+    reference), then the plan's feed-forward, the landing correction and the plant. Call
+    after ``plant.reset`` and the controllers' ``reset``: the forms are the parts' live
+    arrays, which the compiled ticks advance in place.
+    """
+    legs = tuple(plan.legs)
+    nj = len(robot.joint_names)
+    segments, arrays, refs, bounds = [], [], [], []
+    expected = 0
+    for name in legs:
+        part = robot.robot_leg(name).joint_slice
+        if part.start != expected or part.step not in (None, 1):
+            return refusal(f"the legs' joint slices (leg '{name}' starts at joint "
+                           f"{part.start}, not {expected}: the plan's legs must tile the "
+                           f"robot's joints in order)")
+        controller = controllers[name]
+        segment = controller_segment(controller, part.start, f"leg '{name}': ")
+        if isinstance(segment, EngineUnavailableError):
+            return segment
+        segments.append(segment[0])
+        arrays.append(segment[1])
+        expected = segment[0][2]
+        form = _reference_form(plan.references[name], controller.p)
+        if form is None:
+            return refusal(f"leg '{name}': the reference "
+                           f"{type(plan.references[name]).__name__}")
+        refs.append(form)
+        b = controller.performance.kernel_form(controller.p)
+        assert b is not None  # controller_segment refused otherwise
+        bounds.append(np.ascontiguousarray(np.stack([b["b1"], b["b2"], b["b3"]]), float))
+    if expected != nj:
+        return refusal(f"the plan's legs ({', '.join(legs)}: {expected} joints; the robot "
+                       f"has {nj})")
+    feed_times, feed_values = np.zeros(1), np.zeros((1, nj))
+    if feedforward:
+        form_of = getattr(plan, "feedforward_form", None)
+        table = form_of() if form_of is not None else None
+        if table is None:
+            return refusal(f"the plan's feed-forward ({type(plan).__name__})")
+        feed_times = np.ascontiguousarray(table["times"], dtype=float)
+        feed_values = np.ascontiguousarray(table["values"], dtype=float)
+        if feed_values.shape != (feed_times.size, nj):
+            return refusal(f"the plan's feed-forward table (shape {feed_values.shape}, "
+                           f"expected ({feed_times.size}, {nj}))")
+    if landing is not None:
+        return refusal(f"the landing correction {type(landing).__name__} (it runs in "
+                       f"Python)")
+    form = plant.kernel_form() if isinstance(plant, RobotPlant) else None
+    if form is None:
+        return refusal(f"the plant {type(plant).__name__} (a subclass, or a current that "
+                       f"changes in time)")
+    if (plant.nq != plant.nv + 1
+            or not np.array_equal(plant.actuated_q, 7 + np.arange(nj))
+            or not np.array_equal(plant.actuated_v, 6 + np.arange(nj))):
+        return refusal("the plant's joint layout (every joint one coordinate at q[7:], "
+                       "v[6:]; continuous joints are two)")
+    lists = tuple(zip(*arrays, strict=True))
+    return CompiledRobot(
+        segments=np.array(segments, dtype=np.int64),
+        controllers=tuple(controllers[name] for name in legs), lists=lists,
+        ref_kind=np.array([r[0] for r in refs], dtype=np.int64),
+        ref_scalars=np.array([r[1] for r in refs], dtype=float),
+        ref_times=tuple(r[2] for r in refs), ref_coeffs=tuple(r[3] for r in refs),
+        bounds=tuple(bounds), feed_times=feed_times, feed_values=feed_values, plant=form)
+
+
+def lock_tick(onset: float, dt: float) -> int:
+    """The first tick n whose time n dt reaches ``onset`` (the Python loop's test)."""
+    n = max(0, math.ceil((onset - 1e-9) / dt) - 1)
+    while n * dt < onset - 1e-9:
+        n += 1
+    return n
+
+
+@dataclass
+class RobotTicks:
+    """What the compiled ticks did.
+
+    Attributes:
+        rows: Log rows written.
+        t: The time of the tick the run stopped at, or steps dt.
+        stopped: The leg whose controller failed (its index), or None.
+        failure: That controller's own exception (a BoundViolationError).
+        diverged: The plant's state came out non-finite.
+        locks: The lock events, in order (those the run reached).
+    """
+
+    rows: int
+    t: float
+    stopped: int | None
+    failure: BoundViolationError | None
+    diverged: bool
+    locks: list[str]
+
+
+def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int,
+                    feedforward: bool, limits: np.ndarray, faults: FaultModel,
+                    locks: Sequence[Any], on_lock: Callable[[Any, float],
+                                                            tuple[tuple[float, ...], str]],
+                    signals: Mapping[str, np.ndarray], margin: np.ndarray,
+                    foot_rows: np.ndarray, log: Mapping[str, np.ndarray],
+                    progress: Callable[[float], None] | None) -> RobotTicks:
+    """Run every tick compiled, in chunks between fault tables, locks and progress reports.
+
+    ``signals``: the loop's joint vectors ``q_d, v_d, a_d, a_now, da_now, command, feed,
+    applied`` (advanced in place, as the Python loop leaves them); ``margin`` (legs,)
+    lowered in place; ``log``: the loop's log arrays (rows from 0 on; foot positions and the
+    plan's columns are left to the caller). ``on_lock(lock, t)`` gives a lock's brake row
+    (joint, k, d, cap, q_lock) and event from the plant's state at its onset.
+
+    Raises:
+        The failed controller's own exception when it is not a bound violation (as the
+        Python loop lets it through); SimulationError when its ``update`` passes the tick
+        its kernel failed.
+    """
+    p = run.plant
+    (c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model,
+     c_M, c_bias) = run.lists
+    s = signals
+    nj = s["q_d"].shape[0]
+    gap = np.zeros(nj)
+    out = np.zeros(rek.OUT_WIDTH, dtype=np.int64)
+    brakes = np.zeros((0, rek.BRAKE_WIDTH))
+    pending = sorted(((lock_tick(lock.onset, dt), lock) for lock in locks),
+                     key=lambda item: item[1].onset)  # stable: the Python loop's order
+    reached: list[tuple[int, str]] = []
+    rho_table = bias_table = np.zeros((0, nj))
+    table_start = -1
+    n = 0
+    while n < steps:
+        base = (n // CHUNK) * CHUNK
+        if base != table_start:
+            rho_table, bias_table = faults.tabulate(np.arange(base, min(base + CHUNK, steps))
+                                                    * dt)
+            table_start = base
+        while pending and pending[0][0] <= n:
+            tick, lock = pending.pop(0)
+            brake, text = on_lock(lock, tick * dt)
+            brakes = np.vstack([brakes, np.array(brake, dtype=float)[None, :]])
+            reached.append((tick, text))
+        end = min(base + CHUNK, steps)
+        if pending:
+            end = min(end, pending[0][0])
+        before = int(out[rek.OUT_ROW])
+        done = rek.robot_ticks(
+            n, end, dt, log_every, run.segments, c_params, c_fuzzy, c_W, c_work, c_kp, c_kd,
+            c_tables, c_consts, c_gravity, c_model, c_M, c_bias, run.ref_kind,
+            run.ref_scalars, run.ref_times, run.ref_coeffs, run.bounds, feedforward,
+            run.feed_times, run.feed_values, limits, rho_table, bias_table, table_start,
+            brakes, p["q"], p["v"], p["tau"], p["substeps"], p["tables"], p["consts"],
+            p["env"], p["work"], p["contacts"], p["points"], p["law"], p["hf_meta"],
+            p["heights"], p["scratch"], p["cout"], p["parts"], p["st"], p["cmean"],
+            p["slip"], s["q_d"], s["v_d"], s["a_d"], s["a_now"], s["da_now"], s["command"],
+            s["feed"], s["applied"], gap, margin, foot_rows, log["t"], log["q"], log["v"],
+            log["tau_command"], log["tau"], log["q_d"], log["v_d"], log["bound"],
+            log["foot_force"], out)
+        rows = int(out[rek.OUT_ROW])
+        if progress is not None:
+            for r in range(before + 1, rows + 1):
+                if r % 100 == 0:
+                    progress(float(log["t"][r - 1]))
+        stop = int(out[rek.OUT_STOP])
+        if stop == rek.STOP_NONE:
+            n = end
+            continue
+        t = done * dt
+        # A lock at the failed tick came after its controllers: only a plant's failure
+        # (after the locks) reached it.
+        events = [text for tick, text in reached
+                  if tick < done or (tick == done and stop == rek.STOP_PLANT)]
+        if stop == rek.STOP_PLANT:
+            return RobotTicks(rows, t, None, None, True, events)
+        leg = int(out[rek.OUT_LEG])
+        return RobotTicks(rows, t, leg, _failure(run, leg, t, dt, s, int(out[rek.OUT_STATUS])),
+                          False, events)
+    return RobotTicks(int(out[rek.OUT_ROW]), steps * dt, None, None, False,
+                      [text for _, text in reached])
+
+
+def _failure(run: CompiledRobot, leg: int, t: float, dt: float,
+             signals: Mapping[str, np.ndarray], status: int) -> BoundViolationError:
+    """The failed leg's own exception, from its ``update`` at that tick.
+
+    A failed tick kernel leaves the controller's states as they were, so the same tick
+    through ``update`` (Pinocchio's model terms) raises what the Python loop saw.
+    """
+    controller = run.controllers[leg]
+    first, end = int(run.segments[leg, 1]), int(run.segments[leg, 2])
+    q, v = run.plant["q"], run.plant["v"]
+    qm, vm = q[7 + first:7 + end].copy(), v[6 + first:6 + end].copy()
+    q_d, v_d, a_d = (signals[name][first:end].copy() for name in ("q_d", "v_d", "a_d"))
+    try:
+        controller.update(t, qm, vm, q_d, v_d, a_d, dt, np.empty(end - first))
+    except BoundViolationError as exc:
+        return exc
+    raise SimulationError(f"the compiled tick of {controller.name} on leg {leg} failed at "
+                          f"t = {t:.6g} s (status {status}) where its update passed; run "
+                          f"with engine='python'")

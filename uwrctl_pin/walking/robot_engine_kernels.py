@@ -1,0 +1,185 @@
+"""The whole robot's closed loop compiled (numba): ticks [start, stop) in one call.
+
+:func:`robot_ticks` runs the ticks of :func:`~uwrctl_pin.walking.robot_loop.simulate_robot`
+with the same stages in the same order and the same arithmetic, for one controller per leg
+on the leg's slice of the robot's joints (``segments[c] = (kind, first, end)``, the leg
+engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
+
+1. each leg's reference at t: a walk's quintic Hermite table
+   (:func:`~uwrctl_pin.walking.reference.hermite_table`, t clamped to the plan) or a set
+   point;
+2. per leg, in the plan's order: its envelope a(t) (46)
+   (:func:`~uwrctl_pin.control.performance_kernels.exponential_bound`), its model terms
+   M(q) and C qd + g of its own fixed-base leg (:func:`~uwrctl_pin.sim.engine_kernels.
+   mass_and_bias`) and its law's tick (:func:`~uwrctl_pin.sim.engine_kernels.
+   controller_tick`); a tick that fails stops here, its status left for the caller;
+3. each leg's margin min_i (1 - |e_i| / a_i(t));
+4. the plan's feed-forward (:func:`~uwrctl_pin.walking.robot_plan.lerp_table`), the
+   effort limits, the actuator faults (2) ``rho(t) tau + tau_b(t)`` from their tables and
+   the locked joints' brakes;
+5. a log row every ``log_every`` ticks (the state before the step, the contact forces of
+   the step before);
+6. the plant's step (:func:`~uwrctl_pin.plants.robot_kernel.robot_step`: RKMK4 of the
+   free-flyer ABA with the water and the terrain's contacts) and the feet's slip.
+
+The robot's joints sit at ``q[7:]`` and ``v[6:]`` of the free-flyer state (one coordinate
+per joint; the Python side refuses any other layout).
+"""
+
+from __future__ import annotations
+
+from .._kernels import OK, jit
+from ..control.law_kernels import Head, Row
+from ..control.performance_kernels import exponential_bound
+from ..plants.robot_kernel import robot_step
+from ..sim.engine_kernels import controller_tick, mass_and_bias
+from .reference import hermite_table
+from .robot_plan import lerp_table
+
+__all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
+           "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS", "OUT_WIDTH", "BRAKE_WIDTH",
+           "robot_ticks"]
+
+#: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
+REF_CONSTANT, REF_HERMITE = 0, 1
+#: Why the ticks stopped: they did not; a leg's controller tick failed; the plant diverged.
+STOP_NONE, STOP_CONTROLLER, STOP_PLANT = 0, 1, 2
+#: Slots of the int64 ``out``: the next log row, the stop, the failed leg and its status.
+OUT_ROW, OUT_STOP, OUT_LEG, OUT_STATUS = 0, 1, 2, 3
+OUT_WIDTH = 4
+#: A brake's row: joint index, stiffness, damping, torque cap, locked position.
+BRAKE_WIDTH = 5
+
+
+@jit
+def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_work, c_kp,
+                c_kd, c_tables, c_consts, c_gravity, c_model, c_M, c_bias, r_kind, r_scalars,
+                r_times, r_coeffs, e_bounds, feed_on, ff_times, ff_values, limits, rho_table,
+                bias_table, table_start, brakes, q, v, tau, substeps, tables, consts, env,
+                work, contacts, points, law, hf_meta, heights, scratch, cout, parts, st,
+                cmean, slip, q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap,
+                margin, foot_rows, log_t, log_q, log_v, log_command, log_tau, log_q_d,
+                log_v_d, log_bound, log_force, out):  # pragma: no cover - numba
+    """Ticks [start, stop) of the robot's loop; returns the tick it stopped at (or ``stop``).
+
+    ``r_kind`` (legs,) REF_*; ``r_scalars`` (legs, 3): start, end and the non-wrapping
+    period of a Hermite table; ``r_times``, ``r_coeffs``: its nodes and pieces (per-leg
+    tuples); ``e_bounds``: per leg (3, p) b1, b2, b3 of (46). ``rho_table``, ``bias_table``:
+    the faults (2) of ticks ``table_start ...``; ``brakes`` (k, BRAKE_WIDTH): the locked
+    joints, applied in order. ``q`` ... ``cmean``: the plant's arrays in
+    :func:`~uwrctl_pin.plants.robot_kernel.robot_step`'s order, ``slip`` its feet's slip.
+    ``margin`` (legs,) is lowered in place; the log arrays get rows from ``out[OUT_ROW]``
+    on. A controller's failure leaves ``out[OUT_STOP] = STOP_CONTROLLER`` with the leg and
+    its status (the legs before it have run their tick, as in the Python loop); a
+    non-finite plant state ``STOP_PLANT``, after the tick's log.
+    """
+    nj = q_d.shape[0]
+    nq = q.shape[0]
+    nv = v.shape[0]
+    n_legs = segments.shape[0]
+    h = dt / substeps
+    row = out[OUT_ROW]
+    for n in range(start, stop):
+        t = n * dt
+        # 1. references
+        for c in range(n_legs):
+            first, end = segments[c, 1], segments[c, 2]
+            if r_kind[c] == REF_CONSTANT:
+                position = r_coeffs[c][0, 0]
+                for i in range(end - first):
+                    q_d[first + i] = position[i]
+                    v_d[first + i] = 0.0
+                    a_d[first + i] = 0.0
+            else:
+                low, high = r_scalars[c, 0], r_scalars[c, 1]
+                s = low if low > t else t  # Python's min(max(t, start), end)
+                s = high if high < s else s
+                hermite_table(s, low, r_scalars[c, 2], r_times[c], r_coeffs[c],
+                              q_d[first:end], v_d[first:end], a_d[first:end])
+        # 2. the envelopes and the laws, leg by leg
+        for c in range(n_legs):
+            kind, first, end = segments[c, 0], segments[c, 1], segments[c, 2]
+            bounds = e_bounds[c]
+            exponential_bound(t, bounds[0], bounds[1], bounds[2], a_now[first:end],
+                              da_now[first:end])
+            params, buffers = c_params[c], c_work[c]
+            params[Head.dt] = dt
+            params[Head.t] = t
+            qc, vc = q[7 + first:7 + end], v[6 + first:6 + end]
+            M, b = c_M[c], c_bias[c]
+            mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
+            status = controller_tick(kind, qc, vc, q_d[first:end], v_d[first:end],
+                                     a_d[first:end], M, b, params, c_fuzzy[c], c_W[c],
+                                     buffers, c_kp[c], c_kd[c])
+            if status != OK:
+                out[OUT_ROW] = row
+                out[OUT_STOP] = STOP_CONTROLLER
+                out[OUT_LEG] = c
+                out[OUT_STATUS] = status
+                return n
+            for i in range(end - first):
+                command[first + i] = buffers[Row.TAU, i]
+        # 3. margins (np.maximum's NaN rule: a NaN wins)
+        for i in range(nj):
+            gap[i] = abs(q[7 + i] - q_d[i]) / a_now[i]
+        for c in range(n_legs):
+            first, end = segments[c, 1], segments[c, 2]
+            worst = gap[first]
+            for i in range(first + 1, end):
+                g = gap[i]
+                if g > worst or g != g:
+                    worst = g
+            if 1.0 - worst < margin[c]:
+                margin[c] = 1.0 - worst
+        # 4. feed-forward, effort limits, faults (2), brakes
+        if feed_on:
+            lerp_table(t, ff_times, ff_values, feed)
+            for i in range(nj):
+                command[i] += feed[i]
+        for i in range(nj):
+            x = command[i]
+            if x < -limits[i]:
+                x = -limits[i]
+            if x > limits[i]:
+                x = limits[i]
+            command[i] = x
+        k = n - table_start
+        for i in range(nj):
+            applied[i] = rho_table[k, i] * command[i]
+            applied[i] += bias_table[k, i]
+        for r in range(brakes.shape[0]):
+            j = int(brakes[r, 0])
+            cap = brakes[r, 3]
+            x = -brakes[r, 1] * (q[7 + j] - brakes[r, 4]) - brakes[r, 2] * v[6 + j]
+            x = x if x > -cap else -cap  # Python's min(cap, max(-cap, x))
+            applied[j] = x if x < cap else cap
+        # 5. the log
+        if n % log_every == 0:
+            log_t[row] = t
+            for r in range(nq):
+                log_q[row, r] = q[r]
+            for r in range(nv):
+                log_v[row, r] = v[r]
+            for i in range(nj):
+                log_command[row, i] = command[i]
+                log_tau[row, i] = applied[i]
+                log_q_d[row, i] = q_d[i]
+                log_v_d[row, i] = v_d[i]
+                log_bound[row, i] = a_now[i]
+            for c in range(foot_rows.shape[0]):
+                for r in range(3):
+                    log_force[row, c, r] = cout[foot_rows[c], r]
+            row += 1
+        # 6. the plant
+        for i in range(nj):
+            tau[6 + i] = applied[i]
+        finite = robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts,
+                            points, law, hf_meta, heights, scratch, cout, parts, st, cmean)
+        for c in range(slip.shape[0]):
+            slip[c] += cout[c, 5] * dt
+        if not finite:
+            out[OUT_ROW] = row
+            out[OUT_STOP] = STOP_PLANT
+            return n
+    out[OUT_ROW] = row
+    return stop
