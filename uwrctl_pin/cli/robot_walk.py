@@ -46,6 +46,9 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", help="the walk's folder (default "
                         "results/<scenario>-<controller>)")
     parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
+    parser.add_argument("--engine", choices=("auto", "compiled", "python"), default="auto",
+                        help="the loop's engine (default auto: compiled when every part has a "
+                        "compiled form; a landing correction has not)")
 
 
 def _current(text: str) -> tuple[float, float, float]:
@@ -91,7 +94,8 @@ def walk_command(args: argparse.Namespace) -> int:
 
     bar = ProgressBar(scenario.name)
     duration = scenario.duration
-    outcome = run_robot_walk(scenario, progress=lambda t: bar(t / duration))
+    outcome = run_robot_walk(scenario, progress=lambda t: bar(t / duration),
+                             engine=args.engine)
     bar(1.0)
     from ..results.robot_walk import write_walk
 
@@ -113,7 +117,7 @@ def walk_command(args: argparse.Namespace) -> int:
           f"{scenario.speed:g} m/s at {scenario.direction_deg:g} deg, {scenario.terrain}, "
           f"current {list(scenario.current)} m/s")
     print(f"  ran {outcome.run.ended_at:.2f} of {scenario.duration:g} s ({outcome.run.stop}),"
-          f" {m['real_time_factor']:.1f}x real time")
+          f" {m['real_time_factor']:.1f}x real time ({m['engine']} engine)")
     print(f"  distance {m['distance']:.3f} m of {m['commanded_distance']:.3f} m commanded "
           f"({100 * m['distance_ratio']:.1f} %), lateral drift {m['lateral_drift']:.3f} m, "
           f"heading drift {m['heading_drift_deg']:.2f} deg, slip per stance "

@@ -42,6 +42,7 @@ from ..files import json_ready
 from ..plants.robot_plant import RobotPlant
 from ..robot.bundled import bundled_robot_urdf, crab_robot
 from ..robot.robot import Robot, load_robot
+from ..sim.engine import Engine
 from ..walking.clearance import LegClearance
 from ..walking.landing import LandingCorrection
 from ..walking.robot_gait import GaitPattern, RobotGait
@@ -422,7 +423,7 @@ def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
 
 
 def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
-                   progress: Any = None) -> WalkOutcome:
+                   progress: Any = None, engine: Engine | str = Engine.AUTO) -> WalkOutcome:
     """Run a walk and judge it (see the module docstring).
 
     Args:
@@ -430,6 +431,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         clearance_every: Measure the legs' clearance on every this many logged rows
             (0: not at all, as the robustness map, whose targets leave it out).
         progress: Called with the simulated time now and then.
+        engine: The loop's engine (``simulate_robot``'s: "auto" runs it compiled when every
+            part has a compiled form, which a landing correction has not; "compiled",
+            "python"); the one used is in ``run.info["engine"]`` and the metrics.
     """
     robot = scenario_robot(scenario)
     terrain = parse_terrain(scenario.terrain)
@@ -464,7 +468,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          feedforward=Feedforward(scenario.feedforward),
                          log_every=scenario.log_every, progress=progress,
                          landing=LandingCorrection(robot, plan, terrain) if scenario.landing
-                         else None)
+                         else None, engine=engine)
     clearance = LegClearance(robot) if clearance_every > 0 else None
     measured = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
                             joint_velocity=run.joint_velocity, foot_force=run.foot_force,
@@ -484,6 +488,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     metrics["stop"] = str(run.stop)
     metrics["ended_at"] = run.ended_at
     metrics["real_time_factor"] = run.info["real_time_factor"]
+    metrics["engine"] = run.info["engine"]
     metrics["plan_seconds"] = getattr(plan, "precompute_seconds", None)
     reasons = judge(scenario, run, metrics)
     return WalkOutcome(scenario, run, json_ready(metrics), not reasons, reasons)

@@ -7,7 +7,8 @@ reuses these per leg: one :class:`StepGait` per leg (its phase), one
 :class:`GaitReference` per leg; or ``robot_gait`` (gait patterns of N legs from the robot's
 geometry) and ``robot_plan`` (:func:`plan_walk`: body path, footholds from the terrain, one
 :class:`WalkReference` per leg and the feed-forward); ``robot_loop`` (:func:`simulate_robot`:
-one controller per leg on one floating-base plant) and ``hold`` (standing still).
+one controller per leg on one floating-base plant; ``robot_engine``, ``robot_engine_kernels``:
+its compiled engine) and ``hold`` (standing still).
 ``clearance`` (coal distances between the legs' and the body's collision shapes, and the
 clearance an envelope guarantees) and ``walk_metrics`` (a whole robot's walk from its
 logged arrays) measure it.
