@@ -144,11 +144,16 @@ def _standing(robot, law="nonsingular", *, terrain=None, current=(0.0, 0.3, 0.0)
 
 
 def _both(robot, make, duration, **options):
+    """The run on each engine; each run's progress calls are in ``info["progress"]``."""
     runs = {}
     for engine in ("python", "compiled"):
         plant, plan, controllers = make()
+        calls: list[float] = []
         runs[engine] = simulate_robot(robot, plan, controllers, plant, duration,
-                                      engine=engine, **options)
+                                      engine=engine, progress=calls.append, **options)
+        assert runs[engine].info["engine"] == engine
+        runs[engine].info["progress"] = calls
+    assert runs["python"].info["progress"] == runs["compiled"].info["progress"]
     return runs["python"], runs["compiled"]
 
 
@@ -230,6 +235,7 @@ def test_brakes_and_faults_on_standing_bitwise(crab, same_terms):
     python, compiled = _both(crab, lambda: _standing(crab), 0.2, faults=faults, locks=locks,
                              log_every=1)
     assert sum("locked" in e for e in python.events) == 2
+    assert python.info["progress"] == [0.099, 0.199]  # every 100 rows
     assert_same_run(python, compiled)
 
 

@@ -146,8 +146,8 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
     if landing is not None:
         return refusal(f"the landing correction {type(landing).__name__} (it runs in "
                        f"Python)")
-    form = plant.kernel_form() if isinstance(plant, RobotPlant) else None
-    if form is None:
+    stepped = plant.kernel_form() if isinstance(plant, RobotPlant) else None
+    if stepped is None:
         return refusal(f"the plant {type(plant).__name__} (a subclass, or a current that "
                        f"changes in time)")
     if (plant.nq != plant.nv + 1
@@ -162,7 +162,7 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
         ref_kind=np.array([r[0] for r in refs], dtype=np.int64),
         ref_scalars=np.array([r[1] for r in refs], dtype=float),
         ref_times=tuple(r[2] for r in refs), ref_coeffs=tuple(r[3] for r in refs),
-        bounds=tuple(bounds), feed_times=feed_times, feed_values=feed_values, plant=form)
+        bounds=tuple(bounds), feed_times=feed_times, feed_values=feed_values, plant=stepped)
 
 
 def lock_tick(onset: float, dt: float) -> int:
