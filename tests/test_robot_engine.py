@@ -32,7 +32,12 @@ from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
 from uwrctl_pin.effects.water.effect import joint_tables
 from uwrctl_pin.effects.water.kernel import ELEMENT_WIDTH, LINK_WIDTH, pack
 from uwrctl_pin.effects.water.medium import ConstantCurrent, GaussMarkovCurrent, Water
-from uwrctl_pin.exceptions import EngineUnavailableError, OptionalDependencyError
+from uwrctl_pin.exceptions import (
+    EngineUnavailableError,
+    OptionalDependencyError,
+    ParameterError,
+    SimulationError,
+)
 from uwrctl_pin.plants.robot_plant import ReferenceRobotPlant, RobotPlant
 from uwrctl_pin.robot import crab_robot, example_robot
 from uwrctl_pin.scenario.robot_walk import (
@@ -321,3 +326,41 @@ def test_a_quadruped_standing(same_terms, monkeypatch):
     python, compiled = _both(robot, make, 0.3)
     assert_same_run(python, compiled, AS_SHIPPED["nonsingular"])
     assert math.isfinite(compiled.info["real_time_factor"])
+
+
+def test_divergence_same_tick_and_event(crab, same_terms):
+    """Feet 5 cm into the seabed at 5 ms ticks: the contact blows the state up at 15 ms."""
+    def make():
+        return _standing(crab, "ctpd", terrain=FlatTerrain(), water=False)
+
+    q0 = make()[1].initial_configuration()
+    q0[2] -= 0.05
+    python, compiled = _both(crab, make, 0.3, dt=0.005, q0=q0, log_every=1)
+    assert python.stop == StopReason.DIVERGED and python.ended_at < 0.05
+    assert python.events[-1].endswith("the plant's state came out non-finite")
+    assert_same_run(python, compiled)
+
+
+def test_a_failed_law_raises_its_own_error_on_both_engines(crab, same_terms):
+    """A torque that is not finite is the controller's SimulationError in both engines (the
+    same terms: at the edge of overflow, round-off decides the tick)."""
+    messages = {}
+    for engine in ("python", "compiled"):
+        plant, plan, _ = _standing(crab, water=False, terrain=FlatTerrain())
+        controllers = {name: CONTROLLERS["ctpd"](
+            crab.leg(name), performance=ExponentialPerformance(0.3, 1.0, 0.03),
+            kp=1e308, kd=1e308) for name in crab.legs}
+        q0 = plan.initial_configuration()
+        q0[7] += 0.01  # an error for the gains to blow up
+        with pytest.raises(SimulationError) as caught:
+            simulate_robot(crab, plan, controllers, plant, 0.05, q0=q0, engine=engine)
+        messages[engine] = str(caught.value)
+    assert messages["python"] == messages["compiled"]
+    assert "non-finite torque" in messages["python"]
+
+
+def test_a_bad_engine_name_is_named(crab):
+    plant, plan, controllers = _standing(crab, water=False, terrain=FlatTerrain())
+    with pytest.raises(ParameterError, match="engine must be one of auto, compiled, python, "
+                       "got 'numba'"):
+        simulate_robot(crab, plan, controllers, plant, 0.01, engine="numba")
