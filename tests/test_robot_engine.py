@@ -364,3 +364,16 @@ def test_a_bad_engine_name_is_named(crab):
     with pytest.raises(ParameterError, match="engine must be one of auto, compiled, python, "
                        "got 'numba'"):
         simulate_robot(crab, plan, controllers, plant, 0.01, engine="numba")
+
+
+def test_walk_cli_engine_option(tmp_path, capsys):
+    """``uwrctl walk --engine compiled`` names the bundled walk's landing correction in one
+    line (exit 2); ``--engine python`` runs it and says which engine ran."""
+    from uwrctl_pin import cli
+
+    args = ["walk", "crab-robot-walk", "--duration", "1.1", "--no-replay"]
+    assert cli.main(args + ["--engine", "compiled", "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "the landing correction LandingCorrection" in err
+    status = cli.main(args + ["--engine", "python", "--out", str(tmp_path / "b")])
+    assert status in (0, 1) and "(python engine)" in capsys.readouterr().out
