@@ -377,3 +377,15 @@ def test_walk_cli_engine_option(tmp_path, capsys):
     assert err.count("\n") == 0 and "the landing correction LandingCorrection" in err
     status = cli.main(args + ["--engine", "python", "--out", str(tmp_path / "b")])
     assert status in (0, 1) and "(python engine)" in capsys.readouterr().out
+
+
+def test_a_walk_across_fault_tables_bitwise(same_terms):
+    """1.6 s: the fault tables' chunk ends at 1 s, inside a fault's ramp; a brake after it."""
+    scenario = load_robot_scenario("crab-robot-rough").replace(
+        duration=1.6, settle=0.5, landing=False, controller="integral",
+        faults=(LegFaultSpec(leg="L3", onset=0.95, effectiveness=0.5, bias=-1.5, ramp=0.1),
+                LegFaultSpec(leg="R1", onset=1.2345, lock="R1_femur_pitch")))
+    python = run_robot_walk(scenario, clearance_every=0, engine="python")
+    compiled = run_robot_walk(scenario, clearance_every=0, engine="compiled")
+    assert any("locked" in e for e in python.run.events)
+    assert_same_run(python.run, compiled.run)

@@ -15,6 +15,12 @@ The run stops at the first envelope a PPTSMC leaves (its barrier (10) is undefin
 the leg and time are recorded), at a non-finite state, or at the end. Controllers that do
 not need the envelope (ASMC, AFTSMC, the computed-torque PD) run on and their envelope is
 measured: ``RobotRun.kept`` says whether every |e_i| < a_i(t) at every tick.
+
+This loop is the reference implementation. When every part has a compiled form the same
+ticks run in :mod:`~uwrctl_pin.walking.robot_engine` instead (``engine="auto"``, the
+default; ``"compiled"`` names a part without one, ``"python"`` runs this loop): the same
+stages in the same order on the same arrays, bit for bit the same run where the
+controllers' model terms are the same (tests/test_robot_engine.py).
 """
 
 from __future__ import annotations
