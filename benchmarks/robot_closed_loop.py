@@ -13,8 +13,8 @@ paper's controllers) with its own envelope a(t) = 0.3 e^-t + 0.03 and the crab r
 ``update`` per leg per 1 ms tick.
 
 Walking: a bundled walk (default ``crab-robot-rough``: tripod, sideways at 0.1 m/s, rough
-seabed, 0.3 m/s cross-current) of the same duration through ``run_robot_walk``, without the
-online landing correction (which runs in Python only, so the compiled engine can run it).
+seabed, 0.3 m/s cross-current, the online landing correction) of the same duration through
+``run_robot_walk``.
 
 Each case runs on both engines (``engine="python"``, the reference loop, and
 ``engine="compiled"``, :mod:`uwrctl_pin.walking.robot_engine`) in this one process after a
@@ -94,7 +94,7 @@ def main() -> int:
     cases = {"standing": (stand, min(0.05, args.duration))}
     if args.walk != "none":
         scenario = load_robot_scenario(args.walk).replace(
-            controller=args.controller, dt=args.dt, landing=False,
+            controller=args.controller, dt=args.dt,
             feedforward="none" if args.no_feedforward else "planned")
 
         def walk(duration: float, engine: str) -> RobotRun:

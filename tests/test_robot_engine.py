@@ -263,10 +263,14 @@ def test_compiled_names_what_has_no_compiled_form_and_auto_falls_back(crab):
     run = simulate_robot(crab, plan, controllers, plant, 0.01)
     assert run.info["engine"] == "python"
 
+    class _Landing(LandingCorrection):
+        def update(self, t, q):
+            super().update(t, q)
+
     plant, plan, controllers = _standing(crab, water=False, terrain=FlatTerrain())
-    with pytest.raises(EngineUnavailableError, match="landing correction LandingCorrection"):
+    with pytest.raises(EngineUnavailableError, match="the landing correction _Landing"):
         simulate_robot(crab, plan, controllers, plant, 0.01, engine="compiled",
-                       landing=LandingCorrection(crab, plan, FlatTerrain()))
+                       landing=_Landing(crab, plan, FlatTerrain()))
 
     plant, plan, controllers = _standing(crab, water=False, terrain=FlatTerrain())
     plan.references = dict(plan.references)
@@ -367,16 +371,16 @@ def test_a_bad_engine_name_is_named(crab):
 
 
 def test_walk_cli_engine_option(tmp_path, capsys):
-    """``uwrctl walk --engine compiled`` names the bundled walk's landing correction in one
-    line (exit 2); ``--engine python`` runs it and says which engine ran."""
+    """``uwrctl walk --engine`` runs the loop on that engine and says which ran; a bad name
+    is a usage error (exit 2)."""
     from uwrctl_pin import cli
 
     args = ["walk", "crab-robot-walk", "--duration", "1.1", "--no-replay"]
-    assert cli.main(args + ["--engine", "compiled", "--out", str(tmp_path / "a")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "the landing correction LandingCorrection" in err
-    status = cli.main(args + ["--engine", "python", "--out", str(tmp_path / "b")])
-    assert status in (0, 1) and "(python engine)" in capsys.readouterr().out
+    for engine in ("compiled", "python"):
+        status = cli.main(args + ["--engine", engine, "--out", str(tmp_path / engine)])
+        assert status in (0, 1) and f"({engine} engine)" in capsys.readouterr().out
+    assert cli.main(args + ["--engine", "numba"]) == 2
+    assert "invalid choice: 'numba'" in capsys.readouterr().err
 
 
 def test_a_walk_across_fault_tables_bitwise(same_terms):
@@ -389,3 +393,26 @@ def test_a_walk_across_fault_tables_bitwise(same_terms):
     compiled = run_robot_walk(scenario, clearance_every=0, engine="compiled")
     assert any("locked" in e for e in python.run.events)
     assert_same_run(python.run, compiled.run)
+
+
+def _landing_walk():
+    """The rough walk in a cross-current, 2 s: the body drifts, the landings move."""
+    return load_robot_scenario("crab-robot-rough").replace(duration=2.0, settle=0.5)
+
+
+def test_walking_with_the_landing_correction_bitwise(same_terms):
+    scenario = _landing_walk()
+    python = run_robot_walk(scenario, clearance_every=0, engine="python")
+    compiled = run_robot_walk(scenario, clearance_every=0)
+    assert compiled.run.info["engine"] == "compiled"
+    assert_same_run(python.run, compiled.run)
+    # The correction acted: its references are not the plan's alone.
+    plain = run_robot_walk(scenario.replace(landing=False), clearance_every=0)
+    assert np.max(np.abs(plain.run.q_d - compiled.run.q_d)) > 1e-4
+
+
+def test_walking_with_the_landing_correction_as_shipped():
+    scenario = _landing_walk()
+    python = run_robot_walk(scenario, clearance_every=0, engine="python")
+    compiled = run_robot_walk(scenario, clearance_every=0, engine="compiled")
+    assert_same_run(python.run, compiled.run, AS_SHIPPED["nonsingular"])

@@ -48,7 +48,7 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     parser.add_argument("--engine", choices=("auto", "compiled", "python"), default="auto",
                         help="the loop's engine (default auto: compiled when every part has a "
-                        "compiled form; a landing correction has not)")
+                        "compiled form, else Python)")
 
 
 def _current(text: str) -> tuple[float, float, float]:

@@ -432,7 +432,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
             (0: not at all, as the robustness map, whose targets leave it out).
         progress: Called with the simulated time now and then.
         engine: The loop's engine (``simulate_robot``'s: "auto" runs it compiled when every
-            part has a compiled form, which a landing correction has not; "compiled",
+            part has a compiled form, as the bundled walks' parts have; "compiled",
             "python"); the one used is in ``run.info["engine"]`` and the metrics.
     """
     robot = scenario_robot(scenario)

@@ -26,6 +26,7 @@ frame Jacobian and a small solve (about 10 us per leg); on flat ground nothing.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -87,7 +88,7 @@ class LandingCorrection:
         self._active = False
         self._body_rate = self._body_acc = 0.0
 
-    def _drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
+    def drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
         """The landing offset of swing k of a leg, from the body's drift at liftoff t."""
         footholds = self.plan.footholds[name]
         planned = self.plan.body_pose(t)
@@ -117,7 +118,7 @@ class LandingCorrection:
             swinging = k < lo.size and lo[k] <= t < td[k]
             if swinging and self._swing[i] != k:  # liftoff: where will this foot land?
                 self.held[i] = self.offset[i]
-                self.target[i] = self._drifted_landing(name, k, t, q)
+                self.target[i] = self.drifted_landing(name, k, t, q)
                 self._swing[i] = k
             if swinging:
                 jump = self.target[i] - self.held[i]
@@ -158,17 +159,67 @@ class LandingCorrection:
                 continue
             s = self._slices[name]
             if abs(t - self._column_time[i]) >= self.RECOMPUTE or name not in self._column:
-                leg = self._legs[name]
-                J = pin.computeFrameJacobian(leg.model, leg.data, q_d[s], self._frames[name],
-                                             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-                # J^+ e_z: the joint motion of a vertical foot step
-                self._column[name] = (np.linalg.solve(J, _UP) if J.shape[1] == 3
-                                      else np.linalg.pinv(J)[:, 2])
+                self._column[name] = self.vertical_column(name, q_d[s])
                 self._column_time[i] = t
             column = self._column[name]
             q_d[s] += dz * column
             v_d[s] += dzd * column
             a_d[s] += dzdd * column
+
+    def vertical_column(self, name: str, q_leg: np.ndarray) -> np.ndarray:
+        """J^+ e_z of a leg at its joints q_leg: the joint motion of a vertical foot step.
+
+        J is the foot's frame Jacobian (translation, world-aligned) of the leg's fixed-base
+        model.
+        """
+        leg = self._legs[name]
+        J = pin.computeFrameJacobian(leg.model, leg.data, q_leg, self._frames[name],
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        return np.linalg.solve(J, _UP) if J.shape[1] == 3 else np.linalg.pinv(J)[:, 2]
+
+    def kernel_form(self) -> dict[str, Any] | None:
+        """The state a compiled engine advances as :meth:`update` and :meth:`apply` do, or None.
+
+        Live arrays, one entry per leg: ``held``, ``target``, ``offset``, ``offset_rate``,
+        ``offset_acc``, ``column_time`` (float), ``swing``, ``next`` (int64); the plan's
+        ``liftoff`` and ``touchdown`` times per leg (tuples); copies of ``scalars`` (body
+        offset, its rate and acceleration, whether any offset is active) and ``columns``
+        (legs, max joints) the legs' J^+ e_z (zeros where none), which :meth:`restore`
+        takes back; ``recompute``: :attr:`RECOMPUTE`. The engine calls
+        :meth:`drifted_landing` at each liftoff and :meth:`vertical_column` where a column
+        is due, as :meth:`update` and :meth:`apply` do. None for a subclass that overrides
+        any of these methods.
+        """
+        cls = type(self)
+        if any(getattr(cls, name) is not getattr(LandingCorrection, name)
+               or name in vars(self) for name in ("update", "apply", "reset",
+                                                  "drifted_landing", "vertical_column")):
+            return None
+        width = max(self._slices[name].stop - self._slices[name].start for name in self.legs)
+        columns = np.zeros((len(self.legs), width))
+        for i, name in enumerate(self.legs):
+            if name in self._column:
+                columns[i, :self._column[name].size] = self._column[name]
+        return {"held": self.held, "target": self.target, "offset": self.offset,
+                "offset_rate": self.offset_rate, "offset_acc": self.offset_acc,
+                "column_time": self._column_time, "swing": self._swing, "next": self._next,
+                "liftoff": tuple(np.ascontiguousarray(self.plan.footholds[name].liftoff,
+                                                      dtype=float) for name in self.legs),
+                "touchdown": tuple(np.ascontiguousarray(self.plan.footholds[name].touchdown,
+                                                        dtype=float) for name in self.legs),
+                "scalars": np.array([self.body_offset, self._body_rate, self._body_acc,
+                                     float(self._active)]),
+                "columns": columns, "recompute": float(self.RECOMPUTE)}
+
+    def restore(self, scalars: np.ndarray, columns: np.ndarray) -> None:
+        """Take back a compiled engine's ``scalars`` and ``columns`` (see :meth:`kernel_form`)."""
+        self.body_offset = float(scalars[0])
+        self._body_rate, self._body_acc = float(scalars[1]), float(scalars[2])
+        self._active = bool(scalars[3] != 0.0)
+        for i, name in enumerate(self.legs):
+            if math.isfinite(self._column_time[i]):
+                p = self._slices[name].stop - self._slices[name].start
+                self._column[name] = columns[i, :p].copy()
 
 
 _UP = np.array([0.0, 0.0, 1.0])

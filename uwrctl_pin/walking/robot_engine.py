@@ -8,14 +8,19 @@ the robot's joints, and the floating-base plant's compiled step
 ticks between two Python events run in one call of
 :func:`~uwrctl_pin.walking.robot_engine_kernels.robot_ticks`; the events are the fault
 tables' chunks (1 000 ticks, as the Python loop tabulates them), a joint's lock (its brake's
-gains are found from the state at its onset) and the progress reports.
+gains are found from the state at its onset), the progress reports and the landing
+correction's two Python parts: at a leg's liftoff the landing height where the drifted body
+puts the foot (the plan's body pose, the terrain map), and a leg's column J^+ e_z when due
+(every 10 ms of an active offset: Pinocchio's frame Jacobian, numpy's solve), each by the
+:class:`~uwrctl_pin.walking.landing.LandingCorrection`'s own method.
 
 A run has a compiled form when every part has one: each leg's controller (a built-in class
 itself), its envelope (the exponential bound (46)) and its reference (a walk's
 :class:`~uwrctl_pin.walking.robot_plan.WalkReference` or a
 :class:`~uwrctl_pin.sim.references.ConstantReference`, neither subclassed), the plan's
 feed-forward (``feedforward_form``: :class:`~uwrctl_pin.walking.robot_plan.WalkPlan`,
-:class:`~uwrctl_pin.walking.hold.HoldPlan`), no landing correction (it runs in Python), and
+:class:`~uwrctl_pin.walking.hold.HoldPlan`), the landing correction if any (a
+:class:`~uwrctl_pin.walking.landing.LandingCorrection`, not subclassed), and
 a :class:`~uwrctl_pin.plants.robot_plant.RobotPlant` (not subclassed, under a constant
 current) whose joints are the robot's, one coordinate each, at ``q[7:]``, ``v[6:]``.
 Faults (2) are tabulated (always compiled); locked joints are compiled.
@@ -58,6 +63,8 @@ class CompiledRobot:
         bounds: Per leg (3, p): b1, b2, b3 of the envelope (46).
         feed_times, feed_values: The plan's feed-forward table (unused when off).
         plant: The plant's arrays (:meth:`RobotPlant.kernel_form`).
+        landing: The landing correction and its state
+            (:meth:`~uwrctl_pin.walking.landing.LandingCorrection.kernel_form`), or None.
     """
 
     segments: np.ndarray
@@ -71,6 +78,7 @@ class CompiledRobot:
     feed_times: np.ndarray
     feed_values: np.ndarray
     plant: dict[str, Any]
+    landing: tuple[Any, dict[str, Any]] | None = None
 
 
 def _reference_form(reference: Reference, p: int
@@ -143,9 +151,13 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
         if feed_values.shape != (feed_times.size, nj):
             return refusal(f"the plan's feed-forward table (shape {feed_values.shape}, "
                            f"expected ({feed_times.size}, {nj}))")
+    landing_form = None
     if landing is not None:
-        return refusal(f"the landing correction {type(landing).__name__} (it runs in "
-                       f"Python)")
+        form_of = getattr(landing, "kernel_form", None)
+        landing_form = form_of() if form_of is not None else None
+        if landing_form is None or tuple(getattr(landing, "legs", ())) != legs:
+            return refusal(f"the landing correction {type(landing).__name__}")
+        landing_form["scalars"] = np.append(landing_form["scalars"], 2.0)  # LANDING_TWO
     stepped = plant.kernel_form() if isinstance(plant, RobotPlant) else None
     if stepped is None:
         return refusal(f"the plant {type(plant).__name__} (a subclass, or a current that "
@@ -162,7 +174,8 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
         ref_kind=np.array([r[0] for r in refs], dtype=np.int64),
         ref_scalars=np.array([r[1] for r in refs], dtype=float),
         ref_times=tuple(r[2] for r in refs), ref_coeffs=tuple(r[3] for r in refs),
-        bounds=tuple(bounds), feed_times=feed_times, feed_values=feed_values, plant=stepped)
+        bounds=tuple(bounds), feed_times=feed_times, feed_values=feed_values, plant=stepped,
+        landing=None if landing_form is None else (landing, landing_form))
 
 
 def lock_tick(onset: float, dt: float) -> int:
@@ -214,9 +227,6 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
         Python loop lets it through); SimulationError when its ``update`` passes the tick
         its kernel failed.
     """
-    p = run.plant
-    (c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model,
-     c_M, c_bias) = run.lists
     s = signals
     nj = s["q_d"].shape[0]
     gap = np.zeros(nj)
@@ -225,6 +235,44 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     pending = sorted(((lock_tick(lock.onset, dt), lock) for lock in locks),
                      key=lambda item: item[1].onset)  # stable: the Python loop's order
     reached: list[tuple[int, str]] = []
+    n_legs = run.segments.shape[0]
+    request = np.zeros(n_legs, dtype=np.int64)
+    if run.landing is not None:
+        landing, lf = run.landing
+        state = (lf["liftoff"], lf["touchdown"], lf["held"], lf["target"], lf["offset"],
+                 lf["offset_rate"], lf["offset_acc"], lf["swing"], lf["next"], lf["scalars"],
+                 lf["columns"], lf["column_time"], lf["recompute"])
+    else:  # unused arrays of the same types (one compiled specialization)
+        landing, lf = None, {}
+        state = (run.ref_times, run.ref_times, np.zeros(n_legs), np.zeros(n_legs),
+                 np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
+                 np.zeros(n_legs, dtype=np.int64), np.zeros(n_legs, dtype=np.int64),
+                 np.zeros(rek.LANDING_WIDTH), np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0)
+    try:
+        return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
+                      s, margin, foot_rows, log, progress, gap, out, brakes, reached,
+                      landing, state, request)
+    finally:
+        if landing is not None:  # the object's scalars and columns are the engine's again
+            landing.restore(lf["scalars"], lf["columns"])
+
+
+def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforward: bool,
+           limits: np.ndarray, faults: FaultModel, pending: list[tuple[int, Any]],
+           on_lock: Callable[[Any, float], tuple[tuple[float, ...], str]],
+           s: Mapping[str, np.ndarray], margin: np.ndarray, foot_rows: np.ndarray,
+           log: Mapping[str, np.ndarray], progress: Callable[[float], None] | None,
+           gap: np.ndarray, out: np.ndarray, brakes: np.ndarray,
+           reached: list[tuple[int, str]], landing: Any, state: tuple[Any, ...],
+           request: np.ndarray) -> RobotTicks:
+    """The chunks of :func:`run_robot_ticks` (its arguments, its scratch)."""
+    p = run.plant
+    (c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model,
+     c_M, c_bias) = run.lists
+    nj = s["q_d"].shape[0]
+    names = tuple(landing.legs) if landing is not None else ()
+    (l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next, l_scalars,
+     l_columns, l_column_time, l_recompute) = state
     rho_table = bias_table = np.zeros((0, nj))
     table_start = -1
     n = 0
@@ -248,13 +296,15 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
             c_tables, c_consts, c_gravity, c_model, c_M, c_bias, run.ref_kind,
             run.ref_scalars, run.ref_times, run.ref_coeffs, run.bounds, feedforward,
             run.feed_times, run.feed_values, limits, rho_table, bias_table, table_start,
-            brakes, p["q"], p["v"], p["tau"], p["substeps"], p["tables"], p["consts"],
+            brakes, landing is not None, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc,
+            l_swing, l_next, l_scalars, l_columns, l_column_time, l_recompute, request, p["q"],
+            p["v"], p["tau"], p["substeps"], p["tables"], p["consts"],
             p["env"], p["work"], p["contacts"], p["points"], p["law"], p["hf_meta"],
             p["heights"], p["scratch"], p["cout"], p["parts"], p["st"], p["cmean"],
             p["slip"], s["q_d"], s["v_d"], s["a_d"], s["a_now"], s["da_now"], s["command"],
             s["feed"], s["applied"], gap, margin, foot_rows, log["t"], log["q"], log["v"],
             log["tau_command"], log["tau"], log["q_d"], log["v_d"], log["bound"],
-            log["foot_force"], out)
+            log["foot_force"], log["body_plan"], out)
         rows = int(out[rek.OUT_ROW])
         if progress is not None:
             for r in range(before + 1, rows + 1):
@@ -263,6 +313,11 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
         stop = int(out[rek.OUT_STOP])
         if stop == rek.STOP_NONE:
             n = end
+            continue
+        if stop in (rek.STOP_LIFTOFF, rek.STOP_COLUMN):
+            _landing_event(landing, names, stop, done * dt, state, request, run, s, p["q"])
+            out[rek.OUT_STOP] = rek.STOP_NONE
+            n = done  # the same tick again, its Python part done
             continue
         t = done * dt
         # A lock at the failed tick came after its controllers: only a plant's failure
@@ -276,6 +331,28 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                           False, events)
     return RobotTicks(int(out[rek.OUT_ROW]), steps * dt, None, None, False,
                       [text for _, text in reached])
+
+
+def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
+                   state: tuple[Any, ...], request: np.ndarray, run: CompiledRobot,
+                   signals: Mapping[str, np.ndarray], q: np.ndarray) -> None:
+    """The landing correction's Python part of a tick, as its ``update``/``apply`` do it.
+
+    At a liftoff: the leg's held offset, its drifted landing's target and the swing. Where a
+    column is due: J^+ e_z at the leg's references (not yet moved at this tick) and its time.
+    """
+    (_, _, held, target, offset, _, _, swing, _, _, columns, column_time, _) = state
+    for i, name in enumerate(names):
+        if stop == rek.STOP_LIFTOFF and request[i] >= 0:
+            k = int(request[i])
+            held[i] = offset[i]
+            target[i] = landing.drifted_landing(name, k, t, q)
+            swing[i] = k
+        elif stop == rek.STOP_COLUMN and request[i]:
+            first, end = int(run.segments[i, 1]), int(run.segments[i, 2])
+            columns[i, :end - first] = landing.vertical_column(name,
+                                                               signals["q_d"][first:end])
+            column_time[i] = t
 
 
 def _failure(run: CompiledRobot, leg: int, t: float, dt: float,

@@ -8,6 +8,11 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
 1. each leg's reference at t: a walk's quintic Hermite table
    (:func:`~uwrctl_pin.walking.reference.hermite_table`, t clamped to the plan) or a set
    point;
+   then the landing correction (:class:`~uwrctl_pin.walking.landing.LandingCorrection`'s
+   ``update`` and ``apply``: each swing's offset blended in by a quintic smoothstep, the
+   body's share, the references moved by J^+ e_z), whose two Python parts (the drifted
+   landing at a liftoff, a leg's column J^+ e_z when due) end the call before the tick
+   changes anything, for the caller to do them and run the tick again;
 2. per leg, in the plan's order: its envelope a(t) (46)
    (:func:`~uwrctl_pin.control.performance_kernels.exponential_bound`), its model terms
    M(q) and C qd + g of its own fixed-base leg (:func:`~uwrctl_pin.sim.engine_kernels.
@@ -37,36 +42,158 @@ from .reference import hermite_table
 from .robot_plan import lerp_table
 
 __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
-           "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS", "OUT_WIDTH", "BRAKE_WIDTH",
-           "robot_ticks"]
+           "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
+           "OUT_WIDTH", "BRAKE_WIDTH", "LANDING_BODY", "LANDING_RATE", "LANDING_ACC",
+           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "landing_liftoffs",
+           "landing_update", "landing_columns_due", "landing_apply", "robot_ticks"]
 
 #: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
 REF_CONSTANT, REF_HERMITE = 0, 1
-#: Why the ticks stopped: they did not; a leg's controller tick failed; the plant diverged.
-STOP_NONE, STOP_CONTROLLER, STOP_PLANT = 0, 1, 2
+#: Why the ticks stopped: they did not; a leg's controller tick failed; the plant diverged;
+#: a leg lifts off (its landing target is the caller's); a leg's column J^+ e_z is due.
+STOP_NONE, STOP_CONTROLLER, STOP_PLANT, STOP_LIFTOFF, STOP_COLUMN = 0, 1, 2, 3, 4
 #: Slots of the int64 ``out``: the next log row, the stop, the failed leg and its status.
 OUT_ROW, OUT_STOP, OUT_LEG, OUT_STATUS = 0, 1, 2, 3
 OUT_WIDTH = 4
 #: A brake's row: joint index, stiffness, damping, torque cap, locked position.
 BRAKE_WIDTH = 5
+#: The landing correction's scalars: the body's offset, its rate and acceleration, whether
+#: any offset is active, and 2.0, the exponent of the rate's (1 - u)^2 passed at run time
+#: so that it is libm's pow as in Python (a constant 2 would be compiled to a product).
+LANDING_BODY, LANDING_RATE, LANDING_ACC, LANDING_ACTIVE, LANDING_TWO = 0, 1, 2, 3, 4
+LANDING_WIDTH = 5
+
+
+@jit
+def landing_liftoffs(t, lo, td, swing, nxt, request):  # pragma: no cover - numba
+    """request[i] = the swing a leg lifts off for at t (its target still unset), else -1.
+
+    Changes no state (LandingCorrection.update's walk over the swings, without storing).
+    Returns whether any leg lifts off.
+    """
+    any_leg = False
+    for i in range(swing.shape[0]):
+        times_lo, times_td = lo[i], td[i]
+        k = nxt[i]
+        while k < times_lo.shape[0] and t >= times_td[k]:
+            k += 1
+        request[i] = -1
+        if k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k] and swing[i] != k:
+            request[i] = k
+            any_leg = True
+    return any_leg
+
+
+@jit
+def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
+                   scalars):  # pragma: no cover - numba
+    """LandingCorrection.update at t, every liftoff's target already set (same arithmetic)."""
+    n = swing.shape[0]
+    two = scalars[LANDING_TWO]
+    changed = False
+    for i in range(n):
+        times_lo, times_td = lo[i], td[i]
+        k = nxt[i]
+        while k < times_lo.shape[0] and t >= times_td[k]:
+            k += 1
+        nxt[i] = k
+        swinging = k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k]
+        if swinging:
+            jump = target[i] - held[i]
+            if jump != 0.0:
+                T = times_td[k] - times_lo[k]
+                u = (t - times_lo[k]) / T
+                u2 = u * u
+                offset[i] = held[i] + jump * u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
+                rate[i] = jump * 30.0 * u2 * (1.0 - u) ** two / T
+                acc[i] = jump * 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (T * T)
+                changed = True
+            elif rate[i] != 0.0 or acc[i] != 0.0:
+                rate[i] = 0.0
+                acc[i] = 0.0
+                changed = True
+        elif swing[i] >= 0:
+            offset[i] = target[i]
+            rate[i] = 0.0
+            acc[i] = 0.0
+            swing[i] = -1
+            changed = True
+    if changed:
+        # numpy's sum of fewer than 8 entries: in order from 0.0
+        total, total_rate, total_acc = 0.0, 0.0, 0.0
+        active = False
+        for i in range(n):
+            total += offset[i]
+            total_rate += rate[i]
+            total_acc += acc[i]
+            active = active or offset[i] != 0.0 or rate[i] != 0.0
+        scalars[LANDING_BODY] = total / n
+        scalars[LANDING_RATE] = total_rate / n
+        scalars[LANDING_ACC] = total_acc / n
+        scalars[LANDING_ACTIVE] = 1.0 if active else 0.0
+
+
+@jit
+def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
+                        request):  # pragma: no cover - numba
+    """request[i] = 1 where LandingCorrection.apply would compute leg i's column at t."""
+    any_leg = False
+    for i in range(offset.shape[0]):
+        request[i] = 0
+    if scalars[LANDING_ACTIVE] == 0.0:
+        return False
+    for i in range(offset.shape[0]):
+        dz = offset[i] - scalars[LANDING_BODY]
+        dzd = rate[i] - scalars[LANDING_RATE]
+        dzdd = acc[i] - scalars[LANDING_ACC]
+        if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
+            continue
+        if abs(t - column_time[i]) >= recompute:
+            request[i] = 1
+            any_leg = True
+    return any_leg
+
+
+@jit
+def landing_apply(segments, offset, rate, acc, scalars, columns, q_d, v_d,
+                  a_d):  # pragma: no cover - numba
+    """LandingCorrection.apply: each leg's references moved by its offsets times J^+ e_z."""
+    if scalars[LANDING_ACTIVE] == 0.0:
+        return
+    for i in range(offset.shape[0]):
+        dz = offset[i] - scalars[LANDING_BODY]
+        dzd = rate[i] - scalars[LANDING_RATE]
+        dzdd = acc[i] - scalars[LANDING_ACC]
+        if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
+            continue
+        first, end = segments[i, 1], segments[i, 2]
+        for j in range(end - first):
+            q_d[first + j] += dz * columns[i, j]
+            v_d[first + j] += dzd * columns[i, j]
+            a_d[first + j] += dzdd * columns[i, j]
 
 
 @jit
 def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_work, c_kp,
                 c_kd, c_tables, c_consts, c_gravity, c_model, c_M, c_bias, r_kind, r_scalars,
                 r_times, r_coeffs, e_bounds, feed_on, ff_times, ff_values, limits, rho_table,
-                bias_table, table_start, brakes, q, v, tau, substeps, tables, consts, env,
+                bias_table, table_start, brakes, landing, l_lo, l_td, l_held, l_target,
+                l_offset, l_rate, l_acc, l_swing, l_next, l_scalars, l_columns,
+                l_column_time, l_recompute, l_request, q, v, tau, substeps, tables, consts, env,
                 work, contacts, points, law, hf_meta, heights, scratch, cout, parts, st,
                 cmean, slip, q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap,
                 margin, foot_rows, log_t, log_q, log_v, log_command, log_tau, log_q_d,
-                log_v_d, log_bound, log_force, out):  # pragma: no cover - numba
+                log_v_d, log_bound, log_force, log_body, out):  # pragma: no cover - numba
     """Ticks [start, stop) of the robot's loop; returns the tick it stopped at (or ``stop``).
 
     ``r_kind`` (legs,) REF_*; ``r_scalars`` (legs, 3): start, end and the non-wrapping
     period of a Hermite table; ``r_times``, ``r_coeffs``: its nodes and pieces (per-leg
     tuples); ``e_bounds``: per leg (3, p) b1, b2, b3 of (46). ``rho_table``, ``bias_table``:
     the faults (2) of ticks ``table_start ...``; ``brakes`` (k, BRAKE_WIDTH): the locked
-    joints, applied in order. ``q`` ... ``cmean``: the plant's arrays in
+    joints, applied in order. ``landing``: whether the landing correction runs, on its
+    state ``l_*`` (:meth:`~uwrctl_pin.walking.landing.LandingCorrection.kernel_form`;
+    ``l_request`` (legs,) int64 says which legs a STOP_LIFTOFF or STOP_COLUMN is for).
+    ``q`` ... ``cmean``: the plant's arrays in
     :func:`~uwrctl_pin.plants.robot_kernel.robot_step`'s order, ``slip`` its feet's slip.
     ``margin`` (legs,) is lowered in place; the log arrays get rows from ``out[OUT_ROW]``
     on. A controller's failure leaves ``out[OUT_STOP] = STOP_CONTROLLER`` with the leg and
@@ -96,6 +223,23 @@ def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_
                 s = high if high < s else s
                 hermite_table(s, low, r_scalars[c, 2], r_times[c], r_coeffs[c],
                               q_d[first:end], v_d[first:end], a_d[first:end])
+        if landing:
+            # Python's parts first, before anything of this tick changes: the caller does
+            # them and runs the tick again (the references are functions of t).
+            if landing_liftoffs(t, l_lo, l_td, l_swing, l_next, l_request):
+                out[OUT_ROW] = row
+                out[OUT_STOP] = STOP_LIFTOFF
+                return n
+            landing_update(t, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing,
+                           l_next, l_scalars)
+            if landing_columns_due(t, l_offset, l_rate, l_acc, l_scalars, l_column_time,
+                                   l_recompute, l_request):
+                # update has run: run again at t it changes nothing (its swings are set)
+                out[OUT_ROW] = row
+                out[OUT_STOP] = STOP_COLUMN
+                return n
+            landing_apply(segments, l_offset, l_rate, l_acc, l_scalars, l_columns, q_d, v_d,
+                          a_d)
         # 2. the envelopes and the laws, leg by leg
         for c in range(n_legs):
             kind, first, end = segments[c, 0], segments[c, 1], segments[c, 2]
@@ -169,6 +313,7 @@ def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_
             for c in range(foot_rows.shape[0]):
                 for r in range(3):
                     log_force[row, c, r] = cout[foot_rows[c], r]
+            log_body[row, 2] = l_scalars[LANDING_BODY] if landing else 0.0
             row += 1
         # 6. the plant
         for i in range(nj):
