@@ -214,13 +214,14 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                     signals: Mapping[str, np.ndarray], margin: np.ndarray,
                     foot_rows: np.ndarray, log: Mapping[str, np.ndarray],
                     progress: Callable[[float], None] | None) -> RobotTicks:
-    """Run every tick compiled, in chunks between fault tables, locks and progress reports.
+    """Run every tick compiled, in calls between the Python events (the module docstring).
 
     ``signals``: the loop's joint vectors ``q_d, v_d, a_d, a_now, da_now, command, feed,
     applied`` (advanced in place, as the Python loop leaves them); ``margin`` (legs,)
-    lowered in place; ``log``: the loop's log arrays (rows from 0 on; foot positions and the
-    plan's columns are left to the caller). ``on_lock(lock, t)`` gives a lock's brake row
-    (joint, k, d, cap, q_lock) and event from the plant's state at its onset.
+    lowered in place; ``log``: the loop's log arrays (rows from 0 on; the foot positions
+    and the plan's columns but the landing's body offset are left to the caller).
+    ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
+    from the plant's state at its onset.
 
     Raises:
         The failed controller's own exception when it is not a bound violation (as the
