@@ -134,3 +134,12 @@ def test_support_margin_of_known_polygons():
     assert support_margin(square, [2.0, 2.0]) == pytest.approx(-math.sqrt(2))
     assert support_margin([[0, 0], [2, 0]], [1, 0.5]) == pytest.approx(-0.5)
     assert support_margin([[0, 0], [2, 0]], [1, 0.0]) == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("name", ["crab", "solo"])
+def test_a_schedule_within_its_delay_has_no_swing(name, request):
+    robot = request.getfixturevalue(name)
+    gait = RobotGait(GaitPattern.TRIPOD).resolve(robot)
+    schedule = GaitSchedule(gait, robot.leg_names, 0.3, delay=1.0)
+    assert all(lo.size == 0 for lo in schedule.liftoff) and schedule.events().size == 0
+    assert schedule.stance_table([0.0, 0.29]).all()

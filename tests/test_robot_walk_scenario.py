@@ -133,3 +133,15 @@ def test_legs_mounted_closer_move_only_the_hips_fore_and_aft():
     assert closer.total_mass == pytest.approx(robot.total_mass)
     with pytest.raises(ParameterError, match="hip_spacing"):
         crab_robot(hip_spacing=0.0)
+
+
+def test_a_walk_that_ends_within_its_settle_time_is_a_stand(tmp_path, capsys):
+    """No step is commanded before the settle time ends: nothing to fall behind, no crash."""
+    out = tmp_path / "short"
+    assert main(["walk", "crab-robot-walk", "--duration", "0.3", "--out", str(out),
+                 "--no-replay"]) == 0
+    printed = capsys.readouterr().out
+    assert "distance n/a m of 0.000 m commanded (n/a %)" in printed
+    assert "targets met" in printed
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["commanded_distance"] == 0.0 and metrics["distance_ratio"] is None

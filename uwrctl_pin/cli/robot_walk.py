@@ -118,9 +118,11 @@ def walk_command(args: argparse.Namespace) -> int:
           f"current {list(scenario.current)} m/s")
     print(f"  ran {outcome.run.ended_at:.2f} of {scenario.duration:g} s ({outcome.run.stop}),"
           f" {m['real_time_factor']:.1f}x real time ({m['engine']} engine)")
-    print(f"  distance {m['distance']:.3f} m of {m['commanded_distance']:.3f} m commanded "
-          f"({100 * m['distance_ratio']:.1f} %), lateral drift {m['lateral_drift']:.3f} m, "
-          f"heading drift {m['heading_drift_deg']:.2f} deg, slip per stance "
+    print(f"  distance {_number(m['distance'], '.3f')} m of "
+          f"{_number(m['commanded_distance'], '.3f')} m commanded "
+          f"({_number(m['distance_ratio'], '.1f', 100)} %), lateral drift "
+          f"{_number(m['lateral_drift'], '.3f')} m, heading drift "
+          f"{_number(m['heading_drift_deg'], '.2f')} deg, slip per stance "
           f"{1000 * (m['slip_mean'] or 0):.1f} mm mean")
     print(f"  max roll {m['max_roll_deg']:.2f} deg, max pitch {m['max_pitch_deg']:.2f} deg, "
           f"body height error {1000 * m['height_error_max']:.1f} mm")
@@ -134,3 +136,8 @@ def walk_command(args: argparse.Namespace) -> int:
     print(f"  targets {verdict}")
     print(f"  wrote {files['manifest'].parent}")
     return 0 if outcome.success else 1
+
+
+def _number(value: float | None, spec: str, scale: float = 1.0) -> str:
+    """A metric for the summary line; "n/a" where the walk did not define it (no step)."""
+    return "n/a" if value is None else format(scale * value, spec)

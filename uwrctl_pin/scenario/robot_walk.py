@@ -508,7 +508,9 @@ def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
         reasons.append(FailureReason.TIP_OVER)
     if (metrics["slip_mean"] or 0.0) > targets.max_slip:
         reasons.append(FailureReason.SLIP)
-    if scenario.speed > 0 and (metrics["distance_ratio"] or 0.0) < targets.distance_ratio:
+    # No ratio when nothing was commanded yet (a run that ends within the settle time).
+    ratio = metrics["distance_ratio"]
+    if scenario.speed > 0 and ratio is not None and ratio < targets.distance_ratio:
         reasons.append(FailureReason.FALL_BEHIND)
     if (metrics["height_error_max"] or 0.0) > targets.height_error:
         reasons.append(FailureReason.HEIGHT)

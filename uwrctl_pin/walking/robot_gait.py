@@ -290,10 +290,12 @@ class GaitSchedule:
             land.append(lo + swing)
         # One instant for event times a rounding apart (module constant _SNAP).
         events = np.unique(np.concatenate([*lift, *land]))
-        keep = np.concatenate([[True], np.diff(events) > _SNAP])
-        canon = events[keep]
+        keep = np.concatenate([[True], np.diff(events) > _SNAP]) if events.size else []
+        canon = events[keep] if events.size else events
 
         def snap(x: np.ndarray) -> np.ndarray:
+            if not canon.size:  # a plan no longer than its settle time: no step at all
+                return x
             i = np.clip(np.searchsorted(canon, x - _SNAP), 0, canon.size - 1)
             return np.where(np.abs(canon[i] - x) <= _SNAP, canon[i], x)
 
