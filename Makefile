@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint clean clean-numba
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -25,5 +25,9 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check uwrctl_pin tests benchmarks examples tools
 	$(VENV)/bin/mypy
 
-clean:
+clean: clean-numba
 	rm -rf $(VENV) results build dist *.egg-info
+
+# numba's caches (keyed on each kernel's own file: see docs/design.md, "The engine")
+clean-numba:
+	find uwrctl_pin -name '*.nbi' -delete -o -name '*.nbc' -delete
