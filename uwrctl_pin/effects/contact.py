@@ -44,7 +44,15 @@ from ..exceptions import FootFrameError, ParameterError
 from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
 __all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
-           "accumulate_point"]
+           "accumulate_point", "CONTACT_STATE_WIDTH", "STATE_FORCE", "STATE_NORMAL_FORCE",
+           "STATE_DEPTH", "STATE_SLIP_SPEED", "STATE_SLIP", "STATE_POSITION"]
+
+#: Columns of a contact point's state row (:meth:`SeabedContact.kernel_form` ``state``):
+#: force (3) [N, world], normal force [N], depth [m] (negative above the seabed), slip speed
+#: [m/s], slip distance [m] and the point's position (3) [m, world].
+STATE_FORCE, STATE_NORMAL_FORCE, STATE_DEPTH, STATE_SLIP_SPEED, STATE_SLIP = 0, 3, 4, 5, 6
+STATE_POSITION = 7
+CONTACT_STATE_WIDTH = 10
 
 
 @jit
@@ -230,11 +238,12 @@ class SeabedContact(PlantEffect):
         self.normal = np.array(seabed.normal)
         self.ground_velocity = np.array(seabed.velocity)
         self._height = float(seabed.height)
-        k = len(self.points)
-        self._force, self._fn = np.zeros((k, 3)), np.zeros(k)
-        self._depth, self._slip_speed = np.zeros(k), np.zeros(k)
-        self._slip, self._position = np.zeros(k), np.zeros((k, 3))
+        # One row per point (STATE_* columns): what is logged, in one array a compiled
+        # engine advances in place (kernel_form).
+        self._state = np.zeros((len(self.points), CONTACT_STATE_WIDTH))
         self._ids: list[int] = []
+        self._joints = np.zeros(0, dtype=np.int64)
+        self._points = np.zeros((0, 3))
         self._generalized = np.zeros(0)
 
     def attach(self, leg: EffectHost) -> None:
@@ -247,39 +256,70 @@ class SeabedContact(PlantEffect):
                                  f"{', '.join(map(repr, missing))}; its frames: "
                                  f"{', '.join(names)}")
         self._ids = [model.getFrameId(p) for p in self.points]
+        self._joints = np.array([model.frames[i].parentJoint for i in self._ids],
+                                dtype=np.int64)
+        self._points = np.array([model.frames[i].placement.translation for i in self._ids],
+                                dtype=float).reshape(-1, 3)
         self._generalized = np.zeros(model.nv)
 
     def reset(self, t0: float) -> None:
         """Zero the slip distance and the logged values."""
-        for array in (self._force, self._fn, self._depth, self._slip_speed, self._slip,
-                      self._position):
-            array[...] = 0.0
+        self._state[...] = 0.0
+
+    def kernel_form(self) -> dict[str, np.ndarray] | None:
+        """The contact's arrays for a compiled engine, or None.
+
+        ``{"joints": (k,) the joint carrying each point, "points": (k, 3) the point in that
+        joint's frame [m], "law": (stiffness, damping, exponent, mu, slip velocity) of the
+        Hunt-Crossley law with regularised Coulomb friction, "plane": (height, normal (3),
+        seabed velocity (3)), "state": (k, CONTACT_STATE_WIDTH) the live logged values}``.
+        None before :meth:`attach` or for a subclass overriding any of the effect's methods
+        (its own methods then run).
+        """
+        cls = type(self)
+        if not self._ids or any(getattr(cls, name) is not getattr(SeabedContact, name)
+                                for name in ("attach", "reset", "generalized_force",
+                                             "added_inertia", "advance", "signals")):
+            return None
+        m = self.model
+        return {"joints": self._joints, "points": self._points,
+                "law": np.array([m.stiffness, m.damping, m.exponent, m.mu, m.slip_velocity],
+                                dtype=float),
+                "plane": np.array([self._height, *self.normal, *self.ground_velocity],
+                                  dtype=float),
+                "state": self._state}
 
     def generalized_force(self, t, q, v, model, data):
         """Sum of ``J_p^T f`` over the contact points at the stage's kinematics."""
         out = self._generalized
         out[:] = 0.0
         m = self.model
+        state = self._state
         for i, fid in enumerate(self._ids):
             J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
             p = pin.updateFramePlacement(model, data, fid).translation
-            self._position[i] = p
+            row = state[i]
+            row[STATE_POSITION:STATE_POSITION + 3] = p
             depth, fn, speed = accumulate_point(
                 J, p, v, self._height, self.normal, self.ground_velocity, m.stiffness,
-                m.damping, m.exponent, m.mu, m.slip_velocity, self._force[i], out)
-            self._depth[i], self._fn[i], self._slip_speed[i] = depth, fn, speed
+                m.damping, m.exponent, m.mu, m.slip_velocity,
+                row[STATE_FORCE:STATE_FORCE + 3], out)
+            row[STATE_DEPTH], row[STATE_NORMAL_FORCE], row[STATE_SLIP_SPEED] = depth, fn, speed
         return out
 
     def advance(self, t: float, dt: float) -> None:
         """Accumulate the slip distance of the points in contact."""
-        self._slip += self._slip_speed * dt
+        self._state[:, STATE_SLIP] += self._state[:, STATE_SLIP_SPEED] * dt
 
     def signals(self) -> dict[str, np.ndarray]:
         """Contact force, normal force, penetration, slip speed and distance, position."""
-        return {"force": self._force.copy(), "normal_force": self._fn.copy(),
-                "penetration": np.maximum(self._depth, 0.0),
-                "slip_speed": self._slip_speed.copy(), "slip": self._slip.copy(),
-                "position": self._position.copy()}
+        state = self._state
+        return {"force": state[:, STATE_FORCE:STATE_FORCE + 3].copy(),
+                "normal_force": state[:, STATE_NORMAL_FORCE].copy(),
+                "penetration": np.maximum(state[:, STATE_DEPTH], 0.0),
+                "slip_speed": state[:, STATE_SLIP_SPEED].copy(),
+                "slip": state[:, STATE_SLIP].copy(),
+                "position": state[:, STATE_POSITION:STATE_POSITION + 3].copy()}
 
     def describe(self) -> dict:
         """Points, seabed and the contact law."""

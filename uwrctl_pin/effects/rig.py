@@ -25,11 +25,12 @@ import numbers
 import numpy as np
 import pinocchio as pin
 
+from .._kernels import jit
 from ..exceptions import ParameterError
 from ..legs.leg import Leg, LinkMass
 from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
-__all__ = ["SLIDER_JOINT", "stance_rig_leg", "RigSlider"]
+__all__ = ["SLIDER_JOINT", "stance_rig_leg", "RigSlider", "stop_support", "SLIDER_WIDTH"]
 
 #: Name of the rig's passive vertical joint.
 SLIDER_JOINT = "rig_slider"
@@ -97,6 +98,24 @@ def stance_rig_leg(leg: Leg, load_mass: float, travel: tuple[float, float] = (-1
     )
 
 
+#: The slider's row of :meth:`RigSlider.kernel_form`: its q and v index, the stop [m], its
+#: stiffness [N/m] and damping [N s/m], the load's buoyancy [N].
+SLIDER_WIDTH = 6
+
+
+@jit
+def stop_support(z, zdot, stop, stiffness, damping):  # pragma: no cover - numba
+    """The stop's push [N] on the slider at height z [m] moving at zdot [m/s], never a pull.
+
+    A spring-damper below ``stop``: ``max(0, k (stop - z) - c zdot)`` for z < stop, else 0.
+    """
+    if z < stop:
+        push = stiffness * (stop - z) - damping * zdot
+        if push > 0.0:
+            return push
+    return 0.0
+
+
 class RigSlider(PlantEffect):
     """Forces on the rig's slider: the load's buoyancy and the stop of the other legs.
 
@@ -123,7 +142,7 @@ class RigSlider(PlantEffect):
         self.stop_stiffness = stop_stiffness
         self.stop_damping_ratio = float(stop_damping_ratio)
         self._force = np.zeros(0)
-        self._support = 0.0
+        self._support = np.zeros(1)  # the logged push, in an array a compiled engine writes
         self._index = self._q_index = 0
 
     def attach(self, leg: EffectHost) -> None:
@@ -146,17 +165,32 @@ class RigSlider(PlantEffect):
     def generalized_force(self, t, q, v, model, data):
         """Buoyancy of the load plus the stop's push (never a pull)."""
         i = self._index
-        z, zdot = q[self._q_index], v[i]
-        support = 0.0
-        if z < self.stop:
-            support = max(0.0, self.stop_stiffness * (self.stop - z) - self._damping * zdot)
-        self._support = support
+        support = stop_support(float(q[self._q_index]), float(v[i]), self.stop,
+                               float(self.stop_stiffness), self._damping)
+        self._support[0] = support
         self._force[i] = self._lift + support
         return self._force
 
+    def kernel_form(self) -> dict[str, np.ndarray] | None:
+        """The slider's arrays for a compiled engine, or None.
+
+        ``{"slider": (SLIDER_WIDTH,) its indices, stop and load buoyancy, "state": (1,) the
+        live logged push}``. None before :meth:`attach` or for a subclass overriding any of
+        the effect's methods.
+        """
+        cls = type(self)
+        if not self._force.size or any(getattr(cls, name) is not getattr(RigSlider, name)
+                                       for name in ("attach", "reset", "generalized_force",
+                                                    "added_inertia", "advance", "signals")):
+            return None
+        return {"slider": np.array([self._q_index, self._index, self.stop,
+                                    float(self.stop_stiffness), self._damping, self._lift],
+                                   dtype=float),
+                "state": self._support}
+
     def signals(self) -> dict[str, np.ndarray]:
         """Force of the stop (the other legs) on the body [N]."""
-        return {"support_force": np.array(self._support)}
+        return {"support_force": np.array(self._support[0])}
 
     def describe(self) -> dict:
         """Load, buoyancy and stop."""

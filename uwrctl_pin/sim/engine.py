@@ -7,14 +7,18 @@ same stages in the same order and the same logs, events and metrics:
 * the controller: a built-in class's own tick kernel (``Controller.kernel_form``; a
   subclass gets None), its model terms M(q) and C qd + g from a compiled CRBA and RNEA
   of its own leg (one degree of freedom per joint, no continuous joint);
-* the reference (``SinusoidReference.kernel_form``), the envelope
-  (``ExponentialPerformance.kernel_form``), the disturbance (``kernel_form``: omega = c tau)
-  and the fault table (always: faults are tabulated);
-* the plant: a ``PinocchioPlant`` (``kernel_form``) with every joint actuated and no
-  continuous joint, dry or with one ``WaterEffect`` under a constant current
-  (``WaterEffect.kernel_form``), stepped by the articulated-body RK4 stage
-  (:func:`~uwrctl_pin.effects.water.kernel.water_aba_rk4_stage`; dry, it is Featherstone's ABA
-  on the rigid bodies, Pinocchio's ``aba`` to round-off).
+* the reference (``SinusoidReference.kernel_form``, or a gait's periodic Hermite table,
+  ``GaitReference.kernel_form``), the envelope (``ExponentialPerformance.kernel_form``), the
+  disturbance (``kernel_form``: omega = c tau) and the fault table (2) (always: faults are
+  tabulated);
+* the plant: a ``PinocchioPlant`` (``kernel_form``) with no continuous joint, its passive
+  joints (a stance rig's slider) free of torque, with at most one of each of the effects
+  that have a compiled form: a ``WaterEffect`` under a constant current
+  (``WaterEffect.kernel_form``), a ``SeabedContact`` (Hunt-Crossley, its
+  ``kernel_form``) and a ``RigSlider`` (its ``kernel_form``), stepped by the
+  articulated-body RK4 stage (:func:`~uwrctl_pin.plants.leg_kernel.leg_rk4_stage`; dry, it
+  is Featherstone's ABA on the rigid bodies, Pinocchio's ``aba`` to round-off). The
+  effects' signals are logged under the Python loop's names and shapes.
 
 :class:`Engine` chooses: ``auto`` (compiled when every part has a compiled form, else
 the Python loop), ``compiled`` (an :class:`~uwrctl_pin.exceptions.EngineUnavailableError`
@@ -33,6 +37,15 @@ from typing import Any
 import numpy as np
 
 from ..control.base import Controller
+from ..effects.contact import (
+    CONTACT_STATE_WIDTH,
+    STATE_DEPTH,
+    STATE_FORCE,
+    STATE_NORMAL_FORCE,
+    STATE_POSITION,
+    STATE_SLIP,
+    STATE_SLIP_SPEED,
+)
 from ..effects.water.effect import joint_tables
 from ..effects.water.kernel import ELEMENT_WIDTH, ENV_WIDTH, LINK_WIDTH, WORK_WIDTH, pack
 from ..exceptions import (
@@ -42,6 +55,7 @@ from ..exceptions import (
     SimulationError,
 )
 from ..plants.base import Plant
+from ..plants.kernels import RK_EXTRA
 from ..plants.pinocchio import PinocchioPlant
 from . import engine_kernels as ek
 from .disturbances import Disturbance
@@ -94,6 +108,17 @@ class CompiledRun:
         plant_arrays: tables, consts, env, work, parts of the articulated-body stage.
         water: Whether the plant's water signals are logged (the water effect's name).
         current: The constant current's velocity [m/s] (logged with the water).
+        reference_kind: ``REF_SINUSOID`` or ``REF_HERMITE`` of :mod:`.engine_kernels`.
+        hermite: The Hermite table's times, coefficients and (start, period) (placeholders
+            for a sinusoid).
+        actuated: The plant's actuated joints, in the controllers' order; ``measured`` (2,
+            p) their q and v at each tick.
+        contact: joints, points, law, plane and state of the seabed contact (k = 0: none).
+        slider: The rig slider's row and its logged push ((0,) and (1,): none).
+        passive: The plant's passive joints (logged).
+        layout: The logged extras in the Python loop's order: (name, source, columns,
+            shape), source "water" (a row of the water's terms, or the current), "tick"
+            (columns of the tick log) or "positive" (their positive part).
     """
 
     segments: np.ndarray
@@ -106,6 +131,14 @@ class CompiledRun:
     plant_arrays: tuple[np.ndarray, ...]
     water: str | None
     current: np.ndarray | None
+    reference_kind: int
+    hermite: tuple[np.ndarray, np.ndarray, np.ndarray]
+    actuated: np.ndarray
+    measured: np.ndarray
+    contact: tuple[np.ndarray, ...]
+    slider: tuple[np.ndarray, np.ndarray]
+    passive: np.ndarray
+    layout: tuple[tuple[str, str, Any, tuple[int, ...]], ...]
 
 
 def _refuse(part: str) -> EngineUnavailableError:
@@ -198,42 +231,119 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
     plant_form = plant.kernel_form() if isinstance(plant, PinocchioPlant) else None
     if plant_form is None or not isinstance(plant, PinocchioPlant):
         return _refuse(f"the plant {type(plant).__name__}")
-    if plant.passive_index.size or not np.array_equal(plant.actuated_index,
-                                                      np.arange(plant.p)):
-        return _refuse(f"the plant '{plant.leg.name}' (passive joints "
-                       f"{[plant.leg.joint_names[i] for i in plant.passive_index]})")
     if not plant.leg.identity_configuration:
         return _refuse(f"the plant '{plant.leg.name}' (continuous joints)")
+    effects = _effect_forms(plant)
+    if isinstance(effects, EngineUnavailableError):
+        return effects
     model = plant.leg.model
     water, current = None, None
-    if not plant.effects:
+    if "water" not in effects:
         tables, consts = _model_tables(model)
         env = np.zeros(ENV_WIDTH)
         env[1:4] = model.gravity.linear
         stage = (tables, consts, env, np.zeros((model.njoints, WORK_WIDTH)),
                  np.zeros((4, model.nv)))
     else:
-        effect = plant.effects[0]
-        water_form = getattr(effect, "kernel_form", lambda: None)() \
-            if len(plant.effects) == 1 else None
-        if water_form is None:
-            names = ", ".join(f"'{e.name}' ({type(e).__name__})" for e in plant.effects)
-            return _refuse(f"the plant's effects {names}")
+        effect, water_form = effects["water"]
         stage = tuple(water_form[name] for name in ("tables", "consts", "env", "work",
                                                     "parts"))
         water = effect.name
         current = water_form["env"][4:7].copy()
+    contact = _NO_CONTACT
+    if "contact" in effects:
+        form = effects["contact"][1]
+        contact = tuple(form[name] for name in ("joints", "points", "law", "plane", "state"))
+    slider = (effects["rig"][1]["slider"], effects["rig"][1]["state"]) if "rig" in effects \
+        else (_NO_VECTOR, np.zeros(1))
     # Tuples, one entry per controller: numba indexes a tuple of like arrays at run time,
     # and a tuple costs nothing to pass (a typed list costs about 0.1 ms to build).
     lists = tuple(zip(*arrays, strict=True))
-    reference_table = np.array([ref["amplitude"], ref["frequency"], ref["phase"],
-                                ref["offset"]], dtype=float)
+    if "coeffs" in ref:  # a gait's Hermite table; the sinusoid's table unused
+        kind = ek.REF_HERMITE
+        hermite = (ref["times"], ref["coeffs"], ref["span"])
+        reference_table = np.zeros((4, plant.p))
+    else:
+        kind = ek.REF_SINUSOID
+        hermite = _NO_HERMITE
+        reference_table = np.array([ref["amplitude"], ref["frequency"], ref["phase"],
+                                    ref["offset"]], dtype=float)
+    passive = np.asarray(plant.passive_index, dtype=np.int64)
     return CompiledRun(
         segments=np.array(segments, dtype=np.int64),
         controllers=tuple(controller for controller, _ in controllers), lists=lists,
         reference=reference_table, gain=float(omega["gain"]), rk=plant_form["rk"],
         substeps=int(plant_form["substeps"]), plant_arrays=stage, water=water,
-        current=current)
+        current=current, reference_kind=kind, hermite=hermite,
+        actuated=np.asarray(plant.actuated_index, dtype=np.int64),
+        measured=np.zeros((2, plant.p)), contact=contact, slider=slider, passive=passive,
+        layout=_layout(plant, effects, passive.size, contact[0].size))
+
+
+#: The compiled forms of effects, by the key only that kind's form has.
+_EFFECT_KINDS = (("tables", "water"), ("joints", "contact"), ("slider", "rig"))
+_NO_CONTACT = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(5), np.zeros(7),
+               np.zeros((0, CONTACT_STATE_WIDTH)))
+_NO_HERMITE = (np.zeros(2), np.zeros((1, 6, 1)), np.array([0.0, 1.0]))
+
+
+def _effect_forms(plant: PinocchioPlant) -> dict[str, tuple[Any, dict]] | EngineUnavailableError:
+    """The plant's effects' compiled forms by kind (water, contact, rig), or the refusal.
+
+    At most one effect of each kind; any effect without a compiled form (a subclass, an
+    effect the engine does not know) is named.
+    """
+    found: dict[str, tuple[Any, dict]] = {}
+    for effect in plant.effects:
+        form = getattr(effect, "kernel_form", lambda: None)()
+        kind = next((kind for key, kind in _EFFECT_KINDS
+                     if isinstance(form, dict) and key in form), None)
+        if kind is None:
+            return _refuse(f"the plant's effect '{effect.name}' ({type(effect).__name__})")
+        if kind in found:
+            return _refuse(f"the plant's effects '{found[kind][0].name}' and "
+                           f"'{effect.name}' (one {kind} effect at most)")
+        found[kind] = (effect, form)
+    return found
+
+
+def _layout(plant: PinocchioPlant, effects: dict[str, tuple[Any, dict]], passive: int,
+            points: int) -> tuple[tuple[str, str, Any, tuple[int, ...]], ...]:
+    """Where each of the Python loop's extras is in the compiled logs, in its order.
+
+    ``plant.signals()``: the passive joints' q and v, then each effect's signals under
+    ``<effect>_<signal>`` (see run_ticks for the tick log's columns).
+    """
+    rows: list[tuple[str, str, Any, tuple[int, ...]]] = []
+    if passive:
+        rows += [("passive_q", "tick", slice(0, passive), (passive,)),
+                 ("passive_v", "tick", slice(passive, 2 * passive), (passive,))]
+    after_contact = 2 * passive + ek.CONTACT_LOG_WIDTH * points
+    kinds = {id(effect): kind for kind, (effect, _) in effects.items()}
+    for effect in plant.effects:
+        kind, name = kinds[id(effect)], effect.name
+        if kind == "water":
+            rows += [(f"{name}_{signal}", "water", row, ())
+                     for row, signal in enumerate(("buoyancy", "drag", "added"))]
+            rows.append((f"{name}_current", "water", "current", ()))
+        elif kind == "contact":
+            base = 2 * passive
+            for signal, column, shape in (
+                    ("force", STATE_FORCE, (points, 3)), ("normal_force", STATE_NORMAL_FORCE,
+                                                          (points,)),
+                    ("penetration", STATE_DEPTH, (points,)),  # its positive part
+                    ("slip_speed", STATE_SLIP_SPEED, (points,)), ("slip", STATE_SLIP,
+                                                                  (points,)),
+                    ("position", STATE_POSITION, (points, 3))):
+                width = int(np.prod(shape[1:], dtype=int))
+                columns = [base + c * ek.CONTACT_LOG_WIDTH + column + w
+                           for c in range(points) for w in range(width)]
+                source = "positive" if signal == "penetration" else "tick"
+                rows.append((f"{name}_{signal}", source, np.array(columns), shape))
+        else:
+            rows.append((f"{name}_support_force", "tick", slice(after_contact,
+                                                                 after_contact + 1), ()))
+    return tuple(rows)
 
 
 def compiled_run(controller: Controller, reference: Reference, disturbance: Disturbance,
@@ -296,6 +406,13 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
     tables, consts, env, work, parts = run.plant_arrays
     watched = progress is not None or monitor is not None
     report_every = max(1, steps // 100)
+    # The other effects' force row: every effect is inside the compiled stage, so nothing
+    # else adds to the joint torque (a Python run of the same plant may have left its own).
+    run.rk[RK_EXTRA] = 0.0
+    width = 2 * run.passive.size + ek.CONTACT_LOG_WIDTH * run.contact[0].size \
+        + (1 if run.slider[0].size else 0)
+    tick_log = np.full((steps, width), np.nan)
+    times, coeffs, span = run.hermite
 
     def ticks(start: int, stop: int) -> int:
         return ek.run_ticks(start, stop, dt, t_log, run.reference, signals, run.segments,
@@ -303,7 +420,9 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
                             c_gravity, c_model, c_M, c_bias, effort, saturate, rho_table,
                             bias_table, run.gain, logs, violated, run.rk, run.substeps,
                             tables, consts, env, work, parts, run.water is not None,
-                            extras, out)
+                            extras, out, run.reference_kind, times, coeffs, span,
+                            run.actuated, run.measured, *run.contact, *run.slider,
+                            run.passive, tick_log)
 
     if not watched:
         ticks(0, steps)
@@ -345,12 +464,18 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
                             f"under |torque| up to {np.max(np.abs(signals[5])):.3g}"
                             + (f" ({said})" if said else "")))
     logged: dict[str, np.ndarray] = {}
-    if run.water and completed:
-        for row, name in enumerate(("buoyancy", "drag", "added")):
-            logged[f"{run.water}_{name}"] = extras[row]
-        current = np.full((steps, 3), np.nan)
-        current[:completed] = run.current
-        logged[f"{run.water}_current"] = current
+    for name, source, where, shape in run.layout if completed else ():
+        if source == "water":
+            if where == "current":
+                value = np.full((steps, 3), np.nan)
+                value[:completed] = run.current
+            else:
+                value = extras[where]
+        else:
+            value = tick_log[:, where].reshape(steps, *shape)
+            if source == "positive":
+                value = np.maximum(value, 0.0)  # the contact logs the depth's positive part
+        logged[name] = value
     return Outcome(completed, int(out[ek.OUT_SATURATED]), events, logged,
                    plant_diverged=stop == ek.STOP_PLANT)
 
@@ -364,7 +489,7 @@ def _controller_failure(run: CompiledRun, index: int, t: float, dt: float,
     """
     controller = run.controllers[index]
     first, end = int(run.segments[index, 1]), int(run.segments[index, 2])
-    q, v = run.rk[0, first:end].copy(), run.rk[1, first:end].copy()
+    q, v = run.measured[0, first:end].copy(), run.measured[1, first:end].copy()
     q_d, v_d, a_d = (signals[row, first:end].copy() for row in range(3))
     try:
         controller.update(t, q, v, q_d, v_d, a_d, dt)

@@ -6,11 +6,12 @@
   :func:`uwrctl_pin.effects.water.effect.joint_tables` (what Pinocchio's ``crba`` and
   ``nonLinearEffects`` give; checked against them in ``tests/test_engine.py``);
 * :func:`run_ticks`: ticks [start, stop) of the closed loop of
-  :mod:`uwrctl_pin.sim.simulator`, the same stages in the same order: the sinusoid
-  reference, each controller's tick kernel on its slice of the plant's state, the
-  actuators (2) and the log (:func:`~uwrctl_pin.sim.kernels.actuate_and_log`), and the
-  plant's RK4 through the articulated-body stage
-  (:func:`~uwrctl_pin.effects.water.kernel.water_aba_rk4_stage`, with or without water).
+  :mod:`uwrctl_pin.sim.simulator`, the same stages in the same order: the reference (a
+  sinusoid or a gait's periodic Hermite table), each controller's tick kernel on its slice
+  of the plant's actuated joints, the actuators (2) and the log
+  (:func:`~uwrctl_pin.sim.kernels.actuate_and_log`), and the plant's RK4 through the
+  articulated-body stage (:func:`~uwrctl_pin.plants.leg_kernel.leg_rk4_stage`: with or
+  without water, seabed contact and a rig's passive slider).
 
 Controllers are given as tuples of arrays, one entry per controller, with
 ``segments[c] = (kind, first, end)``: controller c drives the plant's joints
@@ -29,14 +30,16 @@ from ..control.law_kernels import (
     integral_tick,
     nonsingular_tick,
 )
-from ..effects.water.kernel import placements, water_aba_rk4_stage
+from ..effects.contact import STATE_POSITION
+from ..effects.water.kernel import placements
 from ..plants.kernels import RK_Q, RK_QS, RK_TORQUE, RK_V
-from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, sinusoid
+from ..plants.leg_kernel import advance_slip, leg_rk4_stage
+from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, hermite_table, sinusoid
 
 __all__ = ["KIND_NONSINGULAR", "KIND_INTEGRAL", "KIND_ASMC", "KIND_AFTSMC", "KIND_CTPD",
            "MODEL_WIDTH", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT", "OUT_COMPLETED",
            "OUT_STOP", "OUT_DETAIL", "OUT_SATURATED", "OUT_FLAGGED", "OUT_WIDTH",
-           "mass_and_bias", "run_ticks"]
+           "REF_SINUSOID", "REF_HERMITE", "CONTACT_LOG_WIDTH", "mass_and_bias", "run_ticks"]
 
 #: Controller kinds (which tick kernel a segment runs).
 KIND_NONSINGULAR, KIND_INTEGRAL, KIND_ASMC, KIND_AFTSMC, KIND_CTPD = 0, 1, 2, 3, 4
@@ -58,6 +61,11 @@ STOP_NONE, STOP_CONTROLLER, STOP_PLANT = 0, 1, 2
 #: envelope (their indices follow from OUT_WIDTH on).
 OUT_COMPLETED, OUT_STOP, OUT_DETAIL, OUT_SATURATED, OUT_FLAGGED = 0, 1, 2, 3, 4
 OUT_WIDTH = 5
+#: Reference kinds: the sinusoid (its (4, p) table), a periodic quintic Hermite table.
+REF_SINUSOID, REF_HERMITE = 0, 1
+#: Columns a contact point takes in the tick log: the first STATE_POSITION + 3 of its state
+#: row (force, normal force, depth, slip speed, slip, position).
+CONTACT_LOG_WIDTH = STATE_POSITION + 3
 
 
 @jit
@@ -216,32 +224,50 @@ def _controller_tick(kind, q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffe
 def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_fuzzy, c_W,
               c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model, c_M, c_bias,
               effort, saturate, rho_table, bias_table, gain, logs, violated,
-              rk, substeps, p_tables, p_consts, p_env, p_work, p_parts, water, extras, out):
+              rk, substeps, p_tables, p_consts, p_env, p_work, p_parts, water, extras, out,
+              ref_kind, ref_times, ref_coeffs, ref_span, actuated, measured, contact_joints,
+              contact_points, contact_law, contact_plane, contact_state, slider, support,
+              passive, tick_log):
     """Ticks [start, stop) of the closed loop; returns the next tick (``stop`` unless stopped).
 
     Per tick n at t = t_log[n], as :func:`uwrctl_pin.sim.simulator.simulate` does: the
-    reference (rows 0-2 of ``signals``: q_d, v_d, a_d; tick 0's is given), every
+    reference (rows 0-2 of ``signals``: q_d, v_d, a_d; tick 0's is given), the actuated
+    joints' state (``measured`` (2, p): q and v of the plant's joints ``actuated``), every
     controller's tick on its joints (its model terms from :func:`mass_and_bias`) into row 3
     (tau_c), the actuators (2) and the log into rows 4 (tau_actual) and 5 (u) with the
     envelope row of ``logs`` tabulated beforehand, then ``substeps`` RK4 steps of the plant
-    (``rk``: its packed state, rows of :mod:`uwrctl_pin.sim.kernels`) under u held. With
-    ``water``, the last stage's buoyancy, drag and added-mass terms
-    go to ``extras[0:3, n]``.
+    (``rk``: its packed state, rows of :mod:`uwrctl_pin.sim.kernels`) under u held on the
+    actuated joints (the passive ones get none), and the contact's slip distance. With
+    ``water``, the last stage's buoyancy, drag and added-mass terms go to
+    ``extras[0:3, n]``; ``tick_log[n]`` gets the passive joints' q and v, each contact
+    point's first CONTACT_LOG_WIDTH state columns and the slider's push, in that order.
 
-    ``reference`` (4, p): amplitude, frequency, phase, offset of the sinusoid. ``out``
-    (OUT_WIDTH + p,) int64: see OUT_*; a controller's failure leaves its status for the
-    caller to raise (the tick is not logged), a non-finite plant state ends the run after
-    the tick's log.
+    ``ref_kind`` REF_SINUSOID: ``reference`` (4, p) is the amplitude, frequency, phase and
+    offset; REF_HERMITE: ``ref_times``, ``ref_coeffs`` and ``ref_span`` (start, period) are
+    the table of :func:`~uwrctl_pin.sim.kernels.hermite_table`. The contact and slider
+    arrays are those of :func:`~uwrctl_pin.plants.leg_kernel.leg_rk4_stage` (empty when
+    absent). ``out`` (OUT_WIDTH + p,) int64: see OUT_*; a controller's failure leaves its
+    status for the caller to raise (the tick is not logged), a non-finite plant state ends
+    the run after the tick's log.
     """
     q_d, v_d, a_d = signals[0], signals[1], signals[2]
     tau_c, tau_actual, u = signals[3], signals[4], signals[5]
     bound = signals[6]
     amp, freq, phase, offset = reference[0], reference[1], reference[2], reference[3]
-    q, v = rk[RK_Q], rk[RK_V]
+    q_full, v_full = rk[RK_Q], rk[RK_V]
+    q, v = measured[0], measured[1]
+    p = actuated.shape[0]
     for n in range(start, stop):
         t = t_log[n]
         if n:
-            sinusoid(t, amp, freq, phase, offset, q_d, v_d, a_d)
+            if ref_kind == REF_SINUSOID:
+                sinusoid(t, amp, freq, phase, offset, q_d, v_d, a_d)
+            else:
+                hermite_table(t, ref_span[0], ref_span[1], ref_times, ref_coeffs, q_d, v_d,
+                              a_d)
+        for i in range(p):
+            q[i] = q_full[actuated[i]]
+            v[i] = v_full[actuated[i]]
         for c in range(segments.shape[0]):
             kind, first, end = segments[c, 0], segments[c, 1], segments[c, 2]
             params, work = c_params[c], c_work[c]
@@ -268,21 +294,35 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
             out[OUT_WIDTH + out[OUT_FLAGGED]] = n
             out[OUT_FLAGGED] += 1
         torque = rk[RK_TORQUE]
-        for i in range(u.shape[0]):
-            torque[i] = u[i]
+        for i in range(p):
+            torque[actuated[i]] = u[i]
         h = dt / substeps
         finite = True
         for _ in range(substeps):
             step_ok = True
             for i in range(4):
                 config = rk[RK_Q] if i == 0 else rk[RK_QS]
-                step_ok = water_aba_rk4_stage(i, h, rk, config, p_tables, p_consts, p_env,
-                                              p_work, p_parts)
+                step_ok = leg_rk4_stage(i, h, rk, config, p_tables, p_consts, p_env, p_work,
+                                        p_parts, contact_joints, contact_points, contact_law,
+                                        contact_plane, contact_state, slider, support)
             finite = step_ok and finite
+        advance_slip(contact_state, dt)
         if water:
             for r in range(3):
                 for i in range(p_parts.shape[1]):
                     extras[r, n, i] = p_parts[r, i]
+        col = 0
+        for i in range(passive.shape[0]):
+            tick_log[n, col] = q_full[passive[i]]
+            tick_log[n, passive.shape[0] + col] = v_full[passive[i]]
+            col += 1
+        col += passive.shape[0]
+        for c in range(contact_state.shape[0]):
+            for r in range(CONTACT_LOG_WIDTH):
+                tick_log[n, col] = contact_state[c, r]
+                col += 1
+        if slider.shape[0]:
+            tick_log[n, col] = support[0]
         if not finite:
             out[OUT_COMPLETED] = n + 1
             out[OUT_STOP] = STOP_PLANT

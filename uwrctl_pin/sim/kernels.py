@@ -1,4 +1,4 @@
-"""Compiled arithmetic of the closed loop: reference, actuators (2), log.
+"""Compiled arithmetic of the closed loop: references, actuators (2), log.
 
 See :mod:`uwrctl_pin._kernels`.
 """
@@ -10,8 +10,8 @@ from enum import IntEnum
 
 from .._kernels import jit
 
-__all__ = ["sinusoid", "actuate_and_log", "exponential_table", "LOG_ROWS", "LogRow", "CLIPPED",
-           "LEFT_ENVELOPE"]
+__all__ = ["sinusoid", "hermite_table", "actuate_and_log", "exponential_table", "LOG_ROWS",
+           "LogRow", "CLIPPED", "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
@@ -46,6 +46,35 @@ def sinusoid(t, amplitude, frequency, phase, offset, q_d, v_d, a_d):
         q_d[i] = amplitude[i] * sn + offset[i]
         v_d[i] = aw * cs
         a_d[i] = -aw * frequency[i] * sn
+
+
+@jit
+def hermite_table(t, start, period, times, coeffs, q, v, a):  # pragma: no cover - numba
+    """Evaluate a periodic table of quintic Hermite pieces at t into (q, v, a).
+
+    The gait reference's look-up (:class:`~uwrctl_pin.walking.reference.GaitReference`),
+    here so that the compiled engine's ticks run it too.
+
+    ``coeffs[k, j, i]``: coefficient of tau^j of joint i on node interval k, tau in [0, 1].
+    """
+    s = start + (t - start) % period
+    n = times.shape[0] - 1
+    lo, hi = 0, n - 1
+    while lo < hi:  # the interval [times[k], times[k+1]) holding s
+        mid = (lo + hi + 1) // 2
+        if times[mid] <= s:
+            lo = mid
+        else:
+            hi = mid - 1
+    k = lo
+    h = times[k + 1] - times[k]
+    tau = (s - times[k]) / h
+    for i in range(q.shape[0]):
+        c0, c1, c2 = coeffs[k, 0, i], coeffs[k, 1, i], coeffs[k, 2, i]
+        c3, c4, c5 = coeffs[k, 3, i], coeffs[k, 4, i], coeffs[k, 5, i]
+        q[i] = ((((c5 * tau + c4) * tau + c3) * tau + c2) * tau + c1) * tau + c0
+        v[i] = ((((5 * c5 * tau + 4 * c4) * tau + 3 * c3) * tau + 2 * c2) * tau + c1) / h
+        a[i] = (((20 * c5 * tau + 12 * c4) * tau + 6 * c3) * tau + 2 * c2) / (h * h)
 
 
 #: Flags returned by :func:`actuate_and_log`.

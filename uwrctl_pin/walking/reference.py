@@ -20,42 +20,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._kernels import jit
 from ..exceptions import GaitError, WorkspaceError
 from ..legs.leg import Leg
 from ..limits import MAX_GAIT_NODES
+from ..sim.kernels import hermite_table
 from ..sim.references import Reference
 from .foot import foot_task_basis, hip_origin, leg_with_foot
 from .ik import FootIK
 from .path import FootTrajectory
 
 __all__ = ["GaitReference", "mid_range_posture", "hermite_table", "hermite_coefficients"]
-
-
-@jit
-def hermite_table(t, start, period, times, coeffs, q, v, a):  # pragma: no cover - numba
-    """Evaluate a periodic table of quintic Hermite pieces at t into (q, v, a).
-
-    ``coeffs[k, j, i]``: coefficient of tau^j of joint i on node interval k, tau in [0, 1].
-    """
-    s = start + (t - start) % period
-    n = times.shape[0] - 1
-    lo, hi = 0, n - 1
-    while lo < hi:  # the interval [times[k], times[k+1]) holding s
-        mid = (lo + hi + 1) // 2
-        if times[mid] <= s:
-            lo = mid
-        else:
-            hi = mid - 1
-    k = lo
-    h = times[k + 1] - times[k]
-    tau = (s - times[k]) / h
-    for i in range(q.shape[0]):
-        c0, c1, c2 = coeffs[k, 0, i], coeffs[k, 1, i], coeffs[k, 2, i]
-        c3, c4, c5 = coeffs[k, 3, i], coeffs[k, 4, i], coeffs[k, 5, i]
-        q[i] = ((((c5 * tau + c4) * tau + c3) * tau + c2) * tau + c1) * tau + c0
-        v[i] = ((((5 * c5 * tau + 4 * c4) * tau + 3 * c3) * tau + 2 * c2) * tau + c1) / h
-        a[i] = (((20 * c5 * tau + 12 * c4) * tau + 6 * c3) * tau + 2 * c2) / (h * h)
 
 
 def hermite_coefficients(times: np.ndarray, Q: np.ndarray, V: np.ndarray,
@@ -202,6 +176,19 @@ class GaitReference(Reference):
         """Write (q_d, v_d, a_d) at t into preallocated float arrays (compiled look-up)."""
         hermite_table(float(t), self._start, self.period, self.times, self._coeffs,
                       q_d, v_d, a_d)
+
+    def kernel_form(self) -> dict[str, np.ndarray] | None:
+        """The Hermite table for a compiled engine, unless a subclass overrides the look-up.
+
+        ``{"times": (nodes,), "coeffs": (intervals, 6, p), "span": (start, period)}``: the
+        arguments of :func:`hermite_table` (start the first node's time [s]).
+        """
+        cls = type(self)
+        if cls.evaluate is not GaitReference.evaluate \
+                or cls.evaluate_into is not GaitReference.evaluate_into:
+            return None
+        return {"times": self.times, "coeffs": self._coeffs,
+                "span": np.array([self._start, self.period])}
 
     # ------------------------------------------------------------------ foot
     def foot_point(self, q: ArrayLike) -> np.ndarray:

@@ -35,7 +35,8 @@ from ...plants.kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stag
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
            "LINK_WIDTH", "ELEMENT_WIDTH", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
            "ENV_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage",
-           "aba_forward", "aba_solve", "aba_water_parts", "point_motion", "add_point_force"]
+           "aba_forward", "aba_solve", "aba_water_parts", "point_motion", "point_jacobian",
+           "add_point_force"]
 
 JOINT_REVOLUTE = 0
 JOINT_REVOLUTE_UNBOUNDED = 1
@@ -590,6 +591,30 @@ def point_motion(work, j, r0, r1, r2, out):
     out[4] = work[j, _VEL + 1] + cy
     out[5] = work[j, _VEL + 2] + cz
     return work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
+
+
+@_jit
+def point_jacobian(work, tables, j, p0, p1, p2, J):
+    """J (6, nv) of the world point p on joint j's body after :func:`aba_forward`.
+
+    Pinocchio's ``getFrameJacobian`` in ``LOCAL_WORLD_ALIGNED`` from the world-frame joint
+    Jacobian: for j and each of its ancestors k, the column ``(S_lin - p x S_ang, S_ang)``
+    of its motion subspace S_k (world frame at the origin); zero elsewhere. Joints of one
+    degree of freedom (a fixed-base tree).
+    """
+    for r in range(6):
+        for c in range(J.shape[1]):
+            J[r, c] = 0.0
+    k = j
+    while k > 0:
+        iv = tables[k, 3]
+        a0, a1, a2 = work[k, _S + 3], work[k, _S + 4], work[k, _S + 5]
+        c0, c1, c2 = _cross(p0, p1, p2, a0, a1, a2)
+        J[0, iv] = work[k, _S] - c0
+        J[1, iv] = work[k, _S + 1] - c1
+        J[2, iv] = work[k, _S + 2] - c2
+        J[3, iv], J[4, iv], J[5, iv] = a0, a1, a2
+        k = tables[k, 0]
 
 
 @_jit
