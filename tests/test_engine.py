@@ -1,6 +1,7 @@
 """The compiled engine of simulate gives the Python loop's logs, events and metrics.
 
-Every bundled scenario (air and water) and five random serial legs, every controller:
+Every bundled scenario (air, water and the walking rig) and five random serial legs, every
+controller:
 ``engine="compiled"`` and ``engine="python"`` agree to 1e-12 relative (each logged signal
 against its largest magnitude; every metric but the wall times). A part without a compiled
 form falls back to Python under ``auto`` and is named under ``compiled``; a subclass of a
@@ -141,17 +142,186 @@ def test_fault_and_violation_events_same(monkeypatch):
         assert_same_run(python, compiled, controller)
 
 
-def test_walking_rig_falls_back_and_is_refused(monkeypatch):
-    """The walking rig (a gait reference, a passive slider, contact) has no compiled form:
-    auto runs Python, compiled names the first part without one (the gait reference)."""
-    scenario = load_scenario("crab-walk")
+def _walking_variant(kind: str):
+    """crab-walk and the variants its options build: dry, on a still seabed, another leg."""
+    import tomllib
+    from pathlib import Path
+
+    from uwrctl_pin.scenario.spec import parse_scenario
+
+    if kind == "crab-walk":
+        return load_scenario("crab-walk")
+    if kind == "solo-rig":  # solo's front leg on the rig sized from its own stance, in air
+        from uwrctl_pin import example_robot_leg
+        from uwrctl_pin.walking.stance import default_stance, stance_gait
+
+        joints = ["FL_HFE", "FL_KFE"]
+        leg = example_robot_leg("solo", joints=joints, geometry=False)
+        gait = stance_gait(default_stance(leg), period=0.3)
+        data = {"name": "walk-solo", "leg": {"robot": "solo", "joints": joints},
+                "initial": {"q": [0.0] * leg.p},
+                "reference": {"amplitude": 0.0, "frequency": 1.0},
+                "performance": {"b1": 0.15, "b2": 1.0, "b3": 0.05},
+                "disturbance": {"type": "none"},
+                "simulation": {"duration": 1.0, "dt": 0.001, "substeps": 2},
+                "gait": {"step": gait.step, "height": gait.height, "period": 0.3,
+                         "nodes": 120},
+                "contact": {}, "rig": {}, "controller": {"name": "integral",
+                                                         "switching": "tanh"}}
+        scenario = dataclasses.replace(parse_scenario(data, "<solo-rig>"), leg=leg)
+    else:
+        path = Path(scenario_module.__file__).parent / "bundled" / "crab-walk.toml"
+        data = tomllib.loads(path.read_text())
+        if kind == "dry":
+            del data["water"]
+            data["rig"]["buoyancy"] = 0.0
+        else:  # "still": no treadmill
+            data["rig"]["treadmill"] = False
+        return parse_scenario(data, f"<crab-walk {kind}>")  # crab-walk's own start
+    reference = scenario.world["gait"].gait_reference(scenario.build_leg())
+    q0, v0 = reference.evaluate(0.0)[:2]
+    return dataclasses.replace(scenario, q0=q0, v0=v0)
+
+
+#: Where the logs agree to less than RTOL. With water the plant's stage is the Python
+#: plant's bit for bit (test_rig_stage_is_the_python_plant), so only the controller's model
+#: terms differ (the engine's CRBA/RNEA against Pinocchio's, ~1e-16): the integral PPTSMC on
+#: crab-walk amplifies them on one tick (t = 0.407 s, near s = 0) to 1.3e-11 relative in
+#: its torque (the state within 6e-15, every other tick within 1e-12). Dry, the Python plant
+#: solves with Pinocchio's aba, the compiled one with Featherstone's ABA in the world
+#: convention (round-off apart, as on the random legs), which the stiff contact amplifies:
+#: measured 2e-13 to 6e-13 on dry crab-walk and solo, up to 1.2e-12 from a start 1e-9 away.
+RIG_TOLERANCE = {("crab-walk", "integral"): 1e-10, "dry": 1e-10, "solo-rig": 1e-10}
+
+
+@pytest.mark.parametrize("kind", ["crab-walk", "dry", "still", "solo-rig"])
+def test_walking_rig_same_run(monkeypatch, kind):
+    """The walking rig (a gait's Hermite reference, the passive slider, Hunt-Crossley
+    contact with the treadmill, the rig's stop and buoyancy, water) runs compiled under auto
+    and gives the Python loop's logs, contact and rig extras, events and metrics."""
+    scenario = _walking_variant(kind)
+    for controller in CONTROLLERS:
+        python, compiled = _both(monkeypatch, scenario, controller=controller, duration=0.6)
+        assert {"contact_force", "contact_slip", "rig_support_force",
+                "passive_q"} <= set(compiled.extras), kind
+        assert_same_run(python, compiled, f"{kind} / {controller}",
+                        RIG_TOLERANCE.get((kind, controller), RIG_TOLERANCE.get(kind, RTOL)))
     monkeypatch.setattr(scenario_module, "simulate", simulate)
-    result = run_scenario(scenario, duration=0.05)
+    assert run_scenario(scenario, duration=0.05).info["engine"] == "compiled"
+
+
+@pytest.mark.parametrize("medium", ["water", "dry"])
+def test_rig_stage_is_the_python_plant(medium):
+    """The compiled RK4 stage (ABA with water, the contact's J^T f, the slider) steps the
+    crab-walk plant as the Python PinocchioPlant does under random torques: bit for bit with
+    water (the same arithmetic), to round-off dry (Pinocchio's aba there)."""
+    from uwrctl_pin.effects.water.kernel import ENV_WIDTH, WORK_WIDTH
+    from uwrctl_pin.plants import kernels as pk
+    from uwrctl_pin.plants.leg_kernel import advance_slip, leg_rk4_stage
+    from uwrctl_pin.scenario.world import build_plant
+
+    scenario = _walking_variant("crab-walk" if medium == "water" else "dry")
+    leg = scenario.build_leg()
+    plants = [build_plant(scenario.world, leg, scenario.settings) for _ in range(2)]
+    for plant in plants:
+        plant.reset(0.0, scenario.q0, scenario.v0)
+    python, compiled = plants
+    forms = {effect.name: effect.kernel_form() for effect in compiled.effects}
+    model = compiled.leg.model
+    if medium == "water":
+        stage = [forms["water"][k] for k in ("tables", "consts", "env", "work", "parts")]
+    else:
+        jinfo, jconst = joint_tables(model)
+        tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
+                              np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
+        env = np.zeros(ENV_WIDTH)
+        env[1:4] = model.gravity.linear
+        stage = [tables, consts, env, np.zeros((model.njoints, WORK_WIDTH)),
+                 np.zeros((4, model.nv))]
+    contact, rig = forms["contact"], forms["rig"]
+    rk = compiled.kernel_form()["rk"]
+    rng = np.random.default_rng(0)
+    dt, substeps = scenario.settings.dt, compiled.substeps
+    touched = 0
+    for n in range(400):
+        tau = rng.uniform(-3.0, 3.0, compiled.p)
+        python.step(n * dt, tau, dt)
+        rk[pk.RK_TORQUE, compiled.actuated_index] = tau
+        for _ in range(substeps):
+            for i in range(4):
+                leg_rk4_stage(i, dt / substeps, rk, rk[pk.RK_Q if i == 0 else pk.RK_QS],
+                              *stage, *(contact[k] for k in ("joints", "points", "law",
+                                                             "plane", "state")),
+                              rig["slider"], rig["state"])
+        advance_slip(contact["state"], dt)
+        touched += python.signals()["contact_normal_force"][0] > 0
+    assert touched > 100  # the foot pressed on the seabed, the stop or the load acted
+    expected, got = python.signals(), compiled.signals()
+    states = zip(python.full_state, compiled.full_state, strict=True)
+    if medium == "water":
+        for a, b in states:
+            np.testing.assert_array_equal(a, b)
+        for name, value in expected.items():
+            np.testing.assert_array_equal(value, got[name], err_msg=name)
+    else:
+        for a, b in states:
+            assert _relative(a, b) <= RTOL
+        for name, value in expected.items():
+            assert _relative(value, got[name]) <= 1e-11, name
+
+
+def test_walking_rig_subclasses_fall_back_and_are_refused(monkeypatch):
+    """A subclass of the contact effect, the rig's slider or the gait reference is never
+    bypassed: auto runs Python (its own methods run), compiled names it."""
+    import uwrctl_pin.scenario.sections.walking as walking_section
+    from uwrctl_pin.effects.contact import SeabedContact
+    from uwrctl_pin.effects.rig import RigSlider
+    from uwrctl_pin.scenario.world import build_plant, world_reference
+    from uwrctl_pin.walking.reference import GaitReference
+
+    calls = []
+
+    class CountedContact(SeabedContact):
+        def generalized_force(self, *args):
+            calls.append(1)
+            return super().generalized_force(*args)
+
+    class StifferStop(RigSlider):
+        def generalized_force(self, *args):
+            return 2.0 * super().generalized_force(*args)
+
+    scenario = load_scenario("crab-walk")
+    for name, cls in (("contact", CountedContact), ("rig", StifferStop)):
+        with monkeypatch.context() as patch:
+            patch.setattr(walking_section, cls.__mro__[1].__name__, cls)
+            patch.setattr(scenario_module, "simulate", simulate)
+            result = run_scenario(scenario, duration=0.05)
+            assert result.info["engine"] == "python"
+            patch.setattr(scenario_module, "simulate",
+                          functools.partial(simulate, engine="compiled"))
+            with pytest.raises(EngineUnavailableError,
+                               match=f"effect '{name}' \\({cls.__name__}\\)"):
+                run_scenario(scenario, duration=0.05)
+    assert len(calls) >= 4 * 2 * 50  # every stage of every tick of the auto run
+
+    class Lifted(GaitReference):
+        def evaluate_into(self, t, q_d, v_d, a_d):
+            super().evaluate_into(t, q_d, v_d, a_d)
+            q_d += 0.001
+
+    leg = scenario.build_leg()
+    gait = world_reference(scenario.world, leg, scenario.reference)
+    lifted = Lifted(leg, gait.path, nodes=40)  # the default foot: the tip, as the gait
+    controller = scenario.make_controller(None)
+    settings = SimulationSettings(duration=0.05, substeps=2)
+    result = simulate(controller, lifted, scenario.q0, scenario.v0, settings=settings,
+                      plant=build_plant(scenario.world, leg, settings))
     assert result.info["engine"] == "python"
-    monkeypatch.setattr(scenario_module, "simulate", functools.partial(simulate,
-                                                                       engine="compiled"))
-    with pytest.raises(EngineUnavailableError, match="reference GaitReference"):
-        run_scenario(scenario, duration=0.05)
+    assert np.allclose(result.q_d[3], gait.evaluate(result.t[3])[0] + 0.001, atol=1e-4)
+    with pytest.raises(EngineUnavailableError, match="reference Lifted"):
+        simulate(scenario.make_controller(None), lifted, scenario.q0, scenario.v0,
+                 settings=settings, plant=build_plant(scenario.world, leg, settings),
+                 engine="compiled")
 
 
 def _random_legs():
@@ -378,9 +548,10 @@ def test_two_controllers_on_one_plant_are_two_legs():
 
 
 def test_one_compiled_specialisation_serves_every_single_leg_run():
-    """Nothing is recompiled per run: every controller, air and water, another leg and a
-    perturbed sweep run reuse the one specialisation of run_ticks the first run made (or
-    loaded from numba's cache)."""
+    """Nothing is recompiled per run: every controller, air and water, another leg, the
+    walking rig (a gait's Hermite table, the slider, contact) and a perturbed sweep run
+    reuse the one specialisation of run_ticks the first run made (or loaded from numba's
+    cache)."""
     from pathlib import Path
 
     from uwrctl_pin.sweep import runner as sweep
@@ -396,7 +567,7 @@ def test_one_compiled_specialisation_serves_every_single_leg_run():
     assert first.info["engine"] == "compiled"
     made = set(ek.run_ticks.signatures)
     assert len(made - before) <= 1
-    for name in ("paper-4.1", "paper-4.3-water", "crab-leg-water"):
+    for name in ("paper-4.1", "paper-4.3-water", "crab-leg-water", "crab-walk"):
         for controller in CONTROLLERS:
             result = run_scenario(short(name), controller=controller)
             assert result.info["engine"] == "compiled", (name, controller)
