@@ -185,13 +185,14 @@ def _walking_variant(kind: str):
 
 #: Where the logs agree to less than RTOL. With water the plant's stage is the Python
 #: plant's bit for bit (test_rig_stage_is_the_python_plant), so only the controller's model
-#: terms differ (the engine's CRBA/RNEA against Pinocchio's, ~1e-16): the integral PPTSMC on
-#: crab-walk amplifies them on one tick (t = 0.407 s, near s = 0) to 1.3e-11 relative in
-#: its torque (the state within 6e-15, every other tick within 1e-12). Dry, the Python plant
-#: solves with Pinocchio's aba, the compiled one with Featherstone's ABA in the world
-#: convention (round-off apart, as on the random legs), which the stiff contact amplifies:
-#: measured 2e-13 to 6e-13 on dry crab-walk and solo, up to 1.2e-12 from a start 1e-9 away.
-RIG_TOLERANCE = {("crab-walk", "integral"): 1e-10, "dry": 1e-10, "solo-rig": 1e-10}
+#: terms differ (the engine's CRBA/RNEA against Pinocchio's crba and nonLinearEffects,
+#: ~1e-16): the integral PPTSMC on crab-walk amplifies them on one tick (t = 0.407 s, near
+#: s = 0) to 1.3e-11 relative in its torque and 2.8e-11 in the slip speed (the state within
+#: 6e-15, every other tick within 1e-12). Dry, the Python plant solves with Pinocchio's aba
+#: and the compiled one with Featherstone's ABA in the world convention (round-off apart, as
+#: on the random legs); measured here within 7.7e-13 (solo, ASMC), so RTOL holds with
+#: little margin (1.2e-12 was seen on dry crab-walk from a start 1e-9 away).
+RIG_TOLERANCE = {("crab-walk", "integral"): 1e-10}
 
 
 @pytest.mark.parametrize("kind", ["crab-walk", "dry", "still", "solo-rig"])
@@ -205,7 +206,7 @@ def test_walking_rig_same_run(monkeypatch, kind):
         assert {"contact_force", "contact_slip", "rig_support_force",
                 "passive_q"} <= set(compiled.extras), kind
         assert_same_run(python, compiled, f"{kind} / {controller}",
-                        RIG_TOLERANCE.get((kind, controller), RIG_TOLERANCE.get(kind, RTOL)))
+                        RIG_TOLERANCE.get((kind, controller), RTOL))
     monkeypatch.setattr(scenario_module, "simulate", simulate)
     assert run_scenario(scenario, duration=0.05).info["engine"] == "compiled"
 
@@ -270,7 +271,7 @@ def test_rig_stage_is_the_python_plant(medium):
             assert _relative(value, got[name]) <= 1e-11, name
 
 
-def test_walking_rig_subclasses_fall_back_and_are_refused(monkeypatch):
+def test_walking_rig_falls_back_and_is_refused(monkeypatch):
     """A subclass of the contact effect, the rig's slider or the gait reference is never
     bypassed: auto runs Python (its own methods run), compiled names it."""
     import uwrctl_pin.scenario.sections.walking as walking_section

@@ -166,7 +166,7 @@ class RigSlider(PlantEffect):
         """Buoyancy of the load plus the stop's push (never a pull)."""
         i = self._index
         support = stop_support(float(q[self._q_index]), float(v[i]), self.stop,
-                               float(self.stop_stiffness), self._damping)
+                               float(self.stop_stiffness or 0.0), self._damping)
         self._support[0] = support
         self._force[i] = self._lift + support
         return self._force
@@ -184,7 +184,8 @@ class RigSlider(PlantEffect):
                                                     "added_inertia", "advance", "signals")):
             return None
         return {"slider": np.array([self._q_index, self._index, self.stop,
-                                    float(self.stop_stiffness), self._damping, self._lift],
+                                    float(self.stop_stiffness or 0.0), self._damping,
+                                    self._lift],
                                    dtype=float),
                 "state": self._support}
 

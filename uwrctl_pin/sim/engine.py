@@ -296,9 +296,9 @@ def _effect_forms(plant: PinocchioPlant) -> dict[str, tuple[Any, dict]] | Engine
     found: dict[str, tuple[Any, dict]] = {}
     for effect in plant.effects:
         form = getattr(effect, "kernel_form", lambda: None)()
-        kind = next((kind for key, kind in _EFFECT_KINDS
-                     if isinstance(form, dict) and key in form), None)
-        if kind is None:
+        kind = next((kind for key, kind in _EFFECT_KINDS if key in form), None) \
+            if isinstance(form, dict) else None
+        if kind is None or not isinstance(form, dict):
             return _refuse(f"the plant's effect '{effect.name}' ({type(effect).__name__})")
         if kind in found:
             return _refuse(f"the plant's effects '{found[kind][0].name}' and "
@@ -413,6 +413,8 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
         + (1 if run.slider[0].size else 0)
     tick_log = np.full((steps, width), np.nan)
     times, coeffs, span = run.hermite
+    k_joints, k_points, k_law, k_plane, k_state = run.contact
+    slider, support = run.slider
 
     def ticks(start: int, stop: int) -> int:
         return ek.run_ticks(start, stop, dt, t_log, run.reference, signals, run.segments,
@@ -421,8 +423,8 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
                             bias_table, run.gain, logs, violated, run.rk, run.substeps,
                             tables, consts, env, work, parts, run.water is not None,
                             extras, out, run.reference_kind, times, coeffs, span,
-                            run.actuated, run.measured, *run.contact, *run.slider,
-                            run.passive, tick_log)
+                            run.actuated, run.measured, k_joints, k_points, k_law, k_plane,
+                            k_state, slider, support, run.passive, tick_log)
 
     if not watched:
         ticks(0, steps)
