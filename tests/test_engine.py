@@ -211,6 +211,21 @@ def test_walking_rig_same_run(monkeypatch, kind):
     assert run_scenario(scenario, duration=0.05).info["engine"] == "compiled"
 
 
+def test_walking_rig_fault_events_same(monkeypatch):
+    """A fault (2) beyond what the laws absorb on the rig: a PPTSMC run ends at the same tick
+    with the same events (its failed tick replayed on the actuated joints, not the
+    slider), ASMC logs the same bound violations."""
+    fault = dataclasses.replace(load_scenario("paper-4.3").faults[0], onset=0.2,
+                                effectiveness=0.02, bias=(0.0, 5.0, -5.0))
+    harsh = dataclasses.replace(load_scenario("crab-walk"), faults=(fault,))
+    for controller in ("nonsingular", "asmc"):
+        python, compiled = _both(monkeypatch, harsh, controller=controller, duration=0.5)
+        kinds = {e.kind for e in python.events}
+        assert "bound_violation" in kinds, controller
+        assert ("tracking_lost" in kinds) == (controller == "nonsingular"), controller
+        assert_same_run(python, compiled, controller)
+
+
 @pytest.mark.parametrize("medium", ["water", "dry"])
 def test_rig_stage_is_the_python_plant(medium):
     """The compiled RK4 stage (ABA with water, the contact's J^T f, the slider) steps the
