@@ -117,8 +117,8 @@ class Gains:
         try:
             # A sweep builds the same few gain sets in every run: frozen, so shared. The
             # key holds each value's type: True == 1, but True is refused and 1 is not.
-            return _gains_with(cls, base, tuple(sorted((k, type(v), v)
-                                                       for k, v in overrides.items())))
+            key = tuple(sorted((k, type(v), v) for k, v in overrides.items()))
+            return _gains_with(cast(Any, cls), base, key)
         except TypeError:  # an unhashable value: validated (and refused) uncached
             return dataclasses.replace(base if base is not None else cls(), **overrides)
 

@@ -290,8 +290,8 @@ class GaitSchedule:
             land.append(lo + swing)
         # One instant for event times a rounding apart (module constant _SNAP).
         events = np.unique(np.concatenate([*lift, *land]))
-        keep = np.concatenate([[True], np.diff(events) > _SNAP]) if events.size else []
-        canon = events[keep] if events.size else events
+        canon = events[np.concatenate([[True], np.diff(events) > _SNAP])] if events.size \
+            else events
 
         def snap(x: np.ndarray) -> np.ndarray:
             if not canon.size:  # a plan no longer than its settle time: no step at all
