@@ -16,6 +16,7 @@ demo: $(STAMP)
 	$(VENV)/bin/uwrctl demo --out results
 
 test: $(STAMP)
+	$(PY) tools/warm_kernels.py
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
