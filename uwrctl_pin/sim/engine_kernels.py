@@ -31,7 +31,7 @@ from ..control.law_kernels import (
     nonsingular_tick,
 )
 from ..effects.contact import STATE_POSITION
-from ..effects.water.kernel import placements
+from ..effects.water.kernel import placements, water_aba_rk4_stage
 from ..plants.kernels import RK_Q, RK_QS, RK_TORQUE, RK_V
 from ..plants.leg_kernel import advance_slip, leg_rk4_stage
 from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, hermite_table, sinusoid
@@ -259,6 +259,7 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
     q_full, v_full = rk[RK_Q], rk[RK_V]
     q, v = measured[0], measured[1]
     p = actuated.shape[0]
+    rigged = contact_joints.shape[0] > 0 or slider.shape[0] > 0
     for n in range(start, stop):
         t = t_log[n]
         if n:
@@ -304,11 +305,17 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
             step_ok = True
             for i in range(4):
                 config = rk[RK_Q] if i == 0 else rk[RK_QS]
-                step_ok = leg_rk4_stage(i, h, rk, config, p_tables, p_consts, p_env, p_work,
-                                        p_parts, contact_joints, contact_points, contact_law,
-                                        contact_plane, contact_state, slider, support)
+                if rigged:
+                    step_ok = leg_rk4_stage(i, h, rk, config, p_tables, p_consts, p_env,
+                                            p_work, p_parts, contact_joints, contact_points,
+                                            contact_law, contact_plane, contact_state, slider,
+                                            support)
+                else:  # the same stage without contact or slider, without their branches
+                    step_ok = water_aba_rk4_stage(i, h, rk, config, p_tables, p_consts,
+                                                  p_env, p_work, p_parts)
             finite = step_ok and finite
-        advance_slip(contact_state, dt)
+        if rigged:
+            advance_slip(contact_state, dt)
         if water:
             for r in range(3):
                 for i in range(p_parts.shape[1]):
