@@ -363,12 +363,14 @@ def demo_command(args: argparse.Namespace) -> int:
     outputs.write_run(walk, out / "crab-walk-integral")
     outputs.write_run(run_scenario("paper-4.3-water", progress=ProgressBar(  # docs/underwater.md
         "paper-4.3-water nonsingular", args.quiet)), out / "paper-4.3-water-nonsingular")
-    from .robot_walk import walk_command  # the crab robot walks (docs/crab-robot.md)
+    from .robot_walk import add_walk_arguments, walk_command  # docs/crab-robot.md
 
-    walk_command(argparse.Namespace(
-        scenario="crab-robot-rough", list=False, controller=None, gait=None, speed=None,
-        direction=None, turn=None, terrain=None, current=None, duration=10.0,
-        feedforward=None, out=str(out / "crab-robot-rough"), no_replay=args.no_html))
+    # `uwrctl walk crab-robot-rough --duration 10 ...`, through its own parser (its defaults)
+    walk_parser = argparse.ArgumentParser(prog="uwrctl walk")
+    add_walk_arguments(walk_parser)
+    walk_command(walk_parser.parse_args(
+        ["crab-robot-rough", "--duration", "10", "--out", str(out / "crab-robot-rough")]
+        + (["--no-replay"] if args.no_html else [])))
     if not args.no_html and replay_source is not None:
         from ..viewer import export_replay
 
