@@ -21,11 +21,13 @@ JSON is strict: a non-finite number (an infinite T0, a NaN) is written as ``null
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
 import re
 import shutil
+import stat
 import tempfile
 import zipfile
 import zlib
@@ -109,11 +111,26 @@ def write_json(data: dict[str, Any], path: str | os.PathLike) -> Path:
 
 
 def _is_replaceable(folder: Path, markers: tuple[str, ...]) -> bool:
-    """An empty folder, or one holding a file this package writes there."""
-    if not folder.is_dir():
-        return False
-    entries = {entry.name for entry in folder.iterdir()}
-    return not entries or any(name in entries for name in markers)
+    """An empty folder, or one holding a file this package writes there (or no folder).
+
+    A concurrent writer may move the folder aside and delete it while it is listed (its
+    files then seem to be missing): a listing counts only if the same folder is still there
+    after it, else it is taken again.
+    """
+    for _ in range(20):
+        try:
+            before = folder.stat()
+            if not stat.S_ISDIR(before.st_mode):
+                return False
+            entries = {entry.name for entry in os.scandir(folder)}
+            after = folder.stat()
+        except FileNotFoundError:
+            if not folder.exists():
+                return True  # gone meanwhile: nothing of the user's to keep
+            continue
+        if (before.st_dev, before.st_ino) == (after.st_dev, after.st_ino):
+            return not entries or any(name in entries for name in markers)
+    return False
 
 
 @contextlib.contextmanager
@@ -187,7 +204,9 @@ def _swap(stage: Path, out: Path) -> None:
             os.rename(stage, out)
             return
         except OSError as exc:
-            if not out.exists():
+            # A concurrent writer's folder took the place (and may be gone again already,
+            # moved aside by a third): look again. Any other error is the caller's.
+            if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                 raise
             last = exc
         finally:
