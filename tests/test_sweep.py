@@ -389,3 +389,27 @@ def test_cli_rerun_and_summary_only(tmp_path, serial_table, capsys):
     assert (out / "run-3" / "errors.png").is_file()
     assert main(["sweep", str(spec_path), "--out", str(out), "--summary-only"]) == 0
     assert "24 / 24 runs; summary:" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("execution", ["serial", "auto"])
+def test_a_run_that_raises_is_an_error_row_here_too(tmp_path, monkeypatch, execution):
+    """In this process as on Dask (a task Dask gives up on): the run's row says error."""
+    real = runner.run_scenario
+
+    def flaky(scenario, controller=None, **kwargs):
+        if controller == "asmc":
+            raise TypeError("a bug in a user's part")
+        return real(scenario, controller=controller, **kwargs)
+
+    monkeypatch.setattr(runner, "run_scenario", flaky)
+    outcome = sweep(parse_sweep_spec(_spec_data(samples=2, duration=0.1)), tmp_path / "out",
+                    execution=execution, progress=False, summary=False)
+    rows = outcome.table.to_pylist()
+    assert outcome.ran == len(rows) == 8  # 2 samples x 2 payloads x 2 controllers
+    for row in rows:
+        if row["controller"] == "asmc":
+            assert row["status"] == "error", row
+            assert row["message"] == "TypeError: a bug in a user's part"
+        else:
+            assert row["status"] in ("completed", "tracking_lost"), row
+        assert row["wall_time"] >= 0

@@ -529,7 +529,12 @@ def _rows(spec: SweepSpec, todo: list[int], dask: _Dask, mode: Execution,
     while position < len(todo) and (
             mode is Execution.SERIAL
             or (mode is Execution.AUTO and stays_in_process(here, len(todo) - position))):
-        row = _task(spec, todo[position])
+        started = time.perf_counter()
+        try:
+            row = _task(spec, todo[position])
+        except Exception as exc:  # noqa: BLE001 - as a run Dask gives up on: its row says so
+            row = _failed_row(spec, todo[position], exc)
+            row["wall_time"] = time.perf_counter() - started
         position += 1
         here.append(float(row["wall_time"]))
         yield row
