@@ -33,7 +33,7 @@ per joint; the Python side refuses any other layout).
 
 from __future__ import annotations
 
-from .._kernels import OK, jit
+from .._kernels import OK, inline, jit
 from ..control.law_kernels import Head, Row
 from ..control.performance_kernels import exponential_bound
 from ..plants.robot_kernel import robot_step
@@ -133,6 +133,13 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
         scalars[LANDING_ACTIVE] = 1.0 if active else 0.0
 
 
+@inline
+def _leg_step(i, offset, rate, acc, scalars):  # pragma: no cover - numba
+    """Leg i's vertical foot step in the body and its rates: its offset less the body's."""
+    return (offset[i] - scalars[LANDING_BODY], rate[i] - scalars[LANDING_RATE],
+            acc[i] - scalars[LANDING_ACC])
+
+
 @jit
 def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
                         request):  # pragma: no cover - numba
@@ -143,9 +150,7 @@ def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
     if scalars[LANDING_ACTIVE] == 0.0:
         return False
     for i in range(offset.shape[0]):
-        dz = offset[i] - scalars[LANDING_BODY]
-        dzd = rate[i] - scalars[LANDING_RATE]
-        dzdd = acc[i] - scalars[LANDING_ACC]
+        dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
         if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
             continue
         if abs(t - column_time[i]) >= recompute:
@@ -161,9 +166,7 @@ def landing_apply(segments, offset, rate, acc, scalars, columns, q_d, v_d,
     if scalars[LANDING_ACTIVE] == 0.0:
         return
     for i in range(offset.shape[0]):
-        dz = offset[i] - scalars[LANDING_BODY]
-        dzd = rate[i] - scalars[LANDING_RATE]
-        dzdd = acc[i] - scalars[LANDING_ACC]
+        dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
         if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
             continue
         first, end = segments[i, 1], segments[i, 2]
