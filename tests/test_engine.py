@@ -231,9 +231,10 @@ def test_rig_stage_is_the_python_plant(medium):
     """The compiled RK4 stage (ABA with water, the contact's J^T f, the slider) steps the
     crab-walk plant as the Python PinocchioPlant does under random torques: bit for bit with
     water (the same arithmetic), to round-off dry (Pinocchio's aba there)."""
+    from uwrctl_pin.effects.contact import advance_slip
     from uwrctl_pin.effects.water.kernel import ENV_WIDTH, WORK_WIDTH
     from uwrctl_pin.plants import kernels as pk
-    from uwrctl_pin.plants.leg_kernel import advance_slip, leg_rk4_stage
+    from uwrctl_pin.plants.leg_kernel import leg_rk4_stage
     from uwrctl_pin.scenario.world import build_plant
 
     scenario = _walking_variant("crab-walk" if medium == "water" else "dry")

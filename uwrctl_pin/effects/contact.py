@@ -44,8 +44,8 @@ from ..exceptions import FootFrameError, ParameterError
 from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
 __all__ = ["Seabed", "ContactModel", "SeabedContact", "contact_sized_for_load", "point_force",
-           "accumulate_point", "CONTACT_STATE_WIDTH", "STATE_FORCE", "STATE_NORMAL_FORCE",
-           "STATE_DEPTH", "STATE_SLIP_SPEED", "STATE_SLIP", "STATE_POSITION"]
+           "accumulate_point", "advance_slip", "CONTACT_STATE_WIDTH", "STATE_FORCE",
+           "STATE_NORMAL_FORCE", "STATE_DEPTH", "STATE_SLIP_SPEED", "STATE_SLIP", "STATE_POSITION"]
 
 #: Columns of a contact point's state row (:meth:`SeabedContact.kernel_form` ``state``):
 #: force (3) [N, world], normal force [N], depth [m] (negative above the seabed), slip speed
@@ -103,6 +103,16 @@ def accumulate_point(J, p, v, height, normal, ground_velocity, stiffness, dampin
         for c in range(nv):
             out[c] += J[0, c] * force[0] + J[1, c] * force[1] + J[2, c] * force[2]
     return depth, fn, speed
+
+
+@jit
+def advance_slip(state, dt):  # pragma: no cover - numba
+    """The slip distance after a tick of dt [s]: each point's slip speed times dt added.
+
+    ``state`` (k, CONTACT_STATE_WIDTH): the points' rows (:meth:`SeabedContact.kernel_form`).
+    """
+    for c in range(state.shape[0]):
+        state[c, STATE_SLIP] += state[c, STATE_SLIP_SPEED] * dt
 
 
 def _real_array(value: Any) -> np.ndarray | None:
@@ -308,8 +318,8 @@ class SeabedContact(PlantEffect):
         return out
 
     def advance(self, t: float, dt: float) -> None:
-        """Accumulate the slip distance of the points in contact."""
-        self._state[:, STATE_SLIP] += self._state[:, STATE_SLIP_SPEED] * dt
+        """Accumulate the slip distance of the points in contact (:func:`advance_slip`)."""
+        advance_slip(self._state, dt)
 
     def signals(self) -> dict[str, np.ndarray]:
         """Contact force, normal force, penetration, slip speed and distance, position."""

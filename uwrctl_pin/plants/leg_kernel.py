@@ -38,7 +38,6 @@ from ..effects.contact import (
     STATE_FORCE,
     STATE_NORMAL_FORCE,
     STATE_POSITION,
-    STATE_SLIP,
     STATE_SLIP_SPEED,
     accumulate_point,
 )
@@ -52,7 +51,7 @@ from ..effects.water.kernel import (
 )
 from .kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stage
 
-__all__ = ["leg_rk4_stage", "contact_forces", "advance_slip"]
+__all__ = ["leg_rk4_stage", "contact_forces"]
 
 _F, _P = STATE_FORCE, STATE_POSITION
 
@@ -83,13 +82,6 @@ def contact_forces(v, tables, work, joints, points, law, plane, state,
         row[STATE_DEPTH] = depth
         row[STATE_NORMAL_FORCE] = fn
         row[STATE_SLIP_SPEED] = speed
-
-
-@jit
-def advance_slip(state, dt):  # pragma: no cover - numba
-    """The slip distance after a tick of dt [s]: each point's slip speed times dt added."""
-    for c in range(state.shape[0]):
-        state[c, STATE_SLIP] += state[c, STATE_SLIP_SPEED] * dt
 
 
 @jit

@@ -30,10 +30,10 @@ from ..control.law_kernels import (
     integral_tick,
     nonsingular_tick,
 )
-from ..effects.contact import STATE_POSITION
+from ..effects.contact import STATE_POSITION, advance_slip
 from ..effects.water.kernel import placements, water_aba_rk4_stage
 from ..plants.kernels import RK_Q, RK_QS, RK_TORQUE, RK_V
-from ..plants.leg_kernel import advance_slip, leg_rk4_stage
+from ..plants.leg_kernel import leg_rk4_stage
 from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, hermite_table, sinusoid
 
 __all__ = ["KIND_NONSINGULAR", "KIND_INTEGRAL", "KIND_ASMC", "KIND_AFTSMC", "KIND_CTPD",
