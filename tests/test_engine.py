@@ -118,6 +118,98 @@ def test_model_terms_are_pinocchios(model):
         assert np.allclose(bias, nle, rtol=0, atol=1e-13 * np.max(np.abs(nle)))
 
 
+@pytest.mark.parametrize("model", [paper_leg().model, serial_leg(12, axes="zyx").model,
+                                   _slider_arm()], ids=["paper", "chain12", "slider-arm"])
+def test_terms_from_the_plants_forward_pass_are_the_same_bits(model):
+    """A lone controller on the plant's own model takes its M and C qd + g from the plant's
+    forward pass (aba_forward_terms, then the backward pass of mass_and_bias): the same
+    bits as mass_and_bias's own, and the plant's forward pass is unchanged by it."""
+    from uwrctl_pin.effects.water.kernel import (
+        ENV_WIDTH,
+        WORK_WIDTH,
+        aba_forward,
+        aba_forward_terms,
+    )
+
+    jinfo, jconst = joint_tables(model)
+    tables, consts = pack(jinfo, jconst, np.zeros((0, 3), dtype=np.int64),
+                          np.zeros((0, LINK_WIDTH)), np.zeros((0, ELEMENT_WIDTH)))
+    nv, nj = model.nv, model.njoints
+    gravity = model.gravity.linear.copy()
+    env = np.zeros(ENV_WIDTH)
+    env[1:4] = gravity
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q, v = rng.uniform(-2, 2, nv), rng.uniform(-3, 3, nv)
+        own, shared = np.zeros((nj, ek.MODEL_WIDTH)), np.full((nj, ek.MODEL_WIDTH), np.nan)
+        M, bias = np.zeros((nv, nv)), np.zeros(nv)
+        ek.mass_and_bias(q, v, tables, consts, gravity, own, M, bias)
+        plain, with_terms = np.zeros((nj, WORK_WIDTH)), np.zeros((nj, WORK_WIDTH))
+        aba_forward(v, q, tables, consts, env.copy(), plain)
+        aba_forward_terms(v, q, tables, consts, env.copy(), with_terms, shared)
+        np.testing.assert_array_equal(with_terms, plain)
+        M2, bias2 = np.full((nv, nv), np.nan), np.full(nv, np.nan)
+        ek.model_terms_backward(tables, consts, shared, M2, bias2)
+        np.testing.assert_array_equal(M2, M)
+        np.testing.assert_array_equal(bias2, bias)
+
+
+def test_terms_are_shared_only_with_the_plants_own_model(monkeypatch):
+    """The shared forward pass is taken on the nominal plant (air and water), not on a
+    perturbed plant (a sweep's), another gravity or the walking rig; taking it changes no
+    bit of a run."""
+    import uwrctl_pin.sim.simulator as simulator_module
+    from uwrctl_pin.effects.water import WaterEffect, water_preset
+    from uwrctl_pin.plants.pinocchio import PinocchioPlant
+    from uwrctl_pin.sim import engine as engine_module
+
+    leg = paper_leg()
+
+    def in_water() -> PinocchioPlant:
+        return PinocchioPlant(leg, effects=[WaterEffect(water_preset("seawater",
+                                                                     (0.3, 0.0, 0.0)))])
+    scenario = generic_scenario(leg, duration=0.3, fault_time=0.15)
+
+    def shares(plant) -> bool:
+        run = engine_module.compiled_run(scenario.make_controller("nonsingular"),
+                                         scenario.reference, scenario.disturbance, plant)
+        return run.shared_terms
+
+    assert shares(PinocchioPlant(leg)) and shares(in_water())
+    heavier, tilted = leg.model.copy(), leg.model.copy()
+    inertia = heavier.inertias[2]
+    heavier.inertias[2] = pin.Inertia(inertia.mass * 1.1, inertia.lever, inertia.inertia)
+    tilted.gravity.linear = np.array([0.5, 0.0, -9.8])
+    assert not shares(PinocchioPlant(leg.with_model(heavier)))
+    assert not shares(PinocchioPlant(leg.with_model(tilted)))
+    seen = []
+
+    def recording(run, *args, **kwargs):
+        seen.append(run.shared_terms)
+        return engine_module.run_compiled(run, *args, **kwargs)
+
+    monkeypatch.setattr(simulator_module, "run_compiled", recording)
+    rig = load_scenario("crab-walk")
+    run_scenario(dataclasses.replace(rig, settings=dataclasses.replace(rig.settings,
+                                                                         duration=0.01)))
+    assert seen == [False]
+    monkeypatch.undo()
+
+    def run(share: bool):
+        if not share:
+            monkeypatch.setattr(engine_module, "_shares_terms", lambda *args: False)
+        result = simulate(scenario.make_controller("integral"), scenario.reference,
+                          scenario.q0, scenario.v0, settings=scenario.settings,
+                          faults=scenario.faults, disturbance=scenario.disturbance,
+                          plant=in_water(), engine="compiled")
+        monkeypatch.undo()
+        return result
+
+    shared, own = run(True), run(False)
+    for name in SIGNALS:
+        np.testing.assert_array_equal(getattr(shared, name), getattr(own, name), err_msg=name)
+
+
 @pytest.mark.parametrize("name", ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.1-water",
                                   "paper-4.3-water", "crab-leg-water"])
 def test_bundled_scenarios_same_run(monkeypatch, name):

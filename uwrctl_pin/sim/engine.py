@@ -47,7 +47,15 @@ from ..effects.contact import (
     STATE_SLIP_SPEED,
 )
 from ..effects.water.effect import joint_tables
-from ..effects.water.kernel import ELEMENT_WIDTH, ENV_WIDTH, LINK_WIDTH, WORK_WIDTH, pack
+from ..effects.water.kernel import (
+    ELEMENT_WIDTH,
+    ENV_WIDTH,
+    JOINT_FREEFLYER,
+    JOINT_WIDTH,
+    LINK_WIDTH,
+    WORK_WIDTH,
+    pack,
+)
 from ..exceptions import (
     BoundViolationError,
     EngineUnavailableError,
@@ -119,6 +127,8 @@ class CompiledRun:
         layout: The logged extras in the Python loop's order: (name, source, columns,
             shape), source "water" (a row of the water's terms, or the current), "tick"
             (columns of the tick log) or "positive" (their positive part).
+        shared_terms: The controller's model is the plant's rigid model (:func:`_shares_terms`):
+            its model terms come from the plant's first forward pass of each tick.
     """
 
     segments: np.ndarray
@@ -139,6 +149,7 @@ class CompiledRun:
     slider: tuple[np.ndarray, np.ndarray]
     passive: np.ndarray
     layout: tuple[tuple[str, str, Any, tuple[int, ...]], ...]
+    shared_terms: bool = False
 
 
 def refusal(part: str) -> EngineUnavailableError:
@@ -279,15 +290,39 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
         reference_table = np.array([ref["amplitude"], ref["frequency"], ref["phase"],
                                     ref["offset"]], dtype=float)
     passive = np.asarray(plant.passive_index, dtype=np.int64)
+    actuated = np.asarray(plant.actuated_index, dtype=np.int64)
     return CompiledRun(
         segments=np.array(segments, dtype=np.int64),
         controllers=tuple(controller for controller, _ in controllers), lists=lists,
         reference=reference_table, gain=float(omega["gain"]), rk=plant_form["rk"],
         substeps=int(plant_form["substeps"]), plant_arrays=stage, water=water,
         current=current, reference_kind=kind, hermite=hermite,
-        actuated=np.asarray(plant.actuated_index, dtype=np.int64),
-        measured=np.zeros((2, plant.p)), contact=contact, slider=slider, passive=passive,
-        layout=_layout(plant, effects, passive.size, contact[0].size))
+        actuated=actuated, measured=np.zeros((2, plant.p)), contact=contact, slider=slider,
+        passive=passive, layout=_layout(plant, effects, passive.size, contact[0].size),
+        shared_terms=len(segments) == 1 and passive.size == 0
+        and not contact[0].size and not slider[0].size
+        and _shares_terms(arrays[0], stage, actuated))
+
+
+def _shares_terms(arrays: tuple[np.ndarray, ...], stage: tuple[np.ndarray, ...],
+                  actuated: np.ndarray) -> bool:
+    """Whether a lone controller's model terms can come from the plant's forward pass.
+
+    When the controller's joint tables and gravity are the plant's, bit for bit (a run on
+    the nominal leg; not a sweep's perturbed plant), its joints are all the plant's in
+    order and no joint is a free-flyer: then the plant's forward pass at the tick's state
+    computes the same kinematics and rigid inertias as ``mass_and_bias`` would, with the
+    same arithmetic, and the controller's terms are the same bits for less work.
+    """
+    c_tables, c_consts, c_gravity = arrays[6], arrays[7], arrays[8]
+    p_tables, p_consts, p_env = stage[0], stage[1], stage[2]
+    nj = c_tables.shape[0]
+    return (stage[3].shape[0] == nj and actuated.size == nj - 1
+            and np.array_equal(actuated, np.arange(actuated.size))
+            and bool(np.all(p_tables[1:nj, 1] != JOINT_FREEFLYER))
+            and np.array_equal(p_tables[:nj], c_tables)
+            and np.array_equal(p_consts[:nj, :JOINT_WIDTH], c_consts[:nj, :JOINT_WIDTH])
+            and np.array_equal(p_env[1:4], c_gravity))
 
 
 #: The compiled forms of effects, by the key only that kind's form has.
@@ -434,7 +469,8 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
                             tables, consts, env, work, parts, run.water is not None,
                             extras, out, run.reference_kind, times, coeffs, span,
                             run.actuated, run.measured, k_joints, k_points, k_law, k_plane,
-                            k_state, slider, support, run.passive, tick_log)
+                            k_state, slider, support, run.passive, tick_log,
+                            run.shared_terms)
 
     if not watched:
         ticks(0, steps)

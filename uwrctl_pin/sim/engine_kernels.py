@@ -31,7 +31,19 @@ from ..control.law_kernels import (
     nonsingular_tick,
 )
 from ..effects.contact import STATE_POSITION, advance_slip
-from ..effects.water.kernel import placements, water_aba_rk4_stage
+from ..effects.water.kernel import (
+    MODEL_A,
+    MODEL_F,
+    MODEL_H,
+    MODEL_IC,
+    MODEL_S,
+    MODEL_V,
+    MODEL_WIDTH,
+    aba_forward_terms,
+    placements,
+    water_aba_rk4_finish,
+    water_aba_rk4_stage,
+)
 from ..plants.kernels import RK_Q, RK_QS, RK_TORQUE, RK_V
 from ..plants.leg_kernel import leg_rk4_stage
 from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, hermite_table, sinusoid
@@ -40,17 +52,19 @@ __all__ = ["KIND_NONSINGULAR", "KIND_INTEGRAL", "KIND_ASMC", "KIND_AFTSMC", "KIN
            "MODEL_WIDTH", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT", "OUT_COMPLETED",
            "OUT_STOP", "OUT_DETAIL", "OUT_SATURATED", "OUT_FLAGGED", "OUT_WIDTH",
            "REF_SINUSOID", "REF_HERMITE", "CONTACT_LOG_WIDTH", "mass_and_bias",
+           "model_terms_backward",
            "controller_tick", "run_ticks"]
 
 #: Controller kinds (which tick kernel a segment runs).
 KIND_NONSINGULAR, KIND_INTEGRAL, KIND_ASMC, KIND_AFTSMC, KIND_CTPD = 0, 1, 2, 3, 4
 
-# Per-joint work of mass_and_bias: world rotation (9) and translation (3), as
+# Per-joint work of mass_and_bias (water.kernel's MODEL_* layout, which its
+# aba_forward_terms fills too): world rotation (9) and translation (3), as
 # water.kernel.placements writes them, then the motion subspace S, the velocity V, the
 # bias acceleration A, the force F (6 each), the composite inertia IC (36, row-major) and
 # scratch (the momentum I V, then I^c S; 6). Indexed, never allocated per call.
-_ROT, _POS, _S, _V, _A, _F, _IC, _H = 0, 9, 12, 18, 24, 30, 36, 72
-MODEL_WIDTH = 78
+_ROT, _POS = 0, 9
+_S, _V, _A, _F, _IC, _H = MODEL_S, MODEL_V, MODEL_A, MODEL_F, MODEL_IC, MODEL_H
 # Columns of joint_tables' float rows read here (see water.kernel.JOINT_WIDTH).
 _AXIS, _MASS, _LEVER, _ICOM, _ARMATURE = 12, 15, 16, 19, 28
 _PRISMATIC = 2
@@ -181,6 +195,17 @@ def mass_and_bias(q, v, tables, consts, gravity, work, M, bias):
         for r in range(3):
             work[j, _F + r] += d1[r]
             work[j, _F + 3 + r] += d2[r] + d3[r]
+    model_terms_backward(tables, consts, work, M, bias)
+
+
+@jit
+def model_terms_backward(tables, consts, work, M, bias):
+    """The backward pass of :func:`mass_and_bias` on its forward pass's S, F and IC in ``work``.
+
+    (Also after :func:`~uwrctl_pin.effects.water.kernel.aba_forward_terms`, which fills them
+    from the plant's forward pass when the controller's model is the plant's.)
+    """
+    nj = work.shape[0]
     for j in range(nj - 1, 0, -1):
         par, iv = tables[j, 0], tables[j, 3]
         b = 0.0
@@ -229,7 +254,7 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
               rk, substeps, p_tables, p_consts, p_env, p_work, p_parts, water, extras, out,
               ref_kind, ref_times, ref_coeffs, ref_span, actuated, measured, contact_joints,
               contact_points, contact_law, contact_plane, contact_state, slider, support,
-              passive, tick_log):
+              passive, tick_log, shared_terms):
     """Ticks [start, stop) of the closed loop; returns the next tick (``stop`` unless stopped).
 
     Per tick n at t = t_log[n], as :func:`uwrctl_pin.sim.simulator.simulate` does: the
@@ -251,6 +276,11 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
     absent). ``out`` (OUT_WIDTH + p,) int64: see OUT_*; a controller's failure leaves its
     status for the caller to raise (the tick is not logged), a non-finite plant state ends
     the run after the tick's log.
+
+    ``shared_terms`` (a lone controller on the plant's own rigid model, no rig): the
+    controller's model terms come from the plant's forward pass at the tick's state
+    (:func:`~uwrctl_pin.effects.water.kernel.aba_forward_terms`, the same bits as
+    :func:`mass_and_bias`), which is then the first RK4 stage's.
     """
     q_d, v_d, a_d = signals[0], signals[1], signals[2]
     tau_c, tau_actual, u = signals[3], signals[4], signals[5]
@@ -278,7 +308,13 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
             params[Head.t] = t
             qc, vc = q[first:end], v[first:end]
             M, b = c_M[c], c_bias[c]
-            mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
+            if shared_terms:  # the plant's first forward pass gives them (see run_ticks)
+                aba_forward_terms(v_full, q_full, p_tables, p_consts, p_env, p_work,
+                                  c_model[c])
+                model_terms_backward(c_tables[c], c_consts[c], c_model[c], M, b)
+            else:
+                mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M,
+                              b)
             status = controller_tick(kind, qc, vc, q_d[first:end], v_d[first:end],
                                       a_d[first:end], M, b, params, c_fuzzy[c], c_W[c], work,
                                       c_kp[c], c_kd[c])
@@ -301,7 +337,7 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
             torque[actuated[i]] = u[i]
         h = dt / substeps
         finite = True
-        for _ in range(substeps):
+        for sub in range(substeps):
             step_ok = True
             for i in range(4):
                 config = rk[RK_Q] if i == 0 else rk[RK_QS]
@@ -310,6 +346,9 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
                                             p_work, p_parts, contact_joints, contact_points,
                                             contact_law, contact_plane, contact_state, slider,
                                             support)
+                elif shared_terms and sub == 0 and i == 0:  # forward pass done at the tick
+                    step_ok = water_aba_rk4_finish(i, h, rk, p_tables, p_consts, p_work,
+                                                   p_parts)
                 else:  # the same stage without contact or slider, without their branches
                     step_ok = water_aba_rk4_stage(i, h, rk, config, p_tables, p_consts,
                                                   p_env, p_work, p_parts)

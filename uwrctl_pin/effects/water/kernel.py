@@ -34,9 +34,10 @@ from ...plants.kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stag
 
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
            "LINK_WIDTH", "ELEMENT_WIDTH", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
-           "ENV_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage",
-           "aba_forward", "aba_solve", "aba_water_parts", "point_motion", "point_jacobian",
-           "add_point_force"]
+           "ENV_WIDTH", "MODEL_S", "MODEL_V", "MODEL_A", "MODEL_F", "MODEL_IC", "MODEL_H",
+           "MODEL_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage",
+           "water_aba_rk4_finish", "aba_forward", "aba_forward_terms", "aba_solve",
+           "aba_water_parts", "point_motion", "point_jacobian", "add_point_force"]
 
 JOINT_REVOLUTE = 0
 JOINT_REVOLUTE_UNBOUNDED = 1
@@ -65,6 +66,13 @@ _ROT, _POS, _VEL, _ACC, _FORCE, _INERTIA = 0, 9, 12, 18, 24, 42
 # u (2), the spatial acceleration (6).
 _S, _C, _PA, _U, _D, _UU, _A = 78, 84, 90, 96, 102, 103, 104
 WORK_WIDTH = 110
+#: Per-joint row of a controller's model terms (``mass_and_bias`` of
+#: :mod:`uwrctl_pin.sim.engine_kernels`): world rotation (9) and translation (3), as
+#: :func:`placements` writes them, then the motion subspace S, the velocity V, the bias
+#: acceleration A (gravity in it), the force F (6 each), the composite inertia IC (36, row-
+#: major) and scratch (6). :func:`aba_forward_terms` fills S, V, A, F and IC.
+MODEL_S, MODEL_V, MODEL_A, MODEL_F, MODEL_IC, MODEL_H = 12, 18, 24, 30, 36, 72
+MODEL_WIDTH = 78
 # env: rho, gravity (3), current (3), want_inertia, then scratch: the body's velocity nu,
 # bias acceleration, current, gravity, the three forces and M_A nu (6 each, 3 for current
 # and gravity), 54 for the world inertia's blocks, then the added-mass force without its
@@ -184,6 +192,7 @@ def _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5):
 
     With m = S_j qd_j the joint's own motion: V_j = V_par + m, c_j = V_j x m (motion cross
     (v, w) x (u, n) = (w x u + v x n, w x n)) into work[j, _C:], a_j = a_par + c_j.
+    Returns c_j's three cross products (w x u, v x n, w x n).
     """
     vx, vy, vz = work[par, _VEL] + m0, work[par, _VEL + 1] + m1, work[par, _VEL + 2] + m2
     wx, wy, wz = work[par, _VEL + 3] + m3, work[par, _VEL + 4] + m4, work[par, _VEL + 5] + m5
@@ -197,6 +206,7 @@ def _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5):
         work[j, _C + 3 + r] = c3[r]
         work[j, _ACC + r] = work[par, _ACC + r] + c1[r] + c2[r]
         work[j, _ACC + 3 + r] = work[par, _ACC + 3 + r] + c3[r]
+    return c1, c2, c3
 
 
 @_jit
@@ -478,6 +488,12 @@ def _rigid_world_inertia(consts, j, work):
 
 @_jit
 def aba_forward(v, config, tables, consts, env, work):
+    """The articulated-body forward pass with the water (:func:`aba_forward_terms`, no terms)."""
+    aba_forward_terms(v, config, tables, consts, env, work, work[:0])
+
+
+@_jit
+def aba_forward_terms(v, config, tables, consts, env, work, terms):
     """The articulated-body algorithm's forward pass with the water (world convention).
 
     Into ``work``: every joint's placement, motion subspace S (1-DoF joints), velocity V,
@@ -492,12 +508,24 @@ def aba_forward(v, config, tables, consts, env, work):
     velocity is in the joint frame) and its c is 0. External forces on a body (contact)
     may then be subtracted from its bias force (:func:`add_point_force`) before
     :func:`aba_solve`.
+
+    ``terms`` (njoints or 0 rows, MODEL_WIDTH): when it has rows, the pass also fills the
+    S, V, A, F and IC of a controller whose model is this plant's rigid model (1-DoF joints,
+    the same joint tables and gravity) at this state, with the arithmetic of
+    ``mass_and_bias``'s own forward pass (the same bits), for its backward pass
+    (:func:`uwrctl_pin.sim.engine_kernels.model_terms_backward`): the controller's
+    kinematics are the plant's at the tick's first stage.
     """
     nj = work.shape[0]
     placements(config, tables, consts, work)
     for r in range(_VEL, WORK_WIDTH):
         work[0, r] = 0.0
     gx, gy, gz = env[1], env[2], env[3]
+    with_terms = terms.shape[0] > 0
+    if with_terms:
+        for r in range(MODEL_S, MODEL_WIDTH):
+            terms[0, r] = 0.0
+        terms[0, MODEL_A], terms[0, MODEL_A + 1], terms[0, MODEL_A + 2] = -gx, -gy, -gz
     # Forward: motion subspace, velocity, c = V x S qd, rigid inertia and bias force.
     for j in range(1, nj):
         par, kind, iv = tables[j, 0], tables[j, 1], tables[j, 3]
@@ -531,12 +559,21 @@ def aba_forward(v, config, tables, consts, env, work):
             work[j, _S + 3], work[j, _S + 4], work[j, _S + 5] = s3, s4, s5
             qd = v[iv]
             m0, m1, m2, m3, m4, m5 = s0 * qd, s1 * qd, s2 * qd, s3 * qd, s4 * qd, s5 * qd
-        _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5)
+        c1, c2, c3 = _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5)
         vx, vy, vz = work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2]
         wx, wy, wz = work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
         for r in range(_FORCE, _INERTIA):
             work[j, r] = 0.0
         c = _rigid_world_inertia(consts, j, work)
+        if with_terms:
+            for r in range(6):
+                terms[j, MODEL_S + r] = work[j, _S + r]
+                terms[j, MODEL_V + r] = work[j, _VEL + r]
+            for r in range(3):
+                terms[j, MODEL_A + r] = terms[par, MODEL_A + r] + c1[r] + c2[r]
+                terms[j, MODEL_A + 3 + r] = terms[par, MODEL_A + 3 + r] + c3[r]
+            for r in range(36):
+                terms[j, MODEL_IC + r] = work[j, _INERTIA + r]
         # p = V x* (I V) - (m g, c x m g)
         for r in range(6):
             acc = 0.0
@@ -548,6 +585,15 @@ def aba_forward(v, config, tables, consts, env, work):
         d1 = _cross(wx, wy, wz, h0, h1, h2)
         d2 = _cross(wx, wy, wz, h3, h4, h5)
         d3 = _cross(vx, vy, vz, h0, h1, h2)
+        if with_terms:  # F = I A + V x* I V
+            for r in range(6):
+                fa = 0.0
+                for k in range(6):
+                    fa += terms[j, MODEL_IC + 6 * r + k] * terms[j, MODEL_A + k]
+                terms[j, MODEL_F + r] = fa
+            for r in range(3):
+                terms[j, MODEL_F + r] += d1[r]
+                terms[j, MODEL_F + 3 + r] += d2[r] + d3[r]
         m = consts[j, _MASS]
         fg0, fg1, fg2 = m * gx, m * gy, m * gz
         n0, n1, n2 = _cross(c[0], c[1], c[2], fg0, fg1, fg2)
@@ -804,8 +850,14 @@ def water_aba_rk4_stage(i, h, rk, config, tables, consts, env, work, parts):
     runs with a free-flyer root and contact forces in between).
     """
     v = rk[RK_V] if i == 0 else rk[RK_VS]
-    qdd = rk[RK_ACC]
     aba_forward(v, config, tables, consts, env, work)
+    return water_aba_rk4_finish(i, h, rk, tables, consts, work, parts)
+
+
+@_jit
+def water_aba_rk4_finish(i, h, rk, tables, consts, work, parts):
+    """:func:`water_aba_rk4_stage` after its forward pass (done by the caller, e.g. with terms)."""
+    qdd = rk[RK_ACC]
     for c in range(qdd.shape[0]):
         qdd[c] = rk[RK_TORQUE, c] + rk[RK_EXTRA, c]  # the other effects' force in EXTRA
     aba_solve(qdd, tables, consts, work, qdd)
