@@ -522,6 +522,7 @@ def aba_forward_terms(v, config, tables, consts, env, work, terms):
         work[0, r] = 0.0
     gx, gy, gz = env[1], env[2], env[3]
     with_terms = terms.shape[0] > 0
+    wet = tables.shape[0] > nj  # some link carries water (else the force rows stay unused)
     if with_terms:
         for r in range(MODEL_S, MODEL_WIDTH):
             terms[0, r] = 0.0
@@ -562,8 +563,9 @@ def aba_forward_terms(v, config, tables, consts, env, work, terms):
         c1, c2, c3 = _propagate_motion(work, j, par, m0, m1, m2, m3, m4, m5)
         vx, vy, vz = work[j, _VEL], work[j, _VEL + 1], work[j, _VEL + 2]
         wx, wy, wz = work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
-        for r in range(_FORCE, _INERTIA):
-            work[j, r] = 0.0
+        if wet:
+            for r in range(_FORCE, _INERTIA):
+                work[j, r] = 0.0
         c = _rigid_world_inertia(consts, j, work)
         if with_terms:
             for r in range(6):
@@ -616,6 +618,8 @@ def aba_forward_terms(v, config, tables, consts, env, work, terms):
             env[_FV + r] = -env[_FV + r]
         _add_to_world(env, _FV, work, j, _PA)
         _add_world_inertia(consts, row, work, j, env)
+    if not wet:
+        return
     for j in range(1, nj):
         for r in range(6):
             work[j, _PA + r] -= work[j, _FORCE + r] + work[j, _FORCE + 6 + r]
@@ -797,9 +801,14 @@ def aba_water_parts(tables, work, parts):
 
     From the per-body world forces :func:`aba_forward` left in ``work``: each joint's
     subtree sum projected on its motion subspace (a free-flyer's ``X^T F``: the wrench in
-    its joint frame). Consumes the subtree sums.
+    its joint frame). Consumes the subtree sums. Without water on any link they are all 0.
     """
     nj = work.shape[0]
+    if tables.shape[0] == nj:  # no link carries water: the forward pass left no sums
+        for part in range(4):
+            for c in range(parts.shape[1]):
+                parts[part, c] = 0.0
+        return
     for j in range(nj - 1, 0, -1):
         par, iv = tables[j, 0], tables[j, 3]
         for part in range(3):
