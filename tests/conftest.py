@@ -58,3 +58,21 @@ def no_engine_log_in_the_checkout():
     existed = log.exists()
     yield
     assert existed or not log.exists(), f"a test let MuJoCo write {log}"
+
+
+#: The longest test files, in seconds of one worker (``pytest --durations=0``, summed per
+#: file, 2026-12-17). pytest-xdist's ``--dist loadfile`` hands files to the two workers in
+#: collection order, so the longest go first: collected alphabetically, the last files
+#: (the walks on every robot, the browser, the wheel) left one worker idle for up to 40 s.
+LONG_FILES = {
+    "test_sweep.py": 53, "test_walk_any_leg.py": 38, "test_tuning.py": 36,
+    "test_typing.py": 35, "test_cli_run.py": 32, "test_cli_info.py": 31, "test_demo.py": 30,
+    "test_viewer_browser.py": 30, "test_signals.py": 29, "test_controllers_closed_loop.py": 23,
+    "test_leg_robots.py": 18, "test_probe_interrupts.py": 15, "test_honest_results.py": 15,
+    "test_figures.py": 12, "test_light_core.py": 11, "test_viewer.py": 11, "test_wheel.py": 10,
+}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the longest files first (stable: within a file, and among the rest, as collected)."""
+    items.sort(key=lambda item: -LONG_FILES.get(item.path.name, 0))
