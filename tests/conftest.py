@@ -66,7 +66,7 @@ def no_engine_log_in_the_checkout():
 #: (the walks on every robot, the browser, the wheel) left one worker idle for up to 40 s.
 LONG_FILES = {
     "test_sweep.py": 53, "test_walk_any_leg.py": 38, "test_tuning.py": 36,
-    "test_typing.py": 35, "test_cli_run.py": 32, "test_cli_info.py": 31, "test_demo.py": 30,
+    "test_typing.py": 25, "test_cli_run.py": 32, "test_cli_info.py": 31, "test_demo.py": 30,
     "test_viewer_browser.py": 30, "test_signals.py": 29, "test_controllers_closed_loop.py": 23,
     "test_leg_robots.py": 18, "test_probe_interrupts.py": 15, "test_honest_results.py": 15,
     "test_figures.py": 12, "test_light_core.py": 11, "test_viewer.py": 11, "test_wheel.py": 10,
