@@ -195,19 +195,21 @@ def test_terms_are_shared_only_with_the_plants_own_model(monkeypatch):
     assert seen == [False]
     monkeypatch.undo()
 
-    def run(share: bool):
+    def run(share: bool, plant):
         if not share:
             monkeypatch.setattr(engine_module, "_shares_terms", lambda *args: False)
         result = simulate(scenario.make_controller("integral"), scenario.reference,
                           scenario.q0, scenario.v0, settings=scenario.settings,
                           faults=scenario.faults, disturbance=scenario.disturbance,
-                          plant=in_water(), engine="compiled")
+                          plant=plant, engine="compiled")
         monkeypatch.undo()
         return result
 
-    shared, own = run(True), run(False)
-    for name in SIGNALS:
-        np.testing.assert_array_equal(getattr(shared, name), getattr(own, name), err_msg=name)
+    for make in (in_water, lambda: PinocchioPlant(leg, substeps=3)):
+        shared, own = run(True, make()), run(False, make())
+        for name in SIGNALS:
+            np.testing.assert_array_equal(getattr(shared, name), getattr(own, name),
+                                          err_msg=name)
 
 
 @pytest.mark.parametrize("name", ["paper-4.1", "paper-4.2", "paper-4.3", "paper-4.1-water",
