@@ -61,9 +61,11 @@ def no_engine_log_in_the_checkout():
 
 
 #: The longest test files, in seconds of one worker (``pytest --durations=0``, summed per
-#: file, 2026-12-17). pytest-xdist's ``--dist loadfile`` hands files to the two workers in
-#: collection order, so the longest go first: collected alphabetically, the last files
-#: (the walks on every robot, the browser, the wheel) left one worker idle for up to 40 s.
+#: file, 2026-12-17). With ``--dist loadfile --no-loadscope-reorder`` (pyproject.toml)
+#: pytest-xdist hands files to the two workers in collection order, so the longest go
+#: first; its default order (most tests first) left long files of few tests (mypy, the
+#: demo) for the end, one worker idle meanwhile (measured: the workers busy 91 % of the
+#: wall time, 93 % in this order).
 LONG_FILES = {
     "test_sweep.py": 53, "test_walk_any_leg.py": 38, "test_tuning.py": 36,
     "test_typing.py": 25, "test_cli_run.py": 32, "test_cli_info.py": 31, "test_demo.py": 30,
