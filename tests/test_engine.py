@@ -23,6 +23,7 @@ from uwrctl_pin.control import ASMC, NonsingularPPTSMC
 from uwrctl_pin.effects.water.effect import joint_tables
 from uwrctl_pin.effects.water.kernel import ELEMENT_WIDTH, LINK_WIDTH, pack
 from uwrctl_pin.exceptions import EngineUnavailableError, ParameterError
+from uwrctl_pin.legs import EXAMPLE_ROBOTS
 from uwrctl_pin.scenario.spec import generic_scenario, load_scenario, run_scenario
 from uwrctl_pin.sim import engine_kernels as ek
 from uwrctl_pin.sim.engine import Engine
@@ -118,12 +119,31 @@ def test_model_terms_are_pinocchios(model):
         assert np.allclose(bias, nle, rtol=0, atol=1e-13 * np.max(np.abs(nle)))
 
 
-@pytest.mark.parametrize("model", [paper_leg().model, serial_leg(12, axes="zyx").model,
-                                   _slider_arm()], ids=["paper", "chain12", "slider-arm"])
-def test_terms_from_the_plants_forward_pass_are_the_same_bits(model):
+def _terms_model(name: str) -> pin.Model:
+    """The named test model, or the leg of an example-robot-data robot (its Pinocchio model)."""
+    import uwrctl_pin
+
+    makers = {"paper": lambda: paper_leg().model,
+              "chain12": lambda: serial_leg(12, axes="zyx").model, "slider-arm": _slider_arm}
+    if name in makers:
+        return makers[name]()
+    try:
+        leg = uwrctl_pin.example_robot_leg(name, geometry=False)
+    except uwrctl_pin.OptionalDependencyError as exc:  # pragma: no cover - dependency missing
+        pytest.skip(str(exc))
+    if not leg.identity_configuration:
+        pytest.skip(f"{name}: continuous joints (the engine refuses them)")
+    return leg.model
+
+
+@pytest.mark.parametrize("name", ["paper", "chain12", "slider-arm",
+                                  *sorted(EXAMPLE_ROBOTS)])
+def test_terms_from_the_plants_forward_pass_are_the_same_bits(name):
     """A lone controller on the plant's own model takes its M and C qd + g from the plant's
     forward pass (aba_forward_terms, then the backward pass of mass_and_bias): the same
-    bits as mass_and_bias's own, and the plant's forward pass is unchanged by it."""
+    bits as mass_and_bias's own, and the plant's forward pass is unchanged by it; on the
+    test models and the leg of every example-robot-data robot."""
+    model = _terms_model(name)
     from uwrctl_pin.effects.water.kernel import (
         ENV_WIDTH,
         WORK_WIDTH,
