@@ -314,10 +314,11 @@ def _shares_terms(arrays: tuple[np.ndarray, ...], stage: tuple[np.ndarray, ...],
     computes the same kinematics and rigid inertias as ``mass_and_bias`` would, with the
     same arithmetic, and the controller's terms are the same bits for less work.
     """
-    c_tables, c_consts, c_gravity = arrays[6], arrays[7], arrays[8]
-    p_tables, p_consts, p_env = stage[0], stage[1], stage[2]
+    # controller_segment's arrays: the law's six, then the model's tables, consts, gravity
+    c_tables, c_consts, c_gravity = arrays[6:9]
+    p_tables, p_consts, p_env, p_work = stage[:4]
     nj = c_tables.shape[0]
-    return (stage[3].shape[0] == nj and actuated.size == nj - 1
+    return (p_work.shape[0] == nj and actuated.size == nj - 1
             and np.array_equal(actuated, np.arange(actuated.size))
             and bool(np.all(p_tables[1:nj, 1] != JOINT_FREEFLYER))
             and np.array_equal(p_tables[:nj], c_tables)

@@ -38,7 +38,7 @@ from ..control.law_kernels import Head, Row
 from ..control.performance_kernels import exponential_bound
 from ..plants.robot_kernel import robot_step
 from ..sim.engine_kernels import controller_tick, mass_and_bias
-from .reference import hermite_table
+from ..sim.kernels import hermite_table
 from .robot_plan import lerp_table
 
 __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
