@@ -1,15 +1,24 @@
+# make demo / make test: install the locked set (constraints.txt: every package pinned, test
+# tools and type checker included) into .venv, so a fresh machine gets what CI ran.
+# make test-latest: the newest versions pyproject.toml's ranges allow, in .venv-latest, the
+# same suite (to see a new release's breakage before users do).
+# make lock: regenerate constraints.txt from the newest versions (then run make test).
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+LATEST := .venv-latest
+EXTRAS := .[all,test,bench,dev]
 
-.PHONY: demo test bench lint clean clean-numba
+.PHONY: demo test test-latest lock bench lint clean clean-numba
 
 $(PY):
 	python3 -m venv $(VENV)
 
-$(STAMP): $(PY) pyproject.toml setup.py
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[all,test,bench,dev]'
+# The build backend too (setuptools, wheel) comes from the lock: no build isolation.
+$(STAMP): $(PY) pyproject.toml setup.py constraints.txt
+	$(PY) -m pip install --quiet -c constraints.txt pip setuptools wheel
+	$(PY) -m pip install --quiet --no-build-isolation -c constraints.txt -e '$(EXTRAS)'
+	$(PY) -m pip check
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -19,6 +28,21 @@ test: $(STAMP)
 	$(PY) tools/warm_kernels.py
 	$(PY) -m pytest -q
 
+# Always a fresh resolve: the newest releases of today, not the ones of the last run.
+test-latest:
+	rm -rf $(LATEST)
+	python3 -m venv $(LATEST)
+	$(LATEST)/bin/python -m pip install --quiet --upgrade pip setuptools wheel
+	$(LATEST)/bin/python -m pip install --quiet --upgrade --upgrade-strategy eager -e '$(EXTRAS)'
+	$(LATEST)/bin/python -m pip check
+	$(LATEST)/bin/python -m pip freeze --exclude-editable > $(LATEST)/versions.txt
+	$(LATEST)/bin/python tools/warm_kernels.py
+	$(LATEST)/bin/python -m pytest -q
+
+lock:
+	$(MAKE) --no-print-directory test-latest
+	python3 tools/write_lock.py $(LATEST) constraints.txt
+
 bench: $(STAMP)
 	$(VENV)/bin/uwrctl bench --json results/bench.json
 
@@ -27,7 +51,7 @@ lint: $(STAMP)
 	$(VENV)/bin/mypy
 
 clean: clean-numba
-	rm -rf $(VENV) results build dist *.egg-info
+	rm -rf $(VENV) $(LATEST) results build dist *.egg-info
 
 # numba's caches (keyed on each kernel's own file: see docs/design.md, "The engine")
 clean-numba:

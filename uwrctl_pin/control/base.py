@@ -116,8 +116,8 @@ class Gains:
             raise ParameterError(f"gains must be a {cls.__name__}, got {type(base).__name__}")
         try:
             # A sweep builds the same few gain sets in every run: frozen, so shared. The
-            # key holds each value's type: True == 1, but True is refused and 1 is not.
-            key = tuple(sorted((k, type(v), v) for k, v in overrides.items()))
+            # key holds each value's type's name: True == 1, but True is refused and 1 is not.
+            key = tuple(sorted((k, _type_key(v), v) for k, v in overrides.items()))
             return _gains_with(cast(Any, cls), base, key)
         except TypeError:  # an unhashable value: validated (and refused) uncached
             return dataclasses.replace(base if base is not None else cls(), **overrides)
@@ -127,9 +127,15 @@ class Gains:
         return dataclasses.asdict(self)
 
 
+def _type_key(value: Any) -> str:
+    # The type by its full name (a string: mypy 2.5 no longer takes type[Any] as Hashable).
+    kind = type(value)
+    return f"{kind.__module__}.{kind.__qualname__}"
+
+
 @functools.lru_cache(maxsize=256)
 def _gains_with(cls: type[Gains], base: Gains | None,
-                overrides: tuple[tuple[str, type, Any], ...]) -> Gains:
+                overrides: tuple[tuple[str, str, Any], ...]) -> Gains:
     return dataclasses.replace(base if base is not None else cls(),
                                **{k: v for k, _, v in overrides})
 
