@@ -199,6 +199,29 @@ def require_leg(leg: object, owner: str) -> Leg:
     return leg
 
 
+def require_instance(value: object, kind: type | tuple[type, ...], name: str,
+                     hint: str = "") -> Any:
+    """``value`` if it is an instance of ``kind``, else a ParameterError naming both.
+
+    The one type check of the public functions that take built objects (a robot, a plan, a
+    plant, a controller, a fault): a wrong object is named here, never the AttributeError
+    its first use would raise.
+
+    Args:
+        value: What the caller passed.
+        kind: The class (or classes) it must be.
+        name: The argument, for the message.
+        hint: How to build one (``"RobotPlant.from_robot(robot)"``), for the message.
+    """
+    if not isinstance(value, kind):
+        kinds = kind if isinstance(kind, tuple) else (kind,)
+        what = " or ".join(k.__name__ for k in kinds)
+        how = f" ({hint})" if hint else ""
+        raise ParameterError(f"{name} must be a {what}{how}, got {type(value).__name__} "
+                             f"{value!r:.60}")
+    return value
+
+
 def require_performance(performance: object) -> PerformanceFunction:
     """``performance`` if it is a PerformanceFunction instance, else a ParameterError."""
     if isinstance(performance, type) and issubclass(performance, PerformanceFunction):

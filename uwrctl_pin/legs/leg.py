@@ -373,7 +373,24 @@ def _select_joints(desc: URDFDescription, joints: Sequence[str] | str | None) ->
     return selection
 
 
-def _gravity_vector(gravity: ArrayLike | None) -> np.ndarray | None:
+def package_folders(package_dirs: object) -> list[str | os.PathLike] | None:
+    """``package_dirs`` as a list of folders (one folder is a list of one), else named.
+
+    The check of every loader taking ``package_dirs`` (:func:`load_leg`,
+    :func:`~uwrctl_pin.robot.load_robot`): a number, a mapping or a list holding anything
+    but paths is a ParameterError, never the TypeError of iterating it.
+    """
+    if isinstance(package_dirs, str | os.PathLike):
+        return [package_dirs]
+    if package_dirs is not None and not (
+            isinstance(package_dirs, list | tuple)
+            and all(isinstance(d, str | os.PathLike) for d in package_dirs)):
+        raise ParameterError(f"package_dirs must be a folder or a list of folders, got "
+                             f"{package_dirs!r:.60}")
+    return None if package_dirs is None else list(package_dirs)
+
+
+def gravity_vector(gravity: ArrayLike | None) -> np.ndarray | None:
     if gravity is None:
         return None
     try:
@@ -443,13 +460,7 @@ def load_leg(
     if not isinstance(source, str | os.PathLike):
         raise URDFError(f"a leg's source is a URDF file path or the URDF's XML text, got "
                         f"{type(source).__name__} {source!r:.40}")
-    if isinstance(package_dirs, str | os.PathLike):
-        package_dirs = [package_dirs]
-    if package_dirs is not None and not (
-            isinstance(package_dirs, list | tuple)
-            and all(isinstance(d, str | os.PathLike) for d in package_dirs)):
-        raise ParameterError(f"package_dirs must be a folder or a list of folders, got "
-                             f"{package_dirs!r:.60}")
+    package_dirs = package_folders(package_dirs)
     if joints is not None and not isinstance(joints, str) and not (
             isinstance(joints, list | tuple) and all(isinstance(j, str) for j in joints)):
         raise JointSelectionError(f"joints must be a list of joint names or a comma-separated "
@@ -478,7 +489,7 @@ def load_leg(
         raise JointSelectionError(
             f"joint(s) {', '.join(selected_and_locked)} of URDF {desc.origin} are both "
             f"selected and locked; a locked joint is one left out of joints=...")
-    g = _gravity_vector(gravity)
+    g = gravity_vector(gravity)
     # Pinocchio resolves relative mesh paths only against package_dirs, while read_urdf
     # (like ROS) resolves them against the URDF's folder: put that folder first.
     mesh_dirs = dirs if desc.origin == "<string>" else [str(Path(desc.origin).resolve().parent),
@@ -759,7 +770,7 @@ def _leg_from_model(
     else:
         reduced = pin.buildReducedModel(model, to_lock, reference)
         visual = collision = None
-    g = _gravity_vector(gravity)
+    g = gravity_vector(gravity)
     if g is not None:
         reduced.gravity.linear = g
 

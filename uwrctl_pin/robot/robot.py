@@ -22,6 +22,7 @@ Pinocchio's conventions, used throughout (``docs/crab-robot.md``):
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -34,6 +35,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .._arrays import as_vector, require_finite
+from ..control.base import as_float, is_real
 from ..exceptions import (
     FixedBaseError,
     FootFrameError,
@@ -46,7 +48,7 @@ from ..exceptions import (
     SharedJointError,
     URDFError,
 )
-from ..legs.leg import Leg, pinocchio_xml
+from ..legs.leg import Leg, gravity_vector, package_folders, pinocchio_xml
 from ..legs.robots import example_robot_data_share, example_robot_urdf
 from ..legs.urdf import read_urdf
 
@@ -141,6 +143,13 @@ class Robot:
             raise ParameterError(f"a Robot needs a pinocchio.Model, got {type(model).__name__}")
         label = f"model '{model.name}'" if model.name else "the Pinocchio model"
         _check_floating_root(model, label)
+        # A robot without weight cannot stand on its feet (its contacts are sized for their
+        # share of it) and its cost of transport, energy / (m g d), has no meaning: refused
+        # here, at load, by name.
+        mass = float(pin.computeTotalMass(model))
+        if not (math.isfinite(mass) and mass > 0):
+            raise ParameterError(f"robot {source or label}: total mass {mass:g} kg (every "
+                                 f"link's <mass> is 0?); a walking robot needs a mass > 0")
         self.model = model
         self.data = model.createData()
         self.visual_model = visual_model
@@ -190,7 +199,7 @@ class Robot:
         """
         if gravity is not None:
             model = model.copy()
-            model.gravity.linear = _gravity_vector(gravity)
+            model.gravity.linear = gravity_vector(gravity)
         return cls(model, visual_model, collision_model, legs, feet, name,
                    foot_pattern=foot_pattern, standing_angles=standing_angles)
 
@@ -232,7 +241,7 @@ class Robot:
     # ------------------------------------------------------------------ the legs
     def robot_leg(self, name: str) -> RobotLeg:
         """The :class:`RobotLeg` record of a leg (joints, foot, indices)."""
-        if name not in self.legs:
+        if not isinstance(name, str) or name not in self.legs:
             raise ParameterError(f"robot '{self.name}' has no leg '{name}'; legs: "
                                  f"{', '.join(self.legs)}")
         return self.legs[name]
@@ -255,9 +264,7 @@ class Robot:
         record = self.robot_leg(name)
         if base is None and name in self._leg_cache:
             return self._leg_cache[name].copy()
-        if base is not None and not isinstance(base, pin.SE3):
-            raise ParameterError(f"base must be a pinocchio.SE3 placement of the body, got "
-                                 f"{type(base).__name__}")
+        _check_base(base)
         reference = pin.neutral(self.model)
         if base is not None:
             reference[:7] = pin.SE3ToXYZQUAT(base)
@@ -357,7 +364,10 @@ class Robot:
                 if joint not in names:
                     raise JointSelectionError(f"unknown joint '{joint}' in robot '{self.name}';"
                                               f" joints: {', '.join(names)}")
-                out[names.index(joint)] = float(value)
+                if not is_real(value):
+                    raise ShapeError(f"angle of joint '{joint}' must be a number [rad or m], "
+                                     f"got {value!r:.60}")
+                out[names.index(joint)] = as_float(value)
             return require_finite(out, "angles", names)
         try:
             pattern = np.asarray(angles, dtype=float).reshape(-1)
@@ -382,6 +392,7 @@ class Robot:
         ``angles``: a mapping, a per-leg pattern or one angle per joint; ``base`` default
         the origin, level.
         """
+        _check_base(base)
         values = self._angles(angles)
         q = pin.neutral(self.model)
         if base is not None:
@@ -407,6 +418,8 @@ class Robot:
         The contact point of a foot is its frame minus its sphere's radius
         (:meth:`foot_radius`) along z.
         """
+        if not (is_real(ground) and math.isfinite(as_float(ground))):
+            raise ParameterError(f"ground must be a finite height [m], got {ground!r:.60}")
         values = self.standing_angles if angles is None else angles
         q = self.configuration(values)
         feet = self.foot_positions(q)
@@ -452,9 +465,19 @@ class Robot:
                 finite or of a leg not in ``stance``.
         """
         q = self.check_configuration(q)
+        if stance is not None and (isinstance(stance, str)
+                                   or not isinstance(stance, Sequence | set | frozenset)):
+            raise ParameterError(f"stance must be a list of leg names, got {stance!r:.60}; "
+                                 f"legs: {', '.join(self.legs)}")
         legs = list(self.legs) if stance is None else list(stance)
         for name in legs:
             self.robot_leg(name)
+        if not legs:
+            raise ParameterError(f"stance names no leg: a robot with no foot down has no "
+                                 f"static balance; legs: {', '.join(self.legs)}")
+        twice = sorted({n for n in legs if legs.count(n) > 1})
+        if twice:
+            raise ParameterError(f"stance names leg(s) {', '.join(twice)} twice")
         scale = None
         if weights is not None:
             off = sorted(set(weights) - set(legs))
@@ -526,13 +549,11 @@ class Robot:
 
 
 # ---------------------------------------------------------------------- loading
-def _gravity_vector(gravity: float | ArrayLike) -> np.ndarray:
-    g = np.asarray(gravity, dtype=float)
-    if g.shape == ():
-        g = np.array([0.0, 0.0, -float(g)])
-    if g.shape != (3,) or not np.all(np.isfinite(g)):
-        raise ShapeError(f"gravity must be a magnitude or a finite 3-vector, got {gravity!r}")
-    return g
+def _check_base(base: object) -> None:
+    """A body placement must be a ``pinocchio.SE3`` (or None), never Boost's ArgumentError."""
+    if base is not None and not isinstance(base, pin.SE3):
+        raise ParameterError(f"base must be a pinocchio.SE3 placement of the body, got "
+                             f"{type(base).__name__} {base!r:.40}")
 
 
 def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | None = None,
@@ -564,9 +585,7 @@ def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | No
             a bolted robot), or its root joint is planar: a Robot floats in 3-D.
         JointSelectionError and its subclasses: Bad legs (see :meth:`Robot.from_model`).
     """
-    if isinstance(package_dirs, str | os.PathLike):
-        package_dirs = [package_dirs]
-    dirs = [str(d) for d in (package_dirs or [])]
+    dirs = [str(d) for d in (package_folders(package_dirs) or [])]
     desc = read_urdf(source, dirs, check_meshes=geometry)
     children = {j.child for j in desc.joints}
     roots = [link.name for link in desc.links if link.name not in children]
@@ -606,7 +625,7 @@ def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | No
         reason = " ".join(str(exc).split())
         raise URDFError(f"Pinocchio cannot build URDF {desc.origin}: {reason}") from None
     if gravity is not None:
-        model.gravity.linear = _gravity_vector(gravity)
+        model.gravity.linear = gravity_vector(gravity)
     return Robot(model, visual, collision, legs, feet, name or desc.name, source=desc.origin,
                  foot_pattern=foot_pattern, standing_angles=standing_angles)
 

@@ -35,7 +35,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from ..control.base import Controller
+from ..control.base import Controller, choice, is_real, require_instance
 from ..exceptions import (
     BoundViolationError,
     EngineUnavailableError,
@@ -141,11 +141,8 @@ def leg_fault(robot: Robot, leg: str, onset: float, *, effectiveness: float = 1.
     if stray:
         raise ParameterError(f"leg '{leg}' has no joint(s) {', '.join(stray)}; its joints: "
                              f"{', '.join(record.joints)}")
-    value: float | tuple[float, ...]
-    if isinstance(bias, int | float):
-        value = float(bias)
-    else:
-        value = tuple(float(b) for b in bias)
+    # ActuatorFault checks the numbers (a bias that is not numbers is named there).
+    value: Any = bias
     return ActuatorFault(joints=tuple(chosen), onset=onset, effectiveness=effectiveness,
                          bias=value, ramp=ramp, recovery=recovery)
 
@@ -233,6 +230,46 @@ def _brake_gains(robot: Robot, lock: LockedJoint, q: np.ndarray, dt: float
     return j, k, d, limit
 
 
+#: What simulate_robot reads of a plan (the RobotPlan protocol).
+_PLAN_PARTS = ("legs", "references", "stance", "feedforward_into", "body_pose",
+               "commanded_displacement", "initial_configuration")
+
+
+def _check_parts(robot: object, plan: object, controllers: object, plant: object,
+                 duration: object, faults: object, locks: object, landing: object,
+                 progress: object) -> None:
+    """Each argument of :func:`simulate_robot` of the wrong kind, named before any use."""
+    require_instance(robot, Robot, "robot", "crab_robot() or load_robot(urdf)")
+    missing = [part for part in _PLAN_PARTS if not hasattr(plan, part)]
+    if missing:
+        raise ParameterError(f"plan must be a walk plan (plan_walk(...) or HoldPlan(...)), "
+                             f"got {type(plan).__name__} {plan!r:.40} (no "
+                             f"{', '.join(missing)})")
+    require_instance(controllers, Mapping, "controllers",
+                     "a mapping leg -> controller built on robot.leg(leg)")
+    for name, controller in controllers.items():  # type: ignore[attr-defined]
+        require_instance(controller, Controller, f"controller of leg {name!r}",
+                         "e.g. NonsingularPPTSMC(robot.leg(leg))")
+    require_instance(plant, RobotPlant, "plant", "RobotPlant.from_robot(robot, ...)")
+    for label, items, kind, how in (("faults", faults, ActuatorFault, "leg_fault(...)"),
+                                    ("locks", locks, LockedJoint, "LockedJoint(joint, t)")):
+        if isinstance(items, str) or not isinstance(items, Sequence):
+            raise ParameterError(f"{label} must be a list of {kind.__name__} ({how}), got "
+                                 f"{items!r:.60}")
+        for k, item in enumerate(items):
+            require_instance(item, kind, f"{label}[{k}]", how)
+    if landing is not None and not (hasattr(landing, "update") and hasattr(landing, "apply")):
+        raise ParameterError(f"landing must be a LandingCorrection or None, got "
+                             f"{type(landing).__name__} {landing!r:.40}")
+    if progress is not None and not callable(progress):
+        raise ParameterError(f"progress must be a callable of the time, got {progress!r:.40}")
+    length = getattr(plan, "duration", None)
+    if is_real(duration) and is_real(length) and duration > length * (1.0 + 1e-9):  # type: ignore[operator]
+        raise ParameterError(f"duration {duration:.6g} s is longer than the plan's "
+                             f"{length:.6g} s (plan_walk(..., duration)); the references "
+                             f"end there: plan the walk as long as the run")
+
+
 def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Controller],
                    plant: RobotPlant, duration: float, *, dt: float = 1e-3,
                    faults: Sequence[ActuatorFault] = (), locks: Sequence[LockedJoint] = (),
@@ -270,8 +307,11 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     Raises:
         ParameterError: A leg without a controller or a controller on no leg, a controller
             whose leg has another number of joints, a plant whose joints are not the
-            robot's, bad numbers (named).
+            robot's, bad numbers (named), an argument of the wrong kind, a duration longer
+            than the plan's.
     """
+    _check_parts(robot, plan, controllers, plant, duration, faults, locks, landing, progress)
+    feedforward = choice("feedforward", feedforward, Feedforward)
     legs = tuple(plan.legs)
     if set(controllers) != set(legs):
         raise ParameterError(f"one controller per leg: the plan's legs are {', '.join(legs)},"
