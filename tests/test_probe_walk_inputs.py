@@ -10,6 +10,7 @@ nonsense (a robot with no foot down, a run longer than its plan). One table per 
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -17,7 +18,8 @@ import pytest
 from uwrctl_pin.control import NonsingularPPTSMC
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.effects.terrain import FlatTerrain
-from uwrctl_pin.exceptions import UwrctlError
+from uwrctl_pin.effects.terrain_spec import parse_terrain
+from uwrctl_pin.exceptions import ParameterError, TerrainSpecError, UwrctlError
 from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot.bundled import bundled_robot_urdf, crab_robot
 from uwrctl_pin.robot.robot import load_robot
@@ -94,3 +96,45 @@ def test_a_wrong_argument_of_the_robot_api_is_a_named_error(robot, walk, case):
         call(robot, walk)
     assert isinstance(info.value, ValueError)  # bad input: also a ValueError
     assert "\n" not in str(info.value)
+
+
+# ------------------------------------------------------------------ item 5: the terrain
+TERRAIN_CASES = {
+    # The resolution against the feature it must carry, for every gridded kind.
+    "steps:rise=0.05,run=0.3,resolution=10": "half the step run",
+    "steps:rise=0.05,run=0.3,resolution=0.16": "half the step run",
+    "rough:rms=0.03,length=0.3,resolution=10": "half the correlation length",
+    # Heights bounded (limits.MAX_TERRAIN_HEIGHT), before any arithmetic overflows.
+    "flat:height=1e308": "MAX_TERRAIN_HEIGHT",
+    "flat:height=-2e4": "MAX_TERRAIN_HEIGHT",
+    "slope:angle=5,height=1e308": "MAX_TERRAIN_HEIGHT",
+    "slope:angle=89.9999,extent=10": "MAX_TERRAIN_HEIGHT",  # tan(angle) x 5 m
+    "steps:rise=1e308,run=0.3": "MAX_TERRAIN_HEIGHT",
+    "steps:rise=100,run=0.3,count=1000": "rise x count",
+    "rough:rms=1e308,length=0.3": "MAX_TERRAIN_HEIGHT",
+    "rough:rms=0.03,length=0.3,height=1e5": "MAX_TERRAIN_HEIGHT",
+}
+
+
+@pytest.mark.parametrize("spec", list(TERRAIN_CASES))
+def test_a_terrain_its_grid_cannot_carry_or_beyond_the_height_range_is_refused(spec):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow on the way to the refusal
+        with pytest.raises(TerrainSpecError, match=TERRAIN_CASES[spec]) as info:
+            parse_terrain(spec)
+    assert spec in str(info.value)
+
+
+@pytest.mark.parametrize("spec, covered", [("flat:extent=0.01", False),
+                                           ("flat:extent=3", False),  # the walk leaves it
+                                           ("flat:extent=1.2x8", True)])
+def test_a_terrain_smaller_than_the_robot_and_its_walk_is_refused(robot, spec, covered):
+    def plan():
+        return plan_walk(robot, RobotGait(), BodyCommand(speed=0.5), parse_terrain(spec), 3.0,
+                         grid=0.1)
+    if covered:
+        assert plan().duration == 3.0
+        return
+    with pytest.raises(ParameterError, match=r"does not cover the footholds.*y in \[") as info:
+        plan()
+    assert "extent of at least" in str(info.value)

@@ -34,6 +34,7 @@ __all__ = [
     "check_run_size",
     "check_replay_frames",
     "check_terrain_grid",
+    "MAX_TERRAIN_HEIGHT",
     "read_text_file",
 ]
 
@@ -54,6 +55,10 @@ MAX_BENCH_REPEAT = 1000
 #: Grid nodes of one terrain heightfield (a rough seabed's FFT grid included): 32 MB of
 #: heights, e.g. 20 x 20 m at 1 cm.
 MAX_TERRAIN_CELLS = 4_000_000
+#: Largest |height| [m] of a terrain: a level, a staircase's top, a rough field's RMS and
+#: any node of its grid (10 km, deeper than the deepest sea). Beyond, the heights lose the
+#: millimetres a contact needs and 1e308 overflows to inf.
+MAX_TERRAIN_HEIGHT = 1.0e4
 #: Runs of one sweep (samples x grid cells x controllers): about 12 CPU-days at 1 s a run;
 #: the plan, the task list and the table stay below a GB.
 MAX_SWEEP_RUNS = 10**6

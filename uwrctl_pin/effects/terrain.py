@@ -8,8 +8,9 @@ bilinear patches are extended (so a plane is a plane everywhere). The same grid 
 
 * the compiled plant's surface, through the numba lookup :func:`heightfield_lookup`;
 * MuJoCo's heightfield, :meth:`Terrain.to_mujoco_hfield` (MuJoCo triangulates the same
-  nodes, two triangles per cell: identical on planes and at the nodes, within the cell's
-  curvature x cell size^2 elsewhere);
+  nodes, two triangles per cell: the same surface on planes and at the nodes, to its
+  single-precision heights (1e-6 of their span), within the cell's curvature x cell size^2
+  elsewhere);
 * a triangle mesh for meshcat or trimesh, :meth:`Terrain.to_mesh`.
 
 A plane is exact in bilinear form, so :class:`FlatTerrain` and :class:`SlopeTerrain` need
@@ -38,7 +39,7 @@ from numpy.typing import ArrayLike
 
 from .._kernels import jit
 from ..exceptions import ParameterError
-from ..limits import check_terrain_grid
+from ..limits import MAX_TERRAIN_HEIGHT, check_terrain_grid
 
 __all__ = ["Heightfield", "MujocoHeightfield", "TerrainMesh", "Terrain", "FlatTerrain",
            "SlopeTerrain", "StepsTerrain", "RoughSeabed", "heightfield_lookup",
@@ -99,6 +100,31 @@ def _finite(name: str, value: object) -> float:
     return float(value)
 
 
+def _height(name: str, value: object) -> float:
+    """A finite height [m] within +-:data:`~uwrctl_pin.limits.MAX_TERRAIN_HEIGHT`."""
+    height = _finite(name, value)
+    if abs(height) > MAX_TERRAIN_HEIGHT:
+        raise ParameterError(f"terrain {name} {height:.4g} m is beyond the +-"
+                             f"{MAX_TERRAIN_HEIGHT:.0e} m a terrain may span "
+                             f"(uwrctl_pin.limits.MAX_TERRAIN_HEIGHT)")
+    return height
+
+
+def _resolution(resolution: float, feature: float, what: str) -> float:
+    """``resolution`` if the grid has at least two cells across the feature, else named.
+
+    The one check of every gridded kind (a step's run, a rough field's correlation
+    length): a coarser grid does not carry the feature (a staircase becomes a ramp, a
+    field its aliases). Planes have no grid to check (2 x 2 nodes are exact).
+    """
+    if resolution > 0.5 * feature:
+        raise ParameterError(
+            f"terrain resolution {resolution:.4g} m is coarser than half the {what} "
+            f"{feature:.4g} m; the grid cannot carry the "
+            f"{'steps' if 'run' in what else 'field'} (give resolution <= {0.5 * feature:.4g})")
+    return resolution
+
+
 def _pair(name: str, value: object) -> tuple[float, float]:
     """A positive (x, y) pair from a number or two numbers."""
     items = (value, value) if isinstance(value, numbers.Real) else value
@@ -140,6 +166,10 @@ class Heightfield:
                                  f"{heights.shape}")
         if not np.all(np.isfinite(heights)):
             raise ParameterError("heightfield heights must be finite")
+        if heights.size and float(np.max(np.abs(heights))) > MAX_TERRAIN_HEIGHT:
+            raise ParameterError(f"terrain heights reach {float(np.max(np.abs(heights))):.4g} "
+                                 f"m, beyond the +-{MAX_TERRAIN_HEIGHT:.0e} m a terrain may "
+                                 f"span (uwrctl_pin.limits.MAX_TERRAIN_HEIGHT)")
         heights.flags.writeable = False
         object.__setattr__(self, "heights", heights)
         object.__setattr__(self, "origin", (_finite("origin x", self.origin[0]),
@@ -262,6 +292,36 @@ class Terrain(ABC):
         heightfield_lookup_many(hf.meta, hf.heights, xs, ys, h, n)
         return h.reshape(shape), n.reshape(*shape, 3)
 
+    def require_cover(self, x: ArrayLike, y: ArrayLike, what: str) -> None:
+        """Refuse points (x, y) [m] outside the terrain's grid, naming both spans.
+
+        Outside its grid a terrain's heights are its edge cells extended: made up. A walk
+        (its footholds) or a stance must therefore lie on the grid; the message gives the
+        grid's span and extent, the points' span and the extent that would cover them.
+
+        Raises:
+            ParameterError: A point outside the grid (``what`` names the points).
+        """
+        xs, ys = np.asarray(x, dtype=float).reshape(-1), np.asarray(y, dtype=float).reshape(-1)
+        if xs.size == 0:
+            return
+        hf = self.heightfield
+        (x0, y0), (lx, ly) = hf.origin, hf.size
+        tol = 1e-9 * max(lx, ly, 1.0)
+        lo_x, hi_x, lo_y, hi_y = (float(xs.min()), float(xs.max()), float(ys.min()),
+                                  float(ys.max()))
+        if lo_x >= x0 - tol and hi_x <= x0 + lx + tol and lo_y >= y0 - tol \
+                and hi_y <= y0 + ly + tol:
+            return
+        cx, cy = x0 + 0.5 * lx, y0 + 0.5 * ly
+        need_x = 2.0 * max(abs(lo_x - cx), abs(hi_x - cx), 0.5 * lx)
+        need_y = 2.0 * max(abs(lo_y - cy), abs(hi_y - cy), 0.5 * ly)
+        raise ParameterError(
+            f"terrain '{self.name}' of extent {lx:.4g} x {ly:.4g} m (x in [{x0:.4g}, "
+            f"{x0 + lx:.4g}], y in [{y0:.4g}, {y0 + ly:.4g}] m) does not cover {what}: x in "
+            f"[{lo_x:.4g}, {hi_x:.4g}], y in [{lo_y:.4g}, {hi_y:.4g}] m; give an extent of at "
+            f"least {math.ceil(need_x * 100) / 100:g}x{math.ceil(need_y * 100) / 100:g}")
+
     def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Height [m] at (x, y) (arrays broadcast; a 0-d array for scalars)."""
         return self._lookup(x, y)[0]
@@ -320,7 +380,7 @@ class FlatTerrain(Terrain):
     name = "flat"
 
     def __init__(self, height: float = 0.0, extent: float | tuple[float, float] = 10.0):
-        self.level = _finite("height", height)
+        self.level = _height("height", height)
         self.extent = _pair("extent", extent)
         self._grid = _plane_grid(self.level, (0.0, 0.0), self.extent, (0.0, 0.0))
 
@@ -354,7 +414,7 @@ class SlopeTerrain(Terrain):
         if self.angle >= 0.5 * math.pi:
             raise ParameterError(f"terrain slope angle must be < pi/2 rad, got {angle!r}")
         self.direction = _finite("slope direction [rad]", direction)
-        self.level = _finite("height", height)
+        self.level = _height("height", height)
         self.extent = _pair("extent", extent)
         g = math.tan(self.angle)
         self.gradient = (g * math.cos(self.direction), g * math.sin(self.direction))
@@ -393,18 +453,20 @@ class StepsTerrain(Terrain):
     def __init__(self, rise: float, run: float, count: int = 3, direction: float = 0.0,
                  start: float = 0.0, extent: float | tuple[float, float] = 10.0,
                  resolution: float | None = None):
-        self.rise = _positive("step rise [m]", rise)
+        self.rise = _height("step rise [m]", _positive("step rise [m]", rise))
         self.run = _positive("step run [m]", run)
         # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
         if isinstance(count, bool) or not isinstance(cast(object, count), numbers.Integral) \
                 or count < 1:
             raise ParameterError(f"terrain step count must be an integer >= 1, got {count!r}")
         self.count = int(count)
+        _height("staircase top (rise x count) [m]", self.rise * min(self.count, 10**9))
         self.direction = _finite("steps direction [rad]", direction)
         self.start = _finite("steps start [m]", start)
         self.extent = _pair("extent", extent)
-        self.resolution = _positive("resolution [m]", self.run / 20.0 if resolution is None
-                                    else resolution)
+        self.resolution = _resolution(_positive("resolution [m]", self.run / 20.0
+                                                if resolution is None else resolution),
+                                      self.run, "step run")
         nx, ny = _nodes(self.extent, self.resolution)
         x0, y0 = -0.5 * self.extent[0], -0.5 * self.extent[1]
         xs = x0 + self.resolution * np.arange(nx)
@@ -447,7 +509,7 @@ class RoughSeabed(Terrain):
     def __init__(self, rms: float, correlation_length: float, seed: int = 0,
                  extent: float | tuple[float, float] = 10.0,
                  resolution: float | None = None, height: float = 0.0):
-        self.rms = _positive("rms height [m]", rms, allow_zero=True)
+        self.rms = _height("rms height [m]", _positive("rms height [m]", rms, allow_zero=True))
         self.correlation_length = _positive("correlation length [m]", correlation_length)
         # typeshed's int is no numbers.Integral; the check is for untyped callers (TOML).
         if isinstance(seed, bool) or not isinstance(cast(object, seed), numbers.Integral) \
@@ -457,12 +519,8 @@ class RoughSeabed(Terrain):
         self.extent = _pair("extent", extent)
         self.resolution = _positive("resolution [m]", self.correlation_length / 4.0
                                     if resolution is None else resolution)
-        if self.resolution > 0.5 * self.correlation_length:
-            raise ParameterError(
-                f"terrain resolution {self.resolution:.4g} m is coarser than half the "
-                f"correlation length {self.correlation_length:.4g} m; the grid cannot carry "
-                f"the field")
-        self.level = _finite("height", height)
+        _resolution(self.resolution, self.correlation_length, "correlation length")
+        self.level = _height("height", height)
         pad = 4.0 * self.correlation_length
         nx, ny = _nodes(self.extent, self.resolution, pad)
         n_pad = math.ceil(pad / self.resolution)

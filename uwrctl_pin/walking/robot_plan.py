@@ -762,6 +762,10 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
             line = a[None, :] + u[:, None] * (b - a)[None, :]
             apex[k] = float(np.max(terrain.height(line[:, 0], line[:, 1]))) + r + step_height
         footholds[name] = Footholds(frames, surface, lo, td, apex)
+    # The robot's footprint and its walk on the terrain's grid (beyond it, made-up heights).
+    terrain.require_cover(np.concatenate([f.surface[:, 0] for f in footholds.values()]),
+                          np.concatenate([f.surface[:, 1] for f in footholds.values()]),
+                          f"the footholds of the robot's {duration:.4g} s walk")
 
     # The grid: uniform, plus every knot (event, swing piece, load ramp, body ramp).
     pieces = [np.array([0.0, duration, min(settle, duration),
