@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+import stat
 from pathlib import Path
 
 from .exceptions import ParameterError, UwrctlError
@@ -167,7 +168,13 @@ def check_terrain_grid(extent: tuple[float, float], resolution: float, pad: floa
 
 def read_text_file(path: str | os.PathLike, what: str,
                    error: type[UwrctlError] = ParameterError) -> str:
-    """The text of a small input file (a sweep spec, a ranges file): bounded, UTF-8.
+    """The text of a small input file (a scenario, a sweep spec, a ranges file): bounded, UTF-8.
+
+    The one reader of the package's input files. The size is checked before anything is
+    read: a file that is not a regular file (a device such as ``/dev/zero``, a FIFO, a
+    folder; also through a symlink) is refused without reading it, and at most
+    :data:`MAX_SCENARIO_BYTES` + 1 bytes are ever read (a file that grows while it is
+    read is refused too).
 
     Args:
         path: The file.
@@ -175,16 +182,27 @@ def read_text_file(path: str | os.PathLike, what: str,
         error: The exception class raised.
 
     Raises:
-        error: The file is missing or unreadable, larger than :data:`MAX_SCENARIO_BYTES`,
-            or not UTF-8 (the message gives the byte and its offset).
+        error: The file is missing, unreadable or not a regular file, larger than
+            :data:`MAX_SCENARIO_BYTES`, or not UTF-8 (the message gives the byte and its
+            offset).
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_SCENARIO_BYTES:
-            raise error(f"{what} {path} is {size} bytes, more than the limit "
-                        f"{MAX_SCENARIO_BYTES}")
-        data = path.read_bytes()
+        if not stat.S_ISREG(os.stat(path).st_mode):  # before open: a FIFO's open blocks
+            raise error(f"{what} {path} is not a regular file (a device, FIFO or folder); "
+                        f"give a TOML file")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            info = os.fstat(handle.fileno())
+            if not stat.S_ISREG(info.st_mode):  # replaced between the stat and the open
+                raise error(f"{what} {path} is not a regular file (a device, FIFO or "
+                            f"folder); give a TOML file")
+            if info.st_size > MAX_SCENARIO_BYTES:
+                raise error(f"{what} {path} is {info.st_size} bytes, more than the limit "
+                            f"{MAX_SCENARIO_BYTES}")
+            data = handle.read(MAX_SCENARIO_BYTES + 1)
+        if len(data) > MAX_SCENARIO_BYTES:
+            raise error(f"{what} {path} is more than {MAX_SCENARIO_BYTES} bytes, the limit")
     except FileNotFoundError:
         raise error(f"{what} not found: {path}") from None
     except OSError as exc:

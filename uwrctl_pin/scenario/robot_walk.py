@@ -39,6 +39,7 @@ from ..effects.terrain_spec import parse_terrain
 from ..effects.water.medium import ConstantCurrent, Water
 from ..exceptions import ScenarioError
 from ..files import json_ready
+from ..limits import MAX_PLANT_STEPS, MAX_WALK_NODES, read_text_file
 from ..plants.robot_plant import RobotPlant
 from ..robot.bundled import bundled_robot_urdf, crab_robot
 from ..robot.robot import Robot, load_robot
@@ -329,10 +330,26 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
     except ValueError:
         raise ScenarioError(f"{where}feedforward must be one of {', '.join(Feedforward)}, "
                             f"got {scenario.feedforward!r}") from None
-    for key in ("duration", "dt"):
+    for key in ("duration", "dt", "grid"):
         value = getattr(scenario, key)
         if not (math.isfinite(value) and value > 0):
             raise ScenarioError(f"{where}{key} must be > 0, got {value!r}")
+    # The amount of work, bounded up front (the quotients may overflow to inf: compared as
+    # floats, never converted to an integer): ticks x substeps, and the plan's grid nodes
+    # (at least duration / grid on one leg; robot_plan.plan_walk counts every leg's).
+    ticks = scenario.duration / scenario.dt
+    if not ticks * scenario.substeps <= MAX_PLANT_STEPS:
+        raise ScenarioError(
+            f"{where}duration = {scenario.duration:.4g} s at dt = {scenario.dt:.4g} s is "
+            f"{ticks:.3g} ticks x {scenario.substeps} substeps, more than the limit "
+            f"{MAX_PLANT_STEPS:.0e} integration steps; shorten duration or lengthen "
+            f"dt")
+    nodes = scenario.duration / scenario.grid
+    if not nodes <= MAX_WALK_NODES:
+        raise ScenarioError(
+            f"{where}duration = {scenario.duration:.4g} s on a grid = {scenario.grid:.4g} s "
+            f"is {nodes:.3g} plan nodes per leg, more than the limit "
+            f"{MAX_WALK_NODES:.3g}; shorten duration or coarsen grid")
     if not (math.isfinite(scenario.speed) and scenario.speed >= 0):
         raise ScenarioError(f"{where}speed must be >= 0 m/s, got {scenario.speed!r}")
     if not (math.isfinite(scenario.density) and scenario.density >= 0):
@@ -354,16 +371,14 @@ def load_robot_scenario(name_or_path: str | os.PathLike) -> RobotWalkScenario:
     """
     text = str(name_or_path)
     path = Path(text)
-    if not path.suffix:
-        candidate = _bundled_folder() / f"{text}.toml"
-        if not candidate.is_file():
-            raise ScenarioError(f"no robot scenario '{text}'; bundled: "
-                                f"{', '.join(robot_scenario_names())}")
-        path = candidate
+    if text in robot_scenario_names():
+        path = _bundled_folder() / f"{text}.toml"
+    elif not path.exists():  # an existing file is read whatever its suffix
+        raise ScenarioError(f"no robot scenario '{text}': no such file, and not a bundled "
+                            f"one ({', '.join(robot_scenario_names())})")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"robot scenario file not found: {path}") from None
+        # bounded, a regular file, UTF-8: the one reader of input files (limits.py)
+        data = tomllib.loads(read_text_file(path, "robot scenario file", ScenarioError))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     return parse_robot_scenario(data, str(path.name))
@@ -397,7 +412,8 @@ def scenario_robot(scenario: RobotWalkScenario) -> Robot:
         raise ScenarioError(f"{scenario.name}: hip_spacing is the crab robot's; robot "
                             f"'{scenario.robot}' has none")
     path = Path(scenario.robot)
-    if path.suffix == ".urdf":
+    # a URDF path by its suffix in any case (.urdf, .URDF), or any file that exists
+    if path.suffix.lower() == ".urdf" or path.is_file():
         return load_robot(path)
     return load_robot(bundled_robot_urdf(scenario.robot))
 

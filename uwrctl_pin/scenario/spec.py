@@ -504,7 +504,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
         text, source = resource.read_text(encoding="utf-8"), "<builtin>"
     else:
         path = Path(name_or_path)
-        if not path.is_file():
+        if not path.exists():  # a device or FIFO is refused by name by _read_text
             raise ScenarioError(
                 f"no scenario '{text_name}': not a file, and not one of "
                 f"{', '.join(scenario_names())}")
@@ -518,20 +518,8 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
 
 
 def _read_text(path: Path) -> str:
-    """A scenario file's text: bounded size, UTF-8 (the error names the file and byte)."""
-    try:
-        size = path.stat().st_size
-        if size > limits.MAX_SCENARIO_BYTES:
-            raise ScenarioError(f"scenario file {path} is {size} bytes, more than the limit "
-                                f"{limits.MAX_SCENARIO_BYTES}")
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"scenario file {path} is not UTF-8 text (byte {exc.start}: "
-                            f"{data[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None
+    """A scenario file's text: a regular file, bounded size, UTF-8 (limits.read_text_file)."""
+    return limits.read_text_file(path, "scenario file", ScenarioError)
 
 
 def run_scenario(

@@ -148,12 +148,10 @@ def load_tuned(path: str | os.PathLike) -> TunedGains:
         ParameterError: Missing file, invalid TOML, unknown controller, key or gain, or
             gains that break the controller's constraints; the message names the file.
     """
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError(f"gains file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"cannot read gains file {path}: {exc}") from None
+    from ..limits import read_text_file
+
+    try:  # bounded, a regular file, UTF-8 (the message names the file)
+        data = tomllib.loads(read_text_file(path, "gains file", ParameterError))
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"invalid TOML in gains file {path}: {exc}") from None
     unknown = sorted(set(data) - _GAINS_FILE_KEYS)

@@ -42,7 +42,7 @@ from ..exceptions import (
     ParameterError,
     SimulationError,
 )
-from ..limits import check_run_size
+from ..limits import MAX_PLANT_STEPS, check_run_size
 from ..plants.robot_plant import RobotPlant
 from ..robot.robot import Robot
 from ..sim.engine import Engine, as_engine
@@ -331,7 +331,12 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     if isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1:
         raise ParameterError(f"log_every must be an integer >= 1, got {log_every!r}")
     engine = as_engine(engine)
-    steps = int(round(duration / dt))
+    ticks = duration / dt  # may overflow to inf (1e300 / 1e-300): refused, not int()-ed
+    if not ticks * plant.substeps <= MAX_PLANT_STEPS:
+        raise ParameterError(f"a walk of {duration:.4g} s at dt = {dt:.4g} s is {ticks:.3g} "
+                             f"ticks x {plant.substeps} substeps, more than the limit "
+                             f"{MAX_PLANT_STEPS:.0e}; shorten the duration or lengthen dt")
+    steps = int(round(ticks))
     # The record holds about six numbers per joint per logged row (joints and feet).
     check_run_size(steps // log_every + 1, 6 * robot.nv, plant.substeps * log_every)
     mode = Feedforward(feedforward)

@@ -717,8 +717,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         raise GaitError(f"gait {gait!r} did not resolve")  # resolve sets every field
     T, duty, step_height = gait.period, gait.duty, gait.step_height
     # The node count, bounded before any work: the uniform grid plus 7 knots per swing.
-    estimate = (math.ceil(duration / grid) + 1 + len(legs) * 7 * (duration / T + 2)) \
-        * len(legs)
+    nodes = duration / grid  # inf for duration = 1e300 on grid = 1e-300: no ceil of it
+    estimate = ((math.ceil(nodes) if math.isfinite(nodes) else nodes) + 1
+                + len(legs) * 7 * (duration / T + 2)) * len(legs)
     if estimate > MAX_WALK_NODES:
         raise ParameterError(
             f"a walk of {duration:.4g} s on a {grid:.4g} s grid with {len(legs)} legs needs "

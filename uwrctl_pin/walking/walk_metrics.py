@@ -343,7 +343,9 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
         power = np.sum(np.abs(tau * qdot), axis=1)
         out["energy"] = float(_trapezoid(power, times))
         d = float(np.linalg.norm(moved[-1]))
-        out["cost_of_transport"] = out["energy"] / (weight * d) if d > 1e-9 else None
+        # undefined (None) without distance or without weight (zero gravity)
+        out["cost_of_transport"] = out["energy"] / (weight * d) if d > 1e-9 and weight > 0 \
+            else None
     per_leg: dict[str, dict[str, Any]] = {name: {} for name in legs}
     if error is not None and bound is not None:
         if np.any(bound[1:] <= 0):
