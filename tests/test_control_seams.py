@@ -90,8 +90,11 @@ def test_subclass_and_scratch_class_give_the_same_run(cls):
                                ("builtin", ExponentialPerformance())):
         ctrl = cls(u.paper_leg(), performance=performance)
         runs[label] = u.simulate(ctrl, reference, [0.3, -0.2], settings=settings)
-    np.testing.assert_array_equal(runs["subclass"].tau, runs["scratch"].tau)
-    np.testing.assert_array_equal(runs["subclass"].bound, runs["scratch"].bound)
+    # np.exp (numpy's own SIMD exp) against math.exp (the C libm): the envelopes differ by an
+    # ulp (4.4e-16 seen), the torques (|tau| up to 430 N m) by up to 6.3e-13 N m.
+    np.testing.assert_allclose(runs["subclass"].tau, runs["scratch"].tau, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(runs["subclass"].bound, runs["scratch"].bound, rtol=1e-14,
+                               atol=0)
     # The compiled (46) is the same function, to rounding.
     np.testing.assert_allclose(runs["builtin"].tau, runs["scratch"].tau, rtol=1e-9, atol=1e-9)
 

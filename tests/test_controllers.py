@@ -1001,14 +1001,17 @@ def test_diagnostics(paper_leg, cls):
         assert d[key].shape == (2,), key
     np.testing.assert_array_equal(d["tau"], tau)
     np.testing.assert_allclose(d["tau_n"] + d["tau_d"], tau, rtol=1e-15, atol=1e-15)
-    np.testing.assert_array_equal(d["e"], q - q_d)
-    np.testing.assert_array_equal(d["bound"], bound(t)[0])
-    np.testing.assert_allclose(d["error_ratio"], np.abs(q - q_d) / bound(t)[0], rtol=1e-15)
+    np.testing.assert_array_equal(d["e"], q - q_d)  # one IEEE subtraction, as in the kernel
+    # the kernel's exp (numba, the C libm) against np.exp (numpy's SIMD exp): an ulp or two
+    np.testing.assert_allclose(d["bound"], bound(t)[0], rtol=1e-14, atol=0)
+    np.testing.assert_allclose(d["error_ratio"], np.abs(q - q_d) / bound(t)[0],
+                               rtol=1e-14)  # np.exp's bound again
     d["s"][:] = 99.0
     d["tau"][:] = 99.0
     assert not np.any(ctrl.diagnostics["s"] == 99.0)
     assert not np.any(ctrl.diagnostics["tau"] == 99.0)
     tau[:] = 0.0  # the returned torque is a new array too
+    # exact: the kernel's tau is this one addition of its stored tau_n and tau_d
     np.testing.assert_array_equal(ctrl.diagnostics["tau"], d["tau_n"] + d["tau_d"])
 
 

@@ -224,7 +224,9 @@ def test_T0_with_a_given_threshold():
     # E = exp(-t), threshold exp(-2): the first sample with E <= exp(-2) is t = 2 s.
     t = times(1001)
     E = np.exp(-t)
-    assert arrival_time(t, E, math.exp(-2.0), SteadyStateWindow(5.0)) == 2.0
+    # np.exp (numpy's SIMD exp) and math.exp (libm) may differ by an ulp at t = 2 s: the
+    # threshold sits 1e-12 above exp(-2), far below the 1 % step to the neighbouring samples.
+    assert arrival_time(t, E, math.exp(-2.0) * (1.0 + 1e-12), SteadyStateWindow(5.0)) == 2.0
 
 
 def test_T0_raises_when_E_never_settles():
