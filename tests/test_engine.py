@@ -167,6 +167,8 @@ def test_terms_from_the_plants_forward_pass_are_the_same_bits(name):
         plain, with_terms = np.zeros((nj, WORK_WIDTH)), np.zeros((nj, WORK_WIDTH))
         aba_forward(v, q, tables, consts, env.copy(), plain)
         aba_forward_terms(v, q, tables, consts, env.copy(), with_terms, shared)
+        # exact by construction: numba kernels (fastmath off: no reassociation, no FMA
+        # contraction) doing the same operations in the same order
         np.testing.assert_array_equal(with_terms, plain)
         M2, bias2 = np.full((nv, nv), np.nan), np.full(nv, np.nan)
         ek.model_terms_backward(tables, consts, shared, M2, bias2)
@@ -227,6 +229,7 @@ def test_terms_are_shared_only_with_the_plants_own_model(monkeypatch):
 
     for make in (in_water, lambda: PinocchioPlant(leg, substeps=3)):
         shared, own = run(True, make()), run(False, make())
+        # exact: the shared terms are mass_and_bias's bits (the test above)
         for name in SIGNALS:
             np.testing.assert_array_equal(getattr(shared, name), getattr(own, name),
                                           err_msg=name)
@@ -298,7 +301,8 @@ def _walking_variant(kind: str):
 
 
 #: Where the logs agree to less than RTOL. With water the plant's stage is the Python
-#: plant's bit for bit (test_rig_stage_is_the_python_plant), so only the controller's model
+#: plant's to 1e-12 (test_rig_stage_is_the_python_plant; the same bits with this checkout's
+#: Pinocchio build, the contact kinematics apart), so mainly the controller's model
 #: terms differ (the engine's CRBA/RNEA against Pinocchio's crba and nonLinearEffects,
 #: ~1e-16): the integral PPTSMC on crab-walk amplifies them on one tick (t = 0.407 s, near
 #: s = 0) to 1.3e-11 relative in its torque and 2.8e-11 in the slip speed (the state within
@@ -343,8 +347,10 @@ def test_walking_rig_fault_events_same(monkeypatch):
 @pytest.mark.parametrize("medium", ["water", "dry"])
 def test_rig_stage_is_the_python_plant(medium):
     """The compiled RK4 stage (ABA with water, the contact's J^T f, the slider) steps the
-    crab-walk plant as the Python PinocchioPlant does under random torques: bit for bit with
-    water (the same arithmetic), to round-off dry (Pinocchio's aba there)."""
+    crab-walk plant as the Python PinocchioPlant does under random torques: to 1e-12 with
+    water (the same ABA kernel; the contact's kinematics Pinocchio's in Python, the kernel's
+    compiled: the same bits on one build, round-off on another), to round-off dry
+    (Pinocchio's aba there)."""
     from uwrctl_pin.effects.contact import advance_slip
     from uwrctl_pin.effects.water.kernel import ENV_WIDTH, WORK_WIDTH
     from uwrctl_pin.plants import kernels as pk
@@ -389,16 +395,14 @@ def test_rig_stage_is_the_python_plant(medium):
     assert touched > 100  # the foot pressed on the seabed, the stop or the load acted
     expected, got = python.signals(), compiled.signals()
     states = zip(python.full_state, compiled.full_state, strict=True)
-    if medium == "water":
-        for a, b in states:
-            np.testing.assert_array_equal(a, b)
-        for name, value in expected.items():
-            np.testing.assert_array_equal(value, got[name], err_msg=name)
-    else:
-        for a, b in states:
-            assert _relative(a, b) <= RTOL
-        for name, value in expected.items():
-            assert _relative(value, got[name]) <= 1e-11, name
+    # Water: the same ABA kernel, but the Python contact reads Pinocchio's frame placement
+    # and Jacobian (C++, whose build may fuse multiply-adds), the stage its own; dry: also
+    # Pinocchio's aba against the kernel's ABA. Round-off either way (1e-11 for the signals:
+    # a contact force is of a depth, a difference of positions).
+    for a, b in states:
+        assert _relative(a, b) <= RTOL
+    for name, value in expected.items():
+        assert _relative(value, got[name]) <= 1e-11, name
 
 
 def test_walking_rig_falls_back_and_is_refused(monkeypatch):
@@ -674,6 +678,8 @@ def test_two_controllers_on_one_plant_are_two_legs():
     for k, result in enumerate(single):
         part = slice(2 * k, 2 * k + 2)
         for row, name in enumerate(("q", "v", "q_d", "v_d", "e", "bound", "tau")):
+            # exact: the same compiled kernels; a tree's branches take the same per-joint
+            # operations whatever else the tree holds
             np.testing.assert_array_equal(logs[row, :, part], getattr(result, name),
                                           err_msg=f"leg {k}: {name}")
 

@@ -13,7 +13,8 @@ of-freedom joints (a leg, or a leg hanging from the passive vertical slider of a
    :func:`~uwrctl_pin.effects.contact.accumulate_point` on the point's position from
    :func:`~uwrctl_pin.effects.water.kernel.point_motion` and its ``LOCAL_WORLD_ALIGNED``
    Jacobian from :func:`~uwrctl_pin.effects.water.kernel.point_jacobian`, which are
-   Pinocchio's ``oMf`` and ``getFrameJacobian`` to the bit on the bundled rig), then the rig
+   Pinocchio's ``oMf`` and ``getFrameJacobian`` to the bit on the bundled rig with the pinned
+   Pinocchio build, to round-off with another (C++ that may fuse multiply-adds)), then the rig
    slider's, the load's buoyancy plus the stop's push
    (:func:`~uwrctl_pin.effects.rig.stop_support`);
 3. :func:`~uwrctl_pin.effects.water.kernel.aba_solve` under RK_TORQUE + RK_EXTRA, the water's
