@@ -55,6 +55,7 @@ def test_a_run_through_the_adapter_equals_simulate_bit_for_bit(engine, controlle
         tau_log[n] = tau
         robot.step(t, tau, settings.dt)
     adapter.deactivate()
+    # exact: both loops call the same reference kernel and update on the same plant's state
     assert np.array_equal(q_log, expected.q)
     assert np.array_equal(tau_log, expected.tau)
     assert expected.info["plant"]["plant"] == ("pinocchio-rk4" if engine == "pinocchio"

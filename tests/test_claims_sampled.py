@@ -50,6 +50,7 @@ def test_period_equal_to_the_loop_is_the_inner_controller(paper_leg):
     """period = dt, no quantisation, noise or delay: the same run to the last bit."""
     plain = run(u.IntegralPPTSMC(paper_leg))
     wrapped = run(SampledController(u.IntegralPPTSMC(paper_leg), DT))
+    # exact: the wrapper hands the inner controller copies of its inputs, dt = its period
     np.testing.assert_array_equal(plain.tau, wrapped.tau)
 
 

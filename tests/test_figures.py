@@ -92,7 +92,10 @@ def vertical_lines_at(ax, x: float) -> int:
 
 
 def has_line(ax, y: np.ndarray, linestyle: str | None = None) -> bool:
-    """Whether the axes hold a line whose y-data is ``y`` (and style, if given)."""
+    """Whether the axes hold a line whose y-data is ``y`` (and style, if given).
+
+    Exact: the plotted arrays are the logged ones (or their negation), read back.
+    """
     return any(
         np.array_equal(np.asarray(line.get_ydata(), float), y)
         and (linestyle is None or line.get_linestyle() == linestyle)

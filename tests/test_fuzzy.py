@@ -152,7 +152,7 @@ def test_huge_inputs_select_the_nearest_rule(q_sign, v_sign, winner):
     x = np.concatenate([np.full(p, q_sign * 1e3), np.full(p, v_sign * 1e3)])
     phi = IT2FNN.paper(p).phi(x)
     assert np.all(np.isfinite(phi)) and phi.sum() == pytest.approx(1.0, abs=1e-15)
-    assert phi[winner] == 1.0
+    assert phi[winner] == 1.0  # exact: exp(0) over 1 + the others' underflowed zeros
 
 
 def test_huge_inputs_tied_rules_share_equally():

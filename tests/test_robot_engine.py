@@ -81,7 +81,7 @@ def assert_same_run(python, compiled, rtol: float = 0.0) -> float:
     for name in ARRAYS:
         a, b = getattr(python, name), getattr(compiled, name)
         assert a.shape == b.shape, name
-        if rtol == 0.0:
+        if rtol == 0.0:  # the same compiled kernels in both loops (the module docstring)
             np.testing.assert_array_equal(a, b, err_msg=name)
         else:
             gap = _relative(a, b)

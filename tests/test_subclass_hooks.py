@@ -50,6 +50,7 @@ def test_sinusoid_subclass_runs_its_own_evaluate():
     assert ChirpFromSinusoid().kernel_form() is None
     sub, scratch = _run(ChirpFromSinusoid()), _run(ChirpFromScratch())
     builtin = _run(u.SinusoidReference([0.1, 0.1], [1.0, 1.0]))
+    # exact: both run _chirp's numpy in the Python loop (neither has a compiled form)
     np.testing.assert_array_equal(sub.q_d, scratch.q_d)
     np.testing.assert_array_equal(sub.q, scratch.q)
     np.testing.assert_array_equal(sub.tau, scratch.tau)
@@ -79,6 +80,7 @@ def test_proportional_subclass_runs_its_own_call():
     sub = _run(reference, QuadraticFromProportional())
     scratch = _run(reference, QuadraticFromScratch())
     builtin = _run(reference, u.ProportionalDisturbance())
+    # exact: both run _quadratic in the Python loop on the same reference kernel
     np.testing.assert_array_equal(sub.q, scratch.q)
     np.testing.assert_array_equal(sub.v, scratch.v)
     np.testing.assert_array_equal(sub.tau, scratch.tau)

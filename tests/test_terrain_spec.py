@@ -37,6 +37,7 @@ def test_spec_builds_the_class_with_the_same_heights(text, direct):
     terrain = parse_terrain(text)
     assert type(terrain) is type(direct)
     assert terrain.heightfield.shape == direct.heightfield.shape
+    # exact: the parser converts degrees with math.radians, as DIRECT does; the same class
     np.testing.assert_array_equal(terrain.heightfield.heights, direct.heightfield.heights)
     np.testing.assert_array_equal(terrain.height(_X, _Y), direct.height(_X, _Y))
     assert terrain.describe() == direct.describe()
