@@ -19,10 +19,11 @@ from uwrctl_pin.control import NonsingularPPTSMC
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.effects.terrain import FlatTerrain
 from uwrctl_pin.effects.terrain_spec import parse_terrain
-from uwrctl_pin.exceptions import ParameterError, TerrainSpecError, UwrctlError
+from uwrctl_pin.exceptions import ParameterError, ScenarioError, TerrainSpecError, UwrctlError
 from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot.bundled import bundled_robot_urdf, crab_robot
 from uwrctl_pin.robot.robot import load_robot
+from uwrctl_pin.scenario.robot_walk import parse_robot_scenario, run_robot_walk
 from uwrctl_pin.walking.robot_gait import RobotGait
 from uwrctl_pin.walking.robot_loop import leg_fault, simulate_robot
 from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
@@ -138,3 +139,51 @@ def test_a_terrain_smaller_than_the_robot_and_its_walk_is_refused(robot, spec, c
     with pytest.raises(ParameterError, match=r"does not cover the footholds.*y in \[") as info:
         plan()
     assert "extent of at least" in str(info.value)
+
+
+# ------------------------------------------------------------------ item 5: the scenario
+SCENARIO_CASES = {
+    "ratio below zero": ({"targets": {"distance_ratio": -5}}, r"distance_ratio .*\(0, 1\]"),
+    "ratio zero": ({"targets": {"distance_ratio": 0}}, "distance_ratio"),
+    "ratio above one": ({"targets": {"distance_ratio": 1.5}}, "distance_ratio"),
+    "ratio a boolean": ({"targets": {"distance_ratio": True}}, "distance_ratio"),
+    "tilt negative": ({"targets": {"max_tilt_deg": -1}}, r"max_tilt_deg .*\(0, 90\]"),
+    "tilt beyond 90": ({"targets": {"max_tilt_deg": 91}}, "max_tilt_deg"),
+    "height error zero": ({"targets": {"height_error": 0}}, "height_error"),
+    "slip negative": ({"targets": {"max_slip": -0.1}}, "max_slip"),
+    "envelopes 0": ({"targets": {"envelopes": 0}}, "envelopes must be true or false"),
+    "clearance text": ({"targets": {"clearance": "yes"}}, "clearance must be true or false"),
+    "a current in no water": ({"density": 0.0, "current": [0.3, 0.0, 0.0]},
+                              r"current .* needs water.*density = 0"),
+    "a lock with a loss of effectiveness": (
+        {"faults": [{"leg": "L1", "onset": 1.0, "lock": "L1_femur_pitch",
+                     "effectiveness": 0.5}]}, "takes only leg, onset and lock"),
+    "two faults on one leg": (
+        {"faults": [{"leg": "L1", "onset": 1.0, "effectiveness": 0.5},
+                    {"leg": "L1", "onset": 1.5, "bias": 1.0}]},
+        r"faults\[0\] and faults\[1\] .* leg 'L1'"),
+    "one joint locked twice": (
+        {"faults": [{"leg": "L1", "onset": 1.0, "lock": "L1_femur_pitch"},
+                    {"leg": "L1", "onset": 1.5, "lock": "L1_femur_pitch"}]},
+        r"faults\[0\] and faults\[1\] both lock joint 'L1_femur_pitch'"),
+}
+
+
+@pytest.mark.parametrize("case", list(SCENARIO_CASES))
+def test_a_scenario_that_contradicts_itself_is_refused_at_parse(case):
+    data, match = SCENARIO_CASES[case]
+    with pytest.raises(ScenarioError, match=match) as info:
+        parse_robot_scenario({"duration": 2.0} | data, "x.toml")
+    assert str(info.value).startswith("x.toml: ")
+
+
+@pytest.mark.parametrize("fault, match", [
+    ({"leg": "R2", "onset": 1.0, "lock": "L1_femur_pitch"},
+     "'L1_femur_pitch' is not a joint of leg 'R2'; its joints: R2_coxa_yaw"),
+    ({"leg": "Z9", "onset": 1.0, "lock": "L1_femur_pitch"}, "'Z9' is no leg .* L1, L2, L3"),
+    ({"leg": "Z9", "onset": 1.0, "effectiveness": 0.5}, "'Z9' is no leg"),
+])
+def test_a_fault_on_no_leg_or_a_lock_off_its_leg_is_refused_before_the_walk(fault, match):
+    scenario = parse_robot_scenario({"duration": 2.0, "faults": [fault]}, "x.toml")
+    with pytest.raises(ScenarioError, match=match):
+        run_robot_walk(scenario)  # refused before the plan: no work done

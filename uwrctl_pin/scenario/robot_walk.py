@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ..control import CONTROLLERS, controller_class
+from ..control.base import is_real
 from ..control.performance import ExponentialPerformance
 from ..effects.contact import contact_sized_for_load
 from ..effects.terrain_spec import parse_terrain
@@ -58,6 +59,7 @@ from ..walking.robot_loop import (
 from ..walking.robot_plan import BodyCommand, plan_walk
 from ..walking.walk_metrics import walk_metrics
 from .tables import check_keys, number, string
+from .tables import name as folder_name
 
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS"]
@@ -136,6 +138,30 @@ class WalkTargets:
     envelopes: bool = True
     clearance: bool = True
     max_slip: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name, (low, high, what) in _TARGET_RANGES.items():
+            value = getattr(self, name)
+            if low is None:  # a switch: a boolean (TOML's true / false), never 0 or 1
+                if not isinstance(value, bool):
+                    raise ScenarioError(f"targets.{name} must be true or false, got "
+                                        f"{value!r:.40}")
+                continue
+            if not is_real(value) \
+                    or not (low < value <= high):
+                raise ScenarioError(f"targets.{name} must be a number in ({low:g}, {high:g}] "
+                                    f"({what}), got {value!r:.40}")
+
+
+#: The targets' valid values: (low, high, meaning): a number in (low, high]; None: a boolean.
+_TARGET_RANGES: dict[str, tuple[float | None, float, str]] = {
+    "distance_ratio": (0.0, 1.0, "a share of the commanded distance"),
+    "max_tilt_deg": (0.0, 90.0, "degrees of roll and pitch"),
+    "height_error": (0.0, 1000.0, "m of body height"),
+    "envelopes": (None, 0.0, ""),
+    "clearance": (None, 0.0, ""),
+    "max_slip": (0.0, 1000.0, "m of slip per stance"),
+}
 
 
 @dataclass(frozen=True)
@@ -306,9 +332,14 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
             if not isinstance(value, dict):
                 raise ScenarioError(f"{where} must be a table")
             check_keys(value, _TARGET_KEYS, "targets", source)
-            table_fields: dict[str, Any] = {k: (bool(v) if isinstance(v, bool) else
-                                          number(v, f"{where}.{k}")) for k, v in value.items()}
-            out[key] = WalkTargets(**table_fields)
+            # Switches stay as given (WalkTargets refuses 0 for false); numbers as numbers.
+            table_fields: dict[str, Any] = {
+                k: (v if isinstance(v, bool) or _TARGET_RANGES[k][0] is None
+                    else number(v, f"{where}.{k}")) for k, v in value.items()}
+            try:
+                out[key] = WalkTargets(**table_fields)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{source}: {exc}") from None
     scenario = RobotWalkScenario(**out)
     check_scenario(scenario, source)
     return scenario
@@ -317,6 +348,7 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
 def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
     """Refuse values no walk can run with (each named)."""
     where = f"{source}: " if source else ""
+    folder_name(scenario.name, "name", source)  # it names the walk's default folder
     controller_class(scenario.controller, where, ScenarioError)
     for law in scenario.controllers.values():
         controller_class(law, where, ScenarioError)
@@ -354,13 +386,56 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
         raise ScenarioError(f"{where}speed must be >= 0 m/s, got {scenario.speed!r}")
     if not (math.isfinite(scenario.density) and scenario.density >= 0):
         raise ScenarioError(f"{where}density must be >= 0 kg/m^3, got {scenario.density!r}")
+    if scenario.density == 0 and any(c != 0 for c in scenario.current):
+        raise ScenarioError(f"{where}current = {list(scenario.current)} m/s needs water, but "
+                            f"density = 0 (dry); give density > 0 (seawater: 1025) or drop "
+                            f"the current")
     if not (math.isfinite(scenario.mu) and scenario.mu > 0):
         raise ScenarioError(f"{where}mu must be > 0, got {scenario.mu!r}")
+    _check_fault_specs(scenario.faults, where)
     b1, b2, b3 = scenario.envelope
     if not (b1 >= 0 and b2 > 0 and b3 > 0):
         raise ScenarioError(f"{where}envelope (b1, b2, b3) needs b1 >= 0, b2 > 0, b3 > 0, got "
                             f"{list(scenario.envelope)}")
     parse_terrain(scenario.terrain)  # a bad spec is named before any work
+
+
+def _check_fault_specs(faults: tuple[LegFaultSpec, ...], where: str) -> None:
+    """Faults that contradict each other or themselves, each named (no robot needed)."""
+    legs: dict[str, int] = {}
+    locked: dict[str, int] = {}
+    for i, spec in enumerate(faults):
+        if spec.lock is not None:
+            unused = [f"{key} = {getattr(spec, key)!r}" for key, default in
+                      (("effectiveness", 1.0), ("bias", 0.0), ("ramp", 0.0))
+                      if getattr(spec, key) != default]
+            if unused:
+                raise ScenarioError(
+                    f"{where}faults[{i}] locks '{spec.lock}' and sets {', '.join(unused)}: a "
+                    f"locked joint's torque is its brake's, so a lock takes only leg, onset "
+                    f"and lock; give the loss of effectiveness as another [[faults]] entry")
+            if spec.lock in locked:
+                raise ScenarioError(f"{where}faults[{locked[spec.lock]}] and faults[{i}] both "
+                                    f"lock joint '{spec.lock}'")
+            locked[spec.lock] = i
+        else:
+            if spec.leg in legs:
+                raise ScenarioError(f"{where}faults[{legs[spec.leg]}] and faults[{i}] are both "
+                                    f"actuator faults on leg '{spec.leg}'; give one fault per "
+                                    f"leg")
+            legs[spec.leg] = i
+
+
+def check_faults_on(scenario: RobotWalkScenario, robot: Robot) -> None:
+    """Each fault's leg is the robot's and each lock a joint of that leg, else named."""
+    for i, spec in enumerate(scenario.faults):
+        if spec.leg not in robot.legs:
+            raise ScenarioError(f"{scenario.name}: faults[{i}].leg = {spec.leg!r} is no leg of "
+                                f"robot '{robot.name}'; legs: {', '.join(robot.legs)}")
+        joints = robot.robot_leg(spec.leg).joints
+        if spec.lock is not None and spec.lock not in joints:
+            raise ScenarioError(f"{scenario.name}: faults[{i}].lock = {spec.lock!r} is not a "
+                                f"joint of leg '{spec.leg}'; its joints: {', '.join(joints)}")
 
 
 def load_robot_scenario(name_or_path: str | os.PathLike) -> RobotWalkScenario:
@@ -451,7 +526,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
             part has a compiled form, as the bundled walks' parts have; "compiled",
             "python"); the one used is in ``run.info["engine"]`` and the metrics.
     """
+    check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
     robot = scenario_robot(scenario)
+    check_faults_on(scenario, robot)
     terrain = parse_terrain(scenario.terrain)
     water = (Water(density=scenario.density, current=ConstantCurrent(scenario.current))
              if scenario.density > 0 else None)
