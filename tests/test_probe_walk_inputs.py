@@ -19,11 +19,19 @@ from uwrctl_pin.control import NonsingularPPTSMC
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.effects.terrain import FlatTerrain
 from uwrctl_pin.effects.terrain_spec import parse_terrain
-from uwrctl_pin.exceptions import ParameterError, ScenarioError, TerrainSpecError, UwrctlError
+from uwrctl_pin.exceptions import (
+    LegOverlapError,
+    MissingFootError,
+    ParameterError,
+    ScenarioError,
+    TerrainSpecError,
+    UwrctlError,
+)
 from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot.bundled import bundled_robot_urdf, crab_robot
 from uwrctl_pin.robot.robot import load_robot
 from uwrctl_pin.scenario.robot_walk import parse_robot_scenario, run_robot_walk
+from uwrctl_pin.walking.clearance import LegClearance
 from uwrctl_pin.walking.robot_gait import RobotGait
 from uwrctl_pin.walking.robot_loop import leg_fault, simulate_robot
 from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
@@ -187,3 +195,30 @@ def test_a_fault_on_no_leg_or_a_lock_off_its_leg_is_refused_before_the_walk(faul
     scenario = parse_robot_scenario({"duration": 2.0, "faults": [fault]}, "x.toml")
     with pytest.raises(ScenarioError, match=match):
         run_robot_walk(scenario)  # refused before the plan: no work done
+
+
+# ------------------------------------------------------------------ item 5: the robot's legs
+@pytest.mark.parametrize("spacing, overlap", [(1e-6, True), (0.3, True), (0.7, False)])
+def test_legs_inside_each_other_at_standing_are_refused_not_dropped(spacing, overlap):
+    robot = crab_robot(hip_spacing=spacing)
+    if not overlap:
+        clearance = LegClearance(robot)
+        assert clearance.excluded == ()  # nothing hidden from the clearance
+        return
+    with pytest.raises(LegOverlapError, match=r"inside each other .* deepest") as info:
+        LegClearance(robot)
+    assert all(depth < 0 for _, depth in info.value.pairs)
+    # ... and a walk of that robot is refused before any work.
+    scenario = parse_robot_scenario({"duration": 2.0, "hip_spacing": spacing}, "x.toml")
+    with pytest.raises(LegOverlapError):
+        run_robot_walk(scenario, clearance_every=0)
+
+
+def test_a_foot_frame_fixed_to_the_body_is_a_missing_foot_not_a_missing_leg():
+    path = bundled_robot_urdf("crab_robot")
+    text = path.read_text()
+    start = text.index('<joint name="R3_foot_fixed"')
+    body = text[:start] + text[start:].replace('<parent link="R3_tibia"/>',
+                                               '<parent link="carapace"/>', 1)
+    with pytest.raises(MissingFootError, match="R3_foot .* fixed to the body"):
+        load_robot(body, package_dirs=[str(path.parent)])

@@ -33,6 +33,7 @@ __all__ = [
     "MissingFootError",
     "SharedJointError",
     "FootNotBelowLegError",
+    "LegOverlapError",
 ]
 
 
@@ -149,6 +150,33 @@ class SharedJointError(LegDefinitionError):
 
 class FootNotBelowLegError(LegDefinitionError):
     """A foot frame is not moved by every joint of its leg (it is on another branch)."""
+
+
+class LegOverlapError(LegDefinitionError):
+    """Two legs' collision shapes are inside each other at the standing configuration.
+
+    Links of two legs are never adjacent, so no design makes them touch: the legs overlap
+    (hips mounted on top of each other, ``crab_robot(hip_spacing=1e-6)``).
+
+    Attributes:
+        robot: The robot's name.
+        pairs: ((pair label, distance [m]), ...) of every overlapping pair, deepest first.
+    """
+
+    def __init__(self, robot: str, pairs: tuple[tuple[str, float], ...]):
+        self.robot = robot
+        self.pairs = pairs
+        label, depth = pairs[0]
+        legs = sorted({leg for text, _ in pairs for leg in _legs_of(text)})
+        super().__init__(
+            f"robot '{robot}': {len(pairs)} collision pair(s) of legs {', '.join(legs)} are "
+            f"inside each other at the standing configuration, deepest {label} at "
+            f"{depth:.4g} m; the legs overlap (mount them farther apart)")
+
+
+def _legs_of(label: str) -> list[str]:
+    """The two owners of a pair label ``link_a (leg_a) - link_b (leg_b)``."""
+    return [part.rsplit("(", 1)[-1].rstrip(") ") for part in label.split(" - ")]
 
 
 class UnphysicalInertiaError(ParameterError):

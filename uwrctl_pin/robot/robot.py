@@ -734,6 +734,16 @@ def _find_legs(model: pin.Model, legs: Mapping[str, Sequence[str]] | None,
 
     if legs is None:
         if feet is None:
+            # A foot frame on the body is no leg's foot: named, never dropped (the leg
+            # whose foot it was would vanish from the robot).
+            on_body = [f.name for f in model.frames if f.parentJoint <= 1
+                       and f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+                       and pattern.search(f.name) and f.name != _base_frame(model)]
+            if on_body:
+                raise MissingFootError(
+                    f"foot frame(s) {', '.join(on_body)} of {label} are fixed to the body: "
+                    f"no joint moves them, so they are no leg's foot; attach each foot below "
+                    f"its leg's last joint, or give legs=... and feet=...")
             found = _pattern_feet(model, pattern) or _leaf_feet(model)
             found = [i for i in found if _chain(model, model.frames[i].parentJoint)]
             if not found:

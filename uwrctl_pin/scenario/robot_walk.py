@@ -529,6 +529,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
     robot = scenario_robot(scenario)
     check_faults_on(scenario, robot)
+    # Built before any work: legs inside each other at standing are a LegOverlapError.
+    shapes = robot.collision_model is not None and robot.collision_model.ngeoms > 0
+    clearance = LegClearance(robot) if clearance_every > 0 or shapes else None
     terrain = parse_terrain(scenario.terrain)
     water = (Water(density=scenario.density, current=ConstantCurrent(scenario.current))
              if scenario.density > 0 else None)
@@ -562,14 +565,19 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          log_every=scenario.log_every, progress=progress,
                          landing=LandingCorrection(robot, plan, terrain) if scenario.landing
                          else None, engine=engine)
-    clearance = LegClearance(robot) if clearance_every > 0 else None
     measured = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
                             joint_velocity=run.joint_velocity, foot_force=run.foot_force,
                             foot_position=run.foot_position, stance=run.stance,
                             body_plan=run.body_plan, commanded=run.commanded,
                             error=run.error, bound=run.bound, legs=run.legs,
-                            clearance=clearance, clearance_every=max(clearance_every, 1))
+                            clearance=clearance if clearance_every > 0 else None,
+                            clearance_every=max(clearance_every, 1))
     metrics = measured.as_dict()
+    # The pairs left out of the clearance because they touch at standing (a leg's link on
+    # the body), counted and named: the clearance says nothing about them.
+    metrics["clearance_excluded"] = [] if clearance is None else [
+        {"pair": e.pair.label(), "reason": e.reason, "distance": e.distance}
+        for e in clearance.excluded]
     for key in ("max_roll", "max_pitch", "heading_drift", "heading_drift_max"):
         value = metrics.get(key)
         metrics[f"{key}_deg"] = None if value is None else math.degrees(value)

@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..exceptions import ParameterError, ShapeError
+from ..exceptions import LegOverlapError, ParameterError, ShapeError
 from ..robot import Robot
 
 __all__ = ["BODY", "ClearancePair", "ClearanceRun", "EnvelopeClearance", "ExcludedPair",
@@ -247,7 +247,8 @@ class LegClearance:
     Attributes:
         robot: The robot.
         pairs: The pairs compared, in the order of :meth:`distances`.
-        excluded: The pairs the rules left out because they touch at standing.
+        excluded: The pairs the rules left out because they touch at standing (a leg's
+            link and the body; two legs touching at standing are a LegOverlapError).
         geometry_model: The ``pinocchio.GeometryModel`` holding the pairs (a copy).
     """
 
@@ -284,6 +285,15 @@ class LegClearance:
         excluded: list[ExcludedPair] = []
         if isinstance(rules, PairRules) and rules.exclude_touching and candidates:
             at_standing = self._distances_of(candidates, self._standing)
+            # Links of two legs are never adjacent: touching, they overlap (refused, not
+            # excluded); a leg's link on the body may touch it by design.
+            overlap = sorted(((self._pair(a, b).label(), float(d))
+                              for (a, b), d in zip(candidates, at_standing, strict=True)
+                              if d < rules.touching and self._owner[a] != BODY
+                              and self._owner[b] != BODY and self._owner[a] != self._owner[b]),
+                             key=lambda item: item[1])
+            if overlap:
+                raise LegOverlapError(robot.name, tuple(overlap))
             keep = [p for p, d in zip(candidates, at_standing, strict=True)
                     if d >= rules.touching]
             excluded = [ExcludedPair(self._pair(a, b), "touching", float(d))
