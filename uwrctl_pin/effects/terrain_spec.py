@@ -30,7 +30,10 @@ kind or key and its value: an unknown kind or key (with the nearest name, by
 :func:`difflib.get_close_matches`), a missing required key, a repeated key, a value that is
 not a number, negative, zero where it must be positive, not finite, and a grid that would
 need more nodes than :data:`uwrctl_pin.limits.MAX_TERRAIN_CELLS` (checked before anything
-is built, by :func:`uwrctl_pin.limits.check_terrain_grid`, the check the classes make).
+is built, by :func:`uwrctl_pin.limits.check_terrain_grid`, the check the classes make). The
+classes' own rules are named the same way: a grid coarser than half its feature (``steps``:
+``resolution <= run / 2``, ``rough``: ``resolution <= length / 2``) and heights beyond
++-:data:`uwrctl_pin.limits.MAX_TERRAIN_HEIGHT`.
 """
 
 from __future__ import annotations
