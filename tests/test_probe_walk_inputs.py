@@ -32,6 +32,7 @@ from uwrctl_pin.robot.bundled import bundled_robot_urdf, crab_robot
 from uwrctl_pin.robot.robot import load_robot
 from uwrctl_pin.scenario.robot_walk import parse_robot_scenario, run_robot_walk
 from uwrctl_pin.walking.clearance import LegClearance
+from uwrctl_pin.walking.hold import standing_on_terrain
 from uwrctl_pin.walking.robot_gait import RobotGait
 from uwrctl_pin.walking.robot_loop import leg_fault, simulate_robot
 from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
@@ -222,3 +223,8 @@ def test_a_foot_frame_fixed_to_the_body_is_a_missing_foot_not_a_missing_leg():
                                                '<parent link="carapace"/>', 1)
     with pytest.raises(MissingFootError, match="R3_foot .* fixed to the body"):
         load_robot(body, package_dirs=[str(path.parent)])
+
+
+def test_a_robot_standing_off_its_terrain_is_refused(robot):
+    with pytest.raises(ParameterError, match="does not cover the feet of robot 'crab_robot'"):
+        standing_on_terrain(robot, parse_terrain("flat:extent=0.01"))

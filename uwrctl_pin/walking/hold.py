@@ -34,6 +34,8 @@ def standing_on_terrain(robot: Robot, terrain: Terrain, angles: Any = None,
     """
     q = robot.standing_configuration(angles)
     feet = robot.foot_positions(q)
+    terrain.require_cover([p[0] for p in feet.values()], [p[1] for p in feet.values()],
+                          f"the feet of robot '{robot.name}' standing")
     lift = max(float(terrain.height(p[0], p[1])) - p[2] + robot.foot_radius(name)
                for name, p in feet.items())
     q[2] += lift + clearance
