@@ -34,7 +34,7 @@ from uwrctl_pin.scenario.robot_walk import parse_robot_scenario, run_robot_walk
 from uwrctl_pin.walking.clearance import LegClearance
 from uwrctl_pin.walking.hold import standing_on_terrain
 from uwrctl_pin.walking.robot_gait import RobotGait
-from uwrctl_pin.walking.robot_loop import leg_fault, simulate_robot
+from uwrctl_pin.walking.robot_loop import LockedJoint, leg_fault, simulate_robot
 from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
 
@@ -95,6 +95,10 @@ API_CASES = {
                              r"locks\[0\]"),
     "feedforward maybe": (lambda r, w: _sim(r, w, feedforward="maybe"), "none, planned"),
     "landing text": (lambda r, w: _sim(r, w, landing="x"), "landing"),
+    "fault on a robot text": (lambda r, w: leg_fault("crab", "R2", 1.0), "robot must"),
+    "brake limit text": (lambda r, w: LockedJoint("L1_femur_pitch", 1.0, torque_limit="x"),
+                         "torque_limit"),
+    "lock of a list": (lambda r, w: LockedJoint(["L1_femur_pitch"], 1.0), "string"),
     "longer than the plan": (lambda r, w: _sim(r, w, duration=50.0), "50 s .* 1.2 s"),
 }
 

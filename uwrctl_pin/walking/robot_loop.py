@@ -121,11 +121,14 @@ class LockedJoint:
     torque_limit: float | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.joint, str):
+            raise ParameterError(f"a locked joint is named by a string, got {self.joint!r:.40}")
         if not (isinstance(self.onset, int | float) and math.isfinite(self.onset)
                 and self.onset >= 0):
             raise ParameterError(f"locked joint '{self.joint}': onset must be a finite "
                                  f"time >= 0 s, got {self.onset!r}")
-        if self.torque_limit is not None and not self.torque_limit > 0:
+        if self.torque_limit is not None and not (is_real(self.torque_limit)
+                                                  and self.torque_limit > 0):
             raise ParameterError(f"locked joint '{self.joint}': torque_limit must be > 0, "
                                  f"got {self.torque_limit!r}")
 
@@ -135,7 +138,8 @@ def leg_fault(robot: Robot, leg: str, onset: float, *, effectiveness: float = 1.
               recovery: float | None = None, joints: Sequence[str] | None = None
               ) -> ActuatorFault:
     """An actuator fault (2) on one leg's joints (all of them, or ``joints`` of that leg)."""
-    record = robot.robot_leg(leg)
+    record = require_instance(robot, Robot, "robot", "crab_robot() or load_robot(urdf)"
+                              ).robot_leg(leg)
     chosen = list(record.joints) if joints is None else list(joints)
     stray = [j for j in chosen if j not in record.joints]
     if stray:
