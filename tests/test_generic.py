@@ -27,11 +27,20 @@ def test_generic_scenario_is_admissible(name):
     a0, _ = scenario.performance.evaluate(0.0, leg.p)
     assert np.all(e0 < a0) and np.all(a0 >= 2.9 * e0.max())
     assert np.all(scenario.q0 >= leg.lower) and np.all(scenario.q0 <= leg.upper)
-    # The mid-run fault: rho 0.6 and per-joint bias = 20 % of that joint's gravity torque.
+    # The mid-run fault: rho 0.6 and per-joint bias = 20 % of that joint's gravity torque,
+    # both scaled by the documented factor where the leg would feel them as more than
+    # MAX_FAULT_ACCELERATION (docs/legs.md).
     (fault,) = scenario.faults
-    assert fault.onset == 2.0 and fault.effectiveness == 0.6
-    gravity = np.abs(leg.gravity_torque(u.scenario.generic.posture_of(leg)))
-    np.testing.assert_allclose(fault.bias, 0.2 * gravity)
+    generic = u.scenario.generic
+    gravity = np.abs(leg.gravity_torque(generic.posture_of(leg)))
+    scale = generic.fault_scale(generic.fault_acceleration(
+        leg, scenario.reference, 4.0, 0.6, 0.2 * gravity))
+    assert 0 < scale <= 1 and (scale == 1.0) == ("the fault is" not in scenario.description)
+    assert fault.onset == 2.0
+    assert fault.effectiveness == pytest.approx(1.0 - 0.4 * scale, rel=1e-15)
+    np.testing.assert_allclose(fault.bias, scale * 0.2 * gravity, rtol=1e-15)
+    if name == "paper":
+        assert scale == 1.0 and fault.effectiveness == 0.6
     assert scenario.disturbance.fraction == 0.05
 
 
