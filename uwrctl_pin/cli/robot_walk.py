@@ -120,12 +120,13 @@ def walk_command(args: argparse.Namespace) -> int:
           f" {m['real_time_factor']:.1f}x real time ({m['engine']} engine)")
     print(f"  distance {_number(m['distance'], '.3f')} m of "
           f"{_number(m['commanded_distance'], '.3f')} m commanded "
-          f"({_number(m['distance_ratio'], '.1f', 100)} %), lateral drift "
+          f"({_share(m)}), lateral drift "
           f"{_number(m['lateral_drift'], '.3f')} m, heading drift "
           f"{_number(m['heading_drift_deg'], '.2f')} deg, slip per stance "
           f"{1000 * (m['slip_mean'] or 0):.1f} mm mean")
-    print(f"  max roll {m['max_roll_deg']:.2f} deg, max pitch {m['max_pitch_deg']:.2f} deg, "
-          f"body height error {1000 * m['height_error_max']:.1f} mm")
+    print(f"  max roll {_number(m['max_roll_deg'], '.2f')} deg, max pitch "
+          f"{_number(m['max_pitch_deg'], '.2f')} deg, body height error "
+          f"{_number(m['height_error_max'], '.1f', 1000)} mm")
     if clearance is not None:
         pair = clearance["clearance_pair"]
         print(f"  leg clearance min {1000 * clearance['clearance_min']:.1f} mm at "
@@ -136,6 +137,13 @@ def walk_command(args: argparse.Namespace) -> int:
     print(f"  targets {verdict}")
     print(f"  wrote {files['manifest'].parent}")
     return 0 if outcome.success else 1
+
+
+def _share(m: dict) -> str:
+    """The distance's share of the command, or why it is not judged (a ~0 m command)."""
+    if m.get("distance_judged", True):
+        return f"{_number(m['distance_ratio'], '.1f', 100)} %"
+    return f"share {m['distance_note']}"
 
 
 def _number(value: float | None, spec: str, scale: float = 1.0) -> str:

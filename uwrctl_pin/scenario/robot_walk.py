@@ -57,7 +57,7 @@ from ..walking.robot_loop import (
     simulate_robot,
 )
 from ..walking.robot_plan import BodyCommand, plan_walk
-from ..walking.walk_metrics import walk_metrics
+from ..walking.walk_metrics import WalkMetrics, walk_metrics
 from .tables import check_keys, number, string
 from .tables import name as folder_name
 
@@ -84,6 +84,13 @@ ROBOT_GAINS: dict[str, dict[str, float]] = {
     "aftsmc": {"k5": 45.0, "k6": 140.0},
     "ctpd": {"kp": 900.0, "kd": 60.0},
 }
+
+
+#: Smallest commanded distance [m] whose share the distance target judges: the 10 % a
+#: walk may fall behind must exceed the few millimetres the body sways and the stance feet
+#: slip (0.5-5 mm per stance, docs/crab-robot.md), so 5 cm; a shorter command (a run that
+#: ends in its settle time or its speed's ramp) is reported, not judged.
+MIN_JUDGED_DISTANCE = 0.05
 
 
 class FailureReason(enum.StrEnum):
@@ -565,14 +572,18 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          log_every=scenario.log_every, progress=progress,
                          landing=LandingCorrection(robot, plan, terrain) if scenario.landing
                          else None, engine=engine)
-    measured = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
-                            joint_velocity=run.joint_velocity, foot_force=run.foot_force,
-                            foot_position=run.foot_position, stance=run.stance,
-                            body_plan=run.body_plan, commanded=run.commanded,
-                            error=run.error, bound=run.bound, legs=run.legs,
-                            clearance=clearance if clearance_every > 0 else None,
-                            clearance_every=max(clearance_every, 1))
-    metrics = measured.as_dict()
+    if run.t.size < 2:
+        # Diverged before its second log row (its first ticks): a diverged result with
+        # nothing to measure, never an error (docs/errors.md).
+        metrics = WalkMetrics(duration=0.0).as_dict()
+    else:
+        metrics = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
+                               joint_velocity=run.joint_velocity, foot_force=run.foot_force,
+                               foot_position=run.foot_position, stance=run.stance,
+                               body_plan=run.body_plan, commanded=run.commanded,
+                               error=run.error, bound=run.bound, legs=run.legs,
+                               clearance=clearance if clearance_every > 0 else None,
+                               clearance_every=max(clearance_every, 1)).as_dict()
     # The pairs left out of the clearance because they touch at standing (a leg's link on
     # the body), counted and named: the clearance says nothing about them.
     metrics["clearance_excluded"] = [] if clearance is None else [
@@ -584,6 +595,14 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     # Judged against the whole command, also when the run stopped early.
     metrics["scenario_distance"] = scenario.speed * max(
         scenario.duration - scenario.settle - 0.5 * BodyCommand().ramp, 0.0)
+    # The distance's share is judged only on a commanded distance the body's sway and
+    # the feet's slip (a few mm) cannot swamp: below MIN_JUDGED_DISTANCE it is not judged.
+    commanded = metrics.get("commanded_distance")
+    metrics["distance_judged"] = bool(commanded is not None
+                                      and commanded >= MIN_JUDGED_DISTANCE)
+    metrics["distance_note"] = None if metrics["distance_judged"] else (
+        f"not judged: commanded distance {commanded or 0.0:.3g} m below "
+        f"{MIN_JUDGED_DISTANCE:g} m")
     metrics["margin"] = dict(run.margin)
     metrics["kept"] = run.kept
     metrics["stop"] = str(run.stop)
@@ -609,9 +628,11 @@ def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
         reasons.append(FailureReason.TIP_OVER)
     if (metrics["slip_mean"] or 0.0) > targets.max_slip:
         reasons.append(FailureReason.SLIP)
-    # No ratio when nothing was commanded yet (a run that ends within the settle time).
+    # No share judged when (almost) nothing was commanded yet (a run that ends within the
+    # settle time or the speed's ramp): metrics["distance_note"] says so.
     ratio = metrics["distance_ratio"]
-    if scenario.speed > 0 and ratio is not None and ratio < targets.distance_ratio:
+    if scenario.speed > 0 and metrics.get("distance_judged") and ratio is not None \
+            and ratio < targets.distance_ratio:
         reasons.append(FailureReason.FALL_BEHIND)
     if (metrics["height_error_max"] or 0.0) > targets.height_error:
         reasons.append(FailureReason.HEIGHT)

@@ -194,7 +194,8 @@ class RobotTicks:
         rows: Log rows written.
         t: The time of the tick the run stopped at, or steps dt.
         stopped: The leg whose controller failed (its index), or None.
-        failure: That controller's own exception (a BoundViolationError).
+        failure: That controller's own exception (a BoundViolationError, or the
+            SimulationError of a non-finite torque).
         diverged: The plant's state came out non-finite.
         locks: The lock events, in order (those the run reached).
     """
@@ -202,7 +203,7 @@ class RobotTicks:
     rows: int
     t: float
     stopped: int | None
-    failure: BoundViolationError | None
+    failure: BoundViolationError | SimulationError | None
     diverged: bool
     locks: list[str]
 
@@ -357,8 +358,12 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
 
 
 def _failure(run: CompiledRobot, leg: int, t: float, dt: float,
-             signals: Mapping[str, np.ndarray], status: int) -> BoundViolationError:
+             signals: Mapping[str, np.ndarray], status: int
+             ) -> BoundViolationError | SimulationError:
     """The failed leg's own exception, from its ``update`` at that tick.
+
+    A BoundViolationError (the leg left its envelope) or the SimulationError of a
+    non-finite torque (the run diverged: a result, not an error).
 
     A failed tick kernel leaves the controller's states as they were, so the same tick
     through ``update`` (Pinocchio's model terms) raises what the Python loop saw.
@@ -370,7 +375,7 @@ def _failure(run: CompiledRobot, leg: int, t: float, dt: float,
     q_d, v_d, a_d = (signals[name][first:end].copy() for name in ("q_d", "v_d", "a_d"))
     try:
         controller.update(t, qm, vm, q_d, v_d, a_d, dt, np.empty(end - first))
-    except BoundViolationError as exc:
+    except (BoundViolationError, SimulationError) as exc:  # a non-finite torque: diverged
         return exc
     raise SimulationError(f"the compiled tick of {controller.name} on leg {leg} failed at "
                           f"t = {t:.6g} s (status {status}) where its update passed; run "

@@ -176,7 +176,8 @@ class RobotRun:
         commanded: Planned (x, y, yaw) displacement of the body from t = 0 (n, 3).
         margin: Per leg, min over every tick of min_i (1 - |e_i| / a_i(t)) (not sampled).
         stop: Why the run ended; ``ended_at``: when [s]; ``stopped_leg``: the leg that left
-            its envelope (PPTSMC) or None.
+            its envelope (PPTSMC) or whose controller's torque came out non-finite (a
+            diverged run, e.g. kappa = 1e308), or None.
         events: Human-readable events (fault onsets, locks, the stop).
         info: Controllers, plan, plant, timing.
     """
@@ -435,6 +436,11 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         if outcome.diverged:
             stop, ended = StopReason.DIVERGED, t
             events.append(_diverged_event(t))
+        elif outcome.stopped is not None and not isinstance(outcome.failure,
+                                                            BoundViolationError):
+            name = legs[outcome.stopped]  # a non-finite torque: the run diverged
+            stop, stopped_leg, ended = StopReason.DIVERGED, name, t
+            events.append(_controller_diverged_event(t, name, outcome.failure))
         elif outcome.stopped is not None:
             name = legs[outcome.stopped]
             stop, stopped_leg, ended = StopReason.ENVELOPE, name, t
@@ -461,6 +467,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                 stop, stopped_leg, ended = StopReason.ENVELOPE, name, t
                 margin[name] = min(margin[name], 0.0)
                 events.append(_envelope_event(t, name, exc))
+                break
+            except SimulationError as exc:  # a non-finite torque: diverged, a result
+                stop, stopped_leg, ended = StopReason.DIVERGED, name, t
+                events.append(_controller_diverged_event(t, name, exc))
                 break
             np.subtract(q_meas, q_d, out=gap)
             np.abs(gap, out=gap)
@@ -534,6 +544,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
 
 def _envelope_event(t: float, leg: str, exc: BaseException | None) -> str:
     return f"{t:.3f} s: leg {leg} left its envelope ({exc})"
+
+
+def _controller_diverged_event(t: float, leg: str, exc: BaseException | None) -> str:
+    return f"{t:.3f} s: the controller of leg {leg} diverged ({exc})"
 
 
 def _lock_event(t: float, lock: LockedJoint, q_lock: float) -> str:

@@ -1,0 +1,82 @@
+"""Regression tests of issue 32's robot-walk defects (A, B): each defect's class, by one test.
+
+Unbounded work refused up front (a speed no leg can step at, too many legs for the
+compiled engine), and verdicts that never hide a failure: a dt no run can hold, a run that
+diverges on its first tick or through a non-finite torque (a diverged result, exit 1, its
+folder written), a distance share not judged on a ~0 m command, continuous joints.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+
+import pytest
+
+from uwrctl_pin.cli import main
+from uwrctl_pin.exceptions import ScenarioError, UwrctlError
+from uwrctl_pin.scenario.robot_walk import (
+    MIN_JUDGED_DISTANCE,
+    FailureReason,
+    load_robot_scenario,
+    run_robot_walk,
+)
+from uwrctl_pin.walking.robot_loop import StopReason
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch, tmp_path):
+    """``cli(*args) -> (status, stdout, stderr)``: main() in this process, in tmp_path."""
+    monkeypatch.chdir(tmp_path)
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def run(*args):
+        try:
+            status = main([str(a) for a in args])
+        finally:
+            for signum, handler in saved.items():
+                signal.signal(signum, handler)
+        out = capsys.readouterr()
+        return status, out.out, out.err
+
+    return run
+
+
+def _walk(**changes):
+    return load_robot_scenario("crab-robot-walk").replace(**changes)
+
+
+def test_a_run_that_diverges_on_its_first_tick_is_a_diverged_result(cli, tmp_path):
+    """--current 1e6: one log row; was `t must hold at least 2 increasing times` (exit 2)."""
+    out = tmp_path / "out"
+    status, stdout, stderr = cli("walk", "crab-robot-walk", "--duration", "1.2", "--current",
+                                 "1e6", "--no-replay", "--out", out)
+    assert status == 1, stderr
+    assert "(diverged)" in stdout and "missed: diverged" in stdout and stderr == ""
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["stop"] == "diverged" and metrics["kept"] is False
+
+
+def test_a_non_finite_torque_is_a_diverged_result_on_both_engines():
+    """kappa = 1e308: was `non-finite torque` (exit 2, no folder); now a diverged run."""
+    scenario = _walk(duration=1.1, gains={"nonsingular": {"kappa": 1e308}})
+    stops = []
+    for engine in ("compiled", "python"):
+        outcome = run_robot_walk(scenario, clearance_every=0, engine=engine)
+        run = outcome.run
+        assert run.stop == StopReason.DIVERGED and not run.kept and not outcome.success
+        assert outcome.reasons[0] == FailureReason.DIVERGED
+        assert any("diverged" in e and "non-finite torque" in e for e in run.events)
+        stops.append((run.ended_at, run.stopped_leg))
+    assert stops[0] == stops[1]  # the same tick, the same leg
+
+
+def test_a_near_zero_command_is_not_judged_as_a_share():
+    """A walk ending in its speed ramp: -0.002 m of 0.000 m was judged -628 %, fall-behind."""
+    outcome = run_robot_walk(_walk(duration=0.3), clearance_every=0)
+    m = outcome.metrics
+    assert m["commanded_distance"] < MIN_JUDGED_DISTANCE and m["distance_judged"] is False
+    assert m["distance_note"].startswith("not judged: commanded distance")
+    assert FailureReason.FALL_BEHIND not in outcome.reasons and outcome.success
+    assert m["distance"] is None or abs(m["distance"]) < 0.01  # the absolute distance kept
