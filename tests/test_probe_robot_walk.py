@@ -80,3 +80,40 @@ def test_a_near_zero_command_is_not_judged_as_a_share():
     assert m["distance_note"].startswith("not judged: commanded distance")
     assert FailureReason.FALL_BEHIND not in outcome.reasons and outcome.success
     assert m["distance"] is None or abs(m["distance"]) < 0.01  # the absolute distance kept
+
+
+@pytest.mark.parametrize("toml, needle", [
+    ("duration = 1.5\ndt = 2.0\n", "dt is not shorter than the duration"),
+    ("duration = 1e-6\n", "duration = 1e-06 s at dt = 0.001 s"),
+    ("duration = 0.005\n", "the run holds 5 ticks"),
+    ("duration = 1.2\ndt = 0.03\n", "RK4 step of 0.03 s, beyond the 0.023 s"),
+])
+def test_a_dt_no_run_can_hold_or_integrate_is_refused_up_front(cli, tmp_path, toml, needle):
+    """dt = 2 s on a 1.5 s walk ran one tick, 5,546 km away, judged "end", kept."""
+    path = tmp_path / "x.toml"
+    path.write_text('name = "x"\n' + toml)
+    out = tmp_path / "out"
+    status, stdout, stderr = cli("walk", path, "--no-replay", "--out", out)
+    assert status == 2 and stdout == "" and not out.exists()
+    assert stderr.startswith("uwrctl: error: ") and stderr.count("\n") == 1
+    assert needle in stderr
+
+
+def test_simulate_robot_refuses_a_dt_beyond_its_duration():
+    """simulate_robot(..., 1.2, dt=5.0) returned an empty run."""
+    from uwrctl_pin.control import NonsingularPPTSMC
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.exceptions import ParameterError
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+    from uwrctl_pin.robot import crab_robot
+    from uwrctl_pin.walking.robot_gait import RobotGait
+    from uwrctl_pin.walking.robot_loop import simulate_robot
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    robot, terrain = crab_robot(geometry=False), FlatTerrain()
+    plant = RobotPlant.from_robot(robot, terrain=terrain)
+    plan = plan_walk(robot, RobotGait(), BodyCommand(), terrain, 0.2, grid=0.02)
+    laws = {leg: NonsingularPPTSMC(robot.leg(leg)) for leg in robot.legs}
+    for dt in (5.0, 0.2, 0.05):
+        with pytest.raises(ParameterError, match="a run needs at least 10 ticks"):
+            simulate_robot(robot, plan, laws, plant, 0.2, dt=dt)

@@ -141,7 +141,8 @@ def test_a_walk_that_ends_within_its_settle_time_is_a_stand(tmp_path, capsys):
     assert main(["walk", "crab-robot-walk", "--duration", "0.3", "--out", str(out),
                  "--no-replay"]) == 0
     printed = capsys.readouterr().out
-    assert "distance n/a m of 0.000 m commanded (n/a %)" in printed
+    assert ("distance n/a m of 0.000 m commanded (share not judged: commanded distance 0 m "
+            "below 0.05 m)") in printed
     assert "targets met" in printed
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["commanded_distance"] == 0.0 and metrics["distance_ratio"] is None

@@ -29,6 +29,9 @@ __all__ = [
     "MAX_GAIT_NODES",
     "MAX_WALK_NODES",
     "RUN_BYTES_PER_TICK_AND_JOINT",
+    "MIN_RUN_TICKS",
+    "RK4_STABILITY",
+    "check_run_ticks",
     "available_memory",
     "run_bytes",
     "format_bytes",
@@ -72,6 +75,34 @@ MAX_WALK_NODES = 600_000
 #: Bytes a run holds per control tick and joint: 8 logged signals, the fault tables and
 #: the result's copies, 8 bytes each (plus one time stamp per tick).
 RUN_BYTES_PER_TICK_AND_JOINT = 8 * 18
+
+#: Control ticks a run must hold at least: over fewer, no envelope, margin, distance or
+#: divergence can be judged (a dt = 2 s tick on a 1.5 s walk carried the body 5,546 km
+#: and was judged "end", every margin 1.000).
+MIN_RUN_TICKS = 10
+#: RK4's stability limit on the negative real axis: a mode of angular frequency omega
+#: [rad/s] is integrated stably while omega h <= 2.785 (h the RK4 step).
+RK4_STABILITY = 2.785
+
+
+def check_run_ticks(duration: float, dt: float, error: type[UwrctlError] = ParameterError,
+                    where: str = "") -> float:
+    """Refuse a run of fewer than :data:`MIN_RUN_TICKS` ticks (dt >= duration included).
+
+    Returns the tick count ``duration / dt`` (a float: it may be huge).
+
+    Raises:
+        error: The message names duration and dt and what would hold enough ticks.
+    """
+    ticks = duration / dt
+    if not ticks >= MIN_RUN_TICKS * (1.0 - 1e-9):
+        why = ("dt is not shorter than the duration" if dt >= duration else
+               f"the run holds {ticks:.3g} ticks")
+        raise error(
+            f"{where}duration = {duration:.4g} s at dt = {dt:.4g} s: {why}; a run needs at "
+            f"least {MIN_RUN_TICKS} ticks to be judged (duration >= {MIN_RUN_TICKS * dt:.4g} "
+            f"s, or dt <= {duration / MIN_RUN_TICKS:.4g} s)")
+    return ticks
 
 
 def available_memory() -> int:

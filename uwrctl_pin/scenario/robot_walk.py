@@ -40,7 +40,13 @@ from ..effects.terrain_spec import parse_terrain
 from ..effects.water.medium import ConstantCurrent, Water
 from ..exceptions import ScenarioError
 from ..files import json_ready
-from ..limits import MAX_PLANT_STEPS, MAX_WALK_NODES, read_text_file
+from ..limits import (
+    MAX_PLANT_STEPS,
+    MAX_WALK_NODES,
+    RK4_STABILITY,
+    check_run_ticks,
+    read_text_file,
+)
 from ..plants.robot_plant import RobotPlant
 from ..robot.bundled import bundled_robot_urdf, crab_robot
 from ..robot.robot import Robot, load_robot
@@ -376,7 +382,7 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
     # The amount of work, bounded up front (the quotients may overflow to inf: compared as
     # floats, never converted to an integer): ticks x substeps, and the plan's grid nodes
     # (at least duration / grid on one leg; robot_plan.plan_walk counts every leg's).
-    ticks = scenario.duration / scenario.dt
+    ticks = check_run_ticks(scenario.duration, scenario.dt, ScenarioError, where)
     if not ticks * scenario.substeps <= MAX_PLANT_STEPS:
         raise ScenarioError(
             f"{where}duration = {scenario.duration:.4g} s at dt = {scenario.dt:.4g} s is "
@@ -548,6 +554,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                                      slip_velocity=scenario.slip_velocity,
                                      damping_ratio=scenario.damping_ratio,
                                      gravity=max(g, 1e-9))
+    _check_stable_step(scenario, mass * g / len(robot.legs), g, contact)
     plant = RobotPlant.from_robot(robot, terrain=terrain, water=water, contact=contact,
                                   substeps=scenario.substeps)
     gait = RobotGait(pattern=GaitPattern(scenario.gait), **{
@@ -612,6 +619,28 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     metrics["plan_seconds"] = getattr(plan, "precompute_seconds", None)
     reasons = judge(scenario, run, metrics)
     return WalkOutcome(scenario, run, json_ready(metrics), not reasons, reasons)
+
+
+def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
+                       contact: Any) -> None:
+    """Refuse an RK4 step the plant cannot integrate stably (before any work).
+
+    The stiffest mode the walk's plant integrates is a foot's contact under its share of
+    the weight: linearised stiffness ``e W / delta0`` on the mass ``W / g``, so
+    ``omega = sqrt(e g / delta0)`` (121 rad/s for the sized contact's 1 mm under 9.81
+    m/s^2); RK4 holds it while ``omega h <= RK4_STABILITY`` (h = dt / substeps <= 23 ms).
+    """
+    if not (load > 0 and g > 0):
+        return  # weightless: no contact load, no contact mode
+    penetration = (load / contact.stiffness) ** (1.0 / contact.exponent)
+    omega = math.sqrt(contact.exponent * g / penetration)
+    h = scenario.dt / scenario.substeps
+    if omega * h > RK4_STABILITY:
+        raise ScenarioError(
+            f"{scenario.name}: dt = {scenario.dt:.4g} s with substeps = {scenario.substeps} "
+            f"is an RK4 step of {h:.4g} s, beyond the {RK4_STABILITY / omega:.3g} s the "
+            f"plant integrates stably (its feet's contact mode, {omega:.3g} rad/s: RK4 "
+            f"needs omega h <= {RK4_STABILITY:g}); lower dt or raise substeps")
 
 
 def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]

@@ -42,7 +42,7 @@ from ..exceptions import (
     ParameterError,
     SimulationError,
 )
-from ..limits import MAX_PLANT_STEPS, check_run_size
+from ..limits import MAX_PLANT_STEPS, check_run_size, check_run_ticks
 from ..plants.robot_plant import RobotPlant
 from ..robot.robot import Robot
 from ..sim.engine import Engine, as_engine
@@ -336,7 +336,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     if isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1:
         raise ParameterError(f"log_every must be an integer >= 1, got {log_every!r}")
     engine = as_engine(engine)
-    ticks = duration / dt  # may overflow to inf (1e300 / 1e-300): refused, not int()-ed
+    # dt >= duration ran one tick (or none: an empty run); fewer than MIN_RUN_TICKS refused.
+    ticks = check_run_ticks(duration, dt)  # may be inf (1e300 / 1e-300): refused below
     if not ticks * plant.substeps <= MAX_PLANT_STEPS:
         raise ParameterError(f"a walk of {duration:.4g} s at dt = {dt:.4g} s is {ticks:.3g} "
                              f"ticks x {plant.substeps} substeps, more than the limit "
