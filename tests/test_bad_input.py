@@ -346,16 +346,15 @@ def test_simulate_settings_of_wrong_type():
 # ---------------------------------------------------------------------- where files go
 @pytest.mark.parametrize("name", ["/elsewhere/x", "../../../../elsewhere/x", "..", ".hidden"])
 def test_scenario_name_never_leaves_the_output_root(tmp_path, cli, name):
+    # issue 12 made such a name into one path component; issue 32 refuses it by name (a
+    # scenario file's name is one folder name: tests/test_probe_hostile.py)
     path = tmp_path / "s.toml"
     path.write_text(_scenario_text(**{'name = "paper-4.1"': f"name = {json.dumps(name)}",
                                       "duration = 20.0": "duration = 0.02"}),
                     encoding="utf-8")
     status, out, err = cli("run", path, "--quiet", "--no-figures")
-    assert status == 0, err
-    runs = [p for p in (tmp_path / "results").iterdir()]
-    assert len(runs) == 1 and not runs[0].name.startswith("."), runs
-    assert (runs[0] / "manifest.json").is_file()
-    assert runs[0].resolve().parent == (tmp_path / "results").resolve()
+    _one_error_line(status, err, "scenario key 'name'", repr(name))
+    assert not (tmp_path / "results").exists()
 
 
 def test_robot_name_never_leaves_the_output_root(tmp_path, cli):

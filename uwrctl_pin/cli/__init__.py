@@ -180,13 +180,20 @@ def _interrupted(exc: KeyboardInterrupt) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``uwrctl`` with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
-    signals.install()
     try:
+        signals.install()  # inside the try: a signal right after it is reported too
+        # a signal held while the command imported this package (uwrctl_pin/__init__.py)
+        early = getattr(uwrctl_pin, "_EARLY_SIGNALS", None)
+        if early:
+            raise signals.Interrupted(early[0])
         parser = _build_parser()
         args = parser.parse_args(argv)
         return int(args.command_handler(args) or 0)
     except KeyboardInterrupt as exc:
-        return _interrupted(exc)
+        status = _interrupted(exc)
+        if argv is None and getattr(uwrctl_pin, "_COMMAND", False):
+            signals.exit_interrupted(status)  # the command: no finalisation (threads)
+        return status
     except (UsageError, uwrctl_pin.UwrctlError) as exc:
         return _fail(exc)
     except FileNotFoundError as exc:

@@ -157,6 +157,7 @@ def run_command(args: argparse.Namespace) -> int:
     open_loop = open_loop_controller(args, scenario)
     controller = open_loop.name if open_loop else (args.controller or scenario.controller)
     out = Path(args.out or Path("results") / outputs.safe_name(f"{scenario.name}-{controller}"))
+    outputs.check_output_folder(out)  # before the run: never replaced with the user's files
     progress = ProgressBar(f"{scenario.name} {controller}", args.quiet)
     phase(f"simulate {controller}")
     result = run_scenario(scenario, controller=open_loop or controller,
@@ -239,6 +240,7 @@ def compare_command(args: argparse.Namespace) -> int:
     phase("load")
     scenario = apply_plant_options(args, load_scenario(args.scenario))
     out = Path(args.out or Path("results") / outputs.safe_name(scenario.name))
+    outputs.check_output_folder(out, markers=("table2.json",))  # before the runs
 
     def progress(name: str) -> Callable[[float], None]:
         phase(f"simulate {name}")

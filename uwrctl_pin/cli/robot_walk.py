@@ -88,8 +88,11 @@ def walk_command(args: argparse.Namespace) -> int:
 
         scenario = scenario.replace(**changes)
         check_scenario(scenario, "uwrctl walk")
-    out = Path(args.out) if args.out else Path("results") / f"{scenario.name}-" \
-        f"{scenario.controller}"
+    from ..results.folders import check_output_folder, safe_name
+
+    out = Path(args.out) if args.out else Path("results") / safe_name(
+        f"{scenario.name}-{scenario.controller}")
+    check_output_folder(out)  # before the walk: never replaced with the user's files
     from .progress import ProgressBar
 
     bar = ProgressBar(scenario.name)

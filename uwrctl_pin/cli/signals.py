@@ -22,8 +22,8 @@ import signal
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["Interrupted", "install", "exit_status", "signal_name", "lazy", "lazy_module",
-           "HANDLED_SIGNALS"]
+__all__ = ["Interrupted", "install", "exit_status", "exit_interrupted", "signal_name", "lazy",
+           "lazy_module", "HANDLED_SIGNALS"]
 
 #: The signals the CLI turns into a clean stop.
 HANDLED_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
@@ -58,6 +58,30 @@ def install() -> None:
 def exit_status(exc: BaseException) -> int:
     """128 + the signal number (130 for a plain KeyboardInterrupt, i.e. SIGINT)."""
     return 128 + getattr(exc, "signum", int(signal.SIGINT))
+
+
+def exit_interrupted(status: int) -> None:
+    """End the interrupted ``uwrctl`` process now, with ``status``, without finalising.
+
+    Called by :func:`uwrctl_pin.cli.main` once the interrupt is reported, when this process
+    is the command (not when ``main`` is called from Python): every ``finally`` has run
+    (temporary files and staging folders are gone) and the line is printed. The
+    interpreter's finalisation is skipped (``os._exit`` after flushing stdout, stderr and
+    the logging handlers): a thread still running there (a compiled kernel's, a C
+    extension's, Dask's IO loop) made it abort with ``Fatal Python error: PyThreadState_Get
+    ... finalizing`` (status 134) instead of 143.
+    """
+    import os
+    import sys
+
+    if "logging" in sys.modules:
+        sys.modules["logging"].shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError, AttributeError):  # closed, a broken pipe
+            pass
+    os._exit(status)
 
 
 def lazy(module: str, name: str) -> Callable[..., Any]:

@@ -7,17 +7,31 @@ through pyplot's global state, so writing one changes nothing in the caller's pr
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 from typing import Any
 
 from ..exceptions import ParameterError
 from ..files import atomic_path
+from ..interrupts import deferred_signals
 
-__all__ = ["DPI", "save_figure", "image_format"]
+__all__ = ["DPI", "save_figure", "image_format", "drawing"]
 
 #: Resolution of every figure the library writes [dots per inch].
 DPI = 100
+
+
+def drawing() -> contextlib.AbstractContextManager[None]:
+    """Hold SIGINT and SIGTERM while matplotlib draws; deliver the first one after.
+
+    Matplotlib's C code (font loading, the Agg renderer) may turn an interrupt raised in
+    one of its callbacks into an error of its own: ``uwrctl`` then printed a matplotlib
+    traceback and exited 1 instead of ``uwrctl: interrupted (SIGTERM)`` and 143. Held
+    back, the interrupt arrives once the figure is whole, and the caller's cleanup (the
+    temporary file, the staging folder) runs as for any other interrupt.
+    """
+    return deferred_signals()
 
 
 def image_format(path: str | os.PathLike[str]) -> str:
@@ -40,6 +54,6 @@ def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+    with atomic_path(path) as tmp, drawing(), open(tmp, "wb") as fh:
         fig.savefig(fh, format=fmt, dpi=DPI)
     return path

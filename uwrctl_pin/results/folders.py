@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import InputError
+from ..exceptions import InputError, UwrctlError
 from ..files import atomic_path, json_ready
 from ..interrupts import deferred_signals
 from ..sim.result import SimulationResult
@@ -56,6 +56,8 @@ __all__ = [
     "atomic_path",
     "safe_name",
     "staged_folder",
+    "check_output_folder",
+    "OWN_FILES",
     "to_json",
     "write_json",
     "write_run",
@@ -110,8 +112,58 @@ def write_json(data: dict[str, Any], path: str | os.PathLike) -> Path:
     return Path(path)
 
 
-def _is_replaceable(folder: Path, markers: tuple[str, ...]) -> bool:
-    """An empty folder, or one holding a file this package writes there (or no folder).
+#: Names of the files this package writes into a run, walk or comparison folder (all
+#: layouts); with the names its ``manifest.json`` lists under ``files``, the only entries a
+#: folder may hold to be replaced (anything else is the user's: the folder is refused).
+OWN_FILES = frozenset({MANIFEST, METRICS, TRAJECTORY, "errors.png", "torques.png",
+                       "torque_rate.png", "foot_path.png", "contact_force.png", "water.png",
+                       "walk.png", "replay.html", "table2.json", "table2.md"})
+
+
+def _listed_files(folder: Path) -> set[str]:
+    """The plain file names the folder's ``manifest.json`` lists under ``files``."""
+    from ..limits import read_text_file
+
+    try:
+        files = json.loads(read_text_file(folder / MANIFEST, "manifest")).get("files", {})
+    except (UwrctlError, ValueError, AttributeError):
+        return set()
+    values = files.values() if isinstance(files, dict) else ()
+    return {v for v in values if isinstance(v, str) and v == Path(v).name
+            and not v.startswith(".")}
+
+
+def _foreign_entry(folder: Path, entries: set[str]) -> str | None:
+    """The first entry of ``folder`` this package did not write, or None.
+
+    Ours: a file of :data:`OWN_FILES` or of the manifest's listing, a hidden temporary file
+    of one of them (``.metrics.json.x1y2.json``, left by a killed writer) and, in a
+    comparison folder, a controller's run folder that holds nothing else.
+    """
+    own = OWN_FILES | _listed_files(folder)
+    for name in sorted(entries):
+        path = folder / name
+        if path.is_symlink() or not (path.is_file() or path.is_dir()):
+            return name
+        if path.is_file() and (name in own or (name.startswith(".") and any(
+                name.startswith(f".{mine}.") for mine in own))):
+            continue
+        if path.is_dir() and name in _LABELS:
+            try:
+                inner = {entry.name for entry in os.scandir(path)}
+            except OSError:
+                return name
+            if MANIFEST in inner or METRICS in inner:
+                foreign = _foreign_entry(path, inner)
+                if foreign is None:
+                    continue
+                return f"{name}/{foreign}"
+        return name
+    return None
+
+
+def _refusal(folder: Path, markers: tuple[str, ...]) -> str | None:
+    """Why ``folder`` may not be replaced, or None: absent, empty, or holding only ours.
 
     A concurrent writer may move the folder aside and delete it while it is listed (its
     files then seem to be missing): a listing counts only if the same folder is still there
@@ -121,16 +173,64 @@ def _is_replaceable(folder: Path, markers: tuple[str, ...]) -> bool:
         try:
             before = folder.stat()
             if not stat.S_ISDIR(before.st_mode):
-                return False
+                return "a file"
             entries = {entry.name for entry in os.scandir(folder)}
             after = folder.stat()
         except FileNotFoundError:
             if not folder.exists():
-                return True  # gone meanwhile: nothing of the user's to keep
+                return None  # gone meanwhile: nothing of the user's to keep
             continue
         if (before.st_dev, before.st_ino) == (after.st_dev, after.st_ino):
-            return not entries or any(name in entries for name in markers)
-    return False
+            if not entries:
+                return None
+            if not any(name in entries for name in markers):
+                return f"a folder without {' or '.join(markers)}"
+            foreign = _foreign_entry(folder, entries)
+            return None if foreign is None else \
+                f"a folder holding {foreign!r}, which uwrctl did not write"
+    return "a folder that keeps changing"
+
+
+def _protected(out: Path) -> str | None:
+    """Why ``out`` may never be replaced as a whole (the root, home, the current folder)."""
+    try:
+        where, cwd, home = out.resolve(), Path.cwd().resolve(), Path.home().resolve()
+    except (OSError, RuntimeError):
+        return None
+    if where == Path(where.anchor):
+        return "the root folder"
+    if where == cwd:
+        return "the current folder"
+    if where in cwd.parents:
+        return "a parent of the current folder"
+    if where == home:
+        return "the home folder"
+    return None
+
+
+def check_output_folder(out_dir: str | os.PathLike,
+                        markers: tuple[str, ...] = (MANIFEST, METRICS)) -> Path:
+    """Refuse an output folder that must not be replaced; called before any work.
+
+    Refused: the root folder, the home folder, the current folder or one of its parents
+    (replacing them would move the user's files aside), a file, and a folder that holds
+    anything this package did not write (:data:`OWN_FILES`, the manifest's ``files``) or
+    none of ``markers``. An absent or empty folder is fine.
+
+    Raises:
+        InputError: The message names the folder and, for a folder of the user's, one of
+            its files.
+    """
+    out = Path(out_dir)
+    protected = _protected(out)
+    if protected is not None:
+        raise InputError(f"output folder {out} is {protected}, which is never replaced; give "
+                         f"a folder of its own (e.g. results/run)")
+    why = _refusal(out, markers) if out.exists() or out.is_symlink() else None
+    if why is not None:
+        raise InputError(f"output folder {out} exists and is {why}; give a new or empty "
+                         f"folder, or a run folder to replace")
+    return out
 
 
 @contextlib.contextmanager
@@ -146,14 +246,11 @@ def staged_folder(out_dir: str | os.PathLike, markers: tuple[str, ...] = (MANIFE
         markers: File names that make an existing folder one of ours (replaceable).
 
     Raises:
-        InputError: ``out_dir`` exists and is a file, or a folder that holds none of
-            ``markers`` (it is not replaced: it may be the user's).
+        InputError: ``out_dir`` is refused by :func:`check_output_folder` (a file, a
+            folder holding a file of the user's or none of ``markers``, the current folder
+            or a parent of it, the root or the home folder): it is not replaced.
     """
-    out = Path(out_dir)
-    if out.exists() and not _is_replaceable(out, markers):
-        what = "a file" if not out.is_dir() else f"a folder without {' or '.join(markers)}"
-        raise InputError(f"output folder {out} exists and is {what}; give a new or empty "
-                         f"folder, or a run folder to replace")
+    out = check_output_folder(out_dir, markers)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = None
     try:
@@ -281,14 +378,18 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
             figures = False
         if figures:
             phase("figures")
+            from .figure_file import drawing
             from .figures import plot_run, plot_torque_rate
             from .walking_figures import plot_walking
             from .water_figures import plot_water
 
-            drawn = dict(plot_run(result, stage))
-            drawn["torque_rate"] = plot_torque_rate(result, stage / "torque_rate.png")
-            drawn.update(plot_walking(result, stage))  # foot path, contact force (walking runs)
-            drawn.update(plot_water(result, stage))  # water.png when the plant was under water
+            # Signals wait while matplotlib draws (figure_file.drawing): it turned an
+            # interrupt into its own traceback (exit 1); then the staging folder goes.
+            with drawing():
+                drawn = dict(plot_run(result, stage))
+                drawn["torque_rate"] = plot_torque_rate(result, stage / "torque_rate.png")
+                drawn.update(plot_walking(result, stage))  # foot path, contact force
+                drawn.update(plot_water(result, stage))  # water.png when under water
             names.update({kind: Path(path).name for kind, path in drawn.items()})
         write_json({**manifest, "files": names}, stage / MANIFEST)
         phase("replace")

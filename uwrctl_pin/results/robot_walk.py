@@ -94,7 +94,10 @@ def write_walk(outcome: WalkOutcome, out_dir: str | os.PathLike, *, figures: boo
             with open(tmp, "wb") as handle:
                 np.savez_compressed(handle, **walk_arrays(outcome))  # type: ignore[arg-type]
         if figures and plots_available():
-            plot_walk(outcome, stage / "walk.png")
+            from .figure_file import drawing
+
+            with drawing():  # an interrupt waits for matplotlib, then the stage goes
+                plot_walk(outcome, stage / "walk.png")
             names["walk"] = "walk.png"
         if also is not None:
             names.update(also(stage))

@@ -348,7 +348,9 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     """Build a Scenario from a TOML mapping; every unknown key or wrong type is named."""
     tables.table(data, "", _TOP | set(section_names()), {"initial", "reference"})
     world = parse_world(data, source)
-    name = tables.string(data.get("name", Path(source).stem), "name")
+    # an explicit name names the output folder: one harmless path component (tables.name)
+    name = tables.name(data["name"], "name", source) if "name" in data else \
+        Path(source).stem
     leg = check_leg_spec(data.get("leg", {"source": "paper"}))
 
     initial = tables.table(data["initial"], "initial", {"q", "v"}, {"q"})

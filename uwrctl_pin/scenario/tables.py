@@ -12,6 +12,7 @@ import ast
 import difflib
 import math
 import operator
+import re
 from collections.abc import Callable, Collection
 from typing import Any
 
@@ -137,3 +138,21 @@ def string(value: Any, key: str) -> str:
     if not isinstance(value, str):
         raise ScenarioError(f"scenario key '{key}' must be a string, got {value!r}")
     return value
+
+
+#: A scenario's name: it names its output folder (``results/<name>-<controller>``), so one
+#: harmless path component: letters, digits, ``-``, ``_`` and ``.``, not starting with a
+#: dot, at most 100 characters (no separator, no ``..``, no newline, never absolute).
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")
+
+
+def name(value: Any, key: str = "name", source: str = "") -> str:
+    """``value`` if it is a string that can name a folder (:data:`NAME_PATTERN`)."""
+    text = string(value, key)
+    if not NAME_PATTERN.fullmatch(text):
+        where = f"{source}: " if source else ""
+        raise ScenarioError(
+            f"{where}scenario key '{key}' must be letters, digits, '-', '_' or '.' (not "
+            f"starting with '.', at most 100 characters): it names the output folder; got "
+            f"{text!r:.120}")
+    return text
