@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import json
 import signal
-import time
 
 import pytest
 
 from uwrctl_pin.cli import main
-from uwrctl_pin.exceptions import ScenarioError, UwrctlError
 from uwrctl_pin.scenario.robot_walk import (
     MIN_JUDGED_DISTANCE,
     FailureReason,
@@ -117,3 +115,43 @@ def test_simulate_robot_refuses_a_dt_beyond_its_duration():
     for dt in (5.0, 0.2, 0.05):
         with pytest.raises(ParameterError, match="a run needs at least 10 ticks"):
             simulate_robot(robot, plan, laws, plant, 0.2, dt=dt)
+
+
+def _crab_run(continuous: bool, duration: float = 0.4):
+    """The crab (coxae continuous or revolute) walking ``duration`` s on the Python loop."""
+    import re
+
+    from uwrctl_pin.control import NonsingularPPTSMC
+    from uwrctl_pin.control.performance import ExponentialPerformance
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+    from uwrctl_pin.robot.bundled import CRAB_STANDING_ANGLES, bundled_robot_urdf
+    from uwrctl_pin.robot.robot import load_robot
+    from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS
+    from uwrctl_pin.walking.robot_gait import RobotGait
+    from uwrctl_pin.walking.robot_loop import simulate_robot
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    text = bundled_robot_urdf("crab_robot").read_text()
+    if continuous:
+        text = re.sub(r'(_coxa_yaw" type=")revolute', r"\1continuous", text)
+    robot = load_robot(text, geometry=False, standing_angles=CRAB_STANDING_ANGLES,
+                       name="crab")
+    terrain = FlatTerrain()
+    plant = RobotPlant.from_robot(robot, terrain=terrain)
+    plan = plan_walk(robot, RobotGait(), BodyCommand(), terrain, duration, grid=0.02,
+                     settle=0.1)
+    laws = {leg: NonsingularPPTSMC(robot.leg(leg),
+                                   performance=ExponentialPerformance(0.3, 1.0, 0.03),
+                                   **ROBOT_GAINS["nonsingular"]) for leg in robot.legs}
+    return robot, simulate_robot(robot, plan, laws, plant, duration, engine="python")
+
+
+def test_continuous_joints_are_read_as_angles_not_cosines():
+    """A robot with continuous joints failed at t = 0: |e| = 1, its cos read as the angle."""
+    robot, run = _crab_run(True)
+    assert robot.nq == robot.nv + 7  # six (cos, sin) pairs
+    _, same = _crab_run(False)
+    assert run.stop == same.stop == StopReason.END
+    assert abs(run.error - same.error).max() < 1e-5
+    assert all(abs(run.margin[leg] - same.margin[leg]) < 1e-5 for leg in run.legs)

@@ -36,7 +36,6 @@ from uwrctl_pin.exceptions import (
     EngineUnavailableError,
     OptionalDependencyError,
     ParameterError,
-    SimulationError,
 )
 from uwrctl_pin.plants.robot_plant import ReferenceRobotPlant, RobotPlant
 from uwrctl_pin.robot import crab_robot, example_robot
@@ -286,13 +285,13 @@ def test_compiled_names_what_has_no_compiled_form_and_auto_falls_back(crab):
     plant, plan, controllers = _standing(crab, water=False, terrain=FlatTerrain())
     reference = ReferenceRobotPlant.from_robot(crab, terrain=FlatTerrain())
     with pytest.raises(EngineUnavailableError, match="the plant ReferenceRobotPlant"):
-        simulate_robot(crab, plan, controllers, reference, 0.002, engine="compiled")
+        simulate_robot(crab, plan, controllers, reference, 0.01, engine="compiled")
     gusty = RobotPlant.from_robot(crab, terrain=FlatTerrain(), water=Water(
         current=GaussMarkovCurrent(mean=(0.1, 0.0, 0.0), maximum=(0.3, 0.0, 0.0), mu=1.0,
                                    noise=0.01, seed=2)))
     with pytest.raises(EngineUnavailableError, match="the plant RobotPlant"):
-        simulate_robot(crab, plan, controllers, gusty, 0.002, engine="compiled")
-    assert simulate_robot(crab, plan, controllers, gusty, 0.002).info["engine"] == "python"
+        simulate_robot(crab, plan, controllers, gusty, 0.01, engine="compiled")
+    assert simulate_robot(crab, plan, controllers, gusty, 0.01).info["engine"] == "python"
 
 
 def test_a_walk_reference_subclass_is_refused():
@@ -345,9 +344,10 @@ def test_divergence_same_tick_and_event(crab, same_terms):
     assert_same_run(python, compiled)
 
 
-def test_a_failed_law_raises_its_own_error_on_both_engines(crab, same_terms):
-    """A torque that is not finite is the controller's SimulationError in both engines (the
-    same terms: at the edge of overflow, round-off decides the tick)."""
+def test_a_failed_law_is_a_diverged_run_on_both_engines(crab, same_terms):
+    """A torque that is not finite ends the run as diverged in both engines, its event the
+    controller's SimulationError (the same terms: at the edge of overflow, round-off decides
+    the tick). A result, not an error (issue 32: kappa = 1e308 was exit 2, no folder)."""
     messages = {}
     for engine in ("python", "compiled"):
         plant, plan, _ = _standing(crab, water=False, terrain=FlatTerrain())
@@ -356,9 +356,9 @@ def test_a_failed_law_raises_its_own_error_on_both_engines(crab, same_terms):
             kp=1e308, kd=1e308) for name in crab.legs}
         q0 = plan.initial_configuration()
         q0[7] += 0.01  # an error for the gains to blow up
-        with pytest.raises(SimulationError) as caught:
-            simulate_robot(crab, plan, controllers, plant, 0.05, q0=q0, engine=engine)
-        messages[engine] = str(caught.value)
+        run = simulate_robot(crab, plan, controllers, plant, 0.05, q0=q0, engine=engine)
+        assert run.stop == StopReason.DIVERGED and run.stopped_leg is not None
+        messages[engine] = run.events[-1]
     assert messages["python"] == messages["compiled"]
     assert "non-finite torque" in messages["python"]
 

@@ -220,6 +220,8 @@ class RobotPlant:
         ids = [model.getJointId(n) for n in names]
         self.actuated_v = np.array([model.joints[j].idx_v for j in ids], dtype=np.int64)
         self.actuated_q = np.array([model.joints[j].idx_q for j in ids], dtype=np.int64)
+        #: Actuated joints that are continuous: their q holds (cos, sin) from actuated_q.
+        self.continuous = np.array([model.joints[j].nq == 2 for j in ids], dtype=bool)
         self.effort_limit = np.array(model.effortLimit)[self.actuated_v]
 
     def _attach_feet(self, feet: Sequence[str], radii: ArrayLike | float) -> None:
@@ -377,8 +379,15 @@ class RobotPlant:
 
     @property
     def joint_q(self) -> np.ndarray:
-        """Actuated joint positions (p,) (a copy)."""
-        return self._q[self.actuated_q]
+        """Actuated joint positions (p,) (a copy).
+
+        A continuous joint's is its angle ``atan2(sin, cos)`` of its two coordinates.
+        """
+        q = self._q[self.actuated_q]
+        if self.continuous.any():
+            i = self.actuated_q[self.continuous]
+            q[self.continuous] = np.arctan2(self._q[i + 1], self._q[i])
+        return q
 
     @property
     def joint_v(self) -> np.ndarray:

@@ -360,7 +360,15 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     for name in legs:
         s = slices[name]
         plan.references[name].evaluate_into(0.0, q_d[s], v_d[s], a_d[s])
-    joints0 = plant.joint_q
+    # Continuous joints hold (cos, sin) in q: their angle is atan2(sin, cos), followed
+    # tick to tick (unwrapped) from the one nearest the reference at t = 0.
+    wraps = [(j, int(i)) for j, i in enumerate(plant.actuated_q)
+             if robot.model.joints[robot.model.getJointId(robot.joint_names[j])].nq == 2]
+    joints0 = plant.q[plant.actuated_q].copy()
+    turned = np.zeros(len(wraps))
+    for k, (j, i) in enumerate(wraps):
+        angle = math.atan2(plant.q[i + 1], plant.q[i])
+        turned[k] = joints0[j] = q_d[j] + math.remainder(angle - q_d[j], 2.0 * math.pi)
     for name in legs:
         s = slices[name]
         controllers[name].reset(0.0, joints0[s], plant.joint_v[s], q_d[s], v_d[s])
@@ -454,6 +462,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                 rho_table, bias_table = fault_model.tabulate(
                     np.arange(n, min(n + chunk, steps)) * dt)
             np.take(plant.q, q_index, out=q_meas)
+            for k, (j, i) in enumerate(wraps):  # a continuous joint's angle, unwrapped
+                angle = math.atan2(plant.q[i + 1], plant.q[i])
+                turned[k] += math.remainder(angle - turned[k], 2.0 * math.pi)
+                q_meas[j] = turned[k]
             np.take(plant.v, v_index, out=v_meas)
             for _name, ref, _perf, _update, _qm, _vm, qd, vd, ad, _a, _da, _out in ticks:
                 ref(t, qd, vd, ad)
@@ -533,10 +545,13 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     joints = cut["q"][:, 7:] if nq == nv + 1 else None
     if joints is None:  # continuous joints: read each leg's coordinates
         joints = np.array([[c for name in legs for c in robot.leg_coordinates(name, qk)]
-                           for qk in cut["q"]])
+                           for qk in cut["q"]]).reshape(row, nj)
+    error = joints - cut["q_d"]
+    for j, _i in wraps:  # an angle's error is the shortest turn to its reference
+        error[:, j] = np.remainder(error[:, j] + math.pi, 2.0 * math.pi) - math.pi
     return RobotRun(robot=robot, legs=legs, dt=dt, t=cut["t"], q=cut["q"], v=cut["v"],
                     tau_command=cut["tau_command"], tau=cut["tau"], q_d=cut["q_d"],
-                    v_d=cut["v_d"], error=joints - cut["q_d"], bound=cut["bound"],
+                    v_d=cut["v_d"], error=error, bound=cut["bound"],
                     foot_force=cut["foot_force"], foot_position=cut["foot_position"],
                     stance=cut["stance"].astype(bool), body_plan=cut["body_plan"],
                     commanded=cut["commanded"], margin=margin, stop=stop, ended_at=ended,
