@@ -331,3 +331,50 @@ def test_a_signal_while_matplotlib_draws_is_one_line_and_no_file(cli, tmp_path, 
     status, _, err = cli("run", "paper-4.1", "--duration", "0.05", "--quiet", "--out", "r")
     assert (status, err) == (143, "uwrctl: interrupted (SIGTERM)\n")
     assert os.listdir(tmp_path) == []  # no run folder, no staging folder, no .png
+
+
+# ------------------------------------------------------------------ 4. misleading messages
+def test_a_negative_damping_ratio_is_named_with_its_value(cli, tmp_path):
+    # said 'contact damping must be >= 0, got -12.37' (a derived value)
+    from uwrctl_pin.effects.contact import contact_sized_for_load
+
+    (tmp_path / "x.toml").write_text('name = "probe"\ndamping_ratio = -0.5\n')
+    one_error(*walk(cli, "x.toml")[::2], "x.toml", "damping_ratio", "-0.5")
+    with pytest.raises(ParameterError, match=r"contact damping_ratio must be >= 0, got -0\.5"):
+        contact_sized_for_load(10.0, damping_ratio=-0.5)
+
+
+def test_a_switch_target_that_is_no_boolean_says_true_or_false(cli, tmp_path):
+    # said "cannot read 'no' as a number"
+    (tmp_path / "x.toml").write_text('name = "probe"\n[targets]\nclearance = "no"\n')
+    one_error(*walk(cli, "x.toml")[::2], "clearance", "true or false", "'no'")
+
+
+def test_the_walk_summary_names_each_legs_law():
+    # [controllers] L1 = "integral" printed "nonsingular on every leg"
+    from uwrctl_pin.results.robot_walk import laws_summary
+    from uwrctl_pin.scenario.robot_walk import parse_robot_scenario
+
+    legs = ("L1", "L2", "R1")
+    mixed = parse_robot_scenario({"controllers": {"L1": "integral"}})
+    assert laws_summary(mixed, legs) == "integral on L1, nonsingular on L2, R1"
+    assert laws_summary(parse_robot_scenario({}), legs) == "nonsingular on every leg"
+    same = parse_robot_scenario({"controller": "asmc", "controllers": {"L1": "asmc"}})
+    assert laws_summary(same, legs) == "asmc on every leg"
+
+
+def test_an_existing_file_is_read_whatever_its_suffix_and_case(cli, tmp_path):
+    # a file without a suffix said 'no robot scenario'; robot = "X.URDF" 'no bundled robot'
+    from uwrctl_pin.cli.legs import _looks_like_path
+    from uwrctl_pin.cli.robot_view import names_a_robot
+    from uwrctl_pin.scenario.robot_walk import load_robot_scenario, scenario_robot
+
+    (tmp_path / "walkfile").write_text('name = "plain"\nrobot = "NOPE.URDF"\n')
+    scenario = load_robot_scenario(tmp_path / "walkfile")
+    assert scenario.name == "plain"
+    with pytest.raises(UwrctlError, match="NOPE.URDF") as caught:
+        scenario_robot(scenario)
+    assert "bundled" not in str(caught.value)
+    assert _looks_like_path("LEG.URDF") and names_a_robot("my_robot.URDF")
+    status, _, err = walk(cli, "missing")
+    one_error(status, err, "no robot scenario 'missing': no such file")

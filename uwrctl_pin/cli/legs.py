@@ -74,7 +74,8 @@ def leg_given(args: argparse.Namespace) -> bool:
 
 
 def _looks_like_path(text: str) -> bool:
-    return text.endswith((".urdf", ".xml")) or os.sep in text or "/" in text
+    # a suffix in any case (.URDF too)
+    return text.lower().endswith((".urdf", ".xml")) or os.sep in text or "/" in text
 
 
 def _locked(entries: list[str]) -> dict[str, float] | None:

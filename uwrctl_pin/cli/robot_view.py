@@ -63,8 +63,8 @@ def names_a_robot(source: str | None) -> bool:
     """Whether ``uwrctl view``'s SOURCE names a whole robot (see the module docstring)."""
     if source is None:
         return False
-    return source in robot_info.ROBOT_NAMES or Path(source).name.endswith(
-        f"{ROBOT_SUFFIX}.urdf")
+    return source in robot_info.ROBOT_NAMES or Path(source).name.lower().endswith(
+        f"{ROBOT_SUFFIX}.urdf")  # the suffix in any case (_robot.URDF too)
 
 
 def leg_view_refusals(args: argparse.Namespace) -> None:

@@ -116,7 +116,9 @@ def walk_command(args: argparse.Namespace) -> int:
     files = write_walk(outcome, out, also=None if args.no_replay else replay)
     m = outcome.metrics
     clearance = m.get("clearance")
-    print(f"{scenario.name}: {scenario.controller} on every leg, {scenario.gait} gait, "
+    from ..results.robot_walk import laws_summary
+
+    print(f"{scenario.name}: {laws_summary(scenario, outcome.run.legs)}, {scenario.gait} gait, "
           f"{scenario.speed:g} m/s at {scenario.direction_deg:g} deg, {scenario.terrain}, "
           f"current {list(scenario.current)} m/s")
     print(f"  ran {outcome.run.ended_at:.2f} of {scenario.duration:g} s ({outcome.run.stop}),"

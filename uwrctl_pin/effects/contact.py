@@ -220,6 +220,16 @@ def contact_sized_for_load(load: float, penetration: float = 1e-3, exponent: flo
         raise ParameterError(f"contact load must be > 0 N, got {load!r}")
     if not (math.isfinite(penetration) and penetration > 0):
         raise ParameterError(f"contact penetration must be > 0 m, got {penetration!r}")
+    # The inputs are named here, by the name the caller gave (a derived value's message,
+    # "contact damping must be >= 0, got -12.37", named neither the key nor its value).
+    for key, value, low, unit in (("damping_ratio", damping_ratio, 0.0, ""),
+                                  ("exponent", exponent, None, ""),
+                                  ("gravity", gravity, None, " m/s^2")):
+        if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
+                and math.isfinite(value)
+                and (value > 0 if low is None else value >= low)):
+            raise ParameterError(f"contact {key} must be {'> 0' if low is None else '>= 0'}"
+                                 f"{unit}, got {value!r}")
     stiffness = load / penetration ** exponent
     linear = exponent * load / penetration
     damping = 2.0 * damping_ratio * math.sqrt(linear * load / gravity) / load

@@ -119,7 +119,7 @@ def example_robot_urdf(robot: str) -> tuple[Path, ExampleRobot]:
         entry = EXAMPLE_ROBOTS[robot]
         return robots / entry.urdf, entry
     candidate = robots / robot
-    if robot.endswith(".urdf") and candidate.is_file():
+    if robot.lower().endswith(".urdf") and candidate.is_file():
         return candidate, ExampleRobot(robot, None)
     raise URDFError(
         f"unknown example-robot-data robot '{robot}'; known: {', '.join(sorted(EXAMPLE_ROBOTS))} "

@@ -22,7 +22,21 @@ from ..files import atomic_path, json_ready
 from ..scenario.robot_walk import WalkOutcome
 from .folders import MANIFEST, METRICS, TRAJECTORY, plots_available, staged_folder, write_json
 
-__all__ = ["write_walk", "plot_walk", "walk_arrays"]
+__all__ = ["write_walk", "plot_walk", "walk_arrays", "laws_summary"]
+
+
+def laws_summary(scenario: Any, legs: Any) -> str:
+    """Which law runs on which leg, for summaries: ``integral on L1, nonsingular on L2, ...``.
+
+    ``nonsingular on every leg`` only when no leg has a law of its own (``controllers``).
+    """
+    by_law: dict[str, list[str]] = {}
+    for leg in legs:
+        by_law.setdefault(scenario.controllers.get(leg, scenario.controller), []).append(leg)
+    if len(by_law) <= 1:
+        return f"{next(iter(by_law), scenario.controller)} on every leg"
+    return ", ".join(f"{law} on {', '.join(names)}" for law, names in by_law.items())
+
 
 def walk_arrays(outcome: WalkOutcome) -> dict[str, np.ndarray]:
     """The run's logged arrays by name (those of ``trajectory.npz``)."""
@@ -65,7 +79,7 @@ def plot_walk(outcome: WalkOutcome, path: str | os.PathLike) -> Path:
     ax_margin.axhline(0.0, color="k", lw=0.8)
     ax_margin.set(xlabel="t [s]", ylabel="1 - |e|/a", title="each leg's envelope margin")
     ax_margin.legend(fontsize=7, ncol=3)
-    figure.suptitle(f"{outcome.scenario.name}: {outcome.scenario.controller}")
+    figure.suptitle(f"{outcome.scenario.name}: {laws_summary(outcome.scenario, run.legs)}")
     figure.tight_layout()
     return save_figure(figure, path)
 

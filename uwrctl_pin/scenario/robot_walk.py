@@ -405,6 +405,12 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
                             f"the current")
     if not (math.isfinite(scenario.mu) and scenario.mu > 0):
         raise ScenarioError(f"{where}mu must be > 0, got {scenario.mu!r}")
+    if not (math.isfinite(scenario.damping_ratio) and scenario.damping_ratio >= 0):
+        raise ScenarioError(f"{where}damping_ratio must be >= 0 (the feet's contact damping "
+                            f"ratio), got {scenario.damping_ratio!r}")
+    if not (math.isfinite(scenario.slip_velocity) and scenario.slip_velocity > 0):
+        raise ScenarioError(f"{where}slip_velocity must be > 0 m/s, got "
+                            f"{scenario.slip_velocity!r}")
     _check_fault_specs(scenario.faults, where)
     b1, b2, b3 = scenario.envelope
     if not (b1 >= 0 and b2 > 0 and b3 > 0):
