@@ -337,12 +337,13 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         raise ParameterError(f"log_every must be an integer >= 1, got {log_every!r}")
     engine = as_engine(engine)
     # dt >= duration ran one tick (or none: an empty run); fewer than MIN_RUN_TICKS refused.
-    ticks = check_run_ticks(duration, dt)  # may be inf (1e300 / 1e-300): refused below
-    if not ticks * plant.substeps <= MAX_PLANT_STEPS:
-        raise ParameterError(f"a walk of {duration:.4g} s at dt = {dt:.4g} s is {ticks:.3g} "
-                             f"ticks x {plant.substeps} substeps, more than the limit "
-                             f"{MAX_PLANT_STEPS:.0e}; shorten the duration or lengthen dt")
-    steps = int(round(ticks))
+    tick_count = check_run_ticks(duration, dt)  # may be inf (1e300 / 1e-300): refused below
+    if not tick_count * plant.substeps <= MAX_PLANT_STEPS:
+        raise ParameterError(f"a walk of {duration:.4g} s at dt = {dt:.4g} s is "
+                             f"{tick_count:.3g} ticks x {plant.substeps} substeps, more than "
+                             f"the limit {MAX_PLANT_STEPS:.0e}; shorten the duration or "
+                             f"lengthen dt")
+    steps = int(round(tick_count))
     # The record holds about six numbers per joint per logged row (joints and feet).
     check_run_size(steps // log_every + 1, 6 * robot.nv, plant.substeps * log_every)
     mode = Feedforward(feedforward)
