@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import signal
+import time
 
 import pytest
 
@@ -155,3 +156,84 @@ def test_continuous_joints_are_read_as_angles_not_cosines():
     assert run.stop == same.stop == StopReason.END
     assert abs(run.error - same.error).max() < 1e-5
     assert all(abs(run.margin[leg] - same.margin[leg]) < 1e-5 for leg in run.legs)
+
+
+def test_a_speed_no_leg_can_step_at_is_refused_at_once(cli, tmp_path):
+    """speed = 1e9 worked 91-129 s (10 GB: the terrain sampled along a 3e8 m swing)."""
+    path = tmp_path / "x.toml"
+    path.write_text('name = "x"\nduration = 1.5\nspeed = 1e9\n')
+    began = time.perf_counter()
+    status, stdout, stderr = cli("walk", path, "--no-replay", "--out", tmp_path / "out")
+    assert time.perf_counter() - began < 30.0
+    assert status == 2 and stdout == "" and stderr.count("\n") == 1
+    assert "command speed 1e+09 m/s" in stderr and "beyond its reach 0.7 m" in stderr
+
+
+@pytest.mark.parametrize("period, needle", [
+    (0.01, "a swing of (1 - duty) x period = 0.004 s holds 4 ticks"),
+    (0.05, "needs its foot at 11.52 m/s, more than the 6.56 m/s its joints' velocity"),
+])
+def test_a_step_frequency_no_leg_can_follow_is_refused_before_the_plan(period, needle):
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.exceptions import WorkspaceError
+    from uwrctl_pin.robot import crab_robot
+    from uwrctl_pin.walking.robot_gait import RobotGait
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    with pytest.raises(WorkspaceError) as caught:
+        plan_walk(crab_robot(geometry=False), RobotGait(period=period), BodyCommand(),
+                  FlatTerrain(), 3.0, grid=0.02, settle=1.0, dt=1e-3)
+    assert needle in str(caught.value)
+
+
+def test_the_work_of_a_robot_run_is_estimated_against_the_limits():
+    from uwrctl_pin import limits
+    from uwrctl_pin.exceptions import ParameterError
+
+    crab = dict(legs=6, joints=18, nq=25, nv=24, log_every=10)
+    estimate = limits.check_robot_run(30_000, 1, **crab)  # a 30 s crab walk
+    assert estimate["joint_steps"] == 5.4e5 and estimate["log_bytes"] < 1e8
+    with pytest.raises(ParameterError, match="joint steps, more than the limit 1e"):
+        limits.check_robot_run(1e9, 1, **crab)
+    with pytest.raises(ParameterError, match="of memory"):
+        limits.check_robot_run(5e7, 1, legs=6, joints=18, nq=25, nv=24, log_every=1)
+    with pytest.raises(ParameterError, match="of memory"):
+        limits.check_robot_run(10, 1, legs=10**6, joints=18, nq=25, nv=24, log_every=1)
+
+
+def test_a_robot_of_many_legs_is_not_compiled_for_minutes():
+    """A 50-leg robot was still compiling the loop after 120 s: beyond MAX_COMPILED_LEGS
+    the compiled engine is refused before it compiles, and "auto" runs the Python loop."""
+    import re
+
+    from uwrctl_pin.control import NonsingularPPTSMC
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.exceptions import EngineUnavailableError
+    from uwrctl_pin.limits import MAX_COMPILED_LEGS
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+    from uwrctl_pin.robot.bundled import CRAB_STANDING_ANGLES, bundled_robot_urdf
+    from uwrctl_pin.robot.robot import load_robot
+    from uwrctl_pin.walking.robot_gait import RobotGait
+    from uwrctl_pin.walking.robot_loop import simulate_robot
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    text = bundled_robot_urdf("crab_robot").read_text()
+    first, last = text.index("  <!-- leg L1 -->"), text.rindex("</robot>")
+    legs = text[first:last]
+    copies = []
+    for k in range(2, 4):  # 18 legs: the crab's six, and two copies further back
+        copy = re.sub(r"\b([LR][123])_", rf"\g<1>k{k}_", legs)
+        copy = re.sub(r'(<origin xyz=")(-?[0-9.]+)( -?0\.18 0")',
+                      lambda m, k=k: f"{m[1]}{float(m[2]) - 0.5 * (k - 1)}{m[3]}", copy)
+        copies.append(copy)
+    robot = load_robot(text[:last] + "".join(copies) + text[last:], geometry=False,
+                       standing_angles=CRAB_STANDING_ANGLES, name="crab18")
+    assert len(robot.legs) == 18 > MAX_COMPILED_LEGS
+    terrain = FlatTerrain()
+    plant = RobotPlant.from_robot(robot, terrain=terrain)
+    plan = plan_walk(robot, RobotGait(), BodyCommand(speed=0.0), terrain, 0.02, grid=0.01)
+    laws = {leg: NonsingularPPTSMC(robot.leg(leg)) for leg in robot.legs}
+    with pytest.raises(EngineUnavailableError, match="a robot of 18 legs"):
+        simulate_robot(robot, plan, laws, plant, 0.02, engine="compiled")
+    run = simulate_robot(robot, plan, laws, plant, 0.02)
+    assert run.info["engine"] == "python" and run.stop == StopReason.END

@@ -30,6 +30,12 @@ __all__ = [
     "MAX_WALK_NODES",
     "RUN_BYTES_PER_TICK_AND_JOINT",
     "MIN_RUN_TICKS",
+    "MIN_SWING_TICKS",
+    "MAX_ROBOT_JOINT_STEPS",
+    "MAX_COMPILED_LEGS",
+    "LEG_MODEL_BYTES",
+    "robot_run_bytes",
+    "check_robot_run",
     "RK4_STABILITY",
     "check_run_ticks",
     "available_memory",
@@ -80,6 +86,9 @@ RUN_BYTES_PER_TICK_AND_JOINT = 8 * 18
 #: divergence can be judged (a dt = 2 s tick on a 1.5 s walk carried the body 5,546 km
 #: and was judged "end", every margin 1.000).
 MIN_RUN_TICKS = 10
+#: Control ticks a walk's swing must hold at least (a step frequency the loop can follow):
+#: the crab's 0.4 s swing at 1 ms is 400.
+MIN_SWING_TICKS = 10
 #: RK4's stability limit on the negative real axis: a mode of angular frequency omega
 #: [rad/s] is integrated stably while omega h <= 2.785 (h the RK4 step).
 RK4_STABILITY = 2.785
@@ -103,6 +112,64 @@ def check_run_ticks(duration: float, dt: float, error: type[UwrctlError] = Param
             f"least {MIN_RUN_TICKS} ticks to be judged (duration >= {MIN_RUN_TICKS * dt:.4g} "
             f"s, or dt <= {duration / MIN_RUN_TICKS:.4g} s)")
     return ticks
+
+#: Integration steps x joints of one robot run (ticks x substeps x joints): the compiled
+#: crab loop costs about 5-6 us per joint and tick (18 joints, 7-20x real time at 1 ms;
+#: the Python loop on 50 legs 9.6 us), so 10^9 is about 1.5-2.5 hours of CPU.
+MAX_ROBOT_JOINT_STEPS = 10**9
+#: Legs of a robot the compiled engine runs: it specialises its loop on the leg count and
+#: compiles it on first use for longer as legs grow (measured cold: 16 s at 10 legs, 22 s
+#: at 16, 55 s at 24, 150 s at 50); beyond, engine="auto" runs the Python loop (1.4 ms a
+#: tick on 50 legs) and "compiled" is refused before anything is compiled.
+MAX_COMPILED_LEGS = 12
+#: Memory of one leg of a walk (its fixed-base model, controller, IK, plan rows and
+#: clearance shapes), measured on crab legs: 6 to 50 legs took 11.7 to 14.4 MB each.
+LEG_MODEL_BYTES = 15_000_000
+
+
+def robot_run_bytes(rows: int | float, nq: int, nv: int, joints: int, legs: int) -> float:
+    """Memory [bytes] of a robot run's log of ``rows`` rows and of its result's copies.
+
+    Per row: time, q, v, six joint signals (commands, torques, references, envelope, the
+    error), per foot its force, position and stance, the body plan and the command; twice
+    (the log and the result cut from it).
+    """
+    per_row = 1 + nq + nv + 6 * joints + 7 * legs + 10
+    return 2.0 * 8.0 * float(rows) * per_row
+
+
+def check_robot_run(ticks: float, substeps: int, legs: int, joints: int, nq: int, nv: int,
+                    log_every: int, error: type[UwrctlError] = ParameterError,
+                    where: str = "") -> dict[str, float]:
+    """Refuse a robot run whose work or memory is beyond the limits, before any work.
+
+    The estimate (returned): integration steps x joints (:data:`MAX_ROBOT_JOINT_STEPS`),
+    the log's memory and the legs' models (:data:`LEG_MODEL_BYTES` each) against the
+    available memory. ``ticks`` may be a float (inf included: refused).
+
+    Raises:
+        error: The message gives the amount asked for and the limit.
+    """
+    work = float(ticks) * substeps * joints
+    if not work <= MAX_ROBOT_JOINT_STEPS:
+        raise error(
+            f"{where}a run of {ticks:.4g} ticks x {substeps} substeps on {joints} joints "
+            f"({legs} legs) is {work:.3g} joint steps, more than the limit "
+            f"{MAX_ROBOT_JOINT_STEPS:.0e}; shorten the duration, lengthen dt or walk a "
+            f"robot with fewer joints")
+    rows = math.floor(ticks / log_every) + 2
+    log = robot_run_bytes(rows, nq, nv, joints, legs)
+    models = float(legs) * LEG_MODEL_BYTES
+    have = available_memory()
+    if log + models > have:
+        raise error(
+            f"{where}a run of {ticks:.4g} ticks on {legs} legs ({joints} joints) needs "
+            f"{format_bytes(log + models)} of memory ({format_bytes(log)} of log, "
+            f"{format_bytes(models)} for the legs' models), more than the "
+            f"{format_bytes(have)} available; shorten the duration, log less often or walk "
+            f"a robot with fewer legs")
+    return {"ticks": float(ticks), "joint_steps": work, "log_bytes": log,
+            "model_bytes": models}
 
 
 def available_memory() -> int:

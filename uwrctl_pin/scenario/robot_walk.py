@@ -44,6 +44,7 @@ from ..limits import (
     MAX_PLANT_STEPS,
     MAX_WALK_NODES,
     RK4_STABILITY,
+    check_robot_run,
     check_run_ticks,
     read_text_file,
 )
@@ -547,6 +548,12 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
     robot = scenario_robot(scenario)
+    # The work (ticks x substeps x joints) and memory (log, legs' models) estimated before
+    # any leg model, plan or compiled loop is built (limits.py); the plan's nodes x legs
+    # in plan_walk, before its first IK solve.
+    check_robot_run(scenario.duration / scenario.dt, scenario.substeps, len(robot.legs),
+                    len(robot.joint_names), robot.nq, robot.nv, scenario.log_every,
+                    ScenarioError, f"{scenario.name}: ")
     check_faults_on(scenario, robot)
     # Built before any work: legs inside each other at standing are a LegOverlapError.
     shapes = robot.collision_model is not None and robot.collision_model.ngeoms > 0
@@ -569,7 +576,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     command = BodyCommand(speed=scenario.speed, direction=math.radians(scenario.direction_deg),
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
     plan = plan_walk(robot, gait, command, terrain, scenario.duration, grid=scenario.grid,
-                     settle=scenario.settle,
+                     settle=scenario.settle, dt=scenario.dt,
                      buoyancy=plant.buoyancy if water is not None else None)
     faults, locks = [], []
     for spec in scenario.faults:

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..control.base import Controller
 from ..exceptions import BoundViolationError, EngineUnavailableError, SimulationError
+from ..limits import MAX_COMPILED_LEGS
 from ..plants.robot_plant import RobotPlant
 from ..sim.engine import controller_segment, refusal
 from ..sim.faults import FaultModel
@@ -114,6 +115,10 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
     """
     legs = tuple(plan.legs)
     nj = len(robot.joint_names)
+    if len(legs) > MAX_COMPILED_LEGS:
+        return refusal(f"a robot of {len(legs)} legs (more than MAX_COMPILED_LEGS = "
+                       f"{MAX_COMPILED_LEGS}: the loop compiled for a new leg count takes "
+                       f"minutes, 150 s for 50 legs)")
     segments, arrays, refs, bounds = [], [], [], []
     expected = 0
     for name in legs:

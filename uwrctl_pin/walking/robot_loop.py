@@ -42,7 +42,7 @@ from ..exceptions import (
     ParameterError,
     SimulationError,
 )
-from ..limits import MAX_PLANT_STEPS, check_run_size, check_run_ticks
+from ..limits import MAX_PLANT_STEPS, check_robot_run, check_run_size, check_run_ticks
 from ..plants.robot_plant import RobotPlant
 from ..robot.robot import Robot
 from ..sim.engine import Engine, as_engine
@@ -343,6 +343,9 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                              f"{tick_count:.3g} ticks x {plant.substeps} substeps, more than "
                              f"the limit {MAX_PLANT_STEPS:.0e}; shorten the duration or "
                              f"lengthen dt")
+    # The work and memory estimated before anything is compiled or run (limits.py).
+    check_robot_run(tick_count, plant.substeps, len(legs), len(robot.joint_names), robot.nq,
+                    robot.nv, log_every)
     steps = int(round(tick_count))
     # The record holds about six numbers per joint per logged row (joints and feet).
     check_run_size(steps // log_every + 1, 6 * robot.nv, plant.substeps * log_every)

@@ -73,7 +73,7 @@ from numpy.typing import ArrayLike
 from .._kernels import jit
 from ..effects.terrain import Terrain
 from ..exceptions import GaitError, ParameterError, WorkspaceError
-from ..limits import MAX_WALK_NODES
+from ..limits import MAX_WALK_NODES, MIN_SWING_TICKS
 from ..robot.robot import Robot
 from ..sim.references import Reference
 from .ik import FootIK
@@ -657,12 +657,91 @@ def _standing(robot: Robot, angles: Mapping[str, float] | Sequence[float] | None
     return robot.standing_configuration(values.tolist()) if changed else q
 
 
+def _check_command(robot: Robot, q_stand: np.ndarray, nominal: np.ndarray,
+                   command: BodyCommand, T: float, duty: float, step_height: float,
+                   duration: float, settle: float, dt: float | None) -> None:
+    """Refuse at once a command no leg can step at (before any footholds or IK).
+
+    At the fastest speed the walk reaches (its ramp may end after the run), each stance
+    carries a foot by ``speed x duty x T`` (plus the yaw's arc) relative to its hip: both
+    ends of that stride must lie within the leg's reach (the sum of its segments, joint to
+    joint to the foot: no posture reaches farther). A swing carries the foot over a step
+    in ``(1 - duty) T``: its peak speed relative to the body must be one the joints'
+    velocity limits can give (``sum_j qdot_max_j r_j``, r_j the reach beyond joint j), and,
+    with ``dt`` given, the swing must hold at least MIN_SWING_TICKS control ticks.
+
+    Raises:
+        WorkspaceError: Names the leg, the stride or the speed needed, and its limit.
+    """
+    R = command.ramp
+    moving = duration - settle
+    if moving <= 0.0 or command.speed == 0.0 and command.yaw_rate == 0.0:
+        return  # never steps with a speed: the stand is planned as it is
+    share = float(smoothstep(moving / R)[0]) if R > 0 else 1.0
+    speed, yaw = command.speed * share, command.yaw_rate * share
+    swing = (1.0 - duty) * T
+    if dt is not None and swing < MIN_SWING_TICKS * dt * (1.0 - 1e-9):
+        raise WorkspaceError(
+            f"a swing of (1 - duty) x period = {swing:.4g} s holds {swing / dt:.3g} ticks of "
+            f"dt = {dt:.4g} s, fewer than {MIN_SWING_TICKS} (a step frequency of "
+            f"{1.0 / T:.3g} Hz); lengthen the gait's period or lower dt")
+    velocity = speed * np.array([math.cos(command.direction), math.sin(command.direction)])
+    model, data = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(model, data, q_stand)
+    base = q_stand[:3]
+    limits = np.asarray(model.velocityLimit, dtype=float)
+    for i, name in enumerate(robot.leg_names):
+        record = robot.legs[name]
+        points = [data.oMi[j].translation - base for j in record.joint_ids]
+        points.append(data.oMf[model.getFrameId(record.foot)].translation - base)
+        segments = [float(np.linalg.norm(b - a)) for a, b in zip(points[:-1], points[1:],
+                                                                   strict=True)]
+        if any("Prismatic" in model.joints[j].shortname() for j in record.joint_ids):
+            continue  # a sliding joint stretches the leg: no fixed reach
+        reach = sum(segments)
+        hip, foot = points[0], nominal[i]
+        # The foot's travel relative to the hip over a stance: the body's translation and
+        # its yaw about the body's centre (the foot is carried back by both).
+        arc = yaw * np.array([-foot[1], foot[0]])
+        half = 0.5 * duty * T * (velocity + arc)
+        out = foot[:2] - hip[:2]
+        far = max(float(np.hypot(*(out + half)) ** 2 + (foot[2] - hip[2]) ** 2),
+                  float(np.hypot(*(out - half)) ** 2 + (foot[2] - hip[2]) ** 2)) ** 0.5
+        if far > reach:
+            raise WorkspaceError(
+                f"command speed {command.speed:.4g} m/s (yaw rate {command.yaw_rate:.4g} "
+                f"rad/s) is one no leg can step at: each stance of duty x period = "
+                f"{duty * T:.4g} s carries leg '{name}''s foot {2 * np.linalg.norm(half):.4g} "
+                f"m, so {far:.4g} m from its hip, beyond its reach {reach:.4g} m; lower the "
+                f"speed or shorten the gait's period")
+        rates = limits[record.v_index]
+        if not np.all(np.isfinite(rates) & (rates > 0)):
+            continue  # no velocity limits to hold the swing to
+        beyond = np.cumsum(segments[::-1])[::-1]  # reach beyond each joint
+        fastest = float(rates @ beyond)
+        # Peak foot speeds of the swing (module docstring, item 2: smoothsteps of slope
+        # 1.875): horizontal over the middle 1 - 2 SWING_LIFT_SHARE, relative to the body,
+        # vertical up in half the swing.
+        travel = float(np.linalg.norm(velocity + arc)) * T
+        horizontal = 1.875 * travel / ((1.0 - 2.0 * SWING_LIFT_SHARE) * swing) \
+            - float(np.linalg.norm(velocity + arc))
+        vertical = 1.875 * step_height / (0.5 * swing)
+        needed = max(horizontal, vertical)
+        if needed > fastest:
+            raise WorkspaceError(
+                f"the gait steps too fast for leg '{name}': a swing of {swing:.4g} s (period "
+                f"{T:.4g} s, duty {duty:.3g}) at {command.speed:.4g} m/s needs its foot at "
+                f"{needed:.4g} m/s, more than the {fastest:.4g} m/s its joints' velocity "
+                f"limits give; lower the speed or lengthen the period")
+
+
 def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
               duration: float, *, grid: float = DEFAULT_GRID,
               buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
               standing: Mapping[str, float] | Sequence[float] | None = None,
               start: Sequence[float] = (0.0, 0.0, 0.0),
-              load_ramp: float | None = None, settle: float = 0.0) -> WalkPlan:
+              load_ramp: float | None = None, settle: float = 0.0,
+              dt: float | None = None) -> WalkPlan:
     """Precompute a walk of ``robot`` on ``terrain`` (module docstring).
 
     Args:
@@ -680,6 +759,8 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
             stance time.
         settle: Stand still on every foot for this long first [s] (the controllers'
             adaptation and the contacts settle before the first liftoff).
+        dt: The control period the plan will run at [s], if known: a swing must hold at
+            least :data:`~uwrctl_pin.limits.MIN_SWING_TICKS` ticks.
 
     Raises:
         ParameterError: Bad duration, grid, start, buoyancy or load ramp; too many nodes
@@ -700,6 +781,8 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     duration = _real("walk duration [s]", duration, 0.0, strict=True)
     grid = _real("walk grid [s]", grid, 0.0, strict=True)
     settle = _real("settle time [s]", settle, 0.0)
+    if dt is not None:
+        dt = _real("control period dt [s]", dt, 0.0, strict=True)
     if buoyancy is not None and not callable(buoyancy):
         raise ParameterError(f"buoyancy must be a callable q -> generalized force, got "
                              f"{buoyancy!r:.60}")
@@ -734,6 +817,8 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     base = q_stand[:3]
     feet = robot.foot_positions(q_stand)
     nominal = np.array([feet[n] - base for n in legs])
+    _check_command(robot, q_stand, nominal, command, T, duty, step_height, duration, settle,
+                   dt)
     height = float(q_stand[2]) if command.height is None else command.height
     command = BodyCommand(command.speed, command.direction, command.yaw_rate, height,
                           command.ramp)
