@@ -190,13 +190,32 @@ scenario is given) is built from the leg itself:
 * posture: the middle of each joint's range (0 where a limit is missing), clipped to 0
   when the range straddles it and |middle| is small;
 * reference: `posture + A_i sin(w t + phase_i)`, A_i = `amplitude_fraction` of the
-  joint's half-range (0.3 rad where unbounded), capped at `max_amplitude`;
+  joint's half-range (0.3 rad where unbounded), capped at `max_amplitude`, and shrunk
+  until the torque held over one control period dt leaves at most
+  `max_sampling_acceleration` (50 rad/s^2) uncancelled (`generic.sampling_acceleration`:
+  `max |FD(q_d(t + dt), qd_d(t + dt), ID(q_d(t), qd_d(t), qdd_d(t))) - qdd_d(t + dt)|`; the
+  paper leg's is 0.01 rad/s^2, a 12-link chain of light distal links' up to 261);
 * initial state: the reference at t = 0 plus `offset_fraction` of A_i, alternating sign;
 * performance (46): a(0) = `bound_margin` x the largest initial error (at least 0.2 rad),
   b2 = 1 /s, b3 = 0.01 rad;
 * a mid-run fault on every joint: effectiveness 0.6 and, on each joint, a bias of
   `bias_fraction` of that joint's gravity torque at the posture (a joint's own scale:
   a bias sized by the largest torque of the leg would ask a wrist joint to fight its hip);
+  the whole fault (1 - rho and the biases together) scaled by `min(1, A_max / A)` when
+  the leg would feel it as more than A_max = `max_fault_acceleration` (20 rad/s^2): A is
+  the largest `|M(q)^-1 ((1 - rho) tau_ff + tau_b)|` along the reference
+  (`generic.fault_acceleration`). The laws act in acceleration units (M(q) multiplies each
+  term of (18) and (36)), so the paper's gains carry to any leg; what does not carry is a
+  fault's acceleration, thousands of rad/s^2 on the wrist of an ill-conditioned chain. The
+  paper leg's fault (9.6 rad/s^2) is kept whole, and so is any fault the user gives
+  (`effectiveness=`, `bias_fraction=`, `--effectiveness`, `--bias-fraction`). The
+  constants were measured on random serial chains (p = 2..12, both PPTSMC: 22 of 44 runs
+  kept the envelope with the fault whole, 88 of 88 with these limits;
+  `tests/test_default_run_any_leg.py`). Both shrinks are printed before the run
+  (`uwrctl: note: ...`) and kept in the scenario's description;
+* the effort check: a joint whose effort limit is below the largest
+  `(tau_ff (1 + c / (1 - c)) - tau_b) / rho` along the reference is named before the run
+  (`uwrctl: warning: joint 'j0' needs ... N m ..., above its effort limit ...`);
 * the paper's 5 % disturbance.
 
 All runs below use `generic_scenario(leg, duration=6.0)` (fault at 3 s), dt = 1 ms, RK4,

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -81,11 +82,27 @@ def _scenario_from(args: argparse.Namespace) -> Scenario:
         ("bias_fraction", args.bias_fraction), ("disturbance_fraction", args.disturbance),
         ("duration", args.duration), ("dt", args.dt)) if value is not None}
     if args.scenario is None:
-        return generic_scenario(leg, **overrides)
+        scenario = generic_scenario(leg, **overrides)
+        _say_generic_limits(scenario, leg)
+        return scenario
     _no_generic_flags(args)
     # A user scenario file on a user leg: the file's settings, this leg.
     scenario = load_scenario(args.scenario)
     return dataclasses.replace(scenario, leg=leg)
+
+
+def _say_generic_limits(scenario: Scenario, leg: Leg) -> None:
+    """Before the run: a shrunk default fault, and joints whose effort cannot follow."""
+    from ..scenario.generic import effort_shortfalls
+
+    for note in scenario.description.split("; ")[1:]:
+        print(f"uwrctl: note: {note}", file=sys.stderr)
+    fault = scenario.faults[0]
+    fraction = getattr(scenario.disturbance, "fraction", 0.0)
+    for line in effort_shortfalls(leg, scenario.reference, scenario.settings.duration,
+                                  fault.effectiveness, np.asarray(fault.bias, dtype=float),
+                                  fraction):
+        print(f"uwrctl: warning: {line}", file=sys.stderr)
 
 
 def _with_generic_defaults(args: argparse.Namespace, **values: Any) -> argparse.Namespace:

@@ -51,7 +51,7 @@ from ..legs.leg import Leg
 from ..sim.disturbances import ProportionalDisturbance
 from ..sim.faults import ActuatorFault
 from ..sim.metrics import SteadyStateWindow
-from ..sim.references import SinusoidReference
+from ..sim.references import Reference, SinusoidReference
 from ..sim.simulator import SimulationSettings
 
 __all__ = ["generic_fields", "posture_of", "fault_acceleration", "fault_scale",
@@ -72,13 +72,15 @@ MAX_SAMPLING_ACCELERATION = 50.0
 _SAMPLES = 64  # reference samples per run for the fault's acceleration and the effort check
 
 
-def _reference_samples(reference: SinusoidReference, duration: float) -> np.ndarray:
-    period = 2.0 * np.pi / float(np.min(reference.frequency)) if np.all(
-        reference.frequency > 0) else duration
+def _reference_samples(reference: Reference, duration: float) -> np.ndarray:
+    # A sinusoid repeats: one period of it holds every state it visits.
+    period = duration
+    if isinstance(reference, SinusoidReference) and np.all(reference.frequency > 0):
+        period = 2.0 * np.pi / float(np.min(reference.frequency))
     return np.linspace(0.0, min(duration, period), _SAMPLES)
 
 
-def fault_acceleration(leg: Leg, reference: SinusoidReference, duration: float,
+def fault_acceleration(leg: Leg, reference: Reference, duration: float,
                        effectiveness: float, bias: np.ndarray) -> np.ndarray:
     """Per joint, the largest ``|M^-1 ((1 - rho) tau_ff + tau_b)|`` along the reference.
 
@@ -101,7 +103,7 @@ def fault_scale(acceleration: np.ndarray, limit: float = MAX_FAULT_ACCELERATION)
     return 1.0 if worst <= limit else limit / worst
 
 
-def sampling_acceleration(leg: Leg, reference: SinusoidReference, duration: float,
+def sampling_acceleration(leg: Leg, reference: Reference, duration: float,
                           dt: float) -> float:
     """The largest acceleration error of the reference's own torque held for one period.
 
@@ -119,7 +121,7 @@ def sampling_acceleration(leg: Leg, reference: SinusoidReference, duration: floa
     return worst
 
 
-def effort_shortfalls(leg: Leg, reference: SinusoidReference, duration: float,
+def effort_shortfalls(leg: Leg, reference: Reference, duration: float,
                       effectiveness: float, bias: np.ndarray,
                       disturbance_fraction: float = 0.0) -> list[str]:
     """The joints whose effort limit is below what the reference needs under the fault.
@@ -201,10 +203,10 @@ def generic_fields(
     amplitude = np.where(np.isfinite(half_range), amplitude_fraction * half_range, 0.3)
     amplitude = np.minimum(amplitude, max_amplitude)
     phase = np.linspace(0.0, np.pi / 2, p)
-    for limit, name in ((max_fault_acceleration, "max_fault_acceleration"),
-                        (max_sampling_acceleration, "max_sampling_acceleration")):
+    for limit, key in ((max_fault_acceleration, "max_fault_acceleration"),
+                       (max_sampling_acceleration, "max_sampling_acceleration")):
         if not limit > 0:
-            raise ParameterError(f"{name} must be > 0 [rad/s^2], got {limit!r}")
+            raise ParameterError(f"{key} must be > 0 [rad/s^2], got {limit!r}")
     notes: list[str] = []
     reference = SinusoidReference(amplitude, np.full(p, frequency), phase, posture, p=p)
     asked = sampling_acceleration(leg, reference, duration, dt)
