@@ -711,8 +711,9 @@ def _check_command(robot: Robot, q_stand: np.ndarray, nominal: np.ndarray,
             raise WorkspaceError(
                 f"command speed {command.speed:.4g} m/s (yaw rate {command.yaw_rate:.4g} "
                 f"rad/s) is one no leg can step at: each stance of duty x period = "
-                f"{duty * T:.4g} s carries leg '{name}''s foot {2 * np.linalg.norm(half):.4g} "
-                f"m, so {far:.4g} m from its hip, beyond its reach {reach:.4g} m; lower the "
+                f"{duty * T:.4g} s carries the foot of leg '{name}' "
+                f"{2 * np.linalg.norm(half):.4g} m, so {far:.4g} m from its hip, beyond its "
+                f"reach {reach:.4g} m; lower the "
                 f"speed or shorten the gait's period")
         rates = limits[record.v_index]
         if not np.all(np.isfinite(rates) & (rates > 0)):
