@@ -21,6 +21,8 @@ PACKAGE = Path(uwrctl_pin.__file__).parent
 ALLOWED: set[tuple[str, str]] = {
     ("uwrctl_pin/control/ppt.py", "self.fuzzy._inv2s_lower"),  # IT2FNN's widths, control/
     ("uwrctl_pin/control/ppt.py", "self.fuzzy._inv2s_upper"),
+    # the standard library's documented exit without finalisation (docs/errors.md)
+    ("uwrctl_pin/cli/signals.py", "os._exit"),
 }
 
 

@@ -12,37 +12,12 @@ lives in the rooms (``uwrctl_pin.legs``, ``.control``, ``.sim``, ``.study``, ``.
 ``.cli``), each with its own ``__all__``; see ``docs/design.md``.
 """
 
-import signal as _signal
-import sys as _sys
+# First of all: the ``uwrctl`` command's signals while it imports (uwrctl_pin.interrupts).
+from . import interrupts as _interrupts
 
-#: SIGINT / SIGTERM that came while the ``uwrctl`` command imported its modules, before
-#: ``uwrctl_pin.cli.main`` installed its handling: ``main`` reports the first as an
-#: interrupt (one line, 130 / 143). Python's own handler would raise KeyboardInterrupt
-#: inside the console script's ``from uwrctl_pin.cli import main``, outside any handling:
-#: a traceback. Only when this process is the command (its console script or ``python -m
-#: uwrctl_pin.cli``); a program importing the library keeps its handlers.
-_EARLY_SIGNALS: list[int] = []
+_interrupts.hold_early_signals()
 
-
-def _is_the_command() -> bool:
-    argv = getattr(_sys, "orig_argv", _sys.argv)
-    script = _sys.argv[0].replace("\\", "/").rsplit("/", 1)[-1] if _sys.argv else ""
-    return script.removesuffix(".exe") in ("uwrctl", "uwrctl-script.py") or any(
-        a == "-m" and b == "uwrctl_pin.cli" for a, b in zip(argv, argv[1:], strict=False))
-
-
-#: Whether this process is the ``uwrctl`` command (then an interrupted ``main`` ends the
-#: process itself: :func:`uwrctl_pin.cli.signals.exit_interrupted`).
-_COMMAND = _is_the_command()
-
-if _COMMAND:
-    def _hold(signum: int, frame: object) -> None:  # noqa: ARG001 - signal handler
-        _EARLY_SIGNALS.append(signum)
-
-    for _signum in (_signal.SIGINT, _signal.SIGTERM):
-        _signal.signal(_signum, _hold)
-
-import importlib  # noqa: E402 - after the handlers, which must come first
+import importlib  # noqa: E402 - after the early handlers, which must come first
 from typing import TYPE_CHECKING, Any  # noqa: E402
 
 from . import exceptions as _exceptions  # noqa: E402

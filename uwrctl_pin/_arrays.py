@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,3 +40,17 @@ def require_finite(x: np.ndarray, name: str, joint_names: Sequence[str]) -> np.n
         bad = [joint_names[int(i)] for i in np.flatnonzero(~np.isfinite(x))]
         raise NonFiniteError(f"{name} holds NaN or inf at joint(s) {', '.join(bad)}: {x}")
     return x
+
+
+def is_real(value: object) -> bool:
+    """Whether ``value`` is a real number (numpy scalars included, bools and arrays not)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def as_float(value: object) -> float:
+    """A real number (see :func:`is_real`) as a float; one too large for a float is +-inf."""
+    real = cast(float, value)
+    try:
+        return float(real)
+    except OverflowError:  # an int beyond 1e308
+        return math.inf if real > 0 else -math.inf

@@ -19,11 +19,58 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["deferred_signals", "DEFERRED_SIGNALS"]
+__all__ = ["deferred_signals", "DEFERRED_SIGNALS", "EARLY_SIGNALS", "hold_early_signals",
+           "is_the_command"]
+
+#: SIGINT / SIGTERM that came while the ``uwrctl`` command imported its modules, before
+#: ``uwrctl_pin.cli.main`` installed its handling: ``main`` reports the first as an
+#: interrupt (one line, 130 / 143). Python's own handler would raise KeyboardInterrupt
+#: inside the console script's ``from uwrctl_pin.cli import main``, outside any handling:
+#: a traceback. Only when this process is the command (its console script or ``python -m
+#: uwrctl_pin.cli``); a program importing the library keeps its handlers.
+EARLY_SIGNALS: list[int] = []
+_state = {"command": False}
+
+
+def is_the_command() -> bool:
+    """Whether this process is the ``uwrctl`` command (as :func:`hold_early_signals` found).
+
+    Then an interrupted ``main`` ends the process itself
+    (:func:`uwrctl_pin.cli.signals.exit_interrupted`).
+    """
+    return _state["command"]
+
+
+#: ``python -m`` of the command's module (a name compared with argv; nothing imports it).
+_CLI_MODULE = f"{__name__.rpartition('.')[0]}.cli"
+
+
+def _command_process() -> bool:
+    argv = getattr(sys, "orig_argv", sys.argv)
+    script = sys.argv[0].replace("\\", "/").rsplit("/", 1)[-1] if sys.argv else ""
+    return script.removesuffix(".exe") in ("uwrctl", "uwrctl-script.py") or any(
+        a == "-m" and b == _CLI_MODULE for a, b in zip(argv, argv[1:], strict=False))
+
+
+def _hold(signum: int, frame: object) -> None:  # noqa: ARG001 - signal handler
+    EARLY_SIGNALS.append(signum)
+
+
+def hold_early_signals() -> None:
+    """In the ``uwrctl`` command only: record SIGINT / SIGTERM until ``main`` handles them.
+
+    Called first by ``uwrctl_pin/__init__.py``; a no-op in any other process.
+    """
+    _state["command"] = _command_process()
+    if _state["command"]:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, _hold)
+
 
 #: The signals :func:`deferred_signals` holds back.
 DEFERRED_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)

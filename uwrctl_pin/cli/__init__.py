@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import NoReturn
 
 import uwrctl_pin
+from uwrctl_pin import interrupts
 from uwrctl_pin.cli import signals
 from uwrctl_pin.cli.usage import UsageError
 
@@ -183,15 +184,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         signals.install()  # inside the try: a signal right after it is reported too
         # a signal held while the command imported this package (uwrctl_pin/__init__.py)
-        early = getattr(uwrctl_pin, "_EARLY_SIGNALS", None)
-        if early:
-            raise signals.Interrupted(early[0])
+        if interrupts.EARLY_SIGNALS:
+            raise signals.Interrupted(interrupts.EARLY_SIGNALS[0])
         parser = _build_parser()
         args = parser.parse_args(argv)
         return int(args.command_handler(args) or 0)
     except KeyboardInterrupt as exc:
         status = _interrupted(exc)
-        if argv is None and getattr(uwrctl_pin, "_COMMAND", False):
+        if argv is None and interrupts.is_the_command():
             signals.exit_interrupted(status)  # the command: no finalisation (threads)
         return status
     except (UsageError, uwrctl_pin.UwrctlError) as exc:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Collection
 from enum import StrEnum
@@ -22,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .._arrays import as_vector, require_finite
+from .._arrays import as_float, as_vector, is_real, require_finite
 from .._kernels import BAD_BOUND, BAD_INPUT, BAD_TIME, OK
 from ..exceptions import (
     BoundViolationError,
@@ -138,20 +137,6 @@ def _gains_with(cls: type[Gains], base: Gains | None,
                 overrides: tuple[tuple[str, str, Any], ...]) -> Gains:
     return dataclasses.replace(base if base is not None else cls(),
                                **{k: v for k, _, v in overrides})
-
-
-def is_real(value: object) -> bool:
-    """Whether ``value`` is a real number (numpy scalars included, bools and arrays not)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
-
-
-def as_float(value: object) -> float:
-    """A real number (see :func:`is_real`) as a float; one too large for a float is +-inf."""
-    real = cast(float, value)
-    try:
-        return float(real)
-    except OverflowError:  # an int beyond 1e308
-        return math.inf if real > 0 else -math.inf
 
 
 def choice(name: str, value: object, options: Collection[str] | type[StrEnum]) -> str:

@@ -34,8 +34,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .._arrays import as_vector, require_finite
-from ..control.base import as_float, is_real
+from .._arrays import as_float, as_vector, is_real, require_finite
 from ..exceptions import (
     FixedBaseError,
     FootFrameError,
