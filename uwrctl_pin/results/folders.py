@@ -133,6 +133,10 @@ def _listed_files(folder: Path) -> set[str]:
             and not v.startswith(".")}
 
 
+class _StaleListingError(Exception):
+    """An entry listed a moment ago is gone: the listing is stale, take it again."""
+
+
 def _foreign_entry(folder: Path, entries: set[str]) -> str | None:
     """The first entry of ``folder`` this package did not write, or None.
 
@@ -143,12 +147,17 @@ def _foreign_entry(folder: Path, entries: set[str]) -> str | None:
     own = OWN_FILES | _listed_files(folder)
     for name in sorted(entries):
         path = folder / name
-        if path.is_symlink() or not (path.is_file() or path.is_dir()):
+        try:  # one lstat per entry: a concurrent writer may swap the folder between calls
+            mode = os.lstat(path).st_mode
+        except FileNotFoundError:
+            raise _StaleListingError(name) from None  # moved since the listing
+        is_file, is_dir = stat.S_ISREG(mode), stat.S_ISDIR(mode)
+        if not (is_file or is_dir):  # a symlink, a device, a FIFO: never ours
             return name
-        if path.is_file() and (name in own or (name.startswith(".") and any(
+        if is_file and (name in own or (name.startswith(".") and any(
                 name.startswith(f".{mine}.") for mine in own))):
             continue
-        if path.is_dir() and name in _LABELS:
+        if is_dir and name in _LABELS:
             try:
                 inner = {entry.name for entry in os.scandir(path)}
             except OSError:
@@ -185,7 +194,10 @@ def _refusal(folder: Path, markers: tuple[str, ...]) -> str | None:
                 return None
             if not any(name in entries for name in markers):
                 return f"a folder without {' or '.join(markers)}"
-            foreign = _foreign_entry(folder, entries)
+            try:
+                foreign = _foreign_entry(folder, entries)
+            except _StaleListingError:
+                continue
             return None if foreign is None else \
                 f"a folder holding {foreign!r}, which uwrctl did not write"
     return "a folder that keeps changing"
