@@ -41,6 +41,12 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object instead of the tables (docs/info.md)")
     terrain.add_terrain_option(parser)
+    parser.add_argument("--whole", action="store_true",
+                        help="the whole floating-base robot of LEG, --robot or --urdf (e.g. "
+                        "'solo12 --whole'; a URDF with two legs or more is one anyway)")
+    parser.add_argument("--standing", metavar="JOINT=ANGLE[,JOINT=ANGLE...]",
+                        help="a whole robot's standing angles [rad] on top of its standing "
+                        "posture (docs/robots.md)")
     if robot_info.ROBOT_NAMES:
         parser.epilog = (f"LEG may also name a bundled robot ({', '.join(robot_info.ROBOT_NAMES)}):"
                          f" its legs, bodies' volumes, dry and submerged weight; with "
@@ -172,6 +178,11 @@ def info_command(args: argparse.Namespace) -> int:
     """Print the leg's joints, types, limits, link masses and total mass (or the robot's)."""
     if robot_info.names_a_robot(args):
         return robot_info.robot_info_command(args)
+    if getattr(args, "standing", None) is not None:
+        from .usage import UsageError
+
+        raise UsageError("--standing applies to a whole robot (crab-robot, solo12 --whole, a "
+                         "robot's URDF), not to a leg")
     if getattr(args, "terrain", None) is not None:
         from .usage import UsageError
 

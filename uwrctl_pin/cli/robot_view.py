@@ -4,8 +4,14 @@
 
 * a bundled robot's name (``crab-robot`` or ``crab_robot``: the ``*_robot.urdf`` files of
   the top-level ``urdf/`` folder, :func:`uwrctl_pin.robot.bundled_robots`), or
-* a URDF file whose name ends in ``_robot.urdf`` (loaded with a free-flyer root,
-  :func:`uwrctl_pin.robot.load_robot`; its legs found from the tree).
+* a legged example-robot-data robot's name (``solo12``, ``go1``, ``a1``, ``anymal``,
+  ``anymal_c``, ``hyq``, ...: :func:`uwrctl_pin.robot.robot_names`), or
+* a URDF file whose name ends in ``_robot.urdf``, or in which the robot loader finds two
+  legs or more (loaded with a free-flyer root, :func:`uwrctl_pin.robot.load_robot`; its
+  legs found from the tree).
+
+The robot stands in its standing posture (its own, or the one derived from it,
+docs/robots.md), with ``--standing JOINT=ANGLE,...`` on top.
 
 Anything else is a result folder or a scenario, as before, and the leg options pick the
 leg. The robot is shown at rest on the terrain (:func:`~uwrctl_pin.effects.terrain_stance.
@@ -31,7 +37,7 @@ from .. import limits
 from ..effects.terrain import FlatTerrain
 from ..effects.water import DENSITY_PRESETS
 from ..legs.robots import ROBOT_SUFFIX
-from ..robot import Robot, load_robot
+from ..robot import Robot, load_robot, robot_names
 from . import robot_info
 from .terrain import stance_lines, terrain_from_args
 from .usage import UsageError
@@ -41,7 +47,8 @@ __all__ = ["add_robot_view_options", "names_a_robot", "resolve_view_robot",
            "robot_view_command", "leg_view_refusals"]
 
 #: The options only a whole robot's view takes (flag, attribute).
-_ROBOT_ONLY = (("--terrain", "terrain"), ("--water", "water"), ("--current", "current"))
+_ROBOT_ONLY = (("--terrain", "terrain"), ("--water", "water"), ("--current", "current"),
+               ("--standing", "standing"))
 
 
 def add_robot_view_options(parser: argparse.ArgumentParser) -> None:
@@ -54,6 +61,8 @@ def add_robot_view_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--water", choices=[p for p in DENSITY_PRESETS if p != "none"],
                        help="the robot stands in this water (its submerged weight on the "
                        "feet) and the water is drawn")
+    group.add_argument("--standing", metavar="JOINT=ANGLE[,JOINT=ANGLE...]",
+                       help="standing angles [rad] on top of the robot's standing posture")
     group.add_argument("--current", metavar="X,Y,Z",
                        help="the water's current [m/s], drawn as an arrow (implies --water "
                        "seawater)")
@@ -63,8 +72,8 @@ def names_a_robot(source: str | None) -> bool:
     """Whether ``uwrctl view``'s SOURCE names a whole robot (see the module docstring)."""
     if source is None:
         return False
-    return source in robot_info.ROBOT_NAMES or Path(source).name.lower().endswith(
-        f"{ROBOT_SUFFIX}.urdf")  # the suffix in any case (_robot.URDF too)
+    return source in robot_names() or Path(source).name.lower().endswith(
+        f"{ROBOT_SUFFIX}.urdf") or robot_info.is_floating_robot_urdf(source)
 
 
 def leg_view_refusals(args: argparse.Namespace) -> None:
@@ -95,15 +104,18 @@ def resolve_view_robot(args: argparse.Namespace) -> Robot:
         if getattr(args, key, None) is not None:
             raise UsageError(f"{flag} applies to a leg's run, not to the whole robot "
                              f"{source!r}")
-    if source in robot_info.ROBOT_NAMES:
-        return robot_info.resolve_robot(argparse.Namespace(**{**vars(args), "leg": source}))
+    if source in robot_names():
+        return robot_info.resolve_robot(argparse.Namespace(**{**vars(args), "leg": source,
+                                                              "urdf": None, "robot": None}))
     for flag, key in (("--joints", "joints"), ("--urdf", "urdf"), ("--robot", "robot")):
         if getattr(args, key, None) is not None:
             raise UsageError(f"{flag} applies to a leg, not to the whole robot {source!r}")
     if getattr(args, "lock", None):
         raise UsageError(f"--lock applies to a leg, not to the whole robot {source!r}")
-    return load_robot(source, package_dirs=getattr(args, "package_dir", None) or None,
-                      gravity=args.gravity, geometry=not args.no_geometry)
+    return robot_info.stand(load_robot(source,
+                                       package_dirs=getattr(args, "package_dir", None) or None,
+                                       gravity=args.gravity, geometry=not args.no_geometry),
+                            getattr(args, "standing", None))
 
 
 def robot_view_command(args: argparse.Namespace) -> int:

@@ -5,8 +5,12 @@ Usage::
     uwrctl walk crab-robot-rough --controller integral --out results/rough
     uwrctl walk crab-robot-walk --gait ripple --speed 0.15 --direction 90 --turn 2 \\
         --terrain rough:rms=0.02,length=0.3,seed=4 --current 0.5
+    uwrctl walk --robot solo12 --duration 3 --standing FL_KFE=-1.6,FR_KFE=-1.6
 
 A bundled robot scenario (``uwrctl walk --list``) or a TOML file; the options change it.
+``--robot`` walks another robot (a name: ``uwrctl_pin.robot.robot_names()``, or a URDF
+path), with the default scenario's fields when no scenario is given; ``--standing`` sets
+standing angles on top of the robot's standing posture (docs/robots.md).
 Prints one line per result (distance, tilt, height, clearance, margins, targets) and writes
 the walk's folder (``results/robot_walk.py``: metrics, trajectory, figure, HTML replay).
 Exit status 0 when every target is met, 1 when one is missed, 2 for bad input.
@@ -28,6 +32,12 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``uwrctl walk``."""
     parser.add_argument("scenario", nargs="?", help="a robot scenario name or TOML file")
     parser.add_argument("--list", action="store_true", help="list the bundled scenarios")
+    parser.add_argument("--robot", metavar="NAME|URDF", help="the robot: crab-robot, an "
+                        "example-robot-data legged robot (solo12, go1, a1, anymal, anymal_c, "
+                        "hyq, ...) or a URDF path")
+    parser.add_argument("--standing", metavar="JOINT=ANGLE[,JOINT=ANGLE...]",
+                        help="standing joint angles [rad] on top of the robot's standing "
+                        "posture")
     parser.add_argument("--controller", help="the law on every leg: nonsingular, integral, "
                         "asmc, aftsmc, ctpd")
     parser.add_argument("--gait", help="tripod, ripple or wave")
@@ -63,6 +73,28 @@ def _current(text: str) -> tuple[float, float, float]:
     return (values[0], values[1], values[2])
 
 
+def standing_option(text: str, flag: str = "--standing") -> dict[str, float]:
+    """``JOINT=ANGLE[,JOINT=ANGLE...]`` as ``{joint: angle}`` (a bad item named)."""
+    out: dict[str, float] = {}
+    for item in (part.strip() for part in text.split(",")):
+        joint, sep, value = item.partition("=")
+        joint = joint.strip()
+        if not sep or not joint:
+            raise UsageError(f"{flag}: {item!r} is not JOINT=ANGLE")
+        try:
+            angle = float(value)
+        except ValueError:
+            raise UsageError(f"{flag}: the angle of joint {joint!r} must be a number [rad], "
+                             f"got {value.strip()!r}") from None
+        if not math.isfinite(angle):
+            raise UsageError(f"{flag}: the angle of joint {joint!r} must be finite, got "
+                             f"{value.strip()!r}")
+        if joint in out:
+            raise UsageError(f"{flag}: joint {joint!r} given twice")
+        out[joint] = angle
+    return out
+
+
 def walk_command(args: argparse.Namespace) -> int:
     """Run ``uwrctl walk``."""
     if args.list:
@@ -70,10 +102,21 @@ def walk_command(args: argparse.Namespace) -> int:
             scenario = load_robot_scenario(name)
             print(f"{name:20s} {scenario.description}")
         return 0
-    if not args.scenario:
-        raise UsageError("walk: give a robot scenario (uwrctl walk --list) or a TOML file")
-    scenario = load_robot_scenario(args.scenario)
+    if not args.scenario and not args.robot:
+        raise UsageError("walk: give a robot scenario (uwrctl walk --list), a TOML file or "
+                         "--robot NAME|URDF")
+    if args.scenario:
+        scenario = load_robot_scenario(args.scenario)
+    else:
+        from ..results.folders import safe_name
+        from ..scenario.robot_walk import RobotWalkScenario
+
+        scenario = RobotWalkScenario(name=safe_name(f"walk-{Path(args.robot).stem}"))
     changes: dict = {}
+    if args.robot is not None:
+        changes["robot"] = args.robot
+    if args.standing is not None:
+        changes["standing"] = {**scenario.standing, **standing_option(args.standing)}
     for option, key in (("controller", "controller"), ("gait", "gait"), ("speed", "speed"),
                         ("direction", "direction_deg"), ("turn", "turn_deg_s"),
                         ("terrain", "terrain"), ("duration", "duration"),

@@ -9,6 +9,9 @@ from .bundled import (
     bundled_robot_urdf,
     bundled_robots,
     crab_robot,
+    legged_example_robots,
+    robot_by_name,
+    robot_names,
     robot_urdf_dir,
 )
 from .robot import FOOT_PATTERN, Robot, RobotLeg, example_robot, load_robot
@@ -22,6 +25,9 @@ __all__ = [
     "bundled_robots",
     "crab_robot",
     "example_robot",
+    "legged_example_robots",
     "load_robot",
+    "robot_by_name",
+    "robot_names",
     "robot_urdf_dir",
 ]

@@ -12,11 +12,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError, URDFError
-from ..legs.robots import ROBOT_SUFFIX, urdf_folder
-from .robot import Robot, load_robot
+from ..legs.robots import EXAMPLE_ROBOTS, ROBOT_SUFFIX, urdf_folder
+from .robot import Robot, example_robot, load_robot
 
 __all__ = ["CRAB_STANDING_ANGLES", "robot_urdf_dir", "bundled_robot_urdf", "bundled_robots",
-           "crab_robot"]
+           "crab_robot", "legged_example_robots", "robot_names", "robot_by_name"]
 
 #: The crab's standing posture per leg (coxa yaw, femur pitch, tibia pitch) [rad]: the
 #: femur 0.25 rad up, the tibia vertical (0.25 + pi/2 down from the femur), so every foot
@@ -86,3 +86,41 @@ def crab_robot(gravity: float | ArrayLike | None = None, geometry: bool = True,
                       name=f"crab_robot_hips{hip_spacing:g}",
                       standing_angles=CRAB_STANDING_ANGLES,
                       package_dirs=[str(path.parent)])
+
+
+def legged_example_robots() -> list[str]:
+    """example-robot-data's legged robots by short name: the entries that list legs."""
+    return sorted(name for name, entry in EXAMPLE_ROBOTS.items() if entry.legs)
+
+
+def robot_names() -> list[str]:
+    """Every whole robot known by name: the bundled ones and example-robot-data's legged."""
+    try:
+        stems = bundled_robots()
+    except URDFError:  # an install without the top-level urdf/
+        stems = []
+    return [*(n for stem in stems for n in (stem.replace("_", "-"), stem)),
+            *legged_example_robots()]
+
+
+def robot_by_name(name: str, gravity: float | ArrayLike | None = None,
+                  geometry: bool = True) -> Robot:
+    """A whole robot by name: the crab, another bundled robot or an example-robot-data one.
+
+    ``crab-robot`` (its standing angles set), another bundled robot (``urdf/*_robot.urdf``)
+    or a legged example-robot-data robot (``solo12``, ``go1``, ...).
+
+    Raises:
+        URDFError: No robot of that name (the names listed).
+    """
+    stem = name.removesuffix(".urdf").replace("-", "_")
+    if stem == "crab_robot":
+        return crab_robot(gravity=gravity, geometry=geometry)
+    if name in legged_example_robots():
+        return example_robot(name, gravity=gravity, geometry=geometry)
+    try:
+        path = bundled_robot_urdf(name)
+    except URDFError:
+        raise URDFError(f"no robot '{name}'; robots by name: {', '.join(robot_names())} (or a "
+                        f"URDF path)") from None
+    return load_robot(path, gravity=gravity, geometry=geometry)

@@ -38,7 +38,7 @@ from ..control.performance import ExponentialPerformance
 from ..effects.contact import contact_sized_for_load
 from ..effects.terrain_spec import parse_terrain
 from ..effects.water.medium import ConstantCurrent, Water
-from ..exceptions import ScenarioError
+from ..exceptions import ScenarioError, UwrctlError
 from ..files import json_ready
 from ..limits import (
     MAX_PLANT_STEPS,
@@ -49,7 +49,7 @@ from ..limits import (
     read_text_file,
 )
 from ..plants.robot_plant import RobotPlant
-from ..robot.bundled import bundled_robot_urdf, crab_robot
+from ..robot.bundled import crab_robot, robot_by_name
 from ..robot.robot import Robot, load_robot
 from ..sim.engine import Engine
 from ..walking.clearance import LegClearance
@@ -64,14 +64,24 @@ from ..walking.robot_loop import (
     simulate_robot,
 )
 from ..walking.robot_plan import BodyCommand, plan_walk
+from ..walking.standing import stand_robot
 from ..walking.walk_metrics import WalkMetrics, walk_metrics
 from .tables import check_keys, number, string
 from .tables import name as folder_name
 
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
-           "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS"]
+           "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
+           "robot_gains", "CRAB_ROBOT_NAMES"]
 
-#: Gains of the PPTSMC laws for the crab robot's legs. The paper's (Sect. 4.1) are for a
+#: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
+CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
+
+#: The crab robot's gain override (docs/robots.md, "Gains"). Every robot's default gains are
+#: the paper's (each law's defaults, Sect. 4.1-4.2): the laws act in acceleration units
+#: (M(q) multiplies every term of (18) and (36)), so the same gains carry any leg's inertia.
+#: This table was tuned on the crab and is applied to the crab only (:func:`robot_gains`),
+#: as its standing angles are (an override of the rule), so its walks are unchanged. The
+#: paper's (Sect. 4.1) are for a
 #: two-link leg carrying only itself; a crab leg carries its share of the robot's
 #: submerged weight through its foot, an acceleration its fixed-base model does not see,
 #: so the reaching gains of (18) and of the outer loop of (36) are three to four times the
@@ -190,7 +200,10 @@ class RobotWalkScenario:
         duration, dt: Simulated time and control period [s].
         controller: The law on every leg (a key of CONTROLLERS); ``controllers`` maps legs
             to other laws (mixed).
-        gains: Gains per law (overrides of :data:`ROBOT_GAINS`).
+        gains: Gains per law, on top of the robot's (:func:`robot_gains`: the paper's,
+            and :data:`ROBOT_GAINS` on the crab).
+        standing: Standing joint angles ``{joint: angle}`` on top of the robot's standing
+            posture (its own, or the one derived from it: :mod:`~uwrctl_pin.walking.standing`).
         envelope: (b1, b2, b3) of a(t) = b1 exp(-b2 t) + b3 (46) on every joint [rad, 1/s,
             rad].
         switching: The laws' switching term (``sign``, ``tanh``, ``sat``; None: each law's
@@ -228,6 +241,7 @@ class RobotWalkScenario:
     controller: str = "nonsingular"
     controllers: Mapping[str, str] = field(default_factory=dict)
     gains: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    standing: Mapping[str, float] = field(default_factory=dict)
     envelope: tuple[float, float, float] = (0.3, 1.0, 0.03)
     switching: str | None = None
     anti_windup: str = "none"
@@ -322,6 +336,12 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
                     raise ScenarioError(f"{where}.{law} must be a table, got {table!r}")
                 gains[law] = {k: number(v, f"{where}.{law}.{k}") for k, v in table.items()}
             out[key] = gains
+        elif key == "standing":
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where} must be a table joint = angle, got "
+                                    f"{value!r:.60}")
+            out[key] = {str(joint): number(angle, f"{where}.{joint}")
+                        for joint, angle in value.items()}
         elif key == "faults":
             if not isinstance(value, list):
                 raise ScenarioError(f"{where} must be an array of tables [[faults]]")
@@ -500,17 +520,38 @@ class WalkOutcome:
 
 
 def scenario_robot(scenario: RobotWalkScenario) -> Robot:
-    """The scenario's robot (the bundled crab, another bundled robot or a URDF)."""
-    if scenario.robot in ("crab-robot", "crab_robot"):
-        return crab_robot(hip_spacing=scenario.hip_spacing)
-    if scenario.hip_spacing != 1.0:
-        raise ScenarioError(f"{scenario.name}: hip_spacing is the crab robot's; robot "
-                            f"'{scenario.robot}' has none")
-    path = Path(scenario.robot)
-    # a URDF path by its suffix in any case (.urdf, .URDF), or any file that exists
-    if path.suffix.lower() == ".urdf" or path.is_file():
-        return load_robot(path)
-    return load_robot(bundled_robot_urdf(scenario.robot))
+    """The scenario's robot, standing (docs/robots.md).
+
+    By name (the bundled crab, another bundled robot, a legged example-robot-data robot:
+    :func:`~uwrctl_pin.robot.bundled.robot_by_name`) or a URDF path; its standing angles
+    its own when they stand, else derived (:func:`~uwrctl_pin.walking.standing.stand_robot`),
+    with the scenario's ``standing`` on top.
+    """
+    if scenario.robot in CRAB_ROBOT_NAMES:
+        robot = crab_robot(hip_spacing=scenario.hip_spacing)
+    else:
+        if scenario.hip_spacing != 1.0:
+            raise ScenarioError(f"{scenario.name}: hip_spacing is the crab robot's; robot "
+                                f"'{scenario.robot}' has none")
+        path = Path(scenario.robot)
+        # a URDF path by its suffix in any case (.urdf, .URDF), or any file that exists
+        if path.suffix.lower() == ".urdf" or path.is_file():
+            robot = load_robot(path)
+        else:
+            robot = robot_by_name(scenario.robot)
+    try:
+        return stand_robot(robot, scenario.standing)
+    except UwrctlError as exc:
+        raise ScenarioError(f"{scenario.name}: {exc}") from None
+
+
+def robot_gains(scenario: RobotWalkScenario, law: str) -> dict[str, float]:
+    """The gains of ``law`` on the scenario's robot, before the scenario's own ``gains``.
+
+    The paper's on every robot (each law's defaults: the laws are in acceleration units);
+    on the crab its tuned override :data:`ROBOT_GAINS` (docs/robots.md).
+    """
+    return dict(ROBOT_GAINS.get(law, {})) if scenario.robot in CRAB_ROBOT_NAMES else {}
 
 
 def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
@@ -522,8 +563,7 @@ def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
                             f"legs: {', '.join(robot.legs)}")
     for name in robot.legs:
         law = scenario.controllers.get(name, scenario.controller)
-        gains: dict[str, Any] = dict(ROBOT_GAINS.get(law, {})) | dict(scenario.gains.get(law,
-                                                                                  {}))
+        gains: dict[str, Any] = robot_gains(scenario, law) | dict(scenario.gains.get(law, {}))
         options: dict[str, Any] = {"anti_windup": scenario.anti_windup}
         if scenario.switching is not None:
             options["switching"] = scenario.switching

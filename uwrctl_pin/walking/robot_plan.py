@@ -79,7 +79,8 @@ from ..sim.references import Reference
 from .ik import FootIK
 from .reference import hermite_coefficients, hermite_table
 from .robot_gait import GaitSchedule, RobotGait, support_margin
-from .stance import MIN_CONDITIONING, default_stance
+from .stance import MIN_CONDITIONING
+from .standing import standing_angles
 
 __all__ = ["BodyCommand", "BodyPath", "WalkReference", "WalkPlan", "plan_walk", "lerp_table",
            "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID"]
@@ -631,14 +632,10 @@ def _standing(robot: Robot, angles: Mapping[str, float] | Sequence[float] | None
               ) -> np.ndarray:
     """The standing configuration of the plan's nominal footholds.
 
-    A leg singular or off its limits there takes its
-    :func:`~uwrctl_pin.walking.stance.default_stance` posture (when no angles are given).
+    A leg singular or off its limits there (when no angles are given): every leg takes the
+    derived standing posture (:func:`~uwrctl_pin.walking.standing.standing_angles`).
     """
     q = robot.standing_configuration(angles)
-    values = np.zeros(len(robot.joint_names))
-    for name, record in robot.legs.items():
-        values[record.joint_index] = robot.leg_coordinates(name, q)
-    changed = False
     for name, record in robot.legs.items():
         leg = robot.leg(name)
         ik = FootIK(leg, record.foot, np.eye(3), method="clik")
@@ -652,9 +649,9 @@ def _standing(robot: Robot, angles: Mapping[str, float] | Sequence[float] | None
                 f"leg '{name}' of robot '{robot.name}' stands singular or off its limits in "
                 f"the given standing angles (sigma_min/sigma_max {conditioning:.3g}, q = "
                 f"{np.round(qi, 4).tolist()}); give another posture")
-        values[record.joint_index] = default_stance(leg, foot=record.foot).posture
-        changed = True
-    return robot.standing_configuration(values.tolist()) if changed else q
+        # One posture of every leg at one body height (walking/standing.py, docs/robots.md).
+        return robot.standing_configuration(standing_angles(robot).tolist())
+    return q
 
 
 def _check_command(robot: Robot, q_stand: np.ndarray, nominal: np.ndarray,
@@ -754,7 +751,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         grid: Step of the reference grid [s] (> 0).
         buoyancy: Optional ``q -> generalized force (nv,)`` of the water (feed-forward).
         standing: Standing joint angles (default the robot's; a leg singular there takes
-            :func:`~uwrctl_pin.walking.stance.default_stance`, e.g. solo12's straight legs).
+            :func:`~uwrctl_pin.walking.standing.standing_angles`, e.g. solo12's straight legs).
         start: (x, y, yaw) of the body at t = 0 [m, m, rad].
         load_ramp: Load ramp of a stance foot in the feed-forward [s]; default 0.1 of the
             stance time.
