@@ -58,7 +58,7 @@ def is_floating_robot_urdf(path: str, package_dirs: list[str] | None = None) -> 
 
 def _source(args: argparse.Namespace) -> tuple[str, str] | None:
     """(flag, value) of the one robot source given (LEG, --robot, --urdf), or None."""
-    given = [(flag, getattr(args, key, None)) for flag, key in
+    given = [(flag, str(getattr(args, key))) for flag, key in
              (("LEG", "leg"), ("--robot", "robot"), ("--urdf", "urdf"))
              if getattr(args, key, None) is not None]
     return given[0] if len(given) == 1 else None

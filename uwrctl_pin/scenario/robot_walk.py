@@ -194,7 +194,8 @@ class RobotWalkScenario:
 
     Attributes:
         name, description: Identity.
-        robot: A bundled robot name (``crab-robot``) or a URDF path.
+        robot: A robot's name (``crab-robot``, a legged example-robot-data robot such as
+            ``solo12``: :func:`~uwrctl_pin.robot.bundled.robot_by_name`) or a URDF path.
         hip_spacing: The crab's hips' fore-aft positions scaled (1: as bundled; < 1: legs
             mounted closer, :func:`~uwrctl_pin.robot.bundled.crab_robot`).
         duration, dt: Simulated time and control period [s].

@@ -26,8 +26,9 @@ one posture of every leg by one rule (``docs/robots.md``):
 
 :func:`stand_robot` sets ``robot.standing_angles`` to the result (with a user's overrides,
 ``{joint: angle}``, on top: refused by name when a leg is then off its limits, singular or
-its foot not below its hip; the feet need not be level), so that every consumer of ``robot.standing_configuration()``
-(the plan, the viewer, ``uwrctl info``, the leg clearance) sees the same posture.
+its foot not below its hip; the feet need not be level), so that every consumer of
+``robot.standing_configuration()`` (the plan, the viewer, ``uwrctl info``, the leg
+clearance) sees the same posture.
 """
 
 from __future__ import annotations
