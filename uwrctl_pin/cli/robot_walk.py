@@ -53,6 +53,13 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--feedforward", choices=("planned", "none"),
                         help="add the plan's stance torques to each leg's law (default "
                         "planned)")
+    parser.add_argument("--body", choices=("none", "qp"),
+                        help="the body layer (docs/body-layer.md): none (the plan's stance "
+                        "torques) or qp (a body PD's wrench by the contact-force QP; Python "
+                        "loop only)")
+    parser.add_argument("--sway", type=float, metavar="SHARE",
+                        help="the CoM's margin in each swing's support polygon, a share "
+                        "of its inradius in [0, 1] (wave gaits; default 0: no sway)")
     parser.add_argument("--out", metavar="DIR", help="the walk's folder (default "
                         "results/<scenario>-<controller>)")
     parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
@@ -126,6 +133,19 @@ def walk_command(args: argparse.Namespace) -> int:
             changes[key] = value
     if args.current is not None:
         changes["current"] = _current(args.current)
+    body = getattr(args, "body", None), getattr(args, "sway", None)
+    if body != (None, None):
+        import dataclasses
+
+        from ..exceptions import UwrctlError
+
+        spec = scenario.body
+        try:
+            changes["body"] = dataclasses.replace(
+                spec, **{k: v for k, v in (("controller", body[0]), ("sway", body[1]))
+                         if v is not None})
+        except UwrctlError as exc:
+            raise UsageError(f"walk: {exc}") from None
     if changes:
         from ..scenario.robot_walk import check_scenario
 

@@ -421,6 +421,26 @@ class RobotPlant:
         self._cout[:], self._parts[:], self._scratch[:] = saved
         return out
 
+    def buoyancy_at(self, q: ArrayLike) -> np.ndarray:
+        """The water's buoyancy as a generalized force (nv,) at q, computed at q.
+
+        :meth:`buoyancy` reads the parts the last :meth:`step` left (its
+        ``acceleration`` call does not compute them): zeros before the first step, the
+        last step's buoyancy after it, whatever q is given. This one runs the compiled
+        stage at q at rest and reads the water's parts of that stage (``aba_water_parts``);
+        the plant's own state is not touched. The body layer uses it
+        (:class:`~uwrctl_pin.walking.body_control.BodyController`).
+        """
+        if not (self.water is not None and self.water.wet):
+            return np.zeros(self.nv)
+        saved = (self._cout.copy(), self._parts.copy(), self._scratch.copy(),
+                 self._work.copy())
+        self.acceleration(q, np.zeros(self.nv), np.zeros(self.nv))
+        parts = np.zeros_like(self._parts)
+        rk.aba_water_parts(self._tables, self._work, parts)
+        self._cout[:], self._parts[:], self._scratch[:], self._work[:] = saved
+        return parts[0].copy()
+
     def contact_forces(self) -> np.ndarray:
         """Each foot's contact force (k, 3) [N, world] over the last step (a copy).
 

@@ -66,6 +66,7 @@ from ..walking.robot_loop import (
 from ..walking.robot_plan import BodyCommand, plan_walk
 from ..walking.standing import stand_robot
 from ..walking.walk_metrics import WalkMetrics, walk_metrics
+from .body import BodySpec, make_body, parse_body
 from .tables import check_keys, number, string
 from .tables import name as folder_name
 
@@ -231,6 +232,8 @@ class RobotWalkScenario:
         faults: Faults per leg.
         targets: What the walk is judged by.
         log_every: Log one row every this many ticks.
+        body: The body layer (``[body]``: :class:`~uwrctl_pin.scenario.body.BodySpec`,
+            docs/body-layer.md); default none (the plan's static stance torques, no sway).
     """
 
     name: str = "robot-walk"
@@ -268,6 +271,7 @@ class RobotWalkScenario:
     faults: tuple[LegFaultSpec, ...] = ()
     targets: WalkTargets = WalkTargets()
     log_every: int = 10
+    body: BodySpec = BodySpec()
 
     def replace(self, **changes: Any) -> RobotWalkScenario:
         """A copy with some fields changed (unknown names are refused)."""
@@ -363,6 +367,8 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
                     lock=None if "lock" not in item else string(item["lock"],
                                                                  f"{where}[{i}].lock")))
             out[key] = tuple(specs)
+        elif key == "body":
+            out[key] = parse_body(value, where)
         elif key == "targets":
             if not isinstance(value, dict):
                 raise ScenarioError(f"{where} must be a table")
@@ -618,7 +624,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
     plan = plan_walk(robot, gait, command, terrain, scenario.duration, grid=scenario.grid,
                      settle=scenario.settle, dt=scenario.dt,
-                     buoyancy=plant.buoyancy if water is not None else None)
+                     buoyancy=plant.buoyancy if water is not None else None,
+                     sway=scenario.body.sway)
     faults, locks = [], []
     for spec in scenario.faults:
         if spec.lock is not None:
@@ -632,7 +639,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          feedforward=Feedforward(scenario.feedforward),
                          log_every=scenario.log_every, progress=progress,
                          landing=LandingCorrection(robot, plan, terrain) if scenario.landing
-                         else None, engine=engine)
+                         else None, engine=engine,
+                         body=make_body(scenario.body, robot, plan, scenario.mu,
+                                        plant.buoyancy_at if water is not None else None))
     if run.t.size < 2:
         # Diverged before its second log row (its first ticks): a diverged result with
         # nothing to measure, never an error (docs/errors.md).
@@ -670,6 +679,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     metrics["ended_at"] = run.ended_at
     metrics["real_time_factor"] = run.info["real_time_factor"]
     metrics["engine"] = run.info["engine"]
+    metrics["body"] = run.info.get("body")
     metrics["plan_seconds"] = getattr(plan, "precompute_seconds", None)
     reasons = judge(scenario, run, metrics)
     return WalkOutcome(scenario, run, json_ready(metrics), not reasons, reasons)

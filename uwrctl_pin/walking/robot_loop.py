@@ -281,7 +281,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                    feedforward: Feedforward | str = Feedforward.PLANNED, log_every: int = 10,
                    q0: np.ndarray | None = None, landing: Any = None,
                    progress: Callable[[float], None] | None = None,
-                   engine: Engine | str = Engine.AUTO) -> RobotRun:
+                   engine: Engine | str = Engine.AUTO, body: Any = None) -> RobotRun:
     """Walk the robot: one controller update per leg per tick, one plant step per tick.
 
     Args:
@@ -308,6 +308,11 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             margins) when every part has a compiled form, else this loop; "compiled" (an
             ``EngineUnavailableError`` naming the first part without one); "python".
             Recorded in ``run.info["engine"]``.
+        body: A body layer (:class:`~.body_control.BodyController`): each tick its
+            ``feedforward_into(t, q, v, out)`` from the plant's state replaces the plan's
+            feed-forward (the contact-force QP's ``-J^T f``); needs ``feedforward =
+            "planned"``; Python loop only ("compiled" refuses it, "auto" takes this loop).
+            Its description and measured cost per tick are in ``run.info["body"]``.
 
     Raises:
         ParameterError: A leg without a controller or a controller on no leg, a controller
@@ -336,6 +341,17 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     if isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1:
         raise ParameterError(f"log_every must be an integer >= 1, got {log_every!r}")
     engine = as_engine(engine)
+    if body is not None:
+        if not callable(getattr(body, "feedforward_into", None)):
+            raise ParameterError(f"body must be a body layer (BodyController), got "
+                                 f"{type(body).__name__} {body!r:.40}")
+        if Feedforward(feedforward) is not Feedforward.PLANNED:
+            raise ParameterError("a body layer replaces the planned feed-forward: it needs "
+                                 "feedforward = 'planned', got 'none'")
+        if engine is Engine.COMPILED:
+            raise EngineUnavailableError(
+                "the body layer (its contact-force QP, daqp, each tick) has no compiled "
+                "form: run it with engine = 'python' or 'auto'")
     # dt >= duration ran one tick (or none: an empty run); fewer than MIN_RUN_TICKS refused.
     tick_count = check_run_ticks(duration, dt)  # may be inf (1e300 / 1e-300): refused below
     if not tick_count * plant.substeps <= MAX_PLANT_STEPS:
@@ -414,7 +430,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     worst = np.zeros(nl)
     gap = np.zeros(nj)
     compiled = None
-    if engine is not Engine.PYTHON:
+    if engine is not Engine.PYTHON and body is None:
         form = compiled_robot(robot, plan, controllers, plant,
                               feedforward=mode == Feedforward.PLANNED, landing=landing)
         if isinstance(form, EngineUnavailableError):
@@ -496,7 +512,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             for c, name in enumerate(legs):
                 if 1.0 - worst[c] < margin[name]:
                     margin[name] = 1.0 - float(worst[c])
-            if mode == Feedforward.PLANNED:
+            if body is not None:
+                body.feedforward_into(t, plant.q, plant.v, feed)
+                command += feed
+            elif mode == Feedforward.PLANNED:
                 plan.feedforward_into(t, feed)
                 command += feed
             np.clip(command, -limits, limits, out=command)
@@ -546,6 +565,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             "engine": str(Engine.PYTHON if compiled is None else Engine.COMPILED),
             "real_time_factor": (ended / cpu) if cpu > 0 else math.inf,
             "plant": plant.describe()}
+    if body is not None:
+        info["body"] = body.describe()
     joints = cut["q"][:, 7:] if nq == nv + 1 else None
     if joints is None:  # continuous joints: read each leg's coordinates
         joints = np.array([[c for name in legs for c in robot.leg_coordinates(name, qk)]

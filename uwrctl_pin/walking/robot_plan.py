@@ -82,7 +82,8 @@ from .robot_gait import GaitSchedule, RobotGait, support_margin
 from .stance import MIN_CONDITIONING
 from .standing import standing_angles
 
-__all__ = ["BodyCommand", "BodyPath", "WalkReference", "WalkPlan", "plan_walk", "lerp_table",
+__all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
+           "plan_sway", "sway_target", "chebyshev_centre", "lerp_table",
            "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID"]
 
 #: Share of the swing at each end where the foot moves vertically only.
@@ -194,6 +195,8 @@ class BodyPath:
         #: Control points of the cubic B-spline Z (two edge copies each side).
         self.control = np.pad(smooth, 2, mode="edge")
         self.s_max = S[-1]
+        #: The CoM's sway (:class:`Sway`, world xy added to the position) or None.
+        self.sway: Sway | None = None
 
     # ------------------------------------------------------------------ progress, plane
     def progress(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -249,6 +252,11 @@ class BodyPath:
         velocity = np.stack([x1, y1, Z1], axis=1) * dS[:, None]
         acceleration = np.stack([x2, y2, Z2], axis=1) * (dS ** 2)[:, None] \
             + np.stack([x1, y1, Z1], axis=1) * ddS[:, None]
+        if self.sway is not None:
+            o, do, ddo = self.sway.evaluate(t)
+            position[:, :2] += o
+            velocity[:, :2] += do
+            acceleration[:, :2] += ddo
         return position, velocity, acceleration, psi, psi1 * dS, psi1 * ddS
 
     def poses(self, t: ArrayLike) -> np.ndarray:
@@ -257,6 +265,184 @@ class BodyPath:
         half = 0.5 * psi
         zeros = np.zeros_like(psi)
         return np.column_stack([position, zeros, zeros, np.sin(half), np.cos(half)])
+
+
+class Sway:
+    """A horizontal shift of the body (world xy) through knots: a C2 quintic Hermite.
+
+    The knots' rates are Catmull-Rom's, ``v_k = (o_{k+1} - o_{k-1}) / (t_{k+1} - t_{k-1})``,
+    their accelerations the same difference of the rates, both 0 at the first and last
+    knot (:func:`~uwrctl_pin.walking.reference.hermite_coefficients` between knots); o_0
+    before the first knot and the last after. The body passes through each knot's shift
+    without stopping (a stop at each, smoothsteps between, asked 2-3 times the
+    acceleration: a crawl's sway crosses a support triangle every (1 - duty) T).
+
+    Attributes:
+        times: (K,) increasing knot times [s]; offsets: (K, 2) the shifts there [m].
+    """
+
+    def __init__(self, times: np.ndarray, offsets: np.ndarray) -> None:
+        self.times = np.asarray(times, dtype=float)
+        self.offsets = np.asarray(offsets, dtype=float).reshape(-1, 2)
+        if self.times.size != self.offsets.shape[0] or self.times.size < 1 \
+                or np.any(np.diff(self.times) <= 0.0):
+            raise ParameterError("a sway needs increasing knot times, one offset each")
+        K = self.times.size
+        V, A = np.zeros((K, 2)), np.zeros((K, 2))
+        if K > 2:
+            span = (self.times[2:] - self.times[:-2])[:, None]
+            V[1:-1] = (self.offsets[2:] - self.offsets[:-2]) / span
+            A[1:-1] = (V[2:] - V[:-2]) / span
+        self.rates, self.accelerations = V, A
+        self.coeffs = hermite_coefficients(self.times, self.offsets, V, A) if K > 1 else None
+
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(o, o', o'') at t: (n, 2) each."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        K = self.times.size
+        o, do, ddo = (np.repeat(self.offsets[:1], t.size, axis=0), np.zeros((t.size, 2)),
+                      np.zeros((t.size, 2)))
+        if self.coeffs is None:
+            return o, do, ddo
+        after = t >= self.times[-1]
+        o[after] = self.offsets[-1]
+        inside = (t > self.times[0]) & ~after
+        if not np.any(inside):
+            return o, do, ddo
+        ti = t[inside]
+        j = np.clip(np.searchsorted(self.times, ti, side="right") - 1, 0, K - 2)
+        h = (self.times[j + 1] - self.times[j])[:, None]
+        u = ((ti - self.times[j]) / h[:, 0])[:, None]
+        c = self.coeffs[j]  # (n, 6, 2)
+        o[inside] = c[:, 0] + u * (c[:, 1] + u * (c[:, 2] + u * (c[:, 3] + u * (
+            c[:, 4] + u * c[:, 5]))))
+        do[inside] = (c[:, 1] + u * (2 * c[:, 2] + u * (3 * c[:, 3] + u * (
+            4 * c[:, 4] + u * 5 * c[:, 5])))) / h
+        ddo[inside] = (2 * c[:, 2] + u * (6 * c[:, 3] + u * (12 * c[:, 4] + u * 20
+                                                              * c[:, 5]))) / h ** 2
+        return o, do, ddo
+
+    def peak_acceleration(self) -> float:
+        """The largest |o''| [m/s^2] (sampled at 200 points per knot interval)."""
+        if self.coeffs is None:
+            return 0.0
+        t = np.concatenate([np.linspace(a, b, 200) for a, b in zip(self.times[:-1],
+                                                                    self.times[1:],
+                                                                    strict=True)])
+        return float(np.max(np.linalg.norm(self.evaluate(t)[2], axis=1)))
+
+
+def _hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(normals (e, 2), offsets (e,)): the convex hull of points (n, 2) as ``N x <= b``.
+
+    Each hull edge is a pair of points with every other point on its left (a handful of
+    feet: brute force, as :func:`~.robot_gait.support_margin`); outward unit normals.
+    """
+    normals, offsets = [], []
+    n = points.shape[0]
+    for i in range(n):
+        for j in range(n):
+            d = points[j] - points[i]
+            length = float(np.hypot(*d))
+            if i == j or length < 1e-9:
+                continue
+            cross = d[0] * (points[:, 1] - points[i, 1]) - d[1] * (points[:, 0] - points[i, 0])
+            if np.all(cross >= -1e-12 * length):
+                nrm = np.array([d[1], -d[0]]) / length  # outward: the right of i -> j
+                normals.append(nrm)
+                offsets.append(float(nrm @ points[i]))
+    return np.array(normals).reshape(-1, 2), np.array(offsets)
+
+
+def chebyshev_centre(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """(centre (2,), radius): the largest circle inside the convex hull of points (n, 2).
+
+    Its centre is equidistant from three edges: every triple of edges' equations
+    ``n_e . x + r = b_e`` is solved and the feasible solution of largest r kept (exact;
+    a support polygon has at most a few edges). Radius 0 (and the points' mean) for fewer
+    than three non-collinear points.
+    """
+    N, b = _hull_halfplanes(points)
+    best, centre = 0.0, points.mean(axis=0)
+    e = N.shape[0]
+    for i in range(e):
+        for j in range(i + 1, e):
+            for k in range(j + 1, e):
+                M = np.column_stack([N[[i, j, k]], np.ones(3)])
+                if abs(np.linalg.det(M)) < 1e-12:
+                    continue
+                x = np.linalg.solve(M, b[[i, j, k]])
+                if x[2] > best and np.all(N @ x[:2] + x[2] <= b + 1e-9):
+                    best, centre = float(x[2]), x[:2]
+    return centre, best
+
+
+def sway_target(feet: np.ndarray, com: np.ndarray, share: float) -> np.ndarray:
+    """The point nearest com inside the support polygon shrunk by ``share`` x its inradius.
+
+    The support polygon of the feet (n, 2) is ``N x <= b``; the target is
+    ``argmin |x - com|^2`` subject to ``N x <= b - share r`` (daqp), r the polygon's
+    inradius (:func:`chebyshev_centre`): share 0 moves the CoM only onto the polygon, share
+    1 to the point of largest margin (the incentre of a triangle).
+    """
+    import daqp
+
+    N, b = _hull_halfplanes(feet)
+    centre, r = chebyshev_centre(feet)
+    if r <= 0.0 or N.shape[0] < 3:
+        return centre
+    x, _, flag, _ = daqp.solve(np.eye(2), -np.asarray(com, dtype=float), N,
+                               b - share * r * (1.0 - 1e-9), np.full(b.size, -1e30))
+    return np.asarray(x, dtype=float) if flag == 1 else centre
+
+
+def plan_sway(schedule: GaitSchedule, footholds: Mapping[str, Footholds], body: BodyPath,
+              com_offset: np.ndarray, share: float, period: float) -> Sway:
+    """The CoM's sway of a one-leg-at-a-time gait (issue 33, item 2.3).
+
+    At the middle of each swing (of one leg, the others standing) the body's shift puts
+    the planned CoM's horizontal projection on :func:`sway_target`: the nearest point to
+    where it would be that keeps a margin of ``share`` x the inradius of that swing's
+    support polygon (the standing feet: a triangle on four legs); the least motion that
+    gives the margin, so the body sways a few cm, not from centroid to centroid. Between
+    these knots a C2 quintic Hermite (:class:`Sway`). It starts from no shift half a
+    period before the first liftoff and holds the last shift from half a swing after the
+    last swing's middle.
+
+    The unshifted CoM is the planned body position plus ``com_offset`` (the standing
+    CoM in the body frame) turned by the planned yaw: the legs' motion moves the CoM a
+    little (``WalkPlan.stability_margins`` measures the result on the true CoM).
+
+    Raises:
+        GaitError: Two legs swing at once (sway is for statically stable gaits: ``wave``).
+    """
+    legs = schedule.legs
+    swings = sorted((float(lo), float(td), i) for i, name in enumerate(legs)
+                    for lo, td in zip(schedule.liftoff[i], schedule.touchdown[i],
+                                      strict=True))
+    for (_, td, a), (lo, _, b) in zip(swings[:-1], swings[1:], strict=True):
+        if lo < td - 1e-9:
+            raise GaitError(f"sway needs one leg swinging at a time (a wave gait): legs "
+                            f"'{legs[a]}' and '{legs[b]}' swing together at t = {lo:.4g} s")
+    if not swings:
+        return Sway(np.zeros(1), np.zeros((1, 2)))
+    times = [max(0.0, swings[0][0] - 0.5 * period)]
+    offsets = [np.zeros(2)]
+    for lo, td, i in swings:
+        mid = 0.5 * (lo + td)
+        stand = [n for k, n in enumerate(legs) if k != i]
+        feet = np.array([footholds[n].evaluate(np.array([mid]))[0][0, :2] for n in stand])
+        position, _, _, psi = body.state(np.array([mid]))[:4]
+        c, s = math.cos(psi[0]), math.sin(psi[0])
+        com = position[0, :2] + np.array([c * com_offset[0] - s * com_offset[1],
+                                          s * com_offset[0] + c * com_offset[1]])
+        if mid > times[-1] + 1e-9:
+            times.append(mid)
+            offsets.append(sway_target(feet, com, share) - com)
+    last = swings[-1]
+    times.append(times[-1] + 0.5 * (last[1] - last[0]) + 1e-6)
+    offsets.append(offsets[-1])
+    return Sway(np.array(times), np.array(offsets))
 
 
 class WalkReference(Reference):
@@ -519,6 +705,18 @@ class WalkPlan:
         """(n, 7) planned body poses."""
         return self.body.poses(times)
 
+    def body_motion(self, t: float) -> tuple[np.ndarray, ...]:
+        """(pose (7,), velocity, angular velocity, acceleration, angular acceleration).
+
+        The planned body frame at t (sway included), its rates in the world frame (the
+        angular ones about z: the plan keeps the body level).
+        """
+        position, velocity, acceleration, psi, dpsi, ddpsi = self.body.state([float(t)])
+        half = 0.5 * float(psi[0])
+        pose = np.concatenate([position[0], [0.0, 0.0, math.sin(half), math.cos(half)]])
+        return (pose, velocity[0], np.array([0.0, 0.0, float(dpsi[0])]), acceleration[0],
+                np.array([0.0, 0.0, float(ddpsi[0])]))
+
     def commanded_displacement(self, t: float) -> np.ndarray:
         """(3,) planned (x, y, yaw) of the body at t minus that at t = 0 (world frame)."""
         S = self.body.progress(np.array([float(t), 0.0]))[0]
@@ -739,7 +937,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
               standing: Mapping[str, float] | Sequence[float] | None = None,
               start: Sequence[float] = (0.0, 0.0, 0.0),
               load_ramp: float | None = None, settle: float = 0.0,
-              dt: float | None = None) -> WalkPlan:
+              dt: float | None = None, sway: float = 0.0) -> WalkPlan:
     """Precompute a walk of ``robot`` on ``terrain`` (module docstring).
 
     Args:
@@ -759,6 +957,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
             adaptation and the contacts settle before the first liftoff).
         dt: The control period the plan will run at [s], if known: a swing must hold at
             least :data:`~uwrctl_pin.limits.MIN_SWING_TICKS` ticks.
+        sway: The CoM's margin in each swing's support polygon as a share in [0, 1] of
+            the polygon's inradius (:func:`plan_sway`; 0: no sway, the default). Needs a
+            gait with one leg swinging at a time (``wave``).
 
     Raises:
         ParameterError: Bad duration, grid, start, buoyancy or load ramp; too many nodes
@@ -779,6 +980,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     duration = _real("walk duration [s]", duration, 0.0, strict=True)
     grid = _real("walk grid [s]", grid, 0.0, strict=True)
     settle = _real("settle time [s]", settle, 0.0)
+    sway = _real("sway share", sway, 0.0)
+    if sway > 1.0:
+        raise ParameterError(f"sway share must be in [0, 1], got {sway!r}")
     if dt is not None:
         dt = _real("control period dt [s]", dt, 0.0, strict=True)
     if buoyancy is not None and not callable(buoyancy):
@@ -850,10 +1054,16 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     terrain.require_cover(np.concatenate([f.surface[:, 0] for f in footholds.values()]),
                           np.concatenate([f.surface[:, 1] for f in footholds.values()]),
                           f"the footholds of the robot's {duration:.4g} s walk")
+    if sway > 0.0:  # the footholds stay where the unshifted body puts them
+        com = pin.centerOfMass(robot.model, robot.model.createData(), q_stand)
+        rot = pin.Quaternion(q_stand[6], q_stand[3], q_stand[4], q_stand[5]).toRotationMatrix()
+        body.sway = plan_sway(schedule, footholds, body, rot.T @ (com - base), sway, T)
 
     # The grid: uniform, plus every knot (event, swing piece, load ramp, body ramp).
     pieces = [np.array([0.0, duration, min(settle, duration),
                         min(settle + command.ramp, duration)])]
+    if body.sway is not None:
+        pieces.append(body.sway.times)
     for name in legs:
         f = footholds[name]
         pieces += [f.knots(), f.touchdown + ramp, f.liftoff - ramp]

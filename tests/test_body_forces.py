@@ -1,0 +1,207 @@
+"""The contact-force QP (walking/body_forces.py) against closed forms, and the body layer.
+
+Each case is a problem whose answer is known exactly: the weight on a symmetric stance,
+the lever rule on three feet, the projection onto the friction pyramid's facet, a moment
+one foot cannot make, the least-norm distribution of Robot.stance_torques; then the body
+layer wired into the loop: its torques are -J^T f of the QP's forces, it refuses the
+compiled engine by name, and its effect (the QP's forces) reaches the plant's feet.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from uwrctl_pin.exceptions import EngineUnavailableError, GaitError, ParameterError
+from uwrctl_pin.walking.body_forces import distribute_forces, wrench_matrix
+
+MU = 0.5
+K = 8
+INNER = MU * math.cos(math.pi / K)
+
+
+def _square(h=0.3, a=0.25, b=0.2):
+    return np.array([[a, b, -h], [a, -b, -h], [-a, b, -h], [-a, -b, -h]])
+
+
+def test_wrench_matrix_is_the_total_force_and_moment():
+    rng = np.random.default_rng(0)
+    P, f, c = rng.normal(size=(5, 3)), rng.normal(size=(5, 3)), rng.normal(size=3)
+    made = wrench_matrix(P, c) @ f.ravel()
+    assert np.allclose(made, np.r_[f.sum(0), np.cross(P - c, f).sum(0)], atol=1e-14)
+
+
+def test_a_symmetric_stance_carries_the_weight_in_equal_shares():
+    weight = 153.7
+    d = distribute_forces(_square(), np.zeros(3), [0, 0, weight, 0, 0, 0], MU)
+    assert d.forces[:, 2].sum() == pytest.approx(weight, rel=1e-5)
+    assert np.allclose(d.forces[:, 2], weight / 4, rtol=1e-5)
+    assert np.abs(d.forces[:, :2]).max() < 1e-6 * weight
+    assert np.abs(d.residual[:3]).max() < 1e-4 and np.abs(d.residual[3:]).max() < 1e-4
+
+
+def test_three_feet_take_the_unique_statics_solution():
+    # Non-collinear feet, the weight at the CoM: vertical forces by the lever rule (the
+    # CoM's barycentric coordinates), the least-norm solution and the statics' only
+    # vertical one.
+    P = np.array([[0.3, 0.1, -0.25], [-0.2, 0.25, -0.25], [-0.1, -0.3, -0.25]])
+    com = np.array([0.02, 0.01, 0.0])
+    weight = 100.0
+    B = np.vstack([P[:, :2].T, np.ones(3)])
+    lam = np.linalg.solve(B, np.r_[com[:2], 1.0])
+    assert np.all(lam > 0)
+    d = distribute_forces(P, com, [0, 0, weight, 0, 0, 0], MU)
+    assert np.allclose(d.forces[:, 2], weight * lam, rtol=1e-5)
+    assert np.abs(d.forces[:, :2]).max() < 1e-5 * weight
+
+
+def test_a_tangential_force_beyond_the_cone_is_projected_onto_the_facet():
+    weight, push = 100.0, 80.0  # 80 N > mu' x 100 N = 46.2 N
+    P = _square(h=0.0)  # feet at the CoM's height: tangential forces make no tilt moment
+    d = distribute_forces(P, np.zeros(3), [push, 0, weight, 0, 0, 0], MU, facets=K)
+    total = d.forces.sum(axis=0)
+    # The Euclidean projection of (F_t, F_n) onto f_t = mu' f_n (W = I on forces).
+    scale = (push * INNER + weight) / (1 + INNER ** 2)
+    assert total[0] == pytest.approx(INNER * scale, rel=1e-4)
+    assert total[2] == pytest.approx(scale, rel=1e-4)
+    assert np.all(d.forces[:, 0] <= INNER * d.forces[:, 2] + 1e-6)  # on the facet
+    assert d.residual[0] == pytest.approx(INNER * scale - push, rel=1e-4)  # reported
+    assert np.all(d.active)
+    # Inside the cone it is not clipped.
+    d = distribute_forces(P, np.zeros(3), [30.0, 0, weight, 0, 0, 0], MU, facets=K)
+    assert d.forces.sum(axis=0)[0] == pytest.approx(30.0, rel=1e-5)
+
+
+def test_one_foot_cannot_make_a_yaw_moment_and_the_residual_says_so():
+    P = np.array([[0.0, 0.0, -0.3]])  # one foot below the CoM
+    d = distribute_forces(P, np.zeros(3), [0, 0, 50.0, 0, 0, 4.0], MU)
+    assert d.forces[0, 2] == pytest.approx(50.0, rel=1e-5)
+    assert d.residual[5] == pytest.approx(-4.0, rel=1e-6)
+    assert np.abs(d.residual[:5]).max() < 1e-3
+
+
+def test_the_feet_never_pull_and_keep_f_min():
+    # A floating robot (buoyancy above its weight) asks the feet to pull: they give f_min.
+    d = distribute_forces(_square(), np.zeros(3), [0, 0, -40.0, 0, 0, 0], MU, f_min=2.0)
+    assert np.allclose(d.forces[:, 2], 2.0, rtol=1e-6)
+    assert d.residual[2] == pytest.approx(8.0 + 40.0, rel=1e-6)
+    # A foot of load 0 is left out; a load scales f_min.
+    d = distribute_forces(_square(), np.zeros(3), [0, 0, 100.0, 0, 0, 0], MU, f_min=4.0,
+                          loads=[1.0, 1.0, 1.0, 0.0])
+    assert np.all(d.forces[3] == 0.0)
+
+
+def test_bad_inputs_are_named():
+    with pytest.raises(ParameterError, match="mu"):
+        distribute_forces(_square(), np.zeros(3), np.zeros(6), 0.0)
+    with pytest.raises(ParameterError, match="facets"):
+        distribute_forces(_square(), np.zeros(3), np.zeros(6), MU, facets=2)
+    with pytest.raises(ParameterError, match="loads"):
+        distribute_forces(_square(), np.zeros(3), np.zeros(6), MU, loads=[1, 1])
+    with pytest.raises(ParameterError, match="points"):
+        distribute_forces(np.zeros((4, 2)), np.zeros(3), np.zeros(6), MU)
+
+
+# ---------------------------------------------------------------------- on a robot
+@pytest.fixture(scope="module")
+def crab():
+    from uwrctl_pin.robot import crab_robot
+
+    return crab_robot()
+
+
+def test_a_standing_robot_carries_its_weight_less_buoyancy_as_stance_torques(crab):
+    from uwrctl_pin.effects.water.medium import Water
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+
+    plant = RobotPlant.from_robot(crab, water=Water(1025.0))
+    q = crab.standing_configuration()
+    buoyancy = plant.buoyancy_at(q)
+    submerged = crab.total_mass * 9.81 - buoyancy[2]
+    assert 0.25 * crab.total_mass * 9.81 < submerged < 0.5 * crab.total_mass * 9.81
+    tau, forces = crab.stance_torques(q, generalized_force=buoyancy)
+    com = pin.centerOfMass(crab.model, crab.model.createData(), q)
+    feet = crab.foot_positions(q)
+    points = np.array([feet[n] for n in crab.leg_names])
+    # The wrench the feet make: the weight less the buoyancy, its moment about the CoM.
+    M_b = buoyancy[3:6] + np.cross(q[:3] - com, buoyancy[:3])
+    w = np.r_[-crab.total_mass * crab.model.gravity.linear - buoyancy[:3], -M_b]
+    d = distribute_forces(points, com, w, MU, eps=1e-9)
+    assert d.forces[:, 2].sum() == pytest.approx(submerged, rel=1e-6)
+    least_norm = np.array([forces[n] for n in crab.leg_names])
+    assert np.allclose(d.forces, least_norm, atol=1e-4 * submerged)
+
+
+def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(crab):
+    from uwrctl_pin.control import NonsingularPPTSMC
+    from uwrctl_pin.control.performance import ExponentialPerformance
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.effects.water.medium import Water
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+    from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS
+    from uwrctl_pin.walking.body_control import BodyController
+    from uwrctl_pin.walking.robot_gait import RobotGait
+    from uwrctl_pin.walking.robot_loop import simulate_robot
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    terrain = FlatTerrain()
+    plant = RobotPlant.from_robot(crab, terrain=terrain, water=Water(1025.0))
+    plan = plan_walk(crab, RobotGait(), BodyCommand(speed=0.0), terrain, 0.3, grid=0.02,
+                     settle=0.3, buoyancy=plant.buoyancy_at)
+    body = BodyController(crab, plan, MU, buoyancy=plant.buoyancy_at)
+    q = plan.initial_configuration()
+    out = np.zeros(len(crab.joint_names))
+    body.feedforward_into(0.0, q, np.zeros(crab.nv), out)
+    # Standing still as planned (no error): the QP's forces are the plan's least-norm ones,
+    # so the torques are the plan's feed-forward (both: -J^T f - buoyancy on the joints).
+    planned = np.zeros_like(out)
+    plan.feedforward_into(0.0, planned)
+    assert np.allclose(out, planned, atol=2e-3 * np.abs(planned).max())
+    assert np.allclose(body.last.forces[:, 2].sum(), body.last_wrench[2], rtol=1e-4)
+    controllers = {leg: NonsingularPPTSMC(crab.leg(leg),
+                                          performance=ExponentialPerformance(0.3, 1.0, 0.03),
+                                          **ROBOT_GAINS["nonsingular"]) for leg in crab.legs}
+    with pytest.raises(EngineUnavailableError, match="body layer"):
+        simulate_robot(crab, plan, controllers, plant, 0.3, body=body, engine="compiled")
+    with pytest.raises(ParameterError, match="feed-forward"):
+        simulate_robot(crab, plan, controllers, plant, 0.3, body=body, feedforward="none")
+    run = simulate_robot(crab, plan, controllers, plant, 0.3, body=body, log_every=1)
+    assert run.info["engine"] == "python" and run.info["body"]["solves"] == run.t.size - 1 \
+        or run.info["body"]["solves"] >= 299
+    assert run.kept
+    # Its effect reaches the plant: the feet carry the submerged weight the QP asked.
+    late = run.foot_force[-50:, :, 2].sum(axis=1).mean()
+    assert late == pytest.approx(body.last.forces[:, 2].sum(), rel=0.05)
+
+
+def test_sway_keeps_a_margin_in_each_swing_and_is_refused_on_a_trot():
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.robot import example_robot
+    from uwrctl_pin.walking.robot_gait import GaitPattern, RobotGait
+    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
+
+    robot = example_robot("solo12", geometry=False)
+    kwargs = dict(grid=0.02, settle=0.5)
+    wave = RobotGait(pattern=GaitPattern.WAVE)
+    command = BodyCommand(speed=0.05, direction=0.0)
+    flat = plan_walk(robot, wave, command, FlatTerrain(), 2.5, **kwargs)
+    sway = plan_walk(robot, wave, command, FlatTerrain(), 2.5, sway=0.5, **kwargs)
+    T, duty = sway.gait.period, sway.gait.duty
+    # The middle of each swing: the CoM inside the support triangle by a margin.
+    mids = np.concatenate([f.liftoff for f in sway.footholds.values()]) + 0.5 * (1 - duty) * T
+    mids = mids[(mids > 0.6) & (mids < 2.4)]
+    without, with_sway = flat.stability_margins(mids), sway.stability_margins(mids)
+    assert without.max() < 0.005  # the crawl's CoM sits on a diagonal: no margin
+    assert with_sway.min() > 0.01  # cm inside every triangle
+    # The footholds stay where the unshifted body puts them; the body moves smoothly.
+    for name in robot.leg_names:
+        assert np.allclose(sway.footholds[name].frames, flat.footholds[name].frames)
+    t = np.linspace(0.0, 2.5, 2001)
+    o, do, ddo = sway.body.sway.evaluate(t)
+    assert np.abs(np.diff(o, axis=0)).max() <= np.abs(do).max() * (t[1] - t[0]) * 1.01
+    with pytest.raises(GaitError, match="one leg swinging at a time"):
+        plan_walk(robot, RobotGait(pattern=GaitPattern.TRIPOD), command, FlatTerrain(), 2.5,
+                  sway=0.5, **kwargs)

@@ -1,0 +1,79 @@
+"""A robot walk's ``[body]`` table: the body layer between the plan and the legs' laws.
+
+::
+
+    [body]
+    controller = "qp"      # "none" (the plan's static stance torques, the default) or "qp"
+    sway = 1.0             # share of the CoM's shift to each swing's support centroid (wave)
+    frequency = 6.0        # the body PD's natural frequency [rad/s]; default 2 pi / period
+    damping = 1.0          # its damping ratio
+    every = 1              # solve the QP every this many ticks
+    min_share = 0.1        # least normal force, share of a foot's part of the weight
+
+docs/body-layer.md; :class:`~uwrctl_pin.walking.body_control.BodyController`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..exceptions import ScenarioError
+from ..walking.body_control import BodyController, BodyLayer
+
+__all__ = ["BodySpec", "parse_body", "make_body"]
+
+_KEYS = ("controller", "sway", "frequency", "damping", "every", "min_share")
+
+
+@dataclass(frozen=True)
+class BodySpec:
+    """The ``[body]`` table (module docstring)."""
+
+    controller: str = "none"
+    sway: float = 0.0
+    frequency: float | None = None
+    damping: float = 1.0
+    every: int = 1
+    min_share: float = 0.1
+
+    def __post_init__(self) -> None:
+        try:
+            BodyLayer(self.controller)
+        except ValueError:
+            raise ScenarioError(f"body.controller must be one of {', '.join(BodyLayer)}, got "
+                                f"{self.controller!r}") from None
+        for key, low, high in (("sway", 0.0, 1.0), ("damping", 0.0, math.inf),
+                               ("min_share", 0.0, math.inf)):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not low <= value <= high:
+                raise ScenarioError(f"body.{key} must be a number in [{low:g}, {high:g}], "
+                                    f"got {value!r}")
+        if self.frequency is not None and (
+                isinstance(self.frequency, bool) or not isinstance(self.frequency, int | float)
+                or not (math.isfinite(self.frequency) and self.frequency > 0)):
+            raise ScenarioError(f"body.frequency must be > 0 rad/s, got {self.frequency!r}")
+        if isinstance(self.every, bool) or not isinstance(self.every, int) or self.every < 1:
+            raise ScenarioError(f"body.every must be an integer >= 1, got {self.every!r}")
+
+
+def parse_body(value: object, where: str) -> BodySpec:
+    """A :class:`BodySpec` from the TOML table (unknown keys named with the nearest)."""
+    from .tables import check_keys  # the one table reader
+
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f"{where} must be a table [body], got {value!r:.60}")
+    check_keys(dict(value), set(_KEYS), "body", where)
+    return BodySpec(**dict(value))
+
+
+def make_body(spec: BodySpec, robot: Any, plan: Any, mu: float,
+              buoyancy: Callable[..., Any] | None) -> BodyController | None:
+    """The scenario's body layer, or None (``controller = "none"``)."""
+    if BodyLayer(spec.controller) is BodyLayer.NONE:
+        return None
+    return BodyController(robot, plan, mu, buoyancy=buoyancy, frequency=spec.frequency,
+                          damping=spec.damping, min_share=spec.min_share, every=spec.every)
