@@ -169,8 +169,8 @@ def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(cra
     with pytest.raises(ParameterError, match="feed-forward"):
         simulate_robot(crab, plan, controllers, plant, 0.3, body=body, feedforward="none")
     run = simulate_robot(crab, plan, controllers, plant, 0.3, body=body, log_every=1)
-    assert run.info["engine"] == "python" and run.info["body"]["solves"] == run.t.size - 1 \
-        or run.info["body"]["solves"] >= 299
+    assert run.info["engine"] == "python"
+    assert run.info["body"]["solves"] == 1 + 300  # the call above, then one per 1 ms tick
     assert run.kept
     # Its effect reaches the plant: the feet carry the submerged weight the QP asked.
     late = run.foot_force[-50:, :, 2].sum(axis=1).mean()
@@ -205,3 +205,17 @@ def test_sway_keeps_a_margin_in_each_swing_and_is_refused_on_a_trot():
     with pytest.raises(GaitError, match="one leg swinging at a time"):
         plan_walk(robot, RobotGait(pattern=GaitPattern.TRIPOD), command, FlatTerrain(), 2.5,
                   sway=0.5, **kwargs)
+
+
+def test_the_body_table_parses_and_names_a_bad_key():
+    from uwrctl_pin.exceptions import ScenarioError
+    from uwrctl_pin.scenario.robot_walk import parse_robot_scenario
+
+    scenario = parse_robot_scenario({"gait": "wave", "body": {"controller": "qp",
+                                                              "sway": 0.5}})
+    assert scenario.body.controller == "qp" and scenario.body.sway == 0.5
+    assert parse_robot_scenario({}).body.controller == "none"  # the default: no layer
+    with pytest.raises(ScenarioError, match="swya"):
+        parse_robot_scenario({"body": {"swya": 0.5}})
+    with pytest.raises(ScenarioError, match="body.controller"):
+        parse_robot_scenario({"body": {"controller": "mpc"}})

@@ -6,7 +6,9 @@
 Each row is a ``RobotWalkScenario`` (seawater, flat seabed, the nonsingular law, 12 s,
 walking along the body's +x) run twice: ``[body] controller = "none"`` (the plan's static
 stance torques, the compiled engine) and ``controller = "qp"`` (the body PD's wrench by
-the contact-force QP, the Python loop; with ``sway = 0.5`` on the wave gait).
+the contact-force QP, the Python loop; with ``sway = 0.5`` on the wave gait), and once
+more without it but with the plan's feed-forward given the water's buoyancy
+(``none-buoyant``, see :func:`run`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import time
 from pathlib import Path
 
 from uwrctl_pin.files import json_ready
+from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.scenario.body import BodySpec
 from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, run_robot_walk
 
@@ -33,15 +36,29 @@ def rows(only: str | None) -> list[tuple[str, str, float]]:
     return [row for row in out if only is None or row[0] == only]
 
 
+LAYERS = ("none", "none-buoyant", "qp")
+
+
 def run(robot: str, gait: str, speed: float, layer: str) -> dict:
+    """One walk; ``none-buoyant``: no body layer, the plan's feed-forward with the water's
+    buoyancy at each node (``RobotPlant.buoyancy_at``; the scenario runner passes
+    ``RobotPlant.buoyancy``, zeros before the first step: the row separates that from the QP).
+    """
     sway = SWAY if layer == "qp" and gait == "wave" else 0.0
     scenario = RobotWalkScenario(name=f"{robot}-{gait}-{layer}", robot=robot, gait=gait,
                                  speed=speed, duration=DURATION, density=1025.0,
                                  controller="nonsingular", direction_deg=0.0,
-                                 body=BodySpec(controller=layer, sway=sway))
+                                 body=BodySpec(controller="qp" if layer == "qp" else "none",
+                                               sway=sway))
     began = time.time()
-    outcome = run_robot_walk(scenario, clearance_every=0,
-                             engine="python" if layer == "qp" else "auto")
+    saved = RobotPlant.buoyancy
+    if layer == "none-buoyant":
+        RobotPlant.buoyancy = RobotPlant.buoyancy_at  # type: ignore[method-assign]
+    try:
+        outcome = run_robot_walk(scenario, clearance_every=0,
+                                 engine="python" if layer == "qp" else "auto")
+    finally:
+        RobotPlant.buoyancy = saved  # type: ignore[method-assign]
     m = outcome.metrics
     run_ = outcome.run
     envelope = next((e for e in run_.events if "left its envelope" in e), None)
@@ -51,8 +68,12 @@ def run(robot: str, gait: str, speed: float, layer: str) -> dict:
             "envelope_lost_at": run_.ended_at if run_.stop == "envelope" else None,
             "envelope_event": envelope, "stopped_leg": run_.stopped_leg,
             "distance_ratio": m.get("distance_ratio"),
-            "distance_along": m.get("distance_along"),
+            "distance": m.get("distance"),
             "scenario_distance": m.get("scenario_distance"),
+            # the distance walked over the whole 12 s command (also when the run stopped)
+            "command_share": (m["distance"] / m["scenario_distance"]
+                              if m.get("distance") is not None and m.get("scenario_distance")
+                              else None),
             "max_roll_deg": m.get("max_roll_deg"), "max_pitch_deg": m.get("max_pitch_deg"),
             "height_error_max": m.get("height_error_max"), "engine": m["engine"],
             "qp_seconds_per_tick": body.get("seconds_per_solve"),
@@ -75,17 +96,19 @@ def lost(r: dict) -> str:
 
 def table(results: list[dict]) -> str:
     lines = ["| robot | gait | speed [m/s] | body layer | envelope lost at [s] | distance [% of "
-             "command] | max roll [deg] | max pitch [deg] | QP per tick [ms] |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "the 12 s command] | max roll [deg] | max pitch [deg] | QP per tick [ms] | "
+             "largest force residual [N] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
-        ratio = r["distance_ratio"]
+        ratio = r["command_share"]
         lines.append(
             f"| {r['robot']} | {'wave' if r['gait'] == 'wave' else 'trot'} | {r['speed']:g} | "
             f"{r['layer'] + (' + sway ' + format(r['sway'], 'g') if r['sway'] else '')} | "
             f"{lost(r)} | "
             f"{fmt(None if ratio is None else 100 * ratio, '.0f')} | {fmt(r['max_roll_deg'], '.2f')} | "
             f"{fmt(r['max_pitch_deg'], '.2f')} | "
-            f"{fmt(None if r['qp_seconds_per_tick'] is None else 1e3 * r['qp_seconds_per_tick'], '.2f')} |")
+            f"{fmt(None if r['qp_seconds_per_tick'] is None else 1e3 * r['qp_seconds_per_tick'], '.2f')} | "
+            f"{fmt(r['qp_residual_force_max'], '.3g')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -98,7 +121,7 @@ def main() -> None:
     path = args.out / "results.json"
     results = json.loads(path.read_text()) if path.is_file() else []
     for robot, gait, speed in rows(args.only):
-        for layer in ("none", "qp"):
+        for layer in LAYERS:
             r = run(robot, gait, speed, layer)
             print(json.dumps(json_ready(r)), flush=True)
             results = [x for x in results if (x["robot"], x["gait"], x["layer"])
