@@ -96,9 +96,9 @@ def lost(r: dict) -> str:
 
 def table(results: list[dict]) -> str:
     lines = ["| robot | gait | speed [m/s] | body layer | envelope lost at [s] | distance [% of "
-             "the 12 s command] | max roll [deg] | max pitch [deg] | QP per tick [ms] | "
-             "largest force residual [N] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "the 12 s command] | max roll [deg] | max pitch [deg] | body height error max [m] | "
+             "QP per tick [ms] | largest force residual [N] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         ratio = r["command_share"]
         lines.append(
@@ -106,7 +106,8 @@ def table(results: list[dict]) -> str:
             f"{r['layer'] + (' + sway ' + format(r['sway'], 'g') if r['sway'] else '')} | "
             f"{lost(r)} | "
             f"{fmt(None if ratio is None else 100 * ratio, '.0f')} | {fmt(r['max_roll_deg'], '.2f')} | "
-            f"{fmt(r['max_pitch_deg'], '.2f')} | "
+            f"{fmt(r['max_pitch_deg'], '.2f')} | {fmt(r['height_error_max'], '.3g')}"
+            f"{' (floated off)' if (r['height_error_max'] or 0) > 1.0 else ''} | "
             f"{fmt(None if r['qp_seconds_per_tick'] is None else 1e3 * r['qp_seconds_per_tick'], '.2f')} | "
             f"{fmt(r['qp_residual_force_max'], '.3g')} |")
     return "\n".join(lines) + "\n"
@@ -116,7 +117,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", help="one robot's rows")
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--table", action="store_true", help="only rewrite results.md")
     args = parser.parse_args()
+    if args.table:
+        (args.out / "results.md").write_text(
+            table(json.loads((args.out / "results.json").read_text())))
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "results.json"
     results = json.loads(path.read_text()) if path.is_file() else []

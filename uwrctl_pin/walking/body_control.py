@@ -38,7 +38,8 @@ ticks, the last torques held between), from the plant's floating base:
    gravity stays in the laws' model torques. A swing leg gets the buoyancy term only.
 
 What it costs: ``last_cost`` / ``costs`` (mean seconds per call) is measured; in the crab's
-Python loop about 0.4-0.7 ms per tick (the buoyancy call, the kinematics and the QP), so it
+Python loop 0.9 ms per tick, 0.24-0.41 ms on the quadrupeds (the buoyancy's compiled stage,
+the kinematics and the QP; docs/body-layer.md), so it
 runs in the Python loop only (``engine="compiled"`` refuses it by name;
 ``engine="auto"`` takes the Python loop).
 """

@@ -35,7 +35,8 @@ proportion, and a foot of weight 0 is left out).
   (``min sum |f_i|^2 / l_i`` subject to ``A f = w``: what
   :meth:`~uwrctl_pin.robot.Robot.stance_torques` returns, tested), to ``eps``.
 
-Costs (measured on a shared 2-core machine, 6 feet, k = 8): 25-60 us per solve.
+Costs (measured on a shared 2-core machine, 6 feet, k = 8): about 0.17 ms per call, of
+which daqp's solve is a small part (the rest is numpy set-up and the input checks).
 """
 
 from __future__ import annotations
