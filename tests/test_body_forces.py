@@ -119,7 +119,7 @@ def test_a_standing_robot_carries_its_weight_less_buoyancy_as_stance_torques(cra
 
     plant = RobotPlant.from_robot(crab, water=Water(1025.0))
     q = crab.standing_configuration()
-    buoyancy = plant.buoyancy_at(q)
+    buoyancy = plant.buoyancy(q)
     submerged = crab.total_mass * 9.81 - buoyancy[2]
     assert 0.25 * crab.total_mass * 9.81 < submerged < 0.5 * crab.total_mass * 9.81
     tau, forces = crab.stance_torques(q, generalized_force=buoyancy)
@@ -150,8 +150,8 @@ def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(cra
     terrain = FlatTerrain()
     plant = RobotPlant.from_robot(crab, terrain=terrain, water=Water(1025.0))
     plan = plan_walk(crab, RobotGait(), BodyCommand(speed=0.0), terrain, 0.3, grid=0.02,
-                     settle=0.3, buoyancy=plant.buoyancy_at)
-    body = BodyController(crab, plan, MU, buoyancy=plant.buoyancy_at)
+                     settle=0.3, buoyancy=plant.buoyancy)
+    body = BodyController(crab, plan, MU, buoyancy=plant.buoyancy)
     q = plan.initial_configuration()
     out = np.zeros(len(crab.joint_names))
     body.feedforward_into(0.0, q, np.zeros(crab.nv), out)

@@ -380,3 +380,26 @@ def test_bad_robot_plants_are_named(solo12):
         plant.reset(0.0, np.zeros(19), np.zeros(18))
     with pytest.raises(ShapeError, match="12 values"):
         plant.step(0.0, np.zeros(18), 1e-3)
+
+
+def test_buoyancy_is_computed_at_q_before_any_step(crab):
+    """plant.buoyancy(q) on a plant never stepped: rho g V up, the linear part in the body
+    frame of a level body, at any q (it read the last step's parts: zeros before the first,
+    so a wet plan's feed-forward carried the dry weight)."""
+    model, geometry, feet, radii, robot = crab
+    water = Water(1025.0)
+    plant = RobotPlant.from_robot(robot, water=water, terrain=FlatTerrain())
+    g = float(np.linalg.norm(model.gravity.linear))
+    lift = water.density * sum(r.volume for r in plant.records) * g
+    q = robot.standing_configuration()
+    b = plant.buoyancy(q)
+    np.testing.assert_allclose(b[:3], [0.0, 0.0, lift], rtol=1e-12, atol=1e-9 * lift)
+    # The same at another posture, and the same again after steps elsewhere.
+    q2 = q.copy()
+    q2[7:] += 0.1
+    np.testing.assert_allclose(plant.buoyancy(q2)[:3], [0.0, 0.0, lift], rtol=1e-12,
+                               atol=1e-9 * lift)
+    plant.reset(0.0, q2, np.zeros(model.nv))
+    for k in range(5):
+        plant.step(k * 1e-3, np.zeros(plant.p), 1e-3)
+    np.testing.assert_array_equal(plant.buoyancy(q), b)  # same kernel, same inputs

@@ -41,7 +41,7 @@ LAYERS = ("none", "none-buoyant", "qp")
 
 def run(robot: str, gait: str, speed: float, layer: str) -> dict:
     """One walk; ``none-buoyant``: no body layer, the plan's feed-forward with the water's
-    buoyancy at each node (``RobotPlant.buoyancy_at``; the scenario runner passes
+    buoyancy at each node (``RobotPlant.buoyancy``; the scenario runner passes
     ``RobotPlant.buoyancy``, zeros before the first step: the row separates that from the QP).
     """
     sway = SWAY if layer == "qp" and gait == "wave" else 0.0
@@ -53,7 +53,7 @@ def run(robot: str, gait: str, speed: float, layer: str) -> dict:
     began = time.time()
     saved = RobotPlant.buoyancy
     if layer == "none-buoyant":
-        RobotPlant.buoyancy = RobotPlant.buoyancy_at  # type: ignore[method-assign]
+        RobotPlant.buoyancy = RobotPlant.buoyancy  # type: ignore[method-assign]
     try:
         outcome = run_robot_walk(scenario, clearance_every=0,
                                  engine="python" if layer == "qp" else "auto")
@@ -101,14 +101,17 @@ def table(results: list[dict]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         ratio = r["command_share"]
+        qp = r["qp_seconds_per_tick"]
+        qp_ms = None if qp is None else 1e3 * qp
         lines.append(
             f"| {r['robot']} | {'wave' if r['gait'] == 'wave' else 'trot'} | {r['speed']:g} | "
             f"{r['layer'] + (' + sway ' + format(r['sway'], 'g') if r['sway'] else '')} | "
             f"{lost(r)} | "
-            f"{fmt(None if ratio is None else 100 * ratio, '.0f')} | {fmt(r['max_roll_deg'], '.2f')} | "
+            f"{fmt(None if ratio is None else 100 * ratio, '.0f')} | "
+            f"{fmt(r['max_roll_deg'], '.2f')} | "
             f"{fmt(r['max_pitch_deg'], '.2f')} | {fmt(r['height_error_max'], '.3g')}"
             f"{' (floated off)' if (r['height_error_max'] or 0) > 1.0 else ''} | "
-            f"{fmt(None if r['qp_seconds_per_tick'] is None else 1e3 * r['qp_seconds_per_tick'], '.2f')} | "
+            f"{fmt(qp_ms, '.2f')} | "
             f"{fmt(r['qp_residual_force_max'], '.3g')} |")
     return "\n".join(lines) + "\n"
 

@@ -409,27 +409,13 @@ class RobotPlant:
     def buoyancy(self, q: ArrayLike) -> np.ndarray:
         """The water's buoyancy as a generalized force (nv,) at q (zeros when dry).
 
-        The buoyancy part of the compiled stage (the same numbers the plant integrates),
-        evaluated at rest; the plant's own state is not touched. A plan's feed-forward uses
-        it: ``robot.stance_torques(q, generalized_force=plant.buoyancy(q))``.
-        """
-        if not (self.water is not None and self.water.wet):
-            return np.zeros(self.nv)
-        saved = (self._cout.copy(), self._parts.copy(), self._scratch.copy())
-        self.acceleration(q, np.zeros(self.nv), np.zeros(self.nv))
-        out = self._parts[0].copy()
-        self._cout[:], self._parts[:], self._scratch[:] = saved
-        return out
-
-    def buoyancy_at(self, q: ArrayLike) -> np.ndarray:
-        """The water's buoyancy as a generalized force (nv,) at q, computed at q.
-
-        :meth:`buoyancy` reads the parts the last :meth:`step` left (its
-        ``acceleration`` call does not compute them): zeros before the first step, the
-        last step's buoyancy after it, whatever q is given. This one runs the compiled
-        stage at q at rest and reads the water's parts of that stage (``aba_water_parts``);
-        the plant's own state is not touched. The body layer uses it
-        (:class:`~uwrctl_pin.walking.body_control.BodyController`).
+        The compiled stage run at q at rest, and the water's parts of that stage read
+        (``aba_water_parts``): the same numbers the plant integrates; the plant's own state is
+        not touched. A plan's feed-forward uses it:
+        ``robot.stance_torques(q, generalized_force=plant.buoyancy(q))``. (Before 0.2 this
+        read the parts the last :meth:`step` had left, which its ``acceleration`` does not
+        compute: zeros before the first step, whatever q, so every wet plan's feed-forward
+        carried the dry weight.)
         """
         if not (self.water is not None and self.water.wet):
             return np.zeros(self.nv)

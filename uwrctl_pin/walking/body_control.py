@@ -108,7 +108,7 @@ class BodyController:
             ``load_weights``, ``gait.period``); a plan without ``body_motion`` holds its
             ``body_pose`` at rest.
         mu: Friction coefficient of the feet.
-        buoyancy: ``q -> generalized force (nv,)`` of the water (``plant.buoyancy_at``), or
+        buoyancy: ``q -> generalized force (nv,)`` of the water (``plant.buoyancy``), or
             None (dry).
         frequency: wn [rad/s]; default ``2 pi / T`` (T the gait period, 1 s without one).
         damping: zeta (default 1).
