@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pytest
 
@@ -78,3 +80,24 @@ LONG_FILES = {
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Run the longest files first (stable: within a file, and among the rest, as collected)."""
     items.sort(key=lambda item: -LONG_FILES.get(item.path.name, 0))
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch, tmp_path):
+    """``cli(*args) -> (status, stdout, stderr)``: ``uwrctl``'s main() in this process, in
+    tmp_path; main() installs its SIGINT/SIGTERM handlers, restored afterwards."""
+    from uwrctl_pin.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def run(*args):
+        try:
+            status = main([str(a) for a in args])
+        finally:
+            for signum, handler in saved.items():
+                signal.signal(signum, handler)
+        captured = capsys.readouterr()
+        return status, captured.out, captured.err
+
+    return run

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import signal
 import stat
 import subprocess
 import sys
@@ -20,45 +19,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_checks import one_error
 
 import uwrctl_pin as u
-from uwrctl_pin.cli import main
 from uwrctl_pin.results import folders as outputs
 from uwrctl_pin.scenario.spec import parse_scenario
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 PAPER_URDF = Path(u.legs.bundled_urdf("uwr_leg_2link")).read_text(encoding="utf-8")
 SHORT = u.SimulationSettings(duration=0.02, dt=1e-3)
-
-
-@pytest.fixture
-def cli(capsys, monkeypatch, tmp_path):
-    """``cli(*args) -> (status, stdout, stderr)``: main() in this process, in tmp_path.
-
-    main() installs its SIGINT/SIGTERM handlers; they are restored afterwards.
-    """
-    monkeypatch.chdir(tmp_path)
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def run(*args):
-        try:
-            status = main([str(a) for a in args])
-        finally:
-            for signum, handler in saved.items():
-                signal.signal(signum, handler)
-        captured = capsys.readouterr()
-        return status, captured.out, captured.err
-
-    return run
-
-
-def _one_error_line(status: int, err: str, *culprits: str) -> str:
-    assert status == 2, (status, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("uwrctl: error:"), err
-    for culprit in culprits:
-        assert culprit in lines[0], (culprit, lines[0])
-    return lines[0]
 
 
 def _scenario_text(**replace: str) -> str:
@@ -91,7 +60,7 @@ def test_non_utf8_scenario_is_a_named_error(tmp_path, cli):
     path.write_bytes(_scenario_text().encode("utf-8") + b"\n# caf\xe9\n")
     with pytest.raises(u.ScenarioError, match="not UTF-8"):
         u.load_scenario(path)
-    _one_error_line(*cli("run", path, "--quiet")[::2], "latin1.toml", "UTF-8")
+    one_error(*cli("run", path, "--quiet")[::2], "latin1.toml", "UTF-8")
 
 
 @pytest.mark.parametrize("duration, dt, culprit", [
@@ -100,7 +69,7 @@ def test_non_utf8_scenario_is_a_named_error(tmp_path, cli):
 def test_run_too_large_for_memory_is_refused_before_allocating(cli, duration, dt, culprit):
     """The message says how much the run would need."""
     status, _, err = cli("run", "paper-4.1", "--duration", duration, "--dt", dt, "--quiet")
-    _one_error_line(status, err, culprit)
+    one_error(status, err, culprit)
 
 
 def test_simulate_refuses_a_run_that_cannot_fit(paper_leg):
@@ -148,7 +117,7 @@ def _run_dir(tmp_path: Path, duration: float = 0.05) -> Path:
 def test_view_refuses_an_absurd_fps(tmp_path, cli):
     run = _run_dir(tmp_path)
     status, _, err = cli("view", run, "--html", tmp_path / "x.html", "--fps", "1e9")
-    _one_error_line(status, err, "--fps", "frames")
+    one_error(status, err, "--fps", "frames")
     assert not (tmp_path / "x.html").exists()
 
 
@@ -195,7 +164,7 @@ def test_damaged_run_folder_is_a_named_error(tmp_path, kind):
 def test_view_of_a_damaged_run_folder_is_one_line(tmp_path, cli):
     run = _run_dir(tmp_path)
     _corrupt("bit_flipped", run)
-    _one_error_line(*cli("view", run, "--html", tmp_path / "x.html")[::2], "trajectory.npz")
+    one_error(*cli("view", run, "--html", tmp_path / "x.html")[::2], "trajectory.npz")
 
 
 def _urdf(old: str, new: str) -> str:
@@ -239,7 +208,7 @@ def test_leg_package_dirs_of_wrong_type(tmp_path):
 
 
 def test_bench_repeat_zero_is_refused(cli):
-    _one_error_line(*cli("bench", "--repeat", "0", "--quick")[::2], "--repeat")
+    one_error(*cli("bench", "--repeat", "0", "--quick")[::2], "--repeat")
 
 
 def test_absurd_state_gives_the_tracking_lost_result():
@@ -353,7 +322,7 @@ def test_scenario_name_never_leaves_the_output_root(tmp_path, cli, name):
                                       "duration = 20.0": "duration = 0.02"}),
                     encoding="utf-8")
     status, out, err = cli("run", path, "--quiet", "--no-figures")
-    _one_error_line(status, err, "scenario key 'name'", repr(name))
+    one_error(status, err, "scenario key 'name'", repr(name))
     assert not (tmp_path / "results").exists()
 
 
@@ -421,7 +390,7 @@ def test_error_names_the_users_path_not_the_temporary_file(tmp_path, cli):
     folder = tmp_path / "existing"
     folder.mkdir()
     status, _, err = cli("scenario", "paper-4.1", "--out", folder)
-    line = _one_error_line(status, err, str(folder))
+    line = one_error(status, err, str(folder))
     assert ".tmp" not in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["existing"]  # no temporary file
 

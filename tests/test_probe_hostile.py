@@ -16,42 +16,14 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from cli_checks import one_error
 
-from uwrctl_pin.cli import main
 from uwrctl_pin.exceptions import ParameterError, ScenarioError, UwrctlError
 from uwrctl_pin.robot.bundled import bundled_robot_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = Path(sys.executable).with_name("uwrctl")  # the console script
 HANG = 300  # s: only a hang gets this far
-
-
-@pytest.fixture
-def cli(capsys, monkeypatch, tmp_path):
-    """``cli(*args) -> (status, stdout, stderr)``: main() in this process, in tmp_path."""
-    monkeypatch.chdir(tmp_path)
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def run(*args):
-        try:
-            status = main([str(a) for a in args])
-        finally:
-            for signum, handler in saved.items():
-                signal.signal(signum, handler)
-        captured = capsys.readouterr()
-        return status, captured.out, captured.err
-
-    return run
-
-
-def one_error(status: int, err: str, *culprits: str) -> str:
-    """The one error line (exit 2) naming every culprit."""
-    assert status == 2, (status, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("uwrctl: error: "), err
-    for culprit in culprits:
-        assert culprit in lines[0], (culprit, lines[0])
-    return lines[0]
 
 
 def walk(cli, scenario, *options):

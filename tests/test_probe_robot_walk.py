@@ -9,12 +9,10 @@ folder written), a distance share not judged on a ~0 m command, continuous joint
 from __future__ import annotations
 
 import json
-import signal
 import time
 
 import pytest
 
-from uwrctl_pin.cli import main
 from uwrctl_pin.scenario.robot_walk import (
     MIN_JUDGED_DISTANCE,
     FailureReason,
@@ -22,24 +20,6 @@ from uwrctl_pin.scenario.robot_walk import (
     run_robot_walk,
 )
 from uwrctl_pin.walking.robot_loop import StopReason
-
-
-@pytest.fixture
-def cli(capsys, monkeypatch, tmp_path):
-    """``cli(*args) -> (status, stdout, stderr)``: main() in this process, in tmp_path."""
-    monkeypatch.chdir(tmp_path)
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def run(*args):
-        try:
-            status = main([str(a) for a in args])
-        finally:
-            for signum, handler in saved.items():
-                signal.signal(signum, handler)
-        out = capsys.readouterr()
-        return status, out.out, out.err
-
-    return run
 
 
 def _walk(**changes):

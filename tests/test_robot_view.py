@@ -17,7 +17,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from uwrctl_pin.cli import main
 from uwrctl_pin.effects.terrain_spec import parse_terrain
 from uwrctl_pin.effects.terrain_stance import stand_on_terrain
 from uwrctl_pin.effects.water import DENSITY_PRESETS
@@ -25,24 +24,6 @@ from uwrctl_pin.robot import crab_robot
 
 CLI = [sys.executable, "-m", "uwrctl_pin.cli"]
 ROUGH = "rough:rms=0.03,length=0.3,seed=1,extent=3,resolution=0.05"
-
-
-@pytest.fixture
-def cli(capsys, monkeypatch, tmp_path):
-    """``cli(*args) -> (status, stdout, stderr)``: main() in this process, in tmp_path."""
-    monkeypatch.chdir(tmp_path)
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def run(*args):
-        try:
-            status = main([str(a) for a in args])
-        finally:
-            for signum, handler in saved.items():
-                signal.signal(signum, handler)
-        captured = capsys.readouterr()
-        return status, captured.out, captured.err
-
-    return run
 
 
 def _one_error_line(status, out, err, *fragments):

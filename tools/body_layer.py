@@ -6,9 +6,10 @@
 Each row is a ``RobotWalkScenario`` (seawater, flat seabed, the nonsingular law, 12 s,
 walking along the body's +x) run twice: ``[body] controller = "none"`` (the plan's static
 stance torques, the compiled engine) and ``controller = "qp"`` (the body PD's wrench by
-the contact-force QP, the Python loop; with ``sway = 0.5`` on the wave gait), and once
-more without it but with the plan's feed-forward given the water's buoyancy
-(``none-buoyant``, see :func:`run`).
+the contact-force QP, the Python loop; with ``sway = 0.5`` on the wave gait). The table
+once had a third row per walk, ``none-buoyant``, to separate a buoyancy defect of the
+plan's feed-forward from the QP; the defect is fixed (0.2, RobotPlant.buoyancy), so
+``none`` is that row now.
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ import time
 from pathlib import Path
 
 from uwrctl_pin.files import json_ready
-from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.scenario.body import BodySpec
 from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, run_robot_walk
 
@@ -36,14 +36,11 @@ def rows(only: str | None) -> list[tuple[str, str, float]]:
     return [row for row in out if only is None or row[0] == only]
 
 
-LAYERS = ("none", "none-buoyant", "qp")
+LAYERS = ("none", "qp")
 
 
 def run(robot: str, gait: str, speed: float, layer: str) -> dict:
-    """One walk; ``none-buoyant``: no body layer, the plan's feed-forward with the water's
-    buoyancy at each node (``RobotPlant.buoyancy``; the scenario runner passes
-    ``RobotPlant.buoyancy``, zeros before the first step: the row separates that from the QP).
-    """
+    """One walk: ``none`` the plan's static stance torques, ``qp`` the body layer."""
     sway = SWAY if layer == "qp" and gait == "wave" else 0.0
     scenario = RobotWalkScenario(name=f"{robot}-{gait}-{layer}", robot=robot, gait=gait,
                                  speed=speed, duration=DURATION, density=1025.0,
@@ -51,14 +48,8 @@ def run(robot: str, gait: str, speed: float, layer: str) -> dict:
                                  body=BodySpec(controller="qp" if layer == "qp" else "none",
                                                sway=sway))
     began = time.time()
-    saved = RobotPlant.buoyancy
-    if layer == "none-buoyant":
-        RobotPlant.buoyancy = RobotPlant.buoyancy  # type: ignore[method-assign]
-    try:
-        outcome = run_robot_walk(scenario, clearance_every=0,
-                                 engine="python" if layer == "qp" else "auto")
-    finally:
-        RobotPlant.buoyancy = saved  # type: ignore[method-assign]
+    outcome = run_robot_walk(scenario, clearance_every=0,
+                             engine="python" if layer == "qp" else "auto")
     m = outcome.metrics
     run_ = outcome.run
     envelope = next((e for e in run_.events if "left its envelope" in e), None)
