@@ -204,14 +204,14 @@ def distribute_forces(points: ArrayLike, com: ArrayLike, wrench: ArrayLike, mu: 
     blocks = np.empty((m, k + 1, 3))
     for a, nrm in enumerate(normals[used]):
         blocks[a] = _pyramid(tuple(nrm), float(mu), k)
-    rows = np.zeros((m, k + 1, m, 3))
-    rows[np.arange(m), :, np.arange(m), :] = blocks
-    rows = rows.reshape(m * (k + 1), 3 * m)
-    upper = np.zeros((m, k + 1))
-    lower = np.full((m, k + 1), -_INF)
-    upper[:, 0] = _INF
-    lower[:, 0] = f_min * load[used]
-    upper, lower = upper.ravel(), lower.ravel()
+    per_foot = np.zeros((m, k + 1, m, 3))
+    per_foot[np.arange(m), :, np.arange(m), :] = blocks
+    rows = per_foot.reshape(m * (k + 1), 3 * m)
+    upper_2d = np.zeros((m, k + 1))
+    lower_2d = np.full((m, k + 1), -_INF)
+    upper_2d[:, 0] = _INF
+    lower_2d[:, 0] = f_min * load[used]
+    upper, lower = upper_2d.ravel(), lower_2d.ravel()
     x, _, flag, info = daqp.solve(H, g, rows, upper, lower)
     if flag != 1:
         raise SimulationError(f"contact-force distribution failed (daqp exit flag {flag}) "
