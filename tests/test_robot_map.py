@@ -50,6 +50,18 @@ def test_a_map_on_a_local_cluster_resumes_and_summarises(grid, tmp_path):
         again = []
         robot_map(grid, tmp_path, client=client, progress=lambda d, t: again.append(d))
         assert again == []
+        # a row made by other code (or another scenario) is not reused: it runs again
+        stale = sorted((tmp_path / "runs").glob("*.json"))[0]
+        row = json.loads(stale.read_text())
+        stale.write_text(json.dumps({**row, "fingerprint": "other code"}))
+        assert len(done_keys(tmp_path, grid)) == 3
+        rerun = []
+        robot_map(grid, tmp_path, client=client, progress=lambda d, t: rerun.append((d, t)))
+        assert rerun == [(4, 4)] and len(done_keys(tmp_path, grid)) == 4
+        longer = RobotMap(base=grid.base.replace(duration=1.7), currents=grid.currents,
+                          roughness=grid.roughness, controllers=grid.controllers,
+                          seeds=grid.seeds)
+        assert done_keys(tmp_path, longer) == set()  # another base: nothing reused
     cells = summary["cells"]
     assert len(cells) == 4 and all(c["runs"] == 1 for c in cells)
     for cell in cells:

@@ -15,6 +15,8 @@ missing. ``<out>/summary.json`` and ``summary.md`` are rewritten at the end.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import itertools
 import json
 import math
@@ -107,9 +109,48 @@ def _runs_folder(out: Path) -> Path:
     return out / "runs"
 
 
-def done_keys(out: str | os.PathLike) -> set[str]:
-    """Keys of the runs already written under ``out``."""
-    return {p.stem for p in _runs_folder(Path(out)).glob("*.json")}
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """A digest of the package's Python sources: a run made by other code is not reused.
+
+    A map's run is keyed by its cell; without this, a rerun after a fix of the physics (0.2:
+    the plant's buoyancy) or with another base scenario (another duration) reused the old
+    rows and published them as new.
+    """
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def run_fingerprint(grid: RobotMap, run: dict[str, Any]) -> str:
+    """What makes a run's row reusable: its scenario (all its fields) and the code."""
+    text = repr(grid.scenario(run)) + code_digest()
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def done_keys(out: str | os.PathLike, grid: RobotMap | None = None) -> set[str]:
+    """Keys of the runs already written under ``out``.
+
+    With ``grid``, only those whose fingerprint (:func:`run_fingerprint`) is this grid's
+    scenario's and this code's: a row without one (an older version) or with another runs
+    again.
+    """
+    paths = sorted(_runs_folder(Path(out)).glob("*.json"))
+    if grid is None:
+        return {p.stem for p in paths}
+    expected = {run["key"]: run_fingerprint(grid, run) for run in grid.runs()}
+    done = set()
+    for path in paths:
+        try:
+            row = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue  # unreadable: run again
+        if isinstance(row, dict) and row.get("fingerprint") == expected.get(path.stem):
+            done.add(path.stem)
+    return done
 
 
 def robot_map(grid: RobotMap, out: str | os.PathLike, *, client: Any = None,
@@ -132,8 +173,9 @@ def robot_map(grid: RobotMap, out: str | os.PathLike, *, client: Any = None,
     folder = _runs_folder(Path(out))
     folder.mkdir(parents=True, exist_ok=True)
     runs = grid.runs()
-    done = done_keys(out)
+    done = done_keys(out, grid)  # a row of other code or another scenario is run again
     todo = [run for run in runs if run["key"] not in done]
+    fingerprints = {run["key"]: run_fingerprint(grid, run) for run in todo}
     finished = len(runs) - len(todo)
     if todo:
         from dask.distributed import as_completed
@@ -143,7 +185,8 @@ def robot_map(grid: RobotMap, out: str | os.PathLike, *, client: Any = None,
             futures = [client.submit(run_map_cell, grid, run, key=f"robot-map-{run['key']}",
                                      pure=False) for run in todo]
             for future in as_completed(futures):
-                row = future.result()
+                row = {**future.result()}
+                row["fingerprint"] = fingerprints[row["key"]]
                 atomic_write_text(folder / f"{row['key']}.json", json.dumps(row, indent=1))
                 finished += 1
                 if progress is not None:
@@ -160,8 +203,9 @@ def robot_map(grid: RobotMap, out: str | os.PathLike, *, client: Any = None,
 
 def summarize_map(grid: RobotMap, out: str | os.PathLike) -> dict[str, Any]:
     """Success rate per cell (Wilson 95 % interval) and the reasons of the failures."""
+    keys = {run["key"] for run in grid.runs()}  # a folder may hold rows of a larger grid
     rows = [json.loads(p.read_text(encoding="utf-8"))
-            for p in sorted(_runs_folder(Path(out)).glob("*.json"))]
+            for p in sorted(_runs_folder(Path(out)).glob("*.json")) if p.stem in keys]
     cells: dict[tuple[str, float, float], list[dict[str, Any]]] = {}
     for row in rows:
         cells.setdefault((row["controller"], row["current"], row["rms"]), []).append(row)
