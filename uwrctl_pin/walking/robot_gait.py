@@ -48,8 +48,8 @@ from ..robot.robot import Robot
 from .path import MAX_GAIT_PERIOD
 
 __all__ = ["GaitPattern", "RobotGait", "GaitSchedule", "leg_sides", "neighbour_pairs",
-           "phase_offsets", "standing_height", "support_margin", "STEP_HEIGHT_FRACTION",
-           "TRIPOD_DUTY", "RIPPLE_DUTY"]
+           "phase_offsets", "standing_height", "support_margin", "hull_edges",
+           "STEP_HEIGHT_FRACTION", "TRIPOD_DUTY", "RIPPLE_DUTY"]
 
 #: Step height as a fraction of the hips' height above the feet when standing.
 STEP_HEIGHT_FRACTION = 0.25
@@ -321,6 +321,29 @@ class GaitSchedule:
         return np.unique(np.concatenate([*self.liftoff, *self.touchdown]))
 
 
+def hull_edges(points: np.ndarray, min_length: float = 1e-12,
+               proper: bool = True) -> list[tuple[int, int]]:
+    """The convex hull's edges of points (n, 2): pairs (i, j) with every point on the left.
+
+    Brute force over the pairs (a handful of feet). Pairs closer than ``min_length`` are
+    skipped; ``proper`` also skips an edge with no point strictly on its left (collinear
+    points: no polygon).
+    """
+    edges = []
+    n = points.shape[0]
+    for i in range(n):
+        for j in range(n):
+            d = points[j] - points[i]
+            length = float(np.hypot(*d))
+            if i == j or length < min_length:
+                continue
+            cross = d[0] * (points[:, 1] - points[i, 1]) - d[1] * (points[:, 0] - points[i, 0])
+            if np.all(cross >= -1e-12 * length) and (
+                    not proper or np.any(cross > 1e-9 * length)):
+                edges.append((i, j))
+    return edges
+
+
 def support_margin(feet: ArrayLike, point: ArrayLike) -> float:
     """Signed distance [m] from ``point`` (2,) to the boundary of the convex hull of ``feet``.
 
@@ -333,17 +356,8 @@ def support_margin(feet: ArrayLike, point: ArrayLike) -> float:
     c = np.asarray(point, dtype=float).reshape(2)
     if P.shape[0] == 0:
         return -math.inf
-    edges = []
+    edges = hull_edges(P)
     n = P.shape[0]
-    for i in range(n):
-        for j in range(n):
-            d = P[j] - P[i]
-            length = float(np.hypot(*d))
-            if i == j or length < 1e-12:
-                continue
-            cross = d[0] * (P[:, 1] - P[i, 1]) - d[1] * (P[:, 0] - P[i, 0])
-            if np.all(cross >= -1e-12 * length) and np.any(cross > 1e-9 * length):
-                edges.append((i, j))
     if not edges:  # collinear or one point: minus the distance to the segment
         best = math.inf
         for i in range(n):

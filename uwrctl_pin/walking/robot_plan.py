@@ -78,7 +78,7 @@ from ..robot.robot import Robot
 from ..sim.references import Reference
 from .ik import FootIK
 from .reference import hermite_coefficients, hermite_table
-from .robot_gait import GaitSchedule, RobotGait, support_margin
+from .robot_gait import GaitSchedule, RobotGait, hull_edges, support_margin
 from .stance import MIN_CONDITIONING
 from .standing import standing_angles
 
@@ -336,21 +336,14 @@ def _hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(normals (e, 2), offsets (e,)): the convex hull of points (n, 2) as ``N x <= b``.
 
     Each hull edge is a pair of points with every other point on its left (a handful of
-    feet: brute force, as :func:`~.robot_gait.support_margin`); outward unit normals.
+    feet: :func:`~.robot_gait.hull_edges`); outward unit normals.
     """
     normals, offsets = [], []
-    n = points.shape[0]
-    for i in range(n):
-        for j in range(n):
-            d = points[j] - points[i]
-            length = float(np.hypot(*d))
-            if i == j or length < 1e-9:
-                continue
-            cross = d[0] * (points[:, 1] - points[i, 1]) - d[1] * (points[:, 0] - points[i, 0])
-            if np.all(cross >= -1e-12 * length):
-                nrm = np.array([d[1], -d[0]]) / length  # outward: the right of i -> j
-                normals.append(nrm)
-                offsets.append(float(nrm @ points[i]))
+    for i, j in hull_edges(points, min_length=1e-9, proper=False):
+        d = points[j] - points[i]
+        nrm = np.array([d[1], -d[0]]) / float(np.hypot(*d))  # outward: the right of i -> j
+        normals.append(nrm)
+        offsets.append(float(nrm @ points[i]))
     return np.array(normals).reshape(-1, 2), np.array(offsets)
 
 

@@ -35,6 +35,7 @@ named, explained refusal before any run.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,8 +47,8 @@ from .foot import foot_task_basis, hip_origin, leg_with_foot
 from .ik import FootIK
 from .path import GaitParameters
 
-__all__ = ["Stance", "default_stance", "stance_gait", "stance_load", "leg_length",
-           "walking_direction", "DEPTH_FRACTIONS"]
+__all__ = ["Stance", "JointBox", "PostureCheck", "check_posture", "default_stance",
+           "stance_gait", "stance_load", "leg_length", "walking_direction", "DEPTH_FRACTIONS"]
 
 #: Depths tried, as fractions of the leg's stretched length, in order.
 DEPTH_FRACTIONS = (0.75, 0.7, 0.8, 0.65, 0.6, 0.85, 0.55, 0.5)
@@ -90,6 +91,61 @@ def _up(leg: Leg) -> np.ndarray:
     g = leg.gravity
     norm = float(np.linalg.norm(g))
     return np.array([0.0, 0.0, 1.0]) if norm == 0 else -g / norm
+
+
+@dataclass(frozen=True)
+class JointBox:
+    """A leg's joint ranges for posture search: missing limits read as one turn."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    span: np.ndarray
+    unbounded: np.ndarray  # revolute joints without limits (wrapped into one turn)
+
+    @classmethod
+    def of(cls, leg: Leg) -> JointBox:
+        """The box of ``leg``."""
+        lo = np.where(np.isfinite(leg.lower), leg.lower, -np.pi)
+        hi = np.maximum(np.where(np.isfinite(leg.upper), leg.upper, np.pi), lo)
+        unbounded = np.array([kind in ("revolute", "continuous") for kind in leg.joint_types]) \
+            & ~(np.isfinite(leg.lower) & np.isfinite(leg.upper))
+        return cls(lo, hi, np.where(hi - lo > 1e-9, hi - lo, 1.0), unbounded)
+
+
+@dataclass(frozen=True)
+class PostureCheck:
+    """One IK solution judged as a standing posture (:func:`check_posture`).
+
+    Attributes:
+        q: The solution, unbounded revolute joints wrapped into one turn.
+        outside: Index of the first joint outside its limits, or None.
+        conditioning: sigma_min / sigma_max of the foot task there (nan when outside).
+        score: min(conditioning, 2 x the nearest limit's margin as a share of its range);
+            -inf when outside or below MIN_CONDITIONING.
+    """
+
+    q: np.ndarray
+    outside: int | None
+    conditioning: float
+    score: float
+
+    @property
+    def singular(self) -> bool:
+        """Within the limits but conditioned below MIN_CONDITIONING."""
+        return self.outside is None and not self.conditioning >= MIN_CONDITIONING
+
+
+def check_posture(leg: Leg, ik: FootIK, q: np.ndarray, box: JointBox) -> PostureCheck:
+    """Judge an IK solution as a stance: limits, conditioning, then the score."""
+    q = np.where(box.unbounded, np.mod(q + np.pi, 2.0 * np.pi) - np.pi, q)
+    bad = (q < leg.lower - 1e-9) | (q > leg.upper + 1e-9)
+    if np.any(bad):
+        return PostureCheck(q, int(np.flatnonzero(bad)[0]), math.nan, -math.inf)
+    conditioning = ik.conditioning(q)
+    if conditioning < MIN_CONDITIONING:
+        return PostureCheck(q, None, conditioning, -math.inf)
+    margin = float(np.min(np.minimum(q - box.lo, box.hi - q) / box.span))
+    return PostureCheck(q, None, conditioning, min(conditioning, 2.0 * margin))
 
 
 def leg_length(leg: Leg, foot: str | None = None) -> float:
@@ -147,15 +203,11 @@ def default_stance(leg: Leg, foot: str | None = None,
     side = np.cross(up, walk)
     neutral = leg.neutral()
     neutral_foot = ik.foot(neutral)
-    lo = np.where(np.isfinite(leg.lower), leg.lower, -np.pi)
-    hi = np.where(np.isfinite(leg.upper), leg.upper, np.pi)
-    hi = np.maximum(hi, lo)
+    box = JointBox.of(leg)
+    lo, hi = box.lo, box.hi
     rng = np.random.default_rng(0)
     mid = 0.5 * (lo + hi)
     starts = [np.clip(neutral, lo, hi), mid, *(rng.uniform(lo, hi) for _ in range(6))]
-    span = np.where(hi - lo > 1e-9, hi - lo, 1.0)
-    unbounded = np.array([kind in ("revolute", "continuous") for kind in leg.joint_types]) \
-        & ~(np.isfinite(leg.lower) & np.isfinite(leg.upper))
     reason = "no IK solution"
     horizontal = neutral_foot - (neutral_foot @ up) * up
     for out, fraction in ((o, f) for o in OUTWARD_FRACTIONS for f in DEPTH_FRACTIONS):
@@ -175,22 +227,19 @@ def default_stance(leg: Leg, foot: str | None = None,
             except WorkspaceError as exc:
                 reason = str(exc)
                 continue
-            # A revolute joint without limits: the same posture within one turn.
-            q = np.where(unbounded, np.mod(q + np.pi, 2.0 * np.pi) - np.pi, q)
-            if np.any(q < leg.lower - 1e-9) or np.any(q > leg.upper + 1e-9):
-                i = int(np.flatnonzero((q < leg.lower - 1e-9) | (q > leg.upper + 1e-9))[0])
+            check = check_posture(leg, ik, q, box)
+            if check.outside is not None:
+                i, q = check.outside, check.q
                 reason = (f"joint '{leg.joint_names[i]}' would be at {q[i]:.4g}, outside "
                           f"[{leg.lower[i]:.4g}, {leg.upper[i]:.4g}]")
                 continue
-            conditioning = ik.conditioning(q)
-            if conditioning < MIN_CONDITIONING:
-                reason = (f"the foot Jacobian's sigma_min/sigma_max is {conditioning:.3g} "
-                          f"< {MIN_CONDITIONING} there (near a singularity)")
+            if check.singular:
+                reason = (f"the foot Jacobian's sigma_min/sigma_max is "
+                          f"{check.conditioning:.3g} < {MIN_CONDITIONING} there (near a "
+                          f"singularity)")
                 continue
-            margin = float(np.min(np.minimum(q - lo, hi - q) / span))
-            score = min(conditioning, 2.0 * margin)
-            if best is None or score > best[0] + 1e-9:
-                best = (score, q, conditioning)
+            if best is None or check.score > best[0] + 1e-9:
+                best = (check.score, check.q, check.conditioning)
         if best is not None:
             return Stance(posture=best[1], center=ik.foot(best[1]), foot=name, length=length,
                           depth=depth, fraction=fraction, conditioning=best[2], outward=out)

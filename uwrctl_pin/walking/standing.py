@@ -43,7 +43,7 @@ from ..exceptions import JointSelectionError, ShapeError, WorkspaceError
 from ..robot.robot import Robot
 from .foot import foot_task_basis, hip_origin, leg_with_foot
 from .ik import FootIK
-from .stance import DEPTH_FRACTIONS, MIN_CONDITIONING, leg_length
+from .stance import DEPTH_FRACTIONS, MIN_CONDITIONING, JointBox, check_posture, leg_length
 
 __all__ = ["StandingCheck", "stands", "derive_standing", "standing_angles", "stand_robot",
            "standing_overrides", "OUTWARD_SHARES", "MIN_DEPTH_SHARE", "LEVEL_TOLERANCE"]
@@ -144,10 +144,8 @@ def derive_standing(robot: Robot) -> np.ndarray:
                 if basis.shape[1] < 3:  # a planar leg: the target in its plane
                     here = ik.foot(neutral)
                     target = here + basis @ (basis.T @ (target - here))
-                lo = np.where(np.isfinite(leg.lower), leg.lower, -np.pi)
-                hi = np.maximum(np.where(np.isfinite(leg.upper), leg.upper, np.pi), lo)
-                span = np.where(hi - lo > 1e-9, hi - lo, 1.0)
-                starts = [np.clip(neutral, lo, hi), 0.5 * (lo + hi)]
+                box = JointBox.of(leg)
+                starts = [np.clip(neutral, box.lo, box.hi), 0.5 * (box.lo + box.hi)]
                 if name in previous:
                     starts.insert(0, previous[name])
                 found: tuple[float, np.ndarray] | None = None
@@ -158,20 +156,16 @@ def derive_standing(robot: Robot) -> np.ndarray:
                     except WorkspaceError as exc:
                         reason = str(exc)
                         continue
-                    unbounded = ~(np.isfinite(leg.lower) & np.isfinite(leg.upper))
-                    qi = np.where(unbounded, np.mod(qi + np.pi, 2.0 * np.pi) - np.pi, qi)
-                    if np.any(qi < leg.lower - 1e-9) or np.any(qi > leg.upper + 1e-9):
+                    check = check_posture(leg, ik, qi, box)
+                    if check.outside is not None:
                         reason = f"leg '{name}' would leave its joint limits"
                         continue
-                    conditioning = ik.conditioning(qi)
-                    if conditioning < MIN_CONDITIONING:
+                    if check.singular:
                         reason = (f"leg '{name}' would stand near a singularity "
-                                  f"(sigma_min/sigma_max {conditioning:.3g})")
+                                  f"(sigma_min/sigma_max {check.conditioning:.3g})")
                         continue
-                    margin = float(np.min(np.minimum(qi - lo, hi - qi) / span))
-                    score = min(conditioning, 2.0 * margin)
-                    if found is None or score > found[0] + 1e-9:
-                        found = (score, qi)
+                    if found is None or check.score > found[0] + 1e-9:
+                        found = (check.score, check.q)
                 if found is None:
                     postures = {}
                     break
