@@ -143,3 +143,12 @@ def test_a_shrunk_default_says_so_and_a_users_fault_is_kept(tmp_path):
     # The user's own fault is not shrunk.
     mine = generic.generic_fields(leg, duration=8.0, effectiveness=0.5)
     assert mine["faults"][0].effectiveness == 0.5
+
+
+def test_joints_without_a_range_are_said_to_be_held_still():
+    # example-robot-data's double_pendulum has lower = upper = 0 on both joints
+    leg = u.example_robot_leg("double_pendulum", geometry=False)
+    scenario = Scenario.for_leg(leg, duration=2.0)
+    assert np.all(scenario.reference.amplitude == 0.0)
+    assert "have no range in the model" in scenario.description
+    assert all(name in scenario.description for name in leg.joint_names)

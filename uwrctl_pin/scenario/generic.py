@@ -208,6 +208,10 @@ def generic_fields(
         if not limit > 0:
             raise ParameterError(f"{key} must be > 0 [rad/s^2], got {limit!r}")
     notes: list[str] = []
+    still = [leg.joint_names[i] for i in np.flatnonzero(amplitude == 0.0)]
+    if still:  # e.g. a URDF's lower = upper = 0: a verdict on them is on no motion at all
+        notes.append(f"joint(s) {', '.join(repr(n) for n in still)} have no range in the "
+                     f"model (lower = upper): the default run holds them still")
     reference = SinusoidReference(amplitude, np.full(p, frequency), phase, posture, p=p)
     asked = sampling_acceleration(leg, reference, duration, dt)
     first, shrink = asked, 1.0
