@@ -71,7 +71,10 @@ def test_random_chains_p2_to_12_keep_their_envelope_with_the_defaults():
 
 
 @pytest.mark.slow
-def test_random_chains_many_seeds_both_directions():
+def test_random_chains_many_seeds_both_directions(request):
+    # The suite runs `slow` tests by default; this matrix (220 runs) only with -m slow.
+    if "slow" not in (request.config.getoption("markexpr") or ""):
+        pytest.skip("the larger matrix of random chains runs with -m slow (220 runs)")
     _matrix(5, ("x", "z"))
 
 
