@@ -13,6 +13,7 @@ import time
 
 import pytest
 
+from uwrctl_pin.exceptions import ScenarioError
 from uwrctl_pin.scenario.robot_walk import (
     MIN_JUDGED_DISTANCE,
     FailureReason,
@@ -217,3 +218,24 @@ def test_a_robot_of_many_legs_is_not_compiled_for_minutes():
         simulate_robot(robot, plan, laws, plant, 0.02, engine="compiled")
     run = simulate_robot(robot, plan, laws, plant, 0.02)
     assert run.info["engine"] == "python" and run.stop == StopReason.END
+
+
+def test_drift_and_heading_are_targets():
+    """A walk swept sideways cannot pass on its distance alone (issue 34, item 2)."""
+    from uwrctl_pin.scenario.robot_walk import WalkTargets, drift
+
+    targets = WalkTargets()
+    assert targets.drift_limit(3.0) == pytest.approx(0.15)  # 5 % of 3 m
+    assert targets.drift_limit(0.5) == pytest.approx(0.1)   # the floor
+    assert targets.drift_limit(None) == pytest.approx(0.1)
+    walked = {"commanded_distance": 2.0, "lateral_drift_max": 0.04, "current_drift_max": 0.3,
+              "position_drift_max": 0.5}
+    assert drift(walked) == pytest.approx(0.3)  # downstream beats lateral
+    # a command in place judges the position drift too; a walk does not (its along-command
+    # error is the distance's share)
+    assert drift(dict(walked, commanded_distance=0.0)) == pytest.approx(0.5)
+    assert drift({"commanded_distance": 2.0, "current_drift_max": -0.2}) == 0.0
+    with pytest.raises(ScenarioError, match="targets.drift_share"):
+        WalkTargets(drift_share=0.0)
+    with pytest.raises(ScenarioError, match="targets.max_heading_deg"):
+        WalkTargets(max_heading_deg=-1.0)

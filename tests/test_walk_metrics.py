@@ -256,3 +256,26 @@ def test_bad_input_names_the_array(crab):
         walk_metrics(robot=crab, t=t, q=q, legs=["X"] * 6)
     with pytest.raises(ParameterError, match="contact_force"):
         walk_metrics(robot=crab, t=t, q=q, contact_force=-1.0)
+
+
+def test_drift_along_the_current_and_in_place(crab):
+    """A cross current along +x on a +y walk: the downstream drift is the body's x error."""
+    t = _t()
+    command = _command(np.pi / 2, 0.1, t)
+    q = _q(crab, np.column_stack([0.02 * t, 0.1 * t]))  # swept 2 cm/s downstream
+    m = walk_metrics(robot=crab, t=t, q=q, commanded=command, current=[0.5, 0.0, 0.0])
+    assert m.current_drift == pytest.approx(0.02 * T)
+    assert m.current_drift_max == pytest.approx(0.02 * T)
+    assert m.lateral_drift == pytest.approx(-0.02 * T)  # the right of the command
+    assert m.position_drift_max == pytest.approx(0.02 * T)
+    # upstream is not drift away with the flow: its largest downstream value is 0 (t = 0)
+    q_up = _q(crab, np.column_stack([-0.02 * t, 0.1 * t]))
+    up = walk_metrics(robot=crab, t=t, q=q_up, commanded=command, current=[0.5, 0.0, 0.0])
+    assert up.current_drift == pytest.approx(-0.02 * T) and up.current_drift_max == 0.0
+    # no current: not measured; a command in place still has its position drift
+    still = walk_metrics(robot=crab, t=t, q=q, commanded=command)
+    assert still.current_drift is None and still.current_drift_max is None
+    in_place = walk_metrics(robot=crab, t=t, q=_q(crab, np.column_stack([0.01 * t, 0 * t])),
+                            commanded=np.zeros((N, 3)))
+    assert in_place.distance_ratio is None
+    assert in_place.position_drift_max == pytest.approx(0.01 * T)

@@ -192,6 +192,11 @@ def walk_command(args: argparse.Namespace) -> int:
           f"{_number(m['lateral_drift'], '.3f')} m, heading drift "
           f"{_number(m['heading_drift_deg'], '.2f')} deg, slip per stance "
           f"{1000 * (m['slip_mean'] or 0):.1f} mm mean")
+    downstream = m.get("current_drift_max")
+    print(f"  drift {_number(m.get('drift'), '.3f')} m at most (limit "
+          f"{_number(m.get('drift_limit'), '.3f')} m)"
+          + ("" if downstream is None else f", downstream {downstream:.3f} m at most")
+          + f", heading drift {_number(m.get('heading_drift_max_deg'), '.2f')} deg at most")
     print(f"  max roll {_number(m['max_roll_deg'], '.2f')} deg, max pitch "
           f"{_number(m['max_pitch_deg'], '.2f')} deg, body height error "
           f"{_number(m['height_error_max'], '.1f', 1000)} mm")

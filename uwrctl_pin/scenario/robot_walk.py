@@ -119,6 +119,8 @@ class FailureReason(enum.StrEnum):
     TIP_OVER = "tip-over"
     SLIP = "slip"
     FALL_BEHIND = "fall-behind"
+    DRIFT = "drift"
+    HEADING = "heading"
     HEIGHT = "height"
     COLLISION = "collision"
 
@@ -155,6 +157,12 @@ class WalkTargets:
         envelopes: Every leg keeps its envelope.
         clearance: Leg clearance above zero throughout.
         max_slip: Mean horizontal slip of a foot per stance at most this [m].
+        drift_share, drift_floor: The body's drift away from its commanded path at most
+            ``max(drift_share x commanded distance, drift_floor)`` [m] at every instant:
+            across the command (lateral), along the current (downstream; in water with a
+            current) and, for a command in place, in any horizontal direction. A walk
+            swept sideways cannot pass on its distance alone (docs/crab-robot.md).
+        max_heading_deg: The body's yaw error against the command at most this [deg].
     """
 
     distance_ratio: float = 0.9
@@ -163,6 +171,13 @@ class WalkTargets:
     envelopes: bool = True
     clearance: bool = True
     max_slip: float = 0.05
+    drift_share: float = 0.05
+    drift_floor: float = 0.1
+    max_heading_deg: float = 5.0
+
+    def drift_limit(self, commanded_distance: float | None) -> float:
+        """The largest drift a walk of this commanded distance may show [m]."""
+        return max(self.drift_share * (commanded_distance or 0.0), self.drift_floor)
 
     def __post_init__(self) -> None:
         for name, (low, high, what) in _TARGET_RANGES.items():
@@ -186,6 +201,9 @@ _TARGET_RANGES: dict[str, tuple[float | None, float, str]] = {
     "envelopes": (None, 0.0, ""),
     "clearance": (None, 0.0, ""),
     "max_slip": (0.0, 1000.0, "m of slip per stance"),
+    "drift_share": (0.0, 1.0, "a share of the commanded distance"),
+    "drift_floor": (0.0, 1000.0, "m of drift"),
+    "max_heading_deg": (0.0, 180.0, "degrees of yaw error"),
 }
 
 
@@ -653,7 +671,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                                body_plan=run.body_plan, commanded=run.commanded,
                                error=run.error, bound=run.bound, legs=run.legs,
                                clearance=clearance if clearance_every > 0 else None,
-                               clearance_every=max(clearance_every, 1)).as_dict()
+                               clearance_every=max(clearance_every, 1),
+                               current=scenario.current if scenario.density > 0 else None
+                               ).as_dict()
     # The pairs left out of the clearance because they touch at standing (a leg's link on
     # the body), counted and named: the clearance says nothing about them.
     metrics["clearance_excluded"] = [] if clearance is None else [
@@ -673,6 +693,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     metrics["distance_note"] = None if metrics["distance_judged"] else (
         f"not judged: commanded distance {commanded or 0.0:.3g} m below "
         f"{MIN_JUDGED_DISTANCE:g} m")
+    metrics["drift"] = drift(metrics)
+    metrics["drift_limit"] = scenario.targets.drift_limit(commanded)
     metrics["margin"] = dict(run.margin)
     metrics["kept"] = run.kept
     metrics["stop"] = str(run.stop)
@@ -707,6 +729,20 @@ def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
             f"needs omega h <= {RK4_STABILITY:g}); lower dt or raise substeps")
 
 
+def drift(metrics: Mapping[str, Any]) -> float:
+    """The walk's judged drift [m], the largest over the run of its parts.
+
+    Its lateral drift, its drift along the current (downstream) and, for a command in
+    place, its position drift.
+    """
+    commanded = metrics.get("commanded_distance") or 0.0
+    parts = [abs(metrics.get("lateral_drift_max") or 0.0),
+             max(metrics.get("current_drift_max") or 0.0, 0.0)]
+    if commanded < MIN_JUDGED_DISTANCE:
+        parts.append(metrics.get("position_drift_max") or 0.0)
+    return max(parts)
+
+
 def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
           ) -> list[FailureReason]:
     """The targets a walk missed, the decisive one first."""
@@ -727,6 +763,10 @@ def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
     if scenario.speed > 0 and metrics.get("distance_judged") and ratio is not None \
             and ratio < targets.distance_ratio:
         reasons.append(FailureReason.FALL_BEHIND)
+    if drift(metrics) > targets.drift_limit(metrics.get("commanded_distance")):
+        reasons.append(FailureReason.DRIFT)
+    if abs(metrics.get("heading_drift_max_deg") or 0.0) > targets.max_heading_deg:
+        reasons.append(FailureReason.HEADING)
     if (metrics["height_error_max"] or 0.0) > targets.height_error:
         reasons.append(FailureReason.HEIGHT)
     clearance = metrics.get("clearance")

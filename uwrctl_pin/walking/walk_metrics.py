@@ -92,6 +92,10 @@ class WalkMetrics:
         lateral_drift_max: Its largest magnitude over the run [m].
         position_drift: Horizontal distance between the body and its commanded position at
             the end [m] (defined for a command in place too).
+        position_drift_max: Its largest value over the run [m].
+        current_drift: The body's position error along the current's horizontal direction
+            at the end [m], downstream positive (when a ``current`` was given).
+        current_drift_max: Its largest (most downstream) value over the run [m].
         heading_drift: Yaw error at the end [rad]: the body's yaw change minus the
             commanded yaw change.
         heading_drift_max: Its largest magnitude over the run [rad].
@@ -123,6 +127,9 @@ class WalkMetrics:
     lateral_drift: float | None = None
     lateral_drift_max: float | None = None
     position_drift: float | None = None
+    position_drift_max: float | None = None
+    current_drift: float | None = None
+    current_drift_max: float | None = None
     heading_drift: float | None = None
     heading_drift_max: float | None = None
     max_roll: float | None = None
@@ -241,8 +248,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
                  commanded: ArrayLike | None = None, error: ArrayLike | None = None,
                  bound: ArrayLike | None = None, legs: Sequence[str] | None = None,
                  contact_force: float = 1.0, ground_normal: ArrayLike | None = None,
-                 clearance: LegClearance | None = None, clearance_every: int = 1
-                 ) -> WalkMetrics:
+                 clearance: LegClearance | None = None, clearance_every: int = 1,
+                 current: ArrayLike | None = None) -> WalkMetrics:
     """The metrics of a walk from its logged arrays (see :class:`WalkMetrics`).
 
     Args:
@@ -265,6 +272,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
         contact_force: Normal force [N] above which a foot counts as touching.
         ground_normal: The ground's normal under each foot, (n_legs, 3) or (n, n_legs, 3);
             default world z.
+        current: The water's current (world velocity, 3 or 2 components) [m/s]: the
+            body's drift along it is measured (``current_drift``); None or zero: not.
         clearance: A :class:`LegClearance` to measure the legs' clearance along q.
         clearance_every: Stride of the clearance's samples.
 
@@ -323,6 +332,14 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
         length = float(np.linalg.norm(c[-1]))
         out["commanded_distance"] = length
         out["position_drift"] = float(np.linalg.norm(e[-1]))
+        out["position_drift_max"] = float(np.max(np.linalg.norm(e, axis=1)))
+        flow = None if current is None else np.asarray(current, dtype=float).reshape(-1)[:2]
+        if flow is not None and np.all(np.isfinite(flow)) and np.linalg.norm(flow) > 1e-12:
+            # The body's position error along the current's horizontal direction
+            # (downstream > 0): what a current sweeps away, whatever the walk's direction.
+            downstream = e @ (flow / np.linalg.norm(flow))
+            out["current_drift"] = float(downstream[-1])
+            out["current_drift_max"] = float(np.max(downstream))
         if length > 1e-9:
             u = c[-1] / length
             lateral = u[0] * e[:, 1] - u[1] * e[:, 0]
