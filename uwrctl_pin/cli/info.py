@@ -47,6 +47,14 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--standing", metavar="JOINT=ANGLE[,JOINT=ANGLE...]",
                         help="a whole robot's standing angles [rad] on top of its standing "
                         "posture (docs/robots.md)")
+    parser.add_argument("--current", metavar="VX[,VY[,VZ]]",
+                        help="a whole robot standing in this current [m/s] (one number: "
+                        "along x; needs --water): the drag, the friction its feet hold, "
+                        "the overturning and restoring moments and the critical current "
+                        "(docs/crab-robot.md)")
+    parser.add_argument("--mu", type=float, default=None,
+                        help="the feet's friction coefficient of --current (default 0.5, "
+                        "the walks' default)")
     if robot_info.ROBOT_NAMES:
         parser.epilog = (f"LEG may also name a bundled robot ({', '.join(robot_info.ROBOT_NAMES)}):"
                          f" its legs, bodies' volumes, dry and submerged weight; with "
@@ -183,6 +191,12 @@ def info_command(args: argparse.Namespace) -> int:
 
         raise UsageError("--standing applies to a whole robot (crab-robot, solo12 --whole, a "
                          "robot's URDF), not to a leg")
+    for option in ("current", "mu"):
+        if getattr(args, option, None) is not None:
+            from .usage import UsageError
+
+            raise UsageError(f"--{option} applies to a whole robot (crab-robot, solo12 "
+                             f"--whole, a robot's URDF), not to a leg")
     if getattr(args, "terrain", None) is not None:
         from .usage import UsageError
 

@@ -18,7 +18,9 @@ it stands, foot forces and the friction they need), one fact per line.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +30,7 @@ from ..legs.urdf import read_urdf
 from ..robot import Robot, bundled_robots, load_robot, robot_by_name, robot_names
 from . import terrain as terrain_cli
 from .usage import UsageError
+from .water import current_vector
 
 __all__ = ["names_a_robot", "robot_info_command", "resolve_robot", "ROBOT_NAMES",
            "is_floating_robot_urdf", "stand", "robot_json"]
@@ -145,13 +148,25 @@ def robot_info_command(args: argparse.Namespace) -> int:
     ground = terrain_cli.terrain_from_args(args)  # a bad spec fails before anything prints
     if getattr(args, "gait", None) is not None or getattr(args, "foot", None) is not None:
         raise UsageError("--gait and --foot apply to a leg, not to a whole robot")
+    preset = getattr(args, "water", None)
+    rho = DENSITY_PRESETS[preset] if preset is not None else 0.0
+    flow = None if getattr(args, "current", None) is None else current_vector(args.current)
+    mu = 0.5 if getattr(args, "mu", None) is None else args.mu
+    if flow is not None and rho <= 0.0:
+        raise UsageError("--current needs water: give --water seawater (or fresh)")
+    if getattr(args, "mu", None) is not None and flow is None:
+        raise UsageError("--mu is the friction of --current: give --current too")
+    if not (math.isfinite(mu) and mu > 0.0):
+        raise UsageError(f"--mu must be a positive friction coefficient, got {mu!r}")
     robot = resolve_robot(args)
+    if flow is not None and (robot.collision_model is None
+                             or robot.collision_model.ngeoms == 0):
+        raise UsageError("--current needs the collision geometry: not with --no-geometry")
+    limit = None if flow is None else _current_limit(robot, flow, rho, mu, ground)
     as_json = getattr(args, "json", False)
     if not as_json:
         print(robot.summary())
     g = float(np.linalg.norm(robot.gravity))
-    preset = getattr(args, "water", None)
-    rho = DENSITY_PRESETS[preset] if preset is not None else 0.0
     volumes: dict[str, float] = {}
     shapes: dict[str, str] = {}
     if robot.collision_model is not None:
@@ -173,6 +188,8 @@ def robot_info_command(args: argparse.Namespace) -> int:
             data["terrain"] = {"stands": bool(stance.stands), "reason": stance.reason,
                                "touching": list(stance.touching),
                                "height": float(stance.height)}
+        if limit is not None:
+            data["current_limit"] = limit.as_dict()
         print(json.dumps(data, indent=2, allow_nan=False))
         return 0
     water = f", buoyancy in {preset} (rho {rho:g} kg/m^3)" if preset else ""
@@ -205,4 +222,18 @@ def robot_info_command(args: argparse.Namespace) -> int:
             raise UsageError("--water needs the collision geometry: not with --no-geometry")
         _, lines = terrain_cli.stance_lines(robot, ground, density=rho, water=preset)
         print("\n".join(lines))
+    if limit is not None:
+        print("  standing in the current (docs/crab-robot.md, 'The physical limit'):")
+        print("\n".join("  " + line for line in limit.summary().splitlines()))
     return 0
+
+
+def _current_limit(robot: Robot, flow: tuple[float, float, float], rho: float, mu: float,
+                   ground: Any) -> Any:
+    """The statics of the robot standing in ``flow`` (effects.current_limit)."""
+    from ..effects.current_limit import current_limit
+
+    speed = math.hypot(flow[0], flow[1])
+    direction = flow if speed > 0 else (1.0, 0.0, 0.0)
+    return current_limit(robot, speed, direction=direction, density=rho, mu=mu,
+                         terrain=ground)

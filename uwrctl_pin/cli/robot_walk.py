@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from ..scenario.robot_walk import load_robot_scenario, robot_scenario_names, run_robot_walk
 from .usage import UsageError
+from .water import current_vector
 
 __all__ = ["add_walk_arguments", "walk_command"]
 
@@ -66,18 +68,6 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--engine", choices=("auto", "compiled", "python"), default="auto",
                         help="the loop's engine (default auto: compiled when every part has a "
                         "compiled form, else Python)")
-
-
-def _current(text: str) -> tuple[float, float, float]:
-    try:
-        values = [float(x) for x in text.split(",")]
-    except ValueError:
-        raise UsageError(f"--current: cannot read {text!r}; give VX or VX,VY,VZ in m/s") \
-            from None
-    if not 1 <= len(values) <= 3 or not all(math.isfinite(x) for x in values):
-        raise UsageError(f"--current: give one to three finite numbers [m/s], got {text!r}")
-    values += [0.0] * (3 - len(values))
-    return (values[0], values[1], values[2])
 
 
 def standing_option(text: str, flag: str = "--standing") -> dict[str, float]:
@@ -132,7 +122,7 @@ def walk_command(args: argparse.Namespace) -> int:
         if value is not None:
             changes[key] = value
     if args.current is not None:
-        changes["current"] = _current(args.current)
+        changes["current"] = current_vector(args.current)
     body = getattr(args, "body", None), getattr(args, "sway", None)
     if body != (None, None):
         import dataclasses
@@ -178,6 +168,14 @@ def walk_command(args: argparse.Namespace) -> int:
 
     files = write_walk(outcome, out, also=None if args.no_replay else replay)
     m = outcome.metrics
+    limit = m.get("current_limit")
+    if limit is not None and limit["beyond"]:
+        critical = limit["critical"]
+        print(f"uwrctl: warning: the current {limit['speed']:.3g} m/s is beyond the robot's "
+              f"critical current {'0' if critical is None else format(critical, '.3g')} m/s "
+              f"standing on every foot ({limit['limited_by']}: drag "
+              f"{limit['drag']:.1f} N against the {limit['friction']:.1f} N its feet hold;"
+              f" uwrctl info ROBOT --water seawater --current V)", file=sys.stderr)
     clearance = m.get("clearance")
     from ..results.robot_walk import laws_summary
 

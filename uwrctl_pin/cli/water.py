@@ -15,7 +15,22 @@ from ..scenario.sections.water import WaterSpec
 from ..scenario.spec import Scenario
 
 __all__ = ["add_water_options", "apply_water_options", "add_water_info_options",
-           "print_water_info", "parse_current"]
+           "print_water_info", "parse_current", "current_vector"]
+
+
+def current_vector(text: str) -> tuple[float, float, float]:
+    """'VX[,VY[,VZ]]' [m/s] (one number: along x), else a UsageError naming the text."""
+    from .usage import UsageError
+
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--current: cannot read {text!r}; give VX or VX,VY,VZ in m/s") \
+            from None
+    if not 1 <= len(values) <= 3 or not all(np.isfinite(values)):
+        raise UsageError(f"--current: give one to three finite numbers [m/s], got {text!r}")
+    values += [0.0] * (3 - len(values))
+    return (values[0], values[1], values[2])
 
 
 def parse_current(text: str) -> list[float]:

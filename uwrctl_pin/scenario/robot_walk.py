@@ -703,8 +703,29 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     metrics["engine"] = run.info["engine"]
     metrics["body"] = run.info.get("body")
     metrics["plan_seconds"] = getattr(plan, "precompute_seconds", None)
+    metrics["current_limit"] = _standing_limit(scenario, robot, terrain)
     reasons = judge(scenario, run, metrics)
     return WalkOutcome(scenario, run, json_ready(metrics), not reasons, reasons)
+
+
+def _standing_limit(scenario: RobotWalkScenario, robot: Robot, terrain: Any
+                    ) -> dict[str, Any] | None:
+    """The robot's physical limit standing in the walk's current (None dry or still).
+
+    :func:`~uwrctl_pin.effects.current_limit.current_limit` on every foot: a walk lifts
+    feet, so this is the most the current may be, not what it may walk in.
+    """
+    speed = math.hypot(scenario.current[0], scenario.current[1])
+    if scenario.density <= 0 or speed <= 0 or robot.collision_model is None \
+            or robot.collision_model.ngeoms == 0:
+        return None
+    from ..effects.current_limit import current_limit
+
+    limit = current_limit(robot, speed, direction=scenario.current, density=scenario.density,
+                          mu=scenario.mu, terrain=terrain)
+    return {"speed": speed, "critical": limit.critical, "limited_by": str(limit.limited_by),
+            "drag": limit.drag, "friction": limit.friction,
+            "beyond": bool(speed > limit.critical)}
 
 
 def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
