@@ -71,3 +71,21 @@ def test_a_map_on_a_local_cluster_resumes_and_summarises(grid, tmp_path):
     text = map_markdown(summary)
     assert "**nonsingular**" in text and "RMS 20 mm" in text
     assert (tmp_path / "summary.md").read_text() == text
+
+
+def test_the_map_draws_the_physical_limit(grid):
+    """The critical current standing on every foot, as a row between the currents."""
+    from uwrctl_pin.sweep.robot_map import critical_current
+
+    limit = critical_current(grid)
+    assert limit["limited_by"] == "sliding" and limit["speed"] == pytest.approx(0.7016,
+                                                                                abs=2e-4)
+    cell = {"controller": "nonsingular", "runs": 1, "success": 1, "wilson_low": 0.2,
+            "wilson_high": 1.0, "reasons": {}}
+    summary = {"controllers": ["nonsingular"], "currents": [0.5, 0.6, 0.8, 1.0],
+               "roughness": [0.0], "critical_current": limit,
+               "cells": [dict(cell, current=c, rms=0.0) for c in (0.5, 0.6, 0.8, 1.0)]}
+    lines = map_markdown(summary).splitlines()
+    rows = [line.split(" |")[0] for line in lines if line.startswith("| ")]
+    assert rows[1:] == ["| 0.5", "| 0.6", "| **0.70 m/s: critical current**", "| 0.8", "| 1"]
+    assert "sliding beyond" in lines[lines.index(next(x for x in lines if "critical" in x))]

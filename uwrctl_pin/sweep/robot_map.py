@@ -222,9 +222,31 @@ def summarize_map(grid: RobotMap, out: str | os.PathLike) -> dict[str, Any]:
                       "success": ok, "rate": ok / n, "wilson_low": low, "wilson_high": high,
                       "reasons": reasons})
     return {"base": grid.base.name, "duration": grid.base.duration,
+            "critical_current": critical_current(grid),
             "currents": list(grid.currents), "roughness": list(grid.roughness),
             "controllers": list(grid.controllers), "seeds": list(grid.seeds),
             "cells": table, "runs": len(rows)}
+
+
+def critical_current(grid: RobotMap) -> dict[str, Any] | None:
+    """The base robot's physical limit standing on flat ground in the map's current (world
+    x), :func:`~uwrctl_pin.effects.current_limit.current_limit`: the line the map draws."""
+    base = grid.base
+    if base.density <= 0:
+        return None
+    from ..effects.current_limit import current_limit
+    from ..scenario.robot_walk import scenario_robot
+
+    robot = scenario_robot(base)
+    if robot.collision_model is None or robot.collision_model.ngeoms == 0:
+        return None
+    limit = current_limit(robot, 0.0, direction=(1.0, 0.0, 0.0), density=base.density,
+                          mu=base.mu)
+    return {"speed": limit.critical if math.isfinite(limit.critical) else None,
+            "limited_by": str(limit.limited_by), "sliding": limit.critical_sliding
+            if math.isfinite(limit.critical_sliding) else None,
+            "tipping": limit.critical_tipping if math.isfinite(limit.critical_tipping)
+            else None}
 
 
 def map_markdown(summary: dict[str, Any]) -> str:
@@ -242,7 +264,16 @@ def map_markdown(summary: dict[str, Any]) -> str:
         lines.append("| current [m/s] | " + " | ".join(f"RMS {1000 * r:g} mm"
                                                       for r in roughness) + " |")
         lines.append("|---|" + "---|" * len(roughness))
+        limit = summary.get("critical_current") or {}
+        line = limit.get("speed")
         for current in summary["currents"]:
+            if line is not None and current > line:
+                # the physical limit, drawn once between the currents below and above it
+                lines.append(f"| **{line:.2f} m/s: critical current** | "
+                             + " | ".join([f"standing on every foot, {limit['limited_by']} "
+                                           f"beyond (docs/crab-robot.md)"]
+                                          + [""] * (len(roughness) - 1)) + " |")
+                line = None
             row = []
             for rms in roughness:
                 cell = cells.get((current, rms))
