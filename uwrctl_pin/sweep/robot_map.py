@@ -229,8 +229,11 @@ def summarize_map(grid: RobotMap, out: str | os.PathLike) -> dict[str, Any]:
 
 
 def critical_current(grid: RobotMap) -> dict[str, Any] | None:
-    """The base robot's physical limit standing on flat ground in the map's current (world
-    x), :func:`~uwrctl_pin.effects.current_limit.current_limit`: the line the map draws."""
+    """The line the map draws: the base robot's critical current standing on flat ground.
+
+    :func:`~uwrctl_pin.effects.current_limit.current_limit` on every foot, the current along
+    world x as the map's.
+    """
     base = grid.base
     if base.density <= 0:
         return None
