@@ -1,9 +1,9 @@
 """The optional engines: which extra installs which import, and one guard for all of them.
 
 The core (a controller on a Pinocchio plant, the viewer, the CLI's ``run``) needs only the
-core dependencies. MuJoCo, Dask, Optuna, pink and matplotlib are extras; code that needs
-one calls :func:`require` at the point of use, so a missing engine is one line naming the
-extra to install, never an ``ImportError`` from deep inside a module.
+core dependencies. MuJoCo, Dask, Optuna, pink, matplotlib and rosbags are extras; code that
+needs one calls :func:`require` at the point of use, so a missing engine is one line naming
+the extra to install, never an ``ImportError`` from deep inside a module.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ class Extra(StrEnum):
     TUNE = "tune"
     WALK = "walk"
     PLOTS = "plots"
+    BAG = "bag"
 
 
 #: The top-level modules each extra provides (what :func:`require` imports to check it).
@@ -34,6 +35,7 @@ EXTRA_MODULES: dict[Extra, tuple[str, ...]] = {
     Extra.TUNE: ("optuna",),
     Extra.WALK: ("pink",),
     Extra.PLOTS: ("matplotlib",),
+    Extra.BAG: ("rosbags",),
 }
 
 #: What each extra is for, as the message says it ("sweeps need uwrctl_pin[sweep]").
@@ -43,6 +45,7 @@ _PURPOSE: dict[Extra, str] = {
     Extra.TUNE: "tuning needs",
     Extra.WALK: "inverse kinematics of redundant legs needs",
     Extra.PLOTS: "figures need",
+    Extra.BAG: "ROS 2 bags (--bag) need",
 }
 
 
