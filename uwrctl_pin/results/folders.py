@@ -5,7 +5,8 @@ A run folder holds:
 - ``manifest.json``: what was run (scenario, controller and its gains, leg and how to
   rebuild it, joints, dt, duration, events, the run's info, the files of the folder);
 - ``metrics.json``: what came out (E1, E2, T0, margins, chattering, the window, ...);
-- ``trajectory.npz``: the sampled signals; and the figures (``errors.png``, ...).
+- ``trajectory.npz``: the sampled signals; and the figures (``errors.png``, ...);
+- ``run.mcap`` (``uwrctl run --bag``): the same signals as a ROS 2 bag (:mod:`.bag`).
 
 Folders written before the split (one ``metrics.json`` holding both) are still read.
 
@@ -117,7 +118,8 @@ def write_json(data: dict[str, Any], path: str | os.PathLike) -> Path:
 #: folder may hold to be replaced (anything else is the user's: the folder is refused).
 OWN_FILES = frozenset({MANIFEST, METRICS, TRAJECTORY, "errors.png", "torques.png",
                        "torque_rate.png", "foot_path.png", "contact_force.png", "water.png",
-                       "walk.png", "replay.html", "table2.json", "table2.md"})
+                       "walk.png", "replay.html", "table2.json", "table2.md", "run.mcap",
+                       "walk.mcap"})
 
 
 def _listed_files(folder: Path) -> set[str]:
@@ -339,7 +341,8 @@ def plots_available() -> bool:
 
 
 def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: bool = True,
-              phase: Callable[[str], None] | None = None) -> dict[str, Path]:
+              phase: Callable[[str], None] | None = None,
+              also: Callable[[Path], dict[str, str]] | None = None) -> dict[str, Path]:
     """Write a run folder: manifest.json, metrics.json, trajectory.npz and the figures.
 
     The folder is written as a whole (:func:`staged_folder`): an existing run folder there
@@ -351,6 +354,8 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
         figures: Also draw the PNG figures.
         phase: Called with the name of each step (``"write"``, ``"figures"``,
             ``"replace"``), e.g. to print progress.
+        also: Writes more files into the folder being staged and returns their names by
+            kind (``uwrctl run --bag``: the ROS 2 bag, :mod:`.bag`).
 
     Returns:
         Paths of the files written, by kind (``manifest``, ``metrics``, ``trajectory``,
@@ -403,6 +408,8 @@ def write_run(result: SimulationResult, out_dir: str | os.PathLike, figures: boo
                 drawn.update(plot_walking(result, stage))  # foot path, contact force
                 drawn.update(plot_water(result, stage))  # water.png when under water
             names.update({kind: Path(path).name for kind, path in drawn.items()})
+        if also is not None:
+            names.update(also(stage))
         write_json({**manifest, "files": names}, stage / MANIFEST)
         phase("replace")
     return {kind: out / name for kind, name in names.items()}
