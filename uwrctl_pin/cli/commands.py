@@ -154,6 +154,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--view", action="store_true",
                         help="replay the run live in meshcat (browser) when done")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    parser.add_argument("--bag", action="store_true",
+                        help="also write run.mcap, a ROS 2 bag (MCAP) of the joint states, "
+                        "references, envelopes and contact forces (docs/hardware.md; needs "
+                        "uwrctl_pin[bag])")
     add_plant_options(parser)
     add_gait_options(parser)
     add_gains_options(parser)
@@ -165,6 +169,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 def run_command(args: argparse.Namespace) -> int:
     """Run one scenario; write manifest.json, metrics.json, trajectory.npz and figures."""
     phase = Phases(args.progress)
+    if args.bag:  # before any work: a missing extra is one line, nothing run or written
+        from ..extras import Extra, require
+
+        require(Extra.BAG)
     phase("load")
     scenario = _settings(_scenario_from(args), args)
     scenario = apply_plant_options(args, scenario)
@@ -179,7 +187,8 @@ def run_command(args: argparse.Namespace) -> int:
     phase(f"simulate {controller}")
     result = run_scenario(scenario, controller=open_loop or controller,
                           progress=phase.fractions(progress))
-    paths = outputs.write_run(result, out, figures=not args.no_figures, phase=phase)
+    paths = outputs.write_run(result, out, figures=not args.no_figures, phase=phase,
+                              also=_bag_writer(result, phase) if args.bag else None)
     m = result.metrics
     status = "completed" if m["completed"] else "TRACKING LOST"
     print(f"{scenario.name} / {controller} on {result.info['leg']} (p = {result.p}): {status}; "
@@ -196,6 +205,19 @@ def run_command(args: argparse.Namespace) -> int:
         _serve(result)
     # Scripts and CI read the status (docs/errors.md): the outputs are written either way.
     return 0 if m["completed"] else EXIT_TRACKING_LOST
+
+
+def _bag_writer(result: SimulationResult, phase: Callable[[str], None]
+                ) -> Callable[[Path], dict[str, str]]:
+    """``write_run``'s hook writing the run's ROS 2 bag into the folder being staged."""
+    def bag(stage: Path) -> dict[str, str]:
+        from ..results.bag import BAG_RUN, write_bag
+
+        phase("bag")
+        write_bag(result, stage / BAG_RUN)
+        return {"bag": BAG_RUN}
+
+    return bag
 
 
 def _serve(result: SimulationResult, fps: float = 30.0) -> None:

@@ -12,7 +12,8 @@ A bundled robot scenario (``uwrctl walk --list``) or a TOML file; the options ch
 path), with the default scenario's fields when no scenario is given; ``--standing`` sets
 standing angles on top of the robot's standing posture (docs/robots.md).
 Prints one line per result (distance, tilt, height, clearance, margins, targets) and writes
-the walk's folder (``results/robot_walk.py``: metrics, trajectory, figure, HTML replay).
+the walk's folder (``results/robot_walk.py``: metrics, trajectory, figure, HTML replay;
+with ``--bag`` a ROS 2 bag, ``walk.mcap``: ``results/bag.py``).
 Exit status 0 when every target is met, 1 when one is missed, 2 for bad input.
 """
 
@@ -63,6 +64,10 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", help="the walk's folder (default "
                         "results/<scenario>-<controller>)")
     parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
+    parser.add_argument("--bag", action="store_true",
+                        help="also write walk.mcap, a ROS 2 bag (MCAP) of the joint states, "
+                        "references, envelopes, the base's /tf and each foot's contact force "
+                        "(docs/hardware.md; needs uwrctl_pin[bag])")
     parser.add_argument("--engine", choices=("auto", "compiled", "python"), default="auto",
                         help="the loop's engine (default auto: compiled when every part has a "
                         "compiled form, else Python)")
@@ -109,6 +114,10 @@ def walk_command(args: argparse.Namespace) -> int:
             scenario = load_robot_scenario(name)
             print(f"{name:20s} {scenario.description}")
         return 0
+    if getattr(args, "bag", False):  # before any work: a missing extra is one line
+        from ..extras import Extra, require
+
+        require(Extra.BAG)
     if not args.scenario and not args.robot:
         raise UsageError("walk: give a robot scenario (uwrctl walk --list), a TOML file or "
                          "--robot NAME|URDF")
@@ -176,7 +185,16 @@ def walk_command(args: argparse.Namespace) -> int:
                             water=tuple(scenario.current) if scenario.density > 0 else None)
         return {"replay": "replay.html"}
 
-    files = write_walk(outcome, out, also=None if args.no_replay else replay)
+    def extra_files(stage: Path) -> dict[str, str]:
+        written = {} if args.no_replay else replay(stage)
+        if getattr(args, "bag", False):
+            from ..results.bag import BAG_WALK, write_bag
+
+            write_bag(outcome.run, stage / BAG_WALK)
+            written["bag"] = BAG_WALK
+        return written
+
+    files = write_walk(outcome, out, also=extra_files)
     m = outcome.metrics
     clearance = m.get("clearance")
     from ..results.robot_walk import laws_summary
