@@ -3,13 +3,13 @@
 Run: python benchmarks/clearance_cost.py [--robot crab|solo12] [--queries 2000]
          [--meshes exact|convex]
 
-Prints the pairs (:class:`uwrctl_pin.walking.clearance.LegClearance` with its default
+Prints the pairs (:class:`uwrctl_pin.locomotion.clearance.LegClearance` with its default
 rules), the standing clearance and its pair, and the CPU time of the thread
 (``time.thread_time``) of one ``distances(q)`` (every pair, ``pin.computeDistances``) on
 random joint angles near standing, against one ``pin.forwardKinematics`` of the same model
 in the same process (the ratio is what to read on a shared machine): blocks of 100 queries
 of each in turn, the median of the block means. Then the cost of the envelope's bound
-(:func:`~uwrctl_pin.walking.clearance.envelope_clearance`) per reference sample.
+(:func:`~uwrctl_pin.locomotion.clearance.envelope_clearance`) per reference sample.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from uwrctl_pin.locomotion.clearance import LegClearance, MeshShape, envelope_clearance
 from uwrctl_pin.robot import crab_robot, example_robot
-from uwrctl_pin.walking.clearance import LegClearance, MeshShape, envelope_clearance
 
 
 def _block(fn, args: list) -> float:

@@ -5,11 +5,11 @@ Run: python benchmarks/robot_closed_loop.py [--duration 10] [--controller nonsin
 
 Standing: the whole-robot plant (:class:`uwrctl_pin.plants.robot_plant.RobotPlant`: free
 flyer, seawater with a current, six feet on a seeded rough seabed, RK4) under one
-controller per leg (:func:`uwrctl_pin.walking.robot_loop.simulate_robot`), each on its own
+controller per leg (:func:`uwrctl_pin.locomotion.loop.simulate_robot`), each on its own
 fixed-base :class:`~uwrctl_pin.legs.leg.Leg` (``robot.leg(name)``, the model (1) of the
 paper's controllers) with its own envelope a(t) = 0.3 e^-t + 0.03 and the crab robot's gains
 (:data:`uwrctl_pin.scenario.robot_walk.ROBOT_GAINS`), holding the standing posture
-(:class:`~uwrctl_pin.walking.hold.HoldPlan`, with the stance feed-forward): exactly one
+(:class:`~uwrctl_pin.locomotion.hold.HoldPlan`, with the stance feed-forward): exactly one
 ``update`` per leg per 1 ms tick.
 
 Walking: a bundled walk (default ``crab-robot-rough``: tripod, sideways at 0.1 m/s, rough
@@ -17,7 +17,7 @@ seabed, 0.3 m/s cross-current, the online landing correction) of the same durati
 ``run_robot_walk``.
 
 Each case runs on both engines (``engine="python"``, the reference loop, and
-``engine="compiled"``, :mod:`uwrctl_pin.walking.robot_engine`) in this one process after a
+``engine="compiled"``, :mod:`uwrctl_pin.sim.robot_engine`) in this one process after a
 short warm-up (numba's first calls); printed: the loop's CPU time, the real-time factor
 (simulated / CPU time, one core), the compiled engine's speed-up, the largest relative
 difference of the logs (q, v, torques, foot forces; round-off of the controllers' model
@@ -35,11 +35,11 @@ from uwrctl_pin.control import CONTROLLERS
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.effects.terrain import RoughSeabed
 from uwrctl_pin.effects.water.medium import ConstantCurrent, Water
+from uwrctl_pin.locomotion.hold import HoldPlan, standing_on_terrain
+from uwrctl_pin.locomotion.loop import Feedforward, RobotRun, simulate_robot
 from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot.bundled import crab_robot
 from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS, load_robot_scenario, run_robot_walk
-from uwrctl_pin.walking.hold import HoldPlan, standing_on_terrain
-from uwrctl_pin.walking.robot_loop import Feedforward, RobotRun, simulate_robot
 
 ENGINES = ("python", "compiled")
 LOGS = ("q", "v", "tau_command", "tau", "foot_force")

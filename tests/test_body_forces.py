@@ -1,4 +1,4 @@
-"""The contact-force QP (walking/body_forces.py) against closed forms, and the body layer.
+"""The contact-force QP (locomotion/body_forces.py) against closed forms, and the body layer.
 
 Each case is a problem whose answer is known exactly: the weight on a symmetric stance,
 the lever rule on three feet, the projection onto the friction pyramid's facet, a moment
@@ -16,7 +16,7 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin.exceptions import EngineUnavailableError, GaitError, ParameterError
-from uwrctl_pin.walking.body_forces import distribute_forces, wrench_matrix
+from uwrctl_pin.locomotion.body_forces import distribute_forces, wrench_matrix
 
 MU = 0.5
 K = 8
@@ -140,12 +140,12 @@ def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(cra
     from uwrctl_pin.control.performance import ExponentialPerformance
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.effects.water.medium import Water
+    from uwrctl_pin.locomotion.body_control import BodyController
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS
-    from uwrctl_pin.walking.body_control import BodyController
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     terrain = FlatTerrain()
     plant = RobotPlant.from_robot(crab, terrain=terrain, water=Water(1025.0))
@@ -179,9 +179,9 @@ def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(cra
 
 def test_sway_keeps_a_margin_in_each_swing_and_is_refused_on_a_trot():
     from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.locomotion.gait import GaitPattern, RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.robot import example_robot
-    from uwrctl_pin.walking.robot_gait import GaitPattern, RobotGait
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     robot = example_robot("solo12", geometry=False)
     kwargs = dict(grid=0.02, settle=0.5)

@@ -8,8 +8,7 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin.exceptions import ParameterError, ShapeError
-from uwrctl_pin.robot import crab_robot, load_robot
-from uwrctl_pin.walking.clearance import (
+from uwrctl_pin.locomotion.clearance import (
     BODY,
     LegClearance,
     MeshShape,
@@ -18,6 +17,7 @@ from uwrctl_pin.walking.clearance import (
     guaranteed_width,
     leg_neighbours,
 )
+from uwrctl_pin.robot import crab_robot, load_robot
 
 FOOT_R = 0.03  # the crab's foot sphere (urdf/crab_robot.urdf)
 

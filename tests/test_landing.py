@@ -1,4 +1,4 @@
-"""The online landing correction (walking/landing.py) against the terrain map it reads."""
+"""The online landing correction (locomotion/landing.py) against the terrain map it reads."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
+from uwrctl_pin.locomotion.gait import RobotGait
+from uwrctl_pin.locomotion.landing import LandingCorrection
+from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
 from uwrctl_pin.robot.bundled import crab_robot
-from uwrctl_pin.walking.landing import LandingCorrection
-from uwrctl_pin.walking.robot_gait import RobotGait
-from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
 
 @pytest.fixture(scope="module")

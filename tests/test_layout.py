@@ -24,11 +24,15 @@ RANK = {
     "exceptions": 0, "files": 0, "_arrays": 0, "_kernels": 0, "interrupts": 0, "limits": 0,
     "extras": 0,
     "legs": 1, "robot": 1.5, "control": 2, "plants": 3, "effects": 3, "sim": 5, "walking": 6,
-    "adapters": 6,
+    "adapters": 6, "locomotion": 6.5,
     "scenario": 7, "results": 8, "sweep": 9, "tune": 9, "bench": 9, "viewer": 10,
     "study": 11, "gait": 11,  # deprecated aliases of moved rooms (one release)
     "cli": 12,
 }
+
+#: A room's deprecated aliases of names that moved up a room (one release): its
+#: ``__init__``'s lazy ``__getattr__`` names their new home, the one upward name allowed.
+ALIASES = {"walking": "locomotion"}  # issue 33: the whole robot left walking/
 
 
 def module_name(path: Path, package: Path = PACKAGE) -> str:
@@ -88,8 +92,11 @@ MODULES = sorted(p for p in PACKAGE.rglob("*.py") if room_of(module_name(p)))
 def test_imports_point_down(path):
     room = room_of(module_name(path))
     assert room in RANK, f"{path} is in no known room; add it to RANK and docs/design.md"
+    allowed = ALIASES.get(room) if path.name == "__init__.py" and \
+        module_name(path) == room else None
     upward = [(line, target) for line, target in imported_modules(path)
-              if room_of(target) and RANK[room_of(target)] > RANK[room]]
+              if room_of(target) and RANK[room_of(target)] > RANK[room]
+              and room_of(target) != allowed]
     assert not upward, f"{room} imports higher rooms: {upward}"
     if room == "viewer":  # the two top rooms: the viewer never calls the CLI
         assert "cli" not in {room_of(target) for _, target in imported_modules(path)}

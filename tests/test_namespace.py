@@ -8,8 +8,8 @@ import pytest
 
 import uwrctl_pin as u
 
-ROOMS = ("legs", "robot", "control", "plants", "effects", "sim", "walking", "scenario",
-         "viewer", "cli")
+ROOMS = ("legs", "robot", "control", "plants", "effects", "sim", "walking", "locomotion",
+         "scenario", "viewer", "cli")
 EXAMPLES = Path(__file__).parent.parent / "examples"
 
 
@@ -46,6 +46,26 @@ def test_names_that_left_the_top_level_still_resolve_with_a_warning():
             value = getattr(u, name)
         is_error = isinstance(value, type) and issubclass(value, u.UwrctlError)
         assert is_error or any(issubclass(w.category, DeprecationWarning) for w in caught), name
+
+
+def test_whole_robot_names_of_walking_resolve_from_locomotion_with_a_warning():
+    """0.2 (issue 33): the whole robot's names left ``walking`` for ``locomotion``."""
+    import warnings
+
+    import uwrctl_pin.locomotion as locomotion
+    import uwrctl_pin.walking as walking
+
+    assert walking._MOVED and not set(walking._MOVED) & set(walking.__all__)
+    for name, home in sorted(walking._MOVED.items()):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            value = getattr(walking, name)
+        assert value is getattr(importlib.import_module(home), name) is getattr(locomotion,
+                                                                                 name)
+        assert [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)
+                ] == [f"uwrctl_pin.walking.{name} moved to {home}; import it from there"]
+    with pytest.raises(AttributeError):
+        walking.simulate_robot  # noqa: B018 - never a walking name
 
 
 def test_version_comes_from_the_package_metadata():

@@ -99,9 +99,9 @@ def test_an_absurd_walk_duration_is_refused_up_front(cli, tmp_path, options, tom
 def test_the_walk_plan_and_loop_bound_their_work_without_overflow():
     # the plan's node estimate ceil(1e300 / 1e-300) raised OverflowError
     from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.robot import crab_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     robot = crab_robot(geometry=False)
     with pytest.raises(ParameterError, match="IK solves, more than the limit"):

@@ -13,13 +13,13 @@ import time
 
 import pytest
 
+from uwrctl_pin.locomotion.loop import StopReason
 from uwrctl_pin.scenario.robot_walk import (
     MIN_JUDGED_DISTANCE,
     FailureReason,
     load_robot_scenario,
     run_robot_walk,
 )
-from uwrctl_pin.walking.robot_loop import StopReason
 
 
 def _walk(**changes):
@@ -83,11 +83,11 @@ def test_simulate_robot_refuses_a_dt_beyond_its_duration():
     from uwrctl_pin.control import NonsingularPPTSMC
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.exceptions import ParameterError
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.robot import crab_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     robot, terrain = crab_robot(geometry=False), FlatTerrain()
     plant = RobotPlant.from_robot(robot, terrain=terrain)
@@ -105,13 +105,13 @@ def _crab_run(continuous: bool, duration: float = 0.4):
     from uwrctl_pin.control import NonsingularPPTSMC
     from uwrctl_pin.control.performance import ExponentialPerformance
     from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.robot.bundled import CRAB_STANDING_ANGLES, bundled_robot_urdf
     from uwrctl_pin.robot.robot import load_robot
     from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     text = bundled_robot_urdf("crab_robot").read_text()
     if continuous:
@@ -156,9 +156,9 @@ def test_a_speed_no_leg_can_step_at_is_refused_at_once(cli, tmp_path):
 def test_a_step_frequency_no_leg_can_follow_is_refused_before_the_plan(period, needle):
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.exceptions import WorkspaceError
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.robot import crab_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     with pytest.raises(WorkspaceError) as caught:
         plan_walk(crab_robot(geometry=False), RobotGait(period=period), BodyCommand(),
@@ -190,12 +190,12 @@ def test_a_robot_of_many_legs_is_not_compiled_for_minutes():
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.exceptions import EngineUnavailableError
     from uwrctl_pin.limits import MAX_COMPILED_LEGS
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.robot.bundled import CRAB_STANDING_ANGLES, bundled_robot_urdf
     from uwrctl_pin.robot.robot import load_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     text = bundled_robot_urdf("crab_robot").read_text()
     first, last = text.index("  <!-- leg L1 -->"), text.rindex("</robot>")

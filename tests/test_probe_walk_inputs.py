@@ -27,15 +27,15 @@ from uwrctl_pin.exceptions import (
     TerrainSpecError,
     UwrctlError,
 )
+from uwrctl_pin.locomotion.clearance import LegClearance
+from uwrctl_pin.locomotion.gait import RobotGait
+from uwrctl_pin.locomotion.hold import standing_on_terrain
+from uwrctl_pin.locomotion.loop import LockedJoint, leg_fault, simulate_robot
+from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
 from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot.bundled import bundled_robot_urdf, crab_robot
 from uwrctl_pin.robot.robot import load_robot
 from uwrctl_pin.scenario.robot_walk import parse_robot_scenario, run_robot_walk
-from uwrctl_pin.walking.clearance import LegClearance
-from uwrctl_pin.walking.hold import standing_on_terrain
-from uwrctl_pin.walking.robot_gait import RobotGait
-from uwrctl_pin.walking.robot_loop import LockedJoint, leg_fault, simulate_robot
-from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
 
 @pytest.fixture(scope="module")

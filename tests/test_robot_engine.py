@@ -1,4 +1,4 @@
-"""The robot's compiled engine gives simulate_robot's Python loop's run (walking/robot_engine).
+"""The robot's compiled engine gives simulate_robot's Python loop's run (sim/robot_engine).
 
 Two comparisons per case:
 
@@ -37,6 +37,11 @@ from uwrctl_pin.exceptions import (
     OptionalDependencyError,
     ParameterError,
 )
+from uwrctl_pin.locomotion.gait import RobotGait
+from uwrctl_pin.locomotion.hold import HoldPlan, standing_on_terrain
+from uwrctl_pin.locomotion.landing import LandingCorrection
+from uwrctl_pin.locomotion.loop import LockedJoint, StopReason, leg_fault, simulate_robot
+from uwrctl_pin.locomotion.plan import BodyCommand, WalkReference, plan_walk
 from uwrctl_pin.plants.robot_plant import ReferenceRobotPlant, RobotPlant
 from uwrctl_pin.robot import crab_robot, example_robot
 from uwrctl_pin.scenario.robot_walk import (
@@ -47,12 +52,7 @@ from uwrctl_pin.scenario.robot_walk import (
 )
 from uwrctl_pin.sim.engine_kernels import MODEL_WIDTH, mass_and_bias
 from uwrctl_pin.sim.references import ConstantReference
-from uwrctl_pin.walking.hold import HoldPlan, standing_on_terrain
-from uwrctl_pin.walking.landing import LandingCorrection
-from uwrctl_pin.walking.robot_engine import lock_tick
-from uwrctl_pin.walking.robot_gait import RobotGait
-from uwrctl_pin.walking.robot_loop import LockedJoint, StopReason, leg_fault, simulate_robot
-from uwrctl_pin.walking.robot_plan import BodyCommand, WalkReference, plan_walk
+from uwrctl_pin.sim.robot_engine import lock_tick
 
 KINDS = ("nonsingular", "integral", "asmc", "aftsmc", "ctpd")
 ARRAYS = ("t", "q", "v", "tau_command", "tau", "q_d", "v_d", "error", "bound", "foot_force",

@@ -1,4 +1,4 @@
-"""Gait patterns of N-legged robots (uwrctl_pin.walking.robot_gait), from their geometry."""
+"""Gait patterns of N-legged robots (uwrctl_pin.locomotion.gait), from their geometry."""
 
 from __future__ import annotations
 
@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from uwrctl_pin.exceptions import GaitError
-from uwrctl_pin.robot import Robot, crab_robot, example_robot
-from uwrctl_pin.walking.robot_gait import (
+from uwrctl_pin.locomotion.gait import (
     GaitPattern,
     GaitSchedule,
     RobotGait,
@@ -18,6 +17,7 @@ from uwrctl_pin.walking.robot_gait import (
     phase_offsets,
     support_margin,
 )
+from uwrctl_pin.robot import Robot, crab_robot, example_robot
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The whole robot's closed loop (walking/robot_loop.py): one controller per leg, one plant.
+"""The whole robot's closed loop (locomotion/loop.py): one controller per leg, one plant.
 
 Each test asserts a property of the combination: the water and the ground are still there
 under the controllers (the feet carry the submerged weight), each leg's controller runs
@@ -16,17 +16,17 @@ from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.effects.terrain import FlatTerrain
 from uwrctl_pin.effects.water.medium import Water
 from uwrctl_pin.exceptions import ParameterError
-from uwrctl_pin.plants.robot_plant import RobotPlant
-from uwrctl_pin.robot.bundled import crab_robot
-from uwrctl_pin.sim.references import SinusoidReference
-from uwrctl_pin.walking.hold import HoldPlan, standing_on_terrain
-from uwrctl_pin.walking.robot_loop import (
+from uwrctl_pin.locomotion.hold import HoldPlan, standing_on_terrain
+from uwrctl_pin.locomotion.loop import (
     Feedforward,
     LockedJoint,
     StopReason,
     leg_fault,
     simulate_robot,
 )
+from uwrctl_pin.plants.robot_plant import RobotPlant
+from uwrctl_pin.robot.bundled import crab_robot
+from uwrctl_pin.sim.references import SinusoidReference
 
 GAINS = {"kappa": 100.0, "lam": 20.0, "k1": 3.0}
 

@@ -1,4 +1,4 @@
-"""The walking plan of a legged robot (uwrctl_pin.walking.robot_plan): real properties.
+"""The walking plan of a legged robot (uwrctl_pin.locomotion.plan): real properties.
 
 Each plan is a few seconds of walking (a few hundred nodes, a second of precompute).
 """
@@ -14,10 +14,10 @@ import pytest
 
 from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
 from uwrctl_pin.exceptions import GaitError, ParameterError, WorkspaceError
+from uwrctl_pin.locomotion.gait import GaitPattern, RobotGait
+from uwrctl_pin.locomotion.plan import BodyCommand, WalkPlan, plan_walk
 from uwrctl_pin.robot import Robot, crab_robot, example_robot
 from uwrctl_pin.sim.references import Reference
-from uwrctl_pin.walking.robot_gait import GaitPattern, RobotGait
-from uwrctl_pin.walking.robot_plan import BodyCommand, WalkPlan, plan_walk
 
 DURATION = 3.0
 
@@ -395,9 +395,9 @@ def test_joint_rates_move_the_foot_as_the_planned_target_moves_in_the_body(name,
 
 def test_settle_stands_on_every_foot_before_the_first_step():
     from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.robot.bundled import crab_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     robot = crab_robot()
     plan = plan_walk(robot, RobotGait(), BodyCommand(), FlatTerrain(), 3.0, grid=0.02,

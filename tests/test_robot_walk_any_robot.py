@@ -18,12 +18,12 @@ from uwrctl_pin.control import NonsingularPPTSMC
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.effects.terrain import FlatTerrain
 from uwrctl_pin.exceptions import OptionalDependencyError
+from uwrctl_pin.locomotion.gait import RobotGait
+from uwrctl_pin.locomotion.loop import StopReason, simulate_robot
+from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
 from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot import crab_robot, example_robot
 from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS
-from uwrctl_pin.walking.robot_gait import RobotGait
-from uwrctl_pin.walking.robot_loop import StopReason, simulate_robot
-from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
 ROBOTS = ["crab_robot", "solo12", "go1", "a1", "anymal", "anymal_c"]
 

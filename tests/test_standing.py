@@ -2,7 +2,7 @@
 
 A hexapod whose zero pose has its legs horizontal (``tests/data/hexa.urdf``, written by
 ``tests/data/make_hexa.py``) and every legged example-robot-data robot stand by the rule
-of ``uwrctl_pin.walking.standing``; the crab keeps its own standing angles (an override).
+of ``uwrctl_pin.locomotion.standing``; the crab keeps its own standing angles (an override).
 """
 
 from __future__ import annotations
@@ -23,6 +23,9 @@ from uwrctl_pin.exceptions import (
     UwrctlError,
     WorkspaceError,
 )
+from uwrctl_pin.locomotion.gait import RobotGait
+from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
+from uwrctl_pin.locomotion.standing import stand_robot, standing_angles, stands
 from uwrctl_pin.robot import CRAB_STANDING_ANGLES, crab_robot, example_robot, load_robot
 from uwrctl_pin.robot.bundled import robot_by_name
 from uwrctl_pin.scenario.robot_walk import (
@@ -35,10 +38,7 @@ from uwrctl_pin.scenario.robot_walk import (
 )
 from uwrctl_pin.walking.foot import leg_with_foot
 from uwrctl_pin.walking.ik import FootIK
-from uwrctl_pin.walking.robot_gait import RobotGait
-from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 from uwrctl_pin.walking.stance import MIN_CONDITIONING
-from uwrctl_pin.walking.standing import stand_robot, standing_angles, stands
 
 HEXA = Path(__file__).parent / "data" / "hexa.urdf"
 EXAMPLES = ["solo12", "go1", "a1", "anymal", "anymal_c", "hyq"]

@@ -9,9 +9,9 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin.exceptions import ParameterError, ShapeError
+from uwrctl_pin.locomotion.clearance import LegClearance
+from uwrctl_pin.locomotion.metrics import body_rpy, stance_phases, walk_metrics
 from uwrctl_pin.robot import crab_robot
-from uwrctl_pin.walking.clearance import LegClearance
-from uwrctl_pin.walking.walk_metrics import body_rpy, stance_phases, walk_metrics
 
 N = 201
 T = 10.0

@@ -132,7 +132,7 @@ def study_clearance(out: Path, workers: int, duration: float | None) -> None:
 
 def _clearance_case(base: RobotWalkScenario, law: str, changes: dict[str, Any]
                     ) -> dict[str, Any]:
-    from uwrctl_pin.walking.clearance import LegClearance, envelope_clearance
+    from uwrctl_pin.locomotion.clearance import LegClearance, envelope_clearance
 
     scenario = base.replace(controller=law, **changes)
     outcome = run_robot_walk(scenario, clearance_every=1)

@@ -8,11 +8,11 @@ import time
 
 import numpy as np
 
+from uwrctl_pin.locomotion.standing import standing_angles, stands
 from uwrctl_pin.robot import load_robot, robot_by_name
 from uwrctl_pin.walking.foot import leg_with_foot
 from uwrctl_pin.walking.ik import FootIK
 from uwrctl_pin.walking.stance import leg_length
-from uwrctl_pin.walking.standing import standing_angles, stands
 
 ROBOTS = ["crab-robot", "solo12", "go1", "a1", "anymal", "anymal_c", "hyq",
           "tests/data/hexa.urdf"]

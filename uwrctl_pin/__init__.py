@@ -146,9 +146,9 @@ _DEPRECATED = frozenset({
 
 #: Subpackages and modules reachable as attributes before they are imported.
 _SUBMODULES = frozenset({"legs", "robot", "control", "plants", "effects", "sim", "walking",
-                         "scenario", "results", "sweep", "tune", "bench", "study", "gait",
-                         "adapters", "viewer", "cli", "extras", "exceptions", "files",
-                         "interrupts", "limits"})
+                         "locomotion", "scenario", "results", "sweep", "tune", "bench",
+                         "study", "gait", "adapters", "viewer", "cli", "extras", "exceptions",
+                         "files", "interrupts", "limits"})
 
 
 def __getattr__(name: str) -> Any:

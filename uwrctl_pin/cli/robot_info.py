@@ -104,7 +104,7 @@ def resolve_robot(args: argparse.Namespace) -> Robot:
 
 def stand(robot: Robot, standing: str | None) -> Robot:
     """The robot in its standing posture (docs/robots.md), ``--standing`` on top."""
-    from ..walking.standing import stand_robot
+    from ..locomotion.standing import stand_robot
     from .robot_walk import standing_option
 
     return stand_robot(robot, None if standing is None else standing_option(standing))

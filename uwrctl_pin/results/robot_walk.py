@@ -2,7 +2,7 @@
 
 ``write_walk`` writes ``manifest.json`` (the scenario, how the loop ran, the events),
 ``metrics.json`` (the walk's metrics and whether its targets were met), ``trajectory.npz``
-(every logged array of the :class:`~uwrctl_pin.walking.robot_loop.RobotRun`), a figure of
+(every logged array of the :class:`~uwrctl_pin.locomotion.loop.RobotRun`), a figure of
 the body's path, tilt and the legs' margins (``walk.png``, with the ``[plots]`` extra) and
 what the caller adds (``uwrctl walk``: ``replay.html``, the whole robot on its terrain with
 its foot forces), as a whole

@@ -10,7 +10,7 @@
     every = 1              # solve the QP every this many ticks
     min_share = 0.1        # least normal force, share of a foot's part of the weight
 
-docs/body-layer.md; :class:`~uwrctl_pin.walking.body_control.BodyController`.
+docs/body-layer.md; :class:`~uwrctl_pin.locomotion.body_control.BodyController`.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..exceptions import ScenarioError
-from ..walking.body_control import BodyController, BodyLayer
+from ..locomotion.body_control import BodyController, BodyLayer
 
 __all__ = ["BodySpec", "parse_body", "make_body"]
 

@@ -5,9 +5,9 @@ A :class:`RobotWalkScenario` is everything one walk needs, frozen: the robot, th
 command), the control (the law of every leg, its gains for this robot, its envelope a(t)
 (46), the feed-forward), the faults per leg and the targets. :func:`run_robot_walk` builds
 the physics (a :class:`~uwrctl_pin.plants.robot_plant.RobotPlant`), the task (a
-:class:`~uwrctl_pin.walking.robot_plan.WalkPlan` and one controller per leg) and runs the
-loop (:func:`~uwrctl_pin.walking.robot_loop.simulate_robot`), then measures the walk
-(:mod:`~uwrctl_pin.walking.walk_metrics`, :mod:`~uwrctl_pin.walking.clearance`) and checks
+:class:`~uwrctl_pin.locomotion.plan.WalkPlan` and one controller per leg) and runs the
+loop (:func:`~uwrctl_pin.locomotion.loop.simulate_robot`), then measures the walk
+(:mod:`~uwrctl_pin.locomotion.metrics`, :mod:`~uwrctl_pin.locomotion.clearance`) and checks
 the targets of issue 24 (:class:`WalkTargets`).
 
 Bundled: ``crab-robot-walk`` (flat seabed, still water, tripod, sideways at 0.1 m/s),
@@ -48,14 +48,10 @@ from ..limits import (
     check_run_ticks,
     read_text_file,
 )
-from ..plants.robot_plant import RobotPlant
-from ..robot.bundled import crab_robot, robot_by_name
-from ..robot.robot import Robot, load_robot
-from ..sim.engine import Engine
-from ..walking.clearance import LegClearance
-from ..walking.landing import LandingCorrection
-from ..walking.robot_gait import GaitPattern, RobotGait
-from ..walking.robot_loop import (
+from ..locomotion.clearance import LegClearance
+from ..locomotion.gait import GaitPattern, RobotGait
+from ..locomotion.landing import LandingCorrection
+from ..locomotion.loop import (
     Feedforward,
     LockedJoint,
     RobotRun,
@@ -63,9 +59,13 @@ from ..walking.robot_loop import (
     leg_fault,
     simulate_robot,
 )
-from ..walking.robot_plan import BodyCommand, plan_walk
-from ..walking.standing import stand_robot
-from ..walking.walk_metrics import WalkMetrics, walk_metrics
+from ..locomotion.metrics import WalkMetrics, walk_metrics
+from ..locomotion.plan import BodyCommand, plan_walk
+from ..locomotion.standing import stand_robot
+from ..plants.robot_plant import RobotPlant
+from ..robot.bundled import crab_robot, robot_by_name
+from ..robot.robot import Robot, load_robot
+from ..sim.engine import Engine
 from .body import BodySpec, make_body, parse_body
 from .tables import check_keys, number, string
 from .tables import name as folder_name
@@ -205,7 +205,7 @@ class RobotWalkScenario:
         gains: Gains per law, on top of the robot's (:func:`robot_gains`: the paper's,
             and :data:`ROBOT_GAINS` on the crab).
         standing: Standing joint angles ``{joint: angle}`` on top of the robot's standing
-            posture (its own, or the one derived from it: :mod:`~uwrctl_pin.walking.standing`).
+            posture (its own, or the one derived from it: :mod:`~uwrctl_pin.locomotion.standing`).
         envelope: (b1, b2, b3) of a(t) = b1 exp(-b2 t) + b3 (46) on every joint [rad, 1/s,
             rad].
         switching: The laws' switching term (``sign``, ``tanh``, ``sat``; None: each law's
@@ -228,7 +228,7 @@ class RobotWalkScenario:
         substeps: RK4 steps of the plant per control tick.
         feedforward: ``planned`` (the plan's stance torques) or ``none``.
         landing: Find each landing's height online where the drifted body puts the foot
-            (:class:`~uwrctl_pin.walking.landing.LandingCorrection`).
+            (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`).
         faults: Faults per leg.
         targets: What the walk is judged by.
         log_every: Log one row every this many ticks.
@@ -513,7 +513,7 @@ class WalkOutcome:
 
     Attributes:
         scenario: What was run.
-        run: The record (:class:`~uwrctl_pin.walking.robot_loop.RobotRun`).
+        run: The record (:class:`~uwrctl_pin.locomotion.loop.RobotRun`).
         metrics: The walk's metrics (JSON-ready), clearance included.
         success: Every target met.
         reasons: The targets missed (:class:`FailureReason`), first the decisive one.
@@ -531,7 +531,7 @@ def scenario_robot(scenario: RobotWalkScenario) -> Robot:
 
     By name (the bundled crab, another bundled robot, a legged example-robot-data robot:
     :func:`~uwrctl_pin.robot.bundled.robot_by_name`) or a URDF path; its standing angles
-    its own when they stand, else derived (:func:`~uwrctl_pin.walking.standing.stand_robot`),
+    its own when they stand, else derived (:func:`~uwrctl_pin.locomotion.standing.stand_robot`),
     with the scenario's ``standing`` on top.
     """
     if scenario.robot in CRAB_ROBOT_NAMES:

@@ -1,4 +1,4 @@
-"""Compiled arithmetic of the closed loop: references, actuators (2), log.
+"""Compiled arithmetic of the closed loop: references, tables, actuators (2), log.
 
 See :mod:`uwrctl_pin._kernels`.
 """
@@ -10,8 +10,8 @@ from enum import IntEnum
 
 from .._kernels import jit
 
-__all__ = ["sinusoid", "hermite_table", "actuate_and_log", "exponential_table", "LOG_ROWS",
-           "LogRow", "CLIPPED", "LEFT_ENVELOPE"]
+__all__ = ["sinusoid", "hermite_table", "lerp_table", "actuate_and_log", "exponential_table",
+           "LOG_ROWS", "LogRow", "CLIPPED", "LEFT_ENVELOPE"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
@@ -75,6 +75,32 @@ def hermite_table(t, start, period, times, coeffs, q, v, a):  # pragma: no cover
         q[i] = ((((c5 * tau + c4) * tau + c3) * tau + c2) * tau + c1) * tau + c0
         v[i] = ((((5 * c5 * tau + 4 * c4) * tau + 3 * c3) * tau + 2 * c2) * tau + c1) / h
         a[i] = (((20 * c5 * tau + 12 * c4) * tau + 6 * c3) * tau + 2 * c2) / (h * h)
+
+
+@jit
+def lerp_table(t, times, values, out):  # pragma: no cover - numba
+    """Linear interpolation of the rows ``values`` (n, m) at t, clamped to the table.
+
+    The walk plan's feed-forward look-up (:class:`~uwrctl_pin.locomotion.plan.WalkPlan`),
+    here so that the robot engine's ticks run it too.
+    """
+    n = times.shape[0]
+    if t <= times[0]:
+        out[:] = values[0]
+        return
+    if t >= times[n - 1]:
+        out[:] = values[n - 1]
+        return
+    lo, hi = 0, n - 2
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if times[mid] <= t:
+            lo = mid
+        else:
+            hi = mid - 1
+    s = (t - times[lo]) / (times[lo + 1] - times[lo])
+    for i in range(out.shape[0]):
+        out[i] = (1.0 - s) * values[lo, i] + s * values[lo + 1, i]
 
 
 #: Flags returned by :func:`actuate_and_log`.

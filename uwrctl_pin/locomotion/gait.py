@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import GaitError
 from ..robot.robot import Robot
-from .path import MAX_GAIT_PERIOD
+from ..walking.path import MAX_GAIT_PERIOD
 
 __all__ = ["GaitPattern", "RobotGait", "GaitSchedule", "leg_sides", "neighbour_pairs",
            "phase_offsets", "standing_height", "support_margin", "hull_edges",

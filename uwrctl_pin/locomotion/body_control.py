@@ -58,8 +58,8 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..robot.robot import Robot
+from ..sim.kernels import lerp_table
 from .body_forces import DEFAULT_FACETS, ForceDistribution, distribute_forces
-from .robot_plan import lerp_table
 
 #: Step of the plan's tabulated body motion and load weights [s].
 TABLE_STEP = 1e-3

@@ -41,9 +41,9 @@ import numpy as np
 
 from ..exceptions import JointSelectionError, ShapeError, WorkspaceError
 from ..robot.robot import Robot
-from .foot import foot_task_basis, hip_origin, leg_with_foot
-from .ik import FootIK
-from .stance import DEPTH_FRACTIONS, MIN_CONDITIONING, JointBox, check_posture, leg_length
+from ..walking.foot import foot_task_basis, hip_origin, leg_with_foot
+from ..walking.ik import FootIK
+from ..walking.stance import DEPTH_FRACTIONS, MIN_CONDITIONING, JointBox, check_posture, leg_length
 
 __all__ = ["StandingCheck", "stands", "derive_standing", "standing_angles", "stand_robot",
            "standing_overrides", "OUTWARD_SHARES", "MIN_DEPTH_SHARE", "LEVEL_TOLERANCE"]

@@ -1,6 +1,6 @@
 """Footholds found again online: each landing's height where the drifted body puts the foot.
 
-A walk plan (:mod:`.robot_plan`) is computed before the run for the planned body path. In
+A walk plan (:mod:`.plan`) is computed before the run for the planned body path. In
 a current the body drifts from that path (its feet slip a little at every stance), and a
 rigid planar drift moves every future foothold with it: in the body frame the legs' foot
 targets do not change, but the seabed under the drifted footholds is not at the planned
@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from ..effects.terrain import Terrain
 from ..robot.robot import Robot
-from .robot_plan import WalkPlan
+from .plan import WalkPlan
 
 __all__ = ["LandingCorrection"]
 

@@ -1,11 +1,11 @@
 """A plan that holds a posture: the robot standing still on its feet.
 
-:class:`HoldPlan` has the shape of a walk plan (:class:`~.robot_loop.RobotPlan`): one
+:class:`HoldPlan` has the shape of a walk plan (:class:`~.loop.RobotPlan`): one
 constant joint reference per leg (the standing angles), every foot in stance, the body's
 planned pose where it starts, and as feed-forward the static stance torques less the legs'
 own gravity (the weight shared by all feet, less the water's buoyancy when a plant in
 water is given: what each leg's fixed-base model lacks). It is the
-first case of :func:`~.robot_loop.simulate_robot` and the benchmark of a robot standing in
+first case of :func:`~.loop.simulate_robot` and the benchmark of a robot standing in
 a current (``benchmarks/robot_closed_loop.py``).
 """
 
@@ -84,7 +84,7 @@ class HoldPlan:
     def feedforward_form(self) -> dict[str, np.ndarray] | None:
         """The feed-forward as a one-row table for a compiled engine, or None.
 
-        ``{"times", "values"}`` as :meth:`~.robot_plan.WalkPlan.feedforward_form`'s; None for
+        ``{"times", "values"}`` as :meth:`~.plan.WalkPlan.feedforward_form`'s; None for
         a subclass that overrides :meth:`feedforward_into`.
         """
         if type(self).feedforward_into is not HoldPlan.feedforward_into:

@@ -70,16 +70,16 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .._kernels import jit
 from ..effects.terrain import Terrain
 from ..exceptions import GaitError, ParameterError, WorkspaceError
 from ..limits import MAX_WALK_NODES, MIN_SWING_TICKS
 from ..robot.robot import Robot
+from ..sim.kernels import lerp_table
 from ..sim.references import Reference
-from .ik import FootIK
-from .reference import hermite_coefficients, hermite_table
-from .robot_gait import GaitSchedule, RobotGait, hull_edges, support_margin
-from .stance import MIN_CONDITIONING
+from ..walking.ik import FootIK
+from ..walking.reference import hermite_coefficients, hermite_table
+from ..walking.stance import MIN_CONDITIONING
+from .gait import GaitSchedule, RobotGait, hull_edges, support_margin
 from .standing import standing_angles
 
 __all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
@@ -489,28 +489,6 @@ class WalkReference(Reference):
 
     def __repr__(self) -> str:
         return f"WalkReference(leg={self.leg!r}, nodes={self.times.size})"
-
-
-@jit
-def lerp_table(t, times, values, out):  # pragma: no cover - numba
-    """Linear interpolation of the rows ``values`` (n, m) at t, clamped to the table."""
-    n = times.shape[0]
-    if t <= times[0]:
-        out[:] = values[0]
-        return
-    if t >= times[n - 1]:
-        out[:] = values[n - 1]
-        return
-    lo, hi = 0, n - 2
-    while lo < hi:
-        mid = (lo + hi + 1) // 2
-        if times[mid] <= t:
-            lo = mid
-        else:
-            hi = mid - 1
-    s = (t - times[lo]) / (times[lo + 1] - times[lo])
-    for i in range(out.shape[0]):
-        out[i] = (1.0 - s) * values[lo, i] + s * values[lo + 1, i]
 
 
 def _yaw_frame(d: np.ndarray, dd: np.ndarray, ddd: np.ndarray, psi: np.ndarray,

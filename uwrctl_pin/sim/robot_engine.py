@@ -1,4 +1,4 @@
-"""The compiled engine of :func:`~uwrctl_pin.walking.robot_loop.simulate_robot`.
+"""The compiled engine of :func:`~uwrctl_pin.locomotion.loop.simulate_robot`.
 
 The leg engine's construction (:mod:`uwrctl_pin.sim.engine`) on the whole robot: one
 segment per leg, each with its controller's own tick kernel and the model tables of its own
@@ -6,21 +6,21 @@ fixed-base leg (:func:`~uwrctl_pin.sim.engine.controller_segment`), on the leg's
 the robot's joints, and the floating-base plant's compiled step
 (:meth:`~uwrctl_pin.plants.robot_plant.RobotPlant.kernel_form`) on its own arrays. All the
 ticks between two Python events run in one call of
-:func:`~uwrctl_pin.walking.robot_engine_kernels.robot_ticks`; the events are the fault
+:func:`~uwrctl_pin.sim.robot_engine_kernels.robot_ticks`; the events are the fault
 tables' chunks (1 000 ticks, as the Python loop tabulates them), a joint's lock (its brake's
 gains are found from the state at its onset), the progress reports and the landing
 correction's two Python parts: at a leg's liftoff the landing height where the drifted body
 puts the foot (the plan's body pose, the terrain map), and a leg's column J^+ e_z when due
 (every 10 ms of an active offset: Pinocchio's frame Jacobian, numpy's solve), each by the
-:class:`~uwrctl_pin.walking.landing.LandingCorrection`'s own method.
+:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s own method.
 
 A run has a compiled form when every part has one: each leg's controller (a built-in class
 itself), its envelope (the exponential bound (46)) and its reference (a walk's
-:class:`~uwrctl_pin.walking.robot_plan.WalkReference` or a
+:class:`~uwrctl_pin.locomotion.plan.WalkReference` or a
 :class:`~uwrctl_pin.sim.references.ConstantReference`, neither subclassed), the plan's
-feed-forward (``feedforward_form``: :class:`~uwrctl_pin.walking.robot_plan.WalkPlan`,
-:class:`~uwrctl_pin.walking.hold.HoldPlan`), the landing correction if any (a
-:class:`~uwrctl_pin.walking.landing.LandingCorrection`, not subclassed), and
+feed-forward (``feedforward_form``: :class:`~uwrctl_pin.locomotion.plan.WalkPlan`,
+:class:`~uwrctl_pin.locomotion.hold.HoldPlan`), the landing correction if any (a
+:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`, not subclassed), and
 a :class:`~uwrctl_pin.plants.robot_plant.RobotPlant` (not subclassed, under a constant
 current) whose joints are the robot's, one coordinate each, at ``q[7:]``, ``v[6:]``.
 Faults (2) are tabulated (always compiled); locked joints are compiled.
@@ -39,10 +39,10 @@ from ..control.base import Controller
 from ..exceptions import BoundViolationError, EngineUnavailableError, SimulationError
 from ..limits import MAX_COMPILED_LEGS
 from ..plants.robot_plant import RobotPlant
-from ..sim.engine import controller_segment, refusal
-from ..sim.faults import FaultModel
-from ..sim.references import Reference
 from . import robot_engine_kernels as rek
+from .engine import controller_segment, refusal
+from .faults import FaultModel
+from .references import Reference
 
 __all__ = ["CompiledRobot", "compiled_robot", "RobotTicks", "run_robot_ticks", "lock_tick",
            "CHUNK"]
@@ -65,7 +65,7 @@ class CompiledRobot:
         feed_times, feed_values: The plan's feed-forward table (unused when off).
         plant: The plant's arrays (:meth:`RobotPlant.kernel_form`).
         landing: The landing correction and its state
-            (:meth:`~uwrctl_pin.walking.landing.LandingCorrection.kernel_form`), or None.
+            (:meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form`), or None.
     """
 
     segments: np.ndarray

@@ -17,7 +17,7 @@ not need the envelope (ASMC, AFTSMC, the computed-torque PD) run on and their en
 measured: ``RobotRun.kept`` says whether every |e_i| < a_i(t) at every tick.
 
 This loop is the reference implementation. When every part has a compiled form the same
-ticks run in :mod:`~uwrctl_pin.walking.robot_engine` instead (``engine="auto"``, the
+ticks run in :mod:`~uwrctl_pin.sim.robot_engine` instead (``engine="auto"``, the
 default; ``"compiled"`` names a part without one, ``"python"`` runs this loop): the same
 stages in the same order on the same arrays, bit for bit the same run where the
 controllers' model terms are the same (tests/test_robot_engine.py).
@@ -48,7 +48,7 @@ from ..robot.robot import Robot
 from ..sim.engine import Engine, as_engine
 from ..sim.faults import ActuatorFault, FaultModel
 from ..sim.references import Reference
-from .robot_engine import compiled_robot, run_robot_ticks
+from ..sim.robot_engine import compiled_robot, run_robot_ticks
 
 __all__ = ["Feedforward", "LockedJoint", "RobotPlan", "RobotRun", "leg_fault",
            "simulate_robot", "StopReason"]
@@ -72,7 +72,7 @@ class StopReason(enum.StrEnum):
 
 
 class RobotPlan(Protocol):
-    """What the loop needs of a walk plan (:class:`~uwrctl_pin.walking.robot_plan.WalkPlan`)."""
+    """What the loop needs of a walk plan (:class:`~uwrctl_pin.locomotion.plan.WalkPlan`)."""
 
     @property
     def legs(self) -> tuple[str, ...]:
@@ -304,7 +304,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         progress: Called with the simulated time now and then (a progress bar).
         engine: Which engine runs the ticks (:class:`~uwrctl_pin.sim.engine.Engine` or its
             name): "auto" (the default) the compiled one
-            (:mod:`~uwrctl_pin.walking.robot_engine`: the same stages, logs, events and
+            (:mod:`~uwrctl_pin.sim.robot_engine`: the same stages, logs, events and
             margins) when every part has a compiled form, else this loop; "compiled" (an
             ``EngineUnavailableError`` naming the first part without one); "python".
             Recorded in ``run.info["engine"]``.

@@ -1,6 +1,6 @@
 """The whole robot's closed loop compiled (numba): ticks [start, stop) in one call.
 
-:func:`robot_ticks` runs the ticks of :func:`~uwrctl_pin.walking.robot_loop.simulate_robot`
+:func:`robot_ticks` runs the ticks of :func:`~uwrctl_pin.locomotion.loop.simulate_robot`
 with the same stages in the same order and the same arithmetic, for one controller per leg
 on the leg's slice of the robot's joints (``segments[c] = (kind, first, end)``, the leg
 engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
@@ -8,7 +8,7 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
 1. each leg's reference at t: a walk's quintic Hermite table
    (:func:`~uwrctl_pin.walking.reference.hermite_table`, t clamped to the plan) or a set
    point;
-   then the landing correction (:class:`~uwrctl_pin.walking.landing.LandingCorrection`'s
+   then the landing correction (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s
    ``update`` and ``apply``: each swing's offset blended in by a quintic smoothstep, the
    body's share, the references moved by J^+ e_z), whose two Python parts (the drifted
    landing at a liftoff, a leg's column J^+ e_z when due) end the call before the tick
@@ -19,7 +19,7 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
    mass_and_bias`) and its law's tick (:func:`~uwrctl_pin.sim.engine_kernels.
    controller_tick`); a tick that fails stops here, its status left for the caller;
 3. each leg's margin min_i (1 - |e_i| / a_i(t));
-4. the plan's feed-forward (:func:`~uwrctl_pin.walking.robot_plan.lerp_table`), the
+4. the plan's feed-forward (:func:`~uwrctl_pin.sim.kernels.lerp_table`), the
    effort limits, the actuator faults (2) ``rho(t) tau + tau_b(t)`` from their tables and
    the locked joints' brakes;
 5. a log row every ``log_every`` ticks (the state before the step, the contact forces of
@@ -37,9 +37,8 @@ from .._kernels import OK, inline, jit
 from ..control.law_kernels import Head, Row
 from ..control.performance_kernels import exponential_bound
 from ..plants.robot_kernel import robot_step
-from ..sim.engine_kernels import controller_tick, mass_and_bias
-from ..sim.kernels import hermite_table
-from .robot_plan import lerp_table
+from .engine_kernels import controller_tick, mass_and_bias
+from .kernels import hermite_table, lerp_table
 
 __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
            "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
@@ -194,7 +193,7 @@ def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_
     tuples); ``e_bounds``: per leg (3, p) b1, b2, b3 of (46). ``rho_table``, ``bias_table``:
     the faults (2) of ticks ``table_start ...``; ``brakes`` (k, BRAKE_WIDTH): the locked
     joints, applied in order. ``landing``: whether the landing correction runs, on its
-    state ``l_*`` (:meth:`~uwrctl_pin.walking.landing.LandingCorrection.kernel_form`;
+    state ``l_*`` (:meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form`;
     ``l_request`` (legs,) int64 says which legs a STOP_LIFTOFF or STOP_COLUMN is for).
     ``q`` ... ``cmean``: the plant's arrays in
     :func:`~uwrctl_pin.plants.robot_kernel.robot_step`'s order, ``slip`` its feet's slip.
