@@ -213,6 +213,19 @@ class RobotTicks:
     locks: list[str]
 
 
+@dataclass
+class _Records:
+    """The arguments of :func:`~.robot_engine_kernels.robot_ticks` (its records)."""
+
+    controllers: rek.ControllerArrays
+    references: rek.References
+    actuation: rek.Actuation
+    landing: rek.Landing
+    plant: rek.PlantArrays
+    signals: rek.Signals
+    logs: rek.Logs
+
+
 def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int,
                     feedforward: bool, limits: np.ndarray, faults: FaultModel,
                     locks: Sequence[Any], on_lock: Callable[[Any, float],
@@ -227,7 +240,9 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     lowered in place; ``log``: the loop's log arrays (rows from 0 on; the foot positions
     and the plan's columns but the landing's body offset are left to the caller).
     ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
-    from the plant's state at its onset.
+    from the plant's state at its onset. The run's forms and these arrays are packed once
+    into the kernel's records (:class:`~.robot_engine_kernels.ControllerArrays`, ...); only
+    the actuation record changes between calls (a chunk's fault tables, a new brake).
 
     Raises:
         The failed controller's own exception when it is not a bound violation (as the
@@ -246,72 +261,67 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     request = np.zeros(n_legs, dtype=np.int64)
     if run.landing is not None:
         landing, lf = run.landing
-        state = (lf["liftoff"], lf["touchdown"], lf["held"], lf["target"], lf["offset"],
-                 lf["offset_rate"], lf["offset_acc"], lf["swing"], lf["next"], lf["scalars"],
-                 lf["columns"], lf["column_time"], lf["recompute"])
+        state = rek.Landing(True, request=request, **{
+            name: lf[name] for name in rek.Landing._fields if name not in ("on", "request")})
     else:  # unused arrays of the same types (one compiled specialization)
         landing, lf = None, {}
-        state = (run.ref_times, run.ref_times, np.zeros(n_legs), np.zeros(n_legs),
-                 np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
-                 np.zeros(n_legs, dtype=np.int64), np.zeros(n_legs, dtype=np.int64),
-                 np.zeros(rek.LANDING_WIDTH), np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0)
+        state = rek.Landing(False, run.ref_times, run.ref_times, np.zeros(n_legs),
+                            np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
+                            np.zeros(n_legs), np.zeros(n_legs, dtype=np.int64),
+                            np.zeros(n_legs, dtype=np.int64), np.zeros(rek.LANDING_WIDTH),
+                            np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0, request)
+    records = _Records(
+        controllers=rek.ControllerArrays(run.segments, *run.lists),
+        references=rek.References(run.ref_kind, run.ref_scalars, run.ref_times,
+                                  run.ref_coeffs, run.bounds),
+        actuation=rek.Actuation(feedforward, run.feed_times, run.feed_values, limits,
+                                np.zeros((0, nj)), np.zeros((0, nj)), -1, brakes),
+        landing=state,
+        plant=rek.PlantArrays(**{name: run.plant[name] for name in rek.PlantArrays._fields}),
+        signals=rek.Signals(**{name: s[name] for name in rek.Signals._fields[:-2]}, gap=gap,
+                            margin=margin),
+        logs=rek.Logs(foot_rows, log["t"], log["q"], log["v"], log["tau_command"], log["tau"],
+                      log["q_d"], log["v_d"], log["bound"], log["foot_force"],
+                      log["body_plan"]))
     try:
-        return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
-                      s, margin, foot_rows, log, progress, gap, out, brakes, reached,
-                      landing, state, request)
+        return _ticks(run, steps, dt, log_every, faults, pending, on_lock, s, log, progress,
+                      out, reached, landing, records)
     finally:
         if landing is not None:  # the object's scalars and columns are the engine's again
             landing.restore(lf["scalars"], lf["columns"])
 
 
-def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforward: bool,
-           limits: np.ndarray, faults: FaultModel, pending: list[tuple[int, Any]],
+def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, faults: FaultModel,
+           pending: list[tuple[int, Any]],
            on_lock: Callable[[Any, float], tuple[tuple[float, ...], str]],
-           s: Mapping[str, np.ndarray], margin: np.ndarray, foot_rows: np.ndarray,
-           log: Mapping[str, np.ndarray], progress: Callable[[float], None] | None,
-           gap: np.ndarray, out: np.ndarray, brakes: np.ndarray,
-           reached: list[tuple[int, str]], landing: Any, state: tuple[Any, ...],
-           request: np.ndarray) -> RobotTicks:
-    """The chunks of :func:`run_robot_ticks` (its arguments, its scratch)."""
-    p = run.plant
-    (c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model,
-     c_M, c_bias) = run.lists
-    nj = s["q_d"].shape[0]
+           s: Mapping[str, np.ndarray], log: Mapping[str, np.ndarray],
+           progress: Callable[[float], None] | None, out: np.ndarray,
+           reached: list[tuple[int, str]], landing: Any, records: _Records) -> RobotTicks:
+    """The chunks of :func:`run_robot_ticks` (its arguments, its scratch, the records)."""
     names = tuple(landing.legs) if landing is not None else ()
-    (l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next, l_scalars,
-     l_columns, l_column_time, l_recompute) = state
-    rho_table = bias_table = np.zeros((0, nj))
-    table_start = -1
     n = 0
     while n < steps:
         base = (n // CHUNK) * CHUNK
-        if base != table_start:
+        actuation = records.actuation
+        if base != actuation.table_start:
             rho_table, bias_table = faults.tabulate(np.arange(base, min(base + CHUNK, steps))
                                                     * dt)
-            table_start = base
+            actuation = actuation._replace(rho_table=rho_table, bias_table=bias_table,
+                                           table_start=base)
         while pending and pending[0][0] <= n:
             tick, lock = pending.pop(0)
             brake, text = on_lock(lock, tick * dt)
-            brakes = np.vstack([brakes, np.array(brake, dtype=float)[None, :]])
+            actuation = actuation._replace(brakes=np.vstack(
+                [actuation.brakes, np.array(brake, dtype=float)[None, :]]))
             reached.append((tick, text))
+        records.actuation = actuation
         end = min(base + CHUNK, steps)
         if pending:
             end = min(end, pending[0][0])
         before = int(out[rek.OUT_ROW])
-        done = rek.robot_ticks(
-            n, end, dt, log_every, run.segments, c_params, c_fuzzy, c_W, c_work, c_kp, c_kd,
-            c_tables, c_consts, c_gravity, c_model, c_M, c_bias, run.ref_kind,
-            run.ref_scalars, run.ref_times, run.ref_coeffs, run.bounds, feedforward,
-            run.feed_times, run.feed_values, limits, rho_table, bias_table, table_start,
-            brakes, landing is not None, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc,
-            l_swing, l_next, l_scalars, l_columns, l_column_time, l_recompute, request, p["q"],
-            p["v"], p["tau"], p["substeps"], p["tables"], p["consts"],
-            p["env"], p["work"], p["contacts"], p["points"], p["law"], p["hf_meta"],
-            p["heights"], p["scratch"], p["cout"], p["parts"], p["st"], p["cmean"],
-            p["slip"], s["q_d"], s["v_d"], s["a_d"], s["a_now"], s["da_now"], s["command"],
-            s["feed"], s["applied"], gap, margin, foot_rows, log["t"], log["q"], log["v"],
-            log["tau_command"], log["tau"], log["q_d"], log["v_d"], log["bound"],
-            log["foot_force"], log["body_plan"], out)
+        done = rek.robot_ticks(n, end, dt, log_every, records.controllers, records.references,
+                               actuation, records.landing, records.plant, records.signals,
+                               records.logs, out)
         rows = int(out[rek.OUT_ROW])
         if progress is not None:
             for r in range(before + 1, rows + 1):
@@ -322,7 +332,8 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
             n = end
             continue
         if stop in (rek.STOP_LIFTOFF, rek.STOP_COLUMN):
-            _landing_event(landing, names, stop, done * dt, state, request, run, s, p["q"])
+            _landing_event(landing, names, stop, done * dt, records.landing, run, s,
+                           run.plant["q"])
             out[rek.OUT_STOP] = rek.STOP_NONE
             n = done  # the same tick again, its Python part done
             continue
@@ -341,14 +352,15 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
 
 
 def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
-                   state: tuple[Any, ...], request: np.ndarray, run: CompiledRobot,
-                   signals: Mapping[str, np.ndarray], q: np.ndarray) -> None:
+                   state: rek.Landing, run: CompiledRobot, signals: Mapping[str, np.ndarray],
+                   q: np.ndarray) -> None:
     """The landing correction's Python part of a tick, as its ``update``/``apply`` do it.
 
     At a liftoff: the leg's held offset, its drifted landing's target and the swing. Where a
     column is due: J^+ e_z at the leg's references (not yet moved at this tick) and its time.
     """
-    (_, _, held, target, offset, _, _, swing, _, _, columns, column_time, _) = state
+    held, target, offset, swing = state.held, state.target, state.offset, state.swing
+    columns, column_time, request = state.columns, state.column_time, state.request
     for i, name in enumerate(names):
         if stop == rek.STOP_LIFTOFF and request[i] >= 0:
             k = int(request[i])

@@ -6,7 +6,7 @@ on the leg's slice of the robot's joints (``segments[c] = (kind, first, end)``, 
 engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
 
 1. each leg's reference at t: a walk's quintic Hermite table
-   (:func:`~uwrctl_pin.walking.reference.hermite_table`, t clamped to the plan) or a set
+   (:func:`~uwrctl_pin.sim.kernels.hermite_table`, t clamped to the plan) or a set
    point;
    then the landing correction (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s
    ``update`` and ``apply``: each swing's offset blended in by a quintic smoothstep, the
@@ -29,9 +29,19 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
 
 The robot's joints sit at ``q[7:]`` and ``v[6:]`` of the free-flyer state (one coordinate
 per joint; the Python side refuses any other layout).
+
+Its arguments come in records (named tuples, which numba passes as structs of their fields:
+the same arrays, unpacked at the top of the call, so the arithmetic is the one of the long
+argument list it replaced): :class:`ControllerArrays`, :class:`References`,
+:class:`Actuation`, :class:`Landing`, :class:`PlantArrays`, :class:`Signals` and
+:class:`Logs`, each with the fields of the stage that reads it.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
 
 from .._kernels import OK, inline, jit
 from ..control.law_kernels import Head, Row
@@ -43,7 +53,8 @@ from .kernels import hermite_table, lerp_table
 __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
            "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
            "OUT_WIDTH", "BRAKE_WIDTH", "LANDING_BODY", "LANDING_RATE", "LANDING_ACC",
-           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "landing_liftoffs",
+           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "ControllerArrays", "References",
+           "Actuation", "Landing", "PlantArrays", "Signals", "Logs", "landing_liftoffs",
            "landing_update", "landing_columns_due", "landing_apply", "robot_ticks"]
 
 #: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
@@ -61,6 +72,151 @@ BRAKE_WIDTH = 5
 #: so that it is libm's pow as in Python (a constant 2 would be compiled to a product).
 LANDING_BODY, LANDING_RATE, LANDING_ACC, LANDING_ACTIVE, LANDING_TWO = 0, 1, 2, 3, 4
 LANDING_WIDTH = 5
+
+
+class ControllerArrays(NamedTuple):
+    """Each leg's controller: its segment and its arrays.
+
+    ``segments`` (legs, 3) int64: kind, first and end joint; then per leg (tuples indexed by
+    leg) the arrays of :func:`~uwrctl_pin.sim.engine.controller_segment`, in its order.
+    """
+
+    segments: np.ndarray
+    params: tuple[np.ndarray, ...]
+    fuzzy: tuple[np.ndarray, ...]
+    W: tuple[np.ndarray, ...]
+    work: tuple[np.ndarray, ...]
+    kp: tuple[np.ndarray, ...]
+    kd: tuple[np.ndarray, ...]
+    tables: tuple[np.ndarray, ...]
+    consts: tuple[np.ndarray, ...]
+    gravity: tuple[np.ndarray, ...]
+    model: tuple[np.ndarray, ...]
+    M: tuple[np.ndarray, ...]
+    bias: tuple[np.ndarray, ...]
+
+
+class References(NamedTuple):
+    """Each leg's reference and envelope.
+
+    ``kind`` (legs,) REF_*; ``scalars`` (legs, 3): start, end and the non-wrapping period of
+    a Hermite table; ``times``, ``coeffs``: its nodes and pieces (per-leg tuples; a set
+    point is ``coeffs[c][0, 0]``); ``bounds``: per leg (3, p) b1, b2, b3 of (46).
+    """
+
+    kind: np.ndarray
+    scalars: np.ndarray
+    times: tuple[np.ndarray, ...]
+    coeffs: tuple[np.ndarray, ...]
+    bounds: tuple[np.ndarray, ...]
+
+
+class Actuation(NamedTuple):
+    """From the laws' torques to the applied ones.
+
+    The plan's feed-forward table (read when ``feed_on``), the effort limits (joints,), the
+    faults (2) of ticks ``table_start ...`` (``rho_table``, ``bias_table``) and the locked
+    joints' brakes (k, BRAKE_WIDTH), applied in order.
+    """
+
+    feed_on: bool
+    feed_times: np.ndarray
+    feed_values: np.ndarray
+    limits: np.ndarray
+    rho_table: np.ndarray
+    bias_table: np.ndarray
+    table_start: int
+    brakes: np.ndarray
+
+
+class Landing(NamedTuple):
+    """The landing correction: whether it runs (``on``) and its state.
+
+    The arrays of :meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form` by
+    their names; ``request`` (legs,) int64 says which legs a STOP_LIFTOFF or STOP_COLUMN is
+    for.
+    """
+
+    on: bool
+    liftoff: tuple[np.ndarray, ...]
+    touchdown: tuple[np.ndarray, ...]
+    held: np.ndarray
+    target: np.ndarray
+    offset: np.ndarray
+    offset_rate: np.ndarray
+    offset_acc: np.ndarray
+    swing: np.ndarray
+    next: np.ndarray
+    scalars: np.ndarray
+    columns: np.ndarray
+    column_time: np.ndarray
+    recompute: float
+    request: np.ndarray
+
+
+class PlantArrays(NamedTuple):
+    """The plant's arrays, stepped in place.
+
+    :meth:`~uwrctl_pin.plants.robot_plant.RobotPlant.kernel_form`'s, by its names, in
+    :func:`~uwrctl_pin.plants.robot_kernel.robot_step`'s order, then its feet's slip.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    substeps: int
+    tables: np.ndarray
+    consts: np.ndarray
+    env: np.ndarray
+    work: np.ndarray
+    contacts: np.ndarray
+    points: np.ndarray
+    law: np.ndarray
+    hf_meta: np.ndarray
+    heights: np.ndarray
+    scratch: np.ndarray
+    cout: np.ndarray
+    parts: np.ndarray
+    st: np.ndarray
+    cmean: np.ndarray
+    slip: np.ndarray
+
+
+class Signals(NamedTuple):
+    """The loop's joint vectors, advanced in place each tick, and the legs' margins.
+
+    ``gap`` is scratch; ``margin`` (legs,) is lowered in place.
+    """
+
+    q_d: np.ndarray
+    v_d: np.ndarray
+    a_d: np.ndarray
+    a_now: np.ndarray
+    da_now: np.ndarray
+    command: np.ndarray
+    feed: np.ndarray
+    applied: np.ndarray
+    gap: np.ndarray
+    margin: np.ndarray
+
+
+class Logs(NamedTuple):
+    """The log arrays, written from row ``out[OUT_ROW]`` on.
+
+    ``foot_rows``: the plant's contact rows of the logged feet (``force``'s second axis).
+    """
+
+    foot_rows: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    command: np.ndarray
+    tau: np.ndarray
+    q_d: np.ndarray
+    v_d: np.ndarray
+    bound: np.ndarray
+    force: np.ndarray
+    body: np.ndarray
 
 
 @jit
@@ -176,32 +332,30 @@ def landing_apply(segments, offset, rate, acc, scalars, columns, q_d, v_d,
 
 
 @jit
-def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_work, c_kp,
-                c_kd, c_tables, c_consts, c_gravity, c_model, c_M, c_bias, r_kind, r_scalars,
-                r_times, r_coeffs, e_bounds, feed_on, ff_times, ff_values, limits, rho_table,
-                bias_table, table_start, brakes, landing, l_lo, l_td, l_held, l_target,
-                l_offset, l_rate, l_acc, l_swing, l_next, l_scalars, l_columns,
-                l_column_time, l_recompute, l_request, q, v, tau, substeps, tables, consts, env,
-                work, contacts, points, law, hf_meta, heights, scratch, cout, parts, st,
-                cmean, slip, q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap,
-                margin, foot_rows, log_t, log_q, log_v, log_command, log_tau, log_q_d,
-                log_v_d, log_bound, log_force, log_body, out):  # pragma: no cover - numba
+def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, landing,
+                plant, signals, logs, out):  # pragma: no cover - numba
     """Ticks [start, stop) of the robot's loop; returns the tick it stopped at (or ``stop``).
 
-    ``r_kind`` (legs,) REF_*; ``r_scalars`` (legs, 3): start, end and the non-wrapping
-    period of a Hermite table; ``r_times``, ``r_coeffs``: its nodes and pieces (per-leg
-    tuples); ``e_bounds``: per leg (3, p) b1, b2, b3 of (46). ``rho_table``, ``bias_table``:
-    the faults (2) of ticks ``table_start ...``; ``brakes`` (k, BRAKE_WIDTH): the locked
-    joints, applied in order. ``landing``: whether the landing correction runs, on its
-    state ``l_*`` (:meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form`;
-    ``l_request`` (legs,) int64 says which legs a STOP_LIFTOFF or STOP_COLUMN is for).
-    ``q`` ... ``cmean``: the plant's arrays in
-    :func:`~uwrctl_pin.plants.robot_kernel.robot_step`'s order, ``slip`` its feet's slip.
-    ``margin`` (legs,) is lowered in place; the log arrays get rows from ``out[OUT_ROW]``
-    on. A controller's failure leaves ``out[OUT_STOP] = STOP_CONTROLLER`` with the leg and
-    its status (the legs before it have run their tick, as in the Python loop); a
-    non-finite plant state ``STOP_PLANT``, after the tick's log.
+    The records (:class:`ControllerArrays`, :class:`References`, :class:`Actuation`,
+    :class:`Landing`, :class:`PlantArrays`, :class:`Signals`, :class:`Logs`) are unpacked
+    here, in their fields' order. ``signals.margin`` is lowered in place; the log arrays
+    get rows from ``out[OUT_ROW]`` on. A controller's failure leaves
+    ``out[OUT_STOP] = STOP_CONTROLLER`` with the leg and its status (the legs before it have
+    run their tick, as in the Python loop); a non-finite plant state ``STOP_PLANT``, after
+    the tick's log.
     """
+    (segments, c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity,
+     c_model, c_M, c_bias) = controllers
+    r_kind, r_scalars, r_times, r_coeffs, e_bounds = references
+    (feed_on, ff_times, ff_values, limits, rho_table, bias_table, table_start,
+     brakes) = actuation
+    (landing_on, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next,
+     l_scalars, l_columns, l_column_time, l_recompute, l_request) = landing
+    (q, v, tau, substeps, tables, consts, env, work, contacts, points, law, hf_meta, heights,
+     scratch, cout, parts, st, cmean, slip) = plant
+    q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
+    (foot_rows, log_t, log_q, log_v, log_command, log_tau, log_q_d, log_v_d, log_bound,
+     log_force, log_body) = logs
     nj = q_d.shape[0]
     nq = q.shape[0]
     nv = v.shape[0]
@@ -225,7 +379,7 @@ def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_
                 s = high if high < s else s
                 hermite_table(s, low, r_scalars[c, 2], r_times[c], r_coeffs[c],
                               q_d[first:end], v_d[first:end], a_d[first:end])
-        if landing:
+        if landing_on:
             # Python's parts first, before anything of this tick changes: the caller does
             # them and runs the tick again (the references are functions of t).
             if landing_liftoffs(t, l_lo, l_td, l_swing, l_next, l_request):
@@ -315,7 +469,7 @@ def robot_ticks(start, stop, dt, log_every, segments, c_params, c_fuzzy, c_W, c_
             for c in range(foot_rows.shape[0]):
                 for r in range(3):
                     log_force[row, c, r] = cout[foot_rows[c], r]
-            log_body[row, 2] = l_scalars[LANDING_BODY] if landing else 0.0
+            log_body[row, 2] = l_scalars[LANDING_BODY] if landing_on else 0.0
             row += 1
         # 6. the plant
         for i in range(nj):
