@@ -215,11 +215,10 @@ class RobotTicks:
 
 @dataclass
 class _Records:
-    """The arguments of :func:`~.robot_engine_kernels.robot_ticks` (its records)."""
+    """The records of :func:`~.robot_engine_kernels.robot_ticks` that last the run."""
 
     controllers: rek.ControllerArrays
     references: rek.References
-    actuation: rek.Actuation
     landing: rek.Landing
     plant: rek.PlantArrays
     signals: rek.Signals
@@ -241,8 +240,8 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     and the plan's columns but the landing's body offset are left to the caller).
     ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
     from the plant's state at its onset. The run's forms and these arrays are packed once
-    into the kernel's records (:class:`~.robot_engine_kernels.ControllerArrays`, ...); only
-    the actuation record changes between calls (a chunk's fault tables, a new brake).
+    into the kernel's records (:class:`~.robot_engine_kernels.ControllerArrays`, ...); the
+    actuation record is made for each call (a chunk's fault tables, the brakes so far).
 
     Raises:
         The failed controller's own exception when it is not a bound violation (as the
@@ -253,7 +252,6 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     nj = s["q_d"].shape[0]
     gap = np.zeros(nj)
     out = np.zeros(rek.OUT_WIDTH, dtype=np.int64)
-    brakes = np.zeros((0, rek.BRAKE_WIDTH))
     pending = sorted(((lock_tick(lock.onset, dt), lock) for lock in locks),
                      key=lambda item: item[1].onset)  # stable: the Python loop's order
     reached: list[tuple[int, str]] = []
@@ -261,8 +259,7 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     request = np.zeros(n_legs, dtype=np.int64)
     if run.landing is not None:
         landing, lf = run.landing
-        state = rek.Landing(True, request=request, **{
-            name: lf[name] for name in rek.Landing._fields if name not in ("on", "request")})
+        state = rek.Landing(on=True, request=request, **lf)
     else:  # unused arrays of the same types (one compiled specialization)
         landing, lf = None, {}
         state = rek.Landing(False, run.ref_times, run.ref_times, np.zeros(n_legs),
@@ -274,51 +271,50 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
         controllers=rek.ControllerArrays(run.segments, *run.lists),
         references=rek.References(run.ref_kind, run.ref_scalars, run.ref_times,
                                   run.ref_coeffs, run.bounds),
-        actuation=rek.Actuation(feedforward, run.feed_times, run.feed_values, limits,
-                                np.zeros((0, nj)), np.zeros((0, nj)), -1, brakes),
         landing=state,
-        plant=rek.PlantArrays(**{name: run.plant[name] for name in rek.PlantArrays._fields}),
-        signals=rek.Signals(**{name: s[name] for name in rek.Signals._fields[:-2]}, gap=gap,
-                            margin=margin),
+        plant=rek.PlantArrays(**run.plant),
+        signals=rek.Signals(**s, gap=gap, margin=margin),
         logs=rek.Logs(foot_rows, log["t"], log["q"], log["v"], log["tau_command"], log["tau"],
                       log["q_d"], log["v_d"], log["bound"], log["foot_force"],
                       log["body_plan"]))
     try:
-        return _ticks(run, steps, dt, log_every, faults, pending, on_lock, s, log, progress,
-                      out, reached, landing, records)
+        return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
+                      s, log, progress, out, reached, landing, records)
     finally:
         if landing is not None:  # the object's scalars and columns are the engine's again
             landing.restore(lf["scalars"], lf["columns"])
 
 
-def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, faults: FaultModel,
-           pending: list[tuple[int, Any]],
+def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforward: bool,
+           limits: np.ndarray, faults: FaultModel, pending: list[tuple[int, Any]],
            on_lock: Callable[[Any, float], tuple[tuple[float, ...], str]],
            s: Mapping[str, np.ndarray], log: Mapping[str, np.ndarray],
            progress: Callable[[float], None] | None, out: np.ndarray,
            reached: list[tuple[int, str]], landing: Any, records: _Records) -> RobotTicks:
     """The chunks of :func:`run_robot_ticks` (its arguments, its scratch, the records)."""
+    nj = s["q_d"].shape[0]
     names = tuple(landing.legs) if landing is not None else ()
+    rho_table = bias_table = np.zeros((0, nj))
+    table_start = -1
+    brakes = np.zeros((0, rek.BRAKE_WIDTH))
     n = 0
     while n < steps:
         base = (n // CHUNK) * CHUNK
-        actuation = records.actuation
-        if base != actuation.table_start:
+        if base != table_start:
             rho_table, bias_table = faults.tabulate(np.arange(base, min(base + CHUNK, steps))
                                                     * dt)
-            actuation = actuation._replace(rho_table=rho_table, bias_table=bias_table,
-                                           table_start=base)
+            table_start = base
         while pending and pending[0][0] <= n:
             tick, lock = pending.pop(0)
             brake, text = on_lock(lock, tick * dt)
-            actuation = actuation._replace(brakes=np.vstack(
-                [actuation.brakes, np.array(brake, dtype=float)[None, :]]))
+            brakes = np.vstack([brakes, np.array(brake, dtype=float)[None, :]])
             reached.append((tick, text))
-        records.actuation = actuation
         end = min(base + CHUNK, steps)
         if pending:
             end = min(end, pending[0][0])
         before = int(out[rek.OUT_ROW])
+        actuation = rek.Actuation(feedforward, run.feed_times, run.feed_values, limits,
+                                  rho_table, bias_table, table_start, brakes)
         done = rek.robot_ticks(n, end, dt, log_every, records.controllers, records.references,
                                actuation, records.landing, records.plant, records.signals,
                                records.logs, out)
