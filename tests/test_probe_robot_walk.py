@@ -14,13 +14,13 @@ import time
 import pytest
 
 from uwrctl_pin.exceptions import ScenarioError
+from uwrctl_pin.locomotion.loop import StopReason
 from uwrctl_pin.scenario.robot_walk import (
     MIN_JUDGED_DISTANCE,
     FailureReason,
     load_robot_scenario,
     run_robot_walk,
 )
-from uwrctl_pin.walking.robot_loop import StopReason
 
 
 def _walk(**changes):
@@ -33,7 +33,10 @@ def test_a_run_that_diverges_on_its_first_tick_is_a_diverged_result(cli, tmp_pat
     status, stdout, stderr = cli("walk", "crab-robot-walk", "--duration", "1.2", "--current",
                                  "1e6", "--no-replay", "--out", out)
     assert status == 1, stderr
-    assert "(diverged)" in stdout and "missed: diverged" in stdout and stderr == ""
+    assert "(diverged)" in stdout and "missed: diverged" in stdout
+    # the one line on stderr: 1e6 m/s is far beyond the robot's critical current
+    assert stderr.startswith("uwrctl: warning: the current 1e+06 m/s is beyond") \
+        and stderr.count("\n") == 1
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["stop"] == "diverged" and metrics["kept"] is False
 
@@ -84,11 +87,11 @@ def test_simulate_robot_refuses_a_dt_beyond_its_duration():
     from uwrctl_pin.control import NonsingularPPTSMC
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.exceptions import ParameterError
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.robot import crab_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     robot, terrain = crab_robot(geometry=False), FlatTerrain()
     plant = RobotPlant.from_robot(robot, terrain=terrain)
@@ -106,13 +109,13 @@ def _crab_run(continuous: bool, duration: float = 0.4):
     from uwrctl_pin.control import NonsingularPPTSMC
     from uwrctl_pin.control.performance import ExponentialPerformance
     from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.robot.bundled import CRAB_STANDING_ANGLES, bundled_robot_urdf
     from uwrctl_pin.robot.robot import load_robot
     from uwrctl_pin.scenario.robot_walk import ROBOT_GAINS
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     text = bundled_robot_urdf("crab_robot").read_text()
     if continuous:
@@ -157,9 +160,9 @@ def test_a_speed_no_leg_can_step_at_is_refused_at_once(cli, tmp_path):
 def test_a_step_frequency_no_leg_can_follow_is_refused_before_the_plan(period, needle):
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.exceptions import WorkspaceError
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.robot import crab_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     with pytest.raises(WorkspaceError) as caught:
         plan_walk(crab_robot(geometry=False), RobotGait(period=period), BodyCommand(),
@@ -191,12 +194,12 @@ def test_a_robot_of_many_legs_is_not_compiled_for_minutes():
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.exceptions import EngineUnavailableError
     from uwrctl_pin.limits import MAX_COMPILED_LEGS
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
     from uwrctl_pin.plants.robot_plant import RobotPlant
     from uwrctl_pin.robot.bundled import CRAB_STANDING_ANGLES, bundled_robot_urdf
     from uwrctl_pin.robot.robot import load_robot
-    from uwrctl_pin.walking.robot_gait import RobotGait
-    from uwrctl_pin.walking.robot_loop import simulate_robot
-    from uwrctl_pin.walking.robot_plan import BodyCommand, plan_walk
 
     text = bundled_robot_urdf("crab_robot").read_text()
     first, last = text.index("  <!-- leg L1 -->"), text.rindex("</robot>")

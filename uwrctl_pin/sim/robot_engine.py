@@ -1,4 +1,4 @@
-"""The compiled engine of :func:`~uwrctl_pin.walking.robot_loop.simulate_robot`.
+"""The compiled engine of :func:`~uwrctl_pin.locomotion.loop.simulate_robot`.
 
 The leg engine's construction (:mod:`uwrctl_pin.sim.engine`) on the whole robot: one
 segment per leg, each with its controller's own tick kernel and the model tables of its own
@@ -6,21 +6,21 @@ fixed-base leg (:func:`~uwrctl_pin.sim.engine.controller_segment`), on the leg's
 the robot's joints, and the floating-base plant's compiled step
 (:meth:`~uwrctl_pin.plants.robot_plant.RobotPlant.kernel_form`) on its own arrays. All the
 ticks between two Python events run in one call of
-:func:`~uwrctl_pin.walking.robot_engine_kernels.robot_ticks`; the events are the fault
+:func:`~uwrctl_pin.sim.robot_engine_kernels.robot_ticks`; the events are the fault
 tables' chunks (1 000 ticks, as the Python loop tabulates them), a joint's lock (its brake's
 gains are found from the state at its onset), the progress reports and the landing
 correction's two Python parts: at a leg's liftoff the landing height where the drifted body
 puts the foot (the plan's body pose, the terrain map), and a leg's column J^+ e_z when due
 (every 10 ms of an active offset: Pinocchio's frame Jacobian, numpy's solve), each by the
-:class:`~uwrctl_pin.walking.landing.LandingCorrection`'s own method.
+:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s own method.
 
 A run has a compiled form when every part has one: each leg's controller (a built-in class
 itself), its envelope (the exponential bound (46)) and its reference (a walk's
-:class:`~uwrctl_pin.walking.robot_plan.WalkReference` or a
+:class:`~uwrctl_pin.locomotion.plan.WalkReference` or a
 :class:`~uwrctl_pin.sim.references.ConstantReference`, neither subclassed), the plan's
-feed-forward (``feedforward_form``: :class:`~uwrctl_pin.walking.robot_plan.WalkPlan`,
-:class:`~uwrctl_pin.walking.hold.HoldPlan`), the landing correction if any (a
-:class:`~uwrctl_pin.walking.landing.LandingCorrection`, not subclassed), and
+feed-forward (``feedforward_form``: :class:`~uwrctl_pin.locomotion.plan.WalkPlan`,
+:class:`~uwrctl_pin.locomotion.hold.HoldPlan`), the landing correction if any (a
+:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`, not subclassed), and
 a :class:`~uwrctl_pin.plants.robot_plant.RobotPlant` (not subclassed, under a constant
 current) whose joints are the robot's, one coordinate each, at ``q[7:]``, ``v[6:]``.
 Faults (2) are tabulated (always compiled); locked joints are compiled.
@@ -39,10 +39,10 @@ from ..control.base import Controller
 from ..exceptions import BoundViolationError, EngineUnavailableError, SimulationError
 from ..limits import MAX_COMPILED_LEGS
 from ..plants.robot_plant import RobotPlant
-from ..sim.engine import controller_segment, refusal
-from ..sim.faults import FaultModel
-from ..sim.references import Reference
 from . import robot_engine_kernels as rek
+from .engine import controller_segment, refusal
+from .faults import FaultModel
+from .references import Reference
 
 __all__ = ["CompiledRobot", "compiled_robot", "RobotTicks", "run_robot_ticks", "lock_tick",
            "CHUNK"]
@@ -65,7 +65,7 @@ class CompiledRobot:
         feed_times, feed_values: The plan's feed-forward table (unused when off).
         plant: The plant's arrays (:meth:`RobotPlant.kernel_form`).
         landing: The landing correction and its state
-            (:meth:`~uwrctl_pin.walking.landing.LandingCorrection.kernel_form`), or None.
+            (:meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form`), or None.
     """
 
     segments: np.ndarray
@@ -213,6 +213,18 @@ class RobotTicks:
     locks: list[str]
 
 
+@dataclass
+class _Records:
+    """The records of :func:`~.robot_engine_kernels.robot_ticks` that last the run."""
+
+    controllers: rek.ControllerArrays
+    references: rek.References
+    landing: rek.Landing
+    plant: rek.PlantArrays
+    signals: rek.Signals
+    logs: rek.Logs
+
+
 def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int,
                     feedforward: bool, limits: np.ndarray, faults: FaultModel,
                     locks: Sequence[Any], on_lock: Callable[[Any, float],
@@ -227,7 +239,9 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     lowered in place; ``log``: the loop's log arrays (rows from 0 on; the foot positions
     and the plan's columns but the landing's body offset are left to the caller).
     ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
-    from the plant's state at its onset.
+    from the plant's state at its onset. The run's forms and these arrays are packed once
+    into the kernel's records (:class:`~.robot_engine_kernels.ControllerArrays`, ...); the
+    actuation record is made for each call (a chunk's fault tables, the brakes so far).
 
     Raises:
         The failed controller's own exception when it is not a bound violation (as the
@@ -238,7 +252,6 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     nj = s["q_d"].shape[0]
     gap = np.zeros(nj)
     out = np.zeros(rek.OUT_WIDTH, dtype=np.int64)
-    brakes = np.zeros((0, rek.BRAKE_WIDTH))
     pending = sorted(((lock_tick(lock.onset, dt), lock) for lock in locks),
                      key=lambda item: item[1].onset)  # stable: the Python loop's order
     reached: list[tuple[int, str]] = []
@@ -246,19 +259,27 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     request = np.zeros(n_legs, dtype=np.int64)
     if run.landing is not None:
         landing, lf = run.landing
-        state = (lf["liftoff"], lf["touchdown"], lf["held"], lf["target"], lf["offset"],
-                 lf["offset_rate"], lf["offset_acc"], lf["swing"], lf["next"], lf["scalars"],
-                 lf["columns"], lf["column_time"], lf["recompute"])
+        state = rek.Landing(on=True, request=request, **lf)
     else:  # unused arrays of the same types (one compiled specialization)
         landing, lf = None, {}
-        state = (run.ref_times, run.ref_times, np.zeros(n_legs), np.zeros(n_legs),
-                 np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
-                 np.zeros(n_legs, dtype=np.int64), np.zeros(n_legs, dtype=np.int64),
-                 np.zeros(rek.LANDING_WIDTH), np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0)
+        state = rek.Landing(False, run.ref_times, run.ref_times, np.zeros(n_legs),
+                            np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
+                            np.zeros(n_legs), np.zeros(n_legs, dtype=np.int64),
+                            np.zeros(n_legs, dtype=np.int64), np.zeros(rek.LANDING_WIDTH),
+                            np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0, request)
+    records = _Records(
+        controllers=rek.ControllerArrays(run.segments, *run.lists),
+        references=rek.References(run.ref_kind, run.ref_scalars, run.ref_times,
+                                  run.ref_coeffs, run.bounds),
+        landing=state,
+        plant=rek.PlantArrays(**run.plant),
+        signals=rek.Signals(**s, gap=gap, margin=margin),
+        logs=rek.Logs(foot_rows, log["t"], log["q"], log["v"], log["tau_command"], log["tau"],
+                      log["q_d"], log["v_d"], log["bound"], log["foot_force"],
+                      log["body_plan"]))
     try:
         return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
-                      s, margin, foot_rows, log, progress, gap, out, brakes, reached,
-                      landing, state, request)
+                      s, log, progress, out, reached, landing, records)
     finally:
         if landing is not None:  # the object's scalars and columns are the engine's again
             landing.restore(lf["scalars"], lf["columns"])
@@ -267,21 +288,15 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
 def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforward: bool,
            limits: np.ndarray, faults: FaultModel, pending: list[tuple[int, Any]],
            on_lock: Callable[[Any, float], tuple[tuple[float, ...], str]],
-           s: Mapping[str, np.ndarray], margin: np.ndarray, foot_rows: np.ndarray,
-           log: Mapping[str, np.ndarray], progress: Callable[[float], None] | None,
-           gap: np.ndarray, out: np.ndarray, brakes: np.ndarray,
-           reached: list[tuple[int, str]], landing: Any, state: tuple[Any, ...],
-           request: np.ndarray) -> RobotTicks:
-    """The chunks of :func:`run_robot_ticks` (its arguments, its scratch)."""
-    p = run.plant
-    (c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity, c_model,
-     c_M, c_bias) = run.lists
+           s: Mapping[str, np.ndarray], log: Mapping[str, np.ndarray],
+           progress: Callable[[float], None] | None, out: np.ndarray,
+           reached: list[tuple[int, str]], landing: Any, records: _Records) -> RobotTicks:
+    """The chunks of :func:`run_robot_ticks` (its arguments, its scratch, the records)."""
     nj = s["q_d"].shape[0]
     names = tuple(landing.legs) if landing is not None else ()
-    (l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next, l_scalars,
-     l_columns, l_column_time, l_recompute) = state
     rho_table = bias_table = np.zeros((0, nj))
     table_start = -1
+    brakes = np.zeros((0, rek.BRAKE_WIDTH))
     n = 0
     while n < steps:
         base = (n // CHUNK) * CHUNK
@@ -298,20 +313,11 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
         if pending:
             end = min(end, pending[0][0])
         before = int(out[rek.OUT_ROW])
-        done = rek.robot_ticks(
-            n, end, dt, log_every, run.segments, c_params, c_fuzzy, c_W, c_work, c_kp, c_kd,
-            c_tables, c_consts, c_gravity, c_model, c_M, c_bias, run.ref_kind,
-            run.ref_scalars, run.ref_times, run.ref_coeffs, run.bounds, feedforward,
-            run.feed_times, run.feed_values, limits, rho_table, bias_table, table_start,
-            brakes, landing is not None, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc,
-            l_swing, l_next, l_scalars, l_columns, l_column_time, l_recompute, request, p["q"],
-            p["v"], p["tau"], p["substeps"], p["tables"], p["consts"],
-            p["env"], p["work"], p["contacts"], p["points"], p["law"], p["hf_meta"],
-            p["heights"], p["scratch"], p["cout"], p["parts"], p["st"], p["cmean"],
-            p["slip"], s["q_d"], s["v_d"], s["a_d"], s["a_now"], s["da_now"], s["command"],
-            s["feed"], s["applied"], gap, margin, foot_rows, log["t"], log["q"], log["v"],
-            log["tau_command"], log["tau"], log["q_d"], log["v_d"], log["bound"],
-            log["foot_force"], log["body_plan"], out)
+        actuation = rek.Actuation(feedforward, run.feed_times, run.feed_values, limits,
+                                  rho_table, bias_table, table_start, brakes)
+        done = rek.robot_ticks(n, end, dt, log_every, records.controllers, records.references,
+                               actuation, records.landing, records.plant, records.signals,
+                               records.logs, out)
         rows = int(out[rek.OUT_ROW])
         if progress is not None:
             for r in range(before + 1, rows + 1):
@@ -322,7 +328,8 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
             n = end
             continue
         if stop in (rek.STOP_LIFTOFF, rek.STOP_COLUMN):
-            _landing_event(landing, names, stop, done * dt, state, request, run, s, p["q"])
+            _landing_event(landing, names, stop, done * dt, records.landing, run, s,
+                           run.plant["q"])
             out[rek.OUT_STOP] = rek.STOP_NONE
             n = done  # the same tick again, its Python part done
             continue
@@ -341,14 +348,15 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
 
 
 def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
-                   state: tuple[Any, ...], request: np.ndarray, run: CompiledRobot,
-                   signals: Mapping[str, np.ndarray], q: np.ndarray) -> None:
+                   state: rek.Landing, run: CompiledRobot, signals: Mapping[str, np.ndarray],
+                   q: np.ndarray) -> None:
     """The landing correction's Python part of a tick, as its ``update``/``apply`` do it.
 
     At a liftoff: the leg's held offset, its drifted landing's target and the swing. Where a
     column is due: J^+ e_z at the leg's references (not yet moved at this tick) and its time.
     """
-    (_, _, held, target, offset, _, _, swing, _, _, columns, column_time, _) = state
+    held, target, offset, swing = state.held, state.target, state.offset, state.swing
+    columns, column_time, request = state.columns, state.column_time, state.request
     for i, name in enumerate(names):
         if stop == rek.STOP_LIFTOFF and request[i] >= 0:
             k = int(request[i])

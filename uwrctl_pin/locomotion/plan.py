@@ -70,16 +70,16 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .._kernels import jit
 from ..effects.terrain import Terrain
 from ..exceptions import GaitError, ParameterError, WorkspaceError
 from ..limits import MAX_WALK_NODES, MIN_SWING_TICKS
 from ..robot.robot import Robot
+from ..sim.kernels import lerp_table
 from ..sim.references import Reference
-from .ik import FootIK
-from .reference import hermite_coefficients, hermite_table
-from .robot_gait import GaitSchedule, RobotGait, hull_edges, support_margin
-from .stance import MIN_CONDITIONING
+from ..walking.ik import FootIK
+from ..walking.reference import hermite_coefficients, hermite_table
+from ..walking.stance import MIN_CONDITIONING
+from .gait import GaitSchedule, RobotGait, hull_edges, support_margin
 from .standing import standing_angles
 
 __all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
@@ -336,7 +336,7 @@ def _hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(normals (e, 2), offsets (e,)): the convex hull of points (n, 2) as ``N x <= b``.
 
     Each hull edge is a pair of points with every other point on its left (a handful of
-    feet: :func:`~.robot_gait.hull_edges`); outward unit normals.
+    feet: :func:`~.gait.hull_edges`); outward unit normals.
     """
     normals, offsets = [], []
     for i, j in hull_edges(points, min_length=1e-9, proper=False):
@@ -491,28 +491,6 @@ class WalkReference(Reference):
         return f"WalkReference(leg={self.leg!r}, nodes={self.times.size})"
 
 
-@jit
-def lerp_table(t, times, values, out):  # pragma: no cover - numba
-    """Linear interpolation of the rows ``values`` (n, m) at t, clamped to the table."""
-    n = times.shape[0]
-    if t <= times[0]:
-        out[:] = values[0]
-        return
-    if t >= times[n - 1]:
-        out[:] = values[n - 1]
-        return
-    lo, hi = 0, n - 2
-    while lo < hi:
-        mid = (lo + hi + 1) // 2
-        if times[mid] <= t:
-            lo = mid
-        else:
-            hi = mid - 1
-    s = (t - times[lo]) / (times[lo + 1] - times[lo])
-    for i in range(out.shape[0]):
-        out[i] = (1.0 - s) * values[lo, i] + s * values[lo + 1, i]
-
-
 def _yaw_frame(d: np.ndarray, dd: np.ndarray, ddd: np.ndarray, psi: np.ndarray,
                dpsi: np.ndarray, ddpsi: np.ndarray) -> tuple[np.ndarray, ...]:
     """World offsets d (n, 3) and their rates in the body frame rotated by yaw psi.
@@ -605,7 +583,7 @@ class WalkPlan:
         legs: Leg names, in the robot's order.
         references: Leg -> :class:`WalkReference` (the fixed-base Leg's joint order).
         times: The grid's nodes [s].
-        schedule: The gait's :class:`~uwrctl_pin.walking.robot_gait.GaitSchedule`.
+        schedule: The gait's :class:`~uwrctl_pin.locomotion.gait.GaitSchedule`.
         body: The :class:`BodyPath`.
         footholds: Leg -> :class:`Footholds`.
         nominal: (n_legs, 3) nominal foot frames in the body frame [m].
@@ -824,7 +802,7 @@ def _standing(robot: Robot, angles: Mapping[str, float] | Sequence[float] | None
     """The standing configuration of the plan's nominal footholds.
 
     A leg singular or off its limits there (when no angles are given): every leg takes the
-    derived standing posture (:func:`~uwrctl_pin.walking.standing.standing_angles`).
+    derived standing posture (:func:`~uwrctl_pin.locomotion.standing.standing_angles`).
     """
     q = robot.standing_configuration(angles)
     for name, record in robot.legs.items():
@@ -840,7 +818,7 @@ def _standing(robot: Robot, angles: Mapping[str, float] | Sequence[float] | None
                 f"leg '{name}' of robot '{robot.name}' stands singular or off its limits in "
                 f"the given standing angles (sigma_min/sigma_max {conditioning:.3g}, q = "
                 f"{np.round(qi, 4).tolist()}); give another posture")
-        # One posture of every leg at one body height (walking/standing.py, docs/robots.md).
+        # One posture of every leg at one body height (locomotion/standing.py, docs/robots.md).
         return robot.standing_configuration(standing_angles(robot).tolist())
     return q
 
@@ -942,7 +920,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         grid: Step of the reference grid [s] (> 0).
         buoyancy: Optional ``q -> generalized force (nv,)`` of the water (feed-forward).
         standing: Standing joint angles (default the robot's; a leg singular there takes
-            :func:`~uwrctl_pin.walking.standing.standing_angles`, e.g. solo12's straight legs).
+            :func:`~uwrctl_pin.locomotion.standing.standing_angles`, e.g. solo12's straight legs).
         start: (x, y, yaw) of the body at t = 0 [m, m, rad].
         load_ramp: Load ramp of a stance foot in the feed-forward [s]; default 0.1 of the
             stance time.

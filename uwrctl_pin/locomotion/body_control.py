@@ -58,8 +58,8 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..robot.robot import Robot
+from ..sim.kernels import lerp_table
 from .body_forces import DEFAULT_FACETS, ForceDistribution, distribute_forces
-from .robot_plan import lerp_table
 
 #: Step of the plan's tabulated body motion and load weights [s].
 TABLE_STEP = 1e-3
@@ -104,7 +104,7 @@ class BodyController:
 
     Args:
         robot: The robot.
-        plan: A walk plan (:class:`~.robot_plan.WalkPlan`: ``body_motion``,
+        plan: A walk plan (:class:`~.plan.WalkPlan`: ``body_motion``,
             ``load_weights``, ``gait.period``); a plan without ``body_motion`` holds its
             ``body_pose`` at rest.
         mu: Friction coefficient of the feet.
