@@ -1,4 +1,5 @@
-"""Seabed contact (Hunt-Crossley + regularised Coulomb) and the stance rig."""
+"""Seabed contact (Hunt-Crossley + its friction laws) and the stance rig; the anchored
+friction's closed forms are tests/test_stiction.py's."""
 
 from __future__ import annotations
 
@@ -27,7 +28,9 @@ def crab_foot():
 
 
 def test_contact_law_closed_form():
-    model = ContactModel(stiffness=2.0e6, damping=3.0, exponent=1.5, mu=0.4, slip_velocity=0.01)
+    """The regularised law (kept for comparison; the anchored one is the default)."""
+    model = ContactModel(stiffness=2.0e6, damping=3.0, exponent=1.5, mu=0.4, slip_velocity=0.01,
+                         friction="regularised")
     seabed = Seabed(height=0.1)
     # above the seabed: nothing
     f, depth, fn, _ = model.force([0, 0, 0.2], [0, 0, -1], seabed)

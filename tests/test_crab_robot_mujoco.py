@@ -185,8 +185,16 @@ def _hold(plant, robot, q0, reference, seconds=3.0):
 
 def test_standing_height_and_attitude_match_our_robot_plant():
     """Dry, flat ground, joints held by the same PD, a posture that tilts the body (~5 deg
-    of pitch): at rest the body's height within 2 mm and its attitude within 0.2 deg of
-    RobotPlant's (seen 0.57 mm and 0.026 deg: MuJoCo's soft contact against Hunt-Crossley)."""
+    of pitch), dropped from 1 cm: at rest the body's height within 2 mm and its attitude
+    within 0.2 deg of RobotPlant's (seen 1.0 mm and 0.04 deg: MuJoCo's soft contact against
+    Hunt-Crossley), and the feet's tangential forces alike (within 15 % of the largest, seen
+    4.2 N of 57 N).
+
+    The feet stick where they land (RobotPlant's anchored friction; MuJoCo's with its noslip
+    pass, 20 iterations): the legs' sag under the PD is held by friction, 57 N on a foot.
+    (Before 0.3 both frictions crept, RobotPlant's regularised Coulomb and MuJoCo's soft
+    one without noslip, until the feet carried no tangential force: 6 mm lower, the
+    heights within 0.57 mm.)"""
     from uwrctl_pin.effects.terrain import FlatTerrain
     from uwrctl_pin.plants.robot_plant import RobotPlant
 
@@ -196,13 +204,17 @@ def test_standing_height_and_attitude_match_our_robot_plant():
     standing = robot.standing_configuration(angles)
     q0 = standing.copy()
     q0[2] += 0.01
-    q_mj, att_mj = _hold(MujocoRobotPlant(robot, integrator="implicitfast", ground=0.0),
-                         robot, q0, standing[7:])
-    q_us, att_us = _hold(RobotPlant.from_robot(robot, terrain=FlatTerrain()), robot, q0,
-                         standing[7:])
+    mujoco = MujocoRobotPlant(robot, integrator="implicitfast", ground=0.0)
+    mujoco.model.opt.noslip_iterations = 20
+    ours = RobotPlant.from_robot(robot, terrain=FlatTerrain())
+    q_mj, att_mj = _hold(mujoco, robot, q0, standing[7:])
+    q_us, att_us = _hold(ours, robot, q0, standing[7:])
     assert abs(att_mj[1]) > 2.0  # the posture does tilt the body
     assert abs(q_mj[2] - q_us[2]) < 2e-3
     assert np.abs(att_mj - att_us).max() < 0.2
+    f_mj, f_us = mujoco.contact_forces()[:, :2], ours.contact_forces()[:, :2]
+    assert np.abs(f_us).max() > 40.0  # friction holds the sagging legs
+    assert np.abs(f_mj - f_us).max() < 0.15 * np.abs(f_us).max()
 
 
 def test_the_terrain_heightfield_is_where_the_terrain_is():

@@ -33,6 +33,8 @@ from uwrctl_pin.sim.simulator import SimulationSettings, simulate
 CONTROLLERS = ("nonsingular", "integral", "asmc", "aftsmc", "ctpd")
 SIGNALS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")
 TIMES = ("wall_time", "time_per_step")
+CONTACT_METRICS = ("peak_contact_force", "peak_normal_force", "mean_stance_normal_force",
+                   "max_penetration", "slip_distance", "max_friction_ratio")
 RTOL = 1e-12
 #: Random legs and the sweep's 6 s runs: the engines' model terms differ by round-off
 #: (the compiled ABA from Pinocchio's aba by up to ~5e-13 relative at p = 12, see
@@ -55,8 +57,10 @@ def _same_numbers(x, y, rtol: float = RTOL) -> bool:
     return x == y
 
 
-def assert_same_run(python, compiled, label: str, rtol: float = RTOL) -> None:
-    """Logs, extras, events and metrics of two results agree (see the module docstring)."""
+def assert_same_run(python, compiled, label: str, rtol: float = RTOL,
+                    extras_rtol: float | None = None) -> None:
+    """Logs, extras, events and metrics of two results agree (see the module docstring);
+    the extras to ``extras_rtol`` when given (else rtol)."""
     assert python.info["engine"] == "python" and compiled.info["engine"] == "compiled"
     assert python.t.shape == compiled.t.shape, label
     for name in SIGNALS:
@@ -64,12 +68,15 @@ def assert_same_run(python, compiled, label: str, rtol: float = RTOL) -> None:
         assert gap <= rtol, f"{label}: {name} differs by {gap:.3g} (relative)"
     assert list(python.extras) == list(compiled.extras), label
     for name, value in python.extras.items():
-        assert _relative(value, compiled.extras[name]) <= rtol, f"{label}: extras {name}"
+        assert _relative(value, compiled.extras[name]) <= (extras_rtol or rtol), \
+            f"{label}: extras {name}"
     assert [e.to_dict() for e in python.events] == [e.to_dict() for e in compiled.events], label
     keys = [k for k in python.metrics if k not in TIMES]
     assert keys == [k for k in compiled.metrics if k not in TIMES], label
     for key in keys:
-        assert _same_numbers(python.metrics[key], compiled.metrics[key], rtol), (
+        # the contact's metrics are of the contact's extras (walking/metrics.py)
+        tolerance = (extras_rtol or rtol) if key in CONTACT_METRICS else rtol
+        assert _same_numbers(python.metrics[key], compiled.metrics[key], tolerance), (
             f"{label}: metric {key}: {python.metrics[key]!r} != {compiled.metrics[key]!r}")
 
 
@@ -311,6 +318,14 @@ def _walking_variant(kind: str):
 #: on the random legs); measured here within 7.7e-13 (solo, ASMC), so RTOL holds with
 #: little margin (1.2e-12 was seen on dry crab-walk from a start 1e-9 away).
 RIG_TOLERANCE = {("crab-walk", "integral"): 1e-10}
+#: The contact's extras (0.3: the anchored friction). A stance foot's tangential force is
+#: k_t (1e4-1e5 N/m) times its stretch, a difference of positions, so a position's
+#: round-off (the Python contact's Pinocchio kinematics, the kernel's own) is ~1e-12 N;
+#: and a foot the treadmill carries slips at |v - w|, the difference of two ~0.1 m/s
+#: speeds, a thousand times below them. Measured (0.6 s, every law): the slip speed within
+#: 5.5e-12 relative (dry, CTPD), the contact force 1.1e-12 (solo, CTPD), the logged states
+#: within 1.6e-13 (the signals keep RTOL).
+RIG_CONTACT_TOLERANCE = 1e-11
 
 
 @pytest.mark.parametrize("kind", ["crab-walk", "dry", "still", "solo-rig"])
@@ -323,8 +338,9 @@ def test_walking_rig_same_run(monkeypatch, kind):
         python, compiled = _both(monkeypatch, scenario, controller=controller, duration=0.6)
         assert {"contact_force", "contact_slip", "rig_support_force",
                 "passive_q"} <= set(compiled.extras), kind
-        assert_same_run(python, compiled, f"{kind} / {controller}",
-                        RIG_TOLERANCE.get((kind, controller), RTOL))
+        rtol = RIG_TOLERANCE.get((kind, controller), RTOL)
+        assert_same_run(python, compiled, f"{kind} / {controller}", rtol,
+                        max(rtol, RIG_CONTACT_TOLERANCE))
     monkeypatch.setattr(scenario_module, "simulate", simulate)
     assert run_scenario(scenario, duration=0.05).info["engine"] == "compiled"
 
@@ -332,7 +348,9 @@ def test_walking_rig_same_run(monkeypatch, kind):
 def test_walking_rig_fault_events_same(monkeypatch):
     """A fault (2) beyond what the laws absorb on the rig: a PPTSMC run ends at the same tick
     with the same events (its failed tick replayed on the actuated joints, not the
-    slider), ASMC logs the same bound violations."""
+    slider), ASMC logs the same bound violations. The logs to 1e-11: PPTSMC losing track
+    amplifies the round-off of the anchored friction's force (RIG_CONTACT_TOLERANCE) to
+    1.0e-12 in its torque and 3.7e-12 in the water's terms (the state within 1.1e-14)."""
     fault = dataclasses.replace(load_scenario("paper-4.3").faults[0], onset=0.2,
                                 effectiveness=0.02, bias=(0.0, 5.0, -5.0))
     harsh = dataclasses.replace(load_scenario("crab-walk"), faults=(fault,))
@@ -341,7 +359,7 @@ def test_walking_rig_fault_events_same(monkeypatch):
         kinds = {e.kind for e in python.events}
         assert "bound_violation" in kinds, controller
         assert ("tracking_lost" in kinds) == (controller == "nonsingular"), controller
-        assert_same_run(python, compiled, controller)
+        assert_same_run(python, compiled, controller, 1e-11)
 
 
 @pytest.mark.parametrize("medium", ["water", "dry"])

@@ -13,9 +13,12 @@ Two comparisons per case:
   round-off (1e-16), which the closed loop amplifies: the terminal sliding laws where s is
   near 0 (the slope of sig^mu(s), mu < 1, is unbounded there, and a standing robot starts
   at s = 0), ASMC by a factor of ten every 15 ms or so (its tanh layer is thin against its
-  gains: 1e-16 at 20 ms, 1e-10 at 0.1 s, 4e-6 at 0.2 s, 0.8 at 0.3 s). The logs agree to
-  ``AS_SHIPPED[law]`` relative on these 0.2-0.4 s runs (measured on 0.3 s: the PD 4.5e-14,
-  AFTSMC 7e-11, nonsingular 5e-10, integral 2e-9), with the same stop, leg and events.
+  gains: 1e-16 at 20 ms, 1e-10 at 0.1 s, 4e-6 at 0.2 s, 0.8 at 0.3 s, with the
+  regularised friction before 0.3). The logs agree to ``AS_SHIPPED[law]`` relative on these
+  0.2-0.4 s runs (measured standing 0.3 s with the anchored friction, 0.3: the PD 3.2e-13,
+  AFTSMC 1.2e-10, nonsingular 5.8e-10, integral 1.6e-7 (one tick near s = 0, the same at
+  0.2 s), ASMC 1.1e-9 at 0.2 s; with the regularised friction: 1.2e-13, 8.6e-11, 2.7e-9,
+  3.1e-8 and 6.0e-4), with the same stop, leg and events.
 """
 
 from __future__ import annotations
@@ -59,7 +62,7 @@ ARRAYS = ("t", "q", "v", "tau_command", "tau", "q_d", "v_d", "error", "bound", "
           "foot_position", "stance", "body_plan", "commanded")
 #: Logs of the shipped engines (Pinocchio's model terms in the loop), relative to each
 #: signal's largest magnitude: a hundred times what was measured (the module docstring).
-AS_SHIPPED = {"nonsingular": 1e-7, "integral": 1e-7, "asmc": 1e-3, "aftsmc": 1e-8,
+AS_SHIPPED = {"nonsingular": 1e-7, "integral": 1e-5, "asmc": 1e-3, "aftsmc": 1e-8,
               "ctpd": 1e-12}
 
 
@@ -332,13 +335,14 @@ def test_a_quadruped_standing(same_terms, monkeypatch):
 
 
 def test_divergence_same_tick_and_event(crab, same_terms):
-    """Feet 5 cm into the seabed at 5 ms ticks: the contact blows the state up at 15 ms."""
+    """Feet 5 cm into the seabed at 10 ms ticks: the contact blows the state up at 20 ms.
+    (At 5 ms ticks, this test's until 0.3, the anchored friction holds it: the run ends.)"""
     def make():
         return _standing(crab, "ctpd", terrain=FlatTerrain(), water=False)
 
     q0 = make()[1].initial_configuration()
     q0[2] -= 0.05
-    python, compiled = _both(crab, make, 0.3, dt=0.005, q0=q0, log_every=1)
+    python, compiled = _both(crab, make, 0.3, dt=0.01, q0=q0, log_every=1)
     assert python.stop == StopReason.DIVERGED and python.ended_at < 0.05
     assert python.events[-1].endswith("the plant's state came out non-finite")
     assert_same_run(python, compiled)

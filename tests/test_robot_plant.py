@@ -305,7 +305,7 @@ def test_dropped_robot_settles_on_its_submerged_weight(crab):
     assert np.max(np.abs(plant.v)) < 1e-3  # settled
 
 
-def _on_slope(crab, theta, mu, eps):
+def _on_slope(crab, theta, mu, eps, friction="anchor"):
     """The crab with its joints locked at standing, on a dry slope, feet just touching."""
     model, _, feet, radii, robot = crab
     q_stand = robot.standing_configuration()
@@ -313,7 +313,8 @@ def _on_slope(crab, theta, mu, eps):
     rigid = pin.buildReducedModel(model, locked, q_stand)
     mass = sum(i.mass for i in rigid.inertias[1:])
     g = float(np.linalg.norm(rigid.gravity.linear))
-    law = contact_sized_for_load(mass * g / len(feet), mu=mu, slip_velocity=eps)
+    law = contact_sized_for_load(mass * g / len(feet), mu=mu, slip_velocity=eps,
+                                 friction=friction)
     terrain = SlopeTerrain(theta, 0.0, extent=20.0)
     plant = RobotPlant(rigid, feet, terrain=terrain, contact=law, foot_radius=radii)
     # Tilt the standing body with the slope (about y by -theta), feet on the plane.
@@ -336,27 +337,36 @@ def _downhill_speed(plant, rigid, data, theta):
 
 
 def test_slope_holds_above_the_friction_angle_and_slides_below(crab):
-    """Dry, joints held: mu > tan(theta) holds (creeping at regularised Coulomb's closed
-    form eps tan(theta) / sqrt(mu^2 - tan^2(theta))); mu < tan(theta) slides with
-    g (sin(theta) - mu cos(theta)) (2 %)."""
+    """Dry, joints held: mu > tan(theta) holds, still with the anchored friction (the
+    rigid body's closed form), creeping at eps tan(theta) / sqrt(mu^2 - tan^2(theta)) with
+    the regularised law (its closed form); mu < tan(theta) slides with
+    g (sin(theta) - mu cos(theta)) under either (2 %).
+
+    (Before 0.3 the default law was the regularised one and the first check asserted its
+    creep; tests/test_stiction.py holds the anchored law to its closed forms.)"""
     theta, eps, dt = 0.2, 5e-3, 1e-3
     g = 9.81
-    plant, rigid, data = _on_slope(crab, theta, mu=0.4, eps=eps)
-    for k in range(1500):
-        assert plant.step(k * dt, np.zeros(0), dt)
     t = math.tan(theta)
     creep = eps * t / math.sqrt(0.4 ** 2 - t ** 2)
-    assert abs(_downhill_speed(plant, rigid, data, theta) / creep - 1.0) < 0.02
     assert creep < 0.6 * eps
-    plant, rigid, data = _on_slope(crab, theta, mu=0.1, eps=eps)
-    speeds = {}
-    for k in range(1000):
-        assert plant.step(k * dt, np.zeros(0), dt)
-        if k + 1 in (500, 1000):
-            speeds[k + 1] = _downhill_speed(plant, rigid, data, theta)
-    measured = (speeds[1000] - speeds[500]) / (500 * dt)
-    expected = g * (math.sin(theta) - 0.1 * math.cos(theta))
-    assert abs(measured / expected - 1.0) < 0.02
+    for friction in ("anchor", "regularised"):
+        plant, rigid, data = _on_slope(crab, theta, mu=0.4, eps=eps, friction=friction)
+        for k in range(1500):
+            assert plant.step(k * dt, np.zeros(0), dt)
+        speed = _downhill_speed(plant, rigid, data, theta)
+        if friction == "anchor":
+            assert abs(speed) < 1e-9
+        else:
+            assert abs(speed / creep - 1.0) < 0.02
+        plant, rigid, data = _on_slope(crab, theta, mu=0.1, eps=eps, friction=friction)
+        speeds = {}
+        for k in range(1000):
+            assert plant.step(k * dt, np.zeros(0), dt)
+            if k + 1 in (500, 1000):
+                speeds[k + 1] = _downhill_speed(plant, rigid, data, theta)
+        measured = (speeds[1000] - speeds[500]) / (500 * dt)
+        expected = g * (math.sin(theta) - 0.1 * math.cos(theta))
+        assert abs(measured / expected - 1.0) < 0.02, friction
 
 
 def test_bad_robot_plants_are_named(solo12):

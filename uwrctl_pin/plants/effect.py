@@ -82,7 +82,8 @@ class PlantEffect(ABC):
     """One force model acting on a Pinocchio plant (water, seabed contact, damping, ...).
 
     Lifecycle: :meth:`attach` once with the plant's leg or robot, :meth:`reset` at the start of each
-    run, :meth:`generalized_force` (and :meth:`added_inertia`) at every integration stage,
+    run, :meth:`begin_step` before each RK4 step by a plant that integrates in RK4 stages,
+    :meth:`generalized_force` (and :meth:`added_inertia`) at every integration stage,
     :meth:`advance` once per control tick after the plant stepped, :meth:`signals` after
     each tick for the log.
     """
@@ -116,6 +117,13 @@ class PlantEffect(ABC):
 
     def reset(self, t0: float) -> None:  # noqa: B027 - optional hook
         """Start a run at t0 [s] (reset internal states, e.g. a random current's)."""
+
+    def begin_step(self, t: float, h: float) -> None:  # noqa: B027 - optional hook
+        """An RK4 step of h [s] from t starts: the next four stages are its.
+
+        For state kept per step (the contact's anchors). Plants that do not step in RK4
+        stages (MuJoCo) never call it.
+        """
 
     @abstractmethod
     def generalized_force(self, t: float, q: np.ndarray, v: np.ndarray,

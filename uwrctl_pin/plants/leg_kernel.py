@@ -9,7 +9,8 @@ of-freedom joints (a leg, or a leg hanging from the passive vertical slider of a
    and the water's terms (no links: the rigid bodies alone, Featherstone's ABA);
 2. the other effects' generalized force into the stage's RK_EXTRA row, as the Python plant
    sums it: each seabed contact point's ``J_p^T f`` (:mod:`uwrctl_pin.effects.contact`: the
-   Hunt-Crossley normal force with regularised Coulomb friction against the moving plane,
+   Hunt-Crossley normal force with the friction law (anchored, its anchors updated at each
+   step's first stage, or regularised Coulomb) against the moving plane,
    :func:`~uwrctl_pin.effects.contact.accumulate_point` on the point's position from
    :func:`~uwrctl_pin.effects.water.kernel.point_motion` and its ``LOCAL_WORLD_ALIGNED``
    Jacobian from :func:`~uwrctl_pin.effects.water.kernel.point_jacobian`, which are
@@ -35,12 +36,15 @@ import numpy as np
 
 from .._kernels import jit
 from ..effects.contact import (
+    ANCHOR_WIDTH,
+    STATE_ANCHOR,
     STATE_DEPTH,
     STATE_FORCE,
     STATE_NORMAL_FORCE,
     STATE_POSITION,
     STATE_SLIP_SPEED,
     accumulate_point,
+    stage_offset,
 )
 from ..effects.rig import stop_support
 from ..effects.water.kernel import (
@@ -54,18 +58,19 @@ from .kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stage
 
 __all__ = ["leg_rk4_stage", "contact_forces"]
 
-_F, _P = STATE_FORCE, STATE_POSITION
+_F, _P, _A = STATE_FORCE, STATE_POSITION, STATE_ANCHOR
 
 
 @jit
-def contact_forces(v, tables, work, joints, points, law, plane, state,
-                   out):  # pragma: no cover - numba
+def contact_forces(v, tables, work, joints, points, law, plane, state, out, update, step,
+                   tau):  # pragma: no cover - numba
     """Add every contact point's ``J_p^T f`` to ``out`` (nv), after the forward pass.
 
     ``joints`` (k,), ``points`` (k, 3), ``law``, ``plane`` and ``state`` (k,
     CONTACT_STATE_WIDTH) as :meth:`~uwrctl_pin.effects.contact.SeabedContact.kernel_form`
     gives them; the stage's force, normal force, depth, slip speed and position go to the
-    point's state row.
+    point's state row. ``update``: the anchors are updated first (an RK4 step's first
+    stage, the step ``step`` [s] long); ``tau`` [s]: the stage's time into its step.
     """
     normal, ground = plane[1:4], plane[4:7]
     motion = np.empty(6)
@@ -78,8 +83,8 @@ def contact_forces(v, tables, work, joints, points, law, plane, state,
             row[_P + r] = motion[r]
         point_jacobian(work, tables, j, motion[0], motion[1], motion[2], J)
         depth, fn, speed = accumulate_point(J, row[_P:_P + 3], v, plane[0], normal, ground,
-                                            law[0], law[1], law[2], law[3], law[4],
-                                            row[_F:_F + 3], out)
+                                            law, row[_A:_A + ANCHOR_WIDTH], update, step,
+                                            tau, row[_F:_F + 3], out)
         row[STATE_DEPTH] = depth
         row[STATE_NORMAL_FORCE] = fn
         row[STATE_SLIP_SPEED] = speed
@@ -105,7 +110,8 @@ def leg_rk4_stage(i, h, rk, config, tables, consts, env, work, parts, joints, po
         for c in range(extra.shape[0]):
             extra[c] = 0.0
     if joints.shape[0]:
-        contact_forces(v, tables, work, joints, points, law, plane, state, extra)
+        contact_forces(v, tables, work, joints, points, law, plane, state, extra, i == 0, h,
+                       stage_offset(i, h))
     if slider.shape[0]:
         iv = int(slider[1])
         push = stop_support(config[int(slider[0])], v[iv], slider[2], slider[3], slider[4])

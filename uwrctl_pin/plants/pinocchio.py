@@ -84,6 +84,9 @@ class PinocchioPlant(LegPlant):
             self._damping_effect = JointDamping(self._dissipation.damping.copy())
             effects = (*effects, self._damping_effect)
         self._attach_effects(effects)
+        # The effects that keep state per RK4 step (the contact's anchors): told of each.
+        self._stepped = tuple(e for e in self.effects
+                              if type(e).begin_step is not PlantEffect.begin_step)
         n = leg.p
         # The state, the RK4 stage state, the slopes, the acceleration and the torque in one
         # array (rows k.RK_*), so that one compiled call per stage advances them all; q, v,
@@ -166,7 +169,10 @@ class PinocchioPlant(LegPlant):
         dissipation = self._dissipation
         if dissipation is not None and dissipation.h != h:
             self._configure_dissipation(h)
+        stepped = self._stepped
         for i in range(self.substeps):
+            for effect in stepped:
+                effect.begin_step(t + i * h, h)
             finite = rk4(t + i * h, u, h) and finite
             if dissipation is not None and dissipation.implicit and finite:
                 config = self.leg.configuration_view(self._full_q)

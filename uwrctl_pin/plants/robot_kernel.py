@@ -10,9 +10,12 @@ Each stage is:
    ``v = (v_base, omega_base, joints)``, base velocities in the base frame);
 2. the contact of every foot point with the terrain: the point's world position and
    velocity, the terrain's height and normal below it
-   (:func:`~uwrctl_pin.effects.terrain.heightfield_lookup`), the Hunt-Crossley and
-   regularised Coulomb force of :func:`~uwrctl_pin.effects.contact.point_force` against the
-   local tangent plane, subtracted from the foot body's bias force;
+   (:func:`~uwrctl_pin.effects.terrain.heightfield_lookup`), the Hunt-Crossley force and
+   the friction law of :func:`~uwrctl_pin.effects.contact.contact_force` against the local
+   tangent plane (anchored: each foot's anchor, in the per-contact scratch, is updated at
+   the first stage of every RK4 step and held over its other stages; its material point,
+   a point of the foot body, follows the body so that a rolling foot sphere does not pull
+   on it), subtracted from the foot body's bias force;
 3. :func:`~uwrctl_pin.effects.water.kernel.aba_solve`: the articulated-body backward pass and
    the accelerations (the free-flyer's from its 6 x 6 articulated inertia).
 
@@ -31,7 +34,7 @@ import math
 import numpy as np
 
 from .._kernels import jit
-from ..effects.contact import point_force
+from ..effects.contact import ANCHOR_SET, ANCHOR_WIDTH, contact_force
 from ..effects.terrain import heightfield_lookup
 from ..effects.water.kernel import (
     JOINT_FREEFLYER,
@@ -40,17 +43,26 @@ from ..effects.water.kernel import (
     aba_solve,
     aba_water_parts,
     add_point_force,
+    body_point,
     point_motion,
+    world_point,
 )
 
-__all__ = ["CONTACT_OUT_WIDTH", "CONTACT_SCRATCH_WIDTH", "STEP_ROWS", "integrate",
-           "dexp_inverse", "robot_dynamics", "robot_step", "step_scratch"]
+__all__ = ["CONTACT_OUT_WIDTH", "CONTACT_SCRATCH_WIDTH", "SCRATCH_ANCHOR",
+           "SCRATCH_BODY_POINT", "SCRATCH_MATERIAL", "STEP_ROWS", "integrate",
+           "dexp_inverse", "robot_dynamics", "stage_dynamics", "robot_step", "step_scratch"]
 
 #: Per-contact output row: force (3) [N, world], normal force, penetration [m], slip speed
 #: [m/s], position (3) [m], normal (3).
 CONTACT_OUT_WIDTH = 12
-#: Per-contact scratch: position, velocity, normal, ground velocity (0), force (3 each).
-CONTACT_SCRATCH_WIDTH = 15
+#: Per-contact scratch: position, velocity, normal, ground velocity (0), force (3 each),
+#: then the contact's state: its anchor (ANCHOR_WIDTH: :func:`~uwrctl_pin.effects.contact.
+#: contact_force`), the anchor's material point in the foot joint's frame (3) and that
+#: point in the world at the stage (3). Zero at a reset: every anchor released.
+CONTACT_SCRATCH_WIDTH = 15 + ANCHOR_WIDTH + 6
+SCRATCH_ANCHOR = 15
+SCRATCH_BODY_POINT = SCRATCH_ANCHOR + ANCHOR_WIDTH
+SCRATCH_MATERIAL = SCRATCH_BODY_POINT + 3
 #: Rows of the step's scratch (STEP_ROWS, nq): stage q, stage v, xi, the sums of the
 #: slopes k and of the accelerations, the acceleration, the slope.
 STEP_ROWS = 7
@@ -151,13 +163,21 @@ def robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, 
     ``contacts`` (k,) the joints carrying the contact points ``points`` (k, 4): the point
     in the joint frame and a foot sphere's radius (0: the point itself touches; r > 0: the
     sphere's point deepest along the normal, ``p - r n``, with the normal and tangent plane
-    taken below its centre); ``law`` = (stiffness, damping, exponent, mu, slip velocity);
-    the terrain as ``hf_meta`` (x0, y0, dx, dy) and ``heights``; ``scratch``
-    (k, CONTACT_SCRATCH_WIDTH);
-    ``cout`` (k, CONTACT_OUT_WIDTH) receives each contact's force and state.
+    taken below its centre); ``law`` (LAW_WIDTH: :meth:`~uwrctl_pin.effects.contact.
+    ContactModel.law`); the terrain as ``hf_meta`` (x0, y0, dx, dy) and ``heights``;
+    ``scratch`` (k, CONTACT_SCRATCH_WIDTH) with the contacts' anchors, read, not updated
+    (a stage inside a step, or a query); ``cout`` (k, CONTACT_OUT_WIDTH) receives each
+    contact's force and state.
     """
+    stage_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, hf_meta,
+                   heights, scratch, cout, qdd, False)
+
+
+@_jit
+def stage_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, hf_meta,
+                   heights, scratch, cout, qdd, update):  # pragma: no cover - numba
+    """:func:`robot_dynamics`, the anchors updated first when ``update`` (a step's start)."""
     aba_forward(v, q, tables, consts, env, work)
-    k_stiff, k_damp, k_exp, k_mu, k_eps = law[0], law[1], law[2], law[3], law[4]
     for c in range(contacts.shape[0]):
         j = contacts[c]
         row = scratch[c]
@@ -175,9 +195,21 @@ def robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, 
             row[3] -= radius * (wy * n2 - wz * n1)
             row[4] -= radius * (wz * n0 - wx * n2)
             row[5] -= radius * (wx * n1 - wy * n0)
+        anchor = row[SCRATCH_ANCHOR:SCRATCH_ANCHOR + ANCHOR_WIDTH]
+        material = row[SCRATCH_MATERIAL:SCRATCH_MATERIAL + 3]
+        if anchor[ANCHOR_SET] != 0.0:  # where the anchor's point of the foot is now
+            b = SCRATCH_BODY_POINT
+            material[0], material[1], material[2] = world_point(work, j, row[b], row[b + 1],
+                                                                row[b + 2])
+        else:
+            for r in range(3):
+                material[r] = row[r]
         force = row[12:15]
-        depth, fn, speed = point_force(row[0:3], row[3:6], offset, normal, row[9:12],
-                                       k_stiff, k_damp, k_exp, k_mu, k_eps, force)
+        depth, fn, speed = contact_force(row[0:3], material, row[3:6], offset, normal,
+                                         row[9:12], law, anchor, update, 0.0, 0.0, force)
+        if update and anchor[ANCHOR_SET] != 0.0:  # re-anchored at the touching point
+            body_point(work, j, row[0], row[1], row[2],
+                       row[SCRATCH_BODY_POINT:SCRATCH_BODY_POINT + 3])
         if fn > 0.0:
             add_point_force(work, j, row[0], row[1], row[2], force[0], force[1], force[2])
         for r in range(3):
@@ -197,7 +229,8 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
                hf_meta, heights, scratch, cout, parts, st, cmean):  # pragma: no cover
     """``substeps`` RKMK4 steps of length h of the robot (see the module docstring).
 
-    ``q`` (nq), ``v`` (nv) advanced in place; ``tau`` (nv) held; ``parts`` (4, nv) gets
+    ``q`` (nq), ``v`` (nv) advanced in place; ``tau`` (nv) held; the contacts' anchors
+    (in ``scratch``) updated at each step's first stage; ``parts`` (4, nv) gets
     the water's generalized buoyancy, drag and added-mass terms and ``cout`` the contacts
     at the last stage, except its force and normal force (columns 0-3): those are the
     step's RK4-weighted mean over its stages and substeps, ``(f1 + 2 f2 + 2 f3 + f4) / 6``,
@@ -218,8 +251,9 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
         for r in range(4):
             cmean[c, r] = 0.0
     for _ in range(substeps):
-        robot_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, hf_meta,
-                       heights, scratch, cout, acc)
+        # the step's first stage updates the anchors; its others hold them
+        stage_dynamics(q, v, tau, tables, consts, env, work, contacts, points, law, hf_meta,
+                       heights, scratch, cout, acc, True)
         for c in range(nc):
             for r in range(4):
                 cmean[c, r] += share * cout[c, r]

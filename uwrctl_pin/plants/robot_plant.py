@@ -6,8 +6,10 @@ revolute, continuous or prismatic joints below it (the legs), under
 * the joint torques ``tau`` of the actuated joints, held over the control tick;
 * gravity, and the water on every body (buoyancy, added mass as inertia ``I + M_A``, drag
   and the added-mass terms relative to a current: :mod:`uwrctl_pin.effects.water`);
-* the terrain at every contact point (the feet): Hunt-Crossley normal force and
-  regularised Coulomb friction along the terrain's local normal
+* the terrain at every contact point (the feet): Hunt-Crossley normal force along the
+  terrain's local normal and friction, by default an anchored tangential spring-damper
+  clipped to the cone (a loaded foot inside its cone sticks; the anchors are the plant's
+  state, updated once per RK4 step), or regularised Coulomb
   (:mod:`uwrctl_pin.effects.contact`, :mod:`uwrctl_pin.effects.terrain`);
 
 with one compiled call per control tick (:func:`~.robot_kernel.robot_step`: the
@@ -38,7 +40,15 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..effects.contact import ContactModel, contact_sized_for_load, point_force
+from ..effects.contact import (
+    ANCHOR_SET,
+    ANCHOR_WIDTH,
+    ContactModel,
+    Friction,
+    contact_force,
+    contact_sized_for_load,
+    foot_effective_mass,
+)
 from ..effects.terrain import FlatTerrain, Terrain, heightfield_lookup
 from ..effects.water.bodies import LinkHydrodynamics, LinkOverride, hydrodynamics_from_geometry
 from ..effects.water.effect import joint_tables, link_tables
@@ -98,7 +108,11 @@ class RobotPlant:
         terrain: The seabed (default flat at z = 0).
         water: The medium (density, current); None or density 0: dry.
         contact: The contact law; default sized for the dry weight shared by the feet
-            (1 mm static penetration, mu 0.5).
+            (1 mm static penetration, mu 0.5, anchored friction). The anchored law's
+            damping, where not given, is resolved for the lightest foot's effective mass
+            (:func:`~uwrctl_pin.effects.contact.foot_effective_mass` at the model's neutral
+            configuration, the touching point of each foot's sphere): :attr:`contact` is
+            the resolved law, :attr:`foot_mass` that mass.
         collision_model: Collision geometry the water's volumes, added mass and drag come
             from (:func:`~uwrctl_pin.effects.water.bodies.hydrodynamics_from_geometry`).
         records: Ready-made per-link water properties (instead of the geometry's).
@@ -169,15 +183,19 @@ class RobotPlant:
         if not isinstance(self.contact, ContactModel):
             raise ParameterError(f"contact must be a ContactModel, got "
                                  f"{type(self.contact).__name__}")
+        self.foot_mass: float | None = None
+        if self.contact.friction is Friction.ANCHOR and self.contact.tangential_damping is None:
+            down = np.array([0.0, 0.0, -1.0])
+            self.foot_mass = foot_effective_mass(
+                self.model, self._foot_ids, self.foot_radii[:, None] * down)
+        self.contact = self.contact.for_foot(self.foot_mass)
         self._pack_water(jinfo, jconst, records, overrides)
         nq, nv = self.model.nq, self.model.nv
         self.nq, self.nv = nq, nv
         self._q = pin.neutral(self.model)
         self._v = np.zeros(nv)
         self._tau = np.zeros(nv)
-        self._law = np.array([self.contact.stiffness, self.contact.damping,
-                              self.contact.exponent, self.contact.mu,
-                              self.contact.slip_velocity])
+        self._law = self.contact.law()
         hf = self.terrain.heightfield
         self._hf_meta, self._heights = hf.meta, np.ascontiguousarray(hf.heights)
         k = len(self.feet)
@@ -304,6 +322,7 @@ class RobotPlant:
         self._v[:] = v
         self._slip[:] = 0.0
         self._cout[:] = 0.0
+        self._scratch[:] = 0.0  # every anchor released: set where a foot touches
         self._parts[:] = 0.0
         if self.water is not None:
             self.water.current.reset(t0)
@@ -459,9 +478,7 @@ class RobotPlant:
                 "mass": self.mass, "substeps": self.substeps, "feet": list(self.feet),
                 "actuated": list(self.joint_names), "terrain": self.terrain.describe(),
                 "water": None if self.water is None else self.water.to_table(),
-                "contact": {"stiffness": m.stiffness, "damping": m.damping,
-                            "exponent": m.exponent, "mu": m.mu,
-                            "slip_velocity": m.slip_velocity}}
+                "contact": {**m.describe(), "foot_mass": self.foot_mass}}
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}({self.model.name!r}, nv={self.nv}, "
@@ -475,7 +492,9 @@ class ReferenceRobotPlant(RobotPlant):
     CRBA-path stage (:func:`~uwrctl_pin.effects.water.kernel.water_stage`: its generalized
     forces and ``sum_i J_i^T M_A,i J_i``), ``nonLinearEffects``, the feet's forces as
     ``J_p^T f_p`` with J_p the frame Jacobian (``LOCAL_WORLD_ALIGNED``), and a dense solve.
-    The step is the same RKMK4 written with ``pin.integrate``. Slow; for tests.
+    The step is the same RKMK4 written with ``pin.integrate``, the anchors (the same state,
+    in the same scratch) updated at each step's first stage, their material points placed
+    with Pinocchio's ``oMi``. Slow; for tests.
     """
 
     name = "robot-crba-rk4"
@@ -483,6 +502,9 @@ class ReferenceRobotPlant(RobotPlant):
     def acceleration(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """See :meth:`RobotPlant.acceleration` (here through Pinocchio)."""
         q, v = self.check_state(q, v)
+        return self._stage(q, v, tau, False)
+
+    def _stage(self, q: np.ndarray, v: np.ndarray, tau: ArrayLike, update: bool) -> np.ndarray:
         tau = np.array(tau, dtype=float).reshape(self.nv)
         model, data = self.model, self.data
         pin.crba(model, data, q, pin.Convention.WORLD)
@@ -494,10 +516,11 @@ class ReferenceRobotPlant(RobotPlant):
         water_stage(q, v, J, self._tables, self._consts, self._env,
                     np.zeros_like(self._work), parts, added)
         rhs = tau + parts[3] - pin.nonLinearEffects(model, data, q, v)
-        m = self.contact
         hf = self.terrain.heightfield
         meta, heights = hf.meta, hf.heights
         normal, force = np.zeros(3), np.zeros(3)
+        still = np.zeros(3)
+        b0, m0 = rk.SCRATCH_BODY_POINT, rk.SCRATCH_MATERIAL
         for c, fid in enumerate(self._foot_ids):
             J6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
             centre = data.oMf[fid].translation.copy()
@@ -509,9 +532,16 @@ class ReferenceRobotPlant(RobotPlant):
             p = centre - r * normal
             twist = J6 @ v
             velocity = twist[:3] - r * np.cross(twist[3:], normal)
-            depth, fn, speed = point_force(p, velocity, offset, normal, np.zeros(3),
-                                           m.stiffness, m.damping, m.exponent, m.mu,
-                                           m.slip_velocity, force)
+            row = self._scratch[c]
+            anchor = row[rk.SCRATCH_ANCHOR:rk.SCRATCH_ANCHOR + ANCHOR_WIDTH]
+            placement = data.oMi[int(self._contacts[c])]
+            material = (placement.act(row[b0:b0 + 3]) if anchor[ANCHOR_SET] != 0.0
+                        else p.copy())
+            row[m0:m0 + 3] = material
+            depth, fn, speed = contact_force(p, material, velocity, offset, normal, still,
+                                             self._law, anchor, update, 0.0, 0.0, force)
+            if update and anchor[ANCHOR_SET] != 0.0:
+                row[b0:b0 + 3] = placement.actInv(p)
             rhs += J6.T @ np.concatenate([force, -r * np.cross(normal, force)])
             self._cout[c, 0:3], self._cout[c, 3:6] = force, (fn, depth, speed)
             self._cout[c, 6:9], self._cout[c, 9:12] = p, normal
@@ -524,7 +554,7 @@ class ReferenceRobotPlant(RobotPlant):
         mean = np.zeros((len(self.feet), 4))
         share = 1.0 / (6.0 * self.substeps)
         for _ in range(self.substeps):
-            a1 = self.acceleration(q, v, tau)
+            a1 = self._stage(*self.check_state(q, v), tau, True)
             mean += share * self._cout[:, 0:4]
             ksum, asum = v.copy(), a1.copy()
             slope, acc = v.copy(), a1

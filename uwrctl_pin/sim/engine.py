@@ -14,10 +14,11 @@ same stages in the same order and the same logs, events and metrics:
 * the plant: a ``PinocchioPlant`` (``kernel_form``) with no continuous joint, its passive
   joints (a stance rig's slider) free of torque, with at most one of each of the effects
   that have a compiled form: a ``WaterEffect`` under a constant current
-  (``WaterEffect.kernel_form``), a ``SeabedContact`` (Hunt-Crossley, its
-  ``kernel_form``) and a ``RigSlider`` (its ``kernel_form``), stepped by the
-  articulated-body RK4 stage (:func:`~uwrctl_pin.plants.leg_kernel.leg_rk4_stage`; dry, it
-  is Featherstone's ABA on the rigid bodies, Pinocchio's ``aba`` to round-off). The
+  (``WaterEffect.kernel_form``), a ``SeabedContact`` (Hunt-Crossley and its friction law,
+  the anchors in its state; its ``kernel_form``) and a ``RigSlider`` (its
+  ``kernel_form``), stepped by the articulated-body RK4 stage
+  (:func:`~uwrctl_pin.plants.leg_kernel.leg_rk4_stage`; dry, it is Featherstone's ABA on
+  the rigid bodies, Pinocchio's ``aba`` to round-off). The
   effects' signals are logged under the Python loop's names and shapes.
 
 :class:`Engine` chooses: ``auto`` (compiled when every part has a compiled form, else
@@ -39,6 +40,7 @@ import numpy as np
 from ..control.base import Controller
 from ..effects.contact import (
     CONTACT_STATE_WIDTH,
+    LAW_WIDTH,
     STATE_DEPTH,
     STATE_FORCE,
     STATE_NORMAL_FORCE,
@@ -328,8 +330,8 @@ def _shares_terms(arrays: tuple[np.ndarray, ...], stage: tuple[np.ndarray, ...],
 
 #: The compiled forms of effects, by the key only that kind's form has.
 _EFFECT_KINDS = (("tables", "water"), ("joints", "contact"), ("slider", "rig"))
-_NO_CONTACT = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(5), np.zeros(7),
-               np.zeros((0, CONTACT_STATE_WIDTH)))
+_NO_CONTACT = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(LAW_WIDTH),
+               np.zeros(7), np.zeros((0, CONTACT_STATE_WIDTH)))
 _NO_HERMITE = (np.zeros(2), np.zeros((1, 6, 1)), np.array([0.0, 1.0]))
 
 

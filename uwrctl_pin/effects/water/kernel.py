@@ -37,7 +37,8 @@ __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOI
            "ENV_WIDTH", "MODEL_S", "MODEL_V", "MODEL_A", "MODEL_F", "MODEL_IC", "MODEL_H",
            "MODEL_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage",
            "water_aba_rk4_finish", "aba_forward", "aba_forward_terms", "aba_solve",
-           "aba_water_parts", "point_motion", "point_jacobian", "add_point_force"]
+           "aba_water_parts", "point_motion", "point_jacobian", "add_point_force",
+           "world_point", "body_point"]
 
 JOINT_REVOLUTE = 0
 JOINT_REVOLUTE_UNBOUNDED = 1
@@ -641,6 +642,26 @@ def point_motion(work, j, r0, r1, r2, out):
     out[4] = work[j, _VEL + 1] + cy
     out[5] = work[j, _VEL + 2] + cz
     return work[j, _VEL + 3], work[j, _VEL + 4], work[j, _VEL + 5]
+
+
+@_jit
+def world_point(work, j, r0, r1, r2):
+    """The world position of the point r of joint j's frame: :func:`point_motion`'s p."""
+    x = (work[j, _POS] + work[j, _ROT] * r0 + work[j, _ROT + 1] * r1
+         + work[j, _ROT + 2] * r2)
+    y = (work[j, _POS + 1] + work[j, _ROT + 3] * r0 + work[j, _ROT + 4] * r1
+         + work[j, _ROT + 5] * r2)
+    z = (work[j, _POS + 2] + work[j, _ROT + 6] * r0 + work[j, _ROT + 7] * r1
+         + work[j, _ROT + 8] * r2)
+    return x, y, z
+
+
+@_jit
+def body_point(work, j, p0, p1, p2, out):
+    """``out[0:3]`` = the world point p in joint j's frame, ``R_j^T (p - t_j)``."""
+    d0, d1, d2 = p0 - work[j, _POS], p1 - work[j, _POS + 1], p2 - work[j, _POS + 2]
+    for a in range(3):
+        out[a] = work[j, _ROT + a] * d0 + work[j, _ROT + 3 + a] * d1 + work[j, _ROT + 6 + a] * d2
 
 
 @_jit
