@@ -35,7 +35,7 @@ import numpy as np
 from ..control import CONTROLLERS, controller_class
 from ..control.base import is_real
 from ..control.performance import ExponentialPerformance
-from ..effects.contact import contact_sized_for_load
+from ..effects.contact import Friction, contact_sized_for_load, tangential_mode_rate
 from ..effects.terrain_spec import parse_terrain
 from ..effects.water.medium import ConstantCurrent, Water
 from ..exceptions import ScenarioError, UwrctlError
@@ -221,8 +221,13 @@ class RobotWalkScenario:
         terrain: A terrain spec (``flat``, ``rough:rms=0.03,length=0.3,seed=1``, ...).
         density: Water density [kg/m^3] (0: dry); ``current``: its velocity [m/s] (world).
         mu: Friction coefficient of the feet on the seabed.
+        friction: The feet's friction law (:class:`~uwrctl_pin.effects.contact.Friction`):
+            ``anchor`` (an anchored spring-damper: a stance foot inside its friction cone
+            sticks) or ``regularised`` (Coulomb regularised by ``slip_velocity``, the law
+            before 0.3).
         slip_velocity: Slip speed at which the regularised Coulomb friction reaches mu N
-            [m/s] (below it a stance foot creeps at a speed proportional to its load).
+            [m/s] (below it a stance foot creeps at a speed proportional to its load; the
+            anchored law does not use it).
         damping_ratio: Damping ratio of a foot's Hunt-Crossley contact under its share of
             the dry weight (the stiffness gives 1 mm static penetration under it).
         substeps: RK4 steps of the plant per control tick.
@@ -263,6 +268,7 @@ class RobotWalkScenario:
     density: float = 1025.0
     current: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mu: float = 0.5
+    friction: str = "anchor"
     slip_velocity: float = 0.01
     damping_ratio: float = 0.5
     substeps: int = 1
@@ -289,6 +295,7 @@ _SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "directi
             "turn_deg_s", "height", "density", "mu", "settle", "grid", "slip_velocity",
             "damping_ratio", "hip_spacing"}
 _STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward",
+            "friction",
             "switching", "anti_windup"}
 _FAULT_KEYS = {"leg", "onset", "effectiveness", "bias", "ramp", "lock"}
 _TARGET_KEYS = {f.name for f in dataclasses.fields(WalkTargets)}
@@ -403,6 +410,11 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
     except ValueError:
         raise ScenarioError(f"{where}feedforward must be one of {', '.join(Feedforward)}, "
                             f"got {scenario.feedforward!r}") from None
+    try:
+        Friction(scenario.friction)
+    except ValueError:
+        raise ScenarioError(f"{where}friction must be one of {', '.join(Friction)}, got "
+                            f"{scenario.friction!r}") from None
     for key in ("duration", "dt", "grid"):
         value = getattr(scenario, key)
         if not (math.isfinite(value) and value > 0):
@@ -613,10 +625,12 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
                                      slip_velocity=scenario.slip_velocity,
                                      damping_ratio=scenario.damping_ratio,
-                                     gravity=max(g, 1e-9))
+                                     gravity=max(g, 1e-9),
+                                     friction=Friction(scenario.friction))
     _check_stable_step(scenario, mass * g / len(robot.legs), g, contact)
     plant = RobotPlant.from_robot(robot, terrain=terrain, water=water, contact=contact,
                                   substeps=scenario.substeps)
+    _check_stable_friction(scenario, plant)
     gait = RobotGait(pattern=GaitPattern(scenario.gait), **{
         k: getattr(scenario, k) for k in ("period", "duty", "step_height")
         if getattr(scenario, k) is not None})
@@ -705,6 +719,28 @@ def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
             f"is an RK4 step of {h:.4g} s, beyond the {RK4_STABILITY / omega:.3g} s the "
             f"plant integrates stably (its feet's contact mode, {omega:.3g} rad/s: RK4 "
             f"needs omega h <= {RK4_STABILITY:g}); lower dt or raise substeps")
+
+
+def _check_stable_friction(scenario: RobotWalkScenario, plant: RobotPlant) -> None:
+    """Refuse an RK4 step the anchored friction's fastest mode cannot take (before the run).
+
+    The lightest foot (effective mass m_f, :attr:`RobotPlant.foot_mass`) on the anchor's
+    spring-damper: ``m_f s^2 + d_t s + k_t = 0``, critically damped by the rule
+    (:meth:`~uwrctl_pin.effects.contact.ContactModel.tangential_law`), so
+    ``|s| = sqrt(k_t / m_f)`` (552 rad/s on the crab: steps up to 5.0 ms).
+    """
+    if plant.contact.friction is not Friction.ANCHOR or plant.foot_mass is None:
+        return
+    kt, dt = plant.contact.tangential_law()
+    rate = tangential_mode_rate(kt, dt, plant.foot_mass)
+    h = scenario.dt / scenario.substeps
+    if rate * h > RK4_STABILITY:
+        raise ScenarioError(
+            f"{scenario.name}: dt = {scenario.dt:.4g} s with substeps = {scenario.substeps} "
+            f"is an RK4 step of {h:.4g} s, beyond the {RK4_STABILITY / rate:.3g} s the "
+            f"plant integrates stably (its lightest foot, {plant.foot_mass:.3g} kg, on the "
+            f"anchored friction's spring-damper: {rate:.3g} rad/s, RK4 needs |s| h <= "
+            f"{RK4_STABILITY:g}); lower dt or raise substeps")
 
 
 def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]

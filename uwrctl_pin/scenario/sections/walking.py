@@ -12,9 +12,11 @@
 * ``[contact]`` adds the seabed contact (:class:`~uwrctl_pin.effects.contact.SeabedContact`)
   at the foot: ``seabed`` (height [m] in the plant's world frame; default the gait's
   stance height), ``stiffness`` [N/m^e], ``damping`` [s/m], ``exponent``, ``mu``,
-  ``slip_velocity`` [m/s], ``penetration`` [m] and ``damping_ratio`` (the sizing from the
-  load when stiffness/damping are not given), ``feet`` (contact frames; default the gait's
-  foot).
+  ``friction`` (``anchor``, the default: an anchored spring-damper, a stance foot inside its
+  cone sticks; ``regularised``: Coulomb regularised by ``slip_velocity`` [m/s], the law
+  before 0.3), ``penetration`` [m] and ``damping_ratio`` (the sizing from the load when
+  stiffness/damping are not given; the penetration is also where the anchor's stiffness
+  linearises the normal law), ``feet`` (contact frames; default the gait's foot).
 * ``[rig]`` hangs the leg on the stance rig (:mod:`uwrctl_pin.effects.rig`): ``load_mass``
   [kg] (the body share on the slider) or ``body_mass`` [kg] with ``share``, default the
   share the leg's joints hold with a quarter of their effort limits at its stance
@@ -35,7 +37,14 @@ from typing import Any, cast, overload
 
 import numpy as np
 
-from ...effects.contact import ContactModel, Seabed, SeabedContact, contact_sized_for_load
+from ...effects.contact import (
+    ContactModel,
+    Friction,
+    Seabed,
+    SeabedContact,
+    contact_sized_for_load,
+    friction_of,
+)
 from ...effects.rig import RigSlider, stance_rig_leg
 from ...exceptions import ParameterError, ScenarioError, WorkspaceError
 from ...legs.leg import Leg
@@ -290,6 +299,7 @@ class ContactSpec(WorldSpec):
     penetration: float = 1e-3
     damping_ratio: float = 0.2
     feet: tuple[str, ...] | None = None
+    friction: str = str(Friction.ANCHOR)
     gait: GaitSpec | None = dataclasses.field(default=None, compare=False, repr=False)
     rig: RigSpec | None = dataclasses.field(default=None, compare=False, repr=False)
     section = "contact"
@@ -342,7 +352,8 @@ class ContactSpec(WorldSpec):
             model = ContactModel(
                 stiffness=sized.stiffness if self.stiffness is None else self.stiffness,
                 damping=sized.damping if self.damping is None else self.damping,
-                exponent=self.exponent, mu=self.mu, slip_velocity=self.slip_velocity)
+                exponent=self.exponent, mu=self.mu, slip_velocity=self.slip_velocity,
+                friction=friction_of(self.friction), nominal_penetration=self.penetration)
             seabed = Seabed(height=float(height), normal=tuple(up), velocity=cast(
                 "tuple[float, float, float]", tuple(velocity)))
         except ParameterError as exc:
@@ -354,15 +365,23 @@ class ContactSpec(WorldSpec):
         table = {"seabed": self.seabed, "stiffness": self.stiffness, "damping": self.damping,
                  "exponent": self.exponent, "mu": self.mu, "slip_velocity": self.slip_velocity,
                  "penetration": self.penetration, "damping_ratio": self.damping_ratio,
-                 "feet": None if self.feet is None else list(self.feet)}
+                 "feet": None if self.feet is None else list(self.feet),
+                 "friction": self.friction}
         return {k: v for k, v in table.items() if v is not None}
 
 
 def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
     """Parse ``[contact]`` (module docstring)."""
     _check_keys(table, "contact", {"seabed", "stiffness", "damping", "exponent", "mu",
-                                   "slip_velocity", "penetration", "damping_ratio", "feet"},
+                                   "slip_velocity", "penetration", "damping_ratio", "feet",
+                                   "friction"},
                 source)
+    friction = table.get("friction", str(Friction.ANCHOR))
+    try:
+        friction = str(friction_of(friction))
+    except ParameterError:
+        raise ScenarioError(f"scenario key 'contact.friction' must be one of "
+                            f"{', '.join(Friction)}, got {friction!r}") from None
     feet = table.get("feet")
     if feet is not None and not (isinstance(feet, list) and feet
                                  and all(isinstance(f, str) for f in feet)):
@@ -384,7 +403,7 @@ def parse_contact(table: dict[str, Any], source: str) -> ContactSpec:
     for key, value in defaults.items():
         if values[key] is None:
             values[key] = value
-    return ContactSpec(feet=None if feet is None else tuple(feet), **values)
+    return ContactSpec(feet=None if feet is None else tuple(feet), friction=friction, **values)
 
 
 # ---------------------------------------------------------------------- [rig]
