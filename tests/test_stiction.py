@@ -456,3 +456,34 @@ def test_mujoco_agrees_standing_and_sliding_on_a_slope():
         late = t >= 1.0
         acceleration = 2.0 * np.polyfit(t[late], s[late], 2)[0]
         assert acceleration == pytest.approx(expected, rel=rel), type(plant).__name__
+
+
+# ---------------------------------------------------------------------- the options
+def test_the_friction_is_a_named_option_and_a_too_long_step_is_refused():
+    """``friction`` in a robot walk and a leg's [contact]: either law by name, anything
+    else a ScenarioError naming the choices; a walk whose RK4 step the anchored friction's
+    fastest mode cannot take (8 ms on the crab: its lightest foot, 0.362 kg at its sphere's
+    touching point, on the critically damped anchor, 555 rad/s, needs h <= 5.0 ms) is
+    refused before it runs."""
+    from uwrctl_pin.exceptions import ScenarioError
+    from uwrctl_pin.scenario.robot_walk import (
+        check_scenario,
+        load_robot_scenario,
+        run_robot_walk,
+    )
+    from uwrctl_pin.scenario.sections.walking import parse_contact
+
+    walk = load_robot_scenario("crab-robot-walk")
+    check_scenario(walk.replace(friction="regularised"), "walk")
+    with pytest.raises(ScenarioError, match="friction must be one of anchor, regularised"):
+        check_scenario(walk.replace(friction="sticky"), "walk")
+    assert parse_contact({"friction": "Regularised"}, "<t>").friction == "regularised"
+    assert parse_contact({}, "<t>").friction == "anchor"
+    with pytest.raises(ScenarioError, match="contact.friction' must be one of"):
+        parse_contact({"friction": 3}, "<t>")
+    with pytest.raises(ScenarioError, match=r"RK4 step of 0.008 s, beyond the 0.00502 s"):
+        run_robot_walk(walk.replace(dt=0.008, duration=0.1, grid=0.04))
+    # the regularised law has no such mode: the step is the normal contact's to take
+    assert run_robot_walk(walk.replace(dt=0.008, duration=0.1, grid=0.04,
+                                       friction="regularised"),
+                          clearance_every=0).run.t.size > 0

@@ -727,7 +727,7 @@ def _check_stable_friction(scenario: RobotWalkScenario, plant: RobotPlant) -> No
     The lightest foot (effective mass m_f, :attr:`RobotPlant.foot_mass`) on the anchor's
     spring-damper: ``m_f s^2 + d_t s + k_t = 0``, critically damped by the rule
     (:meth:`~uwrctl_pin.effects.contact.ContactModel.tangential_law`), so
-    ``|s| = sqrt(k_t / m_f)`` (552 rad/s on the crab: steps up to 5.0 ms).
+    ``|s| = sqrt(k_t / m_f)`` (555 rad/s on the crab, m_f = 0.362 kg: steps up to 5.0 ms).
     """
     if plant.contact.friction is not Friction.ANCHOR or plant.foot_mass is None:
         return
