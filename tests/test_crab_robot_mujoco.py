@@ -192,7 +192,7 @@ def test_standing_height_and_attitude_match_our_robot_plant():
 
     The feet stick where they land (RobotPlant's anchored friction; MuJoCo's with its noslip
     pass, 20 iterations): the legs' sag under the PD is held by friction, 57 N on a foot.
-    (Before 0.3 both frictions crept, RobotPlant's regularised Coulomb and MuJoCo's soft
+    (Before 0.2 both frictions crept, RobotPlant's regularised Coulomb and MuJoCo's soft
     one without noslip, until the feet carried no tangential force: 6 mm lower, the
     heights within 0.57 mm.)"""
     from uwrctl_pin.effects.terrain import FlatTerrain

@@ -318,7 +318,7 @@ def _walking_variant(kind: str):
 #: on the random legs); measured here within 7.7e-13 (solo, ASMC), so RTOL holds with
 #: little margin (1.2e-12 was seen on dry crab-walk from a start 1e-9 away).
 RIG_TOLERANCE = {("crab-walk", "integral"): 1e-10}
-#: The contact's extras (0.3: the anchored friction). A stance foot's tangential force is
+#: The contact's extras (0.2: the anchored friction). A stance foot's tangential force is
 #: k_t (1e4-1e5 N/m) times its stretch, a difference of positions, so a position's
 #: round-off (the Python contact's Pinocchio kinematics, the kernel's own) is ~1e-12 N;
 #: and a foot the treadmill carries slips at |v - w|, the difference of two ~0.1 m/s

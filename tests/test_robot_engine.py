@@ -14,8 +14,8 @@ Two comparisons per case:
   near 0 (the slope of sig^mu(s), mu < 1, is unbounded there, and a standing robot starts
   at s = 0), ASMC by a factor of ten every 15 ms or so (its tanh layer is thin against its
   gains: 1e-16 at 20 ms, 1e-10 at 0.1 s, 4e-6 at 0.2 s, 0.8 at 0.3 s, with the
-  regularised friction before 0.3). The logs agree to ``AS_SHIPPED[law]`` relative on these
-  0.2-0.4 s runs (measured standing 0.3 s with the anchored friction, 0.3: the PD 3.2e-13,
+  regularised friction before 0.2). The logs agree to ``AS_SHIPPED[law]`` relative on these
+  0.2-0.4 s runs (measured standing 0.3 s with the anchored friction: the PD 3.2e-13,
   AFTSMC 1.2e-10, nonsingular 5.8e-10, integral 1.6e-7 (one tick near s = 0, the same at
   0.2 s), ASMC 1.1e-9 at 0.2 s; with the regularised friction: 1.2e-13, 8.6e-11, 2.7e-9,
   3.1e-8 and 6.0e-4), with the same stop, leg and events.

@@ -342,7 +342,7 @@ def test_slope_holds_above_the_friction_angle_and_slides_below(crab):
     the regularised law (its closed form); mu < tan(theta) slides with
     g (sin(theta) - mu cos(theta)) under either (2 %).
 
-    (Before 0.3 the default law was the regularised one and the first check asserted its
+    (Before 0.2 the default law was the regularised one and the first check asserted its
     creep; tests/test_stiction.py holds the anchored law to its closed forms.)"""
     theta, eps, dt = 0.2, 5e-3, 1e-3
     g = 9.81

@@ -22,7 +22,7 @@ treadmill under a rig's hip; zero for a still seabed):
     alone exceeds it, dragged along the spring towards the point until the spring alone
     gives ``mu f_n``: a sliding point feels ``mu f_n`` (Coulomb's kinetic friction), a
     sticking one does not creep;
-  - ``regularised`` (the law before 0.3, kept for comparison): ``f_t = -mu f_n v_t /
+  - ``regularised`` (the law before 0.2, kept for comparison): ``f_t = -mu f_n v_t /
     sqrt(|v_t|^2 + eps^2)``, Coulomb's ``mu f_n`` when slipping faster than eps, but every
     loaded point creeps at a speed proportional to its tangential load below it;
 * the force ``f = f_n n + f_t`` enters the plant as the generalized force ``J_p^T f``,
@@ -110,7 +110,7 @@ class Friction(enum.StrEnum):
         ANCHOR: Anchored tangential spring-damper, clipped to the cone: sticks inside it,
             slides at ``mu f_n`` outside (the default).
         REGULARISED: Regularised Coulomb ``-mu f_n v_t / sqrt(|v_t|^2 + eps^2)``: creeps
-            under any tangential load (the law before 0.3).
+            under any tangential load (the law before 0.2).
     """
 
     ANCHOR = "anchor"

@@ -224,7 +224,7 @@ class RobotWalkScenario:
         friction: The feet's friction law (:class:`~uwrctl_pin.effects.contact.Friction`):
             ``anchor`` (an anchored spring-damper: a stance foot inside its friction cone
             sticks) or ``regularised`` (Coulomb regularised by ``slip_velocity``, the law
-            before 0.3).
+            before 0.2).
         slip_velocity: Slip speed at which the regularised Coulomb friction reaches mu N
             [m/s] (below it a stance foot creeps at a speed proportional to its load; the
             anchored law does not use it).

@@ -14,7 +14,7 @@
   stance height), ``stiffness`` [N/m^e], ``damping`` [s/m], ``exponent``, ``mu``,
   ``friction`` (``anchor``, the default: an anchored spring-damper, a stance foot inside its
   cone sticks; ``regularised``: Coulomb regularised by ``slip_velocity`` [m/s], the law
-  before 0.3), ``penetration`` [m] and ``damping_ratio`` (the sizing from the load when
+  before 0.2), ``penetration`` [m] and ``damping_ratio`` (the sizing from the load when
   stiffness/damping are not given; the penetration is also where the anchor's stiffness
   linearises the normal law), ``feet`` (contact frames; default the gait's foot).
 * ``[rig]`` hangs the leg on the stance rig (:mod:`uwrctl_pin.effects.rig`): ``load_mass``
