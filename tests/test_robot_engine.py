@@ -59,7 +59,7 @@ from uwrctl_pin.sim.robot_engine import lock_tick
 
 KINDS = ("nonsingular", "integral", "asmc", "aftsmc", "ctpd")
 ARRAYS = ("t", "q", "v", "tau_command", "tau", "q_d", "v_d", "error", "bound", "foot_force",
-          "foot_position", "stance", "body_plan", "commanded")
+          "foot_position", "stance", "body_plan", "commanded", "control_torque")
 #: Logs of the shipped engines (Pinocchio's model terms in the loop), relative to each
 #: signal's largest magnitude: a hundred times what was measured (the module docstring).
 AS_SHIPPED = {"nonsingular": 1e-7, "integral": 1e-5, "asmc": 1e-3, "aftsmc": 1e-8,
@@ -79,6 +79,11 @@ def assert_same_run(python, compiled, rtol: float = 0.0) -> float:
     assert python.ended_at == compiled.ended_at
     assert python.events == compiled.events
     assert list(python.margin) == list(compiled.margin)
+    for run in (python, compiled):  # the log is the every-tick command, thinned
+        ticks = np.rint(run.t / run.dt).astype(int)
+        inside = ticks < run.control_torque.shape[0]
+        np.testing.assert_array_equal(run.control_torque[ticks[inside]],
+                                      run.tau_command[inside])
     worst = 0.0
     for name in ARRAYS:
         a, b = getattr(python, name), getattr(compiled, name)

@@ -279,3 +279,37 @@ def test_drift_along_the_current_and_in_place(crab):
                             commanded=np.zeros((N, 3)))
     assert in_place.distance_ratio is None
     assert in_place.position_drift_max == pytest.approx(0.01 * T)
+
+
+def test_actuator_metrics_closed_forms(crab):
+    """A square wave, a ramp and a joint at its limit: the figures an actuator reads."""
+    from uwrctl_pin.locomotion.metrics import actuator_metrics
+
+    dt, ticks = 1e-3, 3000
+    nj = len(crab.joint_names)
+    tau = np.zeros((ticks, nj))
+    limits = crab.effort_limits()
+    amplitude = 2.0
+    tau[:, 0] = amplitude * np.where(np.arange(ticks) % 2, 1.0, -1.0)  # flips every tick
+    rate = 20.0
+    tau[:, 4] = rate * dt * np.arange(ticks)  # a ramp of 20 N m/s, to 60 N m
+    tau[:, 7] = limits[7]  # held at its effort limit
+    a = actuator_metrics(crab, tau, dt)
+    first = crab.joint_names[0]
+    assert a["joints"][first]["worst_window"] == pytest.approx(2 * amplitude / dt)
+    assert a["joints"][first]["max_rate"] == pytest.approx(2 * amplitude / dt)
+    assert a["joints"][first]["limit_ratio"] == pytest.approx(amplitude / limits[0])
+    ramp = a["joints"][crab.joint_names[4]]
+    assert ramp["max_rate"] == pytest.approx(rate) and ramp["worst_window"] == pytest.approx(rate)
+    held = a["joints"][crab.joint_names[7]]
+    assert held["limit_ratio"] == pytest.approx(1.0) and held["saturated"] == 1.0
+    assert held["worst_window"] == 0.0
+    leg = crab.leg_names[0]  # joint 0's leg: its window is its joints' summed variation
+    assert a["legs"][leg]["worst_window"] == pytest.approx(2 * amplitude / dt)
+    assert a["worst_window_leg"] == leg and a["max_rate_joint"] == first
+    assert a["limit_ratio_joint"] == crab.joint_names[7] and a["ticks"] == ticks
+    json.dumps(a, allow_nan=False)
+    with pytest.raises(ShapeError, match="control_torque"):
+        actuator_metrics(crab, tau[:, :3], dt)
+    with pytest.raises(ParameterError, match="control_dt"):
+        actuator_metrics(crab, tau, 0.0)

@@ -158,7 +158,8 @@ def check_robot_run(ticks: float, substeps: int, legs: int, joints: int, nq: int
             f"{MAX_ROBOT_JOINT_STEPS:.0e}; shorten the duration, lengthen dt or walk a "
             f"robot with fewer joints")
     rows = math.floor(ticks / log_every) + 2
-    log = robot_run_bytes(rows, nq, nv, joints, legs)
+    # the log, and the torque command at every tick (the actuator metrics' control rate)
+    log = robot_run_bytes(rows, nq, nv, joints, legs) + 8.0 * float(ticks) * joints
     models = float(legs) * LEG_MODEL_BYTES
     have = available_memory()
     if log + models > have:

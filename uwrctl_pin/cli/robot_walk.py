@@ -213,6 +213,12 @@ def walk_command(args: argparse.Namespace) -> int:
           f"{_number(m.get('drift_limit'), '.3f')} m)"
           + ("" if downstream is None else f", downstream {downstream:.3f} m at most")
           + f", heading drift {_number(m.get('heading_drift_max_deg'), '.2f')} deg at most")
+    acts = m.get("actuators") or {}
+    if acts.get("legs"):
+        print(f"  torque at every {1000 * acts['dt']:g} ms tick: worst 1 s window "
+              f"{acts['worst_window_max']:.0f} N m/s (leg {acts['worst_window_leg']}), "
+              f"largest rate {acts['max_rate_max']:.3g} N m/s ({acts['max_rate_joint']}), "
+              f"max |tau|/limit {acts['limit_ratio_max']:.2f} ({acts['limit_ratio_joint']})")
     print(f"  max roll {_number(m['max_roll_deg'], '.2f')} deg, max pitch "
           f"{_number(m['max_pitch_deg'], '.2f')} deg, body height error "
           f"{_number(m['height_error_max'], '.1f', 1000)} mm")

@@ -165,6 +165,9 @@ class RobotRun:
         t: Sample times (n,) [s].
         q, v: Floating configuration (n, nq) and velocity (n, nv) (pinocchio's conventions).
         tau_command: Controllers' torque plus the feed-forward, after the effort limits.
+        control_torque: ``tau_command`` at every control tick (ticks, nj), not thinned by
+            the log: what an actuator is asked to follow, for the actuator metrics
+            (:func:`~uwrctl_pin.locomotion.metrics.actuator_metrics`).
         tau: Torque reaching the joints (faults, locks) (n, nj) [N m].
         q_d, v_d: Joint references (n, nj).
         error: q_joint - q_d (n, nj).
@@ -205,6 +208,7 @@ class RobotRun:
     stopped_leg: str | None = None
     events: list[str] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
+    control_torque: np.ndarray | None = None
 
     @property
     def kept(self) -> bool:
@@ -404,6 +408,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         ("q_d", (nj,)), ("v_d", (nj,)), ("bound", (nj,)), ("foot_force", (nl, 3)),
         ("foot_position", (nl, 3)), ("stance", (nl,)), ("body_plan", (7,)),
         ("commanded", (3,)))}
+    control = np.zeros((steps, nj))  # the command of every tick (actuator metrics)
     margin = {name: math.inf for name in legs}
     command = np.zeros(nj)
     feed = np.zeros(nj)
@@ -453,6 +458,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             signals={"q_d": q_d, "v_d": v_d, "a_d": a_d, "a_now": a_now, "da_now": da_now,
                      "command": command, "feed": feed, "applied": applied},
             margin=leg_margin, foot_rows=np.array(foot_rows, dtype=np.int64), log=log,
+            control=control,
             progress=progress)
         t, row = outcome.t, outcome.rows
         events += outcome.locks
@@ -519,6 +525,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                 plan.feedforward_into(t, feed)
                 command += feed
             np.clip(command, -limits, limits, out=command)
+            control[n] = command
             k = n % chunk
             np.multiply(rho_table[k], command, out=applied)
             applied += bias_table[k]
@@ -580,7 +587,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                     foot_force=cut["foot_force"], foot_position=cut["foot_position"],
                     stance=cut["stance"].astype(bool), body_plan=cut["body_plan"],
                     commanded=cut["commanded"], margin=margin, stop=stop, ended_at=ended,
-                    stopped_leg=stopped_leg, events=events, info=info)
+                    stopped_leg=stopped_leg, events=events, info=info,
+                    control_torque=control[:min(int(round(ended / dt)), steps)])
 
 
 def _envelope_event(t: float, leg: str, exc: BaseException | None) -> str:

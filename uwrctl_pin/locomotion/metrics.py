@@ -34,7 +34,7 @@ from .clearance import ClearanceRun, LegClearance
 #: numpy's trapezoid rule: ``trapezoid`` from numpy 2, ``trapz`` before (the floor is 1.24).
 _trapezoid = np.trapezoid if hasattr(np, "trapezoid") else np.trapz  # type: ignore[attr-defined]
 
-__all__ = ["LegWalkMetrics", "WalkMetrics", "body_rpy", "stance_phases", "walk_metrics"]
+__all__ = ["LegWalkMetrics", "WalkMetrics", "body_rpy", "stance_phases", "walk_metrics", "actuator_metrics"]
 
 
 @dataclass(frozen=True)
@@ -117,6 +117,8 @@ class WalkMetrics:
         envelope_kept: Whether every leg kept its envelope.
         legs: Per leg (:class:`LegWalkMetrics`).
         clearance: The legs' clearance over the run, when a :class:`LegClearance` was given.
+        actuators: What the actuators were asked, at the control rate, when the command of
+            every tick was given (:func:`actuator_metrics`).
     """
 
     duration: float
@@ -146,6 +148,7 @@ class WalkMetrics:
     envelope_kept: bool | None = None
     legs: tuple[LegWalkMetrics, ...] = ()
     clearance: ClearanceRun | None = field(default=None, repr=False)
+    actuators: dict[str, Any] | None = None
 
     def leg(self, name: str) -> LegWalkMetrics:
         """The metrics of one leg by name."""
@@ -157,7 +160,9 @@ class WalkMetrics:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: every metric (non-finite numbers as None), the legs by name."""
-        out = {k: _plain(v) for k, v in asdict(self).items() if k not in ("legs", "clearance")}
+        out = {k: _plain(v) for k, v in asdict(self).items()
+               if k not in ("legs", "clearance", "actuators")}
+        out["actuators"] = self.actuators
         out["legs"] = {m.leg: {k: _plain(v) for k, v in asdict(m).items() if k != "leg"}
                        for m in self.legs}
         if self.clearance is not None:
@@ -249,7 +254,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
                  bound: ArrayLike | None = None, legs: Sequence[str] | None = None,
                  contact_force: float = 1.0, ground_normal: ArrayLike | None = None,
                  clearance: LegClearance | None = None, clearance_every: int = 1,
-                 current: ArrayLike | None = None) -> WalkMetrics:
+                 current: ArrayLike | None = None, control_torque: ArrayLike | None = None,
+                 control_dt: float | None = None) -> WalkMetrics:
     """The metrics of a walk from its logged arrays (see :class:`WalkMetrics`).
 
     Args:
@@ -274,6 +280,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
             default world z.
         current: The water's current (world velocity, 3 or 2 components) [m/s]: the
             body's drift along it is measured (``current_drift``); None or zero: not.
+        control_torque, control_dt: The command of every control tick (ticks, nj) and the
+            control period [s]: the actuator metrics (:func:`actuator_metrics`).
         clearance: A :class:`LegClearance` to measure the legs' clearance along q.
         clearance_every: Stride of the clearance's samples.
 
@@ -412,5 +420,74 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
             raise ParameterError(f"clearance must be a LegClearance, got "
                                  f"{type(clearance).__name__}")
         out["clearance"] = clearance.over_run(times, configs, every=clearance_every)
+    if control_torque is not None:
+        out["actuators"] = actuator_metrics(robot, control_torque, control_dt, legs=legs)
     out["legs"] = tuple(LegWalkMetrics(name, **values) for name, values in per_leg.items())
     return WalkMetrics(**out)
+
+
+def actuator_metrics(robot: Robot, control_torque: ArrayLike, dt: float | None, *,
+                     legs: Sequence[str] | None = None, width: float = 1.0,
+                     skip: float = 1.0) -> dict[str, Any]:
+    """What the actuators are asked to follow, at the control rate (issue 35, item 4).
+
+    From the command of every control tick (``RobotRun.control_torque``, not the thinned
+    log), per joint and per leg:
+
+    * ``limit_ratio``: max |tau| over the joint's effort limit (the URDF's); ``saturated``:
+      the share of ticks at the limit (within 1e-9 of it);
+    * ``worst_window``: the worst sliding 1 s window of the torque's total variation
+      [N m/s] (:func:`~uwrctl_pin.sim.metrics.worst_window_chattering`, after the first
+      second, the leg runs' definition; a leg's sums its joints' ``|d tau|``, as a leg
+      run's does);
+    * ``max_rate``: the largest ``|tau_{k+1} - tau_k| / dt`` [N m/s].
+
+    Returns:
+        ``{"joints": {name: {...}}, "legs": {leg: {...}}, "worst_window_max",
+        "worst_window_leg", "max_rate_max", "max_rate_joint", "limit_ratio_max",
+        "limit_ratio_joint", "ticks", "dt"}``.
+
+    Raises:
+        ShapeError: ``control_torque`` is not (ticks, nj) or holds NaN.
+        ParameterError: ``dt`` is not a positive time.
+    """
+    from ..sim.metrics import torque_rate, worst_window_chattering
+
+    names = robot.joint_names
+    tau = _array(control_torque, "control_torque", (None, len(names)))
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"control_dt must be the control period [s] > 0, got {dt!r}")
+    limits = np.asarray(robot.effort_limits(), dtype=float)
+    legs = tuple(robot.leg_names if legs is None else legs)
+    out: dict[str, Any] = {"ticks": int(tau.shape[0]), "dt": float(dt), "joints": {},
+                           "legs": {}}
+    if tau.shape[0] < 2:
+        return out
+    peak = np.max(np.abs(tau), axis=0)
+    at_limit = np.abs(tau) >= limits * (1.0 - 1e-9)
+    for j, name in enumerate(names):
+        column = tau[:, j:j + 1]
+        out["joints"][name] = {
+            "max_abs": float(peak[j]), "limit": float(limits[j]),
+            "limit_ratio": float(peak[j] / limits[j]) if limits[j] > 0 else None,
+            "saturated": float(np.mean(at_limit[:, j])),
+            "worst_window": worst_window_chattering(column, dt, width, skip),
+            "max_rate": torque_rate(column, dt)["max"]}
+    for leg in legs:
+        columns = robot.legs[leg].joint_index
+        block = tau[:, columns]
+        out["legs"][leg] = {
+            "worst_window": worst_window_chattering(block, dt, width, skip),
+            "max_rate": torque_rate(block, dt)["max"],
+            "limit_ratio": max((out["joints"][names[c]]["limit_ratio"] or 0.0)
+                               for c in columns),
+            "saturated": float(np.mean(np.any(at_limit[:, columns], axis=1)))}
+    worst_leg = max(out["legs"], key=lambda k: out["legs"][k]["worst_window"])
+    fastest = max(out["joints"], key=lambda k: out["joints"][k]["max_rate"])
+    closest = max(out["joints"], key=lambda k: out["joints"][k]["limit_ratio"] or 0.0)
+    out.update(worst_window_max=out["legs"][worst_leg]["worst_window"],
+               worst_window_leg=worst_leg,
+               max_rate_max=out["joints"][fastest]["max_rate"], max_rate_joint=fastest,
+               limit_ratio_max=out["joints"][closest]["limit_ratio"],
+               limit_ratio_joint=closest)
+    return out

@@ -686,7 +686,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                                error=run.error, bound=run.bound, legs=run.legs,
                                clearance=clearance if clearance_every > 0 else None,
                                clearance_every=max(clearance_every, 1),
-                               current=scenario.current if scenario.density > 0 else None
+                               current=scenario.current if scenario.density > 0 else None,
+                               control_torque=run.control_torque, control_dt=run.dt
                                ).as_dict()
     # The pairs left out of the clearance because they touch at standing (a leg's link on
     # the body), counted and named: the clearance says nothing about them.

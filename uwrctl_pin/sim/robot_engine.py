@@ -231,12 +231,14 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                                                             tuple[tuple[float, ...], str]],
                     signals: Mapping[str, np.ndarray], margin: np.ndarray,
                     foot_rows: np.ndarray, log: Mapping[str, np.ndarray],
-                    progress: Callable[[float], None] | None) -> RobotTicks:
+                    progress: Callable[[float], None] | None,
+                    control: np.ndarray | None = None) -> RobotTicks:
     """Run every tick compiled, in calls between the Python events (the module docstring).
 
     ``signals``: the loop's joint vectors ``q_d, v_d, a_d, a_now, da_now, command, feed,
     applied`` (advanced in place, as the Python loop leaves them); ``margin`` (legs,)
-    lowered in place; ``log``: the loop's log arrays (rows from 0 on; the foot positions
+    lowered in place; ``control`` (steps, nj): receives the command of every tick (None:
+    not kept); ``log``: the loop's log arrays (rows from 0 on; the foot positions
     and the plan's columns but the landing's body offset are left to the caller).
     ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
     from the plant's state at its onset. The run's forms and these arrays are packed once
@@ -276,7 +278,8 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
         signals=rek.Signals(**s, gap=gap, margin=margin),
         logs=rek.Logs(foot_rows, log["t"], log["q"], log["v"], log["tau_command"], log["tau"],
                       log["q_d"], log["v_d"], log["bound"], log["foot_force"],
-                      log["body_plan"]))
+                      log["body_plan"],
+                      np.zeros((steps, nj)) if control is None else control))
     try:
         return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
                       s, log, progress, out, reached, landing, records)

@@ -203,7 +203,9 @@ class Signals(NamedTuple):
 class Logs(NamedTuple):
     """The log arrays, written from row ``out[OUT_ROW]`` on.
 
-    ``foot_rows``: the plant's contact rows of the logged feet (``force``'s second axis).
+    ``foot_rows``: the plant's contact rows of the logged feet (``force``'s second axis);
+    ``control`` (ticks, nj): the command of every tick, row ``n`` (not thinned: the
+    actuator metrics' control rate).
     """
 
     foot_rows: np.ndarray
@@ -217,6 +219,7 @@ class Logs(NamedTuple):
     bound: np.ndarray
     force: np.ndarray
     body: np.ndarray
+    control: np.ndarray
 
 
 @jit
@@ -355,7 +358,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
      scratch, cout, parts, st, cmean, slip) = plant
     q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
     (foot_rows, log_t, log_q, log_v, log_command, log_tau, log_q_d, log_v_d, log_bound,
-     log_force, log_body) = logs
+     log_force, log_body, control) = logs
     nj = q_d.shape[0]
     nq = q.shape[0]
     nv = v.shape[0]
@@ -443,6 +446,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
             if x > limits[i]:
                 x = limits[i]
             command[i] = x
+            control[n, i] = x
         k = n - table_start
         for i in range(nj):
             applied[i] = rho_table[k, i] * command[i]
