@@ -34,7 +34,8 @@ from .clearance import ClearanceRun, LegClearance
 #: numpy's trapezoid rule: ``trapezoid`` from numpy 2, ``trapz`` before (the floor is 1.24).
 _trapezoid = np.trapezoid if hasattr(np, "trapezoid") else np.trapz  # type: ignore[attr-defined]
 
-__all__ = ["LegWalkMetrics", "WalkMetrics", "body_rpy", "stance_phases", "walk_metrics", "actuator_metrics"]
+__all__ = ["LegWalkMetrics", "WalkMetrics", "body_rpy", "stance_phases", "walk_metrics",
+           "actuator_metrics"]
 
 
 @dataclass(frozen=True)
@@ -454,7 +455,7 @@ def actuator_metrics(robot: Robot, control_torque: ArrayLike, dt: float | None, 
     from ..sim.metrics import torque_rate, worst_window_chattering
 
     names = robot.joint_names
-    tau = _array(control_torque, "control_torque", (None, len(names)))
+    tau = _required(control_torque, "control_torque", (None, len(names)))
     if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
         raise ParameterError(f"control_dt must be the control period [s] > 0, got {dt!r}")
     limits = np.asarray(robot.effort_limits(), dtype=float)
