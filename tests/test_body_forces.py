@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from uwrctl_pin.exceptions import EngineUnavailableError, GaitError, ParameterError
+from uwrctl_pin.exceptions import GaitError, ParameterError
 from uwrctl_pin.locomotion.body_forces import distribute_forces, wrench_matrix
 
 MU = 0.5
@@ -135,7 +135,7 @@ def test_a_standing_robot_carries_its_weight_less_buoyancy_as_stance_torques(cra
     assert np.allclose(d.forces, least_norm, atol=1e-4 * submerged)
 
 
-def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(crab):
+def test_the_body_layer_torques_are_minus_j_transpose_f(crab):
     from uwrctl_pin.control import NonsingularPPTSMC
     from uwrctl_pin.control.performance import ExponentialPerformance
     from uwrctl_pin.effects.terrain import FlatTerrain
@@ -164,11 +164,10 @@ def test_the_body_layer_torques_are_minus_j_transpose_f_and_no_compiled_form(cra
     controllers = {leg: NonsingularPPTSMC(crab.leg(leg),
                                           performance=ExponentialPerformance(0.3, 1.0, 0.03),
                                           **ROBOT_GAINS["nonsingular"]) for leg in crab.legs}
-    with pytest.raises(EngineUnavailableError, match="body layer"):
-        simulate_robot(crab, plan, controllers, plant, 0.3, body=body, engine="compiled")
     with pytest.raises(ParameterError, match="feed-forward"):
         simulate_robot(crab, plan, controllers, plant, 0.3, body=body, feedforward="none")
-    run = simulate_robot(crab, plan, controllers, plant, 0.3, body=body, log_every=1)
+    run = simulate_robot(crab, plan, controllers, plant, 0.3, body=body, log_every=1,
+                         engine="python")
     assert run.info["engine"] == "python"
     assert run.info["body"]["solves"] == 1 + 300  # the call above, then one per 1 ms tick
     assert run.kept
@@ -219,3 +218,16 @@ def test_the_body_table_parses_and_names_a_bad_key():
         parse_robot_scenario({"body": {"swya": 0.5}})
     with pytest.raises(ScenarioError, match="body.controller"):
         parse_robot_scenario({"body": {"controller": "mpc"}})
+
+
+def test_the_body_layer_rate_is_derived_from_the_tick():
+    from uwrctl_pin.exceptions import ScenarioError
+    from uwrctl_pin.scenario.body import BODY_RATE, BodySpec, body_every
+
+    assert BODY_RATE == 50.0
+    assert body_every(None, 1e-3) == 20 and body_every(None, 2e-3) == 10
+    assert body_every(None, 0.05) == 1  # a tick longer than the rate's period: every tick
+    assert body_every(3, 1e-3) == 3  # given: kept
+    assert BodySpec().every is None
+    with pytest.raises(ScenarioError, match="body.every"):
+        BodySpec(every=0)

@@ -425,3 +425,24 @@ def test_walking_with_the_landing_correction_as_shipped():
     python = run_robot_walk(scenario, clearance_every=0, engine="python")
     compiled = run_robot_walk(scenario, clearance_every=0, engine="compiled")
     assert_same_run(python.run, compiled.run, AS_SHIPPED["nonsingular"])
+
+
+@pytest.mark.parametrize("every", [1, 7])
+def test_the_body_layer_compiled_bitwise(same_terms, every):
+    """The body layer in the compiled loop: solved in Python on the ticks 0, every, ...
+    from the state before the tick, held by the kernel in between; the same run."""
+    from uwrctl_pin.scenario.body import BodySpec
+
+    scenario = load_robot_scenario("crab-robot-walk").replace(
+        duration=0.35, settle=0.1, body=BodySpec(controller="qp", every=every))
+    python = run_robot_walk(scenario, clearance_every=0, engine="python")
+    compiled = run_robot_walk(scenario, clearance_every=0, engine="compiled")
+    assert python.run.info["engine"] == "python"
+    assert compiled.run.info["engine"] == "compiled"
+    assert_same_run(python.run, compiled.run)
+    solves = -(-350 // every)  # ticks 0, every, ... below 350
+    assert python.run.info["body"]["solves"] == compiled.run.info["body"]["solves"] == solves
+    # the body layer acts: its torques are not the plan's stance table's
+    planned = run_robot_walk(scenario.replace(body=BodySpec()), clearance_every=0,
+                             engine="compiled")
+    assert not np.array_equal(planned.run.tau_command, compiled.run.tau_command)

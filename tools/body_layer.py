@@ -4,9 +4,9 @@
     python tools/body_layer.py --only go1      # the rows of one robot
 
 Each row is a ``RobotWalkScenario`` (seawater, flat seabed, the nonsingular law, 12 s,
-walking along the body's +x) run twice: ``[body] controller = "none"`` (the plan's static
-stance torques, the compiled engine) and ``controller = "qp"`` (the body PD's wrench by
-the contact-force QP, the Python loop; with ``sway = 0.5`` on the wave gait). The table
+walking along the body's +x) run twice, on the compiled engine: ``[body] controller =
+"none"`` (the plan's static stance torques) and ``controller = "qp"`` (the body PD's
+wrench by the contact-force QP, solved at 50 Hz; with ``sway = 0.5`` on the wave gait). The table
 once had a third row per walk, ``none-buoyant``, to separate a buoyancy defect of the
 plan's feed-forward from the QP; the defect is fixed (0.2, RobotPlant.buoyancy), so
 ``none`` is that row now.
@@ -48,8 +48,7 @@ def run(robot: str, gait: str, speed: float, layer: str) -> dict:
                                  body=BodySpec(controller="qp" if layer == "qp" else "none",
                                                sway=sway))
     began = time.time()
-    outcome = run_robot_walk(scenario, clearance_every=0,
-                             engine="python" if layer == "qp" else "auto")
+    outcome = run_robot_walk(scenario, clearance_every=0)
     m = outcome.metrics
     run_ = outcome.run
     envelope = next((e for e in run_.events if "left its envelope" in e), None)

@@ -58,8 +58,8 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
                         "planned)")
     parser.add_argument("--body", choices=("none", "qp"),
                         help="the body layer (docs/body-layer.md): none (the plan's stance "
-                        "torques) or qp (a body PD's wrench by the contact-force QP; Python "
-                        "loop only)")
+                        "torques) or qp (a body PD's wrench by the contact-force QP, solved "
+                        "at 50 Hz)")
     parser.add_argument("--sway", type=float, metavar="SHARE",
                         help="the CoM's margin in each swing's support polygon, a share "
                         "of its inradius in [0, 1] (wave gaits; default 0: no sway)")

@@ -37,11 +37,12 @@ ticks, the last torques held between), from the plant's floating base:
    (the water's buoyancy on its joints) as the plan's feed-forward does; the legs' own
    gravity stays in the laws' model torques. A swing leg gets the buoyancy term only.
 
-What it costs: ``last_cost`` / ``costs`` (mean seconds per call) is measured; in the crab's
-Python loop 0.9 ms per tick, 0.24-0.41 ms on the quadrupeds (the buoyancy's compiled stage,
-the kinematics and the QP; docs/body-layer.md), so it
-runs in the Python loop only (``engine="compiled"`` refuses it by name;
-``engine="auto"`` takes the Python loop).
+What it costs: ``cost`` (mean seconds per solve) is measured: 0.3-1 ms on the crab (the
+buoyancy's compiled stage, the kinematics and the QP; docs/body-layer.md). So a scenario
+solves it at 50 Hz (``scenario.body.BODY_RATE``) and holds its torques in between; the
+compiled loop runs the ticks between two solves in one call and calls :meth:`solve_into`
+on the ticks ``0, every, ...`` (``sim/robot_engine.py``), the Python loop calls
+:meth:`feedforward_into` every tick: the same run.
 """
 
 from __future__ import annotations
@@ -234,11 +235,23 @@ class BodyController:
 
     def feedforward_into(self, t: float, q: np.ndarray, v: np.ndarray,
                          out: np.ndarray) -> None:
-        """The legs' feed-forward at t from the measured state (robot joint order)."""
+        """The legs' feed-forward at t from the measured state (robot joint order).
+
+        Called every control tick: the QP is solved on the calls ``0, every, 2 every, ...``
+        (:meth:`solve_into`) and its torques held in between.
+        """
         self.calls += 1
         if (self.calls - 1) % self.every:
             out[:] = self._held
             return
+        self.solve_into(t, q, v, out)
+
+    def solve_into(self, t: float, q: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+        """Solve the body layer now: ``out`` (and the held torques) from the state (q, v).
+
+        What :meth:`feedforward_into` does on a solving call; the compiled loop calls it
+        on the ticks ``0, every, 2 every, ...`` and holds ``out`` in between itself.
+        """
         began = time.perf_counter()
         model, data = self.model, self.data
         w, com, fb = self.wrench(t, q, v)

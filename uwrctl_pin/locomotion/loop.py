@@ -315,7 +315,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         body: A body layer (:class:`~.body_control.BodyController`): each tick its
             ``feedforward_into(t, q, v, out)`` from the plant's state replaces the plan's
             feed-forward (the contact-force QP's ``-J^T f``); needs ``feedforward =
-            "planned"``; Python loop only ("compiled" refuses it, "auto" takes this loop).
+            "planned"``. The compiled loop solves it (``solve_into``) on the ticks ``0,
+            every, ...`` and holds it in between: the Python loop's run.
             Its description and measured cost per tick are in ``run.info["body"]``.
 
     Raises:
@@ -352,10 +353,6 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         if Feedforward(feedforward) is not Feedforward.PLANNED:
             raise ParameterError("a body layer replaces the planned feed-forward: it needs "
                                  "feedforward = 'planned', got 'none'")
-        if engine is Engine.COMPILED:
-            raise EngineUnavailableError(
-                "the body layer (its contact-force QP, daqp, each tick) has no compiled "
-                "form: run it with engine = 'python' or 'auto'")
     # dt >= duration ran one tick (or none: an empty run); fewer than MIN_RUN_TICKS refused.
     tick_count = check_run_ticks(duration, dt)  # may be inf (1e300 / 1e-300): refused below
     if not tick_count * plant.substeps <= MAX_PLANT_STEPS:
@@ -435,9 +432,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     worst = np.zeros(nl)
     gap = np.zeros(nj)
     compiled = None
-    if engine is not Engine.PYTHON and body is None:
-        form = compiled_robot(robot, plan, controllers, plant,
-                              feedforward=mode == Feedforward.PLANNED, landing=landing)
+    planned = mode == Feedforward.PLANNED and body is None
+    if engine is not Engine.PYTHON:
+        form = compiled_robot(robot, plan, controllers, plant, feedforward=planned,
+                              landing=landing)
         if isinstance(form, EngineUnavailableError):
             if engine is Engine.COMPILED:
                 raise form
@@ -453,12 +451,12 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
 
         outcome = run_robot_ticks(
             compiled, steps=steps, dt=dt, log_every=log_every,
-            feedforward=mode == Feedforward.PLANNED, limits=limits, faults=fault_model,
+            feedforward=planned, limits=limits, faults=fault_model,
             locks=lock_pending, on_lock=on_lock,
             signals={"q_d": q_d, "v_d": v_d, "a_d": a_d, "a_now": a_now, "da_now": da_now,
                      "command": command, "feed": feed, "applied": applied},
             margin=leg_margin, foot_rows=np.array(foot_rows, dtype=np.int64), log=log,
-            control=control,
+            control=control, body=body,
             progress=progress)
         t, row = outcome.t, outcome.rows
         events += outcome.locks

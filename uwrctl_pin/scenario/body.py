@@ -7,7 +7,7 @@
     sway = 1.0             # share of the CoM's shift to each swing's support centroid (wave)
     frequency = 6.0        # the body PD's natural frequency [rad/s]; default 2 pi / period
     damping = 1.0          # its damping ratio
-    every = 1              # solve the QP every this many ticks
+    every = 20             # solve the QP every this many ticks; default: at 50 Hz
     min_share = 0.1        # least normal force, share of a foot's part of the weight
 
 docs/body-layer.md; :class:`~uwrctl_pin.locomotion.body_control.BodyController`.
@@ -23,7 +23,20 @@ from typing import Any
 from ..exceptions import ScenarioError
 from ..locomotion.body_control import BodyController, BodyLayer
 
-__all__ = ["BodySpec", "parse_body", "make_body"]
+__all__ = ["BodySpec", "parse_body", "make_body", "BODY_RATE", "body_every"]
+
+#: The body layer's default rate [Hz]: the QP solved every ``round(1 / (BODY_RATE dt))``
+#: ticks and held in between (docs/body-layer.md, "Engines and cost"). 50 Hz is ten
+#: times the body PD's natural frequency on the walks here (wn = 2 pi / T, T = 1-1.5 s:
+#: 0.7-1 Hz) and the rate of a body controller on hardware (MIT Cheetah 3's contact-force
+#: MPC runs at 30-40 Hz over its 1 kHz joint loop); solved every tick, its QP (0.3-1 ms)
+#: would cost more than the rest of the crab's tick (0.07 ms compiled).
+BODY_RATE = 50.0
+
+
+def body_every(every: int | None, dt: float) -> int:
+    """The ticks between two solves: ``every`` when given, else at :data:`BODY_RATE`."""
+    return every if every is not None else max(1, round(1.0 / (BODY_RATE * dt)))
 
 _KEYS = ("controller", "sway", "frequency", "damping", "every", "min_share")
 
@@ -36,7 +49,7 @@ class BodySpec:
     sway: float = 0.0
     frequency: float | None = None
     damping: float = 1.0
-    every: int = 1
+    every: int | None = None
     min_share: float = 0.1
 
     def __post_init__(self) -> None:
@@ -56,7 +69,8 @@ class BodySpec:
                 isinstance(self.frequency, bool) or not isinstance(self.frequency, int | float)
                 or not (math.isfinite(self.frequency) and self.frequency > 0)):
             raise ScenarioError(f"body.frequency must be > 0 rad/s, got {self.frequency!r}")
-        if isinstance(self.every, bool) or not isinstance(self.every, int) or self.every < 1:
+        if self.every is not None and (isinstance(self.every, bool)
+                                       or not isinstance(self.every, int) or self.every < 1):
             raise ScenarioError(f"body.every must be an integer >= 1, got {self.every!r}")
 
 
@@ -71,9 +85,11 @@ def parse_body(value: object, where: str) -> BodySpec:
 
 
 def make_body(spec: BodySpec, robot: Any, plan: Any, mu: float,
-              buoyancy: Callable[..., Any] | None) -> BodyController | None:
-    """The scenario's body layer, or None (``controller = "none"``)."""
+              buoyancy: Callable[..., Any] | None, dt: float = 1e-3
+              ) -> BodyController | None:
+    """The scenario's body layer, or None (``controller = "none"``); ``dt`` the tick."""
     if BodyLayer(spec.controller) is BodyLayer.NONE:
         return None
     return BodyController(robot, plan, mu, buoyancy=buoyancy, frequency=spec.frequency,
-                          damping=spec.damping, min_share=spec.min_share, every=spec.every)
+                          damping=spec.damping, min_share=spec.min_share,
+                          every=body_every(spec.every, dt))

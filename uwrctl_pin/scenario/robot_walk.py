@@ -673,7 +673,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          landing=LandingCorrection(robot, plan, terrain) if scenario.landing
                          else None, engine=engine,
                          body=make_body(scenario.body, robot, plan, scenario.mu,
-                                        plant.buoyancy if water is not None else None))
+                                        plant.buoyancy if water is not None else None,
+                                        dt=scenario.dt))
     if run.t.size < 2:
         # Diverged before its second log row (its first ticks): a diverged result with
         # nothing to measure, never an error (docs/errors.md).

@@ -232,14 +232,18 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                     signals: Mapping[str, np.ndarray], margin: np.ndarray,
                     foot_rows: np.ndarray, log: Mapping[str, np.ndarray],
                     progress: Callable[[float], None] | None,
-                    control: np.ndarray | None = None) -> RobotTicks:
+                    control: np.ndarray | None = None, body: Any = None) -> RobotTicks:
     """Run every tick compiled, in calls between the Python events (the module docstring).
 
     ``signals``: the loop's joint vectors ``q_d, v_d, a_d, a_now, da_now, command, feed,
     applied`` (advanced in place, as the Python loop leaves them); ``margin`` (legs,)
     lowered in place; ``control`` (steps, nj): receives the command of every tick (None:
-    not kept); ``log``: the loop's log arrays (rows from 0 on; the foot positions
-    and the plan's columns but the landing's body offset are left to the caller).
+    not kept); ``body``: a body layer (``solve_into(t, q, v, out)`` and ``every``) whose
+    torques replace the plan's feed-forward: each call ends on the ticks ``0, every, ...``,
+    where it is solved from the plant's state before the tick (as the Python loop's
+    ``feedforward_into`` does), and the kernel holds them in between; ``log``: the loop's
+    log arrays (rows from 0 on; the foot positions and the plan's columns but the
+    landing's body offset are left to the caller).
     ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
     from the plant's state at its onset. The run's forms and these arrays are packed once
     into the kernel's records (:class:`~.robot_engine_kernels.ControllerArrays`, ...); the
@@ -282,7 +286,7 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                       np.zeros((steps, nj)) if control is None else control))
     try:
         return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
-                      s, log, progress, out, reached, landing, records)
+                      s, log, progress, out, reached, landing, records, body)
     finally:
         if landing is not None:  # the object's scalars and columns are the engine's again
             landing.restore(lf["scalars"], lf["columns"])
@@ -293,13 +297,16 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
            on_lock: Callable[[Any, float], tuple[tuple[float, ...], str]],
            s: Mapping[str, np.ndarray], log: Mapping[str, np.ndarray],
            progress: Callable[[float], None] | None, out: np.ndarray,
-           reached: list[tuple[int, str]], landing: Any, records: _Records) -> RobotTicks:
+           reached: list[tuple[int, str]], landing: Any, records: _Records,
+           body: Any = None) -> RobotTicks:
     """The chunks of :func:`run_robot_ticks` (its arguments, its scratch, the records)."""
     nj = s["q_d"].shape[0]
     names = tuple(landing.legs) if landing is not None else ()
     rho_table = bias_table = np.zeros((0, nj))
     table_start = -1
     brakes = np.zeros((0, rek.BRAKE_WIDTH))
+    every = int(body.every) if body is not None else 0
+    solved = -1  # the last tick the body layer was solved on (a tick may run twice)
     n = 0
     while n < steps:
         base = (n // CHUNK) * CHUNK
@@ -315,9 +322,15 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
         end = min(base + CHUNK, steps)
         if pending:
             end = min(end, pending[0][0])
+        if body is not None:
+            if n % every == 0 and solved != n:
+                body.solve_into(n * dt, run.plant["q"], run.plant["v"], s["feed"])
+                solved = n
+            end = min(end, (n // every + 1) * every)
         before = int(out[rek.OUT_ROW])
-        actuation = rek.Actuation(feedforward, run.feed_times, run.feed_values, limits,
-                                  rho_table, bias_table, table_start, brakes)
+        actuation = rek.Actuation(feedforward, body is not None, run.feed_times,
+                                  run.feed_values, limits, rho_table, bias_table, table_start,
+                                  brakes)
         done = rek.robot_ticks(n, end, dt, log_every, records.controllers, records.references,
                                actuation, records.landing, records.plant, records.signals,
                                records.logs, out)

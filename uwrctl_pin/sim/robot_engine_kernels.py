@@ -114,12 +114,15 @@ class References(NamedTuple):
 class Actuation(NamedTuple):
     """From the laws' torques to the applied ones.
 
-    The plan's feed-forward table (read when ``feed_on``), the effort limits (joints,), the
+    The plan's feed-forward table (read when ``feed_on``; with ``feed_held`` instead, the
+    ``feed`` signal as the caller left it: a body layer's torques, solved in Python at the
+    ticks the call ends on and held in between), the effort limits (joints,), the
     faults (2) of ticks ``table_start ...`` (``rho_table``, ``bias_table``) and the locked
     joints' brakes (k, BRAKE_WIDTH), applied in order.
     """
 
     feed_on: bool
+    feed_held: bool
     feed_times: np.ndarray
     feed_values: np.ndarray
     limits: np.ndarray
@@ -350,7 +353,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
     (segments, c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity,
      c_model, c_M, c_bias) = controllers
     r_kind, r_scalars, r_times, r_coeffs, e_bounds = references
-    (feed_on, ff_times, ff_values, limits, rho_table, bias_table, table_start,
+    (feed_on, feed_held, ff_times, ff_values, limits, rho_table, bias_table, table_start,
      brakes) = actuation
     (landing_on, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next,
      l_scalars, l_columns, l_column_time, l_recompute, l_request) = landing
@@ -437,6 +440,9 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
         # 4. feed-forward, effort limits, faults (2), brakes
         if feed_on:
             lerp_table(t, ff_times, ff_values, feed)
+            for i in range(nj):
+                command[i] += feed[i]
+        elif feed_held:
             for i in range(nj):
                 command[i] += feed[i]
         for i in range(nj):
