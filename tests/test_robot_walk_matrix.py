@@ -1,0 +1,71 @@
+"""One short walk per robot and gait (issue 33, item 5); the whole matrix with -m slow.
+
+Every legged robot of example-robot-data, the hexapod of ``tests/data/hexa.urdf`` (legs
+horizontal at its zero pose) and the crab, each in its statically stable gait (the wave)
+and its dynamic one (the tripod: the trot on four legs), with the body layer, from the
+scenario's defaults only (the robot, the gait, the speed): a second of standing and the
+first steps keep the body level and the feet carry the submerged weight; the six-legged
+robots keep every envelope, the quadrupeds through their standing second at least. The
+30 s matrix judged on the walk's targets (``-m slow``) is expected to fail on the
+quadrupeds (docs/body-layer.md, "What still fails"): strict xfail, so a fix that makes one
+walk is noticed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from uwrctl_pin.effects.current_limit import current_limit
+from uwrctl_pin.scenario.body import BodySpec
+from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, run_robot_walk
+
+HEXA = str(Path(__file__).parent / "data" / "hexa.urdf")
+QUADRUPEDS = ["solo12", "go1", "a1", "anymal", "anymal_c", "hyq"]
+ROBOTS = QUADRUPEDS + [HEXA, "crab-robot"]
+GAITS = ["wave", "tripod"]
+#: Robots whose collision geometry displaces more water than their mass: they float in
+#: seawater (docs/body-layer.md), so they walk in air here.
+FLOATING = {"solo12", "anymal", "anymal_c"}
+
+
+def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
+    speed = 0.05 if gait == "wave" else 0.1
+    return RobotWalkScenario(name=f"{Path(robot).stem}-{gait}", robot=robot, gait=gait,
+                             speed=speed, duration=duration,
+                             density=0.0 if robot in FLOATING else 1025.0,
+                             direction_deg=0.0 if robot in QUADRUPEDS else 90.0,
+                             body=BodySpec(controller="qp", sway=0.5 if gait == "wave"
+                                           else 0.0))
+
+
+@pytest.mark.parametrize("gait", GAITS)
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda r: Path(r).stem)
+def test_a_short_walk(robot, gait):
+    outcome = run_robot_walk(_scenario(robot, gait, 1.3), clearance_every=0)
+    run, m = outcome.run, outcome.metrics
+    if robot in QUADRUPEDS:  # they stand, load their feet and step; some then lose one
+        assert run.stop in ("end", "envelope") and run.ended_at >= 1.0, run.events[-1:]
+    else:
+        assert run.stop == "end" and run.kept, run.events[-1:]
+    assert m["max_roll_deg"] < 10.0 and m["max_pitch_deg"] < 10.0
+    assert m["engine"] == "compiled" and m["body"]["solves"] > 0
+    # the feet carry what the water does not: the submerged share of the weight (its
+    # statics, effects.current_limit, at no current), to 5 % over the walk's motion
+    share = 1.0
+    if outcome.scenario.density > 0:
+        still = current_limit(run.robot, 0.0, density=outcome.scenario.density)
+        share = still.submerged_weight / still.weight
+    assert m["support_ratio"] == pytest.approx(share, rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gait", GAITS)
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda r: Path(r).stem)
+def test_the_30_s_matrix(robot, gait, request):
+    if robot in QUADRUPEDS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="quadrupeds lose an "
+                                              "envelope within seconds (docs/body-layer.md)"))
+    outcome = run_robot_walk(_scenario(robot, gait, 30.0), clearance_every=0)
+    assert outcome.success, outcome.reasons
