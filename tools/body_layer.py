@@ -87,7 +87,7 @@ def lost(r: dict) -> str:
 def table(results: list[dict]) -> str:
     lines = ["| robot | gait | speed [m/s] | body layer | envelope lost at [s] | distance [% of "
              "the 12 s command] | max roll [deg] | max pitch [deg] | body height error max [m] | "
-             "QP per tick [ms] | largest force residual [N] |",
+             "QP per solve [ms] | largest force residual [N] |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         ratio = r["command_share"]
