@@ -6,6 +6,7 @@ internals:
 
 ``unconfigured --configure(leg, params)--> inactive --activate(t0, state)--> active``
 ``active --update(time, period, state) -> commands--> active``
+(or ``update_into(time, period, q, v, out)`` on arrays, for a real-time host)
 ``active --deactivate()--> inactive`` (activate again to restart)
 
 State interfaces are ``"<joint>/position"`` and ``"<joint>/velocity"``; command interfaces
@@ -37,6 +38,8 @@ __all__ = ["LifecycleController", "STATES", "POSITION", "VELOCITY", "EFFORT"]
 STATES = ("unconfigured", "inactive", "active")
 #: Interface suffixes.
 POSITION, VELOCITY, EFFORT = "position", "velocity", "effort"
+_ARRAY = np.ndarray
+_F64 = np.dtype(np.float64)
 
 
 def _real(state: Mapping[str, Any], name: str) -> float:
@@ -167,6 +170,44 @@ class LifecycleController(ABC):
         effort = self.on_update(time, float(period), q, v)
         return {f"{joint}/{EFFORT}": float(effort[i]) for i, joint in enumerate(self.joint_names)}
 
+    def update_into(self, time: float, period: float, q: np.ndarray, v: np.ndarray,
+                    out: np.ndarray) -> np.ndarray:
+        """One control period (active) on arrays: the efforts into ``out``, in joint order.
+
+        The same tick as :meth:`update` (the same ``on_update`` call, the same checks of the
+        lifecycle and the period) for a host that keeps the interfaces as preallocated arrays
+        (:class:`~uwrctl_pin.adapters.realtime.RealtimeLoop`): ``q``, ``v`` and ``out`` are
+        float64 arrays of shape (p,) in :attr:`joint_names` order, no mapping is read and no
+        dictionary is built, so a warm tick allocates nothing.
+
+        Returns:
+            ``out``.
+
+        Raises:
+            LifecycleError: Not active.
+            ParameterError: period <= 0 or not finite, time not finite; ``out`` is not a
+                writeable float64 array of shape (p,).
+        """
+        if self.lifecycle_state != "active":
+            self._require("update_into", ("active",))
+        if not (type(period) is float and 0.0 < period < math.inf):
+            if not (isinstance(period, numbers.Real) and not isinstance(period, bool)
+                    and math.isfinite(period) and period > 0):
+                raise ParameterError(f"update period must be a finite time > 0 s, got "
+                                     f"{period!r}")
+            period = float(period)
+        if not (type(time) is float and -math.inf < time < math.inf):
+            time = self._time(time, "time")
+        if not (type(out) is _ARRAY and out.shape == self._q.shape and out.dtype is _F64):
+            self._raise_bad_out(out)  # before the tick: a refused call advances nothing
+        effort = self.on_update(time, period, q, v)
+        if effort is not out:
+            try:
+                out[...] = effort
+            except ValueError:  # read-only, or an effort of another shape
+                self._raise_bad_out(out, effort)
+        return out
+
     def deactivate(self) -> None:
         """Deactivate (active -> inactive): stop; the host holds or zeroes its efforts."""
         self._require("deactivate", ("active",))
@@ -196,6 +237,14 @@ class LifecycleController(ABC):
                 f"{call}() called in lifecycle state '{self.lifecycle_state}'; it needs "
                 f"{' or '.join(map(repr, allowed))} (order: configure -> activate -> update "
                 f"... -> deactivate)")
+
+    def _raise_bad_out(self, out: Any, effort: Any = None) -> None:
+        given = (f"a {'read-only ' if not out.flags.writeable else ''}{out.dtype} array of "
+                 f"shape {out.shape}" if type(out) is _ARRAY else type(out).__name__)
+        also = "" if effort is None else f" (on_update gave shape {np.shape(effort)})"
+        raise ParameterError(f"out must be a writeable float64 array of shape "
+                             f"{self._q.shape}, one effort per joint of "
+                             f"{', '.join(self.joint_names) or '(none)'}, got {given}{also}")
 
     @staticmethod
     def _time(value: object, name: str) -> float:

@@ -53,7 +53,7 @@ class JointEffortController(LifecycleController):
         super().__init__()
         self.controller: Controller | None = None
         self.reference: Reference | None = None
-        self._q_d = self._v_d = self._a_d = np.zeros(0)
+        self._q_d = self._v_d = self._a_d = self._tau = np.zeros(0)
 
     def on_configure(self, leg: Leg, params: dict[str, Any]) -> Sequence[str]:
         """Validate ``params`` and build the controller; the leg's joints are the interfaces."""
@@ -101,6 +101,7 @@ class JointEffortController(LifecycleController):
                                  f"Controller, got {type(controller).__name__}")
         self.controller, self.reference = controller, reference
         self._q_d, self._v_d, self._a_d = np.zeros(leg.p), np.zeros(leg.p), np.zeros(leg.p)
+        self._tau = np.zeros(leg.p)
         return leg.joint_names
 
     def on_activate(self, t0: float, q: np.ndarray, v: np.ndarray) -> None:
@@ -110,7 +111,12 @@ class JointEffortController(LifecycleController):
         self.controller.reset(t0, q, v, self._q_d, self._v_d)
 
     def on_update(self, time: float, period: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """One controller tick at ``time`` over ``period``: the torque [N m or N]."""
+        """One controller tick at ``time`` over ``period``: the torque [N m or N].
+
+        Written into the adapter's own buffer (``update(..., out=)``): valid until the next
+        tick, and no array is made per tick.
+        """
         assert self.controller is not None and self.reference is not None  # configured
         self.reference.evaluate_into(time, self._q_d, self._v_d, self._a_d)
-        return self.controller.update(time, q, v, self._q_d, self._v_d, self._a_d, period)
+        return self.controller.update(time, q, v, self._q_d, self._v_d, self._a_d, period,
+                                      out=self._tau)
