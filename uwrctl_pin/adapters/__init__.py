@@ -1,6 +1,7 @@
 """Hosting the controllers in someone else's loop (ROS 2 ros2_control, a MuJoCo loop, ...)."""
 
 from .lifecycle import LifecycleController
+from .realtime import RealtimeLoop
 from .ros2_control import JointEffortController
 
-__all__ = ["LifecycleController", "JointEffortController"]
+__all__ = ["LifecycleController", "JointEffortController", "RealtimeLoop"]
