@@ -9,10 +9,12 @@ import tracemalloc
 
 import numpy as np
 import pytest
+from cli_checks import one_error
 
 import uwrctl_pin as u
 from uwrctl_pin.adapters import JointEffortController, LifecycleController
 from uwrctl_pin.adapters.realtime import RealtimeLoop, allocations_per_tick, fifo_priority
+from uwrctl_pin.bench import realtime as bench
 from uwrctl_pin.control import make_controller
 from uwrctl_pin.control.performance import ExponentialPerformance
 from uwrctl_pin.exceptions import (
@@ -432,3 +434,35 @@ def test_allocations_per_tick_refuses_to_nest_in_a_trace():
             allocations_per_tick(loop, 10)
     finally:
         tracemalloc.stop()
+
+
+# ---------------------------------------------------------------------- the bench
+@pytest.mark.parametrize("build", [bench.paper_loop, bench.crab_loop])
+def test_the_bench_cases_run_on_a_fake_clock_and_fill_their_row(build):
+    """The bench's loops (plant stand-in in read_state / write_command), not its timing."""
+    fake = FakeClock(step=1_000, log=False)
+    loop = build("integral", capacity=500, clock=fake.clock, sleep=fake.sleep)
+    row = bench.measure(loop, 300, warmup=50, alloc_ticks=100)
+    assert row["stopped"] is None and row["ticks"] == 300 and row["overruns"] == 0
+    assert row["legs"] == (1 if build is bench.paper_loop else 6)
+    assert row["allocations"]["bytes_per_tick"] * 100 < 512
+    # the plants advanced with the loop: one period per tick, the envelope kept
+    assert loop.controllers[0].controller.ticks == 50 + 300 + 200
+    report = {"seconds": 0.3, "busy": 0, "fifo": None, "fifo_granted": False,
+              "load_before": 0.5, "cpus": 2, "cases": {"case": {"integral": row}}}
+    table = bench.format_realtime_table(report)
+    assert "| case | integral |" in table and "default scheduling" in table
+
+
+def test_busy_processes_are_started_and_killed_after():
+    with bench.busy_processes(1) as processes:
+        assert len(processes) == 1 and processes[0].poll() is None
+    assert processes[0].poll() is not None
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (("--seconds", "0"), "--seconds"), (("--seconds", "nan"), "--seconds"),
+    (("--busy", "-1"), "--busy"), (("--fifo", "0"), "--fifo"), (("--fifo", "100"), "--fifo"),
+])
+def test_bench_realtime_options_out_of_range_are_refused(cli, args, culprit):
+    one_error(*cli("bench", "--only", "realtime", *args)[::2], culprit)

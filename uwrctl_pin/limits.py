@@ -24,6 +24,8 @@ __all__ = [
     "MAX_EXPONENT",
     "MAX_SCENARIO_BYTES",
     "MAX_BENCH_REPEAT",
+    "MAX_BENCH_SECONDS",
+    "MAX_BENCH_BUSY",
     "MAX_TERRAIN_CELLS",
     "MAX_SWEEP_RUNS",
     "MAX_GAIT_NODES",
@@ -62,6 +64,10 @@ MAX_EXPONENT = 64
 MAX_SCENARIO_BYTES = 1_000_000
 #: Repetitions of ``uwrctl bench``.
 MAX_BENCH_REPEAT = 1000
+#: Seconds of 1 kHz ticks per case of ``uwrctl bench --only realtime`` (``--seconds``).
+MAX_BENCH_SECONDS = 600.0
+#: Spinning processes ``uwrctl bench --busy`` starts beside the real-time loop.
+MAX_BENCH_BUSY = 64
 #: Grid nodes of one terrain heightfield (a rough seabed's FFT grid included): 32 MB of
 #: heights, e.g. 20 x 20 m at 1 cm.
 MAX_TERRAIN_CELLS = 4_000_000

@@ -12,7 +12,9 @@ For each leg (p = 2 paper leg, solo12's FL leg, generated chains p = 3, 6, 12, 2
 * ratios ``step_over_floor`` (c/d) and ``update_over_terms`` (b/a);
 * ``latency`` (p = 2, 3, 12): each controller's ``reset`` (which warms it up), its first
   ``update`` after that, and the median, p99 and max of single ``update`` calls timed one
-  by one into a caller's buffer (``out=``), as a real-time loop calls it.
+  by one into a caller's buffer (``out=``), as a real-time loop calls it;
+* ``realtime``: the 1 kHz wall-clock loop hosting one leg and the crab's six
+  (:mod:`.realtime`, docs/realtime.md).
 
 Keys are documented in ``docs/performance.md``.
 """
@@ -33,6 +35,7 @@ from ..control import CONTROLLERS, make_controller
 from ..legs.leg import Leg, example_robot_leg, paper_leg, serial_leg
 from ..scenario.spec import generic_scenario, run_scenario
 from .engine import bench_engine, format_engine_table
+from .realtime import bench_realtime, format_realtime_table
 from .water import bench_water_plants, format_water_table
 
 __all__ = ["bench_legs", "latency_legs", "tick_latency", "run_benchmarks", "format_table"]
@@ -178,13 +181,17 @@ def bench_leg(leg: Leg, repeat: int = 7, quick: bool = False) -> dict[str, Any]:
     return out
 
 
-def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> dict[str, Any]:
+def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all",
+                   realtime: dict[str, Any] | None = None) -> dict[str, Any]:
     """Measure every benchmarked leg, the tick latency and the paper-4.1 20 s run.
 
     Args:
         repeat: Repetitions per median.
         quick: Fewer iterations.
-        only: "all", or one part: "legs", "latency", "paper", "water", "engine".
+        only: "all", or one part: "legs", "latency", "paper", "water", "engine",
+            "realtime".
+        realtime: Options of :func:`~uwrctl_pin.bench.realtime.bench_realtime`
+            (``seconds``, ``busy``, ``fifo``).
     """
     report: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "processor": platform.machine(),
@@ -218,6 +225,8 @@ def run_benchmarks(repeat: int = 7, quick: bool = False, only: str = "all") -> d
         report["water"] = bench_water_plants(repeat, quick)
     if only in ("all", "engine"):
         report["engine"] = bench_engine(repeat, quick)
+    if only in ("all", "realtime"):
+        report["realtime"] = bench_realtime(quick=quick, **(realtime or {}))
     return report
 
 
@@ -248,6 +257,9 @@ def format_table(report: dict[str, Any]) -> str:
     if "engine" in report:
         lines += ["", "Closed-loop step, compiled engine against the Python loop "
                   "(docs/performance.md):", "", format_engine_table(report["engine"])]
+    if "realtime" in report:
+        lines += ["", "Real-time loop at 1 kHz (docs/realtime.md):", "",
+                  format_realtime_table(report["realtime"])]
     return "\n".join(lines).lstrip("\n")
 
 

@@ -334,9 +334,17 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeat", type=int, default=7, help="repetitions (median)")
     parser.add_argument("--quick", action="store_true", help="fewer iterations")
     parser.add_argument("--only", choices=("all", "legs", "latency", "paper", "water",
-                                           "engine"),
+                                           "engine", "realtime"),
                         default="all", help="measure one part: per-leg table, tick latency, "
-                        "paper-4.1 run, water plant step, compiled engine against Python")
+                        "paper-4.1 run, water plant step, compiled engine against Python, "
+                        "the 1 kHz real-time loop (docs/realtime.md)")
+    parser.add_argument("--seconds", type=float, default=5.0,
+                        help="real-time loop: seconds of 1 kHz ticks per case (default 5)")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="real-time loop: N processes spinning beside it, killed after")
+    parser.add_argument("--fifo", type=int, default=None, metavar="PRIORITY",
+                        help="real-time loop: run it under SCHED_FIFO at this priority "
+                        "(needs the privilege; refused: measured under the default policy)")
 
 
 def bench_command(args: argparse.Namespace) -> int:
@@ -344,7 +352,10 @@ def bench_command(args: argparse.Namespace) -> int:
     from ..bench.suite import format_table, run_benchmarks
 
     guards.check_bench_repeat(args.repeat)
-    report = run_benchmarks(repeat=args.repeat, quick=args.quick, only=args.only)
+    guards.check_bench_realtime(args.seconds, args.busy, args.fifo)
+    report = run_benchmarks(repeat=args.repeat, quick=args.quick, only=args.only,
+                            realtime={"seconds": args.seconds, "busy": args.busy,
+                                      "fifo": args.fifo})
     print(format_table(report))
     if args.json:
         outputs.write_json(report, args.json)

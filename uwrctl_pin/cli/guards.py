@@ -11,7 +11,7 @@ from ..exceptions import ParameterError
 if TYPE_CHECKING:
     from ..sim.result import SimulationResult
 
-__all__ = ["check_replay", "check_bench_repeat"]
+__all__ = ["check_replay", "check_bench_repeat", "check_bench_realtime"]
 
 
 def check_replay(result: SimulationResult, fps: float) -> None:
@@ -38,3 +38,19 @@ def check_bench_repeat(repeat: int) -> None:
     if not 1 <= repeat <= limits.MAX_BENCH_REPEAT:
         raise ParameterError(f"--repeat must be between 1 and {limits.MAX_BENCH_REPEAT}, "
                              f"got {repeat}")
+
+
+def check_bench_realtime(seconds: float, busy: int, fifo: int | None) -> None:
+    """Refuse ``--seconds``, ``--busy`` or ``--fifo`` outside their ranges.
+
+    Raises:
+        ParameterError: Names the option, its value and the valid range.
+    """
+    if not (math.isfinite(seconds) and 0 < seconds <= limits.MAX_BENCH_SECONDS):
+        raise ParameterError(f"--seconds must be a time in (0, {limits.MAX_BENCH_SECONDS:g}] "
+                             f"s, got {seconds!r}")
+    if not 0 <= busy <= limits.MAX_BENCH_BUSY:
+        raise ParameterError(f"--busy must be between 0 and {limits.MAX_BENCH_BUSY}, got {busy}")
+    if fifo is not None and not 1 <= fifo <= 99:
+        raise ParameterError(f"--fifo must be a SCHED_FIFO priority between 1 and 99, got "
+                             f"{fifo}")
