@@ -308,7 +308,7 @@ def test_a_tick_keeps_no_allocation(crab):
     assert after - before < 512  # one block of 32 bytes kept per tick would be 9.6 kB
     assert peak - before < 8192  # one tick's transient wrappers, not 300 ticks' worth
     report = allocations_per_tick(loop, 300, warmup=0)
-    assert report["blocks_per_tick"] * 300 <= 8 and report["bytes_per_tick"] * 300 < 512
+    assert report["blocks_per_tick"] == 0 and report["bytes_per_tick"] == 0
     assert report["peak_bytes"] < 8192
     assert loop.ticks == 100 + 300 + 600
 
@@ -445,7 +445,7 @@ def test_the_bench_cases_run_on_a_fake_clock_and_fill_their_row(build):
     row = bench.measure(loop, 300, warmup=50, alloc_ticks=100)
     assert row["stopped"] is None and row["ticks"] == 300 and row["overruns"] == 0
     assert row["legs"] == (1 if build is bench.paper_loop else 6)
-    assert row["allocations"]["bytes_per_tick"] * 100 < 512
+    assert row["allocations"]["bytes_per_tick"] == 0
     # the plants advanced with the loop: one period per tick, the envelope kept
     assert loop.controllers[0].controller.ticks == 50 + 300 + 200
     report = {"seconds": 0.3, "busy": 0, "fifo": None, "fifo_granted": False,

@@ -70,6 +70,9 @@ DEFAULT_PERIOD = 1e-3
 #: the clock. Above the OS sleep's usual lateness on this machine (p99 ~125 us idle).
 DEFAULT_SPIN = 2e-4
 
+#: Slots of RealtimeLoop._counts.
+_COUNTS = _TICKS, _RECORDED, _OVERRUNS, _MISSED, _NEXT_K, _LAST_K = range(6)
+
 StateReader = Callable[[float, np.ndarray, np.ndarray], object]
 CommandWriter = Callable[[float, np.ndarray], object]
 
@@ -115,8 +118,9 @@ class RealtimeLoop:
         ShapeError: A given array does not hold one entry per joint of ``joint_names``.
 
     Attributes:
-        ticks: Ticks run so far; ``overruns``: ticks that ended after the next deadline;
-        missed: deadlines skipped after overruns.
+        position, velocity, effort: The interface arrays, in ``joint_names`` order.
+        tick_index, jitter_ns, compute_ns, busy_ns: The records (rings of ``capacity``).
+        unclaimed: Joints of ``joint_names`` no controller claims.
     """
 
     joint_names: tuple[str, ...]
@@ -126,16 +130,12 @@ class RealtimeLoop:
     effort: np.ndarray
     unclaimed: tuple[str, ...]
     capacity: int
+    _counts: np.ndarray
+    _times: np.ndarray
     tick_index: np.ndarray
     jitter_ns: np.ndarray
     compute_ns: np.ndarray
     busy_ns: np.ndarray
-    ticks: int
-    overruns: int
-    missed: int
-    cpu_s: float
-    wall_s: float
-    _recorded: int
     _slots: tuple[tuple[Any, ...], ...]
     _clock: Callable[[], int]
     _sleep: Callable[[float], object]
@@ -145,8 +145,6 @@ class RealtimeLoop:
     spin_ns: int
     period: float
     t0: float | None
-    _next_k: int
-    _last_k: int
     _stop: bool
 
     def __init__(self, controllers: Sequence[LifecycleController], joint_names: Sequence[str],
@@ -189,13 +187,13 @@ class RealtimeLoop:
         self.jitter_ns = np.zeros(capacity, dtype=np.int64)
         self.compute_ns = np.zeros(capacity, dtype=np.int64)
         self.busy_ns = np.zeros(capacity, dtype=np.int64)
-        self.ticks = self.overruns = self.missed = 0
-        self._recorded = 0  # ticks written into the records since clear_records
+        # The counts and times in arrays, not Python numbers: a run replaces no object
+        # (an int above 256 is one), so tracing it finds nothing kept.
+        self._counts = np.zeros(len(_COUNTS), dtype=np.int64)
+        self._counts[_LAST_K] = -1  # grid index of the last tick run (none yet)
+        self._times = np.zeros(2)  # CPU and wall time of the runs since clear_records [s]
         self.t0 = None
-        self._next_k = 0  # grid index of the next tick, in controller time
-        self._last_k = -1  # grid index of the last tick run
         self._stop = False
-        self.cpu_s = self.wall_s = 0.0
 
     # ------------------------------------------------------------------ building
     @staticmethod
@@ -292,7 +290,7 @@ class RealtimeLoop:
                 controller.activate(t0, controller.state_from_arrays(
                     self.joint_names, self.position, self.velocity))
         self.t0 = t0
-        self._next_k, self._last_k = 0, -1
+        self._counts[_NEXT_K], self._counts[_LAST_K] = 0, -1
 
     def deactivate(self) -> None:
         """Deactivate the active controllers and zero the efforts (the host holds them)."""
@@ -330,7 +328,10 @@ class RealtimeLoop:
                                              self.busy_ns)
         take = np.take
         self._stop = False
-        k, last_k, n, r = self._next_k, self._last_k, self.ticks, self._recorded
+        counts = self._counts
+        k, last_k = int(counts[_NEXT_K]), int(counts[_LAST_K])
+        n, r = int(counts[_TICKS]), int(counts[_RECORDED])
+        overruns, missed = int(counts[_OVERRUNS]), int(counts[_MISSED])
         end_n = n + ticks
         cpu_start = _time.process_time()
         origin = clock()  # the next tick is due now
@@ -371,31 +372,48 @@ class RealtimeLoop:
                 busy[i] = end - wake
                 n += 1
                 r += 1
-                self.ticks, self._recorded = n, r
                 last_k = k
                 k += 1
                 late = end - (deadline + period_ns)
                 if late > 0:  # ended after the next deadline: skip the ones passed
-                    self.overruns += 1
+                    overruns += 1
                     skip = -(-late // period_ns)
-                    self.missed += skip
+                    missed += skip
                     k += skip
         finally:
-            self._next_k, self._last_k = k, last_k
-            self.cpu_s += _time.process_time() - cpu_start
-            self.wall_s += (clock() - origin) * 1e-9
+            counts[_TICKS], counts[_RECORDED] = n, r
+            counts[_OVERRUNS], counts[_MISSED] = overruns, missed
+            counts[_NEXT_K], counts[_LAST_K] = k, last_k
+            self._times[0] += _time.process_time() - cpu_start
+            self._times[1] += (clock() - origin) * 1e-9
         return n - (end_n - ticks)
+
+    @property
+    def ticks(self) -> int:
+        """Ticks run since the loop was built (updated when a :meth:`run` returns)."""
+        return int(self._counts[_TICKS])
+
+    @property
+    def overruns(self) -> int:
+        """Ticks that ended after the next deadline, since :meth:`clear_records`."""
+        return int(self._counts[_OVERRUNS])
+
+    @property
+    def missed(self) -> int:
+        """Deadlines skipped after overruns, since :meth:`clear_records`."""
+        return int(self._counts[_MISSED])
 
     # ------------------------------------------------------------------ records
     def clear_records(self) -> None:
         """Forget the records and counts so far (e.g. after warm-up ticks); ``ticks`` stays."""
-        self._recorded = self.overruns = self.missed = 0
-        self.cpu_s = self.wall_s = 0.0
+        self._counts[[_RECORDED, _OVERRUNS, _MISSED]] = 0
+        self._times[:] = 0.0
 
     def recorded(self) -> dict[str, np.ndarray]:
         """Copies of the kept records in tick order: tick, jitter_ns, compute_ns, busy_ns."""
-        count = min(self._recorded, self.capacity)
-        first = self._recorded - count
+        recorded = int(self._counts[_RECORDED])
+        count = min(recorded, self.capacity)
+        first = recorded - count
         order = (first + np.arange(count)) % self.capacity
         return {"tick": self.tick_index[order], "jitter_ns": self.jitter_ns[order],
                 "compute_ns": self.compute_ns[order], "busy_ns": self.busy_ns[order]}
@@ -409,11 +427,12 @@ class RealtimeLoop:
         """
         records = self.recorded()
         out: dict[str, Any] = {
-            "ticks": self._recorded, "recorded": int(len(records["tick"])),
+            "ticks": int(self._counts[_RECORDED]), "recorded": int(len(records["tick"])),
             "period_us": self.period_ns / 1e3, "overruns": self.overruns,
             "missed": self.missed, "legs": len(self.controllers),
             "joints": sum(len(c.joint_names) for c in self.controllers),
-            "cpu_share": self.cpu_s / self.wall_s if self.wall_s > 0 else math.nan,
+            "cpu_share": (float(self._times[0] / self._times[1]) if self._times[1] > 0
+                          else math.nan),
         }
         for key in ("compute", "jitter", "busy"):
             values = records[f"{key}_ns"] / 1e3
@@ -437,10 +456,10 @@ def allocations_per_tick(loop: RealtimeLoop, ticks: int = 1000, warmup: int = 10
     tick must not do is keep any:
 
     * ``bytes_per_tick``, ``blocks_per_tick``: the traced memory and live blocks the second
-      run added, per tick (0 when nothing accumulates; a few bytes in all can come and go
-      with the integers the loop holds, e.g. its overrun count growing past 256);
-    * ``first_run_bytes``: what the first traced run left (the loop's current integers:
-      a constant, not per tick);
+      run added, per tick (0 when nothing accumulates);
+    * ``first_run_bytes``: what the first traced run left: a constant, not per tick (the
+      snapshot taken after it, objects first traced there; it does not grow with
+      ``ticks``);
     * ``peak_bytes``: the most extra memory held at any moment of the second run (one
       tick's transient objects; it does not grow with ``ticks``).
 
@@ -454,23 +473,26 @@ def allocations_per_tick(loop: RealtimeLoop, ticks: int = 1000, warmup: int = 10
     loop.run(warmup)
     own = (tracemalloc.Filter(False, tracemalloc.__file__),)
     fnmatch.fnmatch("", own[0].filename_pattern)  # the filter's compiled pattern, untraced
+    # The readings go into an array: a reading held in Python ints would itself be
+    # traced memory (32 bytes each) at the next one.
+    size = np.zeros(4, dtype=np.int64)  # start, middle, end, peak
     tracemalloc.start()
     try:
-        start, _ = tracemalloc.get_traced_memory()
+        size[0] = tracemalloc.get_traced_memory()[0]
         loop.run(ticks)
         middle = tracemalloc.take_snapshot().filter_traces(own)
-        size_middle, _ = tracemalloc.get_traced_memory()
+        size[1] = tracemalloc.get_traced_memory()[0]
         tracemalloc.reset_peak()
         loop.run(ticks)
-        size_end, peak = tracemalloc.get_traced_memory()
+        size[2:4] = tracemalloc.get_traced_memory()
         end = tracemalloc.take_snapshot().filter_traces(own)
     finally:
         tracemalloc.stop()
     blocks = sum(stat.count_diff for stat in end.compare_to(middle, "filename"))
-    return {"ticks": ticks, "bytes_per_tick": (size_end - size_middle) / ticks,
+    return {"ticks": ticks, "bytes_per_tick": float(size[2] - size[1]) / ticks,
             "blocks_per_tick": blocks / ticks,
-            "first_run_bytes": float(size_middle - start),
-            "peak_bytes": float(peak - size_middle)}
+            "first_run_bytes": float(size[1] - size[0]),
+            "peak_bytes": float(size[3] - size[1])}
 
 
 @contextlib.contextmanager
