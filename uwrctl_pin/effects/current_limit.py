@@ -38,7 +38,7 @@ import pinocchio as pin
 from ..exceptions import ParameterError
 from ..robot.robot import Robot
 from .terrain import FlatTerrain, Terrain
-from .terrain_stance import _convex_hull
+from .terrain_stance import convex_hull
 
 __all__ = ["CurrentLimit", "LimitedBy", "current_limit", "MAX_CURRENT"]
 
@@ -195,7 +195,7 @@ def current_limit(robot: Robot, speed: float, *, direction: Sequence[float] = (1
                        for leg in legs])
     if len(legs) < 3:
         raise ParameterError(f"a support polygon needs three feet or more, got {len(legs)}")
-    hull = _convex_hull(points[:, :2])
+    hull = convex_hull(points[:, :2])
     if hull is None:
         raise ParameterError(f"the feet {', '.join(legs)} are collinear: no support polygon")
 

@@ -46,7 +46,7 @@ from .terrain import Terrain
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.robot import Robot
 
-__all__ = ["TerrainStance", "stand_on_terrain"]
+__all__ = ["TerrainStance", "stand_on_terrain", "convex_hull"]
 
 #: [m] a foot closer than this to the terrain touches it.
 TOUCH_TOLERANCE = 1e-7
@@ -137,7 +137,7 @@ def _buoyancy(robot: Robot, q: np.ndarray, density: float) -> np.ndarray | None:
     return effect.generalized_force(0.0, q, np.zeros(robot.nv), robot.model, data).copy()
 
 
-def _convex_hull(points: np.ndarray) -> np.ndarray | None:
+def convex_hull(points: np.ndarray) -> np.ndarray | None:
     """Indices of the 2-D convex hull's vertices, counter-clockwise (None if collinear).
 
     Andrew's monotone chain: the core dependencies have no hull (SciPy's is not one of
@@ -189,7 +189,7 @@ class _Settling:
         w = (R @ self.p_w + t)[:2]
         if len(contacts) < 3:
             return -math.inf, None
-        hull = _convex_hull(contacts)
+        hull = convex_hull(contacts)
         if hull is None:  # collinear feet
             return -math.inf, None
         # Signed distances of w outside each edge (counter-clockwise: the inside on the left).
