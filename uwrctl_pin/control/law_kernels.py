@@ -26,7 +26,8 @@ __all__ = [
     "model_torque",
     "SWITCH_SIGN", "SWITCH_TANH", "SWITCH_SAT", "ZETA_SECANT", "ZETA_SMOOTHED", "ZETA_LIPSCHITZ",
     "Row", "Head", "PptSlots", "NonsingularSlots", "IntegralSlots", "ASMCSlots",
-    "AFTSMCSlots", "switch", "zeta_of", "zeta_rate", "sig_c1", "lipschitz_zeta", "inputs_finite",
+    "AFTSMCSlots", "switch", "zeta_of", "zeta_rate", "sig_c1", "sig_layer", "lipschitz_zeta",
+    "inputs_finite",
     "nonsingular_tick", "integral_tick", "asmc_tick", "aftsmc_tick",
 ]
 
@@ -57,10 +58,10 @@ Head = param_layout("Head", _HEAD)
 #: Slots both PPTSMC layouts start with (the surface (10) and the exponents).
 PptSlots = param_layout("PptSlots", _PPT)
 NonsingularSlots = param_layout("NonsingularSlots", _PPT + (
-    "kappa", "lam", "gamma1", "gamma2", "delta1", "delta2") + _TAIL)
+    "kappa", "lam", "gamma1", "gamma2", "delta1", "delta2", "power_layer") + _TAIL)
 IntegralSlots = param_layout("IntegralSlots", _PPT + (
     "kappa1", "kappa2", "lambda1", "lambda2", "gamma1", "gamma2", "delta1", "delta2",
-    "zeta_mode", "zeta_epsilon") + _TAIL)
+    "zeta_mode", "zeta_epsilon", "power_layer") + _TAIL)
 ASMCSlots = param_layout("ASMCSlots", _HEAD + (
     "k3", "k4", "gamma3", "gamma4", "lambda_L") + _TAIL)
 AFTSMCSlots = param_layout("AFTSMCSlots", _HEAD + (
@@ -185,12 +186,14 @@ def nonsingular_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     dt, k2 = params[NS.dt], params[NS.k2]
     mu, nu, kappa, lam = params[NS.mu], params[NS.nu], params[NS.kappa], params[NS.lam]
     mode, width = int(params[NS.mode]), params[NS.width]
+    layer = params[NS.power_layer]
     p = q.shape[0]
     lam_hat = params[NS.estimate]
     for i in range(p):
         s = work[S, i]
         # (18): qdd_d - (Psi + kappa sig^mu(s) + lambda sig^nu(s)) / k2
-        work[ACC_N, i] = a_d[i] - (work[PSI, i] + kappa * sig(s, mu) + lam * sig(s, nu)) / k2
+        work[ACC_N, i] = a_d[i] - (work[PSI, i] + kappa * sig_layer(s, mu, layer)
+                                   + lam * sig(s, nu)) / k2
         # (19): -(W^T phi + Lambda sgn(s))
         work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(s, mode, width))
     if not model_torque(M, bias, work):
@@ -253,6 +256,21 @@ def sig_c1(x, mu, eps):
     return value, slope
 
 
+@inline
+def sig_layer(x, mu, eps):
+    """sig^mu(x) (eps = 0, the paper's), or :func:`sig_c1`'s value: Lipschitz inside |x| < eps.
+
+    The reaching terms kappa sig^mu(s) of (18) and kappa2 sig^mu(s - zeta) of (36) have an
+    infinite slope at 0, where noise on the measured surface sits: their gain on a noise of
+    std sigma_s is ~ kappa mu sigma_s^(mu-1). A layer eps sized from that noise
+    (``power_layer``) caps the slope at (mu + 15/8 (1 - mu)) eps^(mu-1); outside it the
+    law is the paper's.
+    """
+    if eps > 0.0:
+        return sig_c1(x, mu, eps)[0]
+    return sig(x, mu)
+
+
 @jit
 def lipschitz_zeta(s_i, s, kappa1, lambda1, mu, nu, eps):
     """(zeta, d zeta/dt) with sig^mu(s_I) replaced by :func:`sig_c1` (ZETA_LIPSCHITZ).
@@ -282,6 +300,7 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     lambda1, lambda2 = params[IN.lambda1], params[IN.lambda2]
     zeta_mode, zeta_epsilon = int(params[IN.zeta_mode]), params[IN.zeta_epsilon]
     mode, width = int(params[IN.mode]), params[IN.width]
+    layer = params[IN.power_layer]
     p = q.shape[0]
     lam_hat = params[IN.estimate]
     for i in range(p):
@@ -297,7 +316,8 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
         work[R, i] = r
         # (36): qdd_d + (dzeta - s_f - Psi - kappa2 sig^mu(r) - lambda2 sig^nu(r)) / k2
         work[ACC_N, i] = a_d[i] + (
-            dzeta - si - work[PSI, i] - kappa2 * sig(r, mu) - lambda2 * sig(r, nu)
+            dzeta - si - work[PSI, i] - kappa2 * sig_layer(r, mu, layer)
+            - lambda2 * sig(r, nu)
         ) / k2
         # (37): -(W^T phi + Lambda sgn(s - zeta))
         work[ACC_D, i] = -(work[ACC_D, i] + lam_hat * switch(r, mode, width))

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from .._arrays import is_real
 from ..exceptions import ParameterError
 from . import law_kernels as k
 from .base import Controller, Gains, require_leg
@@ -58,13 +60,30 @@ class PPTController(Controller):
     Args:
         leg: The leg.
         fuzzy: The IT2FNN; default the paper's four rules (45) for p joints.
+        power_layer: Half-width eps of a Lipschitz layer on the reaching term's sig^mu
+            (kappa sig^mu(s) of (18), kappa2 sig^mu(s - zeta) of (36)) [units of the
+            switched surface]; 0 (default) is the paper's law. Inside |x| < eps, sig^mu is
+            the odd quintic of :func:`~uwrctl_pin.control.law_kernels.sig_c1` (its slope
+            at most (mu + 15/8 (1 - mu)) eps^(mu-1), where sig^mu's is infinite at 0): a
+            measured surface carrying sensor noise then moves the torque in proportion to
+            the noise, not to its mu-th power. Size it from the surface's noise
+            (docs/hardware-legs.md). What it trades: inside the layer the reaching law is
+            no longer terminal (s converges to the layer in fixed time as before, then
+            exponentially inside it); the envelope, which the surface's barrier keeps while
+            s is bounded, is unaffected.
         **kwargs: See :class:`~uwrctl_pin.control.base.Controller`.
     """
 
     enforces_bound: ClassVar[bool] = True
 
-    def __init__(self, leg: Leg, *, fuzzy: IT2FNN | None = None, **kwargs: Any) -> None:
+    def __init__(self, leg: Leg, *, fuzzy: IT2FNN | None = None, power_layer: float = 0.0,
+                 **kwargs: Any) -> None:
         require_leg(leg, type(self).__name__)
+        number = float(power_layer) if is_real(power_layer) else math.nan
+        if not (math.isfinite(number) and number >= 0.0):
+            raise ParameterError(f"power_layer must be a finite number >= 0 (0: the paper's "
+                                 f"sig^mu), got {power_layer!r}")
+        self.power_layer = number
         if fuzzy is not None and not isinstance(fuzzy, IT2FNN):
             raise ParameterError(f"fuzzy must be an IT2FNN (e.g. IT2FNN.paper({leg.p})), got "
                                  f"{type(fuzzy).__name__} {fuzzy!r:.60}")
@@ -106,7 +125,14 @@ class PPTController(Controller):
         return out
 
     def describe(self) -> dict[str, Any]:
-        """As the base's, plus the IT2FNN's size."""
+        """As the base's, plus the IT2FNN's size (and the power layer when there is one)."""
         out = super().describe()
         out["it2fnn"] = {"rules": self.fuzzy.n_rules, "inputs": self.fuzzy.n_inputs}
+        if self.power_layer:
+            out["power_layer"] = self.power_layer
         return out
+
+    def _param_values(self) -> dict[str, float]:
+        values = super()._param_values()
+        values["power_layer"] = self.power_layer
+        return values
