@@ -14,7 +14,9 @@ robot stack) is unchanged: it is called every loop tick like any controller, and
   computed one arrives), and holds it between samples (zero-order hold).
 
 With period = the loop's dt, no quantisation, no noise and no delay it returns exactly the
-inner controller's torques.
+inner controller's torques. The encoder is :mod:`uwrctl_pin.control.sensors`' (whose
+:class:`~uwrctl_pin.control.sensors.SensorModel` is the ``[sensors]`` section of a run at the
+loop's own period, with an estimator and actuators: docs/hardware-legs.md).
 """
 
 from __future__ import annotations
@@ -28,15 +30,9 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from .base import Controller, is_real
+from .sensors import encoder_step, quantize
 
 __all__ = ["SampledController", "encoder_step"]
-
-
-def encoder_step(bits: int) -> float:
-    """The angle of one count of a ``bits``-bit encoder per revolution, 2 pi / 2^bits [rad]."""
-    if not (isinstance(bits, int) and not isinstance(bits, bool) and 1 <= bits <= 64):
-        raise ParameterError(f"bits must be an integer in [1, 64], got {bits!r}")
-    return 2.0 * math.pi / 2.0**bits
 
 
 def _non_negative(name: str, value: object) -> float:
@@ -107,8 +103,9 @@ class SampledController(Controller):
     def measure(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """What the sensors report: q rounded to the resolution, v plus the noise."""
         q_meas = np.array(q, dtype=float)
-        if self.quantization > 0.0:
-            q_meas = np.round(q_meas / self.quantization) * self.quantization
+        if self.quantization > 0.0:  # the encoder of control/sensors.py
+            for i in range(q_meas.shape[0]):
+                q_meas[i] = quantize(q_meas[i], self.quantization)
         v_meas = np.array(v, dtype=float)
         if self.velocity_noise > 0.0:
             v_meas = v_meas + self._rng.normal(0.0, self.velocity_noise, self.p)
