@@ -52,6 +52,9 @@ def _same_numbers(x, y, rtol: float = RTOL) -> bool:
         if (np.isnan(x) and np.isnan(y)) or x == y:
             return True
         return abs(x - y) <= rtol * max(abs(x), abs(y), 1e-300)
+    if isinstance(x, list) and isinstance(y, list):  # per-joint metrics (tau_limit_ratio)
+        return len(x) == len(y) and all(_same_numbers(a, b, rtol)
+                                        for a, b in zip(x, y, strict=True))
     return x == y
 
 

@@ -67,6 +67,7 @@ from ..plants.kernels import RK_EXTRA
 from ..plants.pinocchio import PinocchioPlant
 from . import engine_kernels as ek
 from .disturbances import Disturbance
+from .hardware import LoopHardware
 from .kernels import LogRow
 from .references import Reference
 from .result import Event
@@ -129,6 +130,10 @@ class CompiledRun:
             (columns of the tick log) or "positive" (their positive part).
         shared_terms: The controller's model is the plant's rigid model (:func:`_shares_terms`):
             its model terms come from the plant's first forward pass of each tick.
+        hardware: The run's sensors, estimator and drives
+            (:meth:`~uwrctl_pin.sim.hardware.LoopHardware.kernel_arrays`), or None.
+        sensed: What the controllers read: ``measured`` (the plant's state), or the
+            hardware's estimate.
     """
 
     segments: np.ndarray
@@ -150,6 +155,8 @@ class CompiledRun:
     passive: np.ndarray
     layout: tuple[tuple[str, str, Any, tuple[int, ...]], ...]
     shared_terms: bool = False
+    hardware: tuple[np.ndarray, ...] | None = None
+    sensed: np.ndarray | None = None
 
 
 def refusal(part: str) -> EngineUnavailableError:
@@ -219,7 +226,8 @@ def controller_segment(controller: Controller, first: int, where: str = ""
 
 
 def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: Reference,
-                      disturbance: Disturbance, plant: Plant
+                      disturbance: Disturbance, plant: Plant,
+                      hardware: LoopHardware | None = None
                       ) -> CompiledRun | EngineUnavailableError:
     """The compiled forms of several controllers on one plant, or the refusal naming a part.
 
@@ -227,7 +235,8 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
     the plant's joints [first, first + p_c), and together they drive each actuated joint
     once. A single leg is one pair (its controller, 0); a robot one pair per leg. Call
     after ``plant.reset`` and the controllers' ``reset``: the forms are the parts' live
-    arrays, which the compiled ticks advance in place.
+    arrays, which the compiled ticks advance in place. ``hardware``: the run's sensors,
+    estimator and drives (after its ``reset``), which the ticks run too.
 
     Raises:
         ParameterError: The slices do not tile the plant's joints.
@@ -291,17 +300,21 @@ def compiled_segments(controllers: Sequence[tuple[Controller, int]], reference: 
                                     ref["offset"]], dtype=float)
     passive = np.asarray(plant.passive_index, dtype=np.int64)
     actuated = np.asarray(plant.actuated_index, dtype=np.int64)
+    measured = np.zeros((2, plant.p))
+    hw = None if hardware is None else hardware.kernel_arrays()
     return CompiledRun(
         segments=np.array(segments, dtype=np.int64),
         controllers=tuple(controller for controller, _ in controllers), lists=lists,
         reference=reference_table, gain=float(omega["gain"]), rk=plant_form["rk"],
         substeps=int(plant_form["substeps"]), plant_arrays=stage, water=water,
         current=current, reference_kind=kind, hermite=hermite,
-        actuated=actuated, measured=np.zeros((2, plant.p)), contact=contact, slider=slider,
+        actuated=actuated, measured=measured, contact=contact, slider=slider,
         passive=passive, layout=_layout(plant, effects, passive.size, contact[0].size),
-        shared_terms=len(segments) == 1 and passive.size == 0
+        # with hardware the controller's terms are those of its estimate, not the plant's
+        shared_terms=hardware is None and len(segments) == 1 and passive.size == 0
         and not contact[0].size and not slider[0].size
-        and _shares_terms(arrays[0], stage, actuated))
+        and _shares_terms(arrays[0], stage, actuated),
+        hardware=hw, sensed=measured if hw is None else hw[4])
 
 
 def _shares_terms(arrays: tuple[np.ndarray, ...], stage: tuple[np.ndarray, ...],
@@ -393,13 +406,15 @@ def _layout(plant: PinocchioPlant, effects: dict[str, tuple[Any, dict]], passive
 
 
 def compiled_run(controller: Controller, reference: Reference, disturbance: Disturbance,
-                 plant: Plant) -> CompiledRun | EngineUnavailableError:
+                 plant: Plant, hardware: LoopHardware | None = None
+                 ) -> CompiledRun | EngineUnavailableError:
     """:func:`compiled_segments` of one controller on all of the plant's joints."""
-    return compiled_segments([(controller, 0)], reference, disturbance, plant)
+    return compiled_segments([(controller, 0)], reference, disturbance, plant, hardware)
 
 
 def choose_engine(engine: Engine | str, controller: Controller, reference: Reference,
-                  disturbance: Disturbance, plant: Plant) -> CompiledRun | None:
+                  disturbance: Disturbance, plant: Plant,
+                  hardware: LoopHardware | None = None) -> CompiledRun | None:
     """The compiled run when the engine is (or may be) compiled, else None (the Python loop).
 
     Raises:
@@ -409,7 +424,7 @@ def choose_engine(engine: Engine | str, controller: Controller, reference: Refer
     engine = as_engine(engine)
     if engine is Engine.PYTHON:
         return None
-    run = compiled_run(controller, reference, disturbance, plant)
+    run = compiled_run(controller, reference, disturbance, plant, hardware)
     if isinstance(run, EngineUnavailableError):
         if engine is Engine.COMPILED:
             raise run
@@ -461,6 +476,7 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
     times, coeffs, span = run.hermite
     k_joints, k_points, k_law, k_plane, k_state = run.contact
     slider, support = run.slider
+    hw = run.hardware if run.hardware is not None else _no_hardware(p)
 
     def ticks(start: int, stop: int) -> int:
         return ek.run_ticks(start, stop, dt, t_log, run.reference, signals, run.segments,
@@ -471,7 +487,7 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
                             extras, out, run.reference_kind, times, coeffs, span,
                             run.actuated, run.measured, k_joints, k_points, k_law, k_plane,
                             k_state, slider, support, run.passive, tick_log,
-                            run.shared_terms)
+                            run.shared_terms, run.hardware is not None, *hw)
 
     if not watched:
         ticks(0, steps)
@@ -529,6 +545,14 @@ def run_compiled(run: CompiledRun, plant: Plant, *, t_log: np.ndarray, dt: float
                    plant_diverged=stop == ek.STOP_PLANT)
 
 
+def _no_hardware(p: int) -> tuple[np.ndarray, ...]:
+    """Placeholders of LoopHardware.kernel_arrays for a run without any (never read)."""
+    return (np.zeros(7), np.zeros((1, p)), np.zeros(p), np.zeros((2, p)), np.zeros((2, p)),
+            np.zeros(14), np.zeros((5, p)), np.zeros((0, p)), np.zeros(1, dtype=np.int64),
+            np.zeros(p), np.zeros(p), np.zeros(p), np.zeros((p, p)), np.zeros((2, p)),
+            np.zeros((1, p)))
+
+
 def _controller_failure(run: CompiledRun, index: int, t: float, dt: float,
                         signals: np.ndarray) -> list[Event]:
     """The events of a controller's failed tick, from its own ``update`` at that tick.
@@ -538,7 +562,8 @@ def _controller_failure(run: CompiledRun, index: int, t: float, dt: float,
     """
     controller = run.controllers[index]
     first, end = int(run.segments[index, 1]), int(run.segments[index, 2])
-    q, v = run.measured[0, first:end].copy(), run.measured[1, first:end].copy()
+    seen = run.measured if run.sensed is None else run.sensed
+    q, v = seen[0, first:end].copy(), seen[1, first:end].copy()
     q_d, v_d, a_d = (signals[row, first:end].copy() for row in range(3))
     try:
         controller.update(t, q, v, q_d, v_d, a_d, dt)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from .._kernels import OK, jit
 from ..control.computed_torque import computed_torque_tick
+from ..control.estimator_kernels import estimate, model_input
 from ..control.law_kernels import (
     Head,
     Row,
@@ -30,6 +31,7 @@ from ..control.law_kernels import (
     integral_tick,
     nonsingular_tick,
 )
+from ..control.sensors import delay_push, sense
 from ..effects.contact import STATE_POSITION, advance_slip
 from ..effects.water.kernel import (
     MODEL_A,
@@ -46,7 +48,8 @@ from ..effects.water.kernel import (
 )
 from ..plants.kernels import RK_Q, RK_QS, RK_TORQUE, RK_V
 from ..plants.leg_kernel import leg_rk4_stage
-from .kernels import CLIPPED, LEFT_ENVELOPE, actuate_and_log, hermite_table, sinusoid
+from .actuators import actuate
+from .kernels import CLIPPED, LEFT_ENVELOPE, LOG_TAU, actuate_and_log, hermite_table, sinusoid
 
 __all__ = ["KIND_NONSINGULAR", "KIND_INTEGRAL", "KIND_ASMC", "KIND_AFTSMC", "KIND_CTPD",
            "MODEL_WIDTH", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT", "OUT_COMPLETED",
@@ -254,7 +257,9 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
               rk, substeps, p_tables, p_consts, p_env, p_work, p_parts, water, extras, out,
               ref_kind, ref_times, ref_coeffs, ref_span, actuated, measured, contact_joints,
               contact_points, contact_law, contact_plane, contact_state, slider, support,
-              passive, tick_log, shared_terms):
+              passive, tick_log, shared_terms, hw_on, hw_params, hw_noise, hw_q_prev, hw_raw,
+              hw_sensed, est_params, est_state, hw_delay, hw_head, hw_command, hw_delivered,
+              hw_effort, hw_scratch, hw_rhs, hw_log):
     """Ticks [start, stop) of the closed loop; returns the next tick (``stop`` unless stopped).
 
     Per tick n at t = t_log[n], as :func:`uwrctl_pin.sim.simulator.simulate` does: the
@@ -281,6 +286,15 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
     controller's model terms come from the plant's forward pass at the tick's state
     (:func:`~uwrctl_pin.effects.water.kernel.aba_forward_terms`, the same bits as
     :func:`mass_and_bias`), which is then the first RK4 stage's.
+
+    ``hw_on`` (a run with sensors, an estimator or drives, :mod:`uwrctl_pin.sim.hardware`):
+    from tick 1 on the measurement (:func:`~uwrctl_pin.control.sensors.sense`) and the
+    estimate (:func:`~uwrctl_pin.control.estimator_kernels.estimate`) go to ``hw_sensed``,
+    which the controllers read (tick 0's is given); tau_c goes through the delay line
+    and the drives (:func:`~uwrctl_pin.sim.actuators.actuate`) to ``hw_delivered``, which
+    feeds a model-based estimator (on each controller's model terms) and the faults; the
+    log's tau row keeps tau_c and ``hw_log[n]`` the delivered torque. ``hw_params``:
+    LoopHardware.params (HardwareSlots).
     """
     q_d, v_d, a_d = signals[0], signals[1], signals[2]
     tau_c, tau_actual, u = signals[3], signals[4], signals[5]
@@ -290,6 +304,12 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
     q, v = measured[0], measured[1]
     p = actuated.shape[0]
     rigged = contact_joints.shape[0] > 0 or slider.shape[0] > 0
+    step, source = hw_params[0], int(hw_params[1])
+    alpha, rate_step = hw_params[2], hw_params[3]
+    hw_saturate, drives, fed = hw_params[4] != 0.0, hw_params[5] != 0.0, hw_params[6] != 0.0
+    qs, vs = q, v
+    if hw_on:
+        qs, vs = hw_sensed[0], hw_sensed[1]
     for n in range(start, stop):
         t = t_log[n]
         if n:
@@ -301,12 +321,15 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
         for i in range(p):
             q[i] = q_full[actuated[i]]
             v[i] = v_full[actuated[i]]
+        if hw_on and n:
+            sense(q, v, hw_noise[n], step, source, dt, hw_q_prev, hw_raw[0], hw_raw[1])
+            estimate(est_params, est_state, hw_raw[0], hw_raw[1], hw_sensed[0], hw_sensed[1])
         for c in range(segments.shape[0]):
             kind, first, end = segments[c, 0], segments[c, 1], segments[c, 2]
             params, work = c_params[c], c_work[c]
             params[Head.dt] = dt
             params[Head.t] = t
-            qc, vc = q[first:end], v[first:end]
+            qc, vc = qs[first:end], vs[first:end]
             M, b = c_M[c], c_bias[c]
             if shared_terms:  # the plant's first forward pass gives them (see run_ticks)
                 aba_forward_terms(v_full, q_full, p_tables, p_consts, p_env, p_work,
@@ -325,8 +348,34 @@ def run_ticks(start, stop, dt, t_log, reference, signals, segments, c_params, c_
                 return n
             for i in range(end - first):
                 tau_c[first + i] = work[Row.TAU, i]
-        flags = actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho_table,
-                                bias_table, gain, tau_actual, u, bound, True, logs, violated)
+        if hw_on:
+            delay_push(hw_delay, hw_head, tau_c, hw_command)
+            clipped = False
+            if drives:
+                clipped = actuate(hw_command, hw_delivered, alpha, rate_step, hw_effort,
+                                  hw_saturate)
+            else:
+                for i in range(p):
+                    hw_delivered[i] = hw_command[i]
+            if fed:
+                for c in range(segments.shape[0]):
+                    first, end = segments[c, 1], segments[c, 2]
+                    width = end - first
+                    model_input(est_params, est_state, first, c_M[c], c_bias[c],
+                                hw_delivered[first:end], hw_scratch[:width, :width],
+                                hw_rhs[:, :width])
+            flags = actuate_and_log(n, q, v, q_d, v_d, hw_delivered, effort, saturate,
+                                    rho_table, bias_table, gain, tau_actual, u, bound, True,
+                                    logs, violated)
+            for i in range(p):
+                logs[LOG_TAU, n, i] = tau_c[i]
+                hw_log[n, i] = hw_delivered[i]
+            if clipped and not flags & CLIPPED:
+                out[OUT_SATURATED] += 1
+        else:
+            flags = actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho_table,
+                                    bias_table, gain, tau_actual, u, bound, True, logs,
+                                    violated)
         if flags & CLIPPED:
             out[OUT_SATURATED] += 1
         if flags & LEFT_ENVELOPE:

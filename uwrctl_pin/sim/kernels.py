@@ -11,7 +11,7 @@ from enum import IntEnum
 from .._kernels import jit
 
 __all__ = ["sinusoid", "hermite_table", "actuate_and_log", "exponential_table", "LOG_ROWS",
-           "LogRow", "CLIPPED", "LEFT_ENVELOPE"]
+           "LogRow", "CLIPPED", "LEFT_ENVELOPE", "LOG_TAU"]
 
 #: Rows of the simulator's log (LOG_ROWS, N, p), in this order.
 LOG_ROWS = ("q", "v", "q_d", "v_d", "e", "bound", "tau", "tau_applied")

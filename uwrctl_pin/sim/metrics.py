@@ -28,8 +28,9 @@ Further indexes: the smallest margin to the prescribed performance bound
 (:func:`torque_energy`), a chattering index (:func:`chattering_index`) and its worst sliding
 1 s window after the first second (:func:`worst_window_chattering`: an actuator sees the
 worst window, not the run's average), the torque rate
-(:func:`torque_rate`: the largest and the RMS |d tau/dt| an actuator has to follow) and the
-largest torque (:func:`max_abs_torque`).
+(:func:`torque_rate`: the largest and the RMS |d tau/dt| an actuator has to follow), the
+largest torque (:func:`max_abs_torque`) and, per joint, the largest torque over the joint's
+effort limit (:func:`limit_ratio`).
 
 All functions take plain numpy arrays: sample times ``t`` of shape (N,), per-joint signals
 (``e``, ``bound``, ``tau``) of shape (N, p) and per-sample scalars (``E``) of shape (N,).
@@ -55,6 +56,7 @@ __all__ = [
     "chattering_index",
     "compute_metrics",
     "iae",
+    "limit_ratio",
     "max_abs_torque",
     "metrics_of",
     "min_bound_margin",
@@ -616,6 +618,31 @@ def max_abs_torque(tau: np.ndarray) -> float:
 
     """
     return float(np.max(np.abs(_torque(tau))))
+
+
+def limit_ratio(tau: np.ndarray, effort: np.ndarray) -> list[float]:
+    """Per joint, ``max_k |tau_i(t_k)| / effort_i``: above 1 the joint was asked for more.
+
+    Args:
+        tau: Torques [N m], shape (N, p); finite.
+        effort: The joints' effort limits [N m], shape (p,), > 0 (``inf``: no limit, ratio 0).
+
+    Returns:
+        p ratios.
+
+    Raises:
+        ShapeError: ``tau`` is not (N, p) or ``effort`` not (p,).
+        NonFiniteError: ``tau`` holds NaN or inf.
+        InputError: an effort limit is not > 0.
+
+    """
+    tau = _torque(tau)
+    limits = np.asarray(effort, dtype=float)
+    if limits.shape != (tau.shape[1],):
+        raise ShapeError(f"effort must have shape ({tau.shape[1]},), got {limits.shape}")
+    if not np.all(limits > 0.0):
+        raise InputError(f"effort limits must be > 0, got {limits.tolist()}")
+    return [float(x) for x in np.max(np.abs(tau), axis=0) / limits]
 
 
 # --------------------------------------------------------------------------- all at once

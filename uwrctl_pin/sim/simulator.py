@@ -9,6 +9,10 @@ Each control tick k at ``t_k = t0 + k dt``:
 3. that input is held (zero-order hold) while the plant (:mod:`uwrctl_pin.sim.plant`)
    advances over [t_k, t_k + dt]: by default RK4 on (1), ``qdd = ABA(q, qd, tau + omega)``,
    in ``substeps`` steps, on a copy of the controller's leg.
+
+With ``sensors``, ``estimator`` or ``actuators`` the controller is given the estimate of
+the measured state and its torque goes through a delay line and the drives before the
+faults (:mod:`uwrctl_pin.sim.hardware`, docs/hardware-legs.md).
 """
 
 from __future__ import annotations
@@ -25,16 +29,26 @@ from numpy.typing import ArrayLike
 
 from .. import limits
 from ..control.base import Controller
+from ..control.estimators import Estimator
+from ..control.sensors import SensorModel
 from ..exceptions import BoundViolationError, ParameterError, SimulationError
 from ..legs.leg import Leg
 from ..plants.base import Plant
 from ..plants.pinocchio import PinocchioPlant, as_plant
 from . import kernels as k
+from .actuators import ActuatorModel
 from .disturbances import Disturbance, NoDisturbance
 from .engine import Engine, as_engine, choose_engine, run_compiled
 from .faults import ActuatorFault, FaultModel
+from .hardware import LoopHardware
 from .kernels import LogRow
-from .metrics import SteadyStateWindow, metrics_of
+from .metrics import (
+    SteadyStateWindow,
+    limit_ratio,
+    metrics_of,
+    torque_rate,
+    worst_window_chattering,
+)
 from .references import Reference
 from .result import Event, SimulationResult
 
@@ -120,6 +134,31 @@ def rk4_step(leg: Leg, q: np.ndarray, v: np.ndarray, u: np.ndarray,
     return plant.q.copy(), plant.v.copy()
 
 
+def _actuator_metrics(result: SimulationResult, effort: np.ndarray,
+                      hardware: LoopHardware | None, keep: slice) -> dict[str, Any]:
+    """What the drives see: each joint's max |tau| over its limit.
+
+    With hardware also the delivered torque's worst 1 s window, largest rate and limit
+    ratios, and its log (``result.extras["tau_delivered"]``).
+    """
+    effort = _known_limits(effort)
+    out: dict[str, Any] = {"tau_limit_ratio": limit_ratio(result.tau, effort)}
+    if hardware is None:
+        return out
+    delivered = np.nan_to_num(hardware.log[keep], nan=0.0)  # ticks never run: no torque
+    result.extras["tau_delivered"] = delivered.copy()
+    out.update(delivered_chattering_worst_1s=worst_window_chattering(delivered, result.dt),
+               delivered_max_torque_rate=torque_rate(delivered, result.dt)["max"],
+               delivered_limit_ratio=limit_ratio(delivered, effort))
+    return out
+
+
+def _known_limits(effort: np.ndarray) -> np.ndarray:
+    """The effort limits with a non-positive one (a URDF's effort="0") read as none (inf)."""
+    effort = np.asarray(effort, dtype=float)
+    return np.where(effort > 0.0, effort, np.inf)
+
+
 def _read_only(view: np.ndarray) -> np.ndarray:
     view = view.view()
     view.flags.writeable = False
@@ -142,6 +181,9 @@ def simulate(
     info: dict | None = None,
     monitor: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
     engine: Engine | str = Engine.AUTO,
+    sensors: SensorModel | None = None,
+    estimator: Estimator | None = None,
+    actuators: ActuatorModel | None = None,
 ) -> SimulationResult:
     """Run the closed loop and return the sampled result with its metrics.
 
@@ -169,6 +211,17 @@ def simulate(
             name): "auto" (default) the compiled one when every part has a compiled form,
             else the Python loop; "compiled" (an ``EngineUnavailableError`` naming the
             part that has none); "python". Recorded in ``result.info["engine"]``.
+        sensors: What the controller measures (:class:`~uwrctl_pin.control.sensors.
+            SensorModel`: encoder, velocity noise or finite differences, delay, seed);
+            default the plant's exact state, no delay.
+        estimator: What turns the measurement into the controller's state
+            (:mod:`uwrctl_pin.control.estimators`); default the measurement itself.
+        actuators: The drives between the command and the joint
+            (:class:`~uwrctl_pin.sim.actuators.ActuatorModel`: lag, rate limit, the URDF
+            effort saturation); default the command delivered as is. Any of the three
+            makes the run's log keep the controller's command as ``tau`` and the torque
+            that reaches the joint as ``tau_applied``; ``result.info["hardware"]`` holds
+            them. Both engines run them.
 
     Returns:
         The result. When a PPTSMC loses the envelope (a fault beyond what it can absorb),
@@ -225,7 +278,14 @@ def simulate(
     q_d, v_d, a_d = np.zeros(p), np.zeros(p), np.zeros(p)
     reference.evaluate_into(t0, q_d, v_d, a_d)
     plant.reset(t0, q0, v0)
-    controller.reset(t0, q0, v0, q_d, v_d)
+    hardware = None
+    if sensors is not None or estimator is not None or actuators is not None:
+        hardware = LoopHardware(sensors, estimator, actuators, p=p, dt=dt, steps=steps,
+                                effort=_known_limits(effort))
+        q_seen, v_seen = hardware.reset(q0, v0)  # tick 0's measurement and estimate
+        controller.reset(t0, q_seen.copy(), v_seen.copy(), q_d, v_d)
+    else:
+        controller.reset(t0, q0, v0, q_d, v_d)
     performance = controller.performance
     # The envelope is a function of time only: a built-in one in compiled form is logged
     # for the whole run at once; any other is evaluated every tick.
@@ -252,7 +312,7 @@ def simulate(
     # One flag per tick whether or not anyone watches: the loop costs the same without them.
     watched = progress is not None or monitor is not None
     # The compiled engine when every part has a compiled form (see sim/engine.py).
-    compiled = choose_engine(engine, controller, reference, disturbance, plant)
+    compiled = choose_engine(engine, controller, reference, disturbance, plant, hardware)
     error_log, torque_log = logs[LogRow.E], logs[LogRow.TAU]
     started = time.perf_counter()
     plant_diverged = False
@@ -272,8 +332,11 @@ def simulate(
             if n:
                 reference.evaluate_into(t, q_d, v_d, a_d)
             q, v = plant.q, plant.v
+            q_seen, v_seen = q, v
+            if hardware is not None:
+                q_seen, v_seen = hardware.sense(n, q, v) if n else hardware.sensed
             try:
-                tau_c = controller.update(t, q, v, q_d, v_d, a_d, dt)
+                tau_c = controller.update(t, q_seen, v_seen, q_d, v_d, a_d, dt)
             except BoundViolationError as exc:
                 events.append(Event(exc.time, "bound_violation", exc.joint, str(exc)))
                 events.append(Event(exc.time, "tracking_lost", exc.joint,
@@ -287,9 +350,19 @@ def simulate(
                 break
             if not bound_logged:
                 performance.evaluate_into(t, bound, bound_rate)
-            flags = k.actuate_and_log(n, q, v, q_d, v_d, tau_c, effort, saturate, rho_table,
-                                      bias_table, gain, tau_actual, u, bound, bound_logged, logs,
-                                      violated)
+            drives_clipped = False
+            tau_delivered = tau_c
+            if hardware is not None:
+                tau_delivered, drives_clipped = hardware.deliver(n, tau_c)
+                if hardware.uses_model:
+                    hardware.feed(*leg.mass_and_bias(q_seen, v_seen))
+            flags = k.actuate_and_log(n, q, v, q_d, v_d, tau_delivered, effort, saturate,
+                                      rho_table, bias_table, gain, tau_actual, u, bound,
+                                      bound_logged, logs, violated)
+            if hardware is not None:
+                logs[LogRow.TAU, n] = tau_c  # the log keeps the controller's command
+            if drives_clipped and not flags & k.CLIPPED:
+                saturated_ticks += 1
             if flags:
                 if flags & k.CLIPPED:
                     saturated_ticks += 1
@@ -332,7 +405,7 @@ def simulate(
         progress(1.0)
     wall = time.perf_counter() - started
 
-    if settings.saturate and saturated_ticks:
+    if saturated_ticks:
         events.append(Event(t0, "saturation", None,
                             f"torque clipped at the effort limits on {saturated_ticks} ticks"))
     events.sort(key=lambda event: event.time)
@@ -362,6 +435,7 @@ def simulate(
             "disturbance": repr(disturbance),
             "reference": repr(reference),
             "engine": str(Engine.PYTHON if compiled is None else Engine.COMPILED),
+            **({} if hardware is None else {"hardware": hardware.describe()}),
             **(info or {}),
         },
     )
@@ -388,6 +462,7 @@ def simulate(
         wall_time=wall,
         time_per_step=wall / max(1, completed),
     )
+    metrics.update(_actuator_metrics(result, effort, hardware, keep))
     result.metrics = metrics
     return result
 
