@@ -24,6 +24,7 @@ from ..sim.result import SimulationResult
 from ..sim.simulator import SimulationSettings
 from . import guards, robot_view
 from .gains import add_gains_options, apply_gains_options
+from .hardware import add_hardware_options, apply_hardware_options
 from .legs import add_leg_options, leg_given, resolve_leg
 from .open_loop import add_open_loop_options, open_loop_controller
 from .plant import add_plant_options, apply_plant_options
@@ -158,8 +159,20 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     add_gait_options(parser)
     add_gains_options(parser)
     add_water_options(parser)
+    add_hardware_options(parser)
     add_open_loop_options(parser)
     add_progress_option(parser)
+
+
+def _actuator_line(m: dict[str, Any]) -> str:
+    """The actuator-facing metrics of a run, one line (docs/hardware-legs.md)."""
+    ratios = ", ".join(f"{x:.3g}" for x in m["tau_limit_ratio"])
+    line = (f"  actuators: worst 1 s window = {m['chattering_worst_1s']:.4g} N m/s, max rate "
+            f"= {m['max_torque_rate']:.4g} N m/s, max |tau| / limit = [{ratios}]")
+    if "delivered_chattering_worst_1s" in m:
+        line += (f"; delivered: worst 1 s window = {m['delivered_chattering_worst_1s']:.4g} "
+                 f"N m/s, max rate = {m['delivered_max_torque_rate']:.4g} N m/s")
+    return line
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -171,6 +184,7 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = apply_gait_options(args, scenario)
     scenario = apply_gains_options(args, scenario)
     scenario = apply_water_options(args, scenario)
+    scenario = apply_hardware_options(args, scenario)
     open_loop = open_loop_controller(args, scenario)
     controller = open_loop.name if open_loop else (args.controller or scenario.controller)
     out = Path(args.out or Path("results") / outputs.safe_name(f"{scenario.name}-{controller}"))
@@ -186,6 +200,7 @@ def run_command(args: argparse.Namespace) -> int:
           f"E1 = {m['E1']:.4g}, E2 = {m['E2']:.4g}, T0 = {m['T0']:.4g} s, "
           f"min margin = {m['min_margin']:.3g}, max |tau| = {m['max_abs_tau']:.4g} N m, "
           f"{m['time_per_step'] * 1e6:.1f} us/step")
+    print(_actuator_line(m))
     if m.get("window_note"):
         print(f"  note: {m['window_note']}")
     print(f"  wrote {', '.join(str(p) for p in paths.values())}")

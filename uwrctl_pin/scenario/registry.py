@@ -11,6 +11,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ..exceptions import ScenarioError
+from .sections.hardware import parse_actuators, parse_estimator, parse_sensors
 from .sections.plant import parse_plant_section
 from .sections.walking import parse_contact, parse_gait, parse_rig
 from .sections.water import parse_water
@@ -25,6 +26,9 @@ SECTIONS: dict[str, Callable[[dict[str, Any], str], WorldSpec]] = {
     "contact": parse_contact,
     "rig": parse_rig,
     "plant": parse_plant_section,
+    "sensors": parse_sensors,
+    "estimator": parse_estimator,
+    "actuators": parse_actuators,
 }
 
 

@@ -28,7 +28,9 @@ import numpy as np
 
 from .. import limits
 from ..control import CONTROLLERS, Controller, controller_class, make_controller
+from ..control.integral import IntegralPPTSMC
 from ..control.performance import ExponentialPerformance, PerformanceFunction
+from ..control.ppt import PPTController
 from ..exceptions import ParameterError, ScenarioError
 from ..legs.leg import PAPER_GRAVITY, Leg, bundled_leg, example_robot_leg, load_leg, paper_leg
 from ..legs.robots import bundled_urdf, bundled_urdfs
@@ -47,6 +49,7 @@ from .world import (
     bind_world,
     build_plant,
     world_controller_leg,
+    world_hardware,
     world_metrics,
     world_reference,
     world_to_toml,
@@ -85,11 +88,16 @@ class Scenario:
         controller: Default controller name.
         gains: Gain overrides by controller name.
         switching: Switching function name and boundary width.
+        power_layer: The PPTSMC laws' Lipschitz layer on sig^mu of the reaching term
+            (``PPTController(power_layer=...)``; 0: the paper's).
+        zeta_epsilon: The integral law's zeta layer (``IntegralPPTSMC(zeta_epsilon=...)``;
+            None: its default).
         settings: Duration, dt, sub-steps, saturation.
         window: Steady-state window of the metrics.
         description: Free text.
-        world: The world sections (water, contact, rig, gait, plant engine) by name
-            (:mod:`uwrctl_pin.scenario.world`); empty for a dry, free-space run.
+        world: The world sections (water, contact, rig, gait, plant engine, sensors,
+            estimator, actuators) by name (:mod:`uwrctl_pin.scenario.world`); empty for a
+            dry, free-space run with ideal sensors and actuators.
     """
 
     name: str
@@ -104,6 +112,8 @@ class Scenario:
     gains: dict[str, dict[str, float]] = field(default_factory=dict)
     switching: str = "sign"
     boundary_width: float = 0.05
+    power_layer: float = 0.0
+    zeta_epsilon: float | None = None
     settings: SimulationSettings = field(default_factory=SimulationSettings)
     window: SteadyStateWindow = field(default_factory=lambda: SteadyStateWindow(start=2.0))
     description: str = ""
@@ -163,6 +173,12 @@ class Scenario:
         gains: dict[str, Any] = {}
         if isinstance(name, str):
             gains.update(self.gains.get(name, {}))  # gain name -> value, by keyword
+        cls = controller_class(name) if isinstance(name, str) else None
+        if cls is not None and issubclass(cls, PPTController) and self.power_layer:
+            gains.setdefault("power_layer", self.power_layer)
+        if cls is not None and issubclass(cls, IntegralPPTSMC) \
+                and self.zeta_epsilon is not None:
+            gains.setdefault("zeta_epsilon", self.zeta_epsilon)
         gains.update(overrides)
         return make_controller(  # the one place a controller name is resolved
             name, world_controller_leg(self.world, self.build_leg()),
@@ -248,7 +264,9 @@ def _to_toml(scenario: Scenario) -> str:
     lines += _toml_table("disturbance", disturbance)
     lines += _toml_table("controller", {"name": scenario.controller,
                                         "switching": scenario.switching,
-                                        "boundary_width": scenario.boundary_width})
+                                        "boundary_width": scenario.boundary_width,
+                                        "power_layer": scenario.power_layer or None,
+                                        "zeta_epsilon": scenario.zeta_epsilon})
     for name, gains in scenario.gains.items():
         lines += _toml_table(f"controller.gains.{name}", gains)
     settings = scenario.settings
@@ -428,7 +446,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
             f"scenario key 'disturbance.type' must be 'none' or 'proportional', got {kind!r}")
 
     ctrl = tables.table(data.get("controller", {}), "controller",
-                  {"name", "switching", "boundary_width", "gains"})
+                  {"name", "switching", "boundary_width", "gains", "power_layer",
+                   "zeta_epsilon"})
     controller = tables.string(ctrl.get("name", "nonsingular"), "controller.name")
     controller_class(controller, where="scenario key 'controller.name': ", error=ScenarioError)
     gains_data = tables.table(ctrl.get("gains", {}), "controller.gains", set(CONTROLLERS))
@@ -472,11 +491,21 @@ def parse_scenario(data: dict[str, Any], source: str = "<mapping>") -> Scenario:
     except ParameterError as exc:
         raise ScenarioError(f"scenario [metrics]: {exc}") from None
     switching = tables.string(ctrl.get("switching", "sign"), "controller.switching")
+    power_layer = tables.number(ctrl.get("power_layer", 0.0), "controller.power_layer")
+    if power_layer < 0.0:
+        raise ScenarioError(f"scenario key 'controller.power_layer' must be >= 0 (0: the "
+                            f"paper's sig^mu), got {power_layer!r}")
+    zeta_epsilon = None if "zeta_epsilon" not in ctrl \
+        else tables.number(ctrl["zeta_epsilon"], "controller.zeta_epsilon")
+    if zeta_epsilon is not None and zeta_epsilon <= 0.0:
+        raise ScenarioError(f"scenario key 'controller.zeta_epsilon' must be > 0, got "
+                            f"{zeta_epsilon!r}")
     return Scenario(
         name=name, leg=dict(leg), q0=q0, v0=v0, reference=reference, performance=performance,
         faults=tuple(faults), disturbance=disturbance, controller=controller, gains=gains,
         switching=switching,
         boundary_width=tables.number(ctrl.get("boundary_width", 0.05), "controller.boundary_width"),
+        power_layer=power_layer, zeta_epsilon=zeta_epsilon,
         settings=settings, window=window,
         description=tables.string(data.get("description", ""), "description"), source=source,
         world=world,
@@ -573,6 +602,7 @@ def run_scenario(
         ctrl, reference, scenario.q0, scenario.v0, settings=settings,
         faults=scenario.faults, disturbance=scenario.disturbance, window=window,
         progress=progress, plant=plant, monitor=monitor,
+        **world_hardware(scenario.world, leg),
         info={"scenario": scenario.name, "window": window.describe(),
               "leg_spec": _leg_spec(scenario, leg),
               "world": {name: spec.describe() for name, spec in scenario.world.items()}},

@@ -10,7 +10,10 @@ runs, :func:`build_plant` asks every spec for its part:
 2. ``effects(plant_leg)``: forces of the world (water, seabed contact);
 3. ``make_plant(plant_leg, effects, settings, actuated)``: one spec may build the plant
    itself (another engine, e.g. MuJoCo); otherwise Pinocchio RK4 integrates it;
-4. ``reference(leg, reference)``: a spec may replace the joint reference (a gait).
+4. ``reference(leg, reference)``: a spec may replace the joint reference (a gait);
+5. ``hardware(leg)``: what stands between the controller and the plant (``[sensors]``,
+   ``[estimator]``, ``[actuators]``): keyword arguments of
+   :func:`~uwrctl_pin.sim.simulator.simulate` (:func:`world_hardware`).
 
 A later whole robot reuses the same sections on its own plant.
 """
@@ -26,7 +29,7 @@ from ..plants.pinocchio import PinocchioPlant
 from ..sim.references import Reference
 
 __all__ = ["WorldSpec", "bind_world", "build_plant", "world_reference", "world_to_toml",
-           "world_metrics", "world_controller_leg"]
+           "world_metrics", "world_controller_leg", "world_hardware"]
 
 
 class WorldSpec:
@@ -64,6 +67,10 @@ class WorldSpec:
     def controller_leg(self, leg: Leg) -> Leg | None:
         """The controller's nominal leg replacing the dry one (e.g. knowing buoyancy), or None."""
         return None
+
+    def hardware(self, leg: Leg) -> dict[str, Any]:
+        """``sensors``, ``estimator`` or ``actuators`` of the run on ``leg`` (default none)."""
+        return {}
 
     def to_table(self) -> dict[str, Any]:
         """The section as a TOML table (round trip)."""
@@ -133,6 +140,14 @@ def world_metrics(world: dict[str, WorldSpec], result: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for spec in world.values():
         out.update(spec.metrics(result))
+    return out
+
+
+def world_hardware(world: dict[str, WorldSpec], leg: Leg) -> dict[str, Any]:
+    """The run's sensors, estimator and actuators from the world's sections (none: {})."""
+    out: dict[str, Any] = {}
+    for spec in world.values():
+        out.update(spec.hardware(leg))
     return out
 
 
