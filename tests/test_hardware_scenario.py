@@ -8,8 +8,8 @@ import tomllib
 
 import numpy as np
 import pytest
-
 from cli_checks import one_error
+
 from uwrctl_pin.cli import main
 from uwrctl_pin.exceptions import ScenarioError
 from uwrctl_pin.scenario.spec import load_scenario, parse_scenario, run_scenario
