@@ -31,7 +31,7 @@ from uwrctl_pin.control.classical_tsmc import ClassicalTerminalSMC, TSMCForm, si
 from uwrctl_pin.control.linear_smc import LinearSMC
 from uwrctl_pin.control.sampled import SampledController, encoder_step
 from uwrctl_pin.control.surfaces import ppt_surface
-from uwrctl_pin.scenario.spec import load_scenario
+from uwrctl_pin.scenario.spec import load_scenario, run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -451,6 +451,26 @@ SAMPLING_CONDITIONS = {
                                              "velocity_noise": 0.01},
     "one tick of delay": {"delay_ticks": 1},
 }
+#: Issue 35's conditions, all at once: the -hardware scenario's [sensors] and [actuators]
+#: (run at the period itself, the plant at 1 ms in substeps), with the paper's laws on the
+#: measurement, and with the -hardware scenario's own estimator and layers.
+HARDWARE_CONDITIONS = {
+    "encoder + noise + one tick + 50 Hz drives, the measurement (paper's law)": "raw",
+    "the same, Kalman estimate + layers (paper-4.3-hardware)": "remedied",
+}
+
+
+def _hardware_scenario(kind: str, period_ms: int):
+    """paper-4.3-hardware at a control period of ``period_ms`` (plant steps of 1 ms)."""
+    from uwrctl_pin.scenario.world import bind_world
+
+    sc = load_scenario("paper-4.3-hardware")
+    if kind == "raw":
+        world = {k: v for k, v in sc.world.items() if k != "estimator"}
+        sc = dataclasses.replace(sc, world=bind_world(world), power_layer=0.0,
+                                 zeta_epsilon=None)
+    settings = dataclasses.replace(sc.settings, dt=period_ms * 1e-3, substeps=period_ms)
+    return dataclasses.replace(sc, settings=settings)
 
 
 def sampling_section(quick: bool) -> dict[str, Any]:
@@ -472,9 +492,18 @@ def sampling_section(quick: bool) -> dict[str, Any]:
                              "kept": kept, "E1": m["E1"], "min_margin": m["min_margin"],
                              "worst_1s": m["chattering_worst_1s"]})
                 _log(f"sampling {law} {condition} {ms} ms: kept {kept}")
+        for condition, kind in HARDWARE_CONDITIONS.items():
+            for ms in periods:
+                hw = _hardware_scenario(kind, ms)
+                m = run_scenario(hw, law, duration=settings.duration).metrics
+                kept = bool(m["completed"]) and not bool(m["bound_violated"])
+                rows.append({"law": law, "condition": condition, "period_ms": ms,
+                             "kept": kept, "E1": m["E1"], "min_margin": m["min_margin"],
+                             "worst_1s": m["chattering_worst_1s"]})
+                _log(f"sampling {law} {condition} {ms} ms: kept {kept}")
     largest: dict[str, Any] = {}
     for law in ("nonsingular", "integral"):
-        for condition in SAMPLING_CONDITIONS:
+        for condition in (*SAMPLING_CONDITIONS, *HARDWARE_CONDITIONS):
             mine = [r for r in rows if r["law"] == law and r["condition"] == condition]
             # The largest period below which every tested period kept the envelope.
             ok = None
@@ -871,11 +900,12 @@ def _sampling_text(add, sa: dict[str, Any]) -> None:
         + ", ".join(str(p) for p in sa["periods_ms"]) + " ms) up to which every "
         "tested period kept the envelope:")
     add("")
-    add("| law | " + " | ".join(SAMPLING_CONDITIONS) + " |")
-    add("|---|" + "---|" * len(SAMPLING_CONDITIONS))
+    conditions = (*SAMPLING_CONDITIONS, *HARDWARE_CONDITIONS)
+    add("| law | " + " | ".join(conditions) + " |")
+    add("|---|" + "---|" * len(conditions))
     for law in ("nonsingular", "integral"):
         cells = []
-        for condition in SAMPLING_CONDITIONS:
+        for condition in conditions:
             v = sa["largest_kept_ms"][f"{law}/{condition}"]
             cells.append("< 1 ms" if v is None else f"{v} ms")
         add(f"| {law} | " + " | ".join(cells) + " |")
@@ -885,7 +915,7 @@ def _sampling_text(add, sa: dict[str, Any]) -> None:
     add("| law | condition | " + " | ".join(f"{p} ms" for p in sa["periods_ms"]) + " |")
     add("|---|---|" + "---|" * len(sa["periods_ms"]))
     for law in ("nonsingular", "integral"):
-        for condition in SAMPLING_CONDITIONS:
+        for condition in conditions:
             cells = []
             for p in sa["periods_ms"]:
                 r = next(x for x in sa["rows"] if x["law"] == law
@@ -900,6 +930,16 @@ def _sampling_text(add, sa: dict[str, Any]) -> None:
         "the fractional powers sig^mu amplify small noisy s. The integral law is the more "
         "sensitive to the period: its zeta layer's slope (up to ~570 1/s at eps = 5e-5) "
         "makes the sampled s_I loop oscillate once the period exceeds ~3.5 ms.")
+    add("")
+    add("The last two conditions (issue 35) are all of them at once, at the period itself: "
+        "`paper-4.3-hardware`'s 16-bit encoder, 0.01 rad/s noise, one tick of delay and "
+        "50 Hz drives saturating at the URDF's effort, run with `simulation.dt` = the period "
+        "and the plant in 1 ms substeps (so 'kept' is checked at every control sample, and "
+        "the drives' lag is discretised at the period): once with the paper's laws on the "
+        "measurement itself, once with the scenario's Kalman estimate (torque model, jerk "
+        "0.5, its gain computed for the period) and layers (power 0.1, zeta 0.01). "
+        "docs/hardware-legs.md has the models and the study behind the remedy "
+        "(`tools/hardware.py`).")
     add("")
 
 
