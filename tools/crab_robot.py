@@ -200,6 +200,9 @@ def study_map(out: Path, workers: int, duration: float | None, seeds: int,
     print((where / "summary.md").read_text(encoding="utf-8"))
     _plot_map(summary, where / "map.png")
     _plot_rate_vs_current(summary, where / "rate-vs-current.png")
+    boundary = map_boundary(where, summary)
+    atomic_write_text(where / "boundary.md", boundary)
+    print(boundary)
 
 
 def _plot_map(summary: dict[str, Any], path: Path) -> None:
@@ -238,8 +241,54 @@ def _plot_map(summary: dict[str, Any], path: Path) -> None:
     save_figure(figure, path)
 
 
+def _map_rows(where: Path, summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """The map's runs (its grid's only) as written under ``runs/``."""
+    keys = {(c["controller"], c["current"], c["rms"]) for c in summary["cells"]}
+    rows = [json.loads(p.read_text(encoding="utf-8"))
+            for p in sorted((where / "runs").glob("*.json"))]
+    return [r for r in rows if (r["controller"], r["current"], r["rms"]) in keys]
+
+
+#: The targets issue 34 added: a run missing only these walked within issue 24's targets.
+_DRIFT_TARGETS = ("drift", "heading")
+
+
+def _walked(row: dict[str, Any]) -> bool:
+    return all(reason in _DRIFT_TARGETS for reason in row["reasons"])
+
+
+def map_boundary(where: Path, summary: dict[str, Any]) -> str:
+    """Per law and current, over every seabed: the runs that met every target, those that
+    missed only drift or heading, kept every envelope, tipped or slipped."""
+    rows = _map_rows(where, summary)
+    limit = summary.get("critical_current") or {}
+    seabeds = ", ".join(f"{1000 * r:g}" for r in summary["roughness"])
+    lines = [f"Runs per current over every seabed RMS ({seabeds} mm); "
+             f"critical current standing on every foot: "
+             f"{_fmt(limit.get('speed'), 3)} m/s ({limit.get('limited_by')}).", ""]
+    for law in summary["controllers"]:
+        lines += [f"**{law}**", "",
+                  "| current [m/s] | runs | every target met | all but drift / heading "
+                  "(issue 24's targets) | envelopes kept | tip-over or slip |",
+                  "|---|---|---|---|---|---|"]
+        line = limit.get("speed")
+        for current in summary["currents"]:
+            if line is not None and current > line:
+                lines.append(f"| **{line:.3f}: critical** | | | | | |")
+                line = None
+            group = [r for r in rows if r["controller"] == law and r["current"] == current]
+            lost = sum(("tip-over" in r["reasons"]) or ("slip" in r["reasons"]) for r in group)
+            lines.append(
+                f"| {current:g} | {len(group)} | {sum(r['success'] for r in group)} | "
+                f"{sum(_walked(r) for r in group)} | {sum(bool(r['kept']) for r in group)} "
+                f"| {lost} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def _plot_rate_vs_current(summary: dict[str, Any], path: Path) -> None:
-    """Success rate against the current, one line per seabed RMS, the critical current."""
+    """Success rate against the current, one line per seabed RMS, the critical current;
+    below it the rate of runs that missed nothing but drift or heading."""
     try:
         from matplotlib.figure import Figure
     except ImportError:
@@ -249,24 +298,34 @@ def _plot_rate_vs_current(summary: dict[str, Any], path: Path) -> None:
     laws = summary["controllers"]
     currents, roughness = summary["currents"], summary["roughness"]
     limit = summary.get("critical_current") or {}
-    figure = Figure(figsize=(4.2 * len(laws), 3.4), layout="constrained")
-    axes = figure.subplots(1, len(laws), squeeze=False, sharey=True)[0]
+    rows = _map_rows(path.parent, summary)
+    figure = Figure(figsize=(4.2 * len(laws), 6.2), layout="constrained")
+    axes = figure.subplots(2, len(laws), squeeze=False, sharex=True, sharey=True)
     colors = [f"C{i}" for i in range(len(roughness))]
-    for k, (ax, law) in enumerate(zip(axes, laws, strict=True)):
-        for rms, color in zip(roughness, colors, strict=True):
-            rate = [next((c["rate"] for c in summary["cells"] if c["controller"] == law
-                          and c["current"] == v and c["rms"] == rms), np.nan)
-                    for v in currents]
-            ax.plot(currents, rate, marker="o", markersize=3, color=color,
-                    label=f"RMS {1000 * rms:g} mm")
-        if limit.get("speed") is not None:
-            ax.axvline(limit["speed"], color="k", linestyle="--", linewidth=1.0,
-                       label=f"critical current {limit['speed']:.3f} m/s "
-                             f"({limit['limited_by']})")
-        ax.set(xlabel="current across the walk [m/s]", title=law, ylim=(-0.05, 1.05))
-        if k == 0:
-            ax.set_ylabel("success rate")
-    axes[-1].legend(fontsize=7, loc="upper right")
+    panels = (("every target", lambda r: bool(r["success"])),
+              ("all but drift / heading", _walked))
+    for row_k, (what, passed) in enumerate(panels):
+        for k, law in enumerate(laws):
+            ax = axes[row_k][k]
+            for rms, color in zip(roughness, colors, strict=True):
+                rate = []
+                for v in currents:
+                    group = [r for r in rows if r["controller"] == law
+                             and r["current"] == v and r["rms"] == rms]
+                    rate.append(sum(passed(r) for r in group) / len(group) if group
+                                else np.nan)
+                ax.plot(currents, rate, marker="o", markersize=3, color=color,
+                        label=f"RMS {1000 * rms:g} mm")
+            if limit.get("speed") is not None:
+                ax.axvline(limit["speed"], color="k", linestyle="--", linewidth=1.0,
+                           label=f"critical current {limit['speed']:.3f} m/s "
+                                 f"({limit['limited_by']})")
+            ax.set(title=f"{law}: {what}", ylim=(-0.05, 1.05))
+            if row_k == 1:
+                ax.set_xlabel("current across the walk [m/s]")
+            if k == 0:
+                ax.set_ylabel("success rate")
+    axes[0][-1].legend(fontsize=7, loc="upper right")
     save_figure(figure, path)
 
 
