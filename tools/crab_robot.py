@@ -403,6 +403,78 @@ def _current_row(case: str, scenario: str, law: str, changes: dict[str, Any]
     return row
 
 
+def _hold_row(case: str, law: str, current: float) -> dict[str, Any]:
+    """A pure stand on every foot (``HoldPlan``: no scenario has a standing gait), flat
+    seabed, 30 s, built as ``run_robot_walk`` builds crab-robot-walk's plant and laws and
+    judged by the same targets with speed 0 (a command in place)."""
+    import dataclasses
+
+    from uwrctl_pin.control import CONTROLLERS
+    from uwrctl_pin.control.performance import ExponentialPerformance
+    from uwrctl_pin.effects.contact import Friction, contact_sized_for_load
+    from uwrctl_pin.effects.terrain_spec import parse_terrain
+    from uwrctl_pin.effects.water.medium import ConstantCurrent, Water
+    from uwrctl_pin.locomotion.hold import HoldPlan, standing_on_terrain
+    from uwrctl_pin.locomotion.loop import simulate_robot
+    from uwrctl_pin.locomotion.metrics import walk_metrics
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+    from uwrctl_pin.scenario.robot_walk import drift, judge, robot_gains, scenario_robot
+
+    sc = load_robot_scenario("crab-robot-walk").replace(
+        controller=law, speed=0.0, current=(current, 0.0, 0.0))
+    started = time.process_time()
+    robot = scenario_robot(sc)
+    terrain = parse_terrain(sc.terrain)
+    g = float(np.linalg.norm(robot.gravity))
+    contact = contact_sized_for_load(robot.total_mass * g / len(robot.legs), mu=sc.mu,
+                                     slip_velocity=sc.slip_velocity,
+                                     damping_ratio=sc.damping_ratio, gravity=g,
+                                     friction=Friction(sc.friction))
+    plant = RobotPlant.from_robot(robot, terrain=terrain, contact=contact,
+                                  water=Water(density=sc.density,
+                                              current=ConstantCurrent(sc.current)))
+    q0 = standing_on_terrain(robot, terrain)
+    plan = HoldPlan(robot, q0, buoyancy=plant.buoyancy(q0))
+    b1, b2, b3 = sc.envelope
+    controllers = {name: CONTROLLERS[law](robot.leg(name),
+                                          performance=ExponentialPerformance(b1, b2, b3),
+                                          anti_windup=sc.anti_windup,
+                                          **robot_gains(sc, law))
+                   for name in robot.legs}
+    run = simulate_robot(robot, plan, controllers, plant, sc.duration, dt=sc.dt,
+                         log_every=sc.log_every)
+    m = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
+                     joint_velocity=run.joint_velocity, foot_force=run.foot_force,
+                     foot_position=run.foot_position, stance=run.stance,
+                     body_plan=run.body_plan, commanded=run.commanded, error=run.error,
+                     bound=run.bound, legs=run.legs, current=sc.current).as_dict()
+    for key in ("max_roll", "max_pitch", "heading_drift_max"):
+        m[f"{key}_deg"] = None if m.get(key) is None else math.degrees(m[key])
+    m["distance_judged"] = False
+    m["drift"] = drift(m)
+    m["drift_limit"] = sc.targets.drift_limit(m.get("commanded_distance"))
+    reasons = judge(dataclasses.replace(sc, targets=dataclasses.replace(
+        sc.targets, clearance=False)), run, m)
+    return {"case": case, "scenario": "HoldPlan (crab-robot-walk's plant and laws)",
+            "law": law, "changes": {"current": (current, 0.0, 0.0), "plan": "hold"},
+            "current": list(sc.current), "terrain": sc.terrain, "speed": 0.0,
+            "direction_deg": None, "success": not reasons,
+            "reasons": [str(r) for r in reasons], "stop": str(run.stop),
+            "ended_at": run.ended_at, "kept": run.kept,
+            "min_margin": min(run.margin.values()), "margin": dict(run.margin),
+            "distance": None, "commanded_distance": m.get("commanded_distance"),
+            "distance_ratio": None, "distance_judged": False,
+            "drift": m["drift"], "drift_limit": m["drift_limit"],
+            "lateral_drift_max": None, "current_drift_max": m.get("current_drift_max"),
+            "position_drift_max": m.get("position_drift_max"),
+            "heading_drift_max_deg": m.get("heading_drift_max_deg"),
+            "max_roll_deg": m["max_roll_deg"], "max_pitch_deg": m["max_pitch_deg"],
+            "height_error_max": m.get("height_error_max"), "slip_mean": m.get("slip_mean"),
+            "slip_max": m.get("slip_max"), "clearance_min": None, "current_limit": None,
+            "cpu": time.process_time() - started,
+            "diagnosis": None if run.kept else _diagnose(run)}
+
+
 def _diagnose(run: Any) -> dict[str, Any]:
     """Where and when a leg left its envelope, and what its foot and joints were doing."""
     robot = run.robot
@@ -427,6 +499,11 @@ def _diagnose(run: Any) -> dict[str, Any]:
     effort = np.asarray(robot.effort_limits(), dtype=float)
     saturation = {names[j]: float(np.max(np.abs(run.tau_command[window, j])) / effort[j])
                   for j in columns}
+    # since when (the last unbroken stretch to the end) a joint of the leg rides its limit
+    riding = np.any(np.abs(run.tau_command[:, columns]) >= 0.999 * effort[columns], axis=1)
+    breaks = np.flatnonzero(~riding[:last + 1])
+    at_limit_from = (None if not riding[last] else
+                     float(run.t[breaks[-1] + 1]) if breaks.size else float(run.t[0]))
     force = run.foot_force[:, li, :]
     position = run.foot_position[:, li, :]
     k0 = max(last - 5, 0)
@@ -448,6 +525,7 @@ def _diagnose(run: Any) -> dict[str, Any]:
             "foot_speed_last_50ms": foot_speed,
             "foot_height": float(position[last, 2]),
             "effort_share_last_0.5s": saturation,
+            "at_effort_limit_from": at_limit_from,
             "events": list(run.events)}
 
 
@@ -459,8 +537,12 @@ def study_current(out: Path, workers: int, duration: float | None) -> None:
     cases = current_cases(critical_x["critical"])
     if duration is not None:
         cases = [(c, s, law, {**ch, "duration": duration}) for c, s, law, ch in cases]
+    stand = round(0.95 * critical_x["critical"], 4)
+    holds = [("pure stand 0.95 x critical, flat (HoldPlan)", law, stand)
+             for law in ("nonsingular", "integral")]
     with ProcessPoolExecutor(max_workers=workers) as pool:
         rows = list(pool.map(_current_row, *zip(*cases, strict=True)))
+        rows += list(pool.map(_hold_row, *zip(*holds, strict=True)))
     out.mkdir(parents=True, exist_ok=True)
     data = {"critical_current": {"x": critical_x, "y": critical_y}, "rows": rows}
     atomic_write_text(out / "current.json", json.dumps(data, indent=1, default=str))
@@ -487,7 +569,7 @@ def current_table(data: dict[str, Any]) -> str:
         if r["speed"] == 0:
             distance = "in place"
         lines.append(
-            f"| {r['case']} | {r['law']} | {_fmt(r['current'][0])} | {r['ended_at']:.2f} | "
+            f"| {r['case']} | {r['law']} | {_fmt(r['current'][0], 4)} | {r['ended_at']:.2f} | "
             f"{_fmt(r['kept'])} ({_fmt(r['min_margin'], 3)}) | {distance} | "
             f"{_fmt(r['drift'], 3)} ({_fmt(r['drift_limit'], 2)}) | "
             f"{_fmt(r['heading_drift_max_deg'], 2)} | "
@@ -502,8 +584,8 @@ def current_table(data: dict[str, Any]) -> str:
                   "last 0.5 s):", "",
                   "| case | law | leg / joint | out at [s] | passed 0.9 a at [s] | planned phase "
                   "(since [s]) | foot in contact (since [s]) | foot normal / tangential force [N] "
-                  "| foot speed [m/s] | effort share |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "| foot speed [m/s] | effort share | at the effort limit from [s] |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in lost:
             d = r["diagnosis"]
             effort = ", ".join(f"{j.split('_', 1)[1]} {v:.2f}"
@@ -513,7 +595,8 @@ def current_table(data: dict[str, Any]) -> str:
                 f"{_fmt(d['above_0.9_from'])} | {d['planned']} ({d['phase_since']:.2f}) | "
                 f"{_fmt(d['in_contact'])} ({d['contact_since']:.2f}) | "
                 f"{d['normal_force']:.1f} / {d['tangential_force']:.1f} | "
-                f"{d['foot_speed_last_50ms']:.3g} | {effort} |")
+                f"{d['foot_speed_last_50ms']:.3g} | {effort} | "
+                f"{_fmt(d['at_effort_limit_from'])} |")
     return "\n".join(lines) + "\n"
 
 
