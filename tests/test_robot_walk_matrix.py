@@ -64,6 +64,9 @@ def test_a_short_walk(robot, gait):
 @pytest.mark.parametrize("gait", GAITS)
 @pytest.mark.parametrize("robot", ROBOTS, ids=lambda r: Path(r).stem)
 def test_the_30_s_matrix(robot, gait, request):
+    # The suite runs `slow` tests by default; this matrix (16 walks of 30 s) only with -m slow.
+    if "slow" not in (request.config.getoption("markexpr") or ""):
+        pytest.skip("the 30 s matrix of robots and gaits runs with -m slow")
     if robot in QUADRUPEDS:
         request.applymarker(pytest.mark.xfail(strict=True, reason="quadrupeds lose an "
                                               "envelope within seconds (docs/body-layer.md)"))
