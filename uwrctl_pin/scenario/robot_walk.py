@@ -757,13 +757,18 @@ def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
         return  # weightless: no contact load, no contact mode
     penetration = (load / contact.stiffness) ** (1.0 / contact.exponent)
     omega = math.sqrt(contact.exponent * g / penetration)
+    _refuse_unstable_step(scenario, omega, f"its feet's contact mode, {omega:.3g} rad/s: "
+                          f"RK4 needs omega h <= {RK4_STABILITY:g}")
+
+
+def _refuse_unstable_step(scenario: RobotWalkScenario, rate: float, mode: str) -> None:
+    """The one refusal of an RK4 step beyond ``RK4_STABILITY / rate`` (``mode`` says why)."""
     h = scenario.dt / scenario.substeps
-    if omega * h > RK4_STABILITY:
+    if rate * h > RK4_STABILITY:
         raise ScenarioError(
             f"{scenario.name}: dt = {scenario.dt:.4g} s with substeps = {scenario.substeps} "
-            f"is an RK4 step of {h:.4g} s, beyond the {RK4_STABILITY / omega:.3g} s the "
-            f"plant integrates stably (its feet's contact mode, {omega:.3g} rad/s: RK4 "
-            f"needs omega h <= {RK4_STABILITY:g}); lower dt or raise substeps")
+            f"is an RK4 step of {h:.4g} s, beyond the {RK4_STABILITY / rate:.3g} s the "
+            f"plant integrates stably ({mode}); lower dt or raise substeps")
 
 
 def drift(metrics: Mapping[str, Any]) -> float:
@@ -792,14 +797,9 @@ def _check_stable_friction(scenario: RobotWalkScenario, plant: RobotPlant) -> No
         return
     kt, dt = plant.contact.tangential_law()
     rate = tangential_mode_rate(kt, dt, plant.foot_mass)
-    h = scenario.dt / scenario.substeps
-    if rate * h > RK4_STABILITY:
-        raise ScenarioError(
-            f"{scenario.name}: dt = {scenario.dt:.4g} s with substeps = {scenario.substeps} "
-            f"is an RK4 step of {h:.4g} s, beyond the {RK4_STABILITY / rate:.3g} s the "
-            f"plant integrates stably (its lightest foot, {plant.foot_mass:.3g} kg, on the "
-            f"anchored friction's spring-damper: {rate:.3g} rad/s, RK4 needs |s| h <= "
-            f"{RK4_STABILITY:g}); lower dt or raise substeps")
+    _refuse_unstable_step(scenario, rate, f"its lightest foot, {plant.foot_mass:.3g} kg, on "
+                          f"the anchored friction's spring-damper: {rate:.3g} rad/s, RK4 "
+                          f"needs |s| h <= {RK4_STABILITY:g}")
 
 
 def judge(scenario: RobotWalkScenario, run: RobotRun, metrics: Mapping[str, Any]
