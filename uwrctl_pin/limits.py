@@ -38,6 +38,7 @@ __all__ = [
     "LEG_MODEL_BYTES",
     "robot_run_bytes",
     "check_robot_run",
+    "RK4_ACCURACY",
     "RK4_STABILITY",
     "check_run_ticks",
     "available_memory",
@@ -98,6 +99,11 @@ MIN_SWING_TICKS = 10
 #: RK4's stability limit on the negative real axis: a mode of angular frequency omega
 #: [rad/s] is integrated stably while omega h <= 2.785 (h the RK4 step).
 RK4_STABILITY = 2.785
+#: |s| h at which RK4 still follows a decaying mode e^(s h) closely: its amplification
+#: 1 + z + z^2/2 + z^3/6 + z^4/24 at z = -1 is 0.375 against e^-1 = 0.368 (2 %); at
+#: z = -2 it is 0.333 against 0.135. A walk's plant is integrated in steps this fine on
+#: its fastest contact mode (scenario.robot_walk.plant_substeps).
+RK4_ACCURACY = 1.0
 
 
 def check_run_ticks(duration: float, dt: float, error: type[UwrctlError] = ParameterError,

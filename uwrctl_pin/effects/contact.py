@@ -70,7 +70,8 @@ from ..exceptions import FootFrameError, ParameterError
 from ..plants.effect import EffectHost, Kinematics, PlantEffect
 
 __all__ = ["Seabed", "Friction", "ContactModel", "SeabedContact", "contact_sized_for_load",
-           "foot_effective_mass", "tangential_mode_rate", "friction_of", "point_force",
+           "foot_effective_mass", "contact_modes", "tangential_mode_rate", "friction_of",
+           "point_force",
            "contact_force", "accumulate_point", "advance_slip", "stage_offset",
            "CONTACT_STATE_WIDTH", "STATE_FORCE",
            "STATE_NORMAL_FORCE", "STATE_DEPTH", "STATE_SLIP_SPEED", "STATE_SLIP",
@@ -590,6 +591,67 @@ def foot_effective_mass(model: pin.Model, frames: Sequence[int],
         if largest > 0:
             smallest = min(smallest, 1.0 / largest)
     return smallest
+
+
+def contact_modes(model: pin.Model, frames: Sequence[int], contact: ContactModel,
+                  loads: ArrayLike, offsets: ArrayLike | None = None,
+                  q: ArrayLike | None = None) -> np.ndarray:
+    """The modes s [1/s] (complex, 2 nv) of a robot standing on its contact points, linearised.
+
+    Each point i carries ``loads[i]`` [N] along the world's vertical (a flat seabed): the
+    normal law linearised there, stiffness ``k_n = e k delta_i^(e-1)`` and damping
+    ``c_n = k delta_i^e d`` (``delta_i = (W_i / k)^(1/e)``: Hunt-Crossley's damping grows
+    with the load), the anchored friction's ``k_t, d_t`` along the two horizontal axes
+    (:meth:`ContactModel.tangential_law` for ``contact``'s resolved law). With J_i the
+    point's translational Jacobian (world-aligned, the touching point ``-r n`` from the
+    frame) and M the joint-space inertia of the whole model (the free flyer included), the
+    linearised motion ``M x'' + D x' + K x = 0``, ``K = sum J_i^T diag(k_t, k_t, k_n) J_i``
+    and likewise D, has the rates ``s``, the eigenvalues of ``[[0, I], [-M^-1 K, -M^-1 D]]``
+    (returned). They are the modes an explicit integrator has to follow: the foot's
+    effective mass alone (:func:`foot_effective_mass`) misses the light links coupled
+    through the loaded, heavily damped normal contacts (go1 standing in air: an
+    over-damped mode at 5,550 rad/s, where its lightest foot on the anchor shows 680).
+
+    Closed form (tests): a free rigid body of mass m on one point at its centre of mass has
+    the roots of ``m s^2 + c_n s + k_n`` and ``m s^2 + d_t s + k_t`` (and s = 0: its
+    rotation is free).
+
+    Args:
+        model: A floating-base model (or any model: its M and Jacobians are used as given).
+        frames: The points' frame ids.
+        contact: The contact law (its tangential law resolved: ``for_foot``).
+        loads: Per point, its normal load [N] (> 0; a point at 0 N is left out).
+        offsets: Per point, the world offset of the touching point from its frame.
+        q: The configuration; default the model's neutral one.
+    """
+    loads = np.asarray(loads, dtype=float).reshape(-1)
+    if loads.size != len(frames) or not np.all(np.isfinite(loads)) or np.any(loads < 0):
+        raise ParameterError(f"contact_mode_rate: one finite load >= 0 N per point "
+                             f"({len(frames)}), got {loads.tolist()}")
+    kt, dt = contact.tangential_law() if contact.friction is Friction.ANCHOR else (0.0, 0.0)
+    data = model.createData()
+    q = pin.neutral(model) if q is None else np.asarray(q, dtype=float)
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    n = model.nv
+    K, D = np.zeros((n, n)), np.zeros((n, n))
+    d = np.zeros((len(frames), 3)) if offsets is None else np.asarray(offsets, dtype=float)
+    e, k = contact.exponent, contact.stiffness
+    for fid, offset, load in zip(frames, d.reshape(len(frames), 3), loads, strict=True):
+        if load <= 0:
+            continue
+        delta = (load / k) ** (1.0 / e)
+        kn = e * k * delta ** (e - 1.0)
+        cn = load * contact.damping
+        J6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        J = J6[:3] - pin.skew(offset) @ J6[3:]
+        K += J.T @ np.diag([kt, kt, kn]) @ J
+        D += J.T @ np.diag([dt, dt, cn]) @ J
+    system = np.block([[np.zeros((n, n)), np.eye(n)],
+                       [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    return np.linalg.eigvals(system)
 
 
 class SeabedContact(PlantEffect):

@@ -43,6 +43,7 @@ from ..files import json_ready
 from ..limits import (
     MAX_PLANT_STEPS,
     MAX_WALK_NODES,
+    RK4_ACCURACY,
     RK4_STABILITY,
     check_robot_run,
     check_run_ticks,
@@ -248,7 +249,9 @@ class RobotWalkScenario:
             anchored law does not use it).
         damping_ratio: Damping ratio of a foot's Hunt-Crossley contact under its share of
             the dry weight (the stiffness gives 1 mm static penetration under it).
-        substeps: RK4 steps of the plant per control tick.
+        substeps: RK4 steps of the plant per control tick; None (the default): derived
+            from the robot (:func:`plant_substeps`: its fastest contact mode, linearised,
+            within ``RK4_ACCURACY`` of a step).
         feedforward: ``planned`` (the plan's stance torques) or ``none``.
         landing: Find each landing's height online where the drifted body puts the foot
             (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`).
@@ -289,7 +292,7 @@ class RobotWalkScenario:
     friction: str = "anchor"
     slip_velocity: float = 0.01
     damping_ratio: float = 0.5
-    substeps: int = 1
+    substeps: int | None = None
     feedforward: str = "planned"
     landing: bool = True
     faults: tuple[LegFaultSpec, ...] = ()
@@ -441,10 +444,11 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
     # floats, never converted to an integer): ticks x substeps, and the plan's grid nodes
     # (at least duration / grid on one leg; locomotion.plan.plan_walk counts every leg's).
     ticks = check_run_ticks(scenario.duration, scenario.dt, ScenarioError, where)
-    if not ticks * scenario.substeps <= MAX_PLANT_STEPS:
+    substeps = scenario.substeps or 1  # a derived count is bounded again once known
+    if not ticks * substeps <= MAX_PLANT_STEPS:
         raise ScenarioError(
             f"{where}duration = {scenario.duration:.4g} s at dt = {scenario.dt:.4g} s is "
-            f"{ticks:.3g} ticks x {scenario.substeps} substeps, more than the limit "
+            f"{ticks:.3g} ticks x {substeps} substeps, more than the limit "
             f"{MAX_PLANT_STEPS:.0e} integration steps; shorten duration or lengthen "
             f"dt")
     nodes = scenario.duration / scenario.grid
@@ -625,6 +629,16 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
     robot = scenario_robot(scenario)
+    mass = robot.total_mass
+    g = float(np.linalg.norm(robot.gravity))
+    contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
+                                     slip_velocity=scenario.slip_velocity,
+                                     damping_ratio=scenario.damping_ratio,
+                                     gravity=max(g, 1e-9),
+                                     friction=Friction(scenario.friction))
+    if scenario.substeps is None:  # derived from the robot, before the work is bounded
+        scenario = scenario.replace(substeps=plant_substeps(robot, contact, scenario.dt,
+                                                            density=scenario.density))
     # The work (ticks x substeps x joints) and memory (log, legs' models) estimated before
     # any leg model, plan or compiled loop is built (limits.py); the plan's nodes x legs
     # in plan_walk, before its first IK solve.
@@ -638,13 +652,6 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     terrain = parse_terrain(scenario.terrain)
     water = (Water(density=scenario.density, current=ConstantCurrent(scenario.current))
              if scenario.density > 0 else None)
-    mass = robot.total_mass
-    g = float(np.linalg.norm(robot.gravity))
-    contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
-                                     slip_velocity=scenario.slip_velocity,
-                                     damping_ratio=scenario.damping_ratio,
-                                     gravity=max(g, 1e-9),
-                                     friction=Friction(scenario.friction))
     _check_stable_step(scenario, mass * g / len(robot.legs), g, contact)
     plant = RobotPlant.from_robot(robot, terrain=terrain, water=water, contact=contact,
                                   substeps=scenario.substeps)
@@ -742,6 +749,51 @@ def _standing_limit(scenario: RobotWalkScenario, robot: Robot, terrain: Any
     return {"speed": speed, "critical": limit.critical, "limited_by": str(limit.limited_by),
             "drag": limit.drag, "friction": limit.friction,
             "beyond": bool(speed > limit.critical)}
+
+
+def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0) -> int:
+    """RK4 steps per control tick for a robot's plant, from its contact's modes.
+
+    The modes s are :func:`~uwrctl_pin.effects.contact.contact_modes` of the standing robot
+    with every foot loaded by the submerged weight over half its feet (a trot's or a
+    tripod's stance; a crawl's sway puts about as much on one foot). The rule: the least n
+    for which, with h = dt / n, every mode is inside RK4's stability interval (``|s| h <=
+    RK4_STABILITY``) and every oscillating one (complex s) within its accuracy bound
+    (``|s| h <= RK4_ACCURACY``). Over-damped modes only need stability: they decay within
+    a few steps either way.
+
+    Measured: go1 in air standing has an over-damped mode at 5,550 rad/s (its light
+    calves on the loaded Hunt-Crossley damping); integrated in one step of 1 ms its joint
+    velocities disagreed with its positions by up to 0.66 rad/s and its crawl lost an
+    envelope at 2.3 s; in the two steps the rule gives, it crawls 30 s
+    (docs/body-layer.md). The crab in seawater: one step (652 rad/s over-damped, 339
+    rad/s oscillating), as before the rule.
+    """
+    from ..effects.contact import contact_modes, foot_effective_mass
+    from ..effects.current_limit import current_limit
+
+    model = robot.model
+    ids = [model.getFrameId(robot.legs[name].foot) for name in robot.legs]
+    up = -np.asarray(robot.gravity, dtype=float)
+    norm = float(np.linalg.norm(up))
+    if norm == 0.0:
+        return 1  # weightless: no load on the contact, no contact mode
+    up /= norm
+    offsets = np.array([-robot.foot_radius(name) * up for name in robot.legs])
+    q = robot.standing_configuration()
+    resolved = contact.for_foot(foot_effective_mass(model, ids, offsets, q))
+    weight = robot.total_mass * norm
+    if density > 0:
+        weight = current_limit(robot, 0.0, density=density).submerged_weight
+    if not weight > 0:
+        return 1  # it floats: no load on the contact
+    loads = np.full(len(ids), weight / math.ceil(len(ids) / 2))
+    modes = contact_modes(model, ids, resolved, loads, offsets, q)
+    size = np.abs(modes)
+    oscillating = np.abs(modes.imag) > 1e-9 * np.maximum(size, 1e-300)
+    need = max(float(size.max(initial=0.0)) / RK4_STABILITY,
+               float(size[oscillating].max(initial=0.0)) / RK4_ACCURACY)
+    return max(1, math.ceil(need * dt - 1e-9))
 
 
 def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
