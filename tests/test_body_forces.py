@@ -206,6 +206,35 @@ def test_sway_keeps_a_margin_in_each_swing_and_is_refused_on_a_trot():
                   sway=0.5, **kwargs)
 
 
+def test_the_weight_centre_is_the_com_dry_and_moves_against_the_buoyancy_wet():
+    from uwrctl_pin.locomotion.plan import weight_centre
+    from uwrctl_pin.robot import example_robot
+
+    robot = example_robot("solo12", geometry=False)
+    q = robot.standing_configuration()
+    com = pin.centerOfMass(robot.model, robot.model.createData(), q)
+    assert np.allclose(weight_centre(robot, q), com)
+    assert np.allclose(weight_centre(robot, q, lambda q: np.zeros(robot.nv)), com)
+    # a buoyancy B (up) acting at a point b beside the CoM: the net weight W - B acts at
+    # (W c - B b) / (W - B), horizontally (the body level: its frame is the world's)
+    W = robot.total_mass * 9.81
+    for B, b in ((0.4 * W, com + [0.03, -0.02, 0.05]), (0.9 * W, com + [-0.01, 0.0, 0.0])):
+        arm = b - q[:3]
+        force = np.array([0.0, 0.0, B])
+
+        def buoyancy(q, force=force, arm=arm):
+            out = np.zeros(robot.nv)
+            out[:3], out[3:6] = force, np.cross(arm, force)
+            return out
+
+        expected = (W * com[:2] - B * b[:2]) / (W - B)
+        centre = weight_centre(robot, q, buoyancy)
+        assert np.allclose(centre[:2], expected, atol=1e-12) and centre[2] == com[2]
+    # a robot its buoyancy lifts has no weight to place: the CoM
+    lift = np.r_[0.0, 0.0, 2 * W, np.zeros(robot.nv - 3)]
+    assert np.allclose(weight_centre(robot, q, lambda q: lift), com)
+
+
 def test_the_body_table_parses_and_names_a_bad_key():
     from uwrctl_pin.exceptions import ScenarioError
     from uwrctl_pin.scenario.robot_walk import parse_robot_scenario

@@ -130,12 +130,17 @@ def test_scenario_standing_and_robot_by_name(tmp_path):
         robot_by_name("solo13")
 
 
-def test_gains_are_the_papers_but_the_crab_keeps_its_override():
+def test_every_walking_robot_gets_the_walking_gains():
     for name in robot_scenario_names():
         scenario = load_robot_scenario(name)
         assert robot_gains(scenario, "nonsingular") == ROBOT_GAINS["nonsingular"]
-    other = parse_robot_scenario({"robot": "solo12"})
-    assert all(robot_gains(other, law) == {} for law in ROBOT_GAINS)
+    for robot in ("solo12", "hyq", str(Path(__file__).parent / "data" / "hexa.urdf")):
+        other = parse_robot_scenario({"robot": robot})
+        assert all(robot_gains(other, law) == ROBOT_GAINS[law] for law in ROBOT_GAINS)
+    # a law the table does not name keeps its own defaults, and a copy is handed out
+    assert robot_gains(parse_robot_scenario({}), "linear") == {}
+    robot_gains(parse_robot_scenario({}), "nonsingular")["kappa"] = -1.0
+    assert ROBOT_GAINS["nonsingular"]["kappa"] == 100.0
 
 
 def test_info_prints_a_floating_base_robot_and_json(capsys):

@@ -83,7 +83,7 @@ from .gait import GaitSchedule, RobotGait, hull_edges, support_margin
 from .standing import standing_angles
 
 __all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
-           "plan_sway", "sway_target", "chebyshev_centre", "lerp_table",
+           "plan_sway", "sway_target", "weight_centre", "chebyshev_centre", "lerp_table",
            "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID"]
 
 #: Share of the swing at each end where the foot moves vertically only.
@@ -387,6 +387,39 @@ def sway_target(feet: np.ndarray, com: np.ndarray, share: float) -> np.ndarray:
     x, _, flag, _ = daqp.solve(np.eye(2), -np.asarray(com, dtype=float), N,
                                b - share * r * (1.0 - 1e-9), np.full(b.size, -1e30))
     return np.asarray(x, dtype=float) if flag == 1 else centre
+
+
+def weight_centre(robot: Robot, q: np.ndarray,
+                  buoyancy: Callable[[np.ndarray], ArrayLike] | None = None) -> np.ndarray:
+    """Where the robot's weight less its buoyancy acts (world, 3,): what its feet must carry.
+
+    Dry, the centre of mass c. Wet, the net static force ``F = m g + F_b`` (F_b, M_b the
+    water's buoyancy wrench at the body frame, the base rows of ``buoyancy(q)`` turned to
+    the world) and its moment about the body frame's origin o, ``M = (c - o) x m g + M_b``,
+    act along one vertical line; the point returned is that line's point at c's height:
+    ``o + (-M_y / F_z, M_x / F_z, c_z - o_z)`` for a vertical gravity. A support polygon must
+    contain this point, not c: in seawater go1's buoyancy takes 55 % of its weight, and a
+    centre of buoyancy 1 cm from c moves the point 1.2 cm. A robot that floats
+    (``F_z >= 0``) or a gravity that is not vertical gets c.
+    """
+    model = robot.model
+    data = model.createData()
+    com = pin.centerOfMass(model, data, q)
+    if buoyancy is None:
+        return com
+    g = np.asarray(model.gravity.linear, dtype=float)
+    if abs(g[0]) > 1e-12 or abs(g[1]) > 1e-12:
+        return com
+    fb = np.asarray(buoyancy(np.array(q, dtype=float)), dtype=float)
+    R = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+    origin = np.asarray(q[:3], dtype=float)
+    weight = float(pin.computeTotalMass(model)) * g
+    force = weight + R @ fb[:3]
+    if force[2] >= 0.0:
+        return com
+    moment = np.cross(com - origin, weight) + R @ fb[3:6]
+    return origin + np.array([-moment[1] / force[2], moment[0] / force[2],
+                              com[2] - origin[2]])
 
 
 def plan_sway(schedule: GaitSchedule, footholds: Mapping[str, Footholds], body: BodyPath,
@@ -1026,9 +1059,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
                           np.concatenate([f.surface[:, 1] for f in footholds.values()]),
                           f"the footholds of the robot's {duration:.4g} s walk")
     if sway > 0.0:  # the footholds stay where the unshifted body puts them
-        com = pin.centerOfMass(robot.model, robot.model.createData(), q_stand)
+        centre = weight_centre(robot, q_stand, buoyancy)
         rot = pin.Quaternion(q_stand[6], q_stand[3], q_stand[4], q_stand[5]).toRotationMatrix()
-        body.sway = plan_sway(schedule, footholds, body, rot.T @ (com - base), sway, T)
+        body.sway = plan_sway(schedule, footholds, body, rot.T @ (centre - base), sway, T)
 
     # The grid: uniform, plus every knot (event, swing piece, load ramp, body ramp).
     pieces = [np.array([0.0, duration, min(settle, duration),

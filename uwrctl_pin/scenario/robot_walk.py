@@ -78,23 +78,25 @@ __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "F
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
 CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
 
-#: The crab robot's gain override (docs/robots.md, "Gains"). Every robot's default gains are
-#: the paper's (each law's defaults, Sect. 4.1-4.2): the laws act in acceleration units
-#: (M(q) multiplies every term of (18) and (36)), so the same gains carry any leg's inertia.
-#: This table was tuned on the crab and is applied to the crab only (:func:`robot_gains`),
-#: as its standing angles are (an override of the rule), so its walks are unchanged. The
-#: paper's (Sect. 4.1) are for a
-#: two-link leg carrying only itself; a crab leg carries its share of the robot's
-#: submerged weight through its foot, an acceleration its fixed-base model does not see,
-#: so the reaching gains of (18) and of the outer loop of (36) are three to four times the
-#: paper's and the barrier weight k1 of (10) three times. The integral law's inner zeta
-#: gains kappa1, lambda1 of (36) are half the paper's: with the paper's, its command rides
-#: the 100 N m effort limit after the mid-walk fault and a leg leaves its envelope; ten
-#: times larger, its loop chatters at the limits. Found by standing and walking the robot in
-#: a 0.3 m/s current on a 3 cm rough seabed (docs/crab-robot.md). The baselines' gains are
-#: scaled alike (their surface slopes three times, their reaching gains four times, the
-#: PD's natural frequency three times): with their defaults ASMC and the PD let the robot
-#: fold and roll over.
+#: The walking gains: every walking robot's default (:func:`robot_gains`, docs/robots.md,
+#: "Gains"). The rule: a leg that carries its share of a robot through its foot gets
+#: these; a leg alone (a rig, the paper's scenarios) gets the paper's (each law's
+#: defaults, Sect. 4.1-4.2). The laws act in acceleration units (M(q) multiplies every
+#: term of (18) and (36)), so the same numbers give the same error dynamics on any leg,
+#: whatever its size and mass; what a walking leg adds is the load of the body through its
+#: foot, an acceleration its fixed-base model does not see, and the pace of a gait (a swing
+#: of 0.2-0.5 s where the paper's references take seconds). So the reaching gains of (18)
+#: and of the outer loop of (36) are three to four times the paper's and the barrier
+#: weight k1 of (10) three times. The integral law's inner zeta gains kappa1, lambda1 of
+#: (36) are half the paper's: with the paper's, its command rides the crab's 100 N m effort
+#: limit after the mid-walk fault and a leg leaves its envelope; ten times larger, its loop
+#: chatters at the limits. Found by standing and walking the crab in a 0.3 m/s current on
+#: a 3 cm rough seabed (docs/crab-robot.md); checked on the six example-robot-data
+#: quadrupeds and the hexapod of tests/data (docs/robots.md): with the paper's gains solo12
+#: crawls 5.3 s and hyq 3.1 s before a joint leaves its envelope, with these 30 s. The
+#: baselines' gains are scaled alike (their surface slopes three times, their reaching
+#: gains four times, the PD's natural frequency three times): with their defaults ASMC and
+#: the PD let the crab fold and roll over.
 ROBOT_GAINS: dict[str, dict[str, float]] = {
     "nonsingular": {"kappa": 100.0, "lam": 20.0, "k1": 3.0},
     "integral": {"kappa1": 4.0, "lambda1": 5.0, "kappa2": 120.0, "lambda2": 30.0,
@@ -589,10 +591,10 @@ def scenario_robot(scenario: RobotWalkScenario) -> Robot:
 def robot_gains(scenario: RobotWalkScenario, law: str) -> dict[str, float]:
     """The gains of ``law`` on the scenario's robot, before the scenario's own ``gains``.
 
-    The paper's on every robot (each law's defaults: the laws are in acceleration units);
-    on the crab its tuned override :data:`ROBOT_GAINS` (docs/robots.md).
+    The walking gains :data:`ROBOT_GAINS` on every robot (their rule is beside them); a law
+    without an entry there keeps its own defaults.
     """
-    return dict(ROBOT_GAINS.get(law, {})) if scenario.robot in CRAB_ROBOT_NAMES else {}
+    return dict(ROBOT_GAINS.get(law, {}))
 
 
 def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
