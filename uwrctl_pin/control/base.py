@@ -490,6 +490,16 @@ class Controller(ABC):
             self._raise_bad_out(out)
         return out
 
+    def model_terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M(q) and C(q, qd) qd + g(q) of the nominal model, as ``update`` computes them.
+
+        Views into the leg's data, valid until its next model call.
+        """
+        if self._identity_config:
+            return (_crba(self._model, self._data, q, self._crba_convention),
+                    _nle(self._model, self._data, q, v))
+        return self.leg.mass_and_bias(q, v)
+
     # ------------------------------------------------------------------ introspection
     @property
     def ticks(self) -> int:

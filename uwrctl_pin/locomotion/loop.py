@@ -36,6 +36,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..control.base import Controller, choice, is_real, require_instance
+from ..control.estimator_kernels import model_input
+from ..control.estimators import Estimator
+from ..control.sensors import SensorModel
 from ..exceptions import (
     BoundViolationError,
     EngineUnavailableError,
@@ -45,8 +48,11 @@ from ..exceptions import (
 from ..limits import MAX_PLANT_STEPS, check_robot_run, check_run_size, check_run_ticks
 from ..plants.robot_plant import RobotPlant
 from ..robot.robot import Robot
+from ..sim.actuators import ActuatorModel
 from ..sim.engine import Engine, as_engine
 from ..sim.faults import ActuatorFault, FaultModel
+from ..sim.hardware import LoopHardware
+from ..sim.imu import BodyReading, ImuModel
 from ..sim.references import Reference
 from ..sim.robot_engine import compiled_robot, run_robot_ticks
 
@@ -168,6 +174,8 @@ class RobotRun:
         control_torque: ``tau_command`` at every control tick (ticks, nj), not thinned by
             the log: what an actuator is asked to follow, for the actuator metrics
             (:func:`~uwrctl_pin.locomotion.metrics.actuator_metrics`).
+        delivered_torque: With drives or a delay (``sensors``, ``actuators``): what they
+            deliver at every control tick (ticks, nj), before the faults; else None.
         tau: Torque reaching the joints (faults, locks) (n, nj) [N m].
         q_d, v_d: Joint references (n, nj).
         error: q_joint - q_d (n, nj).
@@ -209,6 +217,7 @@ class RobotRun:
     events: list[str] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
     control_torque: np.ndarray | None = None
+    delivered_torque: np.ndarray | None = None
 
     @property
     def kept(self) -> bool:
@@ -285,7 +294,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                    feedforward: Feedforward | str = Feedforward.PLANNED, log_every: int = 10,
                    q0: np.ndarray | None = None, landing: Any = None,
                    progress: Callable[[float], None] | None = None,
-                   engine: Engine | str = Engine.AUTO, body: Any = None) -> RobotRun:
+                   engine: Engine | str = Engine.AUTO, body: Any = None,
+                   sensors: SensorModel | None = None, estimator: Estimator | None = None,
+                   actuators: ActuatorModel | None = None,
+                   imu: ImuModel | None = None) -> RobotRun:
     """Walk the robot: one controller update per leg per tick, one plant step per tick.
 
     Args:
@@ -318,6 +330,23 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             "planned"``. The compiled loop solves it (``solve_into``) on the ticks ``0,
             every, ...`` and holds it in between: the Python loop's run.
             Its description and measured cost per tick are in ``run.info["body"]``.
+        sensors, estimator, actuators: The hardware between the legs' controllers and
+            the plant (:class:`~uwrctl_pin.sim.hardware.LoopHardware` on all the robot's
+            joints, docs/hardware-robot.md): each tick the sensors measure the plant's
+            joints, the estimator turns the measurement into the (q, qd) each leg's
+            controller is given (its slice), the command (laws plus feed-forward, after
+            the effort limits) passes the delay line and the drives, and the faults act on
+            what the drives deliver. A model-based estimator is fed each leg's nominal
+            acceleration M^-1 (tau_delivered - tau_ff - (C qd + g)) at the estimate: the
+            feed-forward tau_ff stands for what the fixed-base leg does not see (the
+            ground's and the water's forces it balances). The log keeps the plant's true
+            state and the margins are the true error's; ``tau_command`` is the command,
+            ``delivered_torque`` what the drives deliver. None of them: the run of before,
+            bit for bit.
+        imu: The body's IMU (:class:`~uwrctl_pin.sim.imu.ImuModel`), read by the body
+            layer in place of the plant's floating base. With the hardware the body layer
+            also reads the joints' estimate (of the tick before: it is solved before the
+            tick's measurement). Needs ``body``.
 
     Raises:
         ParameterError: A leg without a controller or a controller on no leg, a controller
@@ -353,6 +382,12 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
         if Feedforward(feedforward) is not Feedforward.PLANNED:
             raise ParameterError("a body layer replaces the planned feed-forward: it needs "
                                  "feedforward = 'planned', got 'none'")
+    if imu is not None and not isinstance(imu, ImuModel):
+        raise ParameterError(f"imu must be an ImuModel (uwrctl_pin.sim.imu), got "
+                             f"{type(imu).__name__}")
+    if imu is not None and body is None:
+        raise ParameterError("imu: the IMU is read by the body layer; give body= (a "
+                             "BodyController) or no imu")
     # dt >= duration ran one tick (or none: an empty run); fewer than MIN_RUN_TICKS refused.
     tick_count = check_run_ticks(duration, dt)  # may be inf (1e300 / 1e-300): refused below
     if not tick_count * plant.substeps <= MAX_PLANT_STEPS:
@@ -390,9 +425,26 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     for k, (j, i) in enumerate(wraps):
         angle = math.atan2(plant.q[i + 1], plant.q[i])
         turned[k] = joints0[j] = q_d[j] + math.remainder(angle - q_d[j], 2.0 * math.pi)
+    hardware = None
+    if sensors is not None or estimator is not None or actuators is not None:
+        if wraps and body is not None:
+            raise ParameterError("sensors, estimator or actuators with a body layer need "
+                                 "one coordinate per joint (the robot has continuous joints)")
+        known = robot.effort_limits()
+        known[~(known > 0)] = np.inf  # a non-positive URDF effort reads as none
+        hardware = LoopHardware(sensors, estimator, actuators, p=nj, dt=dt, steps=steps,
+                                effort=known)
+        q_start_hat, v_start_hat = hardware.reset(joints0, plant.joint_v.copy())
     for name in legs:
         s = slices[name]
-        controllers[name].reset(0.0, joints0[s], plant.joint_v[s], q_d[s], v_d[s])
+        if hardware is None:
+            controllers[name].reset(0.0, joints0[s], plant.joint_v[s], q_d[s], v_d[s])
+        else:
+            controllers[name].reset(0.0, q_start_hat[s].copy(), v_start_hat[s].copy(),
+                                    q_d[s], v_d[s])
+    reading = None
+    if body is not None and (imu is not None or hardware is not None):
+        reading = BodyReading(imu, steps, None if hardware is None else hardware.sensed)
 
     fault_model = FaultModel(list(faults), robot.joint_names)
     limits = robot.effort_limits()
@@ -424,10 +476,18 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     # Every per-leg view bound once: the tick touches no dict and slices nothing.
     q_meas, v_meas = np.zeros(nj), np.zeros(nj)
     q_index, v_index = plant.actuated_q, plant.actuated_v
+    # the controllers read the estimate with hardware, the plant's joints without
+    q_seen, v_seen = (q_meas, v_meas) if hardware is None else hardware.sensed
     ticks = [(name, plan.references[name].evaluate_into,
               controllers[name].performance.evaluate_into, controllers[name].update,
-              q_meas[s], v_meas[s], q_d[s], v_d[s], a_d[s], a_now[s], da_now[s], command[s])
+              q_seen[s], v_seen[s], q_d[s], v_d[s], a_d[s], a_now[s], da_now[s], command[s])
              for name, s in slices.items()]
+    known_torque = np.zeros(nj)
+    fed = [] if hardware is None or not hardware.uses_model else [
+        (slices[name].start, getattr(controllers[name], "model_terms", None)
+         or controllers[name].leg.mass_and_bias, q_seen[slices[name]], v_seen[slices[name]],
+         known_torque[slices[name]], np.zeros((len(q_seen[slices[name]]),) * 2),
+         np.zeros((2, len(q_seen[slices[name]])))) for name in legs]
     starts = np.array([slices[name].start for name in legs], dtype=np.intp)
     worst = np.zeros(nl)
     gap = np.zeros(nj)
@@ -435,7 +495,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     planned = mode == Feedforward.PLANNED and body is None
     if engine is not Engine.PYTHON:
         form = compiled_robot(robot, plan, controllers, plant, feedforward=planned,
-                              landing=landing)
+                              landing=landing, hardware=hardware)
         if isinstance(form, EngineUnavailableError):
             if engine is Engine.COMPILED:
                 raise form
@@ -456,7 +516,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             signals={"q_d": q_d, "v_d": v_d, "a_d": a_d, "a_now": a_now, "da_now": da_now,
                      "command": command, "feed": feed, "applied": applied},
             margin=leg_margin, foot_rows=np.array(foot_rows, dtype=np.int64), log=log,
-            control=control, body=body,
+            control=control, body=body, hardware=hardware, reading=reading,
             progress=progress)
         t, row = outcome.t, outcome.rows
         events += outcome.locks
@@ -496,6 +556,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             if landing is not None:
                 landing.update(t, plant.q)
                 landing.apply(q_d, v_d, a_d, t)
+            if reading is not None:  # before the tick's measurement (the compiled loop's)
+                q_body, v_body = reading.read(n, plant.q, plant.v)
+            if hardware is not None and n:
+                hardware.sense(n, q_meas, v_meas)
             try:
                 for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
                     perf(t, a, da)
@@ -517,7 +581,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                 if 1.0 - worst[c] < margin[name]:
                     margin[name] = 1.0 - float(worst[c])
             if body is not None:
-                body.feedforward_into(t, plant.q, plant.v, feed)
+                if reading is not None:
+                    body.feedforward_into(t, q_body, v_body, feed)
+                else:
+                    body.feedforward_into(t, plant.q, plant.v, feed)
                 command += feed
             elif mode == Feedforward.PLANNED:
                 plan.feedforward_into(t, feed)
@@ -525,7 +592,16 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             np.clip(command, -limits, limits, out=command)
             control[n] = command
             k = n % chunk
-            np.multiply(rho_table[k], command, out=applied)
+            delivered = command
+            if hardware is not None:
+                delivered, _ = hardware.deliver(n, command)
+                if fed:
+                    np.subtract(delivered, feed, out=known_torque)
+                    for first, terms, qh, vh, known_leg, scratch, rhs in fed:
+                        M, b = terms(qh, vh)
+                        model_input(hardware.estimator.params, hardware.estimator.state,
+                                    first, M, b, known_leg, scratch, rhs)
+            np.multiply(rho_table[k], delivered, out=applied)
             applied += bias_table[k]
             while lock_pending and t >= lock_pending[0].onset - 1e-9:
                 lock = lock_pending.pop(0)
@@ -572,6 +648,10 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             "plant": plant.describe()}
     if body is not None:
         info["body"] = body.describe()
+    if hardware is not None:
+        info["hardware"] = hardware.describe()
+    if imu is not None:
+        info["imu"] = imu.describe()
     joints = cut["q"][:, 7:] if nq == nv + 1 else None
     if joints is None:  # continuous joints: read each leg's coordinates
         joints = np.array([[c for name in legs for c in robot.leg_coordinates(name, qk)]
@@ -586,7 +666,9 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                     stance=cut["stance"].astype(bool), body_plan=cut["body_plan"],
                     commanded=cut["commanded"], margin=margin, stop=stop, ended_at=ended,
                     stopped_leg=stopped_leg, events=events, info=info,
-                    control_torque=control[:min(int(round(ended / dt)), steps)])
+                    control_torque=control[:min(int(round(ended / dt)), steps)],
+                    delivered_torque=None if hardware is None else
+                    np.nan_to_num(hardware.log[:min(int(round(ended / dt)), steps)], nan=0.0))
 
 
 def _envelope_event(t: float, leg: str, exc: BaseException | None) -> str:

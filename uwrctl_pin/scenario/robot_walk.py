@@ -34,7 +34,9 @@ import numpy as np
 
 from ..control import CONTROLLERS, controller_class
 from ..control.base import is_real
+from ..control.integral import IntegralPPTSMC
 from ..control.performance import ExponentialPerformance
+from ..control.ppt import PPTController
 from ..effects.contact import Friction, contact_sized_for_load, tangential_mode_rate
 from ..effects.terrain_spec import parse_terrain
 from ..effects.water.medium import ConstantCurrent, Water
@@ -48,6 +50,7 @@ from ..limits import (
     check_run_ticks,
     read_text_file,
 )
+from ..locomotion.body_control import BodyLayer
 from ..locomotion.clearance import LegClearance
 from ..locomotion.gait import GaitPattern, RobotGait
 from ..locomotion.landing import LandingCorrection
@@ -67,6 +70,7 @@ from ..robot.bundled import crab_robot, robot_by_name
 from ..robot.robot import Robot, load_robot
 from ..sim.engine import Engine
 from .body import BodySpec, make_body, parse_body
+from .robot_hardware import check_hardware, hardware_parts
 from .tables import check_keys, number, string
 from .tables import name as folder_name
 
@@ -257,6 +261,14 @@ class RobotWalkScenario:
         log_every: Log one row every this many ticks.
         body: The body layer (``[body]``: :class:`~uwrctl_pin.scenario.body.BodySpec`,
             docs/body-layer.md); default none (the plan's static stance torques, no sway).
+        sensors, estimator, actuators: The ``[sensors]`` (with the body's IMU),
+            ``[estimator]`` and ``[actuators]`` tables as given
+            (:mod:`~uwrctl_pin.scenario.robot_hardware`, docs/hardware-robot.md), or None:
+            the laws read the plant's exact joints and their torque reaches it at once.
+        power_layer, zeta_epsilon: The PPTSMC laws' Lipschitz layers (the legs'
+            ``[controller]`` keys of docs/hardware-legs.md): ``power_layer`` on sig^mu of
+            the reaching term (0: the paper's), the integral law's zeta layer (None: its
+            default).
     """
 
     name: str = "robot-walk"
@@ -296,6 +308,11 @@ class RobotWalkScenario:
     targets: WalkTargets = WalkTargets()
     log_every: int = 10
     body: BodySpec = BodySpec()
+    sensors: Mapping[str, Any] | None = None
+    estimator: Mapping[str, Any] | None = None
+    actuators: Mapping[str, Any] | None = None
+    power_layer: float = 0.0
+    zeta_epsilon: float | None = None
 
     def replace(self, **changes: Any) -> RobotWalkScenario:
         """A copy with some fields changed (unknown names are refused)."""
@@ -311,7 +328,7 @@ class RobotWalkScenario:
 # ---------------------------------------------------------------------- TOML
 _SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "direction_deg",
             "turn_deg_s", "height", "density", "mu", "settle", "grid", "slip_velocity",
-            "damping_ratio", "hip_spacing"}
+            "damping_ratio", "hip_spacing", "power_layer", "zeta_epsilon"}
 _STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward",
             "friction",
             "switching", "anti_windup"}
@@ -394,6 +411,10 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
             out[key] = tuple(specs)
         elif key == "body":
             out[key] = parse_body(value, where)
+        elif key in ("sensors", "estimator", "actuators"):
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where} must be a table [{key}], got {value!r:.60}")
+            out[key] = dict(value)
         elif key == "targets":
             if not isinstance(value, dict):
                 raise ScenarioError(f"{where} must be a table")
@@ -475,6 +496,15 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
         raise ScenarioError(f"{where}envelope (b1, b2, b3) needs b1 >= 0, b2 > 0, b3 > 0, got "
                             f"{list(scenario.envelope)}")
     parse_terrain(scenario.terrain)  # a bad spec is named before any work
+    if not (math.isfinite(scenario.power_layer) and scenario.power_layer >= 0):
+        raise ScenarioError(f"{where}power_layer must be >= 0 (0: the paper's sig^mu), got "
+                            f"{scenario.power_layer!r}")
+    if scenario.zeta_epsilon is not None and not (math.isfinite(scenario.zeta_epsilon)
+                                                  and scenario.zeta_epsilon > 0):
+        raise ScenarioError(f"{where}zeta_epsilon must be > 0, got {scenario.zeta_epsilon!r}")
+    check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
+                   BodyLayer(scenario.body.controller) is not BodyLayer.NONE,
+                   source or scenario.name)
 
 
 def _check_fault_specs(faults: tuple[LegFaultSpec, ...], where: str) -> None:
@@ -604,6 +634,11 @@ def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
         options: dict[str, Any] = {"anti_windup": scenario.anti_windup}
         if scenario.switching is not None:
             options["switching"] = scenario.switching
+        cls = CONTROLLERS[law]
+        if issubclass(cls, PPTController) and scenario.power_layer:
+            gains.setdefault("power_layer", scenario.power_layer)
+        if issubclass(cls, IntegralPPTSMC) and scenario.zeta_epsilon is not None:
+            gains.setdefault("zeta_epsilon", scenario.zeta_epsilon)
         out[name] = CONTROLLERS[law](robot.leg(name),
                                      performance=ExponentialPerformance(b1, b2, b3),
                                      **options, **gains)
@@ -674,7 +709,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          else None, engine=engine,
                          body=make_body(scenario.body, robot, plan, scenario.mu,
                                         plant.buoyancy if water is not None else None,
-                                        dt=scenario.dt))
+                                        dt=scenario.dt),
+                         **hardware_parts(scenario.sensors, scenario.estimator,
+                                          scenario.actuators, robot, scenario.name))
     if run.t.size < 2:
         # Diverged before its second log row (its first ticks): a diverged result with
         # nothing to measure, never an error (docs/errors.md).

@@ -104,14 +104,16 @@ def _reference_form(reference: Reference, p: int
 
 
 def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
-                   plant: RobotPlant, *, feedforward: bool, landing: Any
-                   ) -> CompiledRobot | EngineUnavailableError:
+                   plant: RobotPlant, *, feedforward: bool, landing: Any,
+                   hardware: Any = None) -> CompiledRobot | EngineUnavailableError:
     """The compiled forms of a robot run, or the refusal naming the first part without one.
 
     Parts are checked leg by leg in the plan's order (controller, its envelope, its
     reference), then the plan's feed-forward, the landing correction and the plant. Call
     after ``plant.reset`` and the controllers' ``reset``: the forms are the parts' live
-    arrays, which the compiled ticks advance in place.
+    arrays, which the compiled ticks advance in place. ``hardware`` (a
+    :class:`~uwrctl_pin.sim.hardware.LoopHardware`, its arrays given to
+    :func:`run_robot_ticks`) has a compiled form of every estimator it takes.
     """
     legs = tuple(plan.legs)
     nj = len(robot.joint_names)
@@ -223,6 +225,7 @@ class _Records:
     plant: rek.PlantArrays
     signals: rek.Signals
     logs: rek.Logs
+    hardware: rek.Hardware
 
 
 def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int,
@@ -232,7 +235,8 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                     signals: Mapping[str, np.ndarray], margin: np.ndarray,
                     foot_rows: np.ndarray, log: Mapping[str, np.ndarray],
                     progress: Callable[[float], None] | None,
-                    control: np.ndarray | None = None, body: Any = None) -> RobotTicks:
+                    control: np.ndarray | None = None, body: Any = None,
+                    hardware: Any = None, reading: Any = None) -> RobotTicks:
     """Run every tick compiled, in calls between the Python events (the module docstring).
 
     ``signals``: the loop's joint vectors ``q_d, v_d, a_d, a_now, da_now, command, feed,
@@ -243,7 +247,10 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     where it is solved from the plant's state before the tick (as the Python loop's
     ``feedforward_into`` does), and the kernel holds them in between; ``log``: the loop's
     log arrays (rows from 0 on; the foot positions and the plan's columns but the
-    landing's body offset are left to the caller).
+    landing's body offset are left to the caller); ``hardware``: the run's
+    :class:`~uwrctl_pin.sim.hardware.LoopHardware` (its arrays advanced in place) or None;
+    ``reading``: a :class:`~uwrctl_pin.sim.imu.BodyReading` the body layer is solved on
+    (the IMU's base and the joints' estimate before the tick) instead of the plant's state.
     ``on_lock(lock, t)`` gives a lock's brake row (joint, k, d, cap, q_lock) and event
     from the plant's state at its onset. The run's forms and these arrays are packed once
     into the kernel's records (:class:`~.robot_engine_kernels.ControllerArrays`, ...); the
@@ -283,10 +290,11 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
         logs=rek.Logs(foot_rows, log["t"], log["q"], log["v"], log["tau_command"], log["tau"],
                       log["q_d"], log["v_d"], log["bound"], log["foot_force"],
                       log["body_plan"],
-                      np.zeros((steps, nj)) if control is None else control))
+                      np.zeros((steps, nj)) if control is None else control),
+        hardware=_hardware_record(hardware, nj))
     try:
         return _ticks(run, steps, dt, log_every, feedforward, limits, faults, pending, on_lock,
-                      s, log, progress, out, reached, landing, records, body)
+                      s, log, progress, out, reached, landing, records, body, reading)
     finally:
         if landing is not None:  # the object's scalars and columns are the engine's again
             landing.restore(lf["scalars"], lf["columns"])
@@ -298,7 +306,7 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
            s: Mapping[str, np.ndarray], log: Mapping[str, np.ndarray],
            progress: Callable[[float], None] | None, out: np.ndarray,
            reached: list[tuple[int, str]], landing: Any, records: _Records,
-           body: Any = None) -> RobotTicks:
+           body: Any = None, reading: Any = None) -> RobotTicks:
     """The chunks of :func:`run_robot_ticks` (its arguments, its scratch, the records)."""
     nj = s["q_d"].shape[0]
     names = tuple(landing.legs) if landing is not None else ()
@@ -324,7 +332,11 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
             end = min(end, pending[0][0])
         if body is not None:
             if n % every == 0 and solved != n:
-                body.solve_into(n * dt, run.plant["q"], run.plant["v"], s["feed"])
+                if reading is not None:  # the IMU's base, the joints' estimate so far
+                    q_body, v_body = reading.read(n, run.plant["q"], run.plant["v"])
+                    body.solve_into(n * dt, q_body, v_body, s["feed"])
+                else:
+                    body.solve_into(n * dt, run.plant["q"], run.plant["v"], s["feed"])
                 solved = n
             end = min(end, (n // every + 1) * every)
         before = int(out[rek.OUT_ROW])
@@ -333,7 +345,7 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
                                   brakes)
         done = rek.robot_ticks(n, end, dt, log_every, records.controllers, records.references,
                                actuation, records.landing, records.plant, records.signals,
-                               records.logs, out)
+                               records.logs, records.hardware, out)
         rows = int(out[rek.OUT_ROW])
         if progress is not None:
             for r in range(before + 1, rows + 1):
@@ -357,10 +369,26 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
         if stop == rek.STOP_PLANT:
             return RobotTicks(rows, t, None, None, True, events)
         leg = int(out[rek.OUT_LEG])
-        return RobotTicks(rows, t, leg, _failure(run, leg, t, dt, s, int(out[rek.OUT_STATUS])),
-                          False, events)
+        sensed = records.hardware.sensed if records.hardware.on else None
+        return RobotTicks(rows, t, leg, _failure(run, leg, t, dt, s, int(out[rek.OUT_STATUS]),
+                                                 sensed), False, events)
     return RobotTicks(int(out[rek.OUT_ROW]), steps * dt, None, None, False,
                       [text for _, text in reached])
+
+
+def _hardware_record(hardware: Any, nj: int) -> rek.Hardware:
+    """The kernel's record of a LoopHardware, or unused arrays of the same types."""
+    if hardware is not None:
+        return rek.Hardware(True, *hardware.kernel_arrays(), np.zeros(nj))
+    from ..control.estimator_kernels import EstimatorRow, EstimatorSlots
+    from .hardware import HardwareSlots
+
+    return rek.Hardware(False, np.zeros(len(HardwareSlots)), np.zeros((1, nj)), np.zeros(nj),
+                        np.zeros((2, nj)), np.zeros((2, nj)), np.zeros(len(EstimatorSlots)),
+                        np.zeros((len(EstimatorRow), nj)), np.zeros((0, nj)),
+                        np.zeros(1, dtype=np.int64), np.zeros(nj), np.zeros(nj),
+                        np.zeros(nj), np.zeros((nj, nj)), np.zeros((2, nj)),
+                        np.zeros((1, nj)), np.zeros(nj))
 
 
 def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
@@ -387,8 +415,8 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
 
 
 def _failure(run: CompiledRobot, leg: int, t: float, dt: float,
-             signals: Mapping[str, np.ndarray], status: int
-             ) -> BoundViolationError | SimulationError:
+             signals: Mapping[str, np.ndarray], status: int,
+             sensed: np.ndarray | None = None) -> BoundViolationError | SimulationError:
     """The failed leg's own exception, from its ``update`` at that tick.
 
     A BoundViolationError (the leg left its envelope) or the SimulationError of a
@@ -401,6 +429,8 @@ def _failure(run: CompiledRobot, leg: int, t: float, dt: float,
     first, end = int(run.segments[leg, 1]), int(run.segments[leg, 2])
     q, v = run.plant["q"], run.plant["v"]
     qm, vm = q[7 + first:7 + end].copy(), v[6 + first:6 + end].copy()
+    if sensed is not None:  # the laws read the estimate (this tick's, already made)
+        qm, vm = sensed[0, first:end].copy(), sensed[1, first:end].copy()
     q_d, v_d, a_d = (signals[name][first:end].copy() for name in ("q_d", "v_d", "a_d"))
     try:
         controller.update(t, qm, vm, q_d, v_d, a_d, dt, np.empty(end - first))

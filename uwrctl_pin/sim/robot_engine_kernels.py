@@ -13,15 +13,22 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
    body's share, the references moved by J^+ e_z), whose two Python parts (the drifted
    landing at a liftoff, a leg's column J^+ e_z when due) end the call before the tick
    changes anything, for the caller to do them and run the tick again;
-2. per leg, in the plan's order: its envelope a(t) (46)
+2. with hardware (:class:`Hardware`, from tick 1 on): the sensors' measurement of the
+   plant's joints and the estimate (:func:`~uwrctl_pin.control.sensors.sense`,
+   :func:`~uwrctl_pin.control.estimator_kernels.estimate`), which the laws then read;
+   per leg, in the plan's order: its envelope a(t) (46)
    (:func:`~uwrctl_pin.control.performance_kernels.exponential_bound`), its model terms
    M(q) and C qd + g of its own fixed-base leg (:func:`~uwrctl_pin.sim.engine_kernels.
    mass_and_bias`) and its law's tick (:func:`~uwrctl_pin.sim.engine_kernels.
    controller_tick`); a tick that fails stops here, its status left for the caller;
 3. each leg's margin min_i (1 - |e_i| / a_i(t));
 4. the plan's feed-forward (:func:`~uwrctl_pin.sim.kernels.lerp_table`), the
-   effort limits, the actuator faults (2) ``rho(t) tau + tau_b(t)`` from their tables and
-   the locked joints' brakes;
+   effort limits; with hardware the delay line and the drives
+   (:func:`~uwrctl_pin.sim.actuators.actuate`), whose delivered torque feeds a model-based
+   estimator (each leg's M^-1 (tau_delivered - feed - (C qd + g)) at the estimate,
+   :func:`~uwrctl_pin.control.estimator_kernels.model_input`); the actuator faults (2)
+   ``rho(t) tau + tau_b(t)`` from their tables on the delivered torque, and the locked
+   joints' brakes;
 5. a log row every ``log_every`` ticks (the state before the step, the contact forces of
    the step before);
 6. the plant's step (:func:`~uwrctl_pin.plants.robot_kernel.robot_step`: RKMK4 of the
@@ -33,8 +40,8 @@ per joint; the Python side refuses any other layout).
 Its arguments come in records (named tuples, which numba passes as structs of their fields:
 the same arrays, unpacked at the top of the call, so the arithmetic is the one of the long
 argument list it replaced): :class:`ControllerArrays`, :class:`References`,
-:class:`Actuation`, :class:`Landing`, :class:`PlantArrays`, :class:`Signals` and
-:class:`Logs`, each with the fields of the stage that reads it.
+:class:`Actuation`, :class:`Landing`, :class:`PlantArrays`, :class:`Signals`,
+:class:`Logs` and :class:`Hardware`, each with the fields of the stage that reads it.
 """
 
 from __future__ import annotations
@@ -44,9 +51,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .._kernels import OK, inline, jit
+from ..control.estimator_kernels import estimate, model_input
 from ..control.law_kernels import Head, Row
 from ..control.performance_kernels import exponential_bound
+from ..control.sensors import delay_push, sense
 from ..plants.robot_kernel import robot_step
+from .actuators import actuate
 from .engine_kernels import controller_tick, mass_and_bias
 from .kernels import hermite_table, lerp_table
 
@@ -54,7 +64,7 @@ __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_
            "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
            "OUT_WIDTH", "BRAKE_WIDTH", "LANDING_BODY", "LANDING_RATE", "LANDING_ACC",
            "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "ControllerArrays", "References",
-           "Actuation", "Landing", "PlantArrays", "Signals", "Logs", "landing_liftoffs",
+           "Actuation", "Landing", "PlantArrays", "Signals", "Logs", "Hardware", "landing_liftoffs",
            "landing_update", "landing_columns_due", "landing_apply", "robot_ticks"]
 
 #: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
@@ -225,6 +235,33 @@ class Logs(NamedTuple):
     control: np.ndarray
 
 
+class Hardware(NamedTuple):
+    """The sensors, estimator, delay line and drives on all the robot's joints.
+
+    ``on``: whether there are any; then :meth:`~uwrctl_pin.sim.hardware.LoopHardware.
+    kernel_arrays`, in its order, and ``known`` (joints,): scratch of the torque the
+    estimator's model is given (the delivered less the feed-forward).
+    """
+
+    on: bool
+    params: np.ndarray
+    noise: np.ndarray
+    q_prev: np.ndarray
+    raw: np.ndarray
+    sensed: np.ndarray
+    est_params: np.ndarray
+    est_state: np.ndarray
+    delay: np.ndarray
+    head: np.ndarray
+    command: np.ndarray
+    delivered: np.ndarray
+    effort: np.ndarray
+    scratch: np.ndarray
+    rhs: np.ndarray
+    log: np.ndarray
+    known: np.ndarray
+
+
 @jit
 def landing_liftoffs(t, lo, td, swing, nxt, request):  # pragma: no cover - numba
     """request[i] = the swing a leg lifts off for at t (its target still unset), else -1.
@@ -339,11 +376,12 @@ def landing_apply(segments, offset, rate, acc, scalars, columns, q_d, v_d,
 
 @jit
 def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, landing,
-                plant, signals, logs, out):  # pragma: no cover - numba
+                plant, signals, logs, hardware, out):  # pragma: no cover - numba
     """Ticks [start, stop) of the robot's loop; returns the tick it stopped at (or ``stop``).
 
     The records (:class:`ControllerArrays`, :class:`References`, :class:`Actuation`,
-    :class:`Landing`, :class:`PlantArrays`, :class:`Signals`, :class:`Logs`) are unpacked
+    :class:`Landing`, :class:`PlantArrays`, :class:`Signals`, :class:`Logs`,
+    :class:`Hardware`) are unpacked
     here, in their fields' order. ``signals.margin`` is lowered in place; the log arrays
     get rows from ``out[OUT_ROW]`` on. A controller's failure leaves
     ``out[OUT_STOP] = STOP_CONTROLLER`` with the leg and its status (the legs before it have
@@ -362,12 +400,24 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
     q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
     (foot_rows, log_t, log_q, log_v, log_command, log_tau, log_q_d, log_v_d, log_bound,
      log_force, log_body, control) = logs
+    (hw_on, hw_params, hw_noise, hw_q_prev, hw_raw, hw_sensed, est_params, est_state,
+     hw_delay, hw_head, hw_command, hw_delivered, hw_effort, hw_scratch, hw_rhs, hw_log,
+     hw_known) = hardware
     nj = q_d.shape[0]
     nq = q.shape[0]
     nv = v.shape[0]
     n_legs = segments.shape[0]
     h = dt / substeps
     row = out[OUT_ROW]
+    step, source = hw_params[0], int(hw_params[1])
+    alpha, rate_step = hw_params[2], hw_params[3]
+    hw_saturate, drives, fed = hw_params[4] != 0.0, hw_params[5] != 0.0, hw_params[6] != 0.0
+    # what the laws read: the estimate (at 0) with hardware, the plant's joints (at 7, 6)
+    q_src, v_src = q, v
+    q_at, v_at = 7, 6
+    if hw_on:
+        q_src, v_src = hw_sensed[0], hw_sensed[1]
+        q_at, v_at = 0, 0
     for n in range(start, stop):
         t = n * dt
         # 1. references
@@ -402,7 +452,11 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
                 return n
             landing_apply(segments, l_offset, l_rate, l_acc, l_scalars, l_columns, q_d, v_d,
                           a_d)
-        # 2. the envelopes and the laws, leg by leg
+        # 2. the measurement and the estimate; the envelopes and the laws, leg by leg
+        if hw_on and n:
+            sense(q[7:7 + nj], v[6:6 + nj], hw_noise[n], step, source, dt, hw_q_prev,
+                  hw_raw[0], hw_raw[1])
+            estimate(est_params, est_state, hw_raw[0], hw_raw[1], hw_sensed[0], hw_sensed[1])
         for c in range(n_legs):
             kind, first, end = segments[c, 0], segments[c, 1], segments[c, 2]
             bounds = e_bounds[c]
@@ -411,7 +465,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
             params, buffers = c_params[c], c_work[c]
             params[Head.dt] = dt
             params[Head.t] = t
-            qc, vc = q[7 + first:7 + end], v[6 + first:6 + end]
+            qc, vc = q_src[q_at + first:q_at + end], v_src[v_at + first:v_at + end]
             M, b = c_M[c], c_bias[c]
             mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
             status = controller_tick(kind, qc, vc, q_d[first:end], v_d[first:end],
@@ -454,9 +508,30 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
             command[i] = x
             control[n, i] = x
         k = n - table_start
-        for i in range(nj):
-            applied[i] = rho_table[k, i] * command[i]
-            applied[i] += bias_table[k, i]
+        if hw_on:
+            delay_push(hw_delay, hw_head, command, hw_command)
+            if drives:
+                actuate(hw_command, hw_delivered, alpha, rate_step, hw_effort, hw_saturate)
+            else:
+                for i in range(nj):
+                    hw_delivered[i] = hw_command[i]
+            if fed:
+                for i in range(nj):
+                    hw_known[i] = hw_delivered[i] - feed[i]
+                for c in range(n_legs):
+                    first, end = segments[c, 1], segments[c, 2]
+                    width = end - first
+                    model_input(est_params, est_state, first, c_M[c], c_bias[c],
+                                hw_known[first:end], hw_scratch[:width, :width],
+                                hw_rhs[:, :width])
+            for i in range(nj):
+                hw_log[n, i] = hw_delivered[i]
+                applied[i] = rho_table[k, i] * hw_delivered[i]
+                applied[i] += bias_table[k, i]
+        else:
+            for i in range(nj):
+                applied[i] = rho_table[k, i] * command[i]
+                applied[i] += bias_table[k, i]
         for r in range(brakes.shape[0]):
             j = int(brakes[r, 0])
             cap = brakes[r, 3]
