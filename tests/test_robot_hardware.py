@@ -93,3 +93,28 @@ def test_the_imu_reading():
 def test_bad_tables_are_named(table, match):
     with pytest.raises(ScenarioError, match=match):
         parse_robot_scenario({"name": "bad", **table}, "bad.toml")
+
+
+def test_walk_takes_the_hardware_options(cli):
+    status, out, err = cli("walk", "crab-robot-walk", "--duration", "0.4", "--no-replay",
+                           "--encoder-bits", "16", "--velocity-noise", "0.01",
+                           "--delay-ticks", "1", "--bandwidth", "50", "--estimator", "kalman",
+                           "--jerk", "1000", "--power-layer", "1", "--zeta-epsilon", "0.1",
+                           "--body", "qp", "--imu-gyro-noise", "0.005", "--out", "w")
+    assert "delivered by the drives: worst 1 s window" in out, out + err
+    import json
+    from pathlib import Path
+
+    metrics = json.loads(Path("w/metrics.json").read_text())
+    assert metrics["hardware"]["sensors"]["encoder_bits"] == 16
+    assert metrics["hardware"]["estimator"]["jerk"] == 1000.0
+    assert metrics["imu"]["gyro_noise"] == 0.005
+    status, out, err = cli("walk", "crab-robot-walk", "--duration", "0.4", "--no-replay",
+                           "--imu-gyro-noise", "0.005", "--out", "w2")
+    assert status == 2 and "read by the body layer" in err
+
+
+def test_the_bundled_hardware_walk_parses():
+    scenario = load_robot_scenario("crab-robot-rough-hardware")
+    assert scenario.sensors["encoder_bits"] == 16 and scenario.actuators["bandwidth_hz"] == 50
+    assert scenario.estimator["kind"] == "kalman" and scenario.power_layer > 0

@@ -16,7 +16,8 @@ minute on a shared 2-core machine):
 
 and writes every number to ``<out>/legs.json``, the tables to ``<out>/legs.md`` and the
 targets' table into docs/hardware-legs.md between its markers. ``--quick`` runs 6 s and
-one seed (a check of the tool, not the published numbers).
+one seed (a check of the tool, not the published numbers). ``--only robot`` runs the
+walking robot's study instead (tools/hardware_robot.py: docs/hardware/robot.{json,md}).
 """
 
 from __future__ import annotations
@@ -344,7 +345,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="docs/hardware", help="folder of legs.json, legs.md")
     parser.add_argument("--doc", default=str(ROOT / "docs" / "hardware-legs.md"),
                         help="the page whose targets' block is replaced")
-    args = parser.parse_args(argv)
+    parser.add_argument("--only", choices=("legs", "robot"), default="legs",
+                        help="legs (this study, the default) or robot: the walking robot's "
+                        "(tools/hardware_robot.py: docs/hardware/robot.{json,md})")
+    args, rest = parser.parse_known_args(argv)
+    if args.only == "robot":
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from hardware_robot import main as robot_main
+
+        return robot_main([*rest, "--out", args.out] + (["--quick"] if args.quick else []))
+    if rest:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     duration = 6.0 if args.quick else None

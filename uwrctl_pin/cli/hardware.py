@@ -4,6 +4,8 @@ Each option sets one key of the scenario's ``[sensors]``, ``[estimator]`` or
 ``[actuators]`` section (a section the scenario lacks is added) and the section is parsed
 again by its own reader, so an option is checked exactly as the TOML key is. The
 controller's layers are ``[controller]`` keys: ``--power-layer``, ``--zeta-epsilon``.
+``uwrctl walk`` takes the same options on a robot walk's tables (docs/hardware-robot.md),
+and the body's IMU (``--imu-gyro-noise``, ...: ``[sensors]`` keys ``imu_*``).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from ..scenario.sections.hardware import parse_actuators, parse_estimator, parse
 from ..scenario.spec import Scenario
 from ..scenario.world import bind_world
 
-__all__ = ["add_hardware_options", "apply_hardware_options"]
+__all__ = ["add_hardware_options", "apply_hardware_options", "add_imu_options",
+           "apply_walk_hardware_options"]
 
 #: option dest -> (section, key)
 _OPTIONS = {
@@ -118,3 +121,59 @@ def apply_hardware_options(args: argparse.Namespace, scenario: Scenario) -> Scen
     for section, table in tables.items():
         world[section] = _PARSERS[section](table, "command line")
     return dataclasses.replace(scenario, world=bind_world(world))
+
+
+#: uwrctl walk's IMU options: dest -> the [sensors] key.
+_IMU_OPTIONS = {"imu_gyro_noise": "imu_gyro_noise", "imu_gyro_bias": "imu_gyro_bias",
+                "imu_orientation_noise": "imu_orientation_noise",
+                "imu_velocity_noise": "imu_velocity_noise"}
+
+
+def add_imu_options(parser: argparse.ArgumentParser) -> None:
+    """The body's IMU of ``uwrctl walk`` (``[sensors]`` keys ``imu_*``; needs ``--body qp``)."""
+    group = parser.add_argument_group(
+        "the body's IMU, read by the body layer (docs/hardware-robot.md; [sensors] keys)")
+    group.add_argument("--imu-gyro-noise", type=float, metavar="RAD_S",
+                       help="std of the gyro's white noise [rad/s]")
+    group.add_argument("--imu-gyro-bias", type=float, metavar="RAD_S",
+                       help="std of the gyro's constant bias, drawn per run [rad/s]")
+    group.add_argument("--imu-orientation-noise", type=float, metavar="RAD",
+                       help="std of the orientation's white error per axis [rad]")
+    group.add_argument("--imu-velocity-noise", type=float, metavar="M_S",
+                       help="std of the body's linear velocity's white noise [m/s]")
+
+
+def apply_walk_hardware_options(args: argparse.Namespace, scenario: Any) -> Any:
+    """A robot walk scenario with the options' keys set in its tables (checked again)."""
+    from ..scenario.robot_walk import check_scenario
+
+    given = {dest: getattr(args, dest) for dest in _OPTIONS
+             if getattr(args, dest, None) is not None}
+    imu = {key: getattr(args, dest) for dest, key in _IMU_OPTIONS.items()
+           if getattr(args, dest, None) is not None}
+    changes: dict[str, Any] = {}
+    layer, zeta = getattr(args, "power_layer", None), getattr(args, "zeta_epsilon", None)
+    if layer is not None:
+        changes["power_layer"] = layer
+    if zeta is not None:
+        changes["zeta_epsilon"] = zeta
+    tables: dict[str, dict[str, Any]] = {}
+    for dest, value in given.items():
+        section, key = _OPTIONS[dest]
+        if section not in tables:
+            old = getattr(scenario, section)
+            tables[section] = dict(old) if old is not None else {}
+        tables[section][key] = _value(dest, value)
+    if imu:
+        tables.setdefault("sensors", dict(scenario.sensors or {})).update(imu)
+    if "estimator" in tables and scenario.estimator is not None \
+            and scenario.estimator.get("kind") != tables["estimator"].get("kind"):
+        # another kind: the old kind's options do not apply to it
+        tables["estimator"] = {k: v for k, v in tables["estimator"].items()
+                               if k == "kind" or k in {_OPTIONS[d][1] for d in given}}
+    changes.update(tables)
+    if not changes:
+        return scenario
+    scenario = scenario.replace(**changes)
+    check_scenario(scenario, "command line")
+    return scenario

@@ -73,6 +73,10 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--engine", choices=("auto", "compiled", "python"), default="auto",
                         help="the loop's engine (default auto: compiled when every part has a "
                         "compiled form, else Python)")
+    from .hardware import add_hardware_options, add_imu_options
+
+    add_hardware_options(parser)
+    add_imu_options(parser)
 
 
 def standing_option(text: str, flag: str = "--standing") -> dict[str, float]:
@@ -150,6 +154,9 @@ def walk_command(args: argparse.Namespace) -> int:
 
         scenario = scenario.replace(**changes)
         check_scenario(scenario, "uwrctl walk")
+    from .hardware import apply_walk_hardware_options
+
+    scenario = apply_walk_hardware_options(args, scenario)
     from ..results.folders import check_output_folder, safe_name
 
     out = Path(args.out) if args.out else Path("results") / safe_name(
@@ -219,6 +226,11 @@ def walk_command(args: argparse.Namespace) -> int:
               f"{acts['worst_window_max']:.0f} N m/s (leg {acts['worst_window_leg']}), "
               f"largest rate {acts['max_rate_max']:.3g} N m/s ({acts['max_rate_joint']}), "
               f"max |tau|/limit {acts['limit_ratio_max']:.2f} ({acts['limit_ratio_joint']})")
+    delivered = m.get("delivered") or {}
+    if delivered.get("legs"):
+        print(f"  delivered by the drives: worst 1 s window {delivered['worst_window_max']:.0f} "
+              f"N m/s (leg {delivered['worst_window_leg']}), largest rate "
+              f"{delivered['max_rate_max']:.3g} N m/s ({delivered['max_rate_joint']})")
     print(f"  max roll {_number(m['max_roll_deg'], '.2f')} deg, max pitch "
           f"{_number(m['max_pitch_deg'], '.2f')} deg, body height error "
           f"{_number(m['height_error_max'], '.1f', 1000)} mm")

@@ -62,7 +62,7 @@ from ..locomotion.loop import (
     leg_fault,
     simulate_robot,
 )
-from ..locomotion.metrics import WalkMetrics, walk_metrics
+from ..locomotion.metrics import WalkMetrics, actuator_metrics, walk_metrics
 from ..locomotion.plan import BodyCommand, plan_walk
 from ..locomotion.standing import stand_robot
 from ..plants.robot_plant import RobotPlant
@@ -755,6 +755,14 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     metrics["real_time_factor"] = run.info["real_time_factor"]
     metrics["engine"] = run.info["engine"]
     metrics["body"] = run.info.get("body")
+    # With sensors or drives: the sections and what the drives deliver (the metrics of the
+    # command above, on the delivered torque; docs/hardware-robot.md).
+    metrics["hardware"] = run.info.get("hardware")
+    metrics["imu"] = run.info.get("imu")
+    metrics["delivered"] = None
+    if run.delivered_torque is not None and run.delivered_torque.shape[0] > 1:
+        metrics["delivered"] = actuator_metrics(robot, run.delivered_torque, run.dt,
+                                                legs=run.legs)
     metrics["plan_seconds"] = getattr(plan, "precompute_seconds", None)
     metrics["current_limit"] = _standing_limit(scenario, robot, terrain)
     reasons = judge(scenario, run, metrics)

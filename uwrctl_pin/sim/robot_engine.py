@@ -379,7 +379,8 @@ def _ticks(run: CompiledRobot, steps: int, dt: float, log_every: int, feedforwar
 def _hardware_record(hardware: Any, nj: int) -> rek.Hardware:
     """The kernel's record of a LoopHardware, or unused arrays of the same types."""
     if hardware is not None:
-        return rek.Hardware(True, *hardware.kernel_arrays(), np.zeros(nj))
+        arrays = tuple(hardware.kernel_arrays())
+        return rek.Hardware(True, *arrays, np.zeros(nj))  # type: ignore[call-arg]
     from ..control.estimator_kernels import EstimatorRow, EstimatorSlots
     from .hardware import HardwareSlots
 
