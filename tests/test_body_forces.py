@@ -101,6 +101,14 @@ def test_bad_inputs_are_named():
         distribute_forces(_square(), np.zeros(3), np.zeros(6), MU, facets=2)
     with pytest.raises(ParameterError, match="loads"):
         distribute_forces(_square(), np.zeros(3), np.zeros(6), MU, loads=[1, 1])
+    with pytest.raises(ParameterError, match="loads"):
+        distribute_forces(_square(), np.zeros(3), np.zeros(6), MU, loads=[1, 1, 1, 1.01])
+    # a weight one rounding above 1 (a quintic ramp's end) is 1, the same solution
+    w = np.array([0.0, 0.0, 40.0, 0.0, 0.0, 0.0])
+    exact = distribute_forces(_square(), np.zeros(3), w, MU, loads=[1.0, 1.0, 1.0, 1.0])
+    rounded = distribute_forces(_square(), np.zeros(3), w, MU,
+                                loads=[1.0, np.nextafter(1.0, 2.0), 1.0, 1.0])
+    assert np.array_equal(exact.forces, rounded.forces)
     with pytest.raises(ParameterError, match="points"):
         distribute_forces(np.zeros((4, 2)), np.zeros(3), np.zeros(6), MU)
 

@@ -128,6 +128,10 @@ def _pyramid(normal: tuple[float, float, float], mu: float, k: int) -> np.ndarra
     return block
 
 
+#: How far outside [0, 1] a load weight may be by rounding (then clipped to it).
+LOAD_TOLERANCE = 1e-9
+
+
 def distribute_forces(points: ArrayLike, com: ArrayLike, wrench: ArrayLike, mu: float, *,
                       up: ArrayLike = (0.0, 0.0, 1.0), f_min: float = 0.0,
                       facets: int = DEFAULT_FACETS, loads: ArrayLike | None = None,
@@ -181,8 +185,12 @@ def distribute_forces(points: ArrayLike, com: ArrayLike, wrench: ArrayLike, mu: 
                              f"shape {normals.shape}")
     normals = normals / np.linalg.norm(normals, axis=1)[:, None]
     load = np.ones(n) if loads is None else _array(loads, "loads")
-    if load.shape != (n,) or not np.all(np.isfinite(load) & (load >= 0) & (load <= 1)):
+    # A weight a rounding above 1 (a quintic ramp at its end, 1 + 2e-16) is 1: refused
+    # only beyond LOAD_TOLERANCE (a go1 crawl's 1.6 s period stopped on one).
+    if load.shape != (n,) or not np.all(np.isfinite(load) & (load >= -LOAD_TOLERANCE)
+                                        & (load <= 1.0 + LOAD_TOLERANCE)):
         raise ParameterError(f"loads must be ({n},) in [0, 1], got {np.asarray(loads)!r:.80}")
+    load = np.clip(load, 0.0, 1.0)
     forces = np.zeros((n, 3))
     used = np.flatnonzero(load >= MIN_LOAD)
     active = np.zeros(n, bool)

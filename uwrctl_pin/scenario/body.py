@@ -4,7 +4,8 @@
 
     [body]
     controller = "qp"      # "none" (the plan's static stance torques, the default) or "qp"
-    sway = 1.0             # share of the CoM's shift to each swing's support centroid (wave)
+    sway = 0.5             # the CoM's margin in each swing's support polygon, a share of its
+                           # inradius (wave); default derived (robot_walk.walk_plan)
     frequency = 6.0        # the body PD's natural frequency [rad/s]; default 2 pi / period
     damping = 1.0          # its damping ratio
     every = 20             # solve the QP every this many ticks; default: at 50 Hz
@@ -46,7 +47,7 @@ class BodySpec:
     """The ``[body]`` table (module docstring)."""
 
     controller: str = "none"
-    sway: float = 0.0
+    sway: float | None = None
     frequency: float | None = None
     damping: float = 1.0
     every: int | None = None
@@ -61,6 +62,8 @@ class BodySpec:
         for key, low, high in (("sway", 0.0, 1.0), ("damping", 0.0, math.inf),
                                ("min_share", 0.0, math.inf)):
             value = getattr(self, key)
+            if key == "sway" and value is None:
+                continue  # derived from the robot and gait
             if isinstance(value, bool) or not isinstance(value, int | float) \
                     or not low <= value <= high:
                 raise ScenarioError(f"body.{key} must be a number in [{low:g}, {high:g}], "

@@ -698,10 +698,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         if getattr(scenario, k) is not None})
     command = BodyCommand(speed=scenario.speed, direction=math.radians(scenario.direction_deg),
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
-    plan = plan_walk(robot, gait, command, terrain, scenario.duration, grid=scenario.grid,
-                     settle=scenario.settle, dt=scenario.dt,
-                     buoyancy=plant.buoyancy if water is not None else None,
-                     sway=scenario.body.sway)
+    plan = walk_plan(scenario, robot, gait, command, terrain,
+                     plant.buoyancy if water is not None else None)
     faults, locks = [], []
     for spec in scenario.faults:
         if spec.lock is not None:
@@ -796,6 +794,72 @@ def _standing_limit(scenario: RobotWalkScenario, robot: Robot, terrain: Any
     return {"speed": speed, "critical": limit.critical, "limited_by": str(limit.limited_by),
             "drag": limit.drag, "friction": limit.friction,
             "beyond": bool(speed > limit.critical)}
+
+
+#: The sway a crawl gets when its body must move to keep the CoM inside each swing's
+#: support polygon (:func:`walk_plan`): half the polygon's inradius as margin.
+DEFAULT_SWAY = 0.5
+#: A swing's static margin under this share of the standing height h is too little
+#: without sway (a crawl on four legs: under 1 cm on every example-robot-data quadruped,
+#: its CoM on a diagonal; 14-15 cm on the crab and the hexapod of tests/data).
+SWAY_MARGIN_SHARE = 0.1
+#: The share of the feet's friction a crawl's sway may spend accelerating the body
+#: (:func:`walk_plan`); the rest holds the stance legs' own forces and the swing's
+#: reaction. At the whole friction (1.0) go1's seawater crawl tipped at 4 s; at half it
+#: walks 30 s (docs/robots.md).
+SWAY_FRICTION_SHARE = 0.5
+
+
+def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
+              command: BodyCommand, terrain: Any, buoyancy: Any = None) -> Any:
+    """The scenario's walk plan, its sway and a swaying crawl's period derived (rules below).
+
+    * **Sway** (``[body] sway`` not given): :data:`DEFAULT_SWAY` when the gait lifts one
+      leg at a time and, unswayed, a swing's static margin (``WalkPlan.stability_margins``
+      at its middle) is under :data:`SWAY_MARGIN_SHARE` of the standing height (a crawl
+      on four legs, whose CoM lies on a diagonal); else none (six legs keep five feet
+      around it).
+    * **Period of a swaying crawl** (``period`` not given): the sway moves the body a
+      few centimetres between two swings' middles, a quarter period apart, and the feet
+      must push it there: its peak acceleration a is held within
+      :data:`SWAY_FRICTION_SHARE` of the friction the feet have, ``mu g W_sub / W``
+      (W_sub the weight less buoyancy: in seawater go1 has 45 % of its weight to push
+      with). Beyond it the period is lengthened by ``sqrt(a / limit)`` (a ~ 1 / T^2 at a
+      given sway) and the walk planned again. go1's 30 s crawl at its pendulum period
+      (1.01 s) plans a = 4.05 m/s^2; the limit is 2.45 m/s^2 in air (T = 1.30 s) and
+      1.1 m/s^2 in seawater (T = 1.9 s).
+    """
+    sway = scenario.body.sway
+    kwargs = dict(grid=scenario.grid, settle=scenario.settle, dt=scenario.dt,
+                  buoyancy=buoyancy)
+    if sway is None:
+        if GaitPattern(scenario.gait) is not GaitPattern.WAVE:
+            return plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs)
+        flat = plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs)
+        mids = np.concatenate([0.5 * (f.liftoff + f.touchdown)
+                               for f in flat.footholds.values()])
+        from ..locomotion.gait import standing_height
+
+        least = SWAY_MARGIN_SHARE * standing_height(robot, robot.standing_configuration())
+        if not (mids.size and float(flat.stability_margins(mids).min()) < least):
+            return flat
+        sway = DEFAULT_SWAY
+    plan = plan_walk(robot, gait, command, terrain, scenario.duration, sway=sway, **kwargs)
+    if sway <= 0.0 or scenario.period is not None or plan.body.sway is None:
+        return plan
+    g = float(np.linalg.norm(robot.gravity))
+    share = 1.0
+    if scenario.density > 0:
+        from ..effects.current_limit import current_limit
+
+        still = current_limit(robot, 0.0, density=scenario.density)
+        share = still.submerged_weight / still.weight
+    limit = SWAY_FRICTION_SHARE * scenario.mu * g * share
+    peak = plan.body.sway.peak_acceleration()
+    if not (limit > 0 and peak > limit):
+        return plan
+    slower = dataclasses.replace(gait, period=plan.gait.period * math.sqrt(peak / limit))
+    return plan_walk(robot, slower, command, terrain, scenario.duration, sway=sway, **kwargs)
 
 
 def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0) -> int:
