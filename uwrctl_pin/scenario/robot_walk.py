@@ -698,8 +698,11 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         if getattr(scenario, k) is not None})
     command = BodyCommand(speed=scenario.speed, direction=math.radians(scenario.direction_deg),
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
-    plan = walk_plan(scenario, robot, gait, command, terrain,
-                     plant.buoyancy if water is not None else None)
+    plan, sway = walk_plan(scenario, robot, gait, command, terrain,
+                           plant.buoyancy if water is not None else None)
+    # What was derived is what the outcome's scenario says was run.
+    scenario = scenario.replace(period=plan.gait.period,
+                                body=dataclasses.replace(scenario.body, sway=sway))
     faults, locks = [], []
     for spec in scenario.faults:
         if spec.lock is not None:
@@ -811,8 +814,8 @@ SWAY_FRICTION_SHARE = 0.5
 
 
 def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
-              command: BodyCommand, terrain: Any, buoyancy: Any = None) -> Any:
-    """The scenario's walk plan, its sway and a swaying crawl's period derived (rules below).
+              command: BodyCommand, terrain: Any, buoyancy: Any = None) -> tuple[Any, float]:
+    """(plan, sway share): the walk's plan, its sway and a swaying crawl's period derived.
 
     * **Sway** (``[body] sway`` not given): :data:`DEFAULT_SWAY` when the gait lifts one
       leg at a time and, unswayed, a swing's static margin (``WalkPlan.stability_margins``
@@ -834,7 +837,7 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
                   buoyancy=buoyancy)
     if sway is None:
         if GaitPattern(scenario.gait) is not GaitPattern.WAVE:
-            return plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs)
+            return plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs), 0.0
         flat = plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs)
         mids = np.concatenate([0.5 * (f.liftoff + f.touchdown)
                                for f in flat.footholds.values()])
@@ -842,11 +845,11 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
 
         least = SWAY_MARGIN_SHARE * standing_height(robot, robot.standing_configuration())
         if not (mids.size and float(flat.stability_margins(mids).min()) < least):
-            return flat
+            return flat, 0.0
         sway = DEFAULT_SWAY
     plan = plan_walk(robot, gait, command, terrain, scenario.duration, sway=sway, **kwargs)
     if sway <= 0.0 or scenario.period is not None or plan.body.sway is None:
-        return plan
+        return plan, sway
     g = float(np.linalg.norm(robot.gravity))
     share = 1.0
     if scenario.density > 0:
@@ -857,9 +860,10 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
     limit = SWAY_FRICTION_SHARE * scenario.mu * g * share
     peak = plan.body.sway.peak_acceleration()
     if not (limit > 0 and peak > limit):
-        return plan
+        return plan, sway
     slower = dataclasses.replace(gait, period=plan.gait.period * math.sqrt(peak / limit))
-    return plan_walk(robot, slower, command, terrain, scenario.duration, sway=sway, **kwargs)
+    return (plan_walk(robot, slower, command, terrain, scenario.duration, sway=sway,
+                      **kwargs), sway)
 
 
 def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0) -> int:
