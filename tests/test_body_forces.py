@@ -250,11 +250,28 @@ def test_the_body_table_parses_and_names_a_bad_key():
     scenario = parse_robot_scenario({"gait": "wave", "body": {"controller": "qp",
                                                               "sway": 0.5}})
     assert scenario.body.controller == "qp" and scenario.body.sway == 0.5
-    assert parse_robot_scenario({}).body.controller == "none"  # the default: no layer
+    assert parse_robot_scenario({}).body.controller is None  # derived from the walk
     with pytest.raises(ScenarioError, match="swya"):
         parse_robot_scenario({"body": {"swya": 0.5}})
     with pytest.raises(ScenarioError, match="body.controller"):
         parse_robot_scenario({"body": {"controller": "mpc"}})
+
+
+def test_the_body_layer_and_sway_are_derived_where_not_given():
+    from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, run_robot_walk
+
+    # the crab's tripod: no sway, no layer (its walks as before); go1's crawl: its CoM on
+    # a diagonal, so it sways and its body is moved by the feet's forces
+    crab = run_robot_walk(RobotWalkScenario(name="c", duration=0.05), clearance_every=0)
+    assert crab.scenario.body.controller == "none" and crab.scenario.body.sway == 0.0
+    assert "body" not in crab.run.info
+    go1 = run_robot_walk(RobotWalkScenario(name="g", robot="go1", gait="wave", speed=0.05,
+                                           duration=1.6, density=0.0, direction_deg=0.0),
+                         clearance_every=0)
+    assert go1.scenario.body.controller == "qp" and go1.scenario.body.sway == 0.5
+    assert go1.run.info["body"]["solves"] > 0
+    # its period lengthened so the sway's peak acceleration is within half the friction
+    assert go1.scenario.period > 1.2
 
 
 def test_the_body_layer_rate_is_derived_from_the_tick():

@@ -81,7 +81,8 @@ def test_the_imu_reading():
     ({"sensors": {"encoder_bit": 16}}, "unknown key 'sensors.encoder_bit'"),
     ({"sensors": {"imu_gyro_nois": 0.1}, "body": {"controller": "qp"}},
      "unknown key 'sensors.imu_gyro_nois'"),
-    ({"sensors": {"imu_gyro_noise": 0.1}}, "read by the body layer"),
+    ({"sensors": {"imu_gyro_noise": 0.1}, "body": {"controller": "none"}},
+     "read by the body layer"),
     ({"sensors": {"imu_gyro_noise": -0.1}, "body": {"controller": "qp"}}, "gyro_noise"),
     ({"sensors": {"velocity_noise": -1.0}}, "velocity_noise"),
     ({"estimator": {"kind": "kalman", "lipschitz": 3.0}}, "applies to kind"),
@@ -93,6 +94,17 @@ def test_the_imu_reading():
 def test_bad_tables_are_named(table, match):
     with pytest.raises(ScenarioError, match=match):
         parse_robot_scenario({"name": "bad", **table}, "bad.toml")
+
+
+def test_an_imu_on_a_walk_whose_derived_body_layer_is_none_is_refused():
+    # no [body]: the crab's tripod does not sway, so its derived layer is none, and an IMU
+    # nobody reads is refused once that is known (before the run)
+    from uwrctl_pin.scenario.robot_walk import run_robot_walk
+
+    scenario = parse_robot_scenario({"name": "imu", "duration": 0.05,
+                                     "sensors": {"imu_gyro_noise": 0.1}}, "imu.toml")
+    with pytest.raises(ScenarioError, match="read by the body layer"):
+        run_robot_walk(scenario, clearance_every=0)
 
 
 def test_walk_takes_the_hardware_options(cli):

@@ -3,7 +3,8 @@
 ::
 
     [body]
-    controller = "qp"      # "none" (the plan's static stance torques, the default) or "qp"
+    controller = "qp"      # "none" (the plan's static stance torques) or "qp"; default:
+                           # "qp" where the walk sways, else "none" (robot_walk.walk_plan)
     sway = 0.5             # the CoM's margin in each swing's support polygon, a share of its
                            # inradius (wave); default derived (robot_walk.walk_plan)
     frequency = 6.0        # the body PD's natural frequency [rad/s]; default 2 pi / period
@@ -46,7 +47,7 @@ _KEYS = ("controller", "sway", "frequency", "damping", "every", "min_share")
 class BodySpec:
     """The ``[body]`` table (module docstring)."""
 
-    controller: str = "none"
+    controller: str | None = None
     sway: float | None = None
     frequency: float | None = None
     damping: float = 1.0
@@ -55,7 +56,8 @@ class BodySpec:
 
     def __post_init__(self) -> None:
         try:
-            BodyLayer(self.controller)
+            if self.controller is not None:  # None: derived from the walk
+                BodyLayer(self.controller)
         except ValueError:
             raise ScenarioError(f"body.controller must be one of {', '.join(BodyLayer)}, got "
                                 f"{self.controller!r}") from None
@@ -91,7 +93,7 @@ def make_body(spec: BodySpec, robot: Any, plan: Any, mu: float,
               buoyancy: Callable[..., Any] | None, dt: float = 1e-3
               ) -> BodyController | None:
     """The scenario's body layer, or None (``controller = "none"``); ``dt`` the tick."""
-    if BodyLayer(spec.controller) is BodyLayer.NONE:
+    if spec.controller is None or BodyLayer(spec.controller) is BodyLayer.NONE:
         return None
     return BodyController(robot, plan, mu, buoyancy=buoyancy, frequency=spec.frequency,
                           damping=spec.damping, min_share=spec.min_share,

@@ -509,7 +509,8 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
                                                   and scenario.zeta_epsilon > 0):
         raise ScenarioError(f"{where}zeta_epsilon must be > 0, got {scenario.zeta_epsilon!r}")
     check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
-                   BodyLayer(scenario.body.controller) is not BodyLayer.NONE,
+                   scenario.body.controller is None  # derived: checked again when known
+                   or BodyLayer(scenario.body.controller) is not BodyLayer.NONE,
                    source or scenario.name)
 
 
@@ -700,9 +701,13 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
     plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                            plant.buoyancy if water is not None else None)
-    # What was derived is what the outcome's scenario says was run.
-    scenario = scenario.replace(period=plan.gait.period,
-                                body=dataclasses.replace(scenario.body, sway=sway))
+    # What was derived is what the outcome's scenario says was run: a walk that sways
+    # moves its body by the feet's forces, the body layer (walk_plan's rules).
+    layer = scenario.body.controller or str(BodyLayer.QP if sway > 0 else BodyLayer.NONE)
+    scenario = scenario.replace(period=plan.gait.period, body=dataclasses.replace(
+        scenario.body, sway=sway, controller=layer))
+    check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
+                   BodyLayer(layer) is not BodyLayer.NONE, scenario.name)
     faults, locks = [], []
     for spec in scenario.faults:
         if spec.lock is not None:
@@ -822,6 +827,8 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
       at its middle) is under :data:`SWAY_MARGIN_SHARE` of the standing height (a crawl
       on four legs, whose CoM lies on a diagonal); else none (six legs keep five feet
       around it).
+    * **Body layer** (``[body] controller`` not given, :func:`run_robot_walk`): ``qp``
+      where the walk sways (the body is moved by the feet's forces), else ``none``.
     * **Period of a swaying crawl** (``period`` not given): the sway moves the body a
       few centimetres between two swings' middles, a quarter period apart, and the feet
       must push it there: its peak acceleration a is held within
