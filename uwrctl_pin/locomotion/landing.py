@@ -19,8 +19,28 @@ world's vertical is the body's). The joint reference moves by the first-order IK
 ``dq = J^+ dp``, ``dqd = J^+ dpd``, ``dqdd = J^+ dpdd`` with J the foot's Jacobian at q_d
 (the offsets are centimetres; the neglected terms are second order in them).
 
+**Touchdown** (``touchdown=True``, the default; the loop passes the feet's contacts of the
+last step): the seabed under a landing is rarely exactly where the map and the drift put it
+(the foot's sphere meets a slope beside the point below it, the body has sagged or tilted,
+the joints lag). A foot in contact (vertical contact force at least ``touch_force``) from
+half-way through its swing on, while the plan still drives it down, has **touched down
+early**: the rest of the swing's planned descent z(t) (its second half,
+:meth:`~.plan.Footholds.evaluate`) is cancelled, ``offset = target - z(t)`` with the
+landing target moved to ``offset + z`` at the touch. The reference's position is
+continuous (its descent stops there, as the foot has), the stance holds the touched
+height, and the swing's horizontal path, nearly over by then, is the plan's. A swing that
+**ends without contact** reaches down: the offset goes on down by at most ``reach`` [m]
+(and by as much again as an early touch had lifted the target, should the foot have slid
+off what it touched) over ``reach_time`` [s] (a quintic smoothstep from rest), and stops
+where the foot touches. The body's height follows the drifted landings (``beta`` the mean
+of the legs' offsets as the map gives them), not what the touchdowns moved: a touch also
+answers the body's own sag and tilt under load, and a body following it would rise a
+little at every step. The same arithmetic runs in the compiled engine
+(:func:`~uwrctl_pin.sim.robot_engine_kernels.landing_update`, called here too).
+
 Cost: one terrain look-up per liftoff, and per tick and leg with a non-zero offset one
-frame Jacobian and a small solve (about 10 us per leg); on flat ground nothing.
+frame Jacobian and a small solve (about 10 us per leg); on flat ground nothing (unless a
+touchdown moves a landing).
 """
 
 from __future__ import annotations
@@ -32,10 +52,22 @@ import numpy as np
 import pinocchio as pin
 
 from ..effects.terrain import Terrain
+from ..exceptions import ParameterError
+from ..plants.robot_kernel import CONTACT_OUT_WIDTH
 from ..robot.robot import Robot
+from ..sim import robot_engine_kernels as rek
 from .plan import WalkPlan
 
-__all__ = ["LandingCorrection"]
+__all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "REACH", "REACH_TIME"]
+
+#: A foot is on the ground from this vertical contact force [N] (the crab's submerged
+#: weight is 25.6 N per foot; a swinging foot in the water feels none).
+TOUCH_FORCE = 5.0
+#: A contact is a touchdown from this share of the swing on (its descending half).
+TOUCH_FROM = 0.5
+#: A swing that ends without contact reaches down by at most REACH [m] over REACH_TIME [s].
+REACH = 0.03
+REACH_TIME = 0.15
 
 
 class LandingCorrection:
@@ -46,10 +78,24 @@ class LandingCorrection:
         plan: Its walk plan (footholds, swing times, body path).
         terrain: The terrain map the plan used (the feet's real ground may differ only by
             where the drifted body puts them).
+        touchdown: End a swing where its foot touches down early, reach down after one
+            that ends without contact (module docstring); needs the feet's contact forces
+            in :meth:`update`.
+        touch_force: The vertical contact force [N] from which a foot is on the ground.
+        reach: The deepest a foot reaches down after a swing without contact [m].
+        reach_time: Over how long it reaches that deep [s].
     """
 
-    def __init__(self, robot: Robot, plan: WalkPlan, terrain: Terrain) -> None:
+    def __init__(self, robot: Robot, plan: WalkPlan, terrain: Terrain, *,
+                 touchdown: bool = True, touch_force: float = TOUCH_FORCE,
+                 reach: float = REACH, reach_time: float = REACH_TIME) -> None:
+        for label, value in (("touch_force", touch_force), ("reach", reach),
+                             ("reach_time", reach_time)):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"LandingCorrection: {label} must be a finite number "
+                                     f"> 0, got {value!r}")
         self.robot, self.plan, self.terrain = robot, plan, terrain
+        self.touchdown = bool(touchdown)
         self.legs = tuple(plan.legs)
         self._legs = {name: robot.leg(name) for name in self.legs}
         self._frames = {name: self._legs[name].model.getFrameId(robot.legs[name].foot)
@@ -72,6 +118,33 @@ class LandingCorrection:
         self._next = np.zeros(n, dtype=np.int64)
         self._active = False
         self._body_rate = self._body_acc = 0.0
+        #: Per leg: its touchdown mode (robot_engine_kernels.TOUCH_PLANNED, TOUCH_EARLY,
+        #: TOUCH_REACH) and since when [s].
+        self.mode = np.zeros(n, dtype=np.int64)
+        self.since = np.zeros(n)
+        self._touch = np.zeros(rek.TOUCH_WIDTH)
+        self._touch[rek.TOUCH_ON] = float(self.touchdown)
+        self._touch[rek.TOUCH_FORCE] = float(touch_force)
+        self._touch[rek.TOUCH_DEPTH] = float(reach)
+        self._touch[rek.TOUCH_TIME] = float(reach_time)
+        self._touch[rek.TOUCH_FROM] = TOUCH_FROM
+        self._blind = self._touch.copy()
+        self._blind[rek.TOUCH_ON] = 0.0
+        #: Per leg: the drifted landing of its swing (before any touchdown moved it).
+        self.aim = np.zeros(n)
+        self._before = np.zeros(n)
+        self._gap = np.zeros(n)
+        self._feet = np.zeros((n, CONTACT_OUT_WIDTH))
+        self._scalars = np.zeros(rek.LANDING_WIDTH)
+        self._scalars[rek.LANDING_TWO] = 2.0
+        self._liftoff = tuple(np.ascontiguousarray(plan.footholds[name].liftoff, dtype=float)
+                              for name in self.legs)
+        self._touchdown = tuple(np.ascontiguousarray(plan.footholds[name].touchdown,
+                                                     dtype=float) for name in self.legs)
+        self._apex = tuple(np.ascontiguousarray(plan.footholds[name].apex, dtype=float)
+                           for name in self.legs)
+        self._ground = tuple(np.ascontiguousarray(plan.footholds[name].frames[:, 2],
+                                                  dtype=float) for name in self.legs)
 
     #: Recompute a leg's vertical-step column J^+ e_z at most this often [s].
     RECOMPUTE = 0.01
@@ -87,6 +160,9 @@ class LandingCorrection:
         self._next[:] = 0
         self._active = False
         self._body_rate = self._body_acc = 0.0
+        self.mode[:] = rek.TOUCH_PLANNED
+        self.since[:] = self.aim[:] = self._before[:] = self._gap[:] = 0.0
+        self._scalars[:rek.LANDING_TWO] = 0.0
 
     def drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
         """The landing offset of swing k of a leg, from the body's drift at liftoff t."""
@@ -105,12 +181,16 @@ class LandingCorrection:
         normal = np.asarray(self.terrain.normal(moved[0], moved[1]), dtype=float).reshape(3)
         return height + r * float(normal[2]) - h_plan
 
-    def update(self, t: float, q: np.ndarray) -> None:
-        """Advance the offsets to time t from the measured configuration q."""
-        changed = False
+    def update(self, t: float, q: np.ndarray, contacts: np.ndarray | None = None) -> None:
+        """Advance the offsets to time t from the measured configuration q.
+
+        ``contacts``: each leg's foot contact row over the last step (legs,
+        CONTACT_OUT_WIDTH), the plant's :meth:`~uwrctl_pin.plants.robot_plant.RobotPlant.
+        contact_rows` at the legs' feet, for the touchdowns; None senses none (the offsets
+        as planned).
+        """
         for i, name in enumerate(self.legs):
-            footholds = self.plan.footholds[name]
-            lo, td = footholds.liftoff, footholds.touchdown
+            lo, td = self._liftoff[i], self._touchdown[i]
             k = self._next[i]  # time only moves forward: walk the swings in order
             while k < lo.size and t >= td[k]:
                 k += 1
@@ -120,30 +200,27 @@ class LandingCorrection:
                 self.held[i] = self.offset[i]
                 self.target[i] = self.drifted_landing(name, k, t, q)
                 self._swing[i] = k
-            if swinging:
-                jump = self.target[i] - self.held[i]
-                if jump != 0.0:
-                    T = td[k] - lo[k]
-                    u = (t - lo[k]) / T
-                    u2 = u * u
-                    self.offset[i] = self.held[i] + jump * u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
-                    self.offset_rate[i] = jump * 30.0 * u2 * (1.0 - u) ** 2 / T
-                    self.offset_acc[i] = jump * 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (T * T)
-                    changed = True
-                elif self.offset_rate[i] != 0.0 or self.offset_acc[i] != 0.0:
-                    self.offset_rate[i] = self.offset_acc[i] = 0.0
-                    changed = True
-            elif self._swing[i] >= 0:  # landed: hold this offset through the stance
-                self.offset[i] = self.target[i]
-                self.offset_rate[i] = self.offset_acc[i] = 0.0
-                self._swing[i] = -1
-                changed = True
-        if changed:
-            n = len(self.legs)
-            self.body_offset = float(self.offset.sum()) / n
-            self._body_rate = float(self.offset_rate.sum()) / n
-            self._body_acc = float(self.offset_acc.sum()) / n
-            self._active = bool(np.any(self.offset != 0.0) or np.any(self.offset_rate != 0.0))
+                self._before[i] = self.aim[i]
+                self.aim[i] = self.target[i]
+                self.mode[i] = rek.TOUCH_PLANNED
+        touch = self._blind
+        if contacts is not None and self.touchdown:
+            self._feet[:] = contacts
+            touch = self._touch
+        scalars = self._scalars
+        scalars[rek.LANDING_BODY] = self.body_offset
+        scalars[rek.LANDING_RATE] = self._body_rate
+        scalars[rek.LANDING_ACC] = self._body_acc
+        scalars[rek.LANDING_ACTIVE] = float(self._active)
+        # The compiled engine's own function: the same arithmetic in both loops.
+        rek.landing_update(float(t), self._liftoff, self._touchdown, self.held, self.target,
+                           self.offset, self.offset_rate, self.offset_acc, self._swing,
+                           self._next, scalars, self._apex, self._ground, self.mode,
+                           self.since, self.aim, self._before, self._gap, self._feet, touch)
+        self.body_offset = float(scalars[rek.LANDING_BODY])
+        self._body_rate = float(scalars[rek.LANDING_RATE])
+        self._body_acc = float(scalars[rek.LANDING_ACC])
+        self._active = bool(scalars[rek.LANDING_ACTIVE] != 0.0)
 
     def apply(self, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray, t: float = 0.0
               ) -> None:
@@ -181,8 +258,10 @@ class LandingCorrection:
         """The state a compiled engine advances as :meth:`update` and :meth:`apply` do, or None.
 
         Live arrays, one entry per leg: ``held``, ``target``, ``offset``, ``offset_rate``,
-        ``offset_acc``, ``column_time`` (float), ``swing``, ``next`` (int64); the plan's
-        ``liftoff`` and ``touchdown`` times per leg (tuples); copies of ``scalars`` (body
+        ``offset_acc``, ``column_time``, ``since``, ``aim``, ``before``, ``gap`` (float),
+        ``swing``, ``next``, ``mode`` (int64); the plan's ``liftoff`` and ``touchdown`` times, swing ``apex`` and
+        foothold heights ``ground`` per leg (tuples); ``touch`` the touchdown's parameters
+        (robot_engine_kernels.TOUCH_*); copies of ``scalars`` (body
         offset, its rate and acceleration, whether any offset is active) and ``columns``
         (legs, max joints) the legs' J^+ e_z (zeros where none), which :meth:`restore`
         takes back; ``recompute``: :attr:`RECOMPUTE`. The engine calls
@@ -203,10 +282,10 @@ class LandingCorrection:
         return {"held": self.held, "target": self.target, "offset": self.offset,
                 "offset_rate": self.offset_rate, "offset_acc": self.offset_acc,
                 "column_time": self._column_time, "swing": self._swing, "next": self._next,
-                "liftoff": tuple(np.ascontiguousarray(self.plan.footholds[name].liftoff,
-                                                      dtype=float) for name in self.legs),
-                "touchdown": tuple(np.ascontiguousarray(self.plan.footholds[name].touchdown,
-                                                        dtype=float) for name in self.legs),
+                "liftoff": self._liftoff, "touchdown": self._touchdown,
+                "apex": self._apex, "ground": self._ground, "mode": self.mode,
+                "since": self.since, "aim": self.aim, "before": self._before, "gap": self._gap,
+                "touch": self._touch if self.touchdown else self._blind,
                 "scalars": np.array([self.body_offset, self._body_rate, self._body_acc,
                                      float(self._active)]),
                 "columns": columns, "recompute": float(self.RECOMPUTE)}

@@ -304,7 +304,9 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             started at rest.
         landing: An online landing correction (:class:`~.landing.LandingCorrection`):
             each tick, after the references and before the laws, the references move to
-            the heights where the drifted body puts the feet (logged so: q_d, body_plan).
+            the heights where the drifted body puts the feet, and where the feet's contacts
+            of the last step tell an early or a late touchdown (logged so: q_d,
+            body_plan).
         progress: Called with the simulated time now and then (a progress bar).
         engine: Which engine runs the ticks (:class:`~uwrctl_pin.sim.engine.Engine` or its
             name): "auto" (the default) the compiled one
@@ -494,7 +496,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             for _name, ref, _perf, _update, _qm, _vm, qd, vd, ad, _a, _da, _out in ticks:
                 ref(t, qd, vd, ad)
             if landing is not None:
-                landing.update(t, plant.q)
+                landing.update(t, plant.q, plant.contact_rows()[foot_rows])
                 landing.apply(q_d, v_d, a_d, t)
             try:
                 for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
@@ -554,7 +556,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             plan.references[name].evaluate_into(t, q_d[s], v_d[s], a_d[s])
             controllers[name].performance.evaluate_into(t, a_now[s], da_now[s])
         if landing is not None:
-            landing.update(t, plant.q)
+            landing.update(t, plant.q, plant.contact_rows()[foot_rows])
             landing.apply(q_d, v_d, a_d, t)
         _log_row(log, row, t, plant, plan, command, applied, q_d, v_d, a_now, data,
                  robot, foot_ids, foot_rows, landing)

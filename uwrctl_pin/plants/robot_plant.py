@@ -455,6 +455,15 @@ class RobotPlant:
         """
         return self._cout[:, 0:3].copy()
 
+    def contact_rows(self) -> np.ndarray:
+        """Each foot's contact output over the last step (k, CONTACT_OUT_WIDTH) (a copy).
+
+        Columns: the force (3, world) and the normal force as :meth:`contact_forces`, the
+        penetration and slip speed, the point touching (3, world: a foot sphere's lowest
+        point along the normal) and the normal (3), those at the step's last stage.
+        """
+        return self._cout.copy()
+
     def signals(self) -> dict[str, np.ndarray]:
         """Logged extras of the last tick.
 

@@ -10,7 +10,8 @@ ticks between two Python events run in one call of
 tables' chunks (1 000 ticks, as the Python loop tabulates them), a joint's lock (its brake's
 gains are found from the state at its onset), the progress reports and the landing
 correction's two Python parts: at a leg's liftoff the landing height where the drifted body
-puts the foot (the plan's body pose, the terrain map), and a leg's column J^+ e_z when due
+puts the foot (the plan's body pose, the terrain map; the touchdowns the feet's contact
+forces tell are compiled), and a leg's column J^+ e_z when due
 (every 10 ms of an active offset: Pinocchio's frame Jacobian, numpy's solve), each by the
 :class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s own method.
 
@@ -38,6 +39,7 @@ import numpy as np
 from ..control.base import Controller
 from ..exceptions import BoundViolationError, EngineUnavailableError, SimulationError
 from ..limits import MAX_COMPILED_LEGS
+from ..plants.robot_kernel import CONTACT_OUT_WIDTH
 from ..plants.robot_plant import RobotPlant
 from . import robot_engine_kernels as rek
 from .engine import controller_segment, refusal
@@ -265,14 +267,19 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
     request = np.zeros(n_legs, dtype=np.int64)
     if run.landing is not None:
         landing, lf = run.landing
-        state = rek.Landing(on=True, request=request, **lf)
+        state = rek.Landing(on=True, request=request,
+                            feet=np.zeros((n_legs, CONTACT_OUT_WIDTH)), **lf)
     else:  # unused arrays of the same types (one compiled specialization)
         landing, lf = None, {}
         state = rek.Landing(False, run.ref_times, run.ref_times, np.zeros(n_legs),
                             np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
                             np.zeros(n_legs), np.zeros(n_legs, dtype=np.int64),
                             np.zeros(n_legs, dtype=np.int64), np.zeros(rek.LANDING_WIDTH),
-                            np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0, request)
+                            np.zeros((n_legs, 1)), np.zeros(n_legs), 0.0, request,
+                            run.ref_times, run.ref_times, np.zeros(n_legs, dtype=np.int64),
+                            np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
+                            np.zeros(n_legs), np.zeros(rek.TOUCH_WIDTH),
+                            np.zeros((n_legs, CONTACT_OUT_WIDTH)))
     records = _Records(
         controllers=rek.ControllerArrays(run.segments, *run.lists),
         references=rek.References(run.ref_kind, run.ref_scalars, run.ref_times,
@@ -368,7 +375,8 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
                    q: np.ndarray) -> None:
     """The landing correction's Python part of a tick, as its ``update``/``apply`` do it.
 
-    At a liftoff: the leg's held offset, its drifted landing's target and the swing. Where a
+    At a liftoff: the leg's held offset, its drifted landing's target, the swing and its
+    touchdown mode (as planned). Where a
     column is due: J^+ e_z at the leg's references (not yet moved at this tick) and its time.
     """
     held, target, offset, swing = state.held, state.target, state.offset, state.swing
@@ -379,6 +387,9 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
             held[i] = offset[i]
             target[i] = landing.drifted_landing(name, k, t, q)
             swing[i] = k
+            state.before[i] = state.aim[i]
+            state.aim[i] = target[i]
+            state.mode[i] = rek.TOUCH_PLANNED
         elif stop == rek.STOP_COLUMN and request[i]:
             first, end = int(run.segments[i, 1]), int(run.segments[i, 2])
             columns[i, :end - first] = landing.vertical_column(name,

@@ -10,9 +10,11 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
    point;
    then the landing correction (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s
    ``update`` and ``apply``: each swing's offset blended in by a quintic smoothstep, the
-   body's share, the references moved by J^+ e_z), whose two Python parts (the drifted
-   landing at a liftoff, a leg's column J^+ e_z when due) end the call before the tick
-   changes anything, for the caller to do them and run the tick again;
+   body's share, the references moved by J^+ e_z; the touchdowns the feet's contact forces
+   of the last step tell: an early one ends the swing's descent where the foot touched, a
+   swing that ends without contact reaches down until it touches), whose two Python parts
+   (the drifted landing at a liftoff, a leg's column J^+ e_z when due) end the call before
+   the tick changes anything, for the caller to do them and run the tick again;
 2. per leg, in the plan's order: its envelope a(t) (46)
    (:func:`~uwrctl_pin.control.performance_kernels.exponential_bound`), its model terms
    M(q) and C qd + g of its own fixed-base leg (:func:`~uwrctl_pin.sim.engine_kernels.
@@ -53,7 +55,9 @@ from .kernels import hermite_table, lerp_table
 __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
            "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
            "OUT_WIDTH", "BRAKE_WIDTH", "LANDING_BODY", "LANDING_RATE", "LANDING_ACC",
-           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "ControllerArrays", "References",
+           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "TOUCH_PLANNED", "TOUCH_EARLY",
+           "TOUCH_REACH", "TOUCH_ON", "TOUCH_FORCE", "TOUCH_DEPTH", "TOUCH_TIME", "TOUCH_FROM",
+           "TOUCH_WIDTH", "ControllerArrays", "References",
            "Actuation", "Landing", "PlantArrays", "Signals", "Logs", "landing_liftoffs",
            "landing_update", "landing_columns_due", "landing_apply", "robot_ticks"]
 
@@ -72,6 +76,15 @@ BRAKE_WIDTH = 5
 #: so that it is libm's pow as in Python (a constant 2 would be compiled to a product).
 LANDING_BODY, LANDING_RATE, LANDING_ACC, LANDING_ACTIVE, LANDING_TWO = 0, 1, 2, 3, 4
 LANDING_WIDTH = 5
+#: A leg's touchdown mode: as planned; touched down early in its swing (the rest of the
+#: swing's descent cancelled: the foot held where it touched); reaching down after a swing
+#: that ended without contact.
+TOUCH_PLANNED, TOUCH_EARLY, TOUCH_REACH = 0, 1, 2
+#: The touchdown's parameters: whether it runs, the vertical contact force [N] that counts
+#: as ground, the deepest reach [m] and its duration [s], the share of the swing from which a
+#: contact is a touchdown.
+TOUCH_ON, TOUCH_FORCE, TOUCH_DEPTH, TOUCH_TIME, TOUCH_FROM = 0, 1, 2, 3, 4
+TOUCH_WIDTH = 5
 
 
 class ControllerArrays(NamedTuple):
@@ -137,7 +150,8 @@ class Landing(NamedTuple):
 
     The arrays of :meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form` by
     their names; ``request`` (legs,) int64 says which legs a STOP_LIFTOFF or STOP_COLUMN is
-    for.
+    for; ``feet`` (legs, CONTACT_OUT_WIDTH) scratch: each foot's contact row of the last
+    step (the plant's ``cout``).
     """
 
     on: bool
@@ -155,6 +169,15 @@ class Landing(NamedTuple):
     column_time: np.ndarray
     recompute: float
     request: np.ndarray
+    apex: tuple[np.ndarray, ...]
+    ground: tuple[np.ndarray, ...]
+    mode: np.ndarray
+    since: np.ndarray
+    aim: np.ndarray
+    before: np.ndarray
+    gap: np.ndarray
+    touch: np.ndarray
+    feet: np.ndarray
 
 
 class PlantArrays(NamedTuple):
@@ -245,12 +268,53 @@ def landing_liftoffs(t, lo, td, swing, nxt, request):  # pragma: no cover - numb
     return any_leg
 
 
+@inline
+def _smooth(w):  # pragma: no cover - numba
+    """The quintic smoothstep s(w) = 10 w^3 - 15 w^4 + 6 w^5 and its two derivatives."""
+    w2 = w * w
+    return (w2 * w * (10.0 + w * (-15.0 + 6.0 * w)), 30.0 * w2 * (1.0 - w) * (1.0 - w),
+            60.0 * w * (1.0 - w) * (1.0 - 2.0 * w))
+
+
+@inline
+def _descent(u, T, apex, ground):  # pragma: no cover - numba
+    """The planned swing's foot height above its landing at phase u >= 1/2, and its rates.
+
+    Footholds.evaluate's second half: ``apex + (ground - apex) s(2 u - 1)``, s the quintic
+    smoothstep, less ``ground`` (the landing's foot frame height).
+    """
+    fall = apex - ground
+    s, ds, dds = _smooth(2.0 * u - 1.0)
+    return fall - fall * s, -fall * ds * 2.0 / T, -fall * dds * 4.0 / (T * T)
+
+
 @jit
 def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
-                   scalars):  # pragma: no cover - numba
-    """LandingCorrection.update at t, every liftoff's target already set (same arithmetic)."""
+                   scalars, apex, ground, mode, since, aim, before, gap, feet,
+                   touch):  # pragma: no cover - numba
+    """LandingCorrection.update at t, every liftoff's target (and ``aim``) already set.
+
+    Each swing's offset blended in (a quintic smoothstep) and held through the stance, and
+    with ``touch[TOUCH_ON]`` the touchdowns the feet's contacts tell (``feet``: each foot's
+    row of the plant's contact output over the last step; column 2 its vertical force). A
+    foot in contact (vertical force at least ``TOUCH_FORCE``) from ``TOUCH_FROM`` of its
+    swing on has touched down early: the rest of its swing's planned descent z(t) is
+    cancelled, ``offset = target - z(t)`` with ``target = offset + z`` at the touch, so the
+    reference's position is continuous and its height stays where it touched through the
+    stance. A swing that ends without contact reaches down until the foot touches: by
+    ``TOUCH_DEPTH`` (and as far again as an early touch had lifted its target above
+    ``aim``, the drifted landing) over ``TOUCH_TIME``, a quintic smoothstep from rest (the
+    depth in ``gap``); the target is held where it touches. The body's offset is the mean
+    of the legs' drifted landings, blended over each swing from the last (``before``) to
+    this one (``aim``): without touchdowns the mean of the offsets; with them the body
+    follows the map, not the touchdowns (which also answer the body's own sag and tilt: the
+    body following them would rise step after step). The same function runs in the Python
+    loop (LandingCorrection.update).
+    """
     n = swing.shape[0]
     two = scalars[LANDING_TWO]
+    sensing = touch[TOUCH_ON] != 0.0
+    threshold = touch[TOUCH_FORCE]
     changed = False
     for i in range(n):
         times_lo, times_td = lo[i], td[i]
@@ -260,10 +324,17 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
         nxt[i] = k
         swinging = k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k]
         if swinging:
+            T = times_td[k] - times_lo[k]
+            u = (t - times_lo[k]) / T
+            if mode[i] == TOUCH_EARLY:  # on the ground: the descent cancelled
+                z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
+                offset[i] = target[i] - z
+                rate[i] = -dz
+                acc[i] = -ddz
+                changed = True
+                continue
             jump = target[i] - held[i]
             if jump != 0.0:
-                T = times_td[k] - times_lo[k]
-                u = (t - times_lo[k]) / T
                 u2 = u * u
                 offset[i] = held[i] + jump * u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
                 rate[i] = jump * 30.0 * u2 * (1.0 - u) ** two / T
@@ -273,20 +344,66 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
                 rate[i] = 0.0
                 acc[i] = 0.0
                 changed = True
+            if sensing and u >= touch[TOUCH_FROM] and feet[i, 2] >= threshold:
+                # touched down early: the landing is where the foot is
+                z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
+                target[i] = offset[i] + z
+                rate[i] = -dz
+                acc[i] = -ddz
+                mode[i] = TOUCH_EARLY
+                since[i] = t
+                changed = True
         elif swing[i] >= 0:
             offset[i] = target[i]
             rate[i] = 0.0
             acc[i] = 0.0
             swing[i] = -1
             changed = True
-    if changed:
+            if sensing and feet[i, 2] < threshold:  # the swing ended in the water: reach
+                lifted = target[i] - aim[i] if mode[i] == TOUCH_EARLY else 0.0
+                gap[i] = touch[TOUCH_DEPTH] + (lifted if lifted > 0.0 else 0.0)
+                mode[i] = TOUCH_REACH
+                since[i] = t
+            else:
+                mode[i] = TOUCH_PLANNED
+        elif mode[i] == TOUCH_REACH:
+            if not sensing or feet[i, 2] >= threshold:  # found the ground: land here
+                target[i] = offset[i]
+                rate[i] = 0.0
+                acc[i] = 0.0
+                mode[i] = TOUCH_PLANNED
+            else:
+                span = touch[TOUCH_TIME]
+                w = (t - since[i]) / span
+                if w >= 1.0:  # as deep as it reaches: land there
+                    target[i] = target[i] - gap[i]
+                    offset[i] = target[i]
+                    rate[i] = 0.0
+                    acc[i] = 0.0
+                    mode[i] = TOUCH_PLANNED
+                else:
+                    sw, dsw, ddsw = _smooth(w)
+                    offset[i] = target[i] - gap[i] * sw
+                    rate[i] = -gap[i] * dsw / span
+                    acc[i] = -gap[i] * ddsw / (span * span)
+            changed = True
+    if changed or n > 0:  # the body's shares move with the swings' phases
         # numpy's sum of fewer than 8 entries: in order from 0.0
         total, total_rate, total_acc = 0.0, 0.0, 0.0
         active = False
         for i in range(n):
-            total += offset[i]
-            total_rate += rate[i]
-            total_acc += acc[i]
+            # the body follows the drifted landings (aim), not what the touchdowns moved
+            times_lo, times_td = lo[i], td[i]
+            k = nxt[i]
+            if k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k]:
+                T = times_td[k] - times_lo[k]
+                sw, dsw, ddsw = _smooth((t - times_lo[k]) / T)
+                jump = aim[i] - before[i]
+                total += before[i] + jump * sw
+                total_rate += jump * dsw / T
+                total_acc += jump * ddsw / (T * T)
+            else:
+                total += aim[i]
             active = active or offset[i] != 0.0 or rate[i] != 0.0
         scalars[LANDING_BODY] = total / n
         scalars[LANDING_RATE] = total_rate / n
@@ -356,7 +473,8 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
     (feed_on, feed_held, ff_times, ff_values, limits, rho_table, bias_table, table_start,
      brakes) = actuation
     (landing_on, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next,
-     l_scalars, l_columns, l_column_time, l_recompute, l_request) = landing
+     l_scalars, l_columns, l_column_time, l_recompute, l_request, l_apex, l_ground, l_mode,
+     l_since, l_aim, l_before, l_gap, l_touch, l_feet) = landing
     (q, v, tau, substeps, tables, consts, env, work, contacts, points, law, hf_meta, heights,
      scratch, cout, parts, st, cmean, slip) = plant
     q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
@@ -392,8 +510,12 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
                 out[OUT_ROW] = row
                 out[OUT_STOP] = STOP_LIFTOFF
                 return n
+            for c in range(n_legs):  # the feet's contacts over the last step
+                for r in range(l_feet.shape[1]):
+                    l_feet[c, r] = cout[foot_rows[c], r]
             landing_update(t, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing,
-                           l_next, l_scalars)
+                           l_next, l_scalars, l_apex, l_ground, l_mode, l_since, l_aim,
+                           l_before, l_gap, l_feet, l_touch)
             if landing_columns_due(t, l_offset, l_rate, l_acc, l_scalars, l_column_time,
                                    l_recompute, l_request):
                 # update has run: run again at t it changes nothing (its swings are set)
