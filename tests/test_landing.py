@@ -8,7 +8,7 @@ import pytest
 
 from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
 from uwrctl_pin.locomotion.gait import RobotGait
-from uwrctl_pin.locomotion.landing import REACH, LandingCorrection
+from uwrctl_pin.locomotion.landing import LandingCorrection
 from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
 from uwrctl_pin.robot.bundled import crab_robot
 
@@ -87,47 +87,95 @@ def test_the_corrected_reference_moves_the_foot_vertically_by_the_offset(robot):
     assert np.any(np.abs(landing.offset) > 1e-3)
 
 
-def _rows(n, touching=(), force=50.0):
-    """Contact rows (legs, CONTACT_OUT_WIDTH) with a vertical force on the legs touching."""
+def _rows(n, touching=(), force=50.0, stands=None):
+    """Contact rows (legs, CONTACT_OUT_WIDTH) with a vertical force on the legs touching.
+
+    ``stands``: per touching leg, the height [m] of its touching point (the sphere's
+    lowest, on a level seabed, no penetration).
+    """
     from uwrctl_pin.plants.robot_kernel import CONTACT_OUT_WIDTH
     rows = np.zeros((n, CONTACT_OUT_WIDTH))
     for i in touching:
         rows[i, 2] = force
+        rows[i, 11] = 1.0  # the normal: up
+        rows[i, 8] = 0.0 if stands is None else stands[i]
     return rows
 
 
-def test_a_foot_down_early_in_its_swing_stays_where_it_touched(robot):
-    """Early touchdown: the swing's remaining descent is cancelled, the reference continuous."""
-    from uwrctl_pin.sim import robot_engine_kernels as rek
+def _rough_walk(robot):
     terrain = RoughSeabed(rms=0.03, correlation_length=0.3, seed=3, extent=4.0,
                           resolution=0.05)
-    plan = plan_walk(robot, RobotGait(), BodyCommand(), terrain, 3.0, grid=0.02, settle=0.5)
+    return terrain, plan_walk(robot, RobotGait(), BodyCommand(), terrain, 3.0, grid=0.02,
+                              settle=0.5)
+
+
+def test_a_foot_down_early_in_its_swing_stops_there_then_settles_where_it_stands(robot):
+    """Early touchdown: the swing's remaining descent is cancelled, the reference continuous,
+    then the offset settles to the foot's measured height (not the reference's at the touch,
+    which also carries the body's own sag); the body follows the drifted landings."""
+    from uwrctl_pin.sim import robot_engine_kernels as rek
+    terrain, plan = _rough_walk(robot)
     landing = LandingCorrection(robot, plan, terrain)
+    blind = LandingCorrection(robot, plan, terrain, touchdown=False)
     i, leg = 0, plan.legs[0]
     footholds = plan.footholds[leg]
     lo, td = float(footholds.liftoff[0]), float(footholds.touchdown[0])
     touch = lo + 0.7 * (td - lo)
+    planned = footholds.frames[1, 2]
+    measured = 0.012  # the foot stands 12 mm above the planned landing
+    stands = {i: planned + measured - robot.foot_radius(leg)}
     dt = 1e-3
-    heights, offsets = [], []
-    for t in np.arange(0.0, td + 0.1, dt):
+    offsets, modes, first = [], [], True
+    for t in np.arange(0.0, td + 0.2, dt):
         t = float(t)
         landing.update(t, _drifted(plan, t, np.zeros(2)),
-                       _rows(len(plan.legs), (i,) if t >= touch else ()))
+                       _rows(len(plan.legs), (i,) if t >= touch else (), stands=stands))
+        blind.update(t, _drifted(plan, t, np.zeros(2)))
+        assert landing.body_offset == blind.body_offset
         offsets.append(landing.offset[i])
+        modes.append(int(landing.mode[i]))
         if touch <= t < td:
             assert landing.mode[i] == rek.TOUCH_EARLY
-            # the plan's foot height plus the offset: the reference's height, held
-            heights.append(float(footholds.evaluate(np.array([t]))[0][0, 2]) + landing.offset[i])
-    assert np.ptp(heights) < 1e-9
+            if first:  # at the touch: the reference's height where it was (continuous)
+                height = float(footholds.evaluate(np.array([t]))[0][0, 2]) + landing.offset[i]
+                assert landing.target[i] == pytest.approx(height - planned, abs=1e-12)
+                assert landing.shift[i] == pytest.approx(measured - landing.target[i],
+                                                         abs=1e-12)
+                assert abs(landing.shift[i]) > 1e-3
+                first = False
+    assert not first
     # continuous: no jump between ticks beyond what the plan's descent moves in one
     assert np.max(np.abs(np.diff(offsets))) < 2e-3
-    # the stance holds the touched height: above the planned landing by the descent left
-    planned = footholds.frames[1, 2]
-    assert landing.target[i] == pytest.approx(heights[0] - planned, abs=1e-12)
-    assert landing.target[i] - landing.aim[i] > 5e-3
+    assert rek.TOUCH_SETTLE in modes  # the settle went on into the stance
+    # settled: the stance holds the height the foot stands at
+    assert landing.mode[i] == rek.TOUCH_PLANNED
+    assert landing.target[i] == pytest.approx(measured, abs=1e-12)
     assert landing.offset[i] == landing.target[i]
-    # the body follows the drifted landings, not the touchdown
-    assert landing.body_offset == pytest.approx(np.mean(landing.aim), abs=1e-15)
+    assert landing.target[i] - landing.aim[i] > 5e-3
+
+
+def test_a_contact_in_the_last_tenth_of_a_swing_is_the_planned_landing(robot):
+    """After TOUCH_UNTIL of a swing the descent left is millimetres: nothing changes."""
+    from uwrctl_pin.locomotion.landing import TOUCH_UNTIL
+    from uwrctl_pin.sim import robot_engine_kernels as rek
+    terrain, plan = _rough_walk(robot)
+    sensed = LandingCorrection(robot, plan, terrain)
+    blind = LandingCorrection(robot, plan, terrain, touchdown=False)
+    i, leg = 0, plan.legs[0]
+    lo, td = float(plan.footholds[leg].liftoff[0]), float(plan.footholds[leg].touchdown[0])
+    touch = lo + (TOUCH_UNTIL + 0.02) * (td - lo)
+    for t in np.arange(0.0, td + 0.1, 1e-3):
+        t = float(t)
+        q = _drifted(plan, t, np.array([0.03, 0.01]))
+        stance = plan.stance(t)
+        touching = [c for c in range(len(plan.legs)) if stance[c] or (c == i and t >= touch)]
+        rows = _rows(len(plan.legs), touching)
+        sensed.update(t, q, rows)
+        blind.update(t, q, rows)
+        assert sensed.mode[i] == rek.TOUCH_PLANNED
+        assert np.array_equal(sensed.offset, blind.offset)
+        assert sensed.body_offset == blind.body_offset
+    assert sensed.offset[i] != 0.0
 
 
 def test_a_swing_ending_in_the_water_reaches_down_until_it_touches(robot):
@@ -138,17 +186,54 @@ def test_a_swing_ending_in_the_water_reaches_down_until_it_touches(robot):
     i, leg = 0, plan.legs[0]
     td = float(plan.footholds[leg].touchdown[0])
     found = td + 0.08
+    ground = plan.footholds[leg].frames[1, 2]
+    r = robot.foot_radius(leg)
+    stands = dict.fromkeys(range(len(plan.legs)), ground - r)
+    stands[i] = ground - r - 0.006  # its ground is 6 mm lower than planned
     previous = 0.0
-    for t in np.arange(0.0, td + 0.2, 1e-3):
+    modes = []
+    for t in np.arange(0.0, td + 0.4, 1e-3):
         t = float(t)
         stance = plan.stance(t)
         touching = [c for c in range(len(plan.legs)) if stance[c] and (c != i or t >= found)]
-        landing.update(t, _drifted(plan, t, np.zeros(2)), _rows(len(plan.legs), touching))
+        landing.update(t, _drifted(plan, t, np.zeros(2)),
+                       _rows(len(plan.legs), touching, stands=stands))
         assert abs(landing.offset[i] - previous) < 1e-3  # continuous
         previous = landing.offset[i]
+        modes.append(int(landing.mode[i]))
         if td <= t < found:
             assert landing.mode[i] == rek.TOUCH_REACH
+    assert rek.TOUCH_SETTLE in modes
     assert landing.mode[i] == rek.TOUCH_PLANNED
-    assert -REACH < landing.target[i] < -1e-4  # it went down, and stopped where it touched
+    # it went down, and settled where the foot stands
+    assert landing.target[i] == pytest.approx(-0.006, abs=1e-12)
     assert landing.offset[i] == landing.target[i]
     assert landing.body_offset == 0.0
+
+
+def test_a_flat_walk_is_the_walk_without_touchdowns_bit_for_bit():
+    """On flat ground the feet touch in the last tenth of their swings: the touchdowns
+    change nothing (the compiled engine, 2 s of crab-robot-walk)."""
+    import uwrctl_pin.scenario.robot_walk as rw
+    from uwrctl_pin.scenario.robot_walk import load_robot_scenario, run_robot_walk
+    scenario = load_robot_scenario("crab-robot-walk").replace(duration=2.0)
+    runs = []
+    for touchdown in (False, True):
+        made = []
+
+        def landing(*args, touchdown=touchdown, made=made, **kwargs):
+            made.append(LandingCorrection(*args, touchdown=touchdown, **kwargs))
+            return made[-1]
+
+        original = rw.LandingCorrection
+        rw.LandingCorrection = landing
+        try:
+            runs.append(run_robot_walk(scenario, clearance_every=0).run)
+        finally:
+            rw.LandingCorrection = original
+        assert made and made[0].touchdown is touchdown
+    plain, touched = runs
+    assert plain.info["engine"] == touched.info["engine"]
+    for name in ("q", "v", "tau", "q_d", "v_d", "foot_force", "body_plan"):
+        assert np.array_equal(getattr(plain, name), getattr(touched, name)), name
+    assert np.any(touched.foot_force[:, :, 2] > 0.0)

@@ -23,19 +23,29 @@ world's vertical is the body's). The joint reference moves by the first-order IK
 last step): the seabed under a landing is rarely exactly where the map and the drift put it
 (the foot's sphere meets a slope beside the point below it, the body has sagged or tilted,
 the joints lag). A foot in contact (vertical contact force at least ``touch_force``) from
-half-way through its swing on, while the plan still drives it down, has **touched down
-early**: the rest of the swing's planned descent z(t) (its second half,
-:meth:`~.plan.Footholds.evaluate`) is cancelled, ``offset = target - z(t)`` with the
-landing target moved to ``offset + z`` at the touch. The reference's position is
-continuous (its descent stops there, as the foot has), the stance holds the touched
-height, and the swing's horizontal path, nearly over by then, is the plan's. A swing that
-**ends without contact** reaches down: the offset goes on down by at most ``reach`` [m]
-(and by as much again as an early touch had lifted the target, should the foot have slid
-off what it touched) over ``reach_time`` [s] (a quintic smoothstep from rest), and stops
-where the foot touches. The body's height follows the drifted landings (``beta`` the mean
-of the legs' offsets as the map gives them), not what the touchdowns moved: a touch also
-answers the body's own sag and tilt under load, and a body following it would rise a
-little at every step. The same arithmetic runs in the compiled engine
+half-way through its swing until ``TOUCH_UNTIL`` (90 %) of it, while the plan still drives
+it down, has **touched down early**: the rest of the swing's planned descent z(t) (its
+second half, :meth:`~.plan.Footholds.evaluate`) is cancelled, ``offset = target - z(t)``
+with the landing target moved to ``offset + z`` at the touch, so the reference's position
+is continuous (its descent stops there, as the foot has); then over ``SETTLE_TIME`` (a
+quintic smoothstep from rest, on into the stance) the offset moves to the height the foot
+**measures** it stands at: its contact's touching point carried back along the normal by
+the sphere's radius and the penetration, less the planned landing (the map's convention,
+surface + r n_z). The reference's height at the touch is not the ground's: it also carries
+the body's own height error (its sag under load, its tilt, the joints' lag), and held as
+the landing it would stay in the body's height through the stance and be met again at the
+next touch, a random walk of the body's height (measured on the crab's 6 cm seabed: the
+body 3-5 cm below its plan after 10-20 s, the held offsets up to 11 cm above the map's,
+the legs swinging from there to an envelope's edge). A contact in the last tenth of the
+swing is the planned landing (the descent left is under 3 mm: the stance takes it), so
+that on flat ground, where the crab's feet touch from 93 % of their swings on, a walk is
+the one without touchdowns bit for bit. A swing that **ends without contact** reaches
+down: the offset goes on down by at most ``reach`` [m] (and by as much again as an early
+touch had lifted the target, should the foot have slid off what it touched) over
+``reach_time`` [s] (a quintic smoothstep from rest), and where the foot touches settles
+likewise to its measured height. The body's height follows the drifted landings (``beta``
+the mean of the legs' offsets as the map gives them), not what the touchdowns moved. The
+same arithmetic runs in the compiled engine
 (:func:`~uwrctl_pin.sim.robot_engine_kernels.landing_update`, called here too).
 
 Cost: one terrain look-up per liftoff, and per tick and leg with a non-zero offset one
@@ -58,13 +68,21 @@ from ..robot.robot import Robot
 from ..sim import robot_engine_kernels as rek
 from .plan import WalkPlan
 
-__all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "REACH", "REACH_TIME"]
+__all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "TOUCH_UNTIL", "SETTLE_TIME",
+           "REACH", "REACH_TIME"]
 
 #: A foot is on the ground from this vertical contact force [N] (the crab's submerged
 #: weight is 25.6 N per foot; a swinging foot in the water feels none).
 TOUCH_FORCE = 5.0
-#: A contact is a touchdown from this share of the swing on (its descending half).
+#: A contact is an early touchdown from this share of the swing on (its descending half)...
 TOUCH_FROM = 0.5
+#: ... until this share: later, the planned descent left is a few millimetres (5.8 % of
+#: the swing's fall at 90 % of the swing; the crab's fall is 5 cm: 2.9 mm), which the
+#: stance takes as planned. On flat ground the crab's feet touch from 93 % of their swings
+#: on, so that a flat walk is the one without touchdowns, bit for bit.
+TOUCH_UNTIL = 0.9
+#: A touched-down leg's offset settles to the foot's measured height over this long [s].
+SETTLE_TIME = 0.15
 #: A swing that ends without contact reaches down by at most REACH [m] over REACH_TIME [s].
 REACH = 0.03
 REACH_TIME = 0.15
@@ -128,12 +146,18 @@ class LandingCorrection:
         self._touch[rek.TOUCH_DEPTH] = float(reach)
         self._touch[rek.TOUCH_TIME] = float(reach_time)
         self._touch[rek.TOUCH_FROM] = TOUCH_FROM
+        self._touch[rek.TOUCH_UNTIL] = TOUCH_UNTIL
+        self._touch[rek.TOUCH_SETTLE_TIME] = SETTLE_TIME
         self._blind = self._touch.copy()
         self._blind[rek.TOUCH_ON] = 0.0
         #: Per leg: the drifted landing of its swing (before any touchdown moved it).
         self.aim = np.zeros(n)
         self._before = np.zeros(n)
         self._gap = np.zeros(n)
+        #: Per leg: how far a touched-down leg's offset settles, from the reference's
+        #: height at the touch to the foot's measured one.
+        self.shift = np.zeros(n)
+        self._radii = np.array([self._radius[name] for name in self.legs], dtype=float)
         self._feet = np.zeros((n, CONTACT_OUT_WIDTH))
         self._scalars = np.zeros(rek.LANDING_WIDTH)
         self._scalars[rek.LANDING_TWO] = 2.0
@@ -161,7 +185,7 @@ class LandingCorrection:
         self._active = False
         self._body_rate = self._body_acc = 0.0
         self.mode[:] = rek.TOUCH_PLANNED
-        self.since[:] = self.aim[:] = self._before[:] = self._gap[:] = 0.0
+        self.since[:] = self.aim[:] = self._before[:] = self._gap[:] = self.shift[:] = 0.0
         self._scalars[:rek.LANDING_TWO] = 0.0
 
     def drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
@@ -216,7 +240,8 @@ class LandingCorrection:
         rek.landing_update(float(t), self._liftoff, self._touchdown, self.held, self.target,
                            self.offset, self.offset_rate, self.offset_acc, self._swing,
                            self._next, scalars, self._apex, self._ground, self.mode,
-                           self.since, self.aim, self._before, self._gap, self._feet, touch)
+                           self.since, self.aim, self._before, self._gap, self._feet, touch,
+                           self._radii, self.shift)
         self.body_offset = float(scalars[rek.LANDING_BODY])
         self._body_rate = float(scalars[rek.LANDING_RATE])
         self._body_acc = float(scalars[rek.LANDING_ACC])
@@ -258,9 +283,10 @@ class LandingCorrection:
         """The state a compiled engine advances as :meth:`update` and :meth:`apply` do, or None.
 
         Live arrays, one entry per leg: ``held``, ``target``, ``offset``, ``offset_rate``,
-        ``offset_acc``, ``column_time``, ``since``, ``aim``, ``before``, ``gap`` (float),
-        ``swing``, ``next``, ``mode`` (int64); the plan's ``liftoff`` and ``touchdown`` times, swing ``apex`` and
-        foothold heights ``ground`` per leg (tuples); ``touch`` the touchdown's parameters
+        ``offset_acc``, ``column_time``, ``since``, ``aim``, ``before``, ``gap``, ``shift``,
+        ``radius`` (the feet's sphere radii) (float), ``swing``, ``next``, ``mode`` (int64);
+        the plan's ``liftoff`` and ``touchdown`` times, swing ``apex`` and foothold heights
+        ``ground`` per leg (tuples); ``touch`` the touchdown's parameters
         (robot_engine_kernels.TOUCH_*); copies of ``scalars`` (body
         offset, its rate and acceleration, whether any offset is active) and ``columns``
         (legs, max joints) the legs' J^+ e_z (zeros where none), which :meth:`restore`
@@ -286,6 +312,7 @@ class LandingCorrection:
                 "apex": self._apex, "ground": self._ground, "mode": self.mode,
                 "since": self.since, "aim": self.aim, "before": self._before, "gap": self._gap,
                 "touch": self._touch if self.touchdown else self._blind,
+                "radius": self._radii, "shift": self.shift,
                 "scalars": np.array([self.body_offset, self._body_rate, self._body_acc,
                                      float(self._active)]),
                 "columns": columns, "recompute": float(self.RECOMPUTE)}

@@ -279,7 +279,8 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                             run.ref_times, run.ref_times, np.zeros(n_legs, dtype=np.int64),
                             np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
                             np.zeros(n_legs), np.zeros(rek.TOUCH_WIDTH),
-                            np.zeros((n_legs, CONTACT_OUT_WIDTH)))
+                            np.zeros((n_legs, CONTACT_OUT_WIDTH)), np.zeros(n_legs),
+                            np.zeros(n_legs))
     records = _Records(
         controllers=rek.ControllerArrays(run.segments, *run.lists),
         references=rek.References(run.ref_kind, run.ref_scalars, run.ref_times,

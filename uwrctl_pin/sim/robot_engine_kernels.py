@@ -56,10 +56,11 @@ __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_
            "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
            "OUT_WIDTH", "BRAKE_WIDTH", "LANDING_BODY", "LANDING_RATE", "LANDING_ACC",
            "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "TOUCH_PLANNED", "TOUCH_EARLY",
-           "TOUCH_REACH", "TOUCH_ON", "TOUCH_FORCE", "TOUCH_DEPTH", "TOUCH_TIME", "TOUCH_FROM",
-           "TOUCH_WIDTH", "ControllerArrays", "References",
-           "Actuation", "Landing", "PlantArrays", "Signals", "Logs", "landing_liftoffs",
-           "landing_update", "landing_columns_due", "landing_apply", "robot_ticks"]
+           "TOUCH_REACH", "TOUCH_SETTLE", "TOUCH_ON", "TOUCH_FORCE", "TOUCH_DEPTH",
+           "TOUCH_TIME", "TOUCH_FROM", "TOUCH_UNTIL", "TOUCH_SETTLE_TIME", "TOUCH_WIDTH",
+           "ControllerArrays", "References", "Actuation", "Landing", "PlantArrays", "Signals",
+           "Logs", "landing_liftoffs", "landing_update", "landing_columns_due",
+           "landing_apply", "robot_ticks"]
 
 #: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
 REF_CONSTANT, REF_HERMITE = 0, 1
@@ -78,13 +79,15 @@ LANDING_BODY, LANDING_RATE, LANDING_ACC, LANDING_ACTIVE, LANDING_TWO = 0, 1, 2, 
 LANDING_WIDTH = 5
 #: A leg's touchdown mode: as planned; touched down early in its swing (the rest of the
 #: swing's descent cancelled: the foot held where it touched); reaching down after a swing
-#: that ended without contact.
-TOUCH_PLANNED, TOUCH_EARLY, TOUCH_REACH = 0, 1, 2
+#: that ended without contact; in stance, its offset settling to where the foot stands.
+TOUCH_PLANNED, TOUCH_EARLY, TOUCH_REACH, TOUCH_SETTLE = 0, 1, 2, 3
 #: The touchdown's parameters: whether it runs, the vertical contact force [N] that counts
-#: as ground, the deepest reach [m] and its duration [s], the share of the swing from which a
-#: contact is a touchdown.
-TOUCH_ON, TOUCH_FORCE, TOUCH_DEPTH, TOUCH_TIME, TOUCH_FROM = 0, 1, 2, 3, 4
-TOUCH_WIDTH = 5
+#: as ground, the deepest reach [m] and its duration [s], the share of the swing from which
+#: and the share until which a contact is an early touchdown, how long [s] a touched leg's
+#: offset takes to settle to the foot's measured height.
+TOUCH_ON, TOUCH_FORCE, TOUCH_DEPTH, TOUCH_TIME, TOUCH_FROM, TOUCH_UNTIL, TOUCH_SETTLE_TIME = (
+    0, 1, 2, 3, 4, 5, 6)
+TOUCH_WIDTH = 7
 
 
 class ControllerArrays(NamedTuple):
@@ -178,6 +181,8 @@ class Landing(NamedTuple):
     gap: np.ndarray
     touch: np.ndarray
     feet: np.ndarray
+    radius: np.ndarray
+    shift: np.ndarray
 
 
 class PlantArrays(NamedTuple):
@@ -288,33 +293,58 @@ def _descent(u, T, apex, ground):  # pragma: no cover - numba
     return fall - fall * s, -fall * ds * 2.0 / T, -fall * dds * 4.0 / (T * T)
 
 
+@inline
+def _stands(feet, i, radius, ground):  # pragma: no cover - numba
+    """Leg i's foot frame height where its contact touches, less the landing's ``ground``.
+
+    ``feet[i]``'s touching point (the sphere's deepest along -n) and penetration carried
+    back along the normal: the height the foot frame has on that ground with no
+    penetration, as the map's landings are (surface + radius x n_z).
+    """
+    return feet[i, 8] + (radius + feet[i, 4]) * feet[i, 11] - ground
+
+
+@inline
+def _settling(t, since, span):  # pragma: no cover - numba
+    """The settle's smoothstep at t (started at ``since``, over ``span``) and its rates."""
+    w = (t - since) / span
+    if w >= 1.0:
+        return 1.0, 0.0, 0.0
+    sw, dsw, ddsw = _smooth(w)
+    return sw, dsw / span, ddsw / (span * span)
+
+
 @jit
 def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
                    scalars, apex, ground, mode, since, aim, before, gap, feet,
-                   touch):  # pragma: no cover - numba
+                   touch, radius, shift):  # pragma: no cover - numba
     """LandingCorrection.update at t, every liftoff's target (and ``aim``) already set.
 
     Each swing's offset blended in (a quintic smoothstep) and held through the stance, and
     with ``touch[TOUCH_ON]`` the touchdowns the feet's contacts tell (``feet``: each foot's
     row of the plant's contact output over the last step; column 2 its vertical force). A
-    foot in contact (vertical force at least ``TOUCH_FORCE``) from ``TOUCH_FROM`` of its
-    swing on has touched down early: the rest of its swing's planned descent z(t) is
-    cancelled, ``offset = target - z(t)`` with ``target = offset + z`` at the touch, so the
-    reference's position is continuous and its height stays where it touched through the
-    stance. A swing that ends without contact reaches down until the foot touches: by
+    foot in contact (vertical force at least ``TOUCH_FORCE``) between ``TOUCH_FROM`` and
+    ``TOUCH_UNTIL`` of its swing has touched down early: the rest of its swing's planned
+    descent z(t) is cancelled, ``offset = target - z(t)`` with ``target = offset + z`` at
+    the touch, so the reference's position is continuous; then, over ``TOUCH_SETTLE_TIME``
+    (a quintic smoothstep from rest, into the stance), the offset moves by ``shift`` to
+    the height the foot measures it stands at (the contact's point, :func:`_stands`): the
+    reference at the touch also carries the body's own height error (its sag, its tilt),
+    which held as a landing would stay in the body's height, step after step. A contact
+    later than ``TOUCH_UNTIL`` is the planned landing (the descent left is a few mm). A
+    swing that ends without contact reaches down until the foot touches: by
     ``TOUCH_DEPTH`` (and as far again as an early touch had lifted its target above
     ``aim``, the drifted landing) over ``TOUCH_TIME``, a quintic smoothstep from rest (the
-    depth in ``gap``); the target is held where it touches. The body's offset is the mean
-    of the legs' drifted landings, blended over each swing from the last (``before``) to
-    this one (``aim``): without touchdowns the mean of the offsets; with them the body
-    follows the map, not the touchdowns (which also answer the body's own sag and tilt: the
-    body following them would rise step after step). The same function runs in the Python
-    loop (LandingCorrection.update).
+    depth in ``gap``); where it touches the offset settles likewise to the foot's measured
+    height. The body's offset is the mean of the legs' drifted landings, blended over each
+    swing from the last (``before``) to this one (``aim``). The same function runs in the
+    Python loop (LandingCorrection.update).
     """
     n = swing.shape[0]
     two = scalars[LANDING_TWO]
     sensing = touch[TOUCH_ON] != 0.0
     threshold = touch[TOUCH_FORCE]
+    span = touch[TOUCH_SETTLE_TIME]
     changed = False
     for i in range(n):
         times_lo, times_td = lo[i], td[i]
@@ -326,11 +356,12 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
         if swinging:
             T = times_td[k] - times_lo[k]
             u = (t - times_lo[k]) / T
-            if mode[i] == TOUCH_EARLY:  # on the ground: the descent cancelled
+            if mode[i] == TOUCH_EARLY:  # on the ground: the descent cancelled, settling
                 z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
-                offset[i] = target[i] - z
-                rate[i] = -dz
-                acc[i] = -ddz
+                sw, dsw, ddsw = _settling(t, since[i], span)
+                offset[i] = target[i] - z + shift[i] * sw
+                rate[i] = shift[i] * dsw - dz
+                acc[i] = shift[i] * ddsw - ddz
                 changed = True
                 continue
             jump = target[i] - held[i]
@@ -344,21 +375,34 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
                 rate[i] = 0.0
                 acc[i] = 0.0
                 changed = True
-            if sensing and u >= touch[TOUCH_FROM] and feet[i, 2] >= threshold:
-                # touched down early: the landing is where the foot is
+            if (sensing and u >= touch[TOUCH_FROM] and u < touch[TOUCH_UNTIL]
+                    and feet[i, 2] >= threshold):
+                # touched down early: the descent ends here, the offset settles to the
+                # foot's own height
                 z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
                 target[i] = offset[i] + z
+                shift[i] = _stands(feet, i, radius[i], ground[i][k + 1]) - target[i]
                 rate[i] = -dz
                 acc[i] = -ddz
                 mode[i] = TOUCH_EARLY
                 since[i] = t
                 changed = True
         elif swing[i] >= 0:
-            offset[i] = target[i]
+            swing[i] = -1
             rate[i] = 0.0
             acc[i] = 0.0
-            swing[i] = -1
             changed = True
+            if mode[i] == TOUCH_EARLY:
+                sw, dsw, ddsw = _settling(t, since[i], span)
+                if sw < 1.0 and sensing and feet[i, 2] >= threshold:  # settling on
+                    offset[i] = target[i] + shift[i] * sw
+                    rate[i] = shift[i] * dsw
+                    acc[i] = shift[i] * ddsw
+                    mode[i] = TOUCH_SETTLE
+                    continue
+                target[i] = target[i] + shift[i] * sw  # settled, or slid off: from here
+                shift[i] = 0.0
+            offset[i] = target[i]
             if sensing and feet[i, 2] < threshold:  # the swing ended in the water: reach
                 lifted = target[i] - aim[i] if mode[i] == TOUCH_EARLY else 0.0
                 gap[i] = touch[TOUCH_DEPTH] + (lifted if lifted > 0.0 else 0.0)
@@ -366,15 +410,36 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
                 since[i] = t
             else:
                 mode[i] = TOUCH_PLANNED
-        elif mode[i] == TOUCH_REACH:
-            if not sensing or feet[i, 2] >= threshold:  # found the ground: land here
-                target[i] = offset[i]
+        elif mode[i] == TOUCH_SETTLE:
+            sw, dsw, ddsw = _settling(t, since[i], span)
+            if sw >= 1.0:
+                target[i] = target[i] + shift[i]
+                shift[i] = 0.0
+                offset[i] = target[i]
                 rate[i] = 0.0
                 acc[i] = 0.0
                 mode[i] = TOUCH_PLANNED
             else:
-                span = touch[TOUCH_TIME]
-                w = (t - since[i]) / span
+                offset[i] = target[i] + shift[i] * sw
+                rate[i] = shift[i] * dsw
+                acc[i] = shift[i] * ddsw
+            changed = True
+        elif mode[i] == TOUCH_REACH:
+            if not sensing:
+                target[i] = offset[i]
+                rate[i] = 0.0
+                acc[i] = 0.0
+                mode[i] = TOUCH_PLANNED
+            elif feet[i, 2] >= threshold:  # found the ground: settle to where it stands
+                target[i] = offset[i]
+                shift[i] = _stands(feet, i, radius[i], ground[i][k]) - target[i]
+                rate[i] = 0.0
+                acc[i] = 0.0
+                mode[i] = TOUCH_SETTLE
+                since[i] = t
+            else:
+                span_reach = touch[TOUCH_TIME]
+                w = (t - since[i]) / span_reach
                 if w >= 1.0:  # as deep as it reaches: land there
                     target[i] = target[i] - gap[i]
                     offset[i] = target[i]
@@ -384,8 +449,8 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
                 else:
                     sw, dsw, ddsw = _smooth(w)
                     offset[i] = target[i] - gap[i] * sw
-                    rate[i] = -gap[i] * dsw / span
-                    acc[i] = -gap[i] * ddsw / (span * span)
+                    rate[i] = -gap[i] * dsw / span_reach
+                    acc[i] = -gap[i] * ddsw / (span_reach * span_reach)
             changed = True
     if changed or n > 0:  # the body's shares move with the swings' phases
         # numpy's sum of fewer than 8 entries: in order from 0.0
@@ -474,7 +539,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
      brakes) = actuation
     (landing_on, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next,
      l_scalars, l_columns, l_column_time, l_recompute, l_request, l_apex, l_ground, l_mode,
-     l_since, l_aim, l_before, l_gap, l_touch, l_feet) = landing
+     l_since, l_aim, l_before, l_gap, l_touch, l_feet, l_radius, l_shift) = landing
     (q, v, tau, substeps, tables, consts, env, work, contacts, points, law, hf_meta, heights,
      scratch, cout, parts, st, cmean, slip) = plant
     q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
@@ -515,7 +580,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
                     l_feet[c, r] = cout[foot_rows[c], r]
             landing_update(t, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing,
                            l_next, l_scalars, l_apex, l_ground, l_mode, l_since, l_aim,
-                           l_before, l_gap, l_feet, l_touch)
+                           l_before, l_gap, l_feet, l_touch, l_radius, l_shift)
             if landing_columns_due(t, l_offset, l_rate, l_acc, l_scalars, l_column_time,
                                    l_recompute, l_request):
                 # update has run: run again at t it changes nothing (its swings are set)
