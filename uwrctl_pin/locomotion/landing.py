@@ -38,8 +38,11 @@ next touch, a random walk of the body's height (measured on the crab's 6 cm seab
 body 3-5 cm below its plan after 10-20 s, the held offsets up to 11 cm above the map's,
 the legs swinging from there to an envelope's edge). A contact in the last tenth of the
 swing is the planned landing (the descent left is under 3 mm: the stance takes it), so
-that on flat ground, where the crab's feet touch from 93 % of their swings on, a walk is
-the one without touchdowns bit for bit. A swing that **ends without contact** reaches
+that on flat ground, where the crab's feet touch from 93 % of their swings on, the early
+touchdown changes nothing (crab-robot-walk with the nonsingular law: bit for bit the walk
+without touchdowns; a foot landing after its planned touchdown, as the integral law's or
+a strong current's do by 20-30 ms, still starts a reach, 1-2 mm deep before it touches
+and settles back). A swing that **ends without contact** reaches
 down: the offset goes on down by at most ``reach`` [m] (and by as much again as an early
 touch had lifted the target, should the foot have slid off what it touched) over
 ``reach_time`` [s] (a quintic smoothstep from rest), and where the foot touches settles
@@ -79,7 +82,7 @@ TOUCH_FROM = 0.5
 #: ... until this share: later, the planned descent left is a few millimetres (5.8 % of
 #: the swing's fall at 90 % of the swing; the crab's fall is 5 cm: 2.9 mm), which the
 #: stance takes as planned. On flat ground the crab's feet touch from 93 % of their swings
-#: on, so that a flat walk is the one without touchdowns, bit for bit.
+#: on: no early touchdown there.
 TOUCH_UNTIL = 0.9
 #: A touched-down leg's offset settles to the foot's measured height over this long [s].
 SETTLE_TIME = 0.15
