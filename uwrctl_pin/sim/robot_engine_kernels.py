@@ -10,9 +10,11 @@ engine's construction, :mod:`uwrctl_pin.sim.engine_kernels`):
    point;
    then the landing correction (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`'s
    ``update`` and ``apply``: each swing's offset blended in by a quintic smoothstep, the
-   body's share, the references moved by J^+ e_z), whose two Python parts (the drifted
-   landing at a liftoff, a leg's column J^+ e_z when due) end the call before the tick
-   changes anything, for the caller to do them and run the tick again;
+   body's share, the references moved by J^+ e_z; the touchdowns the feet's contact forces
+   of the last step tell: an early one ends the swing's descent where the foot touched, a
+   swing that ends without contact reaches down until it touches), whose two Python parts
+   (the drifted landing at a liftoff, a leg's column J^+ e_z when due) end the call before
+   the tick changes anything, for the caller to do them and run the tick again;
 2. with hardware (:class:`Hardware`, from tick 1 on): the sensors' measurement of the
    plant's joints and the estimate (:func:`~uwrctl_pin.control.sensors.sense`,
    :func:`~uwrctl_pin.control.estimator_kernels.estimate`), which the laws then read;
@@ -63,9 +65,12 @@ from .kernels import hermite_table, lerp_table
 __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_PLANT",
            "STOP_LIFTOFF", "STOP_COLUMN", "OUT_ROW", "OUT_STOP", "OUT_LEG", "OUT_STATUS",
            "OUT_WIDTH", "BRAKE_WIDTH", "LANDING_BODY", "LANDING_RATE", "LANDING_ACC",
-           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "ControllerArrays", "References",
-           "Actuation", "Landing", "PlantArrays", "Signals", "Logs", "Hardware", "landing_liftoffs",
-           "landing_update", "landing_columns_due", "landing_apply", "robot_ticks"]
+           "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "TOUCH_PLANNED", "TOUCH_EARLY",
+           "TOUCH_REACH", "TOUCH_SETTLE", "TOUCH_ON", "TOUCH_FORCE", "TOUCH_DEPTH",
+           "TOUCH_TIME", "TOUCH_FROM", "TOUCH_UNTIL", "TOUCH_SETTLE_TIME", "TOUCH_WIDTH",
+           "ControllerArrays", "References", "Actuation", "Landing", "PlantArrays", "Signals",
+           "Logs", "Hardware", "landing_liftoffs", "landing_update", "landing_columns_due",
+           "landing_apply", "robot_ticks"]
 
 #: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
 REF_CONSTANT, REF_HERMITE = 0, 1
@@ -82,6 +87,17 @@ BRAKE_WIDTH = 5
 #: so that it is libm's pow as in Python (a constant 2 would be compiled to a product).
 LANDING_BODY, LANDING_RATE, LANDING_ACC, LANDING_ACTIVE, LANDING_TWO = 0, 1, 2, 3, 4
 LANDING_WIDTH = 5
+#: A leg's touchdown mode: as planned; touched down early in its swing (the rest of the
+#: swing's descent cancelled: the foot held where it touched); reaching down after a swing
+#: that ended without contact; in stance, its offset settling to where the foot stands.
+TOUCH_PLANNED, TOUCH_EARLY, TOUCH_REACH, TOUCH_SETTLE = 0, 1, 2, 3
+#: The touchdown's parameters: whether it runs, the vertical contact force [N] that counts
+#: as ground, the deepest reach [m] and its duration [s], the share of the swing from which
+#: and the share until which a contact is an early touchdown, how long [s] a touched leg's
+#: offset takes to settle to the foot's measured height.
+TOUCH_ON, TOUCH_FORCE, TOUCH_DEPTH, TOUCH_TIME, TOUCH_FROM, TOUCH_UNTIL, TOUCH_SETTLE_TIME = (
+    0, 1, 2, 3, 4, 5, 6)
+TOUCH_WIDTH = 7
 
 
 class ControllerArrays(NamedTuple):
@@ -147,7 +163,8 @@ class Landing(NamedTuple):
 
     The arrays of :meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form` by
     their names; ``request`` (legs,) int64 says which legs a STOP_LIFTOFF or STOP_COLUMN is
-    for.
+    for; ``feet`` (legs, CONTACT_OUT_WIDTH) scratch: each foot's contact row of the last
+    step (the plant's ``cout``).
     """
 
     on: bool
@@ -165,6 +182,17 @@ class Landing(NamedTuple):
     column_time: np.ndarray
     recompute: float
     request: np.ndarray
+    apex: tuple[np.ndarray, ...]
+    ground: tuple[np.ndarray, ...]
+    mode: np.ndarray
+    since: np.ndarray
+    aim: np.ndarray
+    before: np.ndarray
+    gap: np.ndarray
+    touch: np.ndarray
+    feet: np.ndarray
+    radius: np.ndarray
+    shift: np.ndarray
 
 
 class PlantArrays(NamedTuple):
@@ -282,12 +310,78 @@ def landing_liftoffs(t, lo, td, swing, nxt, request):  # pragma: no cover - numb
     return any_leg
 
 
+@inline
+def _smooth(w):  # pragma: no cover - numba
+    """The quintic smoothstep s(w) = 10 w^3 - 15 w^4 + 6 w^5 and its two derivatives."""
+    w2 = w * w
+    return (w2 * w * (10.0 + w * (-15.0 + 6.0 * w)), 30.0 * w2 * (1.0 - w) * (1.0 - w),
+            60.0 * w * (1.0 - w) * (1.0 - 2.0 * w))
+
+
+@inline
+def _descent(u, T, apex, ground):  # pragma: no cover - numba
+    """The planned swing's foot height above its landing at phase u >= 1/2, and its rates.
+
+    Footholds.evaluate's second half: ``apex + (ground - apex) s(2 u - 1)``, s the quintic
+    smoothstep, less ``ground`` (the landing's foot frame height).
+    """
+    fall = apex - ground
+    s, ds, dds = _smooth(2.0 * u - 1.0)
+    return fall - fall * s, -fall * ds * 2.0 / T, -fall * dds * 4.0 / (T * T)
+
+
+@inline
+def _stands(feet, i, radius, ground):  # pragma: no cover - numba
+    """Leg i's foot frame height where its contact touches, less the landing's ``ground``.
+
+    ``feet[i]``'s touching point (the sphere's deepest along -n) and penetration carried
+    back along the normal: the height the foot frame has on that ground with no
+    penetration, as the map's landings are (surface + radius x n_z).
+    """
+    return feet[i, 8] + (radius + feet[i, 4]) * feet[i, 11] - ground
+
+
+@inline
+def _settling(t, since, span):  # pragma: no cover - numba
+    """The settle's smoothstep at t (started at ``since``, over ``span``) and its rates."""
+    w = (t - since) / span
+    if w >= 1.0:
+        return 1.0, 0.0, 0.0
+    sw, dsw, ddsw = _smooth(w)
+    return sw, dsw / span, ddsw / (span * span)
+
+
 @jit
 def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
-                   scalars):  # pragma: no cover - numba
-    """LandingCorrection.update at t, every liftoff's target already set (same arithmetic)."""
+                   scalars, apex, ground, mode, since, aim, before, gap, feet,
+                   touch, radius, shift):  # pragma: no cover - numba
+    """LandingCorrection.update at t, every liftoff's target (and ``aim``) already set.
+
+    Each swing's offset blended in (a quintic smoothstep) and held through the stance, and
+    with ``touch[TOUCH_ON]`` the touchdowns the feet's contacts tell (``feet``: each foot's
+    row of the plant's contact output over the last step; column 2 its vertical force). A
+    foot in contact (vertical force at least ``TOUCH_FORCE``) between ``TOUCH_FROM`` and
+    ``TOUCH_UNTIL`` of its swing has touched down early: the rest of its swing's planned
+    descent z(t) is cancelled, ``offset = target - z(t)`` with ``target = offset + z`` at
+    the touch, so the reference's position is continuous; then, over ``TOUCH_SETTLE_TIME``
+    (a quintic smoothstep from rest, into the stance), the offset moves by ``shift`` to
+    the height the foot measures it stands at (the contact's point, :func:`_stands`): the
+    reference at the touch also carries the body's own height error (its sag, its tilt),
+    which held as a landing would stay in the body's height, step after step. A contact
+    later than ``TOUCH_UNTIL`` is the planned landing (the descent left is a few mm). A
+    swing that ends without contact reaches down until the foot touches: by
+    ``TOUCH_DEPTH`` (and as far again as an early touch had lifted its target above
+    ``aim``, the drifted landing) over ``TOUCH_TIME``, a quintic smoothstep from rest (the
+    depth in ``gap``); where it touches the offset settles likewise to the foot's measured
+    height. The body's offset is the mean of the legs' drifted landings, blended over each
+    swing from the last (``before``) to this one (``aim``). The same function runs in the
+    Python loop (LandingCorrection.update).
+    """
     n = swing.shape[0]
     two = scalars[LANDING_TWO]
+    sensing = touch[TOUCH_ON] != 0.0
+    threshold = touch[TOUCH_FORCE]
+    span = touch[TOUCH_SETTLE_TIME]
     changed = False
     for i in range(n):
         times_lo, times_td = lo[i], td[i]
@@ -297,10 +391,18 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
         nxt[i] = k
         swinging = k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k]
         if swinging:
+            T = times_td[k] - times_lo[k]
+            u = (t - times_lo[k]) / T
+            if mode[i] == TOUCH_EARLY:  # on the ground: the descent cancelled, settling
+                z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
+                sw, dsw, ddsw = _settling(t, since[i], span)
+                offset[i] = target[i] - z + shift[i] * sw
+                rate[i] = shift[i] * dsw - dz
+                acc[i] = shift[i] * ddsw - ddz
+                changed = True
+                continue
             jump = target[i] - held[i]
             if jump != 0.0:
-                T = times_td[k] - times_lo[k]
-                u = (t - times_lo[k]) / T
                 u2 = u * u
                 offset[i] = held[i] + jump * u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
                 rate[i] = jump * 30.0 * u2 * (1.0 - u) ** two / T
@@ -310,20 +412,100 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
                 rate[i] = 0.0
                 acc[i] = 0.0
                 changed = True
+            if (sensing and u >= touch[TOUCH_FROM] and u < touch[TOUCH_UNTIL]
+                    and feet[i, 2] >= threshold):
+                # touched down early: the descent ends here, the offset settles to the
+                # foot's own height
+                z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
+                target[i] = offset[i] + z
+                shift[i] = _stands(feet, i, radius[i], ground[i][k + 1]) - target[i]
+                rate[i] = -dz
+                acc[i] = -ddz
+                mode[i] = TOUCH_EARLY
+                since[i] = t
+                changed = True
         elif swing[i] >= 0:
-            offset[i] = target[i]
+            swing[i] = -1
             rate[i] = 0.0
             acc[i] = 0.0
-            swing[i] = -1
             changed = True
-    if changed:
+            if mode[i] == TOUCH_EARLY:
+                sw, dsw, ddsw = _settling(t, since[i], span)
+                if sw < 1.0 and sensing and feet[i, 2] >= threshold:  # settling on
+                    offset[i] = target[i] + shift[i] * sw
+                    rate[i] = shift[i] * dsw
+                    acc[i] = shift[i] * ddsw
+                    mode[i] = TOUCH_SETTLE
+                    continue
+                target[i] = target[i] + shift[i] * sw  # settled, or slid off: from here
+                shift[i] = 0.0
+            offset[i] = target[i]
+            if sensing and feet[i, 2] < threshold:  # the swing ended in the water: reach
+                lifted = target[i] - aim[i] if mode[i] == TOUCH_EARLY else 0.0
+                gap[i] = touch[TOUCH_DEPTH] + (lifted if lifted > 0.0 else 0.0)
+                mode[i] = TOUCH_REACH
+                since[i] = t
+            else:
+                mode[i] = TOUCH_PLANNED
+        elif mode[i] == TOUCH_SETTLE:
+            sw, dsw, ddsw = _settling(t, since[i], span)
+            if sw >= 1.0:
+                target[i] = target[i] + shift[i]
+                shift[i] = 0.0
+                offset[i] = target[i]
+                rate[i] = 0.0
+                acc[i] = 0.0
+                mode[i] = TOUCH_PLANNED
+            else:
+                offset[i] = target[i] + shift[i] * sw
+                rate[i] = shift[i] * dsw
+                acc[i] = shift[i] * ddsw
+            changed = True
+        elif mode[i] == TOUCH_REACH:
+            if not sensing:
+                target[i] = offset[i]
+                rate[i] = 0.0
+                acc[i] = 0.0
+                mode[i] = TOUCH_PLANNED
+            elif feet[i, 2] >= threshold:  # found the ground: settle to where it stands
+                target[i] = offset[i]
+                shift[i] = _stands(feet, i, radius[i], ground[i][k]) - target[i]
+                rate[i] = 0.0
+                acc[i] = 0.0
+                mode[i] = TOUCH_SETTLE
+                since[i] = t
+            else:
+                span_reach = touch[TOUCH_TIME]
+                w = (t - since[i]) / span_reach
+                if w >= 1.0:  # as deep as it reaches: land there
+                    target[i] = target[i] - gap[i]
+                    offset[i] = target[i]
+                    rate[i] = 0.0
+                    acc[i] = 0.0
+                    mode[i] = TOUCH_PLANNED
+                else:
+                    sw, dsw, ddsw = _smooth(w)
+                    offset[i] = target[i] - gap[i] * sw
+                    rate[i] = -gap[i] * dsw / span_reach
+                    acc[i] = -gap[i] * ddsw / (span_reach * span_reach)
+            changed = True
+    if changed or n > 0:  # the body's shares move with the swings' phases
         # numpy's sum of fewer than 8 entries: in order from 0.0
         total, total_rate, total_acc = 0.0, 0.0, 0.0
         active = False
         for i in range(n):
-            total += offset[i]
-            total_rate += rate[i]
-            total_acc += acc[i]
+            # the body follows the drifted landings (aim), not what the touchdowns moved
+            times_lo, times_td = lo[i], td[i]
+            k = nxt[i]
+            if k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k]:
+                T = times_td[k] - times_lo[k]
+                sw, dsw, ddsw = _smooth((t - times_lo[k]) / T)
+                jump = aim[i] - before[i]
+                total += before[i] + jump * sw
+                total_rate += jump * dsw / T
+                total_acc += jump * ddsw / (T * T)
+            else:
+                total += aim[i]
             active = active or offset[i] != 0.0 or rate[i] != 0.0
         scalars[LANDING_BODY] = total / n
         scalars[LANDING_RATE] = total_rate / n
@@ -394,7 +576,8 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
     (feed_on, feed_held, ff_times, ff_values, limits, rho_table, bias_table, table_start,
      brakes) = actuation
     (landing_on, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next,
-     l_scalars, l_columns, l_column_time, l_recompute, l_request) = landing
+     l_scalars, l_columns, l_column_time, l_recompute, l_request, l_apex, l_ground, l_mode,
+     l_since, l_aim, l_before, l_gap, l_touch, l_feet, l_radius, l_shift) = landing
     (q, v, tau, substeps, tables, consts, env, work, contacts, points, law, hf_meta, heights,
      scratch, cout, parts, st, cmean, slip) = plant
     q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
@@ -442,8 +625,12 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
                 out[OUT_ROW] = row
                 out[OUT_STOP] = STOP_LIFTOFF
                 return n
+            for c in range(n_legs):  # the feet's contacts over the last step
+                for r in range(l_feet.shape[1]):
+                    l_feet[c, r] = cout[foot_rows[c], r]
             landing_update(t, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing,
-                           l_next, l_scalars)
+                           l_next, l_scalars, l_apex, l_ground, l_mode, l_since, l_aim,
+                           l_before, l_gap, l_feet, l_touch, l_radius, l_shift)
             if landing_columns_due(t, l_offset, l_rate, l_acc, l_scalars, l_column_time,
                                    l_recompute, l_request):
                 # update has run: run again at t it changes nothing (its swings are set)
