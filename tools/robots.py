@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 from uwrctl_pin.effects.current_limit import current_limit
+from uwrctl_pin.exceptions import UwrctlError
 from uwrctl_pin.files import json_ready
 from uwrctl_pin.scenario.body import BodySpec
 from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, run_robot_walk, scenario_robot
@@ -87,7 +88,11 @@ def run(row: dict) -> dict:
             out.update(floats=True, submerged_weight=still.submerged_weight)
             return out
     began = time.time()
-    outcome = run_robot_walk(walk, clearance_every=0)
+    try:
+        outcome = run_robot_walk(walk, clearance_every=0)
+    except UwrctlError as exc:  # refused before the run (a plan beyond a joint's limits)
+        out.update(floats=False, refused=str(exc))
+        return out
     m, r = outcome.metrics, outcome.run
     out.update(
         floats=False, stop=str(r.stop), ran=r.ended_at, kept=r.kept,
@@ -122,6 +127,10 @@ def table(results: list[dict]) -> str:
         water = "seawater" if r["density"] > 0 else "air"
         terrain = "flat" if r["terrain"] == "flat" else "rough 2 cm"
         head = f"| {name} | {gait} | {r['law']} | {water} | {terrain} |"
+        if r.get("refused"):
+            lines.append(f"{head} - | - | refused before the run: {r['refused'][:120]} | - | - "
+                         f"| - | - | - | missed |")
+            continue
         if r.get("floats"):
             lines.append(f"{head} - | - | floats (weight less buoyancy "
                          f"{r['submerged_weight']:.0f} N) | - | - | - | - | - | not run |")
