@@ -1,14 +1,14 @@
 """One short walk per robot and gait (issue 33, item 5); the whole matrix with -m slow.
 
 Every legged robot of example-robot-data, the hexapod of ``tests/data/hexa.urdf`` (legs
-horizontal at its zero pose) and the crab, each in its statically stable gait (the wave)
-and its dynamic one (the tripod: the trot on four legs), with the body layer, from the
-scenario's defaults only (the robot, the gait, the speed): a second of standing and the
-first steps keep the body level and the feet carry the submerged weight; the six-legged
-robots keep every envelope, the quadrupeds through their standing second at least. The
-30 s matrix judged on the walk's targets (``-m slow``) is expected to fail on the
-quadrupeds (docs/body-layer.md, "What still fails"): strict xfail, so a fix that makes one
-walk is noticed.
+horizontal at its zero pose) and the crab, each in its statically stable gait (the wave: a
+crawl on four legs) and its dynamic one (the tripod: the trot on four legs), with the body
+layer, from the scenario's defaults otherwise (the derived standing, plant steps, sway,
+period and gains): a second of standing and the first steps keep the body level and the
+feet carry the submerged weight; every robot keeps every envelope there but the trotting
+quadrupeds, which reach their first steps. The 30 s matrix judged on the walk's targets
+(``-m slow``): the walks docs/robots.md records as failing (the trots; a1 and hyq crawling
+in seawater) are strict xfails, so a fix that makes one walk is noticed.
 """
 
 from __future__ import annotations
@@ -28,6 +28,10 @@ GAITS = ["wave", "tripod"]
 #: Robots whose collision geometry displaces more water than their mass: they float in
 #: seawater (docs/body-layer.md), so they walk in air here.
 FLOATING = {"solo12", "anymal", "anymal_c"}
+#: The 30 s walks that miss a target (docs/robots.md, "Every robot walks"): no quadruped
+#: trots (the body falls about its diagonal of support within 2-4 s), and a1 and hyq do
+#: not crawl in seawater (a1 tips at 5.6 s, hyq drifts beyond its limit).
+FAILING = {(robot, "tripod") for robot in QUADRUPEDS} | {("a1", "wave"), ("hyq", "wave")}
 
 
 def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
@@ -36,8 +40,7 @@ def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
                              speed=speed, duration=duration,
                              density=0.0 if robot in FLOATING else 1025.0,
                              direction_deg=0.0 if robot in QUADRUPEDS else 90.0,
-                             body=BodySpec(controller="qp", sway=0.5 if gait == "wave"
-                                           else 0.0))
+                             body=BodySpec(controller="qp"))
 
 
 @pytest.mark.parametrize("gait", GAITS)
@@ -45,7 +48,7 @@ def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
 def test_a_short_walk(robot, gait):
     outcome = run_robot_walk(_scenario(robot, gait, 1.3), clearance_every=0)
     run, m = outcome.run, outcome.metrics
-    if robot in QUADRUPEDS:  # they stand, load their feet and step; some then lose one
+    if robot in QUADRUPEDS and gait == "tripod":  # they stand, load their feet and step
         assert run.stop in ("end", "envelope") and run.ended_at >= 1.0, run.events[-1:]
     else:
         assert run.stop == "end" and run.kept, run.events[-1:]
@@ -67,8 +70,8 @@ def test_the_30_s_matrix(robot, gait, request):
     # The suite runs `slow` tests by default; this matrix (16 walks of 30 s) only with -m slow.
     if "slow" not in (request.config.getoption("markexpr") or ""):
         pytest.skip("the 30 s matrix of robots and gaits runs with -m slow")
-    if robot in QUADRUPEDS:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="quadrupeds lose an "
-                                              "envelope within seconds (docs/body-layer.md)"))
+    if (Path(robot).stem, gait) in FAILING:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="docs/robots.md: this "
+                                              "walk misses a target"))
     outcome = run_robot_walk(_scenario(robot, gait, 30.0), clearance_every=0)
     assert outcome.success, outcome.reasons
