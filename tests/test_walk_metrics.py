@@ -313,3 +313,24 @@ def test_actuator_metrics_closed_forms(crab):
         actuator_metrics(crab, tau[:, :3], dt)
     with pytest.raises(ParameterError, match="control_dt"):
         actuator_metrics(crab, tau, 0.0)
+
+
+def test_a_planned_sway_is_not_drift_and_a_departure_from_it_is(crab):
+    t = _t()
+    command = _command(0.0, 0.05, t)  # a crawl along +x
+    sway = 0.12 * np.sin(2 * np.pi * t / 2.0)  # the plan sways the body 12 cm sideways
+    planned = _q(crab, np.column_stack([0.05 * t, sway]))
+    plan = np.column_stack([planned[:, :3], planned[:, 3:7]])
+    # the body follows its swaying plan exactly: no drift, the whole distance
+    m = walk_metrics(robot=crab, t=t, q=planned, commanded=command, body_plan=plan)
+    assert m.lateral_drift_max == pytest.approx(0.0, abs=1e-12)
+    assert m.position_drift_max == pytest.approx(0.0, abs=1e-12)
+    assert m.distance_ratio == pytest.approx(1.0)
+    # judged against the command alone the sway would have been 12 cm of drift
+    alone = walk_metrics(robot=crab, t=t, q=planned, commanded=command)
+    assert alone.lateral_drift_max == pytest.approx(0.12, rel=1e-3)
+    # a body 4 cm beside its swaying plan drifts 4 cm
+    off = planned.copy()
+    off[:, 1] += 0.04 * t / T
+    m = walk_metrics(robot=crab, t=t, q=off, commanded=command, body_plan=plan)
+    assert m.lateral_drift == pytest.approx(0.04) and m.lateral_drift_max == pytest.approx(0.04)

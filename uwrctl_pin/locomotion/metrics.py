@@ -89,7 +89,8 @@ class WalkMetrics:
         mean_speed: Net horizontal displacement of the body over the duration [m/s].
         lateral_drift: Body position error perpendicular to the command at the end [m],
             positive to the left of the command (``c x e`` with e the position minus the
-            commanded position).
+            planned position: the command plus the plan's own offsets from it, a crawl's
+            sway, when ``body_plan`` is given; the drifts below likewise).
         lateral_drift_max: Its largest magnitude over the run [m].
         position_drift: Horizontal distance between the body and its commanded position at
             the end [m] (defined for a command in place too).
@@ -338,6 +339,12 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
     if command is not None:
         c = command[:, :2] - command[0, :2]
         e = moved - c
+        if plan is not None:
+            # The drift is the body's error from its planned path: the command plus what
+            # the plan adds to it on purpose (a crawl's sway: hyq's planned 12.8 cm to
+            # the side was counted as drift). Without sway the offset is exactly zero
+            # (the same arithmetic: BodyPath.planar).
+            e = e - ((plan[:, :2] - plan[0, :2]) - c)
         length = float(np.linalg.norm(c[-1]))
         out["commanded_distance"] = length
         out["position_drift"] = float(np.linalg.norm(e[-1]))
