@@ -7,8 +7,8 @@ layer, from the scenario's defaults otherwise (the derived standing, plant steps
 period and gains): a second of standing and the first steps keep the body level and the
 feet carry the submerged weight; every robot keeps every envelope there but the trotting
 quadrupeds, which reach their first steps. The 30 s matrix judged on the walk's targets
-(``-m slow``): the walks docs/robots.md records as failing (the trots; a1 and hyq crawling
-in seawater) are strict xfails, so a fix that makes one walk is noticed.
+(``-m slow``): the walks docs/robots.md records as failing (the trots; a1 crawling in
+seawater) are strict xfails, so a fix that makes one walk is noticed.
 """
 
 from __future__ import annotations
@@ -29,9 +29,9 @@ GAITS = ["wave", "tripod"]
 #: seawater (docs/body-layer.md), so they walk in air here.
 FLOATING = {"solo12", "anymal", "anymal_c"}
 #: The 30 s walks that miss a target (docs/robots.md, "Every robot walks"): no quadruped
-#: trots (the body falls about its diagonal of support within 2-4 s), and a1 and hyq do
-#: not crawl in seawater (a1 tips at 5.6 s, hyq drifts beyond its limit).
-FAILING = {(robot, "tripod") for robot in QUADRUPEDS} | {("a1", "wave"), ("hyq", "wave")}
+#: trots (the body falls about its diagonal of support within 2.5-5 s), and a1 does not
+#: crawl in seawater (it tips at 6.5 s with the nonsingular law).
+FAILING = {(robot, "tripod") for robot in QUADRUPEDS} | {("a1", "wave")}
 
 
 def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
