@@ -69,7 +69,8 @@ def test_a_near_zero_command_is_not_judged_as_a_share():
     ("duration = 1.5\ndt = 2.0\n", "dt is not shorter than the duration"),
     ("duration = 1e-6\n", "duration = 1e-06 s at dt = 0.001 s"),
     ("duration = 0.005\n", "the run holds 5 ticks"),
-    ("duration = 1.2\ndt = 0.03\n", "RK4 step of 0.03 s, beyond the 0.023 s"),
+    # a step count given that cannot hold the contact (derived, it would be 7 steps)
+    ("duration = 1.2\ndt = 0.03\nsubsteps = 1\n", "RK4 step of 0.03 s, beyond the 0.023 s"),
 ])
 def test_a_dt_no_run_can_hold_or_integrate_is_refused_up_front(cli, tmp_path, toml, needle):
     """dt = 2 s on a 1.5 s walk ran one tick, 5,546 km away, judged "end", kept."""

@@ -482,7 +482,11 @@ def test_the_friction_is_a_named_option_and_a_too_long_step_is_refused():
     with pytest.raises(ScenarioError, match="contact.friction' must be one of"):
         parse_contact({"friction": 3}, "<t>")
     with pytest.raises(ScenarioError, match=r"RK4 step of 0.008 s, beyond the 0.00502 s"):
-        run_robot_walk(walk.replace(dt=0.008, duration=0.1, grid=0.04))
+        run_robot_walk(walk.replace(dt=0.008, duration=0.1, grid=0.04, substeps=1))
+    # not given, the steps are derived from the contact's modes: the same tick, integrable
+    derived = run_robot_walk(walk.replace(dt=0.008, duration=0.1, grid=0.04),
+                             clearance_every=0)
+    assert derived.scenario.substeps >= 2 and derived.run.stop != "diverged"
     # the regularised law has no such mode: the step is the normal contact's to take
     assert run_robot_walk(walk.replace(dt=0.008, duration=0.1, grid=0.04,
                                        friction="regularised"),

@@ -680,7 +680,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     # The work (ticks x substeps x joints) and memory (log, legs' models) estimated before
     # any leg model, plan or compiled loop is built (limits.py); the plan's nodes x legs
     # in plan_walk, before its first IK solve.
-    check_robot_run(scenario.duration / scenario.dt, scenario.substeps, len(robot.legs),
+    check_robot_run(scenario.duration / scenario.dt, scenario.substeps or 1, len(robot.legs),
                     len(robot.joint_names), robot.nq, robot.nv, scenario.log_every,
                     ScenarioError, f"{scenario.name}: ")
     check_faults_on(scenario, robot)
@@ -868,7 +868,8 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
     peak = plan.body.sway.peak_acceleration()
     if not (limit > 0 and peak > limit):
         return plan, sway
-    slower = dataclasses.replace(gait, period=plan.gait.period * math.sqrt(peak / limit))
+    period = float(plan.gait.period or 0.0)  # resolved by plan_walk: always set
+    slower = dataclasses.replace(gait, period=period * math.sqrt(peak / limit))
     return (plan_walk(robot, slower, command, terrain, scenario.duration, sway=sway,
                       **kwargs), sway)
 
@@ -937,7 +938,7 @@ def _check_stable_step(scenario: RobotWalkScenario, load: float, g: float,
 
 def _refuse_unstable_step(scenario: RobotWalkScenario, rate: float, mode: str) -> None:
     """The one refusal of an RK4 step beyond ``RK4_STABILITY / rate`` (``mode`` says why)."""
-    h = scenario.dt / scenario.substeps
+    h = scenario.dt / (scenario.substeps or 1)
     if rate * h > RK4_STABILITY:
         raise ScenarioError(
             f"{scenario.name}: dt = {scenario.dt:.4g} s with substeps = {scenario.substeps} "
