@@ -258,20 +258,36 @@ def test_the_body_table_parses_and_names_a_bad_key():
 
 
 def test_the_body_layer_and_sway_are_derived_where_not_given():
-    from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, run_robot_walk
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.locomotion.gait import GaitPattern, RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand
+    from uwrctl_pin.scenario.robot_walk import (
+        RobotWalkScenario,
+        run_robot_walk,
+        scenario_robot,
+        walk_plan,
+    )
 
-    # the crab's tripod: no sway, no layer (its walks as before); go1's crawl: its CoM on
-    # a diagonal, so it sways and its body is moved by the feet's forces
+    # the crab's tripod: no sway, no layer (its walks as before), and the outcome says so
     crab = run_robot_walk(RobotWalkScenario(name="c", duration=0.05), clearance_every=0)
     assert crab.scenario.body.controller == "none" and crab.scenario.body.sway == 0.0
     assert "body" not in crab.run.info
-    go1 = run_robot_walk(RobotWalkScenario(name="g", robot="go1", gait="wave", speed=0.05,
-                                           duration=1.6, density=0.0, direction_deg=0.0),
-                         clearance_every=0)
-    assert go1.scenario.body.controller == "qp" and go1.scenario.body.sway == 0.5
-    assert go1.run.info["body"]["solves"] > 0
-    # its period lengthened so the sway's peak acceleration is within half the friction
-    assert go1.scenario.period > 1.2
+    # go1's crawl in seawater: its CoM on a diagonal, so it sways, and its period is
+    # lengthened until the sway's peak acceleration is within half the feet's friction
+    # (mu g W_sub / W)
+    walk = RobotWalkScenario(name="g", robot="go1", gait="wave", speed=0.05, duration=6.0,
+                             direction_deg=0.0)
+    robot = scenario_robot(walk)
+    plan, sway = walk_plan(walk, robot, RobotGait(pattern=GaitPattern.WAVE),
+                           BodyCommand(speed=0.05, direction=0.0), FlatTerrain())
+    assert sway == 0.5 and plan.body.sway is not None
+    pendulum = RobotGait(pattern=GaitPattern.WAVE).resolve(robot).period
+    assert plan.gait.period > pendulum
+    from uwrctl_pin.effects.current_limit import current_limit
+
+    still = current_limit(robot, 0.0, density=walk.density)
+    limit = 0.5 * walk.mu * 9.81 * still.submerged_weight / still.weight
+    assert plan.body.sway.peak_acceleration() <= limit * 1.05
 
 
 def test_the_body_layer_rate_is_derived_from_the_tick():

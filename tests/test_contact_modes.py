@@ -77,12 +77,10 @@ def test_the_rule_keeps_the_crab_in_one_step_and_gives_go1_in_air_two():
     assert RK4_ACCURACY < RK4_STABILITY
 
 
-def test_a_walk_takes_the_derived_substeps_and_a_given_one_wins():
+def test_a_walk_takes_the_derived_substeps():
+    # (a given count wins: test_stiction's refusal of substeps = 1 at dt = 8 ms)
     short = RobotWalkScenario(name="go1-air", robot="go1", gait="wave", speed=0.05,
                               duration=0.05, density=0.0, direction_deg=0.0)
     derived = run_robot_walk(short, clearance_every=0)
     assert derived.scenario.substeps == 2
     assert derived.run.info["plant"]["substeps"] == 2  # the plant that ran
-    given = run_robot_walk(short.replace(substeps=3), clearance_every=0)
-    assert given.scenario.substeps == 3
-    assert given.run.info["plant"]["substeps"] == 3
