@@ -59,10 +59,11 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--body", choices=("none", "qp"),
                         help="the body layer (docs/body-layer.md): none (the plan's stance "
                         "torques) or qp (a body PD's wrench by the contact-force QP, solved "
-                        "at 50 Hz)")
+                        "at 50 Hz); default: qp where the walk sways, else none")
     parser.add_argument("--sway", type=float, metavar="SHARE",
                         help="the CoM's margin in each swing's support polygon, a share "
-                        "of its inradius in [0, 1] (wave gaits; default 0: no sway)")
+                        "of its inradius in [0, 1] (wave gaits; default derived: 0.5 where "
+                        "a swing's static margin is too small, as on four legs, else 0)")
     parser.add_argument("--out", metavar="DIR", help="the walk's folder (default "
                         "results/<scenario>-<controller>)")
     parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
