@@ -35,11 +35,11 @@ from typing import Any
 
 import numpy as np
 
-from ..control.estimators import lipschitz_bound
 from ..exceptions import ParameterError, ScenarioError
 from ..sim.imu import IMU_KEYS, ImuModel
 from .sections.hardware import (
     SENSOR_KEYS,
+    leg_lipschitz,
     parse_actuators,
     parse_estimator,
     parse_sensors,
@@ -114,18 +114,10 @@ def hardware_parts(sensors: Mapping[str, Any] | None, estimator: Mapping[str, An
         if spec.kind == "levant" and dict(spec.options).get("lipschitz", "leg") == "leg":
             model = None if drives is None else drives.model
             bound = np.zeros(len(robot.joint_names))
-            for name in robot.legs:
-                leg = robot.leg(name)
-                rate = None if model is None else model.torque_rate(leg.effort_limit)
-                if rate is None:
-                    raise ScenarioError(
-                        f"{source}: [estimator] lipschitz = \"leg\" bounds the joints' jerk "
-                        f"by the torque rate of the drives: it needs an [actuators] section "
-                        f"with rate_limit, or bandwidth_hz with saturate = true and finite "
-                        f"effort limits; or give estimator.lipschitz [rad/s^3]")
-                bound[robot.robot_leg(name).joint_slice] = lipschitz_bound(leg, rate)
-            options = dict(spec.options) | {"lipschitz": tuple(float(x) for x in bound)}
-            spec = parse_estimator({"kind": "levant", "lipschitz": list(options["lipschitz"])},
+            for name in robot.legs:  # each leg's bound, the one rule (sections.hardware)
+                bound[robot.robot_leg(name).joint_slice] = leg_lipschitz(
+                    robot.leg(name), model, source)
+            spec = parse_estimator({"kind": "levant", "lipschitz": [float(x) for x in bound]},
                                    source)
         parts["estimator"] = spec.build(None)  # type: ignore[arg-type]
     return parts

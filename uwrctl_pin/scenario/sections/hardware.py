@@ -50,7 +50,7 @@ from ...sim.actuators import ActuatorModel
 from ..tables import check_keys
 from ..world import WorldSpec
 
-__all__ = ["SensorsSpec", "EstimatorSpec", "ActuatorsSpec", "parse_sensors",
+__all__ = ["SensorsSpec", "EstimatorSpec", "ActuatorsSpec", "leg_lipschitz", "parse_sensors",
            "parse_estimator", "parse_actuators", "SENSOR_KEYS", "ESTIMATOR_KEYS",
            "ACTUATOR_KEYS"]
 
@@ -145,14 +145,7 @@ class EstimatorSpec(WorldSpec):
         options = dict(self.options)
         if self.kind == "levant" and options.get("lipschitz", "leg") == "leg":
             drives = self.actuators.model if self.actuators is not None else None
-            rate = None if drives is None else drives.torque_rate(leg.effort_limit)
-            if rate is None:
-                raise ScenarioError(
-                    f"{self.source}: [estimator] lipschitz = \"leg\" bounds the joints' jerk "
-                    f"by the torque rate of the drives: it needs an [actuators] section with "
-                    f"rate_limit, or bandwidth_hz with saturate = true and finite effort "
-                    f"limits; or give estimator.lipschitz [rad/s^3]")
-            options["lipschitz"] = lipschitz_bound(leg, rate)
+            options["lipschitz"] = leg_lipschitz(leg, drives, self.source)
         return _built("estimator", self.source, lambda: ESTIMATORS[self.kind](**options))
 
     def hardware(self, leg: Leg) -> dict[str, Any]:
@@ -204,6 +197,23 @@ def parse_actuators(table: dict[str, Any], source: str) -> ActuatorsSpec:
         values["saturate"] = table["saturate"]
     return ActuatorsSpec(model=_built("actuators", source, lambda: ActuatorModel(**values)),
                          source=source)
+
+
+def leg_lipschitz(leg: Leg, drives: Any, source: str) -> Any:
+    """Levant's ``lipschitz = "leg"``: the leg's jerk bound from its drives' torque rate.
+
+    :func:`~uwrctl_pin.control.estimators.lipschitz_bound` of the rate ``drives`` (an
+    ``ActuatorModel`` or None) gives at the leg's effort limits; a ScenarioError naming
+    what to add when they give none.
+    """
+    rate = None if drives is None else drives.torque_rate(leg.effort_limit)
+    if rate is None:
+        raise ScenarioError(
+            f"{source}: [estimator] lipschitz = \"leg\" bounds the joints' jerk by the "
+            f"torque rate of the drives: it needs an [actuators] section with rate_limit, "
+            f"or bandwidth_hz with saturate = true and finite effort limits; or give "
+            f"estimator.lipschitz [rad/s^3]")
+    return lipschitz_bound(leg, rate)
 
 
 def parse_estimator(table: dict[str, Any], source: str) -> EstimatorSpec:
