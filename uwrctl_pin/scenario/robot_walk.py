@@ -674,9 +674,16 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                                      damping_ratio=scenario.damping_ratio,
                                      gravity=max(g, 1e-9),
                                      friction=Friction(scenario.friction))
+    # The weight less buoyancy, computed once for the rules that read it (the plant's steps,
+    # a crawl's period).
+    submerged = None
+    if scenario.density > 0 and (scenario.substeps is None or scenario.period is None):
+        from ..effects.current_limit import current_limit
+
+        submerged = current_limit(robot, 0.0, density=scenario.density).submerged_weight
     if scenario.substeps is None:  # derived from the robot, before the work is bounded
-        scenario = scenario.replace(substeps=plant_substeps(robot, contact, scenario.dt,
-                                                            density=scenario.density))
+        scenario = scenario.replace(substeps=plant_substeps(
+            robot, contact, scenario.dt, density=scenario.density, submerged_weight=submerged))
     # The work (ticks x substeps x joints) and memory (log, legs' models) estimated before
     # any leg model, plan or compiled loop is built (limits.py); the plan's nodes x legs
     # in plan_walk, before its first IK solve.
@@ -700,7 +707,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     command = BodyCommand(speed=scenario.speed, direction=math.radians(scenario.direction_deg),
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
     plan, sway = walk_plan(scenario, robot, gait, command, terrain,
-                           plant.buoyancy if water is not None else None)
+                           plant.buoyancy if water is not None else None,
+                           submerged_weight=submerged)
     # What was derived is what the outcome's scenario says was run: a walk that sways
     # moves its body by the feet's forces, the body layer (walk_plan's rules).
     layer = scenario.body.controller or str(BodyLayer.QP if sway > 0 else BodyLayer.NONE)
@@ -819,7 +827,8 @@ SWAY_FRICTION_SHARE = 0.5
 
 
 def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
-              command: BodyCommand, terrain: Any, buoyancy: Any = None) -> tuple[Any, float]:
+              command: BodyCommand, terrain: Any, buoyancy: Any = None,
+              submerged_weight: float | None = None) -> tuple[Any, float]:
     """(plan, sway share): the walk's plan, its sway and a swaying crawl's period derived.
 
     * **Sway** (``[body] sway`` not given): :data:`DEFAULT_SWAY` when the gait lifts one
@@ -858,12 +867,15 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
     if sway <= 0.0 or scenario.period is not None or plan.body.sway is None:
         return plan, sway
     g = float(np.linalg.norm(robot.gravity))
+    weight = robot.total_mass * g
     share = 1.0
     if scenario.density > 0:
-        from ..effects.current_limit import current_limit
+        if submerged_weight is None:
+            from ..effects.current_limit import current_limit
 
-        still = current_limit(robot, 0.0, density=scenario.density)
-        share = still.submerged_weight / still.weight
+            submerged_weight = current_limit(robot, 0.0,
+                                             density=scenario.density).submerged_weight
+        share = submerged_weight / weight if weight > 0 else 0.0
     limit = SWAY_FRICTION_SHARE * scenario.mu * g * share
     peak = plan.body.sway.peak_acceleration()
     if not (limit > 0 and peak > limit):
@@ -874,7 +886,8 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
                       **kwargs), sway)
 
 
-def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0) -> int:
+def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0,
+                   submerged_weight: float | None = None) -> int:
     """RK4 steps per control tick for a robot's plant, from its contact's modes.
 
     The modes s are :func:`~uwrctl_pin.effects.contact.contact_modes` of the standing robot
@@ -906,7 +919,9 @@ def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0) 
     q = robot.standing_configuration()
     resolved = contact.for_foot(foot_effective_mass(model, ids, offsets, q))
     weight = robot.total_mass * norm
-    if density > 0:
+    if submerged_weight is not None:
+        weight = submerged_weight
+    elif density > 0:
         weight = current_limit(robot, 0.0, density=density).submerged_weight
     if not weight > 0:
         return 1  # it floats: no load on the contact
