@@ -12,9 +12,11 @@ from uwrctl_pin.locomotion.gait import (
     GaitPattern,
     GaitSchedule,
     RobotGait,
+    least_stance,
     leg_sides,
     neighbour_pairs,
     phase_offsets,
+    standing_height,
     support_margin,
 )
 from uwrctl_pin.robot import Robot, crab_robot, example_robot
@@ -105,6 +107,44 @@ def test_defaults_derive_from_the_standing_posture(crab):
     assert RobotGait(GaitPattern.RIPPLE).resolve(crab).duty == pytest.approx(2 / 3)
     given = RobotGait(period=2.0, duty=0.7, step_height=0.01).resolve(crab)
     assert (given.period, given.duty, given.step_height) == (2.0, 0.7, 0.01)
+
+
+def test_least_stance_counts_the_feet_down_at_every_phase():
+    # a trot: the diagonals half a period apart; two feet stand while a pair swings, and
+    # a duty of 0.5 or less leaves none for an instant (the swings meet or overlap)
+    trot = {"a": 0.0, "b": 0.5, "c": 0.5, "d": 0.0}
+    assert least_stance(trot, 0.6) == 2 and least_stance(trot, 0.4) == 0
+    crawl = {"a": 0.0, "b": 0.25, "c": 0.5, "d": 0.75}
+    assert least_stance(crawl, 0.75) == 3 and least_stance(crawl, 0.7) == 2
+    tripod = {k: 0.5 * (k % 2) for k in range(6)}
+    assert least_stance(tripod, 0.6) == 3 and least_stance(tripod, 0.4) == 0
+    # offsets beyond a period wrap: a swing from 0.9 over 0.3 of a period ends at 0.2
+    assert least_stance({"a": 0.9, "b": 0.1}, 0.7) == 0
+    assert least_stance({"a": 0.9, "b": 0.3}, 0.7) == 1
+
+
+def test_a_dynamic_gait_swings_within_its_pendulum_time(solo, crab):
+    # the trot on four legs: no support polygon while a pair swings, so its swing lasts
+    # DYNAMIC_SWING tau (tau = sqrt(h / g)) and its step is 0.1 h (gait's docstring)
+    from uwrctl_pin.locomotion.gait import DYNAMIC_STEP_HEIGHT_FRACTION, DYNAMIC_SWING
+
+    trot = RobotGait(GaitPattern.TRIPOD).resolve(solo)
+    h = standing_height(solo)
+    tau = math.sqrt(h / 9.81)
+    assert trot.duty == 0.6 and least_stance(trot.offsets, trot.duty) == 2
+    assert (1 - trot.duty) * trot.period == pytest.approx(DYNAMIC_SWING * tau, rel=1e-12)
+    assert trot.step_height == pytest.approx(DYNAMIC_STEP_HEIGHT_FRACTION * h, rel=1e-12)
+    # the crawl on the same robot and the tripod on six legs stand on three feet or more:
+    # the pendulum period and a quarter of h, as before
+    crawl = RobotGait(GaitPattern.WAVE).resolve(solo)
+    assert crawl.period == pytest.approx(2 * math.pi * tau, rel=1e-12)
+    assert crawl.step_height == pytest.approx(0.25 * h, rel=1e-12)
+    six = RobotGait(GaitPattern.TRIPOD).resolve(crab)
+    assert least_stance(six.offsets, six.duty) == 3
+    assert six.period == pytest.approx(2 * math.pi * math.sqrt(standing_height(crab) / 9.81))
+    # a given period or step height is kept on a dynamic gait too
+    given = RobotGait(GaitPattern.TRIPOD, period=0.5, step_height=0.02).resolve(solo)
+    assert (given.period, given.step_height) == (0.5, 0.02)
 
 
 @pytest.mark.parametrize("kwargs", [

@@ -5,10 +5,9 @@ horizontal at its zero pose) and the crab, each in its statically stable gait (t
 crawl on four legs) and its dynamic one (the tripod: the trot on four legs), with the body
 layer, from the scenario's defaults otherwise (the derived standing, plant steps, sway,
 period and gains): a second of standing and the first steps keep the body level and the
-feet carry the submerged weight; every robot keeps every envelope there but the trotting
-quadrupeds, which reach their first steps. The 30 s matrix judged on the walk's targets
-(``-m slow``): the walks docs/robots.md records as failing (the trots; a1 crawling in
-seawater) are strict xfails, so a fix that makes one walk is noticed.
+feet carry the submerged weight; every robot keeps every envelope there. The 30 s matrix
+judged on the walk's targets (``-m slow``): the walk docs/robots.md records as failing (a1
+crawling in seawater) is a strict xfail, so a fix that makes it walk is noticed.
 """
 
 from __future__ import annotations
@@ -28,10 +27,9 @@ GAITS = ["wave", "tripod"]
 #: Robots whose collision geometry displaces more water than their mass: they float in
 #: seawater (docs/body-layer.md), so they walk in air here.
 FLOATING = {"solo12", "anymal", "anymal_c"}
-#: The 30 s walks that miss a target (docs/robots.md, "Every robot walks"): no quadruped
-#: trots (the body falls about its diagonal of support within 2.5-5 s), and a1 does not
+#: The 30 s walks that miss a target (docs/robots.md, "Every robot walks"): a1 does not
 #: crawl in seawater (it tips at 6.5 s with the nonsingular law).
-FAILING = {(robot, "tripod") for robot in QUADRUPEDS} | {("a1", "wave")}
+FAILING = {("a1", "wave")}
 
 
 def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
@@ -48,10 +46,7 @@ def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
 def test_a_short_walk(robot, gait):
     outcome = run_robot_walk(_scenario(robot, gait, 1.3), clearance_every=0)
     run, m = outcome.run, outcome.metrics
-    if robot in QUADRUPEDS and gait == "tripod":  # they stand, load their feet and step
-        assert run.stop in ("end", "envelope") and run.ended_at >= 1.0, run.events[-1:]
-    else:
-        assert run.stop == "end" and run.kept, run.events[-1:]
+    assert run.stop == "end" and run.kept, run.events[-1:]
     assert m["max_roll_deg"] < 10.0 and m["max_pitch_deg"] < 10.0
     assert m["engine"] == "compiled" and m["body"]["solves"] > 0
     # the feet carry what the water does not: the submerged share of the weight (its

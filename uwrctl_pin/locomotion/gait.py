@@ -26,6 +26,18 @@ period ``T = 2 pi sqrt(h / |g|)`` (the pendulum period of the leg, about 1 s for
 h = 0.246 m; 1 s without gravity) and step height ``0.25 h`` (6 cm for the crab, twice the
 3 cm RMS of the rough seabed scenario).
 
+A **dynamic** gait (:func:`least_stance`: at some phase at most two feet stand, as in a
+quadruped's trot) has no support polygon while a pair swings: the body is an inverted
+pendulum about the line of its two stance feet, and an error grows as ``exp(t / tau)``,
+``tau = sqrt(h / |g|)``, until the other pair lands. Its defaults bound that growth: the
+swing lasts :data:`DYNAMIC_SWING` tau (``T = 0.64 tau / (1 - beta)``, 1.6 tau at the
+trot's duty 0.6: an error grows at most 1.9 times in a swing) and the step height is
+:data:`DYNAMIC_STEP_HEIGHT_FRACTION` h (a foot that rises and lands in 0.32 tau each way at
+0.25 h lands hard: anymal's knees saturate at 80 N m at its touchdowns). Measured on
+solo12, go1, a1 and anymal trotting at 0.1 m/s in air (docs/robots.md, "The trot"): at the
+pendulum period (0.83-1.17 s) every trot fell about its diagonal within 2.7-4.9 s; with
+these rules all of them trot 30 s with both PPTSMC laws.
+
 :func:`support_margin` is the static stability margin of a support polygon: the signed
 distance from a point (the centre of mass's projection) to the boundary of the convex hull
 of the stance feet, positive inside.
@@ -49,12 +61,19 @@ from ..walking.path import MAX_GAIT_PERIOD
 
 __all__ = ["GaitPattern", "RobotGait", "GaitSchedule", "leg_sides", "neighbour_pairs",
            "phase_offsets", "standing_height", "support_margin", "hull_edges",
-           "STEP_HEIGHT_FRACTION", "TRIPOD_DUTY", "RIPPLE_DUTY"]
+           "STEP_HEIGHT_FRACTION", "TRIPOD_DUTY", "RIPPLE_DUTY", "DYNAMIC_SWING",
+           "DYNAMIC_STEP_HEIGHT_FRACTION", "least_stance"]
 
 #: Step height as a fraction of the hips' height above the feet when standing.
 STEP_HEIGHT_FRACTION = 0.25
 #: Default duty factor of the tripod (and trot): 0.1 T of double support at each switch.
 TRIPOD_DUTY = 0.6
+#: A dynamic gait's swing time [in tau = sqrt(h / |g|)] (module docstring): measured
+#: window of the four trotting quadrupeds' 10 s walks at both laws 1.5-1.7 tau (a1's the
+#: narrowest: 1.40-1.72 tau; shorter swings land too hard, longer ones fall).
+DYNAMIC_SWING = 0.64
+#: A dynamic gait's step height as a fraction of h (module docstring).
+DYNAMIC_STEP_HEIGHT_FRACTION = 0.1
 #: Smallest default duty factor of the ripple.
 RIPPLE_DUTY = 2.0 / 3.0
 #: Event times closer than this [s] are one instant (a touchdown and the next liftoff of a
@@ -156,11 +175,12 @@ class RobotGait:
         pattern: A named pattern; ignored when ``offsets`` are given (the resolved gait
             then has pattern None).
         offsets: Leg -> liftoff phase in [0, 1) (overrides the pattern); every leg named.
-        period: T [s]; None = ``2 pi sqrt(h / |g|)`` (module docstring).
+        period: T [s]; None = ``2 pi sqrt(h / |g|)``, or a dynamic gait's
+            ``DYNAMIC_SWING tau / (1 - beta)`` (module docstring).
         duty: beta in (0, 1); None = the pattern's default (module docstring; explicit
             offsets: ``max(0.6, 1 - 1/k)`` with k distinct offsets).
         step_height: Swing apex above the highest terrain under the swing [m]; None =
-            0.25 h.
+            0.25 h (a dynamic gait's 0.1 h).
 
     Raises:
         GaitError: An unknown pattern, neither pattern nor offsets, an offset outside
@@ -235,10 +255,16 @@ class RobotGait:
         duty = self.duty if self.duty is not None else _default_duty(robot, pattern, offsets)
         h = standing_height(robot, q_standing)
         g = float(np.linalg.norm(robot.gravity))
-        period = self.period if self.period is not None else (
-            2.0 * math.pi * math.sqrt(h / g) if g > 0 and h > 0 else 1.0)
+        tau = math.sqrt(h / g) if g > 0 and h > 0 else None
+        dynamic = least_stance(offsets, duty) <= 2
+        if self.period is not None:
+            period = self.period
+        elif tau is None:
+            period = 1.0
+        else:
+            period = DYNAMIC_SWING * tau / (1.0 - duty) if dynamic else 2.0 * math.pi * tau
         height = self.step_height if self.step_height is not None \
-            else STEP_HEIGHT_FRACTION * h
+            else (DYNAMIC_STEP_HEIGHT_FRACTION if dynamic else STEP_HEIGHT_FRACTION) * h
         return replace(self, pattern=pattern, offsets=offsets, period=period, duty=duty,
                        step_height=height)
 
@@ -247,6 +273,26 @@ class RobotGait:
         return {"pattern": None if self.pattern is None else str(self.pattern),
                 "offsets": None if self.offsets is None else dict(self.offsets),
                 "period": self.period, "duty": self.duty, "step_height": self.step_height}
+
+
+def least_stance(offsets: Mapping[str, float], duty: float) -> int:
+    """The fewest feet standing at any phase of a gait (offsets phi_i, duty beta).
+
+    Leg i swings over the phases ``[phi_i, phi_i + 1 - beta)`` (mod 1). Counted between
+    every two successive liftoff and touchdown phases (the count is constant there); a
+    gait whose least is two or fewer is dynamic (module docstring).
+    """
+    swing = 1.0 - float(duty)
+    starts = [float(p) % 1.0 for p in offsets.values()]
+    cuts = sorted({0.0, 1.0, *starts, *((p + swing) % 1.0 for p in starts)})
+    least = len(starts)
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if b - a <= _SNAP:
+            continue
+        mid = 0.5 * (a + b)
+        swinging = sum(1 for p in starts if (mid - p) % 1.0 < swing)
+        least = min(least, len(starts) - swinging)
+    return least
 
 
 def _default_duty(robot: Robot, pattern: GaitPattern | None,

@@ -53,7 +53,7 @@ from ..limits import (
 )
 from ..locomotion.body_control import BodyLayer
 from ..locomotion.clearance import LegClearance
-from ..locomotion.gait import GaitPattern, RobotGait
+from ..locomotion.gait import GaitPattern, RobotGait, least_stance
 from ..locomotion.landing import LandingCorrection
 from ..locomotion.loop import (
     Feedforward,
@@ -709,10 +709,14 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                            plant.buoyancy if water is not None else None,
                            submerged_weight=submerged)
-    # What was derived is what the outcome's scenario says was run: a walk that sways
-    # moves its body by the feet's forces, the body layer (walk_plan's rules).
-    layer = scenario.body.controller or str(BodyLayer.QP if sway > 0 else BodyLayer.NONE)
-    scenario = scenario.replace(period=plan.gait.period, body=dataclasses.replace(
+    # What was derived is what the outcome's scenario says was run: a walk that sways, or
+    # a dynamic gait's (no support polygon while a pair swings), moves its body by the
+    # feet's forces, the body layer (walk_plan's rules).
+    dynamic = least_stance(plan.gait.offsets, plan.gait.duty) <= 2
+    layer = scenario.body.controller or str(
+        BodyLayer.QP if sway > 0 or dynamic else BodyLayer.NONE)
+    scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
+                                body=dataclasses.replace(
         scenario.body, sway=sway, controller=layer))
     check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
                    BodyLayer(layer) is not BodyLayer.NONE, scenario.name)
@@ -837,7 +841,9 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
       on four legs, whose CoM lies on a diagonal); else none (six legs keep five feet
       around it).
     * **Body layer** (``[body] controller`` not given, :func:`run_robot_walk`): ``qp``
-      where the walk sways (the body is moved by the feet's forces), else ``none``.
+      where the walk sways or its gait is dynamic (at most two feet stand at some phase,
+      :func:`~uwrctl_pin.locomotion.gait.least_stance`: the trot), since there the body is
+      moved by the feet's forces; else ``none``.
     * **Period of a swaying crawl** (``period`` not given): the sway moves the body a
       few centimetres between two swings' middles, a quarter period apart, and the feet
       must push it there: its peak acceleration a is held within
