@@ -9,6 +9,8 @@ compiled engine by name, and its effect (the QP's forces) reaches the plant's fe
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -273,8 +275,8 @@ def test_the_body_layer_and_sway_are_derived_where_not_given():
     assert crab.scenario.body.controller == "none" and crab.scenario.body.sway == 0.0
     assert "body" not in crab.run.info
     # go1's crawl in seawater: its CoM on a diagonal, so it sways, and its period is
-    # lengthened until the sway's peak acceleration is within half the feet's friction
-    # (mu g W_sub / W)
+    # lengthened until the sway's peak acceleration is within half of what the feet's
+    # friction gives the body and the water it moves (mu W_sub / (m + m_A))
     walk = RobotWalkScenario(name="g", robot="go1", gait="wave", speed=0.05, duration=6.0,
                              direction_deg=0.0)
     robot = scenario_robot(walk)
@@ -286,8 +288,20 @@ def test_the_body_layer_and_sway_are_derived_where_not_given():
     from uwrctl_pin.effects.current_limit import current_limit
 
     still = current_limit(robot, 0.0, density=walk.density)
-    limit = 0.5 * walk.mu * 9.81 * still.submerged_weight / still.weight
-    assert plan.body.sway.peak_acceleration() <= limit * 1.05
+    assert 5.0 < still.added_mass[1] < 6.0  # sideways, 41 % of go1's 13.1 kg
+    limit = 0.5 * walk.mu * still.submerged_weight / (robot.total_mass
+                                                     + max(still.added_mass[:2]))
+    assert plan.body.sway.peak_acceleration(until=walk.duration) <= limit * 1.02
+    # the sway's hold after the last swing comes to rest over a knot interval, not at
+    # twice the walk's peak (which lengthened a 30 s walk's period over an 8 s one's)
+    times = plan.body.sway.times
+    assert times[-1] - times[-2] >= 0.99 * (times[-2] - times[-3])
+    assert plan.body.sway.peak_acceleration() <= limit * 1.02
+    # the trot: no support polygon while a diagonal swings, so the body layer by default
+    trot = run_robot_walk(RobotWalkScenario(name="t", robot="go1", gait="tripod", speed=0.1,
+                                            duration=0.05, direction_deg=0.0),
+                          clearance_every=0)
+    assert trot.scenario.body.controller == "qp" and trot.scenario.body.sway == 0.0
 
 
 def test_the_body_layer_rate_is_derived_from_the_tick():

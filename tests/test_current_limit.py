@@ -73,6 +73,22 @@ def test_restoring_moment_is_the_submerged_weight_times_its_lever(crab, half):
     assert half.critical == half.critical_sliding < half.critical_tipping
 
 
+def test_the_added_mass_is_every_links_water_turned_to_the_world(crab, half):
+    # a body translating at v moves every link at v: the base's block of J^T M_A J is the
+    # sum of the links' translational added masses, each turned from its joint's axes
+    model, data = crab.model, crab.model.createData()
+    q = crab.standing_configuration()
+    pin.forwardKinematics(model, data, q)
+    records = hydrodynamics_from_geometry(model, crab.collision_model)
+    total = np.zeros((3, 3))
+    for r in records:
+        R = data.oMi[r.joint].rotation
+        total += 1025.0 * R @ r.added_mass[:3, :3] @ R.T
+    assert np.allclose(half.added_mass, np.diag(total), rtol=1e-9, atol=1e-9)
+    assert min(half.added_mass) > 0.0  # the carapace moves water along every axis
+    assert json.loads(json.dumps(half.as_dict()))["added_mass"] == list(half.added_mass)
+
+
 def test_on_a_slope_the_feet_hold_the_weight_along_it(crab):
     for angle in (10.0, 30.0):
         still = current_limit(crab, 0.0, terrain=parse_terrain(f"slope:angle={angle}"))

@@ -2,12 +2,14 @@
 
     python tools/robots.py                   # every row: docs/robots/matrix.{json,md}
     python tools/robots.py --only go1        # the rows of one robot
+    python tools/robots.py --gait tripod --again   # rerun the trots (and hexa's tripod)
     python tools/robots.py --table           # rewrite matrix.md from matrix.json
 
 Rows: the six example-robot-data quadrupeds crawling (``gait = "wave"``, 0.05 m/s) with
 both PPTSMC laws, in air and in seawater, on flat ground and on a 2 cm rough seabed
 (``rough:rms=0.02,length=0.3,seed=1``); solo12, go1, a1 and anymal trotting (``gait =
-"tripod"`` on four legs, 0.1 m/s) on flat ground; the hexapod of tests/data (its legs
+"tripod"`` on four legs, 0.1 m/s) on flat ground with both laws, in air and, where they do
+not float, in seawater; the hexapod of tests/data (its legs
 horizontal at zero) from its defaults only (robot, gait, speed, terrain). Each a
 ``RobotWalkScenario`` of 30 s along the body's +x (the hexapod: the default direction) with
 the body layer (``[body] controller = "qp"``) and every other value its default: the
@@ -53,8 +55,9 @@ def rows() -> list[dict]:
                                     density=density, terrain=terrain))
     for robot in TROT:
         for law in LAWS:
-            out.append(dict(robot=robot, gait="tripod", speed=0.1, law=law, density=0.0,
-                            terrain="flat"))
+            for density in (0.0, 1025.0):
+                out.append(dict(robot=robot, gait="tripod", speed=0.1, law=law,
+                                density=density, terrain="flat"))
     for gait in ("wave", "tripod"):
         for law in LAWS:
             out.append(dict(robot=HEXA, gait=gait, speed=0.1, law=law, density=1025.0,
@@ -150,6 +153,7 @@ def table(results: list[dict]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", help="one robot's rows (its name, or hexa)")
+    parser.add_argument("--gait", choices=["wave", "tripod"], help="one gait's rows")
     parser.add_argument("--again", action="store_true", help="rerun rows already measured")
     parser.add_argument("--table", action="store_true", help="only rewrite matrix.md")
     parser.add_argument("--out", type=Path, default=OUT)
@@ -161,7 +165,8 @@ def main() -> None:
         done = {key(r) for r in results}
         for row in rows():
             name = "hexa" if row["robot"] == HEXA else row["robot"]
-            if (args.only and name != args.only) or (key(row) in done and not args.again):
+            if (args.only and name != args.only) or (args.gait and row["gait"] != args.gait) \
+                    or (key(row) in done and not args.again):
                 continue
             result = json_ready(run(row))
             print(json.dumps(result), flush=True)

@@ -78,6 +78,8 @@ class CurrentLimit:
             (inf: not up to :data:`MAX_CURRENT`).
         critical: The smaller; ``limited_by``: which.
         mu: The friction coefficient used.
+        added_mass: The base's translational added mass along the world's x, y, z [kg]
+            (the water a body accelerating along each must move with it).
     """
 
     speed: float
@@ -98,6 +100,7 @@ class CurrentLimit:
     critical_tipping: float
     critical: float
     limited_by: LimitedBy
+    added_mass: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready (inf as None)."""
@@ -108,6 +111,7 @@ class CurrentLimit:
             out[key] = str(value) if isinstance(value, StrEnum) else value
         out["edge"] = list(self.edge)
         out["direction"] = list(self.direction)
+        out["added_mass"] = list(self.added_mass)
         return out
 
     def summary(self) -> str:
@@ -217,6 +221,16 @@ def current_limit(robot: Robot, speed: float, *, direction: Sequence[float] = (1
         return f, n + np.cross(base, f)
 
     f_still, n_still = water_wrench(0.0)  # buoyancy (the water at rest)
+    # The base's translational added mass (world axes): the water the body must push to
+    # accelerate; the free flyer's rows of the added inertia are in the base's frame.
+    effect = WaterEffect(Water(density=density), records=records[0])
+    effect.attach(robot)
+    wdata = model.createData()
+    pin.computeJointJacobians(model, wdata, q)
+    effect.generalized_force(0.0, q, np.zeros(model.nv), model, wdata)
+    added_inertia = effect.added_inertia(q, model, wdata)
+    added = np.zeros(3) if added_inertia is None else np.diag(
+        R @ np.asarray(added_inertia)[:3, :3] @ R.T).copy()
     weight_f = mass * gravity
     weight_n = np.cross(com, weight_f)
 
@@ -288,7 +302,8 @@ def current_limit(robot: Robot, speed: float, *, direction: Sequence[float] = (1
         friction=mu * max(here["pressing"], 0.0), tangential=here["tangential"],
         overturning_moment=here["overturning"], restoring_moment=here["restoring"],
         edge=here["edge"], critical_sliding=sliding, critical_tipping=tipping,
-        critical=crit, limited_by=limited)
+        critical=crit, limited_by=limited,
+        added_mass=(float(added[0]), float(added[1]), float(added[2])))
 
 
 def _number(name: str, value: object, low: float, strict: bool = False) -> float:

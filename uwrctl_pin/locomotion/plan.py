@@ -322,13 +322,22 @@ class Sway:
                                                               * c[:, 5]))) / h ** 2
         return o, do, ddo
 
-    def peak_acceleration(self) -> float:
-        """The largest |o''| [m/s^2] (sampled at 200 points per knot interval)."""
+    def peak_acceleration(self, until: float | None = None) -> float:
+        """The largest |o''| [m/s^2] (sampled at 200 points per knot interval) up to ``until``.
+
+        ``until``: the walk's end [s] (None: the last knot). The sway's last interval, the
+        hold after the last swing (:func:`plan_sway`), is short and turns the last rate
+        to rest; past the walk's end it never runs, so a walk's rules measure up to it.
+        """
         if self.coeffs is None:
             return 0.0
         t = np.concatenate([np.linspace(a, b, 200) for a, b in zip(self.times[:-1],
                                                                     self.times[1:],
                                                                     strict=True)])
+        if until is not None:
+            t = t[t <= until]
+            if t.size == 0:
+                return 0.0
         return float(np.max(np.linalg.norm(self.evaluate(t)[2], axis=1)))
 
 
@@ -432,8 +441,8 @@ def plan_sway(schedule: GaitSchedule, footholds: Mapping[str, Footholds], body: 
     support polygon (the standing feet: a triangle on four legs); the least motion that
     gives the margin, so the body sways a few cm, not from centroid to centroid. Between
     these knots a C2 quintic Hermite (:class:`Sway`). It starts from no shift half a
-    period before the first liftoff and holds the last shift from half a swing after the
-    last swing's middle.
+    period before the first liftoff and holds the last shift from a knot interval (at least
+    half a swing) after the last swing's middle.
 
     The unshifted CoM is the planned body position plus ``com_offset`` (the standing
     CoM in the body frame) turned by the planned yaw: the legs' motion moves the CoM a
@@ -465,8 +474,12 @@ def plan_sway(schedule: GaitSchedule, footholds: Mapping[str, Footholds], body: 
         if mid > times[-1] + 1e-9:
             times.append(mid)
             offsets.append(sway_target(feet, com, share) - com)
+    # The hold comes to rest over a knot interval, as the sway moves between swings: over
+    # the half swing it had, the last rate stopped at twice the peak acceleration of the
+    # rest of the walk (go1's crawl: 4.05 against 2.35 m/s^2, in its last 2 s).
     last = swings[-1]
-    times.append(times[-1] + 0.5 * (last[1] - last[0]) + 1e-6)
+    rest = max(0.5 * (last[1] - last[0]), times[-1] - times[-2] if len(times) > 1 else 0.0)
+    times.append(times[-1] + rest + 1e-6)
     offsets.append(offsets[-1])
     return Sway(np.array(times), np.array(offsets))
 

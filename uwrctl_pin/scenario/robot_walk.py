@@ -676,11 +676,12 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                                      friction=Friction(scenario.friction))
     # The weight less buoyancy, computed once for the rules that read it (the plant's steps,
     # a crawl's period).
-    submerged = None
+    submerged = still = None
     if scenario.density > 0 and (scenario.substeps is None or scenario.period is None):
         from ..effects.current_limit import current_limit
 
-        submerged = current_limit(robot, 0.0, density=scenario.density).submerged_weight
+        still = current_limit(robot, 0.0, density=scenario.density)
+        submerged = still.submerged_weight
     if scenario.substeps is None:  # derived from the robot, before the work is bounded
         scenario = scenario.replace(substeps=plant_substeps(
             robot, contact, scenario.dt, density=scenario.density, submerged_weight=submerged))
@@ -708,7 +709,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
     plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                            plant.buoyancy if water is not None else None,
-                           submerged_weight=submerged)
+                           still=still)
     # What was derived is what the outcome's scenario says was run: a walk that sways, or
     # a dynamic gait's (no support polygon while a pair swings), moves its body by the
     # feet's forces, the body layer (walk_plan's rules).
@@ -823,16 +824,20 @@ DEFAULT_SWAY = 0.5
 #: without sway (a crawl on four legs: under 1 cm on every example-robot-data quadruped,
 #: its CoM on a diagonal; 14-15 cm on the crab and the hexapod of tests/data).
 SWAY_MARGIN_SHARE = 0.1
-#: The share of the feet's friction a crawl's sway may spend accelerating the body
-#: (:func:`walk_plan`); the rest holds the stance legs' own forces and the swing's
-#: reaction. At the whole friction (1.0) go1's seawater crawl tipped at 4 s; at half it
+#: The share of the feet's friction a crawl's sway may spend accelerating the body and
+#: the water it moves (:func:`walk_plan`); the rest holds the stance legs' own forces and
+#: the swing's reaction. In air go1's crawl at its pendulum period spends 0.49 of it and
 #: walks 30 s (docs/robots.md).
 SWAY_FRICTION_SHARE = 0.5
+#: The crawl's period is rescaled until its sway's peak is within the limit to this
+#: share, at most this many times (:func:`walk_plan`).
+SWAY_PERIOD_TOLERANCE = 0.02
+SWAY_PERIOD_ITERATIONS = 8
 
 
 def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
               command: BodyCommand, terrain: Any, buoyancy: Any = None,
-              submerged_weight: float | None = None) -> tuple[Any, float]:
+              still: Any = None) -> tuple[Any, float]:
     """(plan, sway share): the walk's plan, its sway and a swaying crawl's period derived.
 
     * **Sway** (``[body] sway`` not given): :data:`DEFAULT_SWAY` when the gait lifts one
@@ -846,13 +851,19 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
       moved by the feet's forces; else ``none``.
     * **Period of a swaying crawl** (``period`` not given): the sway moves the body a
       few centimetres between two swings' middles, a quarter period apart, and the feet
-      must push it there: its peak acceleration a is held within
-      :data:`SWAY_FRICTION_SHARE` of the friction the feet have, ``mu g W_sub / W``
-      (W_sub the weight less buoyancy: in seawater go1 has 45 % of its weight to push
-      with). Beyond it the period is lengthened by ``sqrt(a / limit)`` (a ~ 1 / T^2 at a
-      given sway) and the walk planned again. go1's 30 s crawl at its pendulum period
-      (1.01 s) plans a = 4.05 m/s^2; the limit is 2.45 m/s^2 in air (T = 1.30 s) and
-      1.1 m/s^2 in seawater (T = 1.9 s).
+      must push it there: its peak acceleration a over the walk is held within
+      :data:`SWAY_FRICTION_SHARE` of what the feet's friction can give the body,
+      ``mu W_sub / (m + m_A)`` (W_sub the weight less buoyancy, m_A the base's larger
+      horizontal added mass, ``CurrentLimit.added_mass``; in air ``mu g``). In seawater
+      go1 presses with 45 % of its weight and pushes 141 % of its mass (5.3 kg of water
+      sideways). Beyond it the period is lengthened by ``sqrt(a / limit)`` (a ~ 1 / T^2
+      at a given sway) and the walk planned again, until the peak is within the limit
+      (:data:`SWAY_PERIOD_TOLERANCE`): a longer period moves the footholds, and with them
+      the sway's targets, so one rescaling can fall short. go1's crawl at its pendulum
+      period (1.01 s) plans a = 2.42 m/s^2, within the 2.45 m/s^2 of air; in seawater
+      the limit is 0.78 m/s^2 and T = 1.79 s. Without the added mass (0.5 mu g W_sub / W,
+      1.10 m/s^2, T = 1.51 s) go1's seawater crawl lost an envelope at 12.7 s and a1's
+      (T = 1.70 s) tipped at 6.5 s; with it both walk 30 s (docs/robots.md).
     """
     sway = scenario.body.sway
     kwargs = dict(grid=scenario.grid, settle=scenario.settle, dt=scenario.dt,
@@ -873,23 +884,32 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
     if sway <= 0.0 or scenario.period is not None or plan.body.sway is None:
         return plan, sway
     g = float(np.linalg.norm(robot.gravity))
-    weight = robot.total_mass * g
-    share = 1.0
+    mass = robot.total_mass
+    pressing, inertia = mass * g, mass
     if scenario.density > 0:
-        if submerged_weight is None:
+        if still is None:
             from ..effects.current_limit import current_limit
 
-            submerged_weight = current_limit(robot, 0.0,
-                                             density=scenario.density).submerged_weight
-        share = submerged_weight / weight if weight > 0 else 0.0
-    limit = SWAY_FRICTION_SHARE * scenario.mu * g * share
-    peak = plan.body.sway.peak_acceleration()
-    if not (limit > 0 and peak > limit):
+            still = current_limit(robot, 0.0, density=scenario.density)
+        # the feet press with the weight less buoyancy, and the body they push carries
+        # the water it moves (the larger horizontal added mass: the sway is sideways and
+        # fore-aft)
+        pressing = still.submerged_weight
+        inertia = mass + max(still.added_mass[0], still.added_mass[1])
+    limit = SWAY_FRICTION_SHARE * scenario.mu * pressing / inertia if inertia > 0 else 0.0
+    if not limit > 0:
         return plan, sway
-    period = float(plan.gait.period or 0.0)  # resolved by plan_walk: always set
-    slower = dataclasses.replace(gait, period=period * math.sqrt(peak / limit))
-    return (plan_walk(robot, slower, command, terrain, scenario.duration, sway=sway,
-                      **kwargs), sway)
+    # A longer period moves the footholds (a longer stride at the same speed), so the
+    # sway's targets and its peak change too: rescale until the peak is within the limit.
+    for _ in range(SWAY_PERIOD_ITERATIONS):
+        peak = plan.body.sway.peak_acceleration(until=scenario.duration)
+        if peak <= limit * (1.0 + SWAY_PERIOD_TOLERANCE):
+            break
+        period = float(plan.gait.period or 0.0)  # resolved by plan_walk: always set
+        slower = dataclasses.replace(gait, period=period * math.sqrt(peak / limit))
+        plan = plan_walk(robot, slower, command, terrain, scenario.duration, sway=sway,
+                         **kwargs)
+    return plan, sway
 
 
 def plant_substeps(robot: Robot, contact: Any, dt: float, density: float = 0.0,
