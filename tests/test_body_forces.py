@@ -315,3 +315,23 @@ def test_the_body_layer_rate_is_derived_from_the_tick():
     assert BodySpec().every is None
     with pytest.raises(ScenarioError, match="body.every"):
         BodySpec(every=0)
+
+
+def test_the_default_body_layer_follows_the_gait():
+    # qp where the body is moved by the feet's forces (robot_walk.body_layer_for): a sway,
+    # a dynamic gait, swings at 3 times the body's speed or faster; none for the six-legged
+    # tripod and ripple, every bundled crab scenario
+    from uwrctl_pin.locomotion.gait import GaitPattern, RobotGait
+    from uwrctl_pin.robot import crab_robot, example_robot
+    from uwrctl_pin.scenario.robot_walk import body_layer_for
+
+    crab, go1 = crab_robot(), example_robot("go1")
+    for pattern, sway, robot, layer in [
+            (GaitPattern.TRIPOD, 0.0, crab, "none"), (GaitPattern.RIPPLE, 0.0, crab, "none"),
+            (GaitPattern.WAVE, 0.0, crab, "qp"),  # beta 5/6: feet at 5 times the body
+            (GaitPattern.TRIPOD, 0.0, go1, "qp"),  # the trot: two feet down
+            (GaitPattern.WAVE, 0.5, go1, "qp"), (GaitPattern.TRIPOD, 0.5, crab, "qp")]:
+        assert body_layer_for(RobotGait(pattern).resolve(robot), sway) == layer, pattern
+    # the ratio's edge: duty 0.75 swings at exactly 3 times, 0.74 under it
+    assert body_layer_for(RobotGait(GaitPattern.TRIPOD, duty=0.75).resolve(crab), 0.0) == "qp"
+    assert body_layer_for(RobotGait(GaitPattern.TRIPOD, duty=0.74).resolve(crab), 0.0) == "none"

@@ -77,7 +77,7 @@ from .tables import name as folder_name
 
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
-           "robot_gains", "CRAB_ROBOT_NAMES"]
+           "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO"]
 
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
 CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
@@ -710,12 +710,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                            plant.buoyancy if water is not None else None,
                            still=still)
-    # What was derived is what the outcome's scenario says was run: a walk that sways, or
-    # a dynamic gait's (no support polygon while a pair swings), moves its body by the
-    # feet's forces, the body layer (walk_plan's rules).
-    dynamic = least_stance(plan.gait.offsets, plan.gait.duty) <= 2
-    layer = scenario.body.controller or str(
-        BodyLayer.QP if sway > 0 or dynamic else BodyLayer.NONE)
+    # What was derived is what the outcome's scenario says was run (walk_plan's rules).
+    layer = scenario.body.controller or str(body_layer_for(plan.gait, sway))
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
                                 body=dataclasses.replace(
         scenario.body, sway=sway, controller=layer))
@@ -835,6 +831,33 @@ SWAY_PERIOD_TOLERANCE = 0.02
 SWAY_PERIOD_ITERATIONS = 8
 
 
+def body_layer_for(gait: RobotGait, sway: float) -> BodyLayer:
+    """The body layer a walk gets by default (``[body] controller`` not given).
+
+    ``qp`` where the plan's static stance torques cannot carry the walk, since there the
+    body is moved by the feet's forces: where it sways (a crawl on four legs), where its
+    gait is dynamic (at most two feet stand at some phase,
+    :func:`~uwrctl_pin.locomotion.gait.least_stance`: the trot), and where its feet swing
+    at :data:`BODY_LAYER_SWING_RATIO` times the body's speed or faster (``beta / (1 -
+    beta)``, the stride over the swing: 5 on a six-legged wave), whose swings' reactions
+    (in water their drag and added mass) the stance feet must hold. Else ``none``: the
+    tripod and the ripple of six legs (1.5 and 2 times), every bundled crab scenario.
+    """
+    duty = float(gait.duty or 0.0)
+    dynamic = least_stance(gait.offsets or {}, duty) <= 2
+    fast = duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO)
+    return BodyLayer.QP if sway > 0 or dynamic or fast else BodyLayer.NONE
+
+
+#: A gait whose feet swing at this many times the body's speed or faster (the stride over
+#: the swing, ``beta / (1 - beta)``) gets the body layer by default (:func:`body_layer_for`).
+#: Measured on the hexapod of tests/data (legs horizontal at zero), its wave (5 times) in
+#: seawater sideways at 0.1 m/s, 30 s, the nonsingular law: with the plan's static stance
+#: torques it fell behind (76 %) and drifted 10.7 cm in 15 s; with the body layer 94 %,
+#: 1.1 cm. Its tripod (1.5 times) meets every target either way.
+BODY_LAYER_SWING_RATIO = 3.0
+
+
 def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
               command: BodyCommand, terrain: Any, buoyancy: Any = None,
               still: Any = None) -> tuple[Any, float]:
@@ -845,10 +868,8 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
       at its middle) is under :data:`SWAY_MARGIN_SHARE` of the standing height (a crawl
       on four legs, whose CoM lies on a diagonal); else none (six legs keep five feet
       around it).
-    * **Body layer** (``[body] controller`` not given, :func:`run_robot_walk`): ``qp``
-      where the walk sways or its gait is dynamic (at most two feet stand at some phase,
-      :func:`~uwrctl_pin.locomotion.gait.least_stance`: the trot), since there the body is
-      moved by the feet's forces; else ``none``.
+    * **Body layer** (``[body] controller`` not given, :func:`run_robot_walk`):
+      :func:`body_layer_for`.
     * **Period of a swaying crawl** (``period`` not given): the sway moves the body a
       few centimetres between two swings' middles, a quarter period apart, and the feet
       must push it there: its peak acceleration a over the walk is held within
