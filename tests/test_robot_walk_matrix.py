@@ -6,8 +6,8 @@ crawl on four legs) and its dynamic one (the tripod: the trot on four legs), wit
 layer, from the scenario's defaults otherwise (the derived standing, plant steps, sway,
 period and gains): a second of standing and the first steps keep the body level and the
 feet carry the submerged weight; every robot keeps every envelope there. The 30 s matrix
-judged on the walk's targets (``-m slow``): the walk docs/robots.md records as failing (a1
-crawling in seawater) is a strict xfail, so a fix that makes it walk is noticed.
+judged on the walk's targets (``-m slow``), the nonsingular law: every one meets them
+(docs/robots.md, "Every robot walks"); the integral law's misses are in that table.
 """
 
 from __future__ import annotations
@@ -27,9 +27,10 @@ GAITS = ["wave", "tripod"]
 #: Robots whose collision geometry displaces more water than their mass: they float in
 #: seawater (docs/body-layer.md), so they walk in air here.
 FLOATING = {"solo12", "anymal", "anymal_c"}
-#: The 30 s walks that miss a target (docs/robots.md, "Every robot walks"): a1 does not
-#: crawl in seawater (it tips at 6.5 s with the nonsingular law).
-FAILING = {("a1", "wave")}
+#: The 30 s walks of the nonsingular law that miss a target (docs/robots.md, "Every robot
+#: walks"): none since the crawl's period counts the water's added mass (a1 tipped in
+#: seawater at 6.5 s before). A walk added here is a strict xfail.
+FAILING: set[tuple[str, str]] = set()
 
 
 def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:
