@@ -81,7 +81,9 @@ def test_reference_puts_the_foot_on_the_planned_target(name, request):
 @pytest.mark.parametrize("name", PLANS)
 def test_rates_are_the_derivatives_of_the_reference(name, request):
     plan = request.getfixturevalue(name)
-    h = 1e-5
+    # solo12's tripod is a trot (a 0.21 s period, swings of 84 ms): its jerk is large, so
+    # the central difference's h^2 error needs a small h
+    h = 1e-6
     for t in np.random.default_rng(8).uniform(0.1, DURATION - 0.1, 25):
         for ref in plan.references.values():
             q0, v0, a0 = ref.evaluate(t)
@@ -204,7 +206,9 @@ def test_body_follows_the_terrain_height(crab_rough, rough):
 def test_feedforward_is_the_stance_torques_when_every_foot_stands(crab):
     """Liftoffs at 0.5 T and later: every foot stands, fully loaded, before 0.45 T."""
     offsets = {n: 0.5 + 0.08 * k for k, n in enumerate(crab.leg_names)}
-    plan = plan_walk(crab, RobotGait(offsets=offsets, duty=0.6), BodyCommand(),
+    # the period given: these swings overlap (a gait with no foot down at 0.9 T would be
+    # dynamic, its period derived from its pendulum time)
+    plan = plan_walk(crab, RobotGait(offsets=offsets, duty=0.6, period=1.0), BodyCommand(),
                      FlatTerrain(), 1.0)
     T = plan.gait.period
     nodes = plan.times[(plan.times > 0.05 * T) & (plan.times < 0.4 * T)]
@@ -366,7 +370,7 @@ def test_joint_rates_move_the_foot_as_the_planned_target_moves_in_the_body(name,
     # Away from the nodes, where the path's jerk may jump (the difference would see it).
     gap = np.abs(times[:, None] - plan.times[None, :]).min(axis=1)
     times = times[gap > 1e-3][:25]
-    h = 1e-4
+    h = 1e-5  # the trot's fast swings (solo_flat): the differences' h^2 error
 
     def body_target(t: float) -> np.ndarray:
         poses = plan.body_poses(np.array([t]))
@@ -385,10 +389,13 @@ def test_joint_rates_move_the_foot_as_the_planned_target_moves_in_the_body(name,
             q, v, a = plan.references[leg_name].evaluate(float(t))
             pin.forwardKinematics(leg.model, data, leg.configuration(q), v, a)
             frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            # to the grid's interpolation, relative to a fast swing's (a trot's foot at
+            # 0.2 m/s, 37 m/s^2)
             assert pin.getFrameVelocity(leg.model, data, fid, frame).linear \
-                == pytest.approx(velocity[i], abs=1e-6)
+                == pytest.approx(velocity[i], abs=1e-6 + 1e-5 * np.abs(velocity[i]).max())
+            scale = 1.0 + float(np.abs(acceleration[i]).max())
             assert pin.getFrameClassicalAcceleration(leg.model, data, fid, frame).linear \
-                == pytest.approx(acceleration[i], abs=2e-4)
+                == pytest.approx(acceleration[i], abs=2e-4 * scale)
             moving += np.linalg.norm(velocity[i]) > 0.01
     assert moving > 10
 
