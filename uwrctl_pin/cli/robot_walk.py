@@ -41,6 +41,10 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--standing", metavar="JOINT=ANGLE[,JOINT=ANGLE...]",
                         help="standing joint angles [rad] on top of the robot's standing "
                         "posture")
+    parser.add_argument("--ballast", metavar="KG|auto",
+                        help="mass added at the body's centre of mass [kg], or auto: the "
+                        "least that presses the feet with 34 %% of the weight in the water "
+                        "(a robot that floats; docs/robots.md)")
     parser.add_argument("--controller", help="the law on every leg: nonsingular, integral, "
                         "asmc, aftsmc, ctpd")
     parser.add_argument("--gait", help="tripod, ripple or wave")
@@ -59,7 +63,8 @@ def add_walk_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--body", choices=("none", "qp"),
                         help="the body layer (docs/body-layer.md): none (the plan's stance "
                         "torques) or qp (a body PD's wrench by the contact-force QP, solved "
-                        "at 50 Hz); default: qp where the walk sways, else none")
+                        "at 50 Hz); default derived: qp where the walk sways, its gait "
+                        "is dynamic or its feet swing at 3 times the body's speed, else none")
     parser.add_argument("--sway", type=float, metavar="SHARE",
                         help="the CoM's margin in each swing's support polygon, a share "
                         "of its inradius in [0, 1] (wave gaits; default derived: 0.5 where "
@@ -102,6 +107,19 @@ def standing_option(text: str, flag: str = "--standing") -> dict[str, float]:
     return out
 
 
+def ballast_option(text: str) -> float | str:
+    """``--ballast KG|auto``: a mass >= 0 kg or ``auto``."""
+    if text.strip() == "auto":
+        return "auto"
+    try:
+        mass = float(text)
+    except ValueError:
+        raise UsageError(f"--ballast: give a mass in kg or auto, got {text!r}") from None
+    if not (math.isfinite(mass) and mass >= 0):
+        raise UsageError(f"--ballast: the mass must be a finite number >= 0 kg, got {text!r}")
+    return mass
+
+
 def walk_command(args: argparse.Namespace) -> int:
     """Run ``uwrctl walk``."""
     if args.list:
@@ -137,6 +155,8 @@ def walk_command(args: argparse.Namespace) -> int:
             changes[key] = value
     if args.current is not None:
         changes["current"] = current_vector(args.current)
+    if getattr(args, "ballast", None) is not None:
+        changes["ballast"] = ballast_option(args.ballast)
     body = getattr(args, "body", None), getattr(args, "sway", None)
     if body != (None, None):
         import dataclasses

@@ -202,6 +202,34 @@ class Robot:
         return cls(model, visual_model, collision_model, legs, feet, name,
                    foot_pattern=foot_pattern, standing_angles=standing_angles)
 
+    def with_ballast(self, mass: float) -> Robot:
+        """The robot with ``mass`` [kg] of ballast at its body's centre of mass.
+
+        A point mass on the root body (no volume: it displaces no water, so it adds weight
+        and no buoyancy), where the body's own mass centre is, so the body's balance about
+        its frame is unchanged; every leg, foot, geometry and standing angle is the
+        robot's. This robot is not modified. A robot whose collision geometry displaces
+        more water than its mass floats; ballast is what sinks it (docs/robots.md).
+
+        Raises:
+            ParameterError: A mass that is not a finite number >= 0.
+        """
+        if isinstance(mass, bool) or not isinstance(mass, int | float) \
+                or not math.isfinite(mass) or mass < 0:
+            raise ParameterError(f"robot '{self.name}': ballast must be a finite mass >= 0 kg, "
+                                 f"got {mass!r}")
+        if mass == 0:
+            return self
+        model = self.model.copy()
+        body = model.inertias[1]
+        centre = body.lever.copy() if body.mass > 0 else np.zeros(3)
+        model.inertias[1] = body + pin.Inertia(float(mass), centre, np.zeros((3, 3)))
+        return Robot(model, self.visual_model, self.collision_model,
+                     legs={name: leg.joints for name, leg in self.legs.items()},
+                     feet={name: leg.foot for name, leg in self.legs.items()},
+                     name=self.name, source=self.source,
+                     standing_angles=self.standing_angles.copy())
+
     # ------------------------------------------------------------------ sizes and masses
     @property
     def nq(self) -> int:

@@ -77,7 +77,8 @@ from .tables import name as folder_name
 
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
-           "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO"]
+           "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO",
+           "ballast_for", "BALLAST_SHARE"]
 
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
 CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
@@ -224,6 +225,11 @@ class RobotWalkScenario:
             ``solo12``: :func:`~uwrctl_pin.robot.bundled.robot_by_name`) or a URDF path.
         hip_spacing: The crab's hips' fore-aft positions scaled (1: as bundled; < 1: legs
             mounted closer, :func:`~uwrctl_pin.robot.bundled.crab_robot`).
+        ballast: Mass [kg] added at the body's centre of mass (:meth:`Robot.with_ballast
+            <uwrctl_pin.robot.robot.Robot.with_ballast>`), or ``"auto"``: the least that
+            makes the weight less buoyancy :data:`BALLAST_SHARE` of the weight
+            (:func:`ballast_for`; nothing dry, nothing for a robot already that heavy).
+            The outcome's scenario holds the mass used.
         duration, dt: Simulated time and control period [s].
         controller: The law on every leg (a key of CONTROLLERS); ``controllers`` maps legs
             to other laws (mixed).
@@ -280,6 +286,7 @@ class RobotWalkScenario:
     description: str = ""
     robot: str = "crab-robot"
     hip_spacing: float = 1.0
+    ballast: float | str = 0.0
     duration: float = 30.0
     dt: float = 1e-3
     controller: str = "nonsingular"
@@ -362,6 +369,8 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
             out[key] = number(value, where)
         elif key in _STRINGS:
             out[key] = string(value, where)
+        elif key == "ballast":
+            out[key] = BALLAST_AUTO if value == BALLAST_AUTO else number(value, where)
         elif key == "landing":
             if not isinstance(value, bool):
                 raise ScenarioError(f"{where} must be true or false, got {value!r}")
@@ -490,6 +499,11 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
                             f"the current")
     if not (math.isfinite(scenario.mu) and scenario.mu > 0):
         raise ScenarioError(f"{where}mu must be > 0, got {scenario.mu!r}")
+    if not (scenario.ballast == BALLAST_AUTO or (
+            isinstance(scenario.ballast, int | float) and not isinstance(scenario.ballast, bool)
+            and math.isfinite(scenario.ballast) and scenario.ballast >= 0)):
+        raise ScenarioError(f"{where}ballast must be a mass >= 0 kg or \"{BALLAST_AUTO}\", got "
+                            f"{scenario.ballast!r}")
     if not (math.isfinite(scenario.damping_ratio) and scenario.damping_ratio >= 0):
         raise ScenarioError(f"{where}damping_ratio must be >= 0 (the feet's contact damping "
                             f"ratio), got {scenario.damping_ratio!r}")
@@ -614,9 +628,38 @@ def scenario_robot(scenario: RobotWalkScenario) -> Robot:
         else:
             robot = robot_by_name(scenario.robot)
     try:
-        return stand_robot(robot, scenario.standing)
+        robot = stand_robot(robot, scenario.standing)
     except UwrctlError as exc:
         raise ScenarioError(f"{scenario.name}: {exc}") from None
+    mass = ballast_for(robot, scenario.density) if scenario.ballast == BALLAST_AUTO \
+        else float(scenario.ballast)
+    return robot.with_ballast(mass)
+
+
+#: ``ballast = "auto"``: the weight less buoyancy this share of the (ballasted) weight, the
+#: crab's own (34 % in seawater: 154 of 446 N), so a robot that floats presses its feet as
+#: the bundled one does.
+BALLAST_SHARE = 0.34
+BALLAST_AUTO = "auto"
+
+
+def ballast_for(robot: Robot, density: float, share: float = BALLAST_SHARE) -> float:
+    """The least ballast [kg] that makes ``robot``'s weight less buoyancy ``share`` of its weight.
+
+    ``(m + b) g - B = share (m + b) g``, B the buoyancy of its collision geometry
+    (:func:`~uwrctl_pin.effects.current_limit.current_limit` at rest), so
+    ``b = B / ((1 - share) g) - m``, or 0 where that is negative (a robot already heavy
+    enough) or dry (``density = 0``).
+    """
+    if density <= 0:
+        return 0.0
+    from ..effects.current_limit import current_limit
+
+    g = float(np.linalg.norm(robot.gravity))
+    if g <= 0:
+        return 0.0
+    buoyancy = current_limit(robot, 0.0, density=density).buoyancy
+    return max(0.0, buoyancy / ((1.0 - share) * g) - robot.total_mass)
 
 
 def robot_gains(scenario: RobotWalkScenario, law: str) -> dict[str, float]:
@@ -666,7 +709,12 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
             "python"); the one used is in ``run.info["engine"]`` and the metrics.
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
-    robot = scenario_robot(scenario)
+    if scenario.ballast == BALLAST_AUTO:  # the outcome says the mass that was added
+        bare = scenario_robot(scenario.replace(ballast=0.0))
+        scenario = scenario.replace(ballast=ballast_for(bare, scenario.density))
+        robot = bare.with_ballast(float(scenario.ballast))
+    else:
+        robot = scenario_robot(scenario)
     mass = robot.total_mass
     g = float(np.linalg.norm(robot.gravity))
     contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
