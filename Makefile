@@ -14,10 +14,12 @@ EXTRAS := .[all,test,bench,dev]
 $(PY):
 	python3 -m venv $(VENV)
 
-# uv (pinned in the lock) installs the locked set: 21 s on this machine from a cold cache,
-# where pip took 70 s (the same packages, pip freeze identical). Where uv cannot be
-# installed, pip does it. uv reads no pip configuration: a machine's pip find-links
-# (PIP_FIND_LINKS, a local wheel folder) is handed to it.
+# uv (pinned in the lock) installs the locked set, faster than pip (the same packages, pip
+# freeze identical). Where uv cannot be installed, pip does it. uv reads no pip
+# configuration: a machine's pip find-links (PIP_FIND_LINKS, a local wheel folder) is
+# handed to it. It compiles the bytecode as pip does: where PYTHONDONTWRITEBYTECODE is set
+# (this machine) nothing else would, and every import of every test's process would
+# compile its sources again (the suite 44 % slower).
 ifneq ($(PIP_FIND_LINKS),)
 export UV_FIND_LINKS ?= $(PIP_FIND_LINKS)
 endif
@@ -27,8 +29,8 @@ UV := $(VENV)/bin/uv
 $(STAMP): $(PY) pyproject.toml setup.py constraints.txt
 	if $(PY) -m pip install --quiet -c constraints.txt uv; then \
 	    $(UV) pip install --python $(PY) --quiet -c constraints.txt pip setuptools wheel && \
-	    $(UV) pip install --python $(PY) --quiet --no-build-isolation -c constraints.txt \
-	        -e '$(EXTRAS)'; \
+	    $(UV) pip install --python $(PY) --quiet --compile-bytecode --no-build-isolation \
+	        -c constraints.txt -e '$(EXTRAS)'; \
 	else \
 	    $(PY) -m pip install --quiet -c constraints.txt pip setuptools wheel && \
 	    $(PY) -m pip install --quiet --no-build-isolation -c constraints.txt -e '$(EXTRAS)'; \

@@ -9,8 +9,6 @@ compiled engine by name, and its effect (the QP's forces) reaches the plant's fe
 
 from __future__ import annotations
 
-import dataclasses
-
 import math
 
 import numpy as np

@@ -3,18 +3,21 @@
     python tools/robots.py                   # every row: docs/robots/matrix.{json,md}
     python tools/robots.py --only go1        # the rows of one robot
     python tools/robots.py --gait tripod --again   # rerun the trots (and hexa's tripod)
+    python tools/robots.py --only solo12 --wet --again   # one robot's seawater rows
     python tools/robots.py --table           # rewrite matrix.md from matrix.json
 
 Rows: the six example-robot-data quadrupeds crawling (``gait = "wave"``, 0.05 m/s) with
 both PPTSMC laws, in air and in seawater, on flat ground and on a 2 cm rough seabed
 (``rough:rms=0.02,length=0.3,seed=1``); solo12, go1, a1 and anymal trotting (``gait =
-"tripod"`` on four legs, 0.1 m/s) on flat ground with both laws, in air and, where they do
-not float, in seawater; the hexapod of tests/data (its legs
+"tripod"`` on four legs, 0.1 m/s) on flat ground with both laws, in air and in
+seawater; the hexapod of tests/data (its legs
 horizontal at zero) from its defaults only (robot, gait, speed, terrain). Each a
 ``RobotWalkScenario`` of 30 s along the body's +x (the hexapod: the default direction) with
 the body layer (``[body] controller = "qp"``) and every other value its default: the
 derived standing, substeps, sway and period, the walking gains. A robot whose collision
-geometry displaces more seawater than its mass floats there: its wet rows are not run.
+geometry displaces more seawater than its mass floats there: its wet rows are run with
+``ballast = "auto"`` (the least mass at its body's centre that presses its feet with 34 %
+of its weight, the crab's share: ``robot_walk.ballast_for``), named in the row.
 
 Each row is written when it ends (a rerun resumes: rows already in matrix.json are kept
 unless ``--again``). The verdict is the walk's own (``run_robot_walk``'s targets: every
@@ -85,20 +88,21 @@ def scenario(row: dict) -> RobotWalkScenario:
 def run(row: dict) -> dict:
     walk = scenario(row)
     out = dict(row)
+    out["floats"] = False
     if walk.density > 0:
         still = current_limit(scenario_robot(walk), 0.0, density=walk.density)
-        if still.submerged_weight <= 0:
+        if still.submerged_weight <= 0:  # it floats: ballasted (robot_walk.ballast_for)
+            walk = walk.replace(ballast="auto")
             out.update(floats=True, submerged_weight=still.submerged_weight)
-            return out
     began = time.time()
     try:
         outcome = run_robot_walk(walk, clearance_every=0)
     except UwrctlError as exc:  # refused before the run (a plan beyond a joint's limits)
-        out.update(floats=False, refused=str(exc))
+        out.update(refused=str(exc))
         return out
     m, r = outcome.metrics, outcome.run
     out.update(
-        floats=False, stop=str(r.stop), ran=r.ended_at, kept=r.kept,
+        ballast=outcome.scenario.ballast, stop=str(r.stop), ran=r.ended_at, kept=r.kept,
         margin=min(r.margin.values()) if r.margin else None,
         substeps=outcome.scenario.substeps, period=outcome.scenario.period,
         sway=outcome.scenario.body.sway,
@@ -134,10 +138,13 @@ def table(results: list[dict]) -> str:
             lines.append(f"{head} - | - | refused before the run: {r['refused'][:120]} | - | - "
                          f"| - | - | - | missed |")
             continue
-        if r.get("floats"):
+        if r.get("floats") and "ran" not in r:  # measured before floaters were ballasted
             lines.append(f"{head} - | - | floats (weight less buoyancy "
                          f"{r['submerged_weight']:.0f} N) | - | - | - | - | - | not run |")
             continue
+        if r.get("floats"):
+            head = (f"| {name} + {r['ballast']:.1f} kg ballast | {gait} | {r['law']} | {water} "
+                    f"| {terrain} |")
         share = r["distance_ratio"]
         lines.append(
             f"{head} {r['substeps']} / {fmt(r['period'], '.2f')} | {r['ran']:.2f} | "
@@ -154,6 +161,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", help="one robot's rows (its name, or hexa)")
     parser.add_argument("--gait", choices=["wave", "tripod"], help="one gait's rows")
+    parser.add_argument("--wet", action="store_true", help="only the seawater rows")
     parser.add_argument("--again", action="store_true", help="rerun rows already measured")
     parser.add_argument("--table", action="store_true", help="only rewrite matrix.md")
     parser.add_argument("--out", type=Path, default=OUT)
@@ -166,6 +174,7 @@ def main() -> None:
         for row in rows():
             name = "hexa" if row["robot"] == HEXA else row["robot"]
             if (args.only and name != args.only) or (args.gait and row["gait"] != args.gait) \
+                    or (args.wet and row["density"] == 0) \
                     or (key(row) in done and not args.again):
                 continue
             result = json_ready(run(row))

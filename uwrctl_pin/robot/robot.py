@@ -228,7 +228,7 @@ class Robot:
                      legs={name: leg.joints for name, leg in self.legs.items()},
                      feet={name: leg.foot for name, leg in self.legs.items()},
                      name=self.name, source=self.source,
-                     standing_angles=self.standing_angles.copy())
+                     standing_angles=self.standing_angles.tolist())
 
     # ------------------------------------------------------------------ sizes and masses
     @property
