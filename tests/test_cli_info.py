@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -16,8 +19,24 @@ from uwrctl_pin import cli
 THREE_LINK = uwrctl_pin.legs.bundled_urdf("uwr_leg_3link")
 
 
-def uwrctl(*args: str, cwd: Path, script: bool = False) -> subprocess.CompletedProcess:
-    """Run ``uwrctl ARGS`` in a subprocess (``python -m uwrctl_pin.cli`` or the script)."""
+def uwrctl(*args: str, cwd: Path, script: bool = False,
+           process: bool = False) -> subprocess.CompletedProcess:
+    """Run ``uwrctl ARGS``: ``main()`` in this process, in ``cwd`` (its output captured), or
+    with ``process`` in a subprocess (``python -m uwrctl_pin.cli``; ``script``: the console
+    script), where what C++ writes to the process's stderr and the exit status are real."""
+    if not (script or process):
+        out, err = io.StringIO(), io.StringIO()
+        saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        here = os.getcwd()
+        try:
+            os.chdir(cwd)
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                status = cli.main(list(args))
+        finally:
+            os.chdir(here)
+            for signum, handler in saved.items():
+                signal.signal(signum, handler)
+        return subprocess.CompletedProcess(list(args), status, out.getvalue(), err.getvalue())
     if script:
         command = [str(Path(sys.executable).with_name("uwrctl")), *args]
     else:
@@ -140,7 +159,8 @@ def test_malformed_xml(tmp_path):
     path = tmp_path / "broken.urdf"
     text = THREE_LINK.read_text()
     path.write_text(text[: len(text) // 2])
-    assert_one_line_error(uwrctl("info", str(path), cwd=tmp_path), "malformed XML", str(path))
+    assert_one_line_error(uwrctl("info", str(path), cwd=tmp_path, process=True),
+                          "malformed XML", str(path))
 
 
 def test_unknown_joint(tmp_path):
@@ -177,15 +197,15 @@ def test_urdf_with_tree_defect_leaves_stderr_clean(tmp_path):
     text = THREE_LINK.read_text().replace('<child link="coxa"/>', '<child link="femur"/>', 1)
     assert text != THREE_LINK.read_text()
     path.write_text(text)
-    assert_one_line_error(uwrctl("info", str(path), cwd=tmp_path), "'femur'")
+    assert_one_line_error(uwrctl("info", str(path), cwd=tmp_path, process=True), "'femur'")
 
 
 def test_help_and_version(tmp_path):
     """``--help`` lists info; ``--version`` prints the package version; both exit 0."""
-    result = uwrctl("--help", cwd=tmp_path)
+    result = uwrctl("--help", cwd=tmp_path, process=True)
     assert result.returncode == 0
     assert "info" in result.stdout
-    version = uwrctl("--version", cwd=tmp_path)
+    version = uwrctl("--version", cwd=tmp_path, process=True)
     assert version.returncode == 0
     assert uwrctl_pin.__version__ in version.stdout
 
