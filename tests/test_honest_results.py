@@ -72,7 +72,8 @@ def test_uwrctl_run_exits_0_when_the_run_completes(tmp_path):
 
 
 @pytest.mark.parametrize("example, argv", [("mujoco_loop.py", ["--duration", "0.3"]),
-                                           ("robot_stack_loop.py", [])])
+                                           ("robot_stack_loop.py", []),
+                                           ("robot_walk_stack.py", ["--duration", "1.2"])])
 def test_the_examples_exit_0_when_their_envelope_held(example, argv):
     proc = subprocess.run([sys.executable, str(EXAMPLES / example), *argv],
                           capture_output=True, text=True, timeout=120)
@@ -87,6 +88,7 @@ def _lose_envelope(*args, **kwargs):
 @pytest.mark.parametrize("example, argv, target", [
     ("mujoco_loop.py", ["--duration", "0.3"], (JointEffortController, "update")),
     ("robot_stack_loop.py", [], (u.IntegralPPTSMC, "update")),
+    ("robot_walk_stack.py", ["--duration", "0.2"], (u.NonsingularPPTSMC, "update")),
 ])
 def test_the_examples_exit_1_when_their_envelope_is_lost(example, argv, target, monkeypatch,
                                                           capsys):

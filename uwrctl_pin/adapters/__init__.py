@@ -3,5 +3,7 @@
 from .lifecycle import LifecycleController
 from .realtime import RealtimeLoop
 from .ros2_control import JointEffortController
+from .walk import PlanFeedforward, walk_controllers
 
-__all__ = ["LifecycleController", "JointEffortController", "RealtimeLoop"]
+__all__ = ["LifecycleController", "JointEffortController", "RealtimeLoop", "PlanFeedforward",
+           "walk_controllers"]

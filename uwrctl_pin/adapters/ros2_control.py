@@ -30,7 +30,7 @@ __all__ = ["JointEffortController", "PARAMETERS"]
 
 #: Keys accepted by :meth:`JointEffortController.configure`'s ``params``.
 PARAMETERS = ("controller", "reference", "gains", "performance", "switching",
-              "boundary_width")
+              "boundary_width", "feedforward")
 
 
 class JointEffortController(LifecycleController):
@@ -42,7 +42,10 @@ class JointEffortController(LifecycleController):
     * ``controller``: a name (``nonsingular`` default, ``integral``, ``asmc``, ``aftsmc``)
       or a ready :class:`Controller` for ``leg``'s joints;
     * ``gains``: gain overrides by name; ``performance``: a PerformanceFunction or
-      ``{"b1", "b2", "b3"}`` of (46); ``switching``, ``boundary_width``.
+      ``{"b1", "b2", "b3"}`` of (46); ``switching``, ``boundary_width``;
+    * ``feedforward``: ``f(t, out)`` writing a torque known ahead (a walk's stance torques:
+      :mod:`uwrctl_pin.adapters.walk`) into ``out`` (shape (p,)), added to the law's each
+      tick, as a walk's loop adds the plan's feed-forward.
 
     Attributes:
         controller: The hosted controller (after configure).
@@ -53,7 +56,8 @@ class JointEffortController(LifecycleController):
         super().__init__()
         self.controller: Controller | None = None
         self.reference: Reference | None = None
-        self._q_d = self._v_d = self._a_d = self._tau = np.zeros(0)
+        self.feedforward: Any = None
+        self._q_d = self._v_d = self._a_d = self._tau = self._feed = np.zeros(0)
 
     def on_configure(self, leg: Leg, params: dict[str, Any]) -> Sequence[str]:
         """Validate ``params`` and build the controller; the leg's joints are the interfaces."""
@@ -99,9 +103,15 @@ class JointEffortController(LifecycleController):
         else:
             raise ParameterError(f"params['controller'] must be a controller name or a "
                                  f"Controller, got {type(controller).__name__}")
+        feedforward = params.get("feedforward")
+        if feedforward is not None and not callable(feedforward):
+            raise ParameterError(f"params['feedforward'] must be a callable f(t, out), got "
+                                 f"{type(feedforward).__name__}")
         self.controller, self.reference = controller, reference
+        self.feedforward = feedforward
         self._q_d, self._v_d, self._a_d = np.zeros(leg.p), np.zeros(leg.p), np.zeros(leg.p)
         self._tau = np.zeros(leg.p)
+        self._feed = np.zeros(leg.p)
         return leg.joint_names
 
     def on_activate(self, t0: float, q: np.ndarray, v: np.ndarray) -> None:
@@ -118,5 +128,9 @@ class JointEffortController(LifecycleController):
         """
         assert self.controller is not None and self.reference is not None  # configured
         self.reference.evaluate_into(time, self._q_d, self._v_d, self._a_d)
-        return self.controller.update(time, q, v, self._q_d, self._v_d, self._a_d, period,
-                                      out=self._tau)
+        tau = self.controller.update(time, q, v, self._q_d, self._v_d, self._a_d, period,
+                                     out=self._tau)
+        if self.feedforward is not None:
+            self.feedforward(time, self._feed)
+            tau += self._feed
+        return tau

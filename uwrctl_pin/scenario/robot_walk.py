@@ -78,7 +78,7 @@ from .tables import name as folder_name
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
            "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO",
-           "ballast_for", "BALLAST_SHARE"]
+           "ballast_for", "BALLAST_SHARE", "WalkSetup", "prepare_walk"]
 
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
 CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
@@ -695,18 +695,37 @@ def _controllers(scenario: RobotWalkScenario, robot: Robot) -> dict[str, Any]:
     return out
 
 
-def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
-                   progress: Any = None, engine: Engine | str = Engine.AUTO) -> WalkOutcome:
-    """Run a walk and judge it (see the module docstring).
+@dataclass(frozen=True)
+class WalkSetup:
+    """What a walk runs, built from its scenario before any tick (:func:`prepare_walk`).
 
-    Args:
-        scenario: The walk.
-        clearance_every: Measure the legs' clearance on every this many logged rows
-            (0: not at all, as the robustness map, whose targets leave it out).
-        progress: Called with the simulated time now and then.
-        engine: The loop's engine (``simulate_robot``'s: "auto" runs it compiled when every
-            part has a compiled form, as the bundled walks' parts have; "compiled",
-            "python"); the one used is in ``run.info["engine"]`` and the metrics.
+    Attributes:
+        scenario: The scenario with every derived value set (ballast, substeps, period,
+            step height, sway and body layer): what the outcome reports.
+        robot: The robot (standing, ballasted).
+        plant: Its whole-robot plant (terrain, water, contacts).
+        plan: The walk's plan (body path, footholds, each leg's joint references).
+        controllers: Each leg's law, built as the scenario says.
+        terrain: The terrain; ``water``: the water, or None dry.
+        clearance: The legs' clearance measure, or None.
+    """
+
+    scenario: RobotWalkScenario
+    robot: Robot
+    plant: RobotPlant
+    plan: Any
+    controllers: Mapping[str, Any]
+    terrain: Any
+    water: Any
+    clearance: Any
+
+
+def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5) -> WalkSetup:
+    """Everything a walk needs before its first tick, every default derived (docs/robots.md).
+
+    :func:`run_robot_walk` runs it; a robot stack hosts its controllers
+    (:mod:`uwrctl_pin.adapters.walk`). Raises what :func:`run_robot_walk` raises before
+    the run.
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
     if scenario.ballast == BALLAST_AUTO:  # the outcome says the mass that was added
@@ -765,6 +784,27 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         scenario.body, sway=sway, controller=layer))
     check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
                    BodyLayer(layer) is not BodyLayer.NONE, scenario.name)
+    return WalkSetup(scenario=scenario, robot=robot, plant=plant, plan=plan,
+                     controllers=_controllers(scenario, robot), terrain=terrain, water=water,
+                     clearance=clearance)
+
+
+def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
+                   progress: Any = None, engine: Engine | str = Engine.AUTO) -> WalkOutcome:
+    """Run a walk and judge it (see the module docstring).
+
+    Args:
+        scenario: The walk.
+        clearance_every: Measure the legs' clearance on every this many logged rows
+            (0: not at all, as the robustness map, whose targets leave it out).
+        progress: Called with the simulated time now and then.
+        engine: The loop's engine (``simulate_robot``'s: "auto" runs it compiled when every
+            part has a compiled form, as the bundled walks' parts have; "compiled",
+            "python"); the one used is in ``run.info["engine"]`` and the metrics.
+    """
+    setup = prepare_walk(scenario, clearance_every=clearance_every)
+    scenario, robot, plant, plan = setup.scenario, setup.robot, setup.plant, setup.plan
+    terrain, water, clearance = setup.terrain, setup.water, setup.clearance
     faults, locks = [], []
     for spec in scenario.faults:
         if spec.lock is not None:
@@ -773,7 +813,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
             faults.append(leg_fault(robot, spec.leg, spec.onset,
                                     effectiveness=spec.effectiveness, bias=spec.bias,
                                     ramp=spec.ramp))
-    run = simulate_robot(robot, plan, _controllers(scenario, robot), plant,
+    run = simulate_robot(robot, plan, dict(setup.controllers), plant,
                          scenario.duration, dt=scenario.dt, faults=faults, locks=locks,
                          feedforward=Feedforward(scenario.feedforward),
                          log_every=scenario.log_every, progress=progress,
