@@ -21,7 +21,6 @@ import numpy as np
 
 import uwrctl_pin as u
 from uwrctl_pin.adapters import RealtimeLoop, walk_controllers
-from uwrctl_pin.scenario.robot_walk import load_robot_scenario, prepare_walk
 
 
 def main(argv: list[str]) -> float:
@@ -31,8 +30,9 @@ def main(argv: list[str]) -> float:
     parser.add_argument("--scenario", default="crab-robot-walk")
     args = parser.parse_args(argv)
     # landing = false: the online footholds need the body's measured pose (an estimator)
-    walk = load_robot_scenario(args.scenario).replace(duration=args.duration, landing=False)
-    setup = prepare_walk(walk, clearance_every=0)
+    walk = u.scenario.load_robot_scenario(args.scenario).replace(duration=args.duration,
+                                                                 landing=False)
+    setup = u.scenario.prepare_walk(walk, clearance_every=0)
     robot, plant, plan, dt = setup.robot, setup.plant, setup.plan, setup.scenario.dt
     hosted = walk_controllers(setup)
     plant.reset(0.0, plan.initial_configuration(), np.zeros(robot.nv))
@@ -62,7 +62,7 @@ def main(argv: list[str]) -> float:
                 q_d = plan.references[name].evaluate(now[0])[0]
                 a = law.performance.evaluate(now[0], len(q))[0]
                 worst[0] = max(worst[0], float(np.max(np.abs(q - q_d) / a)))
-    except u.BoundViolationError as exc:
+    except u.exceptions.BoundViolationError as exc:
         print(f"stopping: {exc}")
         sys.exit(1)
     summary = loop.summary()

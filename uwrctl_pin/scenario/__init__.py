@@ -4,6 +4,8 @@
 * :mod:`.world`: the world-section contract (:class:`WorldSpec`) and its one registry;
 * :mod:`.sections`: the sections (water, walking, plant, plant mismatch);
 * :mod:`.generic`: the default run for any leg;
+* :mod:`.robot_walk`: a whole robot's walk (:class:`RobotWalkScenario`,
+  :func:`run_robot_walk`, :func:`prepare_walk` for a robot stack);
 * ``bundled/``: the bundled scenario files.
 
 Imports legs, control, plants, effects, sim and walking; never results, sweep, tune, viewer
@@ -12,6 +14,7 @@ or cli. See ``docs/design.md``.
 
 from .generic import posture_of
 from .registry import register_section, section_names
+from .robot_walk import RobotWalkScenario, load_robot_scenario, prepare_walk, run_robot_walk
 from .sections.mismatch import PerturbedInertia, perturbed_scenario
 from .sections.plant import PlantSpec
 from .sections.walking import ContactSpec, GaitSpec, RigSpec
@@ -43,6 +46,10 @@ __all__ = [
     "parse_scenario",
     "posture_of",
     "register_section",
+    "RobotWalkScenario",
+    "load_robot_scenario",
+    "prepare_walk",
+    "run_robot_walk",
     "run_scenario",
     "scenario_names",
     "section_names",

@@ -26,7 +26,6 @@ import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -349,7 +348,8 @@ _TARGET_KEYS = {f.name for f in dataclasses.fields(WalkTargets)}
 
 
 def _bundled_folder() -> Path:
-    return Path(str(resources.files("uwrctl_pin.scenario") / "robots"))
+    # beside this module, in its own package (a file path, as the callers read it)
+    return Path(__file__).resolve().parent / "robots"
 
 
 def robot_scenario_names() -> list[str]:
