@@ -613,8 +613,13 @@ def scenario_robot(scenario: RobotWalkScenario) -> Robot:
     By name (the bundled crab, another bundled robot, a legged example-robot-data robot:
     :func:`~uwrctl_pin.robot.bundled.robot_by_name`) or a URDF path; its standing angles
     its own when they stand, else derived (:func:`~uwrctl_pin.locomotion.standing.stand_robot`),
-    with the scenario's ``standing`` on top.
+    with the scenario's ``standing`` on top; its ``ballast`` added (:func:`ballast_for`).
     """
+    return _ballasted(scenario)[0]
+
+
+def _ballasted(scenario: RobotWalkScenario) -> tuple[Robot, float]:
+    """(the scenario's robot, standing and ballasted; the ballast's mass [kg], resolved)."""
     if scenario.robot in CRAB_ROBOT_NAMES:
         robot = crab_robot(hip_spacing=scenario.hip_spacing)
     else:
@@ -633,7 +638,7 @@ def scenario_robot(scenario: RobotWalkScenario) -> Robot:
         raise ScenarioError(f"{scenario.name}: {exc}") from None
     mass = ballast_for(robot, scenario.density) if scenario.ballast == BALLAST_AUTO \
         else float(scenario.ballast)
-    return robot.with_ballast(mass)
+    return robot.with_ballast(mass), mass
 
 
 #: ``ballast = "auto"``: the weight less buoyancy this share of the (ballasted) weight, the
@@ -649,17 +654,18 @@ def ballast_for(robot: Robot, density: float, share: float = BALLAST_SHARE) -> f
     ``(m + b) g - B = share (m + b) g``, B the buoyancy of its collision geometry
     (:func:`~uwrctl_pin.effects.current_limit.current_limit` at rest), so
     ``b = B / ((1 - share) g) - m``, or 0 where that is negative (a robot already heavy
-    enough) or dry (``density = 0``).
+    enough) or dry (``density = 0``). ``B = rho g V``, V the volume the links' collision
+    shapes displace (:func:`~uwrctl_pin.effects.water.hydrodynamics_from_geometry`: the
+    buoyancy the water effect applies, whatever the pose).
     """
-    if density <= 0:
-        return 0.0
-    from ..effects.current_limit import current_limit
-
     g = float(np.linalg.norm(robot.gravity))
-    if g <= 0:
+    if density <= 0 or g <= 0 or robot.collision_model is None:
         return 0.0
-    buoyancy = current_limit(robot, 0.0, density=density).buoyancy
-    return max(0.0, buoyancy / ((1.0 - share) * g) - robot.total_mass)
+    from ..effects.water import hydrodynamics_from_geometry
+
+    volume = sum(r.volume for r in hydrodynamics_from_geometry(robot.model,
+                                                               robot.collision_model))
+    return max(0.0, density * volume / (1.0 - share) - robot.total_mass)  # B / g = rho V
 
 
 def robot_gains(scenario: RobotWalkScenario, law: str) -> dict[str, float]:
@@ -728,12 +734,9 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5) -> Wa
     the run.
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
+    robot, ballast = _ballasted(scenario)
     if scenario.ballast == BALLAST_AUTO:  # the outcome says the mass that was added
-        bare = scenario_robot(scenario.replace(ballast=0.0))
-        scenario = scenario.replace(ballast=ballast_for(bare, scenario.density))
-        robot = bare.with_ballast(float(scenario.ballast))
-    else:
-        robot = scenario_robot(scenario)
+        scenario = scenario.replace(ballast=ballast)
     mass = robot.total_mass
     g = float(np.linalg.norm(robot.gravity))
     contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
