@@ -96,3 +96,9 @@ def test_a_ballasted_robot_stands_in_seawater_on_the_share_it_was_given(tmp_path
     assert status in (0, 1), err
     scenario = json.loads((tmp_path / "w" / "manifest.json").read_text())["scenario"]
     assert scenario["ballast"] == pytest.approx(3.37, abs=0.01)
+    assert "floats" not in err
+    # without it, the walk says the robot floats (rho V - m = 3.88 kg - 2.50 kg)
+    status, out, err = cli("walk", "--robot", "solo12", "--gait", "wave", "--duration", "0.2",
+                           "--no-replay", "--out", tmp_path / "f")
+    assert "uwrctl: warning: robot 'solo12' floats in this water (it displaces 1.38 kg " \
+           "more than its mass)" in err

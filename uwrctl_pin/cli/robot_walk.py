@@ -222,6 +222,14 @@ def walk_command(args: argparse.Namespace) -> int:
               f"standing on every foot ({limit['limited_by']}: drag "
               f"{limit['drag']:.1f} N against the {limit['friction']:.1f} N its feet hold;"
               f" uwrctl info ROBOT --water seawater --current V)", file=sys.stderr)
+    if scenario.density > 0:
+        from ..scenario.robot_walk import ballast_for
+
+        missing = ballast_for(outcome.run.robot, scenario.density, share=0.0)
+        if missing > 0:  # its collision shapes displace more water than its mass
+            print(f"uwrctl: warning: robot '{scenario.robot}' floats in this water (it "
+                  f"displaces {missing:.3g} kg more than its mass): its feet cannot carry it; "
+                  f"give --ballast auto (docs/robots.md)", file=sys.stderr)
     clearance = m.get("clearance")
     from ..results.robot_walk import laws_summary
 
