@@ -96,6 +96,32 @@ def test_every_legged_example_robot_stands_by_the_rule(name):
     _check_standing(robot, standing_angles(robot))
 
 
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_the_derived_standing_keeps_every_joint_off_its_limits(name):
+    # Of the near-best conditioned candidates the one farthest from its limits stands:
+    # before, anymal_c's hips stood adducted at -0.48 rad of [-0.72, 0.49] (0.20 of the
+    # range from its limit) and a 2 cm seabed's landing asked LF_HAA for -0.725 rad.
+    robot = example_robot(name, geometry=False)
+    q = robot.configuration(standing_angles(robot))
+    for leg_name in robot.legs:
+        leg = robot.leg(leg_name)
+        qi = robot.leg_coordinates(leg_name, q)
+        share = np.minimum(qi - leg.lower, leg.upper - qi) / (leg.upper - leg.lower)
+        assert share.min() >= 0.25, (leg_name, qi)
+
+
+def test_anymal_c_plans_its_crawl_on_a_rough_seabed():
+    # Was refused before the run: "leg 'LF' needs joint 'LF_HAA' at -0.7252, outside its
+    # limits [-0.72, 0.49] at t = 1.44 s".
+    from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, prepare_walk
+
+    walk = RobotWalkScenario(name="anymal_c-wave", robot="anymal_c", gait="wave", speed=0.05,
+                             direction_deg=0.0, duration=4.0, density=0.0,
+                             terrain="rough:rms=0.02,length=0.3,seed=1")
+    setup = prepare_walk(walk, clearance_every=0)
+    assert setup.plan.duration >= 4.0
+
+
 def test_the_crab_keeps_its_own_standing_angles():
     crab = crab_robot(geometry=False)
     before = crab.standing_configuration()

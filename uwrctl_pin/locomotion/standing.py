@@ -11,18 +11,27 @@ one posture of every leg by one rule (``docs/robots.md``):
   its hip (at least ``MIN_DEPTH_SHARE`` of its stretched length L), and every foot's
   contact point at one height (within ``LEVEL_TOLERANCE`` x the shortest L): the body
   level, every foot on the ground;
-* **the rule** (:func:`derive_standing`): each foot at ``hip + s L o - d z`` in the body
-  frame, with ``o`` the leg's own outward direction (from the body's centre, the root
+* **the rule** (:func:`derive_standing`): each foot at ``hip + b + s L o - d z`` in the
+  body frame, with ``o`` the leg's own outward direction (from the body's centre, the root
   frame's origin, through its hip, in the horizontal plane; where the hip is on the
-  centre, the neutral foot's horizontal offset, else x) and one common body height H:
-  ``d_i = H + z_hip,i``, ``H = min_i (f L_i - z_hip,i)`` (so the leg that needs it reaches
-  exactly ``f`` of its length and every other leg reaches). Candidates: outward shares
-  ``s`` of :data:`OUTWARD_SHARES` times depth fractions ``f`` of
+  centre, the neutral foot's horizontal offset, else x), ``b`` a base beside the hip, and
+  one common body height H: ``d_i = H + z_hip,i``, ``H = min_i (f L_i - z_hip,i)`` (so
+  the leg that needs it reaches exactly ``f`` of its length and every other leg reaches).
+  Candidates: two bases ``b`` (zero, and the zero pose's foot offset across ``o``: a
+  quadruped's hip flexion joint sits outboard of its abduction joint, and a foot under the
+  abduction joint's own origin adducts the hip), outward shares ``s`` of
+  :data:`OUTWARD_SHARES`, depth fractions ``f`` of
   :data:`~uwrctl_pin.walking.stance.DEPTH_FRACTIONS`; each leg's posture by the foot IK
   from its neutral, mid-range and the previous candidate's posture, kept within the joint
   limits with the conditioning above; a candidate's score is the worst leg's
-  ``min(conditioning, 2 x limit margin)`` (the margin as a share of the joint's range);
-  the candidate of the best score wins (the first in order on a tie).
+  ``min(conditioning, 2 x limit margin)`` (the margin as a share of the joint's range).
+  **Of the candidates scoring within** :data:`NEAR_TIE` **of the best, the one farthest
+  from its joints' limits stands** (the first in order on a tie): the walk moves every foot
+  off its standing point (the sway, a rough seabed's landings), and the conditioning
+  alone chose postures a few hundredths better conditioned and far nearer a limit
+  (anymal_c's hips adducted to -0.48 rad of [-0.72, 0.49]: its 2 cm seabed's landings asked
+  -0.725; now -0.04 rad; the integral law's seawater crawls of go1 and a1, which tipped at
+  3.5-7.3 s on the adducted stance, walk 30 s; docs/robots.md).
 
 :func:`stand_robot` sets ``robot.standing_angles`` to the result (with a user's overrides,
 ``{joint: angle}``, on top: refused by name when a leg is then off its limits, singular or
@@ -40,13 +49,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import JointSelectionError, ShapeError, WorkspaceError
+from ..legs.leg import Leg
 from ..robot.robot import Robot
 from ..walking.foot import foot_task_basis, hip_origin, leg_with_foot
 from ..walking.ik import FootIK
 from ..walking.stance import DEPTH_FRACTIONS, MIN_CONDITIONING, JointBox, check_posture, leg_length
 
 __all__ = ["StandingCheck", "stands", "derive_standing", "standing_angles", "stand_robot",
-           "standing_overrides", "OUTWARD_SHARES", "MIN_DEPTH_SHARE", "LEVEL_TOLERANCE"]
+           "standing_overrides", "OUTWARD_SHARES", "MIN_DEPTH_SHARE", "LEVEL_TOLERANCE",
+           "NEAR_TIE"]
 
 #: Outward shares s of a leg's length L: the foot ``s L`` out from the hip along ``o``.
 OUTWARD_SHARES = (0.1, 0.2, 0.3, 0.4)
@@ -54,6 +65,9 @@ OUTWARD_SHARES = (0.1, 0.2, 0.3, 0.4)
 MIN_DEPTH_SHARE = 0.1
 #: The feet's contact points at one height within this share of the shortest leg's length.
 LEVEL_TOLERANCE = 0.01
+#: Candidates scoring at least this share of the best are near-ties: of them the one
+#: farthest from its joints' limits stands.
+NEAR_TIE = 0.9
 
 
 @dataclass(frozen=True)
@@ -109,7 +123,7 @@ def stands(robot: Robot, angles: np.ndarray, level: bool = True) -> StandingChec
     return StandingCheck(True)
 
 
-def _outward(robot: Robot, name: str, ik: FootIK, origin: np.ndarray) -> np.ndarray:
+def _outward(ik: FootIK, origin: np.ndarray) -> np.ndarray:
     horizontal = np.array([origin[0], origin[1], 0.0])
     if np.linalg.norm(horizontal) < 1e-9:
         foot = ik.foot(ik.leg.neutral())
@@ -117,6 +131,25 @@ def _outward(robot: Robot, name: str, ik: FootIK, origin: np.ndarray) -> np.ndar
     if np.linalg.norm(horizontal) < 1e-9:
         return np.array([1.0, 0.0, 0.0])
     return horizontal / np.linalg.norm(horizontal)
+
+
+def _beside(ik: FootIK, origin: np.ndarray) -> np.ndarray:
+    """The zero pose's foot offset from its hip across the leg's outward direction.
+
+    The horizontal part of the neutral foot (hip frame) less its part along ``o``: zero on
+    a leg that points straight out of its hip (the crab's, a hexapod's), the abduction
+    offset on a quadruped's.
+    """
+    foot = ik.foot(ik.leg.neutral())
+    horizontal = np.array([foot[0], foot[1], 0.0])
+    out = _outward(ik, origin)
+    return horizontal - (horizontal @ out) * out
+
+
+def _margin(leg: Leg, q: np.ndarray) -> float:
+    """The nearest joint limit's distance as a share of that joint's range."""
+    box = JointBox.of(leg)
+    return float(np.min(np.minimum(q - box.lo, box.hi - q) / box.span))
 
 
 def derive_standing(robot: Robot) -> np.ndarray:
@@ -127,64 +160,76 @@ def derive_standing(robot: Robot) -> np.ndarray:
     """
     tools = {name: _leg_tools(robot, name) for name in robot.legs}
     z_hip = {name: float(t[3][2]) for name, t in tools.items()}
-    best: tuple[float, dict[str, np.ndarray]] | None = None
     previous: dict[str, np.ndarray] = {}
+    candidates: list[tuple[float, float, dict[str, np.ndarray]]] = []
     reason = "no candidate"
-    for share in OUTWARD_SHARES:
-        for fraction in DEPTH_FRACTIONS:
-            height = min(fraction * t[2] - z_hip[n] for n, t in tools.items())
-            postures: dict[str, np.ndarray] = {}
-            worst = math.inf
-            for name, (ik, basis, length, origin) in tools.items():
-                leg = ik.leg
-                depth = height + z_hip[name]
-                out = _outward(robot, name, ik, origin)
-                target = share * length * out - depth * np.array([0.0, 0.0, 1.0])
-                neutral = leg.neutral()
-                if basis.shape[1] < 3:  # a planar leg: the target in its plane
-                    here = ik.foot(neutral)
-                    target = here + basis @ (basis.T @ (target - here))
-                box = JointBox.of(leg)
-                starts = [np.clip(neutral, box.lo, box.hi), 0.5 * (box.lo + box.hi)]
-                if name in previous:
-                    starts.insert(0, previous[name])
-                found: tuple[float, np.ndarray] | None = None
-                for start in starts:
-                    ik.posture = start
-                    try:
-                        qi = ik.solve(target, start)
-                    except WorkspaceError as exc:
-                        reason = str(exc)
-                        continue
-                    check = check_posture(leg, ik, qi, box)
-                    if check.outside is not None:
-                        reason = f"leg '{name}' would leave its joint limits"
-                        continue
-                    if check.singular:
-                        reason = (f"leg '{name}' would stand near a singularity "
-                                  f"(sigma_min/sigma_max {check.conditioning:.3g})")
-                        continue
-                    if found is None or check.score > found[0] + 1e-9:
-                        found = (check.score, check.q)
-                if found is None:
-                    postures = {}
-                    break
-                postures[name] = found[1]
-                worst = min(worst, found[0])
-            if not postures:
-                continue
-            previous = postures
-            if best is None or worst > best[0] + 1e-9:
-                best = (worst, postures)
-    if best is None:
+    # The feet's horizontal bases: the hip itself, and where the leg's zero pose puts the
+    # foot beside it (a hip whose next joint sits outboard of it, as a quadruped's
+    # abduction joint and its hip flexion: a foot under the hip's own origin adducts it).
+    bases = [{n: np.zeros(3) for n in tools}]
+    beside = {n: _beside(t[0], t[3]) for n, t in tools.items()}
+    if any(np.linalg.norm(b) > 1e-9 for b in beside.values()):
+        bases.append(beside)
+    grid = [(b, s, f) for b in bases for s in OUTWARD_SHARES for f in DEPTH_FRACTIONS]
+    for base, share, fraction in grid:
+        height = min(fraction * t[2] - z_hip[n] for n, t in tools.items())
+        postures: dict[str, np.ndarray] = {}
+        worst = math.inf
+        margin = math.inf
+        for name, (ik, basis, length, origin) in tools.items():
+            leg = ik.leg
+            depth = height + z_hip[name]
+            out = _outward(ik, origin)
+            target = base[name] + share * length * out - depth * np.array([0.0, 0.0, 1.0])
+            neutral = leg.neutral()
+            if basis.shape[1] < 3:  # a planar leg: the target in its plane
+                here = ik.foot(neutral)
+                target = here + basis @ (basis.T @ (target - here))
+            box = JointBox.of(leg)
+            starts = [np.clip(neutral, box.lo, box.hi), 0.5 * (box.lo + box.hi)]
+            if name in previous:
+                starts.insert(0, previous[name])
+            found: tuple[float, np.ndarray] | None = None
+            for start in starts:
+                ik.posture = start
+                try:
+                    qi = ik.solve(target, start)
+                except WorkspaceError as exc:
+                    reason = str(exc)
+                    continue
+                check = check_posture(leg, ik, qi, box)
+                if check.outside is not None:
+                    reason = f"leg '{name}' would leave its joint limits"
+                    continue
+                if check.singular:
+                    reason = (f"leg '{name}' would stand near a singularity "
+                              f"(sigma_min/sigma_max {check.conditioning:.3g})")
+                    continue
+                if found is None or check.score > found[0] + 1e-9:
+                    found = (check.score, check.q)
+            if found is None:
+                postures = {}
+                break
+            postures[name] = found[1]
+            worst = min(worst, found[0])
+            margin = min(margin, _margin(leg, found[1]))
+        if not postures:
+            continue
+        previous = postures
+        candidates.append((worst, margin, postures))
+    if not candidates:
         raise WorkspaceError(
             f"robot '{robot.name}' has no standing posture by the rule (each foot out "
             f"{min(OUTWARD_SHARES):g}-{max(OUTWARD_SHARES):g} of its leg's length from its hip "
             f"and below it at one body height, {min(DEPTH_FRACTIONS):g}-"
             f"{max(DEPTH_FRACTIONS):g} of the length): {reason}; give standing = "
             f"{{joint = angle, ...}}")
+    # Of the candidates scoring within NEAR_TIE of the best, the one farthest from its
+    # joints' limits (the first on a tie): a walk moves the feet off the standing posture.
+    top = max(c[0] for c in candidates)
+    chosen = max((c for c in candidates if c[0] >= NEAR_TIE * top), key=lambda c: c[1])
     values = np.zeros(len(robot.joint_names))
-    for name, qi in best[1].items():
+    for name, qi in chosen[2].items():
         values[robot.robot_leg(name).joint_index] = qi
     return values
 
