@@ -19,6 +19,15 @@ import pytest
 
 from uwrctl_pin.effects.damping import JointDamping
 from uwrctl_pin.effects.water import LinkHydrodynamics, Water, WaterEffect, water_preset
+from uwrctl_pin.effects.water.kernel import (
+    ELEMENT_WIDTH,
+    PLATE_A,
+    PLATE_AREA,
+    PLATE_B,
+    PLATE_SLOPE,
+    PLATE_X,
+    PLATE_Y,
+)
 from uwrctl_pin.effects.water.medium import ConstantCurrent
 from uwrctl_pin.legs.leg import Leg, bundled_leg, load_leg, paper_leg
 from uwrctl_pin.plants import kernels as k
@@ -66,12 +75,19 @@ def _random_records(leg: Leg, seed: int = 5) -> list[LinkHydrodynamics]:
     records = []
     for joint in range(1, model.njoints):
         A = rng.standard_normal((6, 6)) * 0.05
-        elements = np.zeros((3, 10))
+        elements = np.zeros((3, ELEMENT_WIDTH))
         for e in range(3):
             axis = rng.standard_normal(3)
             elements[e, 0:3] = rng.uniform(-0.2, 0.2, 3)
             elements[e, 3:6] = axis / np.linalg.norm(axis)
             elements[e, 6:10] = (0.02, 0.005, 0.003, 0.4)
+        # the last also a plate (its lift), normal along its axis
+        x_p = np.cross(elements[2, 3:6], [0.0, 0.0, 1.0])
+        x_p /= np.linalg.norm(x_p)
+        elements[2, PLATE_X:PLATE_X + 3] = x_p
+        elements[2, PLATE_Y:PLATE_Y + 3] = np.cross(elements[2, 3:6], x_p)
+        elements[2, PLATE_A], elements[2, PLATE_B] = 0.3, 0.2
+        elements[2, PLATE_AREA], elements[2, PLATE_SLOPE] = 0.06, -1.0
         records.append(LinkHydrodynamics(
             link=f"body{joint}", joint=joint, placement=pin.SE3.Identity(),
             volume=float(rng.uniform(2e-4, 1e-3)), centre=rng.uniform(-0.1, 0.1, 3),
@@ -169,8 +185,9 @@ def test_other_effects_forces_enter_the_articulated_stage():
 def test_articulated_stage_without_water_is_pinocchio_aba(name):
     leg, records = LEGS[name]
     if records is not None:  # linear damping is not scaled by the density: remove it too
-        records = [dataclasses.replace(r, elements=r.elements * np.r_[np.ones(9), 0.0])
-                   for r in records]
+        keep = np.ones(ELEMENT_WIDTH)
+        keep[9] = 0.0
+        records = [dataclasses.replace(r, elements=r.elements * keep) for r in records]
     effect = _water(records, density=0.0, current=(0.0, 0.0, 0.0))
     effect.attach(leg)
     rng = np.random.default_rng(4)

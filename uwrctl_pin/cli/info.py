@@ -52,6 +52,10 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
                         "along x; needs --water): the drag, the friction its feet hold, "
                         "the overturning and restoring moments and the critical current "
                         "(docs/crab-robot.md)")
+    parser.add_argument("--posture", action="store_true",
+                        help="with --current: also search the posture into the current "
+                        "(lean, lower, widen) for the highest critical current "
+                        "(docs/crab-robot.md, 'Posture into the current')")
     parser.add_argument("--mu", type=float, default=None,
                         help="the feet's friction coefficient of --current (default 0.5, "
                         "the walks' default)")
@@ -191,8 +195,8 @@ def info_command(args: argparse.Namespace) -> int:
 
         raise UsageError("--standing applies to a whole robot (crab-robot, solo12 --whole, a "
                          "robot's URDF), not to a leg")
-    for option in ("current", "mu"):
-        if getattr(args, option, None) is not None:
+    for option in ("current", "mu", "posture"):
+        if getattr(args, option, None) not in (None, False):
             from .usage import UsageError
 
             raise UsageError(f"--{option} applies to a whole robot (crab-robot, solo12 "

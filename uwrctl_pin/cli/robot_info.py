@@ -156,6 +156,8 @@ def robot_info_command(args: argparse.Namespace) -> int:
         raise UsageError("--current needs water: give --water seawater (or fresh)")
     if getattr(args, "mu", None) is not None and flow is None:
         raise UsageError("--mu is the friction of --current: give --current too")
+    if getattr(args, "posture", False) and flow is None:
+        raise UsageError("--posture adapts the posture to --current: give --current too")
     if not (math.isfinite(mu) and mu > 0.0):
         raise UsageError(f"--mu must be a positive friction coefficient, got {mu!r}")
     robot = resolve_robot(args)
@@ -163,6 +165,12 @@ def robot_info_command(args: argparse.Namespace) -> int:
                              or robot.collision_model.ngeoms == 0):
         raise UsageError("--current needs the collision geometry: not with --no-geometry")
     limit = None if flow is None else _current_limit(robot, flow, rho, mu, ground)
+    posture = None
+    if getattr(args, "posture", False) and flow is not None:
+        from ..effects.current_posture import posture_into_current
+
+        posture = posture_into_current(robot, limit.direction, density=rho, mu=mu,
+                                       terrain=ground)
     as_json = getattr(args, "json", False)
     if not as_json:
         print(robot.summary())
@@ -190,6 +198,8 @@ def robot_info_command(args: argparse.Namespace) -> int:
                                "height": float(stance.height)}
         if limit is not None:
             data["current_limit"] = limit.as_dict()
+        if posture is not None:
+            data["posture"] = posture.as_dict()
         print(json.dumps(data, indent=2, allow_nan=False))
         return 0
     water = f", buoyancy in {preset} (rho {rho:g} kg/m^3)" if preset else ""
@@ -225,6 +235,8 @@ def robot_info_command(args: argparse.Namespace) -> int:
     if limit is not None:
         print("  standing in the current (docs/crab-robot.md, 'The physical limit'):")
         print("\n".join("  " + line for line in limit.summary().splitlines()))
+    if posture is not None:
+        print("\n".join("  " + line for line in posture.summary().splitlines()))
     return 0
 
 

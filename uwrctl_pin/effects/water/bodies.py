@@ -13,7 +13,14 @@ volumes and centroids from coal, meshes included) and derives:
   each side); a mesh as the sphere of its volume;
 * drag elements: Gauss-Legendre points along a cylinder's or box's axis carrying the
   cross-flow term ``C_d D dl`` and the axial term ``C_d,axial A_end dl / L``, a sphere's
-  centre carrying ``C_d pi r^2``.
+  centre carrying ``C_d pi r^2``;
+* lift: a **flat box** (its thinnest side at most :data:`PLATE_RATIO` of the next: the
+  crab's carapace, 0.10 of 0.36 m) is also a flat plate, one plate element at its centre
+  carrying the potential-flow normal force ``1/2 rho S K U^2 sin(alpha) cos^2(alpha)``
+  (S its planform, K the lift slope by Helmbold's formula from the aspect ratio across
+  the flow, :mod:`.kernel`). The strip drag treats a box as a prism of its mean width, so
+  without it a tilted carapace in a current feels no lift at all; a lift slope of 0 in
+  the link's override turns it off, any other value replaces Helmbold's.
 
 Every value can be overridden per link (:class:`LinkOverride`, the scenario's
 ``[water.links.<link>]``), and each record says where each value came from: ``geometry
@@ -32,8 +39,17 @@ import numpy as np
 import pinocchio as pin
 
 from ...exceptions import ParameterError
+from .kernel import (
+    ELEMENT_WIDTH,
+    PLATE_A,
+    PLATE_AREA,
+    PLATE_B,
+    PLATE_SLOPE,
+    PLATE_X,
+    PLATE_Y,
+)
 
-__all__ = ["ADDED_MASS_COEFFICIENTS", "DRAG_COEFFICIENTS", "LinkOverride",
+__all__ = ["ADDED_MASS_COEFFICIENTS", "DRAG_COEFFICIENTS", "PLATE_RATIO", "LinkOverride",
            "LinkHydrodynamics", "hydrodynamics_from_geometry", "hydrodynamics_table",
            "moving_links"]
 
@@ -47,6 +63,9 @@ DRAG_COEFFICIENTS: dict[str, tuple[float, float]] = {"sphere": (0.47, 0.47),
 #: Gauss-Legendre points per cylinder or box (exact for the strip integral of a rotating
 #: link, whose drag density is a cubic in the distance along it).
 GAUSS_POINTS = 4
+#: A box is a flat plate (it carries lift) when its thinnest side is at most this share of
+#: its middle one.
+PLATE_RATIO = 1.0 / 3.0
 
 
 def _nonnegative(link: str, key: str, value: object) -> float:
@@ -76,6 +95,8 @@ class LinkOverride:
             geometry; adds to the shapes' elements), with ``drag_coefficient`` (default 1).
         linear_damping: Linear damping [N s/m] of the link's relative velocity, spread over
             its drag elements.
+        lift_slope: The lift slope K [1/rad] of the link's flat boxes (0: no lift; default
+            Helmbold's from each plate's aspect ratio across the flow).
     """
 
     volume: float | None = None
@@ -86,12 +107,13 @@ class LinkOverride:
     axial_drag_coefficient: float | None = None
     drag_area: float | None = None
     linear_damping: float | None = None
+    lift_slope: float | None = None
 
     def check(self, link: str) -> LinkOverride:
         """This override validated (negative or non-finite values named), with floats."""
         values: dict[str, Any] = {}
         for key in ("volume", "added_mass_coefficient", "drag_coefficient",
-                    "axial_drag_coefficient", "drag_area", "linear_damping"):
+                    "axial_drag_coefficient", "drag_area", "linear_damping", "lift_slope"):
             value = getattr(self, key)
             values[key] = None if value is None else _nonnegative(link, key, value)
         for key, size in (("centre", 3), ("added_mass", 6)):
@@ -135,7 +157,9 @@ class LinkHydrodynamics:
         added_mass: M_A about the joint frame's origin, joint axes, (6, 6) [kg, kg m, kg m^2]
             (per unit density: multiplied by rho when the effect is attached).
         elements: Drag elements, rows (point (3), axis (3), c_n, c_a, c_s [m^2], c_lin
-            [N s/m]) in the joint frame; c_n, c_a, c_s already include C_d.
+            [N s/m], then a plate's area, in-plane axes, sides and lift slope: the
+            kernel's ``ELEMENT_WIDTH`` columns) in the joint frame; c_n, c_a, c_s already
+            include C_d.
         shapes: The collision shapes it came from ("cylinder r=0.015 L=1", ...).
         sources: Field -> "geometry", "file" or "missing".
     """
@@ -146,7 +170,7 @@ class LinkHydrodynamics:
     volume: float = 0.0
     centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
     added_mass: np.ndarray = field(default_factory=lambda: np.zeros((6, 6)))
-    elements: np.ndarray = field(default_factory=lambda: np.zeros((0, 10)))
+    elements: np.ndarray = field(default_factory=lambda: np.zeros((0, ELEMENT_WIDTH)))
     shapes: list[str] = field(default_factory=list)
     sources: dict[str, str] = field(default_factory=dict)
 
@@ -191,13 +215,34 @@ def _strip_shape(radius_a: float, radius_b: float, length: float, ca: float, cd:
     A[4, 4] = ma_x * length ** 2 / 12.0
     A[5, 5] = ca * math.pi / 8.0 * (radius_a ** 2 - radius_b ** 2) ** 2 * length
     s, w = np.polynomial.legendre.leggauss(GAUSS_POINTS)
-    elements = np.zeros((GAUSS_POINTS, 10))
+    elements = np.zeros((GAUSS_POINTS, ELEMENT_WIDTH))
     elements[:, 2] = 0.5 * length * s
     elements[:, 5] = 1.0
     width = radius_a + radius_b  # mean diameter of the section
     elements[:, 6] = cd * width * 0.5 * length * w
     elements[:, 7] = cd_axial * end_area * 0.5 * w
     return A, elements
+
+
+def _plate_element(half: np.ndarray) -> np.ndarray | None:
+    """A flat box's plate element (shape frame, at its centre), or None (not flat).
+
+    Its axis the thinnest side (the plate's normal), x_p the longest, y_p the middle; the
+    lift slope left to Helmbold's (negative).
+    """
+    order = np.argsort(half)  # thinnest, middle, longest
+    thin, middle, longest = (int(i) for i in order)
+    if not half[thin] <= PLATE_RATIO * half[middle] or half[middle] <= 0.0:
+        return None
+    row = np.zeros((1, ELEMENT_WIDTH))
+    row[0, 3 + thin] = 1.0
+    row[0, PLATE_X + longest] = 1.0
+    row[0, PLATE_Y + middle] = 1.0
+    row[0, PLATE_A] = 2.0 * half[longest]
+    row[0, PLATE_B] = 2.0 * half[middle]
+    row[0, PLATE_AREA] = row[0, PLATE_A] * row[0, PLATE_B]
+    row[0, PLATE_SLOPE] = -1.0
+    return row
 
 
 def _shape_properties(geometry: Any, ca: float | None, cd: float | None,
@@ -228,7 +273,7 @@ def _shape_properties(geometry: Any, ca: float | None, cd: float | None,
         c_d = DRAG_COEFFICIENTS["sphere"][0] if cd is None else cd
         A = np.zeros((6, 6))
         A[:3, :3] = c_a * volume * np.eye(3)
-        elements = np.zeros((1, 10))
+        elements = np.zeros((1, ELEMENT_WIDTH))
         elements[0, 5] = 1.0
         elements[0, 8] = c_d * math.pi * r ** 2
         return "sphere", f"sphere r={r:.4g}", volume, np.zeros(3), A, elements
@@ -262,7 +307,11 @@ def _shape_properties(geometry: Any, ca: float | None, cd: float | None,
         A = _spatial_transform(X, A_p)
         elements[:, 0:3] = elements[:, 0:3] @ R.T
         elements[:, 3:6] = elements[:, 3:6] @ R.T
-        return ("box", f"box {2 * half[0]:.4g}x{2 * half[1]:.4g}x{2 * half[2]:.4g}", volume,
+        plate = _plate_element(half)
+        if plate is not None:
+            elements = np.vstack([elements, plate])
+        text = f"box {2 * half[0]:.4g}x{2 * half[1]:.4g}x{2 * half[2]:.4g}"
+        return ("box", text + (" (a plate: lift)" if plate is not None else ""), volume,
                 np.zeros(3), A, elements)
     # Meshes and other coal geometries: volume and centroid from coal, sphere-equivalent.
     try:
@@ -270,13 +319,13 @@ def _shape_properties(geometry: Any, ca: float | None, cd: float | None,
         centroid = np.asarray(geometry.computeCOM(), dtype=float)
     except Exception:  # a geometry coal cannot measure
         return "unknown", type(geometry).__name__, 0.0, np.zeros(3), np.zeros((6, 6)), \
-            np.zeros((0, 10))
+            np.zeros((0, ELEMENT_WIDTH))
     r = (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
     c_a = ADDED_MASS_COEFFICIENTS["mesh"] if ca is None else ca
     c_d = DRAG_COEFFICIENTS["mesh"][0] if cd is None else cd
     A = np.zeros((6, 6))
     A[:3, :3] = c_a * volume * np.eye(3)
-    elements = np.zeros((1, 10))
+    elements = np.zeros((1, ELEMENT_WIDTH))
     elements[0, 0:3] = centroid
     elements[0, 5] = 1.0
     elements[0, 8] = c_d * math.pi * r ** 2
@@ -334,7 +383,13 @@ def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryM
             A += _spatial_transform(placement, A_s)
             elem = elem.copy()
             elem[:, 0:3] = elem[:, 0:3] @ placement.rotation.T + placement.translation
-            elem[:, 3:6] = elem[:, 3:6] @ placement.rotation.T
+            for first in (3, PLATE_X, PLATE_Y):  # the axis and a plate's in-plane axes
+                elem[:, first:first + 3] = elem[:, first:first + 3] @ placement.rotation.T
+            if ov.lift_slope is not None:
+                plates = elem[:, PLATE_AREA] > 0.0
+                elem[plates, PLATE_SLOPE] = ov.lift_slope
+                if ov.lift_slope == 0.0:
+                    elem[plates, PLATE_AREA] = 0.0
             elements.append(elem)
         from_geometry = bool(record.shapes)
         tag = "geometry" if from_geometry else "missing"
@@ -357,7 +412,7 @@ def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryM
         record.added_mass = A
         if ov.drag_area is not None:
             cd = 1.0 if ov.drag_coefficient is None else ov.drag_coefficient
-            extra = np.zeros((1, 10))
+            extra = np.zeros((1, ELEMENT_WIDTH))
             extra[0, 0:3] = record.centre
             extra[0, 5] = 1.0
             extra[0, 8] = cd * ov.drag_area
@@ -366,15 +421,18 @@ def hydrodynamics_from_geometry(model: pin.Model, collision_model: pin.GeometryM
         elif from_geometry and (ov.drag_coefficient is not None
                                 or ov.axial_drag_coefficient is not None):
             record.sources["drag"] = "geometry, C_d from file"
-        record.elements = np.concatenate(elements) if elements else np.zeros((0, 10))
+        record.elements = np.concatenate(elements) if elements else np.zeros((0, ELEMENT_WIDTH))
         if ov.linear_damping is not None:
             if record.elements.shape[0] == 0:
-                extra = np.zeros((1, 10))
+                extra = np.zeros((1, ELEMENT_WIDTH))
                 extra[0, 0:3] = record.centre
                 extra[0, 5] = 1.0
                 record.elements = extra
-            weights = np.full(record.elements.shape[0], 1.0 / record.elements.shape[0])
-            record.elements[:, 9] = ov.linear_damping * weights
+            # over the drag elements, not a plate's (which sits at a box's centre)
+            strips = record.elements[:, PLATE_AREA] <= 0.0
+            if not np.any(strips):
+                strips[:] = True
+            record.elements[strips, 9] = ov.linear_damping / int(np.count_nonzero(strips))
             record.sources["linear_damping"] = "file"
         out.append(record)
     return out

@@ -13,7 +13,14 @@ its spatial velocity and bias acceleration from the world-frame joint Jacobian c
   the velocity terms ``-J_i^T (M_A,i (a_i + (omega x u_c, 0)) + nu_r x* M_A,i nu_r)``;
 * drag at each element (Gauss point) ``-1/2 rho (c_n |u_n| u_n + c_a |u_a| u_a +
   c_s |u| u) - c_lin u`` on the velocity ``u`` of the point relative to the current,
-  split along the element's axis.
+  split along the element's axis;
+* lift at a plate element (a flat box's centre, :mod:`.bodies`): the potential-flow
+  normal force of a flat plate, ``-1/2 rho S K (u.n) |u_t|^2 / |u| n`` (n the plate's
+  normal, u_t the flow's part in its plane: ``1/2 rho S K U^2 sin(alpha) cos^2(alpha)``
+  at the angle of attack alpha, Polhamus' potential term), its slope K from the aspect
+  ratio AR = span^2 / S across the in-plane flow by Helmbold's formula ``K = 2 pi AR /
+  (2 + sqrt(AR^2 + 4))`` (or the element's own K); its cross-flow part (Polhamus'
+  ``sin^2`` term) is the box's own strip drag above.
 
 The sums over bodies run on the tree the way Pinocchio's world-convention CRBA does, so a
 stage costs O(bodies), not O(bodies x depth): each body's force and added inertia are moved
@@ -33,7 +40,8 @@ from ..._kernels import jit
 from ...plants.kernels import RK_ACC, RK_EXTRA, RK_TORQUE, RK_V, RK_VS, rk4_stage
 
 __all__ = ["JOINT_REVOLUTE", "JOINT_REVOLUTE_UNBOUNDED", "JOINT_PRISMATIC", "JOINT_FREEFLYER",
-           "LINK_WIDTH", "ELEMENT_WIDTH", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
+           "LINK_WIDTH", "ELEMENT_WIDTH", "PLATE_AREA", "PLATE_X", "PLATE_Y", "PLATE_A",
+           "PLATE_B", "PLATE_SLOPE", "JOINT_WIDTH", "TABLE_WIDTH", "WORK_WIDTH",
            "ENV_WIDTH", "MODEL_S", "MODEL_V", "MODEL_A", "MODEL_F", "MODEL_IC", "MODEL_H",
            "MODEL_WIDTH", "pack", "placements", "water_stage", "water_aba_rk4_stage",
            "water_aba_rk4_finish", "aba_forward", "aba_forward_terms", "aba_solve",
@@ -47,8 +55,12 @@ JOINT_FREEFLYER = 3
 
 #: Per-link floats: volume, centre (3), added mass 6x6 (row-major), all in the joint frame.
 LINK_WIDTH = 40
-#: Per-element floats: point (3), axis (3), c_n, c_a, c_s [m^2], c_lin [N s/m].
-ELEMENT_WIDTH = 10
+#: Per-element floats: point (3), axis (3), c_n, c_a, c_s [m^2], c_lin [N s/m]; then a
+#: plate's lift: area S [m^2] (0: no plate; the axis is then its normal), its in-plane
+#: axes x_p (3) and y_p (3), its sides along them a, b [m], and its lift slope K [1/rad]
+#: (negative: Helmbold's from the aspect ratio across the flow).
+ELEMENT_WIDTH = 20
+PLATE_AREA, PLATE_X, PLATE_Y, PLATE_A, PLATE_B, PLATE_SLOPE = 10, 11, 14, 17, 18, 19
 #: Per-joint floats: joint placement rotation (9, row-major), translation (3), axis (3),
 #: then the rigid body's mass, centre of mass (3) and rotational inertia about it (9, row-
 #: major), all in the joint frame, and the joint's armature.
@@ -357,6 +369,21 @@ def _link_forces(work, j, consts, row, e_begin, e_end, env):
         Fx = -(cn * nx + ca * ax + cs * ux)
         Fy = -(cn * ny + ca * ay + cs * uy)
         Fz = -(cn * nz + ca * az + cs * uz)
+        area = consts[e, PLATE_AREA]
+        if area > 0.0 and un > 0.0:  # a plate: its normal force, along its normal (axis)
+            tx = (nx * consts[e, PLATE_X] + ny * consts[e, PLATE_X + 1]
+                  + nz * consts[e, PLATE_X + 2])
+            ty = (nx * consts[e, PLATE_Y] + ny * consts[e, PLATE_Y + 1]
+                  + nz * consts[e, PLATE_Y + 2])
+            slope = consts[e, PLATE_SLOPE]
+            if slope < 0.0:  # Helmbold's, across the flow's direction in the plane
+                span = (consts[e, PLATE_A] * abs(ty) + consts[e, PLATE_B] * abs(tx)) / un
+                aspect = span * span / area
+                slope = 2.0 * math.pi * aspect / (2.0 + math.sqrt(aspect * aspect + 4.0))
+            cl = half * area * slope * ua * un * un / us
+            Fx -= cl * ex
+            Fy -= cl * ey
+            Fz -= cl * ez
         mx, my, mz = _cross(px, py, pz, Fx, Fy, Fz)
         f0 += Fx
         f1 += Fy

@@ -1,0 +1,231 @@
+"""Posture into the current (issue 34, item 4): lean, lower, widen; the critical current of each.
+
+:func:`~.current_limit.current_limit` gives the statics of a robot standing at one
+configuration. Here the configuration is adapted to the current's direction ``d``
+(horizontal, unit) and the limit searched over three moves of the body, the feet staying
+on the ground:
+
+* **lean** [rad]: the body turned about the horizontal axis ``k = z x d`` by ``-lean``,
+  so that a positive lean lowers the body's upstream edge (leaning into the flow). On a
+  flat body it is a negative angle of attack: the carapace's plate lift
+  (:mod:`.water.bodies`, Helmbold's slope) presses it down, the feet press harder and hold
+  more friction; it also moves the centre of mass upstream, over the edge the drag tips
+  the robot about;
+* **lower** [m]: the body lowered (the drag's lever arm over the feet shorter);
+* **widen** [m]: each foot moved outward, horizontally, from the body's centre (a larger
+  support polygon: the restoring moment's lever longer).
+
+Each leg's joints by damped least-squares CLIK on its foot's world-aligned frame Jacobian
+(the robot's model, the leg's columns), from the standing posture; a posture a leg cannot
+reach within its joint limits is left out of the search. The limit of each posture is that
+of the same water model the plants integrate (buoyancy, per-link strip drag, the plates'
+lift), so a posture's critical current is the line the simulation itself draws
+(``tests/test_current_posture.py`` stands the crab in the plant between the two lines).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import ParameterError, WorkspaceError
+from ..robot.robot import Robot
+from .current_limit import CurrentLimit, current_limit
+from .terrain import Terrain
+
+__all__ = ["Posture", "PostureLimit", "PostureStudy", "postured_configuration",
+           "posture_into_current", "LEANS", "LOWERS", "WIDENS"]
+
+#: The search's grid (defaults): leans [rad], lowerings and widenings as shares of the
+#: body's standing height above the ground.
+LEANS = tuple(math.radians(a) for a in (0.0, 2.5, 5.0, 7.5, 10.0, 12.5, 15.0, 17.5, 20.0))
+LOWERS = (0.0, 0.1, 0.2)
+WIDENS = (0.0, 0.1, 0.2)
+#: CLIK: iterations, damping and tolerance [m].
+_ITERATIONS, _DAMPING, _TOLERANCE = 100, 1e-6, 1e-9
+
+
+@dataclass(frozen=True)
+class Posture:
+    """A posture into the current: lean [rad], lower [m], widen [m] (module docstring)."""
+
+    lean: float = 0.0
+    lower: float = 0.0
+    widen: float = 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        return {"lean_deg": math.degrees(self.lean), "lower": self.lower, "widen": self.widen}
+
+
+@dataclass(frozen=True)
+class PostureLimit:
+    """One posture's statics: every foot's limit and each stance's (``stances``)."""
+
+    posture: Posture
+    q: np.ndarray
+    limit: CurrentLimit
+    stances: dict[tuple[str, ...], CurrentLimit] = field(default_factory=dict)
+
+    @property
+    def critical(self) -> float:
+        """The smallest critical current over every foot and each given stance [m/s]."""
+        return min([self.limit.critical] + [c.critical for c in self.stances.values()])
+
+    def as_dict(self) -> dict[str, Any]:
+        return {**self.posture.as_dict(), "critical": _finite(self.critical),
+                "every_foot": self.limit.as_dict(),
+                "stances": {"-".join(k): v.as_dict() for k, v in self.stances.items()}}
+
+
+@dataclass(frozen=True)
+class PostureStudy:
+    """The level posture, the best one, and every posture searched."""
+
+    level: PostureLimit
+    best: PostureLimit
+    searched: list[PostureLimit]
+    refused: int
+
+    @property
+    def gain(self) -> float:
+        """The best posture's critical current over the level one's, less 1."""
+        return self.best.critical / self.level.critical - 1.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"level": self.level.as_dict(), "best": self.best.as_dict(),
+                "gain": self.gain, "refused": self.refused,
+                "searched": [{**p.posture.as_dict(), "critical": _finite(p.critical)}
+                             for p in self.searched]}
+
+    def summary(self) -> str:
+        lv, bs = self.level, self.best
+        return "\n".join([
+            f"posture into the current: level {lv.critical:.3f} m/s "
+            f"({lv.limit.limited_by}); best {bs.critical:.3f} m/s (+{100 * self.gain:.1f} %)"
+            f" leaning {math.degrees(bs.posture.lean):.1f} deg, lowered "
+            f"{1000 * bs.posture.lower:.0f} mm, feet {1000 * bs.posture.widen:.0f} mm wider",
+            f"  there: lift {bs.limit.lift:.1f} N at {bs.limit.speed:g} m/s, feet press "
+            f"{bs.limit.normal_load:.1f} N (level {lv.limit.normal_load:.1f} N), "
+            f"{len(self.searched)} postures searched, {self.refused} out of reach"])
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _direction(direction: Sequence[float]) -> np.ndarray:
+    d = np.asarray(direction, dtype=float).reshape(-1)
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d[:2]) < 1e-12:
+        raise ParameterError(f"direction must be a finite 3-vector with a horizontal part, "
+                             f"got {direction!r:.60}")
+    return np.array([d[0], d[1], 0.0]) / np.linalg.norm(d[:2])
+
+
+def postured_configuration(robot: Robot, posture: Posture, direction: Sequence[float],
+                           q: np.ndarray | None = None) -> np.ndarray:
+    """The configuration of ``posture`` from the standing one ``q``, the feet on the ground.
+
+    Raises:
+        ParameterError: A bad direction or a non-finite posture.
+        WorkspaceError: A leg cannot put its foot there within its joint limits (named).
+    """
+    for key, value in posture.__dict__.items():
+        if not math.isfinite(value):
+            raise ParameterError(f"posture {key} must be finite, got {value!r}")
+    d = _direction(direction)
+    q0 = robot.check_configuration(robot.standing_configuration() if q is None else q)
+    model, data = robot.model, robot.model.createData()
+    feet = robot.foot_positions(q0)
+    R0 = pin.Quaternion(q0[6], q0[3], q0[4], q0[5]).toRotationMatrix()
+    k = np.cross([0.0, 0.0, 1.0], d)
+    R = pin.exp3(-posture.lean * k) @ R0
+    qt = q0.copy()
+    qt[2] -= posture.lower
+    qt[3:7] = pin.Quaternion(R).coeffs()
+    centre = q0[:3]
+    for name, p in feet.items():
+        target = p.copy()
+        out = np.array([p[0] - centre[0], p[1] - centre[1], 0.0])
+        if np.linalg.norm(out) > 1e-12:
+            target += posture.widen * out / np.linalg.norm(out)
+        record = robot.robot_leg(name)
+        cols = np.asarray(record.v_index, dtype=int)
+        frame = model.getFrameId(record.foot)
+        step = np.zeros(model.nv)
+        for _ in range(_ITERATIONS):
+            pin.framesForwardKinematics(model, data, qt)
+            error = target - data.oMf[frame].translation
+            if np.linalg.norm(error) < _TOLERANCE:
+                break
+            J = pin.computeFrameJacobian(model, data, qt, frame,
+                                         pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, cols]
+            step[cols] = J.T @ np.linalg.solve(J @ J.T + _DAMPING * np.eye(3), error)
+            qt = pin.integrate(model, qt, step)
+        else:
+            raise WorkspaceError(f"leg '{name}' cannot reach its foot's point "
+                                 f"{np.round(target, 4).tolist()} m for posture "
+                                 f"{posture.as_dict()}")
+        for j in record.joint_ids:
+            joint = model.joints[j]
+            if joint.nq != 1:  # an unbounded revolute joint (cos, sin): no limit
+                continue
+            i = joint.idx_q
+            if not (model.lowerPositionLimit[i] - 1e-9 <= qt[i]
+                    <= model.upperPositionLimit[i] + 1e-9):
+                raise WorkspaceError(f"leg '{name}' would leave the limits of joint "
+                                     f"'{model.names[j]}' for posture {posture.as_dict()}")
+    return qt
+
+
+def posture_into_current(robot: Robot, direction: Sequence[float] = (1.0, 0.0, 0.0), *,
+                         density: float = 1025.0, mu: float = 0.5,
+                         terrain: Terrain | None = None,
+                         stances: Sequence[Sequence[str]] = (),
+                         leans: Sequence[float] = LEANS, lowers: Sequence[float] = LOWERS,
+                         widens: Sequence[float] = WIDENS) -> PostureStudy:
+    """Search the postures (leans x lowers x widens) for the highest critical current.
+
+    ``lowers`` and ``widens`` are shares of the standing body's height above the ground;
+    ``stances``: feet sets whose limit also binds (a walk's tripods), beside every foot.
+    """
+    d = _direction(direction)
+    q0 = robot.standing_configuration()
+    feet = robot.foot_positions(q0)
+    ground = min(p[2] - robot.foot_radius(n) for n, p in feet.items())
+    height = float(q0[2] - ground)
+    sets = [tuple(s) for s in stances]
+    searched, refused = [], 0
+    level = None
+    for lean in leans:
+        for lower in lowers:
+            for widen in widens:
+                posture = Posture(float(lean), float(lower) * height, float(widen) * height)
+                try:
+                    q = postured_configuration(robot, posture, d, q0)
+                except WorkspaceError:
+                    refused += 1
+                    continue
+                limits = dict(_limits(robot, q, d, density, mu, terrain, sets))
+                entry = PostureLimit(posture, q, limits.pop(()), limits)
+                searched.append(entry)
+                if lean == 0.0 and lower == 0.0 and widen == 0.0:
+                    level = entry
+    if level is None:
+        q = postured_configuration(robot, Posture(), d, q0)
+        limits = dict(_limits(robot, q, d, density, mu, terrain, sets))
+        level = PostureLimit(Posture(), q, limits.pop(()), limits)
+    best = max(searched, key=lambda p: p.critical) if searched else level
+    return PostureStudy(level, best, searched, refused)
+
+
+def _limits(robot, q, d, density, mu, terrain, sets):
+    yield (), current_limit(robot, 0.5, direction=d, density=density, mu=mu, terrain=terrain,
+                            q=q)
+    for feet in sets:
+        yield feet, current_limit(robot, 0.5, direction=d, density=density, mu=mu,
+                                  terrain=terrain, q=q, feet=feet)
