@@ -43,8 +43,7 @@ def crab():
 
 @pytest.fixture(scope="module")
 def study(crab):
-    return posture_into_current(crab, (1.0, 0.0, 0.0), leans=(0.0, LEAN), lowers=(0.0, 0.1),
-                                widens=(0.0,))
+    return posture_into_current(crab, (1.0, 0.0, 0.0))
 
 
 def test_the_posture_keeps_the_feet_and_leans_the_upstream_edge_down(crab):
@@ -76,9 +75,10 @@ def test_a_posture_out_of_reach_and_bad_input_are_named(crab):
 def test_leaning_presses_the_feet_by_the_lift_and_raises_the_critical_current(study):
     level, best = study.level, study.best
     assert level.critical == pytest.approx(0.7016, abs=5e-4)  # docs/crab-robot.md
-    assert best.posture.lean == pytest.approx(LEAN)
-    assert best.limit.lift < -2.0  # pressed down at 0.5 m/s
-    assert best.limit.normal_load > level.limit.normal_load + 2.0
+    # the lean within the walks' tilt target (10 deg) less a step: 7.5 deg at most
+    assert 0.0 < best.posture.lean <= math.radians(7.5) + 1e-12
+    assert best.limit.lift < -0.5  # pressed down at 0.5 m/s
+    assert best.limit.normal_load > level.limit.normal_load + 0.5
     # Sliding binds both, drag and lift quadratic in the speed (evaluated at 0.5 m/s):
     # mu (W_sub - L v^2) = D v^2 at v_c^2 = mu W_sub / (D + mu L), D and L per (m/s)^2.
     for entry in (level, best):
@@ -86,13 +86,17 @@ def test_leaning_presses_the_feet_by_the_lift_and_raises_the_critical_current(st
         closed = math.sqrt(lim.mu * lim.submerged_weight
                            / ((lim.drag + lim.mu * lim.lift) / lim.speed ** 2))
         assert entry.critical == pytest.approx(closed, abs=2e-4)
-    assert 0.02 < study.gain < 0.05
-    assert study.as_dict()["best"]["lean_deg"] == pytest.approx(20.0)
+    assert 0.005 < study.gain < 0.05
+    assert study.as_dict()["best"]["lean_deg"] == pytest.approx(7.5)
+    # leaning further (20 deg, past the tilt target) presses harder: +2.9 %
+    steep = posture_into_current(crab_robot(), (1.0, 0.0, 0.0),
+                                 leans=(0.0, LEAN), lowers=(0.0,), widens=(0.0,))
+    assert steep.gain > study.gain and steep.best.limit.lift < best.limit.lift
 
 
 def _stand(crab_posture, current):
     """30 s of HoldPlan in crab-robot-walk's plant and laws; the body's planar drift [m]."""
-    sc = load_robot_scenario("crab-robot-walk").replace(speed=0.0, duration=12.0,
+    sc = load_robot_scenario("crab-robot-walk").replace(speed=0.0, duration=30.0,
                                                         current=(current, 0.0, 0.0))
     robot = scenario_robot(sc)
     terrain = FlatTerrain()
@@ -120,12 +124,12 @@ def _stand(crab_posture, current):
 
 
 def test_the_plant_holds_the_leaned_stand_where_the_level_one_slides(study):
-    # Between the two critical currents (0.702 and 0.722 m/s): 1.4 % over the level one.
+    # Between the two critical currents (0.702 and 0.710 m/s): 0.6 % over the level one.
     current = 0.5 * (study.level.critical + study.best.critical)
     level = _stand(Posture(), current)
     leaned = _stand(study.best.posture, current)
-    assert level > 0.05  # swept downstream (325 mm in 30 s, docs/crab-robot.md)
-    assert leaned < 0.01  # held (6.6 mm in 30 s)
+    assert level > 0.05  # swept downstream (138 mm in 30 s, docs/crab-robot/posture.md)
+    assert leaned < 0.015  # held (7.0 mm in 30 s)
 
 
 def test_info_prints_the_posture_and_its_options_are_checked(capsys):

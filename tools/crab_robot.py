@@ -4,6 +4,7 @@
     python tools/crab_robot.py --only clearance   # item 7: the no-collision claim
     python tools/crab_robot.py --only map         # item 8: the robustness map on Dask
     python tools/crab_robot.py --only current     # issue 34: near the physical limit
+    python tools/crab_robot.py --only posture     # issue 34, item 4: posture into the current
 
 Each writes its tables (Markdown and JSON) under ``docs/crab-robot/`` (``--out``) and
 prints them. Runs go to ``--workers`` processes (a Dask LocalCluster for the map; the map
@@ -403,10 +404,12 @@ def _current_row(case: str, scenario: str, law: str, changes: dict[str, Any]
     return row
 
 
-def _hold_row(case: str, law: str, current: float) -> dict[str, Any]:
+def _hold_row(case: str, law: str, current: float,
+              posture: tuple[float, float, float] | None = None) -> dict[str, Any]:
     """A pure stand on every foot (``HoldPlan``: no scenario has a standing gait), flat
     seabed, 30 s, built as ``run_robot_walk`` builds crab-robot-walk's plant and laws and
-    judged by the same targets with speed 0 (a command in place)."""
+    judged by the same targets with speed 0 (a command in place); ``posture``: (lean
+    [rad], lower, widen [m]) into the current along x (effects/current_posture.py)."""
     import dataclasses
 
     from uwrctl_pin.control import CONTROLLERS
@@ -434,6 +437,10 @@ def _hold_row(case: str, law: str, current: float) -> dict[str, Any]:
                                   water=Water(density=sc.density,
                                               current=ConstantCurrent(sc.current)))
     q0 = standing_on_terrain(robot, terrain)
+    if posture is not None:
+        from uwrctl_pin.effects.current_posture import Posture, postured_configuration
+
+        q0 = postured_configuration(robot, Posture(*posture), (1.0, 0.0, 0.0), q0)
     plan = HoldPlan(robot, q0, buoyancy=plant.buoyancy(q0))
     b1, b2, b3 = sc.envelope
     controllers = {name: CONTROLLERS[law](robot.leg(name),
@@ -456,7 +463,8 @@ def _hold_row(case: str, law: str, current: float) -> dict[str, Any]:
     reasons = judge(dataclasses.replace(sc, targets=dataclasses.replace(
         sc.targets, clearance=False)), run, m)
     return {"case": case, "scenario": "HoldPlan (crab-robot-walk's plant and laws)",
-            "law": law, "changes": {"current": (current, 0.0, 0.0), "plan": "hold"},
+            "law": law, "changes": {"current": (current, 0.0, 0.0), "plan": "hold",
+                                    "posture": posture},
             "current": list(sc.current), "terrain": sc.terrain, "speed": 0.0,
             "direction_deg": None, "success": not reasons,
             "reasons": [str(r) for r in reasons], "stop": str(run.stop),
@@ -527,6 +535,66 @@ def _diagnose(run: Any) -> dict[str, Any]:
             "effort_share_last_0.5s": saturation,
             "at_effort_limit_from": at_limit_from,
             "events": list(run.events)}
+
+
+def study_posture(out: Path, workers: int) -> None:
+    """Issue 34, item 4: the posture into the current (lean, lower, widen) that raises the
+    crab's critical current, along x and y, each tripod's limit binding too; then the
+    robot plant's stands (HoldPlan, 30 s) level and leaned, between the two lines and just
+    above the leaned one."""
+    from uwrctl_pin.effects.current_posture import posture_into_current
+
+    from uwrctl_pin.robot import crab_robot
+
+    crab = crab_robot()
+    tripods = [("L1", "R2", "L3"), ("R1", "L2", "R3")]
+    studies = {axis: posture_into_current(crab, d, stances=tripods)
+               for axis, d in (("x", (1.0, 0.0, 0.0)), ("y", (0.0, 1.0, 0.0)))}
+    level, best = studies["x"].level.critical, studies["x"].best.critical
+    p = studies["x"].best.posture
+    leaned = (p.lean, p.lower, p.widen)
+    between = round(0.5 * (level + best), 4)
+    above = round(1.01 * best, 4)
+    below = round(0.99 * best, 4)
+    holds = []
+    for law in ("nonsingular", "integral"):
+        holds += [(f"level, between the lines ({between} m/s)", law, between, None),
+                  (f"leaned, between the lines ({between} m/s)", law, between, leaned),
+                  (f"leaned, 0.99 x its line ({below} m/s)", law, below, leaned),
+                  (f"leaned, 1.01 x its line ({above} m/s)", law, above, leaned)]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        rows = list(pool.map(_hold_row, *zip(*holds, strict=True)))
+    data = {"postures": {k: v.as_dict() for k, v in studies.items()}, "rows": rows}
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "posture.json", json.dumps(data, indent=1, default=str))
+    text = posture_table(data)
+    atomic_write_text(out / "posture.md", text)
+    print(text)
+
+
+def posture_table(data: dict[str, Any]) -> str:
+    """The posture study as Markdown."""
+    lines = ["| current along | level: critical (limited by) | best posture: lean, lower, "
+             "wider feet | its critical (limited by) | gain | lift at 0.5 m/s | feet press "
+             "(level) |", "|---|---|---|---|---|---|---|"]
+    for axis, st in data["postures"].items():
+        lv, bs = st["level"], st["best"]
+        lines.append(
+            f"| {axis} | {lv['critical']:.3f} m/s ({lv['every_foot']['limited_by']}) | "
+            f"{bs['lean_deg']:.1f} deg, {1000 * bs['lower']:.0f} mm, "
+            f"{1000 * bs['widen']:.0f} mm | {bs['critical']:.3f} m/s "
+            f"({bs['every_foot']['limited_by']}) | +{100 * st['gain']:.1f} % | "
+            f"{bs['every_foot']['lift']:.1f} N | {bs['every_foot']['normal_load']:.1f} N "
+            f"({lv['every_foot']['normal_load']:.1f} N) |")
+    lines += ["", "| stand (HoldPlan, 30 s, flat) | law | current [m/s] | envelopes kept "
+              "(min margin) | moved [mm] | targets |", "|---|---|---|---|---|---|"]
+    for r in data["rows"]:
+        moved = r.get("position_drift_max")
+        lines.append(f"| {r['case']} | {r['law']} | {r['current'][0]:.4g} | "
+                     f"{'yes' if r['kept'] else 'no'} ({r['min_margin']:.3g}) | "
+                     f"{'-' if moved is None else f'{1000 * moved:.1f}'} | "
+                     f"{'met' if r['success'] else 'missed: ' + ', '.join(r['reasons'])} |")
+    return "\n".join(lines) + "\n"
 
 
 def study_current(out: Path, workers: int, duration: float | None) -> None:
@@ -613,7 +681,8 @@ def _values(text: str) -> tuple[float, ...]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(prog="python tools/crab_robot.py")
-    parser.add_argument("--only", choices=("targets", "clearance", "map", "current"),
+    parser.add_argument("--only", choices=("targets", "clearance", "map", "current",
+                                           "posture"),
                         required=True)
     parser.add_argument("--out", type=Path, default=Path("docs/crab-robot"))
     parser.add_argument("--workers", type=int, default=2)
@@ -636,6 +705,8 @@ def main() -> int:
         study_clearance(args.out, args.workers, args.duration)
     elif args.only == "current":
         study_current(args.out, args.workers, args.duration)
+    elif args.only == "posture":
+        study_posture(args.out, args.workers)
     else:
         study_map(args.out, args.workers, args.duration, args.seeds, args.currents,
                   args.roughness, args.laws, args.map_folder)

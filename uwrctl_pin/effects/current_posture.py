@@ -39,11 +39,14 @@ from .current_limit import CurrentLimit, current_limit
 from .terrain import Terrain
 
 __all__ = ["Posture", "PostureLimit", "PostureStudy", "postured_configuration",
-           "posture_into_current", "LEANS", "LOWERS", "WIDENS"]
+           "posture_into_current", "LEAN_STEP", "LEANS", "LOWERS", "WIDENS"]
 
-#: The search's grid (defaults): leans [rad], lowerings and widenings as shares of the
-#: body's standing height above the ground.
-LEANS = tuple(math.radians(a) for a in (0.0, 2.5, 5.0, 7.5, 10.0, 12.5, 15.0, 17.5, 20.0))
+#: The search's grid (defaults): leans [rad] in steps of 2.5 deg up to the walks' tilt
+#: target (|roll|, |pitch| at most 10 deg, ``WalkTargets.max_tilt_deg``) less one step for
+#: the body's own sway about the lean; lowerings and widenings as shares of the body's
+#: standing height above the ground.
+LEAN_STEP = math.radians(2.5)
+LEANS = tuple(LEAN_STEP * k for k in range(4))
 LOWERS = (0.0, 0.1, 0.2)
 WIDENS = (0.0, 0.1, 0.2)
 #: CLIK: iterations, damping and tolerance [m].

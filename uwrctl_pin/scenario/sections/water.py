@@ -17,6 +17,7 @@ drag_coefficient = 1.2
 axial_drag_coefficient = 0.82
 drag_area = 0.03             # m^2, an isotropic element at the centre
 linear_damping = 0.0         # N s/m
+lift_slope = 0.0             # 1/rad, a flat box's plate lift (0: none; default Helmbold's)
 ```
 
 The section only parses and wires: physics is :mod:`uwrctl_pin.effects.water`.
