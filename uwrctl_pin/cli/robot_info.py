@@ -166,7 +166,7 @@ def robot_info_command(args: argparse.Namespace) -> int:
         raise UsageError("--current needs the collision geometry: not with --no-geometry")
     limit = None if flow is None else _current_limit(robot, flow, rho, mu, ground)
     posture = None
-    if getattr(args, "posture", False) and flow is not None:
+    if getattr(args, "posture", False) and limit is not None:
         from ..effects.current_posture import posture_into_current
 
         posture = posture_into_current(robot, limit.direction, density=rho, mu=mu,

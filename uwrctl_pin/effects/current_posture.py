@@ -26,12 +26,13 @@ lift), so a posture's critical current is the line the simulation itself draws
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError, WorkspaceError
 from ..robot.robot import Robot
@@ -62,6 +63,7 @@ class Posture:
     widen: float = 0.0
 
     def as_dict(self) -> dict[str, float]:
+        """JSON-ready (the lean in degrees)."""
         return {"lean_deg": math.degrees(self.lean), "lower": self.lower, "widen": self.widen}
 
 
@@ -121,7 +123,7 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def _direction(direction: Sequence[float]) -> np.ndarray:
+def _direction(direction: ArrayLike) -> np.ndarray:
     d = np.asarray(direction, dtype=float).reshape(-1)
     if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d[:2]) < 1e-12:
         raise ParameterError(f"direction must be a finite 3-vector with a horizontal part, "
@@ -129,7 +131,7 @@ def _direction(direction: Sequence[float]) -> np.ndarray:
     return np.array([d[0], d[1], 0.0]) / np.linalg.norm(d[:2])
 
 
-def postured_configuration(robot: Robot, posture: Posture, direction: Sequence[float],
+def postured_configuration(robot: Robot, posture: Posture, direction: ArrayLike,
                            q: np.ndarray | None = None) -> np.ndarray:
     """The configuration of ``posture`` from the standing one ``q``, the feet on the ground.
 
@@ -185,7 +187,7 @@ def postured_configuration(robot: Robot, posture: Posture, direction: Sequence[f
     return qt
 
 
-def posture_into_current(robot: Robot, direction: Sequence[float] = (1.0, 0.0, 0.0), *,
+def posture_into_current(robot: Robot, direction: ArrayLike = (1.0, 0.0, 0.0), *,
                          density: float = 1025.0, mu: float = 0.5,
                          terrain: Terrain | None = None,
                          stances: Sequence[Sequence[str]] = (),
@@ -226,9 +228,12 @@ def posture_into_current(robot: Robot, direction: Sequence[float] = (1.0, 0.0, 0
     return PostureStudy(level, best, searched, refused)
 
 
-def _limits(robot, q, d, density, mu, terrain, sets):
-    yield (), current_limit(robot, 0.5, direction=d, density=density, mu=mu, terrain=terrain,
-                            q=q)
+def _limits(robot: Robot, q: np.ndarray, d: np.ndarray, density: float, mu: float,
+            terrain: Terrain | None, sets: Sequence[tuple[str, ...]]
+            ) -> Iterator[tuple[tuple[str, ...], CurrentLimit]]:
+    direction = tuple(float(x) for x in d)
+    yield (), current_limit(robot, 0.5, direction=direction, density=density, mu=mu,
+                            terrain=terrain, q=q)
     for feet in sets:
-        yield feet, current_limit(robot, 0.5, direction=d, density=density, mu=mu,
+        yield feet, current_limit(robot, 0.5, direction=direction, density=density, mu=mu,
                                   terrain=terrain, q=q, feet=feet)
