@@ -50,7 +50,8 @@ from ..effects.water.kernel import (
 
 __all__ = ["CONTACT_OUT_WIDTH", "CONTACT_SCRATCH_WIDTH", "SCRATCH_ANCHOR",
            "SCRATCH_BODY_POINT", "SCRATCH_MATERIAL", "STEP_ROWS", "integrate",
-           "dexp_inverse", "robot_dynamics", "stage_dynamics", "robot_step", "step_scratch"]
+           "dexp_inverse", "robot_dynamics", "stage_dynamics", "robot_step", "step_scratch",
+           "DIVERGED_SPEED"]
 
 #: Per-contact output row: force (3) [N, world], normal force, penetration [m], slip speed
 #: [m/s], position (3) [m], normal (3).
@@ -69,6 +70,11 @@ STEP_ROWS = 7
 _QS, _VS, _XI, _KSUM, _ASUM, _ACC, _K = 0, 1, 2, 3, 4, 5, 6
 
 _jit = jit  # the shared compile settings (uwrctl_pin._kernels)
+
+#: A step whose speed (any joint's or the body's, m/s or rad/s) passes this has diverged:
+#: no robot moves at a thousand km/s, and a state there is on its way to infinity (a
+#: 1e6 m/s current drives the crab's first step to 1e58 m while still finite).
+DIVERGED_SPEED = 1.0e6
 
 
 @_jit
@@ -236,7 +242,7 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
     step's RK4-weighted mean over its stages and substeps, ``(f1 + 2 f2 + 2 f3 + f4) / 6``,
     the force whose impulse over the tick the integration applied (a stiff contact's last
     stage alone can be far from it); ``st`` (STEP_ROWS, nq) and ``cmean`` (k, 4) scratch.
-    Returns False on a non-finite state.
+    Returns False on a non-finite state or a speed beyond DIVERGED_SPEED.
     """
     nj = work.shape[0]
     nv = v.shape[0]
@@ -296,7 +302,7 @@ def robot_step(h, substeps, q, v, tau, tables, consts, env, work, contacts, poin
         if not math.isfinite(q[r]):
             return False
     for r in range(nv):
-        if not math.isfinite(v[r]):
+        if not abs(v[r]) <= DIVERGED_SPEED:  # also NaN
             return False
     return True
 
