@@ -26,6 +26,7 @@ def _scenario_text(water: str) -> str:
     ("[water]\n[water.links.link1]\nvolume = -1e-3\n", "volume"),
     ("[water]\n[water.links.link1]\ndrag_coefficient = -1.0\n", "drag_coefficient"),
     ("[water]\n[water.links.link1]\nmass = 1.0\n", "water.links.link1.mass"),
+    ("[water]\n[water.links.link1]\nlift_slope = -2.0\n", "lift_slope"),
     ("[water]\nnominal = 'wet'\n", "dry, buoyancy"),
 ])
 def test_bad_water_section_is_a_named_scenario_error(water, match):
