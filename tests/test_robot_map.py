@@ -30,6 +30,29 @@ def test_the_runs_of_a_map(grid):
     assert len({(r["controller"], r["current"]) for r in flat_seeds}) == len(flat_seeds)
 
 
+def test_a_run_on_a_cached_plan_is_the_run_on_its_own(grid):
+    """Runs of one seabed share a plan (robot_walk.plan_key): current and law do not enter
+    it, and a run only reads it, so the cached plan gives the same run, bit for bit."""
+    import numpy as np
+
+    from uwrctl_pin.scenario.robot_walk import plan_key, run_robot_walk
+
+    runs = [r for r in grid.runs() if r["rms"] > 0]
+    first, second = (grid.scenario(r) for r in runs)
+    second = second.replace(controller="integral")
+    assert first.current != second.current and plan_key(first) == plan_key(second)
+    assert plan_key(first) != plan_key(first.replace(terrain="flat"))
+    plans: dict = {}
+    run_robot_walk(first, clearance_every=0, plans=plans)
+    assert len(plans) == 1
+    cached = run_robot_walk(second, clearance_every=0, plans=plans)
+    alone = run_robot_walk(second, clearance_every=0)
+    assert len(plans) == 1
+    for name in ("q", "v", "tau", "foot_force"):
+        np.testing.assert_array_equal(getattr(cached.run, name), getattr(alone.run, name))
+    assert cached.metrics["distance"] == alone.metrics["distance"]
+
+
 def test_bad_grids_are_named(grid):
     with pytest.raises(SweepSpecError, match="currents"):
         RobotMap(base=grid.base, currents=(-1.0,))

@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import json
 import math
 import os
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -726,12 +727,27 @@ class WalkSetup:
     clearance: Any
 
 
-def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5) -> WalkSetup:
+#: Scenario fields that do not enter a walk's plan: walks that differ only by them share
+#: one (a robustness map's runs of one seabed, across its currents and laws).
+PLANLESS_FIELDS = frozenset({"name", "description", "current", "controller"})
+
+
+def plan_key(scenario: RobotWalkScenario) -> str:
+    """The scenario's fields that enter its plan, as one string (:data:`PLANLESS_FIELDS` out)."""
+    fields = {k: v for k, v in scenario.to_dict().items() if k not in PLANLESS_FIELDS}
+    return json.dumps(fields, sort_keys=True, default=str)
+
+
+def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
+                 plans: MutableMapping[str, Any] | None = None) -> WalkSetup:
     """Everything a walk needs before its first tick, every default derived (docs/robots.md).
 
     :func:`run_robot_walk` runs it; a robot stack hosts its controllers
     (:mod:`uwrctl_pin.adapters.walk`). Raises what :func:`run_robot_walk` raises before
-    the run.
+    the run. ``plans``: a cache of plans by :func:`plan_key` (read and filled): a plan is
+    built from the robot, the gait, the command, the seabed and the water's density, never
+    from the current or the law, and a run only reads it (``tests/test_robot_map.py``: a
+    run on a cached plan is the run on its own, bit for bit).
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
     robot, ballast = _ballasted(scenario)
@@ -777,9 +793,15 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5) -> Wa
         if getattr(scenario, k) is not None})
     command = BodyCommand(speed=scenario.speed, direction=math.radians(scenario.direction_deg),
                           yaw_rate=math.radians(scenario.turn_deg_s), height=scenario.height)
-    plan, sway = walk_plan(scenario, robot, gait, command, terrain,
-                           plant.buoyancy if water is not None else None,
-                           still=still)
+    key = plan_key(scenario) if plans is not None else ""
+    if plans is not None and key in plans:
+        plan, sway = plans[key]
+    else:
+        plan, sway = walk_plan(scenario, robot, gait, command, terrain,
+                               plant.buoyancy if water is not None else None,
+                               still=still)
+        if plans is not None:
+            plans[key] = (plan, sway)
     # What was derived is what the outcome's scenario says was run (walk_plan's rules).
     layer = scenario.body.controller or str(body_layer_for(plan.gait, sway))
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
@@ -793,7 +815,8 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5) -> Wa
 
 
 def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
-                   progress: Any = None, engine: Engine | str = Engine.AUTO) -> WalkOutcome:
+                   progress: Any = None, engine: Engine | str = Engine.AUTO,
+                   plans: MutableMapping[str, Any] | None = None) -> WalkOutcome:
     """Run a walk and judge it (see the module docstring).
 
     Args:
@@ -804,8 +827,10 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         engine: The loop's engine (``simulate_robot``'s: "auto" runs it compiled when every
             part has a compiled form, as the bundled walks' parts have; "compiled",
             "python"); the one used is in ``run.info["engine"]`` and the metrics.
+        plans: A cache of plans shared by walks that differ only by their current and
+            law (:func:`prepare_walk`).
     """
-    setup = prepare_walk(scenario, clearance_every=clearance_every)
+    setup = prepare_walk(scenario, clearance_every=clearance_every, plans=plans)
     scenario, robot, plant, plan = setup.scenario, setup.robot, setup.plant, setup.plan
     terrain, water, clearance = setup.terrain, setup.water, setup.clearance
     faults, locks = [], []

@@ -87,11 +87,22 @@ class RobotMap:
                                  current=(float(run["current"]), 0.0, 0.0), targets=targets)
 
 
+#: The plans this process has built for a map's runs, by seabed (robot_walk.plan_key): a
+#: map's runs of one seabed differ by their current and law, which do not enter the plan,
+#: and building it (each leg's IK at every grid node) costs as much as the 30 s walk.
+_PLANS: dict[str, Any] = {}
+#: At most this many plans kept (the oldest dropped first): a map of 7 seabeds x 3 seeds
+#: needs 19; a plan of a 30 s crab walk holds about 1.5 MB of tables.
+PLAN_CACHE_SIZE = 32
+
+
 def run_map_cell(grid: RobotMap, run: dict[str, Any]) -> dict[str, Any]:
     """One run of the map, as a JSON-ready row (the failure reasons included)."""
     scenario = grid.scenario(run)
     try:
-        outcome = run_robot_walk(scenario, clearance_every=0)
+        outcome = run_robot_walk(scenario, clearance_every=0, plans=_PLANS)
+        while len(_PLANS) > PLAN_CACHE_SIZE:
+            _PLANS.pop(next(iter(_PLANS)))
     except Exception as exc:  # a run that cannot start is a row, not a lost map
         return {**run, "status": "error", "success": False, "reasons": ["error"],
                 "message": f"{type(exc).__name__}: {exc}"}
