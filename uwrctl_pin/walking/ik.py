@@ -115,13 +115,28 @@ class FootIK:
                 f"{residual:.3g} m away (outside the workspace)")
         return q
 
+    def _foot_unchecked(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`foot` of a q known finite and of the leg's size (the CLIK's own iterates)."""
+        pin.framesForwardKinematics(self.model, self.data, self.leg.configuration_view(q))
+        return self.data.oMf[self.frame_id].translation - self.origin
+
+    def _jacobian_unchecked(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`jacobian` of a q known finite and of the leg's size."""
+        J = pin.computeFrameJacobian(self.model, self.data, self.leg.configuration_view(q),
+                                     self.frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+        return self.basis.T @ J
+
     def _clik(self, target: np.ndarray, q: np.ndarray) -> np.ndarray:
+        # The iterates are the solver's own (q_start checked by the caller's finite
+        # arithmetic below): the unchecked kinematics, the same numbers as foot/jacobian.
         damping2 = 1e-8
         for _ in range(self.max_iterations):
-            error = self.basis.T @ (target - self.foot(q))
+            error = self.basis.T @ (target - self._foot_unchecked(q))
+            if not np.all(np.isfinite(error)):
+                break  # a non-finite start: the residual check names the point
             if np.linalg.norm(error) < 0.1 * self.tolerance:
                 break
-            J = self.jacobian(q)
+            J = self._jacobian_unchecked(q)
             step = J.T @ np.linalg.solve(J @ J.T + damping2 * np.eye(self.m), error)
             # Keep a step bounded (0.3 rad) so a far start does not jump branches.
             norm = np.linalg.norm(step)
