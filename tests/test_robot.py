@@ -8,6 +8,7 @@ static balance (foot forces sum to the weight); uniform solids for the crab's in
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -459,3 +460,24 @@ def test_html_replay_of_the_crab_holds_every_link(tmp_path):
     animated = {clip["path"] for clip in animation["animations"]}
     assert any("L1_tibia" in p for p in animated) and any("carapace" in p for p in animated)
     assert any("foot_forces/L1" in p for p in animated)
+
+
+def test_an_installed_robot_is_built_once_and_each_load_gets_its_own_copies():
+    """example-robot-data's URDFs (site-packages) are built once per process: go1's meshes
+    take seconds; each load gets copies, so one robot's changes never reach another; a
+    user's file (not installed) is read every time."""
+    import numpy as np
+
+    from uwrctl_pin.robot import robot as robot_module
+
+    first, second = example_robot("go1"), example_robot("go1")
+    assert first.model is not second.model
+    assert first.collision_model is not second.collision_model
+    assert first.collision_model.ngeoms == second.collision_model.ngeoms > 0
+    np.testing.assert_array_equal(first.standing_configuration(),
+                                  second.standing_configuration())
+    second.model.gravity.linear = np.array([0.0, 0.0, -1.0])
+    assert first.model.gravity.linear[2] == -9.81
+    hexa = str(Path(__file__).parent / "data" / "hexa.urdf")
+    assert not robot_module._installed(hexa)
+    assert robot_module._installed(first.source)

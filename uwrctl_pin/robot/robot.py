@@ -639,22 +639,45 @@ def load_robot(source: str | os.PathLike, legs: Mapping[str, Sequence[str]] | No
     # A link named as a joint becomes <name>_link (Pinocchio's reduced models would find
     # two frames of that name; anymal_c's LF_HAA is both), as for a leg.
     xml = pinocchio_xml(desc)
-    try:
-        model = pin.buildModelFromXML(xml) if own_flyer else \
-            pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
-        visual = collision = None
-        if geometry:
-            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL,
-                                                 package_dirs=mesh_dirs)
-            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION,
-                                                    package_dirs=mesh_dirs)
-    except Exception as exc:  # Pinocchio's C++ text
-        reason = " ".join(str(exc).split())
-        raise URDFError(f"Pinocchio cannot build URDF {desc.origin}: {reason}") from None
+    key = (xml, tuple(mesh_dirs), own_flyer, geometry)
+    built = _INSTALLED_BUILDS.get(key) if _installed(desc.origin) else None
+    if built is None:
+        try:
+            model = pin.buildModelFromXML(xml) if own_flyer else \
+                pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
+            visual = collision = None
+            if geometry:
+                visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL,
+                                                     package_dirs=mesh_dirs)
+                collision = pin.buildGeomFromUrdfString(model, xml,
+                                                        pin.GeometryType.COLLISION,
+                                                        package_dirs=mesh_dirs)
+        except Exception as exc:  # Pinocchio's C++ text
+            reason = " ".join(str(exc).split())
+            raise URDFError(f"Pinocchio cannot build URDF {desc.origin}: {reason}") from None
+        built = (model, visual, collision)
+        if _installed(desc.origin):
+            _INSTALLED_BUILDS[key] = built
+    model = built[0].copy()
+    visual, collision = (None if x is None else x.copy() for x in built[1:])
     if gravity is not None:
         model.gravity.linear = gravity_vector(gravity)
     return Robot(model, visual, collision, legs, feet, name or desc.name, source=desc.origin,
                  foot_pattern=foot_pattern, standing_angles=standing_angles)
+
+
+#: Models and geometries built from installed URDFs (example-robot-data's, in
+#: site-packages), by their text, mesh folders and options: each load gets copies. Their
+#: meshes take seconds to read (go1's visuals 3-4 s) and an installed package's files do
+#: not change while the process runs; any other file is read every time.
+_INSTALLED_BUILDS: dict[tuple[Any, ...], tuple[Any, Any, Any]] = {}
+
+
+def _installed(origin: str) -> bool:
+    """Whether a URDF lies in an installed package (site-packages or dist-packages)."""
+    if origin == "<string>":
+        return False
+    return any(part in ("site-packages", "dist-packages") for part in Path(origin).parts)
 
 
 def example_robot(robot: str, legs: Mapping[str, Sequence[str]] | None = None,
