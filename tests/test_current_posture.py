@@ -16,22 +16,14 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin import cli
-from uwrctl_pin.control import CONTROLLERS
-from uwrctl_pin.control.performance import ExponentialPerformance
-from uwrctl_pin.effects.contact import Friction, contact_sized_for_load
 from uwrctl_pin.effects.current_posture import (
     Posture,
     posture_into_current,
     postured_configuration,
 )
-from uwrctl_pin.effects.terrain import FlatTerrain
-from uwrctl_pin.effects.water.medium import ConstantCurrent, Water
 from uwrctl_pin.exceptions import ParameterError, UwrctlError, WorkspaceError
-from uwrctl_pin.locomotion.hold import HoldPlan, standing_on_terrain
-from uwrctl_pin.locomotion.loop import simulate_robot
-from uwrctl_pin.plants.robot_plant import RobotPlant
 from uwrctl_pin.robot import crab_robot
-from uwrctl_pin.scenario.robot_walk import load_robot_scenario, robot_gains, scenario_robot
+from uwrctl_pin.scenario.robot_walk import load_robot_scenario, run_robot_stand
 
 LEAN = math.radians(20.0)
 
@@ -98,27 +90,7 @@ def _stand(crab_posture, current):
     """30 s of HoldPlan in crab-robot-walk's plant and laws; the body's planar drift [m]."""
     sc = load_robot_scenario("crab-robot-walk").replace(speed=0.0, duration=30.0,
                                                         current=(current, 0.0, 0.0))
-    robot = scenario_robot(sc)
-    terrain = FlatTerrain()
-    g = float(np.linalg.norm(robot.gravity))
-    contact = contact_sized_for_load(robot.total_mass * g / len(robot.legs), mu=sc.mu,
-                                     slip_velocity=sc.slip_velocity,
-                                     damping_ratio=sc.damping_ratio, gravity=g,
-                                     friction=Friction(sc.friction))
-    plant = RobotPlant.from_robot(robot, terrain=terrain, contact=contact,
-                                  water=Water(density=sc.density,
-                                              current=ConstantCurrent(sc.current)))
-    q0 = postured_configuration(robot, crab_posture, (1.0, 0.0, 0.0),
-                                standing_on_terrain(robot, terrain))
-    plan = HoldPlan(robot, q0, buoyancy=plant.buoyancy(q0))
-    b1, b2, b3 = sc.envelope
-    controllers = {n: CONTROLLERS[sc.controller](robot.leg(n),
-                                                 performance=ExponentialPerformance(b1, b2, b3),
-                                                 anti_windup=sc.anti_windup,
-                                                 **robot_gains(sc, sc.controller))
-                   for n in robot.legs}
-    run = simulate_robot(robot, plan, controllers, plant, sc.duration, dt=sc.dt,
-                         log_every=sc.log_every)
+    run = run_robot_stand(sc, crab_posture)
     assert run.kept
     return float(np.linalg.norm(run.q[-1, :2] - run.q[0, :2]))
 

@@ -412,44 +412,19 @@ def _hold_row(case: str, law: str, current: float,
     [rad], lower, widen [m]) into the current along x (effects/current_posture.py)."""
     import dataclasses
 
-    from uwrctl_pin.control import CONTROLLERS
-    from uwrctl_pin.control.performance import ExponentialPerformance
-    from uwrctl_pin.effects.contact import Friction, contact_sized_for_load
-    from uwrctl_pin.effects.terrain_spec import parse_terrain
-    from uwrctl_pin.effects.water.medium import ConstantCurrent, Water
-    from uwrctl_pin.locomotion.hold import HoldPlan, standing_on_terrain
-    from uwrctl_pin.locomotion.loop import simulate_robot
     from uwrctl_pin.locomotion.metrics import walk_metrics
-    from uwrctl_pin.plants.robot_plant import RobotPlant
-    from uwrctl_pin.scenario.robot_walk import drift, judge, robot_gains, scenario_robot
+    from uwrctl_pin.scenario.robot_walk import drift, judge, run_robot_stand
 
     sc = load_robot_scenario("crab-robot-walk").replace(
         controller=law, speed=0.0, current=(current, 0.0, 0.0))
     started = time.process_time()
-    robot = scenario_robot(sc)
-    terrain = parse_terrain(sc.terrain)
-    g = float(np.linalg.norm(robot.gravity))
-    contact = contact_sized_for_load(robot.total_mass * g / len(robot.legs), mu=sc.mu,
-                                     slip_velocity=sc.slip_velocity,
-                                     damping_ratio=sc.damping_ratio, gravity=g,
-                                     friction=Friction(sc.friction))
-    plant = RobotPlant.from_robot(robot, terrain=terrain, contact=contact,
-                                  water=Water(density=sc.density,
-                                              current=ConstantCurrent(sc.current)))
-    q0 = standing_on_terrain(robot, terrain)
     if posture is not None:
-        from uwrctl_pin.effects.current_posture import Posture, postured_configuration
+        from uwrctl_pin.effects.current_posture import Posture
 
-        q0 = postured_configuration(robot, Posture(*posture), (1.0, 0.0, 0.0), q0)
-    plan = HoldPlan(robot, q0, buoyancy=plant.buoyancy(q0))
-    b1, b2, b3 = sc.envelope
-    controllers = {name: CONTROLLERS[law](robot.leg(name),
-                                          performance=ExponentialPerformance(b1, b2, b3),
-                                          anti_windup=sc.anti_windup,
-                                          **robot_gains(sc, law))
-                   for name in robot.legs}
-    run = simulate_robot(robot, plan, controllers, plant, sc.duration, dt=sc.dt,
-                         log_every=sc.log_every)
+        run = run_robot_stand(sc, Posture(*posture))
+    else:
+        run = run_robot_stand(sc)
+    robot = run.robot
     m = walk_metrics(robot=robot, t=run.t, q=run.q, v=run.v, tau=run.tau,
                      joint_velocity=run.joint_velocity, foot_force=run.foot_force,
                      foot_position=run.foot_position, stance=run.stance,

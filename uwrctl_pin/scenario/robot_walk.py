@@ -78,7 +78,8 @@ from .tables import name as folder_name
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
            "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO",
-           "ballast_for", "BALLAST_SHARE", "WalkSetup", "prepare_walk"]
+           "ballast_for", "BALLAST_SHARE", "WalkSetup", "prepare_walk", "run_robot_stand",
+           "PLANLESS_FIELDS", "plan_key"]
 
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
 CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
@@ -812,6 +813,41 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     return WalkSetup(scenario=scenario, robot=robot, plant=plant, plan=plan,
                      controllers=_controllers(scenario, robot), terrain=terrain, water=water,
                      clearance=clearance)
+
+
+def run_robot_stand(scenario: RobotWalkScenario, posture: Any = None) -> Any:
+    """The scenario's robot standing still on every foot: its plant, contact and laws.
+
+    A :class:`~uwrctl_pin.locomotion.hold.HoldPlan` (no scenario has a standing gait:
+    ``speed = 0`` steps in place) over ``scenario.duration``, the body at rest on the
+    terrain, or in ``posture`` (:class:`~uwrctl_pin.effects.current_posture.Posture`)
+    into the scenario's current (along x without one). Returns the run
+    (``simulate_robot``'s); the stands of docs/crab-robot.md ("Near the physical limit",
+    "Posture into the current") and ``tests/test_current_posture.py``.
+    """
+    from ..locomotion.hold import HoldPlan, standing_on_terrain
+
+    check_scenario(scenario, scenario.name)
+    robot = scenario_robot(scenario)
+    terrain = parse_terrain(scenario.terrain)
+    g = float(np.linalg.norm(robot.gravity))
+    contact = contact_sized_for_load(robot.total_mass * g / len(robot.legs), mu=scenario.mu,
+                                     slip_velocity=scenario.slip_velocity,
+                                     damping_ratio=scenario.damping_ratio, gravity=g,
+                                     friction=Friction(scenario.friction))
+    water = (Water(density=scenario.density, current=ConstantCurrent(scenario.current))
+             if scenario.density > 0 else None)
+    plant = RobotPlant.from_robot(robot, terrain=terrain, contact=contact, water=water)
+    q0 = standing_on_terrain(robot, terrain)
+    if posture is not None:
+        from ..effects.current_posture import postured_configuration
+
+        flow = np.array([scenario.current[0], scenario.current[1], 0.0])
+        direction = flow if np.linalg.norm(flow) > 0 else np.array([1.0, 0.0, 0.0])
+        q0 = postured_configuration(robot, posture, direction, q0)
+    plan = HoldPlan(robot, q0, buoyancy=plant.buoyancy(q0) if water is not None else None)
+    return simulate_robot(robot, plan, _controllers(scenario, robot), plant,
+                          scenario.duration, dt=scenario.dt, log_every=scenario.log_every)
 
 
 def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
