@@ -1,4 +1,4 @@
-"""Posture into the current (effects/current_posture.py; issue 34, item 4).
+"""Posture into the current (locomotion/posture.py; issue 34, item 4).
 
 The postured configuration keeps every foot where it stood and turns the body as
 documented; the crab leaning into a current along x presses its feet harder by the
@@ -16,7 +16,7 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin import cli
-from uwrctl_pin.effects.current_posture import (
+from uwrctl_pin.locomotion.posture import (
     Posture,
     posture_into_current,
     postured_configuration,

@@ -409,7 +409,7 @@ def _hold_row(case: str, law: str, current: float,
     """A pure stand on every foot (``HoldPlan``: no scenario has a standing gait), flat
     seabed, 30 s, built as ``run_robot_walk`` builds crab-robot-walk's plant and laws and
     judged by the same targets with speed 0 (a command in place); ``posture``: (lean
-    [rad], lower, widen [m]) into the current along x (effects/current_posture.py)."""
+    [rad], lower, widen [m]) into the current along x (locomotion/posture.py)."""
     import dataclasses
 
     from uwrctl_pin.locomotion.metrics import walk_metrics
@@ -419,7 +419,7 @@ def _hold_row(case: str, law: str, current: float,
         controller=law, speed=0.0, current=(current, 0.0, 0.0))
     started = time.process_time()
     if posture is not None:
-        from uwrctl_pin.effects.current_posture import Posture
+        from uwrctl_pin.locomotion.posture import Posture
 
         run = run_robot_stand(sc, Posture(*posture))
     else:
@@ -517,7 +517,7 @@ def study_posture(out: Path, workers: int) -> None:
     crab's critical current, along x and y, each tripod's limit binding too; then the
     robot plant's stands (HoldPlan, 30 s) level and leaned, between the two lines and just
     above the leaned one."""
-    from uwrctl_pin.effects.current_posture import posture_into_current
+    from uwrctl_pin.locomotion.posture import posture_into_current
 
     from uwrctl_pin.robot import crab_robot
 

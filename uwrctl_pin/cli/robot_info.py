@@ -167,7 +167,7 @@ def robot_info_command(args: argparse.Namespace) -> int:
     limit = None if flow is None else _current_limit(robot, flow, rho, mu, ground)
     posture = None
     if getattr(args, "posture", False) and limit is not None:
-        from ..effects.current_posture import posture_into_current
+        from ..locomotion.posture import posture_into_current
 
         posture = posture_into_current(robot, limit.direction, density=rho, mu=mu,
                                        terrain=ground)

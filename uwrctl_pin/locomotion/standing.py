@@ -51,8 +51,7 @@ import numpy as np
 from ..exceptions import JointSelectionError, ShapeError, WorkspaceError
 from ..legs.leg import Leg
 from ..robot.robot import Robot
-from ..walking.foot import foot_task_basis, hip_origin, leg_with_foot
-from ..walking.ik import FootIK
+from ..walking.ik import FootIK, foot_ik
 from ..walking.stance import DEPTH_FRACTIONS, MIN_CONDITIONING, JointBox, check_posture, leg_length
 
 __all__ = ["StandingCheck", "stands", "derive_standing", "standing_angles", "stand_robot",
@@ -80,13 +79,8 @@ class StandingCheck:
 
 def _leg_tools(robot: Robot, name: str) -> tuple[FootIK, np.ndarray, float, np.ndarray]:
     """The leg's foot IK (hip frame), task basis, stretched length and hip origin."""
-    record = robot.robot_leg(name)
-    leg, foot = leg_with_foot(robot.leg(name), record.foot)
-    basis = foot_task_basis(leg, foot)
-    origin = hip_origin(leg)
-    ik = FootIK(leg, foot, basis, origin, method="clik" if leg.p == basis.shape[1]
-                else "pink", max_iterations=300)
-    return ik, basis, leg_length(leg, foot), origin
+    ik = foot_ik(robot.leg(name), robot.robot_leg(name).foot, max_iterations=300)
+    return ik, ik.basis, leg_length(ik.leg, ik.frame), ik.origin
 
 
 def stands(robot: Robot, angles: np.ndarray, level: bool = True) -> StandingCheck:

@@ -739,6 +739,26 @@ def plan_key(scenario: RobotWalkScenario) -> str:
     return json.dumps(fields, sort_keys=True, default=str)
 
 
+def _walk_contact(scenario: RobotWalkScenario, robot: Robot) -> Any:
+    """The scenario's seabed contact, sized for the robot's weight shared by its feet."""
+    g = float(np.linalg.norm(robot.gravity))
+    return contact_sized_for_load(max(robot.total_mass * g / len(robot.legs), 1e-9),
+                                  mu=scenario.mu, slip_velocity=scenario.slip_velocity,
+                                  damping_ratio=scenario.damping_ratio,
+                                  gravity=max(g, 1e-9), friction=Friction(scenario.friction))
+
+
+def _with_substeps(scenario: RobotWalkScenario, robot: Robot, contact: Any,
+                   still: Any = None) -> RobotWalkScenario:
+    """The scenario with its plant's steps derived (:func:`plant_substeps`) if not given;
+    ``still``: the robot's statics in still water (its submerged weight), or None."""
+    if scenario.substeps is not None:
+        return scenario
+    return scenario.replace(substeps=plant_substeps(
+        robot, contact, scenario.dt, density=scenario.density,
+        submerged_weight=None if still is None else still.submerged_weight))
+
+
 def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                  plans: MutableMapping[str, Any] | None = None) -> WalkSetup:
     """Everything a walk needs before its first tick, every default derived (docs/robots.md).
@@ -756,22 +776,15 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         scenario = scenario.replace(ballast=ballast)
     mass = robot.total_mass
     g = float(np.linalg.norm(robot.gravity))
-    contact = contact_sized_for_load(max(mass * g / len(robot.legs), 1e-9), mu=scenario.mu,
-                                     slip_velocity=scenario.slip_velocity,
-                                     damping_ratio=scenario.damping_ratio,
-                                     gravity=max(g, 1e-9),
-                                     friction=Friction(scenario.friction))
+    contact = _walk_contact(scenario, robot)
     # The weight less buoyancy, computed once for the rules that read it (the plant's steps,
     # a crawl's period).
-    submerged = still = None
+    still = None
     if scenario.density > 0 and (scenario.substeps is None or scenario.period is None):
         from ..effects.current_limit import current_limit
 
         still = current_limit(robot, 0.0, density=scenario.density)
-        submerged = still.submerged_weight
-    if scenario.substeps is None:  # derived from the robot, before the work is bounded
-        scenario = scenario.replace(substeps=plant_substeps(
-            robot, contact, scenario.dt, density=scenario.density, submerged_weight=submerged))
+    scenario = _with_substeps(scenario, robot, contact, still)
     # The work (ticks x substeps x joints) and memory (log, legs' models) estimated before
     # any leg model, plan or compiled loop is built (limits.py); the plan's nodes x legs
     # in plan_walk, before its first IK solve.
@@ -819,8 +832,9 @@ def run_robot_stand(scenario: RobotWalkScenario, posture: Any = None) -> Any:
     """The scenario's robot standing still on every foot: its plant, contact and laws.
 
     A :class:`~uwrctl_pin.locomotion.hold.HoldPlan` (no scenario has a standing gait:
-    ``speed = 0`` steps in place) over ``scenario.duration``, the body at rest on the
-    terrain, or in ``posture`` (:class:`~uwrctl_pin.effects.current_posture.Posture`)
+    ``speed = 0`` steps in place) over ``scenario.duration``, the plant's steps derived as
+    a walk's (:func:`plant_substeps`), the body at rest on the
+    terrain, or in ``posture`` (:class:`~uwrctl_pin.locomotion.posture.Posture`)
     into the scenario's current (along x without one). Returns the run
     (``simulate_robot``'s); the stands of docs/crab-robot.md ("Near the physical limit",
     "Posture into the current") and ``tests/test_current_posture.py``.
@@ -830,17 +844,20 @@ def run_robot_stand(scenario: RobotWalkScenario, posture: Any = None) -> Any:
     check_scenario(scenario, scenario.name)
     robot = scenario_robot(scenario)
     terrain = parse_terrain(scenario.terrain)
-    g = float(np.linalg.norm(robot.gravity))
-    contact = contact_sized_for_load(robot.total_mass * g / len(robot.legs), mu=scenario.mu,
-                                     slip_velocity=scenario.slip_velocity,
-                                     damping_ratio=scenario.damping_ratio, gravity=g,
-                                     friction=Friction(scenario.friction))
+    contact = _walk_contact(scenario, robot)
+    still = None
+    if scenario.density > 0 and scenario.substeps is None:
+        from ..effects.current_limit import current_limit
+
+        still = current_limit(robot, 0.0, density=scenario.density)
+    scenario = _with_substeps(scenario, robot, contact, still)
     water = (Water(density=scenario.density, current=ConstantCurrent(scenario.current))
              if scenario.density > 0 else None)
-    plant = RobotPlant.from_robot(robot, terrain=terrain, contact=contact, water=water)
+    plant = RobotPlant.from_robot(robot, terrain=terrain, contact=contact, water=water,
+                                  substeps=scenario.substeps)
     q0 = standing_on_terrain(robot, terrain)
     if posture is not None:
-        from ..effects.current_posture import postured_configuration
+        from ..locomotion.posture import postured_configuration
 
         flow = np.array([scenario.current[0], scenario.current[1], 0.0])
         direction = flow if np.linalg.norm(flow) > 0 else np.array([1.0, 0.0, 0.0])

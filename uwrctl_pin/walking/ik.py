@@ -15,6 +15,8 @@ translational Jacobian in the base orientation, from ``getFrameJacobian``):
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
@@ -22,7 +24,7 @@ from numpy.typing import ArrayLike
 from ..exceptions import WorkspaceError
 from ..legs.leg import Leg
 
-__all__ = ["FootIK"]
+__all__ = ["FootIK", "foot_ik"]
 
 
 class FootIK:
@@ -171,3 +173,18 @@ class FootIK:
                 break
             previous = config.q.copy()
         return self.leg.coordinates(config.q)
+
+
+def foot_ik(leg: Leg, foot: str | None = None, **options: Any) -> FootIK:
+    """The foot IK of a leg in its hip frame, everything from the leg.
+
+    The foot frame present (``leg_with_foot``), the task basis of the directions its joints
+    move the foot in (``foot_task_basis``), the hip's origin (``hip_origin``); CLIK where
+    the task is square, pink where the leg is redundant. ``options``: FootIK's
+    ``tolerance`` and ``max_iterations``.
+    """
+    from .foot import foot_task_basis, hip_origin, leg_with_foot
+
+    leg, frame = leg_with_foot(leg, foot)
+    return FootIK(leg, frame, foot_task_basis(leg, frame), hip_origin(leg), **options)
+

@@ -1,6 +1,6 @@
 """Posture into the current (issue 34, item 4): lean, lower, widen; the critical current of each.
 
-:func:`~.current_limit.current_limit` gives the statics of a robot standing at one
+:func:`~uwrctl_pin.effects.current_limit.current_limit` gives the statics of a robot standing at one
 configuration. Here the configuration is adapted to the current's direction ``d``
 (horizontal, unit) and the limit searched over three moves of the body, the feet staying
 on the ground:
@@ -8,15 +8,15 @@ on the ground:
 * **lean** [rad]: the body turned about the horizontal axis ``k = z x d`` by ``-lean``,
   so that a positive lean lowers the body's upstream edge (leaning into the flow). On a
   flat body it is a negative angle of attack: the carapace's plate lift
-  (:mod:`.water.bodies`, Helmbold's slope) presses it down, the feet press harder and hold
+  (:mod:`uwrctl_pin.effects.water.bodies`, Helmbold's slope) presses it down, the feet press harder and hold
   more friction; it also moves the centre of mass upstream, over the edge the drag tips
   the robot about;
 * **lower** [m]: the body lowered (the drag's lever arm over the feet shorter);
 * **widen** [m]: each foot moved outward, horizontally, from the body's centre (a larger
   support polygon: the restoring moment's lever longer).
 
-Each leg's joints by damped least-squares CLIK on its foot's world-aligned frame Jacobian
-(the robot's model, the leg's columns), from the standing posture; a posture a leg cannot
+Each leg's joints by its foot IK (``walking.ik.foot_ik``: the leg's fixed-base model in
+the body frame, the target carried there), from the standing posture; a posture a leg cannot
 reach within its joint limits is left out of the search. The limit of each posture is that
 of the same water model the plants integrate (buoyancy, per-link strip drag, the plates'
 lift), so a posture's critical current is the line the simulation itself draws
@@ -34,10 +34,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from ..effects.current_limit import CurrentLimit, current_limit
+from ..effects.terrain import Terrain
 from ..exceptions import ParameterError, WorkspaceError
 from ..robot.robot import Robot
-from .current_limit import CurrentLimit, current_limit
-from .terrain import Terrain
+from ..walking.ik import foot_ik
 
 __all__ = ["Posture", "PostureLimit", "PostureStudy", "postured_configuration",
            "posture_into_current", "LEAN_STEP", "LEANS", "LOWERS", "WIDENS"]
@@ -50,8 +51,6 @@ LEAN_STEP = math.radians(2.5)
 LEANS = tuple(LEAN_STEP * k for k in range(4))
 LOWERS = (0.0, 0.1, 0.2)
 WIDENS = (0.0, 0.1, 0.2)
-#: CLIK: iterations, damping and tolerance [m].
-_ITERATIONS, _DAMPING, _TOLERANCE = 100, 1e-6, 1e-9
 
 
 @dataclass(frozen=True)
@@ -144,7 +143,6 @@ def postured_configuration(robot: Robot, posture: Posture, direction: ArrayLike,
             raise ParameterError(f"posture {key} must be finite, got {value!r}")
     d = _direction(direction)
     q0 = robot.check_configuration(robot.standing_configuration() if q is None else q)
-    model, data = robot.model, robot.model.createData()
     feet = robot.foot_positions(q0)
     R0 = pin.Quaternion(q0[6], q0[3], q0[4], q0[5]).toRotationMatrix()
     k = np.cross([0.0, 0.0, 1.0], d)
@@ -158,32 +156,20 @@ def postured_configuration(robot: Robot, posture: Posture, direction: ArrayLike,
         out = np.array([p[0] - centre[0], p[1] - centre[1], 0.0])
         if np.linalg.norm(out) > 1e-12:
             target += posture.widen * out / np.linalg.norm(out)
-        record = robot.robot_leg(name)
-        cols = np.asarray(record.v_index, dtype=int)
-        frame = model.getFrameId(record.foot)
-        step = np.zeros(model.nv)
-        for _ in range(_ITERATIONS):
-            pin.framesForwardKinematics(model, data, qt)
-            error = target - data.oMf[frame].translation
-            if np.linalg.norm(error) < _TOLERANCE:
-                break
-            J = pin.computeFrameJacobian(model, data, qt, frame,
-                                         pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, cols]
-            step[cols] = J.T @ np.linalg.solve(J @ J.T + _DAMPING * np.eye(3), error)
-            qt = pin.integrate(model, qt, step)
-        else:
-            raise WorkspaceError(f"leg '{name}' cannot reach its foot's point "
-                                 f"{np.round(target, 4).tolist()} m for posture "
+        # the leg's fixed-base model is in the body frame: the target there, from its hip
+        ik = foot_ik(robot.leg(name), robot.robot_leg(name).foot)
+        hip_target = R.T @ (target - qt[:3]) - ik.origin
+        try:
+            q_leg = ik.solve(hip_target, robot.leg_coordinates(name, q0))
+        except WorkspaceError as exc:
+            raise WorkspaceError(f"posture {posture.as_dict()}: {exc}") from None
+        leg = ik.leg
+        outside = np.flatnonzero((q_leg < leg.lower - 1e-9) | (q_leg > leg.upper + 1e-9))
+        if outside.size:
+            raise WorkspaceError(f"leg '{name}' would leave the limits of joint "
+                                 f"'{leg.joint_names[outside[0]]}' for posture "
                                  f"{posture.as_dict()}")
-        for j in record.joint_ids:
-            joint = model.joints[j]
-            if joint.nq != 1:  # an unbounded revolute joint (cos, sin): no limit
-                continue
-            i = joint.idx_q
-            if not (model.lowerPositionLimit[i] - 1e-9 <= qt[i]
-                    <= model.upperPositionLimit[i] + 1e-9):
-                raise WorkspaceError(f"leg '{name}' would leave the limits of joint "
-                                     f"'{model.names[j]}' for posture {posture.as_dict()}")
+        qt = robot.with_leg_coordinates(qt, name, q_leg)
     return qt
 
 
