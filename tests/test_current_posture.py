@@ -113,3 +113,15 @@ def test_info_prints_the_posture_and_its_options_are_checked(capsys):
     assert data["posture"]["best"]["critical"] > data["posture"]["level"]["critical"]
     assert cli.main(["info", "crab-robot", "--water", "seawater", "--posture"]) == 2
     assert "--posture adapts the posture to --current" in capsys.readouterr().err
+
+
+def test_a_robot_that_floats_has_no_posture_gain():
+    # solo12 floats in seawater: critical current 0, the gain undefined and said so
+    from uwrctl_pin.robot import example_robot
+
+    study = posture_into_current(example_robot("solo12"), (1.0, 0.0, 0.0),
+                                 leans=(0.0, LEAN), lowers=(0.0,), widens=(0.0,))
+    assert study.level.critical == 0.0 and math.isnan(study.gain)
+    assert study.as_dict()["gain"] is None
+    assert "floats" in study.summary() and "ballast" in study.summary()
+

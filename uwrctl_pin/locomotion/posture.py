@@ -97,17 +97,27 @@ class PostureStudy:
 
     @property
     def gain(self) -> float:
-        """The best posture's critical current over the level one's, less 1."""
-        return self.best.critical / self.level.critical - 1.0
+        """The best posture's critical current over the level one's, less 1 (nan where the
+        level one is 0, a robot that floats, or not reached at all)."""
+        level = self.level.critical
+        if not (0.0 < level < math.inf):
+            return math.nan
+        return self.best.critical / level - 1.0
 
     def as_dict(self) -> dict[str, Any]:
         return {"level": self.level.as_dict(), "best": self.best.as_dict(),
-                "gain": self.gain, "refused": self.refused,
+                "gain": _finite(self.gain), "refused": self.refused,
                 "searched": [{**p.posture.as_dict(), "critical": _finite(p.critical)}
                              for p in self.searched]}
 
     def summary(self) -> str:
+        """Lines for ``uwrctl info``."""
         lv, bs = self.level, self.best
+        if not math.isfinite(self.gain):
+            why = ("the robot floats (no submerged weight presses its feet): give it ballast"
+                   if lv.critical <= 0.0 else
+                   "its feet hold at every current searched: nothing to raise")
+            return f"posture into the current: none searched: {why}"
         return "\n".join([
             f"posture into the current: level {lv.critical:.3f} m/s "
             f"({lv.limit.limited_by}); best {bs.critical:.3f} m/s (+{100 * self.gain:.1f} %)"
