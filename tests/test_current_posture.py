@@ -16,12 +16,12 @@ import pinocchio as pin
 import pytest
 
 from uwrctl_pin import cli
+from uwrctl_pin.exceptions import ParameterError, UwrctlError, WorkspaceError
 from uwrctl_pin.locomotion.posture import (
     Posture,
     posture_into_current,
     postured_configuration,
 )
-from uwrctl_pin.exceptions import ParameterError, UwrctlError, WorkspaceError
 from uwrctl_pin.robot import crab_robot
 from uwrctl_pin.scenario.robot_walk import load_robot_scenario, run_robot_stand
 

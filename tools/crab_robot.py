@@ -518,7 +518,6 @@ def study_posture(out: Path, workers: int) -> None:
     robot plant's stands (HoldPlan, 30 s) level and leaned, between the two lines and just
     above the leaned one."""
     from uwrctl_pin.locomotion.posture import posture_into_current
-
     from uwrctl_pin.robot import crab_robot
 
     crab = crab_robot()

@@ -1,16 +1,16 @@
-"""Posture into the current (issue 34, item 4): lean, lower, widen; the critical current of each.
+"""Posture into the current (issue 34, item 4): lean, lower, widen; each one's critical current.
 
-:func:`~uwrctl_pin.effects.current_limit.current_limit` gives the statics of a robot standing at one
-configuration. Here the configuration is adapted to the current's direction ``d``
+:func:`~uwrctl_pin.effects.current_limit.current_limit` gives the statics of a robot
+standing at one configuration. Here the configuration is adapted to the current's direction ``d``
 (horizontal, unit) and the limit searched over three moves of the body, the feet staying
 on the ground:
 
 * **lean** [rad]: the body turned about the horizontal axis ``k = z x d`` by ``-lean``,
   so that a positive lean lowers the body's upstream edge (leaning into the flow). On a
   flat body it is a negative angle of attack: the carapace's plate lift
-  (:mod:`uwrctl_pin.effects.water.bodies`, Helmbold's slope) presses it down, the feet press harder and hold
-  more friction; it also moves the centre of mass upstream, over the edge the drag tips
-  the robot about;
+  (:mod:`uwrctl_pin.effects.water.bodies`, Helmbold's slope) presses it down, the feet
+  press harder and hold more friction; it also moves the centre of mass upstream, over
+  the edge the drag tips the robot about;
 * **lower** [m]: the body lowered (the drag's lever arm over the feet shorter);
 * **widen** [m]: each foot moved outward, horizontally, from the body's centre (a larger
   support polygon: the restoring moment's lever longer).
@@ -81,6 +81,7 @@ class PostureLimit:
         return min([self.limit.critical] + [c.critical for c in self.stances.values()])
 
     def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: the posture, its critical current, the limits on every foot."""
         return {**self.posture.as_dict(), "critical": _finite(self.critical),
                 "every_foot": self.limit.as_dict(),
                 "stances": {"-".join(k): v.as_dict() for k, v in self.stances.items()}}
@@ -97,14 +98,17 @@ class PostureStudy:
 
     @property
     def gain(self) -> float:
-        """The best posture's critical current over the level one's, less 1 (nan where the
-        level one is 0, a robot that floats, or not reached at all)."""
+        """The best posture's critical current over the level one's, less 1.
+
+        nan where the level one is 0 (a robot that floats) or not reached at all.
+        """
         level = self.level.critical
         if not (0.0 < level < math.inf):
             return math.nan
         return self.best.critical / level - 1.0
 
     def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: the level and best postures, the gain, the refused ones."""
         return {"level": self.level.as_dict(), "best": self.best.as_dict(),
                 "gain": _finite(self.gain), "refused": self.refused,
                 "searched": [{**p.posture.as_dict(), "critical": _finite(p.critical)}
