@@ -96,19 +96,55 @@ def test_rates_are_the_derivatives_of_the_reference(name, request):
             assert np.array_equal(q, q0) and np.array_equal(a, a0)
 
 
-def test_stance_feet_stay_fixed_in_the_world(crab_rough):
+def _foot_rotations(plan: WalkPlan, name: str, times: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) world orientation of the leg's foot frame: FK of q_d, then the body pose."""
+    leg = plan.robot.leg(name)
+    data, fid = leg.model.createData(), leg.model.getFrameId(plan.robot.legs[name].foot)
+    poses = plan.body_poses(times)
+    out = np.zeros((times.size, 3, 3))
+    for k, t in enumerate(times):
+        q = plan.references[name].evaluate(float(t))[0]
+        pin.framesForwardKinematics(leg.model, data, leg.configuration(q))
+        out[k] = pin.XYZQUATToSE3(poses[k]).rotation @ data.oMf[fid].rotation
+    return out
+
+
+def test_stance_foot_spheres_roll_on_their_contact_points(crab_rough):
+    """A stance foot's contact point holds; its sphere's centre rolls with the shank.
+
+    Closed form of rolling without slip: the centre moves at ``omega x (c - s)``, so over a
+    stance by the integral of it. Checked here against an independent integral: the foot
+    frame's orientation by forward kinematics of the references on 400 points, omega from
+    the log of each step's relative rotation, against the plan's footholds (horizontally:
+    the plan keeps the roll horizontal, see ``rolling_footholds``); and the centre lands on
+    its hold.
+    """
     plan = crab_rough
-    checked = 0
+    checked, big = 0, 0.0
     for i, name in enumerate(plan.legs):
         f = plan.footholds[name]
+        assert f.rolling is not None
         for k in range(f.liftoff.size - 1):  # the stance between two swings
-            a, b = f.touchdown[k], f.liftoff[k + 1]
-            times = np.linspace(a, min(b, DURATION), 7)
-            feet = _foot_points(plan, times)[:, i]
-            assert np.abs(feet - f.frames[k + 1]).max() < 1e-6
+            a, b = f.touchdown[k], min(f.liftoff[k + 1], DURATION)
+            times = np.linspace(a, b, 401)
+            centre = _foot_points(plan, times)[:, i]
+            rot = _foot_rotations(plan, name, times)
+            arm = f.frames[k + 1] - f.surface[k + 1]  # r n, contact point to centre
+            rolled = np.zeros(3)
+            for j in range(times.size - 1):
+                omega = pin.log3(rot[j + 1] @ rot[j].T)  # world-frame turn of the step
+                rolled += np.cross(omega, arm)
+            moved = centre[-1] - centre[0]
+            # horizontally (the plan keeps the roll horizontal; its centre's height holds)
+            assert np.linalg.norm(moved[:2] - rolled[:2]) \
+                < 0.02 * np.linalg.norm(rolled[:2]) + 1e-6
+            assert abs(moved[2]) < 1e-6
+            assert np.abs(centre[0] - f.frames[k + 1]).max() < 1e-6  # it lands on its hold
             assert plan.stance_table(times[1:-1])[:, i].all()
             checked += 1
+            big = max(big, float(np.linalg.norm(rolled[:2])))
     assert checked >= 6
+    assert big > 1e-3  # the crab's spheres roll millimetres per stance: a real check
 
 
 def _surface_point(terrain, frame: np.ndarray, radius: float) -> np.ndarray:
@@ -233,10 +269,13 @@ def test_feedforward_with_buoyancy_of_a_share_of_gravity_scales_by_the_rest(crab
                     buoyancy=lambda q: 0.4 * pin.computeGeneralizedGravity(crab.model, data, q))
     n = wet.times.size
     assert np.array_equal(wet.times, crab_flat.times[:n])
-    assert wet.static_table == pytest.approx(0.6 * crab_flat.static_table[:n], abs=1e-8)
+    # the last two nodes left out: the shorter plan ends its stances there, and a stance's
+    # roll rate is a one-sided difference at its end (plan.rolling_footholds)
+    m = n - 2
+    assert wet.static_table[:m] == pytest.approx(0.6 * crab_flat.static_table[:m], abs=1e-8)
     # the feed-forward is the static torques less the legs' gravity, dry or wet
-    gravity = crab_flat.static_table[:n] - crab_flat.feedforward_table[:n]
-    assert wet.feedforward_table == pytest.approx(wet.static_table - gravity, abs=1e-8)
+    gravity = crab_flat.static_table[:m] - crab_flat.feedforward_table[:m]
+    assert wet.feedforward_table[:m] == pytest.approx(wet.static_table[:m] - gravity, abs=1e-8)
 
 
 def test_feedforward_of_a_swing_leg_is_nothing_beyond_its_own_model(crab_flat):

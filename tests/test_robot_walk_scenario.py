@@ -73,7 +73,12 @@ def test_a_short_walk_walks_sideways_and_keeps_its_envelopes(short_walk):
     # sideways: the body moved along its +y, as commanded, and by about the command
     moved = run.q[-1, :2] - run.q[0, :2]
     assert moved[1] > 5 * abs(moved[0])
-    assert m["distance_ratio"] > 0.7
+    # the command, neither short nor long: the plan follows the feet's spheres rolling on
+    # their contact points (plan.rolling_footholds); holding the centres fixed walked 110 %
+    assert 0.95 < m["distance_ratio"] < 1.05
+    # and the feet stick: their contact points move below a millimetre per stance (3.3 mm
+    # when the roll, planned as none, was counted as slip)
+    assert m["slip_mean"] < 1e-3
     assert m["max_roll_deg"] < 10 and m["max_pitch_deg"] < 10
     # the water is there: the stance feet carry the submerged weight, not the dry one
     weight = run.robot.total_mass * 9.81

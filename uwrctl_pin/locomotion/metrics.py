@@ -54,7 +54,8 @@ class LegWalkMetrics:
         stance_phases: Number of stance phases (runs of samples in planned stance AND in
             contact).
         slip_max: Largest slip of a stance phase [m]: the horizontal distance of the foot
-            from where the phase began, at its largest in the phase.
+            from where the phase began, at its largest in the phase, less its planned
+            motion there (a sphere foot's planned roll; ``foot_target`` of :func:`walk_metrics`).
         slip_mean: Mean of the phases' slips [m].
         swing_contact_fraction: Fraction of the leg's planned swing samples with the foot
             touching.
@@ -232,7 +233,10 @@ def stance_phases(mask: ArrayLike) -> list[tuple[int, int]]:
 
 
 def _slips(position: np.ndarray, mask: np.ndarray) -> list[float]:
-    """Per phase of ``mask``: the largest horizontal distance from where the phase began."""
+    """Per phase of ``mask``: the largest horizontal distance from where the phase began.
+
+    ``position`` the foot's, less its planned one where given.
+    """
     out = []
     for a, b in stance_phases(mask):
         moved = position[a:b, :2] - position[a, :2]
@@ -257,7 +261,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
                  contact_force: float = 1.0, ground_normal: ArrayLike | None = None,
                  clearance: LegClearance | None = None, clearance_every: int = 1,
                  current: ArrayLike | None = None, control_torque: ArrayLike | None = None,
-                 control_dt: float | None = None) -> WalkMetrics:
+                 control_dt: float | None = None,
+                 foot_target: ArrayLike | None = None) -> WalkMetrics:
     """The metrics of a walk from its logged arrays (see :class:`WalkMetrics`).
 
     Args:
@@ -270,6 +275,10 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
         joint_velocity: Joint rates (n, nj) [rad/s]; default ``v[:, 6:]``.
         foot_force: World force of the ground on each foot (n, n_legs, 3) [N].
         foot_position: World position of each foot frame (n, n_legs, 3) [m].
+        foot_target: The plan's world position of each foot frame (n, n_legs, 3) [m]: a
+            sphere foot's centre rolls in stance as planned
+            (:func:`~uwrctl_pin.locomotion.plan.rolling_footholds`), so the slip is the
+            foot's motion less the target's; None: less nothing (the foot held fixed).
         stance: Planned stance of each leg (n, n_legs) (bool).
         body_plan: Planned body pose (n, 7) (xyz + quaternion xyzw).
         commanded: Planned (x, y, yaw) displacement of the body from t = 0 (n, 3) [m, rad];
@@ -312,6 +321,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
         qdot = v[:, 6:]
     force = _array(foot_force, "foot_force", (n, k, 3))
     feet = _array(foot_position, "foot_position", (n, k, 3))
+    targets = _array(foot_target, "foot_target", (n, k, 3))
+    slipping = feet if feet is None or targets is None else feet - targets
     planned = _array(stance, "stance", (n, k), dtype=bool)
     plan = _array(body_plan, "body_plan", (n, 7))
     command = _array(commanded, "commanded", (n, 3))
@@ -412,8 +423,8 @@ def walk_metrics(*, robot: Robot, t: ArrayLike, q: ArrayLike, v: ArrayLike | Non
                 n_swing = int(np.sum(swing[:, i]))
                 per_leg[name]["swing_contact_fraction"] = \
                     float(np.sum(swing[:, i] & touching[:, i]) / n_swing) if n_swing else 0.0
-                if feet is not None:
-                    leg_slips = _slips(feet[:, i], planned[:, i] & touching[:, i])
+                if slipping is not None:
+                    leg_slips = _slips(slipping[:, i], planned[:, i] & touching[:, i])
                     slips.extend(leg_slips)
                     per_leg[name].update(stance_phases=len(leg_slips),
                                          slip_max=max(leg_slips, default=0.0),

@@ -18,12 +18,23 @@
    pose at the middle of the next stance (so the stance foot is symmetric about the
    nominal), dropped onto the terrain: the foot frame is the centre of the foot's sphere
    (``robot.foot_radius``), so it sits at ``s + r n(s)`` above the surface point s below the
-   nominal. A stance foot is fixed in the world. A swing goes from its liftoff point to its
-   touchdown point in ``(1 - duty) T``: vertically up to ``max(terrain along the segment,
+   nominal. A stance foot's contact point is fixed in the world; a sphere foot's centre
+   rolls about it as the shank turns (:func:`rolling_footholds`: ``omega x r n``, 4-5 mm
+   per stance on the crab, whose body walked 110 % of its command while its plan held the
+   centres fixed), from the first IK pass's shank turn and solved by a second pass.
+   A swing goes from its liftoff point (where the roll left the centre) to its touchdown
+   point in ``(1 - duty) T``: vertically up to ``max(terrain along the segment,
    sampled at half the terrain's cell) + r + step_height`` over its first half and down
    over its second (quintic smoothsteps), horizontally by a quintic smoothstep over the
-   middle ``1 - 2 SWING_LIFT_SHARE`` of it (the foot rises before it moves and stops before
-   it lands). Every piece has zero velocity and acceleration at its ends: the path is C2.
+   middle ``1 - 2 SWING_LIFT_SHARE`` of it: the whole swing (:data:`SWING_LIFT_SHARE` = 0),
+   so that its peak speed is 1.875 times its mean, not 3.1 times as over the middle 60 %;
+   the water's drag on a swinging leg goes with the square of its speed, and its reaction
+   on the body is what the stance feet's friction must hold (the crab walking forward at
+   0.25 m/s fell behind at 59 % of its command with 0.2, at 89 % with 0). The foot still
+   leaves the ground steeply: its height rises as ``80 tau^3`` of the swing's rise while
+   its horizontal move goes as ``10 tau^3`` of the step. Every piece has zero velocity and acceleration at its ends, and the rolls'
+   rates at liftoff and touchdown enter and leave the swing by the quintic Hermite's rate
+   terms: the path is C2.
 3. **Joint references** (:class:`WalkReference`): on a grid of ``grid`` seconds plus every
    liftoff, touchdown, swing knot, load-ramp end and the body ramp's end, each foot target
    is expressed in the body frame (the planned body pose inverse times the world target,
@@ -84,14 +95,20 @@ from .standing import standing_angles
 
 __all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
            "plan_sway", "sway_target", "weight_centre", "chebyshev_centre", "lerp_table",
-           "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID"]
+           "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID", "rolling_footholds"]
 
-#: Share of the swing at each end where the foot moves vertically only.
-SWING_LIFT_SHARE = 0.2
+#: Share of the swing at each end where the foot moves vertically only (module docstring,
+#: item 2: 0, the horizontal move spread over the whole swing).
+SWING_LIFT_SHARE = 0.0
 #: Standard deviation of the body height's smoothing, in gait periods of progress S.
 SMOOTHING_PERIODS = 0.5
 #: Default grid step of the joint references [s].
 DEFAULT_GRID = 0.005
+#: First-order corrections of a rolling foot's roll (:func:`rolling_footholds`): the roll
+#: shortens the shank's turn it comes from (by about its share of the step, 7 % on the
+#: crab), so each correction shrinks the roll's error by that share: two leave 0.5 % of it
+#: (0.02 mm per stance on the crab).
+ROLLING_PASSES = 2
 #: Smallest sigma_min / sigma_max of a foot Jacobian along the plan.
 PLAN_MIN_CONDITIONING = 1e-2
 
@@ -563,6 +580,25 @@ def _yaw_frame(d: np.ndarray, dd: np.ndarray, ddd: np.ndarray, psi: np.ndarray,
     return p, pd, pdd
 
 
+
+def _quintic_basis(s: np.ndarray) -> tuple[tuple[np.ndarray, ...], ...]:
+    """The quintic Hermite basis on [0, 1] and its first two derivatives in s.
+
+    Each a 6-tuple weighing (p0, h v0, h^2 a0, p1, h v1, h^2 a1) of an interval of length h.
+    """
+    s2, s3, s4, s5 = s * s, s ** 3, s ** 4, s ** 5
+    basis = (1 - 10 * s3 + 15 * s4 - 6 * s5, s - 6 * s3 + 8 * s4 - 3 * s5,
+             0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5, 10 * s3 - 15 * s4 + 6 * s5,
+             -4 * s3 + 7 * s4 - 3 * s5, 0.5 * s3 - s4 + 0.5 * s5)
+    slope = (-30 * s2 + 60 * s3 - 30 * s4, 1 - 18 * s2 + 32 * s3 - 15 * s4,
+             s - 4.5 * s2 + 6 * s3 - 2.5 * s4, 30 * s2 - 60 * s3 + 30 * s4,
+             -12 * s2 + 28 * s3 - 15 * s4, 1.5 * s2 - 4 * s3 + 2.5 * s4)
+    bend = (-60 * s + 180 * s2 - 120 * s3, -36 * s + 96 * s2 - 60 * s3,
+            1 - 9 * s + 18 * s2 - 10 * s3, 60 * s - 180 * s2 + 120 * s3,
+            -24 * s + 84 * s2 - 60 * s3, 3 * s - 12 * s2 + 10 * s3)
+    return basis, slope, bend
+
+
 @dataclass(frozen=True)
 class Footholds:
     """A leg's steps: footholds, swing times and apexes (world frame).
@@ -572,6 +608,10 @@ class Footholds:
         surface: (K + 1, 3) the terrain point below each (the contact point).
         liftoff, touchdown: (K,) swing times [s].
         apex: (K,) the foot frame's height at mid-swing [m].
+        rolling: None, or (times, displacement, velocity, acceleration), each (n, 3) but
+            the times: the sphere centre's roll from its foothold in stance
+            (:func:`rolling_footholds`), a quintic Hermite between the times; a swing starts
+            where its stance's roll ended.
     """
 
     frames: np.ndarray
@@ -579,6 +619,25 @@ class Footholds:
     liftoff: np.ndarray
     touchdown: np.ndarray
     apex: np.ndarray
+    rolling: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _roll(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The roll's displacement, velocity and acceleration (n, 3) at t.
+
+        A quintic Hermite between the table's nodes (as the joint references between theirs).
+        """
+        times, disp, vel, acc = self.rolling  # type: ignore[misc]
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
+        h = (times[i + 1] - times[i])[:, None]
+        s = ((t - times[i])[:, None]) / h
+        basis, slope, bend = _quintic_basis(s)
+        ends = (disp[i], h * vel[i], h * h * acc[i], disp[i + 1], h * vel[i + 1],
+                h * h * acc[i + 1])
+        beyond = ((t < times[0]) | (t > times[-1]))[:, None]  # no roll tabulated: none
+        d = np.where(beyond, 0.0, sum(b * e for b, e in zip(basis, ends, strict=True)))
+        v = np.where(beyond, 0.0, sum(b * e for b, e in zip(slope, ends, strict=True)) / h)
+        a = np.where(beyond, 0.0, sum(b * e for b, e in zip(bend, ends, strict=True)) / (h * h))
+        return d, v, a
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World foot frame target (n, 3) at times t with velocity and acceleration."""
@@ -590,6 +649,11 @@ class Footholds:
         k = j - 1
         swing = (k >= 0) & (t < self.touchdown[np.maximum(k, 0)]) if self.liftoff.size \
             else np.zeros(n, bool)
+        if self.rolling is not None and np.any(~swing):
+            d, v, a = self._roll(t[~swing])
+            p[~swing] += d
+            pd[~swing] = v
+            pdd[~swing] = a
         if not np.any(swing):
             return p, pd, pdd
         k = k[swing]
@@ -597,6 +661,9 @@ class Footholds:
         Ts = td - lo
         tau = (t[swing] - lo) / Ts
         P0, P1 = self.frames[k], self.frames[k + 1]
+        if self.rolling is not None:  # from where the stance's roll left the centre
+            roll_lo = self._roll(lo)
+            P0 = P0 + roll_lo[0]
         move = 1.0 - 2.0 * SWING_LIFT_SHARE
         sg, dsg, ddsg = smoothstep((tau - SWING_LIFT_SHARE) / move)
         delta = P1 - P0
@@ -611,6 +678,18 @@ class Footholds:
         p[swing] = np.column_stack([xy, base + rise * zs])
         pd[swing] = np.column_stack([vxy, rise * dzs * 2.0 / Ts])
         pdd[swing] = np.column_stack([axy, rise * ddzs * 4.0 / Ts ** 2])
+        if self.rolling is not None:
+            # The roll's rates at liftoff and at the next touchdown, carried into and out of
+            # the swing by the quintic Hermite's rate terms (zero at both ends): C2 across.
+            _, v0, a0 = roll_lo
+            _, v1, a1 = self._roll(td)
+            basis, slope, bend = _quintic_basis(tau[:, None])
+            span = Ts[:, None]
+            p[swing] += span * (v0 * basis[1] + v1 * basis[4]) \
+                + span * span * (a0 * basis[2] + a1 * basis[5])
+            pd[swing] += v0 * slope[1] + v1 * slope[4] \
+                + span * (a0 * slope[2] + a1 * slope[5])
+            pdd[swing] += (v0 * bend[1] + v1 * bend[4]) / span + a0 * bend[2] + a1 * bend[5]
         return p, pd, pdd
 
     def knots(self) -> np.ndarray:
@@ -681,6 +760,12 @@ class WalkPlan:
                     q = robot.with_leg_coordinates(q, name, Q[k])
             stance = {n: float(weights[k, i]) for i, n in enumerate(legs)
                       if weights[k, i] > 0.0}
+            if not stance:
+                # A node where one foot's load ramp ends as another's begins (a touchdown at
+                # another foot's liftoff): every weight 0. The distribution's limit as the
+                # new foot's weight rises from 0: the planned stance feet, equally.
+                planned = self.stance_table([float(times[k])])[0]
+                stance = {n: 1.0 for i, n in enumerate(legs) if planned[i]}
             force = None if buoyancy is None else buoyancy(q.copy())
             table[k] = robot.stance_torques(q, stance=list(stance), generalized_force=force,
                                             weights=stance)[0]
@@ -836,6 +921,128 @@ class WalkPlan:
                 "load_ramp": self.load_ramp,
                 "steps": {n: int(self.footholds[n].liftoff.size) for n in self.legs},
                 "precompute_seconds": self.precompute_seconds}
+
+
+def _leg_references(ik: FootIK, name: str, holds: Footholds, times: np.ndarray,
+                    state: tuple[np.ndarray, ...], q0: np.ndarray,
+                    warm: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+    """(Q, V, A) of one leg at the plan's nodes (module docstring, item 3).
+
+    Its foot targets in the body frame solved by the foot IK, warm-started from the previous
+    node's Taylor step, or from ``warm`` (a first pass's Q at the same nodes).
+    """
+    position, velocity, acceleration, psi, dpsi, ddpsi = state
+    leg = ik.leg
+    world, world_d, world_dd = holds.evaluate(times)
+    p, pd, pdd = _yaw_frame(world - position, world_d - velocity,
+                            world_dd - acceleration, psi, dpsi, ddpsi)
+    n, m = times.size, leg.p
+    Q, V, A = np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m))
+    q = q0
+    for k in range(n):
+        tk = float(times[k])
+        if warm is not None:
+            q = warm[k]
+        elif k:  # warm start: the Taylor step of the previous node
+            h = tk - times[k - 1]
+            q = Q[k - 1] + h * (V[k - 1] + 0.5 * h * A[k - 1])
+        try:
+            q = ik.solve(p[k], q, t=tk)
+        except WorkspaceError as exc:
+            raise WorkspaceError(f"leg '{name}' cannot reach its foot target "
+                                 f"{_where(tk, world[k], p[k])}: {exc}") from None
+        J = ik.jacobian(q)
+        U, sv, Vt = np.linalg.svd(J)
+        conditioning = sv[-1] / sv[0] if sv[0] > 0 else 0.0
+        if conditioning < PLAN_MIN_CONDITIONING:
+            raise WorkspaceError(
+                f"leg '{name}' passes a singularity {_where(tk, world[k], p[k])}: "
+                f"sigma_min/sigma_max = "
+                f"{conditioning:.3g} < {PLAN_MIN_CONDITIONING:g} (q = "
+                f"{np.round(q, 4).tolist()})")
+        off = np.flatnonzero((q < leg.lower - 1e-9) | (q > leg.upper + 1e-9))
+        if off.size:
+            j = int(off[0])
+            raise WorkspaceError(
+                f"leg '{name}' needs joint '{leg.joint_names[j]}' at {q[j]:.4g}, outside "
+                f"its limits [{leg.lower[j]:.4g}, {leg.upper[j]:.4g}] "
+                f"{_where(tk, world[k], p[k])}")
+        J_pinv = (Vt.T / sv) @ U.T
+        Q[k] = q
+        V[k] = J_pinv @ pd[k]
+        A[k] = J_pinv @ (pdd[k] - ik.drift(q, V[k]))
+    return Q, V, A
+
+
+def rolling_footholds(ik: FootIK, holds: Footholds, times: np.ndarray, Q: np.ndarray,
+                      V: np.ndarray, psi: np.ndarray, dpsi: np.ndarray) -> Footholds:
+    """``holds`` with each stance's roll of the foot sphere (module docstring, item 2).
+
+    A sphere foot whose contact point holds (the seabed's friction inside its cone) rolls:
+    its centre moves at ``v_c = omega x (c - s)``, omega the foot body's angular velocity
+    (world), c - s the contact point to the centre (``r n``). Over a stance the shank turns
+    (the crab's tibia by about 0.2 rad in a sideways step of 6 cm) and the centre, which the
+    first pass held fixed, moves ``r`` times that (5 mm per stance on the crab's 2.5 cm
+    spheres): a plan holding the centre walks the body that much further per step than
+    commanded. Here omega = Rz(psi) (J_omega(q) v) + dpsi z at every node (q, v the fixed
+    centre's solution: the body frame is the leg model's world), ``v_c`` integrated over
+    each stance by the trapezoid rule from its touchdown (0 there), its rate by finite
+    differences over the stance's nodes. The roll itself moves the centre in the body frame
+    and so turns the shank less (by about the roll's share of the step, 7 % on the crab):
+    ``v`` is corrected to first order, ``v + J_p^+ Rz(-psi) v_c``, :data:`ROLLING_PASSES`
+    times (each shrinks the roll's error by that share; the IK then solves the rolled
+    targets exactly). The roll is kept horizontal: on a slope its vertical part (the
+    horizontal roll times the slope, under 1 mm per stance on a 10 degree slope) is left
+    out, so that a swing's height is the closed form the landing correction
+    (:mod:`~uwrctl_pin.locomotion.landing`, compiled) evaluates.
+    """
+    leg = ik.leg
+    model, data = leg.model, leg.data
+    n = times.size
+    j = np.searchsorted(holds.liftoff, times, side="right")
+    k = j - 1
+    swing = (k >= 0) & (times < holds.touchdown[np.maximum(k, 0)]) if holds.liftoff.size \
+        else np.zeros(n, bool)
+    lifting = np.zeros(n, bool)  # the node at each liftoff: its stance's last
+    lifting[np.searchsorted(times, holds.liftoff)[holds.liftoff <= times[-1]]] = True
+    rolling = ~swing | lifting
+    stance = np.where(~swing, j, k)  # the stance a rolling node belongs to
+    nodes = np.flatnonzero(rolling)
+    arm = (holds.frames - holds.surface)[stance[nodes]]
+    turn_w = np.zeros((nodes.size, 3, leg.p))  # angular Jacobian (body frame)
+    lift = np.zeros((nodes.size, leg.p, 3))  # J_p^+ (body frame)
+    for row, i in enumerate(nodes):
+        J = pin.computeFrameJacobian(model, data, leg.configuration(Q[i]), ik.frame_id,
+                                     pin.LOCAL_WORLD_ALIGNED)
+        turn_w[row] = J[3:]
+        lift[row] = np.linalg.pinv(J[:3])
+    c, s = np.cos(psi[nodes]), np.sin(psi[nodes])
+    v_c = np.zeros((nodes.size, 3))
+    for _ in range(1 + ROLLING_PASSES):
+        body_v = np.column_stack([c * v_c[:, 0] + s * v_c[:, 1], -s * v_c[:, 0] + c * v_c[:, 1],
+                                  v_c[:, 2]])  # Rz(-psi) v_c
+        rates = V[nodes] + np.einsum("npk,nk->np", lift, body_v)
+        w = np.einsum("nkp,np->nk", turn_w, rates)
+        omega = np.column_stack([c * w[:, 0] - s * w[:, 1], s * w[:, 0] + c * w[:, 1],
+                                 w[:, 2] + dpsi[nodes]])
+        v_c = np.cross(omega, arm)
+        v_c[:, 2] = 0.0  # horizontal: the swing's height stays the landing's closed form
+    vel = np.zeros((n, 3))
+    vel[nodes] = v_c
+    disp, acc = np.zeros((n, 3)), np.zeros((n, 3))
+    joined = np.zeros(n, bool)  # node i continues node i - 1's stance
+    joined[1:] = rolling[1:] & rolling[:-1] & (stance[1:] == stance[:-1]) & ~lifting[:-1]
+    for i in np.flatnonzero(joined):
+        disp[i] = disp[i - 1] + 0.5 * (times[i] - times[i - 1]) * (vel[i] + vel[i - 1])
+    starts = np.flatnonzero(rolling & ~joined)
+    for a in starts:  # each stance's nodes: the rate of v_c by finite differences
+        b = a + 1
+        while b < n and joined[b]:
+            b += 1
+        if b - a >= 2:
+            acc[a:b] = np.gradient(vel[a:b], times[a:b], axis=0, edge_order=1)
+    return Footholds(holds.frames, holds.surface, holds.liftoff, holds.touchdown, holds.apex,
+                     rolling=(times.copy(), disp, vel, acc))
 
 
 def _where(t: float, world: np.ndarray, body: np.ndarray) -> str:
@@ -1094,48 +1301,21 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     times = times[np.concatenate([[True], np.diff(times) > 1e-9])]
 
     # Joint references per leg (module docstring, item 3).
-    position, velocity, acceleration, psi, dpsi, ddpsi = body.state(times)
+    state = body.state(times)
+    psi, dpsi = state[3], state[4]
     references: dict[str, WalkReference] = {}
     for name in legs:
         record = robot.legs[name]
         leg = robot.leg(name)
         ik = FootIK(leg, record.foot, np.eye(3), method="clik")
-        world, world_d, world_dd = footholds[name].evaluate(times)
-        p, pd, pdd = _yaw_frame(world - position, world_d - velocity,
-                                world_dd - acceleration, psi, dpsi, ddpsi)
-        n, m = times.size, leg.p
-        Q, V, A = np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m))
-        q = robot.leg_coordinates(name, q_stand)
-        for k in range(n):
-            tk = float(times[k])
-            if k:  # warm start: the Taylor step of the previous node
-                h = tk - times[k - 1]
-                q = Q[k - 1] + h * (V[k - 1] + 0.5 * h * A[k - 1])
-            try:
-                q = ik.solve(p[k], q, t=tk)
-            except WorkspaceError as exc:
-                raise WorkspaceError(f"leg '{name}' cannot reach its foot target "
-                                     f"{_where(tk, world[k], p[k])}: {exc}") from None
-            J = ik.jacobian(q)
-            U, sv, Vt = np.linalg.svd(J)
-            conditioning = sv[-1] / sv[0] if sv[0] > 0 else 0.0
-            if conditioning < PLAN_MIN_CONDITIONING:
-                raise WorkspaceError(
-                    f"leg '{name}' passes a singularity {_where(tk, world[k], p[k])}: "
-                    f"sigma_min/sigma_max = "
-                    f"{conditioning:.3g} < {PLAN_MIN_CONDITIONING:g} (q = "
-                    f"{np.round(q, 4).tolist()})")
-            off = np.flatnonzero((q < leg.lower - 1e-9) | (q > leg.upper + 1e-9))
-            if off.size:
-                j = int(off[0])
-                raise WorkspaceError(
-                    f"leg '{name}' needs joint '{leg.joint_names[j]}' at {q[j]:.4g}, outside "
-                    f"its limits [{leg.lower[j]:.4g}, {leg.upper[j]:.4g}] "
-                    f"{_where(tk, world[k], p[k])}")
-            J_pinv = (Vt.T / sv) @ U.T
-            Q[k] = q
-            V[k] = J_pinv @ pd[k]
-            A[k] = J_pinv @ (pdd[k] - ik.drift(q, V[k]))
+        q0 = robot.leg_coordinates(name, q_stand)
+        Q, V, A = _leg_references(ik, name, footholds[name], times, state, q0)
+        if robot.foot_radius(name) > 0.0:
+            # A stance foot's sphere rolls (its contact point holds, its centre moves with
+            # the shank's turn): the second pass follows the rolling centre (module
+            # docstring, item 2).
+            footholds[name] = rolling_footholds(ik, footholds[name], times, Q, V, psi, dpsi)
+            Q, V, A = _leg_references(ik, name, footholds[name], times, state, q0)
         references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
 
     plan = WalkPlan(robot=robot, gait=gait, command=command, terrain=terrain,

@@ -750,8 +750,10 @@ def _walk_contact(scenario: RobotWalkScenario, robot: Robot) -> Any:
 
 def _with_substeps(scenario: RobotWalkScenario, robot: Robot, contact: Any,
                    still: Any = None) -> RobotWalkScenario:
-    """The scenario with its plant's steps derived (:func:`plant_substeps`) if not given;
-    ``still``: the robot's statics in still water (its submerged weight), or None."""
+    """The scenario with its plant's steps derived (:func:`plant_substeps`) if not given.
+
+    ``still``: the robot's statics in still water (its submerged weight), or None.
+    """
     if scenario.substeps is not None:
         return scenario
     return scenario.replace(substeps=plant_substeps(
@@ -918,8 +920,8 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                                clearance=clearance if clearance_every > 0 else None,
                                clearance_every=max(clearance_every, 1),
                                current=scenario.current if scenario.density > 0 else None,
-                               control_torque=run.control_torque, control_dt=run.dt
-                               ).as_dict()
+                               control_torque=run.control_torque, control_dt=run.dt,
+                               foot_target=plan.foot_targets(run.t)).as_dict()
     # The pairs left out of the clearance because they touch at standing (a leg's link on
     # the body), counted and named: the clearance says nothing about them.
     metrics["clearance_excluded"] = [] if clearance is None else [
