@@ -177,6 +177,42 @@ def test_integral_adaptive_laws_38_39(paper_leg):
     np.testing.assert_allclose(after["s_I"], s_I0 + DT * diag["s"], rtol=1e-14)
 
 
+def test_integral_held_keeps_s_I_and_zeta_and_drops_zeta_rate(paper_leg):
+    """hold_integral: s_I (33) and zeta stand still; (36) loses only its d(zeta)/dt term.
+
+    Two controllers in the same state, one held: the held one's s_I is unchanged by the
+    tick, its zeta is zeta(s_I), and its torque is the other's less M d(zeta)/dt / k2
+    (d(zeta)/dt the exact rate of the Lipschitz zeta along d s_I/dt = s), to 1e-9.
+    """
+    from uwrctl_pin.control.law_kernels import lipschitz_zeta
+
+    g = INT_GAINS
+    held, free = (started(IntegralPPTSMC, paper_leg, ticks=2) for _ in range(2))
+    held.hold_integral(True)
+    assert held.integral_held and not free.integral_held
+    before = held.state
+    np.testing.assert_array_equal(before["s_I"], free.state["s_I"])
+    t, q, v, q_d, v_d, a_d = tick_inputs(2)
+    tau_held = held.update(t, q, v, q_d, v_d, a_d, DT).copy()
+    tau_free = free.update(t, q, v, q_d, v_d, a_d, DT).copy()
+    np.testing.assert_array_equal(held.state["s_I"], before["s_I"])
+    np.testing.assert_allclose(free.state["s_I"], before["s_I"] + DT * free.diagnostics["s"],
+                               rtol=1e-14)
+    s = held.diagnostics["s"]
+    rates = np.array([lipschitz_zeta(si, x, g["kappa1"], g["lambda1"], g["mu"], g["nu"],
+                                     held.zeta_epsilon)[1] for si, x in zip(before["s_I"], s,
+                                                                             strict=True)])
+    zetas = np.array([lipschitz_zeta(si, x, g["kappa1"], g["lambda1"], g["mu"], g["nu"],
+                                     held.zeta_epsilon)[0] for si, x in zip(before["s_I"], s,
+                                                                            strict=True)])
+    np.testing.assert_allclose(held.diagnostics["zeta"], zetas, rtol=1e-13)
+    assert np.all(rates != 0)
+    M = paper_leg.mass_matrix(q)
+    np.testing.assert_allclose(tau_free - tau_held, M @ rates / g["k2"], rtol=1e-9, atol=1e-9)
+    held.hold_integral(False)
+    assert not held.integral_held
+
+
 def test_asmc_adaptive_law_48(paper_leg):
     """D1 = D0 + dt (g3 s_L^T sign(s_L) - g4 D0), s_L = k3 e + k4 de."""
     g = ASMC_GAINS

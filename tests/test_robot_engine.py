@@ -214,6 +214,22 @@ def test_walking_with_faults_and_a_lock_bitwise(same_terms):
         {k: v for k, v in compiled.metrics.items() if k not in skip}
 
 
+def test_walking_with_the_integral_law_held_in_stance_bitwise(same_terms):
+    """The integral laws' stance hold (integral_hold) is the same tick in both engines."""
+    scenario = _walk_scenario().replace(controller="integral", faults=())
+    assert scenario.stance_integral == "hold"
+    python = run_robot_walk(scenario, clearance_every=0, engine="python")
+    compiled = run_robot_walk(scenario, clearance_every=0)
+    assert compiled.run.info["engine"] == "compiled"
+    assert python.run.info["integral_hold"] == list(python.run.legs)
+    assert compiled.run.info["integral_hold"] == list(python.run.legs)
+    assert_same_run(python.run, compiled.run)
+    # and it held: the same walk integrating in stance is another run
+    free = run_robot_walk(scenario.replace(stance_integral="integrate"), clearance_every=0)
+    assert "integral_hold" not in free.run.info
+    assert np.any(free.run.tau_command != compiled.run.tau_command)
+
+
 def test_walking_as_shipped():
     scenario = _walk_scenario()
     python = run_robot_walk(scenario, clearance_every=0, engine="python")

@@ -45,6 +45,7 @@ def test_the_bundled_scenarios_load():
     ({"faults": [{"leg": "L1", "onset": 1.0, "effectivenes": 0.5}]}, "effectiveness"),
     ({"current": [0.3, 0.0]}, "three numbers"),
     ({"feedforward": "some"}, "feedforward must be one of"),
+    ({"stance_integral": "keep"}, "stance_integral must be one of"),
 ])
 def test_bad_keys_and_values_are_named(data, match):
     with pytest.raises(UwrctlError, match=match):
@@ -88,6 +89,19 @@ def test_a_short_walk_walks_sideways_and_keeps_its_envelopes(short_walk):
     swing = ~run.stance[run.t > 1.0]
     lifted = run.foot_force[run.t > 1.0, :, 2][swing] == 0
     assert lifted.mean() > 0.7
+
+
+def test_the_integral_law_held_in_stance_walks_the_command_and_its_feet_stick():
+    """Integrating in stance, the legs' integrators wind up against each other through the
+    ground: the feet slide and the crab walks 112 % of its command forward (6 s). Held
+    (the default, ``stance_integral = "hold"``), the walk is the command and the feet stick.
+    """
+    walk = load_robot_scenario("crab-robot-walk").replace(controller="integral",
+                                                          direction_deg=0.0, duration=6.0)
+    held = run_robot_walk(walk, clearance_every=0).metrics
+    free = run_robot_walk(walk.replace(stance_integral="integrate"), clearance_every=0).metrics
+    assert 0.95 < held["distance_ratio"] < 1.05 and held["slip_mean"] < 1.5e-3
+    assert free["distance_ratio"] > 1.08 and free["slip_mean"] > 2.5e-3
 
 
 def test_a_fault_in_the_walk_reaches_its_leg():

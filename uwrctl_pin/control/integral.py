@@ -132,7 +132,28 @@ class IntegralPPTSMC(PPTController):
 
     def _param_values(self) -> dict[str, float]:
         values = super()._param_values()
-        values.update(zeta_mode=float(ZETA_RATES[self.zeta_rate]), zeta_epsilon=self.zeta_epsilon)
+        values.update(zeta_mode=float(ZETA_RATES[self.zeta_rate]), zeta_epsilon=self.zeta_epsilon,
+                      integrating=1.0)
         return values
+
+    def hold_integral(self, held: bool) -> None:
+        """Hold s_I (33), and so zeta, from the next tick on (True), or integrate (False).
+
+        A departure from (33) for a leg in a closed chain (docs/paper-errata.md, "The
+        integral law on a walking leg"): while its foot is held by the ground with two or
+        more others, the legs' joint errors cannot all vanish (the body is not exactly
+        where the plan put it), each leg's integrator winds its torque up against the
+        others', and the feet slide at the friction cone's edge (63 % of the crab's loaded
+        samples walking forward, the body 115 % of its command). Held, s_I and zeta are
+        constants and (36) keeps the transformed error bounded (the envelope kept); the
+        walking loop holds it while the leg's foot is planned on the ground
+        (``simulate_robot(..., integral_hold=...)``).
+        """
+        self._params[self.PARAMS["integrating"]] = 0.0 if held else 1.0
+
+    @property
+    def integral_held(self) -> bool:
+        """Whether s_I is held (:meth:`hold_integral`)."""
+        return self._params[self.PARAMS["integrating"]] == 0.0
 
     _kernel = staticmethod(k.integral_tick)

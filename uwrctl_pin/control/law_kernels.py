@@ -61,7 +61,7 @@ NonsingularSlots = param_layout("NonsingularSlots", _PPT + (
     "kappa", "lam", "gamma1", "gamma2", "delta1", "delta2", "power_layer") + _TAIL)
 IntegralSlots = param_layout("IntegralSlots", _PPT + (
     "kappa1", "kappa2", "lambda1", "lambda2", "gamma1", "gamma2", "delta1", "delta2",
-    "zeta_mode", "zeta_epsilon", "power_layer") + _TAIL)
+    "zeta_mode", "zeta_epsilon", "power_layer", "integrating") + _TAIL)
 ASMCSlots = param_layout("ASMCSlots", _HEAD + (
     "k3", "k4", "gamma3", "gamma4", "lambda_L") + _TAIL)
 AFTSMCSlots = param_layout("AFTSMCSlots", _HEAD + (
@@ -289,7 +289,12 @@ def lipschitz_zeta(s_i, s, kappa1, lambda1, mu, nu, eps):
 
 @jit
 def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
-    """Integral PPTSMC (35)-(39) with s_f = s_I; advances W, Lambda and s_I by dt."""
+    """Integral PPTSMC (35)-(39) with s_f = s_I; advances W, Lambda and s_I by dt.
+
+    ``params[integrating] = 0`` holds s_I (and so zeta, whose rate is then 0): a walking
+    leg's integrator while its foot is planned on the ground
+    (:meth:`~uwrctl_pin.control.integral.IntegralPPTSMC.hold_integral`).
+    """
     status = _ppt_common(q, v, q_d, v_d, a_d, params, fuzzy, W, buffers)
     if status != OK:
         return status
@@ -301,6 +306,7 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     zeta_mode, zeta_epsilon = int(params[IN.zeta_mode]), params[IN.zeta_epsilon]
     mode, width = int(params[IN.mode]), params[IN.width]
     layer = params[IN.power_layer]
+    integrating = params[IN.integrating] != 0.0
     p = q.shape[0]
     lam_hat = params[IN.estimate]
     for i in range(p):
@@ -311,6 +317,8 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
         else:
             zeta = zeta_of(si, kappa1, lambda1, mu, nu)
             dzeta = zeta_rate(si, s, dt, kappa1, lambda1, mu, nu, zeta_mode, zeta_epsilon)
+        if not integrating:  # s_I held: zeta(s_I) too
+            dzeta = 0.0
         r = s - zeta
         work[ZETA, i] = zeta
         work[R, i] = r
@@ -326,8 +334,9 @@ def integral_tick(q, v, q_d, v_d, a_d, M, bias, params, fuzzy, W, buffers):
     if _adapting(params[IN.freeze], work):
         params[IN.estimate] = adapt(W, lam_hat, phi, work[R], dt, params[IN.gamma1],
                                     params[IN.gamma2], params[IN.delta1], params[IN.delta2])
-    for i in range(p):
-        work[S_INT, i] += work[S, i] * dt
+    if integrating:
+        for i in range(p):
+            work[S_INT, i] += work[S, i] * dt
     params[IN.ticks] += 1.0
     return OK
 

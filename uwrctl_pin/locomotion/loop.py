@@ -57,7 +57,14 @@ from ..sim.references import Reference
 from ..sim.robot_engine import compiled_robot, run_robot_ticks
 
 __all__ = ["Feedforward", "LockedJoint", "RobotPlan", "RobotRun", "leg_fault",
-           "simulate_robot", "StopReason"]
+           "simulate_robot", "StopReason", "IntegralHold", "integral_holds", "StanceIntegral"]
+
+
+class StanceIntegral(enum.StrEnum):
+    """What an integral-law leg's s_I (33) does while its foot is planned on the ground."""
+
+    HOLD = "hold"  # held (simulate_robot's integral_hold): the walking default
+    INTEGRATE = "integrate"  # the paper's (33) throughout
 
 
 class Feedforward(enum.StrEnum):
@@ -137,6 +144,55 @@ class LockedJoint:
                                                   and self.torque_limit > 0):
             raise ParameterError(f"locked joint '{self.joint}': torque_limit must be > 0, "
                                  f"got {self.torque_limit!r}")
+
+
+@dataclass(frozen=True)
+class IntegralHold:
+    """An integral-law leg whose s_I holds while its foot is planned on the ground.
+
+    Attributes:
+        leg: Its index in the plan's legs; ``name``: its name.
+        controller: Its controller (``hold_integral``,
+            :class:`~uwrctl_pin.control.integral.IntegralPPTSMC`).
+        liftoff, touchdown: Its swings' times [s]: it integrates in ``[liftoff, touchdown)``.
+    """
+
+    leg: int
+    name: str
+    controller: Any
+    liftoff: np.ndarray
+    touchdown: np.ndarray
+
+
+def integral_holds(plan: RobotPlan, controllers: Mapping[str, Controller]
+                   ) -> list[IntegralHold]:
+    """The holds of every integral-law leg of the plan (its swings from ``plan.schedule``).
+
+    A plan without a schedule (a stand, :class:`~.hold.HoldPlan`) has every foot down:
+    its integral laws hold s_I throughout.
+    """
+    schedule = getattr(plan, "schedule", None)
+    out = []
+    for c, name in enumerate(plan.legs):
+        controller = controllers[name]
+        if not callable(getattr(controller, "hold_integral", None)):
+            continue
+        lo = np.zeros(0) if schedule is None else np.asarray(schedule.liftoff[c], float)
+        td = np.zeros(0) if schedule is None else np.asarray(schedule.touchdown[c], float)
+        out.append(IntegralHold(c, name, controller, lo, td))
+    return out
+
+
+def _swinging(hold: IntegralHold, t: float, following: list[int]) -> bool:
+    """Whether the leg is in a swing at t (the compiled loop's test).
+
+    ``following`` holds each leg's next swing, advanced in place.
+    """
+    k = following[hold.leg]
+    while k < hold.liftoff.size and t >= hold.touchdown[k]:
+        k += 1
+    following[hold.leg] = k
+    return bool(k < hold.liftoff.size and hold.liftoff[k] <= t and t < hold.touchdown[k])
 
 
 def leg_fault(robot: Robot, leg: str, onset: float, *, effectiveness: float = 1.0,
@@ -297,7 +353,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                    engine: Engine | str = Engine.AUTO, body: Any = None,
                    sensors: SensorModel | None = None, estimator: Estimator | None = None,
                    actuators: ActuatorModel | None = None,
-                   imu: ImuModel | None = None) -> RobotRun:
+                   imu: ImuModel | None = None, integral_hold: bool = False) -> RobotRun:
     """Walk the robot: one controller update per leg per tick, one plant step per tick.
 
     Args:
@@ -349,6 +405,11 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             layer in place of the plant's floating base. With the hardware the body layer
             also reads the joints' estimate (of the tick before: it is solved before the
             tick's measurement). Needs ``body``.
+        integral_hold: Hold each integral-law leg's s_I (33) while its foot is planned on
+            the ground, outside its swings (:func:`integral_holds`,
+            :meth:`~uwrctl_pin.control.integral.IntegralPPTSMC.hold_integral`): the
+            integrators of legs in a closed chain wind their torques up against each
+            other. False: the paper's law throughout.
 
     Raises:
         ParameterError: A leg without a controller or a controller on no leg, a controller
@@ -495,9 +556,13 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     gap = np.zeros(nj)
     compiled = None
     planned = mode == Feedforward.PLANNED and body is None
+    if not isinstance(integral_hold, bool):
+        raise ParameterError(f"integral_hold must be True or False, got {integral_hold!r:.40}")
+    holds = integral_holds(plan, controllers) if integral_hold else []
+    following = [0] * nl
     if engine is not Engine.PYTHON:
         form = compiled_robot(robot, plan, controllers, plant, feedforward=planned,
-                              landing=landing, hardware=hardware)
+                              landing=landing, hardware=hardware, holds=holds)
         if isinstance(form, EngineUnavailableError):
             if engine is Engine.COMPILED:
                 raise form
@@ -562,6 +627,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
                 q_body, v_body = reading.read(n, plant.q, plant.v)
             if hardware is not None and n:
                 hardware.sense(n, q_meas, v_meas)
+            for hold in holds:
+                hold.controller.hold_integral(not _swinging(hold, t, following))
             try:
                 for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
                     perf(t, a, da)
@@ -648,6 +715,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             "engine": str(Engine.PYTHON if compiled is None else Engine.COMPILED),
             "real_time_factor": (ended / cpu) if cpu > 0 else math.inf,
             "plant": plant.describe()}
+    if holds:
+        info["integral_hold"] = [hold.name for hold in holds]
     if body is not None:
         info["body"] = body.describe()
     if hardware is not None:
@@ -661,6 +730,8 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     error = joints - cut["q_d"]
     for j, _i in wraps:  # an angle's error is the shortest turn to its reference
         error[:, j] = np.remainder(error[:, j] + math.pi, 2.0 * math.pi) - math.pi
+    for hold in holds:  # the controllers left as the paper's law (a later run's own choice)
+        hold.controller.hold_integral(False)
     return RobotRun(robot=robot, legs=legs, dt=dt, t=cut["t"], q=cut["q"], v=cut["v"],
                     tau_command=cut["tau_command"], tau=cut["tau"], q_d=cut["q_d"],
                     v_d=cut["v_d"], error=error, bound=cut["bound"],

@@ -32,7 +32,8 @@
    on the body is what the stance feet's friction must hold (the crab walking forward at
    0.25 m/s fell behind at 59 % of its command with 0.2, at 89 % with 0). The foot still
    leaves the ground steeply: its height rises as ``80 tau^3`` of the swing's rise while
-   its horizontal move goes as ``10 tau^3`` of the step. Every piece has zero velocity and acceleration at its ends, and the rolls'
+   its horizontal move goes as ``10 tau^3`` of the step. Every piece has zero velocity
+   and acceleration at its ends, and the rolls'
    rates at liftoff and touchdown enter and leave the swing by the quintic Hermite's rate
    terms: the path is C2.
 3. **Joint references** (:class:`WalkReference`): on a grid of ``grid`` seconds plus every

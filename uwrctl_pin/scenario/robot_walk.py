@@ -59,6 +59,7 @@ from ..locomotion.loop import (
     Feedforward,
     LockedJoint,
     RobotRun,
+    StanceIntegral,
     StopReason,
     leg_fault,
     simulate_robot,
@@ -243,6 +244,10 @@ class RobotWalkScenario:
         switching: The laws' switching term (``sign``, ``tanh``, ``sat``; None: each law's
             default); ``anti_windup``: ``none`` (the paper's) or ``freeze`` (the adaptive
             estimates hold while a torque exceeds its effort limit).
+        stance_integral: The integral law's s_I (33) while a leg's foot is planned on the
+            ground (:class:`~uwrctl_pin.locomotion.loop.StanceIntegral`): ``hold`` (the
+            default: the integrators of legs in a closed chain wind their torques up
+            against each other; docs/paper-errata.md) or ``integrate`` (the paper's).
         gait, period, duty, step_height: The gait (None: derived from the robot).
         speed, direction_deg, turn_deg_s, height: The body command: speed [m/s], direction
             in the body plane [deg] (90 = the body's +y: sideways), yaw rate [deg/s],
@@ -297,6 +302,7 @@ class RobotWalkScenario:
     envelope: tuple[float, float, float] = (0.3, 1.0, 0.03)
     switching: str | None = None
     anti_windup: str = "none"
+    stance_integral: str = "hold"
     gait: str = "tripod"
     period: float | None = None
     duty: float | None = None
@@ -344,7 +350,7 @@ _SCALARS = {"duration", "dt", "period", "duty", "step_height", "speed", "directi
             "damping_ratio", "hip_spacing", "power_layer", "zeta_epsilon"}
 _STRINGS = {"name", "description", "robot", "controller", "gait", "terrain", "feedforward",
             "friction",
-            "switching", "anti_windup"}
+            "switching", "anti_windup", "stance_integral"}
 _FAULT_KEYS = {"leg", "onset", "effectiveness", "bias", "ramp", "lock"}
 _TARGET_KEYS = {f.name for f in dataclasses.fields(WalkTargets)}
 
@@ -470,6 +476,12 @@ def check_scenario(scenario: RobotWalkScenario, source: str = "") -> None:
     except ValueError:
         raise ScenarioError(f"{where}friction must be one of {', '.join(Friction)}, got "
                             f"{scenario.friction!r}") from None
+    try:
+        StanceIntegral(scenario.stance_integral)
+    except ValueError:
+        raise ScenarioError(f"{where}stance_integral must be one of "
+                            f"{', '.join(StanceIntegral)}, got "
+                            f"{scenario.stance_integral!r}") from None
     for key in ("duration", "dt", "grid"):
         value = getattr(scenario, key)
         if not (math.isfinite(value) and value > 0):
@@ -866,7 +878,8 @@ def run_robot_stand(scenario: RobotWalkScenario, posture: Any = None) -> Any:
         q0 = postured_configuration(robot, posture, direction, q0)
     plan = HoldPlan(robot, q0, buoyancy=plant.buoyancy(q0) if water is not None else None)
     return simulate_robot(robot, plan, _controllers(scenario, robot), plant,
-                          scenario.duration, dt=scenario.dt, log_every=scenario.log_every)
+                          scenario.duration, dt=scenario.dt, log_every=scenario.log_every,
+                          integral_hold=scenario.stance_integral == StanceIntegral.HOLD)
 
 
 def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
@@ -905,6 +918,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          body=make_body(scenario.body, robot, plan, scenario.mu,
                                         plant.buoyancy if water is not None else None,
                                         dt=scenario.dt),
+                         integral_hold=scenario.stance_integral == StanceIntegral.HOLD,
                          **hardware_parts(scenario.sensors, scenario.estimator,
                                           scenario.actuators, robot, scenario.name))
     if run.t.size < 2:

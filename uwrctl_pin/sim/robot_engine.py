@@ -68,6 +68,10 @@ class CompiledRobot:
         plant: The plant's arrays (:meth:`RobotPlant.kernel_form`).
         landing: The landing correction and its state
             (:meth:`~uwrctl_pin.locomotion.landing.LandingCorrection.kernel_form`), or None.
+        holds: The integral laws' holds (``hold_on`` (legs,), ``hold_next`` (legs,), each
+            leg's swings' liftoff and touchdown times;
+            :func:`~uwrctl_pin.locomotion.loop.integral_holds`), or None (every leg's
+            integrator runs).
     """
 
     segments: np.ndarray
@@ -82,6 +86,8 @@ class CompiledRobot:
     feed_values: np.ndarray
     plant: dict[str, Any]
     landing: tuple[Any, dict[str, Any]] | None = None
+    holds: tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...], tuple[np.ndarray, ...]] \
+        | None = None
 
 
 def _reference_form(reference: Reference, p: int
@@ -107,7 +113,8 @@ def _reference_form(reference: Reference, p: int
 
 def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
                    plant: RobotPlant, *, feedforward: bool, landing: Any,
-                   hardware: Any = None) -> CompiledRobot | EngineUnavailableError:
+                   hardware: Any = None, holds: Sequence[Any] = ()
+                   ) -> CompiledRobot | EngineUnavailableError:
     """The compiled forms of a robot run, or the refusal naming the first part without one.
 
     Parts are checked leg by leg in the plan's order (controller, its envelope, its
@@ -115,7 +122,8 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
     after ``plant.reset`` and the controllers' ``reset``: the forms are the parts' live
     arrays, which the compiled ticks advance in place. ``hardware`` (a
     :class:`~uwrctl_pin.sim.hardware.LoopHardware`, its arrays given to
-    :func:`run_robot_ticks`) has a compiled form of every estimator it takes.
+    :func:`run_robot_ticks`) has a compiled form of every estimator it takes. ``holds``:
+    the integral laws' holds of :func:`~uwrctl_pin.locomotion.loop.integral_holds`.
     """
     legs = tuple(plan.legs)
     nj = len(robot.joint_names)
@@ -184,7 +192,20 @@ def compiled_robot(robot: Any, plan: Any, controllers: Mapping[str, Controller],
         ref_scalars=np.array([r[1] for r in refs], dtype=float),
         ref_times=tuple(r[2] for r in refs), ref_coeffs=tuple(r[3] for r in refs),
         bounds=tuple(bounds), feed_times=feed_times, feed_values=feed_values, plant=stepped,
-        landing=None if landing_form is None else (landing, landing_form))
+        landing=None if landing_form is None else (landing, landing_form),
+        holds=_hold_form(len(legs), holds))
+
+
+def _hold_form(n_legs: int, holds: Sequence[Any]) -> tuple[Any, ...]:
+    """(hold_on, hold_next, liftoffs, touchdowns) of the kernel from the loop's holds."""
+    on = np.zeros(n_legs, dtype=np.int64)
+    lo = [np.zeros(0) for _ in range(n_legs)]
+    td = [np.zeros(0) for _ in range(n_legs)]
+    for hold in holds:
+        on[hold.leg] = 1
+        lo[hold.leg] = np.ascontiguousarray(hold.liftoff, dtype=float)
+        td[hold.leg] = np.ascontiguousarray(hold.touchdown, dtype=float)
+    return on, np.zeros(n_legs, dtype=np.int64), tuple(lo), tuple(td)
 
 
 def lock_tick(onset: float, dt: float) -> int:
@@ -289,7 +310,8 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                             np.zeros((n_legs, CONTACT_OUT_WIDTH)), np.zeros(n_legs),
                             np.zeros(n_legs))
     records = _Records(
-        controllers=rek.ControllerArrays(run.segments, *run.lists),
+        controllers=rek.ControllerArrays(run.segments, *run.lists,
+                                         *(run.holds or _hold_form(n_legs, ()))),
         references=rek.References(run.ref_kind, run.ref_scalars, run.ref_times,
                                   run.ref_coeffs, run.bounds),
         landing=state,

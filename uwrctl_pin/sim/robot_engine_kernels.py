@@ -54,7 +54,7 @@ import numpy as np
 
 from .._kernels import OK, inline, jit
 from ..control.estimator_kernels import estimate, model_input
-from ..control.law_kernels import Head, Row
+from ..control.law_kernels import Head, IntegralSlots, Row
 from ..control.performance_kernels import exponential_bound
 from ..control.sensors import delay_push, sense
 from ..plants.robot_kernel import robot_step
@@ -72,6 +72,8 @@ __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_
            "Logs", "Hardware", "landing_liftoffs", "landing_update", "landing_columns_due",
            "landing_apply", "robot_ticks"]
 
+#: The integral law's slot that holds its s_I (0) or integrates it (1).
+_INTEGRATING = int(IntegralSlots.integrating)
 #: A leg's reference: a set point (``coeffs[0, 0]`` holds it) or a Hermite table.
 REF_CONSTANT, REF_HERMITE = 0, 1
 #: Why the ticks stopped: they did not; a leg's controller tick failed; the plant diverged;
@@ -104,7 +106,10 @@ class ControllerArrays(NamedTuple):
     """Each leg's controller: its segment and its arrays.
 
     ``segments`` (legs, 3) int64: kind, first and end joint; then per leg (tuples indexed by
-    leg) the arrays of :func:`~uwrctl_pin.sim.engine.controller_segment`, in its order.
+    leg) the arrays of :func:`~uwrctl_pin.sim.engine.controller_segment`, in its order;
+    then the integral laws' holds: ``hold_on`` (legs,) int64 (1: the leg's s_I is held
+    while it is not in a swing ``[liftoff, touchdown)``), ``hold_next`` (legs,) int64 (its
+    next swing, advanced in place) and each leg's swings' times.
     """
 
     segments: np.ndarray
@@ -120,6 +125,10 @@ class ControllerArrays(NamedTuple):
     model: tuple[np.ndarray, ...]
     M: tuple[np.ndarray, ...]
     bias: tuple[np.ndarray, ...]
+    hold_on: np.ndarray
+    hold_next: np.ndarray
+    hold_liftoff: tuple[np.ndarray, ...]
+    hold_touchdown: tuple[np.ndarray, ...]
 
 
 class References(NamedTuple):
@@ -571,7 +580,7 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
     the tick's log.
     """
     (segments, c_params, c_fuzzy, c_W, c_work, c_kp, c_kd, c_tables, c_consts, c_gravity,
-     c_model, c_M, c_bias) = controllers
+     c_model, c_M, c_bias, hold_on, hold_next, hold_lo, hold_td) = controllers
     r_kind, r_scalars, r_times, r_coeffs, e_bounds = references
     (feed_on, feed_held, ff_times, ff_values, limits, rho_table, bias_table, table_start,
      brakes) = actuation
@@ -652,6 +661,14 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
             params, buffers = c_params[c], c_work[c]
             params[Head.dt] = dt
             params[Head.t] = t
+            if hold_on[c]:  # the Python loop's integral_holds, the same test
+                lo_c, td_c = hold_lo[c], hold_td[c]
+                k = hold_next[c]
+                while k < lo_c.shape[0] and t >= td_c[k]:
+                    k += 1
+                hold_next[c] = k
+                swinging = k < lo_c.shape[0] and lo_c[k] <= t and t < td_c[k]
+                params[_INTEGRATING] = 1.0 if swinging else 0.0
             qc, vc = q_src[q_at + first:q_at + end], v_src[v_at + first:v_at + end]
             M, b = c_M[c], c_bias[c]
             mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
