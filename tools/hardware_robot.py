@@ -45,7 +45,8 @@ SENSORS = {"encoder_bits": 16, "velocity_noise": 0.01, "delay_ticks": 1, "seed":
 ACTUATORS = {"bandwidth_hz": 50.0}
 KALMAN = {"kind": "kalman", "jerk": 0.5}
 LAYERS = {"power_layer": 0.1, "zeta_epsilon": 0.01}
-#: The bundled crab-robot-rough-hardware's estimator and layers (chosen on 10 s walks).
+#: The robot's first Kalman filter (chosen on 10 s walks); the bundled
+#: crab-robot-rough-hardware now runs jerk 200 (lower on 30 s walks, this table).
 ROBOT_KALMAN = {"kind": "kalman", "jerk": 1000.0}
 ROBOT_LAYERS = {"power_layer": 3.0, "zeta_epsilon": 1.0}
 
@@ -65,8 +66,8 @@ def remedies() -> list[tuple[str, dict[str, Any]]]:
          | LAYERS),
         ("the measurement + the robot's layers (3, 1)", hw | ROBOT_LAYERS),
         ("Kalman (jerk 1000) + the legs' layers", hw | {"estimator": ROBOT_KALMAN} | LAYERS),
-        ("Kalman (jerk 200) + the robot's layers (3, 1)",
-         hw | {"estimator": {"kind": "kalman", "jerk": 200.0}} | ROBOT_LAYERS),
+        ("Kalman (jerk 1000) + the robot's layers (3, 1)",
+         hw | {"estimator": ROBOT_KALMAN} | ROBOT_LAYERS),
     ]
 
 
