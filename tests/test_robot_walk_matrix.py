@@ -7,7 +7,8 @@ layer, from the scenario's defaults otherwise (the derived standing, plant steps
 period and gains): a second of standing and the first steps keep the body level and the
 feet carry the submerged weight; every robot keeps every envelope there. The 30 s matrix
 judged on the walk's targets (``-m slow``), the nonsingular law: every one meets them
-(docs/robots.md, "Every robot walks"); the integral law's misses are in that table.
+(docs/robots.md, "Every robot walks"); the integral law's (its one miss, the hexapod's
+wave turning 5.5 deg) are in that table.
 """
 
 from __future__ import annotations

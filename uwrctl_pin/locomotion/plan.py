@@ -59,9 +59,11 @@
 
 Cost: everything is precomputed per step before the run (nothing is solved online): per
 node and leg one warm-started IK solve (three forward kinematics, one Jacobian), one SVD and
-one Jdot v, and per node one static balance. A 30 s crab walk at 5 ms (6422 nodes x 6
-legs) took 9-20 s (:attr:`WalkPlan.precompute_seconds`, 0.24-0.5 ms per node and leg,
-measured on a shared 2-core machine, flat and rough seabed alike). Online, a reference
+one Jdot v, twice for a sphere foot (the roll's second pass, and one frame Jacobian and
+pseudo-inverse per stance node between them), and per node one static balance. The
+bundled 30 s crab walks (a 20 ms grid plus the knots: 1909 nodes x 6 legs) take 2.3-2.9 s
+(:attr:`WalkPlan.precompute_seconds`, 0.2-0.25 ms per node and leg, measured on the 2-core
+machine; 1.0 s with one pass). Online, a reference
 costs a compiled table look-up and the feed-forward a compiled linear interpolation. Node
 counts are refused beyond :data:`~uwrctl_pin.limits.MAX_WALK_NODES` before any work.
 
