@@ -318,7 +318,7 @@ def test_a_tick_keeps_no_allocation(crab):
     report = reports[-1]
     assert report["blocks_per_tick"] == 0 and report["bytes_per_tick"] == 0, reports
     assert report["peak_bytes"] < 8192
-    assert loop.ticks == 100 + 300 + 600
+    assert loop.ticks == 100 + 300 + 600 * len(reports)  # each report: 2 x 300 ticks
 
 
 def test_update_into_is_the_update_tick_and_keeps_nothing(paper_leg):
