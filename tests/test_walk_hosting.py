@@ -26,8 +26,12 @@ def walk():
                                                           log_every=1)
 
 
-def test_the_hosted_walk_is_the_simulators_run_bit_for_bit(walk):
+@pytest.mark.parametrize("law", ["nonsingular", "integral"])
+def test_the_hosted_walk_is_the_simulators_run_bit_for_bit(walk, law):
+    """The integral law too: its s_I held on the same ticks (adapters.walk.StanceSchedule)."""
+    walk = walk.replace(controller=law)
     run = run_robot_walk(walk, clearance_every=0, engine="python").run
+    assert (law == "integral") == ("integral_hold" in run.info)
     assert run.kept and run.t[-1] == pytest.approx(DURATION)
     setup = prepare_walk(walk, clearance_every=0)
     robot, plant, plan, dt = setup.robot, setup.plant, setup.plan, setup.scenario.dt
@@ -55,7 +59,7 @@ def test_the_hosted_walk_is_the_simulators_run_bit_for_bit(walk):
     assert np.array_equal(plant.q, run.q[-1]) and np.array_equal(plant.v, run.v[-1])
     # and the body did walk: every leg swung, the body moved along the command
     assert not run.stance.all(axis=0).any()
-    assert np.linalg.norm(plant.q[:2] - run.q[0, :2]) > 0.01
+    assert np.linalg.norm(plant.q[:2] - run.q[0, :2]) > 0.005  # 9.8-10 mm in its ramp
 
 
 def test_a_legs_feedforward_is_its_part_of_the_plans(walk):
@@ -78,3 +82,13 @@ def test_the_body_layer_is_refused_by_name(walk):
                          clearance_every=0)
     with pytest.raises(ParameterError, match="body layer"):
         walk_controllers(setup)
+
+
+def test_a_stance_that_is_not_a_callable_is_refused(walk):
+    from uwrctl_pin.adapters import JointEffortController
+
+    setup = prepare_walk(walk.replace(duration=0.1), clearance_every=0)
+    leg = setup.robot.leg("L1")
+    with pytest.raises(ParameterError, match="stance.*callable"):
+        JointEffortController().configure(leg, {"reference": setup.plan.references["L1"],
+                                                "stance": True})

@@ -3,7 +3,7 @@
 from .lifecycle import LifecycleController
 from .realtime import RealtimeLoop
 from .ros2_control import JointEffortController
-from .walk import PlanFeedforward, walk_controllers
+from .walk import PlanFeedforward, StanceSchedule, walk_controllers
 
 __all__ = ["LifecycleController", "JointEffortController", "RealtimeLoop", "PlanFeedforward",
-           "walk_controllers"]
+           "StanceSchedule", "walk_controllers"]

@@ -30,7 +30,7 @@ __all__ = ["JointEffortController", "PARAMETERS"]
 
 #: Keys accepted by :meth:`JointEffortController.configure`'s ``params``.
 PARAMETERS = ("controller", "reference", "gains", "performance", "switching",
-              "boundary_width", "feedforward")
+              "boundary_width", "feedforward", "stance")
 
 
 class JointEffortController(LifecycleController):
@@ -45,7 +45,11 @@ class JointEffortController(LifecycleController):
       ``{"b1", "b2", "b3"}`` of (46); ``switching``, ``boundary_width``;
     * ``feedforward``: ``f(t, out)`` writing a torque known ahead (a walk's stance torques:
       :mod:`uwrctl_pin.adapters.walk`) into ``out`` (shape (p,)), added to the law's each
-      tick, as a walk's loop adds the plan's feed-forward.
+      tick, as a walk's loop adds the plan's feed-forward;
+    * ``stance``: ``f(t) -> bool``, the leg's foot planned on the ground at t: an integral
+      law's s_I is held then (``IntegralPPTSMC.hold_integral``, asked before each tick), as a
+      walk's loop holds it (:class:`~uwrctl_pin.adapters.walk.StanceSchedule`); ignored by
+      the other laws.
 
     Attributes:
         controller: The hosted controller (after configure).
@@ -57,6 +61,7 @@ class JointEffortController(LifecycleController):
         self.controller: Controller | None = None
         self.reference: Reference | None = None
         self.feedforward: Any = None
+        self.stance: Any = None
         self._q_d = self._v_d = self._a_d = self._tau = self._feed = np.zeros(0)
 
     def on_configure(self, leg: Leg, params: dict[str, Any]) -> Sequence[str]:
@@ -107,8 +112,13 @@ class JointEffortController(LifecycleController):
         if feedforward is not None and not callable(feedforward):
             raise ParameterError(f"params['feedforward'] must be a callable f(t, out), got "
                                  f"{type(feedforward).__name__}")
+        stance = params.get("stance")
+        if stance is not None and not callable(stance):
+            raise ParameterError(f"params['stance'] must be a callable f(t) -> bool, got "
+                                 f"{type(stance).__name__}")
         self.controller, self.reference = controller, reference
         self.feedforward = feedforward
+        self.stance = stance if callable(getattr(controller, "hold_integral", None)) else None
         self._q_d, self._v_d, self._a_d = np.zeros(leg.p), np.zeros(leg.p), np.zeros(leg.p)
         self._tau = np.zeros(leg.p)
         self._feed = np.zeros(leg.p)
@@ -128,6 +138,8 @@ class JointEffortController(LifecycleController):
         """
         assert self.controller is not None and self.reference is not None  # configured
         self.reference.evaluate_into(time, self._q_d, self._v_d, self._a_d)
+        if self.stance is not None:
+            self.controller.hold_integral(self.stance(time))  # type: ignore[attr-defined]
         tau = self.controller.update(time, q, v, self._q_d, self._v_d, self._a_d, period,
                                      out=self._tau)
         if self.feedforward is not None:

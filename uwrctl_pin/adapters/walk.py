@@ -28,7 +28,7 @@ from ..exceptions import ParameterError
 from ..sim.kernels import lerp_table
 from .ros2_control import JointEffortController
 
-__all__ = ["PlanFeedforward", "walk_controllers"]
+__all__ = ["PlanFeedforward", "StanceSchedule", "walk_controllers"]
 
 
 class PlanFeedforward:
@@ -68,6 +68,32 @@ class PlanFeedforward:
             out[:] = self._whole[self._slice]
 
 
+class StanceSchedule:
+    """``f(t) -> bool``: whether one leg's foot is planned on the ground at t (not in a swing).
+
+    The plan's swings ``[liftoff, touchdown)`` of the leg, tested as the walk's loop tests
+    them (:func:`~uwrctl_pin.locomotion.loop.integral_holds`: a pointer to the next swing,
+    advanced as t grows), so a hosted integral law holds its s_I on the same ticks.
+    """
+
+    def __init__(self, plan: Any, leg: str) -> None:
+        index = list(plan.legs).index(leg)
+        schedule = getattr(plan, "schedule", None)
+        self.liftoff = np.zeros(0) if schedule is None else \
+            np.asarray(schedule.liftoff[index], float)
+        self.touchdown = np.zeros(0) if schedule is None else \
+            np.asarray(schedule.touchdown[index], float)
+        self._next = 0
+
+    def __call__(self, t: float) -> bool:
+        """True when the foot is planned on the ground at t (t never decreasing)."""
+        k = self._next
+        while k < self.liftoff.size and t >= self.touchdown[k]:
+            k += 1
+        self._next = k
+        return not (k < self.liftoff.size and self.liftoff[k] <= t < self.touchdown[k])
+
+
 def walk_controllers(setup: Any, *, feedforward: bool = True) -> dict[str, JointEffortController]:
     """One configured (inactive) joint-effort controller per leg of a prepared walk.
 
@@ -85,12 +111,15 @@ def walk_controllers(setup: Any, *, feedforward: bool = True) -> dict[str, Joint
                              f"'{scenario.body.controller}') is not hosted; host a walk with "
                              f"[body] controller = 'none'")
     plan, robot = setup.plan, setup.robot
+    # as run_robot_walk's loop (locomotion.loop.StanceIntegral.HOLD, a room above this one)
+    holding = scenario.stance_integral == "hold"
     out = {}
     for name in plan.legs:
         law = setup.controllers[name]
         host = JointEffortController()
         host.configure(law.leg, {
             "controller": law, "reference": plan.references[name],
-            "feedforward": PlanFeedforward(plan, robot, name) if feedforward else None})
+            "feedforward": PlanFeedforward(plan, robot, name) if feedforward else None,
+            "stance": StanceSchedule(plan, name) if holding else None})
         out[name] = host
     return out
