@@ -328,6 +328,20 @@ def _smooth(w):  # pragma: no cover - numba
 
 
 @inline
+def _next_swing(t, lo, td, k):  # pragma: no cover - numba
+    """The first swing at or after k that has not ended by t (swings sorted, disjoint)."""
+    while k < lo.shape[0] and t >= td[k]:
+        k += 1
+    return k
+
+
+@inline
+def _swinging(t, lo, td, k):  # pragma: no cover - numba
+    """Whether swing k holds t: ``lo[k] <= t < td[k]``."""
+    return k < lo.shape[0] and lo[k] <= t and t < td[k]
+
+
+@inline
 def _descent(u, T, apex, ground):  # pragma: no cover - numba
     """The planned swing's foot height above its landing at phase u >= 1/2, and its rates.
 
@@ -394,11 +408,9 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
     changed = False
     for i in range(n):
         times_lo, times_td = lo[i], td[i]
-        k = nxt[i]
-        while k < times_lo.shape[0] and t >= times_td[k]:
-            k += 1
+        k = _next_swing(t, times_lo, times_td, nxt[i])
         nxt[i] = k
-        swinging = k < times_lo.shape[0] and times_lo[k] <= t and t < times_td[k]
+        swinging = _swinging(t, times_lo, times_td, k)
         if swinging:
             T = times_td[k] - times_lo[k]
             u = (t - times_lo[k]) / T
@@ -662,13 +674,9 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
             params[Head.dt] = dt
             params[Head.t] = t
             if hold_on[c]:  # the Python loop's integral_holds, the same test
-                lo_c, td_c = hold_lo[c], hold_td[c]
-                k = hold_next[c]
-                while k < lo_c.shape[0] and t >= td_c[k]:
-                    k += 1
+                k = _next_swing(t, hold_lo[c], hold_td[c], hold_next[c])
                 hold_next[c] = k
-                swinging = k < lo_c.shape[0] and lo_c[k] <= t and t < td_c[k]
-                params[_INTEGRATING] = 1.0 if swinging else 0.0
+                params[_INTEGRATING] = 1.0 if _swinging(t, hold_lo[c], hold_td[c], k) else 0.0
             qc, vc = q_src[q_at + first:q_at + end], v_src[v_at + first:v_at + end]
             M, b = c_M[c], c_bias[c]
             mass_and_bias(qc, vc, c_tables[c], c_consts[c], c_gravity[c], c_model[c], M, b)
