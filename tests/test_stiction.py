@@ -410,7 +410,53 @@ def test_the_stepping_crab_stays_on_a_10_degree_slope():
     assert drift < 2e-3
 
 
+@pytest.mark.parametrize("degrees", [10.0, 20.0])
+def test_a_ball_rolls_down_a_slope_at_five_sevenths_of_g_sin_theta(degrees):
+    """A solid sphere held by its contact point rolls: from rest on a slope well inside its
+    cone (tan(theta) < 7/2 mu) its centre moves 1/2 (5/7) g sin(theta) t^2, spinning at
+    v / r. The anchor follows the sphere's material point, so the roll is free (what
+    plan.rolling_footholds plans for a stance foot); a sphere held at its centre would stay.
+    Seen: 2e-6 (10 deg) and 4e-5 (20 deg) of the closed form over 1 s."""
+    theta, r = math.radians(degrees), 0.05
+    model = _puck(radius=r)
+    law = _law()
+    plant = RobotPlant(model, ["foot"], terrain=SlopeTerrain(theta, 0.0, extent=60.0),
+                       contact=law, foot_radius=r)
+    depth = (MASS * G * math.cos(theta) / law.stiffness) ** (1.0 / law.exponent)
+    q = pin.neutral(model)
+    q[:3] = (r - depth) * _slope_normal(theta)  # resting on the plane, at its static depth
+    plant.reset(0.0, q, np.zeros(model.nv))
+    for k in range(1000):
+        assert plant.step(k * DT, np.zeros(plant.p), DT)
+    t = 1000 * DT
+    expected = 0.5 * 5.0 / 7.0 * G * math.sin(theta) * t ** 2
+    moved = -(plant.q[:3] - q[:3]) @ _uphill(theta)
+    assert moved == pytest.approx(expected, rel=1e-4)
+    assert abs(plant.v[4]) == pytest.approx(5.0 / 7.0 * G * math.sin(theta) * t / r, rel=1e-3)
+
+
 # ---------------------------------------------------------------------- MuJoCo
+def test_mujocos_ball_rolls_alike_with_the_plants_contact_settings():
+    """The same closed form in MuJoCo with the MuJoCo robot plant's contact settings
+    (``plants/mujoco_robot.py``: condim 3, friction [mu, 0.005, 0.0001]: no rolling or
+    torsional friction at condim 3): 1/2 (5/7) g sin(theta) t^2 within 0.5 % (seen 0.08 %)."""
+    mujoco = pytest.importorskip("mujoco")
+    theta = math.radians(10.0)
+    xml = f"""<mujoco><option timestep="0.001" integrator="implicitfast"/>
+      <worldbody><geom type="plane" size="50 50 0.1" euler="0 -10 0" condim="3"
+          friction="{MU} 0.005 0.0001"/>
+        <body pos="0 0 0.05"><freejoint/><geom type="sphere" size="0.05" mass="{MASS}"
+          condim="3" friction="{MU} 0.005 0.0001"/></body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    start = data.qpos[:3].copy()
+    while data.time < 1.0 - 1e-9:
+        mujoco.mj_step(model, data)
+    moved = float(np.linalg.norm(data.qpos[:3] - start))
+    assert moved == pytest.approx(0.5 * 5.0 / 7.0 * G * math.sin(theta), rel=5e-3)
+
+
 def test_mujoco_agrees_standing_and_sliding_on_a_slope():
     """The crab's joints held by a PD at its stance on a 10 deg slope, dry. mu = 0.5: our
     plant keeps the body within 1e-6 m from 1 s to 3 s (seen 1.3e-7 m), MuJoCo with its
