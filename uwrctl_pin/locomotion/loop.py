@@ -35,6 +35,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
+from ..adapters.walk import StanceSchedule
 from ..control.base import Controller, choice, is_real, require_instance
 from ..control.estimator_kernels import model_input
 from ..control.estimators import Estimator
@@ -154,14 +155,14 @@ class IntegralHold:
         leg: Its index in the plan's legs; ``name``: its name.
         controller: Its controller (``hold_integral``,
             :class:`~uwrctl_pin.control.integral.IntegralPPTSMC`).
-        liftoff, touchdown: Its swings' times [s]: it integrates in ``[liftoff, touchdown)``.
+        stance: Its :class:`~uwrctl_pin.adapters.walk.StanceSchedule` (the plan's swings
+            ``[liftoff, touchdown)``; it integrates in them): the hosted walk's test.
     """
 
     leg: int
     name: str
     controller: Any
-    liftoff: np.ndarray
-    touchdown: np.ndarray
+    stance: StanceSchedule
 
 
 def integral_holds(plan: RobotPlan, controllers: Mapping[str, Controller]
@@ -171,28 +172,9 @@ def integral_holds(plan: RobotPlan, controllers: Mapping[str, Controller]
     A plan without a schedule (a stand, :class:`~.hold.HoldPlan`) has every foot down:
     its integral laws hold s_I throughout.
     """
-    schedule = getattr(plan, "schedule", None)
-    out = []
-    for c, name in enumerate(plan.legs):
-        controller = controllers[name]
-        if not callable(getattr(controller, "hold_integral", None)):
-            continue
-        lo = np.zeros(0) if schedule is None else np.asarray(schedule.liftoff[c], float)
-        td = np.zeros(0) if schedule is None else np.asarray(schedule.touchdown[c], float)
-        out.append(IntegralHold(c, name, controller, lo, td))
-    return out
-
-
-def _swinging(hold: IntegralHold, t: float, following: list[int]) -> bool:
-    """Whether the leg is in a swing at t (the compiled loop's test).
-
-    ``following`` holds each leg's next swing, advanced in place.
-    """
-    k = following[hold.leg]
-    while k < hold.liftoff.size and t >= hold.touchdown[k]:
-        k += 1
-    following[hold.leg] = k
-    return bool(k < hold.liftoff.size and hold.liftoff[k] <= t and t < hold.touchdown[k])
+    return [IntegralHold(c, name, controllers[name], StanceSchedule(plan, name))
+            for c, name in enumerate(plan.legs)
+            if callable(getattr(controllers[name], "hold_integral", None))]
 
 
 def leg_fault(robot: Robot, leg: str, onset: float, *, effectiveness: float = 1.0,
@@ -559,7 +541,6 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
     if not isinstance(integral_hold, bool):
         raise ParameterError(f"integral_hold must be True or False, got {integral_hold!r:.40}")
     holds = integral_holds(plan, controllers) if integral_hold else []
-    following = [0] * nl
     if engine is not Engine.PYTHON:
         form = compiled_robot(robot, plan, controllers, plant, feedforward=planned,
                               landing=landing, hardware=hardware, holds=holds)
@@ -628,7 +609,7 @@ def simulate_robot(robot: Robot, plan: RobotPlan, controllers: Mapping[str, Cont
             if hardware is not None and n:
                 hardware.sense(n, q_meas, v_meas)
             for hold in holds:
-                hold.controller.hold_integral(not _swinging(hold, t, following))
+                hold.controller.hold_integral(hold.stance(t))
             try:
                 for name, _ref, perf, update, qm, vm, qd, vd, ad, a, da, out in ticks:  # noqa: B007
                     perf(t, a, da)

@@ -33,9 +33,8 @@
    0.25 m/s fell behind at 59 % of its command with 0.2, at 89 % with 0). The foot still
    leaves the ground steeply: its height rises as ``80 tau^3`` of the swing's rise while
    its horizontal move goes as ``10 tau^3`` of the step. Every piece has zero velocity
-   and acceleration at its ends, and the rolls'
-   rates at liftoff and touchdown enter and leave the swing by the quintic Hermite's rate
-   terms: the path is C2.
+   and acceleration at its ends, and the rolls' rates at liftoff and touchdown enter and
+   leave the swing by the quintic Hermite's rate terms: the path is C2.
 3. **Joint references** (:class:`WalkReference`): on a grid of ``grid`` seconds plus every
    liftoff, touchdown, swing knot, load-ramp end and the body ramp's end, each foot target
    is expressed in the body frame (the planned body pose inverse times the world target,
@@ -927,12 +926,11 @@ class WalkPlan:
 
 
 def _leg_references(ik: FootIK, name: str, holds: Footholds, times: np.ndarray,
-                    state: tuple[np.ndarray, ...], q0: np.ndarray,
-                    warm: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+                    state: tuple[np.ndarray, ...], q0: np.ndarray) -> tuple[np.ndarray, ...]:
     """(Q, V, A) of one leg at the plan's nodes (module docstring, item 3).
 
-    Its foot targets in the body frame solved by the foot IK, warm-started from the previous
-    node's Taylor step, or from ``warm`` (a first pass's Q at the same nodes).
+    Its foot targets in the body frame solved by the foot IK, each warm-started from the
+    previous node's Taylor step (the first from ``q0``).
     """
     position, velocity, acceleration, psi, dpsi, ddpsi = state
     leg = ik.leg
@@ -944,9 +942,7 @@ def _leg_references(ik: FootIK, name: str, holds: Footholds, times: np.ndarray,
     q = q0
     for k in range(n):
         tk = float(times[k])
-        if warm is not None:
-            q = warm[k]
-        elif k:  # warm start: the Taylor step of the previous node
+        if k:  # warm start: the Taylor step of the previous node
             h = tk - times[k - 1]
             q = Q[k - 1] + h * (V[k - 1] + 0.5 * h * A[k - 1])
         try:

@@ -203,8 +203,8 @@ def _hold_form(n_legs: int, holds: Sequence[Any]) -> tuple[Any, ...]:
     td = [np.zeros(0) for _ in range(n_legs)]
     for hold in holds:
         on[hold.leg] = 1
-        lo[hold.leg] = np.ascontiguousarray(hold.liftoff, dtype=float)
-        td[hold.leg] = np.ascontiguousarray(hold.touchdown, dtype=float)
+        lo[hold.leg] = np.ascontiguousarray(hold.stance.liftoff, dtype=float)
+        td[hold.leg] = np.ascontiguousarray(hold.stance.touchdown, dtype=float)
     return on, np.zeros(n_legs, dtype=np.int64), tuple(lo), tuple(td)
 
 
