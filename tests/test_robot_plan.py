@@ -464,3 +464,22 @@ def test_vectorised_plan_signals_equal_the_scalar_ones(crab_flat):
     np.testing.assert_allclose(crab_flat.body_poses(times),
                                [crab_flat.body_pose(t) for t in times], atol=1e-14)
     assert np.array_equal(crab_flat.stance_table(times), [crab_flat.stance(t) for t in times])
+
+
+def test_a_robot_with_planar_legs_plans_and_its_rates_move_the_foot():
+    """solo's two-joint legs under the three-row foot task (J is 3 x 2): the plan's
+    pseudo-inverse takes the thin SVD (it raised numpy's matmul error), and its joint rates
+    move the foot at the target's velocity (the legs' plane holds it)."""
+    from uwrctl_pin.scenario.robot_walk import RobotWalkScenario, prepare_walk
+
+    plan = prepare_walk(RobotWalkScenario(name="solo-trot", robot="solo", gait="tripod",
+                                          speed=0.1, duration=1.5, density=0.0,
+                                          direction_deg=0.0), clearance_every=0).plan
+    times = np.random.default_rng(3).uniform(0.1, 1.4, 20)
+    assert np.abs(_foot_points(plan, times) - plan.foot_targets(times)).max() < 1e-6
+    h = 1e-6
+    for ref in plan.references.values():
+        assert ref.p == 2
+        for t in times[:5]:
+            qm, qp = ref.evaluate(t - h)[0], ref.evaluate(t + h)[0]
+            np.testing.assert_allclose((qp - qm) / (2 * h), ref.evaluate(t)[1], atol=1e-5)

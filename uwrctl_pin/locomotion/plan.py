@@ -966,7 +966,9 @@ def _leg_references(ik: FootIK, name: str, holds: Footholds, times: np.ndarray,
                 f"leg '{name}' needs joint '{leg.joint_names[j]}' at {q[j]:.4g}, outside "
                 f"its limits [{leg.lower[j]:.4g}, {leg.upper[j]:.4g}] "
                 f"{_where(tk, world[k], p[k])}")
-        J_pinv = (Vt.T / sv) @ U.T
+        # A leg with fewer joints than the task's three rows (solo's planar legs): the thin
+        # U (a square J keeps the full one, the same arithmetic as before)
+        J_pinv = (Vt.T / sv) @ U[:, :sv.size].T
         Q[k] = q
         V[k] = J_pinv @ pd[k]
         A[k] = J_pinv @ (pdd[k] - ik.drift(q, V[k]))
