@@ -333,3 +333,82 @@ def test_the_default_body_layer_follows_the_gait():
     # the ratio's edge: duty 0.75 swings at exactly 3 times, 0.74 under it
     assert body_layer_for(RobotGait(GaitPattern.TRIPOD, duty=0.75).resolve(crab), 0.0) == "qp"
     assert body_layer_for(RobotGait(GaitPattern.TRIPOD, duty=0.74).resolve(crab), 0.0) == "none"
+
+
+def test_in_a_current_the_plan_and_the_body_layer_hold_its_drag(crab):
+    """Standing still in a 0.45 m/s current: the plan's feed-forward (water_force at the
+    planned state) and the body layer's torques (water_force at the measured state, the
+    same one here) agree, the feet's forces hold the drag current_limit gives (the same
+    water model), and without the drag the plan's feed-forward is the still-water one."""
+    from uwrctl_pin.effects.current_limit import current_limit
+    from uwrctl_pin.effects.terrain import FlatTerrain
+    from uwrctl_pin.effects.water.medium import ConstantCurrent, Water
+    from uwrctl_pin.locomotion.body_control import BodyController
+    from uwrctl_pin.locomotion.gait import RobotGait
+    from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+
+    U = 0.45
+    terrain = FlatTerrain()
+    plant = RobotPlant.from_robot(crab, terrain=terrain, water=Water(
+        1025.0, current=ConstantCurrent((U, 0.0, 0.0))))
+    kwargs = dict(grid=0.02, settle=0.3, buoyancy=plant.buoyancy)
+    plan = plan_walk(crab, RobotGait(), BodyCommand(speed=0.0), terrain, 0.3,
+                     water_force=plant.water_force, **kwargs)
+    body = BodyController(crab, plan, MU, buoyancy=plant.buoyancy,
+                          water_force=plant.water_force)
+    q = plan.initial_configuration()
+    out, planned = np.zeros(len(crab.joint_names)), np.zeros(len(crab.joint_names))
+    body.feedforward_into(0.0, q, np.zeros(crab.nv), out)
+    plan.feedforward_into(0.0, planned)
+    # Up to the tangential forces' moment r x F_t: the plan's balance puts the feet's forces
+    # at the spheres' centres (robot.stance_torques), the layer at their contact points,
+    # r = 2 cm below (5 N a foot here: 0.1 N m); still water has no tangential force and
+    # agrees to 2e-3 (test_the_body_layer_torques_are_minus_j_transpose_f).
+    radius = max(crab.foot_radius(n) for n in crab.legs)
+    assert np.abs(out - planned).max() < 2.0 * radius * 0.5 * np.abs(planned).max()
+    assert np.abs(out - planned).max() > 1e-3  # the moment is there: the check could fail
+    drag = current_limit(crab, U, direction=(1.0, 0.0, 0.0), density=1025.0).drag
+    assert drag > 20.0
+    np.testing.assert_allclose(body.last.forces[:, 0].sum(), -drag, rtol=1e-4)
+    # the water's force ignoring v and the current is the buoyancy: the still-water plan
+    static = plan_walk(crab, RobotGait(), BodyCommand(speed=0.0), terrain, 0.3, **kwargs)
+    same = plan_walk(crab, RobotGait(), BodyCommand(speed=0.0), terrain, 0.3,
+                     water_force=lambda q, v: plant.buoyancy(q), **kwargs)
+    np.testing.assert_array_equal(same.feedforward_table, static.feedforward_table)
+    assert not np.allclose(plan.feedforward_table, static.feedforward_table)
+    with pytest.raises(ParameterError, match="water_force"):
+        plan_walk(crab, RobotGait(), BodyCommand(speed=0.0), terrain, 0.3, water_force=1.0)
+    with pytest.raises(ParameterError, match="water_force"):
+        BodyController(crab, plan, MU, water_force="drag")
+
+
+def test_a_strong_current_gets_the_body_layer():
+    # robot_walk.body_layer_for: qp from BODY_LAYER_CURRENT_SHARE of the feet's friction;
+    # the crab's tripod at 0.9 of its critical current has (0.9)^2 of it, up to the lift
+    from uwrctl_pin.locomotion.gait import GaitPattern, RobotGait
+    from uwrctl_pin.robot import crab_robot
+    from uwrctl_pin.scenario.robot_walk import (
+        BODY_LAYER_CURRENT_SHARE,
+        body_layer_for,
+        current_share,
+        load_robot_scenario,
+        scenario_robot,
+    )
+
+    walk = load_robot_scenario("crab-robot-walk")
+    robot = scenario_robot(walk)
+    tripod = RobotGait(GaitPattern.TRIPOD).resolve(crab_robot())
+    assert current_share(walk, robot) == 0.0  # still water
+    assert current_share(walk.replace(density=0.0, current=(1.0, 0.0, 0.0)), robot) == 0.0
+    from uwrctl_pin.effects.current_limit import current_limit
+
+    critical = current_limit(robot, 0.0, density=walk.density, mu=walk.mu).critical
+    share = current_share(walk.replace(current=(0.9 * critical, 0.0, 0.0)), robot)
+    assert share == pytest.approx(0.81, rel=0.03)
+    assert body_layer_for(tripod, 0.0, share) == "qp"
+    assert body_layer_for(tripod, 0.0, BODY_LAYER_CURRENT_SHARE) == "qp"
+    assert body_layer_for(tripod, 0.0, 0.99 * BODY_LAYER_CURRENT_SHARE) == "none"
+    # crab-robot-rough's 0.3 m/s current stays under it: its walk keeps the plan's torques
+    rough = load_robot_scenario("crab-robot-rough")
+    assert current_share(rough, scenario_robot(rough)) < BODY_LAYER_CURRENT_SHARE

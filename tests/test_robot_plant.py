@@ -413,3 +413,39 @@ def test_buoyancy_is_computed_at_q_before_any_step(crab):
     for k in range(5):
         plant.step(k * 1e-3, np.zeros(plant.p), 1e-3)
     np.testing.assert_array_equal(plant.buoyancy(q), b)  # same kernel, same inputs
+
+
+def test_water_force_is_the_drag_of_the_current_limit_and_galilean(crab):
+    """plant.water_force(q, v): at rest in still water the buoyancy (the same kernel: bit for
+    bit); at rest in a current the drag current_limit computes from the same water model
+    (the plan's feed-forward holds it); and a body moving at -U through still water feels
+    the drag of a body at rest in a current U (only the relative velocity enters the drag,
+    and a translation without rotation has no added-mass velocity terms)."""
+    from uwrctl_pin.effects.current_limit import current_limit
+    from uwrctl_pin.effects.water.medium import ConstantCurrent
+
+    model, geometry, feet, radii, robot = crab
+    q = robot.standing_configuration()
+    still = RobotPlant.from_robot(robot, water=Water(1025.0), terrain=FlatTerrain())
+    np.testing.assert_array_equal(still.water_force(q, np.zeros(model.nv)), still.buoyancy(q))
+    U = 0.5
+    flowing = RobotPlant.from_robot(
+        robot, water=Water(1025.0, current=ConstantCurrent((U, 0.0, 0.0))),
+        terrain=FlatTerrain())
+    at_rest = flowing.water_force(q, np.zeros(model.nv))
+    drag = at_rest - flowing.buoyancy(q)
+    limit = current_limit(robot, U, direction=(1.0, 0.0, 0.0), density=1025.0)
+    assert limit.drag > 10.0  # a real drag to compare (39 N at 0.5 m/s)
+    np.testing.assert_allclose(drag[0], limit.drag, rtol=1e-9)
+    v = np.zeros(model.nv)
+    v[0] = -U  # the level body's frame is the world's
+    moving = still.water_force(q, v) - still.buoyancy(q)
+    np.testing.assert_allclose(moving, drag, rtol=1e-9, atol=1e-9 * limit.drag)
+    # and the plant's state is not touched: a step after it is the step without it
+    fresh = RobotPlant.from_robot(robot, water=Water(1025.0), terrain=FlatTerrain())
+    for plant in (still, fresh):
+        plant.reset(0.0, q, np.zeros(model.nv))
+    still.water_force(q, v)
+    for plant in (still, fresh):
+        plant.step(0.0, np.zeros(plant.p), 1e-3)
+    np.testing.assert_array_equal(still.q, fresh.q)

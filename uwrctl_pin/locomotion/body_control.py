@@ -111,6 +111,10 @@ class BodyController:
         mu: Friction coefficient of the feet.
         buoyancy: ``q -> generalized force (nv,)`` of the water (``plant.buoyancy``), or
             None (dry).
+        water_force: ``(q, v) -> generalized force (nv,)`` of the water at the measured
+            state (``plant.water_force``: buoyancy, drag, the added mass's velocity terms),
+            used in place of ``buoyancy`` in the wrench when given: the feet then hold the
+            drag too.
         frequency: wn [rad/s]; default ``2 pi / T`` (T the gait period, 1 s without one).
         damping: zeta (default 1).
         min_share: f_min as a share of a foot's part of the submerged weight (default 0.1).
@@ -121,6 +125,7 @@ class BodyController:
 
     def __init__(self, robot: Robot, plan: Any, mu: float, *,
                  buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
+                 water_force: Callable[[np.ndarray, np.ndarray], ArrayLike] | None = None,
                  frequency: float | None = None, damping: float = 1.0,
                  min_share: float = 0.1, facets: int = DEFAULT_FACETS, every: int = 1,
                  up: ArrayLike | None = None) -> None:
@@ -130,7 +135,10 @@ class BodyController:
         self.mu = _positive("mu", mu)
         if buoyancy is not None and not callable(buoyancy):
             raise ParameterError(f"body layer: buoyancy must be a callable, got {buoyancy!r:.40}")
-        self.buoyancy = buoyancy
+        if water_force is not None and not callable(water_force):
+            raise ParameterError(f"body layer: water_force must be a callable, got "
+                                 f"{water_force!r:.40}")
+        self.buoyancy, self.water_force = buoyancy, water_force
         period = getattr(getattr(plan, "gait", None), "period", None) or 1.0
         self.gains = BodyGains(2.0 * math.pi / period if frequency is None else frequency,
                                damping)
@@ -224,9 +232,12 @@ class BodyController:
         kp, kd = self.gains.kp, self.gains.kd
         force = self.mass * (a_d + kp * e_p + kd * e_v - self.gravity)
         moment = inertia @ (dw_d + kp * e_R + kd * e_w)
-        fb = np.zeros(model.nv) if self.buoyancy is None \
-            else np.asarray(self.buoyancy(q.copy()), dtype=float)
-        if self.buoyancy is not None:
+        if self.water_force is not None:
+            fb = np.asarray(self.water_force(q.copy(), v.copy()), dtype=float)
+        else:
+            fb = np.zeros(model.nv) if self.buoyancy is None \
+                else np.asarray(self.buoyancy(q.copy()), dtype=float)
+        if self.buoyancy is not None or self.water_force is not None:
             F_b = R @ fb[:3]
             M_b = R @ fb[3:6] + np.cross(q[:3] - com, F_b)
             force -= F_b

@@ -724,7 +724,9 @@ class WalkPlan:
                  references: dict[str, WalkReference], times: np.ndarray,
                  schedule: GaitSchedule, body: BodyPath, footholds: dict[str, Footholds],
                  nominal: np.ndarray, standing: np.ndarray, load_ramp: float,
-                 buoyancy: Callable[[np.ndarray], ArrayLike] | None = None) -> None:
+                 buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
+                 water_force: Callable[[np.ndarray, np.ndarray], ArrayLike] | None = None
+                 ) -> None:
         self.robot, self.gait, self.command, self.terrain = robot, gait, command, terrain
         self.duration, self.grid = duration, grid
         self.legs: tuple[str, ...] = robot.leg_names
@@ -734,15 +736,19 @@ class WalkPlan:
         self.load_ramp = load_ramp
         self.precompute_seconds = 0.0
         #: (nodes, n_joints) the static stance torques at the nodes (module docstring, 4).
-        self.static_table, gravity = self._tabulate(buoyancy)
+        self.static_table, gravity = self._tabulate(buoyancy, water_force)
         #: (nodes, n_joints) the feed-forward: the static torques less the legs' gravity.
         self.feedforward_table = self.static_table - gravity
 
-    def _tabulate(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None
+    def _tabulate(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None,
+                  water_force: Callable[[np.ndarray, np.ndarray], ArrayLike] | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
-        """Static stance torques and the legs' own gravity torques at every node.
+        """Stance torques and the legs' own gravity torques at every node.
 
-        Each foot is weighted by its load ramp in the force distribution.
+        Each foot is weighted by its load ramp in the force distribution. The balance is
+        static with ``buoyancy(q)``; with ``water_force(q, v)`` it is the planned state's
+        (module docstring, item 4): the water's drag on the body and the swinging legs at
+        the planned velocities, against the current, is held too.
         """
         robot, legs, times = self.robot, self.legs, self.times
         weights = self.load_weights(times)
@@ -751,6 +757,15 @@ class WalkPlan:
         gravity = np.zeros_like(table)
         data = robot.model.createData()
         q = pin.neutral(robot.model)
+        v = np.zeros(robot.model.nv)
+        if water_force is not None:
+            # The free flyer's velocity is in the body frame; the planned body is level, so
+            # its frame is a yaw about z.
+            _, velocity, _, psi, dpsi, _ = self.body.state(times)
+            c, s = np.cos(psi), np.sin(psi)
+            body_velocity = np.column_stack([c * velocity[:, 0] + s * velocity[:, 1],
+                                             -s * velocity[:, 0] + c * velocity[:, 1],
+                                             velocity[:, 2]])
         direct = all(r.q_index.size == len(r.joints) for r in robot.legs.values())
         for k in range(times.size):
             q[:7] = poses[k]
@@ -768,7 +783,13 @@ class WalkPlan:
                 # new foot's weight rises from 0: the planned stance feet, equally.
                 planned = self.stance_table([float(times[k])])[0]
                 stance = {n: 1.0 for i, n in enumerate(legs) if planned[i]}
-            force = None if buoyancy is None else buoyancy(q.copy())
+            if water_force is not None:
+                v[:3], v[3:5], v[5] = body_velocity[k], 0.0, dpsi[k]
+                for name in legs:
+                    v[robot.legs[name].v_index] = self.references[name].v_nodes[k]
+                force = water_force(q.copy(), v.copy())
+            else:
+                force = None if buoyancy is None else buoyancy(q.copy())
             table[k] = robot.stance_torques(q, stance=list(stance), generalized_force=force,
                                             weights=stance)[0]
             gravity[k] = pin.computeGeneralizedGravity(robot.model, data, q)[6:]
@@ -1159,6 +1180,7 @@ def _check_command(robot: Robot, q_stand: np.ndarray, nominal: np.ndarray,
 def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terrain,
               duration: float, *, grid: float = DEFAULT_GRID,
               buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
+              water_force: Callable[[np.ndarray, np.ndarray], ArrayLike] | None = None,
               standing: Mapping[str, float] | Sequence[float] | None = None,
               start: Sequence[float] = (0.0, 0.0, 0.0),
               load_ramp: float | None = None, settle: float = 0.0,
@@ -1172,7 +1194,12 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         terrain: The known terrain (heights and normals).
         duration: Length of the plan [s] (> 0).
         grid: Step of the reference grid [s] (> 0).
-        buoyancy: Optional ``q -> generalized force (nv,)`` of the water (feed-forward).
+        buoyancy: Optional ``q -> generalized force (nv,)`` of the water's buoyancy (where
+            the weight less buoyancy acts, for the sway; the feed-forward's balance unless
+            ``water_force`` is given).
+        water_force: Optional ``(q, v) -> generalized force (nv,)`` of the water at a state
+            (``RobotPlant.water_force``: buoyancy, drag, the added mass's velocity terms):
+            the feed-forward balances it at the planned state (module docstring, item 4).
         standing: Standing joint angles (default the robot's; a leg singular there takes
             :func:`~uwrctl_pin.locomotion.standing.standing_angles`, e.g. solo12's straight legs).
         start: (x, y, yaw) of the body at t = 0 [m, m, rad].
@@ -1213,6 +1240,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     if buoyancy is not None and not callable(buoyancy):
         raise ParameterError(f"buoyancy must be a callable q -> generalized force, got "
                              f"{buoyancy!r:.60}")
+    if water_force is not None and not callable(water_force):
+        raise ParameterError(f"water_force must be a callable (q, v) -> generalized force, "
+                             f"got {water_force!r:.60}")
     try:
         start = tuple(_real("start", s) for s in start)
     except TypeError:
@@ -1322,6 +1352,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     plan = WalkPlan(robot=robot, gait=gait, command=command, terrain=terrain,
                     duration=duration, grid=grid, references=references, times=times,
                     schedule=schedule, body=body, footholds=footholds, nominal=nominal,
-                    standing=q_stand, load_ramp=ramp, buoyancy=buoyancy)
+                    standing=q_stand, load_ramp=ramp, buoyancy=buoyancy,
+                    water_force=water_force)
     plan.precompute_seconds = time.perf_counter() - began
     return plan

@@ -436,15 +436,30 @@ class RobotPlant:
         compute: zeros before the first step, whatever q, so every wet plan's feed-forward
         carried the dry weight.)
         """
+        return self._water_parts(q, np.zeros(self.nv))[0]
+
+    def water_force(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
+        """The water's generalized force (nv,) at (q, v): buoyancy, drag and the added
+        mass's velocity terms, at the current's velocity now (zeros when dry).
+
+        As :meth:`buoyancy` (the compiled stage's water parts, the plant's state untouched),
+        less the added mass's acceleration term, which needs the acceleration. A walk plan's
+        feed-forward balances it at the planned state (``plan_walk(water_force=...)``).
+        """
+        return self._water_parts(q, v)[3]
+
+    def _water_parts(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
+        """(4, nv) the water's parts (buoyancy, drag, added-mass velocity terms, sum) at
+        (q, v), the plant's state untouched."""
         if not (self.water is not None and self.water.wet):
-            return np.zeros(self.nv)
+            return np.zeros((4, self.nv))
         saved = (self._cout.copy(), self._parts.copy(), self._scratch.copy(),
                  self._work.copy())
-        self.acceleration(q, np.zeros(self.nv), np.zeros(self.nv))
+        self.acceleration(q, v, np.zeros(self.nv))
         parts = np.zeros_like(self._parts)
         rk.aba_water_parts(self._tables, self._work, parts)
         self._cout[:], self._parts[:], self._scratch[:], self._work[:] = saved
-        return parts[0].copy()
+        return parts.copy()
 
     def contact_forces(self) -> np.ndarray:
         """Each foot's contact force (k, 3) [N, world] over the last step (a copy).

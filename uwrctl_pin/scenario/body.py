@@ -90,11 +90,12 @@ def parse_body(value: object, where: str) -> BodySpec:
 
 
 def make_body(spec: BodySpec, robot: Any, plan: Any, mu: float,
-              buoyancy: Callable[..., Any] | None, dt: float = 1e-3
-              ) -> BodyController | None:
+              buoyancy: Callable[..., Any] | None, dt: float = 1e-3,
+              water_force: Callable[..., Any] | None = None) -> BodyController | None:
     """The scenario's body layer, or None (``controller = "none"``); ``dt`` the tick."""
     if spec.controller is None or BodyLayer(spec.controller) is BodyLayer.NONE:
         return None
-    return BodyController(robot, plan, mu, buoyancy=buoyancy, frequency=spec.frequency,
+    return BodyController(robot, plan, mu, buoyancy=buoyancy, water_force=water_force,
+                          frequency=spec.frequency,
                           damping=spec.damping, min_share=spec.min_share,
                           every=body_every(spec.every, dt))

@@ -79,7 +79,7 @@ from .tables import name as folder_name
 __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "FailureReason",
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
            "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO",
-           "ballast_for", "BALLAST_SHARE", "WalkSetup", "prepare_walk", "run_robot_stand",
+           "ballast_for", "BALLAST_SHARE", "current_share", "BODY_LAYER_CURRENT_SHARE", "WalkSetup", "prepare_walk", "run_robot_stand",
            "PLANLESS_FIELDS", "plan_key"]
 
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
@@ -741,8 +741,8 @@ class WalkSetup:
 
 
 #: Scenario fields that do not enter a walk's plan: walks that differ only by them share
-#: one (a robustness map's runs of one seabed, across its currents and laws).
-PLANLESS_FIELDS = frozenset({"name", "description", "current", "controller"})
+#: one (a robustness map's runs of one seabed and current, across its laws).
+PLANLESS_FIELDS = frozenset({"name", "description", "controller"})
 
 
 def plan_key(scenario: RobotWalkScenario) -> str:
@@ -780,8 +780,9 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     :func:`run_robot_walk` runs it; a robot stack hosts its controllers
     (:mod:`uwrctl_pin.adapters.walk`). Raises what :func:`run_robot_walk` raises before
     the run. ``plans``: a cache of plans by :func:`plan_key` (read and filled): a plan is
-    built from the robot, the gait, the command, the seabed and the water's density, never
-    from the current or the law, and a run only reads it (``tests/test_robot_map.py``: a
+    built from the robot, the gait, the command, the seabed and the water (its density and
+    current: the planned drag is in the feed-forward), never from the law, and a run only
+    reads it (``tests/test_robot_map.py``: a
     run on a cached plan is the run on its own, bit for bit).
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
@@ -827,11 +828,13 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     else:
         plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                                plant.buoyancy if water is not None else None,
-                               still=still)
+                               still=still,
+                               water_force=plant.water_force if water is not None else None)
         if plans is not None:
             plans[key] = (plan, sway)
     # What was derived is what the outcome's scenario says was run (walk_plan's rules).
-    layer = scenario.body.controller or str(body_layer_for(plan.gait, sway))
+    layer = scenario.body.controller or str(body_layer_for(
+        plan.gait, sway, current_share(scenario, robot, terrain)))
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
                                 body=dataclasses.replace(
         scenario.body, sway=sway, controller=layer))
@@ -917,7 +920,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          else None, engine=engine,
                          body=make_body(scenario.body, robot, plan, scenario.mu,
                                         plant.buoyancy if water is not None else None,
-                                        dt=scenario.dt),
+                                        dt=scenario.dt,
+                                        water_force=plant.water_force if water is not None
+                                        else None),
                          integral_hold=scenario.stance_integral == StanceIntegral.HOLD,
                          **hardware_parts(scenario.sensors, scenario.estimator,
                                           scenario.actuators, robot, scenario.name))
@@ -1016,7 +1021,21 @@ SWAY_PERIOD_TOLERANCE = 0.02
 SWAY_PERIOD_ITERATIONS = 8
 
 
-def body_layer_for(gait: RobotGait, sway: float) -> BodyLayer:
+def current_share(scenario: RobotWalkScenario, robot: Robot, terrain: Any = None) -> float:
+    """The tangential force the feet must hold standing in the scenario's current, over the
+    friction they can hold (``CurrentLimit.tangential / friction``): 0 dry or in still water.
+    """
+    speed = float(np.linalg.norm(scenario.current[:2]))
+    if scenario.density <= 0 or speed == 0.0:
+        return 0.0
+    from ..effects.current_limit import current_limit
+
+    limit = current_limit(robot, speed, direction=tuple(scenario.current),
+                          density=scenario.density, mu=scenario.mu, terrain=terrain)
+    return limit.tangential / limit.friction if limit.friction > 0 else math.inf
+
+
+def body_layer_for(gait: RobotGait, sway: float, current_share: float = 0.0) -> BodyLayer:
     """The body layer a walk gets by default (``[body] controller`` not given).
 
     ``qp`` where the plan's static stance torques cannot carry the walk, since there the
@@ -1025,13 +1044,27 @@ def body_layer_for(gait: RobotGait, sway: float) -> BodyLayer:
     :func:`~uwrctl_pin.locomotion.gait.least_stance`: the trot), and where its feet swing
     at :data:`BODY_LAYER_SWING_RATIO` times the body's speed or faster (``beta / (1 -
     beta)``, the stride over the swing: 5 on a six-legged wave), whose swings' reactions
-    (in water their drag and added mass) the stance feet must hold. Else ``none``: the
-    tripod and the ripple of six legs (1.5 and 2 times), every bundled crab scenario.
+    (in water their drag and added mass) the stance feet must hold; and where a current
+    takes :data:`BODY_LAYER_CURRENT_SHARE` of the feet's friction or more
+    (``current_share``, :func:`current_share`), since there the feet's forces must stay
+    inside their cones against the drag, which the joint laws' own distribution does not
+    see. Else ``none``: the tripod and the ripple of six legs (1.5 and 2 times) in still
+    water or a weak current, every bundled crab scenario.
     """
     duty = float(gait.duty or 0.0)
     dynamic = least_stance(gait.offsets or {}, duty) <= 2
     fast = duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO)
-    return BodyLayer.QP if sway > 0 or dynamic or fast else BodyLayer.NONE
+    strong = current_share >= BODY_LAYER_CURRENT_SHARE
+    return BodyLayer.QP if sway > 0 or dynamic or fast or strong else BodyLayer.NONE
+
+
+#: A walk in a current whose drag takes this share of the feet's friction or more gets the
+#: body layer by default (:func:`body_layer_for`). Measured on the crab's tripod across
+#: 0.9 of its critical current (a share of 0.81), 30 s, 2 cm rough seabed, seeds 1-2, both
+#: laws: without the layer it drifted 0.72-1.06 m downstream, turned up to 7.5 deg and
+#: walked 92-97 % of its command; with it 0.54-0.58 m, 2.0-2.6 deg, 99 %
+#: (docs/crab-robot/current.md).
+BODY_LAYER_CURRENT_SHARE = 0.25
 
 
 #: A gait whose feet swing at this many times the body's speed or faster (the stride over
@@ -1045,7 +1078,7 @@ BODY_LAYER_SWING_RATIO = 3.0
 
 def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
               command: BodyCommand, terrain: Any, buoyancy: Any = None,
-              still: Any = None) -> tuple[Any, float]:
+              still: Any = None, water_force: Any = None) -> tuple[Any, float]:
     """(plan, sway share): the walk's plan, its sway and a swaying crawl's period derived.
 
     * **Sway** (``[body] sway`` not given): :data:`DEFAULT_SWAY` when the gait lifts one
@@ -1073,7 +1106,7 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
     """
     sway = scenario.body.sway
     kwargs = dict(grid=scenario.grid, settle=scenario.settle, dt=scenario.dt,
-                  buoyancy=buoyancy)
+                  buoyancy=buoyancy, water_force=water_force)
     if sway is None:
         if GaitPattern(scenario.gait) is not GaitPattern.WAVE:
             return plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs), 0.0
