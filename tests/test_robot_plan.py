@@ -476,10 +476,71 @@ def test_a_robot_with_planar_legs_plans_and_its_rates_move_the_foot():
                                           speed=0.1, duration=1.5, density=0.0,
                                           direction_deg=0.0), clearance_every=0).plan
     times = np.random.default_rng(3).uniform(0.1, 1.4, 20)
-    assert np.abs(_foot_points(plan, times) - plan.foot_targets(times)).max() < 1e-6
+    # between the nodes the references are quintic Hermites: a few microns off the targets
+    # since the body's balance (plan_balance) moves it at the gait's harmonics
+    assert np.abs(_foot_points(plan, times) - plan.foot_targets(times)).max() < 1e-5
     h = 1e-6
     for ref in plan.references.values():
         assert ref.p == 2
         for t in times[:5]:
             qm, qp = ref.evaluate(t - h)[0], ref.evaluate(t + h)[0]
             np.testing.assert_allclose((qp - qm) / (2 * h), ref.evaluate(t)[1], atol=1e-5)
+
+
+def _momentum(plan, inertia, times):
+    """(n, 3) the legs' momentum in the body (world frame) and the body's balance rate."""
+    robot = plan.robot
+    P = np.zeros((times.size, 3))
+    for k, t in enumerate(times):
+        q = plan.configuration(float(t))
+        pose, velocity, omega = plan.body_motion(float(t))[:3]
+        R = pin.Quaternion(pose[6], pose[3], pose[4], pose[5]).toRotationMatrix()
+        v = np.zeros(robot.nv)
+        v[:3], v[3:6] = R.T @ velocity, R.T @ omega
+        for name, ref in plan.references.items():
+            v[robot.legs[name].v_index] = ref.evaluate(float(t))[1]
+        M = inertia(q)
+        P[k] = R @ (M[:3, 6:] @ v[6:])
+        if plan.body.balance is not None:  # the body's own balancing momentum
+            P[k] += R @ M[:3, :3] @ R.T @ plan.body.balance.evaluate(float(t))[1][0]
+    return P
+
+
+def test_the_body_balances_the_legs_momentum(crab):
+    """plan_balance: along the plan, the legs' momentum in the body (with the water's added
+    mass: the plant's inertia) plus the body's balancing shift is far smoother than the legs'
+    alone. Tripod in seawater: the swings' rhythm left at a fifth or less, vertically (the
+    feet's normal load) and along the walk; the shift is centimetres and oscillates about 0;
+    dry, the plant's inertia is Pinocchio's crba."""
+    from uwrctl_pin.effects.water.medium import Water
+    from uwrctl_pin.plants.robot_plant import RobotPlant
+
+    terrain = FlatTerrain()
+    plant = RobotPlant.from_robot(crab, terrain=terrain, water=Water(1025.0))
+    gait = RobotGait(GaitPattern.TRIPOD)
+    kwargs = dict(settle=0.5, buoyancy=plant.buoyancy)
+    balanced = plan_walk(crab, gait, BodyCommand(), terrain, 4.0, inertia=plant.inertia,
+                         **kwargs)
+    plain = plan_walk(crab, gait, BodyCommand(), terrain, 4.0, **kwargs)
+    assert plain.body.balance is None and balanced.body.balance is not None
+    times = np.linspace(2.0, 3.5, 301)  # walking, away from the ends
+    before, after = (_momentum(p, plant.inertia, times) for p in (plain, balanced))
+    swing = before - before.mean(axis=0)
+    left = after - after.mean(axis=0)
+    for axis in (1, 2):  # along the walk (sideways, y) and up
+        assert swing[:, axis].std() > 0.3  # kg m/s: a real rhythm (0.53 and 2.1 measured)
+        assert left[:, axis].std() < 0.2 * swing[:, axis].std(), axis
+    shift = balanced.body.balance.offsets
+    assert 1e-3 < np.abs(shift).max() < 0.03 and np.abs(shift.mean(axis=0)).max() < 2e-3
+    # before the first liftoff nothing swings: under a millimetre (the shift's own
+    # smoothing, a Gaussian of half a period, reaches a little into the stand)
+    still = balanced.body.balance.evaluate(np.linspace(0.0, 0.2, 5))[0]
+    assert np.abs(still).max() < 1e-3
+    dry = RobotPlant.from_robot(crab, terrain=terrain)
+    q = balanced.configuration(2.0)
+    M = dry.inertia(q)
+    data = crab.model.createData()
+    pin.crba(crab.model, data, q)
+    np.testing.assert_allclose(M, np.triu(data.M) + np.triu(data.M, 1).T, atol=1e-12)
+    with pytest.raises(ParameterError, match="inertia"):
+        plan_walk(crab, gait, BodyCommand(), terrain, 1.0, inertia="M")

@@ -97,7 +97,8 @@ from .standing import standing_angles
 
 __all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
            "plan_sway", "sway_target", "weight_centre", "chebyshev_centre", "lerp_table",
-           "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID", "rolling_footholds"]
+           "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID", "rolling_footholds",
+           "plan_balance", "BALANCE_STEP"]
 
 #: Share of the swing at each end where the foot moves vertically only (module docstring,
 #: item 2: 0, the horizontal move spread over the whole swing).
@@ -111,6 +112,10 @@ DEFAULT_GRID = 0.005
 #: crab), so each correction shrinks the roll's error by that share: two leave 0.5 % of it
 #: (0.02 mm per stance on the crab).
 ROLLING_PASSES = 2
+#: The knots of the body's balance (:func:`plan_balance`), as a share of the gait period.
+BALANCE_STEP = 1.0 / 40.0
+#: Passes of the balance (:func:`plan_balance`): each takes out what the last left.
+BALANCE_PASSES = 1
 #: Smallest sigma_min / sigma_max of a foot Jacobian along the plan.
 PLAN_MIN_CONDITIONING = 1e-2
 
@@ -216,6 +221,9 @@ class BodyPath:
         self.s_max = S[-1]
         #: The CoM's sway (:class:`Sway`, world xy added to the position) or None.
         self.sway: Sway | None = None
+        #: The body's balance of the legs' momentum (:func:`plan_balance`, world xyz added
+        #: to the position) or None.
+        self.balance: Sway | None = None
 
     # ------------------------------------------------------------------ progress, plane
     def progress(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -271,11 +279,13 @@ class BodyPath:
         velocity = np.stack([x1, y1, Z1], axis=1) * dS[:, None]
         acceleration = np.stack([x2, y2, Z2], axis=1) * (dS ** 2)[:, None] \
             + np.stack([x1, y1, Z1], axis=1) * ddS[:, None]
-        if self.sway is not None:
-            o, do, ddo = self.sway.evaluate(t)
-            position[:, :2] += o
-            velocity[:, :2] += do
-            acceleration[:, :2] += ddo
+        for shift in (self.sway, self.balance):
+            if shift is not None:
+                o, do, ddo = shift.evaluate(t)
+                d = o.shape[1]
+                position[:, :d] += o
+                velocity[:, :d] += do
+                acceleration[:, :d] += ddo
         return position, velocity, acceleration, psi, psi1 * dS, psi1 * ddS
 
     def poses(self, t: ArrayLike) -> np.ndarray:
@@ -302,12 +312,16 @@ class Sway:
 
     def __init__(self, times: np.ndarray, offsets: np.ndarray) -> None:
         self.times = np.asarray(times, dtype=float)
-        self.offsets = np.asarray(offsets, dtype=float).reshape(-1, 2)
+        offsets = np.asarray(offsets, dtype=float)
+        # (K, 2) a horizontal shift; (K, 3) one with a height (plan_balance)
+        self.offsets = offsets if offsets.ndim == 2 and offsets.shape[1] == 3 \
+            else offsets.reshape(-1, 2)
         if self.times.size != self.offsets.shape[0] or self.times.size < 1 \
                 or np.any(np.diff(self.times) <= 0.0):
             raise ParameterError("a sway needs increasing knot times, one offset each")
         K = self.times.size
-        V, A = np.zeros((K, 2)), np.zeros((K, 2))
+        d = self.offsets.shape[1]
+        V, A = np.zeros((K, d)), np.zeros((K, d))
         if K > 2:
             span = (self.times[2:] - self.times[:-2])[:, None]
             V[1:-1] = (self.offsets[2:] - self.offsets[:-2]) / span
@@ -316,11 +330,12 @@ class Sway:
         self.coeffs = hermite_coefficients(self.times, self.offsets, V, A) if K > 1 else None
 
     def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(o, o', o'') at t: (n, 2) each."""
+        """(o, o', o'') at t: (n, d) each (d = 2, or 3 with a height)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         K = self.times.size
-        o, do, ddo = (np.repeat(self.offsets[:1], t.size, axis=0), np.zeros((t.size, 2)),
-                      np.zeros((t.size, 2)))
+        d = self.offsets.shape[1]
+        o, do, ddo = (np.repeat(self.offsets[:1], t.size, axis=0), np.zeros((t.size, d)),
+                      np.zeros((t.size, d)))
         if self.coeffs is None:
             return o, do, ddo
         after = t >= self.times[-1]
@@ -448,6 +463,71 @@ def weight_centre(robot: Robot, q: np.ndarray,
     moment = np.cross(com - origin, weight) + R @ fb[3:6]
     return origin + np.array([-moment[1] / force[2], moment[0] / force[2],
                               com[2] - origin[2]])
+
+
+def _smooth(x: np.ndarray, sigma: float) -> np.ndarray:
+    """x (n, d) smoothed along its rows by a Gaussian of ``sigma`` rows (edges held)."""
+    half = int(math.ceil(4.0 * sigma))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(x, ((half, half), (0, 0)), mode="edge")
+    return np.stack([np.convolve(padded[:, c], kernel, mode="valid")
+                     for c in range(x.shape[1])], axis=1)
+
+
+def plan_balance(robot: Robot, body: BodyPath, references: Mapping[str, WalkReference],
+                 duration: float, period: float,
+                 inertia: Callable[[np.ndarray], ArrayLike]) -> Sway:
+    """The body's shift that keeps the robot's momentum smooth as its legs swing (item 1).
+
+    A swinging leg's momentum, with the water it carries along (its added mass), is taken
+    from the body through the stance feet: lifting the crab's three tripod legs 6 cm in
+    0.17 s and stopping them moves its feet's summed normal force between 70 N and 230 N
+    about its 154 N submerged weight (measured, 0.63 m/s current), and at the low the
+    feet's friction no longer holds the current's drag. So the body moves against the
+    legs: with ``P(t)`` the momentum of the legs' motion in the body along the plan (the
+    base rows of ``inertia(q)`` times the joints' velocities, the water's added mass in
+    them when ``inertia`` is the plant's
+    :meth:`~uwrctl_pin.plants.robot_plant.RobotPlant.inertia`; the body's own planned
+    motion, a crawl's sway included, is not countered), world frame, and ``B`` the
+    robot's translational inertia (its base block), the body's velocity is shifted by
+    ``-B^-1 (P - P_s)``, P_s being P smoothed by a Gaussian of :data:`SMOOTHING_PERIODS`
+    gait periods (the gait's own rhythm, twice per period on a tripod, is what is taken
+    out; the walk's mean motion stays). Its integral, less its own smoothed part (the shift
+    oscillates about 0: the body stays on its path on average), sampled every
+    :data:`BALANCE_STEP` of a period, is carried as a C2 :class:`Sway` in x, y and z. One
+    pass, first order: the shift moves the stance legs' joints too (they are in P), which
+    the shift computed from the unshifted plan does not see.
+    """
+    model = robot.model
+    step = BALANCE_STEP * period
+    times = np.append(np.arange(0.0, duration, step), duration)
+    position, velocity, _, psi, dpsi, _ = body.state(times)
+    q, v = pin.neutral(model), np.zeros(model.nv)
+    momentum = np.zeros((times.size, 3))
+    B = np.zeros((times.size, 3, 3))
+    for k, t in enumerate(times):
+        c, s = math.cos(psi[k]), math.sin(psi[k])
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        q[:3] = position[k]
+        q[3:7] = (0.0, 0.0, math.sin(0.5 * psi[k]), math.cos(0.5 * psi[k]))
+        v[:3], v[3:5], v[5] = R.T @ velocity[k], 0.0, dpsi[k]
+        for name, ref in references.items():
+            qd, vd, _ = ref.evaluate(float(t))
+            record = robot.legs[name]
+            if record.q_index.size == qd.size:
+                q[record.q_index] = qd
+            else:
+                q = robot.with_leg_coordinates(q, name, qd)
+            v[record.v_index] = vd
+        M = np.asarray(inertia(q.copy()), dtype=float)
+        momentum[k] = R @ (M[:3, 6:] @ v[6:])
+        B[k] = R @ M[:3, :3] @ R.T
+    sigma = SMOOTHING_PERIODS / BALANCE_STEP
+    rate = -np.linalg.solve(B, (momentum - _smooth(momentum, sigma))[:, :, None])[:, :, 0]
+    shift = np.concatenate([np.zeros((1, 3)), np.cumsum(
+        0.5 * (rate[1:] + rate[:-1]) * np.diff(times)[:, None], axis=0)])
+    return Sway(times, shift - _smooth(shift, sigma))
 
 
 def plan_sway(schedule: GaitSchedule, footholds: Mapping[str, Footholds], body: BodyPath,
@@ -1181,6 +1261,7 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
               duration: float, *, grid: float = DEFAULT_GRID,
               buoyancy: Callable[[np.ndarray], ArrayLike] | None = None,
               water_force: Callable[[np.ndarray, np.ndarray], ArrayLike] | None = None,
+              inertia: Callable[[np.ndarray], ArrayLike] | None = None,
               standing: Mapping[str, float] | Sequence[float] | None = None,
               start: Sequence[float] = (0.0, 0.0, 0.0),
               load_ramp: float | None = None, settle: float = 0.0,
@@ -1200,6 +1281,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
         water_force: Optional ``(q, v) -> generalized force (nv,)`` of the water at a state
             (``RobotPlant.water_force``: buoyancy, drag, the added mass's velocity terms):
             the feed-forward balances it at the planned state (module docstring, item 4).
+        inertia: Optional ``q -> (nv, nv)`` generalized inertia (``RobotPlant.inertia``:
+            with the water's added inertia): the body is shifted against the legs'
+            momentum (:func:`plan_balance`); None: no shift.
         standing: Standing joint angles (default the robot's; a leg singular there takes
             :func:`~uwrctl_pin.locomotion.standing.standing_angles`, e.g. solo12's straight legs).
         start: (x, y, yaw) of the body at t = 0 [m, m, rad].
@@ -1240,6 +1324,9 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     if buoyancy is not None and not callable(buoyancy):
         raise ParameterError(f"buoyancy must be a callable q -> generalized force, got "
                              f"{buoyancy!r:.60}")
+    if inertia is not None and not callable(inertia):
+        raise ParameterError(f"inertia must be a callable q -> (nv, nv) inertia, got "
+                             f"{inertia!r:.60}")
     if water_force is not None and not callable(water_force):
         raise ParameterError(f"water_force must be a callable (q, v) -> generalized force, "
                              f"got {water_force!r:.60}")
@@ -1348,6 +1435,21 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
             footholds[name] = rolling_footholds(ik, footholds[name], times, Q, V, psi, dpsi)
             Q, V, A = _leg_references(ik, name, footholds[name], times, state, q0)
         references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
+    if inertia is not None and duration > 0.0:
+        # The body against the legs' momentum (plan_balance), and the legs' joints again
+        # for the shifted body (the footholds stay: the shift is a centimetre about 0).
+        for _ in range(BALANCE_PASSES):
+            shift = plan_balance(robot, body, references, duration, T, inertia)
+            if body.balance is not None:  # the stance legs' share the last pass left
+                shift = Sway(shift.times, shift.offsets + body.balance.offsets)
+            body.balance = shift
+            state = body.state(times)
+            for name in legs:
+                leg = robot.leg(name)
+                ik = FootIK(leg, robot.legs[name].foot, np.eye(3), method="clik")
+                Q, V, A = _leg_references(ik, name, footholds[name], times, state,
+                                          robot.leg_coordinates(name, q_stand))
+                references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
 
     plan = WalkPlan(robot=robot, gait=gait, command=command, terrain=terrain,
                     duration=duration, grid=grid, references=references, times=times,

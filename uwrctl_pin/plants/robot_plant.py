@@ -448,6 +448,28 @@ class RobotPlant:
         """
         return self._water_parts(q, v)[3]
 
+    def inertia(self, q: ArrayLike) -> np.ndarray:
+        """The generalized inertia (nv, nv) at q with the water's added inertia: M(q) + M_A(q).
+
+        ``pin.crba`` and the water's stage (``sum_i J_i^T M_A,i J_i``) as the plant's
+        CRBA path computes them (:class:`ReferenceRobotPlant`); dry, M(q) alone. Its base
+        rows times v are the whole robot's momentum with the water it carries along (in
+        the base frame): a walk plan keeps their linear part smooth
+        (``plan_walk(inertia=...)``).
+        """
+        q, _ = self.check_state(q, np.zeros(self.nv))
+        model, data = self.model, self.data
+        pin.crba(model, data, q, pin.Convention.WORLD)
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        if not (self.water is not None and self.water.wet):
+            return M
+        pin.computeJointJacobians(model, data, q)
+        J = data.J.reshape(6, model.nv)
+        parts, added = np.zeros((4, model.nv)), np.zeros((model.nv, model.nv))
+        water_stage(q, np.zeros(model.nv), J, self._tables, self._consts, self._env.copy(),
+                    np.zeros_like(self._work), parts, added)
+        return M + added
+
     def _water_parts(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """(4, nv) the water's parts (buoyancy, drag, added-mass velocity terms, sum) at
         (q, v), the plant's state untouched."""

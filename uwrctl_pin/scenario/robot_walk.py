@@ -829,7 +829,8 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                                plant.buoyancy if water is not None else None,
                                still=still,
-                               water_force=plant.water_force if water is not None else None)
+                               water_force=plant.water_force if water is not None else None,
+                               inertia=plant.inertia)
         if plans is not None:
             plans[key] = (plan, sway)
     # What was derived is what the outcome's scenario says was run (walk_plan's rules).
@@ -1078,7 +1079,8 @@ BODY_LAYER_SWING_RATIO = 3.0
 
 def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
               command: BodyCommand, terrain: Any, buoyancy: Any = None,
-              still: Any = None, water_force: Any = None) -> tuple[Any, float]:
+              still: Any = None, water_force: Any = None, inertia: Any = None
+              ) -> tuple[Any, float]:
     """(plan, sway share): the walk's plan, its sway and a swaying crawl's period derived.
 
     * **Sway** (``[body] sway`` not given): :data:`DEFAULT_SWAY` when the gait lifts one
@@ -1106,7 +1108,7 @@ def walk_plan(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait,
     """
     sway = scenario.body.sway
     kwargs = dict(grid=scenario.grid, settle=scenario.settle, dt=scenario.dt,
-                  buoyancy=buoyancy, water_force=water_force)
+                  buoyancy=buoyancy, water_force=water_force, inertia=inertia)
     if sway is None:
         if GaitPattern(scenario.gait) is not GaitPattern.WAVE:
             return plan_walk(robot, gait, command, terrain, scenario.duration, **kwargs), 0.0
