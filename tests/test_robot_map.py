@@ -31,18 +31,18 @@ def test_the_runs_of_a_map(grid):
 
 
 def test_a_run_on_a_cached_plan_is_the_run_on_its_own(grid):
-    """Runs of one seabed and one current share a plan (robot_walk.plan_key): the law does
-    not enter it, the current does (its drag is in the feed-forward), and a run only reads
-    it, so the cached plan gives the same run, bit for bit."""
+    """Runs of one seabed share a plan (robot_walk.plan_key): current and law do not enter
+    its geometry, its feed-forward is tabulated again for the run's current
+    (WalkPlan.with_water) and a run only reads it, so the cached plan gives the same run, bit
+    for bit, in another current than the one it was built in."""
     import numpy as np
 
     from uwrctl_pin.scenario.robot_walk import plan_key, run_robot_walk
 
     runs = [r for r in grid.runs() if r["rms"] > 0]
-    first, other = (grid.scenario(r) for r in runs)
-    second = first.replace(controller="integral")
-    assert plan_key(first) == plan_key(second)
-    assert first.current != other.current and plan_key(first) != plan_key(other)
+    first, second = (grid.scenario(r) for r in runs)
+    second = second.replace(controller="integral")
+    assert first.current != second.current and plan_key(first) == plan_key(second)
     assert plan_key(first) != plan_key(first.replace(terrain="flat"))
     plans: dict = {}
     run_robot_walk(first, clearance_every=0, plans=plans)

@@ -18,7 +18,9 @@ ticks, the last torques held between), from the plant's floating base:
    m the total mass, I_c the composite rotational inertia about c (``pin.ccrba``: the
    centroidal inertia at the measured q), g gravity, ``(F_b, M_b)`` the water's buoyancy
    as a wrench about c (the base rows of the plant's buoyancy generalized force, carried
-   from the body frame to c). **Gain rule**: one natural frequency and damping ratio for
+   from the body frame to c), or with ``water_force`` the water's whole force at the
+   measured state (buoyancy, and the drag of the current on the body and the legs: the
+   current's speed is taken as known, as a robot with a current meter would). **Gain rule**: one natural frequency and damping ratio for
    the six directions, ``wn = 2 pi / T`` (T the gait period: the body settles within about
    one step) and ``zeta = 1`` (critical); the gains are those of the error dynamics
    ``e'' + 2 zeta wn e' + wn^2 e = 0`` of the rigid body of mass m and inertia I_c, so
@@ -34,8 +36,9 @@ ticks, the last torques held between), from the plant's floating base:
    Jacobian, ``J_c = J_o + r [n]x J_w`` from ``pin.getFrameJacobian`` of the foot frame,
    its leg's columns: the same as the leg's fixed-base foot Jacobian with the body's
    rotation) in place of the plan's static stance torques, and every leg ``-f_b,joint``
-   (the water's buoyancy on its joints) as the plan's feed-forward does; the legs' own
-   gravity stays in the laws' model torques. A swing leg gets the buoyancy term only.
+   (the water's buoyancy on its joints, or its whole force there with ``water_force``)
+   as the plan's feed-forward does; the legs' own gravity stays in the laws' model
+   torques. A swing leg gets the water's term only.
 
 What it costs: ``cost`` (mean seconds per solve) is measured: 0.3-1 ms on the crab (the
 buoyancy's compiled stage, the kinematics and the QP; docs/body-layer.md). So a scenario

@@ -12,7 +12,11 @@
    nominal footholds along the path, smoothed by a Gaussian of half a gait period (in S)
    and carried by a uniform cubic B-spline (C2, so the body's acceleration is continuous);
    roll = pitch = 0. Velocities and accelerations follow by the chain rule (they move the
-   feet in the body frame).
+   feet in the body frame). Given the robot's inertia (``plan_walk(inertia=...)``: the
+   plant's, with the water's added mass), the body is then shifted against the swinging
+   legs' momentum (:func:`plan_balance`, a few millimetres about the path), so that the
+   stance feet's summed force does not swing with the legs and a third pass of the IK
+   follows the shifted body.
 2. **Footholds**: each leg's nominal foothold is its foot frame in the body frame in the
    standing posture. The touchdown of every step is that point carried by the planned body
    pose at the middle of the next stance (so the stance foot is symmetric about the
@@ -45,8 +49,11 @@
    (:func:`~uwrctl_pin.walking.reference.hermite_table`, with a period longer than the run
    so that it never wraps).
 4. **Feed-forward**: at every node what each leg's fixed-base model (1) does not hold: the
-   static stance torques of the planned configuration,
-   ``robot.stance_torques(q_plan, stance, buoyancy(q_plan), weights)``, less the legs' own
+   stance torques of the planned configuration,
+   ``robot.stance_torques(q_plan, stance, buoyancy(q_plan), weights)``, or with the
+   water's force at the planned state, ``water_force(q_plan, v_plan)`` (the plant's: its
+   buoyancy and its drag on the body and the swinging legs, against the current; without
+   it the laws build the force that holds a current only from their errors), less the legs' own
    gravity ``g(q_plan)`` (every law's model torque already holds that: counted twice, the
    legs would push the body up by their own weight), so ``-J^T F - f_buoyancy`` on the
    legs' joints; linearly interpolated between nodes (:attr:`WalkPlan.static_table` keeps
@@ -59,10 +66,11 @@
 Cost: everything is precomputed per step before the run (nothing is solved online): per
 node and leg one warm-started IK solve (three forward kinematics, one Jacobian), one SVD and
 one Jdot v, twice for a sphere foot (the roll's second pass, and one frame Jacobian and
-pseudo-inverse per stance node between them), and per node one static balance. The
-bundled 30 s crab walks (a 20 ms grid plus the knots: 1909 nodes x 6 legs) take 2.3-2.9 s
-(:attr:`WalkPlan.precompute_seconds`, 0.2-0.25 ms per node and leg, measured on the 2-core
-machine; 1.0 s with one pass). Online, a reference
+pseudo-inverse per stance node between them) and once more for the balanced body, per
+node one balance of the feet's forces (and with ``water_force`` one water stage), and per
+balance knot (40 a period) one inertia. The bundled 30 s crab walks take about 4 s
+(:attr:`WalkPlan.precompute_seconds`; 2.3-2.9 s before the balance's pass, 1.0 s with
+one pass). Online, a reference
 costs a compiled table look-up and the feed-forward a compiled linear interpolation. Node
 counts are refused beyond :data:`~uwrctl_pin.limits.MAX_WALK_NODES` before any work.
 
@@ -72,6 +80,7 @@ Unreachable targets, joint limits and singular configurations raise
 
 from __future__ import annotations
 
+import copy
 import math
 import numbers
 import time
@@ -874,6 +883,21 @@ class WalkPlan:
                                             weights=stance)[0]
             gravity[k] = pin.computeGeneralizedGravity(robot.model, data, q)[6:]
         return table, gravity
+
+    def with_water(self, buoyancy: Callable[[np.ndarray], ArrayLike] | None,
+                   water_force: Callable[[np.ndarray, np.ndarray], ArrayLike] | None
+                   ) -> WalkPlan:
+        """This plan with its feed-forward tabulated for another water (its current).
+
+        The body, footholds and joint references do not depend on the water's current, the
+        feed-forward's balance does (module docstring, item 4): a copy sharing the rest,
+        whose tables are those :func:`plan_walk` would have made with these (the same
+        arithmetic). A robustness map's runs of one seabed share the geometry.
+        """
+        plan = copy.copy(self)
+        plan.static_table, gravity = plan._tabulate(buoyancy, water_force)
+        plan.feedforward_table = plan.static_table - gravity
+        return plan
 
     # ------------------------------------------------------------------ gait
     def stance(self, t: float) -> np.ndarray:

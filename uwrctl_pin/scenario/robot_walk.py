@@ -740,9 +740,10 @@ class WalkSetup:
     clearance: Any
 
 
-#: Scenario fields that do not enter a walk's plan: walks that differ only by them share
-#: one (a robustness map's runs of one seabed and current, across its laws).
-PLANLESS_FIELDS = frozenset({"name", "description", "controller"})
+#: Scenario fields that do not enter a walk's plan's geometry: walks that differ only by
+#: them share one (a robustness map's runs of one seabed, across its currents and laws; the
+#: current's drag enters the feed-forward alone, tabulated per run: WalkPlan.with_water).
+PLANLESS_FIELDS = frozenset({"name", "description", "current", "controller"})
 
 
 def plan_key(scenario: RobotWalkScenario) -> str:
@@ -780,9 +781,9 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     :func:`run_robot_walk` runs it; a robot stack hosts its controllers
     (:mod:`uwrctl_pin.adapters.walk`). Raises what :func:`run_robot_walk` raises before
     the run. ``plans``: a cache of plans by :func:`plan_key` (read and filled): a plan is
-    built from the robot, the gait, the command, the seabed and the water (its density and
-    current: the planned drag is in the feed-forward), never from the law, and a run only
-    reads it (``tests/test_robot_map.py``: a
+    built from the robot, the gait, the command, the seabed and the water's density, never
+    from the current (whose drag a cached plan's feed-forward takes again,
+    ``WalkPlan.with_water``) or the law, and a run only reads it (``tests/test_robot_map.py``: a
     run on a cached plan is the run on its own, bit for bit).
     """
     check_scenario(scenario, scenario.name)  # also a scenario changed by replace()
@@ -825,6 +826,8 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     key = plan_key(scenario) if plans is not None else ""
     if plans is not None and key in plans:
         plan, sway = plans[key]
+        if water is not None:  # the feed-forward for this run's current
+            plan = plan.with_water(plant.buoyancy, plant.water_force)
     else:
         plan, sway = walk_plan(scenario, robot, gait, command, terrain,
                                plant.buoyancy if water is not None else None,

@@ -87,10 +87,10 @@ class RobotMap:
                                  current=(float(run["current"]), 0.0, 0.0), targets=targets)
 
 
-#: The plans this process has built for a map's runs, by seabed and current
-#: (robot_walk.plan_key): a map's runs of one seabed and current differ by their law, which
-#: does not enter the plan, and building it (each leg's IK at every grid node) costs about a
-#: third of the 30 s walk.
+#: The plans this process has built for a map's runs, by seabed (robot_walk.plan_key): a
+#: map's runs of one seabed differ by their current and law, which do not enter the plan's
+#: geometry (the current's drag is tabulated again per run, WalkPlan.with_water), and
+#: building it (each leg's IK at every grid node) costs about half the 30 s walk.
 _PLANS: dict[str, Any] = {}
 #: At most this many plans kept (the oldest dropped first): a map of 7 seabeds x 3 seeds
 #: needs 19; a plan of a 30 s crab walk holds about 1.5 MB of tables.
