@@ -847,6 +847,7 @@ class WalkPlan:
         data = robot.model.createData()
         q = pin.neutral(robot.model)
         v = np.zeros(robot.model.nv)
+        force: ArrayLike | None
         if water_force is not None:
             # The free flyer's velocity is in the body frame; the planned body is level, so
             # its frame is a yaw about z.

@@ -838,7 +838,7 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
             plans[key] = (plan, sway)
     # What was derived is what the outcome's scenario says was run (walk_plan's rules).
     layer = scenario.body.controller or str(body_layer_for(
-        plan.gait, sway, current_share(scenario, robot, terrain)))
+        plan.gait, sway, current_share(scenario, robot)))
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
                                 body=dataclasses.replace(
         scenario.body, sway=sway, controller=layer))
@@ -1028,6 +1028,11 @@ SWAY_PERIOD_ITERATIONS = 8
 def current_share(scenario: RobotWalkScenario, robot: Robot, terrain: Any = None) -> float:
     """The tangential force the feet must hold standing in the scenario's current, over the
     friction they can hold (``CurrentLimit.tangential / friction``): 0 dry or in still water.
+
+    ``terrain``: the ground under the body (default flat: the current's share alone, what
+    :func:`body_layer_for`'s rule reads; a rough seabed's normal under the body at one
+    point is not its mean slope: crab-robot-rough's 0.3 m/s current takes 18 % of the
+    friction on flat ground, 34 % with the seabed's local slope at its start).
     """
     speed = float(np.linalg.norm(scenario.current[:2]))
     if scenario.density <= 0 or speed == 0.0:
