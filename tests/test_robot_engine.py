@@ -210,8 +210,14 @@ def test_walking_with_faults_and_a_lock_bitwise(same_terms):
     assert any("fault on" in e for e in python.run.events)
     assert_same_run(python.run, compiled.run)
     skip = {"real_time_factor", "engine", "plan_seconds"}  # wall and CPU times, the engine
-    assert {k: v for k, v in python.metrics.items() if k not in skip} == \
-        {k: v for k, v in compiled.metrics.items() if k not in skip}
+
+    def untimed(metrics):  # a body layer's measured seconds per solve is a wall time too
+        out = {k: v for k, v in metrics.items() if k not in skip}
+        if isinstance(out.get("body"), dict):
+            out["body"] = {k: v for k, v in out["body"].items() if k != "seconds_per_solve"}
+        return out
+
+    assert untimed(python.metrics) == untimed(compiled.metrics)
 
 
 def test_walking_with_the_integral_law_held_in_stance_bitwise(same_terms):
