@@ -130,3 +130,17 @@ def test_the_bundled_hardware_walk_parses():
     scenario = load_robot_scenario("crab-robot-rough-hardware")
     assert scenario.sensors["encoder_bits"] == 16 and scenario.actuators["bandwidth_hz"] == 50
     assert scenario.estimator["kind"] == "kalman" and scenario.power_layer > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("law", ["nonsingular", "integral"])
+def test_issue_35_robot_target(law):
+    """Issue 35, item 5: crab-robot-rough-hardware (16-bit encoders, 0.01 rad/s velocity
+    noise, one tick of delay, 50 Hz drives), 30 s: every envelope kept, the walk's other
+    targets met, the worst 1 s window of the command at most 500 N m/s on every leg
+    (docs/hardware/robot.md: 466 / 439 on seed 0)."""
+    outcome = run_robot_walk(load_robot_scenario("crab-robot-rough-hardware").replace(
+        controller=law), clearance_every=0)
+    assert outcome.run.kept and outcome.success, outcome.reasons
+    legs = outcome.metrics["actuators"]["legs"]
+    assert max(v["worst_window"] for v in legs.values()) <= 500.0

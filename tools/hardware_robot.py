@@ -46,9 +46,14 @@ ACTUATORS = {"bandwidth_hz": 50.0}
 KALMAN = {"kind": "kalman", "jerk": 0.5}
 LAYERS = {"power_layer": 0.1, "zeta_epsilon": 0.01}
 #: The robot's first Kalman filter (chosen on 10 s walks); the bundled
-#: crab-robot-rough-hardware now runs jerk 200 (lower on 30 s walks, this table).
+#: crab-robot-rough-hardware runs jerk 100 (this table, 30 s walks; 200 until the body
+#: balanced its legs).
 ROBOT_KALMAN = {"kind": "kalman", "jerk": 1000.0}
-ROBOT_LAYERS = {"power_layer": 3.0, "zeta_epsilon": 1.0}
+#: The robot's layers, as the bundled crab-robot-rough-hardware has them.
+ROBOT_LAYERS = {"power_layer": 5.0, "zeta_epsilon": 1.0}
+_WIDTHS = f"({ROBOT_LAYERS['power_layer']:g}, {ROBOT_LAYERS['zeta_epsilon']:g})"
+#: The sensors' other seeds the bundled walk is run on (seed 0 is its own).
+OTHER_SEEDS = (1, 2)
 
 
 def _log(message: str) -> None:
@@ -59,14 +64,14 @@ def remedies() -> list[tuple[str, dict[str, Any]]]:
     """(label, scenario changes) of the realistic variants, the hardware's sensors each."""
     hw = {"sensors": SENSORS, "actuators": ACTUATORS}
     return [
-        ("ideal sensors and drives + the robot's layers (3, 1)", ROBOT_LAYERS),
+        (f"ideal sensors and drives + the robot's layers {_WIDTHS}", ROBOT_LAYERS),
         ("the measurement itself, the laws as shipped", hw),
         ("the measurement + the legs' layers (0.1, 0.01)", hw | LAYERS),
         ("the legs' remedy: Kalman (jerk 0.5) + their layers", hw | {"estimator": KALMAN}
          | LAYERS),
-        ("the measurement + the robot's layers (3, 1)", hw | ROBOT_LAYERS),
+        (f"the measurement + the robot's layers {_WIDTHS}", hw | ROBOT_LAYERS),
         ("Kalman (jerk 1000) + the legs' layers", hw | {"estimator": ROBOT_KALMAN} | LAYERS),
-        ("Kalman (jerk 1000) + the robot's layers (3, 1)",
+        (f"Kalman (jerk 1000) + the robot's layers {_WIDTHS}",
          hw | {"estimator": ROBOT_KALMAN} | ROBOT_LAYERS),
     ]
 
@@ -149,6 +154,10 @@ def main(argv: list[str] | None = None) -> int:
         for label, changes in remedies():
             jobs.append((law, label, SCENARIO, changes))
         jobs.append((law, "the bundled crab-robot-rough-hardware", HARDWARE, {}))
+        bundled = load_robot_scenario(HARDWARE)
+        for seed in OTHER_SEEDS:
+            jobs.append((law, f"the bundled crab-robot-rough-hardware, sensors' seed {seed}",
+                         HARDWARE, {"sensors": {**dict(bundled.sensors), "seed": seed}}))
     began = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(measure, [(name, law, changes, duration)
@@ -173,7 +182,8 @@ def main(argv: list[str] | None = None) -> int:
              f"row: a 16-bit encoder, 0.01 rad/s velocity noise, one tick of delay, 50 Hz "
              f"drives saturating at the URDF's effort; the estimator and the layers as the "
              f"variant says (Kalman: the torque model, the jerk given; the legs' layers: "
-             f"power_layer = 0.1, zeta_epsilon = 0.01; the robot's: 3 and 1). Worst 1 s "
+             f"power_layer = 0.1, zeta_epsilon = 0.01; the robot's: "
+             f"{ROBOT_LAYERS['power_layer']:g} and {ROBOT_LAYERS['zeta_epsilon']:g}). Worst 1 s "
              f"window: the commanded torque's total "
              f"variation over 1 s, after the first second, per leg (`uwrctl walk`'s); "
              f"delivered: the drives' output. Mean abs(e): over the joints and the logged "
