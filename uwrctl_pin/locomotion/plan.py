@@ -123,8 +123,6 @@ DEFAULT_GRID = 0.005
 ROLLING_PASSES = 2
 #: The knots of the body's balance (:func:`plan_balance`), as a share of the gait period.
 BALANCE_STEP = 1.0 / 40.0
-#: Passes of the balance (:func:`plan_balance`): each takes out what the last left.
-BALANCE_PASSES = 1
 #: Smallest sigma_min / sigma_max of a foot Jacobian along the plan.
 PLAN_MIN_CONDITIONING = 1e-2
 
@@ -1463,18 +1461,16 @@ def plan_walk(robot: Robot, gait: RobotGait, command: BodyCommand, terrain: Terr
     if inertia is not None and duration > 0.0:
         # The body against the legs' momentum (plan_balance), and the legs' joints again
         # for the shifted body (the footholds stay: the shift is a centimetre about 0).
-        for _ in range(BALANCE_PASSES):
-            shift = plan_balance(robot, body, references, duration, T, inertia)
-            if body.balance is not None:  # the stance legs' share the last pass left
-                shift = Sway(shift.times, shift.offsets + body.balance.offsets)
-            body.balance = shift
-            state = body.state(times)
-            for name in legs:
-                leg = robot.leg(name)
-                ik = FootIK(leg, robot.legs[name].foot, np.eye(3), method="clik")
-                Q, V, A = _leg_references(ik, name, footholds[name], times, state,
-                                          robot.leg_coordinates(name, q_stand))
-                references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
+        # One pass: a second (from the shifted plan, for the stance legs' share) took the
+        # crab's drift across 0.9 x critical from 0.234 to 0.208 m for 1.2 s more planning.
+        body.balance = plan_balance(robot, body, references, duration, T, inertia)
+        state = body.state(times)
+        for name in legs:
+            leg = robot.leg(name)
+            ik = FootIK(leg, robot.legs[name].foot, np.eye(3), method="clik")
+            Q, V, A = _leg_references(ik, name, footholds[name], times, state,
+                                      robot.leg_coordinates(name, q_stand))
+            references[name] = WalkReference(name, leg.joint_names, times, Q, V, A)
 
     plan = WalkPlan(robot=robot, gait=gait, command=command, terrain=terrain,
                     duration=duration, grid=grid, references=references, times=times,
