@@ -126,7 +126,9 @@ def test_a_foot_down_early_in_its_swing_stops_there_then_settles_where_it_stands
     stands = {i: planned + measured - robot.foot_radius(leg)}
     dt = 1e-3
     offsets, modes, first = [], [], True
-    for t in np.arange(0.0, td + 0.2, dt):
+    # settled over the stance that follows: the gait's duty x period
+    assert landing.settle_time == pytest.approx(plan.schedule.duty * plan.schedule.period)
+    for t in np.arange(0.0, touch + landing.settle_time + 0.02, dt):
         t = float(t)
         landing.update(t, _drifted(plan, t, np.zeros(2)),
                        _rows(len(plan.legs), (i,) if t >= touch else (), stands=stands))
@@ -192,7 +194,11 @@ def test_a_swing_ending_in_the_water_reaches_down_until_it_touches(robot):
     stands[i] = ground - r - 0.006  # its ground is 6 mm lower than planned
     previous = 0.0
     modes = []
-    for t in np.arange(0.0, td + 0.4, 1e-3):
+    # the settle (over the stance, duty x period, from the late touch) is cut to end by the
+    # next liftoff
+    next_liftoff = float(plan.footholds[leg].liftoff[1])
+    assert found + landing.settle_time > next_liftoff
+    for t in np.arange(0.0, next_liftoff - 2e-3, 1e-3):
         t = float(t)
         stance = plan.stance(t)
         touching = [c for c in range(len(plan.legs)) if stance[c] and (c != i or t >= found)]
@@ -204,10 +210,10 @@ def test_a_swing_ending_in_the_water_reaches_down_until_it_touches(robot):
         if td <= t < found:
             assert landing.mode[i] == rek.TOUCH_REACH
     assert rek.TOUCH_SETTLE in modes
-    assert landing.mode[i] == rek.TOUCH_PLANNED
-    # it went down, and settled where the foot stands
-    assert landing.target[i] == pytest.approx(-0.006, abs=1e-12)
-    assert landing.offset[i] == landing.target[i]
+    # it went down, and settled where the foot stands, 2 ms before the next liftoff
+    assert landing.target[i] + landing.shift[i] == pytest.approx(-0.006, abs=1e-12)
+    assert landing.offset[i] == pytest.approx(-0.006, abs=1e-7)
+    assert abs(landing.offset_rate[i]) < 1e-4
     assert landing.body_offset == 0.0
 
 
@@ -237,3 +243,12 @@ def test_a_flat_walk_is_the_walk_without_touchdowns_bit_for_bit():
     for name in ("q", "v", "tau", "q_d", "v_d", "foot_force", "body_plan"):
         assert np.array_equal(getattr(plain, name), getattr(touched, name)), name
     assert np.any(touched.foot_force[:, :, 2] > 0.0)
+
+
+def test_a_settle_time_that_is_not_a_positive_number_is_refused(robot):
+    from uwrctl_pin.exceptions import ParameterError
+    terrain, plan = _rough_walk(robot)
+    for bad in (0.0, -0.1, float("nan")):
+        with pytest.raises(ParameterError, match="settle_time"):
+            LandingCorrection(robot, plan, terrain, settle_time=bad)
+    assert LandingCorrection(robot, plan, terrain, settle_time=0.2).settle_time == 0.2

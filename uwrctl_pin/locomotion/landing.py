@@ -27,8 +27,9 @@ half-way through its swing until ``TOUCH_UNTIL`` (90 %) of it, while the plan st
 it down, has **touched down early**: the rest of the swing's planned descent z(t) (its
 second half, :meth:`~.plan.Footholds.evaluate`) is cancelled, ``offset = target - z(t)``
 with the landing target moved to ``offset + z`` at the touch, so the reference's position
-is continuous (its descent stops there, as the foot has); then over ``SETTLE_TIME`` (a
-quintic smoothstep from rest, on into the stance) the offset moves to the height the foot
+is continuous (its descent stops there, as the foot has); then over the stance that
+follows (``settle_time``: :data:`SETTLE_SHARE` of the gait's stance, ``duty x period``; a
+quintic smoothstep from rest) the offset moves to the height the foot
 **measures** it stands at: its contact's touching point carried back along the normal by
 the sphere's radius and the penetration, less the planned landing (the map's convention,
 surface + r n_z). The reference's height at the touch is not the ground's: it also carries
@@ -36,7 +37,15 @@ the body's own height error (its sag under load, its tilt, the joints' lag), and
 the landing it would stay in the body's height through the stance and be met again at the
 next touch, a random walk of the body's height (measured on the crab's 6 cm seabed: the
 body 3-5 cm below its plan after 10-20 s, the held offsets up to 11 cm above the map's,
-the legs swinging from there to an envelope's edge). A contact in the last tenth of the
+the legs swinging from there to an envelope's edge). That height's difference carries the
+body's sag as well, centimetres on a 6 cm seabed, which the settle gives back to the body
+through this one leg: settled over 0.15 s the leg pushed it up alone at up to 0.2 m/s (the
+crab's 6 cm seabed, nonsingular seed 5: 345 N on the foot, femur at its effort limit and
+its envelope lost 55 ms after the touch, the body 3.6 cm below its plan); settled over its
+stance (0.6 s on the crab's tripod) the other legs' landings share the lift: seeds 1-10
+keep every envelope 9 of 10 times with either law, against 5 (nonsingular) and 6
+(integral) of 10 over 0.15 s (measured on seeds 1-5 over 0.25, 0.4 and 0.6 s: 4 and 4,
+5 and 5, 5 and 4 of 5). A contact in the last tenth of the
 swing is the planned landing (the descent left is under 3 mm: the stance takes it), so
 that on flat ground, where the crab's feet touch from 93 % of their swings on, the early
 touchdown changes nothing (crab-robot-walk with the nonsingular law: bit for bit the walk
@@ -71,7 +80,7 @@ from ..robot.robot import Robot
 from ..sim import robot_engine_kernels as rek
 from .plan import WalkPlan
 
-__all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "TOUCH_UNTIL", "SETTLE_TIME",
+__all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "TOUCH_UNTIL", "SETTLE_SHARE",
            "REACH", "REACH_TIME"]
 
 #: A foot is on the ground from this vertical contact force [N] (the crab's submerged
@@ -84,8 +93,9 @@ TOUCH_FROM = 0.5
 #: stance takes as planned. On flat ground the crab's feet touch from 93 % of their swings
 #: on: no early touchdown there.
 TOUCH_UNTIL = 0.9
-#: A touched-down leg's offset settles to the foot's measured height over this long [s].
-SETTLE_TIME = 0.15
+#: A touched-down leg's offset settles to the foot's measured height over this share of
+#: the gait's stance (``duty x period``; module docstring): over the stance that follows.
+SETTLE_SHARE = 1.0
 #: A swing that ends without contact reaches down by at most REACH [m] over REACH_TIME [s].
 REACH = 0.03
 REACH_TIME = 0.15
@@ -105,13 +115,21 @@ class LandingCorrection:
         touch_force: The vertical contact force [N] from which a foot is on the ground.
         reach: The deepest a foot reaches down after a swing without contact [m].
         reach_time: Over how long it reaches that deep [s].
+        settle_time: Over how long a touched-down leg's offset settles to the height its
+            foot measures [s]; None: :data:`SETTLE_SHARE` of the plan's stance (``duty x
+            period``; a plan without steps, which never touches down early: ``reach_time``).
     """
 
     def __init__(self, robot: Robot, plan: WalkPlan, terrain: Terrain, *,
                  touchdown: bool = True, touch_force: float = TOUCH_FORCE,
-                 reach: float = REACH, reach_time: float = REACH_TIME) -> None:
+                 reach: float = REACH, reach_time: float = REACH_TIME,
+                 settle_time: float | None = None) -> None:
+        if settle_time is None:
+            schedule = getattr(plan, "schedule", None)
+            settle_time = (SETTLE_SHARE * schedule.duty * schedule.period
+                           if schedule is not None else reach_time)
         for label, value in (("touch_force", touch_force), ("reach", reach),
-                             ("reach_time", reach_time)):
+                             ("reach_time", reach_time), ("settle_time", settle_time)):
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ParameterError(f"LandingCorrection: {label} must be a finite number "
                                      f"> 0, got {value!r}")
@@ -150,7 +168,8 @@ class LandingCorrection:
         self._touch[rek.TOUCH_TIME] = float(reach_time)
         self._touch[rek.TOUCH_FROM] = TOUCH_FROM
         self._touch[rek.TOUCH_UNTIL] = TOUCH_UNTIL
-        self._touch[rek.TOUCH_SETTLE_TIME] = SETTLE_TIME
+        self.settle_time = float(settle_time)
+        self._touch[rek.TOUCH_SETTLE_TIME] = self.settle_time
         self._blind = self._touch.copy()
         self._blind[rek.TOUCH_ON] = 0.0
         #: Per leg: the drifted landing of its swing (before any touchdown moved it).

@@ -365,8 +365,11 @@ def _stands(feet, i, radius, ground):  # pragma: no cover - numba
 
 
 @inline
-def _settling(t, since, span):  # pragma: no cover - numba
-    """The settle's smoothstep at t (started at ``since``, over ``span``) and its rates."""
+def _settling(t, since, span, lo, k):  # pragma: no cover - numba
+    """The settle's smoothstep at t (started at ``since``, over ``span`` but done by the
+    next liftoff ``lo[k]``, so that a late touch's settle ends in its stance) and its rates."""
+    if k < lo.shape[0] and lo[k] - since < span:
+        span = lo[k] - since
     w = (t - since) / span
     if w >= 1.0:
         return 1.0, 0.0, 0.0
@@ -387,7 +390,8 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
     ``TOUCH_UNTIL`` of its swing has touched down early: the rest of its swing's planned
     descent z(t) is cancelled, ``offset = target - z(t)`` with ``target = offset + z`` at
     the touch, so the reference's position is continuous; then, over ``TOUCH_SETTLE_TIME``
-    (a quintic smoothstep from rest, into the stance), the offset moves by ``shift`` to
+    (a quintic smoothstep from rest, into the stance, done by the next liftoff), the offset
+    moves by ``shift`` to
     the height the foot measures it stands at (the contact's point, :func:`_stands`): the
     reference at the touch also carries the body's own height error (its sag, its tilt),
     which held as a landing would stay in the body's height, step after step. A contact
@@ -416,7 +420,7 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
             u = (t - times_lo[k]) / T
             if mode[i] == TOUCH_EARLY:  # on the ground: the descent cancelled, settling
                 z, dz, ddz = _descent(u, T, apex[i][k], ground[i][k + 1])
-                sw, dsw, ddsw = _settling(t, since[i], span)
+                sw, dsw, ddsw = _settling(t, since[i], span, times_lo, k + 1)
                 offset[i] = target[i] - z + shift[i] * sw
                 rate[i] = shift[i] * dsw - dz
                 acc[i] = shift[i] * ddsw - ddz
@@ -451,7 +455,7 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
             acc[i] = 0.0
             changed = True
             if mode[i] == TOUCH_EARLY:
-                sw, dsw, ddsw = _settling(t, since[i], span)
+                sw, dsw, ddsw = _settling(t, since[i], span, times_lo, k)
                 if sw < 1.0 and sensing and feet[i, 2] >= threshold:  # settling on
                     offset[i] = target[i] + shift[i] * sw
                     rate[i] = shift[i] * dsw
@@ -469,7 +473,7 @@ def landing_update(t, lo, td, held, target, offset, rate, acc, swing, nxt,
             else:
                 mode[i] = TOUCH_PLANNED
         elif mode[i] == TOUCH_SETTLE:
-            sw, dsw, ddsw = _settling(t, since[i], span)
+            sw, dsw, ddsw = _settling(t, since[i], span, times_lo, k)
             if sw >= 1.0:
                 target[i] = target[i] + shift[i]
                 shift[i] = 0.0
