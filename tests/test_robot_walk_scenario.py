@@ -93,16 +93,20 @@ def test_a_short_walk_walks_sideways_and_keeps_its_envelopes(short_walk):
 
 def test_the_integral_law_held_in_stance_walks_the_command_and_its_feet_stick():
     """Integrating in stance, the legs' integrators wind up against each other through the
-    ground: the feet slide and the crab walks 103 % of its command forward (6 s; 112 %
-    before the body balanced the legs' momentum, plan_balance). Held (the default,
-    ``stance_integral = "hold"``), the walk is the command and the feet stick.
+    ground: the feet slide, 0.9 mm per stance on average and up to 3.9 mm, and the body
+    turns 0.76 deg (6 s forward; it walked 103 % of its command before the swings cruised,
+    plan.swing_progress, and 112 % before the body balanced the legs' momentum). Held (the
+    default, ``stance_integral = "hold"``), the walk is the command and the feet stick:
+    0.2 mm and 0.3 mm, 0.04 deg.
     """
     walk = load_robot_scenario("crab-robot-walk").replace(controller="integral",
                                                           direction_deg=0.0, duration=6.0)
     held = run_robot_walk(walk, clearance_every=0).metrics
     free = run_robot_walk(walk.replace(stance_integral="integrate"), clearance_every=0).metrics
     assert 0.98 < held["distance_ratio"] < 1.02 and held["slip_mean"] < 0.5e-3
-    assert free["distance_ratio"] > 1.025 and free["slip_mean"] > 2.0 * held["slip_mean"]
+    assert free["slip_mean"] > 3.0 * held["slip_mean"]
+    assert free["slip_max"] > 5.0 * held["slip_max"]
+    assert free["heading_drift_max"] > 5.0 * held["heading_drift_max"]
 
 
 def test_a_fault_in_the_walk_reaches_its_leg():

@@ -29,16 +29,20 @@
    A swing goes from its liftoff point (where the roll left the centre) to its touchdown
    point in ``(1 - duty) T``: vertically up to ``max(terrain along the segment,
    sampled at half the terrain's cell) + r + step_height`` over its first half and down
-   over its second (quintic smoothsteps), horizontally by a quintic smoothstep over the
-   middle ``1 - 2 SWING_LIFT_SHARE`` of it: the whole swing (:data:`SWING_LIFT_SHARE` = 0),
-   so that its peak speed is 1.875 times its mean, not 3.1 times as over the middle 60 %;
-   the water's drag on a swinging leg goes with the square of its speed, and its reaction
-   on the body is what the stance feet's friction must hold (the crab walking forward at
-   0.25 m/s fell behind at 59 % of its command with 0.2, at 89 % with 0). The foot still
-   leaves the ground steeply: its height rises as ``80 tau^3`` of the swing's rise while
-   its horizontal move goes as ``10 tau^3`` of the step. Every piece has zero velocity
-   and acceleration at its ends, and the rolls' rates at liftoff and touchdown enter and
-   leave the swing by the quintic Hermite's rate terms: the path is C2.
+   over its second (quintic smoothsteps), horizontally over the middle
+   ``1 - 2 SWING_LIFT_SHARE`` of it: the whole swing (:data:`SWING_LIFT_SHARE` = 0), at a
+   cruise (:func:`swing_progress`: its speed ramps up over the first :data:`SWING_RAMP`
+   of the swing, holds, and ramps down over the last, so that its peak is 1.33 times its
+   mean, not 1.875 times as a quintic smoothstep's, nor 3.1 times as one over the middle
+   60 %); the water's drag on a swinging leg goes with the square of its speed, and its
+   reaction on the body is what the stance feet's friction must hold (the crab walking
+   forward at 0.25 m/s, crab-robot-close, fell behind at 59 % of its command with the
+   quintic over the middle 60 %, at 89 % (nonsingular) and 85 % (integral) over the whole
+   swing, and walks 95.6 % and 94.8 % at the cruise). The foot still leaves the ground
+   steeply: its height rises as ``80 tau^3`` of the swing's rise while its horizontal move
+   goes as ``21 tau^3`` of the step (``10 tau^3`` as a quintic). Every piece has zero
+   velocity and acceleration at its ends, and the rolls' rates at liftoff and touchdown
+   enter and leave the swing by the quintic Hermite's rate terms: the path is C2.
 3. **Joint references** (:class:`WalkReference`): on a grid of ``grid`` seconds plus every
    liftoff, touchdown, swing knot, load-ramp end and the body ramp's end, each foot target
    is expressed in the body frame (the planned body pose inverse times the world target,
@@ -107,11 +111,14 @@ from .standing import standing_angles
 __all__ = ["BodyCommand", "BodyPath", "Sway", "WalkReference", "WalkPlan", "plan_walk",
            "plan_sway", "sway_target", "weight_centre", "chebyshev_centre", "lerp_table",
            "SWING_LIFT_SHARE", "SMOOTHING_PERIODS", "DEFAULT_GRID", "rolling_footholds",
-           "plan_balance", "BALANCE_STEP"]
+           "plan_balance", "BALANCE_STEP", "swing_progress", "SWING_RAMP"]
 
 #: Share of the swing at each end where the foot moves vertically only (module docstring,
 #: item 2: 0, the horizontal move spread over the whole swing).
 SWING_LIFT_SHARE = 0.0
+#: Share of the swing at each end over which its horizontal speed ramps to its cruise
+#: (:func:`swing_progress`).
+SWING_RAMP = 0.25
 #: Standard deviation of the body height's smoothing, in gait periods of progress S.
 SMOOTHING_PERIODS = 0.5
 #: Default grid step of the joint references [s].
@@ -137,6 +144,35 @@ def smoothstep(u: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (x2 * x * (10.0 + x * (-15.0 + 6.0 * x)),
             30.0 * x2 * (1.0 - x) ** 2,
             60.0 * x * (1.0 - x) * (1.0 - 2.0 * x))
+
+
+def swing_progress(u: ArrayLike, ramp: float | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(s, ds/du, d2s/du2): a swing's horizontal progress over u in [0, 1], at a cruise.
+
+    Its speed ramps up over the first ``ramp`` of the swing (the cubic smoothstep
+    ``3 x^2 - 2 x^3`` of the cruise speed, so the acceleration is continuous and 0 at both
+    ends: C2), holds, and ramps down over the last ``ramp``; the cruise speed
+    ``1 / (1 - ramp)`` times the mean (:data:`SWING_RAMP` = 0.25: 1.33 times, where the
+    quintic smoothstep peaks at 1.875). The water's drag on a swinging leg goes with the
+    square of its speed: at the peak 0.51 times the quintic's, and its mean over the swing
+    1.22 times the mean speed's square against the quintic's 1.43 (module docstring, item
+    2). Outside [0, 1] held at 0 or 1.
+    """
+    ramp = SWING_RAMP if ramp is None else ramp
+    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    if ramp <= 0.0:
+        return u, np.ones_like(u), np.zeros_like(u)
+    top = 1.0 / (1.0 - ramp)
+    late = u > 0.5
+    w = np.where(late, 1.0 - u, u)  # the ramp from the nearer end
+    x = np.minimum(w / ramp, 1.0)
+    on = w < ramp
+    s_near = np.where(on, top * ramp * (x ** 3 - 0.5 * x ** 4),
+                      top * (0.5 * ramp + (w - ramp)))
+    v = np.where(on, top * (3.0 * x ** 2 - 2.0 * x ** 3), top)
+    a = np.where(on, top * (6.0 * x - 6.0 * x ** 2) / ramp, 0.0)
+    return np.where(late, 1.0 - s_near, s_near), v, np.where(late, -a, a)
 
 
 def _real(name: str, value: object, low: float | None = None, strict: bool = False) -> float:
@@ -754,7 +790,7 @@ class Footholds:
             roll_lo = self._roll(lo)
             P0 = P0 + roll_lo[0]
         move = 1.0 - 2.0 * SWING_LIFT_SHARE
-        sg, dsg, ddsg = smoothstep((tau - SWING_LIFT_SHARE) / move)
+        sg, dsg, ddsg = swing_progress((tau - SWING_LIFT_SHARE) / move)
         delta = P1 - P0
         h = (move * Ts)[:, None]
         xy = P0[:, :2] + delta[:, :2] * sg[:, None]
@@ -785,8 +821,10 @@ class Footholds:
         """Times where the swing path changes piece (liftoff, touchdown, inner knots)."""
         Ts = self.touchdown - self.liftoff
         a = SWING_LIFT_SHARE
+        b = a + (1.0 - 2.0 * a) * SWING_RAMP
         return np.concatenate([self.liftoff, self.touchdown, self.liftoff + a * Ts,
-                               self.liftoff + 0.5 * Ts, self.touchdown - a * Ts])
+                               self.liftoff + 0.5 * Ts, self.touchdown - a * Ts,
+                               self.liftoff + b * Ts, self.touchdown - b * Ts])
 
 
 class WalkPlan:
