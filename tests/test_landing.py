@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from uwrctl_pin.effects.terrain import FlatTerrain, RoughSeabed
+from uwrctl_pin.exceptions import ParameterError
 from uwrctl_pin.locomotion.gait import RobotGait
 from uwrctl_pin.locomotion.landing import LandingCorrection
 from uwrctl_pin.locomotion.plan import BodyCommand, plan_walk
@@ -252,3 +255,72 @@ def test_a_settle_time_that_is_not_a_positive_number_is_refused(robot):
         with pytest.raises(ParameterError, match="settle_time"):
             LandingCorrection(robot, plan, terrain, settle_time=bad)
     assert LandingCorrection(robot, plan, terrain, settle_time=0.2).settle_time == 0.2
+
+
+def _shifted(plan, t, shift, turn=0.0):
+    """The planned configuration at t with the body moved by shift (x, y) and turned."""
+    q = _drifted(plan, t, shift)
+    if turn:
+        yaw = math.atan2(2.0 * (q[6] * q[5] + q[3] * q[4]), 1.0 - 2.0 * (q[4] ** 2 + q[5] ** 2))
+        q[3:7] = (0.0, 0.0, math.sin(0.5 * (yaw + turn)), math.cos(0.5 * (yaw + turn)))
+    return q
+
+
+def test_the_path_hold_carries_a_drifted_body_back_at_its_capped_speed(robot):
+    """A body 5 cm downstream of its plan (x) and turned 0.05 rad: the correction's rate is
+    -e / tau capped at path_speed (turn rate at path_speed over the farthest nominal foot),
+    integrated; a stance leg's offset is the correction's change since its touchdown (plus
+    the turn's, z x r of its nominal foot), so every stance leg moves alike; a swing blends
+    its offset to 0 by its touchdown, where it lands as the corrected path puts it."""
+    from uwrctl_pin.sim import robot_engine_kernels as rek
+    terrain = FlatTerrain()
+    plan = plan_walk(robot, RobotGait(), BodyCommand(), terrain, 3.0, grid=0.02, settle=0.5)
+    landing = LandingCorrection(robot, plan, terrain, hold_path=True, path_time_constant=1.0,
+                                path_speed=0.02)
+    assert landing.hold_path and landing.path[rek.PATH_ON] == 1.0
+    reach = max(math.hypot(*plan.nominal[i, :2]) for i in range(len(plan.legs)))
+    assert landing.path[rek.PATH_WMAX] == pytest.approx(0.02 / reach)
+    shift, turn, dt = np.array([0.05, 0.0]), 0.05, 1e-3
+    leg = plan.legs[0]
+    f = plan.footholds[leg]
+    lo, td = float(f.liftoff[0]), float(f.touchdown[0])
+    offsets, times = [], np.arange(0.0, td + 0.1, dt)
+    for t in times:
+        landing.update(float(t), _shifted(plan, float(t), shift, turn))
+        offsets.append(landing.holds[0, rek.HOLD_OX:rek.HOLD_OY + 1].copy())
+        if t < lo:  # every foot stands: all stance offsets equal -c plus the turn's part
+            c = landing.path[rek.PATH_CX:rek.PATH_CY + 1]
+            psi = landing.path[rek.PATH_CPSI]
+            for i in range(len(plan.legs)):
+                nx, ny = plan.nominal[i, :2]
+                expected = -c + (-psi) * np.array([-ny, nx])  # the plan's yaw is 0 here
+                np.testing.assert_allclose(landing.holds[i, rek.HOLD_OX:rek.HOLD_OY + 1],
+                                           expected, atol=1e-12)
+    # the rate capped: -0.02 m/s along x (|e| / tau = 0.05 > 0.02), the turn at its cap
+    assert landing.path[rek.PATH_RX] == pytest.approx(-0.02, abs=1e-12)
+    assert landing.path[rek.PATH_RY] == pytest.approx(0.0, abs=1e-12)
+    assert landing.path[rek.PATH_RPSI] == pytest.approx(-0.02 / reach, abs=1e-12)
+    assert landing.path[rek.PATH_CX] == pytest.approx(-0.02 * times[-1], abs=1e-9)
+    # the swing's offset went to 0 by its touchdown, continuously
+    offsets = np.array(offsets)
+    at_td = int(np.searchsorted(times, td))
+    assert np.max(np.abs(np.diff(offsets[:at_td], axis=0))) < 1e-4
+    assert np.all(np.abs(offsets[at_td - 1]) < 1e-6)
+    # after the touchdown: c_td is the correction at the touch, the offset its change since
+    assert landing.holds[0, rek.HOLD_SWING] == 0.0
+    moved = landing.holds[0, rek.HOLD_TDX] - landing.path[rek.PATH_CX]
+    assert moved == pytest.approx(0.02 * (times[-1] - times[at_td]), abs=1e-9)
+
+
+def test_without_the_hold_nothing_moves_horizontally(robot):
+    terrain = FlatTerrain()
+    plan = plan_walk(robot, RobotGait(), BodyCommand(), terrain, 2.0, grid=0.02, settle=0.5)
+    landing = LandingCorrection(robot, plan, terrain)
+    assert not landing.hold_path
+    q_d, v_d, a_d = (np.zeros(18) for _ in range(3))
+    for t in np.arange(0.0, 2.0, 0.01):
+        landing.update(float(t), _shifted(plan, float(t), np.array([0.05, 0.03]), 0.1))
+        landing.apply(q_d, v_d, a_d, float(t))
+    assert not np.any(landing.holds) and not np.any(q_d) and not np.any(v_d)
+    with pytest.raises(ParameterError, match="path_speed"):
+        LandingCorrection(robot, plan, terrain, hold_path=True, path_speed=0.0)

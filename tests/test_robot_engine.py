@@ -442,6 +442,18 @@ def test_walking_with_the_landing_correction_bitwise(same_terms):
     assert np.max(np.abs(plain.run.q_d - compiled.run.q_d)) > 1e-4
 
 
+def test_walking_with_the_path_hold_bitwise(same_terms):
+    """Across a strong current on a rough seabed the walk holds its path (the landing
+    correction's path hold, robot_walk.holds_path): the same run in both loops."""
+    scenario = load_robot_scenario("crab-robot-walk").replace(
+        duration=2.0, settle=0.5, terrain="rough:rms=0.02,length=0.3,seed=2",
+        current=(0.6315, 0.0, 0.0))
+    python = run_robot_walk(scenario, clearance_every=0, engine="python")
+    compiled = run_robot_walk(scenario, clearance_every=0, engine="compiled")
+    assert compiled.run.info["engine"] == "compiled"
+    assert_same_run(python.run, compiled.run)
+
+
 def test_walking_with_the_landing_correction_as_shipped():
     scenario = _landing_walk()
     python = run_robot_walk(scenario, clearance_every=0, engine="python")

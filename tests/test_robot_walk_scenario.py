@@ -170,3 +170,22 @@ def test_a_walk_that_ends_within_its_settle_time_is_a_stand(tmp_path, capsys):
     assert "targets met" in printed
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["commanded_distance"] == 0.0 and metrics["distance_ratio"] is None
+
+
+def test_across_a_strong_current_the_walk_holds_its_path(monkeypatch):
+    """The crab's tripod across 0.9 x its critical current on a 2 cm rough seabed (seed 2),
+    10 s: where the seabed under its feet holds less than the drag they slip, and the
+    body, without the path hold, stays where it was carried (8.0 cm downstream); holding
+    its path it walks back between the slips (2.9 cm). In still water the hold is off."""
+    import uwrctl_pin.scenario.robot_walk as robot_walk
+
+    walk = load_robot_scenario("crab-robot-walk").replace(
+        duration=10.0, terrain="rough:rms=0.02,length=0.3,seed=2", current=(0.6315, 0.0, 0.0))
+    robot = robot_walk.scenario_robot(walk)
+    assert robot_walk.holds_path(walk, robot)
+    assert not robot_walk.holds_path(walk.replace(current=(0.0, 0.0, 0.0)), robot)
+    held = run_robot_walk(walk, clearance_every=0).metrics
+    monkeypatch.setattr(robot_walk, "holds_path", lambda *args: False)
+    free = run_robot_walk(walk, clearance_every=0).metrics
+    assert free["current_drift_max"] > 0.06
+    assert held["current_drift_max"] < 0.5 * free["current_drift_max"]

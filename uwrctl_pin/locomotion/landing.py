@@ -60,6 +60,27 @@ the mean of the legs' offsets as the map gives them), not what the touchdowns mo
 same arithmetic runs in the compiled engine
 (:func:`~uwrctl_pin.sim.robot_engine_kernels.landing_update`, called here too).
 
+**Path hold** (``hold_path=True``; a scenario's walk in a strong current,
+:func:`~uwrctl_pin.scenario.robot_walk.holds_path`): where the seabed under the stance feet
+holds less than the current's drag they slip, and the body is carried downstream; the
+legs' laws track their joints, not the world, so without more the walk goes on from where
+it was carried, every later foothold moved with it. The hold is the walk's integral action
+on that drift, through the feet (:func:`~uwrctl_pin.sim.robot_engine_kernels.path_update`):
+the body's measured planar drift ``e`` (x, y and yaw against the plan) is integrated into a
+correction of the planned path, ``c' = -e / tau`` (tau: ``path_time_constant``, the gait's
+period by default), its speed capped at ``path_speed`` (:data:`PATH_SPEED_SHARE` of the
+standing height per period: the crab's 2.5 cm/s) and its turn at that speed over the
+farthest nominal foot. Each stance foot's target moves horizontally (world) by the
+correction's change since its touchdown, ``(c_td - c) + (psi_td - psi) z x r``: the feet
+stay where they stand while every stance leg alike carries the body by the change (no leg
+pushes against another, and the force is the walk's own: moving the body at a few cm/s
+over its stuck feet asks the friction for no more than standing does); a swing blends the
+offset it lifted off with to 0, landing where the corrected path puts it. Measured on the
+crab's tripod across 0.9 x its critical current (2 cm rough seabed, seeds 1-3, 30 s):
+0.02-0.07 m downstream, against 0.11-0.29 m without it (docs/crab-robot/current.md).
+The same arithmetic runs in the compiled engine; the drift is the plant's floating base
+(on a robot: its odometry).
+
 Cost: one terrain look-up per liftoff, and per tick and leg with a non-zero offset one
 frame Jacobian and a small solve (about 10 us per leg); on flat ground nothing (unless a
 touchdown moves a landing).
@@ -81,6 +102,7 @@ from ..sim import robot_engine_kernels as rek
 from .plan import WalkPlan
 
 __all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "TOUCH_UNTIL", "SETTLE_SHARE",
+           "PATH_SPEED_SHARE", "PATH_TABLE_STEP",
            "REACH", "REACH_TIME"]
 
 #: A foot is on the ground from this vertical contact force [N] (the crab's submerged
@@ -96,6 +118,11 @@ TOUCH_UNTIL = 0.9
 #: A touched-down leg's offset settles to the foot's measured height over this share of
 #: the gait's stance (``duty x period``; module docstring): over the stance that follows.
 SETTLE_SHARE = 1.0
+#: The path hold (module docstring) carries the body back at most this share of the
+#: robot's standing height (hips over feet) per gait period (the crab: 2.5 cm/s).
+PATH_SPEED_SHARE = 0.1
+#: Step of the path hold's table of the planned body's x, y [s].
+PATH_TABLE_STEP = 1e-3
 #: A swing that ends without contact reaches down by at most REACH [m] over REACH_TIME [s].
 REACH = 0.03
 REACH_TIME = 0.15
@@ -118,18 +145,39 @@ class LandingCorrection:
         settle_time: Over how long a touched-down leg's offset settles to the height its
             foot measures [s]; None: :data:`SETTLE_SHARE` of the plan's stance (``duty x
             period``; a plan without steps, which never touches down early: ``reach_time``).
+        hold_path: Hold the planned path against the body's planar drift (module
+            docstring, "Path hold"): the feet's horizontal offsets that carry the body back.
+        path_time_constant: The hold's time constant [s]; None: the gait's period.
+        path_speed: The fastest it carries the body back [m/s]; None:
+            :data:`PATH_SPEED_SHARE` of the standing height per gait period.
     """
 
     def __init__(self, robot: Robot, plan: WalkPlan, terrain: Terrain, *,
                  touchdown: bool = True, touch_force: float = TOUCH_FORCE,
                  reach: float = REACH, reach_time: float = REACH_TIME,
-                 settle_time: float | None = None) -> None:
+                 settle_time: float | None = None, hold_path: bool = False,
+                 path_time_constant: float | None = None,
+                 path_speed: float | None = None) -> None:
         if settle_time is None:
             schedule = getattr(plan, "schedule", None)
             settle_time = (SETTLE_SHARE * schedule.duty * schedule.period
                            if schedule is not None else reach_time)
-        for label, value in (("touch_force", touch_force), ("reach", reach),
-                             ("reach_time", reach_time), ("settle_time", settle_time)):
+        schedule = getattr(plan, "schedule", None)
+        steps_of = getattr(plan, "footholds", None) or {}
+        hold_path = bool(hold_path) and schedule is not None and bool(steps_of)
+        if hold_path and schedule is not None:
+            if path_time_constant is None:
+                path_time_constant = schedule.period
+            if path_speed is None:
+                from .gait import standing_height
+
+                path_speed = PATH_SPEED_SHARE * standing_height(
+                    robot, robot.standing_configuration()) / schedule.period
+        checks = [("touch_force", touch_force), ("reach", reach), ("reach_time", reach_time),
+                  ("settle_time", settle_time)]
+        if hold_path:
+            checks += [("path_time_constant", path_time_constant), ("path_speed", path_speed)]
+        for label, value in checks:
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ParameterError(f"LandingCorrection: {label} must be a finite number "
                                      f"> 0, got {value!r}")
@@ -194,6 +242,33 @@ class LandingCorrection:
                            if name in steps else none for name in self.legs)
         self._ground = tuple(np.ascontiguousarray(steps[name].frames[:, 2], dtype=float)
                              if name in steps else np.zeros(1) for name in self.legs)
+        # The path hold (module docstring): the planned body's x, y on a table, its state,
+        # each leg's row, each leg's columns J^+ e_x, J^+ e_y (world axes, body frame).
+        self.hold_path = hold_path
+        width = max(self._slices[name].stop - self._slices[name].start for name in self.legs)
+        self.h_columns = np.zeros((n, 2, width))
+        self.path = np.zeros(rek.PATH_WIDTH)
+        self.holds = np.zeros((n, rek.HOLD_WIDTH))
+        if hold_path:
+            count = max(2, int(math.ceil(plan.duration / PATH_TABLE_STEP)) + 1)
+            self.path_times = np.linspace(0.0, plan.duration, count)
+            poses = plan.body_poses(self.path_times)
+            # the yaw unwrapped along the plan (a turning walk's table is continuous)
+            yaw = np.unwrap([_yaw(p) for p in poses[:, 3:7]])
+            self.path_table = np.ascontiguousarray(np.column_stack([poses[:, :2], yaw]))
+            self.path[rek.PATH_ON] = 1.0
+            tau, speed = float(path_time_constant or 0.0), float(path_speed or 0.0)
+            self.path[rek.PATH_TAU] = tau
+            self.path[rek.PATH_VMAX] = speed
+            reach = max(float(np.hypot(*plan.nominal[i, :2])) for i in range(n))
+            self.path[rek.PATH_WMAX] = speed / max(reach, 1e-9)
+            for i in range(n):
+                self.holds[i, rek.HOLD_NX:rek.HOLD_NY + 1] = plan.nominal[i, :2]
+        else:
+            self.path_times = np.zeros(2)
+            self.path_table = np.zeros((2, 3))
+        self.path_time_constant = path_time_constant if hold_path else None
+        self.path_speed = path_speed if hold_path else None
 
     #: Recompute a leg's vertical-step column J^+ e_z at most this often [s].
     RECOMPUTE = 0.01
@@ -212,6 +287,14 @@ class LandingCorrection:
         self.mode[:] = rek.TOUCH_PLANNED
         self.since[:] = self.aim[:] = self._before[:] = self._gap[:] = self.shift[:] = 0.0
         self._scalars[:rek.LANDING_TWO] = 0.0
+        keep = [rek.PATH_ON, rek.PATH_TAU, rek.PATH_VMAX, rek.PATH_WMAX]
+        kept = self.path[keep].copy()
+        self.path[:] = 0.0
+        self.path[keep] = kept
+        nominal = self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1].copy()
+        self.holds[:] = 0.0
+        self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1] = nominal
+        self.h_columns[:] = 0.0
 
     def drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
         """The landing offset of swing k of a leg, from the body's drift at liftoff t."""
@@ -267,6 +350,8 @@ class LandingCorrection:
                            self._next, scalars, self._apex, self._ground, self.mode,
                            self.since, self.aim, self._before, self._gap, self._feet, touch,
                            self._radii, self.shift)
+        rek.path_update(float(t), q, self._liftoff, self._touchdown, self._next,
+                        self.path_times, self.path_table, self.path, self.holds)
         self.body_offset = float(scalars[rek.LANDING_BODY])
         self._body_rate = float(scalars[rek.LANDING_RATE])
         self._body_acc = float(scalars[rek.LANDING_ACC])
@@ -275,23 +360,37 @@ class LandingCorrection:
     def apply(self, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray, t: float = 0.0
               ) -> None:
         """Move the joint references (robot joint order, in place) by the offsets at t."""
-        if not self._active:
+        holding = self.hold_path
+        if not self._active and not holding:
             return
         beta, beta_rate, beta_acc = self.body_offset, self._body_rate, self._body_acc
         for i, name in enumerate(self.legs):
             dz = self.offset[i] - beta
             dzd = self.offset_rate[i] - beta_rate
             dzdd = self.offset_acc[i] - beta_acc
-            if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
+            moved = self._active and not (dz == 0.0 and dzd == 0.0 and dzdd == 0.0)
+            row = self.holds[i]
+            held = holding and bool(np.any(row[rek.HOLD_OX:rek.HOLD_AY + 1] != 0.0))
+            if not moved and not held:
                 continue
             s = self._slices[name]
             if abs(t - self._column_time[i]) >= self.RECOMPUTE or name not in self._column:
                 self._column[name] = self.vertical_column(name, q_d[s])
+                if holding:
+                    self.h_columns[i, :, :s.stop - s.start] = \
+                        self.horizontal_columns(name, q_d[s], t)
                 self._column_time[i] = t
-            column = self._column[name]
-            q_d[s] += dz * column
-            v_d[s] += dzd * column
-            a_d[s] += dzdd * column
+            if moved:
+                column = self._column[name]
+                q_d[s] += dz * column
+                v_d[s] += dzd * column
+                a_d[s] += dzdd * column
+            if held:
+                cx, cy = self.h_columns[i, 0, :s.stop - s.start], \
+                    self.h_columns[i, 1, :s.stop - s.start]
+                q_d[s] += row[rek.HOLD_OX] * cx + row[rek.HOLD_OY] * cy
+                v_d[s] += row[rek.HOLD_VX] * cx + row[rek.HOLD_VY] * cy
+                a_d[s] += row[rek.HOLD_AX] * cx + row[rek.HOLD_AY] * cy
 
     def vertical_column(self, name: str, q_leg: np.ndarray) -> np.ndarray:
         """J^+ e_z of a leg at its joints q_leg: the joint motion of a vertical foot step.
@@ -304,6 +403,21 @@ class LandingCorrection:
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
         return np.linalg.solve(J, _UP) if J.shape[1] == 3 else np.linalg.pinv(J)[:, 2]
 
+    def horizontal_columns(self, name: str, q_leg: np.ndarray, t: float) -> np.ndarray:
+        """(2, joints) J^+ e_x, J^+ e_y of a leg at q_leg: the joint motion of a foot step.
+
+        Along the world's x and y, carried into the planned body frame at t (its yaw); J as
+        in :meth:`vertical_column`.
+        """
+        leg = self._legs[name]
+        J = pin.computeFrameJacobian(leg.model, leg.data, q_leg, self._frames[name],
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        yaw = _yaw(self.plan.body_pose(t)[3:7])
+        c, s = math.cos(yaw), math.sin(yaw)
+        steps = np.array([[c, s], [-s, c], [0.0, 0.0]])  # R^T e_x, R^T e_y
+        return (np.linalg.solve(J, steps) if J.shape[1] == 3
+                else np.linalg.pinv(J) @ steps).T
+
     def kernel_form(self) -> dict[str, Any] | None:
         """The state a compiled engine advances as :meth:`update` and :meth:`apply` do, or None.
 
@@ -315,15 +429,20 @@ class LandingCorrection:
         (robot_engine_kernels.TOUCH_*); copies of ``scalars`` (body
         offset, its rate and acceleration, whether any offset is active) and ``columns``
         (legs, max joints) the legs' J^+ e_z (zeros where none), which :meth:`restore`
-        takes back; ``recompute``: :attr:`RECOMPUTE`. The engine calls
-        :meth:`drifted_landing` at each liftoff and :meth:`vertical_column` where a column
-        is due, as :meth:`update` and :meth:`apply` do. None for a subclass that overrides
-        any of these methods.
+        takes back; ``recompute``: :attr:`RECOMPUTE`; the path hold's live ``path_times``,
+        ``path_table`` (the planned body's x, y, yaw), ``path`` (its state,
+        robot_engine_kernels.PATH_*), ``holds`` (legs, HOLD_WIDTH) and ``h_columns``
+        (legs, 2, max joints: J^+ of the world's x and y in the planned body frame,
+        :meth:`horizontal_columns`). The engine calls
+        :meth:`drifted_landing` at each liftoff and :meth:`vertical_column` (and with the
+        hold :meth:`horizontal_columns`) where a column is due, as :meth:`update` and
+        :meth:`apply` do. None for a subclass that overrides any of these methods.
         """
         cls = type(self)
         if any(getattr(cls, name) is not getattr(LandingCorrection, name)
                or name in vars(self) for name in ("update", "apply", "reset",
-                                                  "drifted_landing", "vertical_column")):
+                                                  "drifted_landing", "vertical_column",
+                                                  "horizontal_columns")):
             return None
         width = max(self._slices[name].stop - self._slices[name].start for name in self.legs)
         columns = np.zeros((len(self.legs), width))
@@ -338,6 +457,8 @@ class LandingCorrection:
                 "since": self.since, "aim": self.aim, "before": self._before, "gap": self._gap,
                 "touch": self._touch if self.touchdown else self._blind,
                 "radius": self._radii, "shift": self.shift,
+                "path_times": self.path_times, "path_table": self.path_table,
+                "path": self.path, "holds": self.holds, "h_columns": self.h_columns,
                 "scalars": np.array([self.body_offset, self._body_rate, self._body_acc,
                                      float(self._active)]),
                 "columns": columns, "recompute": float(self.RECOMPUTE)}

@@ -80,7 +80,7 @@ __all__ = ["RobotWalkScenario", "LegFaultSpec", "WalkTargets", "WalkOutcome", "F
            "robot_scenario_names", "load_robot_scenario", "run_robot_walk", "ROBOT_GAINS",
            "robot_gains", "CRAB_ROBOT_NAMES", "body_layer_for", "BODY_LAYER_SWING_RATIO",
            "ballast_for", "BALLAST_SHARE", "current_share", "BODY_LAYER_CURRENT_SHARE", "WalkSetup", "prepare_walk", "run_robot_stand",
-           "PLANLESS_FIELDS", "plan_key"]
+           "PLANLESS_FIELDS", "plan_key", "holds_path"]
 
 #: The crab robot's names (its bundled URDF, ``urdf/crab_robot.urdf``).
 CRAB_ROBOT_NAMES = ("crab-robot", "crab_robot")
@@ -920,8 +920,9 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          scenario.duration, dt=scenario.dt, faults=faults, locks=locks,
                          feedforward=Feedforward(scenario.feedforward),
                          log_every=scenario.log_every, progress=progress,
-                         landing=LandingCorrection(robot, plan, terrain) if scenario.landing
-                         else None, engine=engine,
+                         landing=LandingCorrection(robot, plan, terrain,
+                                                   hold_path=holds_path(scenario, robot))
+                         if scenario.landing else None, engine=engine,
                          body=make_body(scenario.body, robot, plan, scenario.mu,
                                         plant.buoyancy if water is not None else None,
                                         dt=scenario.dt,
@@ -1065,6 +1066,20 @@ def body_layer_for(gait: RobotGait, sway: float, current_share: float = 0.0) -> 
     fast = duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO)
     strong = current_share >= BODY_LAYER_CURRENT_SHARE
     return BodyLayer.QP if sway > 0 or dynamic or fast or strong else BodyLayer.NONE
+
+
+def holds_path(scenario: RobotWalkScenario, robot: Robot) -> bool:
+    """Whether the walk holds its planned path against its drift.
+
+    The landing correction's path hold (:class:`~uwrctl_pin.locomotion.landing.
+    LandingCorrection`), in a current that takes :data:`BODY_LAYER_CURRENT_SHARE` of the
+    feet's friction or more (:func:`current_share`): there the stance feet slip whenever
+    the seabed under them holds less than the drag, and the body, without the hold, stays
+    where it was carried. Measured on the crab's tripod across 0.9 x its critical current,
+    2 cm rough seabed, seeds 1-3, 30 s: 0.02-0.07 m downstream with it, 0.11-0.29 m
+    without (docs/crab-robot/current.md).
+    """
+    return current_share(scenario, robot) >= BODY_LAYER_CURRENT_SHARE
 
 
 #: A walk in a current whose drag takes this share of the feet's friction or more gets the

@@ -308,7 +308,9 @@ def run_robot_ticks(run: CompiledRobot, *, steps: int, dt: float, log_every: int
                             np.zeros(n_legs), np.zeros(n_legs), np.zeros(n_legs),
                             np.zeros(n_legs), np.zeros(rek.TOUCH_WIDTH),
                             np.zeros((n_legs, CONTACT_OUT_WIDTH)), np.zeros(n_legs),
-                            np.zeros(n_legs))
+                            np.zeros(n_legs), np.zeros(2), np.zeros((2, 3)),
+                            np.zeros(rek.PATH_WIDTH), np.zeros((n_legs, rek.HOLD_WIDTH)),
+                            np.zeros((n_legs, 2, 1)))
     records = _Records(
         controllers=rek.ControllerArrays(run.segments, *run.lists,
                                          *(run.holds or _hold_form(n_legs, ()))),
@@ -446,6 +448,9 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
             first, end = int(run.segments[i, 1]), int(run.segments[i, 2])
             columns[i, :end - first] = landing.vertical_column(name,
                                                                signals["q_d"][first:end])
+            if state.path[rek.PATH_ON] != 0.0:
+                state.h_columns[i, :, :end - first] = landing.horizontal_columns(
+                    name, signals["q_d"][first:end], t)
             column_time[i] = t
 
 

@@ -68,6 +68,7 @@ __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_
            "LANDING_ACTIVE", "LANDING_TWO", "LANDING_WIDTH", "TOUCH_PLANNED", "TOUCH_EARLY",
            "TOUCH_REACH", "TOUCH_SETTLE", "TOUCH_ON", "TOUCH_FORCE", "TOUCH_DEPTH",
            "TOUCH_TIME", "TOUCH_FROM", "TOUCH_UNTIL", "TOUCH_SETTLE_TIME", "TOUCH_WIDTH",
+           "PATH_WIDTH", "HOLD_WIDTH", "PATH_ON", "PATH_TAU", "PATH_VMAX", "path_update",
            "ControllerArrays", "References", "Actuation", "Landing", "PlantArrays", "Signals",
            "Logs", "Hardware", "landing_liftoffs", "landing_update", "landing_columns_due",
            "landing_apply", "robot_ticks"]
@@ -100,6 +101,19 @@ TOUCH_PLANNED, TOUCH_EARLY, TOUCH_REACH, TOUCH_SETTLE = 0, 1, 2, 3
 TOUCH_ON, TOUCH_FORCE, TOUCH_DEPTH, TOUCH_TIME, TOUCH_FROM, TOUCH_UNTIL, TOUCH_SETTLE_TIME = (
     0, 1, 2, 3, 4, 5, 6)
 TOUCH_WIDTH = 7
+#: The path hold's state (LandingCorrection(hold_path=True)): its correction c (world x,
+#: y, and yaw) and their rates, its time constant, speed cap and turn-rate cap, the last
+#: tick's time, whether it runs and has started, and the planned body's x, y and yaw at the
+#: last tick.
+(PATH_CX, PATH_CY, PATH_CPSI, PATH_RX, PATH_RY, PATH_RPSI, PATH_TAU, PATH_VMAX, PATH_WMAX,
+ PATH_TPREV, PATH_ON, PATH_STARTED, PATH_PX, PATH_PY, PATH_PPSI) = range(15)
+PATH_WIDTH = 15
+#: A leg's row of the path hold: c at its last touchdown (x, y, yaw), its offset at liftoff
+#: (x, y), its offset now (x, y), rate (x, y), acceleration (x, y), whether it swings, and
+#: its nominal foot in the body frame (x, y).
+(HOLD_TDX, HOLD_TDY, HOLD_TDPSI, HOLD_LOX, HOLD_LOY, HOLD_OX, HOLD_OY, HOLD_VX, HOLD_VY,
+ HOLD_AX, HOLD_AY, HOLD_SWING, HOLD_NX, HOLD_NY) = range(14)
+HOLD_WIDTH = 14
 
 
 class ControllerArrays(NamedTuple):
@@ -202,6 +216,11 @@ class Landing(NamedTuple):
     feet: np.ndarray
     radius: np.ndarray
     shift: np.ndarray
+    path_times: np.ndarray
+    path_table: np.ndarray
+    path: np.ndarray
+    holds: np.ndarray
+    h_columns: np.ndarray
 
 
 class PlantArrays(NamedTuple):
@@ -366,8 +385,11 @@ def _stands(feet, i, radius, ground):  # pragma: no cover - numba
 
 @inline
 def _settling(t, since, span, lo, k):  # pragma: no cover - numba
-    """The settle's smoothstep at t (started at ``since``, over ``span`` but done by the
-    next liftoff ``lo[k]``, so that a late touch's settle ends in its stance) and its rates."""
+    """The settle's smoothstep at t and its rates.
+
+    Started at ``since``, over ``span`` but done by the next liftoff ``lo[k]``, so that a
+    late touch's settle ends in its stance.
+    """
     if k < lo.shape[0] and lo[k] - since < span:
         span = lo[k] - since
     w = (t - since) / span
@@ -546,17 +568,113 @@ def _leg_step(i, offset, rate, acc, scalars):  # pragma: no cover - numba
 
 
 @jit
+def path_update(t, q, lo, td, nxt, path_times, path_table, path,
+                holds):  # pragma: no cover - numba
+    """The path hold at t (LandingCorrection(hold_path=True)).
+
+    The walk's integral action on its planar drift, through the feet (after
+    :func:`landing_update`, whose ``nxt`` it reads).
+
+    The drift ``e`` is the body's measured x, y and yaw less the plan's (``path_table`` at
+    t); the correction ``c`` integrates ``-e / tau``, its speed capped at ``vmax`` and its
+    turn rate at ``wmax``: the corrected body path is the plan's plus ``c``. A stance leg's
+    horizontal foot offset (world) is ``(c_td - c) + (psi_td - psi) z x r``, c_td and psi_td
+    the correction at its touchdown and r its nominal foot in the body carried by the
+    planned yaw: its foot stays where it landed while the legs carry the body by the
+    correction's change, all stance legs alike (no leg fights another); a swing blends the
+    offset it lifted off with to 0 (a quintic smoothstep in its phase), so that it lands
+    where the corrected path puts it. Repeated at the same t it changes nothing.
+    """
+    if path[PATH_ON] == 0.0:
+        return
+    lerp_table(t, path_times, path_table, path[PATH_PX:PATH_PPSI + 1])
+    rx = -(q[0] - path[PATH_PX]) / path[PATH_TAU]
+    ry = -(q[1] - path[PATH_PY]) / path[PATH_TAU]
+    speed = np.sqrt(rx * rx + ry * ry)
+    if speed > path[PATH_VMAX]:
+        rx = rx * (path[PATH_VMAX] / speed)
+        ry = ry * (path[PATH_VMAX] / speed)
+    yaw = np.arctan2(2.0 * (q[6] * q[5] + q[3] * q[4]), 1.0 - 2.0 * (q[4] * q[4] + q[5] * q[5]))
+    turn = yaw - path[PATH_PPSI]
+    turn = turn - 2.0 * np.pi * np.floor((turn + np.pi) / (2.0 * np.pi))  # to [-pi, pi)
+    rpsi = -turn / path[PATH_TAU]
+    if rpsi > path[PATH_WMAX]:
+        rpsi = path[PATH_WMAX]
+    elif rpsi < -path[PATH_WMAX]:
+        rpsi = -path[PATH_WMAX]
+    if path[PATH_STARTED] == 0.0:
+        path[PATH_TPREV] = t
+        path[PATH_STARTED] = 1.0
+    h = t - path[PATH_TPREV]
+    path[PATH_CX] += rx * h
+    path[PATH_CY] += ry * h
+    path[PATH_CPSI] += rpsi * h
+    path[PATH_RX] = rx
+    path[PATH_RY] = ry
+    path[PATH_RPSI] = rpsi
+    path[PATH_TPREV] = t
+    cx, cy, cpsi = path[PATH_CX], path[PATH_CY], path[PATH_CPSI]
+    c, s = np.cos(path[PATH_PPSI]), np.sin(path[PATH_PPSI])
+    for i in range(holds.shape[0]):
+        times_lo, times_td = lo[i], td[i]
+        k = nxt[i]
+        row = holds[i]
+        # the nominal foot in the world's axes, about the body, turned a quarter (z x r)
+        wx = -(s * row[HOLD_NX] + c * row[HOLD_NY])
+        wy = c * row[HOLD_NX] - s * row[HOLD_NY]
+        if _swinging(t, times_lo, times_td, k):
+            if row[HOLD_SWING] == 0.0:  # liftoff: the offset it leaves with
+                row[HOLD_LOX] = row[HOLD_TDX] - cx + (row[HOLD_TDPSI] - cpsi) * wx
+                row[HOLD_LOY] = row[HOLD_TDY] - cy + (row[HOLD_TDPSI] - cpsi) * wy
+                row[HOLD_SWING] = 1.0
+            T = times_td[k] - times_lo[k]
+            sw, dsw, ddsw = _smooth((t - times_lo[k]) / T)
+            row[HOLD_OX] = row[HOLD_LOX] * (1.0 - sw)
+            row[HOLD_OY] = row[HOLD_LOY] * (1.0 - sw)
+            row[HOLD_VX] = -row[HOLD_LOX] * dsw / T
+            row[HOLD_VY] = -row[HOLD_LOY] * dsw / T
+            row[HOLD_AX] = -row[HOLD_LOX] * ddsw / (T * T)
+            row[HOLD_AY] = -row[HOLD_LOY] * ddsw / (T * T)
+        else:
+            if row[HOLD_SWING] != 0.0:  # touchdown: where the corrected path is now
+                row[HOLD_TDX] = cx
+                row[HOLD_TDY] = cy
+                row[HOLD_TDPSI] = cpsi
+                row[HOLD_SWING] = 0.0
+            row[HOLD_OX] = row[HOLD_TDX] - cx + (row[HOLD_TDPSI] - cpsi) * wx
+            row[HOLD_OY] = row[HOLD_TDY] - cy + (row[HOLD_TDPSI] - cpsi) * wy
+            row[HOLD_VX] = -rx - rpsi * wx
+            row[HOLD_VY] = -ry - rpsi * wy
+            row[HOLD_AX] = 0.0
+            row[HOLD_AY] = 0.0
+
+
+@inline
+def _held(i, path, holds):  # pragma: no cover - numba
+    """Whether leg i has a horizontal offset of the path hold (or a rate of one)."""
+    if path[PATH_ON] == 0.0:
+        return False
+    row = holds[i]
+    return not (row[HOLD_OX] == 0.0 and row[HOLD_OY] == 0.0 and row[HOLD_VX] == 0.0
+                and row[HOLD_VY] == 0.0 and row[HOLD_AX] == 0.0 and row[HOLD_AY] == 0.0)
+
+
+@jit
 def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
-                        request):  # pragma: no cover - numba
-    """request[i] = 1 where LandingCorrection.apply would compute leg i's column at t."""
+                        request, path, holds):  # pragma: no cover - numba
+    """request[i] = 1 where LandingCorrection.apply would compute leg i's columns at t."""
     any_leg = False
     for i in range(offset.shape[0]):
         request[i] = 0
-    if scalars[LANDING_ACTIVE] == 0.0:
+    vertical = scalars[LANDING_ACTIVE] != 0.0
+    if not vertical and path[PATH_ON] == 0.0:
         return False
     for i in range(offset.shape[0]):
-        dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
-        if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
+        moved = False
+        if vertical:
+            dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
+            moved = not (dz == 0.0 and dzd == 0.0 and dzdd == 0.0)
+        if not moved and not _held(i, path, holds):
             continue
         if abs(t - column_time[i]) >= recompute:
             request[i] = 1
@@ -566,19 +684,33 @@ def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
 
 @jit
 def landing_apply(segments, offset, rate, acc, scalars, columns, q_d, v_d,
-                  a_d):  # pragma: no cover - numba
-    """LandingCorrection.apply: each leg's references moved by its offsets times J^+ e_z."""
-    if scalars[LANDING_ACTIVE] == 0.0:
+                  a_d, path, holds, h_columns):  # pragma: no cover - numba
+    """LandingCorrection.apply: each leg's references moved by its offsets.
+
+    Its vertical offset times J^+ e_z, and the path hold's horizontal offsets times
+    J^+ e_x, J^+ e_y (world axes in the planned body frame, ``h_columns``).
+    """
+    vertical = scalars[LANDING_ACTIVE] != 0.0
+    if not vertical and path[PATH_ON] == 0.0:
         return
     for i in range(offset.shape[0]):
-        dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
-        if dz == 0.0 and dzd == 0.0 and dzdd == 0.0:
-            continue
         first, end = segments[i, 1], segments[i, 2]
-        for j in range(end - first):
-            q_d[first + j] += dz * columns[i, j]
-            v_d[first + j] += dzd * columns[i, j]
-            a_d[first + j] += dzdd * columns[i, j]
+        if vertical:
+            dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
+            if not (dz == 0.0 and dzd == 0.0 and dzdd == 0.0):
+                for j in range(end - first):
+                    q_d[first + j] += dz * columns[i, j]
+                    v_d[first + j] += dzd * columns[i, j]
+                    a_d[first + j] += dzdd * columns[i, j]
+        if _held(i, path, holds):
+            row = holds[i]
+            for j in range(end - first):
+                q_d[first + j] += row[HOLD_OX] * h_columns[i, 0, j] \
+                    + row[HOLD_OY] * h_columns[i, 1, j]
+                v_d[first + j] += row[HOLD_VX] * h_columns[i, 0, j] \
+                    + row[HOLD_VY] * h_columns[i, 1, j]
+                a_d[first + j] += row[HOLD_AX] * h_columns[i, 0, j] \
+                    + row[HOLD_AY] * h_columns[i, 1, j]
 
 
 @jit
@@ -602,7 +734,8 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
      brakes) = actuation
     (landing_on, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing, l_next,
      l_scalars, l_columns, l_column_time, l_recompute, l_request, l_apex, l_ground, l_mode,
-     l_since, l_aim, l_before, l_gap, l_touch, l_feet, l_radius, l_shift) = landing
+     l_since, l_aim, l_before, l_gap, l_touch, l_feet, l_radius, l_shift, l_path_times,
+     l_path_table, l_path, l_holds, l_h_columns) = landing
     (q, v, tau, substeps, tables, consts, env, work, contacts, points, law, hf_meta, heights,
      scratch, cout, parts, st, cmean, slip) = plant
     q_d, v_d, a_d, a_now, da_now, command, feed, applied, gap, margin = signals
@@ -656,14 +789,15 @@ def robot_ticks(start, stop, dt, log_every, controllers, references, actuation, 
             landing_update(t, l_lo, l_td, l_held, l_target, l_offset, l_rate, l_acc, l_swing,
                            l_next, l_scalars, l_apex, l_ground, l_mode, l_since, l_aim,
                            l_before, l_gap, l_feet, l_touch, l_radius, l_shift)
+            path_update(t, q, l_lo, l_td, l_next, l_path_times, l_path_table, l_path, l_holds)
             if landing_columns_due(t, l_offset, l_rate, l_acc, l_scalars, l_column_time,
-                                   l_recompute, l_request):
+                                   l_recompute, l_request, l_path, l_holds):
                 # update has run: run again at t it changes nothing (its swings are set)
                 out[OUT_ROW] = row
                 out[OUT_STOP] = STOP_COLUMN
                 return n
             landing_apply(segments, l_offset, l_rate, l_acc, l_scalars, l_columns, q_d, v_d,
-                          a_d)
+                          a_d, l_path, l_holds, l_h_columns)
         # 2. the measurement and the estimate; the envelopes and the laws, leg by leg
         if hw_on and n:
             sense(q[7:7 + nj], v[6:6 + nj], hw_noise[n], step, source, dt, hw_q_prev,
