@@ -412,7 +412,8 @@ class LandingCorrection:
         leg = self._legs[name]
         J = pin.computeFrameJacobian(leg.model, leg.data, q_leg, self._frames[name],
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        yaw = _yaw(self.plan.body_pose(t)[3:7])
+        # the planned yaw from the hold's table (the plan's body_pose costs 0.3 ms a call)
+        yaw = float(np.interp(t, self.path_times, self.path_table[:, 2]))
         c, s = math.cos(yaw), math.sin(yaw)
         steps = np.array([[c, s], [-s, c], [0.0, 0.0]])  # R^T e_x, R^T e_y
         return (np.linalg.solve(J, steps) if J.shape[1] == 3
