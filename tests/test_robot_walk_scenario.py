@@ -101,7 +101,9 @@ def test_the_integral_law_held_in_stance_walks_the_command_and_its_feet_stick():
     """
     walk = load_robot_scenario("crab-robot-walk").replace(controller="integral",
                                                           direction_deg=0.0, duration=6.0)
-    held = run_robot_walk(walk, clearance_every=0).metrics
+    outcome = run_robot_walk(walk, clearance_every=0)
+    assert outcome.scenario.hold_path is True  # what was derived is what ran
+    held = outcome.metrics
     free = run_robot_walk(walk.replace(stance_integral="integrate"), clearance_every=0).metrics
     assert 0.98 < held["distance_ratio"] < 1.02 and held["slip_mean"] < 0.5e-3
     assert free["slip_mean"] > 3.0 * held["slip_mean"]
@@ -184,8 +186,25 @@ def test_across_a_strong_current_the_walk_holds_its_path(monkeypatch):
     robot = robot_walk.scenario_robot(walk)
     assert robot_walk.holds_path(walk, robot)
     assert not robot_walk.holds_path(walk.replace(current=(0.0, 0.0, 0.0)), robot)
-    held = run_robot_walk(walk, clearance_every=0).metrics
+    # a scenario's own hold_path overrides the rule, both ways
+    assert not robot_walk.holds_path(walk.replace(hold_path=False), robot)
+    assert robot_walk.holds_path(walk.replace(current=(0.0, 0.0, 0.0), hold_path=True), robot)
+    assert robot_walk.plan_key(walk) == robot_walk.plan_key(walk.replace(hold_path=False))
+    outcome = run_robot_walk(walk, clearance_every=0)
+    assert outcome.scenario.hold_path is True  # what was derived is what ran
+    held = outcome.metrics
     monkeypatch.setattr(robot_walk, "holds_path", lambda *args: False)
     free = run_robot_walk(walk, clearance_every=0).metrics
     assert free["current_drift_max"] > 0.06
     assert held["current_drift_max"] < 0.5 * free["current_drift_max"]
+
+
+def test_a_hold_path_that_is_not_a_bool_is_refused():
+    from uwrctl_pin.exceptions import ScenarioError
+    from uwrctl_pin.scenario.robot_walk import parse_robot_scenario
+
+    base = {"name": "x", "robot": "crab-robot"}
+    assert parse_robot_scenario({**base, "hold_path": True}).hold_path is True
+    assert parse_robot_scenario(base).hold_path is None
+    with pytest.raises(ScenarioError, match="hold_path"):
+        parse_robot_scenario({**base, "hold_path": "yes"})

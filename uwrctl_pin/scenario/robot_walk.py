@@ -273,6 +273,10 @@ class RobotWalkScenario:
         feedforward: ``planned`` (the plan's stance torques) or ``none``.
         landing: Find each landing's height online where the drifted body puts the foot
             (:class:`~uwrctl_pin.locomotion.landing.LandingCorrection`).
+        hold_path: Hold the planned path against the body's drift (the landing
+            correction's path hold; needs ``landing``); None (the default): derived,
+            :func:`holds_path` (on in a current that takes a quarter of the feet's
+            friction or more).
         faults: Faults per leg.
         targets: What the walk is judged by.
         log_every: Log one row every this many ticks.
@@ -323,6 +327,7 @@ class RobotWalkScenario:
     substeps: int | None = None
     feedforward: str = "planned"
     landing: bool = True
+    hold_path: bool | None = None
     faults: tuple[LegFaultSpec, ...] = ()
     targets: WalkTargets = WalkTargets()
     log_every: int = 10
@@ -379,7 +384,7 @@ def parse_robot_scenario(data: Mapping[str, Any], source: str = "<mapping>"
             out[key] = string(value, where)
         elif key == "ballast":
             out[key] = BALLAST_AUTO if value == BALLAST_AUTO else number(value, where)
-        elif key == "landing":
+        elif key in ("landing", "hold_path"):
             if not isinstance(value, bool):
                 raise ScenarioError(f"{where} must be true or false, got {value!r}")
             out[key] = value
@@ -743,7 +748,7 @@ class WalkSetup:
 #: Scenario fields that do not enter a walk's plan's geometry: walks that differ only by
 #: them share one (a robustness map's runs of one seabed, across its currents and laws; the
 #: current's drag enters the feed-forward alone, tabulated per run: WalkPlan.with_water).
-PLANLESS_FIELDS = frozenset({"name", "description", "current", "controller"})
+PLANLESS_FIELDS = frozenset({"name", "description", "current", "controller", "hold_path"})
 
 
 def plan_key(scenario: RobotWalkScenario) -> str:
@@ -841,7 +846,7 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         plan.gait, sway, current_share(scenario, robot)))
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
                                 body=dataclasses.replace(
-        scenario.body, sway=sway, controller=layer))
+        scenario.body, sway=sway, controller=layer), hold_path=holds_path(scenario, robot))
     check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
                    BodyLayer(layer) is not BodyLayer.NONE, scenario.name)
     return WalkSetup(scenario=scenario, robot=robot, plant=plant, plan=plan,
@@ -921,7 +926,7 @@ def run_robot_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
                          feedforward=Feedforward(scenario.feedforward),
                          log_every=scenario.log_every, progress=progress,
                          landing=LandingCorrection(robot, plan, terrain,
-                                                   hold_path=holds_path(scenario, robot))
+                                                   hold_path=bool(scenario.hold_path))
                          if scenario.landing else None, engine=engine,
                          body=make_body(scenario.body, robot, plan, scenario.mu,
                                         plant.buoyancy if water is not None else None,
@@ -1069,7 +1074,8 @@ def body_layer_for(gait: RobotGait, sway: float, current_share: float = 0.0) -> 
 
 
 def holds_path(scenario: RobotWalkScenario, robot: Robot) -> bool:
-    """Whether the walk holds its planned path against its drift.
+    """Whether the walk holds its planned path against its drift: ``scenario.hold_path``
+    when given, else the rule.
 
     The landing correction's path hold (:class:`~uwrctl_pin.locomotion.landing.
     LandingCorrection`), in a current that takes :data:`BODY_LAYER_CURRENT_SHARE` of the
@@ -1079,6 +1085,8 @@ def holds_path(scenario: RobotWalkScenario, robot: Robot) -> bool:
     2 cm rough seabed, seeds 1-3, 30 s: 0.02-0.07 m downstream with it, 0.11-0.29 m
     without (docs/crab-robot/current.md).
     """
+    if scenario.hold_path is not None:
+        return bool(scenario.hold_path)
     return current_share(scenario, robot) >= BODY_LAYER_CURRENT_SHARE
 
 
