@@ -208,3 +208,22 @@ def test_a_hold_path_that_is_not_a_bool_is_refused():
     assert parse_robot_scenario(base).hold_path is None
     with pytest.raises(ScenarioError, match="hold_path"):
         parse_robot_scenario({**base, "hold_path": "yes"})
+
+
+def test_the_path_hold_is_not_derived_for_a_sway_or_a_trot():
+    """A crawl's sway and a trot's dynamic balance: tried there, the hold turned the walk
+    (robot_walk.holds_path); a scenario's hold_path = true still asks for it."""
+    import uwrctl_pin.scenario.robot_walk as robot_walk
+    from uwrctl_pin.locomotion.gait import GaitPattern, RobotGait
+
+    walk = robot_walk.RobotWalkScenario(name="go1-trot", robot="go1", gait="tripod",
+                                        current=(2.0, 0.0, 0.0))
+    robot = robot_walk.scenario_robot(walk)
+    assert robot_walk.current_share(walk, robot) >= robot_walk.BODY_LAYER_CURRENT_SHARE
+    trot = RobotGait(pattern=GaitPattern.TRIPOD).resolve(robot, robot.standing_configuration())
+    crawl = RobotGait(pattern=GaitPattern.WAVE).resolve(robot, robot.standing_configuration())
+    assert robot_walk.holds_path(walk, robot)  # the current's rule alone
+    assert not robot_walk.holds_path(walk, robot, trot)
+    assert not robot_walk.holds_path(walk, robot, crawl, sway=0.5)
+    assert robot_walk.holds_path(walk, robot, crawl, sway=0.0)
+    assert robot_walk.holds_path(walk.replace(hold_path=True), robot, trot, sway=0.5)

@@ -846,7 +846,8 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
         plan.gait, sway, current_share(scenario, robot)))
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
                                 body=dataclasses.replace(
-        scenario.body, sway=sway, controller=layer), hold_path=holds_path(scenario, robot))
+        scenario.body, sway=sway, controller=layer),
+        hold_path=holds_path(scenario, robot, plan.gait, sway))
     check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
                    BodyLayer(layer) is not BodyLayer.NONE, scenario.name)
     return WalkSetup(scenario=scenario, robot=robot, plant=plant, plan=plan,
@@ -1073,7 +1074,8 @@ def body_layer_for(gait: RobotGait, sway: float, current_share: float = 0.0) -> 
     return BodyLayer.QP if sway > 0 or dynamic or fast or strong else BodyLayer.NONE
 
 
-def holds_path(scenario: RobotWalkScenario, robot: Robot) -> bool:
+def holds_path(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait | None = None,
+               sway: float = 0.0) -> bool:
     """Whether the walk holds its planned path against its drift: ``scenario.hold_path``
     when given, else the rule.
 
@@ -1083,10 +1085,16 @@ def holds_path(scenario: RobotWalkScenario, robot: Robot) -> bool:
     the seabed under them holds less than the drag, and the body, without the hold, stays
     where it was carried. Measured on the crab's tripod across 0.9 x its critical current,
     2 cm rough seabed, seeds 1-3, 30 s: 0.02-0.07 m downstream with it, 0.11-0.29 m
-    without (docs/crab-robot/current.md).
+    without (docs/crab-robot/current.md). Not on a walk that sways (``sway`` > 0, a crawl
+    on four legs) or whose gait is dynamic (``gait``, resolved: a trot): tried there in
+    still water, the hold turned anymal's crawl 53 deg and its trot 82 deg and lost
+    solo12's crawl an envelope (docs/crab-robot.md, "Drift").
     """
     if scenario.hold_path is not None:
         return bool(scenario.hold_path)
+    if sway > 0.0 or (gait is not None and gait.offsets is not None and gait.duty is not None
+                      and least_stance(gait.offsets, float(gait.duty)) <= 2):
+        return False
     return current_share(scenario, robot) >= BODY_LAYER_CURRENT_SHARE
 
 
