@@ -83,7 +83,10 @@ The same arithmetic runs in the compiled engine; the drift is the plant's floati
 
 Cost: one terrain look-up per liftoff, and per tick and leg with a non-zero offset one
 frame Jacobian and a small solve (about 10 us per leg); on flat ground nothing (unless a
-touchdown moves a landing).
+touchdown moves a landing). The path hold's offsets are never all zero: its columns are
+due every :data:`HOLD_RECOMPUTE` on every leg, a Python call between the compiled ticks (a
+30 s crab walk in a strong current costs 1.06 times the walk without the hold: 3.5 s
+against 3.3 s of CPU, its plan cached, measured in one process).
 """
 
 from __future__ import annotations
@@ -102,7 +105,7 @@ from ..sim import robot_engine_kernels as rek
 from .plan import WalkPlan
 
 __all__ = ["LandingCorrection", "TOUCH_FORCE", "TOUCH_FROM", "TOUCH_UNTIL", "SETTLE_SHARE",
-           "PATH_SPEED_SHARE", "PATH_TABLE_STEP",
+           "PATH_SPEED_SHARE", "PATH_TABLE_STEP", "HOLD_RECOMPUTE",
            "REACH", "REACH_TIME"]
 
 #: A foot is on the ground from this vertical contact force [N] (the crab's submerged
@@ -123,6 +126,11 @@ SETTLE_SHARE = 1.0
 PATH_SPEED_SHARE = 0.1
 #: Step of the path hold's table of the planned body's x, y [s].
 PATH_TABLE_STEP = 1e-3
+#: Recompute a leg's path-hold columns J^+ e_x, J^+ e_y at most this often [s]: their
+#: offsets are centimetres, and each recompute is a Python call between the compiled
+#: ticks (every 10 ms, as the vertical column, made a strong-current walk 2.3 times as
+#: slow as without the hold).
+HOLD_RECOMPUTE = 0.05
 #: A swing that ends without contact reaches down by at most REACH [m] over REACH_TIME [s].
 REACH = 0.03
 REACH_TIME = 0.15
@@ -262,8 +270,10 @@ class LandingCorrection:
             self.path[rek.PATH_VMAX] = speed
             reach = max(float(np.hypot(*plan.nominal[i, :2])) for i in range(n))
             self.path[rek.PATH_WMAX] = speed / max(reach, 1e-9)
+            self.path[rek.PATH_RECOMPUTE] = HOLD_RECOMPUTE
             for i in range(n):
                 self.holds[i, rek.HOLD_NX:rek.HOLD_NY + 1] = plan.nominal[i, :2]
+            self.holds[:, rek.HOLD_CTIME] = -np.inf
         else:
             self.path_times = np.zeros(2)
             self.path_table = np.zeros((2, 3))
@@ -287,13 +297,14 @@ class LandingCorrection:
         self.mode[:] = rek.TOUCH_PLANNED
         self.since[:] = self.aim[:] = self._before[:] = self._gap[:] = self.shift[:] = 0.0
         self._scalars[:rek.LANDING_TWO] = 0.0
-        keep = [rek.PATH_ON, rek.PATH_TAU, rek.PATH_VMAX, rek.PATH_WMAX]
+        keep = [rek.PATH_ON, rek.PATH_TAU, rek.PATH_VMAX, rek.PATH_WMAX, rek.PATH_RECOMPUTE]
         kept = self.path[keep].copy()
         self.path[:] = 0.0
         self.path[keep] = kept
         nominal = self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1].copy()
         self.holds[:] = 0.0
         self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1] = nominal
+        self.holds[:, rek.HOLD_CTIME] = -np.inf
         self.h_columns[:] = 0.0
 
     def drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
@@ -374,12 +385,14 @@ class LandingCorrection:
             if not moved and not held:
                 continue
             s = self._slices[name]
-            if abs(t - self._column_time[i]) >= self.RECOMPUTE or name not in self._column:
+            if moved and (abs(t - self._column_time[i]) >= self.RECOMPUTE
+                          or name not in self._column):
                 self._column[name] = self.vertical_column(name, q_d[s])
-                if holding:
-                    self.h_columns[i, :, :s.stop - s.start] = \
-                        self.horizontal_columns(name, q_d[s], t)
                 self._column_time[i] = t
+            if held and abs(t - row[rek.HOLD_CTIME]) >= self.path[rek.PATH_RECOMPUTE]:
+                self.h_columns[i, :, :s.stop - s.start] = \
+                    self.horizontal_columns(name, q_d[s], t)
+                row[rek.HOLD_CTIME] = t
             if moved:
                 column = self._column[name]
                 q_d[s] += dz * column

@@ -431,7 +431,8 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
 
     At a liftoff: the leg's held offset, its drifted landing's target, the swing and its
     touchdown mode (as planned). Where a
-    column is due: J^+ e_z at the leg's references (not yet moved at this tick) and its time.
+    column is due: J^+ e_z at the leg's references (not yet moved at this tick) and its time,
+    and the path hold's J^+ e_x, J^+ e_y where they are.
     """
     held, target, offset, swing = state.held, state.target, state.offset, state.swing
     columns, column_time, request = state.columns, state.column_time, state.request
@@ -446,12 +447,14 @@ def _landing_event(landing: Any, names: tuple[str, ...], stop: int, t: float,
             state.mode[i] = rek.TOUCH_PLANNED
         elif stop == rek.STOP_COLUMN and request[i]:
             first, end = int(run.segments[i, 1]), int(run.segments[i, 2])
-            columns[i, :end - first] = landing.vertical_column(name,
-                                                               signals["q_d"][first:end])
-            if state.path[rek.PATH_ON] != 0.0:
+            if request[i] & rek.DUE_VERTICAL:
+                columns[i, :end - first] = landing.vertical_column(name,
+                                                                   signals["q_d"][first:end])
+                column_time[i] = t
+            if request[i] & rek.DUE_HORIZONTAL:
                 state.h_columns[i, :, :end - first] = landing.horizontal_columns(
                     name, signals["q_d"][first:end], t)
-            column_time[i] = t
+                state.holds[i, rek.HOLD_CTIME] = t
 
 
 def _failure(run: CompiledRobot, leg: int, t: float, dt: float,

@@ -69,6 +69,7 @@ __all__ = ["REF_CONSTANT", "REF_HERMITE", "STOP_NONE", "STOP_CONTROLLER", "STOP_
            "TOUCH_REACH", "TOUCH_SETTLE", "TOUCH_ON", "TOUCH_FORCE", "TOUCH_DEPTH",
            "TOUCH_TIME", "TOUCH_FROM", "TOUCH_UNTIL", "TOUCH_SETTLE_TIME", "TOUCH_WIDTH",
            "PATH_WIDTH", "HOLD_WIDTH", "PATH_ON", "PATH_TAU", "PATH_VMAX", "path_update",
+           "DUE_VERTICAL", "DUE_HORIZONTAL", "PATH_RECOMPUTE", "HOLD_CTIME",
            "ControllerArrays", "References", "Actuation", "Landing", "PlantArrays", "Signals",
            "Logs", "Hardware", "landing_liftoffs", "landing_update", "landing_columns_due",
            "landing_apply", "robot_ticks"]
@@ -106,14 +107,16 @@ TOUCH_WIDTH = 7
 #: tick's time, whether it runs and has started, and the planned body's x, y and yaw at the
 #: last tick.
 (PATH_CX, PATH_CY, PATH_CPSI, PATH_RX, PATH_RY, PATH_RPSI, PATH_TAU, PATH_VMAX, PATH_WMAX,
- PATH_TPREV, PATH_ON, PATH_STARTED, PATH_PX, PATH_PY, PATH_PPSI) = range(15)
-PATH_WIDTH = 15
+ PATH_TPREV, PATH_ON, PATH_STARTED, PATH_PX, PATH_PY, PATH_PPSI, PATH_RECOMPUTE) = range(16)
+PATH_WIDTH = 16
 #: A leg's row of the path hold: c at its last touchdown (x, y, yaw), its offset at liftoff
-#: (x, y), its offset now (x, y), rate (x, y), acceleration (x, y), whether it swings, and
-#: its nominal foot in the body frame (x, y).
+#: (x, y), its offset now (x, y), rate (x, y), acceleration (x, y), whether it swings, its
+#: nominal foot in the body frame (x, y), and when its columns were computed.
 (HOLD_TDX, HOLD_TDY, HOLD_TDPSI, HOLD_LOX, HOLD_LOY, HOLD_OX, HOLD_OY, HOLD_VX, HOLD_VY,
- HOLD_AX, HOLD_AY, HOLD_SWING, HOLD_NX, HOLD_NY) = range(14)
-HOLD_WIDTH = 14
+ HOLD_AX, HOLD_AY, HOLD_SWING, HOLD_NX, HOLD_NY, HOLD_CTIME) = range(15)
+HOLD_WIDTH = 15
+#: A STOP_COLUMN request's bits: the leg's vertical column is due, its horizontal ones.
+DUE_VERTICAL, DUE_HORIZONTAL = 1, 2
 
 
 class ControllerArrays(NamedTuple):
@@ -662,7 +665,11 @@ def _held(i, path, holds):  # pragma: no cover - numba
 @jit
 def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
                         request, path, holds):  # pragma: no cover - numba
-    """request[i] = 1 where LandingCorrection.apply would compute leg i's columns at t."""
+    """request[i]: which of leg i's columns LandingCorrection.apply would compute at t.
+
+    DUE_VERTICAL: J^+ e_z, every ``recompute`` while its vertical step is not 0;
+    DUE_HORIZONTAL: the path hold's, every ``path[PATH_RECOMPUTE]`` while it holds.
+    """
     any_leg = False
     for i in range(offset.shape[0]):
         request[i] = 0
@@ -670,14 +677,14 @@ def landing_columns_due(t, offset, rate, acc, scalars, column_time, recompute,
     if not vertical and path[PATH_ON] == 0.0:
         return False
     for i in range(offset.shape[0]):
-        moved = False
         if vertical:
             dz, dzd, dzdd = _leg_step(i, offset, rate, acc, scalars)
-            moved = not (dz == 0.0 and dzd == 0.0 and dzdd == 0.0)
-        if not moved and not _held(i, path, holds):
-            continue
-        if abs(t - column_time[i]) >= recompute:
-            request[i] = 1
+            if not (dz == 0.0 and dzd == 0.0 and dzdd == 0.0) \
+                    and abs(t - column_time[i]) >= recompute:
+                request[i] += DUE_VERTICAL
+        if _held(i, path, holds) and abs(t - holds[i, HOLD_CTIME]) >= path[PATH_RECOMPUTE]:
+            request[i] += DUE_HORIZONTAL
+        if request[i] != 0:
             any_leg = True
     return any_leg
 
