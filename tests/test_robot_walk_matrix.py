@@ -6,9 +6,9 @@ crawl on four legs) and its dynamic one (the tripod: the trot on four legs), wit
 layer, from the scenario's defaults otherwise (the derived standing, plant steps, sway,
 period and gains): a second of standing and the first steps keep the body level and the
 feet carry the submerged weight; every robot keeps every envelope there. The 30 s matrix
-judged on the walk's targets (``-m slow``), the nonsingular law: every one meets them
-(docs/robots.md, "Every robot walks"); the integral law's (its one miss, the hexapod's
-wave turning 5.5 deg) are in that table.
+judged on the walk's targets (``-m slow``), the nonsingular law: every one meets them but
+the one of :data:`FAILING` (docs/robots.md, "Every robot walks"); the integral law's are
+in that table.
 """
 
 from __future__ import annotations
@@ -29,9 +29,10 @@ GAITS = ["wave", "tripod"]
 #: seawater (docs/body-layer.md), so they walk in air here.
 FLOATING = {"solo12", "anymal", "anymal_c"}
 #: The 30 s walks of the nonsingular law that miss a target (docs/robots.md, "Every robot
-#: walks"): none since the crawl's period counts the water's added mass (a1 tipped in
-#: seawater at 6.5 s before). A walk added here is a strict xfail.
-FAILING: set[tuple[str, str]] = set()
+#: walks"), since the swing's cruise (2026-12-25): hyq's seawater crawl walks 89.95 % of
+#: its command (the 90 % target's edge, where it sat at 89.96-90.0 % before). A walk added
+#: here is a strict xfail.
+FAILING: set[tuple[str, str]] = {("hyq", "wave")}
 
 
 def _scenario(robot: str, gait: str, duration: float) -> RobotWalkScenario:

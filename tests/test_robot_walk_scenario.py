@@ -227,3 +227,10 @@ def test_the_path_hold_is_not_derived_for_a_sway_or_a_trot():
     assert not robot_walk.holds_path(walk, robot, crawl, sway=0.5)
     assert robot_walk.holds_path(walk, robot, crawl, sway=0.0)
     assert robot_walk.holds_path(walk.replace(hold_path=True), robot, trot, sway=0.5)
+    # in still water: a gait whose feet swing at 3 x the body's speed or faster (a crawl's
+    # duty 0.75) with the body layer on, unswayed; not without the layer, not a trot
+    still = walk.replace(current=(0.0, 0.0, 0.0))
+    assert robot_walk.holds_path(still, robot, crawl, sway=0.0, layer="qp")
+    assert not robot_walk.holds_path(still, robot, crawl, sway=0.0, layer="none")
+    assert not robot_walk.holds_path(still, robot, crawl, sway=0.5, layer="qp")
+    assert not robot_walk.holds_path(still, robot, trot, layer="qp")

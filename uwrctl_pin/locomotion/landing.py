@@ -60,8 +60,9 @@ the mean of the legs' offsets as the map gives them), not what the touchdowns mo
 same arithmetic runs in the compiled engine
 (:func:`~uwrctl_pin.sim.robot_engine_kernels.landing_update`, called here too).
 
-**Path hold** (``hold_path=True``; a scenario's walk in a strong current,
-:func:`~uwrctl_pin.scenario.robot_walk.holds_path`): where the seabed under the stance feet
+**Path hold** (``hold_path=True``; a scenario's walk in a strong current, or whose feet
+swing fast with the body layer on, :func:`~uwrctl_pin.scenario.robot_walk.holds_path`):
+where the seabed under the stance feet
 holds less than the current's drag they slip, and the body is carried downstream; the
 legs' laws track their joints, not the world, so without more the walk goes on from where
 it was carried, every later foothold moved with it. The hold is the walk's integral action

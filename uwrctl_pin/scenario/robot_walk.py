@@ -847,7 +847,7 @@ def prepare_walk(scenario: RobotWalkScenario, *, clearance_every: int = 5,
     scenario = scenario.replace(period=plan.gait.period, step_height=plan.gait.step_height,
                                 body=dataclasses.replace(
         scenario.body, sway=sway, controller=layer),
-        hold_path=holds_path(scenario, robot, plan.gait, sway))
+        hold_path=holds_path(scenario, robot, plan.gait, sway, layer))
     check_hardware(scenario.sensors, scenario.estimator, scenario.actuators,
                    BodyLayer(layer) is not BodyLayer.NONE, scenario.name)
     return WalkSetup(scenario=scenario, robot=robot, plant=plant, plan=plan,
@@ -1075,7 +1075,7 @@ def body_layer_for(gait: RobotGait, sway: float, current_share: float = 0.0) -> 
 
 
 def holds_path(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait | None = None,
-               sway: float = 0.0) -> bool:
+               sway: float = 0.0, layer: str | None = None) -> bool:
     """Whether the walk holds its planned path against its drift: ``scenario.hold_path``
     when given, else the rule.
 
@@ -1085,17 +1085,27 @@ def holds_path(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait | None
     the seabed under them holds less than the drag, and the body, without the hold, stays
     where it was carried. Measured on the crab's tripod across 0.9 x its critical current,
     2 cm rough seabed, seeds 1-3, 30 s: 0.02-0.07 m downstream with it, 0.11-0.29 m
-    without (docs/crab-robot/current.md). Not on a walk that sways (``sway`` > 0, a crawl
-    on four legs) or whose gait is dynamic (``gait``, resolved: a trot): tried there in
-    still water, the hold turned anymal's crawl 53 deg and its trot 82 deg and lost
-    solo12's crawl an envelope (docs/crab-robot.md, "Drift").
+    without (docs/crab-robot/current.md). And where the feet swing at
+    :data:`BODY_LAYER_SWING_RATIO` times the body's speed or faster with the body layer on
+    (``layer``: a six-legged wave), whose swings' reactions turn the body: the hexapod of
+    tests/data walking its wave in seawater turned 6.2 / 5.3 deg without it (nonsingular /
+    integral), 2.8 / 2.5 deg with it (docs/robots.md). Not on a walk that sways (``sway`` >
+    0, a crawl on four legs) or whose gait is dynamic (``gait``, resolved: a trot): tried
+    there in still water, the hold turned anymal's crawl 53 deg and its trot 82 deg and
+    lost solo12's crawl an envelope (docs/crab-robot.md, "Drift").
     """
     if scenario.hold_path is not None:
         return bool(scenario.hold_path)
-    if sway > 0.0 or (gait is not None and gait.offsets is not None and gait.duty is not None
-                      and least_stance(gait.offsets, float(gait.duty)) <= 2):
+    if sway > 0.0:
         return False
-    return current_share(scenario, robot) >= BODY_LAYER_CURRENT_SHARE
+    fast = False
+    if gait is not None and gait.offsets is not None and gait.duty is not None:
+        duty = float(gait.duty)
+        if least_stance(gait.offsets, duty) <= 2:
+            return False
+        fast = layer not in (None, str(BodyLayer.NONE)) and \
+            duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO)
+    return fast or current_share(scenario, robot) >= BODY_LAYER_CURRENT_SHARE
 
 
 #: A walk in a current whose drag takes this share of the feet's friction or more gets the
