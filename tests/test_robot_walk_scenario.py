@@ -102,7 +102,7 @@ def test_the_integral_law_held_in_stance_walks_the_command_and_its_feet_stick():
     walk = load_robot_scenario("crab-robot-walk").replace(controller="integral",
                                                           direction_deg=0.0, duration=6.0)
     outcome = run_robot_walk(walk, clearance_every=0)
-    assert outcome.scenario.hold_path is True  # what was derived is what ran
+    assert outcome.scenario.hold_path is False  # still water, a tripod: no path hold
     held = outcome.metrics
     free = run_robot_walk(walk.replace(stance_integral="integrate"), clearance_every=0).metrics
     assert 0.98 < held["distance_ratio"] < 1.02 and held["slip_mean"] < 0.5e-3
