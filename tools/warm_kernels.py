@@ -25,7 +25,11 @@ for name in ("paper-4.3", "crab-walk"):
 
 ROBOT = """
 from uwrctl_pin.scenario.robot_walk import load_robot_scenario, run_robot_walk
-run_robot_walk(load_robot_scenario("crab-robot-rough").replace(duration=0.05, settle=0.02))
+walk = load_robot_scenario("crab-robot-rough").replace(duration=0.05, settle=0.02)
+run_robot_walk(walk)
+# the Python loop calls the same kernels from Python (its own specialisations), with the
+# landing correction's path hold (a strong current)
+run_robot_walk(walk.replace(current=(0.6, 0.0, 0.0)), engine="python")
 """
 
 
