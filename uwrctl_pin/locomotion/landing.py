@@ -45,7 +45,8 @@ its envelope lost 55 ms after the touch, the body 3.6 cm below its plan); settle
 stance (0.6 s on the crab's tripod) the other legs' landings share the lift: seeds 1-10
 keep every envelope 9 of 10 times with either law, against 5 (nonsingular) and 6
 (integral) of 10 over 0.15 s (measured on seeds 1-5 over 0.25, 0.4 and 0.6 s: 4 and 4,
-5 and 5, 5 and 4 of 5). A contact in the last tenth of the
+5 and 5, 5 and 4 of 5; all before the swing's cruise, with which seeds 1-5 keep them 4
+of 5 times with either law, docs/crab-robot/current.md). A contact in the last tenth of the
 swing is the planned landing (the descent left is under 3 mm: the stance takes it), so
 that on flat ground, where the crab's feet touch from 93 % of their swings on, the early
 touchdown changes nothing (crab-robot-walk with the nonsingular law: bit for bit the walk
