@@ -168,11 +168,10 @@ class LandingCorrection:
                  settle_time: float | None = None, hold_path: bool = False,
                  path_time_constant: float | None = None,
                  path_speed: float | None = None) -> None:
+        schedule = getattr(plan, "schedule", None)
         if settle_time is None:
-            schedule = getattr(plan, "schedule", None)
             settle_time = (SETTLE_SHARE * schedule.duty * schedule.period
                            if schedule is not None else reach_time)
-        schedule = getattr(plan, "schedule", None)
         steps_of = getattr(plan, "footholds", None) or {}
         hold_path = bool(hold_path) and schedule is not None and bool(steps_of)
         if hold_path and schedule is not None:
@@ -255,6 +254,7 @@ class LandingCorrection:
         # The path hold (module docstring): the planned body's x, y on a table, its state,
         # each leg's row, each leg's columns J^+ e_x, J^+ e_y (world axes, body frame).
         self.hold_path = hold_path
+        self._last_jacobian: tuple[tuple[str, bytes], np.ndarray] | None = None
         width = max(self._slices[name].stop - self._slices[name].start for name in self.legs)
         self.h_columns = np.zeros((n, 2, width))
         self.path = np.zeros(rek.PATH_WIDTH)
@@ -305,8 +305,9 @@ class LandingCorrection:
         self.path[keep] = kept
         nominal = self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1].copy()
         self.holds[:] = 0.0
-        self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1] = nominal
-        self.holds[:, rek.HOLD_CTIME] = -np.inf
+        if self.hold_path:
+            self.holds[:, rek.HOLD_NX:rek.HOLD_NY + 1] = nominal
+            self.holds[:, rek.HOLD_CTIME] = -np.inf
         self.h_columns[:] = 0.0
 
     def drifted_landing(self, name: str, k: int, t: float, q: np.ndarray) -> float:
@@ -413,10 +414,20 @@ class LandingCorrection:
         J is the foot's frame Jacobian (translation, world-aligned) of the leg's fixed-base
         model.
         """
-        leg = self._legs[name]
-        J = pin.computeFrameJacobian(leg.model, leg.data, q_leg, self._frames[name],
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        J = self._jacobian(name, q_leg)
         return np.linalg.solve(J, _UP) if J.shape[1] == 3 else np.linalg.pinv(J)[:, 2]
+
+    def _jacobian(self, name: str, q_leg: np.ndarray) -> np.ndarray:
+        """The foot's frame Jacobian (translation, world-aligned) of a leg's fixed-base model
+        at q_leg; the last one again for the same leg and joints (a tick whose vertical and
+        horizontal columns are both due asks twice)."""
+        key = (name, q_leg.tobytes())
+        if self._last_jacobian is None or self._last_jacobian[0] != key:
+            leg = self._legs[name]
+            J = pin.computeFrameJacobian(leg.model, leg.data, q_leg, self._frames[name],
+                                         pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+            self._last_jacobian = (key, J)
+        return self._last_jacobian[1]
 
     def horizontal_columns(self, name: str, q_leg: np.ndarray, t: float) -> np.ndarray:
         """(2, joints) J^+ e_x, J^+ e_y of a leg at q_leg: the joint motion of a foot step.
@@ -424,9 +435,7 @@ class LandingCorrection:
         Along the world's x and y, carried into the planned body frame at t (its yaw); J as
         in :meth:`vertical_column`.
         """
-        leg = self._legs[name]
-        J = pin.computeFrameJacobian(leg.model, leg.data, q_leg, self._frames[name],
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        J = self._jacobian(name, q_leg)
         # the planned yaw from the hold's table (the plan's body_pose costs 0.3 ms a call)
         yaw = float(np.interp(t, self.path_times, self.path_table[:, 2]))
         c, s = math.cos(yaw), math.sin(yaw)

@@ -276,7 +276,8 @@ class RobotWalkScenario:
         hold_path: Hold the planned path against the body's drift (the landing
             correction's path hold; needs ``landing``); None (the default): derived,
             :func:`holds_path` (on in a current that takes a quarter of the feet's
-            friction or more).
+            friction or more, and where the feet swing fast with the body layer on; never
+            on a walk that sways or trots).
         faults: Faults per leg.
         targets: What the walk is judged by.
         log_every: Log one row every this many ticks.
@@ -1067,11 +1068,18 @@ def body_layer_for(gait: RobotGait, sway: float, current_share: float = 0.0) -> 
     see. Else ``none``: the tripod and the ripple of six legs (1.5 and 2 times) in still
     water or a weak current, every bundled crab scenario.
     """
-    duty = float(gait.duty or 0.0)
-    dynamic = least_stance(gait.offsets or {}, duty) <= 2
-    fast = duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO)
+    dynamic, fast = _gait_kinds(gait)
     strong = current_share >= BODY_LAYER_CURRENT_SHARE
     return BodyLayer.QP if sway > 0 or dynamic or fast or strong else BodyLayer.NONE
+
+
+def _gait_kinds(gait: RobotGait) -> tuple[bool, bool]:
+    """(dynamic, fast) of a resolved gait: at most two feet stand at some phase
+    (:func:`~uwrctl_pin.locomotion.gait.least_stance`), its feet swing at
+    :data:`BODY_LAYER_SWING_RATIO` times the body's speed or faster (``beta / (1 - beta)``)."""
+    duty = float(gait.duty or 0.0)
+    return (least_stance(gait.offsets or {}, duty) <= 2,
+            duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO))
 
 
 def holds_path(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait | None = None,
@@ -1100,11 +1108,10 @@ def holds_path(scenario: RobotWalkScenario, robot: Robot, gait: RobotGait | None
         return False
     fast = False
     if gait is not None and gait.offsets is not None and gait.duty is not None:
-        duty = float(gait.duty)
-        if least_stance(gait.offsets, duty) <= 2:
+        dynamic, swings_fast = _gait_kinds(gait)
+        if dynamic:
             return False
-        fast = layer not in (None, str(BodyLayer.NONE)) and \
-            duty >= BODY_LAYER_SWING_RATIO / (1.0 + BODY_LAYER_SWING_RATIO)
+        fast = swings_fast and layer not in (None, str(BodyLayer.NONE))
     return fast or current_share(scenario, robot) >= BODY_LAYER_CURRENT_SHARE
 
 
